@@ -1,0 +1,17 @@
+#!/usr/bin/env bash
+# Set up a fresh machine: the Debian packages offscreen rendering needs (EGL through Mesa's
+# llvmpipe, or OSMesa), then a virtual environment in .venv with the project installed.
+set -euo pipefail
+cd "$(dirname "$0")"
+pkgs="libegl1 libegl-mesa0 libgbm1 libgl1-mesa-dri libosmesa6"
+missing=""
+for p in $pkgs; do dpkg -s "$p" >/dev/null 2>&1 || missing="$missing $p"; done
+if [ -n "$missing" ]; then
+  if [ "$(id -u)" = 0 ]; then
+    apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq $missing >/dev/null
+  else
+    echo "setup.sh: missing Debian packages for offscreen rendering:$missing (run as root to install)" >&2
+  fi
+fi
+[ -x .venv/bin/python ] || python3 -m venv .venv
+.venv/bin/python -m pip install -q --disable-pip-version-check -e ".[test]"

@@ -1,0 +1,164 @@
+"""Return map, fixed points and linearization, written once against the engine seam.
+
+`ReturnMap(engine, inputs=("ds",))` is P(x, u) of (2.12): x = [theta, ldot, thetadot]
+(and w_r when the rotor torque is an input, the augmented state of (4.9)); u the chosen
+inputs, the others held at their nominal values.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+from scipy import optimize
+
+from .stride import Engine, Inputs, State, StrideFailed
+
+INPUT_NAMES = ("ds", "tau")
+STATE_NAMES = ("theta", "ldot", "thetadot", "w_r")
+
+# Table 2.4: the thesis's final linear band at Delta s = 0.05 m.
+THESIS_BAND_X = (1.2e-4, 2.0e-4, 10e-4)
+THESIS_BAND_U = 0.2e-4
+# Band for the rotor speed and the torque (not in the thesis; the map is linear in both).
+ROTOR_BAND_W = 1e-2
+ROTOR_BAND_TAU = 1e-2
+
+
+class FixedPointError(RuntimeError):
+    """No fixed point found; carries the residual reached."""
+
+    def __init__(self, message: str, residual: float, x: np.ndarray):
+        super().__init__(message)
+        self.residual, self.x = residual, x
+
+
+class ReturnMap:
+    """P(x, u) over one engine; u is a vector in the order of `inputs`."""
+
+    def __init__(self, engine: Engine, inputs: tuple[str, ...] = ("ds",),
+                 nominal: Inputs = Inputs(ds=0.05, tau=0.0)):
+        bad = [n for n in inputs if n not in INPUT_NAMES]
+        if bad or not inputs:
+            raise ValueError(f"inputs {inputs!r}: each must be one of {INPUT_NAMES}")
+        self.engine, self.inputs, self.nominal = engine, tuple(inputs), nominal
+        self.n = 4 if "tau" in self.inputs else 3
+        self.m = len(self.inputs)
+
+    def make_inputs(self, u) -> Inputs:
+        u = np.atleast_1d(np.asarray(u, dtype=float))
+        if u.size != self.m:
+            raise ValueError(f"input vector of length {u.size}: expected {self.m} ({', '.join(self.inputs)})")
+        values = {"ds": self.nominal.ds, "tau": self.nominal.tau}
+        values.update({name: float(v) for name, v in zip(self.inputs, u)})
+        return Inputs(**values)
+
+    def vector(self, state: State) -> np.ndarray:
+        v = [state.theta, state.ldot, state.thetadot, state.w_r]
+        return np.array(v[: self.n])
+
+    def stride(self, x, u, landing_height: float = 0.0, where: State | None = None):
+        """One stride from the state vector x (at `where`'s foot position) with inputs u."""
+        extra = {}
+        if where is not None:
+            extra = dict(x_foot=where.x_foot, y_ground=where.y_ground, w_r=where.w_r)
+        state = State.from_vector(x, **extra)
+        return self.engine.stride(state, self.make_inputs(u),
+                                  landing_height=state.y_ground + landing_height)
+
+    def __call__(self, x, u) -> np.ndarray:
+        res = self.stride(x, u)
+        if not res.ok:
+            raise StrideFailed(res)
+        return self.vector(res.state)
+
+
+def initial_guess(ds: float) -> np.ndarray:
+    """A rough fit of Table 2.3 to start the fixed-point search."""
+    return np.array([1.42 - 0.6 * ds, 60.0 * ds - 30.0 * ds * ds, 0.05 + 2.0 * ds])
+
+
+@dataclass
+class FixedPoint:
+    """x (state at the standard position), u (inputs), residual |x - P(x, u)|_inf."""
+
+    x: np.ndarray
+    u: np.ndarray
+    residual: float
+    evaluations: int = 0
+
+
+def fixed_point(rmap: ReturnMap, u, x0=None, tol: float = 1e-11) -> FixedPoint:
+    """Solve F(x) = x - P(x, u) = 0 (2.14) with a hybrid Powell method (scipy.optimize.root).
+
+    With the rotor in the state (w_r), the fixed point has w_r = 0 and tau = 0: w_r is then
+    held at 0 and only the first three components are searched."""
+    u = np.atleast_1d(np.asarray(u, dtype=float))
+    ds = rmap.make_inputs(u).ds
+    x0 = initial_guess(ds) if x0 is None else np.asarray(x0, dtype=float)[:3]
+    count = [0]
+
+    def F(x3):
+        x = np.concatenate([x3, [0.0]]) if rmap.n == 4 else x3
+        count[0] += 1
+        try:
+            return (x - rmap(x, u))[:3]
+        except StrideFailed:
+            return np.full(3, 1e3)
+
+    sol = optimize.root(F, x0, method="hybr", options=dict(xtol=1e-13))
+    resid = float(np.max(np.abs(F(sol.x))))
+    if not math.isfinite(resid) or resid > tol:
+        raise FixedPointError(
+            f"no fixed point found at u={u.tolist()}: residual {resid:.3g} (tolerance {tol:g}) "
+            f"after {count[0]} strides ({sol.message})", resid, sol.x)
+    x = np.concatenate([sol.x, [0.0]]) if rmap.n == 4 else sol.x
+    return FixedPoint(x=x, u=u, residual=resid, evaluations=count[0])
+
+
+@dataclass
+class Linearization:
+    """Delta x(k+1) = A Delta x(k) + B Delta u(k) (2.16) about (x, u), by central
+    differences with the band (dx, du)."""
+
+    A: np.ndarray
+    B: np.ndarray
+    x: np.ndarray
+    u: np.ndarray
+    dx: np.ndarray
+    du: np.ndarray
+    eigenvalues: np.ndarray = field(init=False)
+
+    def __post_init__(self):
+        self.eigenvalues = np.linalg.eigvals(self.A)
+
+    @property
+    def controllability_rank(self) -> int:
+        import control
+        return int(np.linalg.matrix_rank(control.ctrb(self.A, self.B)))
+
+
+def default_band(rmap: ReturnMap):
+    dx = list(THESIS_BAND_X) + ([ROTOR_BAND_W] if rmap.n == 4 else [])
+    du = [THESIS_BAND_U if n == "ds" else ROTOR_BAND_TAU for n in rmap.inputs]
+    return np.array(dx), np.array(du)
+
+
+def linearize(rmap: ReturnMap, x, u, dx=None, du=None) -> Linearization:
+    """Central differences (2.19) of P about (x, u).  Default band: Table 2.4."""
+    x = np.asarray(x, dtype=float)
+    u = np.atleast_1d(np.asarray(u, dtype=float))
+    ddx, ddu = default_band(rmap)
+    dx = ddx if dx is None else np.broadcast_to(np.asarray(dx, dtype=float), (rmap.n,))
+    du = ddu if du is None else np.broadcast_to(np.asarray(du, dtype=float), (rmap.m,))
+    A = np.zeros((rmap.n, rmap.n))
+    B = np.zeros((rmap.n, rmap.m))
+    for i in range(rmap.n):
+        e = np.zeros(rmap.n)
+        e[i] = dx[i]
+        A[:, i] = (rmap(x + e, u) - rmap(x - e, u)) / (2 * dx[i])
+    for j in range(rmap.m):
+        e = np.zeros(rmap.m)
+        e[j] = du[j]
+        B[:, j] = (rmap(x, u + e) - rmap(x, u - e)) / (2 * du[j])
+    return Linearization(A=A, B=B, x=x, u=u, dx=np.array(dx), du=np.array(du))

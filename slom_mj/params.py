@@ -1,0 +1,171 @@
+"""The single source of truth for every number of the hopper.
+
+`Params` holds Table 2.1 (the hopper), Table 4.2 (the rotor) and the stride
+schedule of section 2.4.2.  It is frozen; `Params().replace(K_s=2500)` makes a
+variant.  Every field carries its unit and its rule; building a `Params` that
+breaks a rule raises `ParameterError` naming the field, the value and the rule.
+Derived lengths (`L_0`, `L_to`, `S_0`) are properties, never stored twice.
+"""
+from __future__ import annotations
+
+import dataclasses
+import math
+from dataclasses import dataclass, field
+from typing import Any, Callable
+
+
+class ParameterError(ValueError):
+    """A parameter value breaks its documented rule."""
+
+
+def _spec(doc: str, unit: str, rule: str, check: Callable[[float], bool]) -> Any:
+    return dict(doc=doc, unit=unit, rule=rule, check=check)
+
+
+_POS = (lambda v: v > 0, "> 0")
+_NONNEG = (lambda v: v >= 0, ">= 0")
+_FRACTION = (lambda v: 0 < v < 1, "in (0, 1)")
+
+TORQUE_PROFILES = ("step", "quadratic", "square", "triangle")
+
+
+def _f(default: float, doc: str, unit: str, rule=_POS) -> Any:
+    check, text = rule
+    return field(default=default, metadata=_spec(doc, unit, text, check))
+
+
+@dataclass(frozen=True)
+class Params:
+    """Hopper, rotor and stride-schedule parameters (thesis Tables 2.1, 4.2; SPEC-NOTES)."""
+
+    # --- Table 2.1: the hopper -------------------------------------------------
+    m_b: float = _f(3.0, "body mass (includes the rotary actuator, section 4.2)", "kg")
+    m_l: float = _f(0.3, "leg mass", "kg")
+    I_b: float = _f(0.8, "body inertia about its CG (includes the non-spinning actuator)", "kg m^2")
+    I_l: float = _f(0.008, "leg inertia about its CG", "kg m^2")
+    d: float = _f(0.1, "mass offset of the body CG from the leg axis", "m", _NONNEG)
+    h: float = _f(0.25, "leg CG measured from the foot tip", "m")
+    K_s: float = _f(2000.0, "leg spring stiffness", "N/m")
+    L_UB: float = _f(0.25, "upper body length, top of the hopper to point D", "m")
+    L_LB: float = _f(0.15, "lower body length, mechanical stop to point D", "m")
+    L_L: float = _f(0.5, "rigid leg length, lower spring end to the foot tip", "m")
+    delta: float = _f(0.002, "pre-compression of the leg spring", "m")
+    g: float = _f(9.81, "acceleration of gravity", "m/s^2")
+    # --- Table 4.2: the rotor --------------------------------------------------
+    I_r: float = _f(0.005, "rotor (flywheel) inertia about its axis", "kg m^2")
+    m_r: float = _f(0.5, "rotor mass, part of m_b (MuJoCo model only)", "kg")
+    tau_max: float = _f(4.0, "rotor torque limit", "N m")
+    w_r_max: float = _f(1080.0 * 2.0 * math.pi / 60.0, "rotor speed limit (1080 rpm)", "rad/s")
+    # --- actuator limits (section 3.2.1) ---------------------------------------
+    ds_max: float = _f(0.2, "largest spring retraction (the spring cavity)", "m")
+    # --- stride schedule (section 2.4.2, SPEC-NOTES) ---------------------------
+    phase1_fraction: float = _f(
+        0.2, "flight phase 1 lasts this fraction of T_est = 2 vy_b+ / g", "1", _FRACTION)
+    T_a: float = _f(0.26, "flight phase 2 (actuation) duration", "s")
+    T_a_max_fraction: float = _f(
+        0.8, "flight phase 2 lasts min(T_a, this * T_est): short hops adapt", "1", _FRACTION)
+    torque_profile: str = field(default="step", metadata=dict(
+        doc="rotor torque profile over flight phase 2", unit="",
+        rule="one of " + ", ".join(TORQUE_PROFILES), check=lambda v: v in TORQUE_PROFILES))
+
+    def __post_init__(self) -> None:
+        for f in dataclasses.fields(self):
+            value = getattr(self, f.name)
+            if f.name != "torque_profile":
+                if isinstance(value, bool) or not isinstance(value, (int, float)):
+                    raise ParameterError(
+                        f"parameter {f.name}={value!r}: must be a number ({f.metadata['doc']})")
+                if not math.isfinite(value):
+                    raise ParameterError(f"parameter {f.name}={value!r}: must be finite")
+                object.__setattr__(self, f.name, float(value))
+            if not f.metadata["check"](getattr(self, f.name)):
+                raise ParameterError(
+                    f"parameter {f.name}={value!r} breaks the rule {f.name} "
+                    f"{f.metadata['rule']} ({f.metadata['doc']}, {f.metadata['unit']})")
+        if not self.h < self.L_L:
+            raise ParameterError(
+                f"parameter h={self.h!r} breaks the rule h < L_L={self.L_L!r} "
+                "(the leg CG lies on the rigid leg)")
+        if not self.L_to < self.L_0:
+            raise ParameterError(
+                f"L_to={self.L_to!r} breaks the rule L_to < L_0={self.L_0!r} "
+                "(the spring is pre-compressed at the stop)")
+        if not self.m_r < self.m_b:
+            raise ParameterError(
+                f"parameter m_r={self.m_r!r} breaks the rule m_r < m_b={self.m_b!r} "
+                "(the rotor is part of the body)")
+        if not self.ds_max < self.L_to - self.h:
+            raise ParameterError(
+                f"parameter ds_max={self.ds_max!r} breaks the rule ds_max < L_to - h")
+
+    # --- derived lengths (Table 2.2) ---------------------------------------------
+    @property
+    def S_0(self) -> float:
+        """Free length of the spring, m."""
+        return self.L_UB + self.L_LB + self.delta
+
+    @property
+    def L_0(self) -> float:
+        """Leg length l at which the spring force is zero, m."""
+        return self.L_LB + self.delta + self.L_L
+
+    @property
+    def L_to(self) -> float:
+        """Leg length l at the mechanical stop (take-off), m."""
+        return self.L_LB + self.L_L
+
+    @property
+    def M(self) -> float:
+        return self.m_b + self.m_l
+
+    def replace(self, **changes: Any) -> "Params":
+        unknown = sorted(set(changes) - set(field_names()))
+        if unknown:
+            raise ParameterError(
+                f"unknown parameter {unknown[0]!r}; known: {', '.join(field_names())}")
+        return dataclasses.replace(self, **changes)
+
+    def as_dict(self) -> dict[str, Any]:
+        return dataclasses.asdict(self)
+
+    def check_ds(self, ds: float) -> float:
+        """Validate a spring retraction Delta s (m) against the spring cavity."""
+        if not (isinstance(ds, (int, float)) and math.isfinite(ds)):
+            raise ParameterError(f"Delta s={ds!r}: must be a finite number of metres")
+        if not 0.0 <= ds <= self.ds_max:
+            raise ParameterError(
+                f"Delta s={ds!r} m is outside [0, {self.ds_max}] m (the spring cavity)")
+        return float(ds)
+
+
+def field_names() -> list[str]:
+    return [f.name for f in dataclasses.fields(Params)]
+
+
+def describe() -> list[dict[str, str]]:
+    """Each field's name, default, unit, rule and doc (for READMEs and --help)."""
+    return [dict(name=f.name, default=repr(f.default), unit=f.metadata["unit"],
+                 rule=f.metadata["rule"], doc=f.metadata["doc"])
+            for f in dataclasses.fields(Params)]
+
+
+def parse_set(assignments: list[str] | None, base: Params | None = None) -> Params:
+    """Apply `NAME=VALUE` strings (the CLIs' --set) to `base`."""
+    params = base or Params()
+    changes: dict[str, Any] = {}
+    names = field_names()
+    for item in assignments or []:
+        name, sep, text = item.partition("=")
+        name = name.strip()
+        if not sep:
+            raise ParameterError(f"--set {item!r}: expected NAME=VALUE")
+        if name not in names:
+            raise ParameterError(f"--set {item!r}: unknown parameter {name!r}; known: {', '.join(names)}")
+        if name == "torque_profile":
+            changes[name] = text.strip()
+        else:
+            try:
+                changes[name] = float(text)
+            except ValueError:
+                raise ParameterError(f"--set {item!r}: {text!r} is not a number") from None
+    return params.replace(**changes)

@@ -1,0 +1,228 @@
+"""The reference engine: the exact rigid-body hopper of section 2.2, one stride at a time.
+
+Flight is integrated in (x_b, y_b, theta) with the leg length prescribed (the constant
+latch lengths, or the quintic of phase 2); stance in (l, theta) with the foot fixed.
+Impacts are the inelastic maps (A.47).  Every event is a solve_ivp event function with a
+direction (touchdown, the stop l = L_to, the foot lifting, the leg falling); see
+`schedule.py` for the sequence of phases.
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from scipy.integrate import solve_ivp
+
+from . import lagrangian as lg
+from .params import Params
+from .schedule import flight_times, quintic, rotor_speed, torque_breakpoints, torque_shape
+from .stride import OK, Inputs, State, StateError, StrideResult, Trajectory, failure
+
+_STANCE_T_MAX = 5.0
+_FLIGHT_T_MAX = 10.0
+
+
+def _event(fun, direction):
+    fun.terminal = True
+    fun.direction = direction
+    return fun
+
+
+class ReferenceEngine:
+    """Rigid-body Lagrangian engine.  rtol/atol are solve_ivp's (DOP853)."""
+
+    name = "reference"
+
+    def __init__(self, params: Params | None = None, rtol: float = 1e-10, atol: float = 1e-12,
+                 method: str = "DOP853", natural_takeoff: bool = False):
+        self.params = params or Params()
+        self.rtol, self.atol, self.method = rtol, atol, method
+        # natural_takeoff: no mechanical stop; stance ends when R_y = 0 (Test 5 only).
+        self.natural_takeoff = natural_takeoff
+
+    # -- phase integrators ----------------------------------------------------------
+    def _flight(self, y0, t0, T, leg, tau_of_t, events, traj, label, w_r_of_t):
+        """Integrate flight over [t0, t0+T] (T may be inf: ends at an event).
+
+        y = [x_b, y_b, theta, x_b', y_b', theta']; leg(t) -> (l, l', l'')."""
+        p = self.params
+
+        def rhs(t, y):
+            l, ld, ldd = leg(t)
+            a = lg.flight_accel(p, y[0], y[1], l, y[2], y[3], y[4], ld, y[5], ldd, tau_of_t(t))
+            return [y[3], y[4], y[5], a[0], a[1], a[2]]
+
+        t_end = t0 + (T if math.isfinite(T) else _FLIGHT_T_MAX)
+        sol = solve_ivp(rhs, (t0, t_end), y0, method=self.method, rtol=self.rtol, atol=self.atol,
+                        events=events, dense_output=traj is not None)
+        if traj is not None:
+            ts = np.linspace(t0, sol.t[-1], max(2, int((sol.t[-1] - t0) / 1e-3) + 1))
+            ys = sol.sol(ts)
+            legs = np.array([leg(t) for t in ts])
+            q = np.column_stack([ys[0], ys[1], legs[:, 0], ys[2]])
+            qd = np.column_stack([ys[3], ys[4], legs[:, 1], ys[5]])
+            traj.append(Trajectory(ts, q, qd, np.full(ts.size, label),
+                                   np.array([w_r_of_t(t) for t in ts])))
+        return sol
+
+    def _flight_q(self, y, l, ld):
+        return (np.array([y[0], y[1], l, y[2]]), np.array([y[3], y[4], ld, y[5]]))
+
+    # -- one stride -------------------------------------------------------------------
+    def stride(self, state: State, inputs: Inputs, landing_height: float = 0.0,
+               trajectory: bool = False) -> StrideResult:
+        p = self.params
+        inputs.check(p)
+        if not math.isfinite(landing_height):
+            raise StateError(f"landing_height={landing_height!r}: must be finite")
+        traj: list[Trajectory] | None = [] if trajectory else None
+        ds, tau = inputs.ds, inputs.tau
+        L_to, L_d = p.L_to, p.L_to - ds
+        xf0, yg0 = state.x_foot, state.y_ground
+        H = landing_height
+        energies: dict[str, float] = {}
+        times: dict[str, float] = {}
+
+        def result(status, t, detail="", **kw):
+            out = failure(status, t, detail, phase_times=times, energies=energies, **kw)
+            out.trajectory = Trajectory.concat(traj) if traj else None
+            return out
+
+        # Standard position and take-off impact (leg-length constraint only).
+        q, qd = lg.stance_q(p, xf0, yg0, L_to, state.theta, state.ldot, state.thetadot)
+        energies["takeoff_before"] = lg.energy(p, q, qd)
+        qd, _ = lg.impact(p, q, qd, lg.LEG_JACOBIAN)
+        energies["takeoff_after"] = lg.energy(p, q, qd)
+        foot_vy = (lg.foot_jacobian(p, q) @ qd)[1]
+        if foot_vy < -1e-12:
+            return result("takeoff_into_ground", 0.0, f"foot vy={foot_vy:.4g} m/s")
+        if qd[1] <= 0:
+            return result("no_flight", 0.0, f"vy_b+={qd[1]:.4g} m/s")
+        ft = flight_times(p, qd[1])
+        w_r0 = state.w_r
+        zero = lambda t: 0.0  # noqa: E731
+
+        def foot_height(l, ground):
+            def ev(t, y):
+                return y[1] - l(t) * math.sin(y[2]) - p.d * math.cos(y[2]) - ground
+            return ev
+
+        # Flight phase 1: leg at L_to.
+        y = np.array([q[0], q[1], q[3], qd[0], qd[1], qd[3]])
+        leg1 = lambda t: (L_to, 0.0, 0.0)  # noqa: E731
+        ev1 = _event(foot_height(lambda t: L_to, yg0 - 1e-9), -1)
+        sol = self._flight(y, 0.0, ft.T1, leg1, zero, [ev1], traj, "flight1", lambda t: w_r0)
+        if sol.status == 1:
+            return result("foot_hit_ground", sol.t[-1], "flight phase 1")
+        times["flight1"] = ft.T1
+        y = sol.y[:, -1]
+
+        # Flight phase 2: quintic retraction and rotor torque over T2, split at the
+        # profile's breakpoints so the integrator never steps across a jump or a kink.
+        t2 = ft.T1
+        T2 = ft.T2
+        leg2 = lambda t: quintic(L_to, ds, T2, t - t2)  # noqa: E731
+        tau_t = lambda t: tau * torque_shape(p.torque_profile, (t - t2) / T2)  # noqa: E731
+        w_r_t = lambda t: rotor_speed(p, w_r0, tau, T2, t - t2)  # noqa: E731
+        cuts = [t2] + [t2 + b * T2 for b in torque_breakpoints(p.torque_profile)] + [t2 + T2]
+        if tau == 0.0:
+            cuts = [t2, t2 + T2]
+        for a, b in zip(cuts[:-1], cuts[1:]):
+            mid = 0.5 * (a + b)
+            seg_tau = (lambda t, m=mid: tau * torque_shape(p.torque_profile, (m - t2) / T2)) \
+                if p.torque_profile == "square" else tau_t
+            ev2 = _event(foot_height(lambda t: leg2(t)[0], yg0 - 1e-9), -1)
+            sol = self._flight(y, a, b - a, leg2, seg_tau, [ev2], traj, "flight2", w_r_t)
+            if sol.status == 1:
+                return result("foot_hit_ground", sol.t[-1], "flight phase 2")
+            y = sol.y[:, -1]
+        times["flight2"] = T2
+        w_r = w_r_t(t2 + T2)
+        # Peak rotor speed relative to the body over phase 2.
+        ss = np.linspace(0.0, 1.0, 101)
+        w_r_peak = max(abs(rotor_speed(p, w_r0, tau, T2, s * T2)) for s in ss)
+        t3 = t2 + T2
+        foot_h = y[1] - L_d * math.sin(y[2]) - p.d * math.cos(y[2]) - H
+        if foot_h <= 0:
+            return result("step_too_high", t3, f"foot {foot_h:+.4f} m relative to the landing ground",
+                          foot_height_end_phase2=foot_h)
+
+        # Flight phase 3: latched at L_d until the foot reaches the landing ground.
+        leg3 = lambda t: (L_d, 0.0, 0.0)  # noqa: E731
+        ev3 = _event(foot_height(lambda t: L_d, H), -1)
+        sol = self._flight(y, t3, math.inf, leg3, zero, [ev3], traj, "flight3", lambda t: w_r)
+        if sol.status != 1:
+            return result("no_landing", sol.t[-1])
+        t_td = sol.t_events[0][0]
+        y = sol.y_events[0][0]
+        times["flight3"] = t_td - t3
+        q, qd = self._flight_q(y, L_d, 0.0)
+        energies["landing_before"] = lg.energy(p, q, qd)
+        touchdown = lg.foot_position(p, q)
+
+        # Landing impact: foot-position constraint only (the latch is released).
+        qd, lam = lg.impact(p, q, qd, lg.foot_jacobian(p, q))
+        energies["landing_after"] = lg.energy(p, q, qd)
+        if -lam[1] <= 0:
+            return result("landing_bounce", t_td, f"vertical impulse {-lam[1]:.4g} N s")
+
+        # Stance: (l, theta) with the foot fixed at the touchdown point.
+        xf, yf = touchdown
+        r0 = [q[2], q[3], qd[2], qd[3]]
+
+        def rhs_st(t, r):
+            a = lg.stance_accel(p, r[0], r[1], r[2], r[3])
+            return [r[2], r[3], a[0], a[1]]
+
+        def ev_stop(t, r):
+            return r[0] - L_to
+
+        def ev_lift(t, r):
+            return lg.stance_accel(p, r[0], r[1], r[2], r[3])[3]
+
+        def ev_fall_low(t, r):
+            return r[1]
+
+        def ev_fall_high(t, r):
+            return math.pi - r[1]
+
+        events = [_event(ev_stop, 1), _event(ev_lift, -1), _event(ev_fall_low, -1),
+                  _event(ev_fall_high, -1)]
+        if self.natural_takeoff:
+            events = events[1:]
+        sol = solve_ivp(rhs_st, (t_td, t_td + _STANCE_T_MAX), r0, method=self.method,
+                        rtol=self.rtol, atol=self.atol, events=events,
+                        dense_output=True)
+        # Friction the no-slip stance needs, from the dense solution.
+        ts = np.linspace(t_td, sol.t[-1], 201)
+        rs = sol.sol(ts)
+        forces = np.array([lg.stance_accel(p, *rs[:, i])[2:] for i in range(ts.size)])
+        with np.errstate(divide="ignore", invalid="ignore"):
+            ratio = np.abs(forces[:, 0] / forces[:, 1])
+        fr = float(np.nanmax(np.where(forces[:, 1] > 0, ratio, np.nan))) if np.any(forces[:, 1] > 0) else float("nan")
+        if traj is not None:
+            ts = np.linspace(t_td, sol.t[-1], max(2, int((sol.t[-1] - t_td) / 1e-3) + 1))
+            rs = sol.sol(ts)
+            qs = [lg.stance_q(p, xf, yf, *rs[:, i]) for i in range(ts.size)]
+            traj.append(Trajectory(ts, np.array([a for a, _ in qs]), np.array([b for _, b in qs]),
+                                   np.full(ts.size, "stance"), np.full(ts.size, w_r)))
+        kw = dict(touchdown=touchdown, w_r_peak=w_r_peak, friction_ratio=fr,
+                  foot_height_end_phase2=foot_h)
+        if sol.status != 1:
+            return result("stance_timeout", sol.t[-1], **kw)
+        hit = [i for i, te in enumerate(sol.t_events) if te.size]
+        kind = hit[0] if not self.natural_takeoff else hit[0] + 1
+        t_end = sol.t[-1]
+        times["stance"] = t_end - t_td
+        if kind != 0:
+            status = {1: "foot_lifted", 2: "fell", 3: "fell"}[kind]
+            out = result(status, t_end, **kw)
+            out.extra["stance_end"] = sol.y[:, -1].copy()
+            return out
+        r = sol.y[:, -1]
+        nxt = State(theta=float(r[1]), ldot=float(r[2]), thetadot=float(r[3]), w_r=float(w_r),
+                    x_foot=float(xf), y_ground=float(yf))
+        out = StrideResult(status=OK, state=nxt, t_end=t_end, phase_times=times,
+                           energies=energies, **kw)
+        out.trajectory = Trajectory.concat(traj) if traj else None
+        return out

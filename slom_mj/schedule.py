@@ -1,0 +1,88 @@
+"""The stride schedule of section 2.4.2, in one place, for both engines.
+
+Take-off impact; flight phase 1 with the leg at L_to for `phase1_fraction * T_est`
+(T_est = 2 vy_b+ / g, vy_b+ the body's vertical velocity just after take-off); flight
+phase 2, the quintic retraction (2.6)-(2.8) from L_to to L_to - Delta s with zero velocity
+and acceleration at both ends, the rotor torque profile applied over the same interval,
+lasting min(T_a, T_a_max_fraction * T_est) (SPEC-NOTES: T_a = 0.26 s reproduces (2.20); the
+cap lets the short hops of Delta s <= 0.02 m land after the retraction); flight phase 3
+with the leg latched at L_d = L_to - Delta s until the foot lands; landing impact (latch
+released); stance until l = L_to from below: the next standard position.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from .params import Params
+
+
+@dataclass(frozen=True)
+class FlightTimes:
+    T_est: float   # estimated flight time 2 vy_b+ / g, s
+    T1: float      # flight phase 1 duration, s
+    T2: float      # flight phase 2 (actuation) duration, s
+
+
+def flight_times(p: Params, vy_body_after_takeoff: float) -> FlightTimes:
+    T_est = 2.0 * vy_body_after_takeoff / p.g
+    return FlightTimes(T_est, p.phase1_fraction * T_est, min(p.T_a, p.T_a_max_fraction * T_est))
+
+
+def quintic(L_start: float, ds: float, T: float, t: float) -> tuple[float, float, float]:
+    """(l, l', l'') of the retraction from L_start by ds over [0, T] at time t in [0, T].
+
+    l = L_start - ds (10 s^3 - 15 s^4 + 6 s^5), s = t / T: the quintic of (2.6) that meets
+    the six boundary conditions of section 2.2.3."""
+    s = min(max(t / T, 0.0), 1.0)
+    s2 = s * s
+    return (L_start - ds * s2 * s * (10 - 15 * s + 6 * s2),
+            -ds * 30 * s2 * (1 - s) ** 2 / T,
+            -ds * 60 * s * (1 - s) * (1 - 2 * s) / (T * T))
+
+
+# Torque profiles over phase 2, s = t / T_a in [0, 1], amplitude tau (N m).  The thesis
+# gives no formulas for the quadratic and square profiles; these choices are documented in
+# the README: quadratic 4 s (1 - s) (mean 2/3 tau, zero at both ends), square +tau then
+# -tau (zero mean), triangle 0 -> +tau at s = 1/4 -> -tau at 3/4 -> 0 (zero mean).
+def torque_shape(profile: str, s: float) -> float:
+    if profile == "step":
+        return 1.0
+    if profile == "quadratic":
+        return 4.0 * s * (1.0 - s)
+    if profile == "square":
+        return 1.0 if s < 0.5 else -1.0
+    if profile == "triangle":
+        if s < 0.25:
+            return 4.0 * s
+        if s < 0.75:
+            return 2.0 - 4.0 * s
+        return 4.0 * s - 4.0
+    raise ValueError(f"unknown torque profile {profile!r}")
+
+
+def torque_shape_integral(profile: str, s: float) -> float:
+    """Integral of torque_shape from 0 to s (in units of s)."""
+    s = min(max(s, 0.0), 1.0)
+    if profile == "step":
+        return s
+    if profile == "quadratic":
+        return 2.0 * s * s - 4.0 * s ** 3 / 3.0
+    if profile == "square":
+        return s if s < 0.5 else 1.0 - s
+    if profile == "triangle":
+        if s < 0.25:
+            return 2.0 * s * s
+        if s < 0.75:
+            return 2.0 * s - 2.0 * s * s - 0.25
+        return 2.0 * s * s - 4.0 * s + 2.0
+    raise ValueError(f"unknown torque profile {profile!r}")
+
+
+def torque_breakpoints(profile: str) -> tuple[float, ...]:
+    """Where the profile has a kink or jump (integration restarts there)."""
+    return {"square": (0.5,), "triangle": (0.25, 0.75)}.get(profile, ())
+
+
+def rotor_speed(p: Params, w_r0: float, tau: float, T2: float, t: float) -> float:
+    """Absolute rotor speed during phase 2 from I_r w_r' = -tau (4.2)."""
+    return w_r0 - tau * T2 * torque_shape_integral(p.torque_profile, t / T2) / p.I_r

@@ -1,0 +1,158 @@
+"""The engine seam: one stride from a standard-position state with given inputs over given
+terrain.  Both engines (`reference.ReferenceEngine`, `mujoco_engine.MuJoCoEngine`) return a
+`StrideResult`; everything above them (return maps, fixed points, controllers, basins,
+plots) is written once against this seam.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field, replace
+from typing import Protocol
+
+import numpy as np
+
+from .params import Params, ParameterError
+
+
+class StateError(ValueError):
+    """A state or input is not admissible (non-finite, foot below ground, ...)."""
+
+
+@dataclass(frozen=True)
+class State:
+    """Standard position (2.13): stance, l = L_to reached from below, just before take-off.
+
+    theta (rad), ldot (m/s), thetadot (rad/s): the Poincare state x.  w_r (rad/s): the
+    rotor's absolute speed (chapter 4).  x_foot, y_ground (m): where the foot stands."""
+
+    theta: float
+    ldot: float
+    thetadot: float
+    w_r: float = 0.0
+    x_foot: float = 0.0
+    y_ground: float = 0.0
+
+    def __post_init__(self) -> None:
+        for name in ("theta", "ldot", "thetadot", "w_r", "x_foot", "y_ground"):
+            v = getattr(self, name)
+            if not isinstance(v, (int, float, np.floating)) or not math.isfinite(v):
+                raise StateError(f"state {name}={v!r}: must be a finite number")
+        if not 0.0 < self.theta < math.pi:
+            raise StateError(f"state theta={self.theta!r} rad: the leg must point up, 0 < theta < pi")
+
+    @property
+    def x(self) -> np.ndarray:
+        return np.array([self.theta, self.ldot, self.thetadot])
+
+    @classmethod
+    def from_vector(cls, x, **extra) -> "State":
+        x = np.asarray(x, dtype=float).ravel()
+        if x.size not in (3, 4):
+            raise StateError(f"state vector of length {x.size}: expected 3 or 4 (with w_r)")
+        if x.size == 4:
+            extra = {**extra, "w_r": float(x[3])}
+        return cls(float(x[0]), float(x[1]), float(x[2]), **extra)
+
+    def moved(self, **changes) -> "State":
+        return replace(self, **changes)
+
+
+@dataclass(frozen=True)
+class Inputs:
+    """Per-stride inputs: spring retraction Delta s (m) and rotor torque amplitude tau (N m)."""
+
+    ds: float
+    tau: float = 0.0
+
+    def check(self, p: Params) -> "Inputs":
+        p.check_ds(self.ds)
+        if not (isinstance(self.tau, (int, float, np.floating)) and math.isfinite(self.tau)):
+            raise ParameterError(f"tau={self.tau!r}: must be a finite number of N m")
+        if abs(self.tau) > p.tau_max * (1 + 1e-12):
+            raise ParameterError(f"tau={self.tau!r} N m is outside [-{p.tau_max}, {p.tau_max}] N m")
+        return self
+
+
+# Outcomes of a stride.  "ok" reaches the next standard position; the others are results,
+# not exceptions: the hopper fell (or could not go on), with the reason and the time.
+OK = "ok"
+FAILURES = {
+    "no_flight": "the body has no upward velocity after take-off",
+    "takeoff_into_ground": "the foot would move into the ground after the take-off impact",
+    "foot_hit_ground": "the foot hit the take-off ground during flight phases 1-2",
+    "step_too_high": "the foot is below the landing ground when the retraction ends",
+    "no_landing": "the foot did not land",
+    "foot_lifted": "the foot would have to pull on the ground in stance (R_y < 0)",
+    "fell": "the leg fell over in stance (theta left (0, pi))",
+    "stance_timeout": "stance never ended (l did not reach L_to)",
+    "slipped": "the foot slipped in stance beyond the tolerance",
+    "landing_bounce": "the landing impulse would pull the foot",
+}
+
+
+@dataclass
+class Trajectory:
+    """Dense trajectory of one stride: t (N,), q (N, 4), qd (N, 4), phase (N,) labels
+    ('flight1', 'flight2', 'flight3', 'stance'), w_r (N,)."""
+
+    t: np.ndarray
+    q: np.ndarray
+    qd: np.ndarray
+    phase: np.ndarray
+    w_r: np.ndarray
+
+    @classmethod
+    def concat(cls, parts: list["Trajectory"]) -> "Trajectory":
+        return cls(*(np.concatenate([getattr(p, f) for p in parts])
+                     for f in ("t", "q", "qd", "phase", "w_r")))
+
+
+@dataclass
+class StrideResult:
+    """What one stride did.
+
+    status: "ok" or a key of FAILURES; reason: words; state: the next standard position
+    (None on failure); t_end: time of the end or of the failure, s from the take-off;
+    phase_times: durations (s) of flight1, flight2, flight3, stance; energies (J): total
+    mechanical energy before/after the take-off and the landing impacts; touchdown: (x, y)
+    of the foot at landing; w_r_peak: largest |rotor speed relative to the body| (rad/s);
+    friction_ratio: largest |R_x / R_y| in stance (the friction the no-slip stance needs);
+    foot_height_end_phase2: foot height above the landing ground when the latch engages."""
+
+    status: str
+    reason: str = ""
+    state: State | None = None
+    t_end: float = float("nan")
+    phase_times: dict = field(default_factory=dict)
+    energies: dict = field(default_factory=dict)
+    touchdown: tuple = (float("nan"), float("nan"))
+    w_r_peak: float = 0.0
+    friction_ratio: float = float("nan")
+    foot_height_end_phase2: float = float("nan")
+    trajectory: Trajectory | None = None
+    extra: dict = field(default_factory=dict)
+
+    @property
+    def ok(self) -> bool:
+        return self.status == OK
+
+
+class StrideFailed(RuntimeError):
+    """Raised by helpers that need a completed stride (return maps), carrying the result."""
+
+    def __init__(self, result: StrideResult):
+        super().__init__(f"stride failed: {result.status} ({result.reason}) at t={result.t_end:.4f} s")
+        self.result = result
+
+
+class Engine(Protocol):
+    name: str
+    params: Params
+
+    def stride(self, state: State, inputs: Inputs, landing_height: float = 0.0,
+               trajectory: bool = False) -> StrideResult: ...
+
+
+def failure(status: str, t: float, detail: str = "", **kw) -> StrideResult:
+    reason = FAILURES[status] + (f" ({detail})" if detail else "")
+    return StrideResult(status=status, reason=reason, t_end=t, **kw)
