@@ -12,7 +12,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from scipy import optimize
 
-from .stride import Engine, Inputs, State, StrideFailed
+from .stride import Engine, Inputs, State, StateError, StrideFailed
 
 INPUT_NAMES = ("ds", "tau")
 STATE_NAMES = ("theta", "ldot", "thetadot", "w_r")
@@ -103,8 +103,8 @@ def fixed_point(rmap: ReturnMap, u, x0=None, tol: float = 1e-11) -> FixedPoint:
         count[0] += 1
         try:
             return (x - rmap(x, u))[:3]
-        except StrideFailed:
-            return np.full(3, 1e3)
+        except (StrideFailed, StateError):
+            return np.full(3, 1e3)  # outside the map's domain: push the solver back
 
     sol = optimize.root(F, x0, method="hybr", options=dict(xtol=1e-13))
     resid = float(np.max(np.abs(F(sol.x))))

@@ -53,8 +53,10 @@ class ReferenceEngine:
             return [y[3], y[4], y[5], a[0], a[1], a[2]]
 
         t_end = t0 + (T if math.isfinite(T) else _FLIGHT_T_MAX)
+        events = list(events) + [_event(lambda t, y: y[2], -1), _event(lambda t, y: math.pi - y[2], -1)]
         sol = solve_ivp(rhs, (t0, t_end), y0, method=self.method, rtol=self.rtol, atol=self.atol,
                         events=events, dense_output=traj is not None)
+        sol.tumbled = sol.status == 1 and any(te.size for te in sol.t_events[-2:])
         if traj is not None:
             ts = np.linspace(t0, sol.t[-1], max(2, int((sol.t[-1] - t0) / 1e-3) + 1))
             ys = sol.sol(ts)
@@ -112,6 +114,8 @@ class ReferenceEngine:
         leg1 = lambda t: (L_to, 0.0, 0.0)  # noqa: E731
         ev1 = _event(foot_height(lambda t: L_to, yg0 - 1e-9), -1)
         sol = self._flight(y, 0.0, ft.T1, leg1, zero, [ev1], traj, "flight1", lambda t: w_r0)
+        if sol.tumbled:
+            return result("fell", sol.t[-1], "tumbled in flight phase 1")
         if sol.status == 1:
             return result("foot_hit_ground", sol.t[-1], "flight phase 1")
         times["flight1"] = ft.T1
@@ -133,6 +137,8 @@ class ReferenceEngine:
                 if p.torque_profile == "square" else tau_t
             ev2 = _event(foot_height(lambda t: leg2(t)[0], yg0 - 1e-9), -1)
             sol = self._flight(y, a, b - a, leg2, seg_tau, [ev2], traj, "flight2", w_r_t)
+            if sol.tumbled:
+                return result("fell", sol.t[-1], "tumbled in flight phase 2")
             if sol.status == 1:
                 return result("foot_hit_ground", sol.t[-1], "flight phase 2")
             y = sol.y[:, -1]
@@ -147,10 +153,34 @@ class ReferenceEngine:
             return result("step_too_high", t3, f"foot {foot_h:+.4f} m relative to the landing ground",
                           foot_height_end_phase2=foot_h)
 
+        return self._land_and_stance(y, t3, L_d, H, w_r, traj, times, energies,
+                                     dict(w_r_peak=w_r_peak, foot_height_end_phase2=foot_h))
+
+    def drop(self, q, qd, landing_height: float = 0.0, trajectory: bool = False) -> StrideResult:
+        """Flight from (q, q') with the leg latched at l = q[2], then landing and stance
+        (the in-place drop of section 2.3; the same code as flight phase 3 onwards)."""
+        y = np.array([q[0], q[1], q[3], qd[0], qd[1], qd[3]], dtype=float)
+        traj = [] if trajectory else None
+        return self._land_and_stance(y, 0.0, float(q[2]), landing_height, 0.0, traj, {}, {}, {})
+
+    def _land_and_stance(self, y, t3, L_d, H, w_r, traj, times, energies, kw):
+        p = self.params
+        L_to = p.L_to
+
+        def result(status, t, detail="", **more):
+            out = failure(status, t, detail, phase_times=times, energies=energies, **{**kw, **more})
+            out.trajectory = Trajectory.concat(traj) if traj else None
+            return out
+
+        def foot_height(t, y):
+            return y[1] - L_d * math.sin(y[2]) - p.d * math.cos(y[2]) - H
+
         # Flight phase 3: latched at L_d until the foot reaches the landing ground.
         leg3 = lambda t: (L_d, 0.0, 0.0)  # noqa: E731
-        ev3 = _event(foot_height(lambda t: L_d, H), -1)
-        sol = self._flight(y, t3, math.inf, leg3, zero, [ev3], traj, "flight3", lambda t: w_r)
+        ev3 = _event(foot_height, -1)
+        sol = self._flight(y, t3, math.inf, leg3, lambda t: 0.0, [ev3], traj, "flight3", lambda t: w_r)
+        if sol.tumbled:
+            return result("fell", sol.t[-1], "tumbled in flight phase 3")
         if sol.status != 1:
             return result("no_landing", sol.t[-1])
         t_td = sol.t_events[0][0]
@@ -206,17 +236,16 @@ class ReferenceEngine:
             qs = [lg.stance_q(p, xf, yf, *rs[:, i]) for i in range(ts.size)]
             traj.append(Trajectory(ts, np.array([a for a, _ in qs]), np.array([b for _, b in qs]),
                                    np.full(ts.size, "stance"), np.full(ts.size, w_r)))
-        kw = dict(touchdown=touchdown, w_r_peak=w_r_peak, friction_ratio=fr,
-                  foot_height_end_phase2=foot_h)
+        kw = dict(kw, touchdown=touchdown, friction_ratio=fr)
         if sol.status != 1:
-            return result("stance_timeout", sol.t[-1], **kw)
+            return result("stance_timeout", sol.t[-1], touchdown=touchdown, friction_ratio=fr)
         hit = [i for i, te in enumerate(sol.t_events) if te.size]
         kind = hit[0] if not self.natural_takeoff else hit[0] + 1
         t_end = sol.t[-1]
         times["stance"] = t_end - t_td
         if kind != 0:
             status = {1: "foot_lifted", 2: "fell", 3: "fell"}[kind]
-            out = result(status, t_end, **kw)
+            out = result(status, t_end, touchdown=touchdown, friction_ratio=fr)
             out.extra["stance_end"] = sol.y[:, -1].copy()
             return out
         r = sol.y[:, -1]

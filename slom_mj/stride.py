@@ -83,7 +83,7 @@ FAILURES = {
     "step_too_high": "the foot is below the landing ground when the retraction ends",
     "no_landing": "the foot did not land",
     "foot_lifted": "the foot would have to pull on the ground in stance (R_y < 0)",
-    "fell": "the leg fell over in stance (theta left (0, pi))",
+    "fell": "the hopper fell over (theta left (0, pi))",
     "stance_timeout": "stance never ended (l did not reach L_to)",
     "slipped": "the foot slipped in stance beyond the tolerance",
     "landing_bounce": "the landing impulse would pull the foot",

@@ -1,0 +1,51 @@
+import json
+import subprocess
+import sys
+
+import numpy as np
+
+from slom_mj import fixedpoint
+from thesis import TABLE_2_3
+
+
+def run(*args):
+    return subprocess.run([sys.executable, "-m", "slom_mj.fixedpoint", *args],
+                          capture_output=True, text=True, timeout=300)
+
+
+def test_json_report(capsys):
+    assert fixedpoint.main(["--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert set(out) >= {"x", "u", "A", "B", "eigenvalues", "controllable", "engine", "params"}
+    assert out["engine"] == "reference" and out["controllable"] is True
+    np.testing.assert_allclose(out["x"], TABLE_2_3[0.05], rtol=1e-3)
+    assert all(len(z) == 2 for z in out["eigenvalues"])
+    assert out["params"]["K_s"] == 2000.0
+
+
+def test_set_reaches_the_model(capsys):
+    assert fixedpoint.main(["--json", "--set", "K_s=2200"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out["params"]["K_s"] == 2200.0
+    assert abs(out["x"][1] - TABLE_2_3[0.05][1]) > 1e-3  # a stiffer spring moves the gait
+
+
+def test_unknown_set_name_is_one_clear_line():
+    r = run("--set", "Ks=1")
+    assert r.returncode != 0
+    assert r.stderr.strip().count("\n") == 0 and "unknown parameter 'Ks'" in r.stderr
+
+
+def test_out_of_range_value_and_ds():
+    r = run("--set", "m_b=-1")
+    assert r.returncode != 0 and "m_b=-1.0 breaks the rule m_b > 0" in r.stderr
+    assert "Traceback" not in r.stderr
+    r = run("--ds", "0.25")
+    assert r.returncode != 0 and "outside [0, 0.2] m" in r.stderr and "Traceback" not in r.stderr
+
+
+def test_no_fixed_point_reports_residual(capsys):
+    # Delta s = 0 gives no energy input: no periodic hopping exists.
+    assert fixedpoint.main(["--ds", "0"]) == 1
+    err = capsys.readouterr().err
+    assert "no fixed point found" in err and "residual" in err

@@ -1,0 +1,178 @@
+"""Section 2.3, Tests 1-6, on the reference engine.
+
+Tolerances follow from the integrator (DOP853, rtol 1e-10, atol 1e-12): over one phase the
+accumulated relative error stays below ~1e-9, so energy (about 33 J) is held to 1e-7 J,
+positions to 1e-9 m, and angular momentum (about 0.1-1 kg m^2/s) to 1e-9.  Closed-form
+impacts are linear algebra: 1e-12.  Comparisons with the thesis's printed numbers use the
+precision it prints.
+"""
+import math
+
+import numpy as np
+import pytest
+
+from slom_mj import lagrangian as lg
+from slom_mj.params import Params
+from slom_mj.reference import ReferenceEngine
+from slom_mj.stride import Inputs, State
+
+from thesis import DROP_LOSS_J, NATURAL_TAKEOFF_L, TABLE_2_3
+
+P = Params()
+X05 = State(*TABLE_2_3[0.05])
+IN_PLACE = Params(d=0.0)
+DROP_Q = np.array([0.0, 0.8, 0.65, math.pi / 2])  # section 2.3 initial conditions
+
+
+@pytest.fixture(scope="module")
+def forward_stride():
+    return ReferenceEngine().stride(X05, Inputs(0.05), trajectory=True)
+
+
+@pytest.fixture(scope="module")
+def passive_stride():
+    """A stride with Delta s = 0 and no torque: every phase is passive."""
+    return ReferenceEngine().stride(X05, Inputs(0.0), trajectory=True)
+
+
+def _energy(traj, p=P):
+    return np.array([lg.energy(p, q, qd) for q, qd in zip(traj.q, traj.qd)])
+
+
+def test1_energy_constant_in_each_passive_phase(forward_stride, passive_stride):
+    for res, phases in ((forward_stride, ("flight1", "flight3", "stance")),
+                        (passive_stride, ("flight1", "flight2", "flight3", "stance"))):
+        assert res.ok
+        E = _energy(res.trajectory)
+        for ph in phases:
+            e = E[res.trajectory.phase == ph]
+            assert e.size > 10
+            assert np.ptp(e) < 1e-7, (ph, np.ptp(e))
+    # and the retraction of phase 2 does work: energy rises there
+    e2 = _energy(forward_stride.trajectory)[forward_stride.trajectory.phase == "flight2"]
+    assert e2[-1] - e2[0] > 1.0
+
+
+def test2_landing_loss_equals_leg_kinetic_energy_in_place_drop():
+    res = ReferenceEngine(IN_PLACE).drop(DROP_Q, np.zeros(4))
+    assert res.ok
+    loss = res.energies["landing_before"] - res.energies["landing_after"]
+    v = math.sqrt(2 * IN_PLACE.g * (0.8 - 0.65))  # foot drops 0.15 m
+    assert loss == pytest.approx(0.5 * IN_PLACE.m_l * v ** 2, abs=1e-9)
+    assert loss == pytest.approx(DROP_LOSS_J, abs=1e-3)   # thesis prints 0.441 J
+    assert res.energies["landing_before"] == pytest.approx(24.7, abs=0.05)  # "24.7 J"
+
+
+def test2_forward_landing_loss_matches_impact_closed_form(forward_stride):
+    """At the fixed point the landing loss is 1/2 (q'-)^T (D J^T (J D^-1 J^T)^-1 J) ... i.e.
+    the kinetic energy of the velocity change, 1/2 dq'^T D dq' (Carnot)."""
+    res = forward_stride
+    tr = res.trajectory
+    i = np.flatnonzero(tr.phase == "flight3")[-1]
+    q, qd = tr.q[i], tr.qd[i]
+    qp, _ = lg.impact(P, q, qd, lg.foot_jacobian(P, q))
+    carnot = 0.5 * (qd - qp) @ lg.mass_matrix(P, q) @ (qd - qp)
+    loss = res.energies["landing_before"] - res.energies["landing_after"]
+    assert loss == pytest.approx(carnot, rel=1e-6)
+    assert loss > 1.0
+
+
+def test3_takeoff_conserves_vertical_momentum_in_place():
+    v_minus = math.sqrt(2 * IN_PLACE.g * 0.15)
+    state = State(theta=math.pi / 2, ldot=v_minus, thetadot=0.0)
+    q, qd = lg.stance_q(IN_PLACE, 0.0, 0.0, IN_PLACE.L_to, state.theta, state.ldot, state.thetadot)
+    qp, _ = lg.impact(IN_PLACE, q, qd, lg.LEG_JACOBIAN)
+    assert IN_PLACE.m_b * qd[1] == pytest.approx(IN_PLACE.M * qp[1], abs=1e-12)
+    # the thesis's numbers (taken with g = 9.8): 1.7146 -> 1.55876
+    assert 3.0 * 1.7146 / 3.3 == pytest.approx(1.55876, abs=5e-5)  # thesis: 5.1438 ~ 5.1439
+    # the engine's own take-off, after the stance rebound from the drop
+    res = ReferenceEngine(IN_PLACE).drop(DROP_Q, np.zeros(4))
+    assert res.state.ldot == pytest.approx(v_minus, rel=1e-8)  # stance is elastic
+
+
+def test3_forward_takeoff_conserves_linear_and_angular_momentum(forward_stride):
+    q, qd = lg.stance_q(P, 0.0, 0.0, P.L_to, X05.theta, X05.ldot, X05.thetadot)
+    qp, _ = lg.impact(P, q, qd, lg.LEG_JACOBIAN)
+    tr = forward_stride.trajectory
+    np.testing.assert_allclose(tr.qd[0], qp, atol=1e-12)
+    D = lg.mass_matrix(P, q)
+    np.testing.assert_allclose((D @ qp)[:2], (D @ qd)[:2], atol=1e-12)
+    assert lg.angular_momentum_about_cg(P, q, qp) == pytest.approx(
+        lg.angular_momentum_about_cg(P, q, qd), abs=1e-12)
+
+
+def test4_flight_is_ballistic(forward_stride):
+    """The system CG follows y0 + v0 t - g t^2 / 2 in all three flight phases (the leg's
+    retraction is internal), to 1e-9 m."""
+    tr = forward_stride.trajectory
+    m = np.isin(tr.phase, ["flight1", "flight2", "flight3"])
+    t = tr.t[m] - tr.t[0]
+    cg = np.array([lg.system_cg(P, q) for q in tr.q[m]])
+    x0, y0 = cg[0]
+    # CG velocity at the start from the first two rows of the momentum
+    q0, qd0 = tr.q[0], tr.qd[0]
+    vx0 = (lg.mass_matrix(P, q0) @ qd0)[0] / P.M
+    vy0 = (lg.mass_matrix(P, q0) @ qd0)[1] / P.M
+    np.testing.assert_allclose(cg[:, 0], x0 + vx0 * t, atol=1e-9)
+    np.testing.assert_allclose(cg[:, 1], y0 + vy0 * t - 0.5 * P.g * t ** 2, atol=1e-9)
+
+
+def test5_natural_takeoff_length():
+    res = ReferenceEngine(IN_PLACE, natural_takeoff=True).drop(DROP_Q, np.zeros(4))
+    assert res.status == "foot_lifted"
+    l_to = res.extra["stance_end"][0]
+    assert l_to == pytest.approx(IN_PLACE.L_0 + IN_PLACE.m_l * IN_PLACE.g / IN_PLACE.K_s, abs=1e-9)
+    assert l_to == pytest.approx(NATURAL_TAKEOFF_L, abs=1e-4)  # thesis: 0.6534 m
+
+
+def test6_angular_momentum_constant_in_flight(forward_stride):
+    tr = forward_stride.trajectory
+    m = np.isin(tr.phase, ["flight1", "flight2", "flight3"])
+    H = np.array([lg.angular_momentum_about_cg(P, q, qd) for q, qd in zip(tr.q[m], tr.qd[m])])
+    assert np.ptp(H) < 1e-9
+    # closed form of Test 6 in phases 1 and 3 (l fixed): H = I_CG thetadot
+    for ph in ("flight1", "flight3"):
+        i = np.flatnonzero(tr.phase == ph)[0]
+        l, thd = tr.q[i, 2], tr.qd[i, 3]
+        I_cg = P.I_b + P.I_l + P.m_b * P.m_l / P.M * ((l - P.h) ** 2 + P.d ** 2)
+        assert lg.angular_momentum_about_cg(P, tr.q[i], tr.qd[i]) == pytest.approx(I_cg * thd, rel=1e-12)
+
+
+def test6_total_angular_momentum_with_rotor_torque():
+    """With the rotor torque on, body+leg angular momentum changes by the torque's impulse
+    and H + I_r w_r stays constant (4.1)-(4.2)."""
+    p = P.replace(torque_profile="step")
+    res = ReferenceEngine(p).stride(X05, Inputs(0.05, tau=1.0), trajectory=True)
+    tr = res.trajectory
+    m = np.isin(tr.phase, ["flight1", "flight2", "flight3"])
+    H = np.array([lg.angular_momentum_about_cg(p, q, qd) for q, qd in zip(tr.q[m], tr.qd[m])])
+    total = H + p.I_r * tr.w_r[m]
+    assert np.ptp(total) < 1e-9
+    assert H[-1] - H[0] == pytest.approx(1.0 * res.phase_times["flight2"], rel=1e-9)
+    assert res.state.w_r == pytest.approx(-1.0 * res.phase_times["flight2"] / p.I_r, rel=1e-12)
+
+
+def test_friction_needed_in_stance(forward_stride):
+    # SPEC-NOTES: "stance alone needs 0.32"
+    assert forward_stride.friction_ratio == pytest.approx(0.32, abs=0.01)
+
+
+def test_failures_are_results_not_exceptions():
+    e = ReferenceEngine()
+    # too little upward speed: no flight
+    r = e.stride(State(1.4, -0.5, 0.1), Inputs(0.05))
+    assert r.status in ("no_flight", "takeoff_into_ground") and not r.ok and r.reason
+    # a step far higher than the foot reaches
+    r = e.stride(X05, Inputs(0.05), landing_height=0.5)
+    assert r.status == "step_too_high" and r.t_end > 0
+    # spinning fast: the hopper falls over in stance
+    r = e.stride(State(1.4, 2.9, 3.0), Inputs(0.05))
+    assert not r.ok and r.status in ("fell", "foot_lifted", "foot_hit_ground")
+
+
+@pytest.mark.parametrize("bad", [dict(theta=math.nan), dict(ldot=math.inf), dict(theta=-0.1)])
+def test_non_finite_or_inadmissible_state(bad):
+    from slom_mj.stride import StateError
+    kw = dict(theta=1.4, ldot=2.9, thetadot=0.1) | bad
+    with pytest.raises(StateError, match=list(bad)[0]):
+        State(**kw)
