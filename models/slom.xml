@@ -1,0 +1,105 @@
+<!-- SLOM hopper: springy-legged offset-mass one-legged hopping robot (Sayyad, chapter 2, 4).
+     Planar: the torso moves in x-z and pitches about -y; the pitch angle is the thesis's
+     theta (leg angle from the horizontal).  Every physical number here is Table 2.1 / 4.2;
+     the engine rewrites each from slom_mj.params.Params through MjSpec, and a test checks
+     that these defaults equal Params().  See models/README.md. -->
+<mujoco model="slom">
+  <compiler angle="radian" autolimits="true" inertiafromgeom="false"/>
+  <option timestep="0.0005" integrator="implicitfast" cone="elliptic" gravity="0 0 -9.81"/>
+  <size memory="1M"/>
+
+  <visual>
+    <global offwidth="1280" offheight="960"/>
+    <quality shadowsize="2048"/>
+  </visual>
+
+  <default>
+    <default class="collision">
+      <geom contype="1" conaffinity="1" condim="3" group="3"
+            solref="0.001 1" solimp="0.99 0.999 0.001 0.5 2"/>
+    </default>
+    <default class="visual">
+      <geom contype="0" conaffinity="0" group="1" density="0"/>
+    </default>
+  </default>
+
+  <asset>
+    <texture name="grid" type="2d" builtin="checker" rgb1="0.82 0.84 0.86" rgb2="0.72 0.74 0.77"
+             width="512" height="512"/>
+    <material name="grid" texture="grid" texrepeat="8 8" reflectance="0.05"/>
+    <material name="torso" rgba="0.15 0.35 0.75 1"/>
+    <material name="leg" rgba="0.85 0.45 0.10 1"/>
+    <material name="spring" rgba="0.20 0.70 0.30 1"/>
+    <material name="rotor" rgba="0.80 0.15 0.15 1"/>
+    <material name="step" rgba="0.55 0.50 0.45 1"/>
+  </asset>
+
+  <worldbody>
+    <light name="sun" pos="0 -2 4" dir="0 0.5 -1" directional="true"/>
+    <!-- The ground under the foot: its top face is moved to each landing height by the
+         engine (the step disturbances of section 3.1.2); visual-only copies show the steps. -->
+    <geom name="terrain" class="collision" type="box" size="50 1 0.5" pos="0 0 -0.5"
+          material="grid" group="0" friction="2 0.005 0.0001"/>
+    <camera name="side" pos="0 -3 0.6" xyaxes="1 0 0 0 0 1" mode="fixed"/>
+
+    <body name="torso" pos="0 0 0">
+      <joint name="root_x" type="slide" axis="1 0 0"/>
+      <joint name="root_z" type="slide" axis="0 0 1"/>
+      <!-- pitch = theta: the torso frame's x axis is the leg axis (foot to D) -->
+      <joint name="pitch" type="hinge" axis="0 -1 0"/>
+      <!-- m_b - m_r on the torso, I_b about the CG (the rotor hinge sits at the CG) -->
+      <inertial pos="0 0 0" mass="2.5" diaginertia="0.8 0.8 0.8"/>
+      <camera name="track" mode="trackcom" pos="0 -2.5 0.1" xyaxes="1 0 0 0 0 1"/>
+      <site name="body_cg" pos="0 0 0" size="0.01"/>
+      <!-- the body housing: from the stop (L_LB below D) to the top (L_UB above D), offset d -->
+      <geom name="housing" class="visual" type="box" size="0.2 0.02 0.03" pos="0.05 0 -0.1"
+            material="torso"/>
+      <geom name="offset_link" class="visual" type="capsule" fromto="0 0 0 0 0 -0.1" size="0.012"
+            material="torso"/>
+      <geom name="body_mass" class="visual" type="sphere" size="0.06" material="torso"/>
+
+      <body name="rotor" pos="0 0 0">
+        <joint name="rotor" type="hinge" axis="0 -1 0"/>
+        <inertial pos="0 0 0" mass="0.5" diaginertia="0.005 0.005 0.005"/>
+        <geom name="wheel" class="visual" type="cylinder" size="0.1 0.008" pos="0 -0.05 0"
+              euler="1.5707963 0 0" material="rotor" rgba="0.8 0.15 0.15 0.6"/>
+        <geom name="wheel_mark" class="visual" type="box" size="0.1 0.01 0.012" pos="0 -0.06 0"
+              rgba="1 1 1 1"/>
+      </body>
+
+      <!-- the leg: its frame sits at the foot tip when l = L_to; the slide coordinate is
+           l - L_to (>= 0 would pass the stop); spring K_s with springref = delta, so the
+           joint's spring force is -K_s (l - L_0) -->
+      <body name="leg" pos="-0.65 0 -0.1">
+        <joint name="leg" type="slide" axis="-1 0 0" stiffness="2000" springref="0.002"
+               range="-0.2 0" margin="1e-6" solreflimit="0.001 1"
+               solimplimit="0.99 0.999 0.001 0.5 2"/>
+        <inertial pos="0.25 0 0" mass="0.3" diaginertia="0.008 0.008 0.008"/>
+        <geom name="leg_rod" class="visual" type="capsule" fromto="0 0 0 0.5 0 0" size="0.01"
+              material="leg"/>
+        <geom name="spring_coil" class="visual" type="cylinder" fromto="0.5 0 0 0.65 0 0"
+              size="0.018" material="spring" rgba="0.2 0.7 0.3 0.7"/>
+        <geom name="foot" class="collision" type="sphere" size="0.0001" priority="1"
+              friction="2 0.005 0.0001" margin="1e-6" rgba="0.1 0.1 0.1 1" group="0"/>
+        <geom name="foot_visual" class="visual" type="sphere" size="0.012" rgba="0.1 0.1 0.1 1"/>
+        <site name="foot_tip" pos="0 0 0" size="0.005"/>
+      </body>
+    </body>
+  </worldbody>
+
+  <actuator>
+    <!-- the linear leg actuator (flight phase 2 retraction and the latch), force along l -->
+    <motor name="leg_actuator" joint="leg" gear="1" ctrllimited="false"/>
+    <!-- the reaction wheel: ctrl is the thesis's tau on the theta equation; the motor acts on
+         the rotor with -tau (I_r w_r' = -tau, 4.2) -->
+    <motor name="wheel_motor" joint="rotor" gear="-1" ctrlrange="-4 4"/>
+  </actuator>
+
+  <keyframe>
+    <!-- nominal fixed point at Delta s = 0.05 m (Table 2.3): standard position, foot at
+         the origin.  qpos: root_x root_z pitch rotor leg; the engine writes these from
+         Params and the fixed point, see slom_mj.mujoco_engine.keyframe_state -->
+    <key name="fixed_point" qpos="0.1097 0.6579 1.39924 0 0"
+         qvel="-0.2436 2.9559 0.14544 0 2.91937"/>
+  </keyframe>
+</mujoco>
