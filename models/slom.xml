@@ -87,6 +87,13 @@
     </body>
   </worldbody>
 
+  <equality>
+    <!-- the latch: holds the leg coordinate at eq_data[0] (set by the engine) in flight
+         phases 1 and 3; released by the landing -->
+    <joint name="latch" joint1="leg" polycoef="0 0 0 0 0" active="false"
+           solref="0.001 1" solimp="0.99 0.999 0.001 0.5 2"/>
+  </equality>
+
   <actuator>
     <!-- the linear leg actuator (flight phase 2 retraction and the latch), force along l -->
     <motor name="leg_actuator" joint="leg" gear="1" ctrllimited="false"/>
@@ -97,9 +104,10 @@
 
   <keyframe>
     <!-- nominal fixed point at Delta s = 0.05 m (Table 2.3): standard position, foot at
-         the origin.  qpos: root_x root_z pitch rotor leg; the engine writes these from
-         Params and the fixed point, see slom_mj.mujoco_engine.keyframe_state -->
-    <key name="fixed_point" qpos="0.1097 0.6579 1.39924 0 0"
-         qvel="-0.2436 2.9559 0.14544 0 2.91937"/>
+         the origin.  qpos: root_x root_z pitch rotor leg (l - L_to); qvel likewise, the rotor
+         at rest in space (its hinge rate is -thetadot).  tests/test_mujoco_engine.py checks
+         these against the reference engine's fixed point. -->
+    <key name="fixed_point" qpos="0.0124297 0.65753 1.39925 0 0"
+         qvel="0.402691 2.87824 0.145486 -0.145486 2.91929"/>
   </keyframe>
 </mujoco>

@@ -139,8 +139,10 @@ class Linearization:
 
 
 def default_band(rmap: ReturnMap):
+    """Table 2.4's band; an engine may widen the input band (`engine.input_band`)."""
     dx = list(THESIS_BAND_X) + ([ROTOR_BAND_W] if rmap.n == 4 else [])
-    du = [THESIS_BAND_U if n == "ds" else ROTOR_BAND_TAU for n in rmap.inputs]
+    band_ds, band_tau = getattr(rmap.engine, "input_band", (THESIS_BAND_U, ROTOR_BAND_TAU))
+    du = [band_ds if n == "ds" else band_tau for n in rmap.inputs]
     return np.array(dx), np.array(du)
 
 

@@ -30,7 +30,7 @@ import numpy as np
 from . import lagrangian as lg
 from .params import Params
 from .schedule import flight_times, quintic, torque_shape_integral
-from .stride import OK, Inputs, State, StateError, StrideResult, Trajectory, failure
+from .stride import OK, Inputs, State, StateError, StrideResult, Trajectory, check_drop, failure
 
 DEFAULT_TIMESTEP = 5e-4
 FOOT_RADIUS_NOTE = "the foot sphere's centre is the foot tip; the ground top sits one radius below"
@@ -38,6 +38,7 @@ _STANCE_T_MAX = 5.0
 _FLIGHT_T_MAX = 10.0
 TAKEOFF_IMPACT_STEPS = 2   # steps with the stop active before the leg actuator holds it
 LANDING_IMPACT_STEPS = 3   # the landing energy is read this many steps after touchdown
+STANCE_CHUNK = 16          # stance steps per call between event checks
 
 
 _WARNINGS = [(n, int(v)) for n, v in mujoco.mjtWarning.__members__.items() if n != "mjNWARNING"]
@@ -87,6 +88,7 @@ def build_spec(params: Params, path: Path | str | None = None,
     for name in ("terrain", "foot"):
         spec.geom(name).solref = [2.0 * timestep, 1.0]
     spec.joint("leg").solref_limit = [2.0 * timestep, 1.0]
+    spec.equality("latch").solref = [2.0 * timestep, 1.0]
     spec.option.gravity = [0.0, 0.0, -p.g]
     torso, rotor, leg = spec.body("torso"), spec.body("rotor"), spec.body("leg")
     torso.pos = [0.0, 0.0, 0.0]  # the root slides are the body CG coordinates
@@ -130,15 +132,23 @@ def build_model(params: Params, path=None, timestep: float = DEFAULT_TIMESTEP) -
 
 
 class MuJoCoEngine:
+    """MuJoCo engine behind the stride seam.  `input_band`: the default central-difference
+    band for the inputs (Delta s, tau): wider than the thesis's 2e-5 m, since where
+    touchdown falls inside a step gives the map a jitter of about 1e-5 rad/s."""
+
     name = "mujoco"
+    input_band = (1e-3, 1e-2)
 
     def __init__(self, params: Params | None = None, timestep: float = DEFAULT_TIMESTEP,
-                 model_file=None, slip_tol: float = 1e-3, check_warnings: bool = True):
+                 model_file=None, slip_tol: float = 1e-3, check_warnings: bool = True,
+                 natural_takeoff: bool = False):
         self.params = params or Params()
         self.model = build_model(self.params, model_file, timestep)
         self.data = mujoco.MjData(self.model)
         self.h = self.model.opt.timestep
         self.slip_tol = slip_tol
+        # natural_takeoff: no stop event; stance ends when the ground stops pushing (Test 5)
+        self.natural_takeoff = natural_takeoff
         self.check_warnings = check_warnings
         m = self.model
         self.iq = {n: m.joint(n).qposadr[0] for n in ("root_x", "root_z", "pitch", "rotor", "leg")}
@@ -154,7 +164,12 @@ class MuJoCoEngine:
         self._e_leg[0, self.iv["leg"]] = 1.0
         self._x2 = np.zeros((1, m.nv))
         self._x = self._x2[0]
-        self._flags0 = m.opt.disableflags
+        self._flags0 = m.opt.disableflags | mujoco.mjtDisableBit.mjDSBL_AUTORESET
+        if [self.iq[n] for n in ("root_x", "root_z", "pitch", "rotor", "leg")] != [0, 1, 2, 3, 4]:
+            raise ModelError("the model's joints must be root_x, root_z, pitch, rotor, leg, in this order")
+        self.e_latch = m.equality("latch").id
+        self._state_spec = mujoco.mjtState.mjSTATE_INTEGRATION
+        self._state_buf = np.zeros(mujoco.mj_stateSize(m, self._state_spec))
 
     # -- coordinates ------------------------------------------------------------------
     def to_mujoco(self, q, qd, w_r: float = 0.0, rotor_angle: float = 0.0):
@@ -229,6 +244,7 @@ class MuJoCoEngine:
         if zero_leg:
             v_est[self.iv["leg"]] = 0.0
         h = self.h
+        self._latch(None)
         for first in (True, False):
             self._flags(contact=False, limit=False)
             d.ctrl[:] = 0.0
@@ -252,6 +268,50 @@ class MuJoCoEngine:
                     v_est[self.iv["leg"]] = 0.0
         self._check()
 
+    def _latch(self, s_target: float | None) -> None:
+        """Engage the latch (joint equality) at leg coordinate s_target, or release it."""
+        d = self.data
+        if s_target is None:
+            d.eq_active[self.e_latch] = 0
+        else:
+            self.model.eq_data[self.e_latch][0] = s_target
+            d.eq_active[self.e_latch] = 1
+            d.ctrl[self.a_leg] = 0.0
+
+    def _save(self) -> None:
+        mujoco.mj_getState(self.model, self.data, self._state_buf, self._state_spec)
+
+    def _restore(self) -> None:
+        mujoco.mj_setState(self.model, self.data, self._state_buf, self._state_spec)
+
+    def _predict_touchdown(self, H: float) -> float:
+        """Time from now until the foot reaches height H with the leg latched: the system
+        CG is ballistic and the rigid hopper turns at constant rate (flight is passive)."""
+        p, d = self.params, self.data
+        a = self._held_accel()
+        q, qd, _ = self.from_mujoco(d.qpos, d.qvel + 0.5 * self.h * a)
+        xc, yc = lg.system_cg(p, q)
+        vyc = (lg.mass_matrix(p, q) @ qd)[1] / p.M
+        fx, fz = lg.foot_position(p, q)
+        rx, rz = fx - xc, fz - yc
+        th0, w = q[3], qd[3]
+
+        def z(t):
+            c, s = math.cos(w * t), math.sin(w * t)
+            return yc + vyc * t - 0.5 * p.g * t * t + s * rx + c * rz - H
+
+        if z(0.0) <= 0:
+            return 0.0
+        ts = np.linspace(0.0, _FLIGHT_T_MAX, 2001)
+        zs = np.array([z(t) for t in ts])
+        below = np.flatnonzero(zs <= 0)
+        if below.size == 0:
+            return math.inf
+        from scipy.optimize import brentq
+        k = below[0]
+        del th0
+        return brentq(z, ts[k - 1], ts[k], xtol=1e-12)
+
     def _write_true_state(self, qpos, qvel_true, t: float, accel) -> None:
         d = self.data
         d.qpos[:] = qpos
@@ -271,10 +331,28 @@ class MuJoCoEngine:
     def _foot(self, qpos=None) -> tuple[float, float]:
         """Foot tip (x, z) from the current qpos, by the kinematics (A.53)."""
         qp = self.data.qpos if qpos is None else qpos
-        th, l = qp[self.iq["pitch"]], qp[self.iq["leg"]] + self.params.L_to
+        x, z, th, _, sl = qp.tolist()
+        l = sl + self.params.L_to
         s, c = math.sin(th), math.cos(th)
         d = self.params.d
-        return (qp[self.iq["root_x"]] - l * c + d * s, qp[self.iq["root_z"]] - l * s - d * c)
+        return (x - l * c + d * s, z - l * s - d * c)
+
+    def _normal_force(self) -> float:
+        d = self.data
+        if not d.ncon:
+            return 0.0
+        f6 = np.zeros(6)
+        mujoco.mj_contactForce(self.model, d, 0, f6)
+        return float(f6[0])
+
+    def _friction_ratio(self) -> float:
+        """|tangential| / normal force of the foot contact (0 without contact)."""
+        d = self.data
+        if not d.ncon:
+            return 0.0
+        f6 = np.zeros(6)
+        mujoco.mj_contactForce(self.model, d, 0, f6)
+        return math.hypot(f6[1], f6[2]) / f6[0] if f6[0] > 1e-9 else 0.0
 
     def _foot_z(self) -> float:
         return self._foot()[1]
@@ -341,13 +419,21 @@ class MuJoCoEngine:
             return tau * (b - a) * ft.T2 / h
 
         w_peak = 0.0
-        # Flight phases 1-2 on the take-off ground.
+        # Flight phase 1: latched at the stop, stepped in one batch.
+        self._latch(0.0)
+        n1 = max(0, math.ceil((t2 - d.time) / h - 1e-9))
+        run.steps(n1, "flight1")
+        if self._foot_z() < state.y_ground - 1e-6:
+            return run.fail("foot_hit_ground", "flight phase 1")
+        if not 0 < d.qpos[self.iq["pitch"]] < math.pi:
+            return run.fail("fell", "tumbled in flight phase 1")
+        # phase 1 is passive: its energy is the energy just after the take-off impact
+        a = self._held_accel()
+        run.energies["takeoff_after"] = self.energy(d.qpos, d.qvel + 0.5 * h * a)
+        self._latch(None)
+        # Flight phase 2: the quintic, by the deadbeat leg force; the wheel torque.
         while d.time < t3 - 1e-12:
             t = d.time
-            if t >= t2 and "takeoff_after" not in run.energies:
-                # phase 1 is passive: its energy is the energy just after the take-off impact
-                a = self._held_accel()
-                run.energies["takeoff_after"] = self.energy(d.qpos, d.qvel + 0.5 * h * a)
             d.ctrl[self.a_wheel] = torque(t)
             d.ctrl[self.a_leg] = self._leg_force(leg_target(t + h))
             run.step("flight1" if t < t2 else "flight2")
@@ -357,6 +443,7 @@ class MuJoCoEngine:
             if not 0 < d.qpos[self.iq["pitch"]] < math.pi:
                 return run.fail("fell", "tumbled in flight")
         d.ctrl[self.a_wheel] = 0.0
+        self._check()
         run.w_r_peak = w_peak
         foot_h = self._foot_z() - landing_height
         run.foot_height_end_phase2 = foot_h
@@ -369,10 +456,12 @@ class MuJoCoEngine:
         """Flight from (q, q') with the leg latched at l = q[2], then landing and stance."""
         m, d = self.model, self.data
         mujoco.mj_resetData(m, d)
+        check_drop(self.params, q, qd, landing_height)
         qpos, qvel = self.to_mujoco(q, qd)
         self.set_ground(landing_height)
         self._flags(contact=True, limit=False)
         d.qpos[:], d.qvel[:] = qpos, qvel
+        self._latch(q[2] - self.params.L_to)
         a0 = self._held_accel()
         self._write_true_state(qpos, qvel, 0.0, a0)
         run = _Run(self, trajectory)
@@ -381,26 +470,33 @@ class MuJoCoEngine:
     def _land_and_stance(self, run: "_Run", ds: float, H: float, t3: float) -> StrideResult:
         p, m, d, h = self.params, self.model, self.data, self.h
         s_latch = -ds
-        # Flight phase 3: latched until the foot crosses the landing ground inside a step.
+        # Flight phase 3: latched; stepped in one batch up to a few steps before the
+        # predicted touchdown, then step by step until the foot crosses the landing ground.
+        self._latch(s_latch)
+        t_pred = self._predict_touchdown(H)
+        if not math.isfinite(t_pred):
+            return run.fail("no_landing")
+        run.steps(max(0, int(t_pred / h) - 3), "flight3")
         while True:
             if d.time - t3 > _FLIGHT_T_MAX:
                 return run.fail("no_landing")
             z0 = self._foot_z()
             q0 = d.qpos.copy()
             t0 = d.time
-            d.ctrl[self.a_leg] = self._leg_force(s_latch)
             run.step("flight3")
             if not 0 < d.qpos[self.iq["pitch"]] < math.pi:
                 return run.fail("fell", "tumbled in flight phase 3")
             z1 = self._foot_z()
             if z1 <= H:
                 break
+        self._check()
         alpha = (z0 - H) / (z0 - z1)
         v_half, a = d.qvel.copy(), d.qacc.copy()
         q_td = q0 + alpha * (d.qpos - q0)
         v_td = v_half + (alpha - 0.5) * h * a
         run.times["flight3"] = t0 + alpha * h - t3
         run.energies["landing_before"] = self.energy(q_td, v_td)
+        run.extra["landing_state"] = self.from_mujoco(q_td, v_td)[:2]
         # Rewind to the touchdown instant.  The stored (half-step) velocity is taken with the
         # acceleration of the dynamics after the event (latch released, no contact yet): the
         # contact constraint then projects it exactly as the rigid impact would.
@@ -416,14 +512,38 @@ class MuJoCoEngine:
         i_leg = self.iq["leg"]
         fr = 0.0
         n = 0
+        chunk = STANCE_CHUNK
+        f_prev = l_prev = 0.0
         while True:
+            if chunk > 1 and n >= LANDING_IMPACT_STEPS and not self.natural_takeoff:
+                # a chunk of steps in one call; on any event, go back and step singly
+                self._save()
+                run.steps(chunk, "stance")
+                if (d.qpos[i_leg] < 0.0 and d.time - t_td <= _STANCE_T_MAX
+                        and 0 < d.qpos[self.iq["pitch"]] < math.pi
+                        and abs(self._foot_x() - x_td) <= self.slip_tol
+                        and self._foot_z() - z_td <= 1e-4):
+                    n += chunk
+                    fr = max(fr, self._friction_ratio())
+                    continue
+                self._restore()
+                run.trim(chunk)
+                chunk = 1
             q0 = d.qpos.copy()
             t0 = d.time
             run.step("stance")
             n += 1
             if n == LANDING_IMPACT_STEPS:
                 run.energies["landing_after"] = self.energy(d.qpos, d.qvel + 0.5 * h * d.qacc)
-            if d.qpos[i_leg] >= 0.0 and n > 1:
+            if self.natural_takeoff:
+                # the contact force of a step belongs to the positions it started from
+                f_n, l_n = self._normal_force(), q0[i_leg] + p.L_to
+                if n > LANDING_IMPACT_STEPS and f_n <= 0.0:
+                    w = f_prev / (f_prev - f_n)
+                    run.extra["stance_end"] = np.array([l_prev + w * (l_n - l_prev), q0[self.iq["pitch"]]])
+                    return run.fail("foot_lifted", "natural take-off")
+                f_prev, l_prev = f_n, l_n
+            elif d.qpos[i_leg] >= 0.0 and n > 1:
                 break
             if d.time - t_td > _STANCE_T_MAX:
                 return run.fail("stance_timeout", touchdown=run.touchdown)
@@ -433,13 +553,7 @@ class MuJoCoEngine:
                 return run.fail("slipped", f"foot moved {self._foot_x() - x_td:+.4g} m")
             if self._foot_z() - z_td > 1e-4:
                 return run.fail("foot_lifted", f"foot {self._foot_z() - z_td:.3g} m above the ground")
-            fn = d.contact
-            if d.ncon:
-                f6 = np.zeros(6)
-                mujoco.mj_contactForce(m, d, 0, f6)
-                if f6[0] > 1e-9:
-                    fr = max(fr, math.hypot(f6[1], f6[2]) / f6[0])
-            del fn
+            fr = max(fr, self._friction_ratio())
         alpha = (0.0 - q0[i_leg]) / (d.qpos[i_leg] - q0[i_leg])
         q_end = q0 + alpha * (d.qpos - q0)
         v_end = d.qvel + (alpha - 0.5) * h * d.qacc
@@ -464,18 +578,31 @@ class _Run:
         self.friction_ratio = float("nan")
         self.foot_height_end_phase2 = float("nan")
         self.rec = [] if trajectory else None
+        self.extra: dict = {}
 
     def step(self, label: str) -> None:
         e = self.e
         mujoco.mj_step(e.model, e.data)
-        e._check()
         if self.rec is not None:
             d = e.data
             self.rec.append((d.time, d.qpos.copy(), d.qvel + 0.5 * e.h * d.qacc, label))
 
+    def steps(self, n: int, label: str) -> None:
+        e = self.e
+        if n <= 0:
+            return
+        if self.rec is None:
+            mujoco.mj_step(e.model, e.data, nstep=n)
+        else:
+            for _ in range(n):
+                self.step(label)
+
     def trim_last(self) -> None:
+        self.trim(1)
+
+    def trim(self, n: int) -> None:
         if self.rec:
-            self.rec.pop()
+            del self.rec[-n:]
 
     def trajectory(self):
         if not self.rec:
@@ -491,11 +618,15 @@ class _Run:
                     foot_height_end_phase2=self.foot_height_end_phase2)
 
     def fail(self, status: str, detail: str = "", touchdown=None) -> StrideResult:
+        self.e._check()
         out = failure(status, self.e.data.time, detail, **self._common())
         out.trajectory = self.trajectory()
+        out.extra.update(self.extra)
         return out
 
     def done(self, state: State, t_end: float) -> StrideResult:
+        self.e._check()
         out = StrideResult(status=OK, state=state, t_end=t_end, **self._common())
         out.trajectory = self.trajectory()
+        out.extra.update(self.extra)
         return out

@@ -16,7 +16,7 @@ from scipy.integrate import solve_ivp
 from . import lagrangian as lg
 from .params import Params
 from .schedule import flight_times, quintic, rotor_speed, torque_breakpoints, torque_shape
-from .stride import OK, Inputs, State, StateError, StrideResult, Trajectory, failure
+from .stride import OK, Inputs, State, StateError, StrideResult, Trajectory, check_drop, failure
 
 _STANCE_T_MAX = 5.0
 _FLIGHT_T_MAX = 10.0
@@ -159,6 +159,7 @@ class ReferenceEngine:
     def drop(self, q, qd, landing_height: float = 0.0, trajectory: bool = False) -> StrideResult:
         """Flight from (q, q') with the leg latched at l = q[2], then landing and stance
         (the in-place drop of section 2.3; the same code as flight phase 3 onwards)."""
+        check_drop(self.params, q, qd, landing_height)
         y = np.array([q[0], q[1], q[3], qd[0], qd[1], qd[3]], dtype=float)
         traj = [] if trajectory else None
         return self._land_and_stance(y, 0.0, float(q[2]), landing_height, 0.0, traj, {}, {}, {})
@@ -188,6 +189,7 @@ class ReferenceEngine:
         times["flight3"] = t_td - t3
         q, qd = self._flight_q(y, L_d, 0.0)
         energies["landing_before"] = lg.energy(p, q, qd)
+        landing_state = (q.copy(), qd.copy())
         touchdown = lg.foot_position(p, q)
 
         # Landing impact: foot-position constraint only (the latch is released).
@@ -253,5 +255,6 @@ class ReferenceEngine:
                     x_foot=float(xf), y_ground=float(yf))
         out = StrideResult(status=OK, state=nxt, t_end=t_end, phase_times=times,
                            energies=energies, **kw)
+        out.extra["landing_state"] = landing_state
         out.trajectory = Trajectory.concat(traj) if traj else None
         return out

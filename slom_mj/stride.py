@@ -153,6 +153,19 @@ class Engine(Protocol):
                trajectory: bool = False) -> StrideResult: ...
 
 
+def check_drop(p: Params, q, qd, ground: float) -> None:
+    """A flight state for `drop`: finite, leg length within the latch range, foot above ground."""
+    q = np.asarray(q, dtype=float)
+    qd = np.asarray(qd, dtype=float)
+    if q.shape != (4,) or qd.shape != (4,) or not (np.all(np.isfinite(q)) and np.all(np.isfinite(qd))):
+        raise StateError(f"flight state q={q.tolist()}, qd={qd.tolist()}: expected 4 finite numbers each")
+    if not p.L_to - p.ds_max <= q[2] <= p.L_to:
+        raise StateError(f"leg length l={q[2]!r} m is outside [L_to - ds_max, L_to]")
+    y_foot = q[1] - q[2] * math.sin(q[3]) - p.d * math.cos(q[3])
+    if y_foot < ground:
+        raise StateError(f"foot at y={y_foot:.6g} m is below the ground at {ground:.6g} m")
+
+
 def failure(status: str, t: float, detail: str = "", **kw) -> StrideResult:
     reason = FAILURES[status] + (f" ({detail})" if detail else "")
     return StrideResult(status=status, reason=reason, t_end=t, **kw)

@@ -27,3 +27,16 @@ def reference_linearization(ds: float):
 @pytest.fixture(scope="session")
 def ref_lin05():
     return reference_linearization(0.05)
+
+
+@functools.lru_cache(maxsize=None)
+def mujoco_fixed_point(ds: float = 0.05, timestep: float = 5e-4):
+    from slom_mj.mujoco_engine import MuJoCoEngine
+    rmap = ReturnMap(MuJoCoEngine(timestep=timestep), ("ds",), Inputs(ds=ds))
+    return rmap, fixed_point(rmap, [ds], x0=reference_fixed_point(ds).x)
+
+
+@functools.lru_cache(maxsize=None)
+def mujoco_linearization(ds: float = 0.05):
+    rmap, fp = mujoco_fixed_point(ds)
+    return linearize(rmap, fp.x, fp.u)
