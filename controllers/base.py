@@ -1,0 +1,99 @@
+"""What every hop-to-hop controller shares: the design model and the per-hop hooks."""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+
+class ControllerDesignError(ValueError):
+    """A controller cannot be designed as asked (names the broken rule)."""
+
+
+STATE_NAMES = ("theta", "ldot", "thetadot", "w_r")
+
+
+@dataclass(frozen=True)
+class Design:
+    """A linear deviational model Delta x(k+1) = A Delta x(k) + B Delta u(k) about the
+    fixed point (x_bar, u_bar), its inputs' names and where it came from."""
+
+    A: np.ndarray
+    B: np.ndarray
+    x_bar: np.ndarray
+    u_bar: np.ndarray
+    inputs: tuple = ("ds",)
+    source: str = ""
+
+    def __post_init__(self):
+        A = np.atleast_2d(np.asarray(self.A, dtype=float))
+        B = np.asarray(self.B, dtype=float).reshape(A.shape[0], -1)
+        object.__setattr__(self, "A", A)
+        object.__setattr__(self, "B", B)
+        object.__setattr__(self, "x_bar", np.asarray(self.x_bar, dtype=float))
+        object.__setattr__(self, "u_bar", np.atleast_1d(np.asarray(self.u_bar, dtype=float)))
+        if A.shape[0] != A.shape[1] or self.x_bar.size != A.shape[0] or self.u_bar.size != B.shape[1]:
+            raise ControllerDesignError(
+                f"design shapes do not fit: A {A.shape}, B {B.shape}, x_bar {self.x_bar.shape}, u_bar {self.u_bar.shape}")
+        if not (np.all(np.isfinite(A)) and np.all(np.isfinite(B))):
+            raise ControllerDesignError("design (A, B) must be finite")
+
+    @property
+    def n(self) -> int:
+        return self.A.shape[0]
+
+    @property
+    def m(self) -> int:
+        return self.B.shape[1]
+
+
+def require_controllable(A, B, what: str = "(A, B)") -> None:
+    import control
+    rank = np.linalg.matrix_rank(control.ctrb(A, B))
+    if rank < A.shape[0]:
+        raise ControllerDesignError(f"{what} is not controllable: controllability rank {rank} < {A.shape[0]}")
+
+
+def require_stable_poles(poles, what: str = "poles") -> np.ndarray:
+    poles = np.asarray(poles, dtype=complex)
+    bad = [p for p in poles if not abs(p) < 1.0]
+    if bad:
+        raise ControllerDesignError(f"{what} {np.round(bad, 6).tolist()} lie outside the unit circle (|p| < 1 needed)")
+    return poles
+
+
+class Controller:
+    """Per-hop hooks the closed-loop runner calls: reset(x0) once; then each hop
+    u = controller(x, k), applied(u) with the clipped input, observe(x_next)."""
+
+    name = "controller"
+    chatters = False  # True for laws that chatter by design (the runner's criterion changes)
+
+    def __init__(self, design: Design):
+        self.design = design
+        self.x_bar = design.x_bar
+        self.u_bar = design.u_bar
+
+    def at_setpoint(self, x_bar, u_bar) -> "Controller":
+        """Regulate about the plant's own fixed point (gains stay those of the design)."""
+        self.x_bar = np.asarray(x_bar, dtype=float)
+        self.u_bar = np.atleast_1d(np.asarray(u_bar, dtype=float))
+        return self
+
+    def reset(self, x0) -> None:
+        pass
+
+    def __call__(self, x, k: int) -> np.ndarray:
+        raise NotImplementedError
+
+    def applied(self, u) -> None:
+        pass
+
+    def observe(self, x_next) -> None:
+        pass
+
+    def estimate(self):
+        return None
+
+    def sliding(self):
+        return None

@@ -1,0 +1,147 @@
+"""The Taylor-series nonlinear approximate map (section 3.4, appendix C) and the optimal
+state feedback of 3.4.3 / 4.4.
+
+f(x, u) = f(xbar, ubar) + A dx + B du + 1/2 D1 f1(dx, du) + 1/6 D2 f2(dx, du)   (3.16)
+
+with z = (dx, du) the deviations of the n states and the inputs, D1 the second and D2 the
+third partial derivatives, all by central differences about the fixed point.  Ordering
+(appendix C, as far as the printed text shows it): D1's columns are the squares z_i^2, then
+the mixed z_i z_j (i < j, lexicographic), with f1 = [z_i^2..., 2 z_i z_j...]; D2's columns
+the cubes, then z_i^2 z_j (i != j, by i then j), then z_i z_j z_k (i < j < k), with f2 =
+[z_i^3..., 3 z_i^2 z_j..., 6 z_i z_j z_k...].  So 1/2 D1 f1 and 1/6 D2 f2 are exactly the
+second- and third-order terms of the Taylor polynomial.
+"""
+from __future__ import annotations
+
+import itertools
+from dataclasses import dataclass
+
+import numpy as np
+from scipy import optimize
+
+from .base import Controller, ControllerDesignError, Design
+
+# Band for the second and third derivatives.  The thesis's linear band (Table 2.4) is far
+# too narrow for third differences (noise / h^3); these are about 20x wider.
+TAYLOR_BAND_X = (2.5e-3, 5e-3, 2e-2, 0.5)
+TAYLOR_BAND_U = {"ds": 5e-4, "tau": 0.05}
+
+
+def second_order_terms(nz: int):
+    return [(i, i) for i in range(nz)] + list(itertools.combinations(range(nz), 2))
+
+
+def third_order_terms(nz: int):
+    cubes = [(i, i, i) for i in range(nz)]
+    sq = [(i, i, j) for i in range(nz) for j in range(nz) if j != i]
+    triple = list(itertools.combinations(range(nz), 3))
+    return cubes + sq + triple
+
+
+def f1_vector(z):
+    return np.array([z[i] * z[j] * (1 if i == j else 2) for i, j in second_order_terms(len(z))])
+
+
+def f2_vector(z):
+    out = []
+    for t in third_order_terms(len(z)):
+        mult = {1: 1, 2: 3, 3: 6}[len(set(t))]
+        out.append(mult * z[t[0]] * z[t[1]] * z[t[2]])
+    return np.array(out)
+
+
+@dataclass
+class TaylorModel:
+    """f_hat(dx, du) of (3.19): A, B (the design's), D1 (n x 10 for one input), D2."""
+
+    A: np.ndarray
+    B: np.ndarray
+    D1: np.ndarray
+    D2: np.ndarray
+    band: np.ndarray
+
+    def __call__(self, dx, du) -> np.ndarray:
+        z = np.concatenate([np.asarray(dx, dtype=float), np.atleast_1d(du)])
+        return (self.A @ z[: self.A.shape[0]] + self.B @ z[self.A.shape[0]:]
+                + 0.5 * self.D1 @ f1_vector(z) + self.D2 @ f2_vector(z) / 6.0)
+
+    @classmethod
+    def from_map(cls, rmap, design: Design, band=None) -> "TaylorModel":
+        """D1, D2 by central differences of the return map about the design's fixed point."""
+        n, m = design.n, design.m
+        if band is None:
+            band = list(TAYLOR_BAND_X[:n]) + [TAYLOR_BAND_U[name] for name in design.inputs]
+        h = np.asarray(band, dtype=float)
+        nz = n + m
+        z0 = np.concatenate([design.x_bar, design.u_bar])
+        cache: dict = {}
+
+        def f(offsets):
+            key = tuple(offsets)
+            if key not in cache:
+                z = z0 + np.array(offsets) * h
+                cache[key] = rmap(z[:n], z[n:])
+            return cache[key]
+
+        def e(*pairs):
+            o = [0] * nz
+            for i, s in pairs:
+                o[i] += s
+            return tuple(o)
+
+        D1 = np.zeros((n, len(second_order_terms(nz))))
+        for c, (i, j) in enumerate(second_order_terms(nz)):
+            if i == j:
+                D1[:, c] = (f(e((i, 1))) - 2 * f(e()) + f(e((i, -1)))) / h[i] ** 2
+            else:
+                D1[:, c] = (f(e((i, 1), (j, 1))) - f(e((i, 1), (j, -1))) - f(e((i, -1), (j, 1)))
+                            + f(e((i, -1), (j, -1)))) / (4 * h[i] * h[j])
+        D2 = np.zeros((n, len(third_order_terms(nz))))
+        for c, t in enumerate(third_order_terms(nz)):
+            if len(set(t)) == 1:
+                i = t[0]
+                D2[:, c] = (f(e((i, 2))) - 2 * f(e((i, 1))) + 2 * f(e((i, -1))) - f(e((i, -2)))) / (2 * h[i] ** 3)
+            elif len(set(t)) == 2:
+                i, j = t[0], t[2]
+                D2[:, c] = (f(e((i, 1), (j, 1))) - 2 * f(e((j, 1))) + f(e((i, -1), (j, 1)))
+                            - f(e((i, 1), (j, -1))) + 2 * f(e((j, -1))) - f(e((i, -1), (j, -1)))) \
+                    / (2 * h[i] ** 2 * h[j])
+            else:
+                i, j, k = t
+                acc = 0.0
+                for si, sj, sk in itertools.product((1, -1), repeat=3):
+                    acc = acc + si * sj * sk * f(e((i, si), (j, sj), (k, sk)))
+                D2[:, c] = acc / (8 * h[i] * h[j] * h[k])
+        return cls(A=design.A, B=design.B, D1=D1, D2=D2, band=h)
+
+
+class OptimalFeedback(Controller):
+    """Delta u*(k) = argmin over [U_l, U_u] of f_hat^T W f_hat (3.13): a grid over the
+    interval, then a bounded scalar minimisation around the best grid point (one input)."""
+
+    def __init__(self, design: Design, model: TaylorModel, W, bounds, name="optimal", grid: int = 301):
+        super().__init__(design)
+        W = np.atleast_2d(np.asarray(W, dtype=float))
+        if W.shape != (design.n, design.n) or np.any(np.linalg.eigvalsh((W + W.T) / 2) <= 0):
+            raise ControllerDesignError(f"W={W.tolist()} must be a symmetric positive definite {design.n}x{design.n}")
+        lo, hi = float(bounds[0]), float(bounds[1])
+        if not lo < hi:
+            raise ControllerDesignError(f"bounds [U_l, U_u] = [{lo}, {hi}]: need U_l < U_u")
+        if design.m != 1:
+            raise ControllerDesignError("the optimal feedback is written for one input")
+        self.model, self.W, self.bounds, self.name = model, W, (lo, hi), name
+        self.grid = np.linspace(lo, hi, grid)
+
+    def cost(self, dx, du) -> float:
+        f = self.model(dx, du)
+        return float(f @ self.W @ f)
+
+    def __call__(self, x, k):
+        dx = np.asarray(x) - self.x_bar
+        costs = [self.cost(dx, du) for du in self.grid]
+        i = int(np.argmin(costs))
+        a, b = self.grid[max(i - 1, 0)], self.grid[min(i + 1, self.grid.size - 1)]
+        best = optimize.minimize_scalar(lambda du: self.cost(dx, du), bounds=(a, b), method="bounded",
+                                        options=dict(xatol=1e-9))
+        du = best.x if best.fun <= costs[i] else self.grid[i]
+        return self.u_bar + du

@@ -1,0 +1,361 @@
+"""python -m slom_mj.basin: basins of attraction against step disturbances (Tables 3.2-3.4).
+
+For each controller, disturbance and engine: the largest |H| from which the controlled
+hopper, started at the fixed point, survives and converges.  The search scans heights at a
+coarse spacing (5 x --resolution) outward until three coarse heights in a row fail, refines
+at --resolution above the largest coarse success, and reports as gaps the coarse heights
+below it that failed (the survivable set is not assumed to be an interval).
+
+The unit of work is one closed-loop run.  Runs spread over processes (--workers) or over a
+Dask cluster (--scheduler ADDRESS); every finished run is appended to --out (JSON lines,
+with its inputs, outcome and the software version), and a rerun with the same --out skips
+what is recorded: an interrupted sweep loses only the runs in flight.
+
+    python -m slom_mj.basin                         # LQR, all disturbances, MuJoCo and reference
+    python -m slom_mj.basin --controller all --engine reference --out basin.jsonl
+"""
+from __future__ import annotations
+
+import argparse
+import functools
+import hashlib
+import json
+import math
+import os
+import sys
+import time
+from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
+from dataclasses import asdict, dataclass
+
+import numpy as np
+
+from . import __version__
+from .cli import CLIError, user_errors
+from .engines import ENGINES
+from .params import Params, parse_set
+from .terrain import DISTURBANCES, Terrain
+
+COARSE_FACTOR = 5
+STOP_AFTER = 3           # consecutive coarse failures that end the outward scan
+H_LIMIT = {1: 0.40, -1: 0.80}   # no search beyond these |H| (m)
+
+
+@dataclass(frozen=True)
+class RunSpec:
+    """One closed-loop run: the unit of work."""
+
+    controller: str
+    design: str          # design model: "same" (the plant engine), "reference", "mujoco", "thesis"
+    engine: str          # the plant
+    disturbance: str
+    H: float
+    max_hops: int
+    params: tuple        # sorted (name, value) overrides of Params
+
+    @property
+    def key(self) -> str:
+        return json.dumps([self.controller, self.design, self.engine, self.disturbance,
+                           round(self.H, 9), self.max_hops, list(self.params)])
+
+
+@functools.lru_cache(maxsize=8)
+def _plant(engine: str, params: tuple):
+    from controllers import design_model
+    return design_model(engine, Params(**dict(params)))
+
+
+@functools.lru_cache(maxsize=32)
+def _controller(name: str, design: str, engine: str, params: tuple):
+    from controllers import build
+    source = engine if design == "same" else design
+    return build(name, source, Params(**dict(params)))
+
+
+def run_one(spec: RunSpec) -> dict:
+    """Run one closed loop; returns a JSON-able record.  Top level, so workers can pickle it."""
+    from .closed_loop import run
+    t0 = time.perf_counter()
+    plant_design, rmap = _plant(spec.engine, spec.params)
+    ctrl = _controller(spec.controller, spec.design, spec.engine, spec.params)
+    ctrl.at_setpoint(plant_design.x_bar, plant_design.u_bar)
+    res = run(rmap, ctrl, plant_design.x_bar, Terrain(spec.disturbance, spec.H), max_hops=spec.max_hops)
+    return dict(key=spec.key, spec=asdict(spec), status=res.status, converged=res.converged,
+                hops=res.hops, converged_at=res.converged_at, reason=res.reason,
+                fail_hop=res.fail_hop, clipped=int(res.clipped.sum()),
+                wall_s=time.perf_counter() - t0, version=__version__)
+
+
+# --- executors -------------------------------------------------------------------------
+
+class SerialExecutor:
+    def map_unordered(self, fn, items):
+        for it in items:
+            yield fn(it)
+
+    def close(self):
+        pass
+
+
+class PoolExecutor:
+    def __init__(self, workers: int):
+        import multiprocessing as mp
+        self.pool = ProcessPoolExecutor(max_workers=workers, mp_context=mp.get_context("fork"))
+
+    def map_unordered(self, fn, items):
+        futures = {self.pool.submit(fn, it) for it in items}
+        while futures:
+            done, futures = wait(futures, return_when=FIRST_COMPLETED)
+            for f in done:
+                yield f.result()
+
+    def close(self):
+        self.pool.shutdown(cancel_futures=True)
+
+
+class DaskExecutor:
+    def __init__(self, address: str, timeout: float = 10.0):
+        try:
+            from distributed import Client
+        except ImportError:  # pragma: no cover
+            raise CLIError("--scheduler needs dask.distributed (pip install 'dask[distributed]')") from None
+        try:
+            self.client = Client(address, timeout=timeout)
+        except Exception as exc:
+            raise CLIError(f"cannot reach the Dask scheduler at {address!r}: {exc}") from None
+
+    def map_unordered(self, fn, items):
+        from distributed import as_completed
+        futures = self.client.map(fn, list(items), pure=False)
+        for f in as_completed(futures):
+            yield f.result()
+
+    def close(self):
+        self.client.close()
+
+
+# --- the record store ----------------------------------------------------------------------
+
+class Store:
+    """Append-only JSON-lines file of finished runs; its first line is the configuration."""
+
+    def __init__(self, path: str | None, config: dict):
+        self.path, self.records = path, {}
+        self.config = config
+        if path is None:
+            return
+        if os.path.exists(path) and os.path.getsize(path) > 0:
+            with open(path) as fh:
+                lines = fh.read().splitlines()
+            try:
+                head = json.loads(lines[0])
+            except (json.JSONDecodeError, IndexError):
+                raise CLIError(f"--out {path!r} is not a basin record file (its first line is not JSON)") from None
+            if head.get("basin_config") != config:
+                raise CLIError(f"--out {path!r} holds runs of a different configuration "
+                               f"({head.get('basin_config')}); use another file")
+            for line in lines[1:]:
+                try:
+                    rec = json.loads(line)
+                except json.JSONDecodeError:
+                    continue  # a line cut by an interruption: that run is redone
+                self.records[rec["key"]] = rec
+        else:
+            with open(path, "w") as fh:
+                fh.write(json.dumps({"basin_config": config, "version": __version__}) + "\n")
+
+    def add(self, rec: dict) -> None:
+        self.records[rec["key"]] = rec
+        if self.path is not None:
+            with open(self.path, "a") as fh:
+                fh.write(json.dumps(rec) + "\n")
+                fh.flush()
+                os.fsync(fh.fileno())
+
+
+class Progress:
+    def __init__(self, enabled: bool):
+        self.enabled, self.done, self.t0 = enabled, 0, time.time()
+
+    def tick(self, pending: int) -> None:
+        self.done += 1
+        if not self.enabled:
+            return
+        dt = time.time() - self.t0
+        rate = self.done / dt if dt > 0 else 0.0
+        left = pending / rate if rate > 0 else float("nan")
+        sys.stderr.write(f"\r  runs done {self.done:5d}  {rate:5.2f} runs/s  about {left:6.0f} s left   ")
+        sys.stderr.flush()
+
+    def close(self):
+        if self.enabled:
+            sys.stderr.write("\n")
+
+
+# --- the search ------------------------------------------------------------------------------
+
+def _heights(sign: int, step: float, start: int, count: int) -> list[float]:
+    return [round(sign * step * k, 9) for k in range(start, start + count)]
+
+
+def search(cells, executor, store: Store, resolution: float, max_hops: int, design: str,
+           params: tuple, progress: Progress) -> list[dict]:
+    """Basin rows for every (controller, disturbance, engine) cell, waves run in parallel."""
+    coarse = COARSE_FACTOR * resolution
+    state = {}
+    for cell in cells:
+        c, dist, eng = cell
+        state[cell] = dict(sign=Terrain.sign(dist), next=1, fails_in_row=0, coarse_ok=[],
+                           coarse_fail=[], phase="coarse", fine=None)
+
+    def spec(cell, H):
+        c, dist, eng = cell
+        return RunSpec(c, design, eng, dist, H, max_hops, params)
+
+    def outcome(cell, H):
+        rec = store.records.get(spec(cell, H).key)
+        return None if rec is None else rec["converged"]
+
+    wave = max(2, getattr(executor, "width", 2))
+    while True:
+        todo = []
+        for cell, st in state.items():
+            if st["phase"] == "coarse":
+                Hs = [H for H in _heights(st["sign"], coarse, st["next"], wave)
+                      if abs(H) <= H_LIMIT[st["sign"]] + 1e-12]
+                if not Hs:
+                    st["phase"] = "refine"
+                    continue
+                todo += [(cell, H) for H in Hs]
+            elif st["phase"] == "refine" and st["fine"] is None:
+                base = max(st["coarse_ok"], key=abs) if st["coarse_ok"] else 0.0
+                n = COARSE_FACTOR - 1
+                st["fine"] = [round(base + st["sign"] * resolution * k, 9) for k in range(1, n + 1)]
+                todo += [(cell, H) for H in st["fine"]]
+        todo = [(cell, H) for cell, H in todo if outcome(cell, H) is None]
+        specs = {spec(cell, H).key: spec(cell, H) for cell, H in todo}
+        for rec in executor.map_unordered(run_one, list(specs.values())):
+            store.add(rec)
+            progress.tick(0)
+        advanced = False
+        for cell, st in state.items():
+            if st["phase"] != "coarse":
+                continue
+            for H in _heights(st["sign"], coarse, st["next"], wave):
+                if abs(H) > H_LIMIT[st["sign"]] + 1e-12:
+                    st["phase"] = "refine"
+                    break
+                ok = outcome(cell, H)
+                st["next"] += 1
+                (st["coarse_ok"] if ok else st["coarse_fail"]).append(H)
+                st["fails_in_row"] = 0 if ok else st["fails_in_row"] + 1
+                if st["fails_in_row"] >= STOP_AFTER:
+                    st["phase"] = "refine"
+                    break
+            advanced = True
+        if not advanced and all(st["phase"] == "refine" and st["fine"] is not None for st in state.values()):
+            break
+    rows = []
+    for cell, st in state.items():
+        c, dist, eng = cell
+        ok = [H for H in st["coarse_ok"] + [H for H in st["fine"] if outcome(cell, H)]]
+        best = max(ok, key=abs) if ok else 0.0
+        gaps = sorted((H for H in st["coarse_fail"] if abs(H) < abs(best)), key=abs)
+        rec = store.records.get(spec(cell, best).key) if ok else None
+        rows.append(dict(controller=c, disturbance=dist, engine=eng, design=design,
+                         height=best, hops=None if rec is None else rec["converged_at"],
+                         gaps=gaps, runs=sum(1 for r in store.records.values()
+                                             if r["spec"]["controller"] == c and r["spec"]["disturbance"] == dist
+                                             and r["spec"]["engine"] == eng)))
+    return rows
+
+
+def _fmt(v):
+    return "   null " if v is None else f"{v:+.4f}"
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(prog="python -m slom_mj.basin", description=__doc__,
+                                 formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--engine", action="append", choices=ENGINES,
+                    help="plant engine (repeatable; default: mujoco and reference)")
+    ap.add_argument("--controller", action="append", help="controller name (repeatable) or 'all' (default lqr)")
+    ap.add_argument("--disturbance", action="append", help="UAN, DAN, UDTN, DUTN (repeatable) or 'all' (default all)")
+    ap.add_argument("--design", default="same", choices=("same", "reference", "mujoco", "thesis"),
+                    help="design model of the controllers (default: the plant engine itself)")
+    ap.add_argument("--resolution", type=float, default=1e-3, help="height resolution, m (default 0.001)")
+    ap.add_argument("--max-hops", type=int, default=200, help="hops before a run counts as not converged")
+    ap.add_argument("--set", dest="sets", action="append", default=[], metavar="NAME=VALUE")
+    ap.add_argument("--workers", type=int, default=None, help="processes (default: the machine's cores)")
+    ap.add_argument("--scheduler", default=None, metavar="ADDRESS", help="a Dask scheduler to spread runs over")
+    ap.add_argument("--out", default=None, metavar="FILE", help="JSON-lines record of every run (resumable)")
+    ap.add_argument("--json", action="store_true", help="print one JSON object")
+    args = ap.parse_args(argv)
+    from controllers import CONTROLLERS, THESIS_BASINS
+    with user_errors(ap.prog):
+        params = parse_set(args.sets)
+        overrides = tuple(sorted((k, v) for k, v in params.as_dict().items() if v != getattr(Params(), k)))
+        ctrls = args.controller or ["lqr"]
+        ctrls = list(CONTROLLERS) if "all" in ctrls else ctrls
+        for c in ctrls:
+            if c not in CONTROLLERS:
+                raise CLIError(f"unknown controller {c!r}; choose from {', '.join(CONTROLLERS)} or all")
+        dists = args.disturbance or ["all"]
+        dists = list(DISTURBANCES) if "all" in dists else dists
+        for d in dists:
+            if d not in DISTURBANCES:
+                raise CLIError(f"unknown disturbance {d!r}; choose from {', '.join(DISTURBANCES)} or all")
+        if not (math.isfinite(args.resolution) and args.resolution > 0):
+            raise CLIError(f"--resolution {args.resolution!r}: must be a positive number of metres")
+        if args.max_hops < 1:
+            raise CLIError(f"--max-hops {args.max_hops}: must be at least 1")
+        engines = args.engine or ["mujoco", "reference"]
+        workers = args.workers if args.workers is not None else (os.cpu_count() or 1)
+        if workers < 1:
+            raise CLIError(f"--workers {workers}: must be at least 1")
+        config = dict(resolution=args.resolution, max_hops=args.max_hops, design=args.design,
+                      params=[list(p) for p in overrides], coarse_factor=COARSE_FACTOR,
+                      stop_after=STOP_AFTER)
+        store = Store(args.out, config)
+        if args.scheduler:
+            executor = DaskExecutor(args.scheduler)
+            executor.width = max(2, sum(executor.client.nthreads().values()))
+        elif workers > 1:
+            executor = PoolExecutor(workers)
+            executor.width = workers
+        else:
+            executor = SerialExecutor()
+            executor.width = 2
+        cells = [(c, d, e) for c in ctrls for e in engines for d in dists]
+        progress = Progress(sys.stderr.isatty() and not args.json)
+        t0 = time.time()
+        try:
+            rows = search(cells, executor, store, args.resolution, args.max_hops, args.design,
+                          overrides, progress)
+        except KeyboardInterrupt:
+            progress.close()
+            print(f"{ap.prog}: interrupted; {len(store.records)} runs recorded"
+                  + (f" in {args.out}" if args.out else ""), file=sys.stderr)
+            return 130
+        finally:
+            executor.close()
+        progress.close()
+        wall = time.time() - t0
+    for r in rows:
+        th = THESIS_BASINS.get(r["controller"])
+        r["thesis"] = None if th is None else th[r["disturbance"]]
+        r["difference"] = None if r["thesis"] is None else r["height"] - r["thesis"]
+    if args.json:
+        print(json.dumps(dict(rows=rows, wall_s=wall, resolution=args.resolution, version=__version__)))
+        return 0
+    print(f"Basins of attraction (largest surviving step H, m; resolution {args.resolution:g} m; "
+          f"design: {args.design}); wall time {wall:.1f} s")
+    print(f"{'controller':18s} {'dist':5s} {'engine':10s} {'height':>8s} {'thesis':>8s} {'diff':>8s} {'hops':>5s}  gaps")
+    for r in rows:
+        gaps = ", ".join(f"{g:+.3f}" for g in r["gaps"]) or "-"
+        print(f"{r['controller']:18s} {r['disturbance']:5s} {r['engine']:10s} {r['height']:+8.4f} "
+              f"{_fmt(r['thesis'])} {_fmt(r['difference'])} {str(r['hops']):>5s}  {gaps}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
