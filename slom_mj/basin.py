@@ -51,11 +51,13 @@ class RunSpec:
     H: float
     max_hops: int
     params: tuple        # sorted (name, value) overrides of Params
+    dx0: tuple = ()      # initial deviation from the fixed point (basin maps)
 
     @property
     def key(self) -> str:
         return json.dumps([self.controller, self.design, self.engine, self.disturbance,
-                           round(self.H, 9), self.max_hops, list(self.params)])
+                           round(self.H, 9), self.max_hops, list(self.params),
+                           [round(v, 12) for v in self.dx0]])
 
 
 @functools.lru_cache(maxsize=8)
@@ -78,11 +80,22 @@ def run_one(spec: RunSpec) -> dict:
     plant_design, rmap = _plant(spec.engine, spec.params)
     ctrl = _controller(spec.controller, spec.design, spec.engine, spec.params)
     ctrl.at_setpoint(plant_design.x_bar, plant_design.u_bar)
-    res = run(rmap, ctrl, plant_design.x_bar, Terrain(spec.disturbance, spec.H), max_hops=spec.max_hops)
+    x0 = None
+    if spec.dx0:
+        x0 = plant_design.x_bar + np.asarray(spec.dx0, dtype=float)
+    res = run(rmap, ctrl, plant_design.x_bar, Terrain(spec.disturbance, spec.H), x0=x0,
+              max_hops=spec.max_hops)
     return dict(key=spec.key, spec=asdict(spec), status=res.status, converged=res.converged,
                 hops=res.hops, converged_at=res.converged_at, reason=res.reason,
                 fail_hop=res.fail_hop, clipped=int(res.clipped.sum()),
                 wall_s=time.perf_counter() - t0, version=__version__)
+
+
+def _work():
+    """run_one by its importable name: under `python -m` this module is __main__, whose
+    functions would travel to Dask workers by value and miss their module's globals."""
+    import importlib
+    return importlib.import_module("slom_mj.basin").run_one
 
 
 # --- executors -------------------------------------------------------------------------
@@ -120,6 +133,7 @@ class DaskExecutor:
             raise CLIError("--scheduler needs dask.distributed (pip install 'dask[distributed]')") from None
         try:
             self.client = Client(address, timeout=timeout)
+            self.client.wait_for_workers(1, timeout=timeout)
         except Exception as exc:
             raise CLIError(f"cannot reach the Dask scheduler at {address!r}: {exc}") from None
 
@@ -233,7 +247,7 @@ def search(cells, executor, store: Store, resolution: float, max_hops: int, desi
                 todo += [(cell, H) for H in st["fine"]]
         todo = [(cell, H) for cell, H in todo if outcome(cell, H) is None]
         specs = {spec(cell, H).key: spec(cell, H) for cell, H in todo}
-        for rec in executor.map_unordered(run_one, list(specs.values())):
+        for rec in executor.map_unordered(_work(), list(specs.values())):
             store.add(rec)
             progress.tick(0)
         advanced = False
@@ -269,6 +283,80 @@ def search(cells, executor, store: Store, resolution: float, max_hops: int, desi
     return rows
 
 
+MAP_STATES = ("theta", "ldot", "thetadot")
+
+
+def parse_range(text: str, what: str) -> np.ndarray:
+    """'START:STOP:COUNT' -> COUNT values from START to STOP inclusive."""
+    try:
+        a, b, n = text.split(":")
+        a, b, n = float(a), float(b), int(n)
+    except ValueError:
+        raise CLIError(f"{what} {text!r}: expected START:STOP:COUNT, e.g. 0:0.06:13") from None
+    if n < 1 or not (math.isfinite(a) and math.isfinite(b)):
+        raise CLIError(f"{what} {text!r}: COUNT must be >= 1 and the ends finite")
+    return np.linspace(a, b, n)
+
+
+def basin_map(controller, disturbance, engine, design, heights, state, devs, executor, store,
+              max_hops, params, progress):
+    """Outcome of every (H, initial deviation of one state) pair: converged (hops) or fell."""
+    i = MAP_STATES.index(state)
+    specs = {}
+    for H in heights:
+        for v in devs:
+            dx0 = [0.0, 0.0, 0.0]
+            dx0[i] = float(v)
+            sp = RunSpec(controller, design, engine, disturbance, float(round(H, 9)), max_hops, params,
+                         tuple(dx0))
+            specs[sp.key] = sp
+    todo = [sp for k, sp in specs.items() if k not in store.records]
+    for rec in executor.map_unordered(_work(), todo):
+        store.add(rec)
+        progress.tick(0)
+    grid = []
+    for H in heights:
+        row = []
+        for v in devs:
+            dx0 = [0.0, 0.0, 0.0]
+            dx0[i] = float(v)
+            rec = store.records[RunSpec(controller, design, engine, disturbance, float(round(H, 9)),
+                                        max_hops, params, tuple(dx0)).key]
+            row.append(dict(H=float(H), dev=float(v), status=rec["status"], hops=rec["converged_at"],
+                            reason=rec["reason"].split(":")[0]))
+        grid.append(row)
+    return grid
+
+
+def write_map_png(grid, state, title, path):
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    from matplotlib.colors import ListedColormap
+    H = np.array([r[0]["H"] for r in grid])
+    dev = np.array([c["dev"] for c in grid[0]])
+    hops = np.array([[c["hops"] if c["status"] == "converged" else np.nan for c in r] for r in grid], dtype=float)
+    reasons = sorted({c["reason"] for r in grid for c in r if c["status"] != "converged"})
+    fell = np.array([[reasons.index(c["reason"]) if c["status"] != "converged" else np.nan for c in r]
+                     for r in grid], dtype=float)
+    fig, ax = plt.subplots(figsize=(7, 4.5), dpi=110)
+    ext = [dev[0], dev[-1], H[0], H[-1]]
+    im = ax.imshow(hops, origin="lower", aspect="auto", extent=ext, cmap="viridis", interpolation="nearest")
+    if reasons:
+        cm = ListedColormap(plt.cm.Greys(np.linspace(0.35, 0.85, max(len(reasons), 2)))[: len(reasons)])
+        ax.imshow(fell, origin="lower", aspect="auto", extent=ext, cmap=cm, interpolation="nearest",
+                  vmin=-0.5, vmax=len(reasons) - 0.5)
+        handles = [plt.Rectangle((0, 0), 1, 1, color=cm(k)) for k in range(len(reasons))]
+        ax.legend(handles, [f"fell/not converged: {r}" for r in reasons], loc="upper right", fontsize=7)
+    fig.colorbar(im, ax=ax, label="hops to converge")
+    ax.set_xlabel(f"initial deviation of {state}")
+    ax.set_ylabel("step height H (m)")
+    ax.set_title(title, fontsize=9)
+    fig.tight_layout()
+    fig.savefig(path)
+    plt.close(fig)
+
+
 def _fmt(v):
     return "   null " if v is None else f"{v:+.4f}"
 
@@ -289,6 +377,12 @@ def main(argv=None) -> int:
     ap.add_argument("--scheduler", default=None, metavar="ADDRESS", help="a Dask scheduler to spread runs over")
     ap.add_argument("--out", default=None, metavar="FILE", help="JSON-lines record of every run (resumable)")
     ap.add_argument("--json", action="store_true", help="print one JSON object")
+    ap.add_argument("--map", default=None, metavar="START:STOP:COUNT",
+                    help="basin map: step heights H to sweep (with --map-state)")
+    ap.add_argument("--map-state", default="ldot=-0.2:0.2:9", metavar="NAME=START:STOP:COUNT",
+                    help="basin map: initial deviation of one state (theta, ldot, thetadot)")
+    ap.add_argument("--map-out", default="renders/basin_map", metavar="PREFIX",
+                    help="basin map: writes PREFIX.json and PREFIX.png")
     args = ap.parse_args(argv)
     from controllers import CONTROLLERS, THESIS_BASINS
     with user_errors(ap.prog):
@@ -328,6 +422,8 @@ def main(argv=None) -> int:
         cells = [(c, d, e) for c in ctrls for e in engines for d in dists]
         progress = Progress(sys.stderr.isatty() and not args.json)
         t0 = time.time()
+        if args.map is not None:
+            return _run_map(args, ctrls, dists, engines, executor, store, overrides, progress, ap.prog)
         try:
             rows = search(cells, executor, store, args.resolution, args.max_hops, args.design,
                           overrides, progress)
@@ -354,6 +450,38 @@ def main(argv=None) -> int:
         gaps = ", ".join(f"{g:+.3f}" for g in r["gaps"]) or "-"
         print(f"{r['controller']:18s} {r['disturbance']:5s} {r['engine']:10s} {r['height']:+8.4f} "
               f"{_fmt(r['thesis'])} {_fmt(r['difference'])} {str(r['hops']):>5s}  {gaps}")
+    return 0
+
+
+def _run_map(args, ctrls, dists, engines, executor, store, overrides, progress, prog) -> int:
+    heights = parse_range(args.map, "--map")
+    name, sep, rng = args.map_state.partition("=")
+    if not sep or name not in MAP_STATES:
+        raise CLIError(f"--map-state {args.map_state!r}: expected NAME=START:STOP:COUNT with NAME in {', '.join(MAP_STATES)}")
+    devs = parse_range(rng, "--map-state")
+    c, d, e = ctrls[0], dists[0], engines[0]
+    for H in heights:
+        Terrain(d, float(H))  # sign rules, before any work
+    try:
+        grid = basin_map(c, d, e, args.design, heights, name, devs, executor, store, args.max_hops,
+                         overrides, progress)
+    finally:
+        executor.close()
+        progress.close()
+    os.makedirs(os.path.dirname(args.map_out) or ".", exist_ok=True)
+    data = dict(controller=c, disturbance=d, engine=e, design=args.design, state=name,
+                heights=heights.tolist(), deviations=devs.tolist(), grid=grid, version=__version__)
+    with open(args.map_out + ".json", "w") as fh:
+        json.dump(data, fh)
+    write_map_png(grid, name, f"{c} on {e}, {d} step against initial {name} deviation", args.map_out + ".png")
+    if args.json:
+        print(json.dumps(dict(map=args.map_out + ".json", png=args.map_out + ".png",
+                              converged=sum(cell["status"] == "converged" for r in grid for cell in r),
+                              cells=len(heights) * len(devs))))
+    else:
+        conv = sum(cell["status"] == "converged" for r in grid for cell in r)
+        print(f"basin map: {conv} of {len(heights) * len(devs)} runs converged; wrote "
+              f"{args.map_out}.json and {args.map_out}.png")
     return 0
 
 

@@ -1,0 +1,107 @@
+"""python -m slom_mj.basin: output, resumption after a kill, Dask, bad input."""
+import hashlib
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+
+import pytest
+
+from slom_mj import basin
+
+SMALL = ["--engine", "reference", "--controller", "lqr", "--resolution", "0.004"]
+
+
+def run_cli(*args, timeout=600):
+    return subprocess.run([sys.executable, "-m", "slom_mj.basin", *args], capture_output=True,
+                          text=True, timeout=timeout)
+
+
+def test_json_rows(capsys):
+    assert basin.main(SMALL + ["--disturbance", "UAN", "--disturbance", "DAN", "--json", "--workers", "1"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert len(out["rows"]) == 2
+    for r in out["rows"]:
+        assert set(r) >= {"controller", "disturbance", "engine", "height", "thesis", "hops", "gaps"}
+        assert r["engine"] == "reference" and r["controller"] == "lqr"
+    uan = next(r for r in out["rows"] if r["disturbance"] == "UAN")
+    assert uan["thesis"] == 0.043 and 0.03 < uan["height"] < 0.06 and uan["hops"] > 0
+
+
+def _rows(path_or_stdout):
+    return sorted((r["disturbance"], r["height"], tuple(r["gaps"])) for r in json.loads(path_or_stdout)["rows"])
+
+
+def test_kill_midway_and_resume(tmp_path):
+    out = tmp_path / "runs.jsonl"
+    args = SMALL + ["--workers", "1", "--out", str(out), "--json"]
+    proc = subprocess.Popen([sys.executable, "-m", "slom_mj.basin", *args], stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE, text=True)
+    deadline = time.time() + 300
+    while time.time() < deadline:
+        if out.exists() and len(out.read_text().splitlines()) >= 8:
+            break
+        time.sleep(0.05)
+    proc.send_signal(signal.SIGKILL)
+    proc.wait()
+    before = out.read_text().splitlines()
+    keys_before = [json.loads(line)["key"] for line in before[1:] if line.strip().endswith("}")]
+    assert len(keys_before) >= 7
+    resumed = run_cli(*args)
+    assert resumed.returncode == 0, resumed.stderr
+    after = out.read_text().splitlines()
+    assert after[: len(before)] == before             # nothing recorded was lost or rewritten
+    keys_after = [json.loads(line)["key"] for line in after[1:]]
+    assert len(keys_after) == len(set(keys_after))    # nothing recorded was recomputed
+    fresh = run_cli(*SMALL, "--workers", "2", "--json")
+    assert fresh.returncode == 0
+    assert _rows(resumed.stdout) == _rows(fresh.stdout)
+
+
+def test_dask_local_cluster_matches_process_pool():
+    distributed = pytest.importorskip("distributed")
+    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
+                                  dashboard_address=None) as cluster:
+        dask_run = run_cli(*SMALL, "--disturbance", "UAN", "--disturbance", "DUTN", "--scheduler",
+                           cluster.scheduler_address, "--json")
+    assert dask_run.returncode == 0, dask_run.stderr
+    pool = run_cli(*SMALL, "--disturbance", "UAN", "--disturbance", "DUTN", "--workers", "2", "--json")
+    assert _rows(dask_run.stdout) == _rows(pool.stdout)
+
+
+@pytest.mark.parametrize("args, words", [
+    (["--controller", "pid"], "unknown controller 'pid'"),
+    (["--disturbance", "UP"], "unknown disturbance 'UP'"),
+    (["--resolution", "0"], "--resolution 0.0: must be a positive number"),
+    (["--resolution", "-0.001"], "must be a positive number"),
+    (["--scheduler", "tcp://127.0.0.1:9"], "cannot reach the Dask scheduler"),
+])
+def test_bad_input_is_one_clear_line(args, words):
+    r = run_cli("--engine", "reference", *args, timeout=120)
+    assert r.returncode != 0
+    assert words in r.stderr and "Traceback" not in r.stderr
+    assert len(r.stderr.strip().splitlines()) == 1
+
+
+def test_out_file_of_another_configuration_is_refused_and_kept(tmp_path):
+    out = tmp_path / "runs.jsonl"
+    first = run_cli(*SMALL, "--disturbance", "UDTN", "--workers", "1", "--out", str(out), "--json")
+    assert first.returncode == 0
+    digest = hashlib.sha256(out.read_bytes()).hexdigest()
+    other = run_cli("--engine", "reference", "--resolution", "0.002", "--disturbance", "UDTN",
+                    "--out", str(out))
+    assert other.returncode != 0 and "different configuration" in other.stderr
+    assert hashlib.sha256(out.read_bytes()).hexdigest() == digest
+
+
+def test_basin_map_writes_data_and_png(tmp_path):
+    prefix = tmp_path / "map"
+    r = run_cli("--engine", "reference", "--map", "0:0.04:3", "--map-state", "theta=-0.01:0.01:3",
+                "--map-out", str(prefix), "--workers", "2", "--json")
+    assert r.returncode == 0, r.stderr
+    data = json.loads((tmp_path / "map.json").read_text())
+    assert len(data["grid"]) == 3 and len(data["grid"][0]) == 3
+    assert data["grid"][0][1]["status"] == "converged"   # H = 0, no deviation
+    assert (tmp_path / "map.png").read_bytes()[:4] == b"\x89PNG"
