@@ -283,6 +283,7 @@ class MuJoCoEngine:
 
     def _restore(self) -> None:
         mujoco.mj_setState(self.model, self.data, self._state_buf, self._state_spec)
+        self.steps_taken -= STANCE_CHUNK  # the chunk is redone step by step
 
     def _predict_touchdown(self, H: float) -> float:
         """Time from now until the foot reaches height H with the leg latched: the system
@@ -579,10 +580,12 @@ class _Run:
         self.foot_height_end_phase2 = float("nan")
         self.rec = [] if trajectory else None
         self.extra: dict = {}
+        engine.steps_taken = 0
 
     def step(self, label: str) -> None:
         e = self.e
         mujoco.mj_step(e.model, e.data)
+        e.steps_taken += 1
         if self.rec is not None:
             d = e.data
             self.rec.append((d.time, d.qpos.copy(), d.qvel + 0.5 * e.h * d.qacc, label))
@@ -593,6 +596,7 @@ class _Run:
             return
         if self.rec is None:
             mujoco.mj_step(e.model, e.data, nstep=n)
+            e.steps_taken += n
         else:
             for _ in range(n):
                 self.step(label)
