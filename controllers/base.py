@@ -75,10 +75,15 @@ class Controller:
         self.u_bar = design.u_bar
 
     def at_setpoint(self, x_bar, u_bar) -> "Controller":
-        """Regulate about the plant's own fixed point (gains stay those of the design)."""
-        self.x_bar = np.asarray(x_bar, dtype=float)
+        """Regulate about the plant's own fixed point (gains stay those of the design).
+        A design on fewer states than the plant has (chapter 5's, without w_r) uses the
+        first design.n of them."""
+        self.x_bar = np.asarray(x_bar, dtype=float)[: self.design.n]
         self.u_bar = np.atleast_1d(np.asarray(u_bar, dtype=float))
         return self
+
+    def dx(self, x) -> np.ndarray:
+        return np.asarray(x, dtype=float)[: self.design.n] - self.x_bar
 
     def reset(self, x0) -> None:
         pass

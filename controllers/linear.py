@@ -54,7 +54,7 @@ class StateFeedback(Controller):
         return np.linalg.eigvals(self.design.A - self.design.B @ self.K)
 
     def __call__(self, x, k):
-        return self.u_bar - self.K @ (np.asarray(x) - self.x_bar)
+        return self.u_bar - self.K @ self.dx(x)
 
 
 def measurement_row(name: str, n: int) -> np.ndarray:
@@ -102,7 +102,7 @@ class ObserverFeedback(Controller):
 
     def __call__(self, x, k):
         if self.kind == "predictor":
-            self.y_prev = self.C @ (np.asarray(x) - self.x_bar)
+            self.y_prev = self.C @ self.dx(x)
         return self.u_bar - self.K @ self.dx_est
 
     def applied(self, u) -> None:
@@ -110,7 +110,7 @@ class ObserverFeedback(Controller):
 
     def observe(self, x_next) -> None:
         A, B = self.design.A, self.design.B
-        y = self.C @ (np.asarray(x_next) - self.x_bar)
+        y = self.C @ self.dx(x_next)
         if self.kind == "current":
             z = A @ self.dx_est + B @ self.du
             self.dx_est = z + (self.Ke @ (y - self.C @ z)).ravel()

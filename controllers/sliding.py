@@ -44,20 +44,44 @@ def switching_vector(A, B, poles):
     return G.ravel(), T, F1.ravel()
 
 
+def switching_matrix(A, B, pole: float):
+    """G (m x n) for m = n - 1 inputs (chapter 5): regular form by an orthogonal T (QR of
+    B, T^-1 B = [0; B2]), then the one sliding pole: A11 - A12 F1 = pole.  With m > n - m the
+    F1 that does it is not unique; the minimum-norm one, F1 = A12^+ (A11 - pole), is the
+    robust choice for a single eigenvalue (it keeps the sliding dynamics least sensitive to
+    changes of F1).  G = B2^-1 [F1 I] T^T, so that G B = I."""
+    A = np.asarray(A, dtype=float)
+    B = np.asarray(B, dtype=float)
+    n, m = B.shape
+    if m != n - 1:
+        raise ControllerDesignError(f"switching_matrix is for n - m = 1 (got n={n}, m={m})")
+    require_controllable(A, B)
+    require_stable_poles([pole], "sliding-surface pole")
+    Q, _ = np.linalg.qr(B, mode="complete")
+    T = np.hstack([Q[:, m:], Q[:, :m]])          # x = T z, z = [z1 (1), z2 (m)]
+    At, Bt = T.T @ A @ T, T.T @ B
+    A11, A12, B2 = At[:1, :1], At[:1, 1:], Bt[1:, :]
+    F1 = np.linalg.pinv(A12) @ (A11 - pole)       # m x 1
+    G = np.linalg.inv(B2) @ np.hstack([F1, np.eye(m)]) @ T.T
+    return G, T, F1.ravel()
+
+
 def disturbance_bound(rmap, x_bar, u_bar, G, heights=None):
     """gamma of (3.42) by the algorithm of 3.5.3: one stride from the fixed point at the
     nominal input onto each step height H in -0.75:0.01:0.33; gamma = max |G dx(k+1)| over
     the strides that complete.  Returns (gamma, H at the max, number of strides used)."""
     from slom_mj.stride import State
     heights = np.round(np.arange(-0.75, 0.3301, 0.01), 10) if heights is None else np.asarray(heights)
-    G = np.asarray(G, dtype=float)
+    G = np.atleast_2d(np.asarray(G, dtype=float))
     best, where, used = 0.0, None, 0
     for H in heights:
         res = rmap.engine.stride(State.from_vector(x_bar), rmap.make_inputs(u_bar), landing_height=float(H))
         if not res.ok:
             continue
         used += 1
-        g = abs(float(G @ (rmap.vector(res.state) - x_bar)))
+        xb = np.concatenate([x_bar, np.zeros(rmap.n - len(x_bar))])  # w_r's fixed point is 0
+        dx = (rmap.vector(res.state) - xb)[: G.shape[1]]
+        g = float(np.max(np.abs(G @ dx)))
         if g > best:
             best, where = g, float(H)
     return best, where, used
@@ -82,7 +106,7 @@ class _SlidingMode(Controller):
         raise NotImplementedError
 
     def __call__(self, x, k):
-        dx = np.asarray(x) - self.x_bar
+        dx = self.dx(x)
         s = self.G @ dx
         self._s = s
         return self.u_bar + self._law(dx, s)
@@ -95,8 +119,10 @@ class GaoDSMC(_SlidingMode):
 
     def __init__(self, design, G, eps=1e-4, q=0.7, tau=1.0, name="dsmc-gao"):
         super().__init__(design, G)
-        if not (eps > 0 and q > 0 and 1 - q * tau > 0):
-            raise ControllerDesignError(f"eps={eps}, q={q}, tau={tau}: need eps > 0, q > 0, 1 - q tau > 0 (3.37)")
+        eps = np.broadcast_to(np.asarray(eps, dtype=float), (design.m,))
+        q = np.broadcast_to(np.asarray(q, dtype=float), (design.m,))
+        if not (np.all(eps > 0) and np.all(q > 0) and np.all(1 - q * tau > 0)):
+            raise ControllerDesignError(f"eps={eps.tolist()}, q={q.tolist()}, tau={tau}: need eps > 0, q > 0, 1 - q tau > 0 (3.37)")
         self.eps, self.q, self.tau, self.name = eps, q, tau, name
 
     def _law(self, dx, s):
@@ -108,13 +134,16 @@ class SaturationDSMC(_SlidingMode):
     """Saturation reaching law s(k+1) - s(k) = -K sat(s / phi) (3.38), control (3.41);
     K = gamma + 2 dt eps, phi = gamma + dt eps (3.43)."""
 
-    def __init__(self, design, G, gamma, eps=1e-3, dt=1.0, name="dsmc-sat"):
+    def __init__(self, design, G, gamma, eps=1e-3, dt=1.0, name="dsmc-sat", K=None, phi=None):
         super().__init__(design, G)
         if not gamma >= 0:
             raise ControllerDesignError(f"gamma={gamma}: must be >= 0")
         self.gamma = float(gamma)
-        self.K = self.gamma + 2 * dt * eps
-        self.phi = self.gamma + dt * eps
+        # (3.43); K and phi may also be given (the thesis's chapter 5 prints its own)
+        self.K = np.broadcast_to(np.asarray(self.gamma + 2 * dt * eps if K is None else K, dtype=float), (design.m,))
+        self.phi = np.broadcast_to(np.asarray(self.gamma + dt * eps if phi is None else phi, dtype=float), (design.m,))
+        if np.any(self.phi <= 0):
+            raise ControllerDesignError(f"boundary layer phi={self.phi.tolist()}: must be > 0")
         self.name = name
 
     def _law(self, dx, s):

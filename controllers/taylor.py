@@ -119,7 +119,8 @@ class OptimalFeedback(Controller):
     """Delta u*(k) = argmin over [U_l, U_u] of f_hat^T W f_hat (3.13): a grid over the
     interval, then a bounded scalar minimisation around the best grid point (one input)."""
 
-    def __init__(self, design: Design, model: TaylorModel, W, bounds, name="optimal", grid: int = 301):
+    def __init__(self, design: Design, model: TaylorModel, W, bounds, name="optimal", grid: int = 301,
+                 w_r_bound: float | None = None, w_r_gain: float = 0.0):
         super().__init__(design)
         W = np.atleast_2d(np.asarray(W, dtype=float))
         if W.shape != (design.n, design.n) or np.any(np.linalg.eigvalsh((W + W.T) / 2) <= 0):
@@ -131,17 +132,34 @@ class OptimalFeedback(Controller):
             raise ControllerDesignError("the optimal feedback is written for one input")
         self.model, self.W, self.bounds, self.name = model, W, (lo, hi), name
         self.grid = np.linspace(lo, hi, grid)
+        # Optional constraint (chapter 4's constrained variant): with w_r(k+1) = w_r(k) +
+        # w_r_gain du (4.8), only inputs with |w_r(k+1)| <= max(|w_r(k)|, w_r_bound) are
+        # admitted, so the rotor speed stays bounded by max(|w_r(0)|, w_r_bound).
+        self.w_r_bound, self.w_r_gain = w_r_bound, float(w_r_gain)
+        self._w_r = 0.0
 
     def cost(self, dx, du) -> float:
         f = self.model(dx, du)
         return float(f @ self.W @ f)
 
+    def _interval(self) -> tuple[float, float]:
+        lo, hi = self.bounds
+        if self.w_r_bound is None or self.w_r_gain == 0.0:
+            return lo, hi
+        r = max(abs(self._w_r), self.w_r_bound)
+        a, b = sorted(((-r - self._w_r) / self.w_r_gain, (r - self._w_r) / self.w_r_gain))
+        return max(lo, a), min(hi, b)
+
     def __call__(self, x, k):
-        dx = np.asarray(x) - self.x_bar
-        costs = [self.cost(dx, du) for du in self.grid]
+        x = np.asarray(x, dtype=float)
+        self._w_r = float(x[3]) if x.size > 3 else 0.0
+        dx = self.dx(x)
+        lo, hi = self._interval()
+        grid = np.linspace(lo, hi, self.grid.size) if (lo, hi) != self.bounds else self.grid
+        costs = [self.cost(dx, du) for du in grid]
         i = int(np.argmin(costs))
-        a, b = self.grid[max(i - 1, 0)], self.grid[min(i + 1, self.grid.size - 1)]
+        a, b = grid[max(i - 1, 0)], grid[min(i + 1, grid.size - 1)]
         best = optimize.minimize_scalar(lambda du: self.cost(dx, du), bounds=(a, b), method="bounded",
                                         options=dict(xatol=1e-9))
-        du = best.x if best.fun <= costs[i] else self.grid[i]
+        du = best.x if best.fun <= costs[i] else grid[i]
         return self.u_bar + du

@@ -5,7 +5,8 @@ input; the input is clipped to the actuator limits (0 <= Delta s <= ds_max, |tau
 and every clip is recorded; the engine runs the stride over the terrain.  A run ends:
 * "converged": max |x(k) - xbar| < tol (3.6, tol = 1e-4) at a hop after the disturbance;
   for a controller that chatters by design (Gao's reaching law) the criterion is
-  max |x(k) - xbar| < band_tol (5e-3) held for `hold` (10) consecutive hops;
+  |x(k) - xbar| < 5e-3 in theta, ldot, thetadot (and 5e-2 rad/s in w_r) held for 10
+  consecutive hops;
 * "fell": a stride failed (the reason and the hop are kept);
 * "max_hops": neither within max_hops.
 """
@@ -21,7 +22,7 @@ from .stride import Inputs, State
 from .terrain import FLAT, Terrain
 
 CONVERGENCE_TOL = 1e-4
-CHATTER_BAND = 5e-3
+CHATTER_BAND = np.array([5e-3, 5e-3, 5e-3, 5e-2])   # theta, ldot, thetadot; w_r (rad/s)
 CHATTER_HOLD = 10
 
 
@@ -82,6 +83,7 @@ def run(rmap: ReturnMap, controller, x_bar, terrain: Terrain = FLAT, x0=None,
     est.append(controller.estimate())
     status, reason, conv, fail_hop = "max_hops", "", None, None
     chat = getattr(controller, "chatters", False)
+    n_reg = min(x_bar.size, getattr(getattr(controller, "design", None), "n", x_bar.size))
     first_check = terrain.last_disturbed_hop + 1
     held = 0
     trajs = []
@@ -110,13 +112,16 @@ def run(rmap: ReturnMap, controller, x_bar, terrain: Terrain = FLAT, x0=None,
         xf.append(state.x_foot)
         controller.observe(x)
         est.append(controller.estimate())
-        dev = float(np.max(np.abs(x - x_bar)))
+        # convergence on the states the controller regulates (a design without w_r leaves
+        # the rotor speed free, chapter 5)
+        dev = float(np.max(np.abs((x - x_bar)[:n_reg])))
         if k + 1 >= first_check:
             if not chat and dev < tol:
                 status, conv = "converged", k + 1
                 break
             if chat:
-                held = held + 1 if dev < CHATTER_BAND else 0
+                within = np.all(np.abs((x - x_bar)[:n_reg]) < CHATTER_BAND[:n_reg])
+                held = held + 1 if within else 0
                 if held >= CHATTER_HOLD:
                     status, conv = "converged", k + 1
                     break
@@ -129,6 +134,7 @@ def run(rmap: ReturnMap, controller, x_bar, terrain: Terrain = FLAT, x0=None,
                            clipped=np.array(clips).reshape(n_hops, -1), estimate=e, s=s,
                            energy=np.array(en).reshape(n_hops, 4), w_r_peak=np.array(wp),
                            ground=np.array(gr), x_foot=np.array(xf), fail_hop=fail_hop)
+    out.extra["w_r_limit_exceeded"] = int(np.sum(out.w_r_peak > rmap.engine.params.w_r_max))
     if trajectory:
         out.extra["trajectories"] = trajs
     return out

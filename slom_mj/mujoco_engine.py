@@ -422,7 +422,8 @@ class MuJoCoEngine:
         w_peak = 0.0
         # Flight phase 1: latched at the stop, stepped in one batch.
         self._latch(0.0)
-        n1 = max(0, math.ceil((t2 - d.time) / h - 1e-9))
+        # (up to the first step whose torque window [t - h/2, t + h/2] reaches t2)
+        n1 = max(0, math.ceil((t2 - 0.5 * h - d.time) / h - 1e-9))
         run.steps(n1, "flight1")
         if self._foot_z() < state.y_ground - 1e-6:
             return run.fail("foot_hit_ground", "flight phase 1")
@@ -438,7 +439,7 @@ class MuJoCoEngine:
             d.ctrl[self.a_wheel] = torque(t)
             d.ctrl[self.a_leg] = self._leg_force(leg_target(t + h))
             run.step("flight1" if t < t2 else "flight2")
-            w_peak = max(w_peak, abs(d.qvel[self.iv["rotor"]]))
+            w_peak = max(w_peak, abs(d.qvel[self.iv["rotor"]] + d.qvel[self.iv["pitch"]]))
             if self._foot_z() < state.y_ground - 1e-6:
                 return run.fail("foot_hit_ground", "flight phase 1" if t < t2 else "flight phase 2")
             if not 0 < d.qpos[self.iq["pitch"]] < math.pi:

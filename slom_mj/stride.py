@@ -115,7 +115,7 @@ class StrideResult:
     (None on failure); t_end: time of the end or of the failure, s from the take-off;
     phase_times: durations (s) of flight1, flight2, flight3, stance; energies (J): total
     mechanical energy before/after the take-off and the landing impacts; touchdown: (x, y)
-    of the foot at landing; w_r_peak: largest |rotor speed relative to the body| (rad/s);
+    of the foot at landing; w_r_peak: largest |rotor speed| (absolute, rad/s) over the stride;
     friction_ratio: largest |R_x / R_y| in stance (the friction the no-slip stance needs);
     foot_height_end_phase2: foot height above the landing ground when the latch engages."""
 
