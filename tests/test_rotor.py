@@ -1,0 +1,106 @@
+"""The reaction wheel (chapter 4) and both actuators (chapter 5)."""
+import numpy as np
+import pytest
+
+from controllers import build, design_model
+from controllers.linear import lqr_gain, placement_gain
+from controllers.registry import (K_59, POLES_59, Q_415, R_415, THESIS_A, THESIS_B_DUAL, THESIS_B_TAU,
+                                  K_R, _dominant, _lqr_poles)
+from controllers.sliding import switching_matrix, switching_vector
+from slom_mj.analysis import ReturnMap, fixed_point, linearize
+from slom_mj.closed_loop import run
+from slom_mj.engines import make_engine
+from slom_mj.params import Params
+from slom_mj.stride import Inputs
+from slom_mj.terrain import Terrain
+
+from thesis import B_41
+
+K_415 = np.array([13.3564, -0.2181, 6.7144, 0.0020])
+G_45 = np.array([5.2774, -0.0060, 0.6285, 0.0019])
+AE = np.block([[THESIS_A, np.zeros((3, 1))], [np.zeros((1, 3)), np.ones((1, 1))]])
+BE = np.vstack([THESIS_B_TAU, [[-K_R]]])
+
+
+@pytest.mark.parametrize("engine", ["reference", "mujoco"])
+@pytest.mark.parametrize("profile", ["step", "triangle"])
+def test_table_4_1_B(engine, profile):
+    """Within 2 % of Table 4.1 (quadratic and square: see the issue note)."""
+    p = Params(torque_profile=profile)
+    rmap = ReturnMap(make_engine(engine, p), ("tau",), Inputs(0.05))
+    fp = fixed_point(rmap, [0.0])
+    lin = linearize(rmap, fp.x, fp.u)
+    np.testing.assert_allclose(lin.B[:3, 0], B_41[profile], rtol=2e-2, atol=1e-4)
+    # the rotor row of B_e is -(integral of the profile) / I_r: -T_a / I_r for the step
+    mean = {"step": 1.0, "triangle": 0.0}[profile]
+    assert lin.B[3, 0] == pytest.approx(-mean * p.T_a / p.I_r, abs=1e-3)
+    np.testing.assert_allclose(lin.A[3], [0, 0, 0, 1], atol=1e-6)   # w_r does not feed back
+
+
+def test_wheel_lqr_415_from_thesis_model():
+    K = lqr_gain(AE, BE, Q_415, R_415).ravel()
+    np.testing.assert_allclose(K, K_415, rtol=1e-2, atol=2e-4)
+    poles = np.sort(np.linalg.eigvals(AE - BE @ K[None]).real)
+    np.testing.assert_allclose(poles, np.sort([0.2071, -0.0787, 0.8010, 0.4869]), atol=2e-3)
+
+
+def test_wheel_switching_vector_45():
+    poles = _dominant(np.linalg.eigvals(AE - BE @ lqr_gain(AE, BE, Q_415, R_415)), 3)
+    G, _, _ = switching_vector(AE, BE, poles)
+    # each entry within 1e-3 absolute (2e-4 of the largest entry): the second entry is printed
+    # as -0.0060 and comes out -0.0053; the thesis's own poles are rounded to 4 decimals
+    np.testing.assert_allclose(G, G_45, rtol=5e-3, atol=1e-3)
+
+
+def test_dual_pole_placement_both_gains_place_the_poles():
+    """(5.9) is one of many gains placing [0.5, 0.6, 0.2]; ours (scipy's robust method)
+    is another: both place the poles, and they differ."""
+    ours = placement_gain(THESIS_A, THESIS_B_DUAL, POLES_59)
+    for K in (ours, K_59):
+        ev = np.sort(np.linalg.eigvals(THESIS_A - THESIS_B_DUAL @ K).real)
+        np.testing.assert_allclose(ev, np.sort(POLES_59), atol=2e-3)
+    assert np.max(np.abs(ours - K_59)) > 1e-2
+
+
+def test_dual_switching_matrix_sliding_pole():
+    G, T, F1 = switching_matrix(THESIS_A, THESIS_B_DUAL, 0.6)
+    np.testing.assert_allclose(G @ THESIS_B_DUAL, np.eye(2), atol=1e-10)
+    # the dynamics left on s = 0: the null space of G, one-dimensional, with eigenvalue 0.6
+    N = np.linalg.svd(G)[2][-1]
+    Acl = THESIS_A - THESIS_B_DUAL @ np.linalg.solve(G @ THESIS_B_DUAL, G @ THESIS_A)
+    assert np.allclose(Acl @ N, 0.6 * N, atol=1e-8)
+
+
+def test_wheel_lqr_survives_uan_028_on_reference():
+    plant, rmap = design_model("reference", inputs=("tau",))
+    c = build("wheel-lqr", "reference").at_setpoint(plant.x_bar, plant.u_bar)
+    res = run(rmap, c, plant.x_bar, Terrain("UAN", 0.28), max_hops=200)
+    assert res.converged, res.reason
+    assert np.all(np.abs(res.u) <= 4.0)
+    assert res.extra["w_r_limit_exceeded"] == 0
+
+
+@pytest.mark.parametrize("engine", ["reference", "mujoco"])
+@pytest.mark.parametrize("name, terrain", [("wheel-lqr", Terrain("DAN", -0.2)),
+                                           ("dual-pole", Terrain("UAN", 0.2))])
+def test_figs_43_52_closed_loops(engine, name, terrain):
+    plant, rmap = design_model(engine, inputs=("tau",) if name.startswith("wheel") else ("ds", "tau"))
+    c = build(name, engine).at_setpoint(plant.x_bar, plant.u_bar)
+    res = run(rmap, c, plant.x_bar, terrain, max_hops=200)
+    assert res.converged, (res.status, res.reason)
+    tau = res.u[:, -1]
+    assert np.all(np.abs(tau) <= 4.0)
+    assert np.all(res.w_r_peak <= rmap.engine.params.w_r_max)
+
+
+def test_optimal_wheel_drifts_and_constrained_variant_bounds_it():
+    plant, rmap = design_model("reference", inputs=("tau",))
+    out = {}
+    for name in ("wheel-optimal", "wheel-optimal-wr"):
+        c = build(name, "reference").at_setpoint(plant.x_bar, plant.u_bar)
+        out[name] = run(rmap, c, plant.x_bar, Terrain("UAN", 0.1), max_hops=200)
+        assert out[name].converged, (name, out[name].reason)
+    # (4.17): the 3-state optimal law leaves w_r away from 0 ...
+    assert abs(out["wheel-optimal"].x[-1, 3]) > 1.0
+    # ... the constrained one never lets it exceed its bound
+    assert np.max(np.abs(out["wheel-optimal-wr"].x[:, 3])) <= 40.0 + 1e-9
