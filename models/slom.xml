@@ -10,6 +10,7 @@
 
   <visual>
     <global offwidth="1280" offheight="960"/>
+    <headlight ambient="0.35 0.35 0.35" diffuse="0.6 0.6 0.6"/>
     <quality shadowsize="2048"/>
   </visual>
 
@@ -24,6 +25,8 @@
   </default>
 
   <asset>
+    <texture name="sky" type="skybox" builtin="gradient" rgb1="0.75 0.85 0.95" rgb2="0.35 0.45 0.6"
+             width="256" height="256"/>
     <texture name="grid" type="2d" builtin="checker" rgb1="0.82 0.84 0.86" rgb2="0.72 0.74 0.77"
              width="512" height="512"/>
     <material name="grid" texture="grid" texrepeat="8 8" reflectance="0.05"/>
@@ -49,11 +52,11 @@
       <joint name="pitch" type="hinge" axis="0 -1 0"/>
       <!-- m_b - m_r on the torso, I_b about the CG (the rotor hinge sits at the CG) -->
       <inertial pos="0 0 0" mass="2.5" diaginertia="0.8 0.8 0.8"/>
-      <camera name="track" mode="trackcom" pos="0 -2.5 0.1" xyaxes="1 0 0 0 0 1"/>
+      <camera name="track" mode="trackcom" pos="0 -2.2 0.2" xyaxes="1 0 0 0 0.3 1"/>
       <site name="body_cg" pos="0 0 0" size="0.01"/>
       <!-- the body housing: from the stop (L_LB below D) to the top (L_UB above D), offset d -->
-      <geom name="housing" class="visual" type="box" size="0.2 0.02 0.03" pos="0.05 0 -0.1"
-            material="torso"/>
+      <geom name="housing" class="visual" type="box" size="0.2 0.012 0.03" pos="0.05 0.035 -0.1"
+            material="torso" rgba="0.15 0.35 0.75 0.85"/>
       <geom name="offset_link" class="visual" type="capsule" fromto="0 0 0 0 0 -0.1" size="0.012"
             material="torso"/>
       <geom name="body_mass" class="visual" type="sphere" size="0.06" material="torso"/>
@@ -75,10 +78,10 @@
                range="-0.2 0" margin="1e-6" solreflimit="0.001 1"
                solimplimit="0.99 0.999 0.001 0.5 2"/>
         <inertial pos="0.25 0 0" mass="0.3" diaginertia="0.008 0.008 0.008"/>
-        <geom name="leg_rod" class="visual" type="capsule" fromto="0 0 0 0.5 0 0" size="0.01"
+        <geom name="leg_rod" class="visual" type="capsule" fromto="0 0 0 0.5 0 0" size="0.014"
               material="leg"/>
         <geom name="spring_coil" class="visual" type="cylinder" fromto="0.5 0 0 0.65 0 0"
-              size="0.018" material="spring" rgba="0.2 0.7 0.3 0.7"/>
+              size="0.022" material="spring" rgba="0.2 0.75 0.3 1"/>
         <geom name="foot" class="collision" type="sphere" size="0.0001" priority="1"
               friction="2 0.005 0.0001" margin="1e-6" rgba="0.1 0.1 0.1 1" group="0"/>
         <geom name="foot_visual" class="visual" type="sphere" size="0.012" rgba="0.1 0.1 0.1 1"/>

@@ -61,9 +61,9 @@ class RunSpec:
 
 
 @functools.lru_cache(maxsize=8)
-def _plant(engine: str, params: tuple):
+def _plant(engine: str, params: tuple, inputs: tuple):
     from controllers import design_model
-    return design_model(engine, Params(**dict(params)))
+    return design_model(engine, Params(**dict(params)), inputs)
 
 
 @functools.lru_cache(maxsize=32)
@@ -77,7 +77,8 @@ def run_one(spec: RunSpec) -> dict:
     """Run one closed loop; returns a JSON-able record.  Top level, so workers can pickle it."""
     from .closed_loop import run
     t0 = time.perf_counter()
-    plant_design, rmap = _plant(spec.engine, spec.params)
+    from controllers import PLANT_INPUTS
+    plant_design, rmap = _plant(spec.engine, spec.params, PLANT_INPUTS[spec.controller])
     ctrl = _controller(spec.controller, spec.design, spec.engine, spec.params)
     ctrl.at_setpoint(plant_design.x_bar, plant_design.u_bar)
     x0 = None
@@ -88,6 +89,7 @@ def run_one(spec: RunSpec) -> dict:
     return dict(key=spec.key, spec=asdict(spec), status=res.status, converged=res.converged,
                 hops=res.hops, converged_at=res.converged_at, reason=res.reason,
                 fail_hop=res.fail_hop, clipped=int(res.clipped.sum()),
+                w_r_limit_exceeded=res.extra.get("w_r_limit_exceeded", 0),
                 wall_s=time.perf_counter() - t0, version=__version__)
 
 

@@ -108,8 +108,8 @@ def build_spec(params: Params, path: Path | str | None = None,
     for name in ("housing",):
         g = spec.geom(name)
         if g is not None:
-            g.size = [(p.L_UB + p.L_LB) / 2, 0.02, 0.03]
-            g.pos = [(p.L_UB - p.L_LB) / 2, 0.0, -p.d]
+            g.size = [(p.L_UB + p.L_LB) / 2, 0.012, 0.03]
+            g.pos = [(p.L_UB - p.L_LB) / 2, 0.035, -p.d]
     g = spec.geom("offset_link")
     if g is not None:
         g.fromto = [0, 0, 0, 0, 0, -max(p.d, 1e-3)]  # visual only; d = 0 is admissible

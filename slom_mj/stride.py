@@ -106,6 +106,17 @@ class Trajectory:
         return cls(*(np.concatenate([getattr(p, f) for p in parts])
                      for f in ("t", "q", "qd", "phase", "w_r")))
 
+    @classmethod
+    def chain(cls, strides: list["Trajectory"], durations: list[float]) -> tuple["Trajectory", np.ndarray]:
+        """Strides one after another on one clock (each stride's own clock starts at 0);
+        also returns the hop index of every sample."""
+        parts, hop, t0 = [], [], 0.0
+        for k, (tr, T) in enumerate(zip(strides, durations)):
+            parts.append(cls(tr.t + t0, tr.q, tr.qd, tr.phase, tr.w_r))
+            hop.append(np.full(tr.t.size, k))
+            t0 += T
+        return cls.concat(parts), np.concatenate(hop)
+
 
 @dataclass
 class StrideResult:
