@@ -103,6 +103,16 @@ def _work():
 # --- executors -------------------------------------------------------------------------
 
 class SerialExecutor:
+    """Runs each unit of work when it is submitted."""
+
+    width = 1
+
+    def submit(self, fn, item):
+        return _Done(fn(item))
+
+    def wait_any(self, handles):
+        return list(handles)
+
     def map_unordered(self, fn, items):
         for it in items:
             yield fn(it)
@@ -111,17 +121,33 @@ class SerialExecutor:
         pass
 
 
+class _Done:
+    def __init__(self, value):
+        self.value = value
+
+    def result(self):
+        return self.value
+
+
 class PoolExecutor:
     def __init__(self, workers: int):
         import multiprocessing as mp
+        self.width = workers
         self.pool = ProcessPoolExecutor(max_workers=workers, mp_context=mp.get_context("fork"))
 
+    def submit(self, fn, item):
+        return self.pool.submit(fn, item)
+
+    def wait_any(self, handles):
+        done, _ = wait(handles, return_when=FIRST_COMPLETED)
+        return list(done)
+
     def map_unordered(self, fn, items):
-        futures = {self.pool.submit(fn, it) for it in items}
-        while futures:
-            done, futures = wait(futures, return_when=FIRST_COMPLETED)
-            for f in done:
-                yield f.result()
+        handles = {self.submit(fn, it) for it in items}
+        while handles:
+            for h in self.wait_any(handles):
+                handles.discard(h)
+                yield h.result()
 
     def close(self):
         self.pool.shutdown(cancel_futures=True)
@@ -138,12 +164,22 @@ class DaskExecutor:
             self.client.wait_for_workers(1, timeout=timeout)
         except Exception as exc:
             raise CLIError(f"cannot reach the Dask scheduler at {address!r}: {exc}") from None
+        self.width = max(1, sum(self.client.nthreads().values()))
+
+    def submit(self, fn, item):
+        return self.client.submit(fn, item, pure=False)
+
+    def wait_any(self, handles):
+        from distributed import wait as dwait
+        done, _ = dwait(list(handles), return_when="FIRST_COMPLETED")
+        return list(done)
 
     def map_unordered(self, fn, items):
-        from distributed import as_completed
-        futures = self.client.map(fn, list(items), pure=False)
-        for f in as_completed(futures):
-            yield f.result()
+        handles = {self.submit(fn, it) for it in items}
+        while handles:
+            for h in self.wait_any(handles):
+                handles.discard(h)
+                yield h.result()
 
     def close(self):
         self.client.close()
@@ -209,79 +245,124 @@ class Progress:
 
 # --- the search ------------------------------------------------------------------------------
 
-def _heights(sign: int, step: float, start: int, count: int) -> list[float]:
-    return [round(sign * step * k, 9) for k in range(start, start + count)]
+class _Cell:
+    """The search of one (controller, disturbance, engine): coarse heights k * coarse
+    outward until STOP_AFTER in a row fail, then the fine heights above the largest coarse
+    success.  Up to `ahead` coarse heights are in flight at once (speculatively)."""
+
+    def __init__(self, key, sign: int, coarse: float, resolution: float, ahead: int):
+        self.key, self.sign, self.coarse, self.res, self.ahead = key, sign, coarse, resolution, ahead
+        self.outcomes: dict[float, bool] = {}
+        self.next_k = 1          # next coarse index to submit
+        self.resolved_k = 0      # coarse indices 1..resolved_k are known, in order
+        self.fails_in_row = 0
+        self.coarse_ok: list[float] = []
+        self.coarse_fail: list[float] = []
+        self.fine: list[float] | None = None
+        self.stopped = False
+
+    def coarse_h(self, k: int) -> float:
+        return round(self.sign * self.coarse * k, 9)
+
+    def wanted(self) -> list[float]:
+        """Heights to run now."""
+        out = []
+        if not self.stopped:
+            while self.next_k - self.resolved_k <= self.ahead:
+                H = self.coarse_h(self.next_k)
+                if abs(H) > H_LIMIT[self.sign] + 1e-12:
+                    break
+                out.append(H)
+                self.next_k += 1
+        elif self.fine is None:
+            base = max(self.coarse_ok, key=abs) if self.coarse_ok else 0.0
+            self.fine = [round(base + self.sign * self.res * k, 9) for k in range(1, COARSE_FACTOR)]
+            out += self.fine
+        return out
+
+    def record(self, H: float, ok: bool) -> None:
+        self.outcomes[H] = ok
+        while not self.stopped:
+            k = self.resolved_k + 1
+            H_k = self.coarse_h(k)
+            if abs(H_k) > H_LIMIT[self.sign] + 1e-12:
+                self.stopped = True
+                break
+            if H_k not in self.outcomes:
+                break
+            self.resolved_k = k
+            okk = self.outcomes[H_k]
+            (self.coarse_ok if okk else self.coarse_fail).append(H_k)
+            self.fails_in_row = 0 if okk else self.fails_in_row + 1
+            if self.fails_in_row >= STOP_AFTER:
+                self.stopped = True
+
+    @property
+    def done(self) -> bool:
+        return self.stopped and self.fine is not None and all(H in self.outcomes for H in self.fine)
+
+    def row(self) -> tuple[float, list[float]]:
+        ok = self.coarse_ok + [H for H in self.fine if self.outcomes[H]]
+        best = max(ok, key=abs) if ok else 0.0
+        gaps = sorted((H for H in self.coarse_fail if abs(H) < abs(best)), key=abs)
+        return best, gaps
 
 
 def search(cells, executor, store: Store, resolution: float, max_hops: int, design: str,
            params: tuple, progress: Progress) -> list[dict]:
-    """Basin rows for every (controller, disturbance, engine) cell, waves run in parallel."""
+    """Basin rows for every (controller, disturbance, engine) cell.  Runs are submitted as
+    soon as a cell wants them, so every worker stays busy; results are recorded as they come."""
     coarse = COARSE_FACTOR * resolution
-    state = {}
-    for cell in cells:
-        c, dist, eng = cell
-        state[cell] = dict(sign=Terrain.sign(dist), next=1, fails_in_row=0, coarse_ok=[],
-                           coarse_fail=[], phase="coarse", fine=None)
+    width = getattr(executor, "width", 1)
+    state = {cell: _Cell(cell, Terrain.sign(cell[1]), coarse, resolution, 1) for cell in cells}
 
     def spec(cell, H):
         c, dist, eng = cell
         return RunSpec(c, design, eng, dist, H, max_hops, params)
 
-    def outcome(cell, H):
-        rec = store.records.get(spec(cell, H).key)
-        return None if rec is None else rec["converged"]
+    work = _work()
+    pending: dict = {}   # handle -> (cell, H)
+    queued: set = set()
 
-    wave = max(2, getattr(executor, "width", 2))
-    while True:
-        todo = []
+    def feed():
+        # speculate just enough to keep the workers busy: ahead grows as cells finish
+        active = sum(not st.done for st in state.values()) or 1
         for cell, st in state.items():
-            if st["phase"] == "coarse":
-                Hs = [H for H in _heights(st["sign"], coarse, st["next"], wave)
-                      if abs(H) <= H_LIMIT[st["sign"]] + 1e-12]
-                if not Hs:
-                    st["phase"] = "refine"
+            st.ahead = max(1, -(-2 * width // active))
+            for H in st.wanted():
+                rec = store.records.get(spec(cell, H).key)
+                if rec is not None:
+                    st.record(H, rec["converged"])
                     continue
-                todo += [(cell, H) for H in Hs]
-            elif st["phase"] == "refine" and st["fine"] is None:
-                base = max(st["coarse_ok"], key=abs) if st["coarse_ok"] else 0.0
-                n = COARSE_FACTOR - 1
-                st["fine"] = [round(base + st["sign"] * resolution * k, 9) for k in range(1, n + 1)]
-                todo += [(cell, H) for H in st["fine"]]
-        todo = [(cell, H) for cell, H in todo if outcome(cell, H) is None]
-        specs = {spec(cell, H).key: spec(cell, H) for cell, H in todo}
-        for rec in executor.map_unordered(_work(), list(specs.values())):
+                if (cell, H) in queued:
+                    continue
+                queued.add((cell, H))
+                pending[executor.submit(work, spec(cell, H))] = (cell, H)
+
+    while True:
+        # cells resolved from the store alone may want more at once
+        before = -1
+        while before != sum(len(st.outcomes) for st in state.values()):
+            before = sum(len(st.outcomes) for st in state.values())
+            feed()
+        if not pending:
+            if all(st.done for st in state.values()):
+                break
+            continue
+        for h in executor.wait_any(list(pending)):
+            cell, H = pending.pop(h)
+            rec = h.result()
             store.add(rec)
-            progress.tick(0)
-        advanced = False
-        for cell, st in state.items():
-            if st["phase"] != "coarse":
-                continue
-            for H in _heights(st["sign"], coarse, st["next"], wave):
-                if abs(H) > H_LIMIT[st["sign"]] + 1e-12:
-                    st["phase"] = "refine"
-                    break
-                ok = outcome(cell, H)
-                st["next"] += 1
-                (st["coarse_ok"] if ok else st["coarse_fail"]).append(H)
-                st["fails_in_row"] = 0 if ok else st["fails_in_row"] + 1
-                if st["fails_in_row"] >= STOP_AFTER:
-                    st["phase"] = "refine"
-                    break
-            advanced = True
-        if not advanced and all(st["phase"] == "refine" and st["fine"] is not None for st in state.values()):
-            break
+            state[cell].record(H, rec["converged"])
+            progress.tick(len(pending))
     rows = []
     for cell, st in state.items():
         c, dist, eng = cell
-        ok = [H for H in st["coarse_ok"] + [H for H in st["fine"] if outcome(cell, H)]]
-        best = max(ok, key=abs) if ok else 0.0
-        gaps = sorted((H for H in st["coarse_fail"] if abs(H) < abs(best)), key=abs)
-        rec = store.records.get(spec(cell, best).key) if ok else None
+        best, gaps = st.row()
+        rec = store.records.get(spec(cell, best).key) if best else None
         rows.append(dict(controller=c, disturbance=dist, engine=eng, design=design,
                          height=best, hops=None if rec is None else rec["converged_at"],
-                         gaps=gaps, runs=sum(1 for r in store.records.values()
-                                             if r["spec"]["controller"] == c and r["spec"]["disturbance"] == dist
-                                             and r["spec"]["engine"] == eng)))
+                         gaps=gaps, runs=len(st.outcomes)))
     return rows
 
 
@@ -414,13 +495,15 @@ def main(argv=None) -> int:
         store = Store(args.out, config)
         if args.scheduler:
             executor = DaskExecutor(args.scheduler)
-            executor.width = max(2, sum(executor.client.nthreads().values()))
         elif workers > 1:
+            # design once here: the forked workers inherit the warm caches
+            from controllers import PLANT_INPUTS
+            for c, d, e in [(c, d, e) for c in ctrls for e in engines for d in dists[:1]]:
+                _plant(e, overrides, PLANT_INPUTS[c])
+                _controller(c, args.design, e, overrides)
             executor = PoolExecutor(workers)
-            executor.width = workers
         else:
             executor = SerialExecutor()
-            executor.width = 2
         cells = [(c, d, e) for c in ctrls for e in engines for d in dists]
         progress = Progress(sys.stderr.isatty() and not args.json)
         t0 = time.time()

@@ -63,7 +63,7 @@ class Params:
         0.2, "flight phase 1 lasts this fraction of T_est = 2 vy_b+ / g", "1", _FRACTION)
     T_a: float = _f(0.26, "flight phase 2 (actuation) duration", "s")
     T_a_max_fraction: float = _f(
-        0.8, "flight phase 2 lasts min(T_a, this * T_est): short hops adapt", "1", _FRACTION)
+        0.7, "flight phase 2 lasts min(T_a, this * T_est): short hops adapt", "1", _FRACTION)
     torque_profile: str = field(default="step", metadata=dict(
         doc="rotor torque profile over flight phase 2", unit="",
         rule="one of " + ", ".join(TORQUE_PROFILES), check=lambda v: v in TORQUE_PROFILES))

@@ -87,8 +87,8 @@ def mujoco_geom_box():
 
 
 def make_renderer(model, width: int, height: int):
-    import mujoco
     try:
+        import mujoco
         return mujoco.Renderer(model, height=height, width=width)
     except Exception as exc:
         backend = os.environ.get("MUJOCO_GL", "")
@@ -100,6 +100,16 @@ def make_renderer(model, width: int, height: int):
             os.execv(sys.executable, [sys.executable, "-m", "slom_mj.render"] + sys.argv[1:])
         raise CLIError(f"no working OpenGL backend for offscreen rendering (MUJOCO_GL={backend!r}: {exc}); "
                        "install libegl1 libegl-mesa0 libgbm1 libgl1-mesa-dri, or libosmesa6") from None
+
+
+def probe_gl() -> None:
+    """Fail fast (or fall back to osmesa) before any simulation if no GL backend works."""
+    try:
+        import mujoco
+    except RuntimeError as exc:  # mujoco rejects an unknown MUJOCO_GL at import
+        raise CLIError(f"no working OpenGL backend for offscreen rendering: {exc}") from None
+    m = mujoco.MjModel.from_xml_string("<mujoco><worldbody><geom size='1'/></worldbody></mujoco>")
+    make_renderer(m, 16, 16).close()
 
 
 def caption(img: np.ndarray, text: str) -> np.ndarray:
@@ -216,6 +226,7 @@ def main(argv=None) -> int:
                 raise CLIError(f"unknown controller {args.controller!r}; choose from {', '.join(CONTROLLERS)}")
         from .terrain import Terrain
         Terrain(args.disturbance, args.height)
+        probe_gl()
         traj, hop, ground, feet, label = simulate(args.hops, args.controller, args.disturbance,
                                                   args.height, params)
         frames = render_frames(params, traj, hop, ground, feet, label, args.fps, width, height)

@@ -1,0 +1,43 @@
+"""Render speed: frames per second at 640x480 (offscreen, MUJOCO_GL as set; default egl).
+
+    python benchmarks/render_speed.py [--frames 60]     -> one JSON object
+"""
+import argparse
+import json
+import os
+import statistics
+import time
+
+os.environ.setdefault("MUJOCO_GL", "egl")
+
+import mujoco  # noqa: E402
+
+from slom_mj.mujoco_engine import build_model  # noqa: E402
+from slom_mj.params import Params  # noqa: E402
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--frames", type=int, default=60)
+    ap.add_argument("--size", default="640x480")
+    args = ap.parse_args(argv)
+    w, h = (int(v) for v in args.size.split("x"))
+    m = build_model(Params())
+    d = mujoco.MjData(m)
+    mujoco.mj_resetDataKeyframe(m, d, 0)
+    r = mujoco.Renderer(m, height=h, width=w)
+    times = []
+    for k in range(args.frames):
+        d.qpos[3] = 0.1 * k
+        mujoco.mj_forward(m, d)
+        t = time.perf_counter()
+        r.update_scene(d, camera="track")
+        r.render()
+        times.append(time.perf_counter() - t)
+    med = statistics.median(times[5:])
+    print(json.dumps(dict(benchmark="render_speed", backend=os.environ["MUJOCO_GL"], size=args.size,
+                          frames=args.frames, median_frame_ms=1e3 * med, fps=1 / med)))
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,190 @@
+"""python -m slom_mj.figures: the thesis's figures from both engines, as PNG (matplotlib).
+
+    python -m slom_mj.figures [--out renders] [--only NAME ...]
+
+* fixed_point_sequence.png: x_b, y_b, l, theta over six fixed-point strides (Figs. 2.15-2.18);
+* in_place_energy.png: energy and angular momentum of in-place hopping (Figs. 2.8, 2.9);
+* lqr_initial_response.png: states and input against hop from Delta x0 = [-0.01, 0.1, 0.01]
+  for R = 50 ... 250 (Figs. 3.6-3.9);
+* dsmc_response.png: the two sliding-mode laws after a UAN step of 0.052 m: states, input
+  and sliding variable against hop (Fig. 3.21).
+The reference engine is drawn solid, the MuJoCo engine dashed, on the same axes.
+"""
+from __future__ import annotations
+
+import argparse
+import math
+import os
+import sys
+
+import numpy as np
+
+from . import lagrangian as lg
+from .cli import CLIError, user_errors
+
+ENGINES = ("reference", "mujoco")
+STYLE = {"reference": dict(ls="-", lw=1.6), "mujoco": dict(ls="--", lw=1.2)}
+
+
+def _plt():
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    return plt
+
+
+def sequence(engine_name: str, hops: int = 6, params=None):
+    """Open-loop strides from the engine's own fixed point at Delta s = 0.05 m."""
+    from .analysis import ReturnMap, fixed_point
+    from .engines import make_engine
+    from .stride import Inputs, State, Trajectory
+    rmap = ReturnMap(make_engine(engine_name, params), ("ds",), Inputs(0.05))
+    state = State.from_vector(fixed_point(rmap, [0.05]).x)
+    trajs, durs = [], []
+    for _ in range(hops):
+        res = rmap.engine.stride(state, Inputs(0.05), trajectory=True)
+        trajs.append(res.trajectory)
+        durs.append(res.t_end)
+        if not res.ok:
+            break
+        state = res.state
+    return Trajectory.chain(trajs, durs)[0]
+
+
+def in_place(engine_name: str, hops: int = 11):
+    """Section 2.3's in-place hopping: d = 0, dropped from y_b = 0.8 m, no actuation."""
+    from .engines import make_engine
+    from .params import Params
+    from .stride import Inputs, Trajectory
+    p = Params(d=0.0)
+    e = make_engine(engine_name, p)
+    res = e.drop(np.array([0.0, 0.8, 0.65, math.pi / 2]), np.zeros(4), trajectory=True)
+    trajs, durs = [res.trajectory], [res.t_end]
+    state = res.state
+    for _ in range(hops - 1):
+        res = e.stride(state, Inputs(0.0), trajectory=True)
+        trajs.append(res.trajectory)
+        durs.append(res.t_end)
+        if not res.ok:
+            break
+        state = res.state
+    return Trajectory.chain(trajs, durs)[0], p
+
+
+def fig_fixed_point_sequence(out):
+    plt = _plt()
+    fig, axes = plt.subplots(4, 1, figsize=(7, 8), sharex=True, dpi=100)
+    for name in ENGINES:
+        tr = sequence(name)
+        for ax, y, lab in zip(axes, (tr.q[:, 0], tr.q[:, 1], tr.q[:, 2], tr.q[:, 3]),
+                              ("x_b (m)", "y_b (m)", "l (m)", "theta (rad)")):
+            ax.plot(tr.t, y, label=name, **STYLE[name])
+            ax.set_ylabel(lab)
+    axes[0].legend()
+    axes[-1].set_xlabel("t (s)")
+    fig.suptitle("Fixed point, Delta s = 0.05 m (Figs. 2.15-2.18)")
+    fig.tight_layout()
+    fig.savefig(out)
+    plt.close(fig)
+
+
+def fig_in_place_energy(out):
+    plt = _plt()
+    fig, axes = plt.subplots(2, 1, figsize=(7, 5.5), sharex=True, dpi=100)
+    for name in ENGINES:
+        tr, p = in_place(name)
+        E = [lg.energy(p, q, qd) for q, qd in zip(tr.q, tr.qd)]
+        H = [lg.angular_momentum_about_cg(p, q, qd) for q, qd in zip(tr.q, tr.qd)]
+        axes[0].plot(tr.t, E, label=name, **STYLE[name])
+        flight = np.isin(tr.phase, ["flight1", "flight2", "flight3"])
+        axes[1].plot(tr.t[flight], np.array(H)[flight], ".", ms=2, label=name)
+    axes[0].set_ylabel("total energy (J)")
+    axes[1].set_ylabel("angular momentum in flight\n(kg m^2/s)")
+    axes[1].set_xlabel("t (s)")
+    axes[0].legend()
+    fig.suptitle("In-place hopping, d = 0 (Figs. 2.8, 2.9)")
+    fig.tight_layout()
+    fig.savefig(out)
+    plt.close(fig)
+
+
+def _closed_loop(engine, controller, terrain=None, x0_dev=None, max_hops=60):
+    from controllers import PLANT_INPUTS, build, design_model
+    from .closed_loop import run
+    from .terrain import FLAT
+    inputs = PLANT_INPUTS[controller] if isinstance(controller, str) else controller.design.inputs
+    plant, rmap = design_model(engine, inputs=inputs)
+    c = controller if not isinstance(controller, str) else build(controller, engine)
+    c.at_setpoint(plant.x_bar, plant.u_bar)
+    x0 = None if x0_dev is None else plant.x_bar + np.asarray(x0_dev)
+    return run(rmap, c, plant.x_bar, terrain or FLAT, x0=x0, max_hops=max_hops), plant
+
+
+def fig_lqr_initial_response(out):
+    from controllers import design_model
+    from controllers.linear import StateFeedback
+    from controllers.registry import Q_37
+    plt = _plt()
+    fig, axes = plt.subplots(4, 1, figsize=(7, 8), sharex=True, dpi=100)
+    for name in ENGINES:
+        plant, _ = design_model(name)
+        for R in ((50, 100, 150, 200, 250) if name == "reference" else (200,)):
+            res, _ = _closed_loop(name, StateFeedback.lqr(plant, Q_37, R), x0_dev=[-0.01, 0.1, 0.01])
+            k = np.arange(res.x.shape[0])
+            for i, ax in enumerate(axes[:3]):
+                ax.plot(k, res.x[:, i], marker="o", ms=2.5, label=f"{name}, R = {R}", **STYLE[name])
+            axes[3].plot(np.arange(res.u.shape[0]), res.u[:, 0], marker="o", ms=2.5, **STYLE[name])
+    for ax, lab in zip(axes, ("theta (rad)", "ldot (m/s)", "thetadot (rad/s)", "u = Delta s (m)")):
+        ax.set_ylabel(lab)
+    axes[0].legend(fontsize=7, ncol=2)
+    axes[-1].set_xlabel("hop k")
+    fig.suptitle("LQR, Q = diag(1, 1, 10), from Delta x0 = [-0.01, 0.1, 0.01] (Figs. 3.6-3.9)")
+    fig.tight_layout()
+    fig.savefig(out)
+    plt.close(fig)
+
+
+def fig_dsmc_response(out):
+    from .terrain import Terrain
+    plt = _plt()
+    fig, axes = plt.subplots(5, 1, figsize=(7, 9), sharex=True, dpi=100)
+    for name in ENGINES:
+        for ctrl in ("dsmc-gao", "dsmc-sat"):
+            res, _ = _closed_loop(name, ctrl, terrain=Terrain("UAN", 0.052), max_hops=40)
+            k = np.arange(res.x.shape[0])
+            for i, ax in enumerate(axes[:3]):
+                ax.plot(k, res.x[:, i], marker="o", ms=2, label=f"{ctrl}, {name}", **STYLE[name])
+            axes[3].plot(np.arange(res.u.shape[0]), res.u[:, 0], marker="o", ms=2, **STYLE[name])
+            axes[4].plot(np.arange(res.s.shape[0]), res.s, marker="o", ms=2, **STYLE[name])
+    for ax, lab in zip(axes, ("theta (rad)", "ldot (m/s)", "thetadot (rad/s)", "u (m)", "s")):
+        ax.set_ylabel(lab)
+    axes[0].legend(fontsize=7, ncol=2)
+    axes[-1].set_xlabel("hop k")
+    fig.suptitle("DSMC after a UAN step of 0.052 m (Fig. 3.21)")
+    fig.tight_layout()
+    fig.savefig(out)
+    plt.close(fig)
+
+
+FIGURES = {"fixed_point_sequence": fig_fixed_point_sequence, "in_place_energy": fig_in_place_energy,
+           "lqr_initial_response": fig_lqr_initial_response, "dsmc_response": fig_dsmc_response}
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(prog="python -m slom_mj.figures", description=__doc__,
+                                 formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--out", default="renders", help="folder for the PNGs (default renders)")
+    ap.add_argument("--only", action="append", choices=sorted(FIGURES), help="just this figure (repeatable)")
+    args = ap.parse_args(argv)
+    with user_errors(ap.prog):
+        if not os.path.isdir(args.out) or not os.access(args.out, os.W_OK):
+            raise CLIError(f"--out {args.out!r}: not a writable folder")
+        for name in args.only or FIGURES:
+            path = os.path.join(args.out, f"{name}.png")
+            FIGURES[name](path)
+            print(f"wrote {path}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

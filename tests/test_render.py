@@ -1,0 +1,82 @@
+"""Offscreen rendering on a machine without a GPU, the figures, and their bad input."""
+import os
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from slom_mj.render import read_frames
+
+ENV = dict(os.environ, MUJOCO_GL="egl")
+
+
+def run_render(*args, env=ENV):
+    return subprocess.run([sys.executable, "-m", "slom_mj.render", *args], capture_output=True,
+                          text=True, timeout=300, env=env)
+
+
+@pytest.mark.parametrize("ext", ["mp4", "gif"])
+def test_render_short_sequence_offscreen(tmp_path, ext):
+    out = tmp_path / f"hops.{ext}"
+    r = run_render("--hops", "2", "--size", "160x120", "--fps", "10", "--out", str(out))
+    assert r.returncode == 0, r.stderr
+    frames = read_frames(str(out))
+    duration_s = 2 * 0.66  # two strides of about 0.66 s
+    assert abs(frames.shape[0] - duration_s * 10) <= 2
+    assert frames.shape[1:] == (120, 160, 3)
+    # frames differ over time
+    assert np.mean(np.abs(frames[0].astype(int) - frames[len(frames) // 2].astype(int))) > 0.5
+    # the hopper is in every frame: the leg's orange and the rotor's red are there
+    body = frames[..., 18:, :, :].astype(int)        # below the caption bar
+    orange = (body[..., 0] > 150) & (body[..., 1] > 60) & (body[..., 1] < 160) & (body[..., 2] < 90)
+    assert np.all(orange.reshape(len(frames), -1).sum(axis=1) > 5)
+
+
+def test_render_with_controller_and_step(tmp_path):
+    out = tmp_path / "lqr.mp4"
+    r = run_render("--hops", "2", "--controller", "lqr", "--disturbance", "UAN", "--height", "0.02",
+                   "--size", "160x120", "--fps", "8", "--out", str(out))
+    assert r.returncode == 0, r.stderr
+    assert read_frames(str(out)).shape[0] >= 8
+
+
+@pytest.mark.parametrize("args, words", [
+    (["--out", "/nonexistent-folder/x.mp4"], "does not exist or is not writable"),
+    (["--size", "0x100"], "must be positive"),
+    (["--size", "big"], "expected WIDTHxHEIGHT"),
+    (["--fps", "-5"], "--fps -5.0: must be a positive number"),
+    (["--controller", "pid"], "unknown controller 'pid'"),
+])
+def test_bad_input_one_line(args, words):
+    r = run_render(*args)
+    assert r.returncode != 0 and words in r.stderr and "Traceback" not in r.stderr
+    assert len(r.stderr.strip().splitlines()) == 1
+
+
+def test_no_working_gl_backend_is_one_line(tmp_path):
+    # a backend name MuJoCo does not know stands for "no working backend"
+    env = dict(ENV, MUJOCO_GL="nonexistent")
+    r = run_render("--hops", "1", "--size", "80x60", "--out", str(tmp_path / "x.mp4"), env=env)
+    assert r.returncode != 0
+    assert "Traceback" not in r.stderr and "no working OpenGL backend" in r.stderr
+    assert len(r.stderr.strip().splitlines()) == 1
+
+
+def test_figures_write_pngs(tmp_path):
+    r = subprocess.run([sys.executable, "-m", "slom_mj.figures", "--out", str(tmp_path),
+                        "--only", "fixed_point_sequence", "--only", "in_place_energy"],
+                       capture_output=True, text=True, timeout=300)
+    assert r.returncode == 0, r.stderr
+    for name in ("fixed_point_sequence", "in_place_energy"):
+        assert (tmp_path / f"{name}.png").read_bytes()[:4] == b"\x89PNG"
+    bad = subprocess.run([sys.executable, "-m", "slom_mj.figures", "--out", "/nonexistent"],
+                         capture_output=True, text=True)
+    assert bad.returncode != 0 and "not a writable folder" in bad.stderr
+
+
+def test_falls_back_to_osmesa_with_a_message(tmp_path):
+    env = dict(ENV, __EGL_VENDOR_LIBRARY_FILENAMES=str(tmp_path / "none.json"))  # EGL cannot start
+    r = run_render("--hops", "1", "--size", "80x60", "--fps", "5", "--out", str(tmp_path / "x.mp4"), env=env)
+    assert r.returncode == 0, r.stderr
+    assert "falling back to osmesa" in r.stderr and "(osmesa)" in r.stdout
