@@ -19,7 +19,7 @@ from slom_mj.params import Params
 from .base import ControllerDesignError, Design
 from .linear import ObserverFeedback, StateFeedback, lqr_gain, placement_gain
 from .sliding import GaoDSMC, SaturationDSMC, disturbance_bound, switching_matrix, switching_vector
-from .taylor import OptimalFeedback, TaylorModel
+from .taylor import TAYLOR_BAND_U, TAYLOR_BAND_X, OptimalFeedback, TaylorModel
 
 DS_BAR = 0.05
 Q_37, R_37 = np.diag([1.0, 1.0, 10.0]), 200.0
@@ -117,7 +117,9 @@ def reduced(design: Design, n: int = 3) -> Design:
 def _taylor(source: str, params: Params, inputs: tuple) -> TaylorModel:
     design, rmap = design_model(source, params, inputs)
     d3 = reduced(design)
-    return TaylorModel.from_map(_ThreeStateMap(rmap), d3)
+    scale = getattr(rmap.engine, "taylor_band_scale", 1.0)
+    band = [b * scale for b in TAYLOR_BAND_X[:3]] + [TAYLOR_BAND_U[n] * scale for n in d3.inputs]
+    return TaylorModel.from_map(_ThreeStateMap(rmap), d3, band)
 
 
 class _ThreeStateMap:

@@ -29,7 +29,7 @@ import numpy as np
 
 from . import lagrangian as lg
 from .params import Params
-from .schedule import flight_times, quintic, torque_shape_integral
+from .schedule import flight_times, rotor_speed, torque_shape_integral
 from .stride import OK, Inputs, State, StateError, StrideResult, Trajectory, check_drop, failure
 
 DEFAULT_TIMESTEP = 5e-4
@@ -138,6 +138,9 @@ class MuJoCoEngine:
 
     name = "mujoco"
     input_band = (1e-3, 1e-2)
+    # the Taylor model's second and third differences need a band this much wider than on
+    # the reference engine, for the same reason
+    taylor_band_scale = 4.0
 
     def __init__(self, params: Params | None = None, timestep: float = DEFAULT_TIMESTEP,
                  model_file=None, slip_tol: float = 1e-3, check_warnings: bool = True,
@@ -164,6 +167,8 @@ class MuJoCoEngine:
         self._e_leg[0, self.iv["leg"]] = 1.0
         self._x2 = np.zeros((1, m.nv))
         self._x = self._x2[0]
+        self._rhs2 = np.zeros((2, m.nv))
+        self._sol2 = np.zeros((2, m.nv))
         self._flags0 = m.opt.disableflags | mujoco.mjtDisableBit.mjDSBL_AUTORESET
         if [self.iq[n] for n in ("root_x", "root_z", "pitch", "rotor", "leg")] != [0, 1, 2, 3, 4]:
             raise ModelError("the model's joints must be root_x, root_z, pitch, rotor, leg, in this order")
@@ -220,6 +225,24 @@ class MuJoCoEngine:
         i = self.iv["leg"]
         h = self.h
         return (((s_target - d.qpos[self.iq["leg"]]) / h - d.qvel[i]) / h - d.qacc[i]) / self._x[i]
+
+    def _tracked_step(self, s_target: float) -> None:
+        """One step with the deadbeat leg force, computed between mj_step1 and mj_step2 so
+        that the dynamics are evaluated once (the same force as `_leg_force`; flight phase 2
+        has no active constraint, so the acceleration is M^-1 times the smooth forces)."""
+        m, d = self.model, self.data
+        mujoco.mj_step1(m, d)
+        f = d.qfrc_passive - d.qfrc_bias + d.qfrc_applied
+        f[self.iv["rotor"]] += m.actuator_gear[self.a_wheel][0] * d.ctrl[self.a_wheel]
+        self._rhs2[0] = f
+        self._rhs2[1] = self._e_leg[0]
+        mujoco.mj_solveM(m, d, self._sol2, self._rhs2)
+        i = self.iv["leg"]
+        h = self.h
+        a0, x = self._sol2[0, i], self._sol2[1, i]
+        d.ctrl[self.a_leg] = (((s_target - d.qpos[self.iq["leg"]]) / h - d.qvel[i]) / h - a0) / x
+        mujoco.mj_step2(m, d)
+        self.steps_taken += 1
 
     def _held_accel(self, s_target_next: float | None = None) -> np.ndarray:
         """qacc with the leg actuator holding the leg (zero leg acceleration)."""
@@ -298,13 +321,13 @@ class MuJoCoEngine:
         th0, w = q[3], qd[3]
 
         def z(t):
-            c, s = math.cos(w * t), math.sin(w * t)
+            c, s = np.cos(w * t), np.sin(w * t)
             return yc + vyc * t - 0.5 * p.g * t * t + s * rx + c * rz - H
 
         if z(0.0) <= 0:
             return 0.0
         ts = np.linspace(0.0, _FLIGHT_T_MAX, 2001)
-        zs = np.array([z(t) for t in ts])
+        zs = z(ts)
         below = np.flatnonzero(zs <= 0)
         if below.size == 0:
             return math.inf
@@ -399,14 +422,8 @@ class MuJoCoEngine:
             return run.fail("no_flight", f"vy_b+={vy_b0:.4g} m/s")
         ft = flight_times(p, vy_b0)
         ds, tau = inputs.ds, inputs.tau
-        L_to = p.L_to
         t2, t3 = ft.T1, ft.T1 + ft.T2
         run.times.update(flight1=ft.T1, flight2=ft.T2)
-
-        def leg_target(t):
-            if t <= t2:
-                return 0.0
-            return quintic(L_to, ds, ft.T2, t - t2)[0] - L_to
 
         h = self.h
         prof = p.torque_profile
@@ -419,7 +436,6 @@ class MuJoCoEngine:
             b = torque_shape_integral(prof, (t + 0.5 * h - t2) / ft.T2)
             return tau * (b - a) * ft.T2 / h
 
-        w_peak = 0.0
         # Flight phase 1: latched at the stop, stepped in one batch.
         self._latch(0.0)
         # (up to the first step whose torque window [t - h/2, t + h/2] reaches t2)
@@ -433,17 +449,33 @@ class MuJoCoEngine:
         a = self._held_accel()
         run.energies["takeoff_after"] = self.energy(d.qpos, d.qvel + 0.5 * h * a)
         self._latch(None)
-        # Flight phase 2: the quintic, by the deadbeat leg force; the wheel torque.
-        while d.time < t3 - 1e-12:
-            t = d.time
-            d.ctrl[self.a_wheel] = torque(t)
-            d.ctrl[self.a_leg] = self._leg_force(leg_target(t + h))
-            run.step("flight1" if t < t2 else "flight2")
-            w_peak = max(w_peak, abs(d.qvel[self.iv["rotor"]] + d.qvel[self.iv["pitch"]]))
-            if self._foot_z() < state.y_ground - 1e-6:
-                return run.fail("foot_hit_ground", "flight phase 1" if t < t2 else "flight phase 2")
-            if not 0 < d.qpos[self.iq["pitch"]] < math.pi:
-                return run.fail("fell", "tumbled in flight")
+        # Flight phase 2: the quintic, by the deadbeat leg force; the wheel torque.  The
+        # grid of step times, the leg targets and the step-averaged torques are computed at
+        # once; the loop only steps.
+        n2 = max(0, math.ceil((t3 - d.time) / h - 1e-12))
+        times = d.time + h * np.arange(n2)
+        sq = np.clip((times + h - t2) / ft.T2, 0.0, 1.0)
+        targets = -ds * sq ** 3 * (10 - 15 * sq + 6 * sq * sq)
+        if tau != 0.0:
+            I = np.vectorize(lambda s: torque_shape_integral(prof, s))
+            torques = tau * (I((times + 0.5 * h - t2) / ft.T2) - I((times - 0.5 * h - t2) / ft.T2)) * ft.T2 / h
+        else:
+            torques = np.zeros(n2)
+        y_floor = state.y_ground - 1e-6
+        for k in range(n2):
+            d.ctrl[self.a_wheel] = torques[k]
+            if run.rec is None:
+                self._tracked_step(targets[k])
+            else:
+                d.ctrl[self.a_leg] = self._leg_force(targets[k])
+                run.step("flight2")
+            if k % 8 == 7 or k == n2 - 1:
+                if self._foot_z() < y_floor:
+                    return run.fail("foot_hit_ground", "flight phase 2")
+                if not 0 < d.qpos[2] < math.pi:
+                    return run.fail("fell", "tumbled in flight phase 2")
+        # peak rotor speed over phase 2, from I_r w_r' = -tau (4.2), as on the reference engine
+        w_peak = max(abs(rotor_speed(p, state.w_r, tau, ft.T2, s * ft.T2)) for s in np.linspace(0, 1, 101))
         d.ctrl[self.a_wheel] = 0.0
         self._check()
         run.w_r_peak = w_peak
