@@ -102,23 +102,30 @@ def _work():
 
 # --- executors -------------------------------------------------------------------------
 
-class SerialExecutor:
-    """Runs each unit of work when it is submitted."""
+class _Executor:
+    """What the search needs of an executor: submit one run, wait for any to finish."""
 
     width = 1
+
+    def map_unordered(self, fn, items):
+        handles = {self.submit(fn, it) for it in items}
+        while handles:
+            for h in self.wait_any(handles):
+                handles.discard(h)
+                yield h.result()
+
+    def close(self):
+        pass
+
+
+class SerialExecutor(_Executor):
+    """Runs each unit of work when it is submitted."""
 
     def submit(self, fn, item):
         return _Done(fn(item))
 
     def wait_any(self, handles):
         return list(handles)
-
-    def map_unordered(self, fn, items):
-        for it in items:
-            yield fn(it)
-
-    def close(self):
-        pass
 
 
 class _Done:
@@ -129,7 +136,7 @@ class _Done:
         return self.value
 
 
-class PoolExecutor:
+class PoolExecutor(_Executor):
     def __init__(self, workers: int):
         import multiprocessing as mp
         self.width = workers
@@ -142,18 +149,11 @@ class PoolExecutor:
         done, _ = wait(handles, return_when=FIRST_COMPLETED)
         return list(done)
 
-    def map_unordered(self, fn, items):
-        handles = {self.submit(fn, it) for it in items}
-        while handles:
-            for h in self.wait_any(handles):
-                handles.discard(h)
-                yield h.result()
-
     def close(self):
         self.pool.shutdown(cancel_futures=True)
 
 
-class DaskExecutor:
+class DaskExecutor(_Executor):
     def __init__(self, address: str, timeout: float = 10.0):
         try:
             from distributed import Client
@@ -173,13 +173,6 @@ class DaskExecutor:
         from distributed import wait as dwait
         done, _ = dwait(list(handles), return_when="FIRST_COMPLETED")
         return list(done)
-
-    def map_unordered(self, fn, items):
-        handles = {self.submit(fn, it) for it in items}
-        while handles:
-            for h in self.wait_any(handles):
-                handles.discard(h)
-                yield h.result()
 
     def close(self):
         self.client.close()

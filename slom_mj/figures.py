@@ -33,6 +33,18 @@ def _plt():
     return plt
 
 
+def _finish(fig, axes, labels, xlabel, title, out, legend=dict()):
+    plt = _plt()
+    for ax, lab in zip(axes, labels):
+        ax.set_ylabel(lab)
+    axes[0].legend(**legend)
+    axes[-1].set_xlabel(xlabel)
+    fig.suptitle(title)
+    fig.tight_layout()
+    fig.savefig(out)
+    plt.close(fig)
+
+
 def sequence(engine_name: str, hops: int = 6, params=None):
     """Open-loop strides from the engine's own fixed point at Delta s = 0.05 m."""
     from .analysis import ReturnMap, fixed_point
@@ -76,16 +88,10 @@ def fig_fixed_point_sequence(out):
     fig, axes = plt.subplots(4, 1, figsize=(7, 8), sharex=True, dpi=100)
     for name in ENGINES:
         tr = sequence(name)
-        for ax, y, lab in zip(axes, (tr.q[:, 0], tr.q[:, 1], tr.q[:, 2], tr.q[:, 3]),
-                              ("x_b (m)", "y_b (m)", "l (m)", "theta (rad)")):
-            ax.plot(tr.t, y, label=name, **STYLE[name])
-            ax.set_ylabel(lab)
-    axes[0].legend()
-    axes[-1].set_xlabel("t (s)")
-    fig.suptitle("Fixed point, Delta s = 0.05 m (Figs. 2.15-2.18)")
-    fig.tight_layout()
-    fig.savefig(out)
-    plt.close(fig)
+        for i, ax in enumerate(axes):
+            ax.plot(tr.t, tr.q[:, i], label=name, **STYLE[name])
+    _finish(fig, axes, ("x_b (m)", "y_b (m)", "l (m)", "theta (rad)"), "t (s)",
+            "Fixed point, Delta s = 0.05 m (Figs. 2.15-2.18)", out)
 
 
 def fig_in_place_energy(out):
@@ -98,14 +104,8 @@ def fig_in_place_energy(out):
         axes[0].plot(tr.t, E, label=name, **STYLE[name])
         flight = np.isin(tr.phase, ["flight1", "flight2", "flight3"])
         axes[1].plot(tr.t[flight], np.array(H)[flight], ".", ms=2, label=name)
-    axes[0].set_ylabel("total energy (J)")
-    axes[1].set_ylabel("angular momentum in flight\n(kg m^2/s)")
-    axes[1].set_xlabel("t (s)")
-    axes[0].legend()
-    fig.suptitle("In-place hopping, d = 0 (Figs. 2.8, 2.9)")
-    fig.tight_layout()
-    fig.savefig(out)
-    plt.close(fig)
+    _finish(fig, axes, ("total energy (J)", "angular momentum in flight\n(kg m^2/s)"), "t (s)",
+            "In-place hopping, d = 0 (Figs. 2.8, 2.9)", out)
 
 
 def _closed_loop(engine, controller, terrain=None, x0_dev=None, max_hops=60):
@@ -134,14 +134,9 @@ def fig_lqr_initial_response(out):
             for i, ax in enumerate(axes[:3]):
                 ax.plot(k, res.x[:, i], marker="o", ms=2.5, label=f"{name}, R = {R}", **STYLE[name])
             axes[3].plot(np.arange(res.u.shape[0]), res.u[:, 0], marker="o", ms=2.5, **STYLE[name])
-    for ax, lab in zip(axes, ("theta (rad)", "ldot (m/s)", "thetadot (rad/s)", "u = Delta s (m)")):
-        ax.set_ylabel(lab)
-    axes[0].legend(fontsize=7, ncol=2)
-    axes[-1].set_xlabel("hop k")
-    fig.suptitle("LQR, Q = diag(1, 1, 10), from Delta x0 = [-0.01, 0.1, 0.01] (Figs. 3.6-3.9)")
-    fig.tight_layout()
-    fig.savefig(out)
-    plt.close(fig)
+    _finish(fig, axes, ("theta (rad)", "ldot (m/s)", "thetadot (rad/s)", "u = Delta s (m)"), "hop k",
+            "LQR, Q = diag(1, 1, 10), from Delta x0 = [-0.01, 0.1, 0.01] (Figs. 3.6-3.9)", out,
+            dict(fontsize=7, ncol=2))
 
 
 def fig_dsmc_response(out):
@@ -156,14 +151,8 @@ def fig_dsmc_response(out):
                 ax.plot(k, res.x[:, i], marker="o", ms=2, label=f"{ctrl}, {name}", **STYLE[name])
             axes[3].plot(np.arange(res.u.shape[0]), res.u[:, 0], marker="o", ms=2, **STYLE[name])
             axes[4].plot(np.arange(res.s.shape[0]), res.s, marker="o", ms=2, **STYLE[name])
-    for ax, lab in zip(axes, ("theta (rad)", "ldot (m/s)", "thetadot (rad/s)", "u (m)", "s")):
-        ax.set_ylabel(lab)
-    axes[0].legend(fontsize=7, ncol=2)
-    axes[-1].set_xlabel("hop k")
-    fig.suptitle("DSMC after a UAN step of 0.052 m (Fig. 3.21)")
-    fig.tight_layout()
-    fig.savefig(out)
-    plt.close(fig)
+    _finish(fig, axes, ("theta (rad)", "ldot (m/s)", "thetadot (rad/s)", "u (m)", "s"), "hop k",
+            "DSMC after a UAN step of 0.052 m (Fig. 3.21)", out, dict(fontsize=7, ncol=2))
 
 
 FIGURES = {"fixed_point_sequence": fig_fixed_point_sequence, "in_place_energy": fig_in_place_energy,

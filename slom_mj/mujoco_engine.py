@@ -30,7 +30,7 @@ import numpy as np
 from . import lagrangian as lg
 from .params import Params
 from .schedule import flight_times, rotor_speed, torque_shape_integral
-from .stride import OK, Inputs, State, StateError, StrideResult, Trajectory, check_drop, failure
+from .stride import OK, Inputs, State, StateError, StrideResult, Trajectory, check_drop, check_stride, failure
 
 DEFAULT_TIMESTEP = 5e-4
 FOOT_RADIUS_NOTE = "the foot sphere's centre is the foot tip; the ground top sits one radius below"
@@ -388,9 +388,7 @@ class MuJoCoEngine:
     def stride(self, state: State, inputs: Inputs, landing_height: float = 0.0,
                trajectory: bool = False) -> StrideResult:
         p = self.params
-        inputs.check(p)
-        if not math.isfinite(landing_height):
-            raise StateError(f"landing_height={landing_height!r}: must be finite")
+        check_stride(p, inputs, landing_height)
         m, d = self.model, self.data
         mujoco.mj_resetData(m, d)
         q, qd = lg.stance_q(p, state.x_foot, state.y_ground, p.L_to, state.theta, state.ldot,

@@ -16,7 +16,7 @@ from scipy.integrate import solve_ivp
 from . import lagrangian as lg
 from .params import Params
 from .schedule import flight_times, quintic, rotor_speed, torque_breakpoints, torque_shape
-from .stride import OK, Inputs, State, StateError, StrideResult, Trajectory, check_drop, failure
+from .stride import OK, Inputs, State, StateError, StrideResult, Trajectory, check_drop, check_stride, failure
 
 _STANCE_T_MAX = 5.0
 _FLIGHT_T_MAX = 10.0
@@ -74,9 +74,7 @@ class ReferenceEngine:
     def stride(self, state: State, inputs: Inputs, landing_height: float = 0.0,
                trajectory: bool = False) -> StrideResult:
         p = self.params
-        inputs.check(p)
-        if not math.isfinite(landing_height):
-            raise StateError(f"landing_height={landing_height!r}: must be finite")
+        check_stride(p, inputs, landing_height)
         traj: list[Trajectory] | None = [] if trajectory else None
         ds, tau = inputs.ds, inputs.tau
         L_to, L_d = p.L_to, p.L_to - ds

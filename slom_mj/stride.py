@@ -164,6 +164,13 @@ class Engine(Protocol):
                trajectory: bool = False) -> StrideResult: ...
 
 
+def check_stride(p: Params, inputs: "Inputs", landing_height: float) -> None:
+    """The arguments every engine's stride checks first."""
+    inputs.check(p)
+    if not (isinstance(landing_height, (int, float, np.floating)) and math.isfinite(landing_height)):
+        raise StateError(f"landing_height={landing_height!r}: must be a finite number of metres")
+
+
 def check_drop(p: Params, q, qd, ground: float) -> None:
     """A flight state for `drop`: finite, leg length within the latch range, foot above ground."""
     q = np.asarray(q, dtype=float)
