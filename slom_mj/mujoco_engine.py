@@ -140,7 +140,7 @@ class MuJoCoEngine:
     input_band = (1e-3, 1e-2)
     # the Taylor model's second and third differences need a band this much wider than on
     # the reference engine, for the same reason
-    taylor_band_scale = 4.0
+    taylor_band_scale = 16.0
 
     def __init__(self, params: Params | None = None, timestep: float = DEFAULT_TIMESTEP,
                  model_file=None, slip_tol: float = 1e-3, check_warnings: bool = True,

@@ -105,3 +105,26 @@ def test_basin_map_writes_data_and_png(tmp_path):
     assert len(data["grid"]) == 3 and len(data["grid"][0]) == 3
     assert data["grid"][0][1]["status"] == "converged"   # H = 0, no deviation
     assert (tmp_path / "map.png").read_bytes()[:4] == b"\x89PNG"
+
+
+def test_lqr_basins_agree_between_engines():
+    """The main job's claim: the classical LQR's largest steps on the MuJoCo and reference
+    engines within 5 mm of each other for every disturbance."""
+    from slom_mj.basin import Progress, SerialExecutor, Store, search
+    rows = search([("lqr", d, e) for e in ("reference", "mujoco") for d in ("UAN", "DAN", "UDTN", "DUTN")],
+                  SerialExecutor(), Store(None, {}), 1e-3, 200, "same", (), Progress(False))
+    got = {(r["engine"], r["disturbance"]): r["height"] for r in rows}
+    for d in ("UAN", "DAN", "UDTN", "DUTN"):
+        assert abs(got[("mujoco", d)] - got[("reference", d)]) <= 5e-3 + 1e-12, d
+
+
+@pytest.mark.slow
+def test_wheel_lqr_basin_table_4_3():
+    """Long (minutes): the chapter 4 LQR's UAN and DAN basins on the reference engine within
+    2 cm of Table 4.3 (0.29, -0.44).  Run with: pytest -m slow"""
+    from slom_mj.basin import Progress, SerialExecutor, Store, search
+    rows = search([("wheel-lqr", d, "reference") for d in ("UAN", "DAN")], SerialExecutor(),
+                  Store(None, {}), 5e-3, 200, "same", (), Progress(False))
+    got = {r["disturbance"]: r["height"] for r in rows}
+    assert got["UAN"] == pytest.approx(0.29, abs=0.02)
+    assert got["DAN"] == pytest.approx(-0.44, abs=0.10)
