@@ -7,7 +7,6 @@ import json
 import os
 import subprocess
 import sys
-import tempfile
 import time
 
 SWEEP = ["--engine", "reference", "--controller", "lqr", "--controller", "pole", "--controller", "dsmc-sat",

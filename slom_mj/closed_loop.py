@@ -18,7 +18,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .analysis import ReturnMap
-from .stride import Inputs, State
+from .stride import State
 from .terrain import FLAT, Terrain
 
 CONVERGENCE_TOL = 1e-4

@@ -33,7 +33,6 @@ from .schedule import flight_times, rotor_speed, torque_shape_integral
 from .stride import OK, Inputs, State, StateError, StrideResult, Trajectory, check_drop, check_stride, failure
 
 DEFAULT_TIMESTEP = 5e-4
-FOOT_RADIUS_NOTE = "the foot sphere's centre is the foot tip; the ground top sits one radius below"
 _STANCE_T_MAX = 5.0
 _FLIGHT_T_MAX = 10.0
 TAKEOFF_IMPACT_STEPS = 2   # steps with the stop active before the leg actuator holds it
@@ -73,14 +72,15 @@ def build_spec(params: Params, path: Path | str | None = None,
     except Exception as exc:  # mujoco raises ValueError with the parser's message
         raise ModelError(f"model file {str(path)!r} is malformed: {exc}") from None
     p = params
-    need = dict(bodies=("torso", "rotor", "leg"), joints=("root_x", "root_z", "pitch", "rotor", "leg"),
-                geoms=("terrain", "foot"), actuators=("leg_actuator", "wheel_motor"))
-    for kind, names in need.items():
-        finder = {"bodies": spec.body, "joints": spec.joint, "geoms": spec.geom,
-                  "actuators": spec.actuator}[kind]
+    need = [("body", spec.body, ("torso", "rotor", "leg")),
+            ("joint", spec.joint, ("root_x", "root_z", "pitch", "rotor", "leg")),
+            ("geom", spec.geom, ("terrain", "foot")), ("equality", spec.equality, ("latch",)),
+            ("actuator", spec.actuator, ("leg_actuator", "wheel_motor")),
+            ("camera", spec.camera, ("track",))]
+    for kind, finder, names in need:
         for n in names:
             if finder(n) is None:
-                raise ModelError(f"model file {str(path)!r} has no {kind[:-1] if kind != 'bodies' else 'body'} named {n!r}")
+                raise ModelError(f"model file {str(path)!r} has no {kind} named {n!r}")
     if not (timestep > 0 and math.isfinite(timestep)):
         raise ModelError(f"timestep={timestep!r} s: must be a positive number")
     spec.option.timestep = timestep
@@ -244,7 +244,7 @@ class MuJoCoEngine:
         mujoco.mj_step2(m, d)
         self.steps_taken += 1
 
-    def _held_accel(self, s_target_next: float | None = None) -> np.ndarray:
+    def _held_accel(self) -> np.ndarray:
         """qacc with the leg actuator holding the leg (zero leg acceleration)."""
         m, d = self.model, self.data
         d.ctrl[self.a_leg] = 0.0
@@ -318,7 +318,7 @@ class MuJoCoEngine:
         vyc = (lg.mass_matrix(p, q) @ qd)[1] / p.M
         fx, fz = lg.foot_position(p, q)
         rx, rz = fx - xc, fz - yc
-        th0, w = q[3], qd[3]
+        w = qd[3]
 
         def z(t):
             c, s = np.cos(w * t), np.sin(w * t)
@@ -333,7 +333,6 @@ class MuJoCoEngine:
             return math.inf
         from scipy.optimize import brentq
         k = below[0]
-        del th0
         return brentq(z, ts[k - 1], ts[k], xtol=1e-12)
 
     def _write_true_state(self, qpos, qvel_true, t: float, accel) -> None:
@@ -500,7 +499,7 @@ class MuJoCoEngine:
         return self._land_and_stance(run, self.params.L_to - q[2], landing_height, 0.0)
 
     def _land_and_stance(self, run: "_Run", ds: float, H: float, t3: float) -> StrideResult:
-        p, m, d, h = self.params, self.model, self.data, self.h
+        p, d, h = self.params, self.data, self.h
         s_latch = -ds
         # Flight phase 3: latched; stepped in one batch up to a few steps before the
         # predicted touchdown, then step by step until the foot crosses the landing ground.
@@ -592,7 +591,7 @@ class MuJoCoEngine:
         run.times["stance"] = t0 + alpha * h - t_td
         run.friction_ratio = fr
         q, qd, w_r = self.from_mujoco(q_end, v_end)
-        self.last_slip = self._foot_x() - x_td
+        run.extra["foot_slip"] = self._foot_x() - x_td
         nxt = State(theta=float(q[3]), ldot=float(qd[2]), thetadot=float(qd[3]), w_r=w_r,
                     x_foot=float(x_td), y_ground=float(H))
         return run.done(nxt, t0 + alpha * h)

@@ -16,7 +16,7 @@ from scipy.integrate import solve_ivp
 from . import lagrangian as lg
 from .params import Params
 from .schedule import flight_times, quintic, rotor_speed, torque_breakpoints, torque_shape
-from .stride import OK, Inputs, State, StateError, StrideResult, Trajectory, check_drop, check_stride, failure
+from .stride import OK, Inputs, State, StrideResult, Trajectory, check_drop, check_stride, failure
 
 _STANCE_T_MAX = 5.0
 _FLIGHT_T_MAX = 10.0

@@ -1,7 +1,6 @@
 """python -m slom_mj.basin: output, resumption after a kill, Dask, bad input."""
 import hashlib
 import json
-import os
 import signal
 import subprocess
 import sys

@@ -1,5 +1,4 @@
 """Chapter 3 controllers: gains against the thesis, closed loops on both engines, bad input."""
-import control
 import numpy as np
 import pytest
 

@@ -5,7 +5,7 @@ import pytest
 from controllers import build, design_model
 from controllers.linear import lqr_gain, placement_gain
 from controllers.registry import (K_59, POLES_59, Q_415, R_415, THESIS_A, THESIS_B_DUAL, THESIS_B_TAU,
-                                  K_R, _dominant, _lqr_poles)
+                                  K_R, _dominant)
 from controllers.sliding import switching_matrix, switching_vector
 from slom_mj.analysis import ReturnMap, fixed_point, linearize
 from slom_mj.closed_loop import run
