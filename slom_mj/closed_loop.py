@@ -7,7 +7,7 @@ and every clip is recorded; the engine runs the stride over the terrain.  A run 
   for a controller that chatters by design (Gao's reaching law) the criterion is
   |x(k) - xbar| < 5e-3 in theta, ldot, thetadot (and 5e-2 rad/s in w_r) held for 10
   consecutive hops;
-* "fell": a stride failed (the reason and the hop are kept);
+* "fell": a stride failed, or the simulation broke (the reason and the hop are kept);
 * "max_hops": neither within max_hops.
 """
 from __future__ import annotations
@@ -18,7 +18,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .analysis import ReturnMap
-from .stride import State
+from .stride import SimulationError, State, failure
 from .terrain import FLAT, Terrain
 
 CONVERGENCE_TOL = 1e-4
@@ -92,7 +92,10 @@ def run(rmap: ReturnMap, controller, x_bar, terrain: Terrain = FLAT, x0=None,
         u, clipped = clip_inputs(rmap, u_cmd)
         controller.applied(u)
         H = terrain.landing_height(k)
-        res = rmap.engine.stride(state, rmap.make_inputs(u), landing_height=H, trajectory=trajectory)
+        try:
+            res = rmap.engine.stride(state, rmap.make_inputs(u), landing_height=H, trajectory=trajectory)
+        except SimulationError as exc:  # the simulation broke: the run ends, named
+            res = failure("simulation_error", math.nan, str(exc))
         us.append(u)
         ucs.append(u_cmd)
         clips.append(clipped)

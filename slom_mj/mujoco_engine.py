@@ -30,7 +30,7 @@ import numpy as np
 from . import lagrangian as lg
 from .params import Params
 from .schedule import flight_times, rotor_speed, torque_shape_integral
-from .stride import OK, Inputs, State, StateError, StrideResult, Trajectory, check_drop, check_stride, failure
+from .stride import OK, Inputs, SimulationError, State, StateError, StrideResult, Trajectory, check_drop, check_stride, failure
 
 DEFAULT_TIMESTEP = 5e-4
 _STANCE_T_MAX = 5.0
@@ -47,7 +47,7 @@ class ModelError(ValueError):
     """The model file is missing or malformed, or the parameters make it invalid."""
 
 
-class MuJoCoWarningError(RuntimeError):
+class MuJoCoWarningError(SimulationError):
     """MuJoCo raised a warning (or produced a non-finite state) during a stride."""
 
 

@@ -87,6 +87,7 @@ FAILURES = {
     "stance_timeout": "stance never ended (l did not reach L_to)",
     "slipped": "the foot slipped in stance beyond the tolerance",
     "landing_bounce": "the landing impulse would pull the foot",
+    "simulation_error": "the simulation broke (a MuJoCo warning or a non-finite state)",
 }
 
 
@@ -146,6 +147,11 @@ class StrideResult:
     @property
     def ok(self) -> bool:
         return self.status == OK
+
+
+class SimulationError(RuntimeError):
+    """An engine could not simulate the stride at all (a MuJoCo warning, a non-finite
+    state): not a fall of the hopper, a failure of the simulation, named in the message."""
 
 
 class StrideFailed(RuntimeError):

@@ -268,3 +268,17 @@ def test_warning_stops_the_stride_with_its_name():
     e.model.body_inertia[e.model.body("leg").id] = 1e-300
     with pytest.raises(MuJoCoWarningError, match="mjWARN|non-finite"):
         e.stride(State.from_vector(reference_fixed_point(0.05).x), Inputs(0.05))
+
+
+def test_a_broken_simulation_ends_a_closed_loop_as_a_named_result():
+    from controllers import build, design_model
+    from slom_mj.closed_loop import run
+    plant, rmap = design_model("mujoco")
+    e = MuJoCoEngine()
+    e.model.body_mass[e.model.body("leg").id] = 1e-300
+    e.model.body_inertia[e.model.body("leg").id] = 1e-300
+    from slom_mj.analysis import ReturnMap
+    broken = ReturnMap(e, ("ds",), Inputs(0.05))
+    c = build("lqr", "mujoco").at_setpoint(plant.x_bar, plant.u_bar)
+    res = run(broken, c, plant.x_bar, max_hops=3)
+    assert res.status == "fell" and res.fail_hop == 0 and "simulation_error" in res.reason
