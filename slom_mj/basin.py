@@ -51,12 +51,13 @@ class RunSpec:
     max_hops: int
     params: tuple        # sorted (name, value) overrides of Params
     dx0: tuple = ()      # initial deviation from the fixed point (basin maps)
+    criterion: str = "converge"   # or "no-saturation": a run whose input saturates fails
 
     @property
     def key(self) -> str:
         return json.dumps([self.controller, self.design, self.engine, self.disturbance,
                            round(self.H, 9), self.max_hops, list(self.params),
-                           [round(v, 12) for v in self.dx0]])
+                           [round(v, 12) for v in self.dx0], self.criterion])
 
 
 @functools.lru_cache(maxsize=8)
@@ -85,7 +86,8 @@ def run_one(spec: RunSpec) -> dict:
         x0 = plant_design.x_bar + np.asarray(spec.dx0, dtype=float)
     res = run(rmap, ctrl, plant_design.x_bar, Terrain(spec.disturbance, spec.H), x0=x0,
               max_hops=spec.max_hops)
-    return dict(key=spec.key, spec=asdict(spec), status=res.status, converged=res.converged,
+    survived = res.converged and (spec.criterion != "no-saturation" or not res.clipped.any())
+    return dict(key=spec.key, spec=asdict(spec), status=res.status, converged=survived,
                 hops=res.hops, converged_at=res.converged_at, reason=res.reason,
                 fail_hop=res.fail_hop, clipped=int(res.clipped.sum()),
                 w_r_limit_exceeded=res.extra.get("w_r_limit_exceeded", 0),
@@ -301,7 +303,7 @@ class _Cell:
 
 
 def search(cells, executor, store: Store, resolution: float, max_hops: int, design: str,
-           params: tuple, progress: Progress) -> list[dict]:
+           params: tuple, progress: Progress, criterion: str = "converge") -> list[dict]:
     """Basin rows for every (controller, disturbance, engine) cell.  Runs are submitted as
     soon as a cell wants them, so every worker stays busy; results are recorded as they come."""
     coarse = COARSE_FACTOR * resolution
@@ -310,7 +312,7 @@ def search(cells, executor, store: Store, resolution: float, max_hops: int, desi
 
     def spec(cell, H):
         c, dist, eng = cell
-        return RunSpec(c, design, eng, dist, H, max_hops, params)
+        return RunSpec(c, design, eng, dist, H, max_hops, params, criterion=criterion)
 
     work = _work()
     pending: dict = {}   # handle -> (cell, H)
@@ -447,6 +449,9 @@ def main(argv=None) -> int:
                     help="design model of the controllers (default: the plant engine itself)")
     ap.add_argument("--resolution", type=float, default=1e-3, help="height resolution, m (default 0.001)")
     ap.add_argument("--max-hops", type=int, default=200, help="hops before a run counts as not converged")
+    ap.add_argument("--criterion", default="converge", choices=("converge", "no-saturation"),
+                    help="what surviving a step means: converging (3.6), or converging without the "
+                         "input ever reaching its limits (reproduces Table 3.3)")
     ap.add_argument("--set", dest="sets", action="append", default=[], metavar="NAME=VALUE")
     ap.add_argument("--workers", type=int, default=None, help="processes (default: the machine's cores)")
     ap.add_argument("--scheduler", default=None, metavar="ADDRESS", help="a Dask scheduler to spread runs over")
@@ -482,6 +487,7 @@ def main(argv=None) -> int:
         if workers < 1:
             raise CLIError(f"--workers {workers}: must be at least 1")
         config = dict(resolution=args.resolution, max_hops=args.max_hops, design=args.design,
+                      criterion=args.criterion,
                       params=[list(p) for p in overrides], coarse_factor=COARSE_FACTOR,
                       stop_after=STOP_AFTER)
         store = Store(args.out, config)
@@ -503,7 +509,7 @@ def main(argv=None) -> int:
             return _run_map(args, ctrls, dists, engines, executor, store, overrides, progress, ap.prog)
         try:
             rows = search(cells, executor, store, args.resolution, args.max_hops, args.design,
-                          overrides, progress)
+                          overrides, progress, args.criterion)
         except KeyboardInterrupt:
             progress.close()
             print(f"{ap.prog}: interrupted; {len(store.records)} runs recorded"
@@ -518,10 +524,11 @@ def main(argv=None) -> int:
         r["thesis"] = None if th is None else th[r["disturbance"]]
         r["difference"] = None if r["thesis"] is None else r["height"] - r["thesis"]
     if args.json:
-        print(json.dumps(dict(rows=rows, wall_s=wall, resolution=args.resolution, version=__version__)))
+        print(json.dumps(dict(rows=rows, wall_s=wall, resolution=args.resolution, criterion=args.criterion,
+                              version=__version__)))
         return 0
     print(f"Basins of attraction (largest surviving step H, m; resolution {args.resolution:g} m; "
-          f"design: {args.design}); wall time {wall:.1f} s")
+          f"design: {args.design}; criterion: {args.criterion}); wall time {wall:.1f} s")
     print(f"{'controller':18s} {'dist':5s} {'engine':10s} {'height':>8s} {'thesis':>8s} {'diff':>8s} {'hops':>5s}  gaps")
     for r in rows:
         gaps = ", ".join(f"{g:+.3f}" for g in r["gaps"]) or "-"
