@@ -36,7 +36,7 @@ from .terrain import DISTURBANCES, Terrain
 
 COARSE_FACTOR = 5
 STOP_AFTER = 3           # consecutive coarse failures that end the outward scan
-H_LIMIT = {1: 0.40, -1: 0.80}   # no search beyond these |H| (m)
+H_LIMIT = {1: 0.40, -1: 1.00}   # no search beyond these |H| (m); rows that reach them say so
 
 
 @dataclass(frozen=True)
@@ -254,6 +254,7 @@ class _Cell:
         self.coarse_fail: list[float] = []
         self.fine: list[float] | None = None
         self.stopped = False
+        self.limit_reached = False
 
     def coarse_h(self, k: int) -> float:
         return round(self.sign * self.coarse * k, 9)
@@ -270,7 +271,8 @@ class _Cell:
                 self.next_k += 1
         elif self.fine is None:
             base = max(self.coarse_ok, key=abs) if self.coarse_ok else 0.0
-            self.fine = [round(base + self.sign * self.res * k, 9) for k in range(1, COARSE_FACTOR)]
+            self.fine = [H for H in (round(base + self.sign * self.res * k, 9) for k in range(1, COARSE_FACTOR))
+                         if abs(H) <= H_LIMIT[self.sign] + 1e-12]
             out += self.fine
         return out
 
@@ -280,7 +282,7 @@ class _Cell:
             k = self.resolved_k + 1
             H_k = self.coarse_h(k)
             if abs(H_k) > H_LIMIT[self.sign] + 1e-12:
-                self.stopped = True
+                self.stopped = self.limit_reached = True
                 break
             if H_k not in self.outcomes:
                 break
@@ -356,7 +358,8 @@ def search(cells, executor, store: Store, resolution: float, max_hops: int, desi
         rec = store.records.get(spec(cell, best).key) if best else None
         rows.append(dict(controller=c, disturbance=dist, engine=eng, design=design,
                          height=best, hops=None if rec is None else rec["converged_at"],
-                         gaps=gaps, runs=len(st.outcomes)))
+                         gaps=gaps, runs=len(st.outcomes),
+                         search_limit_reached=st.limit_reached and abs(best) >= H_LIMIT[st.sign] - 1e-9))
     return rows
 
 
@@ -529,10 +532,11 @@ def main(argv=None) -> int:
         return 0
     print(f"Basins of attraction (largest surviving step H, m; resolution {args.resolution:g} m; "
           f"design: {args.design}; criterion: {args.criterion}); wall time {wall:.1f} s")
-    print(f"{'controller':18s} {'dist':5s} {'engine':10s} {'height':>8s} {'thesis':>8s} {'diff':>8s} {'hops':>5s}  gaps")
+    print(f"{'controller':18s} {'dist':5s} {'engine':10s} {'height':>10s} {'thesis':>8s} {'diff':>8s} {'hops':>5s}  gaps")
     for r in rows:
         gaps = ", ".join(f"{g:+.3f}" for g in r["gaps"]) or "-"
-        print(f"{r['controller']:18s} {r['disturbance']:5s} {r['engine']:10s} {r['height']:+8.4f} "
+        mark = ">=" if r["search_limit_reached"] else "  "
+        print(f"{r['controller']:18s} {r['disturbance']:5s} {r['engine']:10s} {mark}{r['height']:+8.4f} "
               f"{_fmt(r['thesis'])} {_fmt(r['difference'])} {str(r['hops']):>5s}  {gaps}")
     return 0
 
