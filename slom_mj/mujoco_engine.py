@@ -29,7 +29,7 @@ import numpy as np
 
 from . import lagrangian as lg
 from .params import Params
-from .schedule import flight_times, rotor_speed, torque_shape_integral
+from .schedule import flight_times, quintic, rotor_speed_peak, torque_shape_integral
 from .stride import OK, Inputs, SimulationError, State, StateError, StrideResult, Trajectory, check_drop, check_stride, failure
 
 DEFAULT_TIMESTEP = 5e-4
@@ -360,22 +360,21 @@ class MuJoCoEngine:
         d = self.params.d
         return (x - l * c + d * s, z - l * s - d * c)
 
-    def _normal_force(self) -> float:
-        d = self.data
-        if not d.ncon:
-            return 0.0
+    def _contact_force(self) -> np.ndarray:
+        """The foot contact's force in its frame (normal, tangential, tangential); zeros
+        without contact."""
         f6 = np.zeros(6)
-        mujoco.mj_contactForce(self.model, d, 0, f6)
-        return float(f6[0])
+        if self.data.ncon:
+            mujoco.mj_contactForce(self.model, self.data, 0, f6)
+        return f6[:3]
+
+    def _normal_force(self) -> float:
+        return float(self._contact_force()[0])
 
     def _friction_ratio(self) -> float:
         """|tangential| / normal force of the foot contact (0 without contact)."""
-        d = self.data
-        if not d.ncon:
-            return 0.0
-        f6 = np.zeros(6)
-        mujoco.mj_contactForce(self.model, d, 0, f6)
-        return math.hypot(f6[1], f6[2]) / f6[0] if f6[0] > 1e-9 else 0.0
+        f = self._contact_force()
+        return math.hypot(f[1], f[2]) / f[0] if f[0] > 1e-9 else 0.0
 
     def _foot_z(self) -> float:
         return self._foot()[1]
@@ -451,8 +450,7 @@ class MuJoCoEngine:
         # once; the loop only steps.
         n2 = max(0, math.ceil((t3 - d.time) / h - 1e-12))
         times = d.time + h * np.arange(n2)
-        sq = np.clip((times + h - t2) / ft.T2, 0.0, 1.0)
-        targets = -ds * sq ** 3 * (10 - 15 * sq + 6 * sq * sq)
+        targets = quintic(p.L_to, ds, ft.T2, times + h - t2)[0] - p.L_to
         if tau != 0.0:
             I = np.vectorize(lambda s: torque_shape_integral(prof, s))
             torques = tau * (I((times + 0.5 * h - t2) / ft.T2) - I((times - 0.5 * h - t2) / ft.T2)) * ft.T2 / h
@@ -472,7 +470,7 @@ class MuJoCoEngine:
                 if not 0 < d.qpos[2] < math.pi:
                     return run.fail("fell", "tumbled in flight phase 2")
         # peak rotor speed over phase 2, from I_r w_r' = -tau (4.2), as on the reference engine
-        w_peak = max(abs(rotor_speed(p, state.w_r, tau, ft.T2, s * ft.T2)) for s in np.linspace(0, 1, 101))
+        w_peak = rotor_speed_peak(p, state.w_r, tau, ft.T2)
         d.ctrl[self.a_wheel] = 0.0
         self._check()
         run.w_r_peak = w_peak

@@ -15,7 +15,7 @@ from scipy.integrate import solve_ivp
 
 from . import lagrangian as lg
 from .params import Params
-from .schedule import flight_times, quintic, rotor_speed, torque_breakpoints, torque_shape
+from .schedule import flight_times, quintic, rotor_speed, rotor_speed_peak, torque_breakpoints, torque_shape
 from .stride import OK, Inputs, State, StrideResult, Trajectory, check_drop, check_stride, failure
 
 _STANCE_T_MAX = 5.0
@@ -142,9 +142,7 @@ class ReferenceEngine:
             y = sol.y[:, -1]
         times["flight2"] = T2
         w_r = w_r_t(t2 + T2)
-        # Peak rotor speed relative to the body over phase 2.
-        ss = np.linspace(0.0, 1.0, 101)
-        w_r_peak = max(abs(rotor_speed(p, w_r0, tau, T2, s * T2)) for s in ss)
+        w_r_peak = rotor_speed_peak(p, w_r0, tau, T2)
         t3 = t2 + T2
         foot_h = y[1] - L_d * math.sin(y[2]) - p.d * math.cos(y[2]) - H
         if foot_h <= 0:

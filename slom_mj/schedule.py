@@ -13,6 +13,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+import numpy as np
+
 from .params import Params
 
 
@@ -33,7 +35,7 @@ def quintic(L_start: float, ds: float, T: float, t: float) -> tuple[float, float
 
     l = L_start - ds (10 s^3 - 15 s^4 + 6 s^5), s = t / T: the quintic of (2.6) that meets
     the six boundary conditions of section 2.2.3."""
-    s = min(max(t / T, 0.0), 1.0)
+    s = np.clip(t / T, 0.0, 1.0) if isinstance(t, np.ndarray) else min(max(t / T, 0.0), 1.0)
     s2 = s * s
     return (L_start - ds * s2 * s * (10 - 15 * s + 6 * s2),
             -ds * 30 * s2 * (1 - s) ** 2 / T,
@@ -86,3 +88,8 @@ def torque_breakpoints(profile: str) -> tuple[float, ...]:
 def rotor_speed(p: Params, w_r0: float, tau: float, T2: float, t: float) -> float:
     """Absolute rotor speed during phase 2 from I_r w_r' = -tau (4.2)."""
     return w_r0 - tau * T2 * torque_shape_integral(p.torque_profile, t / T2) / p.I_r
+
+
+def rotor_speed_peak(p: Params, w_r0: float, tau: float, T2: float) -> float:
+    """Largest |w_r| (absolute, rad/s) over phase 2, sampled at 101 points."""
+    return max(abs(rotor_speed(p, w_r0, tau, T2, k * T2 / 100.0)) for k in range(101))
