@@ -51,7 +51,7 @@ class RunSpec:
     max_hops: int
     params: tuple        # sorted (name, value) overrides of Params
     dx0: tuple = ()      # initial deviation from the fixed point (basin maps)
-    criterion: str = "converge"   # or "no-saturation": a run whose input saturates fails
+    criterion: str = "converge"   # or "no-saturation": a run that reaches an actuator limit fails
 
     @property
     def key(self) -> str:
@@ -86,7 +86,8 @@ def run_one(spec: RunSpec) -> dict:
         x0 = plant_design.x_bar + np.asarray(spec.dx0, dtype=float)
     res = run(rmap, ctrl, plant_design.x_bar, Terrain(spec.disturbance, spec.H), x0=x0,
               max_hops=spec.max_hops)
-    survived = res.converged and (spec.criterion != "no-saturation" or not res.clipped.any())
+    within_limits = not res.clipped.any() and res.extra.get("w_r_limit_exceeded", 0) == 0
+    survived = res.converged and (spec.criterion != "no-saturation" or within_limits)
     return dict(key=spec.key, spec=asdict(spec), status=res.status, converged=survived,
                 hops=res.hops, converged_at=res.converged_at, reason=res.reason,
                 fail_hop=res.fail_hop, clipped=int(res.clipped.sum()),
@@ -454,7 +455,8 @@ def main(argv=None) -> int:
     ap.add_argument("--max-hops", type=int, default=200, help="hops before a run counts as not converged")
     ap.add_argument("--criterion", default="converge", choices=("converge", "no-saturation"),
                     help="what surviving a step means: converging (3.6), or converging without the "
-                         "input ever reaching its limits (reproduces Table 3.3)")
+                         "input ever reaching its limits or the rotor exceeding its speed limit "
+                         "(reproduces Table 3.3)")
     ap.add_argument("--set", dest="sets", action="append", default=[], metavar="NAME=VALUE")
     ap.add_argument("--workers", type=int, default=None, help="processes (default: the machine's cores)")
     ap.add_argument("--scheduler", default=None, metavar="ADDRESS", help="a Dask scheduler to spread runs over")
