@@ -104,3 +104,16 @@ def test_optimal_wheel_drifts_and_constrained_variant_bounds_it():
     assert abs(out["wheel-optimal"].x[-1, 3]) > 1.0
     # ... the constrained one never lets it exceed its bound
     assert np.max(np.abs(out["wheel-optimal-wr"].x[:, 3])) <= 40.0 + 1e-9
+
+
+def test_wheel_lqr_basin_within_operating_limits_matches_section_4_3():
+    """Counting runs that reach an actuator limit (torque or rotor speed) as failed, the
+    chapter 4 LQR's basins are those the text of 4.3 and Fig. 4.3 give for it (0.29, -0.46,
+    0.33, -0.73 m; Table 4.3 prints these in its optimal column), within 1 cm at 5 mm
+    resolution."""
+    from slom_mj.basin import Progress, SerialExecutor, Store, search
+    rows = search([("wheel-lqr", d, "reference") for d in ("UAN", "DAN", "UDTN", "DUTN")], SerialExecutor(),
+                  Store(None, {}), 5e-3, 200, "same", (), Progress(False), criterion="no-saturation")
+    got = {r["disturbance"]: r["height"] for r in rows}
+    for d, th in dict(UAN=0.29, DAN=-0.46, UDTN=0.33, DUTN=-0.73).items():
+        assert got[d] == pytest.approx(th, abs=0.01 + 1e-9), (d, got[d])
