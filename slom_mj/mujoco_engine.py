@@ -6,9 +6,11 @@ number comes from the one parameters dataclass.  A stride runs the schedule of
 
 * take-off: contacts off (the foot is free at take-off, as in the rigid model), the stop
   (the leg joint's upper limit) on: MuJoCo's limit constraint performs the impact;
-* flight phases 1-3: the leg actuator applies a computed force, deadbeat on the next step's
-  leg length (through the inverse inertia from mj_solveM), so l follows L_to, the quintic,
-  then the latch at L_d; the wheel motor applies the step-averaged torque profile;
+* flight phases 1 and 3: the latch (a joint equality) holds l at L_to, then at L_d, and the
+  steps run in batches inside MuJoCo; flight phase 2: the leg actuator applies a computed
+  force, deadbeat on the next step's leg length (through the inverse inertia from
+  mj_solveM), so l follows the quintic, and the wheel motor applies the torque profile
+  averaged over each step's window (the exact impulse);
 * touchdown located inside the step (the state is rewound to the crossing), the latch
   released, contacts on: MuJoCo's contact constraint performs the landing impact;
 * stance until l = L_to, located inside the step: the next standard position.
@@ -16,7 +18,9 @@ number comes from the one parameters dataclass.  A stride runs the schedule of
 Integration is MuJoCo's semi-implicit step.  Its stored velocity is read as the half-step
 velocity of a leapfrog scheme: every state written is converted (v_stored = v - h/2 a) and
 every state read at an event is converted back (v = v_stored + (alpha - 1/2) h a), which
-makes the contact-free parts second order in the timestep (SPEC-NOTES).
+makes the contact-free parts second order in the timestep (SPEC-NOTES).  At an impact the
+stored velocity is taken with the post-event smooth acceleration, corrected for MuJoCo
+evaluating the first step's velocity terms at the pre-impact velocity (`_start_impact`).
 """
 from __future__ import annotations
 
