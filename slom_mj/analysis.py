@@ -57,14 +57,9 @@ class ReturnMap:
         v = [state.theta, state.ldot, state.thetadot, state.w_r]
         return np.array(v[: self.n])
 
-    def stride(self, x, u, landing_height: float = 0.0, where: State | None = None):
-        """One stride from the state vector x (at `where`'s foot position) with inputs u."""
-        extra = {}
-        if where is not None:
-            extra = dict(x_foot=where.x_foot, y_ground=where.y_ground, w_r=where.w_r)
-        state = State.from_vector(x, **extra)
-        return self.engine.stride(state, self.make_inputs(u),
-                                  landing_height=state.y_ground + landing_height)
+    def stride(self, x, u, landing_height: float = 0.0):
+        """One stride from the state vector x (foot at the origin) with inputs u."""
+        return self.engine.stride(State.from_vector(x), self.make_inputs(u), landing_height=landing_height)
 
     def __call__(self, x, u) -> np.ndarray:
         res = self.stride(x, u)
