@@ -10,9 +10,6 @@ class ControllerDesignError(ValueError):
     """A controller cannot be designed as asked (names the broken rule)."""
 
 
-STATE_NAMES = ("theta", "ldot", "thetadot", "w_r")
-
-
 @dataclass(frozen=True)
 class Design:
     """A linear deviational model Delta x(k+1) = A Delta x(k) + B Delta u(k) about the
@@ -64,10 +61,14 @@ def require_stable_poles(poles, what: str = "poles") -> np.ndarray:
 
 class Controller:
     """Per-hop hooks the closed-loop runner calls: reset(x0) once; then each hop
-    u = controller(x, k), applied(u) with the clipped input, observe(x_next)."""
+    u = controller(x, k), applied(u) with the clipped input, observe(x_next).
+
+    What the runner reads of every controller: `chatters` (a law that chatters by design
+    is judged by a band held for some hops, not by (3.6)) and `regulated_states` (the
+    number of leading states its design regulates: chapter 5's designs leave w_r free)."""
 
     name = "controller"
-    chatters = False  # True for laws that chatter by design (the runner's criterion changes)
+    chatters = False
 
     def __init__(self, design: Design):
         self.design = design
@@ -81,6 +82,10 @@ class Controller:
         self.x_bar = np.asarray(x_bar, dtype=float)[: self.design.n]
         self.u_bar = np.atleast_1d(np.asarray(u_bar, dtype=float))
         return self
+
+    @property
+    def regulated_states(self) -> int:
+        return self.design.n
 
     def dx(self, x) -> np.ndarray:
         return np.asarray(x, dtype=float)[: self.design.n] - self.x_bar

@@ -4,7 +4,9 @@ from __future__ import annotations
 import control
 import numpy as np
 
-from .base import (STATE_NAMES, Controller, ControllerDesignError, Design, require_controllable,
+from slom_mj.stride import STATE_NAMES
+
+from .base import (Controller, ControllerDesignError, Design, require_controllable,
                    require_stable_poles)
 
 

@@ -70,12 +70,11 @@ def disturbance_bound(rmap, x_bar, u_bar, G, heights=None):
     """gamma of (3.42) by the algorithm of 3.5.3: one stride from the fixed point at the
     nominal input onto each step height H in -0.75:0.01:0.33; gamma = max |G dx(k+1)| over
     the strides that complete.  Returns (gamma, H at the max, number of strides used)."""
-    from slom_mj.stride import State
     heights = np.round(np.arange(-0.75, 0.3301, 0.01), 10) if heights is None else np.asarray(heights)
     G = np.atleast_2d(np.asarray(G, dtype=float))
     best, where, used = 0.0, None, 0
     for H in heights:
-        res = rmap.engine.stride(State.from_vector(x_bar), rmap.make_inputs(u_bar), landing_height=float(H))
+        res = rmap.stride(x_bar, u_bar, landing_height=float(H))
         if not res.ok:
             continue
         used += 1

@@ -1,2 +1,54 @@
-"""slom_mj: the springy-legged offset-mass hopper in MuJoCo and as an exact rigid-body model."""
-__version__ = "0.1.0"
+"""slom_mj: the springy-legged offset-mass (SLOM) hopper of A. Sayyad's thesis *Dynamics and
+Control of a Single Legged Offset Mass Hopping System*, in MuJoCo and as an exact rigid-body
+model, with return maps, fixed points, hop-to-hop controllers and basins of attraction.
+
+    >>> from slom_mj import nominal_fixed_point, linearize
+    >>> rmap, fp = nominal_fixed_point("reference")        # Delta s = 0.05 m (Table 2.3)
+    >>> lin = linearize(rmap, fp.x, fp.u)                   # (2.20)
+
+The names below are the public surface; the engines are imported when first asked for
+(`slom_mj.MuJoCoEngine` loads MuJoCo).
+"""
+from __future__ import annotations
+
+import importlib
+from importlib import metadata
+
+try:
+    __version__ = metadata.version("slom_mj")
+except metadata.PackageNotFoundError:  # running from a checkout that is not installed
+    __version__ = "0+unknown"
+
+_LAZY = {
+    "Params": "params", "ParameterError": "params", "parse_set": "params",
+    "State": "stride", "Inputs": "stride", "StrideResult": "stride", "Trajectory": "stride",
+    "Engine": "stride", "StateError": "stride", "SimulationError": "stride", "StrideFailed": "stride",
+    "make_engine": "engines", "ENGINES": "engines",
+    "ReferenceEngine": "reference", "MuJoCoEngine": "mujoco_engine",
+    "ReturnMap": "analysis", "FixedPoint": "analysis", "FixedPointError": "analysis",
+    "Linearization": "analysis", "fixed_point": "analysis", "linearize": "analysis",
+    "nominal_fixed_point": "analysis",
+    "Terrain": "terrain", "DISTURBANCES": "terrain",
+    "run": "closed_loop", "open_loop": "closed_loop", "ClosedLoopResult": "closed_loop",
+    "OpenLoopResult": "closed_loop",
+    "build_controller": ("controllers", "build"), "design_model": "controllers",
+    "CONTROLLERS": "controllers",
+    "thesis": None, "controllers": None,
+}
+__all__ = sorted(_LAZY) + ["__version__"]
+
+
+def __getattr__(name: str):
+    if name not in _LAZY:
+        raise AttributeError(f"module 'slom_mj' has no attribute {name!r}")
+    where = _LAZY[name]
+    if where is None:
+        return importlib.import_module(f".{name}", __name__)
+    module, attr = where if isinstance(where, tuple) else (where, name)
+    value = getattr(importlib.import_module(f".{module}", __name__), attr)
+    globals()[name] = value
+    return value
+
+
+def __dir__():
+    return __all__

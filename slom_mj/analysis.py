@@ -12,14 +12,11 @@ from dataclasses import dataclass, field
 import numpy as np
 from scipy import optimize
 
-from .stride import Engine, Inputs, State, StateError, StrideFailed
+from . import thesis
+from .params import Params
+from .stride import Engine, Inputs, State, StateError, StrideFailed, StrideResult
 
 INPUT_NAMES = ("ds", "tau")
-STATE_NAMES = ("theta", "ldot", "thetadot", "w_r")
-
-# Table 2.4: the thesis's final linear band at Delta s = 0.05 m.
-THESIS_BAND_X = (1.2e-4, 2.0e-4, 10e-4)
-THESIS_BAND_U = 0.2e-4
 # Band for the rotor speed and the torque (not in the thesis; the map is linear in both).
 ROTOR_BAND_W = 1e-2
 ROTOR_BAND_TAU = 1e-2
@@ -57,15 +54,30 @@ class ReturnMap:
         v = [state.theta, state.ldot, state.thetadot, state.w_r]
         return np.array(v[: self.n])
 
-    def stride(self, x, u, landing_height: float = 0.0):
-        """One stride from the state vector x (foot at the origin) with inputs u."""
-        return self.engine.stride(State.from_vector(x), self.make_inputs(u), landing_height=landing_height)
+    def stride(self, x, u, landing_height: float = 0.0, trajectory: bool = False) -> StrideResult:
+        """One stride with inputs u from x: a `State`, or a state vector (foot at the origin).
+        Every stride above the engines goes through here."""
+        state = x if isinstance(x, State) else State.from_vector(x)
+        return self.engine.stride(state, self.make_inputs(u), landing_height=landing_height,
+                                  trajectory=trajectory)
 
     def __call__(self, x, u) -> np.ndarray:
         res = self.stride(x, u)
         if not res.ok:
             raise StrideFailed(res)
         return self.vector(res.state)
+
+
+def nominal_fixed_point(engine: Engine | str, params: Params | None = None, inputs: tuple = ("ds",),
+                        ds: float = thesis.NOMINAL_DS, x0=None) -> tuple[ReturnMap, "FixedPoint"]:
+    """The return map over `engine` (an engine, or its name with `params`) with the given
+    inputs about Delta s = ds (the torque at 0), and its fixed point."""
+    if isinstance(engine, str):
+        from .engines import make_engine
+        engine = make_engine(engine, params)
+    rmap = ReturnMap(engine, tuple(inputs), Inputs(ds=ds))
+    u = [ds if name == "ds" else 0.0 for name in rmap.inputs]
+    return rmap, fixed_point(rmap, u, x0=x0)
 
 
 def initial_guess(ds: float) -> np.ndarray:
@@ -134,9 +146,9 @@ class Linearization:
 
 
 def default_band(rmap: ReturnMap):
-    """Table 2.4's band; an engine may widen the input band (`engine.input_band`)."""
-    dx = list(THESIS_BAND_X) + ([ROTOR_BAND_W] if rmap.n == 4 else [])
-    band_ds, band_tau = getattr(rmap.engine, "input_band", (THESIS_BAND_U, ROTOR_BAND_TAU))
+    """Table 2.4's band for the state; the engine's `input_band` for the inputs."""
+    dx = list(thesis.LINEAR_BAND_X) + ([ROTOR_BAND_W] if rmap.n == 4 else [])
+    band_ds, band_tau = rmap.engine.input_band
     du = [band_ds if n == "ds" else band_tau for n in rmap.inputs]
     return np.array(dx), np.array(du)
 

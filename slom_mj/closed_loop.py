@@ -1,4 +1,4 @@
-"""The closed-loop runner of section 3.1.1.
+"""The hop-to-hop loops: the closed loop of section 3.1.1, and open-loop sequences.
 
 Each hop the controller sees the standard-position state (or its measurement), returns the
 input; the input is clipped to the actuator limits (0 <= Delta s <= ds_max, |tau| <= tau_max)
@@ -18,46 +18,126 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .analysis import ReturnMap
-from .stride import SimulationError, State, failure
+from .stride import SimulationError, State, StrideResult, Trajectory, failure
 from .terrain import FLAT, Terrain
 
 CONVERGENCE_TOL = 1e-4
 CHATTER_BAND = np.array([5e-3, 5e-3, 5e-3, 5e-2])   # theta, ldot, thetadot; w_r (rad/s)
 CHATTER_HOLD = 10
+ENERGY_KEYS = ("takeoff_before", "takeoff_after", "landing_before", "landing_after")
+
+
+@dataclass(frozen=True)
+class Hop:
+    """One hop of a closed loop: the input asked (u_cmd) and applied (u), which entries were
+    clipped, the landing height, the stride's result, the sliding variable the controller
+    reported, and after the hop the state (None if the stride failed) and the estimate."""
+
+    k: int
+    u_cmd: np.ndarray
+    u: np.ndarray
+    clipped: np.ndarray
+    ground: float
+    stride: StrideResult
+    s: object = None
+    x_next: np.ndarray | None = None
+    estimate: np.ndarray | None = None
+
+
+def chain(strides: list[StrideResult]) -> Trajectory:
+    """The trajectories of consecutive strides on one clock (each stride's clock starts at 0)."""
+    trajs = [r.trajectory for r in strides if r.trajectory is not None]
+    if not trajs:
+        raise ValueError("no stride has a trajectory: run with trajectory=True")
+    return Trajectory.chain(trajs, [tr.t[-1] for tr in trajs])[0]
 
 
 @dataclass
 class ClosedLoopResult:
-    """History of a closed-loop run.
+    """History of a closed-loop run: one `Hop` per stride, and arrays derived from them.
 
     status: "converged", "fell" or "max_hops"; reason: why it fell; hops: strides run;
-    converged_at: hop index k of convergence (or None); x: (hops+1, n) states at the
-    standard positions; u: (hops, m) inputs applied; u_cmd: (hops, m) inputs asked;
-    clipped: (hops, m) bool; estimate: (hops+1, n) observer estimates (absolute) or None;
-    s: (hops,) sliding variable or None; energy: (hops, 4) take-off before/after, landing
-    before/after (J); w_r_peak: (hops,) rotor speed peaks (rad/s); ground: (hops,) landing
-    heights (m); x_foot: (hops+1,) foot positions (m)."""
+    converged_at: hop index k of convergence (or None); fail_hop: the hop that fell (or None);
+    x: (hops+1, n) states at the standard positions (fewer after a fall); u: (hops, m)
+    inputs applied; u_cmd: (hops, m) inputs asked; clipped: (hops, m) bool; estimate:
+    (hops+1, n) observer estimates (absolute) or None; s: (hops,) sliding variable or None;
+    energy: (hops, 4) take-off before/after, landing before/after (J); w_r_peak: (hops,)
+    rotor speed peaks (rad/s); ground: (hops,) landing heights (m); x_foot: (hops+1,) foot
+    positions (m).  extra: w_r_limit_exceeded (strides over the rotor's speed limit) and,
+    when run with trajectory=True, trajectories (one per stride)."""
 
     status: str
     reason: str
-    hops: int
     converged_at: int | None
-    x: np.ndarray
-    u: np.ndarray
-    u_cmd: np.ndarray
-    clipped: np.ndarray
-    estimate: np.ndarray | None
-    s: np.ndarray | None
-    energy: np.ndarray
-    w_r_peak: np.ndarray
-    ground: np.ndarray
-    x_foot: np.ndarray
-    fail_hop: int | None = None
+    fail_hop: int | None
+    x0: np.ndarray
+    estimate0: np.ndarray | None
+    x_foot0: float
+    records: list[Hop]
     extra: dict = field(default_factory=dict)
 
     @property
     def converged(self) -> bool:
         return self.status == "converged"
+
+    @property
+    def hops(self) -> int:
+        return len(self.records)
+
+    def _stack(self, name: str) -> np.ndarray:
+        return np.array([getattr(h, name) for h in self.records]).reshape(self.hops, -1)
+
+    @property
+    def x(self) -> np.ndarray:
+        return np.array([self.x0] + [h.x_next for h in self.records if h.x_next is not None])
+
+    @property
+    def u(self) -> np.ndarray:
+        return self._stack("u")
+
+    @property
+    def u_cmd(self) -> np.ndarray:
+        return self._stack("u_cmd")
+
+    @property
+    def clipped(self) -> np.ndarray:
+        return self._stack("clipped")
+
+    @property
+    def estimate(self) -> np.ndarray | None:
+        est = [self.estimate0] + [h.estimate for h in self.records if h.x_next is not None]
+        if all(v is None for v in est):
+            return None
+        return np.array([np.full(self.x0.size, np.nan) if v is None else v for v in est])
+
+    @property
+    def s(self) -> np.ndarray | None:
+        ss = [h.s for h in self.records]
+        if all(v is None for v in ss):
+            return None
+        return np.array([np.nan if v is None else v for v in ss])
+
+    @property
+    def energy(self) -> np.ndarray:
+        return np.array([[h.stride.energies.get(key, math.nan) for key in ENERGY_KEYS]
+                         for h in self.records]).reshape(self.hops, 4)
+
+    @property
+    def w_r_peak(self) -> np.ndarray:
+        return np.array([h.stride.w_r_peak for h in self.records])
+
+    @property
+    def ground(self) -> np.ndarray:
+        return np.array([h.ground for h in self.records])
+
+    @property
+    def x_foot(self) -> np.ndarray:
+        return np.array([self.x_foot0] + [h.stride.state.x_foot for h in self.records if h.stride.ok])
+
+    def trajectory(self) -> Trajectory:
+        """The whole run on one clock (needs trajectory=True): t (s), q columns
+        [x_b, y_b, l, theta], q', phase labels and w_r."""
+        return chain([h.stride for h in self.records])
 
 
 def clip_inputs(rmap: ReturnMap, u) -> tuple[np.ndarray, np.ndarray]:
@@ -67,6 +147,13 @@ def clip_inputs(rmap: ReturnMap, u) -> tuple[np.ndarray, np.ndarray]:
     u = np.asarray(u, dtype=float)
     uc = np.clip(u, lo, hi)
     return uc, uc != u
+
+
+def _stride(rmap: ReturnMap, state, u, H: float, trajectory: bool) -> StrideResult:
+    try:
+        return rmap.stride(state, u, landing_height=H, trajectory=trajectory)
+    except SimulationError as exc:  # the simulation broke: the run ends, named
+        return failure("simulation_error", math.nan, str(exc))
 
 
 def run(rmap: ReturnMap, controller, x_bar, terrain: Terrain = FLAT, x0=None,
@@ -79,65 +166,73 @@ def run(rmap: ReturnMap, controller, x_bar, terrain: Terrain = FLAT, x0=None,
         raise ValueError(f"initial state of length {x.size}: the plant's state has {x_bar.size}")
     controller.reset(x)
     state = State.from_vector(x)
-    xs, us, ucs, clips, est, ss, en, wp, gr, xf = [x.copy()], [], [], [], [], [], [], [], [], [state.x_foot]
-    est.append(controller.estimate())
-    status, reason, conv, fail_hop = "max_hops", "", None, None
-    chat = getattr(controller, "chatters", False)
-    n_reg = min(x_bar.size, getattr(getattr(controller, "design", None), "n", x_bar.size))
+    out = ClosedLoopResult(status="max_hops", reason="", converged_at=None, fail_hop=None,
+                           x0=x.copy(), estimate0=controller.estimate(), x_foot0=state.x_foot,
+                           records=[])
+    # convergence on the states the controller regulates (a design without w_r leaves the
+    # rotor speed free, chapter 5)
+    n_reg = min(x_bar.size, controller.regulated_states)
     first_check = terrain.last_disturbed_hop + 1
     held = 0
-    trajs = []
     for k in range(max_hops):
         u_cmd = np.atleast_1d(controller(x, k))
         u, clipped = clip_inputs(rmap, u_cmd)
         controller.applied(u)
         H = terrain.landing_height(k)
-        try:
-            res = rmap.engine.stride(state, rmap.make_inputs(u), landing_height=H, trajectory=trajectory)
-        except SimulationError as exc:  # the simulation broke: the run ends, named
-            res = failure("simulation_error", math.nan, str(exc))
-        us.append(u)
-        ucs.append(u_cmd)
-        clips.append(clipped)
-        ss.append(controller.sliding())
-        en.append([res.energies.get(key, math.nan) for key in
-                   ("takeoff_before", "takeoff_after", "landing_before", "landing_after")])
-        wp.append(res.w_r_peak)
-        gr.append(H)
-        if trajectory:
-            trajs.append(res.trajectory)
+        res = _stride(rmap, state, u, H, trajectory)
+        hop = dict(k=k, u_cmd=u_cmd, u=u, clipped=clipped, ground=H, stride=res, s=controller.sliding())
         if not res.ok:
-            status, reason, fail_hop = "fell", f"{res.status}: {res.reason}", k
+            out.records.append(Hop(**hop))
+            out.status, out.reason, out.fail_hop = "fell", f"{res.status}: {res.reason}", k
             break
         state = res.state
         x = rmap.vector(state)
-        xs.append(x.copy())
-        xf.append(state.x_foot)
         controller.observe(x)
-        est.append(controller.estimate())
-        # convergence on the states the controller regulates (a design without w_r leaves
-        # the rotor speed free, chapter 5)
-        dev = float(np.max(np.abs((x - x_bar)[:n_reg])))
+        out.records.append(Hop(**hop, x_next=x.copy(), estimate=controller.estimate()))
+        dev = np.abs((x - x_bar)[:n_reg])
         if k + 1 >= first_check:
-            if not chat and dev < tol:
-                status, conv = "converged", k + 1
+            if not controller.chatters and float(np.max(dev)) < tol:
+                out.status, out.converged_at = "converged", k + 1
                 break
-            if chat:
-                within = np.all(np.abs((x - x_bar)[:n_reg]) < CHATTER_BAND[:n_reg])
-                held = held + 1 if within else 0
+            if controller.chatters:
+                held = held + 1 if np.all(dev < CHATTER_BAND[:n_reg]) else 0
                 if held >= CHATTER_HOLD:
-                    status, conv = "converged", k + 1
+                    out.status, out.converged_at = "converged", k + 1
                     break
-    n_hops = len(us)
-    s = np.array([np.nan if v is None else v for v in ss]) if any(v is not None for v in ss) else None
-    e = None if all(v is None for v in est) else np.array([np.full(x_bar.size, np.nan) if v is None else v for v in est])
-    out = ClosedLoopResult(status=status, reason=reason, hops=n_hops, converged_at=conv,
-                           x=np.array(xs), u=np.array(us).reshape(n_hops, -1),
-                           u_cmd=np.array(ucs).reshape(n_hops, -1),
-                           clipped=np.array(clips).reshape(n_hops, -1), estimate=e, s=s,
-                           energy=np.array(en).reshape(n_hops, 4), w_r_peak=np.array(wp),
-                           ground=np.array(gr), x_foot=np.array(xf), fail_hop=fail_hop)
     out.extra["w_r_limit_exceeded"] = int(np.sum(out.w_r_peak > rmap.engine.params.w_r_max))
     if trajectory:
-        out.extra["trajectories"] = trajs
+        out.extra["trajectories"] = [h.stride.trajectory for h in out.records]
+    return out
+
+
+@dataclass
+class OpenLoopResult:
+    """Strides run with constant inputs: one StrideResult per hop (the last may have failed)
+    and the landing heights."""
+
+    strides: list[StrideResult]
+    ground: list[float]
+
+    @property
+    def x_foot(self) -> list[float]:
+        return [0.0] + [r.state.x_foot for r in self.strides if r.ok]
+
+    def trajectory(self) -> Trajectory:
+        return chain(self.strides)
+
+
+def open_loop(rmap: ReturnMap, x0, u, hops: int, terrain: Terrain = FLAT,
+              trajectory: bool = True) -> OpenLoopResult:
+    """`hops` strides from x0 (a State or a state vector) with the inputs u held constant;
+    stops at the first failed stride."""
+    state = x0 if isinstance(x0, State) else State.from_vector(x0)
+    out = OpenLoopResult([], [])
+    for k in range(hops):
+        H = terrain.landing_height(k)
+        res = rmap.stride(state, u, landing_height=H, trajectory=trajectory)
+        out.strides.append(res)
+        out.ground.append(H)
+        if not res.ok:
+            break
+        state = res.state
     return out

@@ -47,40 +47,24 @@ def _finish(fig, axes, labels, xlabel, title, out, legend=dict()):
 
 def sequence(engine_name: str, hops: int = 6, params=None):
     """Open-loop strides from the engine's own fixed point at Delta s = 0.05 m."""
-    from .analysis import ReturnMap, fixed_point
-    from .engines import make_engine
-    from .stride import Inputs, State, Trajectory
-    rmap = ReturnMap(make_engine(engine_name, params), ("ds",), Inputs(0.05))
-    state = State.from_vector(fixed_point(rmap, [0.05]).x)
-    trajs, durs = [], []
-    for _ in range(hops):
-        res = rmap.engine.stride(state, Inputs(0.05), trajectory=True)
-        trajs.append(res.trajectory)
-        durs.append(res.t_end)
-        if not res.ok:
-            break
-        state = res.state
-    return Trajectory.chain(trajs, durs)[0]
+    from .analysis import nominal_fixed_point
+    from .closed_loop import open_loop
+    rmap, fp = nominal_fixed_point(engine_name, params)
+    return open_loop(rmap, fp.x, fp.u, hops).trajectory()
 
 
 def in_place(engine_name: str, hops: int = 11):
     """Section 2.3's in-place hopping: d = 0, dropped from y_b = 0.8 m, no actuation."""
+    from .analysis import ReturnMap
+    from .closed_loop import chain, open_loop
     from .engines import make_engine
     from .params import Params
-    from .stride import Inputs, Trajectory
+    from .stride import Inputs
     p = Params(d=0.0)
-    e = make_engine(engine_name, p)
-    res = e.drop(np.array([0.0, 0.8, 0.65, math.pi / 2]), np.zeros(4), trajectory=True)
-    trajs, durs = [res.trajectory], [res.t_end]
-    state = res.state
-    for _ in range(hops - 1):
-        res = e.stride(state, Inputs(0.0), trajectory=True)
-        trajs.append(res.trajectory)
-        durs.append(res.t_end)
-        if not res.ok:
-            break
-        state = res.state
-    return Trajectory.chain(trajs, durs)[0], p
+    rmap = ReturnMap(make_engine(engine_name, p), ("ds",), Inputs(0.0))
+    drop = rmap.engine.drop(np.array([0.0, 0.8, 0.65, math.pi / 2]), np.zeros(4), trajectory=True)
+    strides = [drop] + (open_loop(rmap, drop.state, [0.0], hops - 1).strides if drop.ok else [])
+    return chain(strides), p
 
 
 def fig_fixed_point_sequence(out):
@@ -109,8 +93,8 @@ def fig_in_place_energy(out):
 
 
 def _closed_loop(engine, controller, terrain=None, x0_dev=None, max_hops=60):
-    from controllers import PLANT_INPUTS, build, design_model
     from .closed_loop import run
+    from .controllers import PLANT_INPUTS, build, design_model
     from .terrain import FLAT
     inputs = PLANT_INPUTS[controller] if isinstance(controller, str) else controller.design.inputs
     plant, rmap = design_model(engine, inputs=inputs)
@@ -121,15 +105,15 @@ def _closed_loop(engine, controller, terrain=None, x0_dev=None, max_hops=60):
 
 
 def fig_lqr_initial_response(out):
-    from controllers import design_model
-    from controllers.linear import StateFeedback
-    from controllers.registry import Q_37
+    from . import thesis
+    from .controllers import design_model
+    from .controllers.linear import StateFeedback
     plt = _plt()
     fig, axes = plt.subplots(4, 1, figsize=(7, 8), sharex=True, dpi=100)
     for name in ENGINES:
         plant, _ = design_model(name)
         for R in ((50, 100, 150, 200, 250) if name == "reference" else (200,)):
-            res, _ = _closed_loop(name, StateFeedback.lqr(plant, Q_37, R), x0_dev=[-0.01, 0.1, 0.01])
+            res, _ = _closed_loop(name, StateFeedback.lqr(plant, thesis.LQR_Q, R), x0_dev=[-0.01, 0.1, 0.01])
             k = np.arange(res.x.shape[0])
             for i, ax in enumerate(axes[:3]):
                 ax.plot(k, res.x[:, i], marker="o", ms=2.5, label=f"{name}, R = {R}", **STYLE[name])

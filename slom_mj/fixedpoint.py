@@ -10,17 +10,13 @@ import sys
 
 import numpy as np
 
-from .analysis import FixedPointError, ReturnMap, fixed_point, linearize
+from .analysis import FixedPointError, linearize, nominal_fixed_point
 from .cli import add_common, params_from, user_errors
-from .engines import make_engine
-from .stride import Inputs
 
 
 def report(engine_name: str, params, ds: float, dx=None, du=None) -> dict:
     params.check_ds(ds)
-    engine = make_engine(engine_name, params)
-    rmap = ReturnMap(engine, ("ds",), Inputs(ds=ds))
-    fp = fixed_point(rmap, [ds])
+    rmap, fp = nominal_fixed_point(engine_name, params, ds=ds)
     lin = linearize(rmap, fp.x, fp.u, dx, du)
     return dict(
         engine=engine_name, x=fp.x.tolist(), u=fp.u.tolist(), residual=fp.residual,

@@ -81,11 +81,20 @@ def energy(p: Params, q, qd) -> float:
     return kinetic_energy(p, q, qd) + potential_energy(p, q)
 
 
+def foot_x(p: Params, xb, l, th) -> float:
+    """x_f of (A.53)."""
+    return xb - l * math.cos(th) + p.d * math.sin(th)
+
+
+def foot_y(p: Params, yb, l, th) -> float:
+    """y_f of (A.53): the foot tip's height."""
+    return yb - l * math.sin(th) - p.d * math.cos(th)
+
+
 def foot_position(p: Params, q) -> tuple[float, float]:
     """(x_f, y_f) of (A.53)."""
     xb, yb, l, th = q
-    return (xb - l * math.cos(th) + p.d * math.sin(th),
-            yb - l * math.sin(th) - p.d * math.cos(th))
+    return foot_x(p, xb, l, th), foot_y(p, yb, l, th)
 
 
 def leg_cg(p: Params, q) -> tuple[float, float]:

@@ -36,7 +36,8 @@ def _f(default: float, doc: str, unit: str, rule=_POS) -> Any:
 
 @dataclass(frozen=True)
 class Params:
-    """Hopper, rotor and stride-schedule parameters (thesis Tables 2.1, 4.2; SPEC-NOTES)."""
+    """Hopper, rotor and stride-schedule parameters (thesis Tables 2.1, 4.2, and the stride schedule of
+    section 2.4.2 as this project reads it: see `schedule.py`)."""
 
     # --- Table 2.1: the hopper -------------------------------------------------
     m_b: float = _f(3.0, "body mass (includes the rotary actuator, section 4.2)", "kg")
@@ -58,7 +59,7 @@ class Params:
     w_r_max: float = _f(1080.0 * 2.0 * math.pi / 60.0, "rotor speed limit (1080 rpm)", "rad/s")
     # --- actuator limits (section 3.2.1) ---------------------------------------
     ds_max: float = _f(0.2, "largest spring retraction (the spring cavity)", "m")
-    # --- stride schedule (section 2.4.2, SPEC-NOTES) ---------------------------
+    # --- stride schedule (section 2.4.2; the durations are this project's reading) -
     phase1_fraction: float = _f(
         0.2, "flight phase 1 lasts this fraction of T_est = 2 vy_b+ / g", "1", _FRACTION)
     T_a: float = _f(0.26, "flight phase 2 (actuation) duration", "s")

@@ -14,6 +14,8 @@ import numpy as np
 from scipy.integrate import solve_ivp
 
 from . import lagrangian as lg
+from . import thesis
+from .analysis import ROTOR_BAND_TAU
 from .params import Params
 from .schedule import flight_times, quintic, rotor_speed, rotor_speed_peak, torque_breakpoints, torque_shape
 from .stride import OK, Inputs, State, StrideResult, Trajectory, check_drop, check_stride, failure
@@ -32,6 +34,8 @@ class ReferenceEngine:
     """Rigid-body Lagrangian engine.  rtol/atol are solve_ivp's (DOP853)."""
 
     name = "reference"
+    input_band = (thesis.LINEAR_BAND_U, ROTOR_BAND_TAU)   # Table 2.4's band for Delta s
+    taylor_band_scale = 1.0
 
     def __init__(self, params: Params | None = None, rtol: float = 1e-10, atol: float = 1e-12,
                  method: str = "DOP853", natural_takeoff: bool = False):
@@ -104,7 +108,7 @@ class ReferenceEngine:
 
         def foot_height(l, ground):
             def ev(t, y):
-                return y[1] - l(t) * math.sin(y[2]) - p.d * math.cos(y[2]) - ground
+                return lg.foot_y(p, y[1], l(t), y[2]) - ground
             return ev
 
         # Flight phase 1: leg at L_to.
@@ -144,7 +148,7 @@ class ReferenceEngine:
         w_r = w_r_t(t2 + T2)
         w_r_peak = rotor_speed_peak(p, w_r0, tau, T2)
         t3 = t2 + T2
-        foot_h = y[1] - L_d * math.sin(y[2]) - p.d * math.cos(y[2]) - H
+        foot_h = lg.foot_y(p, y[1], L_d, y[2]) - H
         if foot_h <= 0:
             return result("step_too_high", t3, f"foot {foot_h:+.4f} m relative to the landing ground",
                           foot_height_end_phase2=foot_h)
@@ -170,7 +174,7 @@ class ReferenceEngine:
             return out
 
         def foot_height(t, y):
-            return y[1] - L_d * math.sin(y[2]) - p.d * math.cos(y[2]) - H
+            return lg.foot_y(p, y[1], L_d, y[2]) - H
 
         # Flight phase 3: latched at L_d until the foot reaches the landing ground.
         leg3 = lambda t: (L_d, 0.0, 0.0)  # noqa: E731

@@ -30,38 +30,27 @@ FALLBACK_FLAG = "SLOM_RENDER_FALLBACK"
 def simulate(hops: int, controller: str | None, disturbance: str, height: float, params):
     """Run the hop sequence on the MuJoCo engine; returns (trajectory, hop index per sample,
     landing heights, foot positions, caption label)."""
-    from .stride import Inputs, State, Trajectory
+    from .stride import Trajectory
     from .terrain import Terrain
+    terrain = Terrain(disturbance, height)
     if controller is None:
-        from .analysis import ReturnMap, fixed_point
-        from .mujoco_engine import MuJoCoEngine
-        rmap = ReturnMap(MuJoCoEngine(params), ("ds",), Inputs(0.05))
-        fp = fixed_point(rmap, [0.05])
-        state = State.from_vector(fp.x)
-        trajs, durs, ground, feet = [], [], [], [0.0]
-        terrain = Terrain(disturbance, height)
-        for k in range(hops):
-            H = terrain.landing_height(k)
-            res = rmap.engine.stride(state, Inputs(0.05), landing_height=H, trajectory=True)
-            trajs.append(res.trajectory)
-            durs.append(res.t_end)
-            ground.append(H)
-            if not res.ok:
-                break
-            state = res.state
-            feet.append(state.x_foot)
+        from .analysis import nominal_fixed_point
+        from .closed_loop import open_loop
+        rmap, fp = nominal_fixed_point("mujoco", params)
+        res = open_loop(rmap, fp.x, fp.u, hops, terrain)
+        strides, ground, feet = res.strides, res.ground, res.x_foot
         label = "open loop, fixed point (Delta s = 0.05 m)"
     else:
-        from controllers import PLANT_INPUTS, build, design_model
         from .closed_loop import run
+        from .controllers import PLANT_INPUTS, build, design_model
         plant, rmap = design_model("mujoco", params, PLANT_INPUTS[controller])
         c = build(controller, "mujoco", params).at_setpoint(plant.x_bar, plant.u_bar)
-        res = run(rmap, c, plant.x_bar, Terrain(disturbance, height), max_hops=hops, trajectory=True)
-        trajs = res.extra["trajectories"]
-        durs = [tr.t[-1] for tr in trajs]
+        res = run(rmap, c, plant.x_bar, terrain, max_hops=hops, trajectory=True)
+        strides = [h.stride for h in res.records]
         ground, feet = list(res.ground), list(res.x_foot)
         label = f"{controller}, {disturbance} step {height:+.3f} m"
-    traj, hop = Trajectory.chain(trajs, durs)
+    trajs = [r.trajectory for r in strides]
+    traj, hop = Trajectory.chain(trajs, [tr.t[-1] for tr in trajs])
     return traj, hop, ground, feet, label
 
 
@@ -123,14 +112,11 @@ def caption(img: np.ndarray, text: str) -> np.ndarray:
 
 def render_frames(params, traj, hop, ground, feet, label, fps: float, width: int, height: int):
     import mujoco
-    from .mujoco_engine import MuJoCoEngine
+    from .mujoco_engine import Coordinates
     spec = scene_spec(params, ground, feet)
     model = spec.compile()
     data = mujoco.MjData(model)
-    eng = MuJoCoEngine.__new__(MuJoCoEngine)
-    eng.params, eng.model = params, model
-    eng.iq = {n: model.joint(n).qposadr[0] for n in ("root_x", "root_z", "pitch", "rotor", "leg")}
-    eng.iv = {n: model.joint(n).dofadr[0] for n in ("root_x", "root_z", "pitch", "rotor", "leg")}
+    coords = Coordinates(model, params)
     # the rotor's angle relative to the body, integrated over the whole sequence
     rel = traj.w_r - traj.qd[:, 3]
     angle = np.concatenate([[0.0], np.cumsum(0.5 * (rel[1:] + rel[:-1]) * np.diff(traj.t))])
@@ -140,7 +126,7 @@ def render_frames(params, traj, hop, ground, feet, label, fps: float, width: int
     cam = model.camera("track").id
     for t in times:
         i = min(int(np.searchsorted(traj.t, t)), traj.t.size - 1)
-        qpos, _ = eng.to_mujoco(traj.q[i], traj.qd[i], traj.w_r[i], rotor_angle=angle[i])
+        qpos, _ = coords.to_mujoco(traj.q[i], traj.qd[i], traj.w_r[i], rotor_angle=angle[i])
         data.qpos[:] = qpos
         mujoco.mj_forward(model, data)
         renderer.update_scene(data, camera=cam)
@@ -221,7 +207,7 @@ def main(argv=None) -> int:
         if os.path.exists(out) and not os.access(out, os.W_OK):
             raise CLIError(f"--out {out!r}: the file is not writable")
         if args.controller is not None:
-            from controllers import CONTROLLERS
+            from .controllers import CONTROLLERS
             if args.controller not in CONTROLLERS:
                 raise CLIError(f"unknown controller {args.controller!r}; choose from {', '.join(CONTROLLERS)}")
         from .terrain import Terrain

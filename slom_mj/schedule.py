@@ -4,8 +4,9 @@ Take-off impact; flight phase 1 with the leg at L_to for `phase1_fraction * T_es
 (T_est = 2 vy_b+ / g, vy_b+ the body's vertical velocity just after take-off); flight
 phase 2, the quintic retraction (2.6)-(2.8) from L_to to L_to - Delta s with zero velocity
 and acceleration at both ends, the rotor torque profile applied over the same interval,
-lasting min(T_a, T_a_max_fraction * T_est) (SPEC-NOTES: T_a = 0.26 s reproduces (2.20); the
-cap lets the short hops of Delta s <= 0.02 m land after the retraction); flight phase 3
+lasting min(T_a, T_a_max_fraction * T_est) (T_a = 0.26 s, the actuation time of chapter 4,
+reproduces (2.20) best; the cap lets the short hops of Delta s <= 0.02 m land after the
+retraction; the thesis gives neither number for phase 1 and 2); flight phase 3
 with the leg latched at L_d = L_to - Delta s until the foot lands; landing impact (latch
 released); stance until l = L_to from below: the next standard position.
 """

@@ -1,17 +1,24 @@
 """The engine seam: one stride from a standard-position state with given inputs over given
 terrain.  Both engines (`reference.ReferenceEngine`, `mujoco_engine.MuJoCoEngine`) return a
 `StrideResult`; everything above them (return maps, fixed points, controllers, basins,
-plots) is written once against this seam.
+plots) is written once against this seam, through `analysis.ReturnMap.stride`.
+
+Coordinates: q = [x_b, y_b, l, theta] (body CG, leg length, leg angle from the horizontal),
+q' their rates; the Poincare state x = [theta, ldot, thetadot] (and w_r, chapter 4).
 """
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, field
 from typing import Protocol
 
 import numpy as np
 
+from . import lagrangian as lg
 from .params import Params, ParameterError
+
+STATE_NAMES = ("theta", "ldot", "thetadot", "w_r")   # the return map's state, in order
+Q_NAMES = ("x_b", "y_b", "l", "theta")               # columns of Trajectory.q and .qd
 
 
 class StateError(ValueError):
@@ -52,9 +59,6 @@ class State:
         if x.size == 4:
             extra = {**extra, "w_r": float(x[3])}
         return cls(float(x[0]), float(x[1]), float(x[2]), **extra)
-
-    def moved(self, **changes) -> "State":
-        return replace(self, **changes)
 
 
 @dataclass(frozen=True)
@@ -163,11 +167,27 @@ class StrideFailed(RuntimeError):
 
 
 class Engine(Protocol):
+    """What every engine answers, and what the code above it may read.
+
+    name: "reference" or "mujoco"; params: the `Params` it simulates;
+    input_band: the default central-difference band for (Delta s, tau) of `linearize`;
+    taylor_band_scale: how much wider than the reference's the Taylor model's band must be
+    (the second and third differences of a map with a step jitter need a wider one)."""
+
     name: str
     params: Params
+    input_band: tuple[float, float]
+    taylor_band_scale: float
 
     def stride(self, state: State, inputs: Inputs, landing_height: float = 0.0,
-               trajectory: bool = False) -> StrideResult: ...
+               trajectory: bool = False) -> StrideResult:
+        """One stride from the standard position `state` to the next, landing on ground
+        at `landing_height` (m)."""
+        ...
+
+    def drop(self, q, qd, landing_height: float = 0.0, trajectory: bool = False) -> StrideResult:
+        """Flight from (q, q') with the leg latched at l = q[2], then landing and stance."""
+        ...
 
 
 def check_stride(p: Params, inputs: "Inputs", landing_height: float) -> None:
@@ -185,7 +205,7 @@ def check_drop(p: Params, q, qd, ground: float) -> None:
         raise StateError(f"flight state q={q.tolist()}, qd={qd.tolist()}: expected 4 finite numbers each")
     if not p.L_to - p.ds_max <= q[2] <= p.L_to:
         raise StateError(f"leg length l={q[2]!r} m is outside [L_to - ds_max, L_to]")
-    y_foot = q[1] - q[2] * math.sin(q[3]) - p.d * math.cos(q[3])
+    y_foot = lg.foot_y(p, q[1], q[2], q[3])
     if y_foot < ground:
         raise StateError(f"foot at y={y_foot:.6g} m is below the ground at {ground:.6g} m")
 

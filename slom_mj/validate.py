@@ -13,13 +13,14 @@ import sys
 import numpy as np
 
 from . import lagrangian as lg
-from .analysis import ReturnMap, fixed_point
+from . import thesis
+from .analysis import ReturnMap, nominal_fixed_point
 from .cli import params_from, user_errors
 from .engines import ENGINES, make_engine
 from .stride import Inputs, State
 
 DROP_Q = np.array([0.0, 0.8, 0.65, math.pi / 2])   # section 2.3's in-place drop
-THESIS = dict(drop_loss=0.441, natural_takeoff_l=0.6534)
+THESIS = dict(drop_loss=thesis.DROP_LANDING_LOSS_J, natural_takeoff_l=thesis.NATURAL_TAKEOFF_LENGTH)
 
 
 def _flight_mask(tr):
@@ -28,12 +29,10 @@ def _flight_mask(tr):
 
 def engine_report(name: str, params) -> dict:
     p = params
-    e = make_engine(name, p)
-    rmap = ReturnMap(e, ("ds",), Inputs(ds=0.05))
-    fp = fixed_point(rmap, [0.05])
+    rmap, fp = nominal_fixed_point(name, p)
     x = State.from_vector(fp.x)
     out: dict = dict(engine=name, fixed_point=fp.x.tolist())
-    passive = e.stride(x, Inputs(0.0), trajectory=True)
+    passive = rmap.stride(x, [0.0], trajectory=True)
     tr = passive.trajectory
     E = np.array([lg.energy(p, q, qd) + 0.5 * p.I_r * w ** 2 for q, qd, w in zip(tr.q, tr.qd, tr.w_r)])
     out["test1_energy_variation_J"] = {ph: float(np.ptp(E[np.flatnonzero(tr.phase == ph)[2:]]))
@@ -45,12 +44,12 @@ def engine_report(name: str, params) -> dict:
     out["test2_drop_landing_loss_J"] = dict(
         engine=drop.energies["landing_before"] - drop.energies["landing_after"],
         leg_kinetic_energy=0.5 * ip.m_l * v * v, thesis=THESIS["drop_loss"])
-    to = ei.stride(drop.state, Inputs(0.0))
+    to = ReturnMap(ei, ("ds",), Inputs(0.0)).stride(drop.state, [0.0])
     vm = drop.state.ldot
     out["test3_inplace_takeoff_loss_J"] = dict(
         engine=to.energies["takeoff_before"] - to.energies["takeoff_after"],
         momentum_closed_form=ip.m_b * ip.m_l * vm * vm / (2 * ip.M))
-    fwd = e.stride(x, Inputs(0.05), trajectory=True)
+    fwd = rmap.stride(x, [0.05], trajectory=True)
     tr = fwd.trajectory
     m = _flight_mask(tr)
     t = tr.t[m] - tr.t[m[0]]

@@ -1,42 +1,60 @@
+"""Shared fixtures: the engines' fixed points and linearizations, computed once a session."""
 import functools
-import sys
-from pathlib import Path
 
 import pytest
 
-sys.path.insert(0, str(Path(__file__).parent))
-
-from slom_mj.analysis import ReturnMap, fixed_point, linearize  # noqa: E402
-from slom_mj.reference import ReferenceEngine  # noqa: E402
-from slom_mj.stride import Inputs  # noqa: E402
+from slom_mj.analysis import linearize, nominal_fixed_point
+from slom_mj.reference import ReferenceEngine
 
 
 @functools.lru_cache(maxsize=None)
-def reference_fixed_point(ds: float):
-    rmap = ReturnMap(ReferenceEngine(), ("ds",), Inputs(ds=ds))
-    return fixed_point(rmap, [ds])
+def _reference_fixed_point(ds: float):
+    return nominal_fixed_point(ReferenceEngine(), ds=ds)
 
 
 @functools.lru_cache(maxsize=None)
-def reference_linearization(ds: float):
-    rmap = ReturnMap(ReferenceEngine(), ("ds",), Inputs(ds=ds))
-    fp = reference_fixed_point(ds)
+def _reference_linearization(ds: float):
+    rmap, fp = _reference_fixed_point(ds)
+    return linearize(rmap, fp.x, fp.u)
+
+
+@functools.lru_cache(maxsize=None)
+def _mujoco_fixed_point(ds: float = 0.05, timestep: float = 5e-4):
+    from slom_mj.mujoco_engine import MuJoCoEngine
+    return nominal_fixed_point(MuJoCoEngine(timestep=timestep), ds=ds, x0=_reference_fixed_point(ds)[1].x)
+
+
+@functools.lru_cache(maxsize=None)
+def _mujoco_linearization(ds: float = 0.05):
+    rmap, fp = _mujoco_fixed_point(ds)
     return linearize(rmap, fp.x, fp.u)
 
 
 @pytest.fixture(scope="session")
+def reference_fixed_point():
+    """ds -> the reference engine's fixed point at Delta s = ds (cached)."""
+    return lambda ds: _reference_fixed_point(ds)[1]
+
+
+@pytest.fixture(scope="session")
+def reference_linearization():
+    """ds -> the reference engine's linearization (2.16) with Table 2.4's band (cached)."""
+    return _reference_linearization
+
+
+@pytest.fixture(scope="session")
+def mujoco_fixed_point():
+    """(ds=0.05, timestep=5e-4) -> (return map, fixed point) on the MuJoCo engine (cached)."""
+    return _mujoco_fixed_point
+
+
+@pytest.fixture(scope="session")
+def mujoco_linearization():
+    """ds -> the MuJoCo engine's linearization with its default band (cached)."""
+    return _mujoco_linearization
+
+
+@pytest.fixture(scope="session")
 def ref_lin05():
-    return reference_linearization(0.05)
-
-
-@functools.lru_cache(maxsize=None)
-def mujoco_fixed_point(ds: float = 0.05, timestep: float = 5e-4):
-    from slom_mj.mujoco_engine import MuJoCoEngine
-    rmap = ReturnMap(MuJoCoEngine(timestep=timestep), ("ds",), Inputs(ds=ds))
-    return rmap, fixed_point(rmap, [ds], x0=reference_fixed_point(ds).x)
-
-
-@functools.lru_cache(maxsize=None)
-def mujoco_linearization(ds: float = 0.05):
-    rmap, fp = mujoco_fixed_point(ds)
-    return linearize(rmap, fp.x, fp.u)
+    """The reference engine's linearization at Delta s = 0.05 m."""
+    return _reference_linearization(0.05)

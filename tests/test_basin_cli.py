@@ -109,9 +109,8 @@ def test_basin_map_writes_data_and_png(tmp_path):
 def test_lqr_basins_agree_between_engines():
     """The main job's claim: the classical LQR's largest steps on the MuJoCo and reference
     engines within 5 mm of each other for every disturbance."""
-    from slom_mj.basin import Progress, SerialExecutor, Store, search
-    rows = search([("lqr", d, e) for e in ("reference", "mujoco") for d in ("UAN", "DAN", "UDTN", "DUTN")],
-                  SerialExecutor(), Store(None, {}), 1e-3, 200, "same", (), Progress(False))
+    from slom_mj.basin import SweepSettings, search
+    rows = search([("lqr", d, e) for e in ("reference", "mujoco") for d in ("UAN", "DAN", "UDTN", "DUTN")], SweepSettings(resolution=1e-3))
     got = {(r["engine"], r["disturbance"]): r["height"] for r in rows}
     for d in ("UAN", "DAN", "UDTN", "DUTN"):
         assert abs(got[("mujoco", d)] - got[("reference", d)]) <= 5e-3 + 1e-12, d
@@ -123,9 +122,8 @@ def test_wheel_lqr_basin_table_4_3():
     reaches at least Table 4.3's UAN 0.29 m, up to where the foot stands at the end of
     flight phase 2 (0.345 m here: a higher step is hit before the latch engages), and at
     least its DAN -0.44 m."""
-    from slom_mj.basin import Progress, SerialExecutor, Store, search
-    rows = search([("wheel-lqr", d, "reference") for d in ("UAN", "DAN")], SerialExecutor(),
-                  Store(None, {}), 5e-3, 200, "same", (), Progress(False))
+    from slom_mj.basin import SweepSettings, search
+    rows = search([("wheel-lqr", d, "reference") for d in ("UAN", "DAN")], SweepSettings(resolution=5e-3))
     got = {r["disturbance"]: r["height"] for r in rows}
     assert 0.29 <= got["UAN"] <= 0.345
     assert got["DAN"] <= -0.44

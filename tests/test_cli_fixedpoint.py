@@ -5,7 +5,7 @@ import sys
 import numpy as np
 
 from slom_mj import fixedpoint
-from thesis import TABLE_2_3
+from slom_mj import thesis
 
 
 def run(*args):
@@ -18,7 +18,7 @@ def test_json_report(capsys):
     out = json.loads(capsys.readouterr().out)
     assert set(out) >= {"x", "u", "A", "B", "eigenvalues", "controllable", "engine", "params"}
     assert out["engine"] == "reference" and out["controllable"] is True
-    np.testing.assert_allclose(out["x"], TABLE_2_3[0.05], rtol=1e-3)
+    np.testing.assert_allclose(out["x"], thesis.FIXED_POINTS[0.05], rtol=1e-3)
     assert all(len(z) == 2 for z in out["eigenvalues"])
     assert out["params"]["K_s"] == 2000.0
 
@@ -27,7 +27,7 @@ def test_set_reaches_the_model(capsys):
     assert fixedpoint.main(["--json", "--set", "K_s=2200"]) == 0
     out = json.loads(capsys.readouterr().out)
     assert out["params"]["K_s"] == 2200.0
-    assert abs(out["x"][1] - TABLE_2_3[0.05][1]) > 1e-3  # a stiffer spring moves the gait
+    assert abs(out["x"][1] - thesis.FIXED_POINTS[0.05][1]) > 1e-3  # a stiffer spring moves the gait
 
 
 def test_unknown_set_name_is_one_clear_line():

@@ -23,9 +23,8 @@ from slom_mj.mujoco_engine import (ModelError, MuJoCoEngine, MuJoCoWarningError,
                                    model_path)
 from slom_mj.params import Params, ParameterError, parse_set
 from slom_mj.stride import Inputs, State, StateError
+from slom_mj import thesis
 
-from conftest import mujoco_fixed_point, mujoco_linearization, reference_fixed_point, reference_linearization
-from thesis import DROP_LOSS_J, NATURAL_TAKEOFF_L
 
 P = Params()
 IN_PLACE = Params(d=0.0)
@@ -90,13 +89,13 @@ def test_mujoco_energy_equals_lagrangian_energy():
 # --- section 2.3 on MuJoCo ------------------------------------------------------------
 
 @pytest.fixture(scope="module")
-def mj_stride():
+def mj_stride(mujoco_fixed_point):
     rmap, fp = mujoco_fixed_point()
     return rmap.engine.stride(State.from_vector(fp.x), Inputs(0.05), trajectory=True)
 
 
 @pytest.fixture(scope="module")
-def mj_passive():
+def mj_passive(mujoco_fixed_point):
     rmap, fp = mujoco_fixed_point()
     return rmap.engine.stride(State.from_vector(fp.x), Inputs(0.0), trajectory=True)
 
@@ -122,7 +121,7 @@ def test2_landing_loss_in_place_drop():
     loss = res.energies["landing_before"] - res.energies["landing_after"]
     rigid = 0.5 * IN_PLACE.m_l * 2 * IN_PLACE.g * 0.15
     assert loss == pytest.approx(rigid, rel=5e-3)
-    assert loss == pytest.approx(DROP_LOSS_J, abs=3e-3)
+    assert loss == pytest.approx(thesis.DROP_LANDING_LOSS_J, abs=3e-3)
 
 
 def test2_forward_landing_loss_against_rigid_map(mj_stride):
@@ -134,7 +133,7 @@ def test2_forward_landing_loss_against_rigid_map(mj_stride):
 
 
 @pytest.mark.parametrize("case", ["forward", "in_place"])
-def test3_takeoff_loss_against_rigid_map(case, mj_stride):
+def test3_takeoff_loss_against_rigid_map(case, mj_stride, mujoco_fixed_point):
     if case == "forward":
         p, res = P, mj_stride
         rmap, fp = mujoco_fixed_point()
@@ -168,7 +167,7 @@ def test5_natural_takeoff_length():
     """Sampled once per step: the foot travels 0.85 mm a step, so 0.5 mm."""
     res = MuJoCoEngine(IN_PLACE, natural_takeoff=True).drop(DROP_Q, np.zeros(4))
     assert res.status == "foot_lifted"
-    assert res.extra["stance_end"][0] == pytest.approx(NATURAL_TAKEOFF_L, abs=5e-4)
+    assert res.extra["stance_end"][0] == pytest.approx(thesis.NATURAL_TAKEOFF_LENGTH, abs=5e-4)
 
 
 def test6_angular_momentum_in_flight(mj_stride):
@@ -180,12 +179,12 @@ def test6_angular_momentum_in_flight(mj_stride):
 
 # --- against the reference -------------------------------------------------------------
 
-def test_fixed_point_matches_reference():
+def test_fixed_point_matches_reference(reference_fixed_point, mujoco_fixed_point):
     _, fp = mujoco_fixed_point()
     np.testing.assert_allclose(fp.x, reference_fixed_point(0.05).x, rtol=1e-3)
 
 
-def test_linearization_matches_reference():
+def test_linearization_matches_reference(reference_linearization, mujoco_linearization):
     mj, ref = mujoco_linearization(), reference_linearization(0.05)
     col_max = np.abs(ref.A).max(axis=0)
     assert np.all(np.abs(mj.A - ref.A) <= 0.01 * col_max), (mj.A, ref.A)
@@ -197,7 +196,7 @@ def test_linearization_matches_reference():
 
 # --- menagerie-style model checks and bad input ------------------------------------------
 
-def test_steps_without_warnings_from_keyframe_and_random_states():
+def test_steps_without_warnings_from_keyframe_and_random_states(mujoco_fixed_point):
     e = MuJoCoEngine()
     m, d = e.model, e.data
     rng = np.random.default_rng(11)
@@ -223,7 +222,7 @@ def test_steps_without_warnings_from_keyframe_and_random_states():
         assert res.status and (res.ok or res.reason)
 
 
-def test_keyframe_is_the_nominal_fixed_point():
+def test_keyframe_is_the_nominal_fixed_point(reference_fixed_point):
     e = MuJoCoEngine()
     m = e.model
     q, qd, _ = e.from_mujoco(m.key_qpos[0], m.key_qvel[0])
@@ -259,7 +258,7 @@ def test_foot_below_ground_is_a_clear_error():
             engine.drop(q, np.zeros(4))
 
 
-def test_warning_stops_the_stride_with_its_name():
+def test_warning_stops_the_stride_with_its_name(reference_fixed_point):
     e = MuJoCoEngine()
     e.model.opt.timestep = 5e-4
     e.data.warning[int(mujoco.mjtWarning.mjWARN_BADQACC)].number = 0
@@ -271,7 +270,7 @@ def test_warning_stops_the_stride_with_its_name():
 
 
 def test_a_broken_simulation_ends_a_closed_loop_as_a_named_result():
-    from controllers import build, design_model
+    from slom_mj.controllers import build, design_model
     from slom_mj.closed_loop import run
     plant, rmap = design_model("mujoco")
     e = MuJoCoEngine()

@@ -15,11 +15,11 @@ from slom_mj import lagrangian as lg
 from slom_mj.params import Params
 from slom_mj.reference import ReferenceEngine
 from slom_mj.stride import Inputs, State
+from slom_mj import thesis
 
-from thesis import DROP_LOSS_J, NATURAL_TAKEOFF_L, TABLE_2_3
 
 P = Params()
-X05 = State(*TABLE_2_3[0.05])
+X05 = State(*thesis.FIXED_POINTS[0.05])
 IN_PLACE = Params(d=0.0)
 DROP_Q = np.array([0.0, 0.8, 0.65, math.pi / 2])  # section 2.3 initial conditions
 
@@ -59,7 +59,7 @@ def test2_landing_loss_equals_leg_kinetic_energy_in_place_drop():
     loss = res.energies["landing_before"] - res.energies["landing_after"]
     v = math.sqrt(2 * IN_PLACE.g * (0.8 - 0.65))  # foot drops 0.15 m
     assert loss == pytest.approx(0.5 * IN_PLACE.m_l * v ** 2, abs=1e-9)
-    assert loss == pytest.approx(DROP_LOSS_J, abs=1e-3)   # thesis prints 0.441 J
+    assert loss == pytest.approx(thesis.DROP_LANDING_LOSS_J, abs=1e-3)   # thesis prints 0.441 J
     assert res.energies["landing_before"] == pytest.approx(24.7, abs=0.05)  # "24.7 J"
 
 
@@ -83,8 +83,13 @@ def test3_takeoff_conserves_vertical_momentum_in_place():
     q, qd = lg.stance_q(IN_PLACE, 0.0, 0.0, IN_PLACE.L_to, state.theta, state.ldot, state.thetadot)
     qp, _ = lg.impact(IN_PLACE, q, qd, lg.LEG_JACOBIAN)
     assert IN_PLACE.m_b * qd[1] == pytest.approx(IN_PLACE.M * qp[1], abs=1e-12)
-    # the thesis's numbers (taken with g = 9.8): 1.7146 -> 1.55876
-    assert 3.0 * 1.7146 / 3.3 == pytest.approx(1.55876, abs=5e-5)  # thesis: 5.1438 ~ 5.1439
+    # the thesis's numbers, taken with g = 9.8: v- = 1.7146 m/s becomes vy_b+ = 1.55876 m/s
+    p98 = IN_PLACE.replace(g=9.8)
+    v98 = math.sqrt(2 * p98.g * 0.15)
+    q, qd = lg.stance_q(p98, 0.0, 0.0, p98.L_to, math.pi / 2, v98, 0.0)
+    qp, _ = lg.impact(p98, q, qd, lg.LEG_JACOBIAN)
+    assert v98 == pytest.approx(1.7146, abs=5e-5)
+    assert qp[1] == pytest.approx(1.55876, abs=5e-5)
     # the engine's own take-off, after the stance rebound from the drop
     res = ReferenceEngine(IN_PLACE).drop(DROP_Q, np.zeros(4))
     assert res.state.ldot == pytest.approx(v_minus, rel=1e-8)  # stance is elastic
@@ -122,7 +127,7 @@ def test5_natural_takeoff_length():
     assert res.status == "foot_lifted"
     l_to = res.extra["stance_end"][0]
     assert l_to == pytest.approx(IN_PLACE.L_0 + IN_PLACE.m_l * IN_PLACE.g / IN_PLACE.K_s, abs=1e-9)
-    assert l_to == pytest.approx(NATURAL_TAKEOFF_L, abs=1e-4)  # thesis: 0.6534 m
+    assert l_to == pytest.approx(thesis.NATURAL_TAKEOFF_LENGTH, abs=1e-4)  # thesis: 0.6534 m
 
 
 def test6_angular_momentum_constant_in_flight(forward_stride):
@@ -153,7 +158,8 @@ def test6_total_angular_momentum_with_rotor_torque():
 
 
 def test_friction_needed_in_stance(forward_stride):
-    # SPEC-NOTES: "stance alone needs 0.32"
+    # the no-slip stance at the fixed point needs |R_x / R_y| up to 0.32 (the landing
+    # impulse needs about 1.06; the MuJoCo foot's mu = 2 covers both)
     assert forward_stride.friction_ratio == pytest.approx(0.32, abs=0.01)
 
 

@@ -2,11 +2,11 @@
 import numpy as np
 import pytest
 
-from controllers import build, design_model
-from controllers.linear import lqr_gain, placement_gain
-from controllers.registry import (K_59, POLES_59, Q_415, R_415, THESIS_A, THESIS_B_DUAL, THESIS_B_TAU,
-                                  K_R, _dominant)
-from controllers.sliding import switching_matrix, switching_vector
+from slom_mj.controllers import build, design_model
+from slom_mj.controllers.linear import lqr_gain, placement_gain
+from slom_mj import thesis
+from slom_mj.controllers.catalog import dominant
+from slom_mj.controllers.sliding import switching_matrix, switching_vector
 from slom_mj.analysis import ReturnMap, fixed_point, linearize
 from slom_mj.closed_loop import run
 from slom_mj.engines import make_engine
@@ -14,23 +14,22 @@ from slom_mj.params import Params
 from slom_mj.stride import Inputs
 from slom_mj.terrain import Terrain
 
-from thesis import B_41
 
-K_415 = np.array([13.3564, -0.2181, 6.7144, 0.0020])
-G_45 = np.array([5.2774, -0.0060, 0.6285, 0.0019])
-AE = np.block([[THESIS_A, np.zeros((3, 1))], [np.zeros((1, 3)), np.ones((1, 1))]])
-BE = np.vstack([THESIS_B_TAU, [[-K_R]]])
+AE = np.block([[thesis.LINEAR_A, np.zeros((3, 1))], [np.zeros((1, 3)), np.ones((1, 1))]])
+BE = np.vstack([thesis.WHEEL_B, [[-thesis.ROTOR_GAIN]]])
 
 
 @pytest.mark.parametrize("engine", ["reference", "mujoco"])
 @pytest.mark.parametrize("profile", ["step", "triangle"])
 def test_table_4_1_B(engine, profile):
-    """Within 2 % of Table 4.1 (quadratic and square: see the issue note)."""
+    """Within 2 % of Table 4.1.  The quadratic profile (4 s (1 - s), not printed by the
+    thesis) matches its column within 0.4 % in benchmarks/controller_report.py; the printed
+    square-wave column is not reproduced by a zero-mean +tau/-tau wave (README)."""
     p = Params(torque_profile=profile)
     rmap = ReturnMap(make_engine(engine, p), ("tau",), Inputs(0.05))
     fp = fixed_point(rmap, [0.0])
     lin = linearize(rmap, fp.x, fp.u)
-    np.testing.assert_allclose(lin.B[:3, 0], B_41[profile], rtol=2e-2, atol=1e-4)
+    np.testing.assert_allclose(lin.B[:3, 0], thesis.TORQUE_B[profile], rtol=2e-2, atol=1e-4)
     # the rotor row of B_e is -(integral of the profile) / I_r: -T_a / I_r for the step
     mean = {"step": 1.0, "triangle": 0.0}[profile]
     assert lin.B[3, 0] == pytest.approx(-mean * p.T_a / p.I_r, abs=1e-3)
@@ -38,36 +37,36 @@ def test_table_4_1_B(engine, profile):
 
 
 def test_wheel_lqr_415_from_thesis_model():
-    K = lqr_gain(AE, BE, Q_415, R_415).ravel()
-    np.testing.assert_allclose(K, K_415, rtol=1e-2, atol=2e-4)
+    K = lqr_gain(AE, BE, thesis.WHEEL_LQR_Q, thesis.WHEEL_LQR_R).ravel()
+    np.testing.assert_allclose(K, thesis.WHEEL_LQR_GAIN, rtol=1e-2, atol=2e-4)
     poles = np.sort(np.linalg.eigvals(AE - BE @ K[None]).real)
     np.testing.assert_allclose(poles, np.sort([0.2071, -0.0787, 0.8010, 0.4869]), atol=2e-3)
 
 
 def test_wheel_switching_vector_45():
-    poles = _dominant(np.linalg.eigvals(AE - BE @ lqr_gain(AE, BE, Q_415, R_415)), 3)
+    poles = dominant(np.linalg.eigvals(AE - BE @ lqr_gain(AE, BE, thesis.WHEEL_LQR_Q, thesis.WHEEL_LQR_R)), 3)
     G, _, _ = switching_vector(AE, BE, poles)
     # each entry within 1e-3 absolute (2e-4 of the largest entry): the second entry is printed
     # as -0.0060 and comes out -0.0053; the thesis's own poles are rounded to 4 decimals
-    np.testing.assert_allclose(G, G_45, rtol=5e-3, atol=1e-3)
+    np.testing.assert_allclose(G, thesis.WHEEL_SWITCHING_VECTOR, rtol=5e-3, atol=1e-3)
 
 
 def test_dual_pole_placement_both_gains_place_the_poles():
     """(5.9) is one of many gains placing [0.5, 0.6, 0.2]; ours (scipy's robust method)
     is another: both place the poles, and they differ."""
-    ours = placement_gain(THESIS_A, THESIS_B_DUAL, POLES_59)
-    for K in (ours, K_59):
-        ev = np.sort(np.linalg.eigvals(THESIS_A - THESIS_B_DUAL @ K).real)
-        np.testing.assert_allclose(ev, np.sort(POLES_59), atol=2e-3)
-    assert np.max(np.abs(ours - K_59)) > 1e-2
+    ours = placement_gain(thesis.LINEAR_A, thesis.DUAL_B, thesis.DUAL_POLES)
+    for K in (ours, thesis.DUAL_GAIN):
+        ev = np.sort(np.linalg.eigvals(thesis.LINEAR_A - thesis.DUAL_B @ K).real)
+        np.testing.assert_allclose(ev, np.sort(thesis.DUAL_POLES), atol=2e-3)
+    assert np.max(np.abs(ours - thesis.DUAL_GAIN)) > 1e-2
 
 
 def test_dual_switching_matrix_sliding_pole():
-    G, T, F1 = switching_matrix(THESIS_A, THESIS_B_DUAL, 0.6)
-    np.testing.assert_allclose(G @ THESIS_B_DUAL, np.eye(2), atol=1e-10)
+    G, T, F1 = switching_matrix(thesis.LINEAR_A, thesis.DUAL_B, 0.6)
+    np.testing.assert_allclose(G @ thesis.DUAL_B, np.eye(2), atol=1e-10)
     # the dynamics left on s = 0: the null space of G, one-dimensional, with eigenvalue 0.6
     N = np.linalg.svd(G)[2][-1]
-    Acl = THESIS_A - THESIS_B_DUAL @ np.linalg.solve(G @ THESIS_B_DUAL, G @ THESIS_A)
+    Acl = thesis.LINEAR_A - thesis.DUAL_B @ np.linalg.solve(G @ thesis.DUAL_B, G @ thesis.LINEAR_A)
     assert np.allclose(Acl @ N, 0.6 * N, atol=1e-8)
 
 
@@ -111,9 +110,8 @@ def test_wheel_lqr_basin_within_operating_limits_matches_section_4_3():
     chapter 4 LQR's basins are those the text of 4.3 and Fig. 4.3 give for it (0.29, -0.46,
     0.33, -0.73 m; Table 4.3 prints these in its optimal column), within 1 cm at 5 mm
     resolution."""
-    from slom_mj.basin import Progress, SerialExecutor, Store, search
-    rows = search([("wheel-lqr", d, "reference") for d in ("UAN", "DAN", "UDTN", "DUTN")], SerialExecutor(),
-                  Store(None, {}), 5e-3, 200, "same", (), Progress(False), criterion="no-saturation")
+    from slom_mj.basin import SweepSettings, search
+    rows = search([("wheel-lqr", d, "reference") for d in ("UAN", "DAN", "UDTN", "DUTN")], SweepSettings(resolution=5e-3, criterion="no-saturation"))
     got = {r["disturbance"]: r["height"] for r in rows}
     for d, th in dict(UAN=0.29, DAN=-0.46, UDTN=0.33, DUTN=-0.73).items():
         assert got[d] == pytest.approx(th, abs=0.01 + 1e-9), (d, got[d])

@@ -1,44 +1,43 @@
+from slom_mj import thesis
 """Chapter 2's tables and (2.20), (3.7) on the reference engine, against the thesis."""
 import control
 import numpy as np
 import pytest
 
-from conftest import reference_fixed_point, reference_linearization
-from thesis import A_220, B_220, K_37, POLES_37, TABLE_2_3, TABLE_2_7
 
 
-@pytest.mark.parametrize("ds", sorted(TABLE_2_3))
-def test_table_2_3_fixed_points(ds):
+@pytest.mark.parametrize("ds", sorted(thesis.FIXED_POINTS))
+def test_table_2_3_fixed_points(ds, reference_fixed_point):
     """All 15 rows within 1e-3 relative (the thesis prints 5-6 significant digits; the
     remaining difference, up to 8e-4 in thetadot, comes from its ode45 at 1e-6 tolerance
     and its interp1 event location)."""
     fp = reference_fixed_point(ds)
     assert fp.residual < 1e-11
-    np.testing.assert_allclose(fp.x, TABLE_2_3[ds], rtol=1e-3)
+    np.testing.assert_allclose(fp.x, thesis.FIXED_POINTS[ds], rtol=1e-3)
 
 
 def test_linearization_220_at_005(ref_lin05):
     """Every entry within 0.5 %, or 2e-3 absolute where the entry is below 0.4 in size."""
-    for M, T in ((ref_lin05.A, A_220), (ref_lin05.B.ravel(), B_220)):
+    for M, T in ((ref_lin05.A, thesis.LINEAR_A), (ref_lin05.B.ravel(), thesis.LINEAR_B.ravel())):
         small = np.abs(T) < 0.4
         assert np.all(np.abs(M - T)[small] <= 2e-3), (M, T)
         assert np.all((np.abs(M - T) / np.abs(T))[~small] <= 5e-3), (M, T)
     assert ref_lin05.controllability_rank == 3
 
 
-@pytest.mark.parametrize("ds", sorted(TABLE_2_7))
-def test_table_2_7_eigenvalues(ds):
+@pytest.mark.parametrize("ds", sorted(thesis.EIGENVALUES))
+def test_table_2_7_eigenvalues(ds, reference_linearization):
     """Within 0.5 % of the thesis, with an absolute floor of 5e-4 for eigenvalues below 0.1
     in size (lambda_2 crosses zero near Delta s = 0.045: at 0.04 the thesis prints 0.01966,
     where 0.5 % would be 1e-4, finer than the 2-4e-4 scatter the same band shows on the other
     rows).  Rows 0.01 and 0.02 use the adapted phase-2 duration (0.7 T_est) and agree too."""
     ev = np.sort(reference_linearization(ds).eigenvalues.real)
-    th = np.sort(TABLE_2_7[ds])
+    th = np.sort(thesis.EIGENVALUES[ds])
     assert np.all(np.abs(ev - th) <= 5e-3 * np.maximum(np.abs(th), 0.1)), (ev, th)
 
 
 def test_dlqr_37_from_computed_AB(ref_lin05):
     K, _, poles = control.dlqr(ref_lin05.A, ref_lin05.B, np.diag([1.0, 1.0, 10.0]), 200.0)
     K = np.asarray(K).ravel()
-    np.testing.assert_allclose(K, K_37, rtol=5e-3)
-    np.testing.assert_allclose(np.sort(poles.real), np.sort(POLES_37), rtol=5e-3, atol=1e-3)
+    np.testing.assert_allclose(K, thesis.LQR_GAIN, rtol=5e-3)
+    np.testing.assert_allclose(np.sort(poles.real), np.sort(thesis.LQR_POLES), rtol=5e-3, atol=1e-3)

@@ -1,0 +1,155 @@
+"""The recipes of chapters 3-5, each registered under the name the command-line tools
+accept.  Every number a recipe uses is the thesis's (`slom_mj.thesis`), except the rotor
+speed bound of `wheel-optimal-wr` and the placement of `dual-pole`, which are this
+project's (documented below)."""
+from __future__ import annotations
+
+import numpy as np
+
+from slom_mj import thesis
+
+from .linear import ObserverFeedback, StateFeedback, lqr_gain, placement_gain
+from .registry import DesignContext, register
+from .sliding import GaoDSMC, SaturationDSMC, switching_matrix, switching_vector
+from .taylor import OptimalFeedback
+
+CH3, CH4, CH5 = ("ds",), ("tau",), ("ds", "tau")
+W_R_BOUND = 40.0   # rad/s: wheel-optimal-wr admits no input that takes |w_r| beyond this
+
+
+def lqr_poles(design, Q, R) -> np.ndarray:
+    """Closed-loop poles of the discrete LQR with weights (Q, R) on the design."""
+    K = lqr_gain(design.A, design.B, Q, R)
+    return np.linalg.eigvals(design.A - design.B @ K)
+
+
+def dominant(poles, k: int) -> np.ndarray:
+    """The k poles of largest modulus, sorted by real part (the sliding surface's poles)."""
+    return np.sort(np.asarray(poles)[np.argsort(-np.abs(poles))[:k]].real)
+
+
+# --- chapter 3: the linear actuator ---------------------------------------------------------
+
+@register("lqr", inputs=CH3, chapter=3)
+def lqr(ctx: DesignContext):
+    """Discrete LQR of (3.7)."""
+    return StateFeedback.lqr(ctx.design, thesis.LQR_Q, thesis.LQR_R, name="lqr")
+
+
+@register("pole", inputs=CH3, chapter=3)
+def pole(ctx: DesignContext):
+    """Pole placement at the LQR's closed-loop poles (3.2.1): the same gain."""
+    poles = lqr_poles(ctx.design, thesis.LQR_Q, thesis.LQR_R)
+    return StateFeedback.pole_placement(ctx.design, poles, name="pole")
+
+
+def _observer(kind: str, measured: str):
+    def recipe(ctx: DesignContext):
+        K = lqr_gain(ctx.design.A, ctx.design.B, thesis.LQR_Q, thesis.LQR_R)
+        return ObserverFeedback(ctx.design, K, measured, thesis.OBSERVER_POLES, kind=kind, name=ctx.name)
+    recipe.__doc__ = f"The LQR of (3.7) on a {kind} observer measuring {measured} (Table 3.1)."
+    return recipe
+
+
+for _kind, _measured in (("current", "theta"), ("current", "ldot"), ("current", "thetadot"),
+                         ("predictor", "theta")):
+    register(f"{_kind}-{_measured}", inputs=CH3, chapter=3)(_observer(_kind, _measured))
+
+
+@register("optimal", inputs=CH3, chapter=3)
+def optimal(ctx: DesignContext):
+    """Taylor-series optimal state feedback of 3.4.3 with the cost (3.23)."""
+    return OptimalFeedback(ctx.design, ctx.taylor(), thesis.OPTIMAL_W, thesis.OPTIMAL_BOUNDS, name="optimal")
+
+
+def dsmc_switching(ctx: DesignContext, Q, R, k: int) -> np.ndarray:
+    """The switching vector whose sliding dynamics have the k dominant LQR(Q, R) poles."""
+    G, _, _ = switching_vector(ctx.design.A, ctx.design.B, dominant(lqr_poles(ctx.design, Q, R), k))
+    return G.reshape(1, -1)
+
+
+@register("dsmc-gao", inputs=CH3, chapter=3)
+def dsmc_gao(ctx: DesignContext):
+    """Discrete sliding mode, Gao's reaching law (3.35)-(3.36); surface on the two dominant
+    LQR poles (3.5.3)."""
+    G = dsmc_switching(ctx, thesis.LQR_Q, thesis.LQR_R, 2)
+    return GaoDSMC(ctx.design, G, **thesis.GAO_LAW, name=ctx.name)
+
+
+@register("dsmc-sat", inputs=CH3, chapter=3)
+def dsmc_sat(ctx: DesignContext):
+    """Discrete sliding mode, saturation reaching law (3.38)-(3.43) with gamma found by the
+    algorithm of 3.5.3."""
+    G = dsmc_switching(ctx, thesis.LQR_Q, thesis.LQR_R, 2)
+    return SaturationDSMC(ctx.design, G, ctx.gamma(G), eps=thesis.SATURATION_EPS, name=ctx.name)
+
+
+# --- chapter 4: the reaction wheel ----------------------------------------------------------
+
+@register("wheel-lqr", inputs=CH4, chapter=4)
+def wheel_lqr(ctx: DesignContext):
+    """Discrete LQR of (4.15) on the augmented state [x, w_r]."""
+    return StateFeedback.lqr(ctx.design, thesis.WHEEL_LQR_Q, thesis.WHEEL_LQR_R, name=ctx.name)
+
+
+@register("wheel-optimal", inputs=CH4, chapter=4)
+def wheel_optimal(ctx: DesignContext):
+    """Taylor-series optimal feedback (4.16) on the three-state model."""
+    return OptimalFeedback(ctx.design3, ctx.taylor(), thesis.WHEEL_OPTIMAL_W, thesis.WHEEL_TORQUE_BOUNDS,
+                           name=ctx.name)
+
+
+@register("wheel-optimal-wr", inputs=CH4, chapter=4)
+def wheel_optimal_wr(ctx: DesignContext):
+    """The optimal feedback (4.16) admitting only inputs that keep |w_r| within 40 rad/s,
+    with w_r(k+1) = w_r(k) + B_e[3] du (4.8), so the rotor speed cannot drift (4.17)."""
+    return OptimalFeedback(ctx.design3, ctx.taylor(), thesis.WHEEL_OPTIMAL_W, thesis.WHEEL_TORQUE_BOUNDS,
+                           name=ctx.name, w_r_bound=W_R_BOUND, w_r_gain=float(ctx.design.B[3, 0]))
+
+
+@register("wheel-dsmc-gao", inputs=CH4, chapter=4)
+def wheel_dsmc_gao(ctx: DesignContext):
+    """Sliding mode of 4.5, Gao's law; surface on the three dominant poles of (4.15)."""
+    G = dsmc_switching(ctx, thesis.WHEEL_LQR_Q, thesis.WHEEL_LQR_R, 3)
+    return GaoDSMC(ctx.design, G, **thesis.GAO_LAW, name=ctx.name)
+
+
+@register("wheel-dsmc-sat", inputs=CH4, chapter=4)
+def wheel_dsmc_sat(ctx: DesignContext):
+    """Sliding mode of 4.5, the saturation law with gamma by the algorithm of 3.5.3."""
+    G = dsmc_switching(ctx, thesis.WHEEL_LQR_Q, thesis.WHEEL_LQR_R, 3)
+    return SaturationDSMC(ctx.design, G, ctx.gamma(G), eps=thesis.SATURATION_EPS, name=ctx.name)
+
+
+# --- chapter 5: both actuators --------------------------------------------------------------
+
+@register("dual-pole", inputs=CH5, chapter=5)
+def dual_pole(ctx: DesignContext):
+    """Placement of [0.5, 0.6, 0.2] (5.3) by scipy's robust method: multi-input placement is
+    not unique, so this gain differs from the printed (5.9)."""
+    d3 = ctx.design3
+    return StateFeedback(d3, placement_gain(d3.A, d3.B, thesis.DUAL_POLES), name=ctx.name)
+
+
+@register("dual-pole-thesis", inputs=CH5, chapter=5)
+def dual_pole_thesis(ctx: DesignContext):
+    """The printed gain (5.9)."""
+    return StateFeedback(ctx.design3, thesis.DUAL_GAIN, name=ctx.name)
+
+
+def _dual_switching(ctx: DesignContext) -> np.ndarray:
+    G, _, _ = switching_matrix(ctx.design3.A, ctx.design3.B, thesis.DUAL_SLIDING_POLE)
+    return G
+
+
+@register("dual-dsmc-gao", inputs=CH5, chapter=5)
+def dual_dsmc_gao(ctx: DesignContext):
+    """Sliding mode of 5.4, Gao's law with the thesis's per-input eps and q."""
+    return GaoDSMC(ctx.design3, _dual_switching(ctx), **thesis.DUAL_GAO_LAW, name=ctx.name)
+
+
+@register("dual-dsmc-sat", inputs=CH5, chapter=5)
+def dual_dsmc_sat(ctx: DesignContext):
+    """Sliding mode of 5.4, the saturation law with the thesis's printed K, phi and gamma."""
+    return SaturationDSMC(ctx.design3, _dual_switching(ctx), thesis.DISTURBANCE_BOUND, name=ctx.name,
+                          **thesis.DUAL_SATURATION_LAW)

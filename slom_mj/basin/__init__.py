@@ -1,0 +1,18 @@
+"""Basins of attraction: sweeps of closed-loop runs against step disturbances.
+
+* `runs.py`: the unit of work (`RunSpec`, `run_one`) and a sweep's `SweepSettings`;
+* `search.py`: the basin search over heights (`search`);
+* `maps.py`: basin maps over (H, an initial deviation);
+* `executors.py`: serial, process-pool and Dask executors;
+* `store.py`: the resumable JSON-lines record store, and progress;
+* `cli.py`: ``python -m slom_mj.basin``.
+"""
+from .cli import main
+from .executors import DaskExecutor, Executor, PoolExecutor, SerialExecutor
+from .maps import basin_map, write_map_png
+from .runs import RunSpec, SweepSettings, run_one
+from .search import search
+from .store import Progress, Store
+
+__all__ = ["DaskExecutor", "Executor", "PoolExecutor", "Progress", "RunSpec", "SerialExecutor", "Store",
+           "SweepSettings", "basin_map", "main", "run_one", "search", "write_map_png"]

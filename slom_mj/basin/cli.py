@@ -1,0 +1,175 @@
+"""python -m slom_mj.basin: basins of attraction against step disturbances (Tables 3.2-5.1).
+
+For each controller, disturbance and engine: the largest |H| from which the controlled
+hopper, started at the fixed point, survives and converges.  The search scans heights at a
+coarse spacing (5 x --resolution) outward until three coarse heights in a row fail, refines
+at --resolution above the largest coarse success, and reports as gaps the coarse heights
+below it that failed (the survivable set is not assumed to be an interval).
+
+The unit of work is one closed-loop run.  Runs spread over processes (--workers) or over a
+Dask cluster (--scheduler ADDRESS); every finished run is appended to --out (JSON lines,
+with its inputs, outcome and the software version), and a rerun with the same --out skips
+what is recorded: an interrupted sweep loses only the runs in flight.
+
+    python -m slom_mj.basin                         # LQR, all disturbances, MuJoCo and reference
+    python -m slom_mj.basin --controller all --engine reference --out basin.jsonl
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import os
+import sys
+import time
+
+from .. import __version__, thesis
+from ..cli import CLIError, user_errors
+from ..engines import ENGINES
+from ..params import parse_set
+from ..terrain import DISTURBANCES, Terrain
+from .executors import DaskExecutor, PoolExecutor, SerialExecutor
+from .maps import MAP_STATES, basin_map, parse_range, write_map_png
+from .runs import CRITERIA, DESIGNS, SweepSettings, warm
+from .search import COARSE_FACTOR, STOP_AFTER, search
+from .store import Progress, Store
+
+PROG = "python -m slom_mj.basin"
+
+
+def parser() -> argparse.ArgumentParser:
+    ap = argparse.ArgumentParser(prog=PROG, description=__doc__,
+                                 formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--engine", action="append", choices=ENGINES,
+                    help="plant engine (repeatable; default: mujoco and reference)")
+    ap.add_argument("--controller", action="append", help="controller name (repeatable) or 'all' (default lqr)")
+    ap.add_argument("--disturbance", action="append", help="UAN, DAN, UDTN, DUTN (repeatable) or 'all' (default all)")
+    ap.add_argument("--design", default="same", choices=DESIGNS,
+                    help="design model of the controllers (default: the plant engine itself)")
+    ap.add_argument("--resolution", type=float, default=1e-3, help="height resolution, m (default 0.001)")
+    ap.add_argument("--max-hops", type=int, default=200, help="hops before a run counts as not converged")
+    ap.add_argument("--criterion", default="converge", choices=CRITERIA,
+                    help="what surviving a step means: converging (3.6), or converging without the "
+                         "input ever reaching its limits or the rotor exceeding its speed limit "
+                         "(reproduces Table 3.3)")
+    ap.add_argument("--set", dest="sets", action="append", default=[], metavar="NAME=VALUE")
+    ap.add_argument("--workers", type=int, default=None, help="processes (default: the machine's cores)")
+    ap.add_argument("--scheduler", default=None, metavar="ADDRESS", help="a Dask scheduler to spread runs over")
+    ap.add_argument("--out", default=None, metavar="FILE", help="JSON-lines record of every run (resumable)")
+    ap.add_argument("--json", action="store_true", help="print one JSON object")
+    ap.add_argument("--map", default=None, metavar="START:STOP:COUNT",
+                    help="basin map: step heights H to sweep (with --map-state)")
+    ap.add_argument("--map-state", default="ldot=-0.2:0.2:9", metavar="NAME=START:STOP:COUNT",
+                    help="basin map: initial deviation of one state (theta, ldot, thetadot)")
+    ap.add_argument("--map-out", default="renders/basin_map", metavar="PREFIX",
+                    help="basin map: writes PREFIX.json and PREFIX.png")
+    return ap
+
+
+def _choices(given, known, what: str) -> list[str]:
+    names = list(known) if "all" in given else list(given)
+    for n in names:
+        if n not in known:
+            raise CLIError(f"unknown {what} {n!r}; choose from {', '.join(known)} or all")
+    return names
+
+
+def _fmt(v):
+    return "   null " if v is None else f"{v:+.4f}"
+
+
+def print_table(rows, settings: SweepSettings, wall: float) -> None:
+    print(f"Basins of attraction (largest surviving step H, m; resolution {settings.resolution:g} m; "
+          f"design: {settings.design}; criterion: {settings.criterion}); wall time {wall:.1f} s")
+    print(f"{'controller':18s} {'dist':5s} {'engine':10s} {'height':>10s} {'thesis':>8s} {'diff':>8s} {'hops':>5s}  gaps")
+    for r in rows:
+        gaps = ", ".join(f"{g:+.3f}" for g in r["gaps"]) or "-"
+        mark = ">=" if r["search_limit_reached"] else "  "
+        print(f"{r['controller']:18s} {r['disturbance']:5s} {r['engine']:10s} {mark}{r['height']:+8.4f} "
+              f"{_fmt(r['thesis'])} {_fmt(r['difference'])} {str(r['hops']):>5s}  {gaps}")
+
+
+def main(argv=None) -> int:
+    args = parser().parse_args(argv)
+    from ..controllers import CONTROLLERS
+    with user_errors(PROG):
+        params = parse_set(args.sets)
+        ctrls = _choices(args.controller or ["lqr"], CONTROLLERS, "controller")
+        dists = _choices(args.disturbance or ["all"], DISTURBANCES, "disturbance")
+        if not (math.isfinite(args.resolution) and args.resolution > 0):
+            raise CLIError(f"--resolution {args.resolution!r}: must be a positive number of metres")
+        if args.max_hops < 1:
+            raise CLIError(f"--max-hops {args.max_hops}: must be at least 1")
+        engines = args.engine or ["mujoco", "reference"]
+        workers = args.workers if args.workers is not None else (os.cpu_count() or 1)
+        if workers < 1:
+            raise CLIError(f"--workers {workers}: must be at least 1")
+        settings = SweepSettings.overriding(params, resolution=args.resolution, max_hops=args.max_hops,
+                                            design=args.design, criterion=args.criterion)
+        store = Store(args.out, settings.config(COARSE_FACTOR, STOP_AFTER))
+        if args.scheduler:
+            executor = DaskExecutor(args.scheduler)
+        elif workers > 1:
+            # design once here: the forked workers inherit the warm caches
+            for c in ctrls:
+                for e in engines:
+                    warm(settings.spec(c, e, dists[0], 0.0))
+            executor = PoolExecutor(workers)
+        else:
+            executor = SerialExecutor()
+        cells = [(c, d, e) for c in ctrls for e in engines for d in dists]
+        progress = Progress(sys.stderr.isatty() and not args.json)
+        t0 = time.time()
+        if args.map is not None:
+            return _run_map(args, settings, ctrls, dists, engines, executor, store, progress)
+        try:
+            rows = search(cells, settings, executor, store, progress)
+        except KeyboardInterrupt:
+            progress.close()
+            print(f"{PROG}: interrupted; {len(store.records)} runs recorded"
+                  + (f" in {args.out}" if args.out else ""), file=sys.stderr)
+            return 130
+        finally:
+            executor.close()
+        progress.close()
+        wall = time.time() - t0
+    for r in rows:
+        th = thesis.BASINS.get(r["controller"])
+        r["thesis"] = None if th is None else th[r["disturbance"]]
+        r["difference"] = None if r["thesis"] is None else r["height"] - r["thesis"]
+    if args.json:
+        print(json.dumps(dict(rows=rows, wall_s=wall, resolution=args.resolution, criterion=args.criterion,
+                              version=__version__)))
+        return 0
+    print_table(rows, settings, wall)
+    return 0
+
+
+def _run_map(args, settings, ctrls, dists, engines, executor, store, progress) -> int:
+    heights = parse_range(args.map, "--map")
+    name, sep, rng = args.map_state.partition("=")
+    if not sep or name not in MAP_STATES:
+        raise CLIError(f"--map-state {args.map_state!r}: expected NAME=START:STOP:COUNT with NAME in {', '.join(MAP_STATES)}")
+    devs = parse_range(rng, "--map-state")
+    c, d, e = ctrls[0], dists[0], engines[0]
+    for H in heights:
+        Terrain(d, float(H))  # sign rules, before any work
+    try:
+        grid = basin_map(c, d, e, heights, name, devs, settings, executor, store, progress)
+    finally:
+        executor.close()
+        progress.close()
+    os.makedirs(os.path.dirname(args.map_out) or ".", exist_ok=True)
+    data = dict(controller=c, disturbance=d, engine=e, design=args.design, state=name,
+                heights=heights.tolist(), deviations=devs.tolist(), grid=grid, version=__version__)
+    with open(args.map_out + ".json", "w") as fh:
+        json.dump(data, fh)
+    write_map_png(grid, name, f"{c} on {e}, {d} step against initial {name} deviation", args.map_out + ".png")
+    conv = sum(cell["status"] == "converged" for r in grid for cell in r)
+    if args.json:
+        print(json.dumps(dict(map=args.map_out + ".json", png=args.map_out + ".png",
+                              converged=conv, cells=len(heights) * len(devs))))
+    else:
+        print(f"basin map: {conv} of {len(heights) * len(devs)} runs converged; wrote "
+              f"{args.map_out}.json and {args.map_out}.png")
+    return 0

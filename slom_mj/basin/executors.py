@@ -1,0 +1,93 @@
+"""Where the runs of a sweep execute: here, in a process pool, or on a Dask cluster.  The
+search needs of an executor only `submit(fn, item)`, `wait_any(handles)` and `width`."""
+from __future__ import annotations
+
+from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
+
+from ..cli import CLIError
+
+
+class Executor:
+    """Submit one run, wait for any to finish; `width` runs can progress at once."""
+
+    width = 1
+
+    def submit(self, fn, item):
+        raise NotImplementedError
+
+    def wait_any(self, handles) -> list:
+        raise NotImplementedError
+
+    def map_unordered(self, fn, items):
+        handles = {self.submit(fn, it) for it in items}
+        while handles:
+            for h in self.wait_any(handles):
+                handles.discard(h)
+                yield h.result()
+
+    def close(self) -> None:
+        pass
+
+
+class _Done:
+    def __init__(self, value):
+        self.value = value
+
+    def result(self):
+        return self.value
+
+
+class SerialExecutor(Executor):
+    """Runs each unit of work when it is submitted."""
+
+    def submit(self, fn, item):
+        return _Done(fn(item))
+
+    def wait_any(self, handles):
+        return list(handles)
+
+
+class PoolExecutor(Executor):
+    """Forked worker processes (they inherit what the parent designed before)."""
+
+    def __init__(self, workers: int):
+        import multiprocessing as mp
+        self.width = workers
+        self.pool = ProcessPoolExecutor(max_workers=workers, mp_context=mp.get_context("fork"))
+
+    def submit(self, fn, item):
+        return self.pool.submit(fn, item)
+
+    def wait_any(self, handles):
+        done, _ = wait(handles, return_when=FIRST_COMPLETED)
+        return list(done)
+
+    def close(self):
+        self.pool.shutdown(cancel_futures=True)
+
+
+class DaskExecutor(Executor):
+    """The workers of a Dask scheduler at `address`."""
+
+    def __init__(self, address: str, timeout: float = 10.0):
+        try:
+            from distributed import Client
+        except ImportError:  # pragma: no cover
+            raise CLIError("--scheduler needs dask.distributed (pip install 'dask[distributed]')") from None
+        try:
+            self.client = Client(address, timeout=timeout)
+            self.client.wait_for_workers(1, timeout=timeout)
+        except Exception as exc:
+            raise CLIError(f"cannot reach the Dask scheduler at {address!r}: {exc}") from None
+        self.width = max(1, sum(self.client.nthreads().values()))
+
+    def submit(self, fn, item):
+        return self.client.submit(fn, item, pure=False)
+
+    def wait_any(self, handles):
+        from distributed import wait as dwait
+        done, _ = dwait(list(handles), return_when="FIRST_COMPLETED")
+        return list(done)
+
+    def close(self):
+        self.client.close()

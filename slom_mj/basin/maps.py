@@ -1,0 +1,80 @@
+"""Basin maps: the outcome of every (step height, initial deviation of one state) pair."""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from ..cli import CLIError
+from .executors import Executor
+from .runs import SweepSettings, run_one
+from .store import Progress, Store
+
+MAP_STATES = ("theta", "ldot", "thetadot")
+
+
+def parse_range(text: str, what: str) -> np.ndarray:
+    """'START:STOP:COUNT' -> COUNT values from START to STOP inclusive."""
+    try:
+        a, b, n = text.split(":")
+        a, b, n = float(a), float(b), int(n)
+    except ValueError:
+        raise CLIError(f"{what} {text!r}: expected START:STOP:COUNT, e.g. 0:0.06:13") from None
+    if n < 1 or not (math.isfinite(a) and math.isfinite(b)):
+        raise CLIError(f"{what} {text!r}: COUNT must be >= 1 and the ends finite")
+    return np.linspace(a, b, n)
+
+
+def basin_map(controller: str, disturbance: str, engine: str, heights, state: str, devs,
+              settings: SweepSettings, executor: Executor, store: Store, progress: Progress):
+    """Outcome of every (H, initial deviation of `state`) pair: converged (hops) or fell."""
+    i = MAP_STATES.index(state)
+
+    def spec(H, v):
+        dx0 = [0.0, 0.0, 0.0]
+        dx0[i] = float(v)
+        return settings.spec(controller, engine, disturbance, float(round(H, 9)), tuple(dx0))
+
+    specs = {sp.key: sp for sp in (spec(H, v) for H in heights for v in devs)}
+    todo = [sp for k, sp in specs.items() if k not in store.records]
+    for rec in executor.map_unordered(run_one, todo):
+        store.add(rec)
+        progress.tick(0)
+    grid = []
+    for H in heights:
+        row = []
+        for v in devs:
+            rec = store.records[spec(H, v).key]
+            row.append(dict(H=float(H), dev=float(v), status=rec["status"], hops=rec["converged_at"],
+                            reason=rec["reason"].split(":")[0]))
+        grid.append(row)
+    return grid
+
+
+def write_map_png(grid, state, title, path):
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    from matplotlib.colors import ListedColormap
+    H = np.array([r[0]["H"] for r in grid])
+    dev = np.array([c["dev"] for c in grid[0]])
+    hops = np.array([[c["hops"] if c["status"] == "converged" else np.nan for c in r] for r in grid], dtype=float)
+    reasons = sorted({c["reason"] for r in grid for c in r if c["status"] != "converged"})
+    fell = np.array([[reasons.index(c["reason"]) if c["status"] != "converged" else np.nan for c in r]
+                     for r in grid], dtype=float)
+    fig, ax = plt.subplots(figsize=(7, 4.5), dpi=110)
+    ext = [dev[0], dev[-1], H[0], H[-1]]
+    im = ax.imshow(hops, origin="lower", aspect="auto", extent=ext, cmap="viridis", interpolation="nearest")
+    if reasons:
+        cm = ListedColormap(plt.cm.Greys(np.linspace(0.35, 0.85, max(len(reasons), 2)))[: len(reasons)])
+        ax.imshow(fell, origin="lower", aspect="auto", extent=ext, cmap=cm, interpolation="nearest",
+                  vmin=-0.5, vmax=len(reasons) - 0.5)
+        handles = [plt.Rectangle((0, 0), 1, 1, color=cm(k)) for k in range(len(reasons))]
+        ax.legend(handles, [f"fell/not converged: {r}" for r in reasons], loc="upper right", fontsize=7)
+    fig.colorbar(im, ax=ax, label="hops to converge")
+    ax.set_xlabel(f"initial deviation of {state}")
+    ax.set_ylabel("step height H (m)")
+    ax.set_title(title, fontsize=9)
+    fig.tight_layout()
+    fig.savefig(path)
+    plt.close(fig)

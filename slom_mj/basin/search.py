@@ -1,0 +1,147 @@
+"""The basin search: for each (controller, disturbance, engine) cell, the largest |H| from
+which the controlled hopper, started at the fixed point, survives and converges.
+
+Heights are scanned at a coarse spacing (5 x the resolution) outward until three coarse
+heights in a row fail; then the fine heights above the largest coarse success; the coarse
+heights below it that failed are reported as gaps (the survivable set is not assumed to be
+an interval).
+"""
+from __future__ import annotations
+
+from .executors import Executor, SerialExecutor
+from .runs import SweepSettings, run_one
+from .store import Progress, Store
+from ..terrain import Terrain
+
+COARSE_FACTOR = 5
+STOP_AFTER = 3                   # consecutive coarse failures that end the outward scan
+H_LIMIT = {1: 0.40, -1: 1.00}    # no search beyond these |H| (m); rows that reach them say so
+
+
+class _Cell:
+    """The search of one cell: coarse heights k * coarse outward until STOP_AFTER in a row
+    fail, then the fine heights above the largest coarse success.  Up to `ahead` coarse
+    heights are in flight at once (speculatively)."""
+
+    def __init__(self, key, sign: int, coarse: float, resolution: float, ahead: int):
+        self.key, self.sign, self.coarse, self.resolution, self.ahead = key, sign, coarse, resolution, ahead
+        self.outcomes: dict[float, bool] = {}
+        self.next_k = 1          # next coarse index to submit
+        self.resolved_k = 0      # coarse indices 1..resolved_k are known, in order
+        self.fails_in_row = 0
+        self.coarse_ok: list[float] = []
+        self.coarse_fail: list[float] = []
+        self.fine: list[float] | None = None
+        self.stopped = False
+        self.limit_reached = False
+
+    def coarse_h(self, k: int) -> float:
+        return round(self.sign * self.coarse * k, 9)
+
+    def _beyond_limit(self, H: float) -> bool:
+        return abs(H) > H_LIMIT[self.sign] + 1e-12
+
+    def wanted(self) -> list[float]:
+        """Heights to run now."""
+        out = []
+        if not self.stopped:
+            while self.next_k - self.resolved_k <= self.ahead:
+                H = self.coarse_h(self.next_k)
+                if self._beyond_limit(H):
+                    break
+                out.append(H)
+                self.next_k += 1
+        elif self.fine is None:
+            base = max(self.coarse_ok, key=abs) if self.coarse_ok else 0.0
+            fine = (round(base + self.sign * self.resolution * k, 9) for k in range(1, COARSE_FACTOR))
+            self.fine = [H for H in fine if not self._beyond_limit(H)]
+            out += self.fine
+        return out
+
+    def record(self, H: float, ok: bool) -> None:
+        self.outcomes[H] = ok
+        while not self.stopped:
+            k = self.resolved_k + 1
+            H_k = self.coarse_h(k)
+            if self._beyond_limit(H_k):
+                self.stopped = self.limit_reached = True
+                break
+            if H_k not in self.outcomes:
+                break
+            self.resolved_k = k
+            okk = self.outcomes[H_k]
+            (self.coarse_ok if okk else self.coarse_fail).append(H_k)
+            self.fails_in_row = 0 if okk else self.fails_in_row + 1
+            if self.fails_in_row >= STOP_AFTER:
+                self.stopped = True
+
+    @property
+    def done(self) -> bool:
+        return self.stopped and self.fine is not None and all(H in self.outcomes for H in self.fine)
+
+    def row(self) -> tuple[float, list[float]]:
+        ok = self.coarse_ok + [H for H in self.fine if self.outcomes[H]]
+        best = max(ok, key=abs) if ok else 0.0
+        gaps = sorted((H for H in self.coarse_fail if abs(H) < abs(best)), key=abs)
+        return best, gaps
+
+
+def search(cells, settings: SweepSettings = SweepSettings(), executor: Executor | None = None,
+           store: Store | None = None, progress: Progress | None = None) -> list[dict]:
+    """Basin rows for every (controller, disturbance, engine) cell.  Runs are submitted as
+    soon as a cell wants them, so every worker stays busy; results are recorded as they
+    come.  By default the runs execute here, into a store in memory, silently."""
+    executor = executor or SerialExecutor()
+    store = store or Store(None, {})
+    progress = progress or Progress(False)
+    coarse = COARSE_FACTOR * settings.resolution
+    state = {cell: _Cell(cell, Terrain.sign(cell[1]), coarse, settings.resolution, 1) for cell in cells}
+
+    def spec(cell, H):
+        c, dist, eng = cell
+        return settings.spec(c, eng, dist, H)
+
+    pending: dict = {}   # handle -> (cell, H)
+    queued: set = set()
+
+    def feed():
+        # speculate just enough to keep the workers busy: ahead grows as cells finish
+        active = sum(not st.done for st in state.values()) or 1
+        for cell, st in state.items():
+            st.ahead = max(1, -(-2 * executor.width // active))
+            for H in st.wanted():
+                rec = store.records.get(spec(cell, H).key)
+                if rec is not None:
+                    st.record(H, rec["converged"])
+                    continue
+                if (cell, H) in queued:
+                    continue
+                queued.add((cell, H))
+                pending[executor.submit(run_one, spec(cell, H))] = (cell, H)
+
+    while True:
+        # cells resolved from the store alone may want more at once
+        before = -1
+        while before != sum(len(st.outcomes) for st in state.values()):
+            before = sum(len(st.outcomes) for st in state.values())
+            feed()
+        if not pending:
+            if all(st.done for st in state.values()):
+                break
+            continue
+        for h in executor.wait_any(list(pending)):
+            cell, H = pending.pop(h)
+            rec = h.result()
+            store.add(rec)
+            state[cell].record(H, rec["converged"])
+            progress.tick(len(pending))
+    rows = []
+    for cell, st in state.items():
+        c, dist, eng = cell
+        best, gaps = st.row()
+        rec = store.records.get(spec(cell, best).key) if best else None
+        rows.append(dict(controller=c, disturbance=dist, engine=eng, design=settings.design,
+                         height=best, hops=None if rec is None else rec["converged_at"],
+                         gaps=gaps, runs=len(st.outcomes),
+                         search_limit_reached=st.limit_reached and abs(best) >= H_LIMIT[st.sign] - 1e-9))
+    return rows

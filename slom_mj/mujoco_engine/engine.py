@@ -1,0 +1,192 @@
+"""The MuJoCo engine: the same stride as the reference engine, simulated by MuJoCo.
+
+A stride runs the schedule of `schedule.py`:
+
+* take-off: contacts off (the foot is free at take-off, as in the rigid model), the stop
+  (the leg joint's upper limit) on: MuJoCo's limit constraint performs the impact;
+* flight phase 1: the latch (a joint equality) holds l at L_to; the steps run in one batch
+  inside MuJoCo;
+* flight phase 2: the leg actuator applies a computed force, deadbeat on the next step's
+  leg length (through the inverse inertia from mj_solveM), so l follows the quintic, and
+  the wheel motor applies the torque profile averaged over each step's window (the exact
+  impulse);
+* flight phase 3, landing and stance: `landing.py`.
+
+`devices.py` holds what the engine does to MuJoCo between steps, `model.py` the model and
+the coordinates, `log.py` the book-keeping of a stride.
+"""
+from __future__ import annotations
+
+import math
+
+import mujoco
+import numpy as np
+
+from .. import lagrangian as lg
+from ..params import Params
+from ..schedule import flight_times, quintic, rotor_speed_peak, torque_shape_integral
+from ..stride import Inputs, State, StateError, StrideResult, check_drop, check_stride
+from .devices import Devices
+from .landing import land_and_stance
+from .log import StrideLog
+from .model import DEFAULT_TIMESTEP, Coordinates, build_model
+
+TAKEOFF_IMPACT_STEPS = 2   # steps with the stop active before the leg actuator holds it
+
+
+class MuJoCoEngine:
+    """MuJoCo engine behind the stride seam.  `input_band`: the default central-difference
+    band for the inputs (Delta s, tau): wider than the thesis's 2e-5 m, since where
+    touchdown falls inside a step gives the map a jitter of about 1e-5 rad/s."""
+
+    name = "mujoco"
+    input_band = (1e-3, 1e-2)
+    # the Taylor model's second and third differences need a band this much wider than on
+    # the reference engine, for the same reason
+    taylor_band_scale = 16.0
+
+    def __init__(self, params: Params | None = None, timestep: float = DEFAULT_TIMESTEP,
+                 model_file=None, slip_tol: float = 1e-3, check_warnings: bool = True,
+                 natural_takeoff: bool = False):
+        self.params = params or Params()
+        self.model = build_model(self.params, model_file, timestep)
+        self.data = mujoco.MjData(self.model)
+        self.coords = Coordinates(self.model, self.params)
+        self.dev = Devices(self.model, self.data, self.coords, self.params, check_warnings)
+        self.slip_tol = slip_tol
+        # natural_takeoff: no stop event; stance ends when the ground stops pushing (Test 5)
+        self.natural_takeoff = natural_takeoff
+
+    # -- coordinates and the world ----------------------------------------------------------
+    def to_mujoco(self, q, qd, w_r: float = 0.0, rotor_angle: float = 0.0):
+        return self.coords.to_mujoco(q, qd, w_r, rotor_angle)
+
+    def from_mujoco(self, qpos, qvel):
+        return self.coords.from_mujoco(qpos, qvel)
+
+    def energy(self, qpos, qvel) -> float:
+        return self.coords.energy(qpos, qvel)
+
+    def set_ground(self, height: float) -> None:
+        self.dev.set_ground(height)
+
+    @property
+    def steps_taken(self) -> int:
+        """MuJoCo steps of the last stride."""
+        return self.dev.steps_taken
+
+    # -- the stride -------------------------------------------------------------------------
+    def stride(self, state: State, inputs: Inputs, landing_height: float = 0.0,
+               trajectory: bool = False) -> StrideResult:
+        p, dev = self.params, self.dev
+        check_stride(p, inputs, landing_height)
+        m, d = self.model, self.data
+        mujoco.mj_resetData(m, d)
+        q, qd = lg.stance_q(p, state.x_foot, state.y_ground, p.L_to, state.theta, state.ldot,
+                            state.thetadot)
+        qpos, qvel = self.to_mujoco(q, qd, state.w_r)
+        dev.set_ground(state.y_ground)
+        d.qpos[:], d.qvel[:] = qpos, qvel
+        if dev.foot()[1] < state.y_ground - 1e-9:
+            raise StateError(f"foot at z={dev.foot()[1]:.6g} m is below the ground {state.y_ground} m")
+        log = StrideLog(dev, trajectory)
+        log.energies["takeoff_before"] = self.energy(qpos, qvel)
+        dt = dev.dt
+        # Take-off impact: contacts off (the foot is free), the stop on.
+        dev.start_impact(qpos, qvel, 0.0, contact=False, limit=True, steps=TAKEOFF_IMPACT_STEPS,
+                         zero_leg=True)
+        d.ctrl[:] = 0.0
+        for _ in range(TAKEOFF_IMPACT_STEPS):
+            log.step("takeoff")
+        # The leg actuator takes over at the stop: a deadbeat step puts the leg back on L_to
+        # exactly (it absorbs what the soft stop left); after a second the flight is smooth.
+        dev.flags(contact=True, limit=False)
+        for _ in range(2):  # the second step leaves the stored leg velocity at zero
+            d.ctrl[dev.a_leg] = dev.leg_force(0.0)
+            log.step("takeoff")
+        a = dev.held_accel()
+        qt, qdt, _ = self.from_mujoco(d.qpos, d.qvel + 0.5 * dt * a)
+        # vy_b just after the impact: the flight is ballistic, extrapolate back to t = 0.
+        vy_b0 = qdt[1] + p.g * d.time
+        if vy_b0 <= 0:
+            return log.fail("no_flight", f"vy_b+={vy_b0:.4g} m/s")
+        ft = flight_times(p, vy_b0)
+        ds, tau = inputs.ds, inputs.tau
+        t2, t3 = ft.T1, ft.T1 + ft.T2
+        log.times.update(flight1=ft.T1, flight2=ft.T2)
+
+        # Flight phase 1: latched at the stop, stepped in one batch, up to the first step
+        # whose torque window [t - dt/2, t + dt/2] reaches t2.
+        dev.latch(0.0)
+        n1 = max(0, math.ceil((t2 - 0.5 * dt - d.time) / dt - 1e-9))
+        log.steps(n1, "flight1")
+        if dev.foot()[1] < state.y_ground - 1e-6:
+            return log.fail("foot_hit_ground", "flight phase 1")
+        if not 0 < d.qpos[dev.iq["pitch"]] < math.pi:
+            return log.fail("fell", "tumbled in flight phase 1")
+        # phase 1 is passive: its energy is the energy just after the take-off impact
+        a = dev.held_accel()
+        log.energies["takeoff_after"] = self.energy(d.qpos, d.qvel + 0.5 * dt * a)
+        dev.latch(None)
+        failed = self._flight2(log, state, ds, tau, ft.T2, t2, t3)
+        if failed is not None:
+            return failed
+        # peak rotor speed over phase 2, from I_r w_r' = -tau (4.2), as on the reference engine
+        log.w_r_peak = rotor_speed_peak(p, state.w_r, tau, ft.T2)
+        d.ctrl[dev.a_wheel] = 0.0
+        dev.check()
+        foot_h = dev.foot()[1] - landing_height
+        log.foot_height_end_phase2 = foot_h
+        if foot_h <= 0:
+            return log.fail("step_too_high", f"foot {foot_h:+.4f} m relative to the landing ground")
+        dev.set_ground(landing_height)
+        return land_and_stance(dev, log, ds, landing_height, t3, self.slip_tol, self.natural_takeoff)
+
+    def _flight2(self, log: StrideLog, state: State, ds: float, tau: float, T2: float,
+                 t2: float, t3: float) -> StrideResult | None:
+        """Flight phase 2: the quintic, by the deadbeat leg force; the wheel torque.  The grid
+        of step times, the leg targets and the step-averaged torques are computed at once;
+        the loop only steps.  Returns a failure, or None."""
+        p, dev, d = self.params, self.dev, self.data
+        dt = dev.dt
+        prof = p.torque_profile
+        n2 = max(0, math.ceil((t3 - d.time) / dt - 1e-12))
+        times = d.time + dt * np.arange(n2)
+        targets = quintic(p.L_to, ds, T2, times + dt - t2)[0] - p.L_to
+        if tau != 0.0:
+            integral = np.vectorize(lambda s: torque_shape_integral(prof, s))
+            torques = tau * (integral((times + 0.5 * dt - t2) / T2)
+                             - integral((times - 0.5 * dt - t2) / T2)) * T2 / dt
+        else:
+            torques = np.zeros(n2)
+        y_floor = state.y_ground - 1e-6
+        for k in range(n2):
+            d.ctrl[dev.a_wheel] = torques[k]
+            if not log.recording:
+                dev.tracked_step(targets[k])
+            else:
+                d.ctrl[dev.a_leg] = dev.leg_force(targets[k])
+                log.step("flight2")
+            if k % 8 == 7 or k == n2 - 1:
+                if dev.foot()[1] < y_floor:
+                    return log.fail("foot_hit_ground", "flight phase 2")
+                if not 0 < d.qpos[2] < math.pi:
+                    return log.fail("fell", "tumbled in flight phase 2")
+        return None
+
+    def drop(self, q, qd, landing_height: float = 0.0, trajectory: bool = False) -> StrideResult:
+        """Flight from (q, q') with the leg latched at l = q[2], then landing and stance."""
+        dev = self.dev
+        m, d = self.model, self.data
+        mujoco.mj_resetData(m, d)
+        check_drop(self.params, q, qd, landing_height)
+        qpos, qvel = self.to_mujoco(q, qd)
+        dev.set_ground(landing_height)
+        dev.flags(contact=True, limit=False)
+        d.qpos[:], d.qvel[:] = qpos, qvel
+        dev.latch(q[2] - self.params.L_to)
+        a0 = dev.held_accel()
+        dev.write_true_state(qpos, qvel, 0.0, a0)
+        log = StrideLog(dev, trajectory)
+        return land_and_stance(dev, log, self.params.L_to - q[2], landing_height, 0.0, self.slip_tol,
+                               self.natural_takeoff)

@@ -1,0 +1,80 @@
+"""The book-keeping of one MuJoCo stride: its steps, its recorded trajectory, and the
+figures its `StrideResult` carries."""
+from __future__ import annotations
+
+import mujoco
+import numpy as np
+
+from ..stride import OK, State, StrideResult, Trajectory, failure
+from .devices import Devices
+
+
+class StrideLog:
+    """Steps the engine's data (counting them), records the trajectory when asked, and
+    collects what the stride's result reports."""
+
+    def __init__(self, dev: Devices, trajectory: bool):
+        self.dev = dev
+        self.times: dict = {}
+        self.energies: dict = {}
+        self.touchdown = (float("nan"), float("nan"))
+        self.w_r_peak = 0.0
+        self.friction_ratio = float("nan")
+        self.foot_height_end_phase2 = float("nan")
+        self.rec = [] if trajectory else None
+        self.extra: dict = {}
+        dev.steps_taken = 0
+
+    @property
+    def recording(self) -> bool:
+        return self.rec is not None
+
+    def step(self, label: str) -> None:
+        dev = self.dev
+        mujoco.mj_step(dev.model, dev.data)
+        dev.steps_taken += 1
+        if self.rec is not None:
+            d = dev.data
+            self.rec.append((d.time, d.qpos.copy(), d.qvel + 0.5 * dev.dt * d.qacc, label))
+
+    def steps(self, n: int, label: str) -> None:
+        dev = self.dev
+        if n <= 0:
+            return
+        if self.rec is None:
+            mujoco.mj_step(dev.model, dev.data, nstep=n)
+            dev.steps_taken += n
+        else:
+            for _ in range(n):
+                self.step(label)
+
+    def trim(self, n: int) -> None:
+        """Forget the last n recorded samples (steps that are redone)."""
+        if self.rec:
+            del self.rec[-n:]
+
+    def trajectory(self) -> Trajectory | None:
+        if not self.rec:
+            return None
+        qs = [self.dev.coords.from_mujoco(qp, qv) for _, qp, qv, _ in self.rec]
+        return Trajectory(np.array([r[0] for r in self.rec]), np.array([a for a, _, _ in qs]),
+                          np.array([b for _, b, _ in qs]), np.array([r[3] for r in self.rec]),
+                          np.array([c for _, _, c in qs]))
+
+    def _finish(self, out: StrideResult) -> StrideResult:
+        out.trajectory = self.trajectory()
+        out.extra.update(self.extra)
+        return out
+
+    def _common(self) -> dict:
+        return dict(phase_times=self.times, energies=self.energies, touchdown=self.touchdown,
+                    w_r_peak=self.w_r_peak, friction_ratio=self.friction_ratio,
+                    foot_height_end_phase2=self.foot_height_end_phase2)
+
+    def fail(self, status: str, detail: str = "") -> StrideResult:
+        self.dev.check()
+        return self._finish(failure(status, self.dev.data.time, detail, **self._common()))
+
+    def done(self, state: State, t_end: float) -> StrideResult:
+        self.dev.check()
+        return self._finish(StrideResult(status=OK, state=state, t_end=t_end, **self._common()))

@@ -1,0 +1,153 @@
+"""The MJCF model built from `Params`, and the map between MuJoCo's coordinates and the
+thesis's.
+
+`models/slom.xml` holds the robot; `build_spec` writes every physical number from the one
+parameters dataclass into it through MjSpec, so `--set` reaches the model.  MuJoCo's
+generalized coordinates are [root_x, root_z, pitch, rotor, leg] with pitch = theta and
+leg = l - L_to; the thesis's are q = [x_b, y_b, l, theta] with the rotor's absolute speed
+w_r beside them.
+"""
+from __future__ import annotations
+
+import math
+from importlib import resources
+from pathlib import Path
+
+import mujoco
+import numpy as np
+
+from .. import lagrangian as lg
+from ..params import Params
+
+DEFAULT_TIMESTEP = 5e-4
+JOINTS = ("root_x", "root_z", "pitch", "rotor", "leg")   # in the model's order
+
+
+class ModelError(ValueError):
+    """The model file is missing or malformed, or the parameters make it invalid."""
+
+
+def model_path() -> Path:
+    """models/slom.xml beside the code that runs (the package's own `models`)."""
+    return Path(str(resources.files("slom_mj.models") / "slom.xml"))
+
+
+def _required(spec: mujoco.MjSpec, path: Path) -> None:
+    need = [("body", spec.body, ("torso", "rotor", "leg")),
+            ("joint", spec.joint, JOINTS),
+            ("geom", spec.geom, ("terrain", "foot")), ("equality", spec.equality, ("latch",)),
+            ("actuator", spec.actuator, ("leg_actuator", "wheel_motor")),
+            ("camera", spec.camera, ("track",))]
+    for kind, finder, names in need:
+        for n in names:
+            if finder(n) is None:
+                raise ModelError(f"model file {str(path)!r} has no {kind} named {n!r}")
+
+
+def build_spec(params: Params, path: Path | str | None = None,
+               timestep: float = DEFAULT_TIMESTEP) -> mujoco.MjSpec:
+    """Load models/slom.xml and write every physical number from `params` into it."""
+    path = Path(path) if path is not None else model_path()
+    if not path.is_file():
+        raise ModelError(f"model file {str(path)!r} does not exist")
+    try:
+        spec = mujoco.MjSpec.from_file(str(path))
+    except Exception as exc:  # mujoco raises ValueError with the parser's message
+        raise ModelError(f"model file {str(path)!r} is malformed: {exc}") from None
+    _required(spec, path)
+    if not (timestep > 0 and math.isfinite(timestep)):
+        raise ModelError(f"timestep={timestep!r} s: must be a positive number")
+    p = params
+    spec.option.timestep = timestep
+    # Near-rigid, inelastic contact and stop: a time constant of two timesteps, critically
+    # damped, stops the foot within one step and loses the rigid-impact energy (models/README.md).
+    for name in ("terrain", "foot"):
+        spec.geom(name).solref = [2.0 * timestep, 1.0]
+    spec.joint("leg").solref_limit = [2.0 * timestep, 1.0]
+    spec.equality("latch").solref = [2.0 * timestep, 1.0]
+    spec.option.gravity = [0.0, 0.0, -p.g]
+    torso, rotor, leg = spec.body("torso"), spec.body("rotor"), spec.body("leg")
+    torso.pos = [0.0, 0.0, 0.0]  # the root slides are the body CG coordinates
+    torso.mass = p.m_b - p.m_r
+    torso.inertia = [p.I_b, p.I_b, p.I_b]
+    torso.ipos = [0, 0, 0]
+    rotor.mass = p.m_r
+    rotor.inertia = [p.I_r, p.I_r, p.I_r]
+    leg.pos = [-p.L_to, 0.0, -p.d]
+    leg.mass = p.m_l
+    leg.inertia = [p.I_l, p.I_l, p.I_l]
+    leg.ipos = [p.h, 0.0, 0.0]
+    j = spec.joint("leg")
+    j.stiffness[0] = p.K_s
+    j.springref = p.delta
+    j.range = [-(p.ds_max + 0.1), 0.0]
+    _visual_geometry(spec, p)
+    spec.actuator("wheel_motor").ctrlrange = [-p.tau_max, p.tau_max]
+    return spec
+
+
+def _visual_geometry(spec: mujoco.MjSpec, p: Params) -> None:
+    """The visual-only geoms follow the lengths too (each is optional in the file)."""
+    shapes = {
+        "housing": dict(size=[(p.L_UB + p.L_LB) / 2, 0.012, 0.03], pos=[(p.L_UB - p.L_LB) / 2, 0.035, -p.d]),
+        "offset_link": dict(fromto=[0, 0, 0, 0, 0, -max(p.d, 1e-3)]),   # d = 0 is admissible
+        "leg_rod": dict(fromto=[0, 0, 0, p.L_L, 0, 0]),
+        "spring_coil": dict(fromto=[p.L_L, 0, 0, p.L_to, 0, 0]),
+    }
+    for name, attrs in shapes.items():
+        g = spec.geom(name)
+        if g is not None:
+            for attr, value in attrs.items():
+                setattr(g, attr, value)
+
+
+def build_model(params: Params, path=None, timestep: float = DEFAULT_TIMESTEP) -> mujoco.MjModel:
+    spec = build_spec(params, path, timestep)
+    try:
+        return spec.compile()
+    except Exception as exc:
+        raise ModelError(f"the parameters make the model invalid: {exc}") from None
+
+
+class Coordinates:
+    """The map between a compiled model's (qpos, qvel) and the thesis's (q, q', w_r)."""
+
+    def __init__(self, model: mujoco.MjModel, params: Params):
+        self.model, self.params = model, params
+        self.iq = {n: model.joint(n).qposadr[0] for n in JOINTS}
+        self.iv = {n: model.joint(n).dofadr[0] for n in JOINTS}
+        if [self.iq[n] for n in JOINTS] != [0, 1, 2, 3, 4]:
+            raise ModelError("the model's joints must be root_x, root_z, pitch, rotor, leg, in this order")
+
+    def to_mujoco(self, q, qd, w_r: float = 0.0, rotor_angle: float = 0.0):
+        """(qpos, qvel) of the thesis's (q, q') with the rotor spinning at w_r (absolute)."""
+        L_to = self.params.L_to
+        qpos = np.zeros(self.model.nq)
+        qvel = np.zeros(self.model.nv)
+        iq, iv = self.iq, self.iv
+        qpos[iq["root_x"]], qpos[iq["root_z"]], qpos[iq["pitch"]] = q[0], q[1], q[3]
+        qpos[iq["leg"]] = q[2] - L_to
+        qpos[iq["rotor"]] = rotor_angle
+        qvel[iv["root_x"]], qvel[iv["root_z"]], qvel[iv["pitch"]] = qd[0], qd[1], qd[3]
+        qvel[iv["leg"]] = qd[2]
+        qvel[iv["rotor"]] = w_r - qd[3]
+        return qpos, qvel
+
+    def from_mujoco(self, qpos, qvel):
+        """(q, q', w_r) in the thesis's coordinates."""
+        iq, iv = self.iq, self.iv
+        q = np.array([qpos[iq["root_x"]], qpos[iq["root_z"]], qpos[iq["leg"]] + self.params.L_to,
+                      qpos[iq["pitch"]]])
+        qd = np.array([qvel[iv["root_x"]], qvel[iv["root_z"]], qvel[iv["leg"]], qvel[iv["pitch"]]])
+        return q, qd, float(qvel[iv["pitch"]] + qvel[iv["rotor"]])
+
+    def foot(self, qpos) -> tuple[float, float]:
+        """Foot tip (x, z) of a qpos, by the kinematics (A.53)."""
+        x, z, th, _, sl = qpos.tolist()
+        l = sl + self.params.L_to
+        return lg.foot_x(self.params, x, l, th), lg.foot_y(self.params, z, l, th)
+
+    def energy(self, qpos, qvel) -> float:
+        """Total mechanical energy in the thesis's terms plus the rotor's spin, J."""
+        q, qd, w_r = self.from_mujoco(qpos, qvel)
+        return lg.energy(self.params, q, qd) + 0.5 * self.params.I_r * w_r ** 2
