@@ -46,7 +46,9 @@ class Design:
 
 def require_controllable(A, B, what: str = "(A, B)") -> None:
     import control
-    rank = np.linalg.matrix_rank(control.ctrb(A, B))
+
+    from slom_mj.analysis import numerical_rank
+    rank = numerical_rank(control.ctrb(A, B))
     if rank < A.shape[0]:
         raise ControllerDesignError(f"{what} is not controllable: controllability rank {rank} < {A.shape[0]}")
 

@@ -128,13 +128,13 @@ def dual_pole(ctx: DesignContext):
     """Placement of [0.5, 0.6, 0.2] (5.3) by scipy's robust method: multi-input placement is
     not unique, so this gain differs from the printed (5.9)."""
     d3 = ctx.design3
-    return StateFeedback(d3, placement_gain(d3.A, d3.B, thesis.DUAL_POLES), name=ctx.name)
+    return StateFeedback(d3, placement_gain(d3.A, d3.B, thesis.DUAL_POLES), name=ctx.name).require_stable()
 
 
 @register("dual-pole-thesis", inputs=CH5, chapter=5)
 def dual_pole_thesis(ctx: DesignContext):
     """The printed gain (5.9)."""
-    return StateFeedback(ctx.design3, thesis.DUAL_GAIN, name=ctx.name)
+    return StateFeedback(ctx.design3, thesis.DUAL_GAIN, name=ctx.name).require_stable()
 
 
 def _dual_switching(ctx: DesignContext) -> np.ndarray:

@@ -4,6 +4,7 @@ from __future__ import annotations
 import control
 import numpy as np
 
+from slom_mj.analysis import numerical_rank
 from slom_mj.stride import STATE_NAMES
 
 from .base import (Controller, ControllerDesignError, Design, require_controllable,
@@ -45,15 +46,24 @@ class StateFeedback(Controller):
 
     @classmethod
     def lqr(cls, design: Design, Q, R, name="lqr"):
-        return cls(design, lqr_gain(design.A, design.B, Q, R), name)
+        return cls(design, lqr_gain(design.A, design.B, Q, R), name).require_stable()
 
     @classmethod
     def pole_placement(cls, design: Design, poles, name="pole"):
-        return cls(design, placement_gain(design.A, design.B, poles), name)
+        return cls(design, placement_gain(design.A, design.B, poles), name).require_stable()
 
     @property
     def closed_loop_poles(self) -> np.ndarray:
         return np.linalg.eigvals(self.design.A - self.design.B @ self.K)
+
+    def require_stable(self) -> "StateFeedback":
+        """The controller itself, if its designed closed loop A - B K is stable."""
+        poles = self.closed_loop_poles
+        if not np.max(np.abs(poles)) < 1.0:
+            raise ControllerDesignError(
+                f"{self.name}: the designed closed loop is unstable, poles {np.round(poles, 5).tolist()} "
+                "(every |p| < 1 needed; is the design model controllable?)")
+        return self
 
     def __call__(self, x, k):
         return self.u_bar - self.K @ self.dx(x)
@@ -75,7 +85,7 @@ def observer_gain(A, C, poles, kind: str) -> np.ndarray:
     if kind not in ("predictor", "current"):
         raise ControllerDesignError(f"observer kind {kind!r}: 'predictor' or 'current'")
     Cx = C if kind == "predictor" else C @ A
-    rank = np.linalg.matrix_rank(control.obsv(A, Cx))
+    rank = numerical_rank(control.obsv(A, Cx))
     if rank < A.shape[0]:
         what = "(A, C)" if kind == "predictor" else "(A, CA)"
         raise ControllerDesignError(f"{what} is not observable: observability rank {rank} < {A.shape[0]}")

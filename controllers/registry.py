@@ -17,6 +17,7 @@ D1, D2 and the saturation law's gamma) come from the return map of the design en
 from __future__ import annotations
 
 import functools
+import threading
 from dataclasses import dataclass
 from typing import Callable
 
@@ -45,6 +46,9 @@ class ControllerSpec:
 
 
 REGISTRY: dict[str, ControllerSpec] = {}
+# Designs are computed once a process and cached with the design engine's return map,
+# which they stride on: one design at a time, so threads never share a stepping engine.
+_DESIGN_LOCK = threading.RLock()
 
 
 def register(name: str, inputs: tuple, chapter: int):
@@ -80,6 +84,11 @@ def design_model(source: str, params: Params | None = None, inputs: tuple = ("ds
     inputs = tuple(inputs)
     if source not in SOURCES:
         raise ControllerDesignError(f"unknown design source {source!r}; choose one of {', '.join(SOURCES)}")
+    with _DESIGN_LOCK:
+        return _design_model(source, params, inputs)
+
+
+def _design_model(source: str, params: Params, inputs: tuple):
     if source != "thesis":
         return _engine_design(source, params, inputs)
     _, rmap = _engine_design("reference", params, inputs)
@@ -155,8 +164,10 @@ class DesignContext:
 
 
 def build(name: str, source: str = "reference", params: Params | None = None) -> Controller:
-    """Design the named controller on the design model `source`."""
+    """Design the named controller on the design model `source`.  The returned controller
+    is the caller's own: its per-hop state is shared with no one."""
     params = params or Params()
     entry = spec(name)
-    design, _ = design_model(source, params, entry.inputs)
-    return entry.recipe(DesignContext(name, source, params, design))
+    with _DESIGN_LOCK:
+        design, _ = design_model(source, params, entry.inputs)
+        return entry.recipe(DesignContext(name, source, params, design))

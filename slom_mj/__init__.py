@@ -12,7 +12,11 @@ The names below are the public surface; the engines are imported when first aske
 from __future__ import annotations
 
 import importlib
+import logging
 from importlib import metadata
+
+# a library logs and lets the application decide where it goes (MuJoCo's warnings among it)
+logging.getLogger(__name__).addHandler(logging.NullHandler())
 
 try:
     __version__ = metadata.version("slom_mj")

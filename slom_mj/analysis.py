@@ -17,6 +17,11 @@ from .params import Params
 from .stride import Engine, Inputs, State, StateError, StrideFailed, StrideResult
 
 INPUT_NAMES = ("ds", "tau")
+# Singular values of a controllability or observability matrix below this fraction of the
+# largest count as zero.  A linearization by central differences is accurate to about 1e-6
+# relative on the reference engine and 1e-5 on MuJoCo (its step jitter over the band); the
+# nominal hopper's smallest ratio is 3.4e-3, an uncontrollable one (d = 0) gives 1e-15.
+RANK_RTOL = 1e-6
 # Band for the rotor speed and the torque (not in the thesis; the map is linear in both).
 ROTOR_BAND_W = 1e-2
 ROTOR_BAND_TAU = 1e-2
@@ -118,7 +123,7 @@ def fixed_point(rmap: ReturnMap, u, x0=None, tol: float = 1e-11) -> FixedPoint:
     if not math.isfinite(resid) or resid > tol:
         raise FixedPointError(
             f"no fixed point found at u={u.tolist()}: residual {resid:.3g} (tolerance {tol:g}) "
-            f"after {count[0]} strides ({sol.message})", resid, sol.x)
+            f"after {count[0]} strides ({' '.join(str(sol.message).split())})", resid, sol.x)
     x = np.concatenate([sol.x, [0.0]]) if rmap.n == 4 else sol.x
     return FixedPoint(x=x, u=u, residual=resid, evaluations=count[0])
 
@@ -142,7 +147,13 @@ class Linearization:
     @property
     def controllability_rank(self) -> int:
         import control
-        return int(np.linalg.matrix_rank(control.ctrb(self.A, self.B)))
+        return numerical_rank(control.ctrb(self.A, self.B))
+
+
+def numerical_rank(M, rtol: float = RANK_RTOL) -> int:
+    """The number of singular values of M above rtol times the largest (see RANK_RTOL)."""
+    S = np.linalg.svd(np.atleast_2d(np.asarray(M, dtype=float)), compute_uv=False)
+    return int(np.sum(S > rtol * S[0])) if S.size and S[0] > 0 else 0
 
 
 def default_band(rmap: ReturnMap):
@@ -153,13 +164,35 @@ def default_band(rmap: ReturnMap):
     return np.array(dx), np.array(du)
 
 
+class BandError(ValueError):
+    """A linearization band the engine's accuracy does not support."""
+
+
+def _band(given, default, n: int, floor: float, what: str, engine: str) -> np.ndarray:
+    if given is None:
+        return default
+    try:
+        band = np.broadcast_to(np.asarray(given, dtype=float), (n,))
+    except ValueError:
+        raise BandError(f"{what} band {given!r}: expected {n} numbers") from None
+    bad = [float(b) for b in band if not (math.isfinite(b) and b >= floor)]
+    if bad:
+        raise BandError(f"{what} band {bad[0]!r} is below what the {engine} engine's accuracy supports "
+                        f"(each must be >= {floor:g}: a narrower central difference measures the "
+                        "engine's error, not the map)")
+    return band
+
+
 def linearize(rmap: ReturnMap, x, u, dx=None, du=None) -> Linearization:
-    """Central differences (2.19) of P about (x, u).  Default band: Table 2.4."""
+    """Central differences (2.19) of P about (x, u).  Default band: Table 2.4 for the state,
+    the engine's `input_band` for the inputs.  A band below the engine's `min_band` is
+    refused (BandError)."""
     x = np.asarray(x, dtype=float)
     u = np.atleast_1d(np.asarray(u, dtype=float))
     ddx, ddu = default_band(rmap)
-    dx = ddx if dx is None else np.broadcast_to(np.asarray(dx, dtype=float), (rmap.n,))
-    du = ddu if du is None else np.broadcast_to(np.asarray(du, dtype=float), (rmap.m,))
+    floor_x, floor_u = rmap.engine.min_band
+    dx = _band(dx, ddx, rmap.n, floor_x, "state", rmap.engine.name)
+    du = _band(du, ddu, rmap.m, floor_u, "input", rmap.engine.name)
     A = np.zeros((rmap.n, rmap.n))
     B = np.zeros((rmap.n, rmap.m))
     for i in range(rmap.n):

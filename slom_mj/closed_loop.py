@@ -157,9 +157,11 @@ def _stride(rmap: ReturnMap, state, u, H: float, trajectory: bool) -> StrideResu
 
 
 def run(rmap: ReturnMap, controller, x_bar, terrain: Terrain = FLAT, x0=None,
-        max_hops: int = 200, tol: float = CONVERGENCE_TOL, trajectory: bool = False
-        ) -> ClosedLoopResult:
-    """Run `controller` on the plant `rmap` from x0 (default: the fixed point x_bar)."""
+        max_hops: int = 200, tol: float = CONVERGENCE_TOL, trajectory: bool = False,
+        until_converged: bool = True) -> ClosedLoopResult:
+    """Run `controller` on the plant `rmap` from x0 (default: the fixed point x_bar), until it
+    converges (or, with until_converged=False, for all max_hops unless it falls: the
+    status still says whether and when it converged)."""
     x_bar = np.asarray(x_bar, dtype=float)
     x = x_bar.copy() if x0 is None else np.asarray(x0, dtype=float)
     if x.shape != x_bar.shape:
@@ -190,14 +192,15 @@ def run(rmap: ReturnMap, controller, x_bar, terrain: Terrain = FLAT, x0=None,
         controller.observe(x)
         out.records.append(Hop(**hop, x_next=x.copy(), estimate=controller.estimate()))
         dev = np.abs((x - x_bar)[:n_reg])
-        if k + 1 >= first_check:
-            if not controller.chatters and float(np.max(dev)) < tol:
-                out.status, out.converged_at = "converged", k + 1
-                break
+        if k + 1 >= first_check and out.converged_at is None:
             if controller.chatters:
                 held = held + 1 if np.all(dev < CHATTER_BAND[:n_reg]) else 0
-                if held >= CHATTER_HOLD:
-                    out.status, out.converged_at = "converged", k + 1
+                done = held >= CHATTER_HOLD
+            else:
+                done = float(np.max(dev)) < tol
+            if done:
+                out.status, out.converged_at = "converged", k + 1
+                if until_converged:
                     break
     out.extra["w_r_limit_exceeded"] = int(np.sum(out.w_r_peak > rmap.engine.params.w_r_max))
     if trajectory:

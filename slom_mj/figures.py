@@ -20,7 +20,7 @@ import sys
 import numpy as np
 
 from . import lagrangian as lg
-from .cli import CLIError, user_errors
+from .cli import Parser, CLIError, entry, negative_values, user_errors
 
 ENGINES = ("reference", "mujoco")
 STYLE = {"reference": dict(ls="-", lw=1.6), "mujoco": dict(ls="--", lw=1.2)}
@@ -144,11 +144,11 @@ FIGURES = {"fixed_point_sequence": fig_fixed_point_sequence, "in_place_energy": 
 
 
 def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(prog="python -m slom_mj.figures", description=__doc__,
+    ap = Parser(prog="python -m slom_mj.figures", description=__doc__,
                                  formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--out", default="renders", help="folder for the PNGs (default renders)")
     ap.add_argument("--only", action="append", choices=sorted(FIGURES), help="just this figure (repeatable)")
-    args = ap.parse_args(argv)
+    args = ap.parse_args(negative_values(argv))
     with user_errors(ap.prog):
         if not os.path.isdir(args.out) or not os.access(args.out, os.W_OK):
             raise CLIError(f"--out {args.out!r}: not a writable folder")
@@ -160,4 +160,4 @@ def main(argv=None) -> int:
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    sys.exit(entry(main))

@@ -11,12 +11,16 @@ import sys
 import numpy as np
 
 from .analysis import FixedPointError, linearize, nominal_fixed_point
-from .cli import add_common, params_from, user_errors
+from .cli import Parser, CLIError, add_common, entry, negative_values, params_from, user_errors
 
 
 def report(engine_name: str, params, ds: float, dx=None, du=None) -> dict:
     params.check_ds(ds)
     rmap, fp = nominal_fixed_point(engine_name, params, ds=ds)
+    band = du[0] if du is not None else rmap.engine.input_band[0]
+    if band > 0 and not band <= ds <= params.ds_max - band:   # (a bad band: linearize says)
+        raise CLIError(f"--ds {ds!r} m: the linear band {band:g} m around it must stay inside the spring "
+                       f"cavity [0, {params.ds_max:g}] m (choose {band:g} <= ds <= {params.ds_max - band:g})")
     lin = linearize(rmap, fp.x, fp.u, dx, du)
     return dict(
         engine=engine_name, x=fp.x.tolist(), u=fp.u.tolist(), residual=fp.residual,
@@ -27,14 +31,14 @@ def report(engine_name: str, params, ds: float, dx=None, du=None) -> dict:
 
 
 def main(argv=None) -> int:
-    parser = argparse.ArgumentParser(prog="python -m slom_mj.fixedpoint", description=__doc__,
+    parser = Parser(prog="python -m slom_mj.fixedpoint", description=__doc__,
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
     add_common(parser)
     parser.add_argument("--ds", type=float, default=0.05, help="spring retraction Delta s, m (default 0.05)")
     parser.add_argument("--dx", type=float, nargs=3, default=None, metavar=("DTHETA", "DLDOT", "DTHETADOT"),
                         help="linear band for the state (default: Table 2.4)")
     parser.add_argument("--du", type=float, default=None, help="linear band for Delta s (default: Table 2.4)")
-    args = parser.parse_args(argv)
+    args = parser.parse_args(negative_values(argv))
     prog = parser.prog
     with user_errors(prog):
         params = params_from(args)
@@ -61,4 +65,4 @@ def main(argv=None) -> int:
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    sys.exit(entry(main))

@@ -36,10 +36,16 @@ class ReferenceEngine:
     name = "reference"
     input_band = (thesis.LINEAR_BAND_U, ROTOR_BAND_TAU)   # Table 2.4's band for Delta s
     taylor_band_scale = 1.0
+    # strides agree with the exact map to about rtol = 1e-10 relative: bands down to 1e-8
+    # still give (2.20) to all printed digits; 1e-15 gives nonsense
+    min_band = (1e-8, 1e-8)
 
     def __init__(self, params: Params | None = None, rtol: float = 1e-10, atol: float = 1e-12,
                  method: str = "DOP853", natural_takeoff: bool = False):
         self.params = params or Params()
+        for name, v in (("rtol", rtol), ("atol", atol)):
+            if isinstance(v, bool) or not isinstance(v, (int, float)) or not (math.isfinite(v) and 0 < v < 1):
+                raise ValueError(f"ReferenceEngine {name}={v!r}: must be a number in (0, 1)")
         self.rtol, self.atol, self.method = rtol, atol, method
         # natural_takeoff: no mechanical stop; stance ends when R_y = 0 (Test 5 only).
         self.natural_takeoff = natural_takeoff

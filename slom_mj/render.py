@@ -21,10 +21,11 @@ import math  # noqa: E402
 
 import numpy as np  # noqa: E402
 
-from .cli import CLIError, user_errors  # noqa: E402
+from .cli import CLIError, Parser, check_output_file, entry, negative_values, user_errors  # noqa: E402
 from .params import parse_set  # noqa: E402
 
 FALLBACK_FLAG = "SLOM_RENDER_FALLBACK"
+MAX_SIZE = (1280, 960)   # the model's offscreen framebuffer (models/slom.xml, <visual><global>)
 
 
 def simulate(hops: int, controller: str | None, disturbance: str, height: float, params):
@@ -45,7 +46,7 @@ def simulate(hops: int, controller: str | None, disturbance: str, height: float,
         from .controllers import PLANT_INPUTS, build, design_model
         plant, rmap = design_model("mujoco", params, PLANT_INPUTS[controller])
         c = build(controller, "mujoco", params).at_setpoint(plant.x_bar, plant.u_bar)
-        res = run(rmap, c, plant.x_bar, terrain, max_hops=hops, trajectory=True)
+        res = run(rmap, c, plant.x_bar, terrain, max_hops=hops, trajectory=True, until_converged=False)
         strides = [h.stride for h in res.records]
         ground, feet = list(res.ground), list(res.x_foot)
         label = f"{controller}, {disturbance} step {height:+.3f} m"
@@ -62,8 +63,12 @@ def scene_spec(params, ground, feet):
     heights = [0.0] + list(ground)
     xs = list(feet) + [feet[-1] + 0.3] * (len(heights) - len(feet))
     edges = [xs[0] - 3.0] + [0.5 * (a + b) for a, b in zip(xs[:-1], xs[1:])] + [xs[-1] + 3.0]
+    # a falling hopper can land behind its last foothold: the edges then never move back
+    edges = list(np.maximum.accumulate(edges))
     for j, H in enumerate(heights):
         a, b = edges[j], edges[j + 1]
+        if b - a < 1e-6:
+            continue   # that stance left no ground of its own to draw
         spec.worldbody.add_geom(name=f"step{j}", type=mujoco_geom_box(), size=[(b - a) / 2, 0.4, 2.0],
                                 pos=[(a + b) / 2, 0.0, H - 2.0], contype=0, conaffinity=0,
                                 rgba=[0.62, 0.58, 0.52, 1] if j % 2 else [0.70, 0.67, 0.60, 1])
@@ -177,11 +182,13 @@ def parse_size(text: str) -> tuple[int, int]:
         raise CLIError(f"--size {text!r}: expected WIDTHxHEIGHT, e.g. 640x480") from None
     if w <= 0 or h <= 0:
         raise CLIError(f"--size {text!r}: width and height must be positive")
+    if w > MAX_SIZE[0] or h > MAX_SIZE[1]:
+        raise CLIError(f"--size {text!r}: at most {MAX_SIZE[0]}x{MAX_SIZE[1]} (the offscreen framebuffer)")
     return w, h
 
 
 def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(prog="python -m slom_mj.render", description=__doc__,
+    ap = Parser(prog="python -m slom_mj.render", description=__doc__,
                                  formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--hops", type=int, default=6)
     ap.add_argument("--controller", default=None, help="a controller name (default: open loop)")
@@ -192,7 +199,7 @@ def main(argv=None) -> int:
     ap.add_argument("--out", default=None, help="output file (default renders/hops.mp4, or .gif with --gif)")
     ap.add_argument("--gif", action="store_true", help="write a GIF instead of an mp4")
     ap.add_argument("--set", dest="sets", action="append", default=[], metavar="NAME=VALUE")
-    args = ap.parse_args(argv)
+    args = ap.parse_args(negative_values(argv))
     with user_errors(ap.prog):
         params = parse_set(args.sets)
         width, height = parse_size(args.size)
@@ -200,12 +207,8 @@ def main(argv=None) -> int:
             raise CLIError(f"--fps {args.fps!r}: must be a positive number")
         if args.hops < 1:
             raise CLIError(f"--hops {args.hops}: must be at least 1")
-        out = args.out or os.path.join("renders", "hops.gif" if args.gif else "hops.mp4")
-        folder = os.path.dirname(os.path.abspath(out))
-        if not os.path.isdir(folder) or not os.access(folder, os.W_OK):
-            raise CLIError(f"--out {out!r}: the folder {folder!r} does not exist or is not writable")
-        if os.path.exists(out) and not os.access(out, os.W_OK):
-            raise CLIError(f"--out {out!r}: the file is not writable")
+        out = check_output_file(args.out or os.path.join("renders", "hops.gif" if args.gif else "hops.mp4"),
+                                "--out")
         if args.controller is not None:
             from .controllers import CONTROLLERS
             if args.controller not in CONTROLLERS:
@@ -227,4 +230,4 @@ def main(argv=None) -> int:
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    sys.exit(entry(main))

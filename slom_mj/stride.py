@@ -172,12 +172,14 @@ class Engine(Protocol):
     name: "reference" or "mujoco"; params: the `Params` it simulates;
     input_band: the default central-difference band for (Delta s, tau) of `linearize`;
     taylor_band_scale: how much wider than the reference's the Taylor model's band must be
-    (the second and third differences of a map with a step jitter need a wider one)."""
+    (the second and third differences of a map with a step jitter need a wider one);
+    min_band: the narrowest (state, input) band the engine's accuracy supports."""
 
     name: str
     params: Params
     input_band: tuple[float, float]
     taylor_band_scale: float
+    min_band: tuple[float, float]
 
     def stride(self, state: State, inputs: Inputs, landing_height: float = 0.0,
                trajectory: bool = False) -> StrideResult:

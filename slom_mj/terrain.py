@@ -17,6 +17,7 @@ import math
 from dataclasses import dataclass
 
 DISTURBANCES = ("UAN", "DAN", "UDTN", "DUTN")
+H_MAX = 5.0   # m: no step beyond this (the hopper's flight apex is under 1 m above its take-off)
 _SIGN = {"UAN": 1, "DAN": -1, "UDTN": 1, "DUTN": -1}
 
 
@@ -32,8 +33,8 @@ class Terrain:
     def __post_init__(self):
         if self.kind not in DISTURBANCES:
             raise TerrainError(f"unknown disturbance {self.kind!r}; choose one of {', '.join(DISTURBANCES)}")
-        if not math.isfinite(self.H):
-            raise TerrainError(f"step height H={self.H!r}: must be finite")
+        if not (isinstance(self.H, (int, float)) and math.isfinite(self.H) and abs(self.H) <= H_MAX):
+            raise TerrainError(f"step height H={self.H!r}: must be a number of metres with |H| <= {H_MAX:g}")
         if self.H * _SIGN[self.kind] < 0:
             raise TerrainError(f"step height H={self.H!r} m: {self.kind} needs "
                                f"{'H >= 0' if _SIGN[self.kind] > 0 else 'H <= 0'}")

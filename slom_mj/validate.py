@@ -15,7 +15,7 @@ import numpy as np
 from . import lagrangian as lg
 from . import thesis
 from .analysis import ReturnMap, nominal_fixed_point
-from .cli import params_from, user_errors
+from .cli import Parser, params_from, entry, negative_values, user_errors
 from .engines import ENGINES, make_engine
 from .stride import Inputs, State
 
@@ -77,11 +77,11 @@ def engine_report(name: str, params) -> dict:
 
 
 def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(prog="python -m slom_mj.validate", description=__doc__,
+    ap = Parser(prog="python -m slom_mj.validate", description=__doc__,
                                  formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--set", dest="sets", action="append", default=[], metavar="NAME=VALUE")
     ap.add_argument("--json", action="store_true")
-    args = ap.parse_args(argv)
+    args = ap.parse_args(negative_values(argv))
     with user_errors(ap.prog):
         params = params_from(args)
         reports = {name: engine_report(name, params) for name in ENGINES}
@@ -120,4 +120,4 @@ def main(argv=None) -> int:
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    sys.exit(entry(main))

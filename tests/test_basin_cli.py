@@ -45,8 +45,9 @@ def test_kill_midway_and_resume(tmp_path):
         time.sleep(0.05)
     proc.send_signal(signal.SIGKILL)
     proc.wait()
-    before = out.read_text().splitlines()
-    keys_before = [json.loads(line)["key"] for line in before[1:] if line.strip().endswith("}")]
+    raw = out.read_text()
+    before = raw.splitlines() if raw.endswith("\n") else raw.splitlines()[:-1]   # a torn line is cut
+    keys_before = [json.loads(line)["key"] for line in before[1:]]
     assert len(keys_before) >= 7
     resumed = run_cli(*args)
     assert resumed.returncode == 0, resumed.stderr
@@ -110,7 +111,8 @@ def test_lqr_basins_agree_between_engines():
     """The main job's claim: the classical LQR's largest steps on the MuJoCo and reference
     engines within 5 mm of each other for every disturbance."""
     from slom_mj.basin import SweepSettings, search
-    rows = search([("lqr", d, e) for e in ("reference", "mujoco") for d in ("UAN", "DAN", "UDTN", "DUTN")], SweepSettings(resolution=1e-3))
+    cells = [("lqr", d, e) for e in ("reference", "mujoco") for d in ("UAN", "DAN", "UDTN", "DUTN")]
+    rows = search(cells, SweepSettings(resolution=1e-3))
     got = {(r["engine"], r["disturbance"]): r["height"] for r in rows}
     for d in ("UAN", "DAN", "UDTN", "DUTN"):
         assert abs(got[("mujoco", d)] - got[("reference", d)]) <= 5e-3 + 1e-12, d

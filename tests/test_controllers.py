@@ -167,7 +167,8 @@ def test_lqr_basin_without_saturation_is_table_3_3():
     entries of Table 3.3 (the thesis notes its LQR inputs never saturate in these runs):
     within 1 mm, the resolution."""
     from slom_mj.basin import SweepSettings, search
-    rows = search([("lqr", d, "reference") for d in ("UAN", "DAN", "UDTN", "DUTN")], SweepSettings(resolution=1e-3, criterion="no-saturation"))
+    rows = search([("lqr", d, "reference") for d in ("UAN", "DAN", "UDTN", "DUTN")],
+                  SweepSettings(resolution=1e-3, criterion="no-saturation"))
     got = {r["disturbance"]: r["height"] for r in rows}
     for d, th in dict(UAN=0.043, DAN=-0.058, UDTN=0.030, DUTN=-0.065).items():
         assert got[d] == pytest.approx(th, abs=1e-3 + 1e-12), (d, got[d])

@@ -111,7 +111,8 @@ def test_wheel_lqr_basin_within_operating_limits_matches_section_4_3():
     0.33, -0.73 m; Table 4.3 prints these in its optimal column), within 1 cm at 5 mm
     resolution."""
     from slom_mj.basin import SweepSettings, search
-    rows = search([("wheel-lqr", d, "reference") for d in ("UAN", "DAN", "UDTN", "DUTN")], SweepSettings(resolution=5e-3, criterion="no-saturation"))
+    rows = search([("wheel-lqr", d, "reference") for d in ("UAN", "DAN", "UDTN", "DUTN")],
+                  SweepSettings(resolution=5e-3, criterion="no-saturation"))
     got = {r["disturbance"]: r["height"] for r in rows}
     for d, th in dict(UAN=0.29, DAN=-0.46, UDTN=0.33, DUTN=-0.73).items():
         assert got[d] == pytest.approx(th, abs=0.01 + 1e-9), (d, got[d])

@@ -10,9 +10,9 @@
 from .cli import main
 from .executors import DaskExecutor, Executor, PoolExecutor, SerialExecutor
 from .maps import basin_map, write_map_png
-from .runs import RunSpec, SweepSettings, run_one
+from .runs import RunSpec, SettingsError, SweepSettings, run_one
 from .search import search
 from .store import Progress, Store
 
-__all__ = ["DaskExecutor", "Executor", "PoolExecutor", "Progress", "RunSpec", "SerialExecutor", "Store",
+__all__ = ["DaskExecutor", "Executor", "PoolExecutor", "Progress", "RunSpec", "SerialExecutor", "SettingsError", "Store",
            "SweepSettings", "basin_map", "main", "run_one", "search", "write_map_png"]

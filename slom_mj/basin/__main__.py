@@ -1,5 +1,6 @@
 import sys
 
+from ..cli import entry
 from .cli import main
 
-sys.exit(main())
+sys.exit(entry(main))

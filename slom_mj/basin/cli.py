@@ -24,7 +24,7 @@ import sys
 import time
 
 from .. import __version__, thesis
-from ..cli import CLIError, user_errors
+from ..cli import Parser, CLIError, check_distinct, check_output_file, negative_values, user_errors
 from ..engines import ENGINES
 from ..params import parse_set
 from ..terrain import DISTURBANCES, Terrain
@@ -38,12 +38,13 @@ PROG = "python -m slom_mj.basin"
 
 
 def parser() -> argparse.ArgumentParser:
-    ap = argparse.ArgumentParser(prog=PROG, description=__doc__,
+    ap = Parser(prog=PROG, description=__doc__,
                                  formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--engine", action="append", choices=ENGINES,
-                    help="plant engine (repeatable; default: mujoco and reference)")
+                    help="plant engine (repeatable; default: mujoco and reference; mujoco for --map)")
     ap.add_argument("--controller", action="append", help="controller name (repeatable) or 'all' (default lqr)")
-    ap.add_argument("--disturbance", action="append", help="UAN, DAN, UDTN, DUTN (repeatable) or 'all' (default all)")
+    ap.add_argument("--disturbance", action="append",
+                    help="UAN, DAN, UDTN, DUTN (repeatable) or 'all' (default all; UAN for --map)")
     ap.add_argument("--design", default="same", choices=DESIGNS,
                     help="design model of the controllers (default: the plant engine itself)")
     ap.add_argument("--resolution", type=float, default=1e-3, help="height resolution, m (default 0.001)")
@@ -56,6 +57,8 @@ def parser() -> argparse.ArgumentParser:
     ap.add_argument("--workers", type=int, default=None, help="processes (default: the machine's cores)")
     ap.add_argument("--scheduler", default=None, metavar="ADDRESS", help="a Dask scheduler to spread runs over")
     ap.add_argument("--out", default=None, metavar="FILE", help="JSON-lines record of every run (resumable)")
+    ap.add_argument("--any-version", action="store_true",
+                    help="reuse the runs in --out even if another version of slom_mj wrote them")
     ap.add_argument("--json", action="store_true", help="print one JSON object")
     ap.add_argument("--map", default=None, metavar="START:STOP:COUNT",
                     help="basin map: step heights H to sweep (with --map-state)")
@@ -90,49 +93,68 @@ def print_table(rows, settings: SweepSettings, wall: float) -> None:
 
 
 def main(argv=None) -> int:
-    args = parser().parse_args(argv)
+    args = parser().parse_args(negative_values(argv))
     from ..controllers import CONTROLLERS
     with user_errors(PROG):
         params = parse_set(args.sets)
+        mapping = args.map is not None   # a map draws one cell: its defaults are single
         ctrls = _choices(args.controller or ["lqr"], CONTROLLERS, "controller")
-        dists = _choices(args.disturbance or ["all"], DISTURBANCES, "disturbance")
+        dists = _choices(args.disturbance or ["UAN" if mapping else "all"], DISTURBANCES, "disturbance")
         if not (math.isfinite(args.resolution) and args.resolution > 0):
             raise CLIError(f"--resolution {args.resolution!r}: must be a positive number of metres")
         if args.max_hops < 1:
             raise CLIError(f"--max-hops {args.max_hops}: must be at least 1")
-        engines = args.engine or ["mujoco", "reference"]
+        engines = args.engine or (["mujoco"] if mapping else ["mujoco", "reference"])
         workers = args.workers if args.workers is not None else (os.cpu_count() or 1)
         if workers < 1:
             raise CLIError(f"--workers {workers}: must be at least 1")
         settings = SweepSettings.overriding(params, resolution=args.resolution, max_hops=args.max_hops,
                                             design=args.design, criterion=args.criterion)
-        store = Store(args.out, settings.config(COARSE_FACTOR, STOP_AFTER))
-        if args.scheduler:
-            executor = DaskExecutor(args.scheduler)
-        elif workers > 1:
-            # design once here: the forked workers inherit the warm caches
-            for c in ctrls:
-                for e in engines:
-                    warm(settings.spec(c, e, dists[0], 0.0))
-            executor = PoolExecutor(workers)
-        else:
-            executor = SerialExecutor()
-        cells = [(c, d, e) for c in ctrls for e in engines for d in dists]
-        progress = Progress(sys.stderr.isatty() and not args.json)
-        t0 = time.time()
-        if args.map is not None:
-            return _run_map(args, settings, ctrls, dists, engines, executor, store, progress)
+        outputs = {}
+        if args.out:
+            outputs["--out"] = check_output_file(args.out, "--out")
+        if mapping:
+            if len(ctrls) * len(dists) * len(engines) != 1:
+                raise CLIError("--map draws one controller, one disturbance and one engine: name each "
+                               f"once (got {len(ctrls)} controllers, {len(dists)} disturbances, "
+                               f"{len(engines)} engines)")
+            for ext in (".json", ".png"):
+                outputs[f"--map-out {ext[1:]}"] = check_output_file(args.map_out + ext, "--map-out")
+        check_distinct(outputs)
+        store = Store(args.out, settings.config(COARSE_FACTOR, STOP_AFTER), any_version=args.any_version)
         try:
-            rows = search(cells, settings, executor, store, progress)
-        except KeyboardInterrupt:
-            progress.close()
-            print(f"{PROG}: interrupted; {len(store.records)} runs recorded"
-                  + (f" in {args.out}" if args.out else ""), file=sys.stderr)
-            return 130
+            return _sweep(args, settings, ctrls, dists, engines, workers, store)
         finally:
-            executor.close()
+            store.close()
+
+
+def _sweep(args, settings, ctrls, dists, engines, workers, store) -> int:
+    if args.scheduler:
+        executor = DaskExecutor(args.scheduler)
+    elif workers > 1:
+        # design once here: the forked workers inherit the warm caches
+        for c in ctrls:
+            for e in engines:
+                warm(settings.spec(c, e, dists[0], 0.0))
+        executor = PoolExecutor(workers)
+    else:
+        executor = SerialExecutor()
+    progress = Progress(sys.stderr.isatty() and not args.json)
+    t0 = time.time()
+    try:
+        if args.map is not None:
+            return _run_map(args, settings, ctrls[0], dists[0], engines[0], executor, store, progress)
+        rows = search([(c, d, e) for c in ctrls for e in engines for d in dists], settings, executor,
+                      store, progress)
+    except KeyboardInterrupt:
         progress.close()
-        wall = time.time() - t0
+        print(f"{PROG}: interrupted; {len(store.records)} runs recorded"
+              + (f" in {args.out}" if args.out else ""), file=sys.stderr)
+        return 130
+    finally:
+        executor.close()
+        progress.close()
+    wall = time.time() - t0
     for r in rows:
         th = thesis.BASINS.get(r["controller"])
         r["thesis"] = None if th is None else th[r["disturbance"]]
@@ -145,23 +167,18 @@ def main(argv=None) -> int:
     return 0
 
 
-def _run_map(args, settings, ctrls, dists, engines, executor, store, progress) -> int:
+def _run_map(args, settings, c, d, e, executor, store, progress) -> int:
     heights = parse_range(args.map, "--map")
     name, sep, rng = args.map_state.partition("=")
     if not sep or name not in MAP_STATES:
         raise CLIError(f"--map-state {args.map_state!r}: expected NAME=START:STOP:COUNT with NAME in {', '.join(MAP_STATES)}")
     devs = parse_range(rng, "--map-state")
-    c, d, e = ctrls[0], dists[0], engines[0]
     for H in heights:
         Terrain(d, float(H))  # sign rules, before any work
-    try:
-        grid = basin_map(c, d, e, heights, name, devs, settings, executor, store, progress)
-    finally:
-        executor.close()
-        progress.close()
-    os.makedirs(os.path.dirname(args.map_out) or ".", exist_ok=True)
+    grid = basin_map(c, d, e, heights, name, devs, settings, executor, store, progress)
     data = dict(controller=c, disturbance=d, engine=e, design=args.design, state=name,
-                heights=heights.tolist(), deviations=devs.tolist(), grid=grid, version=__version__)
+                criterion=settings.criterion, heights=heights.tolist(), deviations=devs.tolist(),
+                grid=grid, version=__version__)
     with open(args.map_out + ".json", "w") as fh:
         json.dump(data, fh)
     write_map_png(grid, name, f"{c} on {e}, {d} step against initial {name} deviation", args.map_out + ".png")

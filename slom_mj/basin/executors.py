@@ -19,8 +19,17 @@ class Executor:
         raise NotImplementedError
 
     def map_unordered(self, fn, items):
-        handles = {self.submit(fn, it) for it in items}
-        while handles:
+        """fn over items, results as they finish; at most 2 x width in flight, so each
+        result reaches the caller (and its store) as soon as it is done."""
+        items = iter(items)
+        handles: set = set()
+        while True:
+            for it in items:
+                handles.add(self.submit(fn, it))
+                if len(handles) >= 2 * self.width:
+                    break
+            if not handles:
+                return
             for h in self.wait_any(handles):
                 handles.discard(h)
                 yield h.result()
@@ -47,13 +56,27 @@ class SerialExecutor(Executor):
         return list(handles)
 
 
+def _die_with_parent() -> None:
+    """A pool worker ends when the sweep's process ends, however it ends: the kernel sends
+    it SIGTERM when its parent dies (Linux), and SIGTERM ends it (the parent's handler,
+    inherited through fork, would only interrupt the run in progress)."""
+    import signal
+    signal.signal(signal.SIGTERM, signal.SIG_DFL)
+    try:
+        import ctypes
+        ctypes.CDLL("libc.so.6", use_errno=True).prctl(1, int(signal.SIGTERM))   # PR_SET_PDEATHSIG
+    except (OSError, AttributeError):  # pragma: no cover - not Linux
+        pass
+
+
 class PoolExecutor(Executor):
     """Forked worker processes (they inherit what the parent designed before)."""
 
     def __init__(self, workers: int):
         import multiprocessing as mp
         self.width = workers
-        self.pool = ProcessPoolExecutor(max_workers=workers, mp_context=mp.get_context("fork"))
+        self.pool = ProcessPoolExecutor(max_workers=workers, mp_context=mp.get_context("fork"),
+                                        initializer=_die_with_parent)
 
     def submit(self, fn, item):
         return self.pool.submit(fn, item)

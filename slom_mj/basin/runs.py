@@ -1,8 +1,11 @@
 """The unit of work of a sweep (one closed-loop run) and the sweep's settings."""
 from __future__ import annotations
 
+import copy
 import functools
 import json
+import math
+import threading
 import time
 from dataclasses import asdict, dataclass
 
@@ -14,6 +17,11 @@ from ..terrain import Terrain
 
 CRITERIA = ("converge", "no-saturation")
 DESIGNS = ("same", "reference", "mujoco", "thesis")
+RESOLUTION_RANGE = (1e-4, 0.04)   # m: finer needs millions of runs; coarser scans past the limit
+
+
+class SettingsError(ValueError):
+    """A sweep setting breaks its rule."""
 
 
 @dataclass(frozen=True)
@@ -51,6 +59,19 @@ class SweepSettings:
     criterion: str = "converge"
     params: tuple = ()
 
+    def __post_init__(self):
+        lo, hi = RESOLUTION_RANGE
+        r = self.resolution
+        if not (isinstance(r, (int, float)) and math.isfinite(r) and lo <= r <= hi):
+            raise SettingsError(f"resolution {r!r} m: must be a number of metres in [{lo:g}, {hi:g}] "
+                                f"(the coarse scan steps 5 x resolution up to the search limit)")
+        if isinstance(self.max_hops, bool) or not isinstance(self.max_hops, int) or self.max_hops < 1:
+            raise SettingsError(f"max_hops {self.max_hops!r}: must be a whole number of hops >= 1")
+        if self.design not in DESIGNS:
+            raise SettingsError(f"design {self.design!r}: choose one of {', '.join(DESIGNS)}")
+        if self.criterion not in CRITERIA:
+            raise SettingsError(f"criterion {self.criterion!r}: choose one of {', '.join(CRITERIA)}")
+
     @classmethod
     def overriding(cls, params: Params, **kw) -> "SweepSettings":
         """Settings whose `params` are the fields of `params` that differ from the defaults."""
@@ -69,25 +90,50 @@ class SweepSettings:
                     coarse_factor=coarse_factor, stop_after=stop_after)
 
 
+# Designs (data) are shared by every thread of a process; the objects that step or keep
+# per-hop state are not: each thread strides on its own engine, and each run gets its own
+# copy of the controller.
+_local = threading.local()
+
+
 @functools.lru_cache(maxsize=8)
-def plant(engine: str, params: tuple, inputs: tuple):
-    """(design, return map) of the plant engine about its own fixed point."""
+def _design(engine: str, params: tuple, inputs: tuple):
     from ..controllers import design_model
-    return design_model(engine, Params(**dict(params)), inputs)
+    return design_model(engine, Params(**dict(params)), inputs)[0]
 
 
 @functools.lru_cache(maxsize=32)
-def controller(name: str, design: str, engine: str, params: tuple):
+def _controller(name: str, design: str, engine: str, params: tuple):
     from ..controllers import build
     source = engine if design == "same" else design
     return build(name, source, Params(**dict(params)))
 
 
+def plant(engine: str, params: tuple, inputs: tuple):
+    """(design, return map) of the plant engine about its own fixed point; the return map's
+    engine belongs to the calling thread."""
+    from ..analysis import ReturnMap
+    from ..engines import make_engine
+    from ..stride import Inputs
+    from ..thesis import NOMINAL_DS
+    design = _design(engine, params, inputs)
+    maps = _local.__dict__.setdefault("maps", {})
+    key = (engine, params, inputs)
+    if key not in maps:
+        maps[key] = ReturnMap(make_engine(engine, Params(**dict(params))), inputs, Inputs(ds=NOMINAL_DS))
+    return design, maps[key]
+
+
+def controller(name: str, design: str, engine: str, params: tuple):
+    """A fresh copy of the designed controller (the design is computed once a process)."""
+    return copy.deepcopy(_controller(name, design, engine, params))
+
+
 def warm(spec: RunSpec) -> None:
     """Design the plant and the controller of `spec` now (forked workers inherit them)."""
     from ..controllers import PLANT_INPUTS
-    plant(spec.engine, spec.params, PLANT_INPUTS[spec.controller])
-    controller(spec.controller, spec.design, spec.engine, spec.params)
+    _design(spec.engine, spec.params, PLANT_INPUTS[spec.controller])
+    _controller(spec.controller, spec.design, spec.engine, spec.params)
 
 
 def run_one(spec: RunSpec) -> dict:
@@ -99,8 +145,10 @@ def run_one(spec: RunSpec) -> dict:
     ctrl = controller(spec.controller, spec.design, spec.engine, spec.params)
     ctrl.at_setpoint(plant_design.x_bar, plant_design.u_bar)
     x0 = None
-    if spec.dx0:
-        x0 = plant_design.x_bar + np.asarray(spec.dx0, dtype=float)
+    if spec.dx0:   # a deviation of theta, ldot, thetadot (w_r, where the plant has it, at 0)
+        dx0 = np.zeros(plant_design.n)
+        dx0[: len(spec.dx0)] = spec.dx0
+        x0 = plant_design.x_bar + dx0
     res = run(rmap, ctrl, plant_design.x_bar, Terrain(spec.disturbance, spec.H), x0=x0,
               max_hops=spec.max_hops)
     within_limits = not res.clipped.any() and res.extra.get("w_r_limit_exceeded", 0) == 0

@@ -44,6 +44,8 @@ class _Cell:
     def wanted(self) -> list[float]:
         """Heights to run now."""
         out = []
+        if not self.stopped and self._beyond_limit(self.coarse_h(self.resolved_k + 1)):
+            self.stopped = self.limit_reached = True   # the scan has reached the search limit
         if not self.stopped:
             while self.next_k - self.resolved_k <= self.ahead:
                 H = self.coarse_h(self.next_k)

@@ -2,6 +2,7 @@
 line is the configuration, so a rerun with the same file skips what is recorded."""
 from __future__ import annotations
 
+import fcntl
 import json
 import os
 import sys
@@ -12,40 +13,111 @@ from ..cli import CLIError
 
 
 class Store:
-    """Finished runs by key; with a path, every record is also appended (and synced) to it."""
+    """Finished runs by key; with a path, every record is also appended (and synced) to it.
 
-    def __init__(self, path: str | None, config: dict):
-        self.path, self.records = path, {}
-        self.config = config
+    The file is held under an exclusive lock while the store is open, so two sweeps cannot
+    share it.  On opening an existing file: a torn last line (a kill in mid-write) is cut
+    off and said; lines that are not records are skipped and said; a file of another
+    configuration, or written by another version of slom_mj (unless `any_version`), is
+    refused and left as it is."""
+
+    def __init__(self, path: str | None, config: dict, any_version: bool = False, warn=None):
+        self.path, self.records, self.config = path, {}, config
+        self.warn = warn or (lambda text: print(f"basin: warning: {text}", file=sys.stderr))
+        self._fh = None
         if path is None:
             return
-        if os.path.exists(path) and os.path.getsize(path) > 0:
-            with open(path) as fh:
-                lines = fh.read().splitlines()
-            try:
-                head = json.loads(lines[0])
-            except (json.JSONDecodeError, IndexError):
-                raise CLIError(f"--out {path!r} is not a basin record file (its first line is not JSON)") from None
-            if head.get("basin_config") != config:
-                raise CLIError(f"--out {path!r} holds runs of a different configuration "
-                               f"({head.get('basin_config')}); use another file")
-            for line in lines[1:]:
-                try:
-                    rec = json.loads(line)
-                except json.JSONDecodeError:
-                    continue  # a line cut by an interruption: that run is redone
-                self.records[rec["key"]] = rec
-        else:
-            with open(path, "w") as fh:
-                fh.write(json.dumps({"basin_config": config, "version": __version__}) + "\n")
+        try:
+            fh = open(path, "a+b")
+        except OSError as exc:
+            raise CLIError(f"--out {path!r}: cannot open it ({exc.strerror})") from None
+        try:
+            fcntl.flock(fh.fileno(), fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except OSError:
+            fh.close()
+            raise CLIError(f"--out {path!r} is in use by another sweep (it is locked); wait for it "
+                           "or use another file") from None
+        self._fh = fh
+        try:
+            fh.seek(0)
+            data = fh.read()
+            header = {"basin_config": config, "version": __version__}
+            if data and not _torn_header(data, header):
+                self._load(data, any_version)
+            else:
+                fh.truncate(0)
+                self._append(header)
+        except BaseException:
+            self.close()
+            raise
+
+    def _load(self, data: bytes, any_version: bool) -> None:
+        path = self.path
+        complete = data.rfind(b"\n") + 1
+        lines = data[:complete].split(b"\n")[:-1]
+        head = _json_line(lines[0] if lines else data)
+        if not (isinstance(head, dict) and isinstance(head.get("basin_config"), dict)):
+            raise CLIError(f"--out {path!r} is not a basin record file (its first line is not a "
+                           "basin configuration)")
+        if head["basin_config"] != self.config:
+            raise CLIError(f"--out {path!r} holds runs of a different configuration "
+                           f"({head['basin_config']}); use another file")
+        versions = {head.get("version")}
+        records, skipped = {}, 0
+        for line in lines[1:]:
+            rec = _json_line(line)
+            if not (isinstance(rec, dict) and isinstance(rec.get("key"), str)
+                    and isinstance(rec.get("converged"), bool)):
+                skipped += 1
+                continue
+            versions.add(rec.get("version"))
+            records[rec["key"]] = rec
+        other = sorted(str(v) for v in versions if v != __version__)
+        if other and not any_version:
+            raise CLIError(f"--out {path!r} holds runs written by slom_mj {', '.join(other)} "
+                           f"(this is {__version__}); use another file, or --any-version to reuse them")
+        self.records = records
+        if not lines:            # the header alone, its newline not yet written
+            self._fh.write(b"\n")
+        elif complete < len(data):
+            self._fh.truncate(complete)
+            self.warn(f"{path}: cut off a torn last line ({len(data) - complete} bytes, a run "
+                      "interrupted in mid-write; it is run again)")
+        if skipped:
+            self.warn(f"{path}: skipped {skipped} line(s) that are not run records")
+
+    def _append(self, obj: dict) -> None:
+        self._fh.write((json.dumps(obj) + "\n").encode())
+        self._fh.flush()
+        os.fsync(self._fh.fileno())
 
     def add(self, rec: dict) -> None:
         self.records[rec["key"]] = rec
-        if self.path is not None:
-            with open(self.path, "a") as fh:
-                fh.write(json.dumps(rec) + "\n")
-                fh.flush()
-                os.fsync(fh.fileno())
+        if self._fh is not None:
+            self._append(rec)
+
+    def close(self) -> None:
+        if self._fh is not None:
+            self._fh.close()   # releases the lock
+            self._fh = None
+
+    def __enter__(self) -> "Store":
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
+
+
+def _torn_header(data: bytes, header: dict) -> bool:
+    """The file holds only the start of this store's own header (a kill while writing it)."""
+    return b"\n" not in data and (json.dumps(header) + "\n").encode().startswith(data)
+
+
+def _json_line(line: bytes):
+    try:
+        return json.loads(line.decode("utf-8"))
+    except (UnicodeDecodeError, json.JSONDecodeError):
+        return None
 
 
 class Progress:

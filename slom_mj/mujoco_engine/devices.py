@@ -21,6 +21,7 @@ from ..stride import SimulationError
 from .model import Coordinates
 
 FLIGHT_T_MAX = 10.0
+TERRAIN_TILE = 10.0   # m: the terrain box (100 m long) is re-centred on this grid under the foot
 _WARNINGS = [(n, int(v)) for n, v in mujoco.mjtWarning.__members__.items() if n != "mjNWARNING"]
 
 
@@ -58,9 +59,13 @@ class Devices:
         self._state_buf = np.zeros(mujoco.mj_stateSize(m, self._state_spec))
 
     # -- the world ----------------------------------------------------------------------
-    def set_ground(self, height: float) -> None:
-        """Move the terrain's top face so that the foot tip touches it at `height`."""
-        self.model.geom_pos[self.g_terrain][2] = height - self.r_foot - self.terrain_half
+    def set_ground(self, height: float, x: float = 0.0) -> None:
+        """Move the terrain's top face so that the foot tip touches it at `height`, and its
+        centre to the multiple of TERRAIN_TILE nearest to x (the foot's position), so a run
+        of any length lands on it."""
+        pos = self.model.geom_pos[self.g_terrain]
+        pos[0] = TERRAIN_TILE * round(x / TERRAIN_TILE)
+        pos[2] = height - self.r_foot - self.terrain_half
 
     def flags(self, contact: bool, limit: bool) -> None:
         """Switch the foot contact and the stop (the leg joint's limit) on or off."""

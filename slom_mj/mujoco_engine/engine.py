@@ -44,11 +44,17 @@ class MuJoCoEngine:
     # the Taylor model's second and third differences need a band this much wider than on
     # the reference engine, for the same reason
     taylor_band_scale = 16.0
+    # the state columns of (A, B) hold to 1e-6; below 1e-4 in the inputs the touchdown
+    # jitter (about 1e-5 rad/s) moves B by percents (2 % at Table 2.4's 2e-5)
+    min_band = (1e-6, 1e-4)
 
     def __init__(self, params: Params | None = None, timestep: float = DEFAULT_TIMESTEP,
                  model_file=None, slip_tol: float = 1e-3, check_warnings: bool = True,
                  natural_takeoff: bool = False):
         self.params = params or Params()
+        if isinstance(slip_tol, bool) or not isinstance(slip_tol, (int, float)) or not (
+                math.isfinite(slip_tol) and slip_tol > 0):
+            raise ValueError(f"MuJoCoEngine slip_tol={slip_tol!r}: must be a positive number of metres")
         self.model = build_model(self.params, model_file, timestep)
         self.data = mujoco.MjData(self.model)
         self.coords = Coordinates(self.model, self.params)
@@ -67,8 +73,8 @@ class MuJoCoEngine:
     def energy(self, qpos, qvel) -> float:
         return self.coords.energy(qpos, qvel)
 
-    def set_ground(self, height: float) -> None:
-        self.dev.set_ground(height)
+    def set_ground(self, height: float, x: float = 0.0) -> None:
+        self.dev.set_ground(height, x)
 
     @property
     def steps_taken(self) -> int:
@@ -85,7 +91,7 @@ class MuJoCoEngine:
         q, qd = lg.stance_q(p, state.x_foot, state.y_ground, p.L_to, state.theta, state.ldot,
                             state.thetadot)
         qpos, qvel = self.to_mujoco(q, qd, state.w_r)
-        dev.set_ground(state.y_ground)
+        dev.set_ground(state.y_ground, state.x_foot)
         d.qpos[:], d.qvel[:] = qpos, qvel
         if dev.foot()[1] < state.y_ground - 1e-9:
             raise StateError(f"foot at z={dev.foot()[1]:.6g} m is below the ground {state.y_ground} m")
@@ -139,7 +145,7 @@ class MuJoCoEngine:
         log.foot_height_end_phase2 = foot_h
         if foot_h <= 0:
             return log.fail("step_too_high", f"foot {foot_h:+.4f} m relative to the landing ground")
-        dev.set_ground(landing_height)
+        dev.set_ground(landing_height, dev.foot()[0])
         return land_and_stance(dev, log, ds, landing_height, t3, self.slip_tol, self.natural_takeoff)
 
     def _flight2(self, log: StrideLog, state: State, ds: float, tau: float, T2: float,
@@ -181,7 +187,7 @@ class MuJoCoEngine:
         mujoco.mj_resetData(m, d)
         check_drop(self.params, q, qd, landing_height)
         qpos, qvel = self.to_mujoco(q, qd)
-        dev.set_ground(landing_height)
+        dev.set_ground(landing_height, lg.foot_position(self.params, q)[0])
         dev.flags(contact=True, limit=False)
         d.qpos[:], d.qvel[:] = qpos, qvel
         dev.latch(q[2] - self.params.L_to)
