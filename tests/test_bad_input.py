@@ -244,3 +244,34 @@ def test_broken_pipe_ends_quietly(tmp_path):
                        capture_output=True, text=True, timeout=120, env=dict(os.environ))
     assert r.returncode == 0 and "Traceback" not in r.stderr and "BrokenPipe" not in r.stderr, r.stderr
 
+
+
+def test_a_scan_that_starts_past_the_search_limit_ends():
+    """A coarse step beyond the search limit (here 0.5 m up) ends the scan at once: no spin."""
+    from slom_mj.basin.search import _Cell
+    cell = _Cell(("lqr", "UAN", "reference"), 1, 0.5, 0.1, 1)
+    fine = cell.wanted()                  # no coarse height: only the fine ones below it
+    assert cell.stopped and cell.limit_reached and fine == [0.1, 0.2, 0.3, 0.4]
+    for H in fine:
+        cell.record(H, H < 0.25)
+    assert cell.done and cell.row() == (0.2, [])
+
+
+def test_render_scene_with_a_landing_behind_the_last_one():
+    """A falling hopper lands behind its previous foothold: the steps are still drawn."""
+    from slom_mj.render import scene_spec
+    spec = scene_spec(Params(), ground=[0.06, 0.06, 0.06], feet=[0.0, 0.4, 0.1, -0.2])
+    spec.compile()   # every step geom has a positive size
+
+
+def test_closed_loop_can_run_past_convergence():
+    """--hops with a controller renders that many hops: the loop goes on after converging."""
+    from slom_mj.closed_loop import run
+    from slom_mj.controllers import design_model
+    plant, rmap = design_model("reference")
+    c = build("lqr", "reference")
+    short = run(rmap, c, plant.x_bar, Terrain("UAN", 0.01), max_hops=40)
+    long = run(rmap, build("lqr", "reference"), plant.x_bar, Terrain("UAN", 0.01), max_hops=40,
+               until_converged=False)
+    assert short.converged and short.hops == short.converged_at < 40
+    assert long.hops == 40 and long.converged_at == short.converged_at and long.status == "converged"
