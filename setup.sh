@@ -1,9 +1,10 @@
 #!/usr/bin/env bash
 # Set up a fresh machine: the Debian packages offscreen rendering needs (EGL through Mesa's
-# llvmpipe, or OSMesa), then a virtual environment in .venv with the project installed.
+# llvmpipe, or OSMesa) and Xvfb (the interactive viewer's tests), then a virtual environment
+# in .venv with the project and its test extras (render, dask, data) installed.
 set -euo pipefail
 cd "$(dirname "$0")"
-pkgs="libegl1 libegl-mesa0 libgbm1 libgl1-mesa-dri libosmesa6"
+pkgs="libegl1 libegl-mesa0 libgbm1 libgl1-mesa-dri libosmesa6 xvfb xauth"
 missing=""
 for p in $pkgs; do dpkg -s "$p" >/dev/null 2>&1 || missing="$missing $p"; done
 if [ -n "$missing" ]; then

@@ -1,10 +1,11 @@
 """Timestep convergence of the MuJoCo engine: fixed point and lambda_1 error against the
 reference engine for several timesteps, with the observed order (JSON, and a PNG plot).
 
-    python benchmarks/timestep_convergence.py [--out renders/timestep_convergence.png]
+    python benchmarks/timestep_convergence.py [--out out/timestep_convergence.png]
 """
 import argparse
 import json
+import os
 import math
 
 import numpy as np
@@ -52,12 +53,13 @@ def plot(result, path):
     ax.grid(True, which="both", alpha=0.3)
     ax.legend()
     fig.tight_layout()
+    os.makedirs(os.path.dirname(path) or ".", exist_ok=True)
     fig.savefig(path)
 
 
 def main(argv=None):
     ap = argparse.ArgumentParser()
-    ap.add_argument("--out", default="renders/timestep_convergence.png")
+    ap.add_argument("--out", default="out/timestep_convergence.png")
     args = ap.parse_args(argv)
     res = study()
     plot(res, args.out)

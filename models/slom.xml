@@ -1,18 +1,16 @@
 <!-- SLOM hopper: springy-legged offset-mass one-legged hopping robot (Sayyad, chapter 2, 4).
+     The robot only; scene.xml adds the ground, the light and a camera.
      Planar: the torso moves in x-z and pitches about -y; the pitch angle is the thesis's
      theta (leg angle from the horizontal).  Every physical number here is Table 2.1 / 4.2;
-     the engine rewrites each from slom_mj.params.Params through MjSpec, and a test checks
-     that these defaults equal Params().  See models/README.md. -->
+     the engine writes each from slom_mj.params.Params through MjSpec (and warns when this
+     file says otherwise), and a test checks that these defaults equal Params().
+     qpos0 is the nominal fixed point standing on the origin (the joints' ref).
+     See models/README.md. -->
 <mujoco model="slom">
   <compiler angle="radian" autolimits="true" inertiafromgeom="false"/>
   <option timestep="0.0005" integrator="implicitfast" cone="elliptic" gravity="0 0 -9.81"/>
   <size memory="1M"/>
 
-  <visual>
-    <global offwidth="1280" offheight="960"/>
-    <headlight ambient="0.35 0.35 0.35" diffuse="0.6 0.6 0.6"/>
-    <quality shadowsize="2048"/>
-  </visual>
 
   <default>
     <default class="collision">
@@ -25,31 +23,21 @@
   </default>
 
   <asset>
-    <texture name="sky" type="skybox" builtin="gradient" rgb1="0.75 0.85 0.95" rgb2="0.35 0.45 0.6"
-             width="256" height="256"/>
-    <texture name="grid" type="2d" builtin="checker" rgb1="0.82 0.84 0.86" rgb2="0.72 0.74 0.77"
-             width="512" height="512"/>
-    <material name="grid" texture="grid" texrepeat="8 8" reflectance="0.05"/>
     <material name="torso" rgba="0.15 0.35 0.75 1"/>
     <material name="leg" rgba="0.85 0.45 0.10 1"/>
     <material name="spring" rgba="0.20 0.70 0.30 1"/>
     <material name="rotor" rgba="0.80 0.15 0.15 1"/>
-    <material name="step" rgba="0.55 0.50 0.45 1"/>
   </asset>
 
   <worldbody>
-    <light name="sun" pos="0 -2 4" dir="0 0.5 -1" directional="true"/>
-    <!-- The ground under the foot: its top face is moved to each landing height by the
-         engine (the step disturbances of section 3.1.2); visual-only copies show the steps. -->
-    <geom name="terrain" class="collision" type="box" size="50 1 0.5" pos="0 0 -0.5"
-          material="grid" group="0" friction="2 0.005 0.0001"/>
-    <camera name="side" pos="0 -3 0.6" xyaxes="1 0 0 0 0 1" mode="fixed"/>
-
-    <body name="torso" pos="0 0 0">
-      <joint name="root_x" type="slide" axis="1 0 0"/>
-      <joint name="root_z" type="slide" axis="0 0 1"/>
+    <!-- at qpos0 (the joints' ref) the hopper stands at the nominal fixed point: body CG at
+         (x_b, y_b) = (0.0124297, 0.65753), theta = 1.39925, the foot on the origin; the engine
+         works with ref = 0 and the torso frame at the origin (it rewrites both) -->
+    <body name="torso" pos="0.0124297 0 0.65753" quat="0.76508372 0 -0.64393083 0">
+      <joint name="root_x" type="slide" axis="1 0 0" ref="0.0124297"/>
+      <joint name="root_z" type="slide" axis="0 0 1" ref="0.65753"/>
       <!-- pitch = theta: the torso frame's x axis is the leg axis (foot to D) -->
-      <joint name="pitch" type="hinge" axis="0 -1 0"/>
+      <joint name="pitch" type="hinge" axis="0 -1 0" ref="1.39925"/>
       <!-- m_b - m_r on the torso, I_b about the CG (the rotor hinge sits at the CG) -->
       <inertial pos="0 0 0" mass="2.5" diaginertia="0.8 0.8 0.8"/>
       <camera name="track" mode="trackcom" pos="0 -2.2 0.2" xyaxes="1 0 0 0 0.3 1"/>

@@ -53,15 +53,26 @@ def negative_values(argv: list[str] | None) -> list[str]:
 
 
 def check_output_file(path: str, what: str) -> str:
-    """Refuse, before any work, an output file that cannot be written."""
+    """Refuse, before any work, an output file that cannot be written; make its folder when
+    it is missing."""
     folder = os.path.dirname(os.path.abspath(path))
     if os.path.isdir(path):
         raise CLIError(f"{what} {path!r} is a folder, not a file")
-    if not os.path.isdir(folder):
-        raise CLIError(f"{what} {path!r}: its folder {folder!r} does not exist or is not writable")
+    check_output_folder(folder, what)
     if not os.access(folder, os.W_OK) or (os.path.exists(path) and not os.access(path, os.W_OK)):
         raise CLIError(f"{what} {path!r} is not writable")
     return path
+
+
+def check_output_folder(folder: str, what: str) -> str:
+    """An output folder: made when missing, refused when it cannot be (a file on the way)."""
+    try:
+        os.makedirs(folder, exist_ok=True)
+    except OSError as exc:
+        raise CLIError(f"{what} {folder!r}: cannot make the folder ({exc.strerror})") from None
+    if not os.access(folder, os.W_OK):
+        raise CLIError(f"{what} {folder!r} is not a writable folder")
+    return folder
 
 
 def check_distinct(paths: dict[str, str]) -> None:

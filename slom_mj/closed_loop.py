@@ -75,6 +75,7 @@ class ClosedLoopResult:
     x_foot0: float
     records: list[Hop]
     extra: dict = field(default_factory=dict)
+    input_names: tuple = ()
 
     @property
     def converged(self) -> bool:
@@ -139,6 +140,36 @@ class ClosedLoopResult:
         [x_b, y_b, l, theta], q', phase labels and w_r."""
         return chain([h.stride for h in self.records])
 
+    def rows(self) -> list[dict]:
+        """One row per hop: k, the inputs asked and applied (by input name), clipped, the
+        landing height, the stride's status, the state after the hop (by state name), the
+        estimate, the sliding variable, the four impact energies and the rotor speed peak."""
+        from .stride import STATE_NAMES
+        names = self.input_names or [f"u{j}" for j in range(self.u.shape[1] if self.hops else 0)]
+        out = []
+        for h in self.records:
+            row = dict(k=h.k, ground=h.ground, status=h.stride.status)
+            for j, n in enumerate(names):
+                row[n] = float(h.u[j])
+                row[f"{n}_asked"] = float(h.u_cmd[j])
+                row[f"{n}_clipped"] = bool(h.clipped[j])
+            for j, n in enumerate(STATE_NAMES[: self.x0.size]):
+                row[n] = float(h.x_next[j]) if h.x_next is not None else float("nan")
+                if h.estimate is not None:
+                    row[f"{n}_estimate"] = float(h.estimate[j])
+            if h.s is not None:
+                row["s"] = h.s
+            row.update({f"energy_{key}": h.stride.energies.get(key, math.nan) for key in ENERGY_KEYS})
+            row["w_r_peak"] = h.stride.w_r_peak
+            row["x_foot"] = h.stride.state.x_foot if h.stride.ok else float("nan")
+            out.append(row)
+        return out
+
+    def to_dataframe(self):
+        """`rows()` as a pandas DataFrame (needs slom_mj[data])."""
+        from .tables import to_dataframe
+        return to_dataframe(self.rows())
+
 
 def clip_inputs(rmap: ReturnMap, u) -> tuple[np.ndarray, np.ndarray]:
     p = rmap.engine.params
@@ -170,7 +201,7 @@ def run(rmap: ReturnMap, controller, x_bar, terrain: Terrain = FLAT, x0=None,
     state = State.from_vector(x)
     out = ClosedLoopResult(status="max_hops", reason="", converged_at=None, fail_hop=None,
                            x0=x.copy(), estimate0=controller.estimate(), x_foot0=state.x_foot,
-                           records=[])
+                           records=[], input_names=tuple(rmap.inputs))
     # convergence on the states the controller regulates (a design without w_r leaves the
     # rotor speed free, chapter 5)
     n_reg = min(x_bar.size, controller.regulated_states)

@@ -1,6 +1,6 @@
 """python -m slom_mj.figures: the thesis's figures from both engines, as PNG (matplotlib).
 
-    python -m slom_mj.figures [--out renders] [--only NAME ...]
+    python -m slom_mj.figures [--out out] [--only NAME ...]
 
 * fixed_point_sequence.png: x_b, y_b, l, theta over six fixed-point strides (Figs. 2.15-2.18);
 * in_place_energy.png: energy and angular momentum of in-place hopping (Figs. 2.8, 2.9);
@@ -20,9 +20,10 @@ import sys
 import numpy as np
 
 from . import lagrangian as lg
-from .cli import Parser, CLIError, entry, negative_values, user_errors
+from .cli import Parser, check_output_folder, entry, negative_values, user_errors
 
 ENGINES = ("reference", "mujoco")
+STATE_AXES = (r"$\theta$ (rad)", r"$\dot{l}$ (m/s)", r"$\dot{\theta}$ (rad/s)")
 STYLE = {"reference": dict(ls="-", lw=1.6), "mujoco": dict(ls="--", lw=1.2)}
 
 
@@ -74,8 +75,8 @@ def fig_fixed_point_sequence(out):
         tr = sequence(name)
         for i, ax in enumerate(axes):
             ax.plot(tr.t, tr.q[:, i], label=name, **STYLE[name])
-    _finish(fig, axes, ("x_b (m)", "y_b (m)", "l (m)", "theta (rad)"), "t (s)",
-            "Fixed point, Delta s = 0.05 m (Figs. 2.15-2.18)", out)
+    _finish(fig, axes, ("x_b (m)", "y_b (m)", "l (m)", r"$\theta$ (rad)"), "t (s)",
+            r"Fixed point, $\Delta s$ = 0.05 m (Figs. 2.15-2.18)", out)
 
 
 def fig_in_place_energy(out):
@@ -88,7 +89,7 @@ def fig_in_place_energy(out):
         axes[0].plot(tr.t, E, label=name, **STYLE[name])
         flight = np.isin(tr.phase, ["flight1", "flight2", "flight3"])
         axes[1].plot(tr.t[flight], np.array(H)[flight], ".", ms=2, label=name)
-    _finish(fig, axes, ("total energy (J)", "angular momentum in flight\n(kg m^2/s)"), "t (s)",
+    _finish(fig, axes, ("total energy (J)", "angular momentum in flight\n(kg m\u00b2/s)"), "t (s)",
             "In-place hopping, d = 0 (Figs. 2.8, 2.9)", out)
 
 
@@ -118,7 +119,7 @@ def fig_lqr_initial_response(out):
             for i, ax in enumerate(axes[:3]):
                 ax.plot(k, res.x[:, i], marker="o", ms=2.5, label=f"{name}, R = {R}", **STYLE[name])
             axes[3].plot(np.arange(res.u.shape[0]), res.u[:, 0], marker="o", ms=2.5, **STYLE[name])
-    _finish(fig, axes, ("theta (rad)", "ldot (m/s)", "thetadot (rad/s)", "u = Delta s (m)"), "hop k",
+    _finish(fig, axes, (*STATE_AXES, r"u = $\Delta s$ (m)"), "hop k",
             "LQR, Q = diag(1, 1, 10), from Delta x0 = [-0.01, 0.1, 0.01] (Figs. 3.6-3.9)", out,
             dict(fontsize=7, ncol=2))
 
@@ -127,16 +128,21 @@ def fig_dsmc_response(out):
     from .terrain import Terrain
     plt = _plt()
     fig, axes = plt.subplots(5, 1, figsize=(7, 9), sharex=True, dpi=100)
+    outcomes = []
     for name in ENGINES:
         for ctrl in ("dsmc-gao", "dsmc-sat"):
             res, _ = _closed_loop(name, ctrl, terrain=Terrain("UAN", 0.052), max_hops=40)
+            outcomes.append(f"{ctrl} on {name}: " + (f"falls at hop {res.fail_hop + 1}" if res.fail_hop is not None
+                                                     else f"{res.status} in {res.hops} hops"))
             k = np.arange(res.x.shape[0])
             for i, ax in enumerate(axes[:3]):
                 ax.plot(k, res.x[:, i], marker="o", ms=2, label=f"{ctrl}, {name}", **STYLE[name])
             axes[3].plot(np.arange(res.u.shape[0]), res.u[:, 0], marker="o", ms=2, **STYLE[name])
             axes[4].plot(np.arange(res.s.shape[0]), res.s, marker="o", ms=2, **STYLE[name])
-    _finish(fig, axes, ("theta (rad)", "ldot (m/s)", "thetadot (rad/s)", "u (m)", "s"), "hop k",
-            "DSMC after a UAN step of 0.052 m (Fig. 3.21)", out, dict(fontsize=7, ncol=2))
+    _finish(fig, axes, (*STATE_AXES, r"u = $\Delta s$ (m)", "s"), "hop k",
+            "DSMC after a UAN step of 0.052 m, the thesis's basin (Fig. 3.21); here:\n"
+            + ";  ".join(outcomes[:2]) + "\n" + ";  ".join(outcomes[2:]), out,
+            dict(fontsize=7, ncol=2))
 
 
 FIGURES = {"fixed_point_sequence": fig_fixed_point_sequence, "in_place_energy": fig_in_place_energy,
@@ -146,12 +152,11 @@ FIGURES = {"fixed_point_sequence": fig_fixed_point_sequence, "in_place_energy": 
 def main(argv=None) -> int:
     ap = Parser(prog="python -m slom_mj.figures", description=__doc__,
                                  formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--out", default="renders", help="folder for the PNGs (default renders)")
+    ap.add_argument("--out", default="out", help="folder for the PNGs (default out; made if missing)")
     ap.add_argument("--only", action="append", choices=sorted(FIGURES), help="just this figure (repeatable)")
     args = ap.parse_args(negative_values(argv))
     with user_errors(ap.prog):
-        if not os.path.isdir(args.out) or not os.access(args.out, os.W_OK):
-            raise CLIError(f"--out {args.out!r}: not a writable folder")
+        check_output_folder(args.out, "--out")
         for name in args.only or FIGURES:
             path = os.path.join(args.out, f"{name}.png")
             FIGURES[name](path)
@@ -159,5 +164,10 @@ def main(argv=None) -> int:
     return 0
 
 
+def run() -> int:
+    """The console script."""
+    return entry(main)
+
+
 if __name__ == "__main__":
-    sys.exit(entry(main))
+    sys.exit(run())

@@ -64,5 +64,10 @@ def main(argv=None) -> int:
     return 0
 
 
+def run() -> int:
+    """The console script."""
+    return entry(main)
+
+
 if __name__ == "__main__":
-    sys.exit(entry(main))
+    sys.exit(run())

@@ -1,109 +1,148 @@
-"""python -m slom_mj.render: offscreen video of a hop sequence on the MuJoCo engine.
+"""Offscreen renders of hop sequences on the MuJoCo model, as a library and as a tool.
+
+Library (never changes the process; it needs MUJOCO_GL set before mujoco is imported)::
+
+    import os; os.environ["MUJOCO_GL"] = "egl"           # or "osmesa"
+    from slom_mj import render
+    frames = render.render(result)                       # a ClosedLoopResult, strides, a Trajectory
+    render.show(frames)                                  # in Jupyter
+    render.write_video("hops.gif", frames)
+
+Tool::
 
     python -m slom_mj.render [--hops 6] [--controller NAME --disturbance UAN --height 0.03]
-                             [--fps 30] [--size 640x480] [--out renders/hops.mp4] [--gif]
+                             [--fps 30] [--size 640x480] [--out out/hops.mp4] [--gif]
 
 Without --controller: the open-loop fixed point (Fig. 2.19), Delta s = 0.05 m every hop.
-The camera follows the hopper; the steps are drawn where the hopper lands; a caption gives
-the hop number and the controller.  Rendering is offscreen: MUJOCO_GL=egl by default,
-falling back to osmesa (with a message) when EGL is not available.
+The camera follows the hopper; the ground of each landing is drawn at its height, with a
+10 cm scale; a caption gives the hop, the run and the time.  The tool picks MUJOCO_GL=egl
+when it is unset and falls back to osmesa (with a message) when EGL is not available.
 """
 from __future__ import annotations
 
+import argparse
+import math
 import os
+import shutil
 import sys
 
-if __name__ == "__main__" and "MUJOCO_GL" not in os.environ:
-    os.environ["MUJOCO_GL"] = "egl"
+import numpy as np
 
-import argparse  # noqa: E402
-import math  # noqa: E402
-
-import numpy as np  # noqa: E402
-
-from .cli import CLIError, Parser, check_output_file, entry, negative_values, user_errors  # noqa: E402
-from .params import parse_set  # noqa: E402
+from .cli import CLIError, Parser, check_output_file, negative_values, user_errors
+from .params import Params, parse_set
 
 FALLBACK_FLAG = "SLOM_RENDER_FALLBACK"
 MAX_SIZE = (1280, 960)   # the model's offscreen framebuffer (models/slom.xml, <visual><global>)
+SCALE_M = 0.1            # height of the scale bar drawn beside the first step, m
+GL_PACKAGES = "libegl1 libegl-mesa0 libgbm1 libgl1-mesa-dri (EGL) or libosmesa6 (OSMesa)"
 
 
-def simulate(hops: int, controller: str | None, disturbance: str, height: float, params):
-    """Run the hop sequence on the MuJoCo engine; returns (trajectory, hop index per sample,
-    landing heights, foot positions, caption label)."""
-    from .stride import Trajectory
+class RenderError(RuntimeError):
+    """No OpenGL context for offscreen rendering: names MUJOCO_GL and what to set."""
+
+
+def _sequence(obj):
+    """(trajectory on one clock, hop index per sample, landing heights, foot positions)
+    of a ClosedLoopResult, an OpenLoopResult, a list of StrideResults or a Trajectory."""
+    from .closed_loop import ClosedLoopResult, OpenLoopResult
+    from .stride import StrideResult, Trajectory
+    if isinstance(obj, Trajectory):
+        return obj, np.zeros(obj.t.size, dtype=int), [0.0], [0.0]
+    if isinstance(obj, ClosedLoopResult):
+        strides, ground, feet = [h.stride for h in obj.records], list(obj.ground), list(obj.x_foot)
+    elif isinstance(obj, OpenLoopResult):
+        strides, ground, feet = obj.strides, obj.ground, obj.x_foot
+    elif isinstance(obj, (list, tuple)) and obj and all(isinstance(r, StrideResult) for r in obj):
+        strides = list(obj)
+        ground = [r.state.y_ground if r.ok else math.nan for r in strides]
+        feet = [0.0] + [r.state.x_foot for r in strides if r.ok]
+    else:
+        raise TypeError(f"cannot render a {type(obj).__name__}: give a ClosedLoopResult, an "
+                        "OpenLoopResult, a list of StrideResults or a Trajectory")
+    trajs = [r.trajectory for r in strides]
+    if not trajs or any(tr is None for tr in trajs):
+        raise ValueError("the strides carry no trajectory: run them with trajectory=True")
+    ground = [g if math.isfinite(g) else ground[k - 1] if k else 0.0 for k, g in enumerate(ground)]
+    traj, hop = Trajectory.chain(trajs, [tr.t[-1] for tr in trajs])
+    return traj, hop, ground, feet
+
+
+def simulate(hops: int, controller: str | None, disturbance: str, height: float, params: Params):
+    """The tool's run on the MuJoCo engine: the open-loop fixed point, or the named
+    controller for all `hops` hops; returns (result, caption label)."""
     from .terrain import Terrain
     terrain = Terrain(disturbance, height)
     if controller is None:
         from .analysis import nominal_fixed_point
         from .closed_loop import open_loop
         rmap, fp = nominal_fixed_point("mujoco", params)
-        res = open_loop(rmap, fp.x, fp.u, hops, terrain)
-        strides, ground, feet = res.strides, res.ground, res.x_foot
-        label = "open loop, fixed point (Delta s = 0.05 m)"
-    else:
-        from .closed_loop import run
-        from .controllers import PLANT_INPUTS, build, design_model
-        plant, rmap = design_model("mujoco", params, PLANT_INPUTS[controller])
-        c = build(controller, "mujoco", params).at_setpoint(plant.x_bar, plant.u_bar)
-        res = run(rmap, c, plant.x_bar, terrain, max_hops=hops, trajectory=True, until_converged=False)
-        strides = [h.stride for h in res.records]
-        ground, feet = list(res.ground), list(res.x_foot)
-        label = f"{controller}, {disturbance} step {height:+.3f} m"
-    trajs = [r.trajectory for r in strides]
-    traj, hop = Trajectory.chain(trajs, [tr.t[-1] for tr in trajs])
-    return traj, hop, ground, feet, label
+        return open_loop(rmap, fp.x, fp.u, hops, terrain), "open loop, fixed point (\u0394s = 0.05 m)"
+    from .closed_loop import run
+    from .controllers import PLANT_INPUTS, build, design_model
+    plant, rmap = design_model("mujoco", params, PLANT_INPUTS[controller])
+    c = build(controller, "mujoco", params).at_setpoint(plant.x_bar, plant.u_bar)
+    res = run(rmap, c, plant.x_bar, terrain, max_hops=hops, trajectory=True, until_converged=False)
+    return res, f"{controller}, {disturbance} step {height:+.3f} m"
 
 
-def scene_spec(params, ground, feet):
-    """The model with visual-only step boxes under each stance (the collision terrain hidden)."""
-    from .mujoco_engine import build_spec
-    spec = build_spec(params)
-    spec.geom("terrain").rgba = [0, 0, 0, 0]
+def _ground_pieces(ground, feet):
+    """(start, end, height) of each stretch of ground: the take-off ground, then each
+    landing's, from midway between footholds; equal neighbours merged (no false edges)."""
     heights = [0.0] + list(ground)
     xs = list(feet) + [feet[-1] + 0.3] * (len(heights) - len(feet))
     edges = [xs[0] - 3.0] + [0.5 * (a + b) for a, b in zip(xs[:-1], xs[1:])] + [xs[-1] + 3.0]
     # a falling hopper can land behind its last foothold: the edges then never move back
     edges = list(np.maximum.accumulate(edges))
+    pieces: list[list[float]] = []
     for j, H in enumerate(heights):
         a, b = edges[j], edges[j + 1]
         if b - a < 1e-6:
             continue   # that stance left no ground of its own to draw
-        spec.worldbody.add_geom(name=f"step{j}", type=mujoco_geom_box(), size=[(b - a) / 2, 0.4, 2.0],
-                                pos=[(a + b) / 2, 0.0, H - 2.0], contype=0, conaffinity=0,
-                                rgba=[0.62, 0.58, 0.52, 1] if j % 2 else [0.70, 0.67, 0.60, 1])
+        if pieces and abs(pieces[-1][2] - H) < 1e-9:
+            pieces[-1][1] = b
+        else:
+            pieces.append([a, b, H])
+    return pieces
+
+
+def scene_spec(params: Params, ground, feet):
+    """The model with visual-only ground under each stance at its height, and a scale bar
+    (the collision terrain hidden)."""
+    import mujoco
+    from .mujoco_engine import build_spec
+    spec = build_spec(params)
+    spec.geom("terrain").rgba = [0, 0, 0, 0]
+    box = mujoco.mjtGeom.mjGEOM_BOX
+    for j, (a, b, H) in enumerate(_ground_pieces(ground, feet)):
+        shade = [0.70, 0.67, 0.60, 1] if abs(H) < 1e-9 else [0.80, 0.55, 0.35, 1] if H > 0 else [0.45, 0.50, 0.62, 1]
+        spec.worldbody.add_geom(name=f"step{j}", type=box, size=[(b - a) / 2, 0.4, 2.0],
+                                pos=[(a + b) / 2, 0.0, H - 2.0], contype=0, conaffinity=0, rgba=shade)
+    x0 = feet[0] - 0.5
+    spec.worldbody.add_geom(name="scale", type=box, size=[0.004, 0.005, SCALE_M / 2],
+                            pos=[x0, -0.45, SCALE_M / 2], contype=0, conaffinity=0, rgba=[0.1, 0.1, 0.1, 1])
+    for k in range(3):
+        spec.worldbody.add_geom(name=f"scale_tick{k}", type=box, size=[0.02, 0.005, 0.002],
+                                pos=[x0, -0.45, k * SCALE_M / 2], contype=0, conaffinity=0,
+                                rgba=[0.1, 0.1, 0.1, 1])
     return spec
 
 
-def mujoco_geom_box():
-    import mujoco
-    return mujoco.mjtGeom.mjGEOM_BOX
-
-
 def make_renderer(model, width: int, height: int):
+    """mujoco.Renderer, or RenderError naming MUJOCO_GL and what to set."""
+    import warnings
+    backend = os.environ.get("MUJOCO_GL")
     try:
         import mujoco
-        return mujoco.Renderer(model, height=height, width=width)
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")   # GLFW's own warnings when it finds no display
+            return mujoco.Renderer(model, height=height, width=width)
     except Exception as exc:
-        backend = os.environ.get("MUJOCO_GL", "")
-        if backend == "egl" and not os.environ.get(FALLBACK_FLAG):
-            print(f"render: EGL is not available ({exc}); falling back to osmesa", file=sys.stderr)
-            os.environ["MUJOCO_GL"] = "osmesa"
-            os.environ["PYOPENGL_PLATFORM"] = "osmesa"
-            os.environ[FALLBACK_FLAG] = "1"
-            os.execv(sys.executable, [sys.executable, "-m", "slom_mj.render"] + sys.argv[1:])
-        raise CLIError(f"no working OpenGL backend for offscreen rendering (MUJOCO_GL={backend!r}: {exc}); "
-                       "install libegl1 libegl-mesa0 libgbm1 libgl1-mesa-dri, or libosmesa6") from None
-
-
-def probe_gl() -> None:
-    """Fail fast (or fall back to osmesa) before any simulation if no GL backend works."""
-    try:
-        import mujoco
-    except RuntimeError as exc:  # mujoco rejects an unknown MUJOCO_GL at import
-        raise CLIError(f"no working OpenGL backend for offscreen rendering: {exc}") from None
-    m = mujoco.MjModel.from_xml_string("<mujoco><worldbody><geom size='1'/></worldbody></mujoco>")
-    make_renderer(m, 16, 16).close()
+        if backend is None:
+            raise RenderError("no OpenGL context for offscreen rendering: MUJOCO_GL is not set; set "
+                              "MUJOCO_GL=egl (or osmesa) before mujoco is first imported") from None
+        raise RenderError(f"no working OpenGL backend for offscreen rendering (MUJOCO_GL={backend!r}: "
+                          f"{' '.join(str(exc).split())}); set MUJOCO_GL=egl or osmesa, with "
+                          f"{GL_PACKAGES} installed") from None
 
 
 def caption(img: np.ndarray, text: str) -> np.ndarray:
@@ -115,40 +154,57 @@ def caption(img: np.ndarray, text: str) -> np.ndarray:
     return np.asarray(im)
 
 
-def render_frames(params, traj, hop, ground, feet, label, fps: float, width: int, height: int):
+def render(obj, width: int = 640, height: int = 480, fps: float = 30.0, label: str = "",
+           params: Params | None = None) -> list[np.ndarray]:
+    """Frames (height x width x 3, uint8) of a hop sequence, `fps` a second of its time.
+
+    Parameters
+    ----------
+    obj : ClosedLoopResult, OpenLoopResult, list of StrideResult, or Trajectory
+        What to draw; strides and closed loops need trajectory=True.
+    width, height : int
+        Pixels, at most 1280 x 960.
+    fps : float
+        Frames per second of simulated time.
+    label : str
+        Caption text beside the hop number and the time.
+    params : Params
+        The hopper drawn (default: the nominal one).
+
+    Raises
+    ------
+    RenderError
+        No OpenGL context (MUJOCO_GL unset or not working).
+    """
     import mujoco
     from .mujoco_engine import Coordinates
-    spec = scene_spec(params, ground, feet)
-    model = spec.compile()
+    params = params or Params()
+    if not (0 < width <= MAX_SIZE[0] and 0 < height <= MAX_SIZE[1]):
+        raise ValueError(f"size {width}x{height}: at most {MAX_SIZE[0]}x{MAX_SIZE[1]} (the offscreen framebuffer)")
+    traj, hop, ground, feet = _sequence(obj)
+    model = scene_spec(params, ground, feet).compile()
+    renderer = make_renderer(model, width, height)
     data = mujoco.MjData(model)
     coords = Coordinates(model, params)
     # the rotor's angle relative to the body, integrated over the whole sequence
     rel = traj.w_r - traj.qd[:, 3]
     angle = np.concatenate([[0.0], np.cumsum(0.5 * (rel[1:] + rel[:-1]) * np.diff(traj.t))])
-    renderer = make_renderer(model, width, height)
-    times = np.arange(traj.t[0], traj.t[-1], 1.0 / fps)
     frames = []
     cam = model.camera("track").id
-    for t in times:
+    for t in np.arange(traj.t[0], traj.t[-1], 1.0 / fps):
         i = min(int(np.searchsorted(traj.t, t)), traj.t.size - 1)
-        qpos, _ = coords.to_mujoco(traj.q[i], traj.qd[i], traj.w_r[i], rotor_angle=angle[i])
-        data.qpos[:] = qpos
+        data.qpos[:], _ = coords.to_mujoco(traj.q[i], traj.qd[i], traj.w_r[i], rotor_angle=angle[i])
         mujoco.mj_forward(model, data)
         renderer.update_scene(data, camera=cam)
-        frames.append(caption(renderer.render(), f"hop {int(hop[i]) + 1}   {label}   t = {t:5.2f} s"))
+        H = ground[min(int(hop[i]), len(ground) - 1)]
+        frames.append(caption(renderer.render(), f"hop {int(hop[i]) + 1}  {label}  ground {H:+.3f} m  "
+                                                 f"(bar {SCALE_M * 100:.0f} cm)  t = {t:5.2f} s"))
     renderer.close()
     return frames
 
 
-def video_writer():
-    """mediapy, pointed at an ffmpeg: the system's, or the one imageio-ffmpeg ships."""
-    import mediapy
-    mediapy.set_ffmpeg(ffmpeg_exe())
-    return mediapy
-
-
 def ffmpeg_exe() -> str:
-    import shutil
+    """The system's ffmpeg, or the one imageio-ffmpeg ships."""
     exe = shutil.which("ffmpeg")
     if exe is None:
         import imageio_ffmpeg
@@ -156,24 +212,56 @@ def ffmpeg_exe() -> str:
     return exe
 
 
+def _mediapy():
+    """mediapy, pointed at an ffmpeg."""
+    import mediapy
+    mediapy.set_ffmpeg(ffmpeg_exe())
+    return mediapy
+
+
+def _point_mediapy_at_ffmpeg() -> None:
+    """With slom_mj.render imported, plain mediapy.write_video works on a machine without a
+    system ffmpeg too (it then uses the one imageio-ffmpeg ships)."""
+    import importlib.util
+    if shutil.which("ffmpeg") is None and importlib.util.find_spec("mediapy") and \
+            importlib.util.find_spec("imageio_ffmpeg"):
+        _mediapy()
+
+
+_point_mediapy_at_ffmpeg()
+
+
+def write_video(path: str, frames, fps: float = 30.0, gif: bool | None = None) -> None:
+    """Write frames as an mp4, or a GIF (by default when the name ends in .gif)."""
+    gif = str(path).endswith(".gif") if gif is None else gif
+    _mediapy().write_video(path, frames, fps=fps, **(dict(codec="gif") if gif else {}))
+
+
+def show(frames, fps: float = 30.0) -> None:
+    """Display frames in a Jupyter notebook."""
+    _mediapy().show_video(frames, fps=fps)
+
+
 def read_frames(path: str) -> np.ndarray:
     """Decode a written video back into frames (N, H, W, 3), uint8: GIFs with Pillow, the
     rest with ffmpeg (mediapy's reader passes an option current ffmpeg no longer knows)."""
+    import re
     import subprocess
     if path.endswith(".gif"):
         from PIL import Image, ImageSequence
         with Image.open(path) as im:
             return np.array([np.asarray(f.convert("RGB")) for f in ImageSequence.Iterator(im)])
     probe = subprocess.run([ffmpeg_exe(), "-i", path], capture_output=True, text=True)
-    import re
     m = re.search(r"Video: .*?, (\d+)x(\d+)", probe.stderr)
     if m is None:
-        raise CLIError(f"{path!r} does not decode as a video")
+        raise ValueError(f"{path!r} does not decode as a video")
     w, h = int(m.group(1)), int(m.group(2))
     raw = subprocess.run([ffmpeg_exe(), "-v", "error", "-i", path, "-f", "rawvideo", "-pix_fmt", "rgb24", "-"],
                          capture_output=True, check=True).stdout
     return np.frombuffer(raw, np.uint8).reshape(-1, h, w, 3)
 
+
+# --- the tool ----------------------------------------------------------------------------------
 
 def parse_size(text: str) -> tuple[int, int]:
     try:
@@ -187,16 +275,26 @@ def parse_size(text: str) -> tuple[int, int]:
     return w, h
 
 
+def _probe_gl() -> None:
+    """Make a tiny renderer: RenderError (or CLIError for a name MuJoCo rejects) if none works."""
+    try:
+        import mujoco
+    except RuntimeError as exc:  # mujoco rejects an unknown MUJOCO_GL at import
+        raise CLIError(f"no working OpenGL backend for offscreen rendering: {exc}") from None
+    m = mujoco.MjModel.from_xml_string("<mujoco><worldbody><geom size='1'/></worldbody></mujoco>")
+    make_renderer(m, 16, 16).close()
+
+
 def main(argv=None) -> int:
     ap = Parser(prog="python -m slom_mj.render", description=__doc__,
-                                 formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--hops", type=int, default=6)
+                formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--hops", type=int, default=6, help="hops to render (default 6)")
     ap.add_argument("--controller", default=None, help="a controller name (default: open loop)")
     ap.add_argument("--disturbance", default="UAN", help="UAN, DAN, UDTN or DUTN")
     ap.add_argument("--height", type=float, default=0.0, help="step height H, m")
     ap.add_argument("--fps", type=float, default=30.0)
-    ap.add_argument("--size", default="640x480", help="WIDTHxHEIGHT in pixels")
-    ap.add_argument("--out", default=None, help="output file (default renders/hops.mp4, or .gif with --gif)")
+    ap.add_argument("--size", default="640x480", help="WIDTHxHEIGHT in pixels (at most 1280x960)")
+    ap.add_argument("--out", default=None, help="output file (default out/hops.mp4, or .gif with --gif)")
     ap.add_argument("--gif", action="store_true", help="write a GIF instead of an mp4")
     ap.add_argument("--set", dest="sets", action="append", default=[], metavar="NAME=VALUE")
     args = ap.parse_args(negative_values(argv))
@@ -207,27 +305,44 @@ def main(argv=None) -> int:
             raise CLIError(f"--fps {args.fps!r}: must be a positive number")
         if args.hops < 1:
             raise CLIError(f"--hops {args.hops}: must be at least 1")
-        out = check_output_file(args.out or os.path.join("renders", "hops.gif" if args.gif else "hops.mp4"),
-                                "--out")
+        out = check_output_file(args.out or os.path.join("out", "hops.gif" if args.gif else "hops.mp4"), "--out")
         if args.controller is not None:
             from .controllers import CONTROLLERS
             if args.controller not in CONTROLLERS:
                 raise CLIError(f"unknown controller {args.controller!r}; choose from {', '.join(CONTROLLERS)}")
         from .terrain import Terrain
         Terrain(args.disturbance, args.height)
-        probe_gl()
-        traj, hop, ground, feet, label = simulate(args.hops, args.controller, args.disturbance,
-                                                  args.height, params)
-        frames = render_frames(params, traj, hop, ground, feet, label, args.fps, width, height)
-        mediapy = video_writer()
-        if args.gif or out.endswith(".gif"):
-            mediapy.write_video(out, frames, fps=args.fps, codec="gif")
-        else:
-            mediapy.write_video(out, frames, fps=args.fps)
+        try:
+            _probe_gl()
+        except RenderError as exc:
+            if _fall_back(argv, exc):
+                return 0   # not reached: the tool has re-run itself on OSMesa
+            raise CLIError(str(exc)) from None
+        result, label = simulate(args.hops, args.controller, args.disturbance, args.height, params)
+        frames = render(result, width, height, args.fps, label, params)
+        write_video(out, frames, args.fps, gif=args.gif or out.endswith(".gif"))
     print(f"wrote {out}: {len(frames)} frames, {width}x{height}, {args.fps:g} fps "
           f"({os.environ.get('MUJOCO_GL')})")
     return 0
 
 
+def _fall_back(argv, exc) -> bool:
+    """The tool (never the library) re-runs itself on OSMesa when EGL does not start."""
+    if os.environ.get("MUJOCO_GL") != "egl" or os.environ.get(FALLBACK_FLAG):
+        return False
+    print(f"render: EGL is not available ({exc}); falling back to osmesa", file=sys.stderr)
+    env = dict(os.environ, MUJOCO_GL="osmesa", PYOPENGL_PLATFORM="osmesa", **{FALLBACK_FLAG: "1"})
+    args = list(sys.argv[1:] if argv is None else argv)
+    os.execve(sys.executable, [sys.executable, "-m", "slom_mj.render"] + args, env)
+    return True
+
+
+def run() -> int:
+    """The console script: MUJOCO_GL=egl unless set, then the tool."""
+    from .cli import entry
+    os.environ.setdefault("MUJOCO_GL", "egl")
+    return entry(main)
+
+
 if __name__ == "__main__":
-    sys.exit(entry(main))
+    sys.exit(run())

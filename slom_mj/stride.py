@@ -97,14 +97,31 @@ FAILURES = {
 
 @dataclass
 class Trajectory:
-    """Dense trajectory of one stride: t (N,), q (N, 4), qd (N, 4), phase (N,) labels
-    ('flight1', 'flight2', 'flight3', 'stance'), w_r (N,)."""
+    """Dense trajectory of one stride (its clock starts at 0) or of several on one clock
+    (`Trajectory.chain`, `ClosedLoopResult.trajectory()`): t (N,) s; q (N, 4) with columns
+    [x_b, y_b, l, theta] (m, m, m, rad) and qd (N, 4) their rates; phase (N,) labels
+    ('flight1', 'flight2', 'flight3', 'stance', MuJoCo also 'takeoff'); w_r (N,) the rotor's
+    absolute speed, rad/s.  `columns()` names them."""
 
     t: np.ndarray
     q: np.ndarray
     qd: np.ndarray
     phase: np.ndarray
     w_r: np.ndarray
+
+    def columns(self) -> dict[str, np.ndarray]:
+        """Named columns: t, x_b, y_b, l, theta, their rates (x_b_dot, ...), phase, w_r."""
+        out = {"t": self.t}
+        out.update({n: self.q[:, i] for i, n in enumerate(Q_NAMES)})
+        out.update({f"{n}_dot": self.qd[:, i] for i, n in enumerate(Q_NAMES)})
+        out.update(phase=self.phase, w_r=self.w_r)
+        return out
+
+    def to_dataframe(self):
+        """`columns()` as a pandas DataFrame (needs slom_mj[data])."""
+        from .tables import to_dataframe
+        cols = self.columns()
+        return to_dataframe([dict(zip(cols, vals)) for vals in zip(*cols.values())])
 
     @classmethod
     def concat(cls, parts: list["Trajectory"]) -> "Trajectory":

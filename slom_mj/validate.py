@@ -76,48 +76,81 @@ def engine_report(name: str, params) -> dict:
     return out
 
 
+# Tolerances per engine, and why.  Reference: DOP853 at rtol 1e-10 keeps energy (about
+# 33 J) to 1e-7 J over a phase, positions and momenta to 1e-9; impact maps are linear
+# algebra.  MuJoCo: its flight is second order (1e-6); its soft contact and latch make the
+# stance first order (5e-3 J) and the impacts agree with the rigid maps within 0.5 %; the
+# natural take-off is sampled once a step (the foot moves 0.85 mm a step: 5e-4 m).
+TOLERANCES = {
+    "reference": dict(energy_flight=1e-7, energy_stance=1e-7, loss_rel=1e-9, ballistic=1e-9,
+                      natural=1e-9, momentum=1e-9, thesis_natural=1e-4),
+    "mujoco": dict(energy_flight=1e-6, energy_stance=5e-3, loss_rel=5e-3, ballistic=1e-6,
+                   natural=5e-4, momentum=1e-6, thesis_natural=5e-4),
+}
+THESIS_DROP_TOL = 3e-3   # J: the thesis prints 0.441 (its g = 9.8 gives 0.4410; ours 9.81: 0.4415)
+
+
+def checks(name: str, r: dict) -> list[tuple[str, float, float, float]]:
+    """(check, value, expected, tolerance) of one engine's report; PASS when
+    |value - expected| <= tolerance."""
+    tol = TOLERANCES[name]
+    out = []
+    for ph, E in r["test1_energy_variation_J"].items():
+        out.append((f"Test 1 energy variation, {ph} (J)", E, 0.0,
+                    tol["energy_stance" if ph == "stance" else "energy_flight"]))
+    t2 = r["test2_drop_landing_loss_J"]
+    out.append(("Test 2 drop landing loss vs leg kinetic energy (J)", t2["engine"], t2["leg_kinetic_energy"],
+                tol["loss_rel"] * t2["leg_kinetic_energy"]))
+    out.append(("Test 2 drop landing loss vs the thesis (J)", t2["engine"], t2["thesis"], THESIS_DROP_TOL))
+    t3 = r["test3_inplace_takeoff_loss_J"]
+    out.append(("Test 3 take-off loss vs momentum closed form (J)", t3["engine"], t3["momentum_closed_form"],
+                tol["loss_rel"] * t3["momentum_closed_form"]))
+    out.append(("Test 4 CG off its parabola, max (m)", r["test4_ballistic_max_error_m"], 0.0, tol["ballistic"]))
+    t5 = r["test5_natural_takeoff_l_m"]
+    out.append(("Test 5 natural take-off length vs closed form (m)", t5["engine"], t5["closed_form"], tol["natural"]))
+    out.append(("Test 5 natural take-off length vs the thesis (m)", t5["engine"], t5["thesis"],
+                tol["thesis_natural"]))
+    out.append(("Test 6 flight angular momentum variation", r["test6_flight_angular_momentum_variation"], 0.0,
+                tol["momentum"]))
+    im = r["impacts_at_fixed_point_J"]
+    for k in ("landing", "takeoff"):
+        out.append((f"fixed point: {k} loss vs the rigid map (J)", im[k], im[f"{k}_rigid"],
+                    tol["loss_rel"] * im[f"{k}_rigid"]))
+    return out
+
+
 def main(argv=None) -> int:
     ap = Parser(prog="python -m slom_mj.validate", description=__doc__,
-                                 formatter_class=argparse.RawDescriptionHelpFormatter)
+                formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--set", dest="sets", action="append", default=[], metavar="NAME=VALUE")
     ap.add_argument("--json", action="store_true")
     args = ap.parse_args(negative_values(argv))
     with user_errors(ap.prog):
         params = params_from(args)
         reports = {name: engine_report(name, params) for name in ENGINES}
+    table = {name: [dict(check=c, value=v, expected=e, tolerance=t, passed=bool(abs(v - e) <= t))
+                    for c, v, e, t in checks(name, r)] for name, r in reports.items()}
+    failed = sum(not row["passed"] for rows in table.values() for row in rows)
     if args.json:
-        print(json.dumps(reports))
-        return 0
-    ref, mj = reports["reference"], reports["mujoco"]
+        print(json.dumps(dict(reports=reports, checks=table, failed=failed)))
+        return 1 if failed else 0
+    for name in ENGINES:
+        x = reports[name]["fixed_point"]
+        print(f"{name} engine: fixed point theta = {x[0]:.6f} rad, ldot = {x[1]:.6f} m/s, "
+              f"thetadot = {x[2]:.6f} rad/s")
+        print(f"  {'check':52s} {'value':>13s} {'expected':>13s} {'tolerance':>10s}")
+        for row in table[name]:
+            print(f"  {row['check']:52s} {row['value']:13.6g} {row['expected']:13.6g} "
+                  f"{row['tolerance']:10.2g}  {'PASS' if row['passed'] else 'FAIL'}")
+    total = sum(len(rows) for rows in table.values())
+    print(f"{total - failed} of {total} checks PASS" + (f", {failed} FAIL" if failed else ""))
+    return 1 if failed else 0
 
-    def row(label, a, b, fmt="{:.6g}"):
-        diff = "" if not (isinstance(a, float) and isinstance(b, float)) else f"{b - a:+.3g}"
-        print(f"  {label:44s} {fmt.format(a):>14s} {fmt.format(b):>14s} {diff:>11s}")
 
-    print(f"  {'':44s} {'reference':>14s} {'mujoco':>14s} {'mj - ref':>11s}")
-    for i, k in enumerate(("theta", "ldot", "thetadot")):
-        row(f"fixed point {k}", ref["fixed_point"][i], mj["fixed_point"][i])
-    for ph in ("flight1", "flight2", "flight3", "stance"):
-        row(f"Test 1 energy variation, {ph} (J)", ref["test1_energy_variation_J"][ph],
-            mj["test1_energy_variation_J"][ph], "{:.2e}")
-    t2r, t2m = ref["test2_drop_landing_loss_J"], mj["test2_drop_landing_loss_J"]
-    row("Test 2 drop landing loss (J)", t2r["engine"], t2m["engine"])
-    print(f"  {'   leg kinetic energy / thesis (J)':44s} {t2r['leg_kinetic_energy']:14.6g} {t2r['thesis']:14.6g}")
-    t3r, t3m = ref["test3_inplace_takeoff_loss_J"], mj["test3_inplace_takeoff_loss_J"]
-    row("Test 3 take-off loss (J)", t3r["engine"], t3m["engine"])
-    row("   momentum closed form (J)", t3r["momentum_closed_form"], t3m["momentum_closed_form"])
-    row("Test 4 CG off its parabola, max (m)", ref["test4_ballistic_max_error_m"],
-        mj["test4_ballistic_max_error_m"], "{:.2e}")
-    t5r, t5m = ref["test5_natural_takeoff_l_m"], mj["test5_natural_takeoff_l_m"]
-    row("Test 5 natural take-off length (m)", t5r["engine"], t5m["engine"])
-    print(f"  {'   closed form / thesis (m)':44s} {t5r['closed_form']:14.6g} {t5r['thesis']:14.6g}")
-    row("Test 6 flight angular momentum variation", ref["test6_flight_angular_momentum_variation"],
-        mj["test6_flight_angular_momentum_variation"], "{:.2e}")
-    ir, im = ref["impacts_at_fixed_point_J"], mj["impacts_at_fixed_point_J"]
-    for k in ("landing", "landing_rigid", "takeoff", "takeoff_rigid"):
-        row(f"fixed point: {k.replace('_', ' ')} loss (J)", ir[k], im[k])
-    return 0
+def run() -> int:
+    """The console script."""
+    return entry(main)
 
 
 if __name__ == "__main__":
-    sys.exit(entry(main))
+    sys.exit(run())

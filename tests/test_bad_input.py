@@ -105,12 +105,11 @@ def test_output_paths_are_checked_before_any_work(tmp_path, capsys):
     folder.mkdir()
     cases = [
         (["--out", str(folder)], "is a folder, not a file"),
-        (["--out", str(tmp_path / "afile" / "runs.jsonl")], "does not exist or is not writable"),
-        (["--out", str(tmp_path / "missing" / "runs.jsonl")], "does not exist"),
+        (["--out", str(tmp_path / "afile" / "runs.jsonl")], "cannot make the folder (Not a directory)"),
         (["--out", str(tmp_path / "s.json"), "--map", "0:0.01:2", "--disturbance", "UAN",
           "--map-out", str(tmp_path / "s")], "is the same file as --out"),
-        (["--map", "0:0.01:2", "--disturbance", "UAN", "--map-out", str(folder / "sub" / "m")],
-         "does not exist"),
+        (["--map", "0:0.01:2", "--disturbance", "UAN", "--map-out", str(tmp_path / "afile" / "m")],
+         "cannot make the folder"),
     ]
     for args, words in cases:
         assert call(basin.main, REF + args) == 2
@@ -118,12 +117,12 @@ def test_output_paths_are_checked_before_any_work(tmp_path, capsys):
         assert len(err) == 1 and words in err[0], err
     assert not (tmp_path / "s.json").exists()          # nothing was started, nothing written
     for args, words in [(["--out", str(folder)], "is a folder"),
-                        (["--out", str(tmp_path / "afile" / "x.mp4")], "does not exist")]:
+                        (["--out", str(tmp_path / "afile" / "x.mp4")], "cannot make the folder")]:
         assert call(render.main, args) == 2
         err = capsys.readouterr().err.strip().splitlines()
         assert len(err) == 1 and words in err[0], err
     assert call(figures.main, ["--out", str(tmp_path / "afile")]) == 2
-    assert "not a writable folder" in capsys.readouterr().err
+    assert "cannot make the folder" in capsys.readouterr().err
 
 
 STORE_ARGS = REF + ["--controller", "lqr", "--disturbance", "UAN", "--resolution", "0.01", "--json",

@@ -42,7 +42,7 @@ def test_render_with_controller_and_step(tmp_path):
 
 
 @pytest.mark.parametrize("args, words", [
-    (["--out", "/nonexistent-folder/x.mp4"], "does not exist or is not writable"),
+    (["--out", __file__ + "/x.mp4"], "cannot make the folder"),
     (["--size", "0x100"], "must be positive"),
     (["--size", "big"], "expected WIDTHxHEIGHT"),
     (["--fps", "-5"], "--fps -5.0: must be a positive number"),
@@ -70,9 +70,9 @@ def test_figures_write_pngs(tmp_path):
     assert r.returncode == 0, r.stderr
     for name in ("fixed_point_sequence", "in_place_energy"):
         assert (tmp_path / f"{name}.png").read_bytes()[:4] == b"\x89PNG"
-    bad = subprocess.run([sys.executable, "-m", "slom_mj.figures", "--out", "/nonexistent"],
+    bad = subprocess.run([sys.executable, "-m", "slom_mj.figures", "--out", __file__ + "/figs"],
                          capture_output=True, text=True)
-    assert bad.returncode != 0 and "not a writable folder" in bad.stderr
+    assert bad.returncode != 0 and "cannot make the folder" in bad.stderr
 
 
 def test_falls_back_to_osmesa_with_a_message(tmp_path):

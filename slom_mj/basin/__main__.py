@@ -1,6 +1,5 @@
 import sys
 
-from ..cli import entry
-from .cli import main
+from .cli import run
 
-sys.exit(entry(main))
+sys.exit(run())

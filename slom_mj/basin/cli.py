@@ -24,14 +24,14 @@ import sys
 import time
 
 from .. import __version__, thesis
-from ..cli import Parser, CLIError, check_distinct, check_output_file, negative_values, user_errors
+from ..cli import CLIError, Parser, check_distinct, check_output_file, entry, negative_values, user_errors
 from ..engines import ENGINES
 from ..params import parse_set
 from ..terrain import DISTURBANCES, Terrain
 from .executors import DaskExecutor, PoolExecutor, SerialExecutor
 from .maps import MAP_STATES, basin_map, parse_range, write_map_png
 from .runs import CRITERIA, DESIGNS, SweepSettings, warm
-from .search import COARSE_FACTOR, STOP_AFTER, search
+from .search import COARSE_FACTOR, STOP_AFTER, explain, search
 from .store import Progress, Store
 
 PROG = "python -m slom_mj.basin"
@@ -60,11 +60,14 @@ def parser() -> argparse.ArgumentParser:
     ap.add_argument("--any-version", action="store_true",
                     help="reuse the runs in --out even if another version of slom_mj wrote them")
     ap.add_argument("--json", action="store_true", help="print one JSON object")
+    ap.add_argument("--csv", default=None, metavar="FILE", help="also write the table (or the map) as CSV")
+    ap.add_argument("--parquet", default=None, metavar="FILE",
+                    help="also write the table (or the map) as Parquet (needs slom_mj[data])")
     ap.add_argument("--map", default=None, metavar="START:STOP:COUNT",
                     help="basin map: step heights H to sweep (with --map-state)")
     ap.add_argument("--map-state", default="ldot=-0.2:0.2:9", metavar="NAME=START:STOP:COUNT",
                     help="basin map: initial deviation of one state (theta, ldot, thetadot)")
-    ap.add_argument("--map-out", default="renders/basin_map", metavar="PREFIX",
+    ap.add_argument("--map-out", default="out/basin_map", metavar="PREFIX",
                     help="basin map: writes PREFIX.json and PREFIX.png")
     return ap
 
@@ -78,18 +81,37 @@ def _choices(given, known, what: str) -> list[str]:
 
 
 def _fmt(v):
-    return "   null " if v is None else f"{v:+.4f}"
+    return f"{'-':>8s}" if v is None else f"{v:+.4f}"
+
+
+LEGEND = """\
+  height  the largest step H (m) from which the hopper, started at its fixed point, survives
+          and converges, at the resolution; '>=' the search stopped at its limit (0.40 m up,
+          1.00 m down)
+  thesis  the thesis's basin for that controller and disturbance (Tables 3.2-3.4, 4.3, 4.4,
+          5.1 and section 5.3); diff = height - thesis; '-' where the thesis prints none
+  hops    hops to converge at that height; gaps: smaller coarse heights that failed (the
+          basin is not an interval there)
+  UAN/DAN every landing H higher / lower than the take-off ground (a step that stays);
+  UDTN/DUTN the first landing on a block / in a pit of |H|, then back on normal ground
+  design  same: each controller designed on its plant engine's own fixed point and
+          linearization; criterion converge: max|x - xbar| < 1e-4 after the step (3.6;
+          Gao's chattering laws: within 5e-3 for 10 hops); no-saturation: also never an
+          input at its limit nor the rotor over 1080 rpm (the thesis's operating limits)"""
 
 
 def print_table(rows, settings: SweepSettings, wall: float) -> None:
     print(f"Basins of attraction (largest surviving step H, m; resolution {settings.resolution:g} m; "
           f"design: {settings.design}; criterion: {settings.criterion}); wall time {wall:.1f} s")
-    print(f"{'controller':18s} {'dist':5s} {'engine':10s} {'height':>10s} {'thesis':>8s} {'diff':>8s} {'hops':>5s}  gaps")
+    print(f"{'controller':18s} {'dist':5s} {'engine':10s} {'height':>10s} {'thesis':>8s} {'diff':>8s} "
+          f"{'hops':>5s}  {'gaps':14s} why it differs")
     for r in rows:
         gaps = ", ".join(f"{g:+.3f}" for g in r["gaps"]) or "-"
         mark = ">=" if r["search_limit_reached"] else "  "
+        hops = "-" if r["hops"] is None else str(r["hops"])
         print(f"{r['controller']:18s} {r['disturbance']:5s} {r['engine']:10s} {mark}{r['height']:+8.4f} "
-              f"{_fmt(r['thesis'])} {_fmt(r['difference'])} {str(r['hops']):>5s}  {gaps}")
+              f"{_fmt(r['thesis'])} {_fmt(r['difference'])} {hops:>5s}  {gaps:14s} {r['reason']}".rstrip())
+    print(LEGEND)
 
 
 def main(argv=None) -> int:
@@ -111,8 +133,9 @@ def main(argv=None) -> int:
         settings = SweepSettings.overriding(params, resolution=args.resolution, max_hops=args.max_hops,
                                             design=args.design, criterion=args.criterion)
         outputs = {}
-        if args.out:
-            outputs["--out"] = check_output_file(args.out, "--out")
+        for opt in ("out", "csv", "parquet"):
+            if getattr(args, opt):
+                outputs[f"--{opt}"] = check_output_file(getattr(args, opt), f"--{opt}")
         if mapping:
             if len(ctrls) * len(dists) * len(engines) != 1:
                 raise CLIError("--map draws one controller, one disturbance and one engine: name each "
@@ -139,7 +162,7 @@ def _sweep(args, settings, ctrls, dists, engines, workers, store) -> int:
         executor = PoolExecutor(workers)
     else:
         executor = SerialExecutor()
-    progress = Progress(sys.stderr.isatty() and not args.json)
+    progress = Progress(not args.json)
     t0 = time.time()
     try:
         if args.map is not None:
@@ -159,12 +182,22 @@ def _sweep(args, settings, ctrls, dists, engines, workers, store) -> int:
         th = thesis.BASINS.get(r["controller"])
         r["thesis"] = None if th is None else th[r["disturbance"]]
         r["difference"] = None if r["thesis"] is None else r["height"] - r["thesis"]
+        r["reason"] = explain(r, settings)
+    _write_tables(args, rows)
     if args.json:
         print(json.dumps(dict(rows=rows, wall_s=wall, resolution=args.resolution, criterion=args.criterion,
                               version=__version__)))
         return 0
     print_table(rows, settings, wall)
     return 0
+
+
+def _write_tables(args, rows: list[dict]) -> None:
+    from ..tables import write_csv, write_parquet
+    if args.csv:
+        write_csv(rows, args.csv)
+    if args.parquet:
+        write_parquet(rows, args.parquet)
 
 
 def _run_map(args, settings, c, d, e, executor, store, progress) -> int:
@@ -181,6 +214,7 @@ def _run_map(args, settings, c, d, e, executor, store, progress) -> int:
                 grid=grid, version=__version__)
     with open(args.map_out + ".json", "w") as fh:
         json.dump(data, fh)
+    _write_tables(args, [cell for row in grid for cell in row])
     write_map_png(grid, name, f"{c} on {e}, {d} step against initial {name} deviation", args.map_out + ".png")
     conv = sum(cell["status"] == "converged" for r in grid for cell in r)
     if args.json:
@@ -190,3 +224,8 @@ def _run_map(args, settings, c, d, e, executor, store, progress) -> int:
         print(f"basin map: {conv} of {len(heights) * len(devs)} runs converged; wrote "
               f"{args.map_out}.json and {args.map_out}.png")
     return 0
+
+
+def run() -> int:
+    """The console script."""
+    return entry(main)

@@ -11,6 +11,15 @@ from .runs import SweepSettings, run_one
 from .store import Progress, Store
 
 MAP_STATES = ("theta", "ldot", "thetadot")
+STATE_LABELS = {"theta": r"$\theta$ (rad)", "ldot": r"$\dot{l}$ (m/s)", "thetadot": r"$\dot{\theta}$ (rad/s)"}
+
+
+def _words(reason: str) -> str:
+    """A run's end in words: 'no_flight' -> 'fell: the body has no upward velocity ...'."""
+    from ..stride import FAILURES
+    if reason in FAILURES:
+        return f"fell: {FAILURES[reason]}"
+    return "not converged within max_hops" if reason in ("", "max_hops") else reason
 
 
 def parse_range(text: str, what: str) -> np.ndarray:
@@ -63,18 +72,22 @@ def write_map_png(grid, state, title, path):
     fell = np.array([[reasons.index(c["reason"]) if c["status"] != "converged" else np.nan for c in r]
                      for r in grid], dtype=float)
     fig, ax = plt.subplots(figsize=(7, 4.5), dpi=110)
-    ext = [dev[0], dev[-1], H[0], H[-1]]
+
+    def half(v):   # each cell centred on its value
+        return (v[1] - v[0]) / 2 if v.size > 1 else max(abs(v[0]) * 0.05, 1e-3)
+    ext = [dev[0] - half(dev), dev[-1] + half(dev), H[0] - half(H), H[-1] + half(H)]
     im = ax.imshow(hops, origin="lower", aspect="auto", extent=ext, cmap="viridis", interpolation="nearest")
     if reasons:
         cm = ListedColormap(plt.cm.Greys(np.linspace(0.35, 0.85, max(len(reasons), 2)))[: len(reasons)])
         ax.imshow(fell, origin="lower", aspect="auto", extent=ext, cmap=cm, interpolation="nearest",
                   vmin=-0.5, vmax=len(reasons) - 0.5)
         handles = [plt.Rectangle((0, 0), 1, 1, color=cm(k)) for k in range(len(reasons))]
-        ax.legend(handles, [f"fell/not converged: {r}" for r in reasons], loc="upper right", fontsize=7)
+        ax.legend(handles, [_words(r) for r in reasons], fontsize=7, loc="upper left",
+                  bbox_to_anchor=(0.0, -0.16), ncol=2, frameon=False)
     fig.colorbar(im, ax=ax, label="hops to converge")
-    ax.set_xlabel(f"initial deviation of {state}")
+    ax.set_xlabel(f"initial deviation of {STATE_LABELS[state]}")
     ax.set_ylabel("step height H (m)")
     ax.set_title(title, fontsize=9)
     fig.tight_layout()
-    fig.savefig(path)
+    fig.savefig(path, bbox_inches="tight")
     plt.close(fig)

@@ -142,8 +142,28 @@ def search(cells, settings: SweepSettings = SweepSettings(), executor: Executor 
         c, dist, eng = cell
         best, gaps = st.row()
         rec = store.records.get(spec(cell, best).key) if best else None
+        recs = [store.records[spec(cell, H).key] for H in st.outcomes]
         rows.append(dict(controller=c, disturbance=dist, engine=eng, design=settings.design,
                          height=best, hops=None if rec is None else rec["converged_at"],
                          gaps=gaps, runs=len(st.outcomes),
-                         search_limit_reached=st.limit_reached and abs(best) >= H_LIMIT[st.sign] - 1e-9))
+                         search_limit_reached=st.limit_reached and abs(best) >= H_LIMIT[st.sign] - 1e-9,
+                         best_clipped=bool(rec and (rec["clipped"] or rec["w_r_limit_exceeded"])),
+                         all_max_hops=bool(recs) and all(r["status"] == "max_hops" for r in recs)))
     return rows
+
+
+def explain(row: dict, settings: SweepSettings) -> str:
+    """Why a basin row differs from the thesis's by more than the resolution ("" if it
+    does not, or if nothing known explains it)."""
+    th = row.get("thesis")
+    if th is None or abs(row["height"] - th) <= settings.resolution + 1e-12:
+        return ""
+    if row["all_max_hops"]:
+        return "every run hit max_hops"
+    if abs(th) < settings.resolution:
+        return "below resolution"
+    if row["search_limit_reached"]:
+        return "search limit"
+    if settings.criterion == "converge" and row["best_clipped"] and abs(row["height"]) > abs(th):
+        return "criterion (its input clips: see --criterion no-saturation)"
+    return ""

@@ -6,7 +6,6 @@ import fcntl
 import json
 import os
 import sys
-import time
 
 from .. import __version__
 from ..cli import CLIError
@@ -120,22 +119,35 @@ def _json_line(line: bytes):
         return None
 
 
-class Progress:
-    """Runs done, rate and time left, on one terminal line."""
+def read_runs(path: str) -> list[dict]:
+    """The run records of a store file, read-only (a sweep may be writing it): each record's
+    spec flattened into its columns (controller, engine, disturbance, H, ...).  Lines that
+    are not records (a torn last line among them) are left out."""
+    with open(path, "rb") as fh:
+        lines = fh.read().split(b"\n")
+    head = _json_line(lines[0]) if lines else None
+    if not (isinstance(head, dict) and "basin_config" in head):
+        raise ValueError(f"{path!r} is not a basin record file (its first line is not a basin configuration)")
+    out = []
+    for line in lines[1:]:
+        rec = _json_line(line)
+        if isinstance(rec, dict) and isinstance(rec.get("key"), str) and isinstance(rec.get("spec"), dict):
+            out.append({**rec["spec"], **{k: v for k, v in rec.items() if k not in ("spec", "key")}})
+    return out
 
-    def __init__(self, enabled: bool):
-        self.enabled, self.done, self.t0 = enabled, 0, time.time()
+
+class Progress:
+    """Runs done and the rate, by tqdm (tqdm.auto: a widget in notebooks).  On a terminal it
+    updates often; in a log (CI, a file) every 15 s, so the log stays short."""
+
+    def __init__(self, enabled: bool, what: str = "runs"):
+        from tqdm.auto import tqdm
+        tty = sys.stderr.isatty()
+        self.bar = tqdm(total=None, unit="run", desc=what, disable=not enabled, file=sys.stderr,
+                        mininterval=0.2 if tty else 15.0, ascii=not tty)
 
     def tick(self, pending: int) -> None:
-        self.done += 1
-        if not self.enabled:
-            return
-        dt = time.time() - self.t0
-        rate = self.done / dt if dt > 0 else 0.0
-        left = pending / rate if rate > 0 else float("nan")
-        sys.stderr.write(f"\r  runs done {self.done:5d}  {rate:5.2f} runs/s  about {left:6.0f} s left   ")
-        sys.stderr.flush()
+        self.bar.update(1)
 
-    def close(self):
-        if self.enabled:
-            sys.stderr.write("\n")
+    def close(self) -> None:
+        self.bar.close()

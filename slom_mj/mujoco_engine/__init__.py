@@ -9,9 +9,9 @@
 """
 from .devices import MuJoCoWarningError
 from .engine import MuJoCoEngine
-from .model import DEFAULT_TIMESTEP, Coordinates, ModelError, build_model, build_spec, model_path
+from .model import DEFAULT_TIMESTEP, Coordinates, ModelError, ModelWarning, build_model, build_spec, model_path
 
-__all__ = ["DEFAULT_TIMESTEP", "Coordinates", "ModelError", "MuJoCoEngine", "MuJoCoWarningError",
+__all__ = ["DEFAULT_TIMESTEP", "Coordinates", "ModelError", "ModelWarning", "MuJoCoEngine", "MuJoCoWarningError",
            "build_model", "build_spec", "model_path"]
 
 

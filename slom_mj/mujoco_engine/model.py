@@ -27,9 +27,47 @@ class ModelError(ValueError):
     """The model file is missing or malformed, or the parameters make it invalid."""
 
 
+class ModelWarning(UserWarning):
+    """The model file's physical numbers differ from Params: Params is used."""
+
+
 def model_path() -> Path:
-    """models/slom.xml beside the code that runs (the package's own `models`)."""
-    return Path(str(resources.files("slom_mj.models") / "slom.xml"))
+    """models/scene.xml (the robot of slom.xml in its world) beside the code that runs."""
+    return Path(str(resources.files("slom_mj.models") / "scene.xml"))
+
+
+def _file_numbers(spec: mujoco.MjSpec) -> dict:
+    """The physical numbers as the file gives them, under the Params field they stand for."""
+    torso, rotor, leg = spec.body("torso"), spec.body("rotor"), spec.body("leg")
+    joint = spec.joint("leg")
+    return {
+        "m_b - m_r (body 'torso' mass)": (torso.mass, lambda p: p.m_b - p.m_r),
+        "I_b (body 'torso' inertia)": (torso.inertia[1], lambda p: p.I_b),
+        "m_r (body 'rotor' mass)": (rotor.mass, lambda p: p.m_r),
+        "I_r (body 'rotor' inertia)": (rotor.inertia[1], lambda p: p.I_r),
+        "m_l (body 'leg' mass)": (leg.mass, lambda p: p.m_l),
+        "I_l (body 'leg' inertia)": (leg.inertia[1], lambda p: p.I_l),
+        "h (body 'leg' centre of mass)": (leg.ipos[0], lambda p: p.h),
+        "L_to (body 'leg' position)": (-leg.pos[0], lambda p: p.L_to),
+        "d (body 'leg' offset)": (-leg.pos[2], lambda p: p.d),
+        "K_s (joint 'leg' stiffness)": (joint.stiffness[0], lambda p: p.K_s),
+        "delta (joint 'leg' springref)": (joint.springref, lambda p: p.delta),
+        "g (option gravity)": (-spec.option.gravity[2], lambda p: p.g),
+        "tau_max (actuator 'wheel_motor' ctrlrange)": (spec.actuator("wheel_motor").ctrlrange[1],
+                                                       lambda p: p.tau_max),
+    }
+
+
+def _check_file(spec: mujoco.MjSpec, path: Path) -> None:
+    """Warn (ModelWarning, naming the element) where the file's numbers are not Params'
+    defaults: the build writes Params over them, so an edit of the file has no effect."""
+    import warnings
+    default = Params()
+    for what, (value, of) in _file_numbers(spec).items():
+        if not math.isclose(float(value), of(default), rel_tol=1e-9, abs_tol=1e-12):
+            warnings.warn(f"{path.name}: {what} is {float(value):g} in the file but {of(default):g} in "
+                          "Params; the model uses Params (change it with --set or Params.replace)",
+                          ModelWarning, stacklevel=3)
 
 
 def _required(spec: mujoco.MjSpec, path: Path) -> None:
@@ -55,6 +93,7 @@ def build_spec(params: Params, path: Path | str | None = None,
     except Exception as exc:  # mujoco raises ValueError with the parser's message
         raise ModelError(f"model file {str(path)!r} is malformed: {exc}") from None
     _required(spec, path)
+    _check_file(spec, path)
     if not (timestep > 0 and math.isfinite(timestep)):
         raise ModelError(f"timestep={timestep!r} s: must be a positive number")
     p = params
@@ -67,7 +106,12 @@ def build_spec(params: Params, path: Path | str | None = None,
     spec.equality("latch").solref = [2.0 * timestep, 1.0]
     spec.option.gravity = [0.0, 0.0, -p.g]
     torso, rotor, leg = spec.body("torso"), spec.body("rotor"), spec.body("leg")
-    torso.pos = [0.0, 0.0, 0.0]  # the root slides are the body CG coordinates
+    # the engine's frame: the torso at the origin, unrotated, every ref 0, so qpos is
+    # (x_b, y_b, theta, rotor angle, l - L_to) itself (the file's qpos0 is a standing pose)
+    torso.pos = [0.0, 0.0, 0.0]
+    torso.quat = [1.0, 0.0, 0.0, 0.0]
+    for name in JOINTS:
+        spec.joint(name).ref = 0.0
     torso.mass = p.m_b - p.m_r
     torso.inertia = [p.I_b, p.I_b, p.I_b]
     torso.ipos = [0, 0, 0]

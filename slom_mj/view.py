@@ -1,0 +1,113 @@
+"""python -m slom_mj.view: replay a hop sequence in MuJoCo's interactive viewer.
+
+    python -m slom_mj.view [--hops 6] [--controller NAME --disturbance UAN --height 0.03]
+                           [--speed 1.0] [--frames N]
+
+The sequence is simulated first (on the MuJoCo engine, as `slom_mj.render` does), then
+played back in `mujoco.viewer.launch_passive`, looping until the window is closed, or for
+--frames frames.  Needs a display (on a machine without one: `xvfb-run -a`); MUJOCO_GL is
+set to glfw unless given.
+
+From Python, `view(result)` replays a ClosedLoopResult, an OpenLoopResult, a list of
+StrideResults or a Trajectory.
+"""
+from __future__ import annotations
+
+import argparse
+import math
+import os
+import sys
+import time
+
+import numpy as np
+
+from .cli import CLIError, Parser, entry, negative_values, user_errors
+from .params import Params, parse_set
+
+
+def view(obj, speed: float = 1.0, max_frames: int | None = None, params: Params | None = None,
+         fps: float = 60.0) -> int:
+    """Replay `obj` in the passive viewer at `speed` times real time; returns the frames shown.
+
+    Parameters
+    ----------
+    obj : ClosedLoopResult, OpenLoopResult, list of StrideResult, or Trajectory
+        The sequence (strides and closed loops need trajectory=True).
+    speed : float
+        Playback speed relative to simulated time.
+    max_frames : int, optional
+        Stop after this many frames (default: loop until the window is closed).
+    """
+    import mujoco
+    import mujoco.viewer
+    from .mujoco_engine import Coordinates
+    from .render import _sequence, scene_spec
+    params = params or Params()
+    traj, _, ground, feet = _sequence(obj)
+    model = scene_spec(params, ground, feet).compile()
+    data = mujoco.MjData(model)
+    coords = Coordinates(model, params)
+    times = np.arange(traj.t[0], traj.t[-1], speed / fps)
+    shown = 0
+    viewer = mujoco.viewer.launch_passive(model, data, show_left_ui=False, show_right_ui=False)
+    try:
+        viewer.cam.type = mujoco.mjtCamera.mjCAMERA_FIXED
+        viewer.cam.fixedcamid = model.camera("track").id
+        while viewer.is_running() and (max_frames is None or shown < max_frames):
+            t = times[shown % times.size]
+            i = min(int(np.searchsorted(traj.t, t)), traj.t.size - 1)
+            with viewer.lock():
+                data.qpos[:], _ = coords.to_mujoco(traj.q[i], traj.qd[i], traj.w_r[i])
+                mujoco.mj_forward(model, data)
+            viewer.sync()
+            shown += 1
+            time.sleep(1.0 / fps)
+    finally:
+        viewer.close()
+        while viewer.is_running():   # let the viewer's thread finish before returning
+            time.sleep(0.02)
+        time.sleep(0.5)              # and its window be torn down (else GLFW may crash at exit)
+    return shown
+
+
+def main(argv=None) -> int:
+    ap = Parser(prog="python -m slom_mj.view", description=__doc__,
+                formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--hops", type=int, default=6)
+    ap.add_argument("--controller", default=None, help="a controller name (default: open loop)")
+    ap.add_argument("--disturbance", default="UAN", help="UAN, DAN, UDTN or DUTN")
+    ap.add_argument("--height", type=float, default=0.0, help="step height H, m")
+    ap.add_argument("--speed", type=float, default=1.0, help="playback speed (default real time)")
+    ap.add_argument("--frames", type=int, default=None, help="stop after this many frames")
+    ap.add_argument("--set", dest="sets", action="append", default=[], metavar="NAME=VALUE")
+    args = ap.parse_args(negative_values(argv))
+    with user_errors(ap.prog):
+        params = parse_set(args.sets)
+        if args.hops < 1:
+            raise CLIError(f"--hops {args.hops}: must be at least 1")
+        if not (math.isfinite(args.speed) and args.speed > 0):
+            raise CLIError(f"--speed {args.speed!r}: must be a positive number")
+        if args.frames is not None and args.frames < 1:
+            raise CLIError(f"--frames {args.frames}: must be at least 1")
+        if args.controller is not None:
+            from .controllers import CONTROLLERS
+            if args.controller not in CONTROLLERS:
+                raise CLIError(f"unknown controller {args.controller!r}; choose from {', '.join(CONTROLLERS)}")
+        if not os.environ.get("DISPLAY"):
+            raise CLIError("no display for the viewer (DISPLAY is not set); on a machine without one, "
+                           "run it under xvfb-run -a")
+        from .render import simulate
+        result, _ = simulate(args.hops, args.controller, args.disturbance, args.height, params)
+        shown = view(result, args.speed, args.frames, params)
+    print(f"replayed {shown} frames")
+    return 0
+
+
+def run() -> int:
+    """The console script: MUJOCO_GL=glfw unless set, then the tool."""
+    os.environ.setdefault("MUJOCO_GL", "glfw")
+    return entry(main)
+
+
+if __name__ == "__main__":
+    sys.exit(run())

@@ -1,0 +1,184 @@
+"""The library as a notebook uses it: renders that never touch the process, replay in the
+viewer, results as tables, self-explaining output, packaging, the model files."""
+import json
+import os
+import shutil
+import subprocess
+import sys
+import warnings
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import slom_mj
+from slom_mj import basin
+
+ROOT = Path(__file__).resolve().parent.parent
+BIN = Path(sys.executable).parent
+
+
+def _python(code: str, env=None, timeout=300, cwd=None):
+    return subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=timeout,
+                          env=dict(os.environ, **(env or {})), cwd=cwd)
+
+
+def test_render_with_a_broken_gl_raises_one_exception_and_leaves_the_process_alone(tmp_path):
+    """EGL cannot start: the library raises RenderError naming MUJOCO_GL; it does not re-run
+    or replace the process (a Jupyter kernel's arguments stay its own)."""
+    code = """
+import os, sys
+pid, argv = os.getpid(), list(sys.argv)
+from slom_mj import nominal_fixed_point, open_loop
+from slom_mj.render import RenderError, render
+rmap, fp = nominal_fixed_point("reference")
+seq = open_loop(rmap, fp.x, fp.u, 1)
+try:
+    render(seq, 64, 48)
+except RenderError as exc:
+    print("RenderError:", exc)
+print(os.getpid() == pid, sys.argv == argv)
+"""
+    env = dict(MUJOCO_GL="egl", __EGL_VENDOR_LIBRARY_FILENAMES=str(tmp_path / "none.json"))
+    r = subprocess.run([sys.executable, "-c", code, "-f", "kernel.json"], capture_output=True, text=True,
+                       timeout=300, env=dict(os.environ, **env))
+    assert r.returncode == 0, r.stderr
+    lines = r.stdout.strip().splitlines()
+    assert lines[-1] == "True True"
+    assert lines[0].startswith("RenderError:") and "MUJOCO_GL='egl'" in lines[0]
+
+
+def test_render_of_a_closed_loop_and_of_a_trajectory(tmp_path):
+    code = f"""
+import os
+os.environ["MUJOCO_GL"] = "egl"
+import mediapy, numpy as np
+from slom_mj import nominal_fixed_point, run, Terrain
+from slom_mj.controllers import build
+from slom_mj import render
+rmap, fp = nominal_fixed_point("reference")
+res = run(rmap, build("lqr"), fp.x, Terrain("DAN", -0.03), max_hops=3, trajectory=True, until_converged=False)
+a = render.render(res, 96, 72, fps=8)
+b = render.render(res.trajectory(), 96, 72, fps=8)
+mediapy.write_video({str(tmp_path / 'plain.mp4')!r}, a, fps=8)      # plain mediapy works too
+print(len(a), len(b), *a[0].shape, a[0].dtype)
+"""
+    r = _python(code)
+    assert r.returncode == 0, r.stderr
+    n_a, n_b, h, w, c, dtype = r.stdout.split()
+    assert int(n_a) == int(n_b) > 10 and (h, w, c, dtype) == ("72", "96", "3", "uint8")
+    assert (tmp_path / "plain.mp4").stat().st_size > 1000
+
+
+def test_viewer_replay_under_xvfb():
+    xvfb = shutil.which("xvfb-run")
+    assert xvfb, "setup.sh installs xvfb (Debian's xvfb) for this test"
+    r = subprocess.run([xvfb, "-a", "-s", "-screen 0 800x600x24", sys.executable, "-m", "slom_mj.view",
+                        "--hops", "1", "--frames", "25", "--speed", "4"], capture_output=True, text=True,
+                       timeout=300, env=dict(os.environ, MUJOCO_GL="glfw"))
+    assert r.returncode == 0, r.stderr
+    assert "replayed 25 frames" in r.stdout
+
+
+def test_example_runs_and_writes_its_figures(tmp_path):
+    r = subprocess.run([sys.executable, str(ROOT / "examples" / "quickstart.py"), str(tmp_path)],
+                       capture_output=True, text=True, timeout=600, env=dict(os.environ, MUJOCO_GL="egl"))
+    assert r.returncode == 0, r.stderr
+    assert "converged" in r.stdout
+    assert (tmp_path / "closed_loop.png").read_bytes()[:4] == b"\x89PNG"
+    assert (tmp_path / "hops.gif").read_bytes()[:3] == b"GIF"
+
+
+def test_results_as_tables(tmp_path):
+    pd = pytest.importorskip("pandas")
+    rmap, fp = slom_mj.nominal_fixed_point("reference")
+    res = slom_mj.run(rmap, slom_mj.build_controller("lqr"), fp.x, slom_mj.Terrain("UAN", 0.01),
+                      max_hops=40, trajectory=True)
+    df = res.to_dataframe()
+    assert list(df["k"]) == list(range(res.hops)) and np.allclose(df["ds"], res.u[:, 0])
+    np.testing.assert_allclose(df[["theta", "ldot", "thetadot"]].to_numpy(), res.x[1:])
+    tr = res.trajectory()
+    assert np.all(np.diff(tr.t) >= 0)                       # one clock over the whole run
+    tdf = tr.to_dataframe()
+    assert {"t", "x_b", "y_b", "l", "theta", "theta_dot", "phase", "w_r"} <= set(tdf.columns)
+    sweep = slom_mj.to_dataframe(slom_mj.fixed_point_sweep("reference", [0.05]))
+    assert sweep.loc[0, "theta"] == pytest.approx(slom_mj.thesis.FIXED_POINTS[0.05][0], rel=1e-3)
+    assert isinstance(df, pd.DataFrame)
+
+
+def test_basin_tables_as_csv_parquet_and_read_runs(tmp_path):
+    pd = pytest.importorskip("pandas")
+    out = tmp_path / "runs.jsonl"
+    args = ["--engine", "reference", "--disturbance", "UAN", "--resolution", "0.01", "--workers", "1",
+            "--out", str(out), "--csv", str(tmp_path / "t.csv"), "--parquet", str(tmp_path / "t.parquet"),
+            "--json"]
+    assert basin.main(args) == 0
+    csv = pd.read_csv(tmp_path / "t.csv")
+    parquet = pd.read_parquet(tmp_path / "t.parquet")
+    assert list(csv["height"]) == list(parquet["height"]) and csv.loc[0, "controller"] == "lqr"
+    runs = basin.read_runs(str(out))
+    assert runs and {"controller", "H", "converged", "status"} <= set(runs[0])
+    assert len(basin.to_dataframe(runs)) == len(runs)
+
+
+def test_main_table_explains_itself(capsys):
+    assert basin.main(["--engine", "reference", "--disturbance", "DUTN", "--workers", "1"]) == 0
+    text = capsys.readouterr().out
+    row = next(line for line in text.splitlines() if line.startswith("lqr"))
+    assert "-0.0850" in row and "criterion" in row           # DUTN's 31 % says why
+    for words in ("height", "thesis", "hops", "UAN/DAN", "UDTN/DUTN", "criterion converge", "no-saturation"):
+        assert words in text
+    assert "None" not in text and "null" not in text
+
+
+def test_progress_shows_in_logs_and_not_with_json(tmp_path):
+    base = [sys.executable, "-m", "slom_mj.basin", "--engine", "reference", "--disturbance", "UAN",
+            "--resolution", "0.01", "--workers", "1"]
+    logged = subprocess.run(base, capture_output=True, text=True, timeout=300)
+    assert logged.returncode == 0 and "runs:" in logged.stderr and "run/s" in logged.stderr
+    quiet = subprocess.run(base + ["--json"], capture_output=True, text=True, timeout=300)
+    assert quiet.returncode == 0 and quiet.stderr == ""
+
+
+def test_console_scripts():
+    r = subprocess.run([str(BIN / "slom-fixedpoint"), "--json"], capture_output=True, text=True, timeout=300)
+    assert r.returncode == 0, r.stderr
+    assert json.loads(r.stdout)["x"][0] == pytest.approx(1.39925, abs=1e-4)
+    for name in ("slom-basin", "slom-validate", "slom-render", "slom-figures", "slom-view"):
+        assert (BIN / name).exists(), name
+
+
+def test_public_surface_version_and_citation():
+    assert slom_mj.__version__ != "0+unknown"
+    for name in slom_mj.__all__:
+        assert getattr(slom_mj, name) is not None, name
+    from importlib import metadata
+    assert slom_mj.__version__ == metadata.version("slom_mj")
+    assert (ROOT / "slom_mj" / "py.typed").exists()
+    cff = (ROOT / "CITATION.cff").read_text()
+    assert "Sayyad" in cff and "Indian Institute of Technology Bombay" in cff
+    assert (ROOT / "LICENSE").read_text().startswith("MIT License")
+
+
+def test_model_files(tmp_path):
+    """scene.xml holds the world and includes slom.xml (the robot alone); qpos0 stands at the
+    fixed point; an edit of a physical number in the file is said, not silently replaced."""
+    import mujoco
+    from slom_mj.mujoco_engine import MuJoCoEngine, ModelWarning, model_path
+    assert model_path().name == "scene.xml"
+    robot = (ROOT / "models" / "slom.xml").read_text()
+    assert "terrain" not in robot.split("<worldbody>")[1] and "<light" not in robot
+    m = mujoco.MjModel.from_xml_path(str(model_path()))
+    d = mujoco.MjData(m)
+    mujoco.mj_forward(m, d)
+    np.testing.assert_allclose(d.qpos[2], slom_mj.thesis.FIXED_POINTS[0.05][0], atol=1e-4)
+    assert abs(d.site("foot_tip").xpos[2]) < 1e-4 and abs(d.site("foot_tip").xpos[0]) < 1e-4
+    shutil.copytree(ROOT / "models", tmp_path / "models")
+    edited = tmp_path / "models" / "slom.xml"
+    edited.write_text(robot.replace('stiffness="2000"', 'stiffness="2500"'))
+    with pytest.warns(ModelWarning, match=r"K_s \(joint 'leg' stiffness\) is 2500 in the file but 2000"):
+        e = MuJoCoEngine(model_file=tmp_path / "models" / "scene.xml")
+    assert e.model.jnt_stiffness[e.model.joint("leg").id] == 2000.0
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        MuJoCoEngine()                                      # the shipped files agree with Params
