@@ -30,6 +30,41 @@ def _event(fun, direction):
     return fun
 
 
+def _samples(t0: float, t1: float) -> np.ndarray:
+    """Trajectory sample times: every millisecond, both ends included."""
+    return np.linspace(t0, t1, max(2, int((t1 - t0) / 1e-3) + 1))
+
+
+def _flight_samples(sol, t0: float, leg, label: str, w_r_of_t) -> Trajectory:
+    ts = _samples(t0, sol.t[-1])
+    ys = sol.sol(ts)
+    legs = np.array([leg(t) for t in ts])
+    q = np.column_stack([ys[0], ys[1], legs[:, 0], ys[2]])
+    qd = np.column_stack([ys[3], ys[4], legs[:, 1], ys[5]])
+    return Trajectory(ts, q, qd, np.full(ts.size, label), np.array([w_r_of_t(t) for t in ts]))
+
+
+def _stance_samples(p: Params, sol, t_td: float, xf: float, yf: float, w_r: float) -> Trajectory:
+    ts = _samples(t_td, sol.t[-1])
+    rs = sol.sol(ts)
+    qs = [lg.stance_q(p, xf, yf, *rs[:, i]) for i in range(ts.size)]
+    return Trajectory(ts, np.array([a for a, _ in qs]), np.array([b for _, b in qs]),
+                      np.full(ts.size, "stance"), np.full(ts.size, w_r))
+
+
+def _stance_friction(p: Params, sol, t_td: float) -> float:
+    """The largest |R_x / R_y| over the stance, from 201 points of the dense solution: the
+    friction the no-slip stance needs (nan if the ground never pushes)."""
+    rs = sol.sol(np.linspace(t_td, sol.t[-1], 201))
+    forces = np.array([lg.stance_accel(p, *rs[:, i])[2:] for i in range(rs.shape[1])])
+    pushing = forces[:, 1] > 0
+    if not np.any(pushing):
+        return float("nan")
+    with np.errstate(divide="ignore", invalid="ignore"):
+        ratio = np.abs(forces[:, 0] / forces[:, 1])
+    return float(np.nanmax(np.where(pushing, ratio, np.nan)))
+
+
 class ReferenceEngine:
     """Rigid-body Lagrangian engine.  rtol/atol are solve_ivp's (DOP853)."""
 
@@ -68,13 +103,7 @@ class ReferenceEngine:
                         events=events, dense_output=traj is not None)
         sol.tumbled = sol.status == 1 and any(te.size for te in sol.t_events[-2:])
         if traj is not None:
-            ts = np.linspace(t0, sol.t[-1], max(2, int((sol.t[-1] - t0) / 1e-3) + 1))
-            ys = sol.sol(ts)
-            legs = np.array([leg(t) for t in ts])
-            q = np.column_stack([ys[0], ys[1], legs[:, 0], ys[2]])
-            qd = np.column_stack([ys[3], ys[4], legs[:, 1], ys[5]])
-            traj.append(Trajectory(ts, q, qd, np.full(ts.size, label),
-                                   np.array([w_r_of_t(t) for t in ts])))
+            traj.append(_flight_samples(sol, t0, leg, label, w_r_of_t))
         return sol
 
     def _flight_q(self, y, l, ld):
@@ -231,19 +260,9 @@ class ReferenceEngine:
         sol = solve_ivp(rhs_st, (t_td, t_td + _STANCE_T_MAX), r0, method=self.method,
                         rtol=self.rtol, atol=self.atol, events=events,
                         dense_output=True)
-        # Friction the no-slip stance needs, from the dense solution.
-        ts = np.linspace(t_td, sol.t[-1], 201)
-        rs = sol.sol(ts)
-        forces = np.array([lg.stance_accel(p, *rs[:, i])[2:] for i in range(ts.size)])
-        with np.errstate(divide="ignore", invalid="ignore"):
-            ratio = np.abs(forces[:, 0] / forces[:, 1])
-        fr = float(np.nanmax(np.where(forces[:, 1] > 0, ratio, np.nan))) if np.any(forces[:, 1] > 0) else float("nan")
+        fr = _stance_friction(p, sol, t_td)
         if traj is not None:
-            ts = np.linspace(t_td, sol.t[-1], max(2, int((sol.t[-1] - t_td) / 1e-3) + 1))
-            rs = sol.sol(ts)
-            qs = [lg.stance_q(p, xf, yf, *rs[:, i]) for i in range(ts.size)]
-            traj.append(Trajectory(ts, np.array([a for a, _ in qs]), np.array([b for _, b in qs]),
-                                   np.full(ts.size, "stance"), np.full(ts.size, w_r)))
+            traj.append(_stance_samples(p, sol, t_td, xf, yf, w_r))
         kw = dict(kw, touchdown=touchdown, friction_ratio=fr)
         if sol.status != 1:
             return result("stance_timeout", sol.t[-1], touchdown=touchdown, friction_ratio=fr)

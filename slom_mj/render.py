@@ -23,13 +23,16 @@ from __future__ import annotations
 import argparse
 import math
 import os
-import shutil
 import sys
 
 import numpy as np
 
 from .cli import CLIError, Parser, check_output_file, negative_values, user_errors
 from .params import Params, parse_set
+from .video import ffmpeg_exe, read_frames, show, write_video
+
+__all__ = ["RenderError", "ffmpeg_exe", "main", "read_frames", "render", "run", "scene_spec", "show",
+           "simulate", "write_video"]
 
 FALLBACK_FLAG = "SLOM_RENDER_FALLBACK"
 MAX_SIZE = (1280, 960)   # the model's offscreen framebuffer (models/slom.xml, <visual><global>)
@@ -201,64 +204,6 @@ def render(obj, width: int = 640, height: int = 480, fps: float = 30.0, label: s
                                                  f"(bar {SCALE_M * 100:.0f} cm)  t = {t:5.2f} s"))
     renderer.close()
     return frames
-
-
-def ffmpeg_exe() -> str:
-    """The system's ffmpeg, or the one imageio-ffmpeg ships."""
-    exe = shutil.which("ffmpeg")
-    if exe is None:
-        import imageio_ffmpeg
-        exe = imageio_ffmpeg.get_ffmpeg_exe()
-    return exe
-
-
-def _mediapy():
-    """mediapy, pointed at an ffmpeg."""
-    import mediapy
-    mediapy.set_ffmpeg(ffmpeg_exe())
-    return mediapy
-
-
-def _point_mediapy_at_ffmpeg() -> None:
-    """With slom_mj.render imported, plain mediapy.write_video works on a machine without a
-    system ffmpeg too (it then uses the one imageio-ffmpeg ships)."""
-    import importlib.util
-    if shutil.which("ffmpeg") is None and importlib.util.find_spec("mediapy") and \
-            importlib.util.find_spec("imageio_ffmpeg"):
-        _mediapy()
-
-
-_point_mediapy_at_ffmpeg()
-
-
-def write_video(path: str, frames, fps: float = 30.0, gif: bool | None = None) -> None:
-    """Write frames as an mp4, or a GIF (by default when the name ends in .gif)."""
-    gif = str(path).endswith(".gif") if gif is None else gif
-    _mediapy().write_video(path, frames, fps=fps, **(dict(codec="gif") if gif else {}))
-
-
-def show(frames, fps: float = 30.0) -> None:
-    """Display frames in a Jupyter notebook."""
-    _mediapy().show_video(frames, fps=fps)
-
-
-def read_frames(path: str) -> np.ndarray:
-    """Decode a written video back into frames (N, H, W, 3), uint8: GIFs with Pillow, the
-    rest with ffmpeg (mediapy's reader passes an option current ffmpeg no longer knows)."""
-    import re
-    import subprocess
-    if path.endswith(".gif"):
-        from PIL import Image, ImageSequence
-        with Image.open(path) as im:
-            return np.array([np.asarray(f.convert("RGB")) for f in ImageSequence.Iterator(im)])
-    probe = subprocess.run([ffmpeg_exe(), "-i", path], capture_output=True, text=True)
-    m = re.search(r"Video: .*?, (\d+)x(\d+)", probe.stderr)
-    if m is None:
-        raise ValueError(f"{path!r} does not decode as a video")
-    w, h = int(m.group(1)), int(m.group(2))
-    raw = subprocess.run([ffmpeg_exe(), "-v", "error", "-i", path, "-f", "rawvideo", "-pix_fmt", "rgb24", "-"],
-                         capture_output=True, check=True).stdout
-    return np.frombuffer(raw, np.uint8).reshape(-1, h, w, 3)
 
 
 # --- the tool ----------------------------------------------------------------------------------

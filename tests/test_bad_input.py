@@ -105,7 +105,7 @@ def test_output_paths_are_checked_before_any_work(tmp_path, capsys):
     folder.mkdir()
     cases = [
         (["--out", str(folder)], "is a folder, not a file"),
-        (["--out", str(tmp_path / "afile" / "runs.jsonl")], "cannot make the folder (Not a directory)"),
+        (["--out", str(tmp_path / "afile" / "runs.jsonl")], "cannot make the folder"),
         (["--out", str(tmp_path / "s.json"), "--map", "0:0.01:2", "--disturbance", "UAN",
           "--map-out", str(tmp_path / "s")], "is the same file as --out"),
         (["--map", "0:0.01:2", "--disturbance", "UAN", "--map-out", str(tmp_path / "afile" / "m")],

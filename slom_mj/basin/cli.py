@@ -137,6 +137,7 @@ def main(argv=None) -> int:
             if getattr(args, opt):
                 outputs[f"--{opt}"] = check_output_file(getattr(args, opt), f"--{opt}")
         if mapping:
+            map_args = _map_args(args, dists[0])
             if len(ctrls) * len(dists) * len(engines) != 1:
                 raise CLIError("--map draws one controller, one disturbance and one engine: name each "
                                f"once (got {len(ctrls)} controllers, {len(dists)} disturbances, "
@@ -146,12 +147,25 @@ def main(argv=None) -> int:
         check_distinct(outputs)
         store = Store(args.out, settings.config(COARSE_FACTOR, STOP_AFTER), any_version=args.any_version)
         try:
-            return _sweep(args, settings, ctrls, dists, engines, workers, store)
+            return _sweep(args, settings, ctrls, dists, engines, workers, store,
+                          map_args if mapping else None)
         finally:
             store.close()
 
 
-def _sweep(args, settings, ctrls, dists, engines, workers, store) -> int:
+def _map_args(args, disturbance: str):
+    """(heights, state name, deviations) of --map and --map-state, checked before any work."""
+    heights = parse_range(args.map, "--map")
+    name, sep, rng = args.map_state.partition("=")
+    if not sep or name not in MAP_STATES:
+        raise CLIError(f"--map-state {args.map_state!r}: expected NAME=START:STOP:COUNT with NAME in {', '.join(MAP_STATES)}")
+    devs = parse_range(rng, "--map-state")
+    for H in heights:
+        Terrain(disturbance, float(H))  # its sign rule
+    return heights, name, devs
+
+
+def _sweep(args, settings, ctrls, dists, engines, workers, store, map_args) -> int:
     if args.scheduler:
         executor = DaskExecutor(args.scheduler)
     elif workers > 1:
@@ -165,8 +179,8 @@ def _sweep(args, settings, ctrls, dists, engines, workers, store) -> int:
     progress = Progress(not args.json)
     t0 = time.time()
     try:
-        if args.map is not None:
-            return _run_map(args, settings, ctrls[0], dists[0], engines[0], executor, store, progress)
+        if map_args is not None:
+            return _run_map(args, settings, ctrls[0], dists[0], engines[0], executor, store, progress, map_args)
         rows = search([(c, d, e) for c in ctrls for e in engines for d in dists], settings, executor,
                       store, progress)
     except KeyboardInterrupt:
@@ -200,14 +214,8 @@ def _write_tables(args, rows: list[dict]) -> None:
         write_parquet(rows, args.parquet)
 
 
-def _run_map(args, settings, c, d, e, executor, store, progress) -> int:
-    heights = parse_range(args.map, "--map")
-    name, sep, rng = args.map_state.partition("=")
-    if not sep or name not in MAP_STATES:
-        raise CLIError(f"--map-state {args.map_state!r}: expected NAME=START:STOP:COUNT with NAME in {', '.join(MAP_STATES)}")
-    devs = parse_range(rng, "--map-state")
-    for H in heights:
-        Terrain(d, float(H))  # sign rules, before any work
+def _run_map(args, settings, c, d, e, executor, store, progress, map_args) -> int:
+    heights, name, devs = map_args
     grid = basin_map(c, d, e, heights, name, devs, settings, executor, store, progress)
     data = dict(controller=c, disturbance=d, engine=e, design=args.design, state=name,
                 criterion=settings.criterion, heights=heights.tolist(), deviations=devs.tolist(),

@@ -141,13 +141,19 @@ class Progress:
     updates often; in a log (CI, a file) every 15 s, so the log stays short."""
 
     def __init__(self, enabled: bool, what: str = "runs"):
-        from tqdm.auto import tqdm
-        tty = sys.stderr.isatty()
-        self.bar = tqdm(total=None, unit="run", desc=what, disable=not enabled, file=sys.stderr,
-                        mininterval=0.2 if tty else 15.0, ascii=not tty)
+        self.enabled, self.what, self.bar = enabled, what, None
 
     def tick(self, pending: int) -> None:
+        if not self.enabled:
+            return
+        if self.bar is None:   # made at the first finished run: an early error stays one line
+            from tqdm.auto import tqdm
+            tty = sys.stderr.isatty()
+            self.bar = tqdm(total=None, unit="run", desc=self.what, file=sys.stderr,
+                            mininterval=0.2 if tty else 15.0, ascii=not tty)
         self.bar.update(1)
 
     def close(self) -> None:
-        self.bar.close()
+        if self.bar is not None:
+            self.bar.close()
+            self.bar = None

@@ -1,0 +1,69 @@
+"""Video files and notebooks: write frames as mp4 or GIF, read them back, show them.
+
+Importing this module (or `slom_mj.render`) points mediapy at an ffmpeg when the machine
+has none of its own (imageio-ffmpeg ships one), so plain `mediapy.write_video` works too.
+Needs the extra ``slom_mj[render]``.
+"""
+from __future__ import annotations
+
+import shutil
+
+import numpy as np
+
+
+def ffmpeg_exe() -> str:
+    """The system's ffmpeg, or the one imageio-ffmpeg ships."""
+    exe = shutil.which("ffmpeg")
+    if exe is None:
+        import imageio_ffmpeg
+        exe = imageio_ffmpeg.get_ffmpeg_exe()
+    return exe
+
+
+def _mediapy():
+    """mediapy, pointed at an ffmpeg."""
+    import mediapy
+    mediapy.set_ffmpeg(ffmpeg_exe())
+    return mediapy
+
+
+def _point_mediapy_at_ffmpeg() -> None:
+    """With slom_mj.render imported, plain mediapy.write_video works on a machine without a
+    system ffmpeg too (it then uses the one imageio-ffmpeg ships)."""
+    import importlib.util
+    if shutil.which("ffmpeg") is None and importlib.util.find_spec("mediapy") and \
+            importlib.util.find_spec("imageio_ffmpeg"):
+        _mediapy()
+
+
+_point_mediapy_at_ffmpeg()
+
+
+def write_video(path: str, frames, fps: float = 30.0, gif: bool | None = None) -> None:
+    """Write frames as an mp4, or a GIF (by default when the name ends in .gif)."""
+    gif = str(path).endswith(".gif") if gif is None else gif
+    _mediapy().write_video(path, frames, fps=fps, **(dict(codec="gif") if gif else {}))
+
+
+def show(frames, fps: float = 30.0) -> None:
+    """Display frames in a Jupyter notebook."""
+    _mediapy().show_video(frames, fps=fps)
+
+
+def read_frames(path: str) -> np.ndarray:
+    """Decode a written video back into frames (N, H, W, 3), uint8: GIFs with Pillow, the
+    rest with ffmpeg (mediapy's reader passes an option current ffmpeg no longer knows)."""
+    import re
+    import subprocess
+    if path.endswith(".gif"):
+        from PIL import Image, ImageSequence
+        with Image.open(path) as im:
+            return np.array([np.asarray(f.convert("RGB")) for f in ImageSequence.Iterator(im)])
+    probe = subprocess.run([ffmpeg_exe(), "-i", path], capture_output=True, text=True)
+    m = re.search(r"Video: .*?, (\d+)x(\d+)", probe.stderr)
+    if m is None:
+        raise ValueError(f"{path!r} does not decode as a video")
+    w, h = int(m.group(1)), int(m.group(2))
+    raw = subprocess.run([ffmpeg_exe(), "-v", "error", "-i", path, "-f", "rawvideo", "-pix_fmt", "rgb24", "-"],
+                         capture_output=True, check=True).stdout
+    return np.frombuffer(raw, np.uint8).reshape(-1, h, w, 3)
