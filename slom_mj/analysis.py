@@ -208,8 +208,9 @@ def linearize(rmap: ReturnMap, x, u, dx=None, du=None) -> Linearization:
 
 def fixed_point_sweep(engine: Engine | str, ds_values, params: Params | None = None) -> list[dict]:
     """Table 2.3 and 2.7 for any Delta s values: one row per ds with the fixed point, its
-    residual, the eigenvalues of A (sorted by modulus, largest first) and the
-    controllability rank.  Each fixed point starts from the previous one."""
+    residual, the eigenvalues of A (sorted by modulus, largest first; an imaginary part, where
+    there is one, in lambda_i_imag) and the controllability rank.  Each fixed point starts
+    from the previous one."""
     rows, x0 = [], None
     for ds in ds_values:
         rmap, fp = nominal_fixed_point(engine, params, ds=float(ds), x0=x0)
@@ -218,8 +219,10 @@ def fixed_point_sweep(engine: Engine | str, ds_values, params: Params | None = N
         ev = sorted(lin.eigenvalues, key=lambda z: -abs(z))
         row = dict(ds=float(ds), **{n: float(v) for n, v in zip(("theta", "ldot", "thetadot"), fp.x)},
                    residual=fp.residual, controllability_rank=lin.controllability_rank)
-        row.update({f"lambda_{i + 1}": float(z.real) if abs(z.imag) < 1e-12 else complex(z)
-                    for i, z in enumerate(ev)})
+        for i, z in enumerate(ev):
+            row[f"lambda_{i + 1}"] = float(z.real)
+            if abs(z.imag) > 0:
+                row[f"lambda_{i + 1}_imag"] = float(z.imag)
         rows.append(row)
         x0 = fp.x
     return rows

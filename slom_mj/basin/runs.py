@@ -153,7 +153,8 @@ def run_one(spec: RunSpec) -> dict:
               max_hops=spec.max_hops)
     within_limits = not res.clipped.any() and res.extra.get("w_r_limit_exceeded", 0) == 0
     survived = res.converged and (spec.criterion != "no-saturation" or within_limits)
-    return dict(key=spec.key, spec=asdict(spec), status=res.status, converged=survived,
+    # the spec as JSON gives it back, so a fresh record equals the one read from a store
+    return dict(key=spec.key, spec=json.loads(json.dumps(asdict(spec))), status=res.status, converged=survived,
                 hops=res.hops, converged_at=res.converged_at, reason=res.reason,
                 fail_hop=res.fail_hop, clipped=int(res.clipped.sum()),
                 w_r_limit_exceeded=res.extra.get("w_r_limit_exceeded", 0),
