@@ -21,7 +21,7 @@ def test_validate_table_says_pass_or_fail(capsys, monkeypatch):
     """Each check prints its tolerance and PASS or FAIL; a FAIL makes the exit status 1."""
     assert validate.main([]) == 0
     text = capsys.readouterr().out
-    assert sum(line.endswith("PASS") for line in text.splitlines()) == 26 and "26 of 26 checks PASS" in text
+    assert sum(line.endswith("  PASS") for line in text.splitlines()) == 26 and "26 of 26 checks PASS" in text
     tight = {name: {k: 0.0 for k in tol} for name, tol in validate.TOLERANCES.items()}
     monkeypatch.setattr(validate, "TOLERANCES", tight)
     assert validate.main([]) == 1
