@@ -75,7 +75,7 @@ class ClosedLoopResult:
     x_foot0: float
     records: list[Hop]
     extra: dict = field(default_factory=dict)
-    input_names: tuple = ()
+    input_names: tuple = ()      # the plant's inputs, in the order of u's columns
 
     @property
     def converged(self) -> bool:
@@ -145,7 +145,7 @@ class ClosedLoopResult:
         landing height, the stride's status, the state after the hop (by state name), the
         estimate, the sliding variable, the four impact energies and the rotor speed peak."""
         from .stride import STATE_NAMES
-        names = self.input_names or [f"u{j}" for j in range(self.u.shape[1] if self.hops else 0)]
+        names = self.input_names
         out = []
         for h in self.records:
             row = dict(k=h.k, ground=h.ground, status=h.stride.status)

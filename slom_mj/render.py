@@ -79,7 +79,7 @@ def simulate(hops: int, controller: str | None, disturbance: str, height: float,
         from .analysis import nominal_fixed_point
         from .closed_loop import open_loop
         rmap, fp = nominal_fixed_point("mujoco", params)
-        return open_loop(rmap, fp.x, fp.u, hops, terrain), "open loop, fixed point (\u0394s = 0.05 m)"
+        return open_loop(rmap, fp.x, fp.u, hops, terrain), "open loop, fixed point (Delta s = 0.05 m)"
     from .closed_loop import run
     from .controllers import PLANT_INPUTS, build, design_model
     plant, rmap = design_model("mujoco", params, PLANT_INPUTS[controller])
