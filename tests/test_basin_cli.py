@@ -61,7 +61,7 @@ def test_kill_midway_and_resume(tmp_path):
 
 
 def test_dask_local_cluster_matches_process_pool():
-    distributed = pytest.importorskip("distributed")
+    import distributed
     with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
                                   dashboard_address=None) as cluster:
         dask_run = run_cli(*SMALL, "--disturbance", "UAN", "--disturbance", "DUTN", "--scheduler",

@@ -90,7 +90,7 @@ def test_example_runs_and_writes_its_figures(tmp_path):
 
 
 def test_results_as_tables(tmp_path):
-    pd = pytest.importorskip("pandas")
+    import pandas as pd
     rmap, fp = slom_mj.nominal_fixed_point("reference")
     res = slom_mj.run(rmap, slom_mj.build_controller("lqr"), fp.x, slom_mj.Terrain("UAN", 0.01),
                       max_hops=40, trajectory=True)
@@ -107,7 +107,7 @@ def test_results_as_tables(tmp_path):
 
 
 def test_basin_tables_as_csv_parquet_and_read_runs(tmp_path):
-    pd = pytest.importorskip("pandas")
+    import pandas as pd
     out = tmp_path / "runs.jsonl"
     args = ["--engine", "reference", "--disturbance", "UAN", "--resolution", "0.01", "--workers", "1",
             "--out", str(out), "--csv", str(tmp_path / "t.csv"), "--parquet", str(tmp_path / "t.parquet"),

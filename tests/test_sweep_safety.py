@@ -50,7 +50,7 @@ def _cli(*args, **kw):
 
 @pytest.mark.parametrize("engine", ["reference", "mujoco"])
 def test_dask_worker_with_two_threads_matches_a_serial_run(tmp_path, engine):
-    distributed = pytest.importorskip("distributed")
+    import distributed
     args = ["--engine", engine, "--controller", "current-theta", "--disturbance", "UAN",
             "--disturbance", "DAN", "--resolution", "0.0005", "--json"]
     with distributed.LocalCluster(n_workers=1, threads_per_worker=2, processes=True,
