@@ -230,33 +230,44 @@ def _probe_gl() -> None:
     make_renderer(m, 16, 16).close()
 
 
-def main(argv=None) -> int:
-    ap = Parser(prog="python -m slom_mj.render", description=__doc__,
-                formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--hops", type=int, default=6, help="hops to render (default 6)")
+def add_sequence_arguments(ap) -> None:
+    """The arguments that say which hop sequence to simulate (this tool and the viewer's)."""
+    ap.add_argument("--hops", type=int, default=6, help="hops (default 6)")
     ap.add_argument("--controller", default=None, help="a controller name (default: open loop)")
     ap.add_argument("--disturbance", default="UAN", help="UAN, DAN, UDTN or DUTN")
     ap.add_argument("--height", type=float, default=0.0, help="step height H, m")
+    ap.add_argument("--set", dest="sets", action="append", default=[], metavar="NAME=VALUE")
+
+
+def check_sequence_arguments(args) -> Params:
+    """Those arguments, checked before any work; returns the hopper's Params."""
+    from .terrain import Terrain
+    params = parse_set(args.sets)
+    if args.hops < 1:
+        raise CLIError(f"--hops {args.hops}: must be at least 1")
+    if args.controller is not None:
+        from .controllers import CONTROLLERS
+        if args.controller not in CONTROLLERS:
+            raise CLIError(f"unknown controller {args.controller!r}; choose from {', '.join(CONTROLLERS)}")
+    Terrain(args.disturbance, args.height)
+    return params
+
+
+def main(argv=None) -> int:
+    ap = Parser(prog="python -m slom_mj.render", description=__doc__,
+                formatter_class=argparse.RawDescriptionHelpFormatter)
+    add_sequence_arguments(ap)
     ap.add_argument("--fps", type=float, default=30.0)
     ap.add_argument("--size", default="640x480", help="WIDTHxHEIGHT in pixels (at most 1280x960)")
     ap.add_argument("--out", default=None, help="output file (default out/hops.mp4, or .gif with --gif)")
     ap.add_argument("--gif", action="store_true", help="write a GIF instead of an mp4")
-    ap.add_argument("--set", dest="sets", action="append", default=[], metavar="NAME=VALUE")
     args = ap.parse_args(negative_values(argv))
     with user_errors(ap.prog):
-        params = parse_set(args.sets)
+        params = check_sequence_arguments(args)
         width, height = parse_size(args.size)
         if not (math.isfinite(args.fps) and args.fps > 0):
             raise CLIError(f"--fps {args.fps!r}: must be a positive number")
-        if args.hops < 1:
-            raise CLIError(f"--hops {args.hops}: must be at least 1")
         out = check_output_file(args.out or os.path.join("out", "hops.gif" if args.gif else "hops.mp4"), "--out")
-        if args.controller is not None:
-            from .controllers import CONTROLLERS
-            if args.controller not in CONTROLLERS:
-                raise CLIError(f"unknown controller {args.controller!r}; choose from {', '.join(CONTROLLERS)}")
-        from .terrain import Terrain
-        Terrain(args.disturbance, args.height)
         try:
             _probe_gl()
         except RenderError as exc:

@@ -22,7 +22,8 @@ import time
 import numpy as np
 
 from .cli import CLIError, Parser, entry, negative_values, user_errors
-from .params import Params, parse_set
+from .params import Params
+from .render import _sequence, add_sequence_arguments, check_sequence_arguments, scene_spec, simulate
 
 
 def view(obj, speed: float = 1.0, max_frames: int | None = None, params: Params | None = None,
@@ -41,7 +42,6 @@ def view(obj, speed: float = 1.0, max_frames: int | None = None, params: Params 
     import mujoco
     import mujoco.viewer
     from .mujoco_engine import Coordinates
-    from .render import _sequence, scene_spec
     params = params or Params()
     traj, _, ground, feet = _sequence(obj)
     model = scene_spec(params, ground, feet).compile()
@@ -73,30 +73,19 @@ def view(obj, speed: float = 1.0, max_frames: int | None = None, params: Params 
 def main(argv=None) -> int:
     ap = Parser(prog="python -m slom_mj.view", description=__doc__,
                 formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--hops", type=int, default=6)
-    ap.add_argument("--controller", default=None, help="a controller name (default: open loop)")
-    ap.add_argument("--disturbance", default="UAN", help="UAN, DAN, UDTN or DUTN")
-    ap.add_argument("--height", type=float, default=0.0, help="step height H, m")
+    add_sequence_arguments(ap)
     ap.add_argument("--speed", type=float, default=1.0, help="playback speed (default real time)")
     ap.add_argument("--frames", type=int, default=None, help="stop after this many frames")
-    ap.add_argument("--set", dest="sets", action="append", default=[], metavar="NAME=VALUE")
     args = ap.parse_args(negative_values(argv))
     with user_errors(ap.prog):
-        params = parse_set(args.sets)
-        if args.hops < 1:
-            raise CLIError(f"--hops {args.hops}: must be at least 1")
+        params = check_sequence_arguments(args)
         if not (math.isfinite(args.speed) and args.speed > 0):
             raise CLIError(f"--speed {args.speed!r}: must be a positive number")
         if args.frames is not None and args.frames < 1:
             raise CLIError(f"--frames {args.frames}: must be at least 1")
-        if args.controller is not None:
-            from .controllers import CONTROLLERS
-            if args.controller not in CONTROLLERS:
-                raise CLIError(f"unknown controller {args.controller!r}; choose from {', '.join(CONTROLLERS)}")
         if not os.environ.get("DISPLAY"):
             raise CLIError("no display for the viewer (DISPLAY is not set); on a machine without one, "
                            "run it under xvfb-run -a")
-        from .render import simulate
         result, _ = simulate(args.hops, args.controller, args.disturbance, args.height, params)
         shown = view(result, args.speed, args.frames, params)
     print(f"replayed {shown} frames")
