@@ -119,9 +119,8 @@ class Trajectory:
 
     def to_dataframe(self):
         """`columns()` as a pandas DataFrame (needs slom_mj[data])."""
-        from .tables import to_dataframe
-        cols = self.columns()
-        return to_dataframe([dict(zip(cols, vals)) for vals in zip(*cols.values())])
+        from .tables import pandas
+        return pandas().DataFrame(self.columns())
 
     @classmethod
     def concat(cls, parts: list["Trajectory"]) -> "Trajectory":

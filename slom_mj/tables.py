@@ -12,13 +12,18 @@ def _plain(v):
     return json.dumps(v) if isinstance(v, (list, tuple, dict)) else v
 
 
-def to_dataframe(rows: list[dict]):
-    """A pandas DataFrame with one row per dict (columns: the union of their keys, in order)."""
+def pandas():
+    """The pandas module, or an ImportError naming the extra that brings it."""
     try:
         import pandas as pd
     except ImportError:  # pragma: no cover - the optional extra
         raise ImportError("tables as data need pandas: pip install 'slom_mj[data]'") from None
-    return pd.DataFrame.from_records(rows, columns=_columns(rows))
+    return pd
+
+
+def to_dataframe(rows: list[dict]):
+    """A pandas DataFrame with one row per dict (columns: the union of their keys, in order)."""
+    return pandas().DataFrame.from_records(rows, columns=_columns(rows))
 
 
 def _columns(rows: list[dict]) -> list[str]:
