@@ -3,7 +3,10 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+import control
 import numpy as np
+
+from slom_mj.analysis import numerical_rank
 
 
 class ControllerDesignError(ValueError):
@@ -45,9 +48,6 @@ class Design:
 
 
 def require_controllable(A, B, what: str = "(A, B)") -> None:
-    import control
-
-    from slom_mj.analysis import numerical_rank
     rank = numerical_rank(control.ctrb(A, B))
     if rank < A.shape[0]:
         raise ControllerDesignError(f"{what} is not controllable: controllability rank {rank} < {A.shape[0]}")
