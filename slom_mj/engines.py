@@ -3,7 +3,7 @@ from __future__ import annotations
 
 from .params import Params
 
-ENGINES = ("reference", "mujoco")
+ENGINES = ("reference", "mujoco", "reference-scipy")
 
 
 def make_engine(name: str, params: Params | None = None, **options):
@@ -11,6 +11,9 @@ def make_engine(name: str, params: Params | None = None, **options):
     if name == "reference":
         from .reference import ReferenceEngine
         return ReferenceEngine(params, **options)
+    if name == "reference-scipy":
+        from .reference import ScipyReferenceEngine
+        return ScipyReferenceEngine(params, **options)
     if name == "mujoco":
         from .mujoco_engine import MuJoCoEngine
         return MuJoCoEngine(params, **options)

@@ -26,6 +26,7 @@ is the rotor torque during flight phase 2 (4.1).
 """
 from __future__ import annotations
 
+import functools
 import math
 
 import numpy as np
@@ -168,25 +169,94 @@ def constrained_accelerations(p: Params, q, qd, J, Jdot_qd, rhs_c=None, Gamma=No
     return sol[:4], sol[4:]
 
 
-# --- fast reduced forms (scalar math; these are what the integrator calls) -----------
+# --- fast reduced forms (scalar math; these are what the integrators call) -----------
+#
+# The two cores below take the parameters packed into one sequence (`packed`) and only
+# scalars, so the same source runs as Python (the scipy path) and compiled by numba (the
+# default reference engine, `compiled.py`).
+
+# positions in `packed(p)`
+P_M_B, P_M_L, P_I_B, P_I_L, P_D, P_H, P_K_S, P_L_0, P_G, P_M, P_I_R, P_L_TO = range(12)
+
+
+@functools.lru_cache(maxsize=64)
+def packed(p: Params) -> tuple:
+    """The parameters the equations of motion read, in the order of the P_* constants."""
+    return (p.m_b, p.m_l, p.I_b, p.I_l, p.d, p.h, p.K_s, p.L_0, p.g, p.M, p.I_r, p.L_to)
+
+
+def flight_accel_core(P, xb, yb, l, th, xbd, ybd, ld, thd, ldd, tau):
+    """`flight_accel` on packed parameters."""
+    d, h, ml, M, g = P[4], P[5], P[1], P[9], P[8]
+    s, c = math.sin(th), math.cos(th)
+    lh = l - h
+    A = lh * s + d * c
+    B = lh * c - d * s
+    thd2 = thd * thd
+    r0 = -(2 * ml * ld * s * thd + ml * B * thd2) + ml * c * ldd
+    r1 = -(-2 * ml * ld * c * thd + ml * A * thd2 + M * g) + ml * s * ldd
+    r3 = tau - (2 * ml * lh * ld * thd - ml * g * B) + d * ml * ldd
+    I = P[2] + P[3] + ml * (lh * lh + d * d)
+    thdd = (r3 - ml * A * r0 / M + ml * B * r1 / M) / (I - ml * ml * (A * A + B * B) / M)
+    return (r0 - ml * A * thdd) / M, (r1 + ml * B * thdd) / M, thdd
+
 
 def flight_accel(p: Params, xb, yb, l, th, xbd, ybd, ld, thd, ldd, tau):
     """(x_b'', y_b'', theta'') with the leg length prescribed (l, l', l'' given).
 
     Rows 0, 1, 3 of D q'' + b = Gamma with q''_2 = l'' known; rows 0 and 1 give x_b'', y_b''
     in terms of theta'', which row 3 then fixes."""
+    return flight_accel_core(packed(p), xb, yb, l, th, xbd, ybd, ld, thd, ldd, tau)
+
+
+def stance_accel_core(P, l, th, ld, thd):
+    """`stance_accel` on packed parameters."""
+    d, h, ml, M, g, K_s, L_0 = P[4], P[5], P[1], P[9], P[8], P[6], P[7]
     s, c = math.sin(th), math.cos(th)
-    lh = l - p.h
-    A = lh * s + p.d * c
-    B = lh * c - p.d * s
-    ml, M = p.m_l, p.M
+    # J_r columns: u = dq/dl = (c, s, 1, 0), v = dq/dtheta = (jt0, jt1, 0, 1)
+    jt0, jt1 = -l * s - d * c, l * c - d * s
+    g0 = -2 * s * ld * thd - (l * c - d * s) * thd * thd
+    g1 = 2 * c * ld * thd - (l * s + d * c) * thd * thd
+    lh = l - h
+    A = lh * s + d * c
+    B = lh * c - d * s
+    I = P[2] + P[3] + ml * (lh * lh + d * d)
+    # D of (2.2), row by row (symmetric)
+    D00, D01, D02, D03 = M, 0.0, -ml * c, ml * A
+    D11, D12, D13 = M, -ml * s, -ml * B
+    D22, D23 = ml, -d * ml
+    D33 = I
     thd2 = thd * thd
-    r0 = -(2 * ml * ld * s * thd + ml * B * thd2) + ml * c * ldd
-    r1 = -(-2 * ml * ld * c * thd + ml * A * thd2 + M * p.g) + ml * s * ldd
-    r3 = tau - (2 * ml * lh * ld * thd - ml * p.g * B) + p.d * ml * ldd
-    I = p.I_b + p.I_l + ml * (lh * lh + p.d * p.d)
-    thdd = (r3 - ml * A * r0 / M + ml * B * r1 / M) / (I - ml * ml * (A * A + B * B) / M)
-    return (r0 - ml * A * thdd) / M, (r1 + ml * B * thdd) / M, thdd
+    b0 = 2 * ml * ld * s * thd + ml * B * thd2
+    b1 = -2 * ml * ld * c * thd + ml * A * thd2 + M * g
+    b2 = -ml * lh * thd2 - ml * g * s + K_s * (l - L_0)
+    b3 = 2 * ml * lh * ld * thd - ml * g * B
+    # D u, D v, D gamma (gamma = J_r' r' = (g0, g1, 0, 0))
+    Du0 = D00 * c + D01 * s + D02 * 1.0 + D03 * 0.0
+    Du1 = D01 * c + D11 * s + D12 * 1.0 + D13 * 0.0
+    Du2 = D02 * c + D12 * s + D22 * 1.0 + D23 * 0.0
+    Du3 = D03 * c + D13 * s + D23 * 1.0 + D33 * 0.0
+    Dv0 = D00 * jt0 + D01 * jt1 + D02 * 0.0 + D03 * 1.0
+    Dv1 = D01 * jt0 + D11 * jt1 + D12 * 0.0 + D13 * 1.0
+    Dv2 = D02 * jt0 + D12 * jt1 + D22 * 0.0 + D23 * 1.0
+    Dv3 = D03 * jt0 + D13 * jt1 + D23 * 0.0 + D33 * 1.0
+    f0 = -b0 - (D00 * g0 + D01 * g1)
+    f1 = -b1 - (D01 * g0 + D11 * g1)
+    f2 = -b2 - (D02 * g0 + D12 * g1)
+    f3 = -b3 - (D03 * g0 + D13 * g1)
+    m11 = c * Du0 + s * Du1 + 1.0 * Du2 + 0.0 * Du3
+    m12 = c * Dv0 + s * Dv1 + 1.0 * Dv2 + 0.0 * Dv3
+    m22 = jt0 * Dv0 + jt1 * Dv1 + 0.0 * Dv2 + 1.0 * Dv3
+    F1 = c * f0 + s * f1 + 1.0 * f2 + 0.0 * f3
+    F2 = jt0 * f0 + jt1 * f1 + 0.0 * f2 + 1.0 * f3
+    det = m11 * m22 - m12 * m12
+    ldd = (m22 * F1 - m12 * F2) / det
+    thdd = (m11 * F2 - m12 * F1) / det
+    qdd0 = c * ldd + jt0 * thdd + g0
+    qdd1 = s * ldd + jt1 * thdd + g1
+    Rx = M * qdd0 + D02 * ldd + D03 * thdd + b0
+    Ry = M * qdd1 + D12 * ldd + D13 * thdd + b1
+    return ldd, thdd, Rx, Ry
 
 
 def stance_accel(p: Params, l, th, ld, thd):
@@ -195,46 +265,7 @@ def stance_accel(p: Params, l, th, ld, thd):
     With q = q(l, theta) and q' = J_r r', the reduced equations are
     J_r^T D J_r r'' = J_r^T (-b - D gamma), gamma = J_r' r'.  (R_x, R_y) is the ground's
     force on the foot, the first two rows of D q'' + b."""
-    s, c = math.sin(th), math.cos(th)
-    d = p.d
-    # J_r columns: dq/dl = (c, s, 1, 0), dq/dtheta = (-l s - d c, l c - d s, 0, 1)
-    jt0, jt1 = -l * s - d * c, l * c - d * s
-    g0 = -2 * s * ld * thd - (l * c - d * s) * thd * thd
-    g1 = 2 * c * ld * thd - (l * s + d * c) * thd * thd
-    lh = l - p.h
-    A = lh * s + d * c
-    B = lh * c - d * s
-    ml, M = p.m_l, p.M
-    I = p.I_b + p.I_l + ml * (lh * lh + d * d)
-    # D rows
-    D = ((M, 0.0, -ml * c, ml * A),
-         (0.0, M, -ml * s, -ml * B),
-         (-ml * c, -ml * s, ml, -d * ml),
-         (ml * A, -ml * B, -d * ml, I))
-    thd2 = thd * thd
-    b = (2 * ml * ld * s * thd + ml * B * thd2,
-         -2 * ml * ld * c * thd + ml * A * thd2 + M * p.g,
-         -ml * lh * thd2 - ml * p.g * s + p.K_s * (l - p.L_0),
-         2 * ml * lh * ld * thd - ml * p.g * B)
-    u = (c, s, 1.0, 0.0)
-    v = (jt0, jt1, 0.0, 1.0)
-    Du = [sum(D[i][j] * u[j] for j in range(4)) for i in range(4)]
-    Dv = [sum(D[i][j] * v[j] for j in range(4)) for i in range(4)]
-    Dg = [D[i][0] * g0 + D[i][1] * g1 for i in range(4)]
-    f = [-b[i] - Dg[i] for i in range(4)]
-    m11 = sum(u[i] * Du[i] for i in range(4))
-    m12 = sum(u[i] * Dv[i] for i in range(4))
-    m22 = sum(v[i] * Dv[i] for i in range(4))
-    f1 = sum(u[i] * f[i] for i in range(4))
-    f2 = sum(v[i] * f[i] for i in range(4))
-    det = m11 * m22 - m12 * m12
-    ldd = (m22 * f1 - m12 * f2) / det
-    thdd = (m11 * f2 - m12 * f1) / det
-    qdd0 = c * ldd + jt0 * thdd + g0
-    qdd1 = s * ldd + jt1 * thdd + g1
-    Rx = M * qdd0 + D[0][2] * ldd + D[0][3] * thdd + b[0]
-    Ry = M * qdd1 + D[1][2] * ldd + D[1][3] * thdd + b[1]
-    return ldd, thdd, Rx, Ry
+    return stance_accel_core(packed(p), l, th, ld, thd)
 
 
 def stance_q(p: Params, xf, yf, l, th, ld, thd):

@@ -1,4 +1,10 @@
-"""The reference engine: the exact rigid-body hopper of section 2.2, one stride at a time.
+"""The reference engines: the exact rigid-body hopper of section 2.2, one stride at a time.
+
+Two paths compute the same stride.  `ScipyReferenceEngine` ("reference-scipy") is the
+readable one, written with scipy's solve_ivp; `ReferenceEngine` ("reference", the default)
+runs the same integrator, events and equations compiled with numba (`compiled.py`), about a
+hundred times faster, and agrees with the scipy path to 1e-12.  Without numba installed,
+"reference" falls back to the scipy path (and says so once, in the log).
 
 Flight is integrated in (x_b, y_b, theta) with the leg length prescribed (the constant
 latch lengths, or the quintic of phase 2); stance in (l, theta) with the foot fixed.
@@ -8,6 +14,7 @@ direction (touchdown, the stop l = L_to, the foot lifting, the leg falling); see
 """
 from __future__ import annotations
 
+import logging
 import math
 
 import numpy as np
@@ -65,10 +72,11 @@ def _stance_friction(p: Params, sol, t_td: float) -> float:
     return float(np.nanmax(np.where(pushing, ratio, np.nan)))
 
 
-class ReferenceEngine:
-    """Rigid-body Lagrangian engine.  rtol/atol are solve_ivp's (DOP853)."""
+class ScipyReferenceEngine:
+    """Rigid-body Lagrangian engine on scipy's solve_ivp.  rtol/atol are solve_ivp's
+    (DOP853 by default)."""
 
-    name = "reference"
+    name = "reference-scipy"
     input_band = (thesis.LINEAR_BAND_U, ROTOR_BAND_TAU)   # Table 2.4's band for Delta s
     taylor_band_scale = 1.0
     # strides agree with the exact map to about rtol = 1e-10 relative: bands down to 1e-8
@@ -283,3 +291,99 @@ class ReferenceEngine:
         out.extra["landing_state"] = landing_state
         out.trajectory = Trajectory.concat(traj) if traj else None
         return out
+
+
+_log = logging.getLogger(__name__)
+
+
+def _compiled():
+    """The compiled module, or None without numba."""
+    try:
+        from . import compiled
+    except ImportError as exc:   # numba is an optional extra ("fast")
+        if not getattr(_compiled, "warned", False):
+            _compiled.warned = True
+            _log.warning("numba is not installed (%s): the reference engine runs its scipy "
+                         "path, about a hundred times slower; pip install 'slom_mj[fast]'", exc)
+        return None
+    return compiled
+
+
+class ReferenceEngine(ScipyReferenceEngine):
+    """The reference engine, compiled: the scipy path's stride (same DOP853 steps, events
+    and equations) in numba.  Only DOP853 is compiled; another `method` runs on scipy."""
+
+    name = "reference"
+
+    def __init__(self, params: Params | None = None, rtol: float = 1e-10, atol: float = 1e-12,
+                 method: str = "DOP853", natural_takeoff: bool = False):
+        super().__init__(params, rtol, atol, method, natural_takeoff)
+        self._core = _compiled() if method == "DOP853" else None
+        if self._core is not None:
+            self._P = self._core.params_vector(self.params)
+            self._profile = self._core.PROFILES.index(self.params.torque_profile)
+
+    def stride(self, state: State, inputs: Inputs, landing_height: float = 0.0,
+               trajectory: bool = False) -> StrideResult:
+        if self._core is None:
+            return super().stride(state, inputs, landing_height, trajectory)
+        check_stride(self.params, inputs, landing_height)
+        info, rows = self._core.stride_core(
+            self._P, self._profile, self.natural_takeoff, self.rtol, self.atol,
+            float(state.theta), float(state.ldot), float(state.thetadot), float(state.w_r),
+            float(state.x_foot), float(state.y_ground), float(inputs.ds), float(inputs.tau),
+            float(landing_height), bool(trajectory))
+        return self._result(info, rows, trajectory)
+
+    def drop(self, q, qd, landing_height: float = 0.0, trajectory: bool = False) -> StrideResult:
+        if self._core is None:
+            return super().drop(q, qd, landing_height, trajectory)
+        check_drop(self.params, q, qd, landing_height)
+        info, rows = self._core.drop_core(
+            self._P, self.natural_takeoff, self.rtol, self.atol, np.asarray(q, dtype=float),
+            np.asarray(qd, dtype=float), float(landing_height), bool(trajectory))
+        return self._result(info, rows, trajectory)
+
+    def _result(self, info: np.ndarray, rows: np.ndarray, trajectory: bool) -> StrideResult:
+        """The StrideResult the scipy path builds, from stride_core's arrays."""
+        C = self._core
+        status = C.STATUS[int(info[C.I_STATUS])]
+        present = lambda i: not math.isnan(info[i])  # noqa: E731
+        energies = {k: float(info[i]) for k, i in (
+            ("takeoff_before", C.I_E_TO_B), ("takeoff_after", C.I_E_TO_A),
+            ("landing_before", C.I_E_LD_B), ("landing_after", C.I_E_LD_A)) if present(i)}
+        times = {k: float(info[i]) for k, i in (
+            ("flight1", C.I_T1), ("flight2", C.I_T2), ("flight3", C.I_T3),
+            ("stance", C.I_TST)) if present(i)}
+        kw = dict(phase_times=times, energies=energies)
+        if present(C.I_WR_PEAK):
+            kw["w_r_peak"] = float(info[C.I_WR_PEAK])
+        if present(C.I_FOOT_H):
+            kw["foot_height_end_phase2"] = float(info[C.I_FOOT_H])
+        if present(C.I_TD_X):
+            kw["touchdown"] = (float(info[C.I_TD_X]), float(info[C.I_TD_Y]))
+            kw["friction_ratio"] = float(info[C.I_FRICTION])
+        t_end = float(info[C.I_T_END])
+        if status == OK:
+            n = info[C.I_NEXT:C.I_NEXT + 6]
+            out = StrideResult(status=OK, state=State(*(float(v) for v in n)), t_end=t_end, **kw)
+            out.extra["landing_state"] = (info[C.I_LAND_Q:C.I_LAND_Q + 4].copy(),
+                                          info[C.I_LAND_QD:C.I_LAND_QD + 4].copy())
+        else:
+            out = failure(status, t_end, self._detail(info), **kw)
+            if present(C.I_STANCE_END):
+                out.extra["stance_end"] = info[C.I_STANCE_END:C.I_STANCE_END + 4].copy()
+        if trajectory and rows.shape[0]:
+            labels = np.array(C.LABELS)[rows[:, 9].astype(int)]
+            out.trajectory = Trajectory(rows[:, 0].copy(), rows[:, 1:5].copy(),
+                                        rows[:, 5:9].copy(), labels, rows[:, 10].copy())
+        return out
+
+    def _detail(self, info: np.ndarray) -> str:
+        C = self._core
+        code, v = int(info[C.I_DETAIL]), float(info[C.I_DETAIL_VALUE])
+        return {C.D_NONE: "", C.D_FOOT_VY: f"foot vy={v:.4g} m/s", C.D_VYB: f"vy_b+={v:.4g} m/s",
+                C.D_TUMBLED: f"tumbled in flight phase {int(v)}",
+                C.D_FLIGHT_PHASE: f"flight phase {int(v)}",
+                C.D_FOOT_H: f"foot {v:+.4f} m relative to the landing ground",
+                C.D_IMPULSE: f"vertical impulse {v:.4g} N s"}[code]

@@ -1,0 +1,150 @@
+"""The compiled reference stride against the scipy path it ports.
+
+The two run the same DOP853 steps, events and equations, so they agree to rounding: every
+quantity of a StrideResult is held to 1e-12 (relative for energies, which are tens of
+joules), over random states near the gaits, every torque profile, every failure kind,
+the drop, the natural take-off, and the trajectory output."""
+from __future__ import annotations
+
+import math
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from slom_mj.compiled import STATUS
+from slom_mj.params import Params
+from slom_mj.reference import ReferenceEngine, ScipyReferenceEngine
+from slom_mj.stride import Inputs, State
+
+TOL = 1e-12
+
+
+def assert_same(a, b, what=""):
+    assert (a.status, a.reason) == (b.status, b.reason), what
+    assert abs(a.t_end - b.t_end) <= TOL, what
+    if a.ok:
+        va = np.array([a.state.theta, a.state.ldot, a.state.thetadot, a.state.w_r,
+                       a.state.x_foot, a.state.y_ground])
+        vb = np.array([b.state.theta, b.state.ldot, b.state.thetadot, b.state.w_r,
+                       b.state.x_foot, b.state.y_ground])
+        np.testing.assert_allclose(va, vb, rtol=0, atol=TOL, err_msg=what)
+    assert a.energies.keys() == b.energies.keys(), what
+    for k in a.energies:
+        assert a.energies[k] == pytest.approx(b.energies[k], rel=TOL), (what, k)
+    assert a.phase_times.keys() == b.phase_times.keys(), what
+    for k in a.phase_times:
+        assert abs(a.phase_times[k] - b.phase_times[k]) <= TOL, (what, k)
+    np.testing.assert_allclose(a.touchdown, b.touchdown, rtol=0, atol=TOL, err_msg=what)
+    for k in ("w_r_peak", "friction_ratio", "foot_height_end_phase2"):
+        if k == "friction_ratio" and a.status == "foot_lifted":
+            # the stance ends where R_y reaches 0, so the last sample's |R_x / R_y| is
+            # 1 / (a rounding error), or left out where that error is negative
+            continue
+        np.testing.assert_allclose(getattr(a, k), getattr(b, k), rtol=TOL, atol=TOL,
+                                   err_msg=f"{what} {k}")
+    assert a.extra.keys() == b.extra.keys(), what
+    for k, v in a.extra.items():
+        np.testing.assert_allclose(np.concatenate([np.ravel(x) for x in v]) if isinstance(v, tuple) else v,
+                                   np.concatenate([np.ravel(x) for x in b.extra[k]])
+                                   if isinstance(v, tuple) else b.extra[k],
+                                   rtol=0, atol=TOL, err_msg=f"{what} {k}")
+    assert (a.trajectory is None) == (b.trajectory is None), what
+    if a.trajectory is not None:
+        ta, tb = a.trajectory, b.trajectory
+        assert ta.t.shape == tb.t.shape, what
+        assert list(ta.phase) == list(tb.phase), what
+        for f in ("t", "q", "qd", "w_r"):
+            np.testing.assert_allclose(getattr(ta, f), getattr(tb, f), rtol=0, atol=TOL,
+                                       err_msg=f"{what} trajectory {f}")
+
+
+@pytest.mark.parametrize("profile", ["step", "quadratic", "square", "triangle"])
+def test_random_states_near_the_gaits(profile, reference_fixed_point):
+    p = Params(torque_profile=profile)
+    fast, slow = ReferenceEngine(p), ScipyReferenceEngine(p)
+    x_bar = reference_fixed_point(0.15).x
+    rng = np.random.default_rng(["step", "quadratic", "square", "triangle"].index(profile))
+    n_ok = 0
+    for k in range(12):
+        x = x_bar + rng.normal(0, [0.02, 0.1, 0.1])
+        state = State(float(x[0]), float(x[1]), float(x[2]), w_r=float(rng.uniform(-50, 50)),
+                      x_foot=float(rng.uniform(-1, 1)), y_ground=float(rng.uniform(-0.3, 0.3)))
+        inputs = Inputs(float(rng.uniform(0.1, 0.2)), float(rng.uniform(-1, 1)))
+        H = state.y_ground + float(rng.choice([0.0, rng.uniform(-0.3, 0.1)]))
+        traj = k % 3 == 0
+        a = fast.stride(state, inputs, H, trajectory=traj)
+        b = slow.stride(state, inputs, H, trajectory=traj)
+        assert_same(a, b, f"{profile} #{k} {state} {inputs} H={H}")
+        n_ok += a.ok
+    assert n_ok >= 4    # most of these strides complete, so the stance and state are compared
+
+
+def test_every_failure_kind():
+    """A seeded search finds every outcome the reference engine has; each is compared."""
+    fast, slow = ReferenceEngine(), ScipyReferenceEngine()
+    rng = np.random.default_rng(5)
+    found: dict[str, list] = {}
+    for _ in range(4000):
+        state = State(float(rng.uniform(0.2, 2.9)), float(rng.uniform(-2, 6)),
+                      float(rng.uniform(-12, 12)))
+        inputs = Inputs(float(rng.uniform(0, 0.2)), float(rng.uniform(-4, 4)))
+        H = float(rng.uniform(-0.8, 0.35))
+        r = fast.stride(state, inputs, H)
+        if len(found.setdefault(r.reason, [])) < 2:
+            found[r.reason].append((fast, slow, "stride", (state, inputs, H)))
+    # the two outcomes a random stride does not reach: a drop from far above a pit, and a
+    # balanced (d = 0) stance on a soft spring that never extends to L_to
+    L = Params().L_to - 0.15
+    q0 = np.array([0.0, L + 1e-7, L, math.pi / 2])
+    found["no_landing"] = [(fast, slow, "drop", (np.array([0, 1, L, math.pi / 2]), np.zeros(4), -600.0))]
+    soft = Params(d=0.0, K_s=300.0)
+    found["stance_timeout"] = [(ReferenceEngine(soft), ScipyReferenceEngine(soft), "drop",
+                                (q0, np.zeros(4), 0.0))]
+    statuses = set()
+    for reason, cases in found.items():
+        for f, s, how, args in cases:
+            a, b = getattr(f, how)(*args), getattr(s, how)(*args)
+            assert_same(a, b, f"{reason}: {how}{args}")
+            statuses.add(a.status)
+    assert statuses == set(STATUS)
+    assert any("flight phase 1" in r for r in found) and any("flight phase 2" in r for r in found)
+
+
+@pytest.mark.parametrize("natural", [False, True])
+def test_drops_and_natural_takeoff(natural):
+    p = Params()
+    fast = ReferenceEngine(p, natural_takeoff=natural)
+    slow = ScipyReferenceEngine(p, natural_takeoff=natural)
+    for th in (math.pi / 2, 1.3, 1.7):
+        for dl in (0.01, 0.1, 0.19):
+            l = p.L_to - dl
+            q = np.array([0.0, l * math.sin(th) + p.d * math.cos(th) + 0.2, l, th])
+            qd = np.array([0.3, -1.0, 0.0, 0.2])
+            assert_same(fast.drop(q, qd, 0.0, trajectory=True), slow.drop(q, qd, 0.0, trajectory=True),
+                        f"natural={natural} th={th} l={l}")
+
+
+def test_engine_names_and_tolerances():
+    from slom_mj.engines import make_engine
+    assert make_engine("reference").name == "reference"
+    assert type(make_engine("reference-scipy")) is ScipyReferenceEngine
+    # another solve_ivp method is not compiled: it runs on scipy, as asked
+    e = ReferenceEngine(method="RK45")
+    assert e._core is None
+    r = e.stride(State(1.4, 2.9, 0.15), Inputs(0.15))
+    assert r.ok
+
+
+def test_without_numba_reference_falls_back_to_scipy():
+    code = (
+        "import sys, logging; sys.modules['numba'] = None\n"
+        "logging.basicConfig(level=logging.WARNING)\n"
+        "from slom_mj.reference import ReferenceEngine\n"
+        "from slom_mj.stride import State, Inputs\n"
+        "e = ReferenceEngine(); r = e.stride(State(1.4, 2.9, 0.15), Inputs(0.15))\n"
+        "print(e._core is None, r.ok)\n")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert out.stdout.split() == ["True", "True"]
+    assert "numba is not installed" in out.stderr
