@@ -30,7 +30,7 @@ from .base import Controller, ControllerDesignError, Design
 from .sliding import disturbance_bound
 from .taylor import TAYLOR_BAND_U, TAYLOR_BAND_X, TaylorModel
 
-SOURCES = ("reference", "mujoco", "thesis")
+SOURCES = ("reference", "mujoco", "thesis", "reference-scipy")
 
 
 @dataclass(frozen=True)

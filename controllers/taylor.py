@@ -38,16 +38,31 @@ def third_order_terms(nz: int):
     return cubes + sq + triple
 
 
+def _term_indices(nz: int):
+    """Index arrays and multiplicities of f1's and f2's entries (cached by nz)."""
+    if nz not in _TERMS:
+        t1, t2 = second_order_terms(nz), third_order_terms(nz)
+        _TERMS[nz] = (np.array([i for i, _ in t1]), np.array([j for _, j in t1]),
+                      np.array([1.0 if i == j else 2.0 for i, j in t1]),
+                      np.array(t2).T, np.array([{1: 1.0, 2: 3.0, 3: 6.0}[len(set(t))] for t in t2]))
+    return _TERMS[nz]
+
+
+_TERMS: dict = {}
+
+
 def f1_vector(z):
-    return np.array([z[i] * z[j] * (1 if i == j else 2) for i, j in second_order_terms(len(z))])
+    """[z_i^2..., 2 z_i z_j...] (rows of z: one vector each)."""
+    z = np.asarray(z, dtype=float)
+    i, j, mult, _, _ = _term_indices(z.shape[-1])
+    return z[..., i] * z[..., j] * mult
 
 
 def f2_vector(z):
-    out = []
-    for t in third_order_terms(len(z)):
-        mult = {1: 1, 2: 3, 3: 6}[len(set(t))]
-        out.append(mult * z[t[0]] * z[t[1]] * z[t[2]])
-    return np.array(out)
+    """[z_i^3..., 3 z_i^2 z_j..., 6 z_i z_j z_k...] (rows of z: one vector each)."""
+    z = np.asarray(z, dtype=float)
+    _, _, _, (a, b, c), mult = _term_indices(z.shape[-1])
+    return z[..., a] * z[..., b] * z[..., c] * mult
 
 
 @dataclass
@@ -62,8 +77,13 @@ class TaylorModel:
 
     def __call__(self, dx, du) -> np.ndarray:
         z = np.concatenate([np.asarray(dx, dtype=float), np.atleast_1d(du)])
-        return (self.A @ z[: self.A.shape[0]] + self.B @ z[self.A.shape[0]:]
-                + 0.5 * self.D1 @ f1_vector(z) + self.D2 @ f2_vector(z) / 6.0)
+        return self.batch(z[None, :])[0]
+
+    def batch(self, z) -> np.ndarray:
+        """f_hat for every row of z = [dx, du] (G, n + m), in one array operation: (G, n)."""
+        n = self.A.shape[0]
+        return (z[:, :n] @ self.A.T + z[:, n:] @ self.B.T
+                + 0.5 * f1_vector(z) @ self.D1.T + f2_vector(z) @ self.D2.T / 6.0)
 
     @classmethod
     def from_map(cls, rmap, design: Design, band=None) -> "TaylorModel":
@@ -142,6 +162,14 @@ class OptimalFeedback(Controller):
         f = self.model(dx, du)
         return float(f @ self.W @ f)
 
+    def costs(self, dx, grid) -> np.ndarray:
+        """The cost of every input of `grid`, in one array operation."""
+        z = np.empty((grid.size, dx.size + 1))
+        z[:, :dx.size] = dx
+        z[:, dx.size] = grid
+        F = self.model.batch(z)
+        return np.einsum("gi,ij,gj->g", F, self.W, F)
+
     def _interval(self) -> tuple[float, float]:
         lo, hi = self.bounds
         if self.w_r_bound is None or self.w_r_gain == 0.0:
@@ -156,7 +184,7 @@ class OptimalFeedback(Controller):
         dx = self.dx(x)
         lo, hi = self._interval()
         grid = np.linspace(lo, hi, self.grid.size) if (lo, hi) != self.bounds else self.grid
-        costs = [self.cost(dx, du) for du in grid]
+        costs = self.costs(dx, grid)
         i = int(np.argmin(costs))
         a, b = grid[max(i - 1, 0)], grid[min(i + 1, grid.size - 1)]
         best = optimize.minimize_scalar(lambda du: self.cost(dx, du), bounds=(a, b), method="bounded",

@@ -8,7 +8,7 @@ import signal
 import sys
 from contextlib import contextmanager
 
-from .engines import ENGINES
+from .engines import ENGINE_CHOICES
 from .params import ParameterError, parse_set
 
 
@@ -25,7 +25,7 @@ class Parser(argparse.ArgumentParser):
 
 
 def add_common(parser: argparse.ArgumentParser, engine_default: str = "reference") -> None:
-    parser.add_argument("--engine", default=engine_default, choices=ENGINES,
+    parser.add_argument("--engine", default=engine_default, choices=ENGINE_CHOICES,
                         help=f"which engine runs the strides (default {engine_default})")
     parser.add_argument("--set", dest="sets", action="append", default=[], metavar="NAME=VALUE",
                         help="override a parameter field (repeatable), e.g. --set K_s=2500")

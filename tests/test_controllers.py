@@ -172,3 +172,18 @@ def test_lqr_basin_without_saturation_is_table_3_3():
     got = {r["disturbance"]: r["height"] for r in rows}
     for d, th in dict(UAN=0.043, DAN=-0.058, UDTN=0.030, DUTN=-0.065).items():
         assert got[d] == pytest.approx(th, abs=1e-3 + 1e-12), (d, got[d])
+
+
+@pytest.mark.parametrize("name", ["optimal", "wheel-optimal"])
+def test_optimal_grid_costs_are_the_scalar_cost_in_one_operation(name):
+    """The vectorised grid (one array operation) gives each input's cost (3.13) as the
+    scalar definition f_hat^T W f_hat does, to rounding, and so the same input."""
+    ctrl = build(name)
+    rng = np.random.default_rng(3)
+    n = ctrl.design.n
+    for _ in range(5):
+        dx = rng.normal(0, [0.02, 0.1, 0.2, 5.0][:n])
+        grid = np.linspace(*ctrl.bounds, 301)
+        scalar = np.array([ctrl.cost(dx, du) for du in grid])
+        np.testing.assert_allclose(ctrl.costs(dx, grid), scalar, rtol=1e-12, atol=1e-15)
+        assert np.argmin(ctrl.costs(dx, grid)) == np.argmin(scalar)

@@ -25,7 +25,7 @@ import time
 
 from .. import __version__, thesis
 from ..cli import CLIError, Parser, check_distinct, check_output_file, entry, negative_values, user_errors
-from ..engines import ENGINES
+from ..engines import ENGINE_CHOICES
 from ..params import parse_set
 from ..terrain import DISTURBANCES, Terrain
 from .executors import DaskExecutor, PoolExecutor, SerialExecutor
@@ -40,7 +40,7 @@ PROG = "python -m slom_mj.basin"
 def parser() -> argparse.ArgumentParser:
     ap = Parser(prog=PROG, description=__doc__,
                                  formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--engine", action="append", choices=ENGINES,
+    ap.add_argument("--engine", action="append", choices=ENGINE_CHOICES,
                     help="plant engine (repeatable; default: mujoco and reference; mujoco for --map)")
     ap.add_argument("--controller", action="append", help="controller name (repeatable) or 'all' (default lqr)")
     ap.add_argument("--disturbance", action="append",
