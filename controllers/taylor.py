@@ -17,7 +17,6 @@ import itertools
 from dataclasses import dataclass
 
 import numpy as np
-from scipy import optimize
 
 from .base import Controller, ControllerDesignError, Design
 
@@ -135,9 +134,14 @@ class TaylorModel:
         return cls(A=design.A, B=design.B, D1=D1, D2=D2, band=h)
 
 
+ZOOM_POINTS = 41      # points of each zoom grid: each narrows the bracket 20 times
+ZOOM_XTOL = 1e-10     # the input's resolution, in its units (m or N m)
+
+
 class OptimalFeedback(Controller):
     """Delta u*(k) = argmin over [U_l, U_u] of f_hat^T W f_hat (3.13): a grid over the
-    interval, then a bounded scalar minimisation around the best grid point (one input)."""
+    interval, then finer grids around the best point until they are ZOOM_XTOL apart (one
+    input).  Each grid is one array operation (`costs`)."""
 
     def __init__(self, design: Design, model: TaylorModel, W, bounds, name="optimal", grid: int = 301,
                  w_r_bound: float | None = None, w_r_gain: float = 0.0):
@@ -186,8 +190,14 @@ class OptimalFeedback(Controller):
         grid = np.linspace(lo, hi, self.grid.size) if (lo, hi) != self.bounds else self.grid
         costs = self.costs(dx, grid)
         i = int(np.argmin(costs))
+        du, best = grid[i], costs[i]
+        # zoom: finer grids over the best point's neighbours until they are ZOOM_XTOL apart
         a, b = grid[max(i - 1, 0)], grid[min(i + 1, grid.size - 1)]
-        best = optimize.minimize_scalar(lambda du: self.cost(dx, du), bounds=(a, b), method="bounded",
-                                        options=dict(xatol=1e-9))
-        du = best.x if best.fun <= costs[i] else grid[i]
+        while b - a > ZOOM_XTOL:
+            pts = np.linspace(a, b, ZOOM_POINTS)
+            cs = self.costs(dx, pts)
+            j = int(np.argmin(cs))
+            if cs[j] < best:
+                du, best = pts[j], cs[j]
+            a, b = pts[max(j - 1, 0)], pts[min(j + 1, ZOOM_POINTS - 1)]
         return self.u_bar + du
