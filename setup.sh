@@ -1,17 +1,18 @@
 #!/usr/bin/env bash
 # Set up a fresh machine: the Debian packages offscreen rendering needs (EGL through Mesa's
-# llvmpipe, or OSMesa) and Xvfb (the interactive viewer's tests), then a virtual environment
-# in .venv with the project and its test extras (render, dask, data) installed.
+# llvmpipe, or OSMesa), Xvfb (the interactive viewer's tests) and a C compiler (MuJoCo's
+# flight-phase-2 callback, built on first use), then a virtual environment in .venv with
+# the project and its test extras (fast, render, dask, data) installed.
 set -euo pipefail
 cd "$(dirname "$0")"
-pkgs="libegl1 libegl-mesa0 libgbm1 libgl1-mesa-dri libosmesa6 xvfb xauth"
+pkgs="libegl1 libegl-mesa0 libgbm1 libgl1-mesa-dri libosmesa6 xvfb xauth gcc libc6-dev"
 missing=""
 for p in $pkgs; do dpkg -s "$p" >/dev/null 2>&1 || missing="$missing $p"; done
 if [ -n "$missing" ]; then
   if [ "$(id -u)" = 0 ]; then
     apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq $missing >/dev/null
   else
-    echo "setup.sh: missing Debian packages for offscreen rendering:$missing (run as root to install)" >&2
+    echo "setup.sh: missing Debian packages for rendering and the C callback:$missing (run as root to install)" >&2
   fi
 fi
 [ -x .venv/bin/python ] || python3 -m venv .venv

@@ -93,4 +93,6 @@ def rotor_speed(p: Params, w_r0: float, tau: float, T2: float, t: float) -> floa
 
 def rotor_speed_peak(p: Params, w_r0: float, tau: float, T2: float) -> float:
     """Largest |w_r| (absolute, rad/s) over phase 2, sampled at 101 points."""
+    if tau == 0.0:
+        return abs(w_r0)     # every sample is w_r0 - 0
     return max(abs(rotor_speed(p, w_r0, tau, T2, k * T2 / 100.0)) for k in range(101))

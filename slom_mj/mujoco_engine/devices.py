@@ -209,7 +209,7 @@ class Devices:
         d = self.data
         if not (np.all(np.isfinite(d.qpos)) and np.all(np.isfinite(d.qvel))):
             raise MuJoCoWarningError(f"MuJoCo produced a non-finite state at t={d.time:.4f} s")
-        if self.check_warnings:
+        if self.check_warnings and d.warning.number.any():   # all counts in one read
             for name, w in _WARNINGS:
                 if d.warning[w].number > 0:
                     raise MuJoCoWarningError(

@@ -26,12 +26,14 @@ from .. import lagrangian as lg
 from ..params import Params
 from ..schedule import flight_times, quintic, rotor_speed_peak, torque_shape_integral
 from ..stride import Inputs, State, StateError, StrideResult, check_drop, check_stride
+from . import native
 from .devices import Devices
 from .landing import land_and_stance
 from .log import StrideLog
-from .model import DEFAULT_TIMESTEP, Coordinates, build_model
+from .model import DEFAULT_TIMESTEP, PHASE2_HEADER, Coordinates, build_model
 
 TAKEOFF_IMPACT_STEPS = 2   # steps with the stop active before the leg actuator holds it
+PHASE2_CHUNK = 128         # phase-2 steps per MuJoCo call on the native path (a multiple of 8)
 
 
 class MuJoCoEngine:
@@ -84,6 +86,10 @@ class MuJoCoEngine:
     # -- the stride -------------------------------------------------------------------------
     def stride(self, state: State, inputs: Inputs, landing_height: float = 0.0,
                trajectory: bool = False) -> StrideResult:
+        with native.stepping() as lib:
+            return self._stride(state, inputs, landing_height, trajectory, lib)
+
+    def _stride(self, state, inputs, landing_height, trajectory, lib) -> StrideResult:
         p, dev = self.params, self.dev
         check_stride(p, inputs, landing_height)
         m, d = self.model, self.data
@@ -134,7 +140,7 @@ class MuJoCoEngine:
         a = dev.held_accel()
         log.energies["takeoff_after"] = self.energy(d.qpos, d.qvel + 0.5 * dt * a)
         dev.latch(None)
-        failed = self._flight2(log, state, ds, tau, ft.T2, t2, t3)
+        failed = self._flight2(log, state, ds, tau, ft.T2, t2, t3, lib)
         if failed is not None:
             return failed
         # peak rotor speed over phase 2, from I_r w_r' = -tau (4.2), as on the reference engine
@@ -149,10 +155,12 @@ class MuJoCoEngine:
         return land_and_stance(dev, log, ds, landing_height, t3, self.slip_tol, self.natural_takeoff)
 
     def _flight2(self, log: StrideLog, state: State, ds: float, tau: float, T2: float,
-                 t2: float, t3: float) -> StrideResult | None:
+                 t2: float, t3: float, lib) -> StrideResult | None:
         """Flight phase 2: the quintic, by the deadbeat leg force; the wheel torque.  The grid
-        of step times, the leg targets and the step-averaged torques are computed at once;
-        the loop only steps.  Returns a failure, or None."""
+        of step times, the leg targets and the step-averaged torques are computed at once.
+        With the native callback (`native.py`) MuJoCo steps them in C, PHASE2_CHUNK a call;
+        without it, or when recording, the same force is computed here between mj_step1
+        and mj_step2.  Returns a failure, or None."""
         p, dev, d = self.params, self.dev, self.data
         dt = dev.dt
         prof = p.torque_profile
@@ -166,6 +174,9 @@ class MuJoCoEngine:
         else:
             torques = np.zeros(n2)
         y_floor = state.y_ground - 1e-6
+        native_loop = lib is not None and not log.recording
+        if native_loop:
+            return self._flight2_native(log, targets, torques, y_floor)
         for k in range(n2):
             d.ctrl[dev.a_wheel] = torques[k]
             if not log.recording:
@@ -174,14 +185,56 @@ class MuJoCoEngine:
                 d.ctrl[dev.a_leg] = dev.leg_force(targets[k])
                 log.step("flight2")
             if k % 8 == 7 or k == n2 - 1:
-                if dev.foot()[1] < y_floor:
-                    return log.fail("foot_hit_ground", "flight phase 2")
-                if not 0 < d.qpos[2] < math.pi:
-                    return log.fail("fell", "tumbled in flight phase 2")
+                failed = self._flight2_check(log, y_floor)
+                if failed is not None:
+                    return failed
         return None
+
+    def _flight2_check(self, log: StrideLog, y_floor: float) -> StrideResult | None:
+        if self.dev.foot()[1] < y_floor:
+            return log.fail("foot_hit_ground", "flight phase 2")
+        if not 0 < self.data.qpos[2] < math.pi:
+            return log.fail("fell", "tumbled in flight phase 2")
+        return None
+
+    def _flight2_native(self, log: StrideLog, targets, torques, y_floor: float) -> StrideResult | None:
+        """Phase 2 in MuJoCo's C loop: the callback (phase2.c) computes each step's forces
+        and makes the loop's every-eighth-step check; a chunk whose check failed is
+        replayed from its start up to the failing step, where the check here reports it."""
+        dev, d, m = self.dev, self.data, self.model
+        n2, u = targets.size, d.userdata
+        H = PHASE2_HEADER
+        u[:H] = (native.MAGIC, 0, n2, dev.dt, dev.iq["leg"], dev.iv["leg"], dev.iv["rotor"],
+                 dev.a_leg, dev.a_wheel, y_floor, self.params.L_to, self.params.d, 0.0)
+        u[H:H + n2] = targets
+        u[H + n2:H + 2 * n2] = torques
+        try:
+            k = 0
+            while k < n2:
+                n = min(PHASE2_CHUNK, n2 - k)
+                dev.save()
+                mujoco.mj_step(m, d, nstep=n)
+                failed_at = int(u[native.U_FAILED])
+                if failed_at:
+                    dev.restore(0)
+                    n = failed_at - k
+                    mujoco.mj_step(m, d, nstep=n)
+                dev.steps_taken += n
+                k += n
+                if failed_at or k == n2:
+                    failed = self._flight2_check(log, y_floor)
+                    if failed is not None:
+                        return failed
+            return None
+        finally:
+            u[0] = 0.0    # disarmed: the callback leaves this MjData alone
 
     def drop(self, q, qd, landing_height: float = 0.0, trajectory: bool = False) -> StrideResult:
         """Flight from (q, q') with the leg latched at l = q[2], then landing and stance."""
+        with native.stepping():
+            return self._drop(q, qd, landing_height, trajectory)
+
+    def _drop(self, q, qd, landing_height, trajectory) -> StrideResult:
         dev = self.dev
         m, d = self.model, self.data
         mujoco.mj_resetData(m, d)

@@ -105,6 +105,9 @@ def build_spec(params: Params, path: Path | str | None = None,
     spec.joint("leg").solref_limit = [2.0 * timestep, 1.0]
     spec.equality("latch").solref = [2.0 * timestep, 1.0]
     spec.option.gravity = [0.0, 0.0, -p.g]
+    # userdata: the phase-2 callback's state and its per-step leg targets and torques
+    # (phase2.c); phase 2 lasts at most T_a
+    spec.nuserdata = PHASE2_HEADER + 2 * (math.ceil(p.T_a / timestep) + 4)
     torso, rotor, leg = spec.body("torso"), spec.body("rotor"), spec.body("leg")
     # the engine's frame: the torso at the origin, unrotated, every ref 0, so qpos is
     # (x_b, y_b, theta, rotor angle, l - L_to) itself (the file's qpos0 is a standing pose)
@@ -143,6 +146,9 @@ def _visual_geometry(spec: mujoco.MjSpec, p: Params) -> None:
         if g is not None:
             for attr, value in attrs.items():
                 setattr(g, attr, value)
+
+
+PHASE2_HEADER = 13   # the userdata header of phase2.c (U_HEADER)
 
 
 def build_model(params: Params, path=None, timestep: float = DEFAULT_TIMESTEP) -> mujoco.MjModel:

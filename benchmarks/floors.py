@@ -1,0 +1,164 @@
+"""How close each engine's stride is to its floor, measured side by side in one run.
+
+* reference: the compiled stride against the scipy path it ports (the same strides,
+  interleaved, medians of rounds);
+* mujoco: the stride against the C floor of its own steps: every mj_step call of a stride
+  is recorded with the full state before it, then replayed from those states as bare
+  mj_step(nstep=...) calls with timers off (the phase-2 callback installed, since its
+  work is part of the step); also the same stride with phase 2 stepped in Python;
+* --table: the full basin table (every controller of chapters 3-5, four disturbances) at
+  --resolution on each engine, from an empty store, on --workers workers: wall times.
+
+    python benchmarks/floors.py [--rounds 7] [--table] [--resolution 0.001] [--workers 2]
+                                                                     -> one JSON object
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+
+import mujoco
+import numpy as np
+
+from slom_mj.mujoco_engine import MuJoCoEngine, native
+from slom_mj.params import Params
+from slom_mj.reference import ReferenceEngine, ScipyReferenceEngine
+from slom_mj.stride import Inputs, State
+
+
+
+def cases():
+    """The reference fixed points at Delta s = 0.05 and 0.15 m, and from the first a
+    rotor stride (triangle profile) onto a 5 cm lower ground."""
+    from slom_mj.analysis import nominal_fixed_point
+    x5 = nominal_fixed_point(ReferenceEngine(), ds=0.05)[1].x
+    x15 = nominal_fixed_point(ReferenceEngine(), ds=0.15)[1].x
+    return [(State(*x5), Inputs(0.05), 0.0, "step"), (State(*x15), Inputs(0.15), 0.0, "step"),
+            (State(*x5, w_r=10.0), Inputs(0.05, 1.0), -0.05, "triangle")]
+
+
+def _time(fn, n: int) -> float:
+    t = time.perf_counter()
+    for _ in range(n):
+        fn()
+    return (time.perf_counter() - t) / n
+
+
+def reference(rounds: int) -> dict:
+    out = []
+    for state, inputs, H, profile in cases():
+        p = Params(torque_profile=profile)
+        fast, slow = ReferenceEngine(p), ScipyReferenceEngine(p)
+        fast.stride(state, inputs, H)
+        f_t, s_t = [], []
+        for _ in range(rounds):   # interleaved: both see the same machine noise
+            f_t.append(_time(lambda: fast.stride(state, inputs, H), 200))
+            s_t.append(_time(lambda: slow.stride(state, inputs, H), 5))
+        a, b = fast.stride(state, inputs, H), slow.stride(state, inputs, H)
+        diff = float(np.max(np.abs(np.r_[a.state.x, a.state.w_r] - np.r_[b.state.x, b.state.w_r])))
+        fm, sm = statistics.median(f_t), statistics.median(s_t)
+        out.append(dict(ds=inputs.ds, tau=inputs.tau, H=H, profile=profile, compiled_ms=1e3 * fm,
+                        scipy_ms=1e3 * sm, speedup=sm / fm, max_state_difference=diff))
+    speedup = statistics.median(c["speedup"] for c in out)
+    return dict(cases=out, median_speedup=speedup, target_speedup=50.0, meets_target=speedup >= 50.0)
+
+
+class _Recorder:
+    """Wraps mujoco.mj_step: keeps (full state, flags, terrain position, nstep) per call."""
+
+    def __init__(self, e: MuJoCoEngine):
+        self.e, self.calls, self.real = e, [], mujoco.mj_step
+        self.spec = mujoco.mjtState.mjSTATE_FULLPHYSICS | mujoco.mjtState.mjSTATE_USER
+        self.size = mujoco.mj_stateSize(e.model, self.spec)
+
+    def __call__(self, m, d, nstep=1):
+        s = np.empty(self.size)
+        mujoco.mj_getState(m, d, s, self.spec)
+        g = self.e.dev.g_terrain
+        self.calls.append((s, m.opt.disableflags, m.geom_pos[g].copy(), nstep))
+        return self.real(m, d, nstep)
+
+
+def mujoco_floor(rounds: int) -> dict:
+    e = MuJoCoEngine()
+    state, inputs = State(1.39919415, 2.9190179, 0.14547024), Inputs(0.05)
+    e.stride(state, inputs)
+    rec = _Recorder(e)
+    mujoco.mj_step = rec
+    try:
+        e.stride(state, inputs)
+    finally:
+        mujoco.mj_step = rec.real
+    m, d = e.model, e.data
+    steps = sum(c[-1] for c in rec.calls)
+
+    def replay() -> float:
+        total = 0.0
+        with native.stepping():
+            for s, flags, pos, nstep in rec.calls:
+                mujoco.mj_setState(m, d, s, rec.spec)
+                m.opt.disableflags = flags
+                m.geom_pos[e.dev.g_terrain] = pos
+                t = time.perf_counter()
+                mujoco.mj_step(m, d, nstep)
+                total += time.perf_counter() - t
+        return total
+
+    lib = native.library()
+    stride_t, python_t, floor_t = [], [], []
+    for _ in range(rounds):
+        stride_t.append(_time(lambda: e.stride(state, inputs), 20))
+        native._state["lib"] = None            # phase 2 stepped in Python, for comparison
+        try:
+            python_t.append(_time(lambda: e.stride(state, inputs), 20))
+        finally:
+            native._state["lib"] = lib
+        floor_t.append(statistics.median(replay() for _ in range(20)))
+    s, py, fl = (statistics.median(x) for x in (stride_t, python_t, floor_t))
+    return dict(steps=steps, mj_step_calls=len(rec.calls), stride_ms=1e3 * s, python_phase2_ms=1e3 * py,
+                floor_ms=1e3 * fl, ratio_to_floor=s / fl, python_phase2_ratio_to_floor=py / fl,
+                native_callback=lib is not None, target_ratio=1.2, meets_target=s / fl <= 1.2)
+
+
+def table(engine: str, resolution: float, workers: int) -> dict:
+    with tempfile.TemporaryDirectory() as tmp:
+        out = os.path.join(tmp, "table.jsonl")
+        t = time.perf_counter()
+        r = subprocess.run([sys.executable, "-m", "slom_mj.basin", "--controller", "all", "--engine", engine,
+                            "--resolution", str(resolution), "--workers", str(workers), "--json",
+                            "--out", out], capture_output=True, text=True)
+        wall = time.perf_counter() - t
+        if r.returncode not in (0, 1):
+            raise RuntimeError(r.stderr[-2000:])
+        rows = json.loads(r.stdout)["rows"]
+        strides = sum(row.get("strides", 0) for row in rows)
+    return dict(engine=engine, wall_s=wall, rows=len(rows), runs=sum(row["runs"] for row in rows),
+                strides=strides, rows_data=[{k: row[k] for k in ("controller", "disturbance", "height", "runs")}
+                                            for row in rows])
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--rounds", type=int, default=7)
+    ap.add_argument("--table", action="store_true", help="also time the full basin table on both engines")
+    ap.add_argument("--resolution", type=float, default=0.001)
+    ap.add_argument("--workers", type=int, default=2)
+    args = ap.parse_args(argv)
+    out = dict(benchmark="floors", reference=reference(args.rounds), mujoco=mujoco_floor(args.rounds))
+    if args.table:
+        out["table"] = {e: table(e, args.resolution, args.workers) for e in ("reference", "mujoco")}
+        total = sum(t["wall_s"] for t in out["table"].values())
+        out["table_total_s"] = total
+        out["table_targets"] = dict(total_s=300, reference_s=30,
+                                    meets=total <= 300 and out["table"]["reference"]["wall_s"] <= 30)
+    print(json.dumps(out))
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,131 @@
+"""Flight phase 2 at MuJoCo's C speed: `phase2.c`, built once with the system's C compiler
+against the MuJoCo library the `mujoco` package ships, loaded with ctypes.
+
+`stepping()` installs the callback and switches MuJoCo's built-in timers off (nothing
+here reads `MjData.timer`) for as long as any engine in the process is inside a stride,
+and restores both after.  The callback acts only on a MjData whose userdata the engine
+has armed for phase 2, so the engines' other steps, and other threads' MjData, are
+untouched by it.  Where no compiler is found or the build fails, `library()` is
+None and the engine runs the same computation in Python (bit-identical, slower), saying
+so once in the log.  The library is cached per source and MuJoCo version: in the package
+folder if it is writable, else in $XDG_CACHE_HOME/slom_mj (~/.cache/slom_mj).
+"""
+from __future__ import annotations
+
+import contextlib
+import ctypes
+import glob
+import hashlib
+import logging
+import os
+import shutil
+import subprocess
+import tempfile
+import threading
+from pathlib import Path
+
+import mujoco
+
+from .model import PHASE2_HEADER
+
+MAGIC = 5107.0
+U_FAILED = PHASE2_HEADER - 1   # where phase2.c records the first failing step count
+SOURCE = Path(__file__).with_name("phase2.c")
+_log = logging.getLogger(__name__)
+_lock = threading.RLock()
+_state: dict = dict(loaded=False, lib=None, users=0, saved_time=None)
+
+
+def mujoco_library() -> str:
+    """The MuJoCo shared library of the installed `mujoco` package."""
+    found = sorted(glob.glob(os.path.join(os.path.dirname(mujoco.__file__), "libmujoco.so*")))
+    if not found:
+        raise FileNotFoundError(f"no libmujoco.so* beside {mujoco.__file__}")
+    return found[0]
+
+
+def _cache_dirs() -> list[Path]:
+    xdg = os.environ.get("XDG_CACHE_HOME") or os.path.join(os.path.expanduser("~"), ".cache")
+    return [Path(__file__).with_name("_native"), Path(xdg) / "slom_mj"]
+
+
+def _build(target: Path) -> None:
+    cc = shutil.which(os.environ.get("CC", "cc")) or shutil.which("gcc")
+    if cc is None:
+        raise RuntimeError("no C compiler (cc or gcc) found")
+    lib = mujoco_library()
+    include = os.path.join(os.path.dirname(mujoco.__file__), "include")
+    target.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(suffix=".so", dir=target.parent)
+    os.close(fd)
+    try:
+        # -ffp-contract=off: no fused multiply-adds, so the arithmetic is Python's
+        subprocess.run([cc, "-O2", "-ffp-contract=off", "-shared", "-fPIC", "-I", include,
+                        str(SOURCE), "-o", tmp, lib, f"-Wl,-rpath,{os.path.dirname(lib)}"],
+                       check=True, capture_output=True, text=True)
+        os.replace(tmp, target)          # atomic: a concurrent build never sees half a file
+    except subprocess.CalledProcessError as exc:
+        raise RuntimeError(f"{cc} failed: {exc.stderr.strip()[-400:]}") from None
+    finally:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+
+
+def library():
+    """The loaded callback library (building it on first use), or None where it cannot be
+    built: then the engine's Python loop runs instead."""
+    with _lock:
+        if _state["loaded"]:
+            return _state["lib"]
+        _state["loaded"] = True
+        tag = hashlib.sha1(SOURCE.read_bytes() + mujoco.__version__.encode()).hexdigest()[:12]
+        name = f"phase2-{tag}.so"
+        errors = []
+        for folder in _cache_dirs():
+            path = folder / name
+            try:
+                if not path.exists():
+                    _build(path)
+                lib = ctypes.CDLL(str(path))
+                lib.slom_phase2_header.restype = ctypes.c_int
+                if lib.slom_phase2_header() != PHASE2_HEADER:
+                    raise RuntimeError(f"{path} has another userdata layout")
+                _state["lib"] = lib
+                return lib
+            except (OSError, RuntimeError) as exc:
+                errors.append(f"{folder}: {exc}")
+        _log.warning("the MuJoCo phase-2 callback could not be built (%s): phase 2 steps in "
+                     "Python, bit-identical but slower", "; ".join(errors))
+        return None
+
+
+def _time_callback() -> ctypes.c_void_p:
+    """MuJoCo's global timer callback (mjcb_time), which the bindings set at import."""
+    if "timer" not in _state:
+        _state["timer"] = ctypes.c_void_p.in_dll(ctypes.CDLL(mujoco_library()), "mjcb_time")
+    return _state["timer"]
+
+
+@contextlib.contextmanager
+def stepping():
+    """While inside: the phase-2 callback is installed (where it could be built) and
+    MuJoCo's timers are off.  Nested and concurrent users share one installation (counted
+    under a lock).  Yields the library, or None."""
+    lib = library()
+    with _lock:
+        if _state["users"] == 0:
+            if lib is not None:
+                mujoco.set_mjcb_control(lib.slom_phase2_control)
+            timer = _time_callback()
+            _state["saved_time"] = timer.value
+            timer.value = None
+        _state["users"] += 1
+    try:
+        yield lib
+    finally:
+        with _lock:
+            _state["users"] -= 1
+            if _state["users"] == 0:
+                if lib is not None:
+                    mujoco.set_mjcb_control(None)
+                _time_callback().value = _state["saved_time"]

@@ -1,0 +1,62 @@
+/* Flight phase 2 of the MuJoCo engine inside MuJoCo's own step: a control callback
+ * (mjcb_control) that applies the deadbeat leg force and the wheel torque of each step.
+ *
+ * It computes exactly what the engine's Python loop computes between mj_step1 and
+ * mj_step2 (Devices.tracked_step), in the same floating-point operations and order, so
+ * the two give bit-identical strides.  Its state lives in the MjData's userdata, so each
+ * MjData carries its own and one callback serves every thread; a MjData whose userdata
+ * does not start with SLOM_MAGIC is left alone.
+ *
+ * It also makes the engine's check of every eighth step (the foot below the take-off
+ * ground, the leg outside (0, pi)) on the state it sees, and records the first step count
+ * that fails it, so the engine can step many steps a call and still stop where its loop
+ * would have (it replays up to that count from its saved state).
+ *
+ * userdata layout: [magic, k (next step), n (steps), dt, leg qpos index, leg dof, rotor
+ * dof, leg actuator, wheel actuator, floor, L_to, d, failed at], then the n leg targets,
+ * then the n wheel torques.  qpos is (x, z, pitch, rotor, l - L_to) (model.Coordinates).
+ * Build: cc -O2 -ffp-contract=off -shared -fPIC (see native.py). */
+#include <math.h>
+#include <mujoco/mujoco.h>
+
+#define SLOM_MAGIC 5107.0
+#define SLOM_MAXNV 64
+
+enum { U_MAGIC, U_K, U_N, U_DT, U_IQ_LEG, U_IV_LEG, U_IV_ROTOR, U_A_LEG, U_A_WHEEL, U_FLOOR, U_L_TO,
+       U_D, U_FAILED, U_HEADER };
+
+int slom_phase2_header(void) { return U_HEADER; }
+
+void slom_phase2_control(const mjModel* m, mjData* d) {
+  if (m->nuserdata < U_HEADER) return;
+  mjtNum* u = d->userdata;
+  if (u[U_MAGIC] != SLOM_MAGIC) return;
+  int k = (int)u[U_K], n = (int)u[U_N], nv = m->nv;
+  if (k > 0 && k % 8 == 0 && u[U_FAILED] == 0.0) {
+    /* the state after k steps: the engine's checks, in its own arithmetic (lagrangian.foot_y) */
+    const mjtNum* q = d->qpos;
+    mjtNum th = q[2], l = q[4] + u[U_L_TO];
+    mjtNum foot_y = q[1] - l * sin(th) - u[U_D] * cos(th);
+    if (foot_y < u[U_FLOOR] || !(0 < th && th < M_PI)) u[U_FAILED] = k;
+  }
+  if (k >= n || nv > SLOM_MAXNV || m->nuserdata < U_HEADER + 2 * n) return;
+  int iq = (int)u[U_IQ_LEG], iv = (int)u[U_IV_LEG], ir = (int)u[U_IV_ROTOR];
+  int al = (int)u[U_A_LEG], aw = (int)u[U_A_WHEEL];
+  mjtNum dt = u[U_DT];
+  const mjtNum* targets = u + U_HEADER;
+  const mjtNum* torques = targets + n;
+  mjtNum rhs[2 * SLOM_MAXNV], sol[2 * SLOM_MAXNV];
+
+  d->ctrl[aw] = torques[k];
+  /* the smooth forces (no constraint is active in phase 2), and the leg's unit vector */
+  for (int i = 0; i < nv; i++) {
+    rhs[i] = d->qfrc_passive[i] - d->qfrc_bias[i] + d->qfrc_applied[i];
+    rhs[nv + i] = 0.0;
+  }
+  rhs[ir] += m->actuator_gear[6 * aw] * d->ctrl[aw];
+  rhs[nv + iv] = 1.0;
+  mj_solveM(m, d, sol, rhs, 2);
+  mjtNum a0 = sol[iv], x = sol[nv + iv];
+  d->ctrl[al] = (((targets[k] - d->qpos[iq]) / dt - d->qvel[iv]) / dt - a0) / x;
+  u[U_K] = k + 1;
+}

@@ -1,0 +1,101 @@
+"""MuJoCo's flight phase 2 in C (the mjcb_control callback of phase2.c) against the same
+computation in Python: bit-identical strides, every failure of phase 2 included; one
+callback shared by threads, each MjData with its own state; installed, with the timers
+off, only while a stride runs."""
+from __future__ import annotations
+
+import ctypes
+import threading
+
+import mujoco
+import numpy as np
+import pytest
+
+from slom_mj.mujoco_engine import MuJoCoEngine, native
+from slom_mj.stride import Inputs, State
+
+
+def _cases(n_near: int, n_wild: int, seed: int = 0):
+    rng = np.random.default_rng(seed)
+    near = [(State(1.39925 + rng.normal(0, 0.01), 2.91929 + rng.normal(0, 0.05), 0.14549 + rng.normal(0, 0.05),
+                   w_r=float(rng.uniform(-20, 20))), Inputs(0.05 + rng.uniform(-0.01, 0.01), rng.uniform(-2, 2)),
+             float(rng.uniform(-0.3, 0.2))) for _ in range(n_near)]
+    wild = [(State(rng.uniform(0.3, 2.8), rng.uniform(0, 5), rng.uniform(-8, 8)),
+             Inputs(rng.uniform(0, 0.2), rng.uniform(-4, 4)), float(rng.uniform(-0.5, 0.3))) for _ in range(n_wild)]
+    return near + wild
+
+
+def _outcome(engine, case):
+    r = engine.stride(*case)
+    state = None if r.state is None else (r.state.theta, r.state.ldot, r.state.thetadot, r.state.w_r,
+                                          r.state.x_foot, r.state.y_ground)
+    # repr: exact for floats (round-trip), and nan equals nan
+    return repr((r.status, r.reason, state, r.t_end, r.friction_ratio, engine.steps_taken))
+
+
+@pytest.fixture
+def python_phase2(monkeypatch):
+    """Run with phase 2 stepped in Python (as where no C compiler is found)."""
+    assert native.library() is not None, "the callback library did not build"
+    def use():
+        monkeypatch.setitem(native._state, "lib", None)
+    return use
+
+
+def test_native_phase2_is_bit_identical_to_python(python_phase2):
+    cases = _cases(15, 120)
+    e = MuJoCoEngine()
+    fast = [_outcome(e, c) for c in cases]
+    python_phase2()
+    slow = [_outcome(e, c) for c in cases]
+    assert fast == slow           # exact equality of every float
+    assert any("tumbled in flight phase 2" in o for o in fast)
+    assert any("hit the take-off ground during flight phases 1-2 (flight phase 2)" in o for o in fast)
+    assert sum(o.startswith("('ok'") for o in fast) >= 15
+
+
+def test_threads_share_the_callback_each_with_its_own_state():
+    cases = _cases(12, 24, seed=1)
+    serial = [_outcome(MuJoCoEngine(), c) for c in cases]
+    results: dict = {}
+
+    def work(i):
+        e = MuJoCoEngine()
+        results[i] = [_outcome(e, c) for c in cases[i::3]]
+
+    threads = [threading.Thread(target=work, args=(i,)) for i in range(3)]
+    for t in threads:
+        t.start()
+    for t in threads:
+        t.join()
+    for i in range(3):
+        assert results[i] == serial[i::3]
+
+
+def test_callback_and_timers_only_while_a_stride_runs():
+    timer = ctypes.c_void_p.in_dll(ctypes.CDLL(native.mujoco_library()), "mjcb_time")
+    before = timer.value
+    seen = {}
+    e = MuJoCoEngine()
+    real = mujoco.mj_step
+
+    def spy(m, d, nstep=1):
+        seen["callback"] = mujoco.get_mjcb_control() is not None
+        seen["timer"] = timer.value
+        return real(m, d, nstep)
+
+    mujoco.mj_step = spy
+    try:
+        e.stride(State(1.39925, 2.91929, 0.14549), Inputs(0.05))
+    finally:
+        mujoco.mj_step = real
+    assert seen == {"callback": True, "timer": None}
+    assert mujoco.get_mjcb_control() is None and timer.value == before
+    # a MjData the engine has not armed is left alone by an installed callback
+    m = mujoco.MjModel.from_xml_string('<mujoco><size nuserdata="20"/><worldbody><body><freejoint/>'
+                                       '<geom size=".1"/></body></worldbody></mujoco>')
+    d1, d2 = mujoco.MjData(m), mujoco.MjData(m)
+    with native.stepping():
+        mujoco.mj_step(m, d1, 50)
+    mujoco.mj_step(m, d2, 50)
+    assert np.array_equal(d1.qpos, d2.qpos) and not d1.userdata.any()
