@@ -318,10 +318,17 @@ class ReferenceEngine(ScipyReferenceEngine):
     def __init__(self, params: Params | None = None, rtol: float = 1e-10, atol: float = 1e-12,
                  method: str = "DOP853", natural_takeoff: bool = False):
         super().__init__(params, rtol, atol, method, natural_takeoff)
-        self._core = _compiled() if method == "DOP853" else None
-        if self._core is not None:
-            self._P = self._core.params_vector(self.params)
-            self._profile = self._core.PROFILES.index(self.params.torque_profile)
+        core = _compiled() if method == "DOP853" else None
+        self._use_compiled = core is not None
+        if core is not None:
+            self._P = core.params_vector(self.params)
+            self._profile = core.PROFILES.index(self.params.torque_profile)
+
+    @property
+    def _core(self):
+        """The compiled module (None: the scipy path).  Looked up, not stored, so the engine
+        pickles (for process pools)."""
+        return _compiled() if self._use_compiled else None
 
     def stride(self, state: State, inputs: Inputs, landing_height: float = 0.0,
                trajectory: bool = False) -> StrideResult:

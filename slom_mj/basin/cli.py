@@ -92,6 +92,10 @@ LEGEND = """\
           5.1 and section 5.3); diff = height - thesis; '-' where the thesis prints none
   hops    hops to converge at that height; gaps: smaller coarse heights that failed (the
           basin is not an interval there)
+  runs    closed loops the search ran for the row (--json also gives their strides); no
+          run is spent on a step at least as high as the foot when phase 2 ends (the
+          geometric up-step limit), and a controller whose first coarse runs all reach
+          max_hops is stopped there (chattering)
   UAN/DAN every landing H higher / lower than the take-off ground (a step that stays);
   UDTN/DUTN the first landing on a block / in a pit of |H|, then back on normal ground
   design  same: each controller designed on its plant engine's own fixed point and
@@ -104,13 +108,14 @@ def print_table(rows, settings: SweepSettings, wall: float) -> None:
     print(f"Basins of attraction (largest surviving step H, m; resolution {settings.resolution:g} m; "
           f"design: {settings.design}; criterion: {settings.criterion}); wall time {wall:.1f} s")
     print(f"{'controller':18s} {'dist':5s} {'engine':10s} {'height':>10s} {'thesis':>8s} {'diff':>8s} "
-          f"{'hops':>5s}  {'gaps':14s} why it differs")
+          f"{'hops':>5s} {'runs':>5s}  {'gaps':14s} why it differs")
     for r in rows:
         gaps = ", ".join(f"{g:+.3f}" for g in r["gaps"]) or "-"
         mark = ">=" if r["search_limit_reached"] else "  "
         hops = "-" if r["hops"] is None else str(r["hops"])
         print(f"{r['controller']:18s} {r['disturbance']:5s} {r['engine']:10s} {mark}{r['height']:+8.4f} "
-              f"{_fmt(r['thesis'])} {_fmt(r['difference'])} {hops:>5s}  {gaps:14s} {r['reason']}".rstrip())
+              f"{_fmt(r['thesis'])} {_fmt(r['difference'])} {hops:>5s} {r['runs']:>5d}  {gaps:14s} "
+              f"{r['reason']}".rstrip())
     print(LEGEND)
 
 

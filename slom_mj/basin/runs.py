@@ -136,6 +136,14 @@ def warm(spec: RunSpec) -> None:
     _controller(spec.controller, spec.design, spec.engine, spec.params)
 
 
+def _first_foot_height(res) -> float | None:
+    """The foot's height above the take-off ground when the first stride's phase 2 ends."""
+    if not res.records:
+        return None
+    h = res.records[0].stride.foot_height_end_phase2 + res.records[0].ground
+    return float(h) if np.isfinite(h) else None
+
+
 def run_one(spec: RunSpec) -> dict:
     """Run one closed loop; returns a JSON-able record."""
     from ..closed_loop import run
@@ -157,5 +165,6 @@ def run_one(spec: RunSpec) -> dict:
     return dict(key=spec.key, spec=json.loads(json.dumps(asdict(spec))), status=res.status, converged=survived,
                 hops=res.hops, converged_at=res.converged_at, reason=res.reason,
                 fail_hop=res.fail_hop, clipped=int(res.clipped.sum()),
+                first_foot_height=_first_foot_height(res),
                 w_r_limit_exceeded=res.extra.get("w_r_limit_exceeded", 0),
                 wall_s=time.perf_counter() - t0, version=__version__)

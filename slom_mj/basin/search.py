@@ -5,8 +5,22 @@ Heights are scanned at a coarse spacing (5 x the resolution) outward until three
 heights in a row fail; then the fine heights above the largest coarse success; the coarse
 heights below it that failed are reported as gaps (the survivable set is not assumed to be
 an interval).
+
+Runs are spent only where the answer is:
+
+* the geometric up-step limit: every run of a cell starts with the same stride (from the
+  fixed point, with the same first input), so the first run tells where the foot is when
+  phase 2 ends; a step at least that high fails at the first landing (`step_too_high`),
+  and those heights are not run (the row gives the limit);
+* a chattering controller (one that neither converges nor falls, running every run to
+  max_hops) is stopped once its first STOP_AFTER coarse heights all ran to max_hops: the
+  row says `chattering`, and the fine heights below them are not run.
+
+Each row reports the runs and the strides its cell used.
 """
 from __future__ import annotations
+
+import math
 
 from .executors import Executor, SerialExecutor
 from .runs import SweepSettings, run_one
@@ -26,6 +40,8 @@ class _Cell:
     def __init__(self, key, sign: int, coarse: float, resolution: float, ahead: int):
         self.key, self.sign, self.coarse, self.resolution, self.ahead = key, sign, coarse, resolution, ahead
         self.outcomes: dict[float, bool] = {}
+        self.statuses: dict[float, str] = {}
+        self.strides = 0
         self.next_k = 1          # next coarse index to submit
         self.resolved_k = 0      # coarse indices 1..resolved_k are known, in order
         self.fails_in_row = 0
@@ -34,11 +50,16 @@ class _Cell:
         self.fine: list[float] | None = None
         self.stopped = False
         self.limit_reached = False
+        self.up_limit: float | None = None    # foot height when phase 2 ends (up steps)
+        self.chattering = False
+        self.max_hops_in_row = 0              # coarse heights from the first, all at max_hops
 
     def coarse_h(self, k: int) -> float:
         return round(self.sign * self.coarse * k, 9)
 
     def _beyond_limit(self, H: float) -> bool:
+        if self.up_limit is not None and self.sign > 0 and H >= self.up_limit:
+            return True
         return abs(H) > H_LIMIT[self.sign] + 1e-12
 
     def wanted(self) -> list[float]:
@@ -60,8 +81,13 @@ class _Cell:
             out += self.fine
         return out
 
-    def record(self, H: float, ok: bool) -> None:
-        self.outcomes[H] = ok
+    def record(self, H: float, rec: dict) -> None:
+        self.outcomes[H] = ok = rec["converged"]
+        self.statuses[H] = rec["status"]
+        self.strides += rec.get("hops", 0)
+        h1 = rec.get("first_foot_height")
+        if self.sign > 0 and h1 is not None and math.isfinite(h1):
+            self.up_limit = h1
         while not self.stopped:
             k = self.resolved_k + 1
             H_k = self.coarse_h(k)
@@ -74,8 +100,13 @@ class _Cell:
             okk = self.outcomes[H_k]
             (self.coarse_ok if okk else self.coarse_fail).append(H_k)
             self.fails_in_row = 0 if okk else self.fails_in_row + 1
+            if self.max_hops_in_row == k - 1 and self.statuses.get(H_k) == "max_hops":
+                self.max_hops_in_row = k
             if self.fails_in_row >= STOP_AFTER:
                 self.stopped = True
+                if self.max_hops_in_row >= STOP_AFTER:
+                    self.chattering = True
+                    self.fine = []        # below a chattering start: not run
 
     @property
     def done(self) -> bool:
@@ -114,7 +145,7 @@ def search(cells, settings: SweepSettings = SweepSettings(), executor: Executor 
             for H in st.wanted():
                 rec = store.records.get(spec(cell, H).key)
                 if rec is not None:
-                    st.record(H, rec["converged"])
+                    st.record(H, rec)
                     continue
                 if (cell, H) in queued:
                     continue
@@ -135,7 +166,7 @@ def search(cells, settings: SweepSettings = SweepSettings(), executor: Executor 
             cell, H = pending.pop(h)
             rec = h.result()
             store.add(rec)
-            state[cell].record(H, rec["converged"])
+            state[cell].record(H, rec)
             progress.tick(len(pending))
     rows = []
     for cell, st in state.items():
@@ -145,7 +176,8 @@ def search(cells, settings: SweepSettings = SweepSettings(), executor: Executor 
         recs = [store.records[spec(cell, H).key] for H in st.outcomes]
         rows.append(dict(controller=c, disturbance=dist, engine=eng, design=settings.design,
                          height=best, hops=None if rec is None else rec["converged_at"],
-                         gaps=gaps, runs=len(st.outcomes),
+                         gaps=gaps, runs=len(st.outcomes), strides=st.strides,
+                         up_step_limit=st.up_limit, chattering=st.chattering,
                          search_limit_reached=st.limit_reached and abs(best) >= H_LIMIT[st.sign] - 1e-9,
                          best_clipped=bool(rec and (rec["clipped"] or rec["w_r_limit_exceeded"])),
                          all_max_hops=bool(recs) and all(r["status"] == "max_hops" for r in recs)))
@@ -159,11 +191,14 @@ def explain(row: dict, settings: SweepSettings) -> str:
     if th is None or abs(row["height"] - th) <= settings.resolution + 1e-12:
         return ""
     if row["all_max_hops"]:
-        return "every run hit max_hops"
+        return "every run hit max_hops" + (" (chattering)" if row.get("chattering") else "")
     if abs(th) < settings.resolution:
         return "below resolution"
     if row["search_limit_reached"]:
         return "search limit"
+    limit = row.get("up_step_limit")
+    if limit is not None and row["height"] > 0 and row["height"] + settings.resolution >= limit - 1e-12:
+        return f"geometric up-step limit (the foot is {limit:.3f} m up when phase 2 ends)"
     if settings.criterion == "converge" and row["best_clipped"] and abs(row["height"]) > abs(th):
         return "criterion (its input clips: see --criterion no-saturation)"
     return ""

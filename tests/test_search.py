@@ -1,0 +1,59 @@
+"""The basin search spends runs only where the answer is: the geometric up-step limit,
+the bound on chattering controllers, and the runs and strides each row reports.  These
+use a synthetic plant (each height's outcome is a known function), so the search logic is
+checked exactly, without simulating."""
+from __future__ import annotations
+
+from slom_mj.basin.executors import SerialExecutor
+from slom_mj.basin.runs import SweepSettings
+from slom_mj.basin.search import STOP_AFTER, search
+
+
+class Synthetic(SerialExecutor):
+    """Runs `outcome(spec)` instead of a closed loop; remembers every height asked for."""
+
+    def __init__(self, outcome):
+        super().__init__()
+        self.outcome, self.asked = outcome, []
+
+    def submit(self, fn, spec):
+        self.asked.append(spec.H)
+        status, hops, h1 = self.outcome(spec)
+        rec = dict(key=spec.key, status=status, converged=status == "converged", hops=hops,
+                   converged_at=hops if status == "converged" else None, clipped=0,
+                   w_r_limit_exceeded=0, first_foot_height=h1)
+        return super().submit(lambda _: rec, spec)
+
+
+SETTINGS = SweepSettings(resolution=0.002)
+
+
+def test_heights_at_or_above_the_first_strides_foot_are_not_run():
+    # survives every step below the foot's height 0.0213 m at the end of phase 2, which
+    # the hopper cannot step onto: the rows ends there, no run is spent above it
+    foot = 0.0213
+    ex = Synthetic(lambda s: ("converged", 7, foot) if s.H < foot else ("fell", 1, foot))
+    [row] = search([("lqr", "UAN", "reference")], SETTINGS, ex)
+    assert max(ex.asked) < foot
+    assert row["height"] == 0.020 and row["up_step_limit"] == foot
+    assert row["strides"] == 7 * len(ex.asked) and row["runs"] == len(ex.asked)
+
+
+def test_a_chattering_controller_is_bounded():
+    ex = Synthetic(lambda s: ("max_hops", 200, 0.3))
+    [row] = search([("dual-dsmc-gao", "DAN", "reference")], SETTINGS, ex)
+    assert row["chattering"] and row["all_max_hops"] and row["height"] == 0.0
+    coarse = 5 * SETTINGS.resolution
+    assert all(abs(H) >= coarse - 1e-12 for H in ex.asked)        # no fine heights below
+    assert len(ex.asked) <= STOP_AFTER + 2                          # + what was in flight
+    assert row["strides"] == 200 * len(ex.asked)
+
+
+def test_a_controller_that_converges_somewhere_is_not_called_chattering():
+    # max_hops at the smallest heights, converging further out: a basin, not chattering
+    def outcome(s):
+        return ("max_hops", 200, 0.3) if abs(s.H) < 0.015 else (("converged", 9, 0.3) if abs(s.H) < 0.05
+                                                                 else ("fell", 2, 0.3))
+    ex = Synthetic(outcome)
+    [row] = search([("lqr", "DAN", "reference")], SETTINGS, ex)
+    assert not row["chattering"] and row["height"] == -0.048
