@@ -18,6 +18,7 @@ from .analysis import ReturnMap, nominal_fixed_point
 from .cli import Parser, params_from, entry, negative_values, user_errors
 from .engines import ENGINES, make_engine
 from .stride import Inputs, State
+from .tolerances import TESTS_TOL as TOLERANCES, THESIS_DROP_TOL   # the one source of tolerances
 
 DROP_Q = np.array([0.0, 0.8, 0.65, math.pi / 2])   # section 2.3's in-place drop
 THESIS = dict(drop_loss=thesis.DROP_LANDING_LOSS_J, natural_takeoff_l=thesis.NATURAL_TAKEOFF_LENGTH)
@@ -74,20 +75,6 @@ def engine_report(name: str, params) -> dict:
         takeoff=fwd.energies["takeoff_before"] - fwd.energies["takeoff_after"],
         takeoff_rigid=lg.energy(p, q0, qd0) - lg.energy(p, q0, qp0))
     return out
-
-
-# Tolerances per engine, and why.  Reference: DOP853 at rtol 1e-10 keeps energy (about
-# 33 J) to 1e-7 J over a phase, positions and momenta to 1e-9; impact maps are linear
-# algebra.  MuJoCo: its flight is second order (1e-6); its soft contact and latch make the
-# stance first order (5e-3 J) and the impacts agree with the rigid maps within 0.5 %; the
-# natural take-off is sampled once a step (the foot moves 0.85 mm a step: 5e-4 m).
-TOLERANCES = {
-    "reference": dict(energy_flight=1e-7, energy_stance=1e-7, loss_rel=1e-9, ballistic=1e-9,
-                      natural=1e-9, momentum=1e-9, thesis_natural=1e-4),
-    "mujoco": dict(energy_flight=1e-6, energy_stance=5e-3, loss_rel=5e-3, ballistic=1e-6,
-                   natural=5e-4, momentum=1e-6, thesis_natural=5e-4),
-}
-THESIS_DROP_TOL = 3e-3   # J: the thesis prints 0.441 (its g = 9.8 gives 0.4410; ours 9.81: 0.4415)
 
 
 def checks(name: str, r: dict) -> list[tuple[str, float, float, float]]:

@@ -6,6 +6,7 @@ from slom_mj.controllers import ControllerDesignError, build, design_model
 from slom_mj.controllers.base import Design
 from slom_mj.controllers.linear import ObserverFeedback, StateFeedback, lqr_gain, observer_gain, measurement_row
 from slom_mj import thesis
+from slom_mj.tolerances import TOL
 from slom_mj.controllers.sliding import canonical_transform, switching_vector
 from slom_mj.closed_loop import run
 from slom_mj.terrain import Terrain, TerrainError
@@ -16,9 +17,10 @@ THESIS_DESIGN = Design(thesis.LINEAR_A, thesis.LINEAR_B, thesis.LINEAR_X, [0.05]
 
 def test_lqr_gain_37_from_thesis_AB():
     K = lqr_gain(thesis.LINEAR_A, thesis.LINEAR_B, thesis.LQR_Q, thesis.LQR_R).ravel()
-    np.testing.assert_allclose(K, thesis.LQR_GAIN, rtol=1e-2)
+    tol = TOL["lqr_37"]["thesis"]
+    assert tol.ok(K, thesis.LQR_GAIN), K
     poles = np.sort(np.linalg.eigvals(thesis.LINEAR_A - thesis.LINEAR_B @ K[None]).real)
-    np.testing.assert_allclose(poles, np.sort(thesis.LQR_POLES), rtol=1e-2)
+    assert tol.ok(poles, np.sort(thesis.LQR_POLES)), poles
 
 
 def test_pole_placement_gives_the_lqr_gain():
@@ -37,7 +39,7 @@ def test_pole_placement_gives_the_lqr_gain():
 ])
 def test_observer_gains_table_3_1(kind, measured, expected):
     Ke = observer_gain(thesis.LINEAR_A, measurement_row(measured, 3), thesis.OBSERVER_POLES, kind).ravel()
-    np.testing.assert_allclose(Ke, expected, rtol=1e-2)
+    assert TOL["table_3_1"]["thesis"].ok(Ke, expected), Ke
     # and the observer error dynamics have the asked poles
     C = measurement_row(measured, 3)
     Cx = C if kind == "predictor" else C @ thesis.LINEAR_A
@@ -47,12 +49,12 @@ def test_observer_gains_table_3_1(kind, measured, expected):
 
 def test_canonical_transform_and_switching_vector_353():
     T, Ac, Bc = canonical_transform(thesis.LINEAR_A, thesis.LINEAR_B)
-    np.testing.assert_allclose(T, thesis.CANONICAL_T, rtol=1e-2, atol=2e-3)
+    tol = TOL["canonical_353"]["thesis"]
+    assert tol.ok(T, thesis.CANONICAL_T), T
     np.testing.assert_allclose(np.linalg.inv(T) @ thesis.LINEAR_A @ T, Ac, atol=1e-9)
     np.testing.assert_allclose(Ac[:-1, :-1], [[0, 1], [0, 0]], atol=1e-12)
     G, _, F1 = switching_vector(thesis.LINEAR_A, thesis.LINEAR_B, [0.2068, 0.4158])
-    np.testing.assert_allclose(F1, [0.0860, -0.6226], rtol=1e-2)
-    np.testing.assert_allclose(G, thesis.SWITCHING_VECTOR, rtol=1e-2)
+    assert tol.ok(F1, thesis.SWITCHING_F1) and tol.ok(G, thesis.SWITCHING_VECTOR), (F1, G)
 
 
 # --- closed loops ------------------------------------------------------------------------

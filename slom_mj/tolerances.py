@@ -1,0 +1,179 @@
+"""How closely each number the thesis prints is reproduced, and why: the one source that the
+tests and the reproduction report (`python -m slom_mj.report`) both read, so they cannot
+disagree.  `thesis.py` holds the numbers; this module the tolerances and the known reasons.
+
+A check passes when |value - thesis| <= max(abs, rel * |thesis|), entry by entry.  Where a
+difference beyond the tolerance has a known, documented cause, the report marks it KNOWN
+with the reason; any other difference is a FAIL.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+
+@dataclass(frozen=True)
+class Tol:
+    """|value - thesis| <= max(abs, rel * |thesis|) entry by entry; `why`: the justification."""
+
+    rel: float = 0.0
+    abs: float = 0.0
+    why: str = ""
+
+    def bound(self, expected) -> np.ndarray:
+        return np.maximum(self.abs, self.rel * np.abs(np.asarray(expected, dtype=float)))
+
+    def ok(self, value, expected) -> bool:
+        diff = np.abs(np.asarray(value, dtype=float) - np.asarray(expected, dtype=float))
+        return bool(np.all(diff <= self.bound(expected)))
+
+
+_DIGITS = ("the thesis prints 5-6 significant digits, from MATLAB's ode45 at 1e-6 and interp1 "
+           "event location: up to 8e-4 relative in thetadot")
+_MUJOCO_STANCE = ("MuJoCo's stance is first order in the timestep (3.4e-4 in thetadot after one "
+                  "stride at 0.5 ms), and its map a few 1e-5 rad/s of touchdown jitter")
+
+# check -> design source or engine -> tolerance.  "thesis": computed from the thesis's own
+# printed (A, B), so only its rounding separates the two.
+TOL: dict[str, dict[str, Tol]] = {
+    "table_2_3": {   # fixed points, 15 rows
+        "reference": Tol(rel=1e-3, why=_DIGITS),
+        "mujoco": Tol(rel=1e-3, why=_DIGITS + "; " + _MUJOCO_STANCE),
+    },
+    "table_2_7": {   # open-loop eigenvalues, 15 rows
+        "reference": Tol(rel=5e-3, abs=5e-4, why="0.5 %, with 5e-4 absolute where an eigenvalue is small "
+                         "(lambda_2 crosses 0 near Delta s = 0.045 m; the same band scatters 2-4e-4)"),
+        "mujoco": Tol(rel=1e-2, abs=2e-3, why="MuJoCo's linearization uses a 50x wider band for Delta s "
+                      "(its map jitters about 1e-5 rad/s): 1 %, 2e-3 absolute"),
+    },
+    "linear_220": {  # (2.20): A and B at Delta s = 0.05 m
+        "reference": Tol(rel=5e-3, abs=2e-3, why="0.5 %, 2e-3 absolute for entries below 0.4 (the printed "
+                         "4 decimals and the ode45 map)"),
+        "mujoco": Tol(rel=2e-2, abs=5e-3, why="2 %, 5e-3 absolute: " + _MUJOCO_STANCE),
+    },
+    "lqr_37": {      # (3.7): K_p and the closed-loop poles
+        "thesis": Tol(rel=1e-2, why="dlqr on the printed (A, B): 4-digit rounding"),
+        "reference": Tol(rel=5e-3, abs=1e-3, why="dlqr on the engine's own (A, B), which is within 0.5 %"),
+        "mujoco": Tol(rel=3e-2, abs=3e-3, why="dlqr on MuJoCo's (A, B), within 2 % of (2.20)"),
+    },
+    "table_3_1": {   # observer gains
+        "thesis": Tol(rel=1e-2, why="placement on the printed (A, C A): 4-digit rounding"),
+    },
+    "canonical_353": {   # T and the switching vector G of 3.5.3
+        "thesis": Tol(rel=1e-2, abs=2e-3, why="from the printed (A, B): 4-digit rounding"),
+    },
+    "table_4_1": {   # B of the torque per profile
+        "reference": Tol(rel=2e-2, abs=1e-4, why="2 %, 1e-4 absolute: the printed 4 decimals of small entries, "
+                         "and the thesis's phase-2 timing, which it does not print"),
+        "mujoco": Tol(rel=2e-2, abs=1e-4, why="as on the reference engine: the torque acts in flight, "
+                      "where MuJoCo is second order"),
+    },
+    "lqr_415": {     # (4.15): K_p
+        "thesis": Tol(rel=1e-2, abs=2e-4, why="dlqr on the printed (A_e, B_e): 4-digit rounding"),
+    },
+    "lqr_415_poles": {
+        "thesis": Tol(abs=2e-3, why="the closed-loop poles of that gain, printed to 4 decimals"),
+    },
+    "switching_45": {   # 4.5: G of the wheel's sliding surface
+        "thesis": Tol(rel=5e-3, abs=1e-3, why="1e-3 absolute (2e-4 of the largest entry): the second entry "
+                      "is printed -0.0060 and comes out -0.0053 from the 4-decimal poles"),
+    },
+    "dual_59_poles": {   # (5.9): the closed-loop poles of a gain placing 0.5, 0.6, 0.2
+        "thesis": Tol(abs=2e-3, why="the printed gain's 4 decimals move the poles by up to 2e-3"),
+    },
+}
+
+
+# Section 2.3's Tests 1-6 (python -m slom_mj.validate): per engine, the bound on each check.
+# Tolerances per engine, and why.  Reference: DOP853 at rtol 1e-10 keeps energy (about
+# 33 J) to 1e-7 J over a phase, positions and momenta to 1e-9; impact maps are linear
+# algebra.  MuJoCo: its flight is second order (1e-6); its soft contact and latch make the
+# stance first order (5e-3 J) and the impacts agree with the rigid maps within 0.5 %; the
+# natural take-off is sampled once a step (the foot moves 0.85 mm a step: 5e-4 m).
+TESTS_TOL = {
+    "reference": dict(energy_flight=1e-7, energy_stance=1e-7, loss_rel=1e-9, ballistic=1e-9,
+                      natural=1e-9, momentum=1e-9, thesis_natural=1e-4),
+    "mujoco": dict(energy_flight=1e-6, energy_stance=5e-3, loss_rel=5e-3, ballistic=1e-6,
+                   natural=5e-4, momentum=1e-6, thesis_natural=5e-4),
+}
+THESIS_DROP_TOL = 3e-3   # J: the thesis prints 0.441 (its g = 9.8 gives 0.4410; ours 9.81: 0.4415)
+
+
+def basin_tol(thesis_value: float, resolution: float) -> Tol:
+    """A basin agrees when it is within the search's resolution plus one unit of the
+    thesis's last printed digit (it prints 0.043 and 0.22 alike)."""
+    text = f"{abs(thesis_value):.4g}"
+    decimals = len(text.split(".")[1]) if "." in text else 0
+    unit = 10.0 ** -decimals
+    return Tol(abs=resolution + unit + 1e-12,
+               why=f"the resolution ({resolution:g} m) plus the thesis's last printed digit ({unit:g} m)")
+
+
+@dataclass(frozen=True)
+class Known:
+    """A known, documented cause of a difference: a one-line reason and its section."""
+
+    line: str
+    title: str
+    text: str
+
+
+KNOWN: dict[str, Known] = {
+    "criterion": Known(
+        "its input clips: the thesis counts that as failing (see the no-saturation criterion)",
+        "Basins and the no-saturation criterion",
+        "The thesis's basin tables are basins within the operating limits.  Counted with the "
+        "convergence criterion (3.6) alone, a run whose retraction clips at 0 or 0.2 m may still "
+        "converge, and the hopper survives deeper pits (the LQR's DUTN basin is -0.085 m, "
+        "against the printed -0.065 m).  Under the no-saturation criterion (a run whose input "
+        "ever reaches its limit, or whose rotor exceeds 1080 rpm, fails) the LQR column of "
+        "Table 3.3 is reproduced exactly."),
+    "gamma": Known(
+        "the thesis's own algorithm gives 0.0965 on the rigid-body model, not 0.31",
+        "The disturbance bound gamma of 3.5.3",
+        "gamma is the largest |G dx| over one stride from the fixed point for each step height "
+        "in -0.75:0.01:0.33.  That algorithm gives 0.0965 (at H = -0.75 m) on the rigid-body "
+        "model; the printed 0.31 could not be reproduced.  The sliding-mode laws use the "
+        "computed bound."),
+    "square_wave": Known(
+        "the thesis gives no formula for its square wave; a zero-mean +tau/-tau wave gives about a third",
+        "Table 4.1's square wave",
+        "The thesis does not print its quadratic and square-wave profiles.  Its quadratic column "
+        "is two thirds of the step column (a profile of mean 2/3 tau), which this project "
+        "uses.  A zero-mean square wave (+tau for half of phase 2, then -tau) gives about "
+        "[0.028, 0.009, 0.073], not the printed [0.0798, 0.0191, 0.2411]; no simple profile "
+        "was found that gives the printed column."),
+    "non_unique": Known(
+        "multi-input pole placement is not unique: another gain places the same poles",
+        "The non-unique (5.9) and (5.4)",
+        "With two inputs, many gains place the poles 0.5, 0.6, 0.2; scipy's robust placement "
+        "returns a different one than the printed (5.9), and the switching matrix of (5.4) "
+        "depends on the same choice.  The report compares the closed-loop poles, which are "
+        "unique, and shows the gains side by side."),
+    "chattering": Known(
+        "Gao's reaching law chatters by design: its basin is judged within a band, not at 1e-4",
+        "Gao's chattering",
+        "Gao's reaching law (section 3.5.2) keeps the state in a small limit cycle: on the "
+        "rigid-body model s settles into +-7.6e-5 and max|x - xbar| near 3e-3, so the 1e-4 "
+        "criterion (3.6) is never met.  Its runs converge here when they stay within 5e-3 "
+        "(5e-2 rad/s for w_r) for 10 hops; a controller whose every run reaches max_hops has "
+        "no basin under any criterion."),
+    "up_step_limit": Known(
+        "the geometric up-step limit: the foot is 0.344 m up when phase 2 ends (thesis: about 0.335 m)",
+        "The geometric 0.344 m up-step limit",
+        "No controller can land on a step higher than the foot when the retraction ends.  With "
+        "this project's stride schedule the foot is 0.3449 m above the take-off ground then "
+        "(the thesis says about 0.335 m); ending phase 2 about 10 ms later would give 0.335 m "
+        "but miss (4.12)'s printed B_tau by 2.5 %.  Up-step basins that reach the limit read "
+        "0.344 m where the thesis prints 0.33."),
+    "search_limit": Known(
+        "the search stops at its limit (0.40 m up, 1.00 m down)",
+        "Search limits",
+        "The basin search runs no step beyond 0.40 m up or 1.00 m down; a row that reaches the "
+        "limit is a lower bound."),
+}
+
+# why a basin row differs (basin.search.explain's words) -> the KNOWN reason
+BASIN_REASONS = {"criterion": "criterion", "every run hit max_hops": "chattering",
+                 "geometric up-step limit": "up_step_limit", "search limit": "search_limit"}
