@@ -1,11 +1,12 @@
 #!/usr/bin/env bash
 # Set up a fresh machine: the Debian packages offscreen rendering needs (EGL through Mesa's
-# llvmpipe, or OSMesa), Xvfb (the interactive viewer's tests) and a C compiler (MuJoCo's
-# flight-phase-2 callback, built on first use), then a virtual environment in .venv with
-# the project and its test extras (fast, render, dask, data) installed.
+# llvmpipe, or OSMesa), Xvfb (the interactive viewer's tests), a C compiler (MuJoCo's
+# flight-phase-2 callback, built on first use) and Chromium (the report's page test); then
+# a virtual environment in .venv with the project and its test extras (fast, render, dask,
+# data) installed.
 set -euo pipefail
 cd "$(dirname "$0")"
-pkgs="libegl1 libegl-mesa0 libgbm1 libgl1-mesa-dri libosmesa6 xvfb xauth gcc libc6-dev"
+pkgs="libegl1 libegl-mesa0 libgbm1 libgl1-mesa-dri libosmesa6 xvfb xauth gcc libc6-dev chromium"
 missing=""
 for p in $pkgs; do dpkg -s "$p" >/dev/null 2>&1 || missing="$missing $p"; done
 if [ -n "$missing" ]; then

@@ -7,7 +7,12 @@
 * lqr_initial_response.png: states and input against hop from Delta x0 = [-0.01, 0.1, 0.01]
   for R = 50 ... 250 (Figs. 3.6-3.9);
 * dsmc_response.png: the two sliding-mode laws after a UAN step of 0.052 m: states, input
-  and sliding variable against hop (Fig. 3.21).
+  and sliding variable against hop (Fig. 3.21);
+* lqr_step_disturbances.png: the LQR after each of the four steps at the thesis's basin
+  (Fig. 3.10); observer_response.png: the predictor and current observers, theta measured,
+  after a 0.1 mm UAN step (Fig. 3.11);
+* wheel_response.png, dual_response.png: chapters 4 and 5's controllers after a 0.29 m UAN
+  and a -0.5 m DAN step.
 The reference engine is drawn solid, the MuJoCo engine dashed, on the same axes.
 """
 from __future__ import annotations
@@ -145,8 +150,57 @@ def fig_dsmc_response(out):
             dict(fontsize=7, ncol=2))
 
 
+def _responses(out, runs, title, n_states: int = 3):
+    """States and the first input against hop for each (label, engine, controller,
+    terrain) of `runs`; the fate of each run in the title."""
+    plt = _plt()
+    fig, axes = plt.subplots(n_states + 1, 1, figsize=(7, 2 * (n_states + 1)), sharex=True, dpi=100)
+    fates = []
+    for label, name, ctrl, terrain in runs:
+        res, _ = _closed_loop(name, ctrl, terrain=terrain, max_hops=40)
+        fates.append(f"{label}: " + (f"falls at hop {res.fail_hop + 1}" if res.fail_hop is not None
+                                     else f"{res.status} in {res.hops}"))
+        k = np.arange(res.x.shape[0])
+        for i, ax in enumerate(axes[:n_states]):
+            ax.plot(k, res.x[:, i], marker="o", ms=2, label=label, **STYLE[name])
+        axes[n_states].plot(np.arange(res.u.shape[0]), res.u[:, 0], marker="o", ms=2, **STYLE[name])
+    labels = (*STATE_AXES, r"$w_r$ (rad/s)")[:n_states] + ("first input",)
+    _finish(fig, axes, labels, "hop k", title + "\n" + ";  ".join(fates), out, dict(fontsize=7, ncol=2))
+
+
+def fig_lqr_step_disturbances(out):
+    from . import thesis
+    from .terrain import Terrain
+    runs = [(f"{d} {thesis.BASINS['lqr'][d]:+.3f} m, {name}", name, "lqr", Terrain(d, thesis.BASINS["lqr"][d]))
+            for name in ENGINES for d in ("UAN", "DAN", "UDTN", "DUTN")]
+    _responses(out, runs, "LQR after each step at the thesis's basin (Fig. 3.10)")
+
+
+def fig_observer_response(out):
+    from .terrain import Terrain
+    runs = [(f"{c}, {name}", name, c, Terrain("UAN", 1e-4)) for name in ENGINES
+            for c in ("predictor-theta", "current-theta")]
+    _responses(out, runs, "Observer-based feedback, theta measured, after a 0.1 mm UAN step (Fig. 3.11)")
+
+
+def fig_wheel_response(out):
+    from .terrain import Terrain
+    runs = [(f"{c}, {name}", name, c, Terrain("UAN", 0.29)) for name in ENGINES
+            for c in ("wheel-lqr", "wheel-dsmc-sat")]
+    _responses(out, runs, "The reaction wheel after a 0.29 m UAN step (Tables 4.3, 4.4)", n_states=4)
+
+
+def fig_dual_response(out):
+    from .terrain import Terrain
+    runs = [(f"{c}, {name}", name, c, Terrain("DAN", -0.5)) for name in ENGINES
+            for c in ("dual-pole", "dual-dsmc-sat")]
+    _responses(out, runs, "Both actuators after a -0.5 m DAN step (section 5.3, Table 5.1)", n_states=4)
+
+
 FIGURES = {"fixed_point_sequence": fig_fixed_point_sequence, "in_place_energy": fig_in_place_energy,
-           "lqr_initial_response": fig_lqr_initial_response, "dsmc_response": fig_dsmc_response}
+           "lqr_initial_response": fig_lqr_initial_response, "dsmc_response": fig_dsmc_response,
+           "lqr_step_disturbances": fig_lqr_step_disturbances, "observer_response": fig_observer_response,
+           "wheel_response": fig_wheel_response, "dual_response": fig_dual_response}
 
 
 def main(argv=None) -> int:

@@ -104,7 +104,8 @@ def basin_tol(thesis_value: float, resolution: float) -> Tol:
     """A basin agrees when it is within the search's resolution plus one unit of the
     thesis's last printed digit (it prints 0.043 and 0.22 alike)."""
     text = f"{abs(thesis_value):.4g}"
-    decimals = len(text.split(".")[1]) if "." in text else 0
+    # the tables print at least two decimals (0.30 and 0.80 are stored as 0.3 and 0.8)
+    decimals = max(2, len(text.split(".")[1]) if "." in text else 0)
     unit = 10.0 ** -decimals
     return Tol(abs=resolution + unit + 1e-12,
                why=f"the resolution ({resolution:g} m) plus the thesis's last printed digit ({unit:g} m)")
@@ -167,13 +168,20 @@ KNOWN: dict[str, Known] = {
         "(the thesis says about 0.335 m); ending phase 2 about 10 ms later would give 0.335 m "
         "but miss (4.12)'s printed B_tau by 2.5 %.  Up-step basins that reach the limit read "
         "0.344 m where the thesis prints 0.33."),
-    "search_limit": Known(
-        "the search stops at its limit (0.40 m up, 1.00 m down)",
-        "Search limits",
-        "The basin search runs no step beyond 0.40 m up or 1.00 m down; a row that reaches the "
-        "limit is a lower bound."),
 }
 
-# why a basin row differs (basin.search.explain's words) -> the KNOWN reason
-BASIN_REASONS = {"criterion": "criterion", "every run hit max_hops": "chattering",
-                 "geometric up-step limit": "up_step_limit", "search limit": "search_limit"}
+def basin_known(row: dict, thesis_value: float, criterion: str, resolution: float) -> str | None:
+    """The KNOWN reason (a key of KNOWN) that explains a basin row's difference from the
+    thesis, or None.  `row`: a row of the basin search."""
+    if row.get("all_max_hops"):
+        return "chattering"
+    limit = row.get("up_step_limit")
+    if (limit is not None and row["height"] > 0 and thesis_value >= UP_STEP_LIMIT_THESIS
+            and row["height"] + resolution >= limit - 1e-12):
+        return "up_step_limit"     # both at their geometric limits
+    if criterion == "converge" and row.get("best_clipped") and abs(row["height"]) > abs(thesis_value):
+        return "criterion"
+    return None
+
+
+UP_STEP_LIMIT_THESIS = 0.325   # m: basins the thesis prints at its own limit ("about 0.335 m")

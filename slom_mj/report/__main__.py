@@ -1,0 +1,5 @@
+import sys
+
+from .build import run
+
+sys.exit(run())

@@ -1,0 +1,97 @@
+"""python -m slom_mj.report --quick: the page parses, its rows are the report's, and headless
+Chromium draws it with its tables (a screenshot that is not blank and shows the status
+colours, and the DOM it builds holds every row)."""
+from __future__ import annotations
+
+import html.parser
+import json
+import shutil
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+from PIL import Image
+
+from slom_mj.tolerances import KNOWN, TOL, Tol, basin_known, basin_tol
+
+
+class _Rows(html.parser.HTMLParser):
+    def __init__(self):
+        super().__init__()
+        self.rows = self.tables = 0
+        self.ids = set()
+
+    def handle_starttag(self, tag, attrs):
+        a = dict(attrs)
+        self.rows += tag == "tr" and a.get("class") == "row"
+        self.tables += tag == "table"
+        if "id" in a:
+            self.ids.add(a["id"])
+
+
+@pytest.fixture(scope="module")
+def quick_report(tmp_path_factory):
+    out = tmp_path_factory.mktemp("report")
+    r = subprocess.run([sys.executable, "-m", "slom_mj.report", "--quick", "--out", str(out), "--workers", "2"],
+                       capture_output=True, text=True, timeout=600)
+    assert r.returncode == 0, r.stderr[-2000:]
+    return out, r.stdout, json.loads((out / "report.json").read_text())
+
+
+def _counts(report):
+    rows = sum(len(t["rows"]) for s in report["sections"] for t in s["tables"])
+    tables = sum(len(s["tables"]) for s in report["sections"])
+    return rows, tables
+
+
+def test_quick_report_page_and_summary(quick_report):
+    out, stdout, report = quick_report
+    rows, tables = _counts(report)
+    p = _Rows()
+    p.feed((out / "index.html").read_text())
+    assert (p.rows, p.tables) == (rows, tables) and rows > 100
+    # every KNOWN cell links to a section that exists, and the summary line counts the cells
+    known = {c["known"] for s in report["sections"] for t in s["tables"] for r in t["rows"]
+             for c in r["cells"].values() if c["status"] == "KNOWN"}
+    assert known and all(f"known-{k}" in p.ids for k in known)
+    for col, c in report["summary"].items():
+        assert f"{col}: {c['PASS']} PASS, {c['KNOWN']} KNOWN, {c['FAIL']} FAIL" in stdout
+    assert (out / "report.md").read_text().count("\n| ") >= rows
+    assert report["meta"]["render"] == "render.png" and (out / "render.png").stat().st_size > 10_000
+    # the reference engine's Table 2.3 and (2.20) pass (the tests assert the same tolerances)
+    ch2 = report["sections"][0]["tables"]
+    assert all(r["cells"]["reference"]["status"] == "PASS" for t in ch2[:3] for r in t["rows"])
+
+
+def test_chromium_draws_the_tables(quick_report, tmp_path):
+    out, _, report = quick_report
+    chromium = shutil.which("chromium") or shutil.which("chromium-browser")
+    assert chromium, "setup.sh installs Debian's chromium"
+    url = (out / "index.html").as_uri()
+    flags = ["--headless", "--no-sandbox", "--disable-gpu", "--hide-scrollbars"]
+    dom = subprocess.run([chromium, *flags, "--dump-dom", url], capture_output=True, text=True, timeout=120).stdout
+    p = _Rows()
+    p.feed(dom)
+    assert p.rows == _counts(report)[0]
+    shot = tmp_path / "shot.png"
+    subprocess.run([chromium, *flags, "--window-size=1280,2400", f"--screenshot={shot}", url],
+                   capture_output=True, timeout=120, check=True)
+    img = np.asarray(Image.open(shot).convert("RGB")).astype(int)
+    assert img.std() > 20                                     # not blank
+    green = np.all(np.abs(img - [0xdf, 0xf3, 0xdf]) <= 2, axis=2)
+    assert green.sum() > 2000                                 # PASS cells of the tables are drawn
+
+
+def test_tolerance_rules():
+    t = Tol(rel=1e-2, abs=1e-3)
+    assert t.ok(1.005, 1.0) and not t.ok(1.02, 1.0) and t.ok(0.0009, 0.0) and not t.ok(0.002, 0.0)
+    assert basin_tol(0.043, 0.001).abs == pytest.approx(0.002)      # 3 decimals printed
+    assert basin_tol(0.3, 0.001).abs == pytest.approx(0.011)        # printed 0.30
+    row = dict(height=0.344, up_step_limit=0.3449, all_max_hops=False, best_clipped=False)
+    assert basin_known(row, 0.33, "converge", 0.001) == "up_step_limit"
+    assert basin_known(row, 0.29, "converge", 0.001) is None          # the thesis is below its limit
+    assert basin_known(dict(row, best_clipped=True), 0.29, "converge", 0.001) == "criterion"
+    assert basin_known(dict(row, best_clipped=True), 0.29, "no-saturation", 0.001) is None
+    assert set(KNOWN) >= {"criterion", "gamma", "square_wave", "non_unique", "chattering", "up_step_limit"}
+    assert all(tol.why for per in TOL.values() for tol in per.values())
