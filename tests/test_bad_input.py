@@ -9,7 +9,7 @@ import os
 import numpy as np
 import pytest
 
-from slom_mj import basin, fixedpoint, figures, render, validate
+from slom_mj import basin, fixedpoint, figures, render, report, validate
 from slom_mj.analysis import BandError, linearize, nominal_fixed_point
 from slom_mj.basin import SettingsError, SweepSettings
 from slom_mj.controllers import ControllerDesignError, build
@@ -86,6 +86,13 @@ CASES = [
     (render.main, ["--controller", "pid"], "unknown controller 'pid'", 2),
     # figures
     (figures.main, ["--only", "nothing"], "invalid choice: 'nothing'", 2),
+    # report
+    (report, ["--engines", "bullet"], "--engines 'bullet': choose from reference, mujoco", 2),
+    (report, ["--engines", ","], "--engines ',': choose from", 2),
+    (report, ["--resolution", "0"], "--resolution 0.0: must be in (0, 0.05] m", 2),
+    (report, ["--resolution", "nan"], "must be in (0, 0.05] m", 2),
+    (report, ["--workers", "0"], "--workers 0: must be at least 1", 2),
+    (report, ["--out", "/dev/null/x"], "--out '/dev/null/x': cannot make the folder", 2),
 ]
 
 

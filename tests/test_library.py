@@ -144,7 +144,7 @@ def test_console_scripts():
     r = subprocess.run([str(BIN / "slom-fixedpoint"), "--json"], capture_output=True, text=True, timeout=300)
     assert r.returncode == 0, r.stderr
     assert json.loads(r.stdout)["x"][0] == pytest.approx(1.39925, abs=1e-4)
-    for name in ("slom-basin", "slom-validate", "slom-render", "slom-figures", "slom-view"):
+    for name in ("slom-basin", "slom-validate", "slom-render", "slom-figures", "slom-view", "slom-report"):
         assert (BIN / name).exists(), name
 
 
