@@ -139,7 +139,7 @@ def table(engine: str, resolution: float, workers: int) -> dict:
         rows = json.loads(r.stdout)["rows"]
         strides = sum(row.get("strides", 0) for row in rows)
     return dict(engine=engine, wall_s=wall, rows=len(rows), runs=sum(row["runs"] for row in rows),
-                strides=strides, rows_data=[{k: row[k] for k in ("controller", "disturbance", "height", "runs")}
+                strides=strides, rows_data=[{k: row[k] for k in ("controller", "disturbance", "height", "gaps", "runs", "strides")}
                                             for row in rows])
 
 

@@ -28,7 +28,7 @@ _LAZY = {
     "State": "stride", "Inputs": "stride", "StrideResult": "stride", "Trajectory": "stride",
     "Engine": "stride", "StateError": "stride", "SimulationError": "stride", "StrideFailed": "stride",
     "make_engine": "engines", "ENGINES": "engines",
-    "ReferenceEngine": "reference", "MuJoCoEngine": "mujoco_engine",
+    "ReferenceEngine": "reference", "ScipyReferenceEngine": "reference", "MuJoCoEngine": "mujoco_engine",
     "ReturnMap": "analysis", "FixedPoint": "analysis", "FixedPointError": "analysis",
     "Linearization": "analysis", "fixed_point": "analysis", "linearize": "analysis",
     "nominal_fixed_point": "analysis", "fixed_point_sweep": "analysis",

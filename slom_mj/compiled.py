@@ -713,7 +713,6 @@ def stride_core(P, profile, natural, rtol, atol, theta, ldot, thetadot, w_r0, xf
 def land_and_stance(P, natural, rtol, atol, y, t3, L_d, H, w_r, info, rows, nrows, traj):
     """Flight phase 3 (latched at L_d) from flight state y at time t3, the landing impact,
     and the stance; fills `info` as `stride_core` does."""
-    L_to = P[lg.P_L_TO]
     c = _config()
     c[C_L] = L_d
     c[C_GROUND] = H

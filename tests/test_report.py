@@ -95,3 +95,15 @@ def test_tolerance_rules():
     assert basin_known(dict(row, best_clipped=True), 0.29, "no-saturation", 0.001) is None
     assert set(KNOWN) >= {"criterion", "gamma", "square_wave", "non_unique", "chattering", "up_step_limit"}
     assert all(tol.why for per in TOL.values() for tol in per.values())
+
+
+def test_a_second_run_reuses_the_basin_store(quick_report):
+    out, _, first = quick_report
+    stores = sorted(out.glob("basins-*.jsonl"))
+    before = [len(p.read_text().splitlines()) for p in stores]
+    r = subprocess.run([sys.executable, "-m", "slom_mj.report", "--quick", "--out", str(out), "--workers", "1"],
+                       capture_output=True, text=True, timeout=600)
+    assert r.returncode == 0, r.stderr[-2000:]
+    assert [len(p.read_text().splitlines()) for p in stores] == before      # no basin run again
+    again = json.loads((out / "report.json").read_text())
+    assert again["summary"] == first["summary"]
