@@ -154,18 +154,20 @@ def _responses(out, runs, title, n_states: int = 3):
     """States and the first input against hop for each (label, engine, controller,
     terrain) of `runs`; the fate of each run in the title."""
     plt = _plt()
-    fig, axes = plt.subplots(n_states + 1, 1, figsize=(7, 2 * (n_states + 1)), sharex=True, dpi=100)
+    fig, axes = plt.subplots(n_states + 1, 1, figsize=(7, 2 * (n_states + 1) + 0.3 * len(runs)), sharex=True,
+                             dpi=100)
     fates = []
     for label, name, ctrl, terrain in runs:
         res, _ = _closed_loop(name, ctrl, terrain=terrain, max_hops=40)
         fates.append(f"{label}: " + (f"falls at hop {res.fail_hop + 1}" if res.fail_hop is not None
-                                     else f"{res.status} in {res.hops}"))
+                                     else f"converged in {res.hops} hops" if res.converged
+                                     else f"not within 1e-4 after {res.hops} hops"))
         k = np.arange(res.x.shape[0])
         for i, ax in enumerate(axes[:n_states]):
             ax.plot(k, res.x[:, i], marker="o", ms=2, label=label, **STYLE[name])
         axes[n_states].plot(np.arange(res.u.shape[0]), res.u[:, 0], marker="o", ms=2, **STYLE[name])
     labels = (*STATE_AXES, r"$w_r$ (rad/s)")[:n_states] + ("first input",)
-    _finish(fig, axes, labels, "hop k", title + "\n" + ";  ".join(fates), out, dict(fontsize=7, ncol=2))
+    _finish(fig, axes, labels, "hop k", "\n".join([title] + fates), out, dict(fontsize=7, ncol=2))
 
 
 def fig_lqr_step_disturbances(out):
