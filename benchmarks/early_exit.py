@@ -2,7 +2,8 @@
 it meets the criterion (max |x - xbar| < 1e-4 after the step, (3.6); Gao's chattering laws:
 within CHATTER_BAND for CHATTER_HOLD hops).  That is safe only if no run that meets it
 falls later.  This runs every controller and disturbance at the coarse heights of the
-search (5 x --resolution, outward until three in a row fail) for all --max-hops hops, not
+search (5 x --resolution, outward until three in a row fail, then the fine heights above
+the last success) for all --max-hops hops, not
 stopping at convergence, and reports:
 
 * runs that met the criterion and then fell (the early exit would have been wrong): must
@@ -10,7 +11,7 @@ stopping at convergence, and reports:
 * the closest approach to the fixed point (max-norm over the regulated states, after the
   step) of any run that fell, per controller: the margin the threshold has below it.
 
-    python benchmarks/early_exit.py [--engine reference] [--resolution 0.005] [--workers 2]
+    python benchmarks/early_exit.py [--engine reference] [--resolution 0.001] [--workers 2]
                                                                       -> one JSON object
 """
 from __future__ import annotations
@@ -34,10 +35,9 @@ def _cell(args):
     name, dist, engine, resolution, max_hops = args
     design, rmap = plant(engine, (), PLANT_INPUTS[name])
     sign = Terrain.sign(dist)
-    out, fails, k = [], 0, 0
-    while fails < STOP_AFTER and k * 5 * resolution < (0.4 if sign > 0 else 1.0):
-        k += 1
-        H = round(sign * 5 * resolution * k, 9)
+    out, fails, k, best = [], 0, 0, 0.0
+
+    def one(H):
         ctrl = controller(name, "same", engine, ())
         ctrl.at_setpoint(design.x_bar, design.u_bar)
         res = run(rmap, ctrl, design.x_bar, Terrain(dist, H), max_hops=max_hops, until_converged=False)
@@ -45,17 +45,28 @@ def _cell(args):
         first = Terrain(dist, H).last_disturbed_hop + 1
         dev = [float(np.max(np.abs((h.x_next - design.x_bar)[:n_reg])))
                for h in res.records[first - 1:] if h.x_next is not None]
-        fell = res.status == "fell"
-        out.append(dict(H=H, fell=fell, converged_at=res.converged_at, hops=res.hops,
+        out.append(dict(H=H, fell=res.status == "fell", converged_at=res.converged_at, hops=res.hops,
                         closest=min(dev) if dev else None))
-        fails = fails + 1 if (fell or res.converged_at is None) else 0
+        return res.status != "fell" and res.converged_at is not None
+
+    limit = 0.4 if sign > 0 else 1.0
+    while fails < STOP_AFTER and (k + 1) * 5 * resolution <= limit + 1e-12:
+        k += 1
+        H = round(sign * 5 * resolution * k, 9)
+        ok = one(H)
+        fails = 0 if ok else fails + 1
+        best = H if ok else best
+    for j in range(1, 5):     # the fine heights above the last coarse success, as the search runs them
+        H = round(best + sign * resolution * j, 9)
+        if abs(H) <= limit:
+            one(H)
     return name, dist, out
 
 
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--engine", default="reference")
-    ap.add_argument("--resolution", type=float, default=0.005)
+    ap.add_argument("--resolution", type=float, default=0.001)
     ap.add_argument("--max-hops", type=int, default=200)
     ap.add_argument("--workers", type=int, default=2)
     args = ap.parse_args(argv)
