@@ -177,7 +177,7 @@ def basin_known(row: dict, thesis_value: float, criterion: str, resolution: floa
         return "chattering"
     limit = row.get("up_step_limit")
     if (limit is not None and row["height"] > 0 and thesis_value >= UP_STEP_LIMIT_THESIS
-            and row["height"] + resolution >= limit - 1e-12):
+            and row["height"] >= limit - max(resolution, UP_STEP_LIMIT_BAND) - 1e-12):
         return "up_step_limit"     # both at their geometric limits
     if criterion == "converge" and row.get("best_clipped") and abs(row["height"]) > abs(thesis_value):
         return "criterion"
@@ -185,3 +185,5 @@ def basin_known(row: dict, thesis_value: float, criterion: str, resolution: floa
 
 
 UP_STEP_LIMIT_THESIS = 0.325   # m: basins the thesis prints at its own limit ("about 0.335 m")
+UP_STEP_LIMIT_BAND = 0.005      # m: a basin this close below the foot's height is at the limit (the
+                                # foot clears the step's edge by millimetres as it sweeps forward)

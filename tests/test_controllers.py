@@ -6,7 +6,7 @@ from slom_mj.controllers import ControllerDesignError, build, design_model
 from slom_mj.controllers.base import Design
 from slom_mj.controllers.linear import ObserverFeedback, StateFeedback, lqr_gain, observer_gain, measurement_row
 from slom_mj import thesis
-from slom_mj.tolerances import TOL
+from slom_mj.tolerances import TOL, basin_tol
 from slom_mj.controllers.sliding import canonical_transform, switching_vector
 from slom_mj.closed_loop import run
 from slom_mj.terrain import Terrain, TerrainError
@@ -112,16 +112,17 @@ def test_clipping_is_recorded():
 
 
 def test_lqr_basin_on_reference_against_table_3_3():
-    """UAN, DAN, UDTN within 3 mm of Table 3.3 (0.043, -0.058, 0.030).  DUTN comes out near
+    """UAN, DAN, UDTN within the report's basin tolerance of Table 3.3 (0.043, -0.058, 0.030:
+    the 1 mm resolution plus the thesis's last digit).  DUTN comes out near
     -0.085 m against the thesis's -0.065 m: with clipping allowed the hopper survives deeper
     pits; the thesis's numbers are the steps at which the input never clips, which
     test_lqr_basin_without_saturation_is_table_3_3 reproduces exactly."""
     from slom_mj.basin import SweepSettings, search
     rows = search([("lqr", d, "reference") for d in ("UAN", "DAN", "UDTN")], SweepSettings(resolution=1e-3))
     got = {r["disturbance"]: r["height"] for r in rows}
-    assert got["UAN"] == pytest.approx(0.043, abs=3e-3)
-    assert got["DAN"] == pytest.approx(-0.058, abs=3e-3)
-    assert got["UDTN"] == pytest.approx(0.030, abs=3e-3)
+    for d in ("UAN", "DAN", "UDTN"):
+        th = thesis.BASINS["lqr"][d]
+        assert basin_tol(th, 1e-3).ok(got[d], th), (d, got[d])
     assert all(not r["gaps"] for r in rows)
 
 
