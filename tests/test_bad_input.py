@@ -259,7 +259,7 @@ def test_a_scan_that_starts_past_the_search_limit_ends():
     fine = cell.wanted()                  # no coarse height: only the fine ones below it
     assert cell.stopped and cell.limit_reached and fine == [0.1, 0.2, 0.3, 0.4]
     for H in fine:
-        cell.record(H, H < 0.25)
+        cell.record(H, dict(converged=H < 0.25, status="converged" if H < 0.25 else "fell", hops=1))
     assert cell.done and cell.row() == (0.2, [])
 
 
