@@ -54,6 +54,7 @@ class Devices:
         self._x = self._x2[0]
         self._rhs2 = np.zeros((2, m.nv))
         self._sol2 = np.zeros((2, m.nv))
+        self._f6 = np.zeros(6)
         self._flags0 = m.opt.disableflags | mujoco.mjtDisableBit.mjDSBL_AUTORESET
         self._state_spec = mujoco.mjtState.mjSTATE_INTEGRATION
         self._state_buf = np.zeros(mujoco.mj_stateSize(m, self._state_spec))
@@ -222,15 +223,19 @@ class Devices:
     def contact_force(self) -> np.ndarray:
         """The foot contact's force in its frame (normal, tangential, tangential); zeros
         without contact."""
-        f6 = np.zeros(6)
+        f6 = self._f6
+        f6[:] = 0.0
         if self.data.ncon:
             mujoco.mj_contactForce(self.model, self.data, 0, f6)
-        return f6[:3]
+        return f6[:3].copy()
 
     def normal_force(self) -> float:
         return float(self.contact_force()[0])
 
     def friction_ratio(self) -> float:
         """|tangential| / normal force of the foot contact (0 without contact)."""
-        f = self.contact_force()
+        if not self.data.ncon:
+            return 0.0
+        f = self._f6
+        mujoco.mj_contactForce(self.model, self.data, 0, f)
         return math.hypot(f[1], f[2]) / f[0] if f[0] > 1e-9 else 0.0

@@ -166,6 +166,7 @@ class Coordinates:
         self.model, self.params = model, params
         self.iq = {n: model.joint(n).qposadr[0] for n in JOINTS}
         self.iv = {n: model.joint(n).dofadr[0] for n in JOINTS}
+        self._L_to, self._d = params.L_to, params.d
         if [self.iq[n] for n in JOINTS] != [0, 1, 2, 3, 4]:
             raise ModelError("the model's joints must be root_x, root_z, pitch, rotor, leg, in this order")
 
@@ -192,10 +193,12 @@ class Coordinates:
         return q, qd, float(qvel[iv["pitch"]] + qvel[iv["rotor"]])
 
     def foot(self, qpos) -> tuple[float, float]:
-        """Foot tip (x, z) of a qpos, by the kinematics (A.53)."""
+        """Foot tip (x, z) of a qpos, by the kinematics (A.53): lagrangian.foot_x and
+        foot_y, written out (the engine asks for the foot every few steps)."""
         x, z, th, _, sl = qpos.tolist()
-        l = sl + self.params.L_to
-        return lg.foot_x(self.params, x, l, th), lg.foot_y(self.params, z, l, th)
+        l = sl + self._L_to
+        s, c = math.sin(th), math.cos(th)
+        return x - l * c + self._d * s, z - l * s - self._d * c
 
     def energy(self, qpos, qvel) -> float:
         """Total mechanical energy in the thesis's terms plus the rotor's spin, J."""
