@@ -1,5 +1,5 @@
 """The reference stride, compiled: the same stride as `reference.ScipyReferenceEngine`,
-in numba, about a hundred times faster.
+in numba, about sixty times faster.
 
 It is a port, not a new method.  The integrator is scipy's DOP853 step for step: the same
 Butcher coefficients (read from scipy), the same initial step (`select_initial_step`), the

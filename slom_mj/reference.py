@@ -2,8 +2,8 @@
 
 Two paths compute the same stride.  `ScipyReferenceEngine` ("reference-scipy") is the
 readable one, written with scipy's solve_ivp; `ReferenceEngine` ("reference", the default)
-runs the same integrator, events and equations compiled with numba (`compiled.py`), about a
-hundred times faster, and agrees with the scipy path to 1e-12.  Without numba installed,
+runs the same integrator, events and equations compiled with numba (`compiled.py`), about
+sixty times faster, and agrees with the scipy path to 1e-12.  Without numba installed,
 "reference" falls back to the scipy path (and says so once, in the log).
 
 Flight is integrated in (x_b, y_b, theta) with the leg length prescribed (the constant
@@ -304,7 +304,7 @@ def _compiled():
         if not getattr(_compiled, "warned", False):
             _compiled.warned = True
             _log.warning("numba is not installed (%s): the reference engine runs its scipy "
-                         "path, about a hundred times slower; pip install 'slom_mj[fast]'", exc)
+                         "path, about sixty times slower; pip install 'slom_mj[fast]'", exc)
         return None
     return compiled
 

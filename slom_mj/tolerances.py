@@ -79,6 +79,13 @@ TOL: dict[str, dict[str, Tol]] = {
         "thesis": Tol(rel=5e-3, abs=1e-3, why="1e-3 absolute (2e-4 of the largest entry): the second entry "
                       "is printed -0.0060 and comes out -0.0053 from the 4-decimal poles"),
     },
+    "gamma_353": {   # 3.5.3: the disturbance bound, by the thesis's own algorithm on each map
+        "reference": Tol(rel=0.1, why="10 %: a bound, used with a margin (K = gamma + 2e-3)"),
+        "mujoco": Tol(rel=0.1, why="10 %: a bound, used with a margin (K = gamma + 2e-3)"),
+    },
+    "dual_59_gain": {   # (5.9): our gain's entries beside the printed ones
+        "ours": Tol(rel=1e-2, why="1 %: the printed 4 decimals, were the placement unique"),
+    },
     "dual_59_poles": {   # (5.9): the closed-loop poles of a gain placing 0.5, 0.6, 0.2
         "thesis": Tol(abs=2e-3, why="the printed gain's 4 decimals move the poles by up to 2e-3"),
     },

@@ -179,7 +179,7 @@ def designs(engines) -> list[Section]:
         Ge = dsmc_switching(DesignContext("dsmc-sat", e, Params(), d), thesis.LQR_Q, thesis.LQR_R, 2)
         gamma, _, _ = disturbance_bound(rmap, d.x_bar, d.u_bar, Ge)
         t353.add(f"gamma ({e} map)", thesis.DISTURBANCE_BOUND, {e: gamma},
-                 {e: Tol(rel=0.1, why="10 %")}, {e: "gamma"})
+                 {e: TOL["gamma_353"][e]}, {e: "gamma"})
     ch3.tables = [t37, t31, t353]
     ch4 = Section("ch4", "Chapter 4: the reaction wheel")
     t41 = Table("Table 4.1: B of the rotor torque, per torque profile", list(engines))
@@ -215,7 +215,7 @@ def designs(engines) -> list[Section]:
     for i in range(2):
         for j in range(3):
             t59.add(f"K[{i + 1},{j + 1}]", thesis.DUAL_GAIN[i, j], {"ours": ours[i, j]},
-                    {"ours": Tol(rel=1e-2, why="1 %")}, {"ours": "non_unique"})
+                    {"ours": TOL["dual_59_gain"]["ours"]}, {"ours": "non_unique"})
     for name, Kd in ((PRINTED, thesis.DUAL_GAIN), ("ours", ours)):
         ev = np.sort(np.linalg.eigvals(A - thesis.DUAL_B @ Kd).real)
         for i, p in enumerate(np.sort(thesis.DUAL_POLES)):
