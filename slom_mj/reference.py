@@ -309,6 +309,21 @@ def _compiled():
     return compiled
 
 
+def _compiled_call(fn, *args):
+    """Call a compiled function.  It runs without the GIL, so a Ctrl-C that arrives during
+    it is raised as the GIL comes back, and the call reports a SystemError with the
+    KeyboardInterrupt as its cause: that is an interruption, and is raised as one."""
+    try:
+        return fn(*args)
+    except SystemError as exc:
+        cause, depth = exc, 0
+        while cause is not None and depth < 8:     # the interrupt sits a link or two down
+            if isinstance(cause, KeyboardInterrupt):
+                raise KeyboardInterrupt from None
+            cause, depth = cause.__cause__ or cause.__context__, depth + 1
+        raise
+
+
 class ReferenceEngine(ScipyReferenceEngine):
     """The reference engine, compiled: the scipy path's stride (same DOP853 steps, events
     and equations) in numba.  Only DOP853 is compiled; another `method` runs on scipy."""
@@ -335,7 +350,7 @@ class ReferenceEngine(ScipyReferenceEngine):
         if self._core is None:
             return super().stride(state, inputs, landing_height, trajectory)
         check_stride(self.params, inputs, landing_height)
-        info, rows = self._core.stride_core(
+        info, rows = _compiled_call(self._core.stride_core,
             self._P, self._profile, self.natural_takeoff, self.rtol, self.atol,
             float(state.theta), float(state.ldot), float(state.thetadot), float(state.w_r),
             float(state.x_foot), float(state.y_ground), float(inputs.ds), float(inputs.tau),
@@ -346,7 +361,7 @@ class ReferenceEngine(ScipyReferenceEngine):
         if self._core is None:
             return super().drop(q, qd, landing_height, trajectory)
         check_drop(self.params, q, qd, landing_height)
-        info, rows = self._core.drop_core(
+        info, rows = _compiled_call(self._core.drop_core,
             self._P, self.natural_takeoff, self.rtol, self.atol, np.asarray(q, dtype=float),
             np.asarray(qd, dtype=float), float(landing_height), bool(trajectory))
         return self._result(info, rows, trajectory)

@@ -148,3 +148,19 @@ def test_without_numba_reference_falls_back_to_scipy():
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert out.stdout.split() == ["True", "True"]
     assert "numba is not installed" in out.stderr
+
+
+def test_ctrl_c_during_a_compiled_stride_is_an_interruption():
+    """The compiled stride runs without the GIL; a SIGINT that lands in it comes back as a
+    SystemError chained to the KeyboardInterrupt, which the engine raises as the interrupt."""
+    import os
+    import signal
+    import threading
+    e = ReferenceEngine()
+    state, inputs = State(1.39925, 2.91929, 0.14549), Inputs(0.05)
+    timer = threading.Timer(0.3, lambda: os.kill(os.getpid(), signal.SIGINT))
+    timer.start()
+    with pytest.raises(KeyboardInterrupt):
+        for _ in range(100_000):
+            e.stride(state, inputs)
+    timer.join()

@@ -82,7 +82,8 @@ def _records(path: Path) -> list[dict]:
 
 def test_interrupted_serial_map_keeps_every_finished_run(tmp_path):
     out = tmp_path / "map.jsonl"
-    args = ["--engine", "reference", "--map", "0:0.03:4", "--map-state", "theta=-0.01:0.01:3",
+    # 60 runs: with the compiled engine a dozen finish before the interrupt arrives
+    args = ["--engine", "reference", "--map", "0:0.03:6", "--map-state", "theta=-0.01:0.01:10",
             "--disturbance", "UAN", "--workers", "1", "--out", str(out), "--map-out", str(tmp_path / "m")]
     proc = subprocess.Popen([sys.executable, "-m", "slom_mj.basin", *args], stdout=subprocess.PIPE,
                             stderr=subprocess.PIPE, text=True)

@@ -29,7 +29,7 @@ from ..engines import ENGINE_CHOICES
 from ..params import parse_set
 from ..terrain import DISTURBANCES, Terrain
 from .executors import DaskExecutor, PoolExecutor, SerialExecutor
-from .maps import MAP_STATES, basin_map, parse_range, write_map_png
+from .maps import pyplot, MAP_STATES, basin_map, parse_range, write_map_png
 from .runs import CRITERIA, DESIGNS, SweepSettings, warm
 from .search import COARSE_FACTOR, STOP_AFTER, explain, search
 from .store import Progress, Store
@@ -221,6 +221,7 @@ def _write_tables(args, rows: list[dict]) -> None:
 
 def _run_map(args, settings, c, d, e, executor, store, progress, map_args) -> int:
     heights, name, devs = map_args
+    pyplot()      # loaded before the runs: an interrupt must not land in an import
     grid = basin_map(c, d, e, heights, name, devs, settings, executor, store, progress)
     data = dict(controller=c, disturbance=d, engine=e, design=args.design, state=name,
                 criterion=settings.criterion, heights=heights.tolist(), deviations=devs.tolist(),

@@ -60,10 +60,19 @@ def basin_map(controller: str, disturbance: str, engine: str, heights, state: st
     return grid
 
 
-def write_map_png(grid, state, title, path):
+def pyplot():
+    """matplotlib's pyplot on the Agg backend.  The map tool loads it before its runs start,
+    so that an interrupt (Ctrl-C) never lands inside this import, where it would surface
+    as an ImportError instead of an interruption."""
     import matplotlib
     matplotlib.use("Agg")
+    import matplotlib.colors  # noqa: F401
     import matplotlib.pyplot as plt
+    return plt
+
+
+def write_map_png(grid, state, title, path):
+    plt = pyplot()
     from matplotlib.colors import ListedColormap
     H = np.array([r[0]["H"] for r in grid])
     dev = np.array([c["dev"] for c in grid[0]])

@@ -324,7 +324,7 @@ def render_frame(out: str) -> tuple[str | None, str]:
         frames = render(res, 480, 360, fps=10, label=label)
         Image.fromarray(frames[len(frames) // 2]).save(os.path.join(out, "render.png"))
         return "render.png", f"MuJoCo, offscreen: {label}"
-    except Exception as exc:   # no GL here: the page says so, the rest stands
+    except (ImportError, OSError, RuntimeError) as exc:   # no GL (RenderError), no Pillow: said on the page
         return None, f"no render: {type(exc).__name__}: {str(exc)[:200]}"
 
 
