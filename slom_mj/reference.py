@@ -2,7 +2,7 @@
 
 Two paths compute the same stride.  `ScipyReferenceEngine` ("reference-scipy") is the
 readable one, written with scipy's solve_ivp; `ReferenceEngine` ("reference", the default)
-runs the same integrator, events and equations compiled with numba (`compiled.py`), about
+runs the same integrator, events and equations compiled with numba (`compiled/`), about
 sixty times faster, and agrees with the scipy path to 1e-12.  Without numba installed,
 "reference" falls back to the scipy path (and says so once, in the log).
 
@@ -355,7 +355,7 @@ class ReferenceEngine(ScipyReferenceEngine):
             float(state.theta), float(state.ldot), float(state.thetadot), float(state.w_r),
             float(state.x_foot), float(state.y_ground), float(inputs.ds), float(inputs.tau),
             float(landing_height), bool(trajectory))
-        return self._result(info, rows, trajectory)
+        return self._core.result(info, rows, trajectory)
 
     def drop(self, q, qd, landing_height: float = 0.0, trajectory: bool = False) -> StrideResult:
         if self._core is None:
@@ -364,48 +364,4 @@ class ReferenceEngine(ScipyReferenceEngine):
         info, rows = _compiled_call(self._core.drop_core,
             self._P, self.natural_takeoff, self.rtol, self.atol, np.asarray(q, dtype=float),
             np.asarray(qd, dtype=float), float(landing_height), bool(trajectory))
-        return self._result(info, rows, trajectory)
-
-    def _result(self, info: np.ndarray, rows: np.ndarray, trajectory: bool) -> StrideResult:
-        """The StrideResult the scipy path builds, from stride_core's arrays."""
-        C = self._core
-        status = C.STATUS[int(info[C.I_STATUS])]
-        present = lambda i: not math.isnan(info[i])  # noqa: E731
-        energies = {k: float(info[i]) for k, i in (
-            ("takeoff_before", C.I_E_TO_B), ("takeoff_after", C.I_E_TO_A),
-            ("landing_before", C.I_E_LD_B), ("landing_after", C.I_E_LD_A)) if present(i)}
-        times = {k: float(info[i]) for k, i in (
-            ("flight1", C.I_T1), ("flight2", C.I_T2), ("flight3", C.I_T3),
-            ("stance", C.I_TST)) if present(i)}
-        kw = dict(phase_times=times, energies=energies)
-        if present(C.I_WR_PEAK):
-            kw["w_r_peak"] = float(info[C.I_WR_PEAK])
-        if present(C.I_FOOT_H):
-            kw["foot_height_end_phase2"] = float(info[C.I_FOOT_H])
-        if present(C.I_TD_X):
-            kw["touchdown"] = (float(info[C.I_TD_X]), float(info[C.I_TD_Y]))
-            kw["friction_ratio"] = float(info[C.I_FRICTION])
-        t_end = float(info[C.I_T_END])
-        if status == OK:
-            n = info[C.I_NEXT:C.I_NEXT + 6]
-            out = StrideResult(status=OK, state=State(*(float(v) for v in n)), t_end=t_end, **kw)
-            out.extra["landing_state"] = (info[C.I_LAND_Q:C.I_LAND_Q + 4].copy(),
-                                          info[C.I_LAND_QD:C.I_LAND_QD + 4].copy())
-        else:
-            out = failure(status, t_end, self._detail(info), **kw)
-            if present(C.I_STANCE_END):
-                out.extra["stance_end"] = info[C.I_STANCE_END:C.I_STANCE_END + 4].copy()
-        if trajectory and rows.shape[0]:
-            labels = np.array(C.LABELS)[rows[:, 9].astype(int)]
-            out.trajectory = Trajectory(rows[:, 0].copy(), rows[:, 1:5].copy(),
-                                        rows[:, 5:9].copy(), labels, rows[:, 10].copy())
-        return out
-
-    def _detail(self, info: np.ndarray) -> str:
-        C = self._core
-        code, v = int(info[C.I_DETAIL]), float(info[C.I_DETAIL_VALUE])
-        return {C.D_NONE: "", C.D_FOOT_VY: f"foot vy={v:.4g} m/s", C.D_VYB: f"vy_b+={v:.4g} m/s",
-                C.D_TUMBLED: f"tumbled in flight phase {int(v)}",
-                C.D_FLIGHT_PHASE: f"flight phase {int(v)}",
-                C.D_FOOT_H: f"foot {v:+.4f} m relative to the landing ground",
-                C.D_IMPULSE: f"vertical impulse {v:.4g} N s"}[code]
+        return self._core.result(info, rows, trajectory)

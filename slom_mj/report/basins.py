@@ -1,0 +1,74 @@
+"""The report's basin tables: every controller the thesis tabulates, on each engine, under
+both criteria, from the basin tool's resumable stores in the output folder."""
+from __future__ import annotations
+
+import os
+
+from .. import thesis
+from ..tolerances import basin_known, basin_tol
+from .rows import Table
+
+
+# --- basins ------------------------------------------------------------------------------
+
+BASIN_TABLES = [("ch3", "Tables 3.2-3.4: chapter 3's basins", ("lqr", "pole", "current-theta", "current-ldot",
+                                                                "current-thetadot", "optimal", "dsmc-gao",
+                                                                "dsmc-sat")),
+                ("ch4", "Tables 4.3-4.4: chapter 4's basins", ("wheel-lqr", "wheel-optimal", "wheel-dsmc-gao",
+                                                                "wheel-dsmc-sat")),
+                ("ch5", "Table 5.1 and section 5.3: chapter 5's basins", ("dual-pole", "dual-pole-thesis",
+                                                                          "dual-dsmc-gao", "dual-dsmc-sat"))]
+
+
+def basins(engines, controllers, resolution: float, workers: int, out: str) -> dict:
+    """Basin rows per criterion, from the basin tool's stores in `out` (resumable)."""
+    from ..basin.executors import PoolExecutor, SerialExecutor
+    from ..basin.runs import SweepSettings, warm
+    from ..basin.search import COARSE_FACTOR, STOP_AFTER, explain, search
+    from ..basin.store import Progress, Store
+    from ..terrain import DISTURBANCES
+    rows = {}
+    for criterion in ("converge", "no-saturation"):
+        settings = SweepSettings(resolution=resolution, criterion=criterion)
+        store = Store(os.path.join(out, f"basins-{criterion}.jsonl"), settings.config(COARSE_FACTOR, STOP_AFTER))
+        if workers > 1:
+            for c in controllers:
+                for e in engines:
+                    warm(settings.spec(c, e, "UAN", 0.0))
+            executor = PoolExecutor(workers)
+        else:
+            executor = SerialExecutor()
+        try:
+            found = search([(c, d, e) for c in controllers for e in engines for d in DISTURBANCES],
+                           settings, executor, store, Progress(False))
+        finally:
+            executor.close()
+            store.close()
+        for r in found:
+            th = thesis.BASINS.get(r["controller"])
+            r["thesis"] = None if th is None else th[r["disturbance"]]
+            r["why"] = explain(r, settings)
+        rows[criterion] = found
+    return rows
+
+
+def basin_tables(rows: dict, engines, resolution: float) -> dict[str, list[Table]]:
+    out: dict[str, list[Table]] = {}
+    for anchor, caption, ctrls in BASIN_TABLES:
+        for criterion, found in rows.items():
+            by = {(r["controller"], r["disturbance"], r["engine"]): r for r in found}
+            present = [c for c in ctrls if any(k[0] == c for k in by)]
+            if not present:
+                continue
+            t = Table(f"{caption}, criterion {criterion} (largest surviving step H, m)", list(engines))
+            for c in present:
+                for d in ("UAN", "DAN", "UDTN", "DUTN"):
+                    cells = {e: by.get((c, d, e)) for e in engines}
+                    th = next((r["thesis"] for r in cells.values() if r), None)
+                    if th is None:
+                        continue
+                    known = {e: basin_known(r, th, criterion, resolution) for e, r in cells.items() if r}
+                    t.add(f"{c}, {d}", th, {e: r["height"] for e, r in cells.items() if r},
+                          {e: basin_tol(th, resolution) for e in engines}, known)
+            out.setdefault(anchor, []).append(t)
+    return out
