@@ -13,8 +13,9 @@ torque profile and every failure kind.
 
 Three rooms: `hopper.py` (the hopper's formulas, right-hand sides and events),
 `dop853.py` (the integrator) and `stride.py` (the phases of a stride; `stride_core`
-returns plain arrays, `result` turns them into the `StrideResult` the scipy path builds).  numba caches the machine code on disk (`cache=True`): the first call in a
-fresh environment compiles for about a minute, later processes load it in about a second.
+returns plain arrays, `result` turns them into the `StrideResult` the scipy path
+builds).  numba caches the machine code on disk (`cache=True`): the first call in a fresh
+environment compiles for about 40 s, later processes load it in about a second.
 """
 from .hopper import PROFILES
 from .stride import LABELS, STATUS, drop_core, params_vector, result, stride_core
