@@ -28,9 +28,9 @@ from ..cli import CLIError, Parser, check_distinct, check_output_file, entry, ne
 from ..engines import ENGINE_CHOICES
 from ..params import parse_set
 from ..terrain import DISTURBANCES, Terrain
-from .executors import DaskExecutor, PoolExecutor, SerialExecutor
+from .executors import DaskExecutor, local_executor
 from .maps import pyplot, MAP_STATES, basin_map, parse_range, write_map_png
-from .runs import CRITERIA, DESIGNS, SweepSettings, warm
+from .runs import CRITERIA, DESIGNS, SweepSettings
 from .search import COARSE_FACTOR, STOP_AFTER, explain, search
 from .store import Progress, Store
 
@@ -173,14 +173,8 @@ def _map_args(args, disturbance: str):
 def _sweep(args, settings, ctrls, dists, engines, workers, store, map_args) -> int:
     if args.scheduler:
         executor = DaskExecutor(args.scheduler)
-    elif workers > 1:
-        # design once here: the forked workers inherit the warm caches
-        for c in ctrls:
-            for e in engines:
-                warm(settings.spec(c, e, dists[0], 0.0))
-        executor = PoolExecutor(workers)
     else:
-        executor = SerialExecutor()
+        executor = local_executor(settings, ctrls, engines, workers)
     progress = Progress(not args.json)
     t0 = time.time()
     try:

@@ -114,3 +114,15 @@ class DaskExecutor(Executor):
 
     def close(self):
         self.client.close()
+
+
+def local_executor(settings, controllers, engines, workers: int) -> Executor:
+    """Runs here: a process pool of `workers` (>1), with every controller designed on every
+    engine first, so the forked workers inherit the warm caches; else serial."""
+    if workers <= 1:
+        return SerialExecutor()
+    from .runs import warm
+    for c in controllers:
+        for e in engines:
+            warm(settings.spec(c, e, "UAN", 0.0))
+    return PoolExecutor(workers)

@@ -22,8 +22,8 @@ BASIN_TABLES = [("ch3", "Tables 3.2-3.4: chapter 3's basins", ("lqr", "pole", "c
 
 def basins(engines, controllers, resolution: float, workers: int, out: str) -> dict:
     """Basin rows per criterion, from the basin tool's stores in `out` (resumable)."""
-    from ..basin.executors import PoolExecutor, SerialExecutor
-    from ..basin.runs import SweepSettings, warm
+    from ..basin.executors import local_executor
+    from ..basin.runs import SweepSettings
     from ..basin.search import COARSE_FACTOR, STOP_AFTER, explain, search
     from ..basin.store import Progress, Store
     from ..terrain import DISTURBANCES
@@ -31,13 +31,7 @@ def basins(engines, controllers, resolution: float, workers: int, out: str) -> d
     for criterion in ("converge", "no-saturation"):
         settings = SweepSettings(resolution=resolution, criterion=criterion)
         store = Store(os.path.join(out, f"basins-{criterion}.jsonl"), settings.config(COARSE_FACTOR, STOP_AFTER))
-        if workers > 1:
-            for c in controllers:
-                for e in engines:
-                    warm(settings.spec(c, e, "UAN", 0.0))
-            executor = PoolExecutor(workers)
-        else:
-            executor = SerialExecutor()
+        executor = local_executor(settings, controllers, engines, workers)
         try:
             found = search([(c, d, e) for c in controllers for e in engines for d in DISTURBANCES],
                            settings, executor, store, Progress(False))
