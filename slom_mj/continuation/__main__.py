@@ -1,0 +1,85 @@
+"""python -m slom_mj.continuation: the fixed point as a branch, with its special points.
+
+Pseudo-arclength continuation of the chapter 2 gait (the return map with input Delta s,
+tau = 0) in Delta s, in any `Params` field, or in a non-dimensional group with the others
+held fixed; on either engine.  Along the branch: the eigenvalues of A, and the points
+where one crosses +1 (fold, followed around), -1 (period doubling) or 0, where a complex
+pair crosses the unit circle, and where Delta s loses controllability, each refined by
+bisection.
+
+    python -m slom_mj.continuation                                  # Delta s, 0.005 to 0.2 m
+    python -m slom_mj.continuation --param K_s --range 1000:4000 --png ks.png
+    python -m slom_mj.continuation --group gravity_stiffness --range 0.003:0.03
+    python -m slom_mj.continuation --passive                         # where is the gait stable?
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+
+from .. import nondim, thesis
+from ..cli import CLIError, Parser, add_common, check_output_file, entry, negative_values, params_from, user_errors
+from .hopper import branch, default_range
+from .output import result, table, write_png
+
+PROG = "python -m slom_mj.continuation"
+
+
+def parse_span(text: str) -> tuple[float, float]:
+    lo, sep, hi = text.partition(":")
+    try:
+        if not sep:
+            raise ValueError
+        return float(lo), float(hi)
+    except ValueError:
+        raise CLIError(f"--range {text!r}: expected LOW:HIGH, two numbers") from None
+
+
+def parser() -> argparse.ArgumentParser:
+    ap = Parser(prog=PROG, description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    add_common(ap)
+    which = ap.add_mutually_exclusive_group()
+    which.add_argument("--param", default=None, help="ds (default) or a Params field, e.g. K_s")
+    which.add_argument("--group", default=None, help="a non-dimensional group, the others held fixed: "
+                       + ", ".join(nondim.GROUPS))
+    ap.add_argument("--range", default=None, metavar="LOW:HIGH",
+                    help="the interval (default: Delta s 0.005:0.2; a field or group 0.5 to 1.5 times nominal)")
+    ap.add_argument("--ds", type=float, default=thesis.NOMINAL_DS,
+                    help="Delta s held while another parameter moves, m (default 0.05)")
+    ap.add_argument("--all", action="store_true", help="print every point, not only the marked ones")
+    ap.add_argument("--png", default=None, metavar="FILE", help="write the branch figure")
+    ap.add_argument("--passive", action="store_true",
+                    help="the passive-gait study: where, if anywhere, the open-loop gait is stable")
+    return ap
+
+
+def main(argv=None) -> int:
+    ap = parser()
+    args = ap.parse_args(negative_values(argv))
+    with user_errors(PROG):
+        base = params_from(args)
+        if args.png:
+            check_output_file(args.png, "--png")
+        if args.passive:
+            from .passive import study, study_table
+            rows = study(args.engine, base)
+            print(json.dumps(rows) if args.json else study_table(rows))
+            return 0
+        param = args.group or args.param or "ds"
+        lo, hi = parse_span(args.range) if args.range else (None, None)
+        family, br = branch(args.engine, param, lo, hi, base=base, ds=args.ds)
+        lo, hi = (lo, hi) if args.range else default_range(family)
+        if args.png:
+            write_png(args.png, family, {args.engine: br})
+    print(json.dumps(result(family, br, lo, hi)) if args.json else table(family, br, args.all))
+    return 0
+
+
+def run() -> int:
+    """The console script."""
+    return entry(main)
+
+
+if __name__ == "__main__":
+    sys.exit(run())

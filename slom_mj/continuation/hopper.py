@@ -1,0 +1,185 @@
+"""The hopper as a one-parameter map: the chapter 2 return map (input Delta s, tau = 0)
+along Delta s, a `Params` field, or a non-dimensional group (the others held fixed), and
+`branch`, its continuation from the nominal hopper."""
+from __future__ import annotations
+
+import math
+from collections import OrderedDict
+
+import numpy as np
+
+from .. import nondim, thesis
+from ..analysis import FixedPointError, ReturnMap, fixed_point, initial_guess
+from ..cli import CLIError
+from ..engines import make_engine
+from ..params import ParameterError, Params, field_names
+from ..stride import Inputs
+from .branch import follow
+from .points import Branch, BranchError, Problem
+
+DS_RANGE = (0.005, 0.2)
+DEFAULT_SPAN = (0.5, 1.5)      # a Params field or a group: this times its nominal value
+REL_BAND = 0.1                 # parameter band: this times the engine's relative Delta s band
+
+
+class HopperFamily(Problem):
+    """P(x; lam): one stride of `engine` from the standard position x, with Delta s and the
+    parameters given by lam.  `param` is "ds", a `Params` field, or a non-dimensional group
+    (its canonical name or alias; the other groups held at base's values)."""
+
+    def __init__(self, engine: str, param: str = "ds", base: Params | None = None,
+                 ds: float = thesis.NOMINAL_DS):
+        self.engine_name, self.base, self.ds = engine, base or Params(), float(ds)
+        self.base.check_ds(self.ds)
+        self.kind = _kind(param)
+        self.param = nondim.canonical(param) if self.kind == "group" else param
+        self.dx = np.array(thesis.LINEAR_BAND_X)
+        self._maps: OrderedDict = OrderedDict()
+        probe = self._rmap(self.base)
+        self.input_band = probe.engine.input_band[0]
+        self.tol = 1e-10
+
+    @property
+    def nominal(self) -> float:
+        if self.kind == "ds":
+            return self.ds
+        if self.kind == "field":
+            return float(getattr(self.base, self.param))
+        return nondim.groups(self.base)[self.param]
+
+    def params_at(self, lam: float) -> Params:
+        if self.kind == "ds":
+            return self.base
+        if self.kind == "field":
+            return self.base.replace(**{self.param: float(lam)})
+        return nondim.from_groups({self.param: float(lam)}, self.base)
+
+    def ds_at(self, lam: float) -> float:
+        return float(lam) if self.kind == "ds" else self.ds
+
+    def _rmap(self, params: Params) -> ReturnMap:
+        key = tuple(sorted(params.as_dict().items()))
+        if key not in self._maps:
+            self._maps[key] = ReturnMap(make_engine(self.engine_name, params), ("ds",), Inputs(ds=self.ds))
+            if len(self._maps) > 8:
+                self._maps.popitem(last=False)
+        self._maps.move_to_end(key)
+        return self._maps[key]
+
+    def map(self, x, lam):
+        params = self.params_at(lam)
+        return self._rmap(params)(x, [params.check_ds(self.ds_at(lam))])
+
+    def dlam(self, lam: float) -> float:
+        if self.kind == "ds":
+            return self.input_band
+        rel = REL_BAND * self.input_band / thesis.NOMINAL_DS
+        return rel * max(abs(lam), abs(self.nominal))
+
+    def _valid(self, lam: float) -> bool:
+        try:
+            self.params_at(lam).check_ds(self.ds_at(lam))
+            return True
+        except ParameterError:
+            return False
+
+    def dP_dlam(self, x, lam):
+        """Central differences; one-sided at the edge of the parameter's domain (the spring
+        cavity for Delta s, d = 0, a Params rule)."""
+        h = self.dlam(lam)
+        up, down = self._valid(lam + h), self._valid(lam - h)
+        if up and down:
+            return super().dP_dlam(x, lam)
+        if up:
+            return (self.evaluate(x, lam + h) - self.evaluate(x, lam)) / h
+        return (self.evaluate(x, lam) - self.evaluate(x, lam - h)) / h
+
+    def control(self, x, lam):
+        """b = dP/dDelta s at lam (one-sided at the cavity's edges)."""
+        params, ds = self.params_at(lam), self.ds_at(lam)
+        h = self.input_band
+        rmap = self._rmap(params)
+        lo, hi = max(ds - h, 0.0), min(ds + h, params.ds_max)
+        self.evaluations += 2
+        return (rmap(x, [hi]) - rmap(x, [lo])) / (hi - lo)
+
+
+def _kind(param: str) -> str:
+    if param == "ds":
+        return "ds"
+    if param in field_names():
+        if param == "torque_profile":
+            raise ParameterError("parameter torque_profile is not a number: it cannot be continued")
+        return "field"
+    try:
+        nondim.canonical(param)
+    except ParameterError:
+        raise ParameterError(f"unknown parameter {param!r}: choose ds, a Params field "
+                             f"({', '.join(f for f in field_names() if f != 'torque_profile')}) "
+                             f"or a group ({', '.join(nondim.GROUPS)})") from None
+    return "group"
+
+
+def default_range(family: HopperFamily) -> tuple[float, float]:
+    if family.kind == "ds":
+        return DS_RANGE
+    v = family.nominal
+    return (DEFAULT_SPAN[0] * v, DEFAULT_SPAN[1] * v) if v > 0 else (0.0, 1.0)
+
+
+def check_range(family: HopperFamily, lo: float, hi: float) -> None:
+    """Refuse, in one line, a range that is empty or whose ends break a parameter rule."""
+    if not (math.isfinite(lo) and math.isfinite(hi)) or not lo < hi:
+        raise CLIError(f"--range {lo:g}:{hi:g} is empty: give LOW:HIGH with LOW < HIGH")
+    for end in (lo, hi):
+        try:
+            family.params_at(end).check_ds(family.ds_at(end))
+        except ParameterError as exc:
+            raise CLIError(f"--range end {family.param} = {end:g}: {exc}") from None
+
+
+def branch(engine: str = "reference", param: str = "ds", lo: float | None = None, hi: float | None = None,
+           base: Params | None = None, ds: float = thesis.NOMINAL_DS, marks=None, **options) -> tuple[HopperFamily, Branch]:
+    """The branch of the gait in `param` over [lo, hi] (default: Delta s 0.005 to 0.2 m, a
+    field or group 0.5 to 1.5 times its nominal value), started from the nominal hopper
+    (continued to the range first where the nominal value lies outside it).  `marks`:
+    values to land on (default: Table 2.3's Delta s for the nominal hopper's Delta s
+    branch, the nominal value otherwise)."""
+    family = HopperFamily(engine, param, base, ds)
+    d_lo, d_hi = default_range(family)
+    lo, hi = (d_lo if lo is None else float(lo)), (d_hi if hi is None else float(hi))
+    check_range(family, lo, hi)
+    lam0 = family.nominal
+    if marks is None:
+        marks = sorted(thesis.FIXED_POINTS) if family.kind == "ds" and family.base == Params() else [lam0]
+    marks = [m for m in marks if lo <= m <= hi]
+    x0 = start(family, lam0)
+    wide_lo, wide_hi = min(lo, lam0), max(hi, lam0)
+    try:
+        br = follow(family, x0, lam0, wide_lo, wide_hi, marks=marks, **options)
+    except BranchError as exc:
+        raise CLIError(f"{family.param}: {exc}") from None
+    if (wide_lo, wide_hi) != (lo, hi):
+        br = _crop(br, lo, hi)
+    return family, br
+
+
+def start(family: HopperFamily, lam: float) -> np.ndarray:
+    """The fixed point at lam by the robust solver of `analysis.fixed_point`, from Table
+    2.3's fit (from the in-place gait, theta = pi/2 and no rotation, where d = 0)."""
+    params, ds = family.params_at(lam), family.ds_at(lam)
+    rmap = family._rmap(params)
+    guess = initial_guess(ds)
+    if params.d == 0:
+        guess = np.array([math.pi / 2, guess[1], 0.0])
+    try:
+        return fixed_point(rmap, [ds], x0=guess).x
+    except FixedPointError:
+        return guess                     # follow's own start says that it found none
+
+
+def _crop(br: Branch, lo: float, hi: float) -> Branch:
+    inside = lambda p: lo - 1e-12 <= p.lam <= hi + 1e-12
+    return Branch(points=[p for p in br.points if inside(p)],
+                  special=[s for s in br.special if inside(s.point)], ends=br.ends,
+                  evaluations=br.evaluations)
