@@ -155,12 +155,14 @@ def branch(engine: str = "reference", param: str = "ds", lo: float | None = None
     marks = [m for m in marks if lo <= m <= hi]
     x0 = start(family, lam0)
     wide_lo, wide_hi = min(lo, lam0), max(hi, lam0)
-    try:
-        br = follow(family, x0, lam0, wide_lo, wide_hi, marks=marks, **options)
+    wide = (wide_lo, wide_hi) != (lo, hi)
+    try:   # outside its range, the nominal value starts the branch and the range's ends are landed on
+        br = follow(family, x0, lam0, wide_lo, wide_hi, marks=sorted(set(marks) | {lo, hi}) if wide else marks,
+                    **options)
     except BranchError as exc:
         raise CLIError(f"{family.param}: {exc}") from None
-    if (wide_lo, wide_hi) != (lo, hi):
-        br = _crop(br, lo, hi)
+    if wide:
+        br = _crop(br, lo, hi, marks)
     return family, br
 
 
@@ -178,8 +180,12 @@ def start(family: HopperFamily, lam: float) -> np.ndarray:
         return guess                     # follow's own start says that it found none
 
 
-def _crop(br: Branch, lo: float, hi: float) -> Branch:
-    inside = lambda p: lo - 1e-12 <= p.lam <= hi + 1e-12
-    return Branch(points=[p for p in br.points if inside(p)],
+def _crop(br: Branch, lo: float, hi: float, marks) -> Branch:
+    span = 1e-12 * max(abs(lo), abs(hi), 1.0)
+    inside = lambda p: lo - span <= p.lam <= hi + span
+    points = [p for p in br.points if inside(p)]
+    for p in points:
+        p.mark = p.lam in marks
+    return Branch(points=points,
                   special=[s for s in br.special if inside(s.point)], ends=br.ends,
                   evaluations=br.evaluations)
