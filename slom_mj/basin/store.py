@@ -1,5 +1,6 @@
 """The record store of a sweep: an append-only JSON-lines file of finished runs whose first
-line is the configuration, so a rerun with the same file skips what is recorded."""
+line is the configuration, so a rerun with the same file skips what is recorded.  Basin
+sweeps store runs ("basin"); the design tool stores evaluations ("design") the same way."""
 from __future__ import annotations
 
 import fcntl
@@ -20,9 +21,12 @@ class Store:
     configuration, or written by another version of slom_mj (unless `any_version`), is
     refused and left as it is."""
 
-    def __init__(self, path: str | None, config: dict, any_version: bool = False, warn=None):
+    def __init__(self, path: str | None, config: dict, any_version: bool = False, warn=None,
+                 kind: str = "basin", valid=None):
         self.path, self.records, self.config = path, {}, config
-        self.warn = warn or (lambda text: print(f"basin: warning: {text}", file=sys.stderr))
+        # a line is a record when it has a key and passes `valid` (basin: a converged flag)
+        self.kind, self.valid = kind, valid or (lambda rec: isinstance(rec.get("converged"), bool))
+        self.warn = warn or (lambda text: print(f"{kind}: warning: {text}", file=sys.stderr))
         self._fh = None
         if path is None:
             return
@@ -40,7 +44,7 @@ class Store:
         try:
             fh.seek(0)
             data = fh.read()
-            header = {"basin_config": config, "version": __version__}
+            header = {f"{kind}_config": config, "version": __version__}
             if data and not _torn_header(data, header):
                 self._load(data, any_version)
             else:
@@ -55,18 +59,18 @@ class Store:
         complete = data.rfind(b"\n") + 1
         lines = data[:complete].split(b"\n")[:-1]
         head = _json_line(lines[0] if lines else data)
-        if not (isinstance(head, dict) and isinstance(head.get("basin_config"), dict)):
-            raise CLIError(f"--out {path!r} is not a basin record file (its first line is not a "
-                           "basin configuration)")
-        if head["basin_config"] != self.config:
+        kind = self.kind
+        if not (isinstance(head, dict) and isinstance(head.get(f"{kind}_config"), dict)):
+            raise CLIError(f"--out {path!r} is not a {kind} record file (its first line is not a "
+                           f"{kind} configuration)")
+        if head[f"{kind}_config"] != self.config:
             raise CLIError(f"--out {path!r} holds runs of a different configuration "
-                           f"({head['basin_config']}); use another file")
+                           f"({head[f'{kind}_config']}); use another file")
         versions = {head.get("version")}
         records, skipped = {}, 0
         for line in lines[1:]:
             rec = _json_line(line)
-            if not (isinstance(rec, dict) and isinstance(rec.get("key"), str)
-                    and isinstance(rec.get("converged"), bool)):
+            if not (isinstance(rec, dict) and isinstance(rec.get("key"), str) and self.valid(rec)):
                 skipped += 1
                 continue
             versions.add(rec.get("version"))

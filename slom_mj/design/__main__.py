@@ -1,0 +1,138 @@
+"""python -m slom_mj.design: choose the hopper's mechanical parameters by optimisation.
+
+Varies the chosen `Params` fields within bounds (--vary NAME for nominal -+ --span, or
+NAME:LOW:HIGH) to maximise a controller's basin against one step (designing the controller
+anew on every candidate), or to minimise the open-loop spectral radius.  Seeded
+differential evolution (default) or bounded Nelder-Mead.  Then the best design's four
+basins beside the nominal hopper's, on the optimising engine and on each --verify engine.
+
+Every evaluation is appended to --out (JSON lines); a rerun with the same --out and the
+same settings replays what is recorded and goes on: a killed run loses only the
+evaluations in flight.
+
+    python -m slom_mj.design --vary K_s --vary d --vary m_l --out design.jsonl
+    python -m slom_mj.design --objective spectral-radius --vary d:0.05:0.3 --verify none
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import sys
+import time
+
+from .. import __version__, thesis
+from ..basin.executors import PoolExecutor, SerialExecutor
+from ..basin.store import Progress
+from ..cli import CLIError, Parser, check_output_file, entry, negative_values, user_errors
+from ..engines import ENGINE_CHOICES
+from ..params import parse_set
+from ..terrain import DISTURBANCES
+from .objectives import KINDS, Objective
+from .search import METHODS, Evaluator, basins, config, open_store, optimise, parse_vary
+
+PROG = "python -m slom_mj.design"
+DEFAULT_VARY = ("K_s", "d", "m_l")
+
+
+def parser() -> argparse.ArgumentParser:
+    ap = Parser(prog=PROG, description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--vary", action="append", default=None, metavar="NAME[:LOW:HIGH]",
+                    help=f"a Params field to vary (repeatable; default {' '.join(DEFAULT_VARY)})")
+    ap.add_argument("--span", type=float, default=0.3, help="bounds of a bare --vary NAME: nominal -+ this fraction")
+    ap.add_argument("--objective", default="basin", help=f"one of {', '.join(KINDS)} (default basin)")
+    ap.add_argument("--controller", default="lqr", help="the controller whose basin is scored (default lqr)")
+    ap.add_argument("--disturbance", default="UAN", help=f"the step scored: {', '.join(DISTURBANCES)}")
+    ap.add_argument("--engine", default="reference", choices=ENGINE_CHOICES, help="the optimising engine")
+    ap.add_argument("--resolution", type=float, default=1e-3, help="basin height resolution, m (default 0.001)")
+    ap.add_argument("--criterion", default="converge", help="basin criterion: converge or no-saturation")
+    ap.add_argument("--ds", type=float, default=thesis.NOMINAL_DS, help="Delta s of the spectral radius, m")
+    ap.add_argument("--method", default="de", choices=METHODS, help="optimiser (default de)")
+    ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--maxiter", type=int, default=10, help="generations (de) or evaluations / (popsize x fields)")
+    ap.add_argument("--popsize", type=int, default=5, help="population = popsize x fields (de)")
+    ap.add_argument("--verify", action="append", default=None, metavar="ENGINE",
+                    help="also measure the basins on this engine (repeatable; default mujoco; 'none')")
+    ap.add_argument("--set", dest="sets", action="append", default=[], metavar="NAME=VALUE",
+                    help="the base hopper (default: the thesis's)")
+    ap.add_argument("--workers", type=int, default=None, help="processes (default: the machine's cores)")
+    ap.add_argument("--out", default=None, metavar="FILE", help="JSON-lines record of every evaluation (resumable)")
+    ap.add_argument("--any-version", action="store_true", help="reuse a store written by another version")
+    ap.add_argument("--json", action="store_true", help="print one JSON object")
+    ap.add_argument("--progress", action="store_true", help="show the evaluations as they finish")
+    return ap
+
+
+def _verify_engines(args) -> list[str]:
+    items = args.verify or ["mujoco"]
+    if items == ["none"]:
+        return []
+    bad = [e for e in items if e not in ENGINE_CHOICES]
+    if bad:
+        raise CLIError(f"--verify {bad[0]!r}: choose one of {', '.join(ENGINE_CHOICES)}, or none")
+    return [e for e in dict.fromkeys(items) if e != args.engine]
+
+
+def main(argv=None) -> int:
+    args = parser().parse_args(negative_values(argv))
+    t0 = time.perf_counter()
+    with user_errors(PROG):
+        base = parse_set(args.sets)
+        objective = Objective(args.objective, args.controller, args.disturbance, args.engine,
+                              args.resolution, args.criterion, ds=args.ds)
+        bounds = parse_vary(args.vary or list(DEFAULT_VARY), args.span, base)
+        verify = _verify_engines(args)
+        workers = (os.cpu_count() or 1) if args.workers is None else args.workers
+        if workers < 1:
+            raise CLIError(f"--workers {args.workers!r}: must be >= 1")
+        if args.out:
+            check_output_file(args.out, "--out")
+        cfg = config(objective, bounds, base, args.method, args.seed, args.maxiter, args.popsize)
+        store = open_store(args.out, cfg, args.any_version)
+        executor = SerialExecutor()
+        progress = Progress(args.progress, "evaluations")
+        try:
+            ev = Evaluator(base, store, executor, progress)
+            ev.many("search", objective, [{b.name: b.nominal for b in bounds}])   # warms this process
+            if workers > 1:
+                ev.executor = PoolExecutor(workers)
+            found = optimise(objective, bounds, base, ev, args.method, args.seed, args.maxiter, args.popsize)
+            designs = {"nominal": found["nominal"]["values"], "best": found["best"]["values"]}
+            table = basins(objective, ev, designs, [args.engine] + verify)
+        finally:
+            progress.close()
+            ev.executor.close()
+            store.close()
+    out = dict(objective=objective.describe(), method=args.method, seed=args.seed, bounds=cfg["bounds"],
+               nominal=found["nominal"], best=found["best"], evaluations=found["evaluations"],
+               computed=ev.computed, from_store=ev.reused, basins=table,
+               wall_s=time.perf_counter() - t0, version=__version__)
+    print(json.dumps(out) if args.json else report(out))
+    return 0
+
+
+def report(out: dict) -> str:
+    best, nominal = out["best"], out["nominal"]
+    lines = [f"design: {out['objective']}; {out['method']} (seed {out['seed']}), {out['evaluations']} "
+             f"designs scored ({out['computed']} computed, {out['from_store']} read from the store), "
+             f"{out['wall_s']:.1f} s",
+             f"{'field':<8} {'nominal':>10} {'best':>10}  bounds"]
+    for name, lo, hi in out["bounds"]:
+        lines.append(f"{name:<8} {nominal['values'][name]:10.5g} {best['values'][name]:10.5g}  [{lo:g}, {hi:g}]")
+    lines.append(f"score: nominal {nominal['value']:.6g}, best {best['value']:.6g}"
+                 + (f"  (nominal: {nominal['reason']})" if nominal.get("reason") else ""))
+    if out["basins"]:
+        lines.append(f"basins (m)          " + "".join(f"{d:>9}" for d in DISTURBANCES))
+        for engine, designs in out["basins"].items():
+            for name, cells in designs.items():
+                lines.append(f"{name:<8} {engine:<10} " + "".join(f"{cells[d]['height']:9.3f}" for d in DISTURBANCES))
+    return "\n".join(lines)
+
+
+def run() -> int:
+    """The console script."""
+    return entry(main)
+
+
+if __name__ == "__main__":
+    sys.exit(run())

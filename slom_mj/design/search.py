@@ -1,0 +1,180 @@
+"""The optimiser: chosen `Params` fields within bounds, scored by an `Objective`.
+
+scipy's differential evolution (seeded, the whole population scored at once, in parallel)
+or its bounded Nelder-Mead.  Every evaluation goes through `Evaluator`, which reads it from
+the record store when it is there and appends it when it is new: the optimiser is
+deterministic for a seed, so a killed run, started again on the same store, replays the
+evaluations it had and continues where it stopped.
+"""
+from __future__ import annotations
+
+import itertools
+import math
+from dataclasses import asdict, dataclass
+
+import numpy as np
+from scipy import optimize
+
+from ..basin.executors import Executor
+from ..basin.store import Progress, Store
+from ..cli import CLIError
+from ..params import ParameterError, Params, field_names
+from ..terrain import DISTURBANCES
+from .objectives import Objective, evaluate_one, key
+
+METHODS = ("de", "nelder-mead")
+
+
+@dataclass(frozen=True)
+class Bound:
+    """One varied field: its bounds and its nominal (base) value."""
+
+    name: str
+    lo: float
+    hi: float
+    nominal: float
+
+
+def parse_vary(items: list[str], span: float, base: Params) -> list[Bound]:
+    """`NAME` (nominal times 1 -+ span) or `NAME:LOW:HIGH`, each a numeric Params field."""
+    if not (isinstance(span, (int, float)) and math.isfinite(span) and 0 < span < 1):
+        raise CLIError(f"--span {span!r}: must be a fraction in (0, 1)")
+    out, seen = [], set()
+    names = [f for f in field_names() if f != "torque_profile"]
+    for item in items:
+        parts = item.split(":")
+        name = parts[0].strip()
+        if name not in names:
+            raise CLIError(f"--vary {item!r}: unknown parameter {name!r}; known: {', '.join(names)}")
+        if name in seen:
+            raise CLIError(f"--vary {item!r}: {name} is varied twice")
+        seen.add(name)
+        v = float(getattr(base, name))
+        if len(parts) == 1:
+            lo, hi = v * (1 - span), v * (1 + span)
+        elif len(parts) == 3:
+            try:
+                lo, hi = float(parts[1]), float(parts[2])
+            except ValueError:
+                raise CLIError(f"--vary {item!r}: expected NAME or NAME:LOW:HIGH with numbers") from None
+        else:
+            raise CLIError(f"--vary {item!r}: expected NAME or NAME:LOW:HIGH")
+        if not (math.isfinite(lo) and math.isfinite(hi) and lo < hi):
+            raise CLIError(f"--vary {item!r}: the bounds {lo:g}:{hi:g} are empty (LOW < HIGH)")
+        out.append(Bound(name, lo, hi, v))
+    if not out:
+        raise CLIError("--vary: give at least one parameter to vary")
+    check_bounds(out, base)
+    return out
+
+
+def check_bounds(bounds: list[Bound], base: Params) -> None:
+    """Every corner of the box must be a valid hopper (the rules are linear in the fields,
+    so the whole box is then valid)."""
+    for corner in itertools.product(*[(b.lo, b.hi) for b in bounds]):
+        values = {b.name: v for b, v in zip(bounds, corner)}
+        try:
+            base.replace(**values)
+        except ParameterError as exc:
+            where = ", ".join(f"{n}={v:g}" for n, v in values.items())
+            raise CLIError(f"--vary bounds: the corner {where} breaks a rule: {exc}") from None
+
+
+class Evaluator:
+    """Scored evaluations by key: from the store where recorded, else run (in parallel on
+    the executor) and appended to it.  `computed` and `reused` count them."""
+
+    def __init__(self, base: Params, store: Store, executor: Executor, progress: Progress):
+        self.base, self.store, self.executor, self.progress = base, store, executor, progress
+        self.computed = self.reused = 0     # evaluations run now; found in the store at the start
+        self.initial = set(store.records)
+        self.order: list[str] = []          # the keys this run asked for, first ask first
+
+    def many(self, tag: str, objective: Objective, values: list[dict]) -> list[dict]:
+        keys = [key(tag, v) for v in values]
+        missing, items = set(), []
+        for k, v in zip(keys, values):
+            if k not in self.order:
+                self.order.append(k)
+                self.reused += k in self.initial
+            if k not in self.store.records and k not in missing:
+                missing.add(k)
+                items.append((tag, objective, self.base, v))
+        for rec in self.executor.map_unordered(evaluate_one, items):
+            self.store.add(rec)
+            self.computed += 1
+            self.progress.tick(0)
+        return [self.store.records[k] for k in keys]
+
+
+def optimise(objective: Objective, bounds: list[Bound], base: Params, evaluator: Evaluator,
+             method: str = "de", seed: int = 0, maxiter: int = 10, popsize: int = 5) -> dict:
+    """Run the optimiser; returns the nominal and the best evaluation (the lowest
+    objective; the earliest of equals) and the number of evaluations."""
+    if method not in METHODS:
+        raise CLIError(f"--method {method!r}: choose one of {', '.join(METHODS)}")
+    for name, v in (("maxiter", maxiter), ("popsize", popsize)):
+        if isinstance(v, bool) or not isinstance(v, int) or v < 1:
+            raise CLIError(f"--{name} {v!r}: must be a whole number >= 1")
+    names = [b.name for b in bounds]
+    as_values = lambda x: {n: float(v) for n, v in zip(names, x)}
+    score = lambda xs: [r["objective"] for r in evaluator.many("search", objective, [as_values(x) for x in xs])]
+    x0 = np.array([min(max(b.nominal, b.lo), b.hi) for b in bounds])
+    nominal = evaluator.many("search", objective, [as_values(x0)])[0]
+    box = [(b.lo, b.hi) for b in bounds]
+    if method == "de":
+        optimize.differential_evolution(
+            lambda x: score([x])[0], box, seed=seed, maxiter=maxiter, popsize=popsize, tol=0.0,
+            polish=False, updating="deferred", init="latinhypercube", x0=x0,
+            workers=lambda func, population: score(list(population)))
+    else:
+        width = np.array([b.hi - b.lo for b in bounds])
+        optimize.minimize(lambda x: score([x])[0], x0, method="Nelder-Mead", bounds=box,
+                          options=dict(maxfev=maxiter * popsize * len(bounds), xatol=1e-4 * width.min(),
+                                       fatol=1e-9, initial_simplex=_simplex(x0, bounds)))
+    runs = [evaluator.store.records[k] for k in evaluator.order if k.startswith('["search"')]
+    best = min(runs, key=lambda r: r["objective"])      # min is stable: the earliest of equals
+    return dict(nominal=nominal, best=best, evaluations=len(runs))
+
+
+def _simplex(x0, bounds) -> np.ndarray:
+    """A start simplex of 10 % of each range about x0, inside the box."""
+    pts = [x0]
+    for i, b in enumerate(bounds):
+        x = x0.copy()
+        step = 0.1 * (b.hi - b.lo)
+        x[i] = x[i] + step if x[i] + step <= b.hi else x[i] - step
+        pts.append(x)
+    return np.array(pts)
+
+
+def basins(objective: Objective, evaluator: Evaluator, designs: dict[str, dict],
+           engines: list[str]) -> dict:
+    """The controller's four basins for each design (name -> varied values) on each engine,
+    through the store."""
+    base = objective if objective.kind == "basin" else Objective(engine=objective.engine)
+    out: dict = {}
+    for engine in engines:
+        for dist in DISTURBANCES:
+            obj = base.with_engine(engine, dist)
+            names = list(designs)
+            recs = evaluator.many(f"basin {engine} {dist}", obj, [designs[n] for n in names])
+            for n, rec in zip(names, recs):
+                out.setdefault(engine, {}).setdefault(n, {})[dist] = dict(
+                    height=rec["value"], reason=rec.get("reason", ""))
+    return out
+
+
+def config(objective: Objective, bounds: list[Bound], base: Params, method: str, seed: int,
+           maxiter: int, popsize: int) -> dict:
+    """The store's header: evaluations of another design problem do not mix."""
+    default = Params()
+    overrides = sorted((k, v) for k, v in base.as_dict().items() if v != getattr(default, k))
+    return dict(objective=asdict(objective), bounds=[[b.name, b.lo, b.hi] for b in bounds],
+                params=[list(p) for p in overrides], method=method, seed=seed, maxiter=maxiter,
+                popsize=popsize)
+
+
+def open_store(path: str | None, cfg: dict, any_version: bool = False) -> Store:
+    valid = lambda rec: isinstance(rec.get("objective"), (int, float)) and not isinstance(rec.get("objective"), bool)
+    return Store(path, cfg, any_version=any_version, kind="design", valid=valid)
