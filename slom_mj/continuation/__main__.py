@@ -19,6 +19,7 @@ import json
 import sys
 
 from .. import nondim, thesis
+from ..engines import ENGINES
 from ..cli import CLIError, Parser, add_common, check_output_file, entry, negative_values, params_from, user_errors
 from .hopper import branch, default_range
 from .output import result, table, write_png
@@ -49,6 +50,8 @@ def parser() -> argparse.ArgumentParser:
                     help="Delta s held while another parameter moves, m (default 0.05)")
     ap.add_argument("--all", action="store_true", help="print every point, not only the marked ones")
     ap.add_argument("--png", default=None, metavar="FILE", help="write the branch figure")
+    ap.add_argument("--compare", action="store_true",
+                    help="also follow the branch on the other engine (both in the table and the figure)")
     ap.add_argument("--passive", action="store_true",
                     help="the passive-gait study: where, if anywhere, the open-loop gait is stable")
     return ap
@@ -61,18 +64,25 @@ def main(argv=None) -> int:
         base = params_from(args)
         if args.png:
             check_output_file(args.png, "--png")
+        engines = [args.engine] + ([e for e in ENGINES if e != args.engine] if args.compare else [])
         if args.passive:
             from .passive import study, study_table
-            rows = study(args.engine, base)
-            print(json.dumps(rows) if args.json else study_table(rows))
+            rows = {e: study(e, base) for e in engines}
+            print(json.dumps(rows) if args.json else
+                  "\n\n".join(f"engine {e}:\n{study_table(r)}" for e, r in rows.items()))
             return 0
         param = args.group or args.param or "ds"
         lo, hi = parse_span(args.range) if args.range else (None, None)
-        family, br = branch(args.engine, param, lo, hi, base=base, ds=args.ds)
+        found = {e: branch(e, param, lo, hi, base=base, ds=args.ds) for e in engines}
+        family = found[args.engine][0]
         lo, hi = (lo, hi) if args.range else default_range(family)
         if args.png:
-            write_png(args.png, family, {args.engine: br})
-    print(json.dumps(result(family, br, lo, hi)) if args.json else table(family, br, args.all))
+            write_png(args.png, family, {e: br for e, (_, br) in found.items()})
+    if args.json:
+        out = [result(f, br, lo, hi) for f, br in found.values()]
+        print(json.dumps(out[0] if len(out) == 1 else out))
+    else:
+        print("\n\n".join(table(f, br, args.all) for f, br in found.values()))
     return 0
 
 
