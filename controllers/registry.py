@@ -17,6 +17,7 @@ D1, D2 and the saturation law's gamma) come from the return map of the design en
 from __future__ import annotations
 
 import functools
+import math
 import threading
 from dataclasses import dataclass
 from typing import Callable
@@ -80,7 +81,9 @@ def _engine_design(source: str, params: Params, inputs: tuple):
 def design_model(source: str, params: Params | None = None, inputs: tuple = ("ds",)):
     """(Design, return map of the design engine) for the given inputs.  With the torque
     among the inputs the state is [theta, ldot, thetadot, w_r] (4.9)."""
-    params = params or Params()
+    # Friction bounds the map's domain and changes nothing inside it: every design is made
+    # on the no-slip map (mu = inf), so a plant with a finite mu keeps its controllers.
+    params = (params or Params()).replace(mu=math.inf)
     inputs = tuple(inputs)
     if source not in SOURCES:
         raise ControllerDesignError(f"unknown design source {source!r}; choose one of {', '.join(SOURCES)}")
@@ -165,8 +168,9 @@ class DesignContext:
 
 def build(name: str, source: str = "reference", params: Params | None = None) -> Controller:
     """Design the named controller on the design model `source`.  The returned controller
-    is the caller's own: its per-hop state is shared with no one."""
-    params = params or Params()
+    is the caller's own: its per-hop state is shared with no one.  It is designed on the
+    no-slip map (mu = inf), as `design_model` says."""
+    params = (params or Params()).replace(mu=math.inf)
     entry = spec(name)
     with _DESIGN_LOCK:
         design, _ = design_model(source, params, entry.inputs)

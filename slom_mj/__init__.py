@@ -38,7 +38,8 @@ _LAZY = {
     "OpenLoopResult": "closed_loop",
     "build_controller": ("controllers", "build"), "design_model": "controllers",
     "CONTROLLERS": "controllers",
-    "thesis": None, "controllers": None,
+    "branch": ("continuation", "branch"), "optimise_design": ("design", "optimise"),
+    "thesis": None, "controllers": None, "continuation": None, "nondim": None, "design": None,
 }
 __all__ = sorted(_LAZY) + ["__version__"]
 

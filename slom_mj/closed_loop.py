@@ -63,7 +63,8 @@ class ClosedLoopResult:
     (hops+1, n) observer estimates (absolute) or None; s: (hops,) sliding variable or None;
     energy: (hops, 4) take-off before/after, landing before/after (J); w_r_peak: (hops,)
     rotor speed peaks (rad/s); ground: (hops,) landing heights (m); x_foot: (hops+1,) foot
-    positions (m).  extra: w_r_limit_exceeded (strides over the rotor's speed limit) and,
+    positions (m); friction_ratio: (hops,) the friction each stride needed, friction_peak
+    the run's largest.  extra: w_r_limit_exceeded (strides over the rotor's speed limit) and,
     when run with trajectory=True, trajectories (one per stride)."""
 
     status: str
@@ -132,6 +133,18 @@ class ClosedLoopResult:
         return np.array([h.ground for h in self.records])
 
     @property
+    def friction_ratio(self) -> np.ndarray:
+        """(hops,) the friction each stride's no-slip foot needed (landing impulse or stance)."""
+        return np.array([h.stride.friction_ratio for h in self.records])
+
+    @property
+    def friction_peak(self) -> float:
+        """The most friction any stride of the run needed (nan before any landing)."""
+        fr = self.friction_ratio
+        fr = fr[np.isfinite(fr)]
+        return float(fr.max()) if fr.size else math.nan
+
+    @property
     def x_foot(self) -> np.ndarray:
         return np.array([self.x_foot0] + [h.stride.state.x_foot for h in self.records if h.stride.ok])
 
@@ -161,6 +174,7 @@ class ClosedLoopResult:
                 row["s"] = h.s
             row.update({f"energy_{key}": h.stride.energies.get(key, math.nan) for key in ENERGY_KEYS})
             row["w_r_peak"] = h.stride.w_r_peak
+            row["friction_ratio"] = h.stride.friction_ratio
             row["x_foot"] = h.stride.state.x_foot if h.stride.ok else float("nan")
             out.append(row)
         return out

@@ -27,6 +27,7 @@ _NONNEG = (lambda v: v >= 0, ">= 0")
 _FRACTION = (lambda v: 0 < v < 1, "in (0, 1)")
 
 TORQUE_PROFILES = ("step", "quadratic", "square", "triangle")
+INFINITE_OK = ("mu",)   # fields that may be +inf
 
 
 def _f(default: float, doc: str, unit: str, rule=_POS) -> Any:
@@ -65,6 +66,9 @@ class Params:
     T_a: float = _f(0.26, "flight phase 2 (actuation) duration", "s")
     T_a_max_fraction: float = _f(
         0.7, "flight phase 2 lasts min(T_a, this * T_est): short hops adapt", "1", _FRACTION)
+    # --- the ground (thesis recommendation 6.2.3) ------------------------------------
+    mu: float = _f(math.inf, "foot-ground friction coefficient: a landing impulse or stance force "
+                   "outside |R_x / R_y| <= mu slips (inf: the thesis's no-slip foot)", "1")
     torque_profile: str = field(default="step", metadata=dict(
         doc="rotor torque profile over flight phase 2", unit="",
         rule="one of " + ", ".join(TORQUE_PROFILES), check=lambda v: v in TORQUE_PROFILES))
@@ -76,7 +80,7 @@ class Params:
                 if isinstance(value, bool) or not isinstance(value, (int, float)):
                     raise ParameterError(
                         f"parameter {f.name}={value!r}: must be a number ({f.metadata['doc']})")
-                if not math.isfinite(value):
+                if not math.isfinite(value) and not (f.name in INFINITE_OK and value == math.inf):
                     raise ParameterError(f"parameter {f.name}={value!r}: must be finite")
                 object.__setattr__(self, f.name, float(value))
             if not f.metadata["check"](getattr(self, f.name)):

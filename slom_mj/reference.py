@@ -20,7 +20,7 @@ import math
 import numpy as np
 from scipy.integrate import solve_ivp
 
-from . import lagrangian as lg
+from . import friction, lagrangian as lg
 from . import thesis
 from .analysis import ROTOR_BAND_TAU
 from .params import Params
@@ -72,6 +72,20 @@ def _stance_friction(p: Params, sol, t_td: float) -> float:
     return float(np.nanmax(np.where(pushing, ratio, np.nan)))
 
 
+def _stance_slip_time(p: Params, res: StrideResult) -> float:
+    """The first trajectory sample of the stance whose ground force leaves the cone
+    |R_x / R_y| <= mu (or stops pushing); nan where the samples miss it."""
+    tr = res.trajectory
+    if tr is None:
+        return math.nan
+    for i in np.flatnonzero(tr.phase == "stance"):
+        q, qd = tr.q[i], tr.qd[i]
+        R_x, R_y = lg.stance_accel(p, q[2], q[3], qd[2], qd[3])[2:]
+        if R_y <= 0 or abs(R_x) > p.mu * R_y:
+            return float(tr.t[i])
+    return math.nan
+
+
 class ScipyReferenceEngine:
     """Rigid-body Lagrangian engine on scipy's solve_ivp.  rtol/atol are solve_ivp's
     (DOP853 by default)."""
@@ -120,6 +134,31 @@ class ScipyReferenceEngine:
     # -- one stride -------------------------------------------------------------------
     def stride(self, state: State, inputs: Inputs, landing_height: float = 0.0,
                trajectory: bool = False) -> StrideResult:
+        res = self._stride(state, inputs, landing_height, trajectory)
+        return self._friction(res, lambda: self._stride(state, inputs, landing_height, True))
+
+    def drop(self, q, qd, landing_height: float = 0.0, trajectory: bool = False) -> StrideResult:
+        """Flight from (q, q') with the leg latched at l = q[2], then landing and stance
+        (the in-place drop of section 2.3; the same code as flight phase 3 onwards)."""
+        res = self._drop(q, qd, landing_height, trajectory)
+        return self._friction(res, lambda: self._drop(q, qd, landing_height, True))
+
+    def _friction(self, res: StrideResult, with_trajectory) -> StrideResult:
+        """The landing impulse's |P_x / P_y| and the stance's |R_x / R_y|; with a finite mu,
+        "slipped" where either exceeds it (`friction.judge`)."""
+        landing = res.extra.get("landing_state")
+        if landing is None:
+            return res
+        p = self.params
+        q, qd = landing
+        _, lam = lg.impact(p, q, qd, lg.foot_jacobian(p, q))
+        ratio = friction.impulse_ratio(lam[0], lam[1]) if res.status != "landing_bounce" else math.nan
+        t_td = res.extra.get("touchdown_time", math.nan)
+        return friction.judge(p, res, ratio, res.friction_ratio, t_td,
+                              lambda: _stance_slip_time(p, with_trajectory()))
+
+    def _stride(self, state: State, inputs: Inputs, landing_height: float = 0.0,
+                trajectory: bool = False) -> StrideResult:
         p = self.params
         check_stride(p, inputs, landing_height)
         traj: list[Trajectory] | None = [] if trajectory else None
@@ -199,9 +238,7 @@ class ScipyReferenceEngine:
         return self._land_and_stance(y, t3, L_d, H, w_r, traj, times, energies,
                                      dict(w_r_peak=w_r_peak, foot_height_end_phase2=foot_h))
 
-    def drop(self, q, qd, landing_height: float = 0.0, trajectory: bool = False) -> StrideResult:
-        """Flight from (q, q') with the leg latched at l = q[2], then landing and stance
-        (the in-place drop of section 2.3; the same code as flight phase 3 onwards)."""
+    def _drop(self, q, qd, landing_height: float = 0.0, trajectory: bool = False) -> StrideResult:
         check_drop(self.params, q, qd, landing_height)
         y = np.array([q[0], q[1], q[3], qd[0], qd[1], qd[3]], dtype=float)
         traj = [] if trajectory else None
@@ -211,9 +248,12 @@ class ScipyReferenceEngine:
         p = self.params
         L_to = p.L_to
 
+        landing = {}
+
         def result(status, t, detail="", **more):
             out = failure(status, t, detail, phase_times=times, energies=energies, **{**kw, **more})
             out.trajectory = Trajectory.concat(traj) if traj else None
+            out.extra.update(landing)
             return out
 
         def foot_height(t, y):
@@ -232,7 +272,7 @@ class ScipyReferenceEngine:
         times["flight3"] = t_td - t3
         q, qd = self._flight_q(y, L_d, 0.0)
         energies["landing_before"] = lg.energy(p, q, qd)
-        landing_state = (q.copy(), qd.copy())
+        landing.update(landing_state=(q.copy(), qd.copy()), touchdown_time=float(t_td))
         touchdown = lg.foot_position(p, q)
 
         # Landing impact: foot-position constraint only (the latch is released).
@@ -288,7 +328,7 @@ class ScipyReferenceEngine:
                     x_foot=float(xf), y_ground=float(yf))
         out = StrideResult(status=OK, state=nxt, t_end=t_end, phase_times=times,
                            energies=energies, **kw)
-        out.extra["landing_state"] = landing_state
+        out.extra.update(landing)
         out.trajectory = Trajectory.concat(traj) if traj else None
         return out
 
@@ -345,10 +385,10 @@ class ReferenceEngine(ScipyReferenceEngine):
         pickles (for process pools)."""
         return _compiled() if self._use_compiled else None
 
-    def stride(self, state: State, inputs: Inputs, landing_height: float = 0.0,
-               trajectory: bool = False) -> StrideResult:
+    def _stride(self, state: State, inputs: Inputs, landing_height: float = 0.0,
+                trajectory: bool = False) -> StrideResult:
         if self._core is None:
-            return super().stride(state, inputs, landing_height, trajectory)
+            return super()._stride(state, inputs, landing_height, trajectory)
         check_stride(self.params, inputs, landing_height)
         info, rows = _compiled_call(self._core.stride_core,
             self._P, self._profile, self.natural_takeoff, self.rtol, self.atol,
@@ -357,9 +397,9 @@ class ReferenceEngine(ScipyReferenceEngine):
             float(landing_height), bool(trajectory))
         return self._core.result(info, rows, trajectory)
 
-    def drop(self, q, qd, landing_height: float = 0.0, trajectory: bool = False) -> StrideResult:
+    def _drop(self, q, qd, landing_height: float = 0.0, trajectory: bool = False) -> StrideResult:
         if self._core is None:
-            return super().drop(q, qd, landing_height, trajectory)
+            return super()._drop(q, qd, landing_height, trajectory)
         check_drop(self.params, q, qd, landing_height)
         info, rows = _compiled_call(self._core.drop_core,
             self._P, self.natural_takeoff, self.rtol, self.atol, np.asarray(q, dtype=float),

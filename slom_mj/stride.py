@@ -89,7 +89,7 @@ FAILURES = {
     "foot_lifted": "the foot would have to pull on the ground in stance (R_y < 0)",
     "fell": "the hopper fell over (theta left (0, pi))",
     "stance_timeout": "stance never ended (l did not reach L_to)",
-    "slipped": "the foot slipped in stance beyond the tolerance",
+    "slipped": "the foot needed more friction than mu (Params.mu)",
     "landing_bounce": "the landing impulse would pull the foot",
     "simulation_error": "the simulation broke (a MuJoCo warning or a non-finite state)",
 }
@@ -148,7 +148,9 @@ class StrideResult:
     phase_times: durations (s) of flight1, flight2, flight3, stance; energies (J): total
     mechanical energy before/after the take-off and the landing impacts; touchdown: (x, y)
     of the foot at landing; w_r_peak: largest |rotor speed| (absolute, rad/s) over the stride;
-    friction_ratio: largest |R_x / R_y| in stance (the friction the no-slip stance needs);
+    friction_ratio: the friction the no-slip foot needs: the largest of the landing impulse's
+    |P_x / P_y| and the stance force's |R_x / R_y| (each part in extra: landing_impulse_ratio,
+    stance_friction_ratio);
     foot_height_end_phase2: foot height above the landing ground when the latch engages."""
 
     status: str

@@ -46,6 +46,8 @@ def assert_same(a, b, what=""):
                                    err_msg=f"{what} {k}")
     assert a.extra.keys() == b.extra.keys(), what
     for k, v in a.extra.items():
+        if k == "stance_friction_ratio" and a.status == "foot_lifted":
+            continue          # friction_ratio's stance part: left out for the same reason
         np.testing.assert_allclose(np.concatenate([np.ravel(x) for x in v]) if isinstance(v, tuple) else v,
                                    np.concatenate([np.ravel(x) for x in b.extra[k]])
                                    if isinstance(v, tuple) else b.extra[k],

@@ -92,6 +92,9 @@ LEGEND = """\
           5.1 and section 5.3); diff = height - thesis; '-' where the thesis prints none
   hops    hops to converge at that height; gaps: smaller coarse heights that failed (the
           basin is not an interval there)
+  mu      the friction the run at that height needed: the largest |P_x / P_y| of a landing
+          impulse or |R_x / R_y| of a stance force over its hops (a foot with a smaller
+          --set mu slips)
   runs    closed loops the search ran for the row (--json also gives their strides); no
           run is spent on a step at least as high as the foot when phase 2 ends (the
           geometric up-step limit), and a controller whose first coarse runs all reach
@@ -108,13 +111,14 @@ def print_table(rows, settings: SweepSettings, wall: float) -> None:
     print(f"Basins of attraction (largest surviving step H, m; resolution {settings.resolution:g} m; "
           f"design: {settings.design}; criterion: {settings.criterion}); wall time {wall:.1f} s")
     print(f"{'controller':18s} {'dist':5s} {'engine':10s} {'height':>10s} {'thesis':>8s} {'diff':>8s} "
-          f"{'hops':>5s} {'runs':>5s}  {'gaps':14s} why it differs")
+          f"{'hops':>5s} {'runs':>5s} {'mu':>5s}  {'gaps':14s} why it differs")
     for r in rows:
         gaps = ", ".join(f"{g:+.3f}" for g in r["gaps"]) or "-"
         mark = ">=" if r["search_limit_reached"] else "  "
         hops = "-" if r["hops"] is None else str(r["hops"])
+        mu = "-" if r.get("friction_needed") is None else f"{r['friction_needed']:.2f}"
         print(f"{r['controller']:18s} {r['disturbance']:5s} {r['engine']:10s} {mark}{r['height']:+8.4f} "
-              f"{_fmt(r['thesis'])} {_fmt(r['difference'])} {hops:>5s} {r['runs']:>5d}  {gaps:14s} "
+              f"{_fmt(r['thesis'])} {_fmt(r['difference'])} {hops:>5s} {r['runs']:>5d} {mu:>5s}  {gaps:14s} "
               f"{r['reason']}".rstrip())
     print(LEGEND)
 

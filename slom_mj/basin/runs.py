@@ -144,6 +144,10 @@ def _first_foot_height(res) -> float | None:
     return float(h) if np.isfinite(h) else None
 
 
+def _json_number(v: float) -> float | None:
+    return float(v) if math.isfinite(v) else None
+
+
 def run_one(spec: RunSpec) -> dict:
     """Run one closed loop; returns a JSON-able record."""
     from ..closed_loop import run
@@ -167,4 +171,5 @@ def run_one(spec: RunSpec) -> dict:
                 fail_hop=res.fail_hop, clipped=int(res.clipped.sum()),
                 first_foot_height=_first_foot_height(res),
                 w_r_limit_exceeded=res.extra.get("w_r_limit_exceeded", 0),
+                friction_peak=_json_number(res.friction_peak),
                 wall_s=time.perf_counter() - t0, version=__version__)

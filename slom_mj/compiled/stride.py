@@ -279,10 +279,13 @@ def result(info: np.ndarray, rows: np.ndarray, trajectory: bool) -> StrideResult
     if status == OK:
         n = info[I_NEXT:I_NEXT + 6]
         out = StrideResult(status=OK, state=State(*(float(v) for v in n)), t_end=t_end, **kw)
-        out.extra["landing_state"] = (info[I_LAND_Q:I_LAND_Q + 4].copy(),
-                                      info[I_LAND_QD:I_LAND_QD + 4].copy())
     else:
         out = failure(status, t_end, _detail(info), **kw)
+    if present(I_LAND_Q):
+        out.extra["landing_state"] = (info[I_LAND_Q:I_LAND_Q + 4].copy(),
+                                      info[I_LAND_QD:I_LAND_QD + 4].copy())
+        out.extra["touchdown_time"] = float(sum(info[i] for i in (I_T1, I_T2, I_T3) if present(i)))
+    if status != OK:
         if present(I_STANCE_END):
             out.extra["stance_end"] = info[I_STANCE_END:I_STANCE_END + 4].copy()
     if trajectory and rows.shape[0]:

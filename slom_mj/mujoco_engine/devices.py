@@ -48,8 +48,10 @@ class Devices:
         self.r_foot = float(m.geom_size[m.geom("foot").id][0])
         self.terrain_half = float(m.geom_size[self.g_terrain][2])
         self.e_latch = m.equality("latch").id
+        self.s_foot = m.site("foot_tip").id
         self._e_leg = np.zeros((1, m.nv))
         self._e_leg[0, self.iv["leg"]] = 1.0
+        self.leg_row = self._e_leg       # the stop's Jacobian: l' = 0 at the take-off impact
         self._x2 = np.zeros((1, m.nv))
         self._x = self._x2[0]
         self._rhs2 = np.zeros((2, m.nv))
@@ -163,6 +165,32 @@ class Devices:
                 if zero_leg:
                     v_est[self.iv["leg"]] = 0.0
         self.check()
+
+    def rigid_impact(self, qpos, v_pre, J: np.ndarray):
+        """(v+, P) of the rigid inelastic impact that brings J v to zero at qpos, from
+        MuJoCo's own mass matrix M (latch released, no contact, no stop): the impulse
+        P = -(J M^-1 J^T)^-1 J v- and v+ = v- + M^-1 J^T P."""
+        m, d = self.model, self.data
+        self.latch(None)
+        self.flags(contact=False, limit=False)
+        d.ctrl[:] = 0.0
+        d.qpos[:], d.qvel[:] = qpos, v_pre
+        mujoco.mj_forward(m, d)
+        M = np.zeros((m.nv, m.nv))
+        mujoco.mj_fullM(m, d, M)
+        MiJt = np.linalg.solve(M, J.T)
+        P = -np.linalg.solve(J @ MiJt, J @ np.asarray(v_pre))
+        return np.asarray(v_pre) + MiJt @ P, P
+
+    def foot_jacobian(self, qpos) -> np.ndarray:
+        """The foot tip's (x, z) rows of its Jacobian at qpos."""
+        m, d = self.model, self.data
+        d.qpos[:] = qpos
+        mujoco.mj_kinematics(m, d)
+        mujoco.mj_comPos(m, d)
+        J3 = np.zeros((3, m.nv))
+        mujoco.mj_jacSite(m, d, J3, None, self.s_foot)
+        return J3[[0, 2]]
 
     def write_true_state(self, qpos, qvel_true, t: float, accel) -> None:
         """Store (q, v) at time t as MuJoCo's half-step velocity, with the acceleration a."""

@@ -28,12 +28,15 @@ from ..schedule import flight_times, quintic, rotor_speed_peak, torque_shape_int
 from ..stride import Inputs, State, StateError, StrideResult, check_drop, check_stride
 from . import native
 from .devices import Devices
+from . import flight
 from .landing import land_and_stance
 from .log import StrideLog
-from .model import DEFAULT_TIMESTEP, PHASE2_HEADER, Coordinates, build_model
+from .pinned import PinnedStance, land_and_stance as pinned_stance
+
+STANCES = ("pinned", "contact")   # the stance on the pinned-foot model, or on MuJoCo's contact
+from .model import DEFAULT_TIMESTEP, Coordinates, build_model
 
 TAKEOFF_IMPACT_STEPS = 2   # steps with the stop active before the leg actuator holds it
-PHASE2_CHUNK = 128         # phase-2 steps per MuJoCo call on the native path (a multiple of 8)
 
 
 class MuJoCoEngine:
@@ -52,8 +55,11 @@ class MuJoCoEngine:
 
     def __init__(self, params: Params | None = None, timestep: float = DEFAULT_TIMESTEP,
                  model_file=None, slip_tol: float = 1e-3, check_warnings: bool = True,
-                 natural_takeoff: bool = False):
+                 natural_takeoff: bool = False, stance: str = "pinned"):
         self.params = params or Params()
+        if stance not in STANCES:
+            raise ValueError(f"MuJoCoEngine stance={stance!r}: choose one of {', '.join(STANCES)}")
+        self.stance = stance
         if isinstance(slip_tol, bool) or not isinstance(slip_tol, (int, float)) or not (
                 math.isfinite(slip_tol) and slip_tol > 0):
             raise ValueError(f"MuJoCoEngine slip_tol={slip_tol!r}: must be a positive number of metres")
@@ -62,6 +68,7 @@ class MuJoCoEngine:
         self.coords = Coordinates(self.model, self.params)
         self.dev = Devices(self.model, self.data, self.coords, self.params, check_warnings)
         self.slip_tol = slip_tol
+        self.pinned = PinnedStance(self.params, timestep) if stance == "pinned" else None
         # natural_takeoff: no stop event; stance ends when the ground stops pushing (Test 5)
         self.natural_takeoff = natural_takeoff
 
@@ -104,22 +111,31 @@ class MuJoCoEngine:
         log = StrideLog(dev, trajectory)
         log.energies["takeoff_before"] = self.energy(qpos, qvel)
         dt = dev.dt
-        # Take-off impact: contacts off (the foot is free), the stop on.
-        dev.start_impact(qpos, qvel, 0.0, contact=False, limit=True, steps=TAKEOFF_IMPACT_STEPS,
-                         zero_leg=True)
-        d.ctrl[:] = 0.0
-        for _ in range(TAKEOFF_IMPACT_STEPS):
-            log.step("takeoff")
-        # The leg actuator takes over at the stop: a deadbeat step puts the leg back on L_to
-        # exactly (it absorbs what the soft stop left); after a second the flight is smooth.
-        dev.flags(contact=True, limit=False)
-        for _ in range(2):  # the second step leaves the stored leg velocity at zero
-            d.ctrl[dev.a_leg] = dev.leg_force(0.0)
-            log.step("takeoff")
-        a = dev.held_accel()
-        qt, qdt, _ = self.from_mujoco(d.qpos, d.qvel + 0.5 * dt * a)
-        # vy_b just after the impact: the flight is ballistic, extrapolate back to t = 0.
-        vy_b0 = qdt[1] + p.g * d.time
+        if self.pinned is not None:
+            # The rigid take-off impact (the stop's impulse brings l' to 0), from MuJoCo's M.
+            # Contacts stay off: the landing is a rigid impact too (pinned.py).
+            v_plus, _ = dev.rigid_impact(qpos, qvel, dev.leg_row)
+            d.qvel[:] = v_plus
+            dev.write_true_state(qpos, v_plus, 0.0, dev.held_accel())
+            vy_b0 = float(v_plus[dev.iv["root_z"]])
+        else:
+            # Take-off impact: contacts off (the foot is free), the stop on.
+            dev.start_impact(qpos, qvel, 0.0, contact=False, limit=True, steps=TAKEOFF_IMPACT_STEPS,
+                             zero_leg=True)
+            d.ctrl[:] = 0.0
+            for _ in range(TAKEOFF_IMPACT_STEPS):
+                log.step("takeoff")
+            # The leg actuator takes over at the stop: a deadbeat step puts the leg back on
+            # L_to exactly (it absorbs what the soft stop left); after a second the flight
+            # is smooth.
+            dev.flags(contact=True, limit=False)
+            for _ in range(2):  # the second step leaves the stored leg velocity at zero
+                d.ctrl[dev.a_leg] = dev.leg_force(0.0)
+                log.step("takeoff")
+            a = dev.held_accel()
+            qt, qdt, _ = self.from_mujoco(d.qpos, d.qvel + 0.5 * dt * a)
+            # vy_b just after the impact: the flight is ballistic, extrapolate back to t = 0.
+            vy_b0 = qdt[1] + p.g * d.time
         if vy_b0 <= 0:
             return log.fail("no_flight", f"vy_b+={vy_b0:.4g} m/s")
         ft = flight_times(p, vy_b0)
@@ -127,20 +143,25 @@ class MuJoCoEngine:
         t2, t3 = ft.T1, ft.T1 + ft.T2
         log.times.update(flight1=ft.T1, flight2=ft.T2)
 
-        # Flight phase 1: latched at the stop, stepped in one batch, up to the first step
-        # whose torque window [t - dt/2, t + dt/2] reaches t2.
-        dev.latch(0.0)
+        # Flight phase 1: the leg at the stop (tracked, or latched in the contact mode), up
+        # to the first step whose torque window [t - dt/2, t + dt/2] reaches t2.
         n1 = max(0, math.ceil((t2 - 0.5 * dt - d.time) / dt - 1e-9))
-        log.steps(n1, "flight1")
-        if dev.foot()[1] < state.y_ground - 1e-6:
-            return log.fail("foot_hit_ground", "flight phase 1")
-        if not 0 < d.qpos[dev.iq["pitch"]] < math.pi:
-            return log.fail("fell", "tumbled in flight phase 1")
+        if self.pinned is not None:
+            failed = flight.tracked(dev, log, np.zeros(n1), np.zeros(n1), state.y_ground - 1e-6, 1, lib,
+                                    "flight1")
+            if failed is not None:
+                return failed
+        else:
+            dev.latch(0.0)
+            log.steps(n1, "flight1")
+            failed = flight.check(dev, log, state.y_ground - 1e-6, 1)
+            if failed is not None:
+                return failed
         # phase 1 is passive: its energy is the energy just after the take-off impact
         a = dev.held_accel()
         log.energies["takeoff_after"] = self.energy(d.qpos, d.qvel + 0.5 * dt * a)
         dev.latch(None)
-        failed = self._flight2(log, state, ds, tau, ft.T2, t2, t3, lib)
+        failed = flight.phase2(dev, log, p, state.y_ground, ds, tau, ft.T2, t2, t3, lib)
         if failed is not None:
             return failed
         # peak rotor speed over phase 2, from I_r w_r' = -tau (4.2), as on the reference engine
@@ -152,100 +173,37 @@ class MuJoCoEngine:
         if foot_h <= 0:
             return log.fail("step_too_high", f"foot {foot_h:+.4f} m relative to the landing ground")
         dev.set_ground(landing_height, dev.foot()[0])
-        return land_and_stance(dev, log, ds, landing_height, t3, self.slip_tol, self.natural_takeoff)
+        return self._land(log, -ds, landing_height, t3, lib)
 
-    def _flight2(self, log: StrideLog, state: State, ds: float, tau: float, T2: float,
-                 t2: float, t3: float, lib) -> StrideResult | None:
-        """Flight phase 2: the quintic, by the deadbeat leg force; the wheel torque.  The grid
-        of step times, the leg targets and the step-averaged torques are computed at once.
-        With the native callback (`native.py`) MuJoCo steps them in C, PHASE2_CHUNK a call;
-        without it, or when recording, the same force is computed here between mj_step1
-        and mj_step2.  Returns a failure, or None."""
-        p, dev, d = self.params, self.dev, self.data
-        dt = dev.dt
-        prof = p.torque_profile
-        n2 = max(0, math.ceil((t3 - d.time) / dt - 1e-12))
-        times = d.time + dt * np.arange(n2)
-        targets = quintic(p.L_to, ds, T2, times + dt - t2)[0] - p.L_to
-        if tau != 0.0:
-            integral = np.vectorize(lambda s: torque_shape_integral(prof, s))
-            torques = tau * (integral((times + 0.5 * dt - t2) / T2)
-                             - integral((times - 0.5 * dt - t2) / T2)) * T2 / dt
-        else:
-            torques = np.zeros(n2)
-        y_floor = state.y_ground - 1e-6
-        native_loop = lib is not None and not log.recording
-        if native_loop:
-            return self._flight2_native(log, targets, torques, y_floor)
-        for k in range(n2):
-            d.ctrl[dev.a_wheel] = torques[k]
-            if not log.recording:
-                dev.tracked_step(targets[k])
-            else:
-                d.ctrl[dev.a_leg] = dev.leg_force(targets[k])
-                log.step("flight2")
-            if k % 8 == 7 or k == n2 - 1:
-                failed = self._flight2_check(log, y_floor)
-                if failed is not None:
-                    return failed
-        return None
-
-    def _flight2_check(self, log: StrideLog, y_floor: float) -> StrideResult | None:
-        if self.dev.foot()[1] < y_floor:
-            return log.fail("foot_hit_ground", "flight phase 2")
-        if not 0 < self.data.qpos[2] < math.pi:
-            return log.fail("fell", "tumbled in flight phase 2")
-        return None
-
-    def _flight2_native(self, log: StrideLog, targets, torques, y_floor: float) -> StrideResult | None:
-        """Phase 2 in MuJoCo's C loop: the callback (phase2.c) computes each step's forces
-        and makes the loop's every-eighth-step check; a chunk whose check failed is
-        replayed from its start up to the failing step, where the check here reports it."""
-        dev, d, m = self.dev, self.data, self.model
-        n2, u = targets.size, d.userdata
-        H = PHASE2_HEADER
-        u[:H] = (native.MAGIC, 0, n2, dev.dt, dev.iq["leg"], dev.iv["leg"], dev.iv["rotor"],
-                 dev.a_leg, dev.a_wheel, y_floor, self.params.L_to, self.params.d, 0.0)
-        u[H:H + n2] = targets
-        u[H + n2:H + 2 * n2] = torques
-        try:
-            k = 0
-            while k < n2:
-                n = min(PHASE2_CHUNK, n2 - k)
-                dev.save()
-                mujoco.mj_step(m, d, nstep=n)
-                failed_at = int(u[native.U_FAILED])
-                if failed_at:
-                    dev.restore(0)
-                    n = failed_at - k
-                    mujoco.mj_step(m, d, nstep=n)
-                dev.steps_taken += n
-                k += n
-                if failed_at or k == n2:
-                    failed = self._flight2_check(log, y_floor)
-                    if failed is not None:
-                        return failed
-            return None
-        finally:
-            u[0] = 0.0    # disarmed: the callback leaves this MjData alone
+    def _land(self, log: StrideLog, s_target: float, H: float, t3: float, lib) -> StrideResult:
+        """Flight phase 3 with the leg at s_target = l - L_to, the landing and the stance."""
+        dev = self.dev
+        if self.pinned is None:
+            return land_and_stance(dev, log, -s_target, H, t3, self.slip_tol, self.natural_takeoff)
+        got = flight.phase3(dev, log, s_target, H, t3, lib)
+        if isinstance(got, StrideResult):
+            return got
+        q_td, v_td, t_td = got
+        log.times["flight3"] = t_td - t3
+        return pinned_stance(dev, log, self.pinned, q_td, v_td, t_td, H, self.natural_takeoff)
 
     def drop(self, q, qd, landing_height: float = 0.0, trajectory: bool = False) -> StrideResult:
         """Flight from (q, q') with the leg latched at l = q[2], then landing and stance."""
-        with native.stepping():
-            return self._drop(q, qd, landing_height, trajectory)
+        with native.stepping() as lib:
+            return self._drop(q, qd, landing_height, trajectory, lib)
 
-    def _drop(self, q, qd, landing_height, trajectory) -> StrideResult:
+    def _drop(self, q, qd, landing_height, trajectory, lib) -> StrideResult:
         dev = self.dev
         m, d = self.model, self.data
         mujoco.mj_resetData(m, d)
         check_drop(self.params, q, qd, landing_height)
         qpos, qvel = self.to_mujoco(q, qd)
         dev.set_ground(landing_height, lg.foot_position(self.params, q)[0])
-        dev.flags(contact=True, limit=False)
+        dev.flags(contact=self.pinned is None, limit=False)
         d.qpos[:], d.qvel[:] = qpos, qvel
-        dev.latch(q[2] - self.params.L_to)
+        if self.pinned is None:
+            dev.latch(q[2] - self.params.L_to)
         a0 = dev.held_accel()
         dev.write_true_state(qpos, qvel, 0.0, a0)
         log = StrideLog(dev, trajectory)
-        return land_and_stance(dev, log, self.params.L_to - q[2], landing_height, 0.0, self.slip_tol,
-                               self.natural_takeoff)
+        return self._land(log, q[2] - self.params.L_to, landing_height, 0.0, lib)

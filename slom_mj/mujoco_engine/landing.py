@@ -44,7 +44,9 @@ def _flight3(dev: Devices, log: StrideLog, H: float, t3: float):
 
 
 def land_and_stance(dev: Devices, log: StrideLog, ds: float, H: float, t3: float,
-                    slip_tol: float, natural_takeoff: bool) -> StrideResult:
+                    slip_tol: float, natural_takeoff: bool, pinned=None) -> StrideResult:
+    """Flight phase 3, then the landing and the stance: on the pinned-foot model
+    (`pinned.py`, the default) or, with `pinned` None, on MuJoCo's foot contact."""
     p, d, dt = dev.params, dev.data, dev.dt
     dev.latch(-ds)
     crossing = _flight3(dev, log, H, t3)
@@ -58,6 +60,10 @@ def land_and_stance(dev: Devices, log: StrideLog, ds: float, H: float, t3: float
     q_td = q0 + alpha * (d.qpos - q0)
     v_td = v_half + (alpha - 0.5) * dt * a
     log.times["flight3"] = t0 + alpha * dt - t3
+    if pinned is not None:
+        log.trim(1)
+        from .pinned import land_and_stance as pinned_stance
+        return pinned_stance(dev, log, pinned, q_td, v_td, t0 + alpha * dt, H, natural_takeoff)
     log.energies["landing_before"] = dev.coords.energy(q_td, v_td)
     log.extra["landing_state"] = dev.coords.from_mujoco(q_td, v_td)[:2]
     # Rewind to the touchdown instant.  The stored (half-step) velocity is taken with the

@@ -1,0 +1,62 @@
+"""Friction at the foot: one rule for both engines.
+
+The thesis's foot never slips (mu = inf): the landing impulse P and the stance force R take
+whatever direction the no-slip constraint needs.  With a finite `Params.mu` the foot holds
+only while the ground's force stays in the friction cone |R_x / R_y| <= mu; a stride whose
+landing impulse needs |P_x / P_y| > mu, or whose stance force leaves the cone, ends as the
+failure "slipped", with the time, the phase and the ratio it needed.
+
+Every stride reports what it needed, whatever mu is: `StrideResult.friction_ratio` is the
+peak over the landing impulse and the stance, and `extra` holds both parts
+(`landing_impulse_ratio`, `stance_friction_ratio`).
+"""
+from __future__ import annotations
+
+import math
+
+from .params import Params
+from .stride import StrideResult, failure
+
+
+def peak(*ratios: float) -> float:
+    """The largest of the ratios that are known (nan when none is)."""
+    known = [r for r in ratios if r is not None and not math.isnan(r)]
+    return max(known) if known else math.nan
+
+
+def impulse_ratio(P_x: float, P_y: float) -> float:
+    """|P_x / P_y| of a landing impulse (nan when it has no vertical part)."""
+    return abs(P_x / P_y) if P_y != 0 else math.nan
+
+
+def judge(p: Params, res: StrideResult, landing_ratio: float, stance_ratio: float,
+          t_touchdown: float, stance_slip_time=None) -> StrideResult:
+    """Record the friction the stride needed; with a finite mu, a stride that needed more
+    is "slipped" (at the landing impact, or in stance at `stance_slip_time()`, the first
+    time its stance force leaves the cone, where the engine can say)."""
+    res.extra["landing_impulse_ratio"] = landing_ratio
+    res.extra["stance_friction_ratio"] = stance_ratio
+    res.friction_ratio = peak(landing_ratio, stance_ratio)
+    mu = p.mu
+    if math.isinf(mu):
+        return res
+    if landing_ratio > mu:
+        return _slipped(res, t_touchdown, f"at the landing impact, t = {t_touchdown:.4f} s: the impulse "
+                        f"needs |P_x / P_y| = {landing_ratio:.3g} > mu = {mu:g}")
+    if stance_ratio > mu:
+        t = stance_slip_time() if stance_slip_time is not None else math.nan
+        when = f"t = {t:.4f} s" if math.isfinite(t) else "its peak"
+        return _slipped(res, t if math.isfinite(t) else res.t_end,
+                        f"in stance, {when}: the ground force needs |R_x / R_y| = {stance_ratio:.3g} "
+                        f"> mu = {mu:g}")
+    return res
+
+
+def _slipped(res: StrideResult, t: float, detail: str) -> StrideResult:
+    out = failure("slipped", t, detail, phase_times=res.phase_times, energies=res.energies,
+                  touchdown=res.touchdown, w_r_peak=res.w_r_peak, friction_ratio=res.friction_ratio,
+                  foot_height_end_phase2=res.foot_height_end_phase2)
+    out.trajectory = res.trajectory
+    out.extra.update(res.extra)
+    out.extra["slip_time"] = t
+    return out

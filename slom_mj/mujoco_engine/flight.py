@@ -1,0 +1,171 @@
+"""Flight on the MuJoCo engine with the leg tracked: each step's leg actuator force is
+deadbeat on the next step's leg length (through the inverse inertia from mj_solveM), so l
+follows its schedule exactly at every step (Devices.tracked_step).
+
+* phase 2: the quintic retraction, with the wheel torque averaged over each step's window
+  (the exact impulse); both engines' contact modes use it;
+* phases 1 and 3 of the pinned mode: the leg held at the stop, then at L_to - Delta s.  No
+  constraint is active in flight (the latch is a soft joint equality, whose time constant
+  of two steps left the stride first order), so MuJoCo integrates a smooth system;
+* the touchdown of the pinned mode falls on a step boundary: the flight is stepped to the
+  predicted touchdown of the rigid hopper, and the last step is shortened to end there.
+
+With the native callback (`native.py`) MuJoCo steps the tracked steps in C, CHUNK a call;
+without it, or when recording, the same force is computed here between mj_step1 and
+mj_step2.
+"""
+from __future__ import annotations
+
+import math
+
+import mujoco
+import numpy as np
+
+from ..params import Params
+from ..schedule import quintic, torque_shape_integral
+from ..stride import StrideResult
+from . import native
+from .devices import FLIGHT_T_MAX, Devices
+from .log import StrideLog
+from .model import PHASE2_HEADER
+
+CHUNK = 128                # tracked steps per MuJoCo call on the native path (a multiple of 8)
+NO_FLOOR = -1e300          # no foot check (phase 3 flies down to the landing ground)
+
+
+def check(dev: Devices, log: StrideLog, y_floor: float, phase: int) -> StrideResult | None:
+    if dev.foot()[1] < y_floor:
+        return log.fail("foot_hit_ground", f"flight phase {phase}")
+    if not 0 < dev.data.qpos[dev.iq["pitch"]] < math.pi:
+        return log.fail("fell", f"tumbled in flight phase {phase}")
+    return None
+
+
+def tracked(dev: Devices, log: StrideLog, targets, torques, y_floor: float, phase: int, lib,
+            label: str) -> StrideResult | None:
+    """Step len(targets) tracked steps (leg coordinate targets, wheel torques), checking
+    every eighth step and the last.  Returns a failure, or None."""
+    d = dev.data
+    n = len(targets)
+    if lib is not None and not log.recording:
+        capacity = (dev.model.nuserdata - PHASE2_HEADER) // 2
+        for k in range(0, n, capacity):
+            failed = _native(dev, log, targets[k:k + capacity], torques[k:k + capacity], y_floor, phase)
+            if failed is not None:
+                return failed
+        return None
+    for k in range(n):
+        d.ctrl[dev.a_wheel] = torques[k]
+        if not log.recording:
+            dev.tracked_step(targets[k])
+        else:
+            d.ctrl[dev.a_leg] = dev.leg_force(targets[k])
+            log.step(label)
+        if k % 8 == 7 or k == n - 1:
+            failed = check(dev, log, y_floor, phase)
+            if failed is not None:
+                return failed
+    return None
+
+
+def _native(dev: Devices, log: StrideLog, targets, torques, y_floor: float, phase: int):
+    """The tracked steps in MuJoCo's C loop: the callback (phase2.c) computes each step's
+    forces and makes the every-eighth-step check; a chunk whose check failed is replayed
+    from its start up to the failing step, where the check here reports it."""
+    d, m = dev.data, dev.model
+    n, u = len(targets), d.userdata
+    H = PHASE2_HEADER
+    u[:H] = (native.MAGIC, 0, n, dev.dt, dev.iq["leg"], dev.iv["leg"], dev.iv["rotor"],
+             dev.a_leg, dev.a_wheel, y_floor, dev.params.L_to, dev.params.d, 0.0)
+    u[H:H + n] = targets
+    u[H + n:H + 2 * n] = torques
+    try:
+        k = 0
+        while k < n:
+            step = min(CHUNK, n - k)
+            dev.save()
+            mujoco.mj_step(m, d, nstep=step)
+            failed_at = int(u[native.U_FAILED])
+            if failed_at:
+                dev.restore(0)
+                step = failed_at - k
+                mujoco.mj_step(m, d, nstep=step)
+            dev.steps_taken += step
+            k += step
+            if failed_at or k == n:
+                failed = check(dev, log, y_floor, phase)
+                if failed is not None:
+                    return failed
+        return None
+    finally:
+        u[0] = 0.0    # disarmed: the callback leaves this MjData alone
+
+
+def phase2(dev: Devices, log: StrideLog, p: Params, y_ground: float, ds: float, tau: float,
+           T2: float, t2: float, t3: float, lib) -> StrideResult | None:
+    """Flight phase 2: the quintic and the wheel torque over the grid of step times."""
+    d, dt = dev.data, dev.dt
+    n2 = max(0, math.ceil((t3 - d.time) / dt - 1e-12))
+    times = d.time + dt * np.arange(n2)
+    targets = quintic(p.L_to, ds, T2, times + dt - t2)[0] - p.L_to
+    if tau != 0.0:
+        integral = np.vectorize(lambda s: torque_shape_integral(p.torque_profile, s))
+        torques = tau * (integral((times + 0.5 * dt - t2) / T2)
+                         - integral((times - 0.5 * dt - t2) / T2)) * T2 / dt
+    else:
+        torques = np.zeros(n2)
+    return tracked(dev, log, targets, torques, y_ground - 1e-6, 2, lib, "flight2")
+
+
+def _short_step(dev: Devices, log: StrideLog, target: float, h: float) -> None:
+    """One tracked step of length h < dt: the stored half-step velocity is moved to the
+    half of the short step first (v(t) - h/2 a), and the timestep restored after."""
+    m, d = dev.model, dev.data
+    dt = dev.dt
+    a = dev.held_accel()
+    d.qvel[:] = d.qvel + 0.5 * (dt - h) * a
+    m.opt.timestep, dev.dt = h, h
+    try:
+        if log.recording:
+            d.ctrl[dev.a_leg] = dev.leg_force(target)
+            log.step("flight3")
+        else:
+            dev.tracked_step(target)
+    finally:
+        m.opt.timestep, dev.dt = dt, dt
+    d.qvel[:] = d.qvel + 0.5 * (h - dt) * dev.held_accel()     # back to the dt half step
+
+
+def phase3(dev: Devices, log: StrideLog, s_target: float, H: float, t3: float, lib):
+    """Flight phase 3 with the leg held at s_target, to the touchdown on a step boundary.
+    Returns (qpos, true velocity, time) at touchdown, or a failure."""
+    d, dt = dev.data, dev.dt
+    t_pred = dev.predict_touchdown(H)
+    if not math.isfinite(t_pred):
+        return log.fail("no_landing")
+    n = max(0, int(t_pred / dt) - 2)
+    failed = tracked(dev, log, np.full(n, s_target), np.zeros(n), NO_FLOOR, 3, lib, "flight3")
+    if failed is not None:
+        return failed
+    while True:
+        if d.time - t3 > FLIGHT_T_MAX:
+            return log.fail("no_landing")
+        t_pred = dev.predict_touchdown(H)
+        if not math.isfinite(t_pred):
+            return log.fail("no_landing")
+        if t_pred <= dt * (1 + 1e-9):
+            break
+        failed = tracked(dev, log, [s_target], [0.0], NO_FLOOR, 3, None, "flight3")
+        if failed is not None:
+            return failed
+    for _ in range(3):     # the rigid hopper's touchdown time, corrected for MuJoCo's own flight
+        if t_pred > 1e-12 * dt:
+            _short_step(dev, log, s_target, t_pred)
+        failed = check(dev, log, NO_FLOOR, 3)
+        if failed is not None:
+            return failed
+        t_pred = dev.predict_touchdown(H)
+        if not (math.isfinite(t_pred) and t_pred > 1e-12 * dt):
+            break
+    a = dev.held_accel()
+    return d.qpos.copy(), d.qvel + 0.5 * dt * a, float(d.time)

@@ -1,0 +1,172 @@
+"""The landing impact and the stance on the pinned-foot model (models/stance.xml).
+
+The thesis's foot does not slip: in stance it is a pin.  MuJoCo's soft contact holds a pin
+only to within its constraint's time constant, two timesteps, and leaves the stance first
+order in the timestep (its error grows with the landing speed).  Here instead:
+
+* the landing impact is the rigid, inelastic one, from MuJoCo's own mass matrix M and foot
+  Jacobian J at the touchdown configuration (the latch released): the ground's impulse
+  P = -(J M^-1 J^T)^-1 J v-, and v+ = v- + M^-1 J^T P;
+* the stance runs on a second MuJoCo model whose generalized coordinates are those of the
+  pinned hopper (theta at the foot, l, the rotor), with no constraint at all, integrated by
+  MuJoCo's RK4 at `STEP_FACTOR` times the flight timestep; the take-off (l = L_to) is found
+  inside the step by Hermite interpolation;
+* the ground's force on the foot is MuJoCo's interaction force between the leg and the world
+  (`cfrc_int` after `mj_rnePostConstraint`): its ratio |R_x / R_y| is the friction the
+  stance needs, and R_y <= 0 is a foot that lifts.
+"""
+from __future__ import annotations
+
+import math
+from importlib import resources
+from pathlib import Path
+
+import mujoco
+import numpy as np
+from scipy.optimize import brentq
+
+from .. import friction
+from ..params import Params
+from ..stride import State, StrideResult
+from .devices import Devices
+from .log import StrideLog
+from .model import ModelError
+
+STEP_FACTOR = 2            # stance step = this x the flight timestep (RK4 is fourth order)
+STANCE_T_MAX = 5.0
+
+
+def stance_model(params: Params, timestep: float) -> mujoco.MjModel:
+    """models/stance.xml with every physical number written from `params`."""
+    path = Path(str(resources.files("slom_mj.models") / "stance.xml"))
+    spec = mujoco.MjSpec.from_file(str(path))
+    p = params
+    spec.option.timestep = STEP_FACTOR * timestep
+    spec.option.gravity = [0.0, 0.0, -p.g]
+    leg, torso, rotor = spec.body("leg"), spec.body("torso"), spec.body("rotor")
+    leg.mass, leg.inertia, leg.ipos = p.m_l, [p.I_l] * 3, [p.h, 0.0, 0.0]
+    torso.pos = [p.L_to, 0.0, p.d]
+    torso.mass, torso.inertia = p.m_b - p.m_r, [p.I_b] * 3
+    rotor.mass, rotor.inertia = p.m_r, [p.I_r] * 3
+    j = spec.joint("leg")
+    j.stiffness[0] = p.K_s
+    j.springref = p.delta
+    try:
+        return spec.compile()
+    except Exception as exc:
+        raise ModelError(f"the parameters make the stance model invalid: {exc}") from None
+
+
+class PinnedStance:
+    """The stance model and its data; `q` = [theta, l - L_to, rotor angle]."""
+
+    def __init__(self, params: Params, timestep: float):
+        self.params = params
+        self.model = stance_model(params, timestep)
+        self.data = mujoco.MjData(self.model)
+        self.h = self.model.opt.timestep
+        self.b_leg = self.model.body("leg").id
+
+    def reaction(self) -> tuple[float, float]:
+        """The ground's force on the foot (R_x, R_y) at the data's state (after forward)."""
+        mujoco.mj_rnePostConstraint(self.model, self.data)
+        f = self.data.cfrc_int[self.b_leg]
+        return float(f[3]), float(f[5])
+
+    def to_main(self, coords, x_f: float, z_f: float, qB, vB):
+        """(qpos, qvel) of the main model for a stance state of this one."""
+        p = self.params
+        th, s, rot = qB
+        thd, sd, rotd = vB
+        l = s + p.L_to
+        c, sn = math.cos(th), math.sin(th)
+        q = np.array([x_f + l * c - p.d * sn, z_f + l * sn + p.d * c, l, th])
+        qd = np.array([sd * c - l * sn * thd - p.d * c * thd, sd * sn + l * c * thd - p.d * sn * thd, sd, thd])
+        return coords.to_mujoco(q, qd, thd + rotd, rot)
+
+
+def _hermite(y0, y1, m0, m1, h, s):
+    s2, s3 = s * s, s * s * s
+    return ((2 * s3 - 3 * s2 + 1) * y0 + (s3 - 2 * s2 + s) * h * m0 + (-2 * s3 + 3 * s2) * y1
+            + (s3 - s2) * h * m1)
+
+
+def land_and_stance(dev: Devices, log: StrideLog, pinned: PinnedStance, q_td, v_td, t_td: float,
+                    H: float, natural_takeoff: bool) -> StrideResult:
+    """The rigid landing at (q_td, v_td, t_td), then the pinned stance to the standard
+    position (or, with natural_takeoff, to where the ground stops pushing)."""
+    p = dev.params
+    log.energies["landing_before"] = dev.coords.energy(q_td, v_td)
+    v_plus, P = dev.rigid_impact(q_td, v_td, dev.foot_jacobian(q_td))
+    log.energies["landing_after"] = dev.coords.energy(q_td, v_plus)
+    x_f, z_f = dev.coords.foot(q_td)
+    log.touchdown = (x_f, z_f)
+    if P[1] <= 0:
+        return log.fail("landing_bounce", f"vertical impulse {P[1]:.4g} N s")
+    landing_ratio = friction.impulse_ratio(P[0], P[1])
+    q, qd, w_r = dev.coords.from_mujoco(q_td, v_plus)
+    mB, dB = pinned.model, pinned.data
+    mujoco.mj_resetData(mB, dB)
+    dB.qpos[:] = (q[3], q[2] - p.L_to, q_td[dev.iq["rotor"]])
+    dB.qvel[:] = (qd[3], qd[2], w_r - qd[3])
+    dB.time = t_td
+    h = pinned.h
+    fr, slip_t = 0.0, math.nan
+    R_prev = qB_prev = None
+    result = None
+    while True:
+        mujoco.mj_forward(mB, dB)
+        R_x, R_y = pinned.reaction()
+        if log.recording:
+            log.rec.append((dB.time, *pinned.to_main(dev.coords, x_f, z_f, dB.qpos, dB.qvel), "stance"))
+        if R_y <= 0.0:
+            if R_prev is not None:
+                w = R_prev / (R_prev - R_y)
+                stance_end = qB_prev + w * (dB.qpos[:2] - qB_prev)
+                log.extra["stance_end"] = np.array([stance_end[1] + p.L_to, stance_end[0]])
+            why = "natural take-off" if natural_takeoff else f"R_y = {R_y:.4g} N at t = {dB.time:.4f} s"
+            result = log.fail("foot_lifted", why)
+            break
+        ratio = abs(R_x) / R_y
+        fr = max(fr, ratio)
+        if math.isnan(slip_t) and ratio > p.mu:
+            slip_t = float(dB.time)
+        R_prev, qB_prev = R_y, dB.qpos[:2].copy()
+        q0, v0, a0, t0 = dB.qpos.copy(), dB.qvel.copy(), dB.qacc.copy(), dB.time
+        mujoco.mj_step(mB, dB)
+        dev.steps_taken += 1
+        if not natural_takeoff and q0[1] < 0.0 <= dB.qpos[1]:     # l reaches L_to from below
+            break
+        if not 0.0 < dB.qpos[0] < math.pi:
+            result = log.fail("fell")
+            break
+        if dB.time - t_td > STANCE_T_MAX:
+            result = log.fail("stance_timeout")
+            break
+    log.extra["landing_state"] = dev.coords.from_mujoco(q_td, v_td)[:2]
+    log.extra["touchdown_time"] = t_td
+    if result is None:
+        # the take-off inside the last step: cubic Hermite in q (with v) and in v (with a)
+        q1, v1 = dB.qpos.copy(), dB.qvel.copy()
+        mujoco.mj_forward(mB, dB)
+        a1 = dB.qacc.copy()
+        s = brentq(lambda s: _hermite(q0[1], q1[1], v0[1], v1[1], h, s), 0.0, 1.0, xtol=1e-15)
+        th = _hermite(q0[0], q1[0], v0[0], v1[0], h, s)
+        thd, ld, rotd = (_hermite(v0[i], v1[i], a0[i], a1[i], h, s) for i in range(3))
+        # the ground's force at the take-off itself (where it is smallest: the peak ratio)
+        dB.qpos[:2], dB.qvel[:] = (th, 0.0), (thd, ld, rotd)
+        mujoco.mj_forward(mB, dB)
+        R_x, R_y = pinned.reaction()
+        if R_y > 0:
+            fr = max(fr, abs(R_x) / R_y)
+            if math.isnan(slip_t) and abs(R_x) > p.mu * R_y:
+                slip_t = float(t0 + s * h)
+        log.times["stance"] = t0 + s * h - t_td
+        log.friction_ratio = fr
+        nxt = State(theta=float(th), ldot=float(ld), thetadot=float(thd), w_r=float(thd + rotd),
+                    x_foot=float(x_f), y_ground=float(H))
+        result = log.done(nxt, t0 + s * h)
+    else:
+        result.friction_ratio = fr
+    result.extra.update(log.extra)
+    return friction.judge(p, result, landing_ratio, fr, t_td, lambda: slip_t)
