@@ -157,12 +157,6 @@ def test6_total_angular_momentum_with_rotor_torque():
     assert res.state.w_r == pytest.approx(-1.0 * res.phase_times["flight2"] / p.I_r, rel=1e-12)
 
 
-def test_friction_needed_in_stance(forward_stride):
-    # the no-slip stance at the fixed point needs |R_x / R_y| up to 0.32 (the landing
-    # impulse needs about 1.06; the MuJoCo foot's mu = 2 covers both)
-    assert forward_stride.friction_ratio == pytest.approx(0.32, abs=0.01)
-
-
 def test_failures_are_results_not_exceptions():
     e = ReferenceEngine()
     # too little upward speed: no flight

@@ -52,6 +52,8 @@ class Devices:
         self._e_leg = np.zeros((1, m.nv))
         self._e_leg[0, self.iv["leg"]] = 1.0
         self.leg_row = self._e_leg       # the stop's Jacobian: l' = 0 at the take-off impact
+        self._bias = np.zeros(m.nv)
+        self.correct_velocity = False    # second-order tracked steps (the pinned mode)
         self._x2 = np.zeros((1, m.nv))
         self._x = self._x2[0]
         self._rhs2 = np.zeros((2, m.nv))
@@ -84,11 +86,33 @@ class Devices:
         """Leg actuator force that puts the leg coordinate on s_target after the next step."""
         m, d = self.model, self.data
         d.ctrl[self.a_leg] = 0.0
+        if self.correct_velocity:     # the tracked step's correction: its velocity stage first
+            d.qfrc_applied[:] = 0.0
+            mujoco.mj_fwdPosition(m, d)
+            mujoco.mj_fwdVelocity(m, d)
+            self.velocity_terms()
         mujoco.mj_forward(m, d)
         mujoco.mj_solveM(m, d, self._x2, self._e_leg)
         i = self.iv["leg"]
         dt = self.dt
         return (((s_target - d.qpos[self.iq["leg"]]) / dt - d.qvel[i]) / dt - d.qacc[i]) / self._x[i]
+
+    def velocity_terms(self) -> None:
+        """With `correct_velocity`: set qfrc_applied to the difference between the
+        velocity-dependent forces at the stored velocity (half a step behind) and at the
+        velocity of the step's own time, v + dt/2 a (a: the previous step's acceleration),
+        so that a tracked step is second order (phase2.c does the same, in the same
+        arithmetic).  Needs the velocity stage (mj_step1 or mj_forward) done."""
+        m, d = self.model, self.data
+        if not self.correct_velocity:
+            return
+        v_s = d.qvel.copy()
+        d.qvel[:] = v_s + 0.5 * self.dt * d.qacc
+        mujoco.mj_comVel(m, d)
+        mujoco.mj_rne(m, d, 0, self._bias)
+        d.qvel[:] = v_s
+        mujoco.mj_comVel(m, d)
+        d.qfrc_applied[:] = d.qfrc_bias - self._bias
 
     def tracked_step(self, s_target: float) -> None:
         """One step with the deadbeat leg force, computed between mj_step1 and mj_step2 so
@@ -96,6 +120,7 @@ class Devices:
         has no active constraint, so the acceleration is M^-1 times the smooth forces)."""
         m, d = self.model, self.data
         mujoco.mj_step1(m, d)
+        self.velocity_terms()
         f = d.qfrc_passive - d.qfrc_bias + d.qfrc_applied
         f[self.iv["rotor"]] += m.actuator_gear[self.a_wheel][0] * d.ctrl[self.a_wheel]
         self._rhs2[0] = f
@@ -112,11 +137,13 @@ class Devices:
         """qacc with the leg actuator holding the leg (zero leg acceleration)."""
         m, d = self.model, self.data
         d.ctrl[self.a_leg] = 0.0
+        d.qfrc_applied[:] = 0.0
         mujoco.mj_forward(m, d)
         mujoco.mj_solveM(m, d, self._x2, self._e_leg)
         i = self.iv["leg"]
         F = -d.qacc[i] / self._x[i]
-        return d.qacc + F * self._x
+        d.qacc[:] = d.qacc + F * self._x    # what the next tracked step's correction reads
+        return d.qacc.copy()
 
     def latch(self, s_target: float | None) -> None:
         """Engage the latch (joint equality) at leg coordinate s_target, or release it."""
@@ -174,6 +201,7 @@ class Devices:
         self.latch(None)
         self.flags(contact=False, limit=False)
         d.ctrl[:] = 0.0
+        d.qfrc_applied[:] = 0.0
         d.qpos[:], d.qvel[:] = qpos, v_pre
         mujoco.mj_forward(m, d)
         M = np.zeros((m.nv, m.nv))

@@ -40,18 +40,27 @@ TAKEOFF_IMPACT_STEPS = 2   # steps with the stop active before the leg actuator 
 
 
 class MuJoCoEngine:
-    """MuJoCo engine behind the stride seam.  `input_band`: the default central-difference
-    band for the inputs (Delta s, tau): wider than the thesis's 2e-5 m, since where
-    touchdown falls inside a step gives the map a jitter of about 1e-5 rad/s."""
+    """MuJoCo engine behind the stride seam.  stance="pinned" (the default): the rigid
+    landing and the stance on the pinned-foot model, flight with the leg tracked, the
+    touchdown on a step boundary, second order in the timestep; stance="contact": the
+    landing and the stance on MuJoCo's soft foot contact (first order; the engine before the
+    pinned model, kept to compare).
+
+    `input_band`: the default central-difference band for the inputs (Delta s, tau);
+    `taylor_band_scale`: how much wider than the reference's the Taylor model's band is;
+    `min_band`: the narrowest band the map's smoothness supports.  The pinned mode's map is
+    smooth to about 1e-9 (the thesis's band of 2e-5 m gives B to 3e-5); its step counts
+    still change where an event crosses the step grid, which the Taylor model's third
+    differences see unless their band is 4 times the reference's.  The contact mode's
+    touchdown, inside a step, gives its map a jitter of about 1e-5 rad/s: a 50 times wider
+    band for Delta s, 16 times for the Taylor model."""
 
     name = "mujoco"
-    input_band = (1e-3, 1e-2)
-    # the Taylor model's second and third differences need a band this much wider than on
-    # the reference engine, for the same reason
-    taylor_band_scale = 16.0
-    # the state columns of (A, B) hold to 1e-6; below 1e-4 in the inputs the touchdown
-    # jitter (about 1e-5 rad/s) moves B by percents (2 % at Table 2.4's 2e-5)
-    min_band = (1e-6, 1e-4)
+    BANDS = {"pinned": dict(input_band=(2e-5, 1e-2), taylor_band_scale=4.0, min_band=(1e-7, 1e-6)),
+             "contact": dict(input_band=(1e-3, 1e-2), taylor_band_scale=16.0, min_band=(1e-6, 1e-4))}
+    input_band = BANDS["pinned"]["input_band"]
+    taylor_band_scale = BANDS["pinned"]["taylor_band_scale"]
+    min_band = BANDS["pinned"]["min_band"]
 
     def __init__(self, params: Params | None = None, timestep: float = DEFAULT_TIMESTEP,
                  model_file=None, slip_tol: float = 1e-3, check_warnings: bool = True,
@@ -60,6 +69,8 @@ class MuJoCoEngine:
         if stance not in STANCES:
             raise ValueError(f"MuJoCoEngine stance={stance!r}: choose one of {', '.join(STANCES)}")
         self.stance = stance
+        for name, value in self.BANDS[stance].items():
+            setattr(self, name, value)
         if isinstance(slip_tol, bool) or not isinstance(slip_tol, (int, float)) or not (
                 math.isfinite(slip_tol) and slip_tol > 0):
             raise ValueError(f"MuJoCoEngine slip_tol={slip_tol!r}: must be a positive number of metres")
@@ -67,6 +78,7 @@ class MuJoCoEngine:
         self.data = mujoco.MjData(self.model)
         self.coords = Coordinates(self.model, self.params)
         self.dev = Devices(self.model, self.data, self.coords, self.params, check_warnings)
+        self.dev.correct_velocity = stance == "pinned"
         self.slip_tol = slip_tol
         self.pinned = PinnedStance(self.params, timestep) if stance == "pinned" else None
         # natural_takeoff: no stop event; stance ends when the ground stops pushing (Test 5)

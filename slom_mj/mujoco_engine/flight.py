@@ -48,7 +48,8 @@ def tracked(dev: Devices, log: StrideLog, targets, torques, y_floor: float, phas
     d = dev.data
     n = len(targets)
     if lib is not None and not log.recording:
-        capacity = (dev.model.nuserdata - PHASE2_HEADER) // 2
+        # blocks of whole eights, so the callback's checks fall where the loop's do
+        capacity = (dev.model.nuserdata - PHASE2_HEADER) // 2 // 8 * 8
         for k in range(0, n, capacity):
             failed = _native(dev, log, targets[k:k + capacity], torques[k:k + capacity], y_floor, phase)
             if failed is not None:
@@ -76,7 +77,8 @@ def _native(dev: Devices, log: StrideLog, targets, torques, y_floor: float, phas
     n, u = len(targets), d.userdata
     H = PHASE2_HEADER
     u[:H] = (native.MAGIC, 0, n, dev.dt, dev.iq["leg"], dev.iv["leg"], dev.iv["rotor"],
-             dev.a_leg, dev.a_wheel, y_floor, dev.params.L_to, dev.params.d, 0.0)
+             dev.a_leg, dev.a_wheel, y_floor, dev.params.L_to, dev.params.d,
+             1.0 if dev.correct_velocity else 0.0, 0.0)
     u[H:H + n] = targets
     u[H + n:H + 2 * n] = torques
     try:

@@ -148,7 +148,7 @@ def _visual_geometry(spec: mujoco.MjSpec, p: Params) -> None:
                 setattr(g, attr, value)
 
 
-PHASE2_HEADER = 13   # the userdata header of phase2.c (U_HEADER)
+PHASE2_HEADER = 14   # the userdata header of phase2.c (U_HEADER)
 
 
 def build_model(params: Params, path=None, timestep: float = DEFAULT_TIMESTEP) -> mujoco.MjModel:

@@ -13,7 +13,8 @@
  * would have (it replays up to that count from its saved state).
  *
  * userdata layout: [magic, k (next step), n (steps), dt, leg qpos index, leg dof, rotor
- * dof, leg actuator, wheel actuator, floor, L_to, d, failed at], then the n leg targets,
+ * dof, leg actuator, wheel actuator, floor, L_to, d, correct velocity terms (0/1), failed
+ * at], then the n leg targets,
  * then the n wheel torques.  qpos is (x, z, pitch, rotor, l - L_to) (model.Coordinates).
  * Build: cc -O2 -ffp-contract=off -shared -fPIC (see native.py). */
 #include <math.h>
@@ -23,7 +24,7 @@
 #define SLOM_MAXNV 64
 
 enum { U_MAGIC, U_K, U_N, U_DT, U_IQ_LEG, U_IV_LEG, U_IV_ROTOR, U_A_LEG, U_A_WHEEL, U_FLOOR, U_L_TO,
-       U_D, U_FAILED, U_HEADER };
+       U_D, U_CORRECT, U_FAILED, U_HEADER };
 
 int slom_phase2_header(void) { return U_HEADER; }
 
@@ -48,6 +49,22 @@ void slom_phase2_control(const mjModel* m, mjData* d) {
   mjtNum rhs[2 * SLOM_MAXNV], sol[2 * SLOM_MAXNV];
 
   d->ctrl[aw] = torques[k];
+  if (u[U_CORRECT] != 0.0) {
+    /* MuJoCo's step evaluates the velocity-dependent forces at the stored velocity, half a
+     * step behind the step's time, which leaves a stride first order in the timestep: apply
+     * their difference from the forces at the velocity of the step's own time, v + dt/2 a
+     * (a: the previous step's acceleration), as an applied force (Devices.correct_velocity) */
+    mjtNum vs[SLOM_MAXNV], bt[SLOM_MAXNV];
+    for (int i = 0; i < nv; i++) {
+      vs[i] = d->qvel[i];
+      d->qvel[i] = vs[i] + 0.5 * dt * d->qacc[i];
+    }
+    mj_comVel(m, d);
+    mj_rne(m, d, 0, bt);
+    for (int i = 0; i < nv; i++) d->qvel[i] = vs[i];
+    mj_comVel(m, d);
+    for (int i = 0; i < nv; i++) d->qfrc_applied[i] = d->qfrc_bias[i] - bt[i];
+  }
   /* the smooth forces (no constraint is active in phase 2), and the leg's unit vector */
   for (int i = 0; i < nv; i++) {
     rhs[i] = d->qfrc_passive[i] - d->qfrc_bias[i] + d->qfrc_applied[i];

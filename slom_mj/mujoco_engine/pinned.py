@@ -28,7 +28,7 @@ from scipy.optimize import brentq
 from .. import friction
 from ..params import Params
 from ..stride import State, StrideResult
-from .devices import Devices
+from .devices import Devices, MuJoCoWarningError
 from .log import StrideLog
 from .model import ModelError
 
@@ -135,6 +135,9 @@ def land_and_stance(dev: Devices, log: StrideLog, pinned: PinnedStance, q_td, v_
         q0, v0, a0, t0 = dB.qpos.copy(), dB.qvel.copy(), dB.qacc.copy(), dB.time
         mujoco.mj_step(mB, dB)
         dev.steps_taken += 1
+        if not (np.all(np.isfinite(dB.qpos)) and np.all(np.isfinite(dB.qvel))) or dB.warning.number.any():
+            raise MuJoCoWarningError(f"MuJoCo produced a non-finite state or a warning in the stance model "
+                                     f"at t={dB.time:.4f} s")
         if not natural_takeoff and q0[1] < 0.0 <= dB.qpos[1]:     # l reaches L_to from below
             break
         if not 0.0 < dB.qpos[0] < math.pi:
