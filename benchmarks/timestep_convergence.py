@@ -38,8 +38,13 @@ def fitted_order(timesteps, errors) -> float | None:
     return float(np.polyfit(np.log(timesteps), np.log(e), 1)[0])
 
 
+# the reference of the one-stride study: 100 times tighter than the engine's default, so
+# its own error (about 1e-12) stays below what is measured
+REFERENCE_TOL = dict(rtol=1e-12, atol=1e-14)
+
+
 def one_stride(stance: str, timesteps=TIMESTEPS, landings=LANDINGS) -> list[dict]:
-    ref_map = ReturnMap(ReferenceEngine(), ("ds",), Inputs(0.05))
+    ref_map = ReturnMap(ReferenceEngine(**REFERENCE_TOL), ("ds",), Inputs(0.05))
     x = State.from_vector(fixed_point(ref_map, [0.05]).x)
     rows = []
     for H in landings:

@@ -31,8 +31,9 @@ class Tol:
 
 _DIGITS = ("the thesis prints 5-6 significant digits, from MATLAB's ode45 at 1e-6 and interp1 "
            "event location: up to 8e-4 relative in thetadot")
-_MUJOCO_STANCE = ("MuJoCo's stance is first order in the timestep (3.4e-4 in thetadot after one "
-                  "stride at 0.5 ms), and its map a few 1e-5 rad/s of touchdown jitter")
+_MUJOCO_STANCE = ("MuJoCo's stride (rigid impacts from its own M and J, the pinned stance by RK4, "
+                  "flight second order) is within 1e-8 of the reference's at 0.5 ms, so the same "
+                  "bound as the reference engine's")
 
 # check -> design source or engine -> tolerance.  "thesis": computed from the thesis's own
 # printed (A, B), so only its rounding separates the two.
@@ -44,18 +45,18 @@ TOL: dict[str, dict[str, Tol]] = {
     "table_2_7": {   # open-loop eigenvalues, 15 rows
         "reference": Tol(rel=5e-3, abs=5e-4, why="0.5 %, with 5e-4 absolute where an eigenvalue is small "
                          "(lambda_2 crosses 0 near Delta s = 0.045 m; the same band scatters 2-4e-4)"),
-        "mujoco": Tol(rel=1e-2, abs=2e-3, why="MuJoCo's linearization uses a 50x wider band for Delta s "
-                      "(its map jitters about 1e-5 rad/s): 1 %, 2e-3 absolute"),
+        "mujoco": Tol(rel=5e-3, abs=5e-4, why="as on the reference engine, with the same band: "
+                      + _MUJOCO_STANCE),
     },
     "linear_220": {  # (2.20): A and B at Delta s = 0.05 m
         "reference": Tol(rel=5e-3, abs=2e-3, why="0.5 %, 2e-3 absolute for entries below 0.4 (the printed "
                          "4 decimals and the ode45 map)"),
-        "mujoco": Tol(rel=2e-2, abs=5e-3, why="2 %, 5e-3 absolute: " + _MUJOCO_STANCE),
+        "mujoco": Tol(rel=5e-3, abs=2e-3, why="as on the reference engine: " + _MUJOCO_STANCE),
     },
     "lqr_37": {      # (3.7): K_p and the closed-loop poles
         "thesis": Tol(rel=1e-2, why="dlqr on the printed (A, B): 4-digit rounding"),
         "reference": Tol(rel=5e-3, abs=1e-3, why="dlqr on the engine's own (A, B), which is within 0.5 %"),
-        "mujoco": Tol(rel=3e-2, abs=3e-3, why="dlqr on MuJoCo's (A, B), within 2 % of (2.20)"),
+        "mujoco": Tol(rel=5e-3, abs=1e-3, why="dlqr on MuJoCo's own (A, B), which is within 0.5 %"),
     },
     "table_3_1": {   # observer gains
         "thesis": Tol(rel=1e-2, why="placement on the printed (A, C A): 4-digit rounding"),
@@ -95,14 +96,16 @@ TOL: dict[str, dict[str, Tol]] = {
 # Section 2.3's Tests 1-6 (python -m slom_mj.validate): per engine, the bound on each check.
 # Tolerances per engine, and why.  Reference: DOP853 at rtol 1e-10 keeps energy (about
 # 33 J) to 1e-7 J over a phase, positions and momenta to 1e-9; impact maps are linear
-# algebra.  MuJoCo: its flight is second order (1e-6); its soft contact and latch make the
-# stance first order (5e-3 J) and the impacts agree with the rigid maps within 0.5 %; the
-# natural take-off is sampled once a step (the foot moves 0.85 mm a step: 5e-4 m).
+# algebra.  MuJoCo: its impacts are rigid, from its own mass matrix and foot Jacobian
+# (linear algebra: 1e-9 relative); its flight is second order with the leg tracked and
+# no constraint active (energy 3e-13 J over a phase, the CG within 1e-9 m of its parabola,
+# the angular momentum 1e-8); its stance is RK4 on the pinned-foot model at 1 ms (energy
+# 5e-9 J); the natural take-off is interpolated between stance samples (1e-6 m).
 TESTS_TOL = {
     "reference": dict(energy_flight=1e-7, energy_stance=1e-7, loss_rel=1e-9, ballistic=1e-9,
                       natural=1e-9, momentum=1e-9, thesis_natural=1e-4),
-    "mujoco": dict(energy_flight=1e-6, energy_stance=5e-3, loss_rel=5e-3, ballistic=1e-6,
-                   natural=5e-4, momentum=1e-6, thesis_natural=5e-4),
+    "mujoco": dict(energy_flight=1e-9, energy_stance=1e-7, loss_rel=1e-9, ballistic=1e-8,
+                   natural=1e-6, momentum=1e-7, thesis_natural=1e-4),
 }
 THESIS_DROP_TOL = 3e-3   # J: the thesis prints 0.441 (its g = 9.8 gives 0.4410; ours 9.81: 0.4415)
 

@@ -48,15 +48,15 @@ class MuJoCoEngine:
 
     `input_band`: the default central-difference band for the inputs (Delta s, tau);
     `taylor_band_scale`: how much wider than the reference's the Taylor model's band is;
-    `min_band`: the narrowest band the map's smoothness supports.  The pinned mode's map is
-    smooth to about 1e-9 (the thesis's band of 2e-5 m gives B to 3e-5); its step counts
-    still change where an event crosses the step grid, which the Taylor model's third
-    differences see unless their band is 4 times the reference's.  The contact mode's
-    touchdown, inside a step, gives its map a jitter of about 1e-5 rad/s: a 50 times wider
-    band for Delta s, 16 times for the Taylor model."""
+    `min_band`: the narrowest band the map's smoothness supports.  The pinned mode's stride
+    is within about 1e-8 of the reference's at the default timestep and its map is smooth:
+    the thesis's band of 2e-5 m, and the reference's Taylor band (its D1 and D2 within
+    1.3 % of the reference's).  The contact mode's touchdown, inside a step, gives its map
+    a jitter of about 1e-5 rad/s: a 50 times wider band for Delta s, 16 times for the
+    Taylor model."""
 
     name = "mujoco"
-    BANDS = {"pinned": dict(input_band=(2e-5, 1e-2), taylor_band_scale=4.0, min_band=(1e-7, 1e-6)),
+    BANDS = {"pinned": dict(input_band=(2e-5, 1e-2), taylor_band_scale=1.0, min_band=(1e-7, 1e-6)),
              "contact": dict(input_band=(1e-3, 1e-2), taylor_band_scale=16.0, min_band=(1e-6, 1e-4))}
     input_band = BANDS["pinned"]["input_band"]
     taylor_band_scale = BANDS["pinned"]["taylor_band_scale"]
