@@ -114,3 +114,35 @@ def test_mu_rules():
         Params(mu=0.0)
     with pytest.raises(Exception, match="must be finite"):
         Params(m_b=math.inf)
+
+
+def _wheel_lqr_dan(engine):
+    from slom_mj.analysis import ReturnMap
+    from slom_mj.closed_loop import run
+    from slom_mj.controllers import build, design_model
+    from slom_mj.terrain import Terrain
+    design, _ = design_model("reference", P, ("tau",))
+    ctrl = build("wheel-lqr", "reference", P)
+    ctrl.at_setpoint(design.x_bar, design.u_bar)
+    return run(ReturnMap(engine, ("tau",), Inputs(0.05)), ctrl, design.x_bar, Terrain("DAN", -0.5),
+               max_hops=60)
+
+
+def test_hard_landings_need_the_same_friction_on_both_engines():
+    """wheel-lqr after a 0.5 m drop: its fourth landing needs |P_x / P_y| of about 2.5;
+    the two engines agree on every hop's need to 1e-4 and both converge."""
+    from slom_mj.mujoco_engine import MuJoCoEngine
+    from slom_mj.reference import ReferenceEngine
+    ref, mj = _wheel_lqr_dan(ReferenceEngine(P)), _wheel_lqr_dan(MuJoCoEngine(P))
+    assert ref.converged and mj.converged and ref.hops == mj.hops
+    assert 2.3 < ref.friction_peak < 2.7
+    np.testing.assert_allclose(mj.friction_ratio, ref.friction_ratio, rtol=1e-4)
+
+
+def test_the_soft_contact_says_when_its_cone_saturates():
+    """MuJoCo's soft contact (stance="contact", friction 2 in the model) cannot hold that
+    landing: the run ends as a simulation failure that names the cone, never as a silent
+    slide or a wrong foot_lifted."""
+    from slom_mj.mujoco_engine import MuJoCoEngine
+    res = _wheel_lqr_dan(MuJoCoEngine(P, stance="contact"))
+    assert res.status == "fell" and "friction cone" in res.reason, res.reason

@@ -107,7 +107,9 @@ def phase2(dev: Devices, log: StrideLog, p: Params, y_ground: float, ds: float, 
            T2: float, t2: float, t3: float, lib) -> StrideResult | None:
     """Flight phase 2: the quintic and the wheel torque over the grid of step times."""
     d, dt = dev.data, dev.dt
-    n2 = max(0, math.ceil((t3 - d.time) / dt - 1e-12))
+    # steps up to the first whose torque window [t - dt/2, t + dt/2] reaches t3 (the
+    # windows of phase 1's end and phase 2's must cover [t2, t3] whole: the torque's impulse)
+    n2 = max(0, math.ceil((t3 - d.time) / dt + 0.5 - 1e-9))
     times = d.time + dt * np.arange(n2)
     targets = quintic(p.L_to, ds, T2, times + dt - t2)[0] - p.L_to
     if tau != 0.0:

@@ -12,6 +12,7 @@ import math
 
 import numpy as np
 
+from .. import friction
 from ..stride import State, StrideResult
 from .devices import FLIGHT_T_MAX, Devices
 from .log import StrideLog
@@ -80,6 +81,8 @@ def land_and_stance(dev: Devices, log: StrideLog, ds: float, H: float, t3: float
     dev.flags(contact=True, limit=False)
     i_leg, i_pitch = dev.iq["leg"], dev.iq["pitch"]
     fr = 0.0
+    impulse = np.zeros(2)          # the contact's (normal, tangential) impulse over the impact
+    cone = float(dev.model.geom_friction[dev.model.geom("foot").id][0])
     n = 0
     chunk = STANCE_CHUNK
     f_prev = l_prev = 0.0
@@ -102,6 +105,14 @@ def land_and_stance(dev: Devices, log: StrideLog, ds: float, H: float, t3: float
         t0 = d.time
         log.step("stance")
         n += 1
+        f = dev.contact_force()
+        if n <= LANDING_IMPACT_STEPS:
+            impulse += dt * np.array([f[0], math.hypot(f[1], f[2])])
+        if f[0] > 0 and math.hypot(f[1], f[2]) >= (1 - 1e-6) * cone * f[0]:
+            # the soft contact can hold no more: the no-slip foot is not being simulated
+            where = "landing impact" if n <= LANDING_IMPACT_STEPS else "stance"
+            return log.fail("simulation_error", f"the foot contact reached its friction cone (mu = {cone:g} "
+                            f"in the model) in the {where} at t={d.time:.4f} s")
         if n == LANDING_IMPACT_STEPS:
             log.energies["landing_after"] = dev.coords.energy(d.qpos, d.qvel + 0.5 * dt * d.qacc)
         if natural_takeoff:
@@ -133,4 +144,7 @@ def land_and_stance(dev: Devices, log: StrideLog, ds: float, H: float, t3: float
     log.extra["foot_slip"] = dev.foot()[0] - x_td
     nxt = State(theta=float(q[3]), ldot=float(qd[2]), thetadot=float(qd[3]), w_r=w_r,
                 x_foot=float(x_td), y_ground=float(H))
-    return log.done(nxt, t0 + alpha * dt)
+    log.extra["touchdown_time"] = t_td
+    res = log.done(nxt, t0 + alpha * dt)
+    landing = impulse[1] / impulse[0] if impulse[0] > 0 else math.nan
+    return friction.judge(p, res, landing, fr, t_td)
