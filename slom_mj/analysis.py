@@ -19,7 +19,7 @@ from .stride import Engine, Inputs, State, StateError, StrideFailed, StrideResul
 INPUT_NAMES = ("ds", "tau")
 # Singular values of a controllability or observability matrix below this fraction of the
 # largest count as zero.  A linearization by central differences is accurate to about 1e-6
-# relative on the reference engine and 1e-5 on MuJoCo (its step jitter over the band); the
+# relative on the reference engine and on MuJoCo (1e-5 with its soft-contact stance); the
 # nominal hopper's smallest ratio is 3.4e-3, an uncontrollable one (d = 0) gives 1e-15.
 RANK_RTOL = 1e-6
 # Band for the rotor speed and the torque (not in the thesis; the map is linear in both).
