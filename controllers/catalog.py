@@ -9,6 +9,7 @@ import numpy as np
 from slom_mj import thesis
 
 from .linear import ObserverFeedback, StateFeedback, lqr_gain, placement_gain
+from .mpc import RecedingHorizon
 from .registry import DesignContext, register
 from .sliding import GaoDSMC, SaturationDSMC, switching_matrix, switching_vector
 from .taylor import OptimalFeedback
@@ -153,3 +154,37 @@ def dual_dsmc_sat(ctx: DesignContext):
     """Sliding mode of 5.4, the saturation law with the thesis's printed K, phi and gamma."""
     return SaturationDSMC(ctx.design3, _dual_switching(ctx), thesis.DISTURBANCE_BOUND, name=ctx.name,
                           **thesis.DUAL_SATURATION_LAW)
+
+
+# --- beyond the thesis: a controller that knows its limits (6.2.5) --------------------------
+
+MPC_HORIZON = 5    # hops; with the LQR's terminal cost, unconstrained it is the LQR for any
+
+
+def _box(ctx: DesignContext, inputs) -> tuple[np.ndarray, np.ndarray]:
+    p = ctx.params
+    lo = np.array([0.0 if n == "ds" else -p.tau_max for n in inputs])
+    hi = np.array([p.ds_max if n == "ds" else p.tau_max for n in inputs])
+    return lo, hi
+
+
+@register("mpc", inputs=CH3, chapter=3)
+def mpc(ctx: DesignContext):
+    """Receding-horizon control with the box 0 <= Delta s <= ds_max, the LQR's weights (3.7)
+    and its Riccati terminal cost: the LQR wherever the box is not reached."""
+    return RecedingHorizon(ctx.design, thesis.LQR_Q, thesis.LQR_R, *_box(ctx, CH3), MPC_HORIZON, name=ctx.name)
+
+
+@register("wheel-mpc", inputs=CH4, chapter=4)
+def wheel_mpc(ctx: DesignContext):
+    """Receding-horizon control of the wheel with |tau| <= tau_max and the weights of (4.15)."""
+    return RecedingHorizon(ctx.design, thesis.WHEEL_LQR_Q, thesis.WHEEL_LQR_R, *_box(ctx, CH4), MPC_HORIZON,
+                           name=ctx.name)
+
+
+@register("dual-mpc", inputs=CH5, chapter=5)
+def dual_mpc(ctx: DesignContext):
+    """Receding-horizon control of both inputs on the three-state model, with the LQR weight
+    of (3.7) on the state and R = diag(200, 5000) ((3.7)'s and (4.15)'s) on the inputs."""
+    return RecedingHorizon(ctx.design3, thesis.LQR_Q, np.diag([thesis.LQR_R, thesis.WHEEL_LQR_R]),
+                           *_box(ctx, CH5), MPC_HORIZON, name=ctx.name)

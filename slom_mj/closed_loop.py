@@ -186,12 +186,53 @@ class ClosedLoopResult:
 
 
 def clip_inputs(rmap: ReturnMap, u) -> tuple[np.ndarray, np.ndarray]:
+    """The inputs the actuators apply: clipped to their limits, then rounded to their grids
+    (Params.ds_quantum, tau_quantum: digital inputs) within the limits.  Returns (u,
+    clipped)."""
     p = rmap.engine.params
     lo = np.array([0.0 if n == "ds" else -p.tau_max for n in rmap.inputs])
     hi = np.array([p.ds_max if n == "ds" else p.tau_max for n in rmap.inputs])
     u = np.asarray(u, dtype=float)
     uc = np.clip(u, lo, hi)
-    return uc, uc != u
+    clipped = uc != u
+    q = np.array([p.ds_quantum if n == "ds" else p.tau_quantum for n in rmap.inputs])
+    if np.any(q > 0):
+        grid = np.where(q > 0, q, 1.0)
+        rounded = np.round(uc / grid) * grid
+        # the nearest grid point inside the limits
+        rounded = np.where(rounded > hi, rounded - grid, np.where(rounded < lo, rounded + grid, rounded))
+        uc = np.where(q > 0, rounded, uc)
+    return uc, clipped
+
+
+@dataclass(frozen=True)
+class Sensor:
+    """What the controller measures: the state plus Gaussian noise of standard deviation
+    `noise` per component (theta, ldot, thetadot, w_r; missing ones 0), drawn from `seed`;
+    and, with delay = 1, the input computed from hop k's measurement is applied at hop k+1
+    (the nominal input at hop 0)."""
+
+    noise: tuple = ()
+    delay: int = 0
+    seed: int = 0
+
+    def __post_init__(self):
+        bad = [v for v in self.noise if not (isinstance(v, (int, float)) and math.isfinite(v) and v >= 0)]
+        if bad or len(self.noise) > 4:
+            raise ValueError(f"sensor noise {self.noise!r}: up to 4 standard deviations >= 0 "
+                             "(theta, ldot, thetadot, w_r)")
+        if self.delay not in (0, 1):
+            raise ValueError(f"input delay {self.delay!r}: 0 or 1 hop")
+
+    def measure(self, x: np.ndarray, rng) -> np.ndarray:
+        if not any(self.noise):
+            return x
+        sd = np.zeros(x.size)
+        sd[: min(len(self.noise), x.size)] = self.noise[: x.size]
+        return x + sd * rng.standard_normal(x.size)
+
+
+PERFECT = Sensor()
 
 
 def _stride(rmap: ReturnMap, state, u, H: float, trajectory: bool) -> StrideResult:
@@ -203,15 +244,19 @@ def _stride(rmap: ReturnMap, state, u, H: float, trajectory: bool) -> StrideResu
 
 def run(rmap: ReturnMap, controller, x_bar, terrain: Terrain = FLAT, x0=None,
         max_hops: int = 200, tol: float = CONVERGENCE_TOL, trajectory: bool = False,
-        until_converged: bool = True) -> ClosedLoopResult:
+        until_converged: bool = True, sensor: Sensor = PERFECT) -> ClosedLoopResult:
     """Run `controller` on the plant `rmap` from x0 (default: the fixed point x_bar), until it
     converges (or, with until_converged=False, for all max_hops unless it falls: the
-    status still says whether and when it converged)."""
+    status still says whether and when it converged).  `terrain`: a step disturbance or
+    `RoughTerrain`; `sensor`: noise on what the controller measures, a one-hop delay."""
     x_bar = np.asarray(x_bar, dtype=float)
     x = x_bar.copy() if x0 is None else np.asarray(x0, dtype=float)
     if x.shape != x_bar.shape:
         raise ValueError(f"initial state of length {x.size}: the plant's state has {x_bar.size}")
-    controller.reset(x)
+    rng = np.random.default_rng(sensor.seed)
+    pending = None                      # the delayed input
+    x_meas = sensor.measure(x, rng)     # what the controller sees (x itself without noise)
+    controller.reset(x_meas)
     state = State.from_vector(x)
     out = ClosedLoopResult(status="max_hops", reason="", converged_at=None, fail_hop=None,
                            x0=x.copy(), estimate0=controller.estimate(), x_foot0=state.x_foot,
@@ -222,7 +267,12 @@ def run(rmap: ReturnMap, controller, x_bar, terrain: Terrain = FLAT, x0=None,
     first_check = terrain.last_disturbed_hop + 1
     held = 0
     for k in range(max_hops):
-        u_cmd = np.atleast_1d(controller(x, k))
+        u_new = np.atleast_1d(controller(x_meas, k))
+        if sensor.delay:
+            u_cmd = np.atleast_1d(np.asarray(controller.u_bar, dtype=float)) if pending is None else pending
+            pending = u_new
+        else:
+            u_cmd = u_new
         u, clipped = clip_inputs(rmap, u_cmd)
         controller.applied(u)
         H = terrain.landing_height(k)
@@ -234,7 +284,8 @@ def run(rmap: ReturnMap, controller, x_bar, terrain: Terrain = FLAT, x0=None,
             break
         state = res.state
         x = rmap.vector(state)
-        controller.observe(x)
+        x_meas = sensor.measure(x, rng)
+        controller.observe(x_meas)
         out.records.append(Hop(**hop, x_next=x.copy(), estimate=controller.estimate()))
         dev = np.abs((x - x_bar)[:n_reg])
         if k + 1 >= first_check and out.converged_at is None:

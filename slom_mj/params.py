@@ -66,6 +66,11 @@ class Params:
     T_a: float = _f(0.26, "flight phase 2 (actuation) duration", "s")
     T_a_max_fraction: float = _f(
         0.7, "flight phase 2 lasts min(T_a, this * T_est): short hops adapt", "1", _FRACTION)
+    # --- digital inputs (thesis recommendation 6.2.4) --------------------------------
+    ds_quantum: float = _f(0.0, "grid of the applied spring retraction: every Delta s is rounded "
+                           "to a multiple of it (0: continuous)", "m", _NONNEG)
+    tau_quantum: float = _f(0.0, "grid of the applied rotor torque: every tau is rounded to a "
+                            "multiple of it (0: continuous)", "N m", _NONNEG)
     # --- the ground (thesis recommendation 6.2.3) ------------------------------------
     mu: float = _f(math.inf, "foot-ground friction coefficient: a landing impulse or stance force "
                    "outside |R_x / R_y| <= mu slips (inf: the thesis's no-slip foot)", "1")

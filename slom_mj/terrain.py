@@ -58,3 +58,87 @@ class Terrain:
 
 
 FLAT = Terrain("UAN", 0.0)
+
+
+# --- random rough terrain (thesis recommendation 6.2.3: a ground with unevenness) -----------
+ROUGH_MODELS = ("gaussian", "walk")
+_ROUGH_BLOCK = 256          # heights are drawn in blocks of this many landings
+
+
+@dataclass(frozen=True)
+class RoughTerrain:
+    """A landing height that changes every hop, drawn from a seeded distribution:
+    "gaussian", i.i.d. N(0, sigma^2) about the take-off ground; or "walk", a random walk
+    whose steps are N(0, sigma^2).  max_step (m, or None) caps the change between two
+    landings (and between the take-off ground and the first).  The heights are a fixed
+    function of (model, sigma, seed, max_step): a run replays exactly."""
+
+    sigma: float
+    seed: int = 0
+    model: str = "gaussian"
+    max_step: float | None = None
+
+    kind = "rough"
+    last_disturbed_hop = 10 ** 9      # every landing is disturbed: a run never "converges"
+
+    def __post_init__(self):
+        if not (isinstance(self.sigma, (int, float)) and not isinstance(self.sigma, bool)
+                and math.isfinite(self.sigma) and self.sigma >= 0):
+            raise TerrainError(f"rough terrain sigma={self.sigma!r}: must be a number of metres >= 0")
+        if isinstance(self.seed, bool) or not isinstance(self.seed, int) or self.seed < 0:
+            raise TerrainError(f"rough terrain seed={self.seed!r}: must be a whole number >= 0")
+        if self.model not in ROUGH_MODELS:
+            raise TerrainError(f"unknown rough terrain model {self.model!r}; choose one of "
+                               f"{', '.join(ROUGH_MODELS)}")
+        if self.max_step is not None and not (isinstance(self.max_step, (int, float))
+                                              and math.isfinite(self.max_step) and self.max_step > 0):
+            raise TerrainError(f"rough terrain max_step={self.max_step!r}: must be a number of metres > 0")
+
+    def heights(self, n: int):
+        """The first n landing heights (m, relative to the take-off ground of hop 0)."""
+        blocks = -(-max(n, 1) // _ROUGH_BLOCK)
+        return _rough_heights(self.sigma, self.seed, self.model, self.max_step, blocks)[:n]
+
+    def landing_height(self, k: int) -> float:
+        return float(self.heights(k + 1)[k])
+
+    @property
+    def H(self) -> float:
+        return self.sigma
+
+    def as_tuple(self) -> tuple:
+        return (self.model, float(self.sigma), int(self.seed), self.max_step)
+
+
+def _rough_heights(sigma: float, seed: int, model: str, max_step, blocks: int):
+    import numpy as np
+    key = (sigma, seed, model, max_step)
+    have = _ROUGH_CACHE.get(key)
+    if have is None or have.size < blocks * _ROUGH_BLOCK:
+        # the generator's draws are a fixed sequence: a longer draw extends a shorter one
+        z = np.random.default_rng(seed).standard_normal(blocks * _ROUGH_BLOCK) * sigma
+        heights = np.empty_like(z)
+        prev = 0.0
+        for i, v in enumerate(z):
+            target = v if model == "gaussian" else prev + v
+            if max_step is not None:
+                target = min(max(target, prev - max_step), prev + max_step)
+            heights[i] = prev = target
+        if len(_ROUGH_CACHE) > 4096:
+            _ROUGH_CACHE.clear()
+        _ROUGH_CACHE[key] = have = heights
+    return have
+
+
+_ROUGH_CACHE: dict = {}
+
+
+def make_terrain(kind: str, H: float = 0.0, sigma: float | None = None, seed: int = 0,
+                 model: str = "gaussian", max_step: float | None = None):
+    """A step disturbance (kind UAN, DAN, UDTN, DUTN with its height H) or rough terrain
+    (kind "rough" with sigma, seed, model, max_step)."""
+    if kind == "rough":
+        if sigma is None:
+            raise TerrainError("rough terrain needs its sigma (m)")
+        return RoughTerrain(float(sigma), seed, model, max_step)
+    return Terrain(kind, H)

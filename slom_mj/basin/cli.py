@@ -130,6 +130,9 @@ def main(argv=None) -> int:
         params = parse_set(args.sets)
         mapping = args.map is not None   # a map draws one cell: its defaults are single
         ctrls = _choices(args.controller or ["lqr"], CONTROLLERS, "controller")
+        if "rough" in (args.disturbance or []):
+            raise CLIError("--disturbance rough: rough terrain has no step height to search; its survival "
+                           "statistics are python -m slom_mj.robust --sigma ...")
         dists = _choices(args.disturbance or ["UAN" if mapping else "all"], DISTURBANCES, "disturbance")
         if not (math.isfinite(args.resolution) and args.resolution > 0):
             raise CLIError(f"--resolution {args.resolution!r}: must be a positive number of metres")

@@ -13,7 +13,7 @@ import numpy as np
 
 from .. import __version__
 from ..params import Params
-from ..terrain import Terrain
+from ..terrain import RoughTerrain, Terrain
 
 CRITERIA = ("converge", "no-saturation")
 DESIGNS = ("same", "reference", "mujoco", "thesis")
@@ -37,12 +37,20 @@ class RunSpec:
     params: tuple        # sorted (name, value) overrides of Params
     dx0: tuple = ()      # initial deviation from the fixed point (basin maps)
     criterion: str = "converge"   # or "no-saturation": a run that reaches an actuator limit fails
+    # a survival trial (slom_mj.robust): rough terrain (model, sigma, seed, max_step) and the
+    # sensor (noise per component, delay, seed); the run goes all max_hops, and surviving
+    # them is what counts
+    terrain: tuple = ()
+    sensor: tuple = ()
 
     @property
     def key(self) -> str:
-        return json.dumps([self.controller, self.design, self.engine, self.disturbance,
-                           round(self.H, 9), self.max_hops, list(self.params),
-                           [round(v, 12) for v in self.dx0], self.criterion])
+        base = [self.controller, self.design, self.engine, self.disturbance,
+                round(self.H, 9), self.max_hops, list(self.params),
+                [round(v, 12) for v in self.dx0], self.criterion]
+        if self.terrain or self.sensor:
+            base += [list(self.terrain), [list(v) if isinstance(v, tuple) else v for v in self.sensor]]
+        return json.dumps(base)
 
 
 @dataclass(frozen=True)
@@ -150,7 +158,7 @@ def _json_number(v: float) -> float | None:
 
 def run_one(spec: RunSpec) -> dict:
     """Run one closed loop; returns a JSON-able record."""
-    from ..closed_loop import run
+    from ..closed_loop import PERFECT, Sensor, run
     from ..controllers import PLANT_INPUTS
     t0 = time.perf_counter()
     plant_design, rmap = plant(spec.engine, spec.params, PLANT_INPUTS[spec.controller])
@@ -161,10 +169,20 @@ def run_one(spec: RunSpec) -> dict:
         dx0 = np.zeros(plant_design.n)
         dx0[: len(spec.dx0)] = spec.dx0
         x0 = plant_design.x_bar + dx0
-    res = run(rmap, ctrl, plant_design.x_bar, Terrain(spec.disturbance, spec.H), x0=x0,
-              max_hops=spec.max_hops)
+    if spec.terrain:
+        model, sigma, seed, max_step = spec.terrain
+        terrain = RoughTerrain(sigma, seed, model, max_step)
+    else:
+        terrain = Terrain(spec.disturbance, spec.H)
+    sensor = Sensor(tuple(spec.sensor[0]), spec.sensor[1], spec.sensor[2]) if spec.sensor else PERFECT
+    trial = bool(spec.terrain or spec.sensor)
+    res = run(rmap, ctrl, plant_design.x_bar, terrain, x0=x0, max_hops=spec.max_hops,
+              until_converged=not trial, sensor=sensor)
     within_limits = not res.clipped.any() and res.extra.get("w_r_limit_exceeded", 0) == 0
-    survived = res.converged and (spec.criterion != "no-saturation" or within_limits)
+    if trial:     # a survival trial: standing after max_hops (within the limits, if asked)
+        survived = res.status != "fell" and (spec.criterion != "no-saturation" or within_limits)
+    else:
+        survived = res.converged and (spec.criterion != "no-saturation" or within_limits)
     # the spec as JSON gives it back, so a fresh record equals the one read from a store
     return dict(key=spec.key, spec=json.loads(json.dumps(asdict(spec))), status=res.status, converged=survived,
                 hops=res.hops, converged_at=res.converged_at, reason=res.reason,

@@ -1,0 +1,187 @@
+"""python -m slom_mj.robust: survival on random rough terrain, with digital inputs, sensor
+noise and delay (thesis recommendations 6.2.3-6.2.5).
+
+For each controller, engine and terrain roughness sigma: N seeded trials, each a closed
+loop from the fixed point for a fixed number of hops over a ground whose height changes
+every landing (i.i.d. Gaussian, or a random walk; capped by --max-step).  Reports the
+fraction that survive with its Wilson 95 % interval, the median hops to fall, and the fall
+reasons.  Digital inputs: --set ds_quantum=0.001 (and tau_quantum) round every applied
+input to its grid.  Trials are the basin tool's unit of work: --out is the same resumable
+store, --workers and --scheduler the same executors.
+
+    python -m slom_mj.robust --controller lqr --controller mpc --sigma 0.005 --sigma 0.01
+    python -m slom_mj.robust --controller lqr --set ds_quantum=0.001 --limit-cycle
+"""
+from __future__ import annotations
+
+import argparse
+import csv
+import json
+import os
+import sys
+import time
+
+import numpy as np
+
+from ..basin.executors import DaskExecutor, local_executor
+from ..basin.runs import CRITERIA, SweepSettings, run_one
+from ..basin.store import Progress, Store
+from ..cli import CLIError, Parser, check_distinct, check_output_file, entry, negative_values, user_errors
+from ..engines import ENGINE_CHOICES
+from ..params import parse_set
+from ..terrain import ROUGH_MODELS
+from .survival import Study, summarise
+
+PROG = "python -m slom_mj.robust"
+SIGMAS = (0.005, 0.01, 0.02, 0.04)
+
+
+def parser() -> argparse.ArgumentParser:
+    ap = Parser(prog=PROG, description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--controller", action="append", help="controller (repeatable; default lqr)")
+    ap.add_argument("--engine", action="append", choices=ENGINE_CHOICES, help="plant engine (default reference)")
+    ap.add_argument("--sigma", action="append", type=float, help="terrain roughness, m (repeatable; "
+                    "default " + " ".join(f"{s:g}" for s in SIGMAS) + ")")
+    ap.add_argument("--trials", type=int, default=200, help="seeded trials per setting (default 200)")
+    ap.add_argument("--hops", type=int, default=200, help="hops a trial must survive (default 200)")
+    ap.add_argument("--model", default="gaussian", help=f"terrain: {' or '.join(ROUGH_MODELS)} (default gaussian)")
+    ap.add_argument("--max-step", type=float, default=None, help="cap on the change between landings, m")
+    ap.add_argument("--noise", type=float, nargs="+", default=[], metavar="SD",
+                    help="sensor noise: standard deviations of theta, ldot, thetadot (and w_r)")
+    ap.add_argument("--delay", type=int, default=0, help="input delay, hops: 0 or 1")
+    ap.add_argument("--seed", type=int, default=0, help="the first trial's seed (default 0)")
+    ap.add_argument("--criterion", default="converge", choices=CRITERIA,
+                    help="no-saturation: a trial that reaches an actuator limit does not survive")
+    ap.add_argument("--set", dest="sets", action="append", default=[], metavar="NAME=VALUE")
+    ap.add_argument("--workers", type=int, default=None, help="processes (default: the machine's cores)")
+    ap.add_argument("--scheduler", default=None, metavar="ADDRESS", help="a Dask scheduler to spread trials over")
+    ap.add_argument("--out", default=None, metavar="FILE", help="JSON-lines record of every trial (resumable)")
+    ap.add_argument("--any-version", action="store_true", help="reuse a store written by another version")
+    ap.add_argument("--csv", default=None, metavar="FILE", help="write the table as CSV")
+    ap.add_argument("--png", default=None, metavar="FILE", help="survival against sigma, one curve a controller")
+    ap.add_argument("--json", action="store_true", help="print one JSON object")
+    ap.add_argument("--limit-cycle", action="store_true",
+                    help="instead: run each controller from its fixed point on flat ground for --hops "
+                         "and report where it settles (with digital inputs: the cycle's amplitude)")
+    return ap
+
+
+def main(argv=None) -> int:
+    args = parser().parse_args(negative_values(argv))
+    t0 = time.perf_counter()
+    with user_errors(PROG):
+        params = parse_set(args.sets)
+        controllers = tuple(args.controller or ["lqr"])
+        from ..controllers import REGISTRY
+        for c in controllers:
+            if c not in REGISTRY:
+                raise CLIError(f"--controller {c!r}: choose one of {', '.join(REGISTRY)}")
+        engines = tuple(dict.fromkeys(args.engine or ["reference"]))
+        if args.limit_cycle:
+            from .cycles import limit_cycle, cycle_table
+            rows = [limit_cycle(c, e, params, args.hops) for c in controllers for e in engines]
+            print(json.dumps(rows) if args.json else cycle_table(rows))
+            return 0
+        study = Study(controllers, engines, tuple(args.sigma or SIGMAS), args.trials, args.hops, args.model,
+                      args.max_step, tuple(args.noise), args.delay, args.seed,
+                      SweepSettings.overriding(params).params, args.criterion)
+        outputs = {f"--{k}": v for k, v in (("csv", args.csv), ("png", args.png), ("out", args.out)) if v}
+        for what, path in outputs.items():
+            check_output_file(path, what)
+        check_distinct(outputs)
+        workers = (os.cpu_count() or 1) if args.workers is None else args.workers
+        if workers < 1:
+            raise CLIError(f"--workers {args.workers!r}: must be >= 1")
+        store = Store(args.out, study.config(), any_version=args.any_version, kind="robust",
+                      warn=lambda text: print(f"robust: warning: {text}", file=sys.stderr))
+        try:
+            todo = [spec for _, spec in study.specs() if spec.key not in store.records]
+            executor = DaskExecutor(args.scheduler) if args.scheduler else \
+                local_executor(study.settings, controllers, engines, workers if len(todo) > 1 else 1)
+            progress = Progress(not args.json, "trials")
+            try:
+                for rec in executor.map_unordered(run_one, todo):
+                    store.add(rec)
+                    progress.tick(0)
+            except KeyboardInterrupt:
+                print(f"{PROG}: interrupted; {len(store.records)} trials recorded"
+                      + (f" in {args.out}: rerun with the same --out to go on" if args.out else ""),
+                      file=sys.stderr)
+                raise SystemExit(130) from None
+            finally:
+                progress.close()
+                executor.close()
+            rows = summarise(study, store.records)
+        finally:
+            store.close()
+        wall = time.perf_counter() - t0
+        if args.csv:
+            write_csv(args.csv, rows)
+        if args.png:
+            write_png(args.png, rows, study)
+    if args.json:
+        print(json.dumps(dict(rows=rows, wall_s=wall, ran=len(todo), study=study.config())))
+    else:
+        print(table(rows, study, wall, len(todo)))
+    return 0
+
+
+def table(rows, study: Study, wall: float, ran: int) -> str:
+    head = (f"Survival over rough terrain ({study.model}"
+            + (f", steps capped at {study.max_step:g} m" if study.max_step else "") + f"), {study.hops} hops, "
+            f"{study.trials} trials a row" + (f", noise {list(study.noise)}" if any(study.noise) else "")
+            + (", input delayed 1 hop" if study.delay else "") + f"; {ran} trials run, {wall:.1f} s")
+    lines = [head, f"{'controller':16s} {'engine':10s} {'sigma':>7s} {'survive':>8s} {'95 % interval':>15s} "
+             f"{'hops to fall':>12s}  fall reasons"]
+    for r in rows:
+        med = "-" if r["median_hops_to_fall"] is None else f"{r['median_hops_to_fall']:.0f}"
+        why = ", ".join(f"{k} {v}" for k, v in r["reasons"].items()) or "-"
+        lines.append(f"{r['controller']:16s} {r['engine']:10s} {r['sigma']:7.3f} {r['fraction']:8.3f} "
+                     f"[{r['wilson_lo']:.3f}, {r['wilson_hi']:.3f}] {med:>12s}  {why}")
+    return "\n".join(lines)
+
+
+def write_csv(path: str, rows) -> None:
+    cols = ["controller", "engine", "sigma", "trials", "survived", "fraction", "wilson_lo", "wilson_hi",
+            "median_hops_to_fall", "reasons", "friction_peak"]
+    tmp = path + ".tmp"
+    with open(tmp, "w", newline="") as fh:
+        w = csv.DictWriter(fh, fieldnames=cols)
+        w.writeheader()
+        for r in rows:
+            w.writerow({**{k: r[k] for k in cols}, "reasons": json.dumps(r["reasons"])})
+    os.replace(tmp, path)
+
+
+def write_png(path: str, rows, study: Study) -> None:
+    from ..figures import _plt
+    plt = _plt()
+    fig, ax = plt.subplots(figsize=(6.5, 4.2), dpi=120)
+    for j, (c, e) in enumerate((c, e) for c in study.controllers for e in study.engines):
+        rs = sorted((r for r in rows if r["controller"] == c and r["engine"] == e), key=lambda r: r["sigma"])
+        s = np.array([r["sigma"] for r in rs]) * 1000
+        f = np.array([r["fraction"] for r in rs])
+        err = np.array([[r["fraction"] - r["wilson_lo"] for r in rs], [r["wilson_hi"] - r["fraction"] for r in rs]])
+        ax.errorbar(s, f, yerr=err, marker="o", capsize=3, ls="-" if e == "reference" else "--",
+                    color=f"C{study.controllers.index(c)}", label=f"{c} ({e})")
+    ax.set_xscale("log")
+    ax.set_xlabel("terrain roughness sigma (mm)")
+    ax.set_ylabel(f"survival over {study.hops} hops")
+    ax.set_ylim(-0.03, 1.03)
+    ax.grid(True, which="both", alpha=0.3)
+    ax.legend(fontsize=7)
+    ax.set_title(f"{study.trials} seeded trials a point, Wilson 95 % intervals")
+    fig.tight_layout()
+    tmp = path + ".tmp.png"
+    fig.savefig(tmp)
+    plt.close(fig)
+    os.replace(tmp, path)
+
+
+def run() -> int:
+    """The console script."""
+    return entry(main)
+
+
+if __name__ == "__main__":
+    sys.exit(run())

@@ -1,0 +1,142 @@
+"""Survival on rough terrain: seeded trials per controller and setting, and their statistics.
+
+A trial is one closed loop from the fixed point over `RoughTerrain` (a new landing height
+every hop) for a fixed number of hops, with the sensor's noise and delay; it survives if it
+is still hopping at the end.  Trials are the basin tool's unit of work (`RunSpec` with its
+terrain and sensor), so they share its record store and executors.
+"""
+from __future__ import annotations
+
+import math
+from collections import Counter
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..basin.runs import RunSpec, SweepSettings
+from ..cli import CLIError
+from ..terrain import ROUGH_MODELS, RoughTerrain, TerrainError
+
+Z95 = 1.959963984540054        # the two-sided 95 % normal quantile
+SENSOR_SEED_OFFSET = 1_000_003  # a trial's sensor noise is drawn from its seed plus this
+
+
+def wilson(k: int, n: int, z: float = Z95) -> tuple[float, float]:
+    """The Wilson score interval of a binomial proportion k / n (95 % by default)."""
+    if n <= 0:
+        return (math.nan, math.nan)
+    p = k / n
+    d = 1 + z * z / n
+    centre = (p + z * z / (2 * n)) / d
+    half = z * math.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / d
+    return (max(0.0, centre - half), min(1.0, centre + half))
+
+
+@dataclass(frozen=True)
+class Study:
+    """The trials of one sweep: controllers x engines x sigmas, `trials` seeds each
+    (seed0, seed0 + 1, ...), `hops` hops a trial, on terrain `model` (capped at max_step),
+    with sensor noise (per component) and an input delay of 0 or 1 hop."""
+
+    controllers: tuple
+    engines: tuple
+    sigmas: tuple
+    trials: int = 200
+    hops: int = 200
+    model: str = "gaussian"
+    max_step: float | None = None
+    noise: tuple = ()
+    delay: int = 0
+    seed0: int = 0
+    params: tuple = ()
+    criterion: str = "converge"
+
+    def __post_init__(self):
+        for s in self.sigmas:
+            try:
+                RoughTerrain(s)
+            except TerrainError as exc:
+                raise CLIError(f"--sigma {s!r}: {exc}") from None
+        if not self.sigmas:
+            raise CLIError("--sigma: give at least one")
+        for name in ("trials", "hops"):
+            v = getattr(self, name)
+            if isinstance(v, bool) or not isinstance(v, int) or v < 1:
+                raise CLIError(f"--{name} {v!r}: must be a whole number >= 1")
+        if self.model not in ROUGH_MODELS:
+            raise CLIError(f"--model {self.model!r}: choose one of {', '.join(ROUGH_MODELS)}")
+        try:
+            RoughTerrain(0.0, 0, self.model, self.max_step)
+        except TerrainError as exc:
+            raise CLIError(f"--max-step: {exc}") from None
+        bad = [v for v in self.noise if not (math.isfinite(v) and v >= 0)]
+        if bad or len(self.noise) > 4:
+            raise CLIError(f"--noise {list(self.noise)!r}: up to 4 standard deviations >= 0 "
+                           "(theta rad, ldot m/s, thetadot rad/s, w_r rad/s)")
+        if self.delay not in (0, 1):
+            raise CLIError(f"--delay {self.delay!r}: 0 or 1 hop")
+        if isinstance(self.seed0, bool) or not isinstance(self.seed0, int) or self.seed0 < 0:
+            raise CLIError(f"--seed {self.seed0!r}: must be a whole number >= 0")
+
+    @property
+    def settings(self) -> SweepSettings:
+        return SweepSettings(max_hops=self.hops, params=self.params, criterion=self.criterion)
+
+    def spec(self, controller: str, engine: str, sigma: float, i: int) -> RunSpec:
+        seed = self.seed0 + i
+        sensor = (tuple(float(v) for v in self.noise), self.delay, seed + SENSOR_SEED_OFFSET) \
+            if (any(self.noise) or self.delay) else ()
+        return RunSpec(controller, "same", engine, "rough", float(sigma), self.hops, self.params,
+                       criterion=self.criterion, terrain=(self.model, float(sigma), seed, self.max_step),
+                       sensor=sensor)
+
+    def specs(self):
+        for c in self.controllers:
+            for e in self.engines:
+                for s in self.sigmas:
+                    for i in range(self.trials):
+                        yield (c, e, s), self.spec(c, e, s, i)
+
+    def config(self) -> dict:
+        """The record store's header: trials of another study do not mix."""
+        return dict(hops=self.hops, model=self.model, max_step=self.max_step, noise=list(self.noise),
+                    delay=self.delay, params=[list(p) for p in self.params], criterion=self.criterion)
+
+
+def summarise(study: Study, records: dict) -> list[dict]:
+    """One row per (controller, engine, sigma): trials, survivors, the fraction with its
+    Wilson 95 % interval, the median hops to fall of those that fell, and the fall reasons."""
+    groups: dict = {}
+    for cell, spec in study.specs():
+        rec = records.get(spec.key)
+        if rec is not None:
+            groups.setdefault(cell, []).append(rec)
+    rows = []
+    for c in study.controllers:
+        for e in study.engines:
+            for s in study.sigmas:
+                recs = groups.get((c, e, s), [])
+                n = len(recs)
+                k = sum(r["converged"] for r in recs)
+                fell = [r for r in recs if not r["converged"]]
+                lo, hi = wilson(k, n)
+                reasons = Counter(_reason(r) for r in fell)
+                rows.append(dict(controller=c, engine=e, sigma=float(s), trials=n, survived=k,
+                                 fraction=k / n if n else math.nan, wilson_lo=lo, wilson_hi=hi,
+                                 median_hops_to_fall=float(np.median([r["hops"] for r in fell])) if fell else None,
+                                 reasons=dict(reasons.most_common()),
+                                 friction_peak=_max([r.get("friction_peak") for r in recs])))
+    return rows
+
+
+def _reason(rec: dict) -> str:
+    """What ended a trial that did not survive: the stride's failure, or (criterion
+    no-saturation) a run that stood but reached an actuator or rotor-speed limit."""
+    if rec["status"] == "fell":
+        return rec["reason"].split(":", 1)[0]
+    return "outside the limits"
+
+
+def _max(values):
+    v = [x for x in values if x is not None]
+    return max(v) if v else None
