@@ -29,3 +29,24 @@ def test_one_stride_error_is_second_order(rows):
     for row in rows:
         for c in bench.COMPONENTS:
             assert row["order"][c] >= 1.8, (row["H"], c, row["errors"][c])
+
+
+def test_the_mujoco_map_is_smooth_enough_for_the_taylor_model():
+    """With the reference's own band, the MuJoCo-designed Taylor model's D1 and D2 entries
+    above 0.2 are within 5 % of the reference-designed ones (measured: 0.005 % and 1.3 %);
+    a map that jitters where touchdown falls inside a step fails this by far."""
+    import numpy as np
+    from slom_mj.controllers import design_model
+    from slom_mj.controllers.taylor import TAYLOR_BAND_U, TAYLOR_BAND_X, TaylorModel
+    from slom_mj.mujoco_engine import MuJoCoEngine
+    assert MuJoCoEngine().taylor_band_scale == 1.0
+    band = list(TAYLOR_BAND_X[:3]) + [TAYLOR_BAND_U["ds"]]
+    models = {}
+    for source in ("reference", "mujoco"):
+        design, rmap = design_model(source, None, ("ds",))
+        models[source] = TaylorModel.from_map(rmap, design, band=band)
+    for name in ("D1", "D2"):
+        ref, mj = getattr(models["reference"], name), getattr(models["mujoco"], name)
+        big = np.abs(ref) > 0.2
+        assert big.sum() >= 20
+        assert np.max(np.abs(mj[big] - ref[big]) / np.abs(ref[big])) < 0.05, name
