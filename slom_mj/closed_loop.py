@@ -139,8 +139,11 @@ class ClosedLoopResult:
 
     @property
     def friction_peak(self) -> float:
-        """The most friction any stride of the run needed (nan before any landing)."""
-        fr = self.friction_ratio
+        """The most friction any completed stride of the run needed, or the stride that
+        slipped (nan before any): a stride that ended otherwise (the foot lifting, where
+        R_y reaches 0) tells nothing about friction."""
+        fr = np.array([h.stride.friction_ratio for h in self.records
+                       if h.stride.ok or h.stride.status == "slipped"])
         fr = fr[np.isfinite(fr)]
         return float(fr.max()) if fr.size else math.nan
 

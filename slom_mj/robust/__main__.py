@@ -161,7 +161,7 @@ def write_png(path: str, rows, study: Study) -> None:
         rs = sorted((r for r in rows if r["controller"] == c and r["engine"] == e), key=lambda r: r["sigma"])
         s = np.array([r["sigma"] for r in rs]) * 1000
         f = np.array([r["fraction"] for r in rs])
-        err = np.array([[r["fraction"] - r["wilson_lo"] for r in rs], [r["wilson_hi"] - r["fraction"] for r in rs]])
+        err = np.maximum(0.0, [[r["fraction"] - r["wilson_lo"] for r in rs], [r["wilson_hi"] - r["fraction"] for r in rs]])
         ax.errorbar(s, f, yerr=err, marker="o", capsize=3, ls="-" if e == "reference" else "--",
                     color=f"C{study.controllers.index(c)}", label=f"{c} ({e})")
     ax.set_xscale("log")

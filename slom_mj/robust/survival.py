@@ -105,7 +105,8 @@ class Study:
 
 def summarise(study: Study, records: dict) -> list[dict]:
     """One row per (controller, engine, sigma): trials, survivors, the fraction with its
-    Wilson 95 % interval, the median hops to fall of those that fell, and the fall reasons."""
+    Wilson 95 % interval, the median hops to fall of those that fell, the fall reasons, and
+    the most friction a surviving trial needed."""
     groups: dict = {}
     for cell, spec in study.specs():
         rec = records.get(spec.key)
@@ -125,7 +126,7 @@ def summarise(study: Study, records: dict) -> list[dict]:
                                  fraction=k / n if n else math.nan, wilson_lo=lo, wilson_hi=hi,
                                  median_hops_to_fall=float(np.median([r["hops"] for r in fell])) if fell else None,
                                  reasons=dict(reasons.most_common()),
-                                 friction_peak=_max([r.get("friction_peak") for r in recs])))
+                                 friction_peak=_max([r.get("friction_peak") for r in recs if r["converged"]])))
     return rows
 
 
