@@ -144,3 +144,22 @@ def test_terrain_rules():
     with pytest.raises(TerrainError, match="model"):
         RoughTerrain(0.01, model="nope")
     assert math.isinf(RoughTerrain(0.01).last_disturbed_hop) or RoughTerrain(0.01).last_disturbed_hop > 1e8
+
+
+def _cli(*args):
+    import subprocess
+    import sys
+    return subprocess.run([sys.executable, "-m", "slom_mj.robust", *args], capture_output=True, text=True,
+                          timeout=600)
+
+
+def test_dask_and_the_process_pool_give_the_same_statistics():
+    import distributed
+    small = ["--controller", "lqr", "--sigma", "0.008", "--trials", "8", "--hops", "30", "--json"]
+    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
+                                  dashboard_address=None) as cluster:
+        dask_run = _cli(*small, "--scheduler", cluster.scheduler_address)
+    assert dask_run.returncode == 0, dask_run.stderr
+    pool = _cli(*small, "--workers", "2")
+    assert pool.returncode == 0, pool.stderr
+    assert json.loads(dask_run.stdout)["rows"] == json.loads(pool.stdout)["rows"]
