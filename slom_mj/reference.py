@@ -283,6 +283,13 @@ class ScipyReferenceEngine:
         # Stance: (l, theta) with the foot fixed at the touchdown point.
         xf, yf = touchdown
         r0 = [q[2], q[3], qd[2], qd[3]]
+        if lg.stance_accel(p, *r0)[3] <= 0.0:
+            # the ground would pull from the first instant: the lift event below, which
+            # watches for R_y crossing 0, cannot see it
+            times["stance"] = 0.0
+            out = result("foot_lifted", t_td, touchdown=touchdown, friction_ratio=math.nan)
+            out.extra["stance_end"] = np.array(r0)
+            return out
 
         def rhs_st(t, r):
             a = lg.stance_accel(p, r[0], r[1], r[2], r[3])

@@ -50,9 +50,10 @@ def parser() -> argparse.ArgumentParser:
     ap.add_argument("--resolution", type=float, default=1e-3, help="height resolution, m (default 0.001)")
     ap.add_argument("--max-hops", type=int, default=200, help="hops before a run counts as not converged")
     ap.add_argument("--criterion", default="converge", choices=CRITERIA,
-                    help="what surviving a step means: converging (3.6), or converging without the "
+                    help="what surviving a step means: converging (3.6); converging without the "
                          "input ever reaching its limits or the rotor exceeding its speed limit "
-                         "(reproduces Table 3.3)")
+                         "(no-saturation: reproduces Table 3.3); or still hopping after --max-hops "
+                         "(survive: for digital inputs)")
     ap.add_argument("--set", dest="sets", action="append", default=[], metavar="NAME=VALUE")
     ap.add_argument("--workers", type=int, default=None, help="processes (default: the machine's cores)")
     ap.add_argument("--scheduler", default=None, metavar="ADDRESS", help="a Dask scheduler to spread runs over")
@@ -103,7 +104,9 @@ LEGEND = """\
   UDTN/DUTN the first landing on a block / in a pit of |H|, then back on normal ground
   design  same: each controller designed on its plant engine's own fixed point and
           linearization; criterion converge: max|x - xbar| < 1e-4 after the step (3.6;
-          Gao's chattering laws: within 5e-3 for 10 hops); no-saturation: also never an
+          Gao's chattering laws: within 5e-3 for 10 hops); survive: still hopping after
+          max_hops (for digital inputs, --set ds_quantum=..., which circle the fixed point
+          and never meet 3.6); no-saturation: also never an
           input at its limit nor the rotor over 1080 rpm (the thesis's operating limits)"""
 
 

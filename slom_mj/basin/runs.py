@@ -15,7 +15,7 @@ from .. import __version__
 from ..params import Params
 from ..terrain import RoughTerrain, Terrain
 
-CRITERIA = ("converge", "no-saturation")
+CRITERIA = ("converge", "no-saturation", "survive")
 DESIGNS = ("same", "reference", "mujoco", "thesis")
 RESOLUTION_RANGE = (1e-4, 0.04)   # m: finer needs millions of runs; coarser scans past the limit
 
@@ -36,7 +36,9 @@ class RunSpec:
     max_hops: int
     params: tuple        # sorted (name, value) overrides of Params
     dx0: tuple = ()      # initial deviation from the fixed point (basin maps)
-    criterion: str = "converge"   # or "no-saturation": a run that reaches an actuator limit fails
+    criterion: str = "converge"   # "no-saturation": a run that reaches an actuator limit fails;
+    # "survive": a run that is still hopping after max_hops counts (digital inputs never
+    # converge to the fixed point: they circle it)
     # a survival trial (slom_mj.robust): rough terrain (model, sigma, seed, max_step) and the
     # sensor (noise per component, delay, seed); the run goes all max_hops, and surviving
     # them is what counts
@@ -57,9 +59,10 @@ class RunSpec:
 class SweepSettings:
     """What every run of a sweep shares.  resolution: the height resolution (m); max_hops:
     hops before a run counts as not converged; design: the controllers' design model
-    ("same": the plant engine); criterion: "converge" (3.6), or "no-saturation" (converging
-    without the input ever reaching its limits or the rotor exceeding its speed limit);
-    params: sorted (name, value) overrides of `Params`."""
+    ("same": the plant engine); criterion: "converge" (3.6), "survive" (still hopping after
+    max_hops: the criterion for digital inputs, which circle the fixed point), or
+    "no-saturation" (converging without the input ever reaching its limits or the rotor
+    exceeding its speed limit); params: sorted (name, value) overrides of `Params`."""
 
     resolution: float = 1e-3
     max_hops: int = 200
@@ -175,7 +178,7 @@ def run_one(spec: RunSpec) -> dict:
     else:
         terrain = Terrain(spec.disturbance, spec.H)
     sensor = Sensor(tuple(spec.sensor[0]), spec.sensor[1], spec.sensor[2]) if spec.sensor else PERFECT
-    trial = bool(spec.terrain or spec.sensor)
+    trial = bool(spec.terrain or spec.sensor) or spec.criterion == "survive"
     res = run(rmap, ctrl, plant_design.x_bar, terrain, x0=x0, max_hops=spec.max_hops,
               until_converged=not trial, sensor=sensor)
     within_limits = not res.clipped.any() and res.extra.get("w_r_limit_exceeded", 0) == 0

@@ -124,14 +124,15 @@ def _json_line(line: bytes):
 
 
 def read_runs(path: str) -> list[dict]:
-    """The run records of a store file, read-only (a sweep may be writing it): each record's
+    """The run records of a store file (a basin sweep's, a survival study's, a design
+    run's), read-only (a sweep may be writing it): each record's
     spec flattened into its columns (controller, engine, disturbance, H, ...).  Lines that
     are not records (a torn last line among them) are left out."""
     with open(path, "rb") as fh:
         lines = fh.read().split(b"\n")
     head = _json_line(lines[0]) if lines else None
-    if not (isinstance(head, dict) and "basin_config" in head):
-        raise ValueError(f"{path!r} is not a basin record file (its first line is not a basin configuration)")
+    if not (isinstance(head, dict) and any(k.endswith("_config") for k in head)):
+        raise ValueError(f"{path!r} is not a record file of a sweep (its first line is not a configuration)")
     out = []
     for line in lines[1:]:
         rec = _json_line(line)

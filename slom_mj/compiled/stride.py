@@ -229,6 +229,13 @@ def land_and_stance(P, natural, rtol, atol, y, t3, L_d, H, w_r, info, rows, nrow
         return _finish(info, 7, t_td, D_IMPULSE, -lam[1]), rows[:nrows]
     # stance: (l, theta) with the foot fixed
     r0 = np.array([q[2], q[3], qd[2], qd[3]])
+    info[I_TD_X], info[I_TD_Y] = xf, yf
+    if _stance_accel(P, r0[0], r0[1], r0[2], r0[3])[3] <= 0.0:
+        # the ground would pull from the first instant: the stance's lift event, which
+        # watches for R_y crossing 0, cannot see it
+        info[I_TST] = 0.0
+        info[I_STANCE_END:I_STANCE_END + 4] = r0
+        return _finish(info, 9, t_td, D_NONE, 0.0), rows[:nrows]
     c = _config()
     c[C_NATURAL] = 1.0 if natural else 0.0
     st, t, r, ev, s_t, s_h, s_y, s_F, ns = _solve(STANCE, P, c, t_td, t_td + _STANCE_T_MAX, r0,
@@ -237,7 +244,6 @@ def land_and_stance(P, natural, rtol, atol, y, t3, L_d, H, w_r, info, rows, nrow
     info[I_FRICTION] = _stance_friction(P, seg, t_td, t)
     if traj:
         rows, nrows = _append(rows, nrows, _stance_rows(P, t_td, t, seg, xf, yf, w_r))
-    info[I_TD_X], info[I_TD_Y] = xf, yf
     if st != 1:
         return _finish(info, 8, t, D_NONE, 0.0), rows[:nrows]
     info[I_TST] = t - t_td
