@@ -1,16 +1,19 @@
 """The MuJoCo engine: the same stride as the reference engine, simulated by MuJoCo.
 
-A stride runs the schedule of `schedule.py`:
+A stride runs the schedule of `schedule.py`.  In the default, pinned mode:
 
-* take-off: contacts off (the foot is free at take-off, as in the rigid model), the stop
-  (the leg joint's upper limit) on: MuJoCo's limit constraint performs the impact;
-* flight phase 1: the latch (a joint equality) holds l at L_to; the steps run in one batch
-  inside MuJoCo;
-* flight phase 2: the leg actuator applies a computed force, deadbeat on the next step's
-  leg length (through the inverse inertia from mj_solveM), so l follows the quintic, and
-  the wheel motor applies the torque profile averaged over each step's window (the exact
-  impulse);
-* flight phase 3, landing and stance: `landing.py`.
+* take-off: the rigid impact of the stop (l' -> 0), from MuJoCo's own mass matrix;
+* flight phases 1-3: contacts, the stop and the latch off; the leg actuator applies a
+  computed force, deadbeat on the next step's leg length, so l is held at the stop, follows
+  the quintic, then is held at L_to - Delta s, exactly at every step; the wheel motor
+  applies the torque profile averaged over each step's window (the exact impulse); the
+  touchdown falls on a step boundary (`flight.py`);
+* landing and stance: the rigid landing impact from MuJoCo's M and foot Jacobian, then the
+  stance on the pinned-foot model (`pinned.py`, models/stance.xml).
+
+In the contact mode (stance="contact"), the stop and the foot contact perform the impacts,
+the latch (a joint equality) holds the leg in phases 1 and 3, and the stance runs on
+MuJoCo's soft contact (`landing.py`).
 
 `devices.py` holds what the engine does to MuJoCo between steps, `model.py` the model and
 the coordinates, `log.py` the book-keeping of a stride.
@@ -24,7 +27,7 @@ import numpy as np
 
 from .. import lagrangian as lg
 from ..params import Params
-from ..schedule import flight_times, quintic, rotor_speed_peak, torque_shape_integral
+from ..schedule import flight_times, rotor_speed_peak
 from ..stride import Inputs, State, StateError, StrideResult, check_drop, check_stride
 from . import native
 from .devices import Devices
