@@ -159,13 +159,17 @@ def write_png(path: str, rows, study: Study) -> None:
     fig, ax = plt.subplots(figsize=(6.5, 4.2), dpi=120)
     for j, (c, e) in enumerate((c, e) for c in study.controllers for e in study.engines):
         rs = sorted((r for r in rows if r["controller"] == c and r["engine"] == e), key=lambda r: r["sigma"])
-        s = np.array([r["sigma"] for r in rs]) * 1000
+        # a small offset per curve, so that equal curves stay visible side by side
+        s = np.array([r["sigma"] for r in rs]) * 1000 * (1 + 0.025 * j)
         f = np.array([r["fraction"] for r in rs])
         err = np.maximum(0.0, [[r["fraction"] - r["wilson_lo"] for r in rs], [r["wilson_hi"] - r["fraction"] for r in rs]])
         ax.errorbar(s, f, yerr=err, marker="o", capsize=3, ls="-" if e == "reference" else "--",
                     color=f"C{study.controllers.index(c)}", label=f"{c} ({e})")
     ax.set_xscale("log")
-    ax.set_xlabel("terrain roughness sigma (mm)")
+    sig = sorted({r["sigma"] * 1000 for r in rows})
+    ax.set_xticks(sig, [f"{v:g}" for v in sig])
+    ax.minorticks_off()
+    ax.set_xlabel("terrain roughness sigma (mm; curves offset slightly to stay visible)")
     ax.set_ylabel(f"survival over {study.hops} hops")
     ax.set_ylim(-0.03, 1.03)
     ax.grid(True, which="both", alpha=0.3)
