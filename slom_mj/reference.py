@@ -58,17 +58,25 @@ def _stance_samples(p: Params, sol, t_td: float, xf: float, yf: float, w_r: floa
                       np.full(ts.size, "stance"), np.full(ts.size, w_r))
 
 
-def _stance_friction(p: Params, sol, t_td: float) -> float:
-    """The largest |R_x / R_y| over the stance, from 201 points of the dense solution: the
-    friction the no-slip stance needs (nan if the ground never pushes)."""
-    rs = sol.sol(np.linspace(t_td, sol.t[-1], 201))
+PULL_TOL = 1e-9     # of the weight: R_y below -PULL_TOL M g inside a stance is a pull
+
+
+def _stance_friction(p: Params, sol, t_td: float) -> tuple[float, float]:
+    """From 201 points of the dense solution: the largest |R_x / R_y| over the stance (the
+    friction the no-slip stance needs; nan if the ground never pushes), and the first point
+    where the ground would pull (nan if none): a pull too brief for the lift event, which
+    looks for a sign change between the integrator's steps, to see."""
+    ts = np.linspace(t_td, sol.t[-1], 201)
+    rs = sol.sol(ts)
     forces = np.array([lg.stance_accel(p, *rs[:, i])[2:] for i in range(rs.shape[1])])
+    pulls = np.flatnonzero(forces[:, 1] < -PULL_TOL * p.M * p.g)
+    pull = float(ts[pulls[0]]) if pulls.size else math.nan
     pushing = forces[:, 1] > 0
     if not np.any(pushing):
-        return float("nan")
+        return math.nan, pull
     with np.errstate(divide="ignore", invalid="ignore"):
         ratio = np.abs(forces[:, 0] / forces[:, 1])
-    return float(np.nanmax(np.where(pushing, ratio, np.nan)))
+    return float(np.nanmax(np.where(pushing, ratio, np.nan))), pull
 
 
 def _stance_slip_time(p: Params, res: StrideResult) -> float:
@@ -314,15 +322,21 @@ class ScipyReferenceEngine:
         sol = solve_ivp(rhs_st, (t_td, t_td + _STANCE_T_MAX), r0, method=self.method,
                         rtol=self.rtol, atol=self.atol, events=events,
                         dense_output=True)
-        fr = _stance_friction(p, sol, t_td)
+        fr, t_pull = _stance_friction(p, sol, t_td)
         if traj is not None:
             traj.append(_stance_samples(p, sol, t_td, xf, yf, w_r))
         kw = dict(kw, touchdown=touchdown, friction_ratio=fr)
         if sol.status != 1:
             return result("stance_timeout", sol.t[-1], touchdown=touchdown, friction_ratio=fr)
+        t_end = sol.t[-1]
+        if not self.natural_takeoff and t_pull < t_end:    # the ground pulled before the end
+            times["stance"] = t_pull - t_td
+            out = result("foot_lifted", t_pull, f"R_y < 0 inside the stance at t = {t_pull:.4f} s",
+                         touchdown=touchdown, friction_ratio=fr)
+            out.extra["stance_end"] = sol.sol(t_pull)
+            return out
         hit = [i for i, te in enumerate(sol.t_events) if te.size]
         kind = hit[0] if not self.natural_takeoff else hit[0] + 1
-        t_end = sol.t[-1]
         times["stance"] = t_end - t_td
         if kind != 0:
             status = {1: "foot_lifted", 2: "fell", 3: "fell"}[kind]

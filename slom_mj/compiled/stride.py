@@ -26,7 +26,8 @@ LABELS = ("flight1", "flight2", "flight3", "stance")
                               33, 34)
 N_INFO = 35
 # detail codes: what the reason's parenthesis says
-(D_NONE, D_FOOT_VY, D_VYB, D_TUMBLED, D_FLIGHT_PHASE, D_FOOT_H, D_IMPULSE) = range(7)
+(D_NONE, D_FOOT_VY, D_VYB, D_TUMBLED, D_FLIGHT_PHASE, D_FOOT_H, D_IMPULSE, D_PULL) = range(8)
+PULL_TOL = 1e-9     # of the weight: R_y below -PULL_TOL M g inside a stance is a pull
 _FLIGHT_T_MAX = 10.0
 _STANCE_T_MAX = 5.0
 
@@ -72,11 +73,13 @@ def _stance_rows(P, t0, t1, seg, xf, yf, w_r):
 
 @_jit
 def _stance_friction(P, seg, t0, t1):
-    """The largest |R_x / R_y| over the stance, at 201 points of the dense solution (nan
-    if the ground never pushes)."""
+    """(the largest |R_x / R_y| over the stance, at 201 points of the dense solution (nan
+    if the ground never pushes); the first of those points where the ground would pull,
+    R_y < -PULL_TOL M g (nan if none): a pull too brief for the lift event to see)."""
     seg_t, seg_h, seg_y, seg_F, nseg = seg
     ts = _linspace(t0, t1, 201)
     best = np.nan
+    pull = np.nan
     for i in range(ts.size):
         r = _sol(seg_t, seg_h, seg_y, seg_F, nseg, t1, ts[i])
         _, _, Rx, Ry = _stance_accel(P, r[0], r[1], r[2], r[3])
@@ -84,7 +87,9 @@ def _stance_friction(P, seg, t0, t1):
             ratio = abs(Rx / Ry)
             if not math.isnan(ratio) and (math.isnan(best) or ratio > best):
                 best = ratio
-    return best
+        elif math.isnan(pull) and Ry < -PULL_TOL * P[lg.P_M] * P[lg.P_G]:
+            pull = ts[i]
+    return best, pull
 
 
 def params_vector(p) -> np.ndarray:
@@ -241,11 +246,15 @@ def land_and_stance(P, natural, rtol, atol, y, t3, L_d, H, w_r, info, rows, nrow
     st, t, r, ev, s_t, s_h, s_y, s_F, ns = _solve(STANCE, P, c, t_td, t_td + _STANCE_T_MAX, r0,
                                                   rtol, atol, True)
     seg = (s_t, s_h, s_y, s_F, ns)
-    info[I_FRICTION] = _stance_friction(P, seg, t_td, t)
+    info[I_FRICTION], t_pull = _stance_friction(P, seg, t_td, t)
     if traj:
         rows, nrows = _append(rows, nrows, _stance_rows(P, t_td, t, seg, xf, yf, w_r))
     if st != 1:
         return _finish(info, 8, t, D_NONE, 0.0), rows[:nrows]
+    if not natural and t_pull < t:     # the ground pulled before the stance's end
+        info[I_TST] = t_pull - t_td
+        info[I_STANCE_END:I_STANCE_END + 4] = _sol(s_t, s_h, s_y, s_F, ns, t, t_pull)
+        return _finish(info, 9, t_pull, D_PULL, t_pull), rows[:nrows]
     info[I_TST] = t - t_td
     if ev != 0:
         info[I_STANCE_END:I_STANCE_END + 4] = r
@@ -307,4 +316,5 @@ def _detail(info: np.ndarray) -> str:
             D_TUMBLED: f"tumbled in flight phase {int(v)}",
             D_FLIGHT_PHASE: f"flight phase {int(v)}",
             D_FOOT_H: f"foot {v:+.4f} m relative to the landing ground",
-            D_IMPULSE: f"vertical impulse {v:.4g} N s"}[code]
+            D_IMPULSE: f"vertical impulse {v:.4g} N s",
+            D_PULL: f"R_y < 0 inside the stance at t = {v:.4f} s"}[code]

@@ -114,6 +114,18 @@ def land_and_stance(dev: Devices, log: StrideLog, pinned: PinnedStance, q_td, v_
     fr, slip_t = 0.0, math.nan
     R_prev = qB_prev = None
     result = None
+    if not natural_takeoff and dB.qpos[1] >= 0.0 and dB.qvel[1] > 0.0:
+        # landed at the stop (Delta s = 0) with the leg extending: the standard position is
+        # the touchdown itself, a stance of no length (as on the reference engine)
+        mujoco.mj_forward(mB, dB)
+        R_x, R_y = pinned.reaction()
+        log.times["stance"] = 0.0
+        log.friction_ratio = abs(R_x) / R_y if R_y > 0 else math.nan
+        log.extra.update(landing_state=dev.coords.from_mujoco(q_td, v_td)[:2], touchdown_time=t_td)
+        nxt = State(theta=float(q[3]), ldot=float(qd[2]), thetadot=float(qd[3]), w_r=float(w_r),
+                    x_foot=float(x_f), y_ground=float(H))
+        res = log.done(nxt, t_td)
+        return friction.judge(p, res, landing_ratio, log.friction_ratio, t_td, lambda: math.nan)
     while True:
         mujoco.mj_forward(mB, dB)
         R_x, R_y = pinned.reaction()
