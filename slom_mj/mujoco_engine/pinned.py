@@ -101,6 +101,7 @@ def land_and_stance(dev: Devices, log: StrideLog, pinned: PinnedStance, q_td, v_
     log.energies["landing_after"] = dev.coords.energy(q_td, v_plus)
     x_f, z_f = dev.coords.foot(q_td)
     log.touchdown = (x_f, z_f)
+    log.extra.update(landing_state=dev.coords.from_mujoco(q_td, v_td)[:2], touchdown_time=t_td)
     if P[1] <= 0:
         return log.fail("landing_bounce", f"vertical impulse {P[1]:.4g} N s")
     landing_ratio = friction.impulse_ratio(P[0], P[1])
@@ -121,7 +122,6 @@ def land_and_stance(dev: Devices, log: StrideLog, pinned: PinnedStance, q_td, v_
         R_x, R_y = pinned.reaction()
         log.times["stance"] = 0.0
         log.friction_ratio = abs(R_x) / R_y if R_y > 0 else math.nan
-        log.extra.update(landing_state=dev.coords.from_mujoco(q_td, v_td)[:2], touchdown_time=t_td)
         nxt = State(theta=float(q[3]), ldot=float(qd[2]), thetadot=float(qd[3]), w_r=float(w_r),
                     x_foot=float(x_f), y_ground=float(H))
         res = log.done(nxt, t_td)
@@ -158,8 +158,6 @@ def land_and_stance(dev: Devices, log: StrideLog, pinned: PinnedStance, q_td, v_
         if dB.time - t_td > STANCE_T_MAX:
             result = log.fail("stance_timeout")
             break
-    log.extra["landing_state"] = dev.coords.from_mujoco(q_td, v_td)[:2]
-    log.extra["touchdown_time"] = t_td
     if result is None:
         # the take-off inside the last step: cubic Hermite in q (with v) and in v (with a)
         q1, v1 = dB.qpos.copy(), dB.qvel.copy()
@@ -183,5 +181,6 @@ def land_and_stance(dev: Devices, log: StrideLog, pinned: PinnedStance, q_td, v_
         result = log.done(nxt, t0 + s * h)
     else:
         result.friction_ratio = fr
+        result.t_end = float(dB.time)          # the stance's clock, not the flight model's
     result.extra.update(log.extra)
     return friction.judge(p, result, landing_ratio, fr, t_td, lambda: slip_t)
