@@ -291,7 +291,8 @@ class ScipyReferenceEngine:
         # Stance: (l, theta) with the foot fixed at the touchdown point.
         xf, yf = touchdown
         r0 = [q[2], q[3], qd[2], qd[3]]
-        if lg.stance_accel(p, *r0)[3] <= 0.0:
+        at_stop = r0[0] >= L_to and r0[2] > 0.0    # a stance of no length: take-off at once
+        if not at_stop and lg.stance_accel(p, *r0)[3] <= 0.0:
             # the ground would pull from the first instant: the lift event below, which
             # watches for R_y crossing 0, cannot see it
             times["stance"] = 0.0

@@ -235,7 +235,8 @@ def land_and_stance(P, natural, rtol, atol, y, t3, L_d, H, w_r, info, rows, nrow
     # stance: (l, theta) with the foot fixed
     r0 = np.array([q[2], q[3], qd[2], qd[3]])
     info[I_TD_X], info[I_TD_Y] = xf, yf
-    if _stance_accel(P, r0[0], r0[1], r0[2], r0[3])[3] <= 0.0:
+    at_stop = r0[0] >= P[lg.P_L_TO] and r0[2] > 0.0    # a stance of no length: take-off at once
+    if not at_stop and _stance_accel(P, r0[0], r0[1], r0[2], r0[3])[3] <= 0.0:
         # the ground would pull from the first instant: the stance's lift event, which
         # watches for R_y crossing 0, cannot see it
         info[I_TST] = 0.0

@@ -130,6 +130,9 @@ class MuJoCoEngine:
             # The rigid take-off impact (the stop's impulse brings l' to 0), from MuJoCo's M.
             # Contacts stay off: the landing is a rigid impact too (pinned.py).
             v_plus, _ = dev.rigid_impact(qpos, qvel, dev.leg_row)
+            foot_vy = float((dev.foot_jacobian(qpos) @ v_plus)[1])
+            if foot_vy < -1e-12:       # as the reference engine checks, first
+                return log.fail("takeoff_into_ground", f"foot vy={foot_vy:.4g} m/s")
             d.qvel[:] = v_plus
             dev.write_true_state(qpos, v_plus, 0.0, dev.held_accel())
             vy_b0 = float(v_plus[dev.iv["root_z"]])
