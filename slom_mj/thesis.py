@@ -136,4 +136,8 @@ BASINS = {
     "dual-pole-thesis": dict(UAN=0.31, DAN=-0.80, UDTN=0.33, DUTN=-0.75),   # 5.3
     "dual-dsmc-gao": dict(UAN=0.30, DAN=-0.85, UDTN=0.33, DUTN=-0.54),      # Table 5.1
     "dual-dsmc-sat": dict(UAN=0.29, DAN=-0.81, UDTN=0.29, DUTN=-0.50),      # Table 5.1
+    # beyond the thesis (its recommendation 6.2.5): the receding-horizon laws
+    "mpc": None,
+    "wheel-mpc": None,
+    "dual-mpc": None,
 }
