@@ -14,6 +14,9 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
+
+from . import lagrangian as lg
 from .params import Params
 from .stride import StrideResult, failure
 
@@ -60,3 +63,39 @@ def _slipped(res: StrideResult, t: float, detail: str) -> StrideResult:
     out.extra.update(res.extra)
     out.extra["slip_time"] = t
     return out
+
+
+# --- the reference engine's stance, sampled (its scipy path; the compiled one mirrors it) -
+PULL_TOL = 1e-9     # of the weight: R_y below -PULL_TOL M g inside a stance is a pull
+
+
+def stance_scan(p: Params, sol, t_td: float) -> tuple[float, float]:
+    """From 201 points of the dense solution: the largest |R_x / R_y| over the stance (the
+    friction the no-slip stance needs; nan if the ground never pushes), and the first point
+    where the ground would pull (nan if none): a pull too brief for the lift event, which
+    looks for a sign change between the integrator's steps, to see."""
+    ts = np.linspace(t_td, sol.t[-1], 201)
+    rs = sol.sol(ts)
+    forces = np.array([lg.stance_accel(p, *rs[:, i])[2:] for i in range(rs.shape[1])])
+    pulls = np.flatnonzero(forces[:, 1] < -PULL_TOL * p.M * p.g)
+    pull = float(ts[pulls[0]]) if pulls.size else math.nan
+    pushing = forces[:, 1] > 0
+    if not np.any(pushing):
+        return math.nan, pull
+    with np.errstate(divide="ignore", invalid="ignore"):
+        ratio = np.abs(forces[:, 0] / forces[:, 1])
+    return float(np.nanmax(np.where(pushing, ratio, np.nan))), pull
+
+
+def slip_time(p: Params, res: StrideResult) -> float:
+    """The first trajectory sample of the stance whose ground force leaves the cone
+    |R_x / R_y| <= mu (or stops pushing); nan where the samples miss it."""
+    tr = res.trajectory
+    if tr is None:
+        return math.nan
+    for i in np.flatnonzero(tr.phase == "stance"):
+        q, qd = tr.q[i], tr.qd[i]
+        R_x, R_y = lg.stance_accel(p, q[2], q[3], qd[2], qd[3])[2:]
+        if R_y <= 0 or abs(R_x) > p.mu * R_y:
+            return float(tr.t[i])
+    return math.nan

@@ -58,41 +58,6 @@ def _stance_samples(p: Params, sol, t_td: float, xf: float, yf: float, w_r: floa
                       np.full(ts.size, "stance"), np.full(ts.size, w_r))
 
 
-PULL_TOL = 1e-9     # of the weight: R_y below -PULL_TOL M g inside a stance is a pull
-
-
-def _stance_friction(p: Params, sol, t_td: float) -> tuple[float, float]:
-    """From 201 points of the dense solution: the largest |R_x / R_y| over the stance (the
-    friction the no-slip stance needs; nan if the ground never pushes), and the first point
-    where the ground would pull (nan if none): a pull too brief for the lift event, which
-    looks for a sign change between the integrator's steps, to see."""
-    ts = np.linspace(t_td, sol.t[-1], 201)
-    rs = sol.sol(ts)
-    forces = np.array([lg.stance_accel(p, *rs[:, i])[2:] for i in range(rs.shape[1])])
-    pulls = np.flatnonzero(forces[:, 1] < -PULL_TOL * p.M * p.g)
-    pull = float(ts[pulls[0]]) if pulls.size else math.nan
-    pushing = forces[:, 1] > 0
-    if not np.any(pushing):
-        return math.nan, pull
-    with np.errstate(divide="ignore", invalid="ignore"):
-        ratio = np.abs(forces[:, 0] / forces[:, 1])
-    return float(np.nanmax(np.where(pushing, ratio, np.nan))), pull
-
-
-def _stance_slip_time(p: Params, res: StrideResult) -> float:
-    """The first trajectory sample of the stance whose ground force leaves the cone
-    |R_x / R_y| <= mu (or stops pushing); nan where the samples miss it."""
-    tr = res.trajectory
-    if tr is None:
-        return math.nan
-    for i in np.flatnonzero(tr.phase == "stance"):
-        q, qd = tr.q[i], tr.qd[i]
-        R_x, R_y = lg.stance_accel(p, q[2], q[3], qd[2], qd[3])[2:]
-        if R_y <= 0 or abs(R_x) > p.mu * R_y:
-            return float(tr.t[i])
-    return math.nan
-
-
 class ScipyReferenceEngine:
     """Rigid-body Lagrangian engine on scipy's solve_ivp.  rtol/atol are solve_ivp's
     (DOP853 by default)."""
@@ -162,7 +127,7 @@ class ScipyReferenceEngine:
         ratio = friction.impulse_ratio(lam[0], lam[1]) if res.status != "landing_bounce" else math.nan
         t_td = res.extra.get("touchdown_time", math.nan)
         return friction.judge(p, res, ratio, res.friction_ratio, t_td,
-                              lambda: _stance_slip_time(p, with_trajectory()))
+                              lambda: friction.slip_time(p, with_trajectory()))
 
     def _stride(self, state: State, inputs: Inputs, landing_height: float = 0.0,
                 trajectory: bool = False) -> StrideResult:
@@ -323,7 +288,7 @@ class ScipyReferenceEngine:
         sol = solve_ivp(rhs_st, (t_td, t_td + _STANCE_T_MAX), r0, method=self.method,
                         rtol=self.rtol, atol=self.atol, events=events,
                         dense_output=True)
-        fr, t_pull = _stance_friction(p, sol, t_td)
+        fr, t_pull = friction.stance_scan(p, sol, t_td)
         if traj is not None:
             traj.append(_stance_samples(p, sol, t_td, xf, yf, w_r))
         kw = dict(kw, touchdown=touchdown, friction_ratio=fr)
