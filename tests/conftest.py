@@ -58,3 +58,16 @@ def mujoco_linearization():
 def ref_lin05():
     """The reference engine's linearization at Delta s = 0.05 m."""
     return _reference_linearization(0.05)
+
+
+@pytest.fixture
+def one_line_error(capsys):
+    """check(main, argv, words): a CLI's main exits with status 2 and exactly one line on
+    stderr, which contains `words`."""
+    def check(main, argv, words):
+        with pytest.raises(SystemExit) as exc:
+            main(argv)
+        assert exc.value.code == 2
+        err = capsys.readouterr().err.strip().splitlines()
+        assert len(err) == 1 and words in err[0], err
+    return check

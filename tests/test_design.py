@@ -71,9 +71,5 @@ def test_best_basin_design_is_never_worse_than_nominal(capsys):
     (["--verify", "nope"], "--verify 'nope'"),
     (["--maxiter", "0"], "--maxiter 0"),
 ])
-def test_bad_input_is_one_line(args, words, capsys):
-    with pytest.raises(SystemExit) as exc:
-        main(args + ["--workers", "1"])
-    assert exc.value.code == 2
-    err = capsys.readouterr().err.strip().splitlines()
-    assert len(err) == 1 and words in err[0], err
+def test_bad_input_is_one_line(args, words, one_line_error):
+    one_line_error(main, args + ["--workers", "1"], words)

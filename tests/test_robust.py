@@ -130,12 +130,8 @@ def test_survival_cli_resumes_and_writes_everything(tmp_path, capsys):
     (["--noise", "-1"], "--noise"),
     (["--controller", "nope"], "--controller 'nope'"),
 ])
-def test_bad_input_is_one_line(args, words, capsys):
-    with pytest.raises(SystemExit) as exc:
-        main(args + ["--workers", "1"])
-    assert exc.value.code == 2
-    err = capsys.readouterr().err.strip().splitlines()
-    assert len(err) == 1 and words in err[0], err
+def test_bad_input_is_one_line(args, words, one_line_error):
+    one_line_error(main, args + ["--workers", "1"], words)
 
 
 def test_terrain_rules():
