@@ -9,7 +9,7 @@ A recipe registers itself with the inputs it drives (hence which return map is i
         return StateFeedback.lqr(ctx.design, thesis.LQR_Q, thesis.LQR_R, name="lqr")
 
 `build(name, source, params)` designs controller `name` on the design model `source`
-("reference", "mujoco": that engine's own fixed point and linearization; "thesis": the
+("reference", "mujoco", "mujoco-contact": that engine's own fixed point and linearization; "thesis": the
 printed (A, B) of (2.20), (4.12)-(4.13), (5.3)).  Nonlinear ingredients (the Taylor model's
 D1, D2 and the saturation law's gamma) come from the return map of the design engine
 ("thesis" uses the reference engine for them).
@@ -31,7 +31,7 @@ from .base import Controller, ControllerDesignError, Design
 from .sliding import disturbance_bound
 from .taylor import TAYLOR_BAND_U, TAYLOR_BAND_X, TaylorModel
 
-SOURCES = ("reference", "mujoco", "thesis", "reference-scipy")
+SOURCES = ("reference", "mujoco", "mujoco-contact", "thesis", "reference-scipy")
 
 
 @dataclass(frozen=True)

@@ -100,12 +100,16 @@ class FixedPoint:
     evaluations: int = 0
 
 
-def fixed_point(rmap: ReturnMap, u, x0=None, tol: float = 1e-11) -> FixedPoint:
+def fixed_point(rmap: ReturnMap, u, x0=None, tol: float | None = None) -> FixedPoint:
     """Solve F(x) = x - P(x, u) = 0 (2.14) with a hybrid Powell method (scipy.optimize.root).
+    `tol`: the residual |F|_inf to reach; by default the engine's `fixed_point_tol` (1e-11 on
+    the smooth maps; the compliant contact's map has a floor near 1e-5, see its engine).
 
     With the rotor in the state (w_r), the fixed point has w_r = 0 and tau = 0: w_r is then
     held at 0 and only the first three components are searched."""
     u = np.atleast_1d(np.asarray(u, dtype=float))
+    if tol is None:
+        tol = getattr(rmap.engine, "fixed_point_tol", 1e-11)
     ds = rmap.make_inputs(u).ds
     x0 = initial_guess(ds) if x0 is None else np.asarray(x0, dtype=float)[:3]
     count = [0]

@@ -64,7 +64,8 @@ class ClosedLoopResult:
     energy: (hops, 4) take-off before/after, landing before/after (J); w_r_peak: (hops,)
     rotor speed peaks (rad/s); ground: (hops,) landing heights (m); x_foot: (hops+1,) foot
     positions (m); friction_ratio: (hops,) the friction each stride needed, friction_peak
-    the run's largest.  extra: w_r_limit_exceeded (strides over the rotor's speed limit) and,
+    the run's largest; slip: (hops,) each stride's foot travel in stance (m, signed; 0 on
+    the rigid engines), total_slip the sum of its magnitudes.  extra: w_r_limit_exceeded (strides over the rotor's speed limit) and,
     when run with trajectory=True, trajectories (one per stride)."""
 
     status: str
@@ -148,6 +149,16 @@ class ClosedLoopResult:
         return float(fr.max()) if fr.size else math.nan
 
     @property
+    def slip(self) -> np.ndarray:
+        """(hops,) each stride's foot travel from touchdown to take-off (m, signed)."""
+        return np.array([h.stride.slip for h in self.records])
+
+    @property
+    def total_slip(self) -> float:
+        """The run's total slip: the sum of every stride's |slip| (m)."""
+        return float(np.sum(np.abs(self.slip))) if self.records else 0.0
+
+    @property
     def x_foot(self) -> np.ndarray:
         return np.array([self.x_foot0] + [h.stride.state.x_foot for h in self.records if h.stride.ok])
 
@@ -178,6 +189,7 @@ class ClosedLoopResult:
             row.update({f"energy_{key}": h.stride.energies.get(key, math.nan) for key in ENERGY_KEYS})
             row["w_r_peak"] = h.stride.w_r_peak
             row["friction_ratio"] = h.stride.friction_ratio
+            row["slip"] = h.stride.slip
             row["x_foot"] = h.stride.state.x_foot if h.stride.ok else float("nan")
             out.append(row)
         return out

@@ -150,8 +150,17 @@ class StrideResult:
     of the foot at landing; w_r_peak: largest |rotor speed| (absolute, rad/s) over the stride;
     friction_ratio: the friction the no-slip foot needs: the largest of the landing impulse's
     |P_x / P_y| and the stance force's |R_x / R_y| (each part in extra: landing_impulse_ratio,
-    stance_friction_ratio);
-    foot_height_end_phase2: foot height above the landing ground when the latch engages."""
+    stance_friction_ratio); on "mujoco-contact" the largest |tangential / normal| force of
+    MuJoCo's foot contact over the landing impact (its impulse) and the stance;
+    foot_height_end_phase2: foot height above the landing ground when the latch engages.
+
+    What only a compliant contact has (0 on the rigid engines, whose foot is pinned or the
+    stride "slipped"): slip, the foot's horizontal travel from touchdown to take-off (m,
+    signed; the next state's x_foot includes it); penetration, the deepest the foot went
+    into the ground in the landing and stance (m); impact_steps, the steps from touchdown
+    until the foot's vertical speed fell below 1 % of its touchdown speed (the landing
+    impact's duration); constraint_rows, per phase, the most constraint rows MuJoCo had
+    active in one step (its stop, contact, latch), where the phase was stepped singly."""
 
     status: str
     reason: str = ""
@@ -163,6 +172,10 @@ class StrideResult:
     w_r_peak: float = 0.0
     friction_ratio: float = float("nan")
     foot_height_end_phase2: float = float("nan")
+    slip: float = 0.0
+    penetration: float = 0.0
+    impact_steps: int = 0
+    constraint_rows: dict = field(default_factory=dict)
     trajectory: Trajectory | None = None
     extra: dict = field(default_factory=dict)
 
@@ -187,7 +200,7 @@ class StrideFailed(RuntimeError):
 class Engine(Protocol):
     """What every engine answers, and what the code above it may read.
 
-    name: "reference" or "mujoco"; params: the `Params` it simulates;
+    name: "reference", "reference-scipy", "mujoco" or "mujoco-contact"; params: the `Params` it simulates;
     input_band: the default central-difference band for (Delta s, tau) of `linearize`;
     taylor_band_scale: how much wider than the reference's the Taylor model's band must be
     (the second and third differences of a map with a step jitter need a wider one);

@@ -35,28 +35,40 @@ _MUJOCO_STANCE = ("MuJoCo's stride (rigid impacts from its own M and J, the pinn
                   "flight second order) is within 1e-8 of the reference's at 0.5 ms, so the same "
                   "bound as the reference engine's")
 
+_CONTACT = ("MuJoCo's own contact is first order in the timestep (its friction acts on velocities, "
+            "its impacts take 2-3 steps): one stride from the fixed point is 3e-4 off the reference's "
+            "at 0.5 ms")
+
 # check -> design source or engine -> tolerance.  "thesis": computed from the thesis's own
 # printed (A, B), so only its rounding separates the two.
 TOL: dict[str, dict[str, Tol]] = {
     "table_2_3": {   # fixed points, 15 rows
         "reference": Tol(rel=1e-3, why=_DIGITS),
         "mujoco": Tol(rel=1e-3, why=_DIGITS + "; " + _MUJOCO_STANCE),
+        "mujoco-contact": Tol(rel=2e-3, why=_DIGITS + "; " + _CONTACT + ", and its fixed points are within "
+                              "9e-4 (relative) of the reference's, the largest at Delta s = 0.15 m"),
     },
     "table_2_7": {   # open-loop eigenvalues, 15 rows
         "reference": Tol(rel=5e-3, abs=5e-4, why="0.5 %, with 5e-4 absolute where an eigenvalue is small "
                          "(lambda_2 crosses 0 near Delta s = 0.045 m; the same band scatters 2-4e-4)"),
         "mujoco": Tol(rel=5e-3, abs=5e-4, why="as on the reference engine, with the same band: "
                       + _MUJOCO_STANCE),
+        "mujoco-contact": Tol(rel=7e-3, abs=5e-4, why="0.7 %: " + _CONTACT + "; its eigenvalues are within "
+                              "0.6 % of the reference's (the largest difference, 0.47 %, in lambda_2 at "
+                              "Delta s = 0.01 m)"),
     },
     "linear_220": {  # (2.20): A and B at Delta s = 0.05 m
         "reference": Tol(rel=5e-3, abs=2e-3, why="0.5 %, 2e-3 absolute for entries below 0.4 (the printed "
                          "4 decimals and the ode45 map)"),
         "mujoco": Tol(rel=5e-3, abs=2e-3, why="as on the reference engine: " + _MUJOCO_STANCE),
+        "mujoco-contact": Tol(rel=5e-3, abs=2e-3, why="as on the reference engine: the compliant map's A "
+                              "and B are within 0.16 % of the reference's"),
     },
     "lqr_37": {      # (3.7): K_p and the closed-loop poles
         "thesis": Tol(rel=1e-2, why="dlqr on the printed (A, B): 4-digit rounding"),
         "reference": Tol(rel=5e-3, abs=1e-3, why="dlqr on the engine's own (A, B), which is within 0.5 %"),
         "mujoco": Tol(rel=5e-3, abs=1e-3, why="dlqr on MuJoCo's own (A, B), which is within 0.5 %"),
+        "mujoco-contact": Tol(rel=5e-3, abs=1e-3, why="dlqr on the compliant map's (A, B), which is within 0.5 %"),
     },
     "table_3_1": {   # observer gains
         "thesis": Tol(rel=1e-2, why="placement on the printed (A, C A): 4-digit rounding"),
@@ -69,6 +81,8 @@ TOL: dict[str, dict[str, Tol]] = {
                          "and the thesis's phase-2 timing, which it does not print"),
         "mujoco": Tol(rel=2e-2, abs=1e-4, why="as on the reference engine: the torque acts in flight, "
                       "where MuJoCo is second order"),
+        "mujoco-contact": Tol(rel=2e-2, abs=1e-4, why="as on the reference engine: the torque acts in flight; "
+                              "the compliant stance moves B by 0.2 % at most"),
     },
     "lqr_415": {     # (4.15): K_p
         "thesis": Tol(rel=1e-2, abs=2e-4, why="dlqr on the printed (A_e, B_e): 4-digit rounding"),
@@ -83,6 +97,7 @@ TOL: dict[str, dict[str, Tol]] = {
     "gamma_353": {   # 3.5.3: the disturbance bound, by the thesis's own algorithm on each map
         "reference": Tol(rel=0.1, why="10 %: a bound, used with a margin (K = gamma + 2e-3)"),
         "mujoco": Tol(rel=0.1, why="10 %: a bound, used with a margin (K = gamma + 2e-3)"),
+        "mujoco-contact": Tol(rel=0.1, why="10 %: a bound, used with a margin (K = gamma + 2e-3)"),
     },
     "dual_59_gain": {   # (5.9): our gain's entries beside the printed ones
         "ours": Tol(rel=1e-2, why="1 %: the printed 4 decimals, were the placement unique"),
@@ -101,11 +116,19 @@ TOL: dict[str, dict[str, Tol]] = {
 # no constraint active (energy 3e-13 J over a phase, the CG within 1e-9 m of its parabola,
 # the angular momentum 1e-8); its stance is RK4 on the pinned-foot model at 1 ms (energy
 # 5e-9 J); the natural take-off is interpolated between stance samples (1e-6 m).
+# mujoco-contact, about twice each measured value at 0.5 ms: flight phases 1 and 3 hold the
+# leg with the latch, a soft joint equality (energy 2.6e-7 J, the CG 1e-7 m off its
+# parabola, the angular momentum 8e-7); the stance's contact damps and creeps (1.8e-3 J of
+# 33 J); the soft landing loses 0.11-0.17 % less than the rigid impact, the stop's soft
+# take-off 1.5e-6 (relative) more; the contact releases the foot 2.5e-4 m after the closed
+# form's length (its force reaches 0 while the foot is still pressed in).
 TESTS_TOL = {
-    "reference": dict(energy_flight=1e-7, energy_stance=1e-7, loss_rel=1e-9, ballistic=1e-9,
-                      natural=1e-9, momentum=1e-9, thesis_natural=1e-4),
-    "mujoco": dict(energy_flight=1e-9, energy_stance=1e-7, loss_rel=1e-9, ballistic=1e-8,
-                   natural=1e-6, momentum=1e-7, thesis_natural=1e-4),
+    "reference": dict(energy_flight=1e-7, energy_stance=1e-7, loss_rel=1e-9, landing_loss_rel=1e-9,
+                      ballistic=1e-9, natural=1e-9, momentum=1e-9, thesis_natural=1e-4),
+    "mujoco": dict(energy_flight=1e-9, energy_stance=1e-7, loss_rel=1e-9, landing_loss_rel=1e-9,
+                   ballistic=1e-8, natural=1e-6, momentum=1e-7, thesis_natural=1e-4),
+    "mujoco-contact": dict(energy_flight=1e-6, energy_stance=4e-3, loss_rel=1e-5, landing_loss_rel=3.5e-3,
+                           ballistic=3e-7, natural=5e-4, momentum=2e-6, thesis_natural=5e-4),
 }
 THESIS_DROP_TOL = 3e-3   # J: the thesis prints 0.441 (its g = 9.8 gives 0.4410; ours 9.81: 0.4415)
 

@@ -87,7 +87,7 @@ def checks(name: str, r: dict) -> list[tuple[str, float, float, float]]:
                     tol["energy_stance" if ph == "stance" else "energy_flight"]))
     t2 = r["test2_drop_landing_loss_J"]
     out.append(("Test 2 drop landing loss vs leg kinetic energy (J)", t2["engine"], t2["leg_kinetic_energy"],
-                tol["loss_rel"] * t2["leg_kinetic_energy"]))
+                tol["landing_loss_rel"] * t2["leg_kinetic_energy"]))
     out.append(("Test 2 drop landing loss vs the thesis (J)", t2["engine"], t2["thesis"], THESIS_DROP_TOL))
     t3 = r["test3_inplace_takeoff_loss_J"]
     out.append(("Test 3 take-off loss vs momentum closed form (J)", t3["engine"], t3["momentum_closed_form"],
@@ -102,7 +102,7 @@ def checks(name: str, r: dict) -> list[tuple[str, float, float, float]]:
     im = r["impacts_at_fixed_point_J"]
     for k in ("landing", "takeoff"):
         out.append((f"fixed point: {k} loss vs the rigid map (J)", im[k], im[f"{k}_rigid"],
-                    tol["loss_rel"] * im[f"{k}_rigid"]))
+                    tol["landing_loss_rel" if k == "landing" else "loss_rel"] * im[f"{k}_rigid"]))
     return out
 
 

@@ -193,9 +193,9 @@ def test_engine_options_are_checked():
             ReferenceEngine(rtol=bad)
     with pytest.raises(ValueError, match="atol"):
         ReferenceEngine(atol=math.inf)
-    for bad in (0.0, -1e-3, math.nan):
-        with pytest.raises(ValueError, match="slip_tol"):
-            MuJoCoEngine(slip_tol=bad)
+    for bad in (1.0, 0.0, -2.0, math.nan, math.inf, True):
+        with pytest.raises(ValueError, match=r"timeconst=.*timesteps >= 2"):
+            MuJoCoEngine(stance="contact", timeconst=bad)
 
 
 def test_sweep_settings_are_checked():

@@ -139,10 +139,16 @@ def test_hard_landings_need_the_same_friction_on_both_engines():
     np.testing.assert_allclose(mj.friction_ratio, ref.friction_ratio, rtol=1e-4)
 
 
-def test_the_soft_contact_says_when_its_cone_saturates():
-    """MuJoCo's soft contact (stance="contact", friction 2 in the model) cannot hold that
-    landing: the run ends as a simulation failure that names the cone, never as a silent
-    slide or a wrong foot_lifted."""
-    from slom_mj.mujoco_engine import MuJoCoEngine
-    res = _wheel_lqr_dan(MuJoCoEngine(P, stance="contact"))
-    assert res.status == "fell" and "friction cone" in res.reason, res.reason
+def test_the_compliant_contact_holds_that_landing_with_the_no_slip_friction():
+    """MuJoCo's own contact (mujoco-contact, mu = inf written as NO_SLIP_FRICTION = 100)
+    holds that landing: the run converges in the same hops, each hop's friction use within
+    3 % of the rigid need (the soft contact's impulse is spread over its impact steps), and
+    the foot creeps less than 1 mm over the whole run (MuJoCo's friction acts on
+    velocities, so it creeps a few micrometres a step, and slides nowhere)."""
+    from slom_mj.mujoco_engine import MuJoCoContactEngine
+    from slom_mj.reference import ReferenceEngine
+    ref, mc = _wheel_lqr_dan(ReferenceEngine(P)), _wheel_lqr_dan(MuJoCoContactEngine(P))
+    assert mc.converged and mc.hops == ref.hops, (mc.status, mc.reason)
+    np.testing.assert_allclose(mc.friction_ratio, ref.friction_ratio, rtol=3e-2)
+    assert mc.total_slip < 1e-3
+

@@ -95,7 +95,9 @@ LEGEND = """\
           basin is not an interval there)
   mu      the friction the run at that height needed: the largest |P_x / P_y| of a landing
           impulse or |R_x / R_y| of a stance force over its hops (a foot with a smaller
-          --set mu slips)
+          --set mu slips; on mujoco-contact, the friction MuJoCo's contact used)
+  slip    (with mujoco-contact) the run's total slip at that height: the sum over its
+          hops of the foot's travel in stance, mm
   runs    closed loops the search ran for the row (--json also gives their strides); no
           run is spent on a step at least as high as the foot when phase 2 ends (the
           geometric up-step limit), and a controller whose first coarse runs all reach
@@ -111,18 +113,24 @@ LEGEND = """\
 
 
 def print_table(rows, settings: SweepSettings, wall: float) -> None:
+    from ..engines import RIGID_ENGINES
     print(f"Basins of attraction (largest surviving step H, m; resolution {settings.resolution:g} m; "
           f"design: {settings.design}; criterion: {settings.criterion}); wall time {wall:.1f} s")
-    print(f"{'controller':18s} {'dist':5s} {'engine':10s} {'height':>10s} {'thesis':>8s} {'diff':>8s} "
-          f"{'hops':>5s} {'runs':>5s} {'mu':>5s}  {'gaps':14s} why it differs")
+    w = max([10] + [len(r["engine"]) for r in rows])
+    compliant = any(r["engine"] not in RIGID_ENGINES for r in rows)
+    print(f"{'controller':18s} {'dist':5s} {'engine':{w}s} {'height':>10s} {'thesis':>8s} {'diff':>8s} "
+          f"{'hops':>5s} {'runs':>5s} {'mu':>5s}" + (f" {'slip':>6s}" if compliant else "")
+          + f"  {'gaps':14s} why it differs")
     for r in rows:
         gaps = ", ".join(f"{g:+.3f}" for g in r["gaps"]) or "-"
         mark = ">=" if r["search_limit_reached"] else "  "
         hops = "-" if r["hops"] is None else str(r["hops"])
         mu = "-" if r.get("friction_needed") is None else f"{r['friction_needed']:.2f}"
-        print(f"{r['controller']:18s} {r['disturbance']:5s} {r['engine']:10s} {mark}{r['height']:+8.4f} "
-              f"{_fmt(r['thesis'])} {_fmt(r['difference'])} {hops:>5s} {r['runs']:>5d} {mu:>5s}  {gaps:14s} "
-              f"{r['reason']}".rstrip())
+        slip = "" if not compliant else (f" {'-':>6s}" if r.get("total_slip") is None
+                                         else f" {1e3 * r['total_slip']:6.2f}")
+        print(f"{r['controller']:18s} {r['disturbance']:5s} {r['engine']:{w}s} {mark}{r['height']:+8.4f} "
+              f"{_fmt(r['thesis'])} {_fmt(r['difference'])} {hops:>5s} {r['runs']:>5d} {mu:>5s}{slip}  "
+              f"{gaps:14s} {r['reason']}".rstrip())
     print(LEGEND)
 
 

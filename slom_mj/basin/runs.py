@@ -16,7 +16,7 @@ from ..params import Params
 from ..terrain import RoughTerrain, Terrain
 
 CRITERIA = ("converge", "no-saturation", "survive")
-DESIGNS = ("same", "reference", "mujoco", "thesis")
+DESIGNS = ("same", "reference", "mujoco", "mujoco-contact", "thesis")
 RESOLUTION_RANGE = (1e-4, 0.04)   # m: finer needs millions of runs; coarser scans past the limit
 
 
@@ -29,7 +29,7 @@ class RunSpec:
     """One closed-loop run: the unit of work."""
 
     controller: str
-    design: str          # design model: "same" (the plant engine), "reference", "mujoco", "thesis"
+    design: str          # design model: "same" (the plant engine), an engine's name, "thesis"
     engine: str          # the plant
     disturbance: str
     H: float
@@ -192,5 +192,5 @@ def run_one(spec: RunSpec) -> dict:
                 fail_hop=res.fail_hop, clipped=int(res.clipped.sum()),
                 first_foot_height=_first_foot_height(res),
                 w_r_limit_exceeded=res.extra.get("w_r_limit_exceeded", 0),
-                friction_peak=_json_number(res.friction_peak),
+                friction_peak=_json_number(res.friction_peak), total_slip=res.total_slip,
                 wall_s=time.perf_counter() - t0, version=__version__)

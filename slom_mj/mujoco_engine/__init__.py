@@ -3,15 +3,21 @@
 * `model.py`: models/slom.xml built from `Params` (MjSpec), and the coordinate map;
 * `devices.py`: what the engine does to MuJoCo between steps (the leg force, the latch,
   impacts, event prediction, contact readings);
-* `engine.py`: `MuJoCoEngine`, the take-off and flight phases 1-2;
-* `landing.py`: flight phase 3, the landing and stance;
+* `engine.py`: `MuJoCoEngine` ("mujoco": MuJoCo integrates the rigid-body dynamics, the
+  engine applies the rigid impact law and the pin) and `MuJoCoContactEngine`
+  ("mujoco-contact": MuJoCo's contact, stop and latch decide), the take-off and flight
+  phases 1-2;
+* `flight.py`: the tracked flight phases, the touchdown on a step boundary;
+* `pinned.py`: the rigid landing and the stance on the pinned-foot model (models/stance.xml);
+* `landing.py`: the compliant engine's flight phase 3, landing and stance on MuJoCo's contact;
 * `log.py`: the book-keeping of one stride.
 """
 from .devices import MuJoCoWarningError
-from .engine import MuJoCoEngine
-from .model import DEFAULT_TIMESTEP, Coordinates, ModelError, ModelWarning, build_model, build_spec, model_path
+from .engine import MuJoCoContactEngine, MuJoCoEngine
+from .model import CONTACT_TIMECONST, DEFAULT_TIMESTEP, NO_SLIP_FRICTION, Coordinates, ModelError, ModelWarning, build_model, build_spec, model_path
 
-__all__ = ["DEFAULT_TIMESTEP", "Coordinates", "ModelError", "ModelWarning", "MuJoCoEngine", "MuJoCoWarningError",
+__all__ = ["CONTACT_TIMECONST", "DEFAULT_TIMESTEP", "NO_SLIP_FRICTION", "Coordinates", "ModelError",
+           "ModelWarning", "MuJoCoContactEngine", "MuJoCoEngine", "MuJoCoWarningError",
            "build_model", "build_spec", "model_path"]
 
 

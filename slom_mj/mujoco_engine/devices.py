@@ -285,6 +285,12 @@ class Devices:
             mujoco.mj_contactForce(self.model, self.data, 0, f6)
         return f6[:3].copy()
 
+    def penetration(self) -> float:
+        """How deep the foot is in the ground now (m; 0 without contact): MuJoCo's contact
+        distance, negative when the surfaces overlap."""
+        d = self.data
+        return max(0.0, -float(d.contact.dist[0])) if d.ncon else 0.0
+
     def normal_force(self) -> float:
         return float(self.contact_force()[0])
 

@@ -11,9 +11,10 @@ A stride runs the schedule of `schedule.py`.  In the default, pinned mode:
 * landing and stance: the rigid landing impact from MuJoCo's M and foot Jacobian, then the
   stance on the pinned-foot model (`pinned.py`, models/stance.xml).
 
-In the contact mode (stance="contact"), the stop and the foot contact perform the impacts,
-the latch (a joint equality) holds the leg in phases 1 and 3, and the stance runs on
-MuJoCo's soft contact (`landing.py`).
+In the contact mode (stance="contact", the engine "mujoco-contact"), MuJoCo's constraint
+solver performs the take-off at the stop (the leg joint's limit), the latch (a joint
+equality) holds the leg in phases 1 and 3, and the landing, the stance and any slip run on
+MuJoCo's foot contact with the terrain geom (`landing.py`).
 
 `devices.py` holds what the engine does to MuJoCo between steps, `model.py` the model and
 the coordinates, `log.py` the book-keeping of a stride.
@@ -37,55 +38,68 @@ from .log import StrideLog
 from .pinned import PinnedStance, land_and_stance as pinned_stance
 
 STANCES = ("pinned", "contact")   # the stance on the pinned-foot model, or on MuJoCo's contact
-from .model import DEFAULT_TIMESTEP, Coordinates, build_model
+from .model import CONTACT_TIMECONST, DEFAULT_TIMESTEP, Coordinates, build_model
 
 TAKEOFF_IMPACT_STEPS = 2   # steps with the stop active before the leg actuator holds it
 
 
 class MuJoCoEngine:
-    """MuJoCo engine behind the stride seam.  stance="pinned" (the default): the rigid
-    landing and the stance on the pinned-foot model, flight with the leg tracked, the
-    touchdown on a step boundary, second order in the timestep; stance="contact": the
-    landing and the stance on MuJoCo's soft foot contact (first order; the engine before the
-    pinned model, kept to compare).
+    """MuJoCo engine behind the stride seam, in one of two modes.
+
+    stance="pinned" (the engine "mujoco"): MuJoCo integrates the rigid-body dynamics
+    (flight with the leg tracked, the stance on the pinned-foot model) and the engine
+    applies the rigid impact law and the no-slip pin, from MuJoCo's own M and J; second
+    order in the timestep, within about 1e-8 of the reference's stride at 0.5 ms.
+
+    stance="contact" (the engine "mujoco-contact", `MuJoCoContactEngine`): MuJoCo's
+    constraint solver performs the take-off at the stop (the leg joint's limit), the
+    landing, the stance on the ground or step geom, the latch (a joint equality) and any
+    slip, with Params.mu as the foot's friction; first order in the timestep, as MuJoCo's
+    soft contact is (its friction acts on velocities, so the foot creeps 0.03-0.25 mm a
+    stance even well inside the cone).
 
     `input_band`: the default central-difference band for the inputs (Delta s, tau);
     `taylor_band_scale`: how much wider than the reference's the Taylor model's band is;
-    `min_band`: the narrowest band the map's smoothness supports.  The pinned mode's stride
-    is within about 1e-8 of the reference's at the default timestep and its map is smooth:
-    the thesis's band of 2e-5 m, and the reference's Taylor band (its D1 and D2 within
-    1.3 % of the reference's).  The contact mode's touchdown, inside a step, gives its map
-    a jitter of about 1e-5 rad/s: a 50 times wider band for Delta s, 16 times for the
-    Taylor model."""
+    `min_band`: the narrowest band the map's smoothness supports; `fixed_point_tol`: the
+    residual a fixed-point solve can reach on this map.  The pinned mode's stride is within
+    about 1e-8 of the reference's and its map is smooth: the thesis's band of 2e-5 m, and
+    the reference's Taylor band.  The contact mode's map is smooth to about 1e-8 (its
+    touchdown and take-off are located inside a step), but its first-order error varies
+    with the state: a 50 times wider band for Delta s, 16 times for the Taylor model, and
+    fixed points solved to 1e-9 (reached: about 2e-13 at Delta s = 0.05-0.15 m)."""
 
     name = "mujoco"
-    BANDS = {"pinned": dict(input_band=(2e-5, 1e-2), taylor_band_scale=1.0, min_band=(1e-7, 1e-6)),
-             "contact": dict(input_band=(1e-3, 1e-2), taylor_band_scale=16.0, min_band=(1e-6, 1e-4))}
+    BANDS = {"pinned": dict(input_band=(2e-5, 1e-2), taylor_band_scale=1.0, min_band=(1e-7, 1e-6),
+                            fixed_point_tol=1e-11),
+             "contact": dict(input_band=(1e-3, 1e-2), taylor_band_scale=16.0, min_band=(1e-6, 1e-4),
+                             fixed_point_tol=1e-9)}
     input_band = BANDS["pinned"]["input_band"]
     taylor_band_scale = BANDS["pinned"]["taylor_band_scale"]
     min_band = BANDS["pinned"]["min_band"]
+    fixed_point_tol = BANDS["pinned"]["fixed_point_tol"]
 
     def __init__(self, params: Params | None = None, timestep: float = DEFAULT_TIMESTEP,
-                 model_file=None, slip_tol: float = 1e-3, check_warnings: bool = True,
-                 natural_takeoff: bool = False, stance: str = "pinned"):
+                 model_file=None, check_warnings: bool = True, natural_takeoff: bool = False,
+                 stance: str = "pinned", timeconst: float = CONTACT_TIMECONST):
         self.params = params or Params()
         if stance not in STANCES:
             raise ValueError(f"MuJoCoEngine stance={stance!r}: choose one of {', '.join(STANCES)}")
         self.stance = stance
+        self.name = "mujoco" if stance == "pinned" else "mujoco-contact"
         for name, value in self.BANDS[stance].items():
             setattr(self, name, value)
-        if isinstance(slip_tol, bool) or not isinstance(slip_tol, (int, float)) or not (
-                math.isfinite(slip_tol) and slip_tol > 0):
-            raise ValueError(f"MuJoCoEngine slip_tol={slip_tol!r}: must be a positive number of metres")
-        self.model = build_model(self.params, model_file, timestep)
+        self.model = build_model(self.params, model_file, timestep, timeconst)
+        self.timeconst = float(timeconst)
         self.data = mujoco.MjData(self.model)
         self.coords = Coordinates(self.model, self.params)
         self.dev = Devices(self.model, self.data, self.coords, self.params, check_warnings)
         self.dev.correct_velocity = stance == "pinned"
-        self.slip_tol = slip_tol
         self.pinned = PinnedStance(self.params, timestep) if stance == "pinned" else None
         # natural_takeoff: no stop event; stance ends when the ground stops pushing (Test 5)
         self.natural_takeoff = natural_takeoff
+
+    def __repr__(self) -> str:
+        return f"<{type(self).__name__} {self.name!r} timestep={self.dev.dt:g} s>"
 
     # -- coordinates and the world ----------------------------------------------------------
     def to_mujoco(self, q, qd, w_r: float = 0.0, rotor_angle: float = 0.0):
@@ -197,7 +211,7 @@ class MuJoCoEngine:
         """Flight phase 3 with the leg at s_target = l - L_to, the landing and the stance."""
         dev = self.dev
         if self.pinned is None:
-            return land_and_stance(dev, log, -s_target, H, t3, self.slip_tol, self.natural_takeoff)
+            return land_and_stance(dev, log, -s_target, H, t3, self.natural_takeoff)
         got = flight.phase3(dev, log, s_target, H, t3, lib)
         if isinstance(got, StrideResult):
             return got
@@ -225,3 +239,18 @@ class MuJoCoEngine:
         dev.write_true_state(qpos, qvel, 0.0, a0)
         log = StrideLog(dev, trajectory)
         return self._land(log, q[2] - self.params.L_to, landing_height, 0.0, lib)
+
+
+class MuJoCoContactEngine(MuJoCoEngine):
+    """The engine "mujoco-contact": MuJoCo's own contact decides the stride.  The stop is
+    the leg joint's limit, the foot touches the terrain geom placed at each landing height,
+    the latch is a joint equality, and the foot slides wherever MuJoCo's friction cone
+    (Params.mu; NO_SLIP_FRICTION for inf) cannot hold it: a slip is part of the stride
+    (`StrideResult.slip`), not a failure.  `timeconst`: the solref time constant of the
+    contact, the stop and the latch, in timesteps (>= 2)."""
+
+    def __init__(self, params: Params | None = None, timestep: float = DEFAULT_TIMESTEP,
+                 model_file=None, check_warnings: bool = True, natural_takeoff: bool = False,
+                 timeconst: float = CONTACT_TIMECONST):
+        super().__init__(params, timestep, model_file, check_warnings, natural_takeoff, stance="contact",
+                         timeconst=timeconst)

@@ -4,18 +4,23 @@
   predicted touchdown, then step by step until the foot crosses the landing ground;
 * touchdown located inside the step (the state is rewound to the crossing), the latch
   released, contacts on: MuJoCo's contact constraint performs the landing impact;
-* stance until l = L_to, located inside the step: the next standard position.
+* stance until l = L_to, located inside the step: the next standard position.  The foot
+  may slide (MuJoCo's friction cone, with Params.mu): its travel is the stride's slip, and
+  the next standard position stands where the foot ended.
 """
 from __future__ import annotations
 
 import math
 
+import mujoco
 import numpy as np
+from scipy.optimize import brentq
 
 from .. import friction
 from ..stride import State, StrideResult
 from .devices import FLIGHT_T_MAX, Devices
 from .log import StrideLog
+from .pinned import hermite
 
 STANCE_T_MAX = 5.0
 LANDING_IMPACT_STEPS = 3   # the landing energy is read this many steps after touchdown
@@ -45,9 +50,10 @@ def _flight3(dev: Devices, log: StrideLog, H: float, t3: float):
 
 
 def land_and_stance(dev: Devices, log: StrideLog, ds: float, H: float, t3: float,
-                    slip_tol: float, natural_takeoff: bool, pinned=None) -> StrideResult:
-    """Flight phase 3, then the landing and the stance: on the pinned-foot model
-    (`pinned.py`, the default) or, with `pinned` None, on MuJoCo's foot contact."""
+                    natural_takeoff: bool) -> StrideResult:
+    """Flight phase 3 with the leg latched at L_to - ds, then the landing and the stance on
+    MuJoCo's foot contact, to the standard position (or, with natural_takeoff, to where the
+    ground stops pushing).  The foot may slide: its travel is the stride's `slip`."""
     p, d, dt = dev.params, dev.data, dev.dt
     dev.latch(-ds)
     crossing = _flight3(dev, log, H, t3)
@@ -61,10 +67,6 @@ def land_and_stance(dev: Devices, log: StrideLog, ds: float, H: float, t3: float
     q_td = q0 + alpha * (d.qpos - q0)
     v_td = v_half + (alpha - 0.5) * dt * a
     log.times["flight3"] = t0 + alpha * dt - t3
-    if pinned is not None:
-        log.trim(1)
-        from .pinned import land_and_stance as pinned_stance
-        return pinned_stance(dev, log, pinned, q_td, v_td, t0 + alpha * dt, H, natural_takeoff)
     log.energies["landing_before"] = dev.coords.energy(q_td, v_td)
     log.extra["landing_state"] = dev.coords.from_mujoco(q_td, v_td)[:2]
     # Rewind to the touchdown instant.  The stored (half-step) velocity is taken with the
@@ -75,76 +77,107 @@ def land_and_stance(dev: Devices, log: StrideLog, ds: float, H: float, t3: float
                      steps=LANDING_IMPACT_STEPS, zero_leg=False)
     x_td, z_td = dev.foot()
     log.touchdown = (x_td, z_td)
+    vz_td = abs(float((dev.foot_jacobian(q_td) @ v_td)[1]))
     t_td = d.time
+    log.extra["touchdown_time"] = t_td
+    if log.recording:
+        log.rec.append((t_td, q_td.copy(), np.asarray(v_td, dtype=float).copy(), "stance"))
     # Landing impact and stance: latch released, contacts on, the stop off until l = L_to.
     d.ctrl[:] = 0.0
     dev.flags(contact=True, limit=False)
     i_leg, i_pitch = dev.iq["leg"], dev.iq["pitch"]
     fr = 0.0
     impulse = np.zeros(2)          # the contact's (normal, tangential) impulse over the impact
-    cone = float(dev.model.geom_friction[dev.model.geom("foot").id][0])
     n = 0
     chunk = STANCE_CHUNK
     f_prev = l_prev = 0.0
+    impact_done = False
+
+    def fail(status: str, detail: str = "") -> StrideResult:
+        log.slip = dev.foot()[0] - x_td      # the foot's travel up to the failure
+        return _with_friction(log.fail(status, detail), impulse, fr)
+
     while True:
-        if chunk > 1 and n >= LANDING_IMPACT_STEPS and not natural_takeoff:
+        if chunk > 1 and impact_done and not natural_takeoff:
             # a chunk of steps in one call; on any event, go back and step singly
             dev.save()
             log.steps(chunk, "stance")
-            x_f, z_f = dev.foot()
+            z_f = dev.foot()[1]
             if (d.qpos[i_leg] < 0.0 and d.time - t_td <= STANCE_T_MAX
-                    and 0 < d.qpos[i_pitch] < math.pi
-                    and abs(x_f - x_td) <= slip_tol and z_f - z_td <= LIFT_TOL):
+                    and 0 < d.qpos[i_pitch] < math.pi and z_f - z_td <= LIFT_TOL):
                 n += chunk
                 fr = max(fr, dev.friction_ratio())
+                log.penetration = max(log.penetration, dev.penetration())
                 continue
             dev.restore(chunk)
             log.trim(chunk)
             chunk = 1
-        q0 = d.qpos.copy()
+        q0, v0_s = d.qpos.copy(), d.qvel.copy()
         t0 = d.time
         log.step("stance")
         n += 1
+        log.penetration = max(log.penetration, dev.penetration())
         f = dev.contact_force()
         if n <= LANDING_IMPACT_STEPS:
             impulse += dt * np.array([f[0], math.hypot(f[1], f[2])])
-        if f[0] > 0 and math.hypot(f[1], f[2]) >= (1 - 1e-6) * cone * f[0]:
-            # the soft contact can hold no more: the no-slip foot is not being simulated
-            where = "landing impact" if n <= LANDING_IMPACT_STEPS else "stance"
-            return log.fail("simulation_error", f"the foot contact reached its friction cone (mu = {cone:g} "
-                            f"in the model) in the {where} at t={d.time:.4f} s")
         if n == LANDING_IMPACT_STEPS:
             log.energies["landing_after"] = dev.coords.energy(d.qpos, d.qvel + 0.5 * dt * d.qacc)
+        if not impact_done:
+            vz = abs(float((dev.foot_jacobian(d.qpos) @ (d.qvel + 0.5 * dt * d.qacc))[1]))
+            if vz <= 0.01 * vz_td and log.impact_steps == 0:
+                log.impact_steps = n
+            impact_done = n >= LANDING_IMPACT_STEPS and log.impact_steps > 0
         if natural_takeoff:
             # the contact force of a step belongs to the positions it started from
             f_n, l_n = dev.normal_force(), q0[i_leg] + p.L_to
             if n > LANDING_IMPACT_STEPS and f_n <= 0.0:
                 w = f_prev / (f_prev - f_n)
                 log.extra["stance_end"] = np.array([l_prev + w * (l_n - l_prev), q0[i_pitch]])
-                return log.fail("foot_lifted", "natural take-off")
+                return fail("foot_lifted", "natural take-off")
             f_prev, l_prev = f_n, l_n
-        elif d.qpos[i_leg] >= 0.0 and n > 1:
-            break
+        elif d.qpos[i_leg] >= 0.0 and (q0[i_leg] < 0.0 or (n >= LANDING_IMPACT_STEPS and d.qvel[i_leg] > 0)):
+            break     # l reaches L_to from below (or, landed at the stop, the leg extends)
         if d.time - t_td > STANCE_T_MAX:
-            return log.fail("stance_timeout")
+            return fail("stance_timeout")
         if not 0 < d.qpos[i_pitch] < math.pi:
-            return log.fail("fell")
-        x_f, z_f = dev.foot()
-        if abs(x_f - x_td) > slip_tol:
-            return log.fail("slipped", f"foot moved {x_f - x_td:+.4g} m")
+            return fail("fell")
+        z_f = dev.foot()[1]
         if z_f - z_td > LIFT_TOL:
-            return log.fail("foot_lifted", f"foot {z_f - z_td:.3g} m above the ground")
+            return fail("foot_lifted", f"foot {z_f - z_td:.3g} m above the ground")
         fr = max(fr, dev.friction_ratio())
-    alpha = (0.0 - q0[i_leg]) / (d.qpos[i_leg] - q0[i_leg])
-    q_end = q0 + alpha * (d.qpos - q0)
-    v_end = d.qvel + (alpha - 0.5) * dt * d.qacc
-    log.times["stance"] = t0 + alpha * dt - t_td
-    log.friction_ratio = fr
+    # The take-off (l = L_to) inside the last step, by cubic Hermite interpolation: in q with
+    # the velocities at both ends, in v with the accelerations (MuJoCo's stored velocity is
+    # half a step behind: v(t) = v_stored + dt/2 a).  A linear reading of the step would
+    # leave a jump of about 1e-4 in ldot wherever the stance gains a step.
+    a0 = d.qacc.copy()
+    v0 = v0_s + 0.5 * dt * a0
+    q1 = d.qpos.copy()
+    mujoco.mj_forward(dev.model, d)
+    a1 = d.qacc.copy()
+    v1 = d.qvel + 0.5 * dt * a1
+    if q0[i_leg] < 0.0:
+        s = brentq(lambda s: hermite(q0[i_leg], q1[i_leg], v0[i_leg], v1[i_leg], dt, s), 0.0, 1.0, xtol=1e-15)
+    else:     # landed at the stop and never compressed: the stance ends where the leg extends
+        s = 0.0
+    q_end = hermite(q0, q1, v0, v1, dt, s)
+    v_end = hermite(v0, v1, a0, a1, dt, s)
+    q_end[i_leg] = 0.0
+    log.times["stance"] = t0 + s * dt - t_td
+    if log.recording:
+        log.rec[-1] = (t0 + s * dt, q_end, v_end.copy(), "stance")
     q, qd, w_r = dev.coords.from_mujoco(q_end, v_end)
-    log.extra["foot_slip"] = dev.foot()[0] - x_td
+    x_end = dev.coords.foot(q_end)[0]
+    log.slip = x_end - x_td
     nxt = State(theta=float(q[3]), ldot=float(qd[2]), thetadot=float(qd[3]), w_r=w_r,
-                x_foot=float(x_td), y_ground=float(H))
-    log.extra["touchdown_time"] = t_td
-    res = log.done(nxt, t0 + alpha * dt)
+                x_foot=float(x_end), y_ground=float(H))
+    return _with_friction(log.done(nxt, t0 + s * dt), impulse, fr)
+
+
+def _with_friction(res: StrideResult, impulse, stance_ratio: float) -> StrideResult:
+    """The friction MuJoCo's contact used (its landing impulse's ratio and the stance's
+    peak) on a stride of the compliant engine: slip is physics here, never a failure."""
     landing = impulse[1] / impulse[0] if impulse[0] > 0 else math.nan
-    return friction.judge(p, res, landing, fr, t_td)
+    res.extra["landing_impulse_ratio"] = landing
+    res.extra["stance_friction_ratio"] = stance_ratio
+    res.friction_ratio = friction.peak(landing, stance_ratio)
+    return res

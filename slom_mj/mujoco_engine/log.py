@@ -21,6 +21,10 @@ class StrideLog:
         self.w_r_peak = 0.0
         self.friction_ratio = float("nan")
         self.foot_height_end_phase2 = float("nan")
+        self.slip = 0.0
+        self.penetration = 0.0
+        self.impact_steps = 0
+        self.constraint_rows: dict = {}
         self.rec = [] if trajectory else None
         self.extra: dict = {}
         dev.steps_taken = 0
@@ -31,10 +35,12 @@ class StrideLog:
 
     def step(self, label: str) -> None:
         dev = self.dev
-        mujoco.mj_step(dev.model, dev.data)
+        d = dev.data
+        mujoco.mj_step(dev.model, d)
         dev.steps_taken += 1
+        if d.nefc > self.constraint_rows.get(label, 0):
+            self.constraint_rows[label] = int(d.nefc)
         if self.rec is not None:
-            d = dev.data
             self.rec.append((d.time, d.qpos.copy(), d.qvel + 0.5 * dev.dt * d.qacc, label))
 
     def steps(self, n: int, label: str) -> None:
@@ -69,7 +75,9 @@ class StrideLog:
     def _common(self) -> dict:
         return dict(phase_times=self.times, energies=self.energies, touchdown=self.touchdown,
                     w_r_peak=self.w_r_peak, friction_ratio=self.friction_ratio,
-                    foot_height_end_phase2=self.foot_height_end_phase2)
+                    foot_height_end_phase2=self.foot_height_end_phase2, slip=self.slip,
+                    penetration=self.penetration, impact_steps=self.impact_steps,
+                    constraint_rows=dict(self.constraint_rows))
 
     def fail(self, status: str, detail: str = "") -> StrideResult:
         self.dev.check()

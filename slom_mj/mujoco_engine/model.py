@@ -20,6 +20,13 @@ from .. import lagrangian as lg
 from ..params import Params
 
 DEFAULT_TIMESTEP = 5e-4
+# The foot's friction coefficient in the model where Params.mu is inf (the thesis's no-slip
+# foot): MuJoCo's cone must be finite.  The rigid model's largest need in the full basin
+# table of chapters 3-5 is below 3.5 (its landing impulses and stance forces, every
+# controller and disturbance at 5 mm); 100 is about 30 times that, so the cone saturates
+# nowhere in it, and large friction costs MuJoCo's elliptic cone nothing (models/README.md).
+NO_SLIP_FRICTION = 100.0
+CONTACT_TIMECONST = 2.0   # the contact's, the stop's and the latch's solref time constant, timesteps
 JOINTS = ("root_x", "root_z", "pitch", "rotor", "leg")   # in the model's order
 
 
@@ -82,9 +89,15 @@ def _required(spec: mujoco.MjSpec, path: Path) -> None:
                 raise ModelError(f"model file {str(path)!r} has no {kind} named {n!r}")
 
 
-def build_spec(params: Params, path: Path | str | None = None,
-               timestep: float = DEFAULT_TIMESTEP) -> mujoco.MjSpec:
-    """Load models/slom.xml and write every physical number from `params` into it."""
+def foot_friction(params: Params) -> float:
+    """The foot contact's sliding friction in the model: Params.mu, or NO_SLIP_FRICTION for inf."""
+    return NO_SLIP_FRICTION if math.isinf(params.mu) else float(params.mu)
+
+
+def build_spec(params: Params, path: Path | str | None = None, timestep: float = DEFAULT_TIMESTEP,
+               timeconst: float = CONTACT_TIMECONST) -> mujoco.MjSpec:
+    """Load models/slom.xml and write every physical number from `params` into it; the
+    contact, the stop and the latch get the solref time constant `timeconst` timesteps."""
     path = Path(path) if path is not None else model_path()
     if not path.is_file():
         raise ModelError(f"model file {str(path)!r} does not exist")
@@ -96,14 +109,21 @@ def build_spec(params: Params, path: Path | str | None = None,
     _check_file(spec, path)
     if not (timestep > 0 and math.isfinite(timestep)):
         raise ModelError(f"timestep={timestep!r} s: must be a positive number")
+    if isinstance(timeconst, bool) or not isinstance(timeconst, (int, float)) or not (
+            math.isfinite(timeconst) and timeconst >= 2):
+        raise ModelError(f"timeconst={timeconst!r}: must be a number of timesteps >= 2 (MuJoCo's "
+                         "contact is unstable with a time constant below two timesteps)")
     p = params
     spec.option.timestep = timestep
     # Near-rigid, inelastic contact and stop: a time constant of two timesteps, critically
     # damped, stops the foot within one step and loses the rigid-impact energy (models/README.md).
+    tc = float(timeconst) * timestep
     for name in ("terrain", "foot"):
-        spec.geom(name).solref = [2.0 * timestep, 1.0]
-    spec.joint("leg").solref_limit = [2.0 * timestep, 1.0]
-    spec.equality("latch").solref = [2.0 * timestep, 1.0]
+        spec.geom(name).solref = [tc, 1.0]
+    spec.joint("leg").solref_limit = [tc, 1.0]
+    spec.equality("latch").solref = [tc, 1.0]
+    # Params.mu is the foot's friction (the foot's priority makes its own values the contact's)
+    spec.geom("foot").friction[0] = foot_friction(params)
     spec.option.gravity = [0.0, 0.0, -p.g]
     # userdata: the phase-2 callback's state and its per-step leg targets and torques
     # (phase2.c); phase 2 lasts at most T_a
@@ -151,8 +171,9 @@ def _visual_geometry(spec: mujoco.MjSpec, p: Params) -> None:
 PHASE2_HEADER = 14   # the userdata header of phase2.c (U_HEADER)
 
 
-def build_model(params: Params, path=None, timestep: float = DEFAULT_TIMESTEP) -> mujoco.MjModel:
-    spec = build_spec(params, path, timestep)
+def build_model(params: Params, path=None, timestep: float = DEFAULT_TIMESTEP,
+                timeconst: float = CONTACT_TIMECONST) -> mujoco.MjModel:
+    spec = build_spec(params, path, timestep, timeconst)
     try:
         return spec.compile()
     except Exception as exc:

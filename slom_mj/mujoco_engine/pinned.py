@@ -85,7 +85,8 @@ class PinnedStance:
         return coords.to_mujoco(q, qd, thd + rotd, rot)
 
 
-def _hermite(y0, y1, m0, m1, h, s):
+def hermite(y0, y1, m0, m1, h, s):
+    """Cubic Hermite interpolation on [0, h] at the fraction s, from values y and slopes m."""
     s2, s3 = s * s, s * s * s
     return ((2 * s3 - 3 * s2 + 1) * y0 + (s3 - 2 * s2 + s) * h * m0 + (-2 * s3 + 3 * s2) * y1
             + (s3 - s2) * h * m1)
@@ -163,9 +164,9 @@ def land_and_stance(dev: Devices, log: StrideLog, pinned: PinnedStance, q_td, v_
         q1, v1 = dB.qpos.copy(), dB.qvel.copy()
         mujoco.mj_forward(mB, dB)
         a1 = dB.qacc.copy()
-        s = brentq(lambda s: _hermite(q0[1], q1[1], v0[1], v1[1], h, s), 0.0, 1.0, xtol=1e-15)
-        th = _hermite(q0[0], q1[0], v0[0], v1[0], h, s)
-        thd, ld, rotd = (_hermite(v0[i], v1[i], a0[i], a1[i], h, s) for i in range(3))
+        s = brentq(lambda s: hermite(q0[1], q1[1], v0[1], v1[1], h, s), 0.0, 1.0, xtol=1e-15)
+        th = hermite(q0[0], q1[0], v0[0], v1[0], h, s)
+        thd, ld, rotd = (hermite(v0[i], v1[i], a0[i], a1[i], h, s) for i in range(3))
         # the ground's force at the take-off itself (where it is smallest: the peak ratio)
         dB.qpos[:2], dB.qvel[:] = (th, 0.0), (thd, ld, rotd)
         mujoco.mj_forward(mB, dB)
