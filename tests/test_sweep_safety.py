@@ -32,7 +32,7 @@ def _specs(engine: str):
     return specs
 
 
-@pytest.mark.parametrize("engine", ["reference", "mujoco"])
+@pytest.mark.parametrize("engine", ["reference", "mujoco", "mujoco-contact"])
 def test_threads_share_no_engine_or_controller_state(engine):
     """Four threads running the same units of work store exactly what one thread does
     (they once shared one MjData and one observer: wrong basins, or MuJoCo crashing)."""

@@ -55,6 +55,10 @@ def parser() -> argparse.ArgumentParser:
                          "(no-saturation: reproduces Table 3.3); or still hopping after --max-hops "
                          "(survive: for digital inputs)")
     ap.add_argument("--set", dest="sets", action="append", default=[], metavar="NAME=VALUE")
+    ap.add_argument("--engine-option", dest="engine_options", action="append", default=[], metavar="NAME=VALUE",
+                    help="an option of the MuJoCo plant engines: timestep=SECONDS, or timeconst=STEPS (the "
+                         "contact's time constant, mujoco-contact); the controllers are designed on the "
+                         "engine's defaults (repeatable)")
     ap.add_argument("--workers", type=int, default=None, help="processes (default: the machine's cores)")
     ap.add_argument("--scheduler", default=None, metavar="ADDRESS", help="a Dask scheduler to spread runs over")
     ap.add_argument("--out", default=None, metavar="FILE", help="JSON-lines record of every run (resumable)")
@@ -153,8 +157,10 @@ def main(argv=None) -> int:
         workers = args.workers if args.workers is not None else (os.cpu_count() or 1)
         if workers < 1:
             raise CLIError(f"--workers {workers}: must be at least 1")
+        options = _engine_options(args.engine_options, engines)
         settings = SweepSettings.overriding(params, resolution=args.resolution, max_hops=args.max_hops,
-                                            design=args.design, criterion=args.criterion)
+                                            design=args.design, criterion=args.criterion,
+                                            engine_options=options)
         outputs = {}
         for opt in ("out", "csv", "parquet"):
             if getattr(args, opt):
@@ -174,6 +180,27 @@ def main(argv=None) -> int:
                           map_args if mapping else None)
         finally:
             store.close()
+
+
+def _engine_options(given: list[str], engines: list[str]) -> tuple:
+    """--engine-option NAME=VALUE ..., sorted; only for the MuJoCo engines that take them."""
+    out = {}
+    for item in given:
+        name, sep, value = item.partition("=")
+        try:
+            out[name] = float(value) if sep else None
+        except ValueError:
+            out[name] = None
+        if out[name] is None:
+            raise CLIError(f"--engine-option {item!r}: expected NAME=NUMBER")
+    if out:
+        takes = {"mujoco": ("timestep",), "mujoco-contact": ("timestep", "timeconst")}
+        for e in engines:
+            bad = [n for n in out if n not in takes.get(e, ())]
+            if bad:
+                raise CLIError(f"--engine-option {bad[0]}: the {e} engine takes "
+                               + (", ".join(takes[e]) if e in takes else "no engine option"))
+    return tuple(sorted(out.items()))
 
 
 def _map_args(args, disturbance: str):

@@ -16,6 +16,10 @@ from ..params import Params
 from ..terrain import RoughTerrain, Terrain
 
 CRITERIA = ("converge", "no-saturation", "survive")
+# The engine options a sweep may set on its plant, with their rule: the timestep (s) of the
+# MuJoCo engines and the compliant contact's solref time constant (timesteps).
+ENGINE_OPTIONS = {"timestep": ("a number of seconds in [1e-5, 2e-3]", lambda v: 1e-5 <= v <= 2e-3),
+                  "timeconst": ("a number of timesteps in [2, 50] (mujoco-contact only)", lambda v: 2 <= v <= 50)}
 DESIGNS = ("same", "reference", "mujoco", "mujoco-contact", "thesis")
 RESOLUTION_RANGE = (1e-4, 0.04)   # m: finer needs millions of runs; coarser scans past the limit
 
@@ -44,6 +48,9 @@ class RunSpec:
     # them is what counts
     terrain: tuple = ()
     sensor: tuple = ()
+    # sorted (name, value) options of the plant engine (ENGINE_OPTIONS: its timestep, its
+    # contact's time constant); the controllers are designed on the engine's defaults
+    engine_options: tuple = ()
 
     @property
     def key(self) -> str:
@@ -52,6 +59,8 @@ class RunSpec:
                 [round(v, 12) for v in self.dx0], self.criterion]
         if self.terrain or self.sensor:
             base += [list(self.terrain), [list(v) if isinstance(v, tuple) else v for v in self.sensor]]
+        if self.engine_options:     # absent from the keys of runs on the engines' defaults
+            base += [{"engine_options": [list(o) for o in self.engine_options]}]
         return json.dumps(base)
 
 
@@ -69,6 +78,7 @@ class SweepSettings:
     design: str = "same"
     criterion: str = "converge"
     params: tuple = ()
+    engine_options: tuple = ()
 
     def __post_init__(self):
         lo, hi = RESOLUTION_RANGE
@@ -82,6 +92,13 @@ class SweepSettings:
             raise SettingsError(f"design {self.design!r}: choose one of {', '.join(DESIGNS)}")
         if self.criterion not in CRITERIA:
             raise SettingsError(f"criterion {self.criterion!r}: choose one of {', '.join(CRITERIA)}")
+        for name, value in self.engine_options:
+            if name not in ENGINE_OPTIONS:
+                raise SettingsError(f"engine option {name!r}: choose one of {', '.join(ENGINE_OPTIONS)}")
+            rule, ok = ENGINE_OPTIONS[name]
+            if isinstance(value, bool) or not isinstance(value, (int, float)) or not (math.isfinite(value)
+                                                                                    and ok(value)):
+                raise SettingsError(f"engine option {name}={value!r}: must be {rule}")
 
     @classmethod
     def overriding(cls, params: Params, **kw) -> "SweepSettings":
@@ -92,13 +109,16 @@ class SweepSettings:
 
     def spec(self, controller: str, engine: str, disturbance: str, H: float, dx0: tuple = ()) -> RunSpec:
         return RunSpec(controller, self.design, engine, disturbance, H, self.max_hops, self.params,
-                       dx0, self.criterion)
+                       dx0, self.criterion, engine_options=self.engine_options)
 
     def config(self, coarse_factor: int, stop_after: int) -> dict:
         """The record store's configuration header: runs of other settings do not mix."""
-        return dict(resolution=self.resolution, max_hops=self.max_hops, design=self.design,
-                    criterion=self.criterion, params=[list(p) for p in self.params],
-                    coarse_factor=coarse_factor, stop_after=stop_after)
+        out = dict(resolution=self.resolution, max_hops=self.max_hops, design=self.design,
+                   criterion=self.criterion, params=[list(p) for p in self.params],
+                   coarse_factor=coarse_factor, stop_after=stop_after)
+        if self.engine_options:
+            out["engine_options"] = [list(o) for o in self.engine_options]
+        return out
 
 
 # Designs (data) are shared by every thread of a process; the objects that step or keep
@@ -120,19 +140,46 @@ def _controller(name: str, design: str, engine: str, params: tuple):
     return build(name, source, Params(**dict(params)))
 
 
-def plant(engine: str, params: tuple, inputs: tuple):
-    """(design, return map) of the plant engine about its own fixed point; the return map's
-    engine belongs to the calling thread."""
+def plant(engine: str, params: tuple, inputs: tuple, options: tuple = ()):
+    """(design, return map) of the plant engine about its own fixed point (on the engine's
+    default options); the return map's engine, built with `options`, belongs to the calling
+    thread."""
     from ..analysis import ReturnMap
     from ..engines import make_engine
     from ..stride import Inputs
     from ..thesis import NOMINAL_DS
-    design = _design(engine, params, inputs)
+    from ..engines import RIGID_ENGINES
+    if options or (engine not in RIGID_ENGINES and "mu" in dict(params)):
+        design = _setpoint(engine, params, inputs, options)
+    else:
+        design = _design(engine, params, inputs)
     maps = _local.__dict__.setdefault("maps", {})
-    key = (engine, params, inputs)
+    key = (engine, params, inputs, options)
     if key not in maps:
-        maps[key] = ReturnMap(make_engine(engine, Params(**dict(params))), inputs, Inputs(ds=NOMINAL_DS))
+        maps[key] = ReturnMap(make_engine(engine, Params(**dict(params)), **dict(options)), inputs,
+                              Inputs(ds=NOMINAL_DS))
     return design, maps[key]
+
+
+@functools.lru_cache(maxsize=8)
+def _setpoint(engine: str, params: tuple, inputs: tuple, options: tuple):
+    """The engine's default design (no slip, default options) moved to the fixed point of
+    the plant itself: on the compliant engine a finite mu changes the map (the foot slides
+    at every landing), and so do the engine's options.  The controllers keep their gains
+    and regulate about the plant's own gait; where the plant has none, the default stays."""
+    import dataclasses
+
+    from ..analysis import FixedPointError, ReturnMap, fixed_point
+    from ..engines import make_engine
+    from ..stride import Inputs
+    from ..thesis import NOMINAL_DS
+    default = _design(engine, params, inputs)
+    rmap = ReturnMap(make_engine(engine, Params(**dict(params)), **dict(options)), inputs, Inputs(ds=NOMINAL_DS))
+    try:
+        fp = fixed_point(rmap, default.u_bar, x0=default.x_bar)
+    except FixedPointError:
+        return default
+    return dataclasses.replace(default, x_bar=fp.x, source=f"{default.source}, at the plant's own fixed point")
 
 
 def controller(name: str, design: str, engine: str, params: tuple):
@@ -164,7 +211,7 @@ def run_one(spec: RunSpec) -> dict:
     from ..closed_loop import PERFECT, Sensor, run
     from ..controllers import PLANT_INPUTS
     t0 = time.perf_counter()
-    plant_design, rmap = plant(spec.engine, spec.params, PLANT_INPUTS[spec.controller])
+    plant_design, rmap = plant(spec.engine, spec.params, PLANT_INPUTS[spec.controller], spec.engine_options)
     ctrl = controller(spec.controller, spec.design, spec.engine, spec.params)
     ctrl.at_setpoint(plant_design.x_bar, plant_design.u_bar)
     x0 = None

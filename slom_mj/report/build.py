@@ -88,6 +88,10 @@ def build_report(out: str, engines=ENGINES, resolution: float = 0.001, workers: 
         by_anchor[anchor].tables.extend(tables)
     for anchor, path, caption in figures(out, quick):
         by_anchor[anchor].figures.append((path, caption))
+    from .compliant import section as compliant_section
+    compliant = compliant_section(sections, out, quick)
+    if compliant is not None:
+        sections.append(compliant)
     frame, frame_caption = render_frame(out)
     wall = time.time() - t0
     meta = dict(version=__version__, engines=engines, resolution=resolution, workers=workers, quick=quick,
@@ -124,7 +128,7 @@ def main(argv=None) -> int:
     ap = Parser(prog="python -m slom_mj.report", description=__doc__,
                 formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--out", default="report", help="output folder (default report; made if missing)")
-    ap.add_argument("--engines", default=",".join(ENGINES), help="comma-separated (default reference,mujoco)")
+    ap.add_argument("--engines", default=",".join(ENGINES), help="comma-separated (default reference,mujoco,mujoco-contact)")
     ap.add_argument("--resolution", type=float, default=None,
                     help="basin resolution, m (default 0.001; 0.01 with --quick)")
     ap.add_argument("--workers", type=int, default=None, help="processes for the basins (default: the CPUs)")

@@ -1,0 +1,98 @@
+"""Finite-friction basins on all three engines, and the slipping gait (JSON).
+
+* basins of lqr and wheel-lqr against the four step disturbances for each foot friction mu
+  (Params.mu), on the reference, mujoco and mujoco-contact engines, with the friction the
+  run at each basin's edge needed (or used) and its total slip; a basin of 0 names why (the
+  first run's fall);
+* the gait itself below the rigid model's threshold (its first landing needs |P_x / P_y| =
+  1.06): on MuJoCo's contact the foot slides at every landing; its fixed point, residual,
+  per-stride slip and largest eigenvalue at each such mu.
+
+Each mu's runs go to its own resumable store under --out.
+
+    python benchmarks/friction_basins.py [--quick] [--resolution 0.005] [--workers 2] [--out out/friction]
+"""
+import argparse
+import json
+import math
+import os
+import time
+
+import numpy as np
+
+MUS = (0.6, 0.8, 1.0, 1.1, 1.2, 1.5, 2.0, math.inf)
+CONTROLLERS = ("lqr", "wheel-lqr")
+
+
+def basins(mus, controllers, disturbances, engines, resolution, workers, out) -> list[dict]:
+    from slom_mj.basin.executors import local_executor
+    from slom_mj.basin.runs import SweepSettings
+    from slom_mj.basin.search import COARSE_FACTOR, STOP_AFTER, search
+    from slom_mj.basin.store import Progress, Store
+    rows = []
+    for mu in mus:
+        params = () if math.isinf(mu) else (("mu", float(mu)),)
+        settings = SweepSettings(resolution=resolution, params=params)
+        os.makedirs(out, exist_ok=True)
+        store = Store(os.path.join(out, f"mu-{mu:g}.jsonl"), settings.config(COARSE_FACTOR, STOP_AFTER))
+        executor = local_executor(settings, controllers, engines, workers)
+        t0 = time.time()
+        try:
+            found = search([(c, d, e) for c in controllers for d in disturbances for e in engines],
+                           settings, executor, store, Progress(False))
+        finally:
+            executor.close()
+        for r in found:
+            why = None
+            if r["height"] == 0:   # the first coarse run's outcome says why
+                recs = [v for v in store.records.values() if v["spec"]["controller"] == r["controller"]
+                        and v["spec"]["engine"] == r["engine"] and v["spec"]["disturbance"] == r["disturbance"]]
+                recs.sort(key=lambda v: abs(v["spec"]["H"]))
+                why = recs[0]["reason"] if recs else None
+            rows.append(dict(mu=None if math.isinf(mu) else mu, controller=r["controller"], disturbance=r["disturbance"],
+                             engine=r["engine"], height=r["height"], friction=r["friction_needed"],
+                             total_slip=r["total_slip"], runs=r["runs"], why_zero=why))
+        store.close()
+        print(json.dumps(dict(mu=None if math.isinf(mu) else mu, wall_s=time.time() - t0)), flush=True)
+    return rows
+
+
+def slipping_gait(mus) -> list[dict]:
+    from slom_mj.analysis import FixedPointError, linearize, nominal_fixed_point
+    from slom_mj.params import Params
+    out = []
+    for mu in mus:
+        for engine in ("reference", "mujoco-contact"):
+            try:
+                rmap, fp = nominal_fixed_point(engine, Params(mu=mu))
+            except FixedPointError as exc:
+                out.append(dict(mu=mu, engine=engine, fixed_point=None, why=str(exc)[:200]))
+                continue
+            res = rmap.stride(fp.x, fp.u)
+            lam = max(linearize(rmap, fp.x, fp.u).eigenvalues, key=abs)
+            out.append(dict(mu=mu, engine=engine, fixed_point=fp.x.tolist(), residual=fp.residual,
+                            slip_per_stride=res.slip, friction_used=res.friction_ratio,
+                            lambda_1=[float(lam.real), float(lam.imag)]))
+    return out
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--quick", action="store_true", help="mu = 0.8, lqr UAN, 1 cm, two engines (seconds)")
+    ap.add_argument("--resolution", type=float, default=0.005)
+    ap.add_argument("--workers", type=int, default=os.cpu_count() or 1)
+    ap.add_argument("--out", default="out/friction")
+    args = ap.parse_args()
+    from slom_mj.engines import ENGINES
+    from slom_mj.terrain import DISTURBANCES
+    if args.quick:
+        rows = basins((0.8,), ("lqr",), ("UAN",), ("reference", "mujoco-contact"), 0.01, 1, args.out + "-quick")
+        gait = slipping_gait((0.8,))
+    else:
+        rows = basins(MUS, CONTROLLERS, DISTURBANCES, ENGINES, args.resolution, args.workers, args.out)
+        gait = slipping_gait((0.6, 0.8, 1.0))
+    print(json.dumps(dict(basins=rows, slipping_gait=gait), indent=1))
+
+
+if __name__ == "__main__":
+    main()
