@@ -29,6 +29,7 @@ import numpy as np
 
 from .cli import CLIError, Parser, check_output_file, negative_values, user_errors
 from .params import Params, parse_set
+from .engines import ENGINE_CHOICES
 from .video import ffmpeg_exe, read_frames, show, write_video
 
 __all__ = ["RenderError", "ffmpeg_exe", "main", "read_frames", "render", "run", "scene_spec", "show",
@@ -70,22 +71,24 @@ def _sequence(obj):
     return traj, hop, ground, feet
 
 
-def simulate(hops: int, controller: str | None, disturbance: str, height: float, params: Params):
-    """The tool's run on the MuJoCo engine: the open-loop fixed point, or the named
-    controller for all `hops` hops; returns (result, caption label)."""
+def simulate(hops: int, controller: str | None, disturbance: str, height: float, params: Params,
+             engine: str = "mujoco"):
+    """The tool's run on `engine` (default the MuJoCo engine): the open-loop fixed point,
+    or the named controller (designed on that engine) for all `hops` hops; returns
+    (result, caption label)."""
     from .terrain import Terrain
     terrain = Terrain(disturbance, height)
     if controller is None:
         from .analysis import nominal_fixed_point
         from .closed_loop import open_loop
-        rmap, fp = nominal_fixed_point("mujoco", params)
-        return open_loop(rmap, fp.x, fp.u, hops, terrain), "open loop, fixed point (Delta s = 0.05 m)"
+        rmap, fp = nominal_fixed_point(engine, params)
+        return open_loop(rmap, fp.x, fp.u, hops, terrain), f"open loop, fixed point (Delta s = 0.05 m), {engine}"
     from .closed_loop import run
     from .controllers import PLANT_INPUTS, build, design_model
-    plant, rmap = design_model("mujoco", params, PLANT_INPUTS[controller])
-    c = build(controller, "mujoco", params).at_setpoint(plant.x_bar, plant.u_bar)
+    plant, rmap = design_model(engine, params, PLANT_INPUTS[controller])
+    c = build(controller, engine, params).at_setpoint(plant.x_bar, plant.u_bar)
     res = run(rmap, c, plant.x_bar, terrain, max_hops=hops, trajectory=True, until_converged=False)
-    return res, f"{controller}, {disturbance} step {height:+.3f} m"
+    return res, f"{controller}, {disturbance} step {height:+.3f} m" + ("" if engine == "mujoco" else f", {engine}")
 
 
 def _ground_pieces(ground, feet):
@@ -237,6 +240,9 @@ def add_sequence_arguments(ap) -> None:
     ap.add_argument("--disturbance", default="UAN", help="UAN, DAN, UDTN or DUTN")
     ap.add_argument("--height", type=float, default=0.0, help="step height H, m")
     ap.add_argument("--set", dest="sets", action="append", default=[], metavar="NAME=VALUE")
+    ap.add_argument("--engine", default="mujoco", choices=ENGINE_CHOICES,
+                    help="the engine that simulates the hops (default mujoco); every engine's strides "
+                         "are drawn through the MuJoCo model")
 
 
 def check_sequence_arguments(args) -> Params:
@@ -274,7 +280,7 @@ def main(argv=None) -> int:
             if _fall_back(argv, exc):
                 return 0   # not reached: the tool has re-run itself on OSMesa
             raise CLIError(str(exc)) from None
-        result, label = simulate(args.hops, args.controller, args.disturbance, args.height, params)
+        result, label = simulate(args.hops, args.controller, args.disturbance, args.height, params, args.engine)
         frames = render(result, width, height, args.fps, label, params)
         write_video(out, frames, args.fps, gif=args.gif or out.endswith(".gif"))
     print(f"wrote {out}: {len(frames)} frames, {width}x{height}, {args.fps:g} fps "

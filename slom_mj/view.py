@@ -86,7 +86,7 @@ def main(argv=None) -> int:
         if not os.environ.get("DISPLAY"):
             raise CLIError("no display for the viewer (DISPLAY is not set); on a machine without one, "
                            "run it under xvfb-run -a")
-        result, _ = simulate(args.hops, args.controller, args.disturbance, args.height, params)
+        result, _ = simulate(args.hops, args.controller, args.disturbance, args.height, params, args.engine)
         shown = view(result, args.speed, args.frames, params)
     print(f"replayed {shown} frames")
     return 0

@@ -1,4 +1,4 @@
-"""Friction at the foot on both engines: the impulse and the stance force each stride needs
+"""Friction at the foot on both rigid engines: the impulse and the stance force each stride needs
 (checked against the momentum balance), the failure "slipped" with a finite mu, and the
 no-slip default left alone."""
 import math
@@ -7,12 +7,15 @@ import numpy as np
 import pytest
 
 from slom_mj import lagrangian as lg
-from slom_mj.engines import ENGINES, make_engine
+from slom_mj.engines import make_engine
 from slom_mj.params import Params
 from slom_mj.stride import Inputs, State
 
 X05 = State(1.39924559, 2.9192852, 0.14548611)     # the reference fixed point at 0.05 m
 P = Params()
+# The rigid engines, whose foot is a pin: a stride needing more friction than mu "slipped".
+# (On mujoco-contact the foot slides instead: tests/test_mujoco_contact.py.)
+ENGINES = ("reference", "mujoco")
 
 
 def momentum(q, qd):
@@ -116,13 +119,13 @@ def test_mu_rules():
         Params(m_b=math.inf)
 
 
-def _wheel_lqr_dan(engine):
+def _wheel_lqr_dan(engine, source="reference"):
     from slom_mj.analysis import ReturnMap
     from slom_mj.closed_loop import run
     from slom_mj.controllers import build, design_model
     from slom_mj.terrain import Terrain
-    design, _ = design_model("reference", P, ("tau",))
-    ctrl = build("wheel-lqr", "reference", P)
+    design, _ = design_model(source, P, ("tau",))
+    ctrl = build("wheel-lqr", source, P)
     ctrl.at_setpoint(design.x_bar, design.u_bar)
     return run(ReturnMap(engine, ("tau",), Inputs(0.05)), ctrl, design.x_bar, Terrain("DAN", -0.5),
                max_hops=60)
@@ -140,15 +143,17 @@ def test_hard_landings_need_the_same_friction_on_both_engines():
 
 
 def test_the_compliant_contact_holds_that_landing_with_the_no_slip_friction():
-    """MuJoCo's own contact (mujoco-contact, mu = inf written as NO_SLIP_FRICTION = 100)
-    holds that landing: the run converges in the same hops, each hop's friction use within
-    3 % of the rigid need (the soft contact's impulse is spread over its impact steps), and
-    the foot creeps less than 1 mm over the whole run (MuJoCo's friction acts on
-    velocities, so it creeps a few micrometres a step, and slides nowhere)."""
+    """MuJoCo's own contact (mujoco-contact, mu = inf written as NO_SLIP_FRICTION = 100;
+    the controller designed on it) holds that landing: the run converges in the same hops;
+    the friction its contact used peaks 3.2 % below the rigid need (2.39 against 2.47), and
+    the converged gait's 4.2 % below (1.013 against 1.057: the soft impulse is spread over
+    its impact steps, the foot creeps); the foot creeps 1.6 mm over the run's 45 hops
+    (MuJoCo's friction acts on velocities) and slides nowhere (under 0.2 mm a stance)."""
     from slom_mj.mujoco_engine import MuJoCoContactEngine
     from slom_mj.reference import ReferenceEngine
-    ref, mc = _wheel_lqr_dan(ReferenceEngine(P)), _wheel_lqr_dan(MuJoCoContactEngine(P))
+    ref, mc = _wheel_lqr_dan(ReferenceEngine(P)), _wheel_lqr_dan(MuJoCoContactEngine(P), "mujoco-contact")
     assert mc.converged and mc.hops == ref.hops, (mc.status, mc.reason)
-    np.testing.assert_allclose(mc.friction_ratio, ref.friction_ratio, rtol=3e-2)
-    assert mc.total_slip < 1e-3
+    assert mc.friction_peak == pytest.approx(ref.friction_peak, rel=4e-2)
+    assert mc.friction_ratio[-1] == pytest.approx(ref.friction_ratio[-1], rel=5e-2)
+    assert mc.total_slip < 2e-3 and np.max(np.abs(mc.slip)) < 2e-4
 

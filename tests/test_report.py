@@ -62,6 +62,18 @@ def test_quick_report_page_and_summary(quick_report):
     # the reference engine's Table 2.3 and (2.20) pass (the tests assert the same tolerances)
     ch2 = report["sections"][0]["tables"]
     assert all(r["cells"]["reference"]["status"] == "PASS" for t in ch2[:3] for r in t["rows"])
+    # the third engine: a column of its own in every engine table, and Table 2.3 passes at its tolerance
+    assert report["meta"]["engines"] == ["reference", "mujoco", "mujoco-contact"]
+    assert all(r["cells"]["mujoco-contact"]["status"] == "PASS" for r in ch2[0]["rows"])
+    compliant = next(s for s in report["sections"] if s["anchor"] == "compliant")
+    both, conv = compliant["tables"]
+    assert len(both["rows"]) > 50 and all(
+        r["cells"]["difference"]["value"] == pytest.approx(r["cells"]["mujoco-contact"]["value"]
+                                                           - r["cells"]["mujoco"]["value"]) for r in both["rows"])
+    order = {r["item"]: r["cells"] for r in conv["rows"] if r["item"].endswith("fitted order")}
+    (cells,) = order.values()
+    assert cells["mujoco"]["value"] > 1.8 and 0.9 <= cells["mujoco-contact"]["value"] < 1.5
+    assert (out / compliant["figures"][0][0]).stat().st_size > 10_000
 
 
 def test_chromium_draws_the_tables(quick_report, tmp_path):

@@ -6,7 +6,7 @@ from slom_mj import validate
 def test_validate_json_side_by_side(capsys):
     assert validate.main(["--json"]) == 0
     out = json.loads(capsys.readouterr().out)
-    assert set(out["reports"]) == {"reference", "mujoco"} and out["failed"] == 0
+    assert set(out["reports"]) == {"reference", "mujoco", "mujoco-contact"} and out["failed"] == 0
     for name, rep in out["reports"].items():
         t2 = rep["test2_drop_landing_loss_J"]
         assert abs(t2["engine"] - t2["leg_kinetic_energy"]) / t2["leg_kinetic_energy"] < 5e-3, name
@@ -21,7 +21,7 @@ def test_validate_table_says_pass_or_fail(capsys, monkeypatch):
     """Each check prints its tolerance and PASS or FAIL; a FAIL makes the exit status 1."""
     assert validate.main([]) == 0
     text = capsys.readouterr().out
-    assert sum(line.endswith("  PASS") for line in text.splitlines()) == 26 and "26 of 26 checks PASS" in text
+    assert sum(line.endswith("  PASS") for line in text.splitlines()) == 39 and "39 of 39 checks PASS" in text
     tight = {name: {k: 0.0 for k in tol} for name, tol in validate.TOLERANCES.items()}
     monkeypatch.setattr(validate, "TOLERANCES", tight)
     assert validate.main([]) == 1
