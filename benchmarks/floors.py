@@ -2,10 +2,12 @@
 
 * reference: the compiled stride against the scipy path it ports (the same strides,
   interleaved, medians of rounds);
-* mujoco: the stride against the C floor of its own steps: every mj_step call of a stride
-  is recorded with the full state before it, then replayed from those states as bare
-  mj_step(nstep=...) calls with timers off (the phase-2 callback installed, since its
-  work is part of the step); also the same stride with phase 2 stepped in Python;
+* mujoco and mujoco-contact: each stride against the C floor of its own steps: every
+  mj_step call of a stride, on every model it steps (flight and, for mujoco, the pinned
+  stance), is recorded with the full state before it, then replayed from those states as
+  bare mj_step(nstep=...) calls with timers off (the phase-2 callback installed, since its
+  work is part of the step); also the same stride with phase 2 stepped in Python; and the
+  compliant stride's cost over the rigid one's;
 * --table: the full basin table (every controller of chapters 3-5, four disturbances) at
   --resolution on each engine, from an empty store, on --workers workers: wall times.
 
@@ -70,23 +72,29 @@ def reference(rounds: int) -> dict:
 
 
 class _Recorder:
-    """Wraps mujoco.mj_step: keeps (full state, flags, terrain position, nstep) per call."""
+    """Wraps mujoco.mj_step: keeps, per call, the model stepped, its full state, its flags,
+    the terrain position (on the flight model) and nstep.  A stride of the "mujoco" engine
+    steps two models (flight: models/slom.xml; stance: models/stance.xml), one of
+    "mujoco-contact" only the first."""
+
+    SPEC = mujoco.mjtState.mjSTATE_FULLPHYSICS | mujoco.mjtState.mjSTATE_USER
 
     def __init__(self, e: MuJoCoEngine):
         self.e, self.calls, self.real = e, [], mujoco.mj_step
-        self.spec = mujoco.mjtState.mjSTATE_FULLPHYSICS | mujoco.mjtState.mjSTATE_USER
-        self.size = mujoco.mj_stateSize(e.model, self.spec)
 
     def __call__(self, m, d, nstep=1):
-        s = np.empty(self.size)
-        mujoco.mj_getState(m, d, s, self.spec)
-        g = self.e.dev.g_terrain
-        self.calls.append((s, m.opt.disableflags, m.geom_pos[g].copy(), nstep))
+        s = np.empty(mujoco.mj_stateSize(m, self.SPEC))
+        mujoco.mj_getState(m, d, s, self.SPEC)
+        g = self.e.dev.g_terrain if m is self.e.model else None
+        self.calls.append((m, s, m.opt.disableflags, None if g is None else m.geom_pos[g].copy(), nstep))
         return self.real(m, d, nstep)
 
 
-def mujoco_floor(rounds: int) -> dict:
-    e = MuJoCoEngine()
+def mujoco_floor(rounds: int, name: str = "mujoco") -> dict:
+    """The stride of the MuJoCo engine `name` against the C floor of the mj_step calls it
+    makes, on every model it steps."""
+    from slom_mj.engines import make_engine
+    e = make_engine(name)
     state, inputs = State(1.39919415, 2.9190179, 0.14547024), Inputs(0.05)
     e.stride(state, inputs)
     rec = _Recorder(e)
@@ -95,16 +103,23 @@ def mujoco_floor(rounds: int) -> dict:
         e.stride(state, inputs)
     finally:
         mujoco.mj_step = rec.real
-    m, d = e.model, e.data
-    steps = sum(c[-1] for c in rec.calls)
+    datas = {id(e.model): e.data}
+    if e.pinned is not None:
+        datas[id(e.pinned.model)] = e.pinned.data
+    steps = {}
+    for m, *_, nstep in rec.calls:
+        key = "flight" if m is e.model else "stance"
+        steps[key] = steps.get(key, 0) + nstep
 
     def replay() -> float:
         total = 0.0
         with native.stepping():
-            for s, flags, pos, nstep in rec.calls:
-                mujoco.mj_setState(m, d, s, rec.spec)
+            for m, s, flags, pos, nstep in rec.calls:
+                d = datas[id(m)]
+                mujoco.mj_setState(m, d, s, rec.SPEC)
                 m.opt.disableflags = flags
-                m.geom_pos[e.dev.g_terrain] = pos
+                if pos is not None:
+                    m.geom_pos[e.dev.g_terrain] = pos
                 t = time.perf_counter()
                 mujoco.mj_step(m, d, nstep)
                 total += time.perf_counter() - t
@@ -121,9 +136,10 @@ def mujoco_floor(rounds: int) -> dict:
             native._state["lib"] = lib
         floor_t.append(statistics.median(replay() for _ in range(20)))
     s, py, fl = (statistics.median(x) for x in (stride_t, python_t, floor_t))
-    return dict(steps=steps, mj_step_calls=len(rec.calls), stride_ms=1e3 * s, python_phase2_ms=1e3 * py,
-                floor_ms=1e3 * fl, ratio_to_floor=s / fl, python_phase2_ratio_to_floor=py / fl,
-                native_callback=lib is not None, target_ratio=1.2, meets_target=s / fl <= 1.2)
+    return dict(engine=name, steps=steps, mj_step_calls=len(rec.calls), stride_ms=1e3 * s,
+                python_phase2_ms=1e3 * py, floor_ms=1e3 * fl, ratio_to_floor=s / fl,
+                python_phase2_ratio_to_floor=py / fl, native_callback=lib is not None, target_ratio=1.2,
+                meets_target=s / fl <= 1.2)
 
 
 def table(engine: str, resolution: float, workers: int) -> dict:
@@ -146,11 +162,17 @@ def table(engine: str, resolution: float, workers: int) -> dict:
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--rounds", type=int, default=7)
+    ap.add_argument("--quick", action="store_true", help="one round (seconds): that the benchmark runs")
     ap.add_argument("--table", action="store_true", help="also time the full basin table on both engines")
     ap.add_argument("--resolution", type=float, default=0.001)
     ap.add_argument("--workers", type=int, default=2)
     args = ap.parse_args(argv)
-    out = dict(benchmark="floors", reference=reference(args.rounds), mujoco=mujoco_floor(args.rounds))
+    if args.quick:
+        args.rounds = 1
+    out = dict(benchmark="floors", reference=reference(args.rounds), mujoco=mujoco_floor(args.rounds),
+               mujoco_contact=mujoco_floor(args.rounds, "mujoco-contact"))
+    # the compliant stride's cost beside the rigid MuJoCo stride's, measured in this one run
+    out["contact_to_mujoco_stride"] = out["mujoco_contact"]["stride_ms"] / out["mujoco"]["stride_ms"]
     if args.table:
         out["table"] = {e: table(e, args.resolution, args.workers) for e in ("reference", "mujoco")}
         total = sum(t["wall_s"] for t in out["table"].values())

@@ -1,4 +1,5 @@
-"""Finite-friction basins on all three engines, and the slipping gait (JSON).
+"""Finite-friction basins on all three engines, the slipping gait, and the compliance study
+(JSON).
 
 * basins of lqr and wheel-lqr against the four step disturbances for each foot friction mu
   (Params.mu), on the reference, mujoco and mujoco-contact engines, with the friction the
@@ -8,9 +9,14 @@
   1.06): on MuJoCo's contact the foot slides at every landing; its fixed point, residual,
   per-stride slip and largest eigenvalue at each such mu.
 
-Each mu's runs go to its own resumable store under --out.
+* compliance (--compliance): the same basins (mu = inf) on mujoco-contact with the contact's
+  time constant at 2, 4 and 8 timesteps, and with the timestep halved twice; the
+  controllers keep the default engine's gains and regulate about each plant's own fixed
+  point.
 
-    python benchmarks/friction_basins.py [--quick] [--resolution 0.005] [--workers 2] [--out out/friction]
+Each setting's runs go to its own resumable store under --out.
+
+    python benchmarks/friction_basins.py [--quick] [--compliance] [--resolution 0.005] [--workers 2]
 """
 import argparse
 import json
@@ -24,7 +30,11 @@ MUS = (0.6, 0.8, 1.0, 1.1, 1.2, 1.5, 2.0, math.inf)
 CONTROLLERS = ("lqr", "wheel-lqr")
 
 
-def basins(mus, controllers, disturbances, engines, resolution, workers, out) -> list[dict]:
+COMPLIANCE = ((("timeconst", 2.0),), (("timeconst", 4.0),), (("timeconst", 8.0),),
+              (("timestep", 2.5e-4),), (("timestep", 1.25e-4),))
+
+
+def basins(mus, controllers, disturbances, engines, resolution, workers, out, options=()) -> list[dict]:
     from slom_mj.basin.executors import local_executor
     from slom_mj.basin.runs import SweepSettings
     from slom_mj.basin.search import COARSE_FACTOR, STOP_AFTER, search
@@ -32,9 +42,10 @@ def basins(mus, controllers, disturbances, engines, resolution, workers, out) ->
     rows = []
     for mu in mus:
         params = () if math.isinf(mu) else (("mu", float(mu)),)
-        settings = SweepSettings(resolution=resolution, params=params)
+        settings = SweepSettings(resolution=resolution, params=params, engine_options=tuple(options))
         os.makedirs(out, exist_ok=True)
-        store = Store(os.path.join(out, f"mu-{mu:g}.jsonl"), settings.config(COARSE_FACTOR, STOP_AFTER))
+        tag = "".join(f"-{k}-{v:g}" for k, v in options)
+        store = Store(os.path.join(out, f"mu-{mu:g}{tag}.jsonl"), settings.config(COARSE_FACTOR, STOP_AFTER))
         executor = local_executor(settings, controllers, engines, workers)
         t0 = time.time()
         try:
@@ -49,11 +60,13 @@ def basins(mus, controllers, disturbances, engines, resolution, workers, out) ->
                         and v["spec"]["engine"] == r["engine"] and v["spec"]["disturbance"] == r["disturbance"]]
                 recs.sort(key=lambda v: abs(v["spec"]["H"]))
                 why = recs[0]["reason"] if recs else None
-            rows.append(dict(mu=None if math.isinf(mu) else mu, controller=r["controller"], disturbance=r["disturbance"],
+            rows.append(dict(mu=None if math.isinf(mu) else mu, engine_options=dict(options),
+                             controller=r["controller"], disturbance=r["disturbance"],
                              engine=r["engine"], height=r["height"], friction=r["friction_needed"],
                              total_slip=r["total_slip"], runs=r["runs"], why_zero=why))
         store.close()
-        print(json.dumps(dict(mu=None if math.isinf(mu) else mu, wall_s=time.time() - t0)), flush=True)
+        print(json.dumps(dict(mu=None if math.isinf(mu) else mu, engine_options=dict(options),
+                              wall_s=time.time() - t0)), flush=True)
     return rows
 
 
@@ -82,9 +95,17 @@ def main() -> None:
     ap.add_argument("--resolution", type=float, default=0.005)
     ap.add_argument("--workers", type=int, default=os.cpu_count() or 1)
     ap.add_argument("--out", default="out/friction")
+    ap.add_argument("--compliance", action="store_true", help="the compliance study instead (mujoco-contact)")
     args = ap.parse_args()
     from slom_mj.engines import ENGINES
     from slom_mj.terrain import DISTURBANCES
+    if args.compliance:
+        rows = [r for opts in (COMPLIANCE[:2] if args.quick else COMPLIANCE)
+                for r in basins((math.inf,), ("lqr",) if args.quick else CONTROLLERS,
+                                ("UAN",) if args.quick else DISTURBANCES, ("mujoco-contact",),
+                                0.01 if args.quick else args.resolution, args.workers, args.out, opts)]
+        print(json.dumps(dict(compliance=rows), indent=1))
+        return
     if args.quick:
         rows = basins((0.8,), ("lqr",), ("UAN",), ("reference", "mujoco-contact"), 0.01, 1, args.out + "-quick")
         gait = slipping_gait((0.8,))

@@ -1,6 +1,6 @@
 """The engine seam: one stride from a standard-position state with given inputs over given
-terrain.  Both engines (`reference.ReferenceEngine`, `mujoco_engine.MuJoCoEngine`) return a
-`StrideResult`; everything above them (return maps, fixed points, controllers, basins,
+terrain.  Every engine (`reference.ReferenceEngine`, `mujoco_engine.MuJoCoEngine`,
+`mujoco_engine.MuJoCoContactEngine`) returns a `StrideResult`; everything above them (return maps, fixed points, controllers, basins,
 plots) is written once against this seam, through `analysis.ReturnMap.stride`.
 
 Coordinates: q = [x_b, y_b, l, theta] (body CG, leg length, leg angle from the horizontal),

@@ -1,5 +1,6 @@
 """python -m slom_mj.validate: section 2.3's Tests 1-6 and the impact losses at the nominal
-fixed point, on both engines side by side.
+fixed point, on every engine side by side (reference, mujoco, mujoco-contact), each at its
+own tolerances (slom_mj/tolerances.py, TESTS_TOL).
 
     python -m slom_mj.validate [--json] [--set NAME=VALUE ...]
 """
