@@ -21,10 +21,10 @@ from ..params import Params
 
 DEFAULT_TIMESTEP = 5e-4
 # The foot's friction coefficient in the model where Params.mu is inf (the thesis's no-slip
-# foot): MuJoCo's cone must be finite.  The rigid model's largest need in the full basin
-# table of chapters 3-5 is below 3.5 (its landing impulses and stance forces, every
-# controller and disturbance at 5 mm); 100 is about 30 times that, so the cone saturates
-# nowhere in it, and large friction costs MuJoCo's elliptic cone nothing (models/README.md).
+# foot): MuJoCo's cone must be finite.  Measured on the full basin table of chapters 3-5 at
+# 5 mm (1051 runs an engine): the rigid model's largest need in a run that survives is 2.71
+# and the contact's largest use 2.60; 100 is about 37 times that.  The cone reaches 100
+# only in the last strides of runs that fall, where the ground's normal force vanishes.
 NO_SLIP_FRICTION = 100.0
 CONTACT_TIMECONST = 2.0   # the contact's, the stop's and the latch's solref time constant, timesteps
 JOINTS = ("root_x", "root_z", "pitch", "rotor", "leg")   # in the model's order
