@@ -2,9 +2,11 @@
 from __future__ import annotations
 
 import argparse
+import errno
 import os
 import re
 import signal
+import stat
 import sys
 from contextlib import contextmanager
 
@@ -52,14 +54,43 @@ def negative_values(argv: list[str] | None) -> list[str]:
     return out
 
 
-def check_output_file(path: str, what: str) -> str:
-    """Refuse, before any work, an output file that cannot be written; make its folder when
-    it is missing."""
-    folder = os.path.dirname(os.path.abspath(path))
-    if os.path.isdir(path):
+def _kind(mode: int) -> str:
+    """What a file that is not a regular file is, in words."""
+    for test, words in ((stat.S_ISDIR, "a folder"), (stat.S_ISCHR, "a character device"),
+                        (stat.S_ISBLK, "a block device"), (stat.S_ISFIFO, "a named pipe (fifo)"),
+                        (stat.S_ISSOCK, "a socket")):
+        if test(mode):
+            return words
+    return "not a regular file"
+
+
+def check_output_file(path: str, what: str, suffixes: tuple[str, ...] = ()) -> str:
+    """Refuse, before any work, an output file that cannot be written, or that is there and
+    is not a regular file (a device such as /dev/null, a folder, a fifo: the outputs are
+    written to a temporary file and renamed over the target, which would replace it); with
+    `suffixes`, a name that does not end in one of them (nothing is appended to a name).
+    Makes the file's folder when it is missing."""
+    if not isinstance(path, str) or not path:
+        raise CLIError(f"{what} {path!r}: give a file name")
+    if suffixes and not path.lower().endswith(tuple(s.lower() for s in suffixes)):
+        raise CLIError(f"{what} {path!r}: the file name must end in {' or '.join(suffixes)} "
+                       "(nothing is appended to the name given)")
+    try:
+        mode = os.stat(path).st_mode
+    except FileNotFoundError:
+        mode = None
+    except OSError as exc:
+        mode = None
+        if exc.errno not in (errno.ENOTDIR, errno.ENOENT):
+            raise CLIError(f"{what} {path!r}: cannot check it ({exc.strerror})") from None
+    if mode is not None and stat.S_ISDIR(mode):
         raise CLIError(f"{what} {path!r} is a folder, not a file")
+    if mode is not None and not stat.S_ISREG(mode):
+        raise CLIError(f"{what} {path!r} is {_kind(mode)}, not a regular file: give the name of a "
+                       "file (new, or one to replace)")
+    folder = os.path.dirname(os.path.abspath(path))
     check_output_folder(folder, what)
-    if not os.access(folder, os.W_OK) or (os.path.exists(path) and not os.access(path, os.W_OK)):
+    if not os.access(folder, os.W_OK) or (mode is not None and not os.access(path, os.W_OK)):
         raise CLIError(f"{what} {path!r} is not writable")
     return path
 
@@ -75,14 +106,24 @@ def check_output_folder(folder: str, what: str) -> str:
     return folder
 
 
+def _identity(path: str):
+    """What makes two names one file: its device and inode when it exists (hard links and
+    symbolic links alike), else the resolved path it would be made at."""
+    try:
+        st = os.stat(path)
+        return ("inode", st.st_dev, st.st_ino)
+    except OSError:
+        return ("path", os.path.realpath(path))
+
+
 def check_distinct(paths: dict[str, str]) -> None:
     """Refuse two outputs that are the same file (one would overwrite the other)."""
-    seen: dict[str, str] = {}
+    seen: dict = {}
     for what, path in paths.items():
-        real = os.path.realpath(path)
-        if real in seen:
-            raise CLIError(f"{what} {path!r} is the same file as {seen[real]}: give them different names")
-        seen[real] = what
+        ident = _identity(path)
+        if ident in seen:
+            raise CLIError(f"{what} {path!r} is the same file as {seen[ident]}: give them different names")
+        seen[ident] = what
 
 
 @contextmanager

@@ -37,6 +37,7 @@ __all__ = ["RenderError", "ffmpeg_exe", "main", "read_frames", "render", "run", 
 FALLBACK_FLAG = "SLOM_RENDER_FALLBACK"
 MAX_SIZE = (1280, 960)   # the model's offscreen framebuffer (models/slom.xml, <visual><global>)
 SCALE_M = 0.1            # height of the scale bar drawn beside the first step, m
+VIDEO_SUFFIXES = (".mp4", ".gif", ".mov", ".mkv", ".webm")   # what the tool writes (ffmpeg, by the name)
 GL_PACKAGES = "libegl1 libegl-mesa0 libgbm1 libgl1-mesa-dri (EGL) or libosmesa6 (OSMesa)"
 
 
@@ -62,6 +63,14 @@ def _sequence(obj):
     else:
         raise TypeError(f"cannot render a {type(obj).__name__}: give a ClosedLoopResult, an "
                         "OpenLoopResult, a list of StrideResults or a Trajectory")
+    # a run that fell is drawn up to the last instant it has: its failed stride may carry
+    # no trajectory (it ended before one began)
+    strides = list(strides)
+    while strides and strides[-1].trajectory is None and not strides[-1].ok:
+        last = strides.pop()
+        if not strides:
+            raise ValueError(f"nothing to draw: the first stride failed before any motion "
+                             f"({last.status}: {last.reason})")
     trajs = [r.trajectory for r in strides]
     if not trajs or any(tr is None for tr in trajs):
         raise ValueError("the strides carry no trajectory: run them with trajectory=True")
@@ -78,14 +87,29 @@ def simulate(hops: int, controller: str | None, disturbance: str, height: float,
     if controller is None:
         from .analysis import nominal_fixed_point
         from .closed_loop import open_loop
-        rmap, fp = nominal_fixed_point("mujoco", params)
+        # the fixed point of the no-slip map (friction bounds the map's domain, it changes
+        # nothing inside it), run on the plant with its friction
+        design, fp = nominal_fixed_point("mujoco", params.replace(mu=math.inf))
+        rmap = plant_map(design, params)
         return open_loop(rmap, fp.x, fp.u, hops, terrain), "open loop, fixed point (Delta s = 0.05 m)"
     from .closed_loop import run
     from .controllers import PLANT_INPUTS, build, design_model
-    plant, rmap = design_model("mujoco", params, PLANT_INPUTS[controller])
+    plant, design = design_model("mujoco", params, PLANT_INPUTS[controller])
     c = build(controller, "mujoco", params).at_setpoint(plant.x_bar, plant.u_bar)
-    res = run(rmap, c, plant.x_bar, terrain, max_hops=hops, trajectory=True, until_converged=False)
+    res = run(plant_map(design, params), c, plant.x_bar, terrain, max_hops=hops, trajectory=True,
+              until_converged=False)
     return res, f"{controller}, {disturbance} step {height:+.3f} m"
+
+
+def plant_map(design_map, params: Params):
+    """The return map the hops run on: the design map's inputs over an engine with the
+    plant's own parameters, its friction (Params.mu) among them (the design map is the
+    no-slip one)."""
+    from .analysis import ReturnMap
+    from .engines import make_engine
+    if design_map.engine.params == params:
+        return design_map
+    return ReturnMap(make_engine("mujoco", params), design_map.inputs, design_map.nominal)
 
 
 def _ground_pieces(ground, feet):
@@ -267,7 +291,8 @@ def main(argv=None) -> int:
         width, height = parse_size(args.size)
         if not (math.isfinite(args.fps) and args.fps > 0):
             raise CLIError(f"--fps {args.fps!r}: must be a positive number")
-        out = check_output_file(args.out or os.path.join("out", "hops.gif" if args.gif else "hops.mp4"), "--out")
+        out = check_output_file(args.out or os.path.join("out", "hops.gif" if args.gif else "hops.mp4"), "--out",
+                                VIDEO_SUFFIXES)
         try:
             _probe_gl()
         except RenderError as exc:

@@ -74,7 +74,7 @@ def parser() -> argparse.ArgumentParser:
 
 
 def _choices(given, known, what: str) -> list[str]:
-    names = list(known) if "all" in given else list(given)
+    names = list(known) if "all" in given else list(dict.fromkeys(given))   # each once
     for n in names:
         if n not in known:
             raise CLIError(f"unknown {what} {n!r}; choose from {', '.join(known)} or all")
@@ -141,7 +141,7 @@ def main(argv=None) -> int:
             raise CLIError(f"--resolution {args.resolution!r}: must be a positive number of metres")
         if args.max_hops < 1:
             raise CLIError(f"--max-hops {args.max_hops}: must be at least 1")
-        engines = args.engine or (["mujoco"] if mapping else ["mujoco", "reference"])
+        engines = list(dict.fromkeys(args.engine or (["mujoco"] if mapping else ["mujoco", "reference"])))
         workers = args.workers if args.workers is not None else (os.cpu_count() or 1)
         if workers < 1:
             raise CLIError(f"--workers {workers}: must be at least 1")
@@ -234,13 +234,15 @@ def _run_map(args, settings, c, d, e, executor, store, progress, map_args) -> in
         json.dump(data, fh)
     _write_tables(args, [cell for row in grid for cell in row])
     write_map_png(grid, name, f"{c} on {e}, {d} step against initial {name} deviation", args.map_out + ".png")
-    conv = sum(cell["status"] == "converged" for r in grid for cell in r)
+    conv = sum(cell["survived"] for r in grid for cell in r)   # the criterion's verdict
+    verb = {"converge": "converged", "survive": "survived"}.get(settings.criterion,
+                                                              "converged within the limits")
     if args.json:
         print(json.dumps(dict(map=args.map_out + ".json", png=args.map_out + ".png",
-                              converged=conv, cells=len(heights) * len(devs))))
+                              converged=conv, cells=len(heights) * len(devs), criterion=settings.criterion)))
     else:
-        print(f"basin map: {conv} of {len(heights) * len(devs)} runs converged; wrote "
-              f"{args.map_out}.json and {args.map_out}.png")
+        print(f"basin map: {conv} of {len(heights) * len(devs)} runs {verb} (criterion {settings.criterion}); "
+              f"wrote {args.map_out}.json and {args.map_out}.png")
     return 0
 
 

@@ -19,7 +19,29 @@ def _words(reason: str) -> str:
     from ..stride import FAILURES
     if reason in FAILURES:
         return f"fell: {FAILURES[reason]}"
+    if reason == OUTSIDE_LIMITS:
+        return "converged, but an input reached its limit or the rotor its speed limit"
     return "not converged within max_hops" if reason in ("", "max_hops") else reason
+
+
+OUTSIDE_LIMITS = "outside the limits"   # a run that stood but broke the no-saturation criterion
+
+
+def cell(rec: dict, H: float, dev: float) -> dict:
+    """A map cell from its run record: the verdict is the criterion's (the record's
+    `converged`: converged under 3.6, still hopping under survive, and within the actuator
+    limits too under no-saturation), never the bare status.  status: "converged", or
+    "survived" (survive: standing after max_hops without meeting 3.6), or why it failed:
+    the stride's failure ("fell"), "max_hops", or OUTSIDE_LIMITS."""
+    ok = bool(rec["converged"])
+    if ok:
+        status = "converged" if rec["status"] == "converged" else "survived"
+    else:
+        status = "fell" if rec["status"] == "fell" else \
+            OUTSIDE_LIMITS if rec["status"] == "converged" else rec["status"]
+    reason = rec["reason"].split(":")[0] if status == "fell" else status if not ok else ""
+    hops = rec["converged_at"] if rec["converged_at"] is not None or not ok else rec["hops"]
+    return dict(H=H, dev=dev, status=status, survived=ok, hops=hops, reason=reason)
 
 
 def parse_range(text: str, what: str) -> np.ndarray:
@@ -54,8 +76,7 @@ def basin_map(controller: str, disturbance: str, engine: str, heights, state: st
         row = []
         for v in devs:
             rec = store.records[spec(H, v).key]
-            row.append(dict(H=float(H), dev=float(v), status=rec["status"], hops=rec["converged_at"],
-                            reason=rec["reason"].split(":")[0]))
+            row.append(cell(rec, float(H), float(v)))
         grid.append(row)
     return grid
 
@@ -76,9 +97,9 @@ def write_map_png(grid, state, title, path):
     from matplotlib.colors import ListedColormap
     H = np.array([r[0]["H"] for r in grid])
     dev = np.array([c["dev"] for c in grid[0]])
-    hops = np.array([[c["hops"] if c["status"] == "converged" else np.nan for c in r] for r in grid], dtype=float)
-    reasons = sorted({c["reason"] for r in grid for c in r if c["status"] != "converged"})
-    fell = np.array([[reasons.index(c["reason"]) if c["status"] != "converged" else np.nan for c in r]
+    hops = np.array([[c["hops"] if c["survived"] else np.nan for c in r] for r in grid], dtype=float)
+    reasons = sorted({c["reason"] for r in grid for c in r if not c["survived"]})
+    fell = np.array([[reasons.index(c["reason"]) if not c["survived"] else np.nan for c in r]
                      for r in grid], dtype=float)
     fig, ax = plt.subplots(figsize=(7, 4.5), dpi=110)
 

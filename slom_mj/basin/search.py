@@ -172,6 +172,7 @@ def search(cells, settings: SweepSettings = SweepSettings(), executor: Executor 
     for cell, st in state.items():
         c, dist, eng = cell
         best, gaps = st.row()
+        no_gait = _no_gait(spec(cell, 0.0), store) if not best and st.outcomes else None
         rec = store.records.get(spec(cell, best).key) if best else None
         recs = [store.records[spec(cell, H).key] for H in st.outcomes]
         rows.append(dict(controller=c, disturbance=dist, engine=eng, design=settings.design,
@@ -181,13 +182,27 @@ def search(cells, settings: SweepSettings = SweepSettings(), executor: Executor 
                          search_limit_reached=st.limit_reached and abs(best) >= H_LIMIT[st.sign] - 1e-9,
                          best_clipped=bool(rec and (rec["clipped"] or rec["w_r_limit_exceeded"])),
                          friction_needed=None if rec is None else rec.get("friction_peak"),
-                         all_max_hops=bool(recs) and all(r["status"] == "max_hops" for r in recs)))
+                         all_max_hops=bool(recs) and all(r["status"] == "max_hops" for r in recs),
+                         no_gait=no_gait))
     return rows
+
+
+def _no_gait(spec, store: Store) -> str | None:
+    """Why no step survives, when the gait itself does not: the run on flat ground (H = 0)
+    from the fixed point falls (at a friction too small for its landing, say).  One run,
+    recorded in the store like the others; None when the undisturbed gait stands."""
+    rec = store.records.get(spec.key)
+    if rec is None:
+        rec = run_one(spec)
+        store.add(rec)
+    return rec["reason"] if rec["status"] == "fell" else None
 
 
 def explain(row: dict, settings: SweepSettings) -> str:
     """Why a basin row differs from the thesis's by more than the resolution ("" if it
     does not, or if nothing known explains it)."""
+    if row.get("no_gait"):
+        return f"no gait at these parameters: the undisturbed hop from the fixed point fails ({row['no_gait']})"
     th = row.get("thesis")
     if th is None or abs(row["height"] - th) <= settings.resolution + 1e-12:
         return ""

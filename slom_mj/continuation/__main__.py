@@ -63,7 +63,7 @@ def main(argv=None) -> int:
     with user_errors(PROG):
         base = params_from(args)
         if args.png:
-            check_output_file(args.png, "--png")
+            check_output_file(args.png, "--png", (".png",))
         engines = [args.engine] + ([e for e in ENGINES if e != args.engine] if args.compare else [])
         if args.passive:
             from .passive import study, study_table

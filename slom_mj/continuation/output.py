@@ -87,5 +87,5 @@ def write_png(path: str, family: HopperFamily, branches: dict[str, Branch]) -> N
     fig.suptitle("fixed-point branch in " + ("Delta s" if family.kind == "ds" else family.param)
                  + f", {', '.join(branches)} engine" + ("s" if len(branches) > 1 else ""))
     fig.tight_layout()
-    fig.savefig(path, dpi=120)
+    fig.savefig(path, dpi=120, format="png")   # the name as given: no suffix added
     plt.close(fig)

@@ -29,7 +29,7 @@ from ..engines import ENGINE_CHOICES
 from ..params import parse_set
 from ..terrain import DISTURBANCES
 from .objectives import KINDS, Objective
-from .search import METHODS, Evaluator, basins, config, open_store, optimise, parse_vary
+from .search import METHODS, Evaluator, basins, config, open_store, optimise, parse_vary, start
 
 PROG = "python -m slom_mj.design"
 DEFAULT_VARY = ("K_s", "d", "m_l")
@@ -93,7 +93,7 @@ def main(argv=None) -> int:
         progress = Progress(args.progress, "evaluations")
         try:
             ev = Evaluator(base, store, executor, progress)
-            ev.many("search", objective, [{b.name: b.nominal for b in bounds}])   # warms this process
+            ev.many("search", objective, [start(bounds)])   # warms this process
             if workers > 1:
                 ev.executor = PoolExecutor(workers)
             found = optimise(objective, bounds, base, ev, args.method, args.seed, args.maxiter, args.popsize)

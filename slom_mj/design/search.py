@@ -119,7 +119,7 @@ def optimise(objective: Objective, bounds: list[Bound], base: Params, evaluator:
     names = [b.name for b in bounds]
     as_values = lambda x: {n: float(v) for n, v in zip(names, x)}
     score = lambda xs: [r["objective"] for r in evaluator.many("search", objective, [as_values(x) for x in xs])]
-    x0 = np.array([min(max(b.nominal, b.lo), b.hi) for b in bounds])
+    x0 = np.array([start(bounds)[b.name] for b in bounds])
     nominal = evaluator.many("search", objective, [as_values(x0)])[0]
     box = [(b.lo, b.hi) for b in bounds]
     if method == "de":
@@ -133,8 +133,20 @@ def optimise(objective: Objective, bounds: list[Bound], base: Params, evaluator:
                           options=dict(maxfev=maxiter * popsize * len(bounds), xatol=1e-4 * width.min(),
                                        fatol=1e-9, initial_simplex=_simplex(x0, bounds)))
     runs = [evaluator.store.records[k] for k in evaluator.order if k.startswith('["search"')]
-    best = min(runs, key=lambda r: r["objective"])      # min is stable: the earliest of equals
+    # only designs inside the bounds are candidates (an optimiser may probe outside)
+    inside = [r for r in runs if within(r["values"], bounds)]
+    best = min(inside, key=lambda r: r["objective"])    # min is stable: the earliest of equals
     return dict(nominal=nominal, best=best, evaluations=len(runs))
+
+
+def start(bounds: list[Bound]) -> dict:
+    """The nominal design clipped into the bounds: where the search starts."""
+    return {b.name: min(max(b.nominal, b.lo), b.hi) for b in bounds}
+
+
+def within(values: dict, bounds: list[Bound]) -> bool:
+    """Every varied field of `values` inside its bounds."""
+    return all(b.lo <= values.get(b.name, math.nan) <= b.hi for b in bounds)
 
 
 def _simplex(x0, bounds) -> np.ndarray:

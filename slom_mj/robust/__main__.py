@@ -71,7 +71,9 @@ def main(argv=None) -> int:
     t0 = time.perf_counter()
     with user_errors(PROG):
         params = parse_set(args.sets)
-        controllers = tuple(args.controller or ["lqr"])
+        # a setting named twice is one setting: its trials are the same seeds, counted once
+        controllers = tuple(dict.fromkeys(args.controller or ["lqr"]))
+        sigmas = tuple(dict.fromkeys(float(s) for s in (args.sigma or SIGMAS)))
         from ..controllers import REGISTRY
         for c in controllers:
             if c not in REGISTRY:
@@ -82,12 +84,12 @@ def main(argv=None) -> int:
             rows = [limit_cycle(c, e, params, args.hops) for c in controllers for e in engines]
             print(json.dumps(rows) if args.json else cycle_table(rows))
             return 0
-        study = Study(controllers, engines, tuple(args.sigma or SIGMAS), args.trials, args.hops, args.model,
+        study = Study(controllers, engines, sigmas, args.trials, args.hops, args.model,
                       args.max_step, tuple(args.noise), args.delay, args.seed,
                       SweepSettings.overriding(params).params, args.criterion)
         outputs = {f"--{k}": v for k, v in (("csv", args.csv), ("png", args.png), ("out", args.out)) if v}
         for what, path in outputs.items():
-            check_output_file(path, what)
+            check_output_file(path, what, (".png",) if what == "--png" else ())
         check_distinct(outputs)
         workers = (os.cpu_count() or 1) if args.workers is None else args.workers
         if workers < 1:
@@ -177,7 +179,7 @@ def write_png(path: str, rows, study: Study) -> None:
     ax.set_title(f"{study.trials} seeded trials a point, Wilson 95 % intervals")
     fig.tight_layout()
     tmp = path + ".tmp.png"
-    fig.savefig(tmp)
+    fig.savefig(tmp, format="png")
     plt.close(fig)
     os.replace(tmp, path)
 

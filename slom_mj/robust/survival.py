@@ -52,6 +52,9 @@ class Study:
     criterion: str = "converge"
 
     def __post_init__(self):
+        # a setting given twice is one setting (its trials are the same seeds): counted once
+        for name in ("controllers", "engines", "sigmas"):
+            object.__setattr__(self, name, tuple(dict.fromkeys(getattr(self, name))))
         for s in self.sigmas:
             try:
                 RoughTerrain(s)
