@@ -34,6 +34,29 @@ def add_common(parser: argparse.ArgumentParser, engine_default: str = "reference
     parser.add_argument("--json", action="store_true", help="print one JSON object")
 
 
+def add_workers(parser: argparse.ArgumentParser, what: str = "runs") -> None:
+    """--workers N and --workers-force (more processes than the machine has cores)."""
+    parser.add_argument("--workers", type=int, default=None,
+                        help=f"processes for the {what} (default: the machine's cores; more are capped "
+                             "to them unless --workers-force)")
+    parser.add_argument("--workers-force", action="store_true",
+                        help="start --workers processes even beyond the machine's cores")
+
+
+def workers_from(args, prog: str) -> int:
+    """--workers checked: at least 1; above the machine's cores, capped to them with a
+    warning (each would only wait for a core) unless --workers-force."""
+    cores = os.cpu_count() or 1
+    n = cores if args.workers is None else args.workers
+    if n < 1:
+        raise CLIError(f"--workers {n}: must be at least 1")
+    if n > cores and not getattr(args, "workers_force", False):
+        print(f"{prog}: warning: --workers {n} is more than the {cores} cores of this machine: "
+              f"using {cores} (--workers-force starts {n})", file=sys.stderr)
+        n = cores
+    return n
+
+
 def params_from(args):
     return parse_set(args.sets)
 
@@ -140,9 +163,18 @@ def user_errors(prog: str):
     except (CLIError, ParameterError, StateError, ValueError, SimulationError, StrideFailed) as exc:
         print(f"{prog}: error: {exc}", file=sys.stderr)
         raise SystemExit(2) from None
+    except BrokenPipeError:
+        raise                     # `| head`: the program's entry ends quietly
     except OSError as exc:
         where = f" ({exc.filename})" if exc.filename else ""
         print(f"{prog}: error: {exc.strerror or exc}{where}", file=sys.stderr)
+        raise SystemExit(2) from None
+    except RuntimeError as exc:
+        if "MUJOCO_GL" not in str(exc):
+            raise
+        # MuJoCo refuses, at its import, an OpenGL backend it does not know
+        print(f"{prog}: error: {' '.join(str(exc).split())}: set MUJOCO_GL to egl, osmesa or glfw, "
+              "or leave it unset", file=sys.stderr)
         raise SystemExit(2) from None
 
 
@@ -150,17 +182,66 @@ def _terminate(signum, frame):
     raise KeyboardInterrupt
 
 
+def _prog(main) -> str:
+    mod = getattr(main, "__module__", "") or "slom_mj"
+    if mod == "__main__":        # run as python -m NAME: the module's own name
+        spec = getattr(sys.modules.get("__main__"), "__spec__", None)
+        mod = getattr(spec, "name", None) or "slom_mj"
+    for tail in (".cli", ".__main__", ".build"):
+        if mod.endswith(tail):
+            mod = mod[: -len(tail)]
+    return f"python -m {mod}"
+
+
+def _stdout_to_devnull() -> None:
+    """Standard output can take no more (closed reader, full disk): what is buffered is
+    dropped, so that the interpreter's last flush raises nothing at exit."""
+    try:
+        fd = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(fd, sys.stdout.fileno())
+    except (OSError, AttributeError, ValueError):
+        sys.stdout = None
+
+
 def entry(main) -> int:
     """Run a CLI's main as a program: SIGTERM stops it as Ctrl-C does; a closed pipe on
-    standard output (`| head`) ends it quietly."""
+    standard output (`| head`) ends it quietly; standard output closed (`>&-`) is refused
+    before any work, and one that cannot be written (`> /dev/full`) is said in one line."""
     signal.signal(signal.SIGTERM, _terminate)
+    prog = _prog(main)
+    if sys.stdout is None:
+        print(f"{prog}: error: standard output is closed: the results would be lost (give it a "
+              "file or a pipe)", file=sys.stderr)
+        return 2
     try:
         code = main()
-        sys.stdout.flush()
-        return code
+    except SystemExit:
+        _flush_stdout(prog, quiet=True)    # the error is said already
+        raise
     except BrokenPipeError:
-        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        _stdout_to_devnull()
         return 0
+    except OSError as exc:          # writing standard output failed (a full disk, say)
+        _stdout_to_devnull()
+        print(f"{prog}: error: cannot write standard output ({exc.strerror or exc})", file=sys.stderr)
+        return 2
     except KeyboardInterrupt:
+        _flush_stdout(prog, quiet=True)
         print("interrupted", file=sys.stderr)
         return 130
+    return code if _flush_stdout(prog) else 2
+
+
+def _flush_stdout(prog: str, quiet: bool = False) -> bool:
+    """Flush standard output; False (and one line, unless quiet) when it cannot be written."""
+    try:
+        sys.stdout.flush()
+        return True
+    except BrokenPipeError:
+        _stdout_to_devnull()
+        return True
+    except OSError as exc:
+        _stdout_to_devnull()
+        if not quiet:
+            print(f"{prog}: error: cannot write standard output ({exc.strerror or exc})", file=sys.stderr)
+        return False

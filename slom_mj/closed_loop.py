@@ -238,6 +238,20 @@ class Sensor:
 PERFECT = Sensor()
 
 
+MAX_HOPS_LIMIT = 100_000   # hops one run may ask for: its history is kept in memory
+
+
+def check_run_arguments(max_hops, tol) -> None:
+    """`run`'s numbers, by the rules the tools apply: max_hops a whole number in [1,
+    MAX_HOPS_LIMIT], tol a finite positive number."""
+    if isinstance(max_hops, bool) or not isinstance(max_hops, (int, np.integer)) or \
+            not 1 <= max_hops <= MAX_HOPS_LIMIT:
+        raise ValueError(f"max_hops={max_hops!r}: must be a whole number of hops in [1, {MAX_HOPS_LIMIT}]")
+    if isinstance(tol, bool) or not isinstance(tol, (int, float, np.floating)) or \
+            not (math.isfinite(tol) and tol > 0):
+        raise ValueError(f"tol={tol!r}: must be a finite positive number (the convergence band 3.6)")
+
+
 def _stride(rmap: ReturnMap, state, u, H: float, trajectory: bool) -> StrideResult:
     try:
         return rmap.stride(state, u, landing_height=H, trajectory=trajectory)
@@ -252,6 +266,7 @@ def run(rmap: ReturnMap, controller, x_bar, terrain: Terrain = FLAT, x0=None,
     converges (or, with until_converged=False, for all max_hops unless it falls: the
     status still says whether and when it converged).  `terrain`: a step disturbance or
     `RoughTerrain`; `sensor`: noise on what the controller measures, a one-hop delay."""
+    check_run_arguments(max_hops, tol)
     x_bar = np.asarray(x_bar, dtype=float)
     x = x_bar.copy() if x0 is None else np.asarray(x0, dtype=float)
     if x.shape != x_bar.shape:

@@ -28,6 +28,12 @@ _FRACTION = (lambda v: 0 < v < 1, "in (0, 1)")
 
 TORQUE_PROFILES = ("step", "quadratic", "square", "triangle")
 INFINITE_OK = ("mu",)   # fields that may be +inf
+# How far a field may move from the thesis's value: a factor of RANGE_FACTOR either way
+# (for a field that may be 0, from 0 up).  Far beyond, no stride's physics survives in
+# double precision (1e300 kg overflows the first product; 1e-300 N/m leaves no spring),
+# and the integrators would only spin: such a value is refused here, with its field.
+RANGE_FACTOR = 1e6
+NOT_SCALED = ("mu", "ds_quantum", "tau_quantum")   # inf allowed; bounded by their limits
 
 
 def _f(default: float, doc: str, unit: str, rule=_POS) -> Any:
@@ -92,6 +98,14 @@ class Params:
                 raise ParameterError(
                     f"parameter {f.name}={value!r} breaks the rule {f.name} "
                     f"{f.metadata['rule']} ({f.metadata['doc']}, {f.metadata['unit']})")
+        for f in dataclasses.fields(self):
+            self._check_scale(f)
+        if not self.ds_quantum <= self.ds_max:
+            raise ParameterError(f"parameter ds_quantum={self.ds_quantum!r} breaks the rule "
+                                 f"ds_quantum <= ds_max={self.ds_max!r} (a coarser grid leaves no input)")
+        if not self.tau_quantum <= self.tau_max:
+            raise ParameterError(f"parameter tau_quantum={self.tau_quantum!r} breaks the rule "
+                                 f"tau_quantum <= tau_max={self.tau_max!r} (a coarser grid leaves no input)")
         if not self.h < self.L_L:
             raise ParameterError(
                 f"parameter h={self.h!r} breaks the rule h < L_L={self.L_L!r} "
@@ -107,6 +121,21 @@ class Params:
         if not self.ds_max < self.L_to - self.h:
             raise ParameterError(
                 f"parameter ds_max={self.ds_max!r} breaks the rule ds_max < L_to - h")
+
+    def _check_scale(self, f) -> None:
+        """The field within RANGE_FACTOR of its default (see RANGE_FACTOR)."""
+        v0 = f.default
+        if f.name in NOT_SCALED or f.name == "torque_profile" or not v0 > 0 or \
+                f.metadata["rule"] == _FRACTION[1]:
+            return
+        v = getattr(self, f.name)
+        lo = 0.0 if f.metadata["check"](0.0) else v0 / RANGE_FACTOR
+        hi = v0 * RANGE_FACTOR
+        if not lo <= v <= hi:
+            raise ParameterError(
+                f"parameter {f.name}={v!r} breaks the rule {lo:g} <= {f.name} <= {hi:g} {f.metadata['unit']} "
+                f"(within a factor {RANGE_FACTOR:g} of the thesis's {v0:g}: beyond it no stride's "
+                f"physics survives in double precision)")
 
     # --- derived lengths (Table 2.2) ---------------------------------------------
     @property

@@ -58,6 +58,9 @@ def _stance_samples(p: Params, sol, t_td: float, xf: float, yf: float, w_r: floa
                       np.full(ts.size, "stance"), np.full(ts.size, w_r))
 
 
+RTOL_MIN = 100 * np.finfo(float).eps
+
+
 class ScipyReferenceEngine:
     """Rigid-body Lagrangian engine on scipy's solve_ivp.  rtol/atol are solve_ivp's
     (DOP853 by default)."""
@@ -75,6 +78,9 @@ class ScipyReferenceEngine:
         for name, v in (("rtol", rtol), ("atol", atol)):
             if isinstance(v, bool) or not isinstance(v, (int, float)) or not (math.isfinite(v) and 0 < v < 1):
                 raise ValueError(f"ReferenceEngine {name}={v!r}: must be a number in (0, 1)")
+        if rtol < RTOL_MIN:   # scipy raises such an rtol to this; the compiled path would only spin
+            raise ValueError(f"ReferenceEngine rtol={rtol!r}: must be at least {RTOL_MIN:.3g} "
+                             "(100 x the machine epsilon: no step meets a tighter tolerance)")
         self.rtol, self.atol, self.method = rtol, atol, method
         # natural_takeoff: no mechanical stop; stance ends when R_y = 0 (Test 5 only).
         self.natural_takeoff = natural_takeoff

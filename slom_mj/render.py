@@ -37,6 +37,9 @@ __all__ = ["RenderError", "ffmpeg_exe", "main", "read_frames", "render", "run", 
 FALLBACK_FLAG = "SLOM_RENDER_FALLBACK"
 MAX_SIZE = (1280, 960)   # the model's offscreen framebuffer (models/slom.xml, <visual><global>)
 SCALE_M = 0.1            # height of the scale bar drawn beside the first step, m
+FPS_RANGE = (1.0, 240.0)  # frames a second of simulated time
+MAX_HOPS = 100           # hops the tool (and the viewer) simulate at most: the frames stay in memory
+MAX_FRAME_BYTES = 2 << 30   # the frames of one render, held in memory at once
 VIDEO_SUFFIXES = (".mp4", ".gif", ".mov", ".mkv", ".webm")   # what the tool writes (ffmpeg, by the name)
 GL_PACKAGES = "libegl1 libegl-mesa0 libgbm1 libgl1-mesa-dri (EGL) or libosmesa6 (OSMesa)"
 
@@ -206,9 +209,16 @@ def render(obj, width: int = 640, height: int = 480, fps: float = 30.0, label: s
     import mujoco
     from .mujoco_engine import Coordinates
     params = params or Params()
+    check_fps(fps, "fps")
     if not (0 < width <= MAX_SIZE[0] and 0 < height <= MAX_SIZE[1]):
         raise ValueError(f"size {width}x{height}: at most {MAX_SIZE[0]}x{MAX_SIZE[1]} (the offscreen framebuffer)")
     traj, hop, ground, feet = _sequence(obj)
+    n_frames = int(math.ceil((traj.t[-1] - traj.t[0]) * fps))
+    if n_frames * width * height * 3 > MAX_FRAME_BYTES:
+        raise ValueError(f"{n_frames} frames of {width}x{height} at {fps:g} fps would take "
+                         f"{n_frames * width * height * 3 / 2**30:.1f} GiB, over the "
+                         f"{MAX_FRAME_BYTES / 2**30:g} GiB a render holds: render fewer hops, "
+                         "fewer frames a second or smaller frames")
     model = scene_spec(params, ground, feet).compile()
     renderer = make_renderer(model, width, height)
     data = mujoco.MjData(model)
@@ -231,6 +241,14 @@ def render(obj, width: int = 640, height: int = 480, fps: float = 30.0, label: s
 
 
 # --- the tool ----------------------------------------------------------------------------------
+
+def check_fps(fps, what: str = "fps") -> float:
+    """A frame rate: a number in FPS_RANGE (ValueError naming `what` otherwise)."""
+    lo, hi = FPS_RANGE
+    if isinstance(fps, bool) or not isinstance(fps, (int, float, np.floating)) or not lo <= fps <= hi:
+        raise ValueError(f"{what} {fps!r}: must be a number of frames a second in [{lo:g}, {hi:g}]")
+    return float(fps)
+
 
 def parse_size(text: str) -> tuple[int, int]:
     try:
@@ -269,6 +287,8 @@ def check_sequence_arguments(args) -> Params:
     params = parse_set(args.sets)
     if args.hops < 1:
         raise CLIError(f"--hops {args.hops}: must be at least 1")
+    if args.hops > MAX_HOPS:
+        raise CLIError(f"--hops {args.hops}: at most {MAX_HOPS} (every hop's frames are held in memory)")
     if args.controller is not None:
         from .controllers import CONTROLLERS
         if args.controller not in CONTROLLERS:
@@ -291,6 +311,7 @@ def main(argv=None) -> int:
         width, height = parse_size(args.size)
         if not (math.isfinite(args.fps) and args.fps > 0):
             raise CLIError(f"--fps {args.fps!r}: must be a positive number")
+        check_fps(args.fps, "--fps")
         out = check_output_file(args.out or os.path.join("out", "hops.gif" if args.gif else "hops.mp4"), "--out",
                                 VIDEO_SUFFIXES)
         try:

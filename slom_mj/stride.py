@@ -92,6 +92,7 @@ FAILURES = {
     "slipped": "the foot needed more friction than mu (Params.mu)",
     "landing_bounce": "the landing impulse would pull the foot",
     "simulation_error": "the simulation broke (a MuJoCo warning or a non-finite state)",
+    "no_progress": "the integrator made no progress",
 }
 
 

@@ -26,6 +26,43 @@ from .params import Params
 from .render import _sequence, add_sequence_arguments, check_sequence_arguments, scene_spec, simulate
 
 
+class DisplayError(RuntimeError):
+    """No display the viewer can open a window on."""
+
+
+DISPLAY_PROBE_S = 30.0   # how long a display may take to accept a window, s
+
+_PROBE = """
+import sys, warnings
+warnings.simplefilter("ignore")
+import glfw
+if not glfw.init():
+    sys.exit(3)
+glfw.window_hint(glfw.VISIBLE, glfw.FALSE)
+w = glfw.create_window(16, 16, "probe", None, None)
+sys.exit(0 if w else 4)
+"""
+
+
+def check_display() -> None:
+    """Raise DisplayError unless a window opens on this display.  The viewer's own
+    failure to open one ends the whole interpreter (a notebook's kernel with it), so a
+    separate process tries first: a display that refuses, or does not answer within
+    DISPLAY_PROBE_S, is an exception here."""
+    import subprocess
+    if not (os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY")):
+        raise DisplayError("no display for the viewer (DISPLAY is not set); on a machine without one, "
+                           "run it under xvfb-run -a")
+    where = os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY")
+    try:
+        r = subprocess.run([sys.executable, "-c", _PROBE], capture_output=True, timeout=DISPLAY_PROBE_S)
+    except subprocess.TimeoutExpired:
+        raise DisplayError(f"the display {where!r} did not answer within {DISPLAY_PROBE_S:g} s") from None
+    if r.returncode != 0:
+        raise DisplayError(f"no window opens on the display {where!r} (the viewer needs a working X or "
+                           "Wayland display; on a machine without one, run it under xvfb-run -a)")
+
+
 def view(obj, speed: float = 1.0, max_frames: int | None = None, params: Params | None = None,
          fps: float = 60.0) -> int:
     """Replay `obj` in the passive viewer at `speed` times real time; returns the frames shown.
@@ -39,6 +76,7 @@ def view(obj, speed: float = 1.0, max_frames: int | None = None, params: Params 
     max_frames : int, optional
         Stop after this many frames (default: loop until the window is closed).
     """
+    check_display()
     import mujoco
     import mujoco.viewer
     from .mujoco_engine import Coordinates
@@ -83,9 +121,10 @@ def main(argv=None) -> int:
             raise CLIError(f"--speed {args.speed!r}: must be a positive number")
         if args.frames is not None and args.frames < 1:
             raise CLIError(f"--frames {args.frames}: must be at least 1")
-        if not os.environ.get("DISPLAY"):
-            raise CLIError("no display for the viewer (DISPLAY is not set); on a machine without one, "
-                           "run it under xvfb-run -a")
+        try:
+            check_display()
+        except DisplayError as exc:
+            raise CLIError(str(exc)) from None
         result, _ = simulate(args.hops, args.controller, args.disturbance, args.height, params)
         shown = view(result, args.speed, args.frames, params)
     print(f"replayed {shown} frames")

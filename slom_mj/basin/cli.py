@@ -24,12 +24,13 @@ import sys
 import time
 
 from .. import __version__, thesis
-from ..cli import CLIError, Parser, check_distinct, check_output_file, entry, negative_values, user_errors
+from ..cli import (CLIError, Parser, add_workers, check_distinct, check_output_file, entry, negative_values,
+                   user_errors, workers_from)
 from ..engines import ENGINE_CHOICES
 from ..params import parse_set
 from ..terrain import DISTURBANCES, Terrain
 from .executors import DaskExecutor, local_executor
-from .maps import pyplot, MAP_STATES, basin_map, parse_range, write_map_png
+from .maps import MAP_STATES, MAX_CELLS, basin_map, parse_range, pyplot, write_map_png
 from .runs import CRITERIA, DESIGNS, SweepSettings
 from .search import COARSE_FACTOR, STOP_AFTER, explain, search
 from .store import Progress, Store
@@ -55,7 +56,7 @@ def parser() -> argparse.ArgumentParser:
                          "(no-saturation: reproduces Table 3.3); or still hopping after --max-hops "
                          "(survive: for digital inputs)")
     ap.add_argument("--set", dest="sets", action="append", default=[], metavar="NAME=VALUE")
-    ap.add_argument("--workers", type=int, default=None, help="processes (default: the machine's cores)")
+    add_workers(ap)
     ap.add_argument("--scheduler", default=None, metavar="ADDRESS", help="a Dask scheduler to spread runs over")
     ap.add_argument("--out", default=None, metavar="FILE", help="JSON-lines record of every run (resumable)")
     ap.add_argument("--any-version", action="store_true",
@@ -141,10 +142,11 @@ def main(argv=None) -> int:
             raise CLIError(f"--resolution {args.resolution!r}: must be a positive number of metres")
         if args.max_hops < 1:
             raise CLIError(f"--max-hops {args.max_hops}: must be at least 1")
+        from ..closed_loop import MAX_HOPS_LIMIT
+        if args.max_hops > MAX_HOPS_LIMIT:
+            raise CLIError(f"--max-hops {args.max_hops}: at most {MAX_HOPS_LIMIT} (a run's history is held in memory)")
         engines = list(dict.fromkeys(args.engine or (["mujoco"] if mapping else ["mujoco", "reference"])))
-        workers = args.workers if args.workers is not None else (os.cpu_count() or 1)
-        if workers < 1:
-            raise CLIError(f"--workers {workers}: must be at least 1")
+        workers = workers_from(args, PROG)
         settings = SweepSettings.overriding(params, resolution=args.resolution, max_hops=args.max_hops,
                                             design=args.design, criterion=args.criterion)
         outputs = {}
@@ -175,6 +177,9 @@ def _map_args(args, disturbance: str):
     if not sep or name not in MAP_STATES:
         raise CLIError(f"--map-state {args.map_state!r}: expected NAME=START:STOP:COUNT with NAME in {', '.join(MAP_STATES)}")
     devs = parse_range(rng, "--map-state")
+    if heights.size * devs.size > MAX_CELLS:
+        raise CLIError(f"--map {args.map!r} x --map-state {args.map_state!r}: {heights.size * devs.size} "
+                       f"cells, over the {MAX_CELLS} a map holds")
     for H in heights:
         Terrain(disturbance, float(H))  # its sign rule
     return heights, name, devs

@@ -11,6 +11,7 @@ from .runs import SweepSettings, run_one
 from .store import Progress, Store
 
 MAP_STATES = ("theta", "ldot", "thetadot")
+MAX_CELLS = 100_000    # runs one map may ask for (its grid and records are held in memory)
 STATE_LABELS = {"theta": r"$\theta$ (rad)", "ldot": r"$\dot{l}$ (m/s)", "thetadot": r"$\dot{\theta}$ (rad/s)"}
 
 
@@ -53,6 +54,8 @@ def parse_range(text: str, what: str) -> np.ndarray:
         raise CLIError(f"{what} {text!r}: expected START:STOP:COUNT, e.g. 0:0.06:13") from None
     if n < 1 or not (math.isfinite(a) and math.isfinite(b)):
         raise CLIError(f"{what} {text!r}: COUNT must be >= 1 and the ends finite")
+    if n > MAX_CELLS:
+        raise CLIError(f"{what} {text!r}: COUNT {n} is over {MAX_CELLS} (a map holds at most {MAX_CELLS} cells)")
     return np.linspace(a, b, n)
 
 

@@ -67,14 +67,22 @@ class Store:
             raise CLIError(f"--out {path!r} holds runs of a different configuration "
                            f"({head[f'{kind}_config']}); use another file")
         versions = {head.get("version")}
-        records, skipped = {}, 0
-        for line in lines[1:]:
+        records, skipped, where = {}, 0, {}
+        for n, line in enumerate(lines[1:], start=2):
             rec = _json_line(line)
             if not (isinstance(rec, dict) and isinstance(rec.get("key"), str) and self.valid(rec)):
                 skipped += 1
                 continue
             versions.add(rec.get("version"))
+            old = records.get(rec["key"])
+            if old is not None:   # one run recorded twice: the same outcome, or the file is not to be trusted
+                if _outcome(old) != _outcome(rec):
+                    raise CLIError(f"--out {path!r}: lines {where[rec['key']]} and {n} record one run with "
+                                   f"different outcomes ({_differs(old, rec)}); the file was changed "
+                                   "outside this tool: remove the wrong line or use another file")
+                continue          # a repeat of the same outcome: the first is kept
             records[rec["key"]] = rec
+            where[rec["key"]] = n
         other = sorted(str(v) for v in versions if v != __version__)
         if other and not any_version:
             raise CLIError(f"--out {path!r} holds runs written by slom_mj {', '.join(other)} "
@@ -109,6 +117,21 @@ class Store:
 
     def __exit__(self, *exc) -> None:
         self.close()
+
+
+_NOT_OUTCOME = ("wall_s", "version")   # what two runs of one spec may differ in
+
+
+def _outcome(rec: dict) -> dict:
+    return {k: v for k, v in rec.items() if k not in _NOT_OUTCOME}
+
+
+def _differs(a: dict, b: dict) -> str:
+    """The first field two records disagree on, in words."""
+    for k in sorted(set(_outcome(a)) | set(_outcome(b))):
+        if a.get(k) != b.get(k):
+            return f"{k} {a.get(k)!r} and {b.get(k)!r}"
+    return ""
 
 
 def _torn_header(data: bytes, header: dict) -> bool:

@@ -25,6 +25,10 @@ _NF = _dop.INTERPOLATOR_POWER          # 7
 _SAFETY, _MIN_FACTOR, _MAX_FACTOR = 0.9, 0.2, 10.0
 _ERR_EXP = -1.0 / 8.0                  # -1 / (error estimator order 7 + 1)
 _EPS = np.finfo(float).eps
+# steps (accepted and rejected) one integration may take: a stride's phases take tens to
+# hundreds; a problem that needs more makes no progress (a state or a parameter far outside
+# the hopper's range), and ends with status -1 rather than running on
+MAX_STEPS = 100_000
 
 
 # --- DOP853 as scipy.integrate.solve_ivp runs it ------------------------------------
@@ -152,8 +156,9 @@ def _solve(kind, P, c, t0, t_bound, y0, rtol, atol, dense):
     """solve_ivp(method="DOP853", events=<all terminal>, dense_output=dense).
 
     Returns (status, t, y, event, seg_t, seg_h, seg_y, seg_F, nseg): status 0 (reached
-    t_bound), 1 (an event ended it; `event` is its index) or -1 (the step became too
-    small); t, y where it ended; the dense output's segments when `dense` (always the last
+    t_bound), 1 (an event ended it; `event` is its index) or -1 (no progress: the step
+    became too small, the state or the step size stopped being a number, or MAX_STEPS
+    steps were taken); t, y where it ended; the dense output's segments when `dense` (always the last
     one, so an event root can be interpolated)."""
     n = y0.size
     direction = 1.0 if t_bound >= t0 else -1.0
@@ -177,12 +182,13 @@ def _solve(kind, P, c, t0, t_bound, y0, rtol, atol, dense):
     nseg = 0
     status = -2
     event = -1
+    steps = 0
     while status == -2:
         if t == t_bound:
             break
         # --- RungeKutta._step_impl
         min_step = 10 * abs(np.nextafter(t, direction * np.inf) - t)
-        if h_abs < min_step:
+        if not h_abs >= min_step:      # (a step size that is not a number too)
             h_abs = min_step
         accepted = False
         rejected = False
@@ -192,7 +198,8 @@ def _solve(kind, P, c, t0, t_bound, y0, rtol, atol, dense):
         t_new = t
         h = 0.0
         while not accepted:
-            if h_abs < min_step:
+            steps += 1
+            if not h_abs >= min_step or steps > MAX_STEPS or not math.isfinite(t):
                 failed = True
                 break
             h = h_abs * direction
@@ -241,7 +248,10 @@ def _solve(kind, P, c, t0, t_bound, y0, rtol, atol, dense):
                 h_abs *= factor
                 accepted = True
             else:
-                h_abs *= max(_MIN_FACTOR, _SAFETY * error_norm ** _ERR_EXP)
+                # max(_MIN_FACTOR, ...) as Python takes it: an error that is not a number
+                # shrinks the step by _MIN_FACTOR (until it is too small), never to nan
+                shrink = _SAFETY * error_norm ** _ERR_EXP
+                h_abs *= shrink if shrink > _MIN_FACTOR else _MIN_FACTOR
                 rejected = True
         if failed:
             status = -1

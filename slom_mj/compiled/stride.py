@@ -9,7 +9,7 @@ import numpy as np
 
 from .. import lagrangian as lg
 from ..stride import OK, State, StrideResult, Trajectory, failure
-from .dop853 import _linspace, _sol, _solve
+from .dop853 import MAX_STEPS, _linspace, _sol, _solve
 from .hopper import (C_DS, C_GROUND, C_L, C_LEG_MODE, C_NATURAL, C_PROFILE, C_T2, C_T2START, C_TAU,
                      C_TAU_CONST, C_TAU_MODE, FLIGHT, P_PHASE1, P_T_A, P_T_A_MAX, STANCE, _NC, _energy,
                      _foot_jacobian, _foot_y, _impact, _jit, _leg, _rotor_speed, _stance_accel,
@@ -17,7 +17,9 @@ from .hopper import (C_DS, C_GROUND, C_L, C_LEG_MODE, C_NATURAL, C_PROFILE, C_T2
 
 # outcome codes (the order of STATUS) and trajectory phase labels (the order of LABELS)
 STATUS = ("ok", "takeoff_into_ground", "no_flight", "fell", "foot_hit_ground",
-          "step_too_high", "no_landing", "landing_bounce", "stance_timeout", "foot_lifted")
+          "step_too_high", "no_landing", "landing_bounce", "stance_timeout", "foot_lifted",
+          "no_progress")
+NO_PROGRESS = 10
 LABELS = ("flight1", "flight2", "flight3", "stance")
 # the info vector stride_core returns (nan: not reached)
 (I_T_END, I_E_TO_B, I_E_TO_A, I_E_LD_B, I_E_LD_A, I_T1, I_T2, I_T3, I_TST, I_TD_X, I_TD_Y,
@@ -26,7 +28,8 @@ LABELS = ("flight1", "flight2", "flight3", "stance")
                               33, 34)
 N_INFO = 35
 # detail codes: what the reason's parenthesis says
-(D_NONE, D_FOOT_VY, D_VYB, D_TUMBLED, D_FLIGHT_PHASE, D_FOOT_H, D_IMPULSE, D_PULL) = range(8)
+(D_NONE, D_FOOT_VY, D_VYB, D_TUMBLED, D_FLIGHT_PHASE, D_FOOT_H, D_IMPULSE, D_PULL, D_STALLED,
+ D_LONG_FLIGHT) = range(10)
 PULL_TOL = 1e-9     # of the weight: R_y below -PULL_TOL M g inside a stance is a pull
 _FLIGHT_T_MAX = 10.0
 _STANCE_T_MAX = 5.0
@@ -142,6 +145,8 @@ def stride_core(P, profile, natural, rtol, atol, theta, ldot, thetadot, w_r0, xf
     if qd[1] <= 0:
         return _finish(info, 2, 0.0, D_VYB, qd[1]), rows[:nrows]
     T_est = 2.0 * qd[1] / P[lg.P_G]
+    if not T_est <= _FLIGHT_T_MAX:     # a flight longer than any phase is integrated for
+        return _finish(info, NO_PROGRESS, 0.0, D_LONG_FLIGHT, T_est), rows[:nrows]
     T1 = P[P_PHASE1] * T_est
     T2 = min(P[P_T_A], P[P_T_A_MAX] * T_est)
     # flight phase 1: leg at L_to
@@ -150,6 +155,8 @@ def stride_core(P, profile, natural, rtol, atol, theta, ldot, thetadot, w_r0, xf
     c[C_L] = L_to
     c[C_GROUND] = yg0 - 1e-9
     st, t, yy, ev, s_t, s_h, s_y, s_F, ns = _solve(FLIGHT, P, c, 0.0, T1, y, rtol, atol, traj)
+    if st < 0:
+        return _finish(info, NO_PROGRESS, t, D_STALLED, 1.0), rows[:nrows]
     if traj:
         rows, nrows = _append(rows, nrows, _flight_rows(
             P, c, 0.0, t, (s_t, s_h, s_y, s_F, ns), 0.0, 0, w_r0, tau, T2, T1))
@@ -179,6 +186,8 @@ def stride_core(P, profile, natural, rtol, atol, theta, ldot, thetadot, w_r0, xf
         else:
             c[C_TAU_MODE] = 1.0
         st, t, yy, ev, s_t, s_h, s_y, s_F, ns = _solve(FLIGHT, P, c, a, b, y, rtol, atol, traj)
+        if st < 0:
+            return _finish(info, NO_PROGRESS, t, D_STALLED, 2.0), rows[:nrows]
         if traj:
             rows, nrows = _append(rows, nrows, _flight_rows(
                 P, c, a, t, (s_t, s_h, s_y, s_F, ns), 1.0, 1, w_r0, tau, T2, t2))
@@ -211,6 +220,8 @@ def land_and_stance(P, natural, rtol, atol, y, t3, L_d, H, w_r, info, rows, nrow
     c[C_GROUND] = H
     st, t, yy, ev, s_t, s_h, s_y, s_F, ns = _solve(FLIGHT, P, c, t3, t3 + _FLIGHT_T_MAX, y,
                                                    rtol, atol, traj)
+    if st < 0:
+        return _finish(info, NO_PROGRESS, t, D_STALLED, 3.0), rows[:nrows]
     if traj:
         rows, nrows = _append(rows, nrows, _flight_rows(
             P, c, t3, t, (s_t, s_h, s_y, s_F, ns), 2.0, 0, w_r, 0.0, 1.0, 0.0))
@@ -246,6 +257,8 @@ def land_and_stance(P, natural, rtol, atol, y, t3, L_d, H, w_r, info, rows, nrow
     c[C_NATURAL] = 1.0 if natural else 0.0
     st, t, r, ev, s_t, s_h, s_y, s_F, ns = _solve(STANCE, P, c, t_td, t_td + _STANCE_T_MAX, r0,
                                                   rtol, atol, True)
+    if st < 0:
+        return _finish(info, NO_PROGRESS, t, D_STALLED, 4.0), rows[:nrows]
     seg = (s_t, s_h, s_y, s_F, ns)
     info[I_FRICTION], t_pull = _stance_friction(P, seg, t_td, t)
     if traj:
@@ -318,4 +331,7 @@ def _detail(info: np.ndarray) -> str:
             D_FLIGHT_PHASE: f"flight phase {int(v)}",
             D_FOOT_H: f"foot {v:+.4f} m relative to the landing ground",
             D_IMPULSE: f"vertical impulse {v:.4g} N s",
-            D_PULL: f"R_y < 0 inside the stance at t = {v:.4f} s"}[code]
+            D_PULL: f"R_y < 0 inside the stance at t = {v:.4f} s",
+            D_STALLED: f"in {('', 'flight phase 1', 'flight phase 2', 'flight phase 3', 'stance')[int(v)]}: "
+                       f"its step fell below the smallest step or it took {MAX_STEPS} steps",
+            D_LONG_FLIGHT: f"the flight would last {v:.3g} s, beyond the {_FLIGHT_T_MAX:g} s integrated"}[code]

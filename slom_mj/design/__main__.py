@@ -24,12 +24,12 @@ import time
 from .. import __version__, thesis
 from ..basin.executors import PoolExecutor, SerialExecutor
 from ..basin.store import Progress
-from ..cli import CLIError, Parser, check_output_file, entry, negative_values, user_errors
+from ..cli import CLIError, Parser, add_workers, check_output_file, entry, negative_values, user_errors, workers_from
 from ..engines import ENGINE_CHOICES
 from ..params import parse_set
 from ..terrain import DISTURBANCES
 from .objectives import KINDS, Objective
-from .search import METHODS, Evaluator, basins, config, open_store, optimise, parse_vary, start
+from .search import METHODS, Evaluator, basins, check_budget, config, open_store, optimise, parse_vary, start
 
 PROG = "python -m slom_mj.design"
 DEFAULT_VARY = ("K_s", "d", "m_l")
@@ -55,7 +55,7 @@ def parser() -> argparse.ArgumentParser:
                     help="also measure the basins on this engine (repeatable; default mujoco; 'none')")
     ap.add_argument("--set", dest="sets", action="append", default=[], metavar="NAME=VALUE",
                     help="the base hopper (default: the thesis's)")
-    ap.add_argument("--workers", type=int, default=None, help="processes (default: the machine's cores)")
+    add_workers(ap, "evaluations")
     ap.add_argument("--out", default=None, metavar="FILE", help="JSON-lines record of every evaluation (resumable)")
     ap.add_argument("--any-version", action="store_true", help="reuse a store written by another version")
     ap.add_argument("--json", action="store_true", help="print one JSON object")
@@ -82,11 +82,10 @@ def main(argv=None) -> int:
                               args.resolution, args.criterion, ds=args.ds)
         bounds = parse_vary(args.vary or list(DEFAULT_VARY), args.span, base)
         verify = _verify_engines(args)
-        workers = (os.cpu_count() or 1) if args.workers is None else args.workers
-        if workers < 1:
-            raise CLIError(f"--workers {args.workers!r}: must be >= 1")
+        workers = workers_from(args, PROG)
         if args.out:
             check_output_file(args.out, "--out")
+        check_budget(args.maxiter, args.popsize, len(bounds))
         cfg = config(objective, bounds, base, args.method, args.seed, args.maxiter, args.popsize)
         store = open_store(args.out, cfg, args.any_version)
         executor = SerialExecutor()

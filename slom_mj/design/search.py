@@ -113,9 +113,7 @@ def optimise(objective: Objective, bounds: list[Bound], base: Params, evaluator:
     objective; the earliest of equals) and the number of evaluations."""
     if method not in METHODS:
         raise CLIError(f"--method {method!r}: choose one of {', '.join(METHODS)}")
-    for name, v in (("maxiter", maxiter), ("popsize", popsize)):
-        if isinstance(v, bool) or not isinstance(v, int) or v < 1:
-            raise CLIError(f"--{name} {v!r}: must be a whole number >= 1")
+    check_budget(maxiter, popsize, len(bounds))
     names = [b.name for b in bounds]
     as_values = lambda x: {n: float(v) for n, v in zip(names, x)}
     score = lambda xs: [r["objective"] for r in evaluator.many("search", objective, [as_values(x) for x in xs])]
@@ -147,6 +145,25 @@ def start(bounds: list[Bound]) -> dict:
 def within(values: dict, bounds: list[Bound]) -> bool:
     """Every varied field of `values` inside its bounds."""
     return all(b.lo <= values.get(b.name, math.nan) <= b.hi for b in bounds)
+
+
+MAX_POPULATION = 1_000      # designs one generation scores at most (popsize x fields)
+MAX_EVALUATIONS = 100_000   # designs one search scores at most (maxiter x population)
+
+
+def check_budget(maxiter: int, popsize: int, fields: int) -> None:
+    """--maxiter and --popsize: whole numbers >= 1 whose population and search stay within
+    MAX_POPULATION and MAX_EVALUATIONS."""
+    for name, v in (("maxiter", maxiter), ("popsize", popsize)):
+        if isinstance(v, bool) or not isinstance(v, int) or v < 1:
+            raise CLIError(f"--{name} {v!r}: must be a whole number >= 1")
+    population = popsize * fields
+    if population > MAX_POPULATION:
+        raise CLIError(f"--popsize {popsize}: a population of {population} ({popsize} x {fields} fields) "
+                       f"is over the {MAX_POPULATION} a generation scores")
+    if maxiter * population > MAX_EVALUATIONS:
+        raise CLIError(f"--maxiter {maxiter} x a population of {population}: {maxiter * population} "
+                       f"designs, over the {MAX_EVALUATIONS} a search scores")
 
 
 def _simplex(x0, bounds) -> np.ndarray:

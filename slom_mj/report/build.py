@@ -12,7 +12,8 @@ import sys
 import time
 
 from .. import __version__
-from ..cli import CLIError, Parser, check_output_folder, entry, negative_values, user_errors
+from ..cli import (CLIError, Parser, add_workers, check_output_folder, entry, negative_values, user_errors,
+                   workers_from)
 from ..engines import ENGINES
 from ..params import Params
 from ..tolerances import KNOWN
@@ -127,7 +128,7 @@ def main(argv=None) -> int:
     ap.add_argument("--engines", default=",".join(ENGINES), help="comma-separated (default reference,mujoco)")
     ap.add_argument("--resolution", type=float, default=None,
                     help="basin resolution, m (default 0.001; 0.01 with --quick)")
-    ap.add_argument("--workers", type=int, default=None, help="processes for the basins (default: the CPUs)")
+    add_workers(ap, "basins")
     ap.add_argument("--quick", action="store_true", help="1 cm basins of three controllers, fewer rows: CI's check")
     args = ap.parse_args(negative_values(argv))
     os.environ.setdefault("MUJOCO_GL", "egl")    # before MuJoCo is loaded: the render needs it
@@ -139,9 +140,7 @@ def main(argv=None) -> int:
         resolution = args.resolution if args.resolution is not None else (0.01 if args.quick else 0.001)
         if not (math.isfinite(resolution) and 0 < resolution <= 0.05):
             raise CLIError(f"--resolution {resolution!r}: must be in (0, 0.05] m")
-        workers = args.workers if args.workers is not None else (os.cpu_count() or 1)
-        if workers < 1:
-            raise CLIError(f"--workers {workers}: must be at least 1")
+        workers = workers_from(args, ap.prog)
         check_output_folder(args.out, "--out")
         report = build_report(args.out, engines, resolution, workers, args.quick)
     print(f"report: {summary_line(report['summary'])}; wall time {report['meta']['wall_s']:.0f} s; "

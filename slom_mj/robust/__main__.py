@@ -26,7 +26,8 @@ import numpy as np
 from ..basin.executors import DaskExecutor, local_executor
 from ..basin.runs import CRITERIA, SweepSettings, run_one
 from ..basin.store import Progress, Store
-from ..cli import CLIError, Parser, check_distinct, check_output_file, entry, negative_values, user_errors
+from ..cli import (CLIError, Parser, add_workers, check_distinct, check_output_file, entry, negative_values,
+                   user_errors, workers_from)
 from ..engines import ENGINE_CHOICES
 from ..params import parse_set
 from ..terrain import ROUGH_MODELS
@@ -53,7 +54,7 @@ def parser() -> argparse.ArgumentParser:
     ap.add_argument("--criterion", default="converge", choices=CRITERIA,
                     help="no-saturation: a trial that reaches an actuator limit does not survive")
     ap.add_argument("--set", dest="sets", action="append", default=[], metavar="NAME=VALUE")
-    ap.add_argument("--workers", type=int, default=None, help="processes (default: the machine's cores)")
+    add_workers(ap, "trials")
     ap.add_argument("--scheduler", default=None, metavar="ADDRESS", help="a Dask scheduler to spread trials over")
     ap.add_argument("--out", default=None, metavar="FILE", help="JSON-lines record of every trial (resumable)")
     ap.add_argument("--any-version", action="store_true", help="reuse a store written by another version")
@@ -81,6 +82,10 @@ def main(argv=None) -> int:
         engines = tuple(dict.fromkeys(args.engine or ["reference"]))
         if args.limit_cycle:
             from .cycles import limit_cycle, cycle_table
+            from .survival import MAX_HOPS
+            if not 1 <= args.hops <= MAX_HOPS:
+                raise CLIError(f"--hops {args.hops}: must be a whole number in [1, {MAX_HOPS}] "
+                               "(a run's history is held in memory)")
             rows = [limit_cycle(c, e, params, args.hops) for c in controllers for e in engines]
             print(json.dumps(rows) if args.json else cycle_table(rows))
             return 0
@@ -91,9 +96,7 @@ def main(argv=None) -> int:
         for what, path in outputs.items():
             check_output_file(path, what, (".png",) if what == "--png" else ())
         check_distinct(outputs)
-        workers = (os.cpu_count() or 1) if args.workers is None else args.workers
-        if workers < 1:
-            raise CLIError(f"--workers {args.workers!r}: must be >= 1")
+        workers = workers_from(args, PROG)
         store = Store(args.out, study.config(), any_version=args.any_version, kind="robust",
                       warn=lambda text: print(f"robust: warning: {text}", file=sys.stderr))
         try:

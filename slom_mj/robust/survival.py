@@ -19,6 +19,8 @@ from ..terrain import ROUGH_MODELS, RoughTerrain, TerrainError
 
 Z95 = 1.959963984540054        # the two-sided 95 % normal quantile
 SENSOR_SEED_OFFSET = 1_000_003  # a trial's sensor noise is drawn from its seed plus this
+MAX_TRIALS = 100_000            # trials a study runs at most (their records are held in memory)
+MAX_HOPS = 10_000               # hops a trial runs at most (a run's history is held in memory)
 
 
 def wilson(k: int, n: int, z: float = Z95) -> tuple[float, float]:
@@ -62,10 +64,16 @@ class Study:
                 raise CLIError(f"--sigma {s!r}: {exc}") from None
         if not self.sigmas:
             raise CLIError("--sigma: give at least one")
-        for name in ("trials", "hops"):
+        for name, most in (("trials", MAX_TRIALS), ("hops", MAX_HOPS)):
             v = getattr(self, name)
             if isinstance(v, bool) or not isinstance(v, int) or v < 1:
                 raise CLIError(f"--{name} {v!r}: must be a whole number >= 1")
+            if v > most:
+                raise CLIError(f"--{name} {v}: at most {most} (every {name[:-1]} is kept in memory)")
+        total = len(self.controllers) * len(self.engines) * len(self.sigmas) * self.trials
+        if total > MAX_TRIALS:
+            raise CLIError(f"{total} trials (controllers x engines x sigmas x --trials): at most "
+                           f"{MAX_TRIALS} a study (every trial's record is kept in memory)")
         if self.model not in ROUGH_MODELS:
             raise CLIError(f"--model {self.model!r}: choose one of {', '.join(ROUGH_MODELS)}")
         try:
