@@ -131,7 +131,7 @@ class Params:
         v = getattr(self, f.name)
         lo = 0.0 if f.metadata["check"](0.0) else v0 / RANGE_FACTOR
         hi = v0 * RANGE_FACTOR
-        if not lo <= v <= hi:
+        if not lo * (1 - 1e-12) <= v <= hi * (1 + 1e-12):    # the ends as printed are inside
             raise ParameterError(
                 f"parameter {f.name}={v!r} breaks the rule {lo:g} <= {f.name} <= {hi:g} {f.metadata['unit']} "
                 f"(within a factor {RANGE_FACTOR:g} of the thesis's {v0:g}: beyond it no stride's "

@@ -165,11 +165,21 @@ def test_torn_last_line_is_cut_and_the_run_redone(tmp_path):
     assert json.loads(again.stdout)["rows"] == json.loads(whole.stdout)["rows"]
 
 
+def _wait_for_lines(proc, path: Path, lines: int) -> None:
+    """Until `path` holds `lines` complete lines, or the process has ended: a condition,
+    not a clock, so a loaded machine only makes the wait longer."""
+    while proc.poll() is None:
+        if path.exists() and path.read_bytes().count(b"\n") >= lines:
+            return
+        time.sleep(0.01)
+
+
 def test_kills_at_random_points_never_lose_or_repeat_a_record(tmp_path):
-    """Fault injection: 20 seeded trials, each killed (SIGKILL) at a random moment and then
-    resumed; every fifth trial is also torn at a random byte of its last line, as a kill in
-    mid-write leaves it.  Every resume ends with the records of an uninterrupted run, no
-    garbage line and no key twice."""
+    """Fault injection: 20 seeded trials, each killed (SIGKILL) once its store has grown to
+    a random number of records (none to all but one) and then resumed; every fifth trial
+    is also torn at a random byte of its last line, as a kill in mid-write leaves it.
+    Every resume ends with the records of an uninterrupted run, no garbage line and no key
+    twice."""
     reference = tmp_path / "reference.jsonl"
     assert _cli(*SMALL, "--out", str(reference)).returncode == 0
     expected = sorted(_outcome(r) for r in _records(reference))
@@ -178,17 +188,20 @@ def test_kills_at_random_points_never_lose_or_repeat_a_record(tmp_path):
     torn_trials = 0
     for trial in range(20):
         out = tmp_path / f"trial{trial}.jsonl"
+        torn = trial % 5 == 0
+        # the kill lands after this many records (at least one where the trial tears it)
+        records = rng.randrange(1 if torn else 0, len(expected))
         proc = subprocess.Popen([sys.executable, "-m", "slom_mj.basin", *SMALL, "--out", str(out)],
                                 stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-        time.sleep(rng.uniform(0.8, 3.5))
+        _wait_for_lines(proc, out, 1 + records)
         proc.kill()
         proc.wait()
-        if trial % 5 == 0 and out.exists():
+        if torn:
             data = out.read_bytes()
             cut = data.rstrip(b"\n").rfind(b"\n") + 1
-            if cut < len(data) - 1:
-                out.write_bytes(data[: rng.randrange(cut + 1, len(data) - 1)])
-                torn_trials += 1
+            assert cut < len(data) - 1, "the store has a record line to tear"
+            out.write_bytes(data[: rng.randrange(cut + 1, len(data) - 1)])
+            torn_trials += 1
         resumed = _cli(*SMALL, "--out", str(out))
         assert resumed.returncode == 0, resumed.stderr
         text = out.read_text()

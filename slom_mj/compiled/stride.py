@@ -326,12 +326,14 @@ def result(info: np.ndarray, rows: np.ndarray, trajectory: bool) -> StrideResult
 
 def _detail(info: np.ndarray) -> str:
     code, v = int(info[I_DETAIL]), float(info[I_DETAIL_VALUE])
+    if code == D_STALLED:
+        where = ("", "flight phase 1", "flight phase 2", "flight phase 3", "stance")[int(v)]
+        return f"in {where}: its step fell below the smallest step, or it took {MAX_STEPS} steps"
+    if code == D_LONG_FLIGHT:
+        return f"the flight would last {v:.3g} s, beyond the {_FLIGHT_T_MAX:g} s integrated"
     return {D_NONE: "", D_FOOT_VY: f"foot vy={v:.4g} m/s", D_VYB: f"vy_b+={v:.4g} m/s",
             D_TUMBLED: f"tumbled in flight phase {int(v)}",
             D_FLIGHT_PHASE: f"flight phase {int(v)}",
             D_FOOT_H: f"foot {v:+.4f} m relative to the landing ground",
             D_IMPULSE: f"vertical impulse {v:.4g} N s",
-            D_PULL: f"R_y < 0 inside the stance at t = {v:.4f} s",
-            D_STALLED: f"in {('', 'flight phase 1', 'flight phase 2', 'flight phase 3', 'stance')[int(v)]}: "
-                       f"its step fell below the smallest step or it took {MAX_STEPS} steps",
-            D_LONG_FLIGHT: f"the flight would last {v:.3g} s, beyond the {_FLIGHT_T_MAX:g} s integrated"}[code]
+            D_PULL: f"R_y < 0 inside the stance at t = {v:.4f} s"}[code]
