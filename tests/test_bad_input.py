@@ -49,10 +49,10 @@ CASES = [
     (fixedpoint, ["--du", "1e-15"], "input band 1e-15 is below", 2),
     (fixedpoint, ["--du", "nan"], "input band nan", 2),
     (fixedpoint, ["--dx", "0.5", "5", "50"], "stride failed", 2),
-    (fixedpoint, ["--engine", "mujoco", "--set", "K_s=1e12"], "MuJoCo produced a non-finite state", 2),
+    (fixedpoint, ["--engine", "mujoco", "--set", "K_s=1e12"], "K_s=1000000000000.0 breaks the rule", 2),
     (fixedpoint, ["--engine", "mujoco", "--du", "1e-7"], "input band 1e-07 is below what the mujoco", 2),
     # validate
-    (validate, ["--set", "K_s=1e12"], "no fixed point found", 1),
+    (validate, ["--set", "K_s=1e12"], "K_s=1000000000000.0 breaks the rule", 2),
     (validate, ["--set", "h=0.6"], "h < L_L", 2),
     # basin
     (basin.main, REF + ["--controller", "pid"], "unknown controller 'pid'", 2),

@@ -1,0 +1,369 @@
+"""Reliability: no output replaces what is not a regular file, no silent wrong answer, no
+hang, no unbounded request, and every bad input gets one clear line.
+
+Each tool's bad inputs are a table (arguments, a fragment of the one line); the cases
+that once lost data or gave a wrong answer are tests of their own, each failing on the
+code before the fix.  Files that must survive are made under the test's own folder (a
+fifo, a symbolic link to /dev/null), never the real devices."""
+import json
+import math
+import os
+import subprocess
+import sys
+from argparse import Namespace
+
+import numpy as np
+import pytest
+
+from slom_mj import basin, fixedpoint, render, validate
+from slom_mj.continuation import __main__ as continuation
+from slom_mj.basin import Store, SweepSettings
+from slom_mj.design import __main__ as design
+from slom_mj.params import ParameterError, Params
+from slom_mj.robust import __main__ as robust
+
+REF = ["--engine", "reference"]
+ROBUST = ["--controller", "lqr", "--trials", "2", "--hops", "5", "--sigma", "0.005", "--workers", "1"]
+
+
+def call(main, args):
+    try:
+        return main(list(args))
+    except SystemExit as exc:
+        return exc.code
+
+
+def one_line(capsys) -> str:
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1, err
+    assert "Traceback" not in err[0]
+    return err[0]
+
+
+def _devnull_link(tmp_path, name="out.csv"):
+    """A symbolic link to /dev/null: an output through it must be refused (the old code
+    renamed its temporary file over the link, or wrote into the device)."""
+    link = tmp_path / name
+    link.symlink_to(os.devnull)
+    return link
+
+
+# --- bad inputs, per tool: (main, arguments, fragment of the one line) ------------------------
+
+def _tables(tmp):
+    fifo, fifo_png = tmp / "fifo.csv", tmp / "fifo.png"
+    os.mkfifo(fifo)
+    os.mkfifo(fifo_png)
+    (tmp / "folder").mkdir()
+    return {
+        "robust": (robust.main, [
+            (ROBUST + ["--png", str(fifo_png)], "is a named pipe (fifo), not a regular file"),
+            (ROBUST + ["--csv", str(fifo)], "is a named pipe (fifo), not a regular file"),
+            (ROBUST + ["--png", str(tmp / "survival")], "must end in .png"),
+            (ROBUST + ["--csv", str(tmp / "folder")], "is a folder, not a file"),
+            (["--trials", "1000000000", "--sigma", "0.01"], "--trials 1000000000: at most 100000"),
+            (["--trials", "60000", "--sigma", "0.01", "--sigma", "0.02"], "at most 100000 a study"),
+            (["--hops", "1000000000", "--limit-cycle"], "--hops 1000000000: must be a whole number in [1, 10000]"),
+            (["--hops", "1000000000"], "--hops 1000000000: at most 10000"),
+            (["--set", "m_b=1e300"], "m_b=1e+300 breaks the rule 3e-06 <= m_b <= 3e+06 kg"),
+        ]),
+        "basin": (basin.main, [
+            (REF + ["--csv", str(fifo)], "is a named pipe (fifo), not a regular file"),
+            (REF + ["--map", "0:0.05:1000000000", "--map-state", "ldot=0:0:1", "--disturbance", "UAN"],
+             "COUNT 1000000000 is over 100000"),
+            (REF + ["--map", "0:0.05:1000", "--map-state", "ldot=0:0:1000", "--disturbance", "UAN"],
+             "1000000 cells, over the 100000 a map holds"),
+            (REF + ["--max-hops", "1000000000"], "--max-hops 1000000000: at most 100000"),
+            (REF + ["--set", "m_b=1e300"], "m_b=1e+300 breaks the rule"),
+            (REF + ["--set", "g=1e300"], "g=1e+300 breaks the rule 9.81e-06 <= g <= 9.81e+06"),
+        ]),
+        "fixedpoint": (fixedpoint.main, [
+            (["--set", "m_b=1e300"], "m_b=1e+300 breaks the rule"),
+            (["--set", "g=1e300"], "g=1e+300 breaks the rule"),
+            (["--set", "K_s=1e12"], "K_s=1000000000000.0 breaks the rule 0.002 <= K_s <= 2e+09 N/m"),
+            (["--set", "K_s=1e-300"], "K_s=1e-300 breaks the rule"),
+            (["--set", "ds_quantum=1"], "ds_quantum <= ds_max"),
+        ]),
+        "validate": (validate.main, [
+            (["--set", "K_s=1e12"], "K_s=1000000000000.0 breaks the rule"),
+        ]),
+        "continuation": (continuation.main, [
+            (["--png", str(tmp / "branch")], "--png '" + str(tmp / "branch") + "': the file name must end in .png"),
+            (["--png", str(fifo_png)], "is a named pipe (fifo)"),
+            (["--param", "K_s", "--range", "1000:1e300"], "--range end K_s = 1e+300: parameter K_s=1e+300 breaks the rule"),
+            (["--param", "K_s", "--range", "1e12:1e13"], "--range end K_s = 1e+12"),
+            (["--set", "m_b=1e300"], "m_b=1e+300 breaks the rule"),
+        ]),
+        "design": (design.main, [
+            (["--vary", "K_s:1000:1e300", "--verify", "none"], "--vary bounds: the corner K_s=1e+300 breaks a rule"),
+            (["--vary", "K_s:1e-300:1", "--verify", "none"], "--vary bounds: the corner K_s=1e-300 breaks a rule"),
+            (["--popsize", "1000000000"], "--popsize 1000000000: a population of 3000000000"),
+            (["--maxiter", "1000000", "--popsize", "1000"], "--popsize 1000: a population of 3000"),
+            (["--maxiter", "1000000", "--popsize", "100"], "designs, over the 100000 a search scores"),
+            (["--out", str(fifo)], "is a named pipe (fifo)"),
+        ]),
+        "render": (render.main, [   # all refused before any GL work or simulation
+            (["--fps", "1e-300"], "--fps 1e-300: must be a number of frames a second in [1, 240]"),
+            (["--fps", "1e9"], "--fps 1000000000.0: must be a number of frames a second"),
+            (["--out", str(tmp / "r.xyz")], "the file name must end in .mp4 or .gif"),
+            (["--hops", "100000"], "--hops 100000: at most 100"),
+        ]),
+    }
+
+
+TOOLS = ["robust", "basin", "fixedpoint", "validate", "continuation", "design", "render"]
+
+
+@pytest.mark.parametrize("tool", TOOLS)
+def test_bad_inputs_of_each_tool_get_one_clear_line(tool, tmp_path, capsys, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    main, cases = _tables(tmp_path)[tool]
+    for args, words in cases:
+        assert call(main, args) == 2, args
+        line = one_line(capsys)
+        assert words in line, (args, line)
+    assert (tmp_path / "fifo.csv").is_fifo() and (tmp_path / "fifo.png").is_fifo()   # never replaced
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["fifo.csv", "fifo.png", "folder"]   # nothing written
+
+
+def test_outputs_through_a_link_to_a_device_are_refused_and_the_link_kept(tmp_path, capsys):
+    """The old code renamed the CSV's temporary file over its target (here the link; as
+    root on /dev/null itself, the whole machine's /dev/null became a file)."""
+    for main, args in [(robust.main, ROBUST + ["--csv"]), (robust.main, ROBUST + ["--png"]),
+                       (basin.main, REF + ["--csv"]), (basin.main, REF + ["--out"]),
+                       (design.main, ["--out"]), (render.main, ["--out"])]:
+        link = _devnull_link(tmp_path, "out.png" if args[-1] == "--png" else "out.mp4" if main is render.main
+                             else "out.csv")
+        assert call(main, args + [str(link)]) == 2
+        assert "is a character device, not a regular file" in one_line(capsys)
+        assert link.is_symlink() and os.readlink(link) == os.devnull
+        link.unlink()
+
+
+def test_hard_links_are_one_file(tmp_path, capsys):
+    """Two names of one file as --out and --csv: the old check compared resolved paths, so
+    the CSV overwrote the store."""
+    store = tmp_path / "runs.jsonl"
+    store.write_text("")
+    os.link(store, tmp_path / "table.csv")
+    assert call(robust.main, ROBUST + ["--out", str(store), "--csv", str(tmp_path / "table.csv")]) == 2
+    assert "is the same file as" in one_line(capsys)
+    assert call(basin.main, REF + ["--out", str(store), "--csv", str(tmp_path / "table.csv")]) == 2
+    assert "is the same file as --out" in one_line(capsys)
+
+
+def test_same_file_check_uses_device_and_inode():
+    from slom_mj.cli import CLIError, check_distinct
+    import tempfile
+    with tempfile.TemporaryDirectory() as d:
+        a, b, c = (os.path.join(d, n) for n in "abc")
+        open(a, "w").close()
+        os.link(a, b)
+        os.symlink(a, c)
+        for pair in ((a, b), (a, c), (b, c)):
+            with pytest.raises(CLIError, match="is the same file as"):
+                check_distinct({"--x": pair[0], "--y": pair[1]})
+        check_distinct({"--x": a, "--y": os.path.join(d, "new")})
+
+
+def test_continuation_writes_the_name_given(tmp_path, capsys):
+    """`--png NAME` without a suffix once wrote NAME.png; now it is refused, and a .png
+    name is written exactly."""
+    assert call(continuation.main, ["--png", str(tmp_path / "plain"), "--range", "0.04:0.06"]) == 2
+    assert "must end in .png" in one_line(capsys)
+    assert not list(tmp_path.iterdir())
+
+
+# --- silent wrong results -------------------------------------------------------------------
+
+MAP = REF + ["--controller", "lqr", "--disturbance", "UAN", "--map-state", "ldot=0:0:1", "--workers", "1",
+             "--json"]
+
+
+def test_map_cells_carry_the_criterion_verdict(tmp_path, capsys):
+    """At 0.044 m the LQR converges with its input clipped: under no-saturation the run
+    does not survive, and the map's cell (and its count) said converged."""
+    assert call(basin.main, MAP + ["--criterion", "no-saturation", "--map", "0.044:0.044:1",
+                                   "--map-out", str(tmp_path / "m")]) == 0
+    out = json.loads(capsys.readouterr().out)
+    cell = json.loads((tmp_path / "m.json").read_text())["grid"][0][0]
+    assert out["converged"] == 0 and not cell["survived"] and cell["status"] == "outside the limits"
+
+
+def test_map_cells_of_survive_count_the_survivors(tmp_path, capsys):
+    """Digital inputs circle the fixed point: under survive a run standing after max_hops
+    survives, and the map drew it as failed."""
+    assert call(basin.main, MAP + ["--criterion", "survive", "--set", "ds_quantum=0.001", "--max-hops", "30",
+                                   "--map", "0.01:0.01:1", "--map-out", str(tmp_path / "m")]) == 0
+    out = json.loads(capsys.readouterr().out)
+    cell = json.loads((tmp_path / "m.json").read_text())["grid"][0][0]
+    assert out["converged"] == 1 and cell["survived"] and cell["status"] in ("survived", "converged")
+
+
+@pytest.mark.parametrize("repeat", [["--sigma", "0.02", "--sigma", "0.02"],
+                                    ["--sigma", "0.02", "--controller", "lqr", "--controller", "lqr"]])
+def test_repeated_settings_are_counted_once(repeat, capsys):
+    """The same 3 seeded trials, named twice, were counted as 6 (too narrow an interval)."""
+    args = ["--trials", "3", "--hops", "5", "--workers", "1", "--json"] + repeat
+    assert call(robust.main, args) == 0
+    rows = json.loads(capsys.readouterr().out)["rows"]
+    assert len(rows) == 1 and rows[0]["trials"] == 3
+
+
+def test_design_best_lies_within_its_bounds(capsys):
+    """The nominal d = 0.1 (outside d:0:0.05) was scored first and reported as the best."""
+    assert call(design.main, ["--objective", "spectral-radius", "--vary", "d:0.0:0.05", "--maxiter", "1",
+                              "--popsize", "2", "--verify", "none", "--workers", "1", "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert 0.0 <= out["best"]["values"]["d"] <= 0.05
+    assert 0.0 <= out["nominal"]["values"]["d"] <= 0.05
+
+
+def test_render_runs_the_plant_with_its_friction():
+    """mu = 0.5: the first landing needs |P_x / P_y| = 1.06, so the plant slips at hop 1;
+    the render's closed loop ran on the no-slip map and drew normal hops.  The fall is
+    drawn up to its last instant."""
+    result, _ = render.simulate(3, "lqr", "UAN", 0.0, Params(mu=0.5))
+    assert result.status == "fell" and "slipped" in result.reason and result.hops == 1
+    traj, *_ = render._sequence(result)
+    assert traj.t[-1] > 0
+    open_loop, _ = render.simulate(2, None, "UAN", 0.0, Params(mu=0.5))
+    assert open_loop.strides[0].status == "slipped"
+
+
+def test_a_basin_of_zero_says_when_no_gait_exists():
+    from slom_mj.basin.search import explain, search
+    settings = SweepSettings(resolution=0.04, params=(("mu", 0.5),))
+    row = search([("lqr", "UAN", "reference")], settings)[0]
+    row["thesis"] = 0.043
+    assert row["height"] == 0 and "slipped" in row["no_gait"]
+    why = explain(row, settings)
+    assert why.startswith("no gait at these parameters") and "mu = 0.5" in why
+
+
+STORE_ARGS = REF + ["--controller", "lqr", "--disturbance", "UAN", "--resolution", "0.01", "--json",
+                    "--workers", "1"]
+
+
+def test_store_refuses_two_lines_for_one_run_that_disagree(tmp_path, capsys):
+    out = tmp_path / "runs.jsonl"
+    assert call(basin.main, STORE_ARGS + ["--out", str(out)]) == 0
+    capsys.readouterr()
+    lines = out.read_text().splitlines()
+    rec = json.loads(lines[1])
+    same = dict(rec, wall_s=rec["wall_s"] + 1.0)            # a repeat: harmless
+    flipped = dict(rec, converged=not rec["converged"])      # another outcome for one run
+    out.write_text("\n".join(lines + [json.dumps(same)]) + "\n")
+    assert call(basin.main, STORE_ARGS + ["--out", str(out)]) == 0
+    capsys.readouterr()
+    before = "\n".join(lines + [json.dumps(same), json.dumps(flipped)]) + "\n"
+    out.write_text(before)
+    assert call(basin.main, STORE_ARGS + ["--out", str(out)]) == 2
+    assert "record one run with different outcomes (converged" in one_line(capsys)
+    assert out.read_text() == before                        # left as it was
+
+
+def test_run_checks_its_numbers():
+    from slom_mj.closed_loop import run
+    from slom_mj.controllers import build, design_model
+    plant, rmap = design_model("reference")
+    c = build("lqr", "reference")
+    for kw, words in [(dict(tol=math.nan), "tol=nan"), (dict(tol=-1.0), "tol=-1.0"), (dict(tol=math.inf), "tol=inf"),
+                      (dict(max_hops=0), "max_hops=0"), (dict(max_hops=-5), "max_hops=-5"),
+                      (dict(max_hops=2.5), "max_hops=2.5"), (dict(max_hops=10**9), "max_hops=1000000000")]:
+        with pytest.raises(ValueError, match=words):
+            run(rmap, c, plant.x_bar, **kw)
+
+
+def test_render_checks_its_frame_rate():
+    for bad in (-5, 0, math.nan, 1e-300, 1e9):
+        with pytest.raises(ValueError, match="fps"):
+            render.render(None, fps=bad)
+
+
+# --- hangs ------------------------------------------------------------------------------------
+
+def test_strides_far_outside_the_hopper_end_as_no_progress():
+    from slom_mj.engines import make_engine
+    from slom_mj.stride import FAILURES, Inputs, State
+    e = make_engine("reference")
+    for traj in (False, True):
+        r = e.stride(State(1.4, 1e300, 0.1), Inputs(0.05), trajectory=traj)
+        assert r.status == "no_progress" and r.reason.startswith(FAILURES["no_progress"])
+    with pytest.raises(ValueError, match="rtol=1e-300: must be at least"):
+        make_engine("reference", rtol=1e-300)
+    with pytest.raises(ParameterError, match="g=9.81e-07 breaks the rule"):
+        Params(g=9.81e-7)
+    r = make_engine("reference", Params(g=9.81e-6)).stride(State(1.4, 0.5, 0.1), Inputs(0.05))
+    assert r.status == "no_progress" and "beyond the 10 s integrated" in r.reason
+
+
+def test_the_integrator_stops_where_it_makes_no_progress():
+    """The compiled DOP853 ends when its step falls below the smallest step or stops being
+    a number (before, a nan step size never ended its loop, without the GIL): the stride
+    fails as no_progress.  The engine refuses such settings; here they are forced past
+    its checks."""
+    from slom_mj.lagrangian import P_K_S
+    from slom_mj.reference import ReferenceEngine
+    from slom_mj.stride import Inputs, State
+    tight = ReferenceEngine()
+    tight.rtol = tight.atol = 1e-300          # no step meets it
+    broken = ReferenceEngine()
+    broken._P = broken._P.copy()
+    broken._P[P_K_S] = np.nan                 # the stance's derivatives not a number
+    for engine in (tight, broken):
+        r = engine.stride(State(1.4, 0.5, 0.1), Inputs(0.05))
+        assert r.status == "no_progress" and "its step fell below the smallest step" in r.reason, r.reason
+
+
+# --- size, workers, streams -------------------------------------------------------------------
+
+def test_workers_beyond_the_cores_are_capped_unless_forced(capsys):
+    from slom_mj.cli import workers_from
+    cores = os.cpu_count() or 1
+    assert workers_from(Namespace(workers=cores + 46, workers_force=False), "tool") == cores
+    assert f"is more than the {cores} cores" in one_line(capsys)
+    assert workers_from(Namespace(workers=cores + 46, workers_force=True), "tool") == cores + 46
+    assert workers_from(Namespace(workers=None, workers_force=False), "tool") == cores
+    assert capsys.readouterr().err == ""
+
+
+def _py(args, **kw):
+    env = dict(os.environ, **kw.pop("env", {}))
+    return subprocess.run([sys.executable, "-m", *args], capture_output=True, text=True, timeout=300,
+                          env=env, **kw)
+
+
+@pytest.mark.parametrize("tool", ["fixedpoint", "robust"])
+def test_unusable_mujoco_gl_is_one_line(tool):
+    args = {"fixedpoint": ["slom_mj.fixedpoint", "--engine", "mujoco"],
+            "robust": ["slom_mj.robust", "--engine", "mujoco", "--trials", "1", "--hops", "1",
+                       "--sigma", "0.005", "--workers", "1"]}[tool]
+    r = _py(args, env={"MUJOCO_GL": "bogus"})
+    err = r.stderr.strip().splitlines()
+    assert r.returncode == 2 and len(err) == 1 and "MUJOCO_GL" in err[0] and "set MUJOCO_GL to egl" in err[0], err
+
+
+def test_closed_or_full_standard_output_is_one_line():
+    cmd = [sys.executable, "-m", "slom_mj.fixedpoint"]
+    closed = subprocess.run(" ".join(cmd) + " >&-", shell=True, capture_output=True, text=True, timeout=300)
+    assert closed.returncode == 2 and closed.stderr.strip().splitlines() == [
+        "python -m slom_mj.fixedpoint: error: standard output is closed: the results would be lost "
+        "(give it a file or a pipe)"]
+    if os.path.exists("/dev/full"):
+        with open("/dev/full", "w") as full:
+            r = subprocess.run(cmd, stdout=full, stderr=subprocess.PIPE, text=True, timeout=300)
+        err = r.stderr.strip().splitlines()
+        assert r.returncode == 2 and len(err) == 1 and "cannot write standard output" in err[0], err
+
+
+def test_view_without_a_display_raises(monkeypatch):
+    """`view()` once ended the interpreter (a notebook's kernel) where no window opens."""
+    from slom_mj import view
+    monkeypatch.delenv("DISPLAY", raising=False)
+    monkeypatch.delenv("WAYLAND_DISPLAY", raising=False)
+    with pytest.raises(view.DisplayError, match="no display for the viewer"):
+        view.view(None)
+    monkeypatch.setenv("DISPLAY", ":987")          # a display nobody serves
+    with pytest.raises(view.DisplayError, match="no window opens on the display ':987'"):
+        view.check_display()
