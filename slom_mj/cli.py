@@ -95,9 +95,6 @@ def check_output_file(path: str, what: str, suffixes: tuple[str, ...] = ()) -> s
     Makes the file's folder when it is missing."""
     if not isinstance(path, str) or not path:
         raise CLIError(f"{what} {path!r}: give a file name")
-    if suffixes and not path.lower().endswith(tuple(s.lower() for s in suffixes)):
-        raise CLIError(f"{what} {path!r}: the file name must end in {' or '.join(suffixes)} "
-                       "(nothing is appended to the name given)")
     try:
         mode = os.stat(path).st_mode
     except FileNotFoundError:
@@ -111,6 +108,9 @@ def check_output_file(path: str, what: str, suffixes: tuple[str, ...] = ()) -> s
     if mode is not None and not stat.S_ISREG(mode):
         raise CLIError(f"{what} {path!r} is {_kind(mode)}, not a regular file: give the name of a "
                        "file (new, or one to replace)")
+    if suffixes and not path.lower().endswith(tuple(s.lower() for s in suffixes)):
+        raise CLIError(f"{what} {path!r}: the file name must end in {' or '.join(suffixes)} "
+                       "(nothing is appended to the name given)")
     folder = os.path.dirname(os.path.abspath(path))
     check_output_folder(folder, what)
     if not os.access(folder, os.W_OK) or (mode is not None and not os.access(path, os.W_OK)):
