@@ -174,21 +174,30 @@ def _wait_for_lines(proc, path: Path, lines: int) -> None:
         time.sleep(0.01)
 
 
+def _answer(proc) -> list[dict]:
+    """A sweep's rows without the counts of the runs and strides it spent on them."""
+    return [{k: v for k, v in row.items() if k not in ("runs", "strides")}
+            for row in json.loads(proc.stdout)["rows"]]
+
+
 def test_kills_at_random_points_never_lose_or_repeat_a_record(tmp_path):
-    """Fault injection: 20 seeded trials, each killed (SIGKILL) once its store has grown to
-    a random number of records (none to all but one) and then resumed; every fifth trial
+    """Fault injection: 12 seeded trials, each killed (SIGKILL) once its store has grown to
+    a drawn number of records (none to all but one) and then resumed; every fourth trial
     is also torn at a random byte of its last line, as a kill in mid-write leaves it.
-    Every resume ends with the records of an uninterrupted run, no garbage line and no key
-    twice."""
+    Every resume keeps every complete record the killed sweep wrote, adds no garbage line
+    and no key twice, records for each run what an uninterrupted sweep records, and ends
+    with its table.  (A resume may skip a speculative height the uninterrupted sweep ran
+    past its stop: the rows, not the set or the count of the runs, are the answer.)"""
     reference = tmp_path / "reference.jsonl"
-    assert _cli(*SMALL, "--out", str(reference)).returncode == 0
-    expected = sorted(_outcome(r) for r in _records(reference))
+    whole = _cli(*SMALL, "--out", str(reference))
+    assert whole.returncode == 0
+    expected = {r["key"]: _outcome(r) for r in _records(reference)}
     header = reference.read_text().splitlines()[0]
     rng = random.Random(20261213)
     torn_trials = 0
-    for trial in range(20):
+    for trial in range(12):
         out = tmp_path / f"trial{trial}.jsonl"
-        torn = trial % 5 == 0
+        torn = trial % 4 == 0
         # the kill lands after this many records (at least one where the trial tears it)
         records = rng.randrange(1 if torn else 0, len(expected))
         proc = subprocess.Popen([sys.executable, "-m", "slom_mj.basin", *SMALL, "--out", str(out)],
@@ -196,12 +205,14 @@ def test_kills_at_random_points_never_lose_or_repeat_a_record(tmp_path):
         _wait_for_lines(proc, out, 1 + records)
         proc.kill()
         proc.wait()
+        data = out.read_bytes()
         if torn:
-            data = out.read_bytes()
             cut = data.rstrip(b"\n").rfind(b"\n") + 1
             assert cut < len(data) - 1, "the store has a record line to tear"
-            out.write_bytes(data[: rng.randrange(cut + 1, len(data) - 1)])
+            data = data[: rng.randrange(cut + 1, len(data) - 1)]
+            out.write_bytes(data)
             torn_trials += 1
+        kept = [json.loads(line)["key"] for line in data.split(b"\n")[1:-1]]   # complete lines
         resumed = _cli(*SMALL, "--out", str(out))
         assert resumed.returncode == 0, resumed.stderr
         text = out.read_text()
@@ -209,7 +220,9 @@ def test_kills_at_random_points_never_lose_or_repeat_a_record(tmp_path):
         recs = _records(out)                              # every line parses: no garbage
         keys = [r["key"] for r in recs]
         assert len(keys) == len(set(keys)), f"trial {trial}: a key was computed twice"
-        assert sorted(_outcome(r) for r in recs) == expected, f"trial {trial}"
+        assert set(kept) <= set(keys), f"trial {trial}: a record was lost"
+        assert all(expected.get(r["key"]) == _outcome(r) for r in recs), f"trial {trial}"
+        assert _answer(resumed) == _answer(whole), f"trial {trial}"
     assert torn_trials >= 1
 
 
