@@ -2,9 +2,11 @@
 from __future__ import annotations
 
 import argparse
+import errno
 import os
 import re
 import signal
+import stat
 import sys
 from contextlib import contextmanager
 
@@ -32,6 +34,29 @@ def add_common(parser: argparse.ArgumentParser, engine_default: str = "reference
     parser.add_argument("--json", action="store_true", help="print one JSON object")
 
 
+def add_workers(parser: argparse.ArgumentParser, what: str = "runs") -> None:
+    """--workers N and --workers-force (more processes than the machine has cores)."""
+    parser.add_argument("--workers", type=int, default=None,
+                        help=f"processes for the {what} (default: the machine's cores; more are capped "
+                             "to them unless --workers-force)")
+    parser.add_argument("--workers-force", action="store_true",
+                        help="start --workers processes even beyond the machine's cores")
+
+
+def workers_from(args, prog: str) -> int:
+    """--workers checked: at least 1; above the machine's cores, capped to them with a
+    warning (each would only wait for a core) unless --workers-force."""
+    cores = os.cpu_count() or 1
+    n = cores if args.workers is None else args.workers
+    if n < 1:
+        raise CLIError(f"--workers {n}: must be at least 1")
+    if n > cores and not getattr(args, "workers_force", False):
+        print(f"{prog}: warning: --workers {n} is more than the {cores} cores of this machine: "
+              f"using {cores} (--workers-force starts {n})", file=sys.stderr)
+        n = cores
+    return n
+
+
 def params_from(args):
     return parse_set(args.sets)
 
@@ -52,14 +77,43 @@ def negative_values(argv: list[str] | None) -> list[str]:
     return out
 
 
-def check_output_file(path: str, what: str) -> str:
-    """Refuse, before any work, an output file that cannot be written; make its folder when
-    it is missing."""
-    folder = os.path.dirname(os.path.abspath(path))
-    if os.path.isdir(path):
+def _kind(mode: int) -> str:
+    """What a file that is not a regular file is, in words."""
+    for test, words in ((stat.S_ISDIR, "a folder"), (stat.S_ISCHR, "a character device"),
+                        (stat.S_ISBLK, "a block device"), (stat.S_ISFIFO, "a named pipe (fifo)"),
+                        (stat.S_ISSOCK, "a socket")):
+        if test(mode):
+            return words
+    return "not a regular file"
+
+
+def check_output_file(path: str, what: str, suffixes: tuple[str, ...] = ()) -> str:
+    """Refuse, before any work, an output file that cannot be written, or that is there and
+    is not a regular file (a device such as /dev/null, a folder, a fifo: the outputs are
+    written to a temporary file and renamed over the target, which would replace it); with
+    `suffixes`, a name that does not end in one of them (nothing is appended to a name).
+    Makes the file's folder when it is missing."""
+    if not isinstance(path, str) or not path:
+        raise CLIError(f"{what} {path!r}: give a file name")
+    try:
+        mode = os.stat(path).st_mode
+    except FileNotFoundError:
+        mode = None
+    except OSError as exc:
+        mode = None
+        if exc.errno not in (errno.ENOTDIR, errno.ENOENT):
+            raise CLIError(f"{what} {path!r}: cannot check it ({exc.strerror})") from None
+    if mode is not None and stat.S_ISDIR(mode):
         raise CLIError(f"{what} {path!r} is a folder, not a file")
+    if mode is not None and not stat.S_ISREG(mode):
+        raise CLIError(f"{what} {path!r} is {_kind(mode)}, not a regular file: give the name of a "
+                       "file (new, or one to replace)")
+    if suffixes and not path.lower().endswith(tuple(s.lower() for s in suffixes)):
+        raise CLIError(f"{what} {path!r}: the file name must end in {' or '.join(suffixes)} "
+                       "(nothing is appended to the name given)")
+    folder = os.path.dirname(os.path.abspath(path))
     check_output_folder(folder, what)
-    if not os.access(folder, os.W_OK) or (os.path.exists(path) and not os.access(path, os.W_OK)):
+    if not os.access(folder, os.W_OK) or (mode is not None and not os.access(path, os.W_OK)):
         raise CLIError(f"{what} {path!r} is not writable")
     return path
 
@@ -75,14 +129,24 @@ def check_output_folder(folder: str, what: str) -> str:
     return folder
 
 
+def _identity(path: str):
+    """What makes two names one file: its device and inode when it exists (hard links and
+    symbolic links alike), else the resolved path it would be made at."""
+    try:
+        st = os.stat(path)
+        return ("inode", st.st_dev, st.st_ino)
+    except OSError:
+        return ("path", os.path.realpath(path))
+
+
 def check_distinct(paths: dict[str, str]) -> None:
     """Refuse two outputs that are the same file (one would overwrite the other)."""
-    seen: dict[str, str] = {}
+    seen: dict = {}
     for what, path in paths.items():
-        real = os.path.realpath(path)
-        if real in seen:
-            raise CLIError(f"{what} {path!r} is the same file as {seen[real]}: give them different names")
-        seen[real] = what
+        ident = _identity(path)
+        if ident in seen:
+            raise CLIError(f"{what} {path!r} is the same file as {seen[ident]}: give them different names")
+        seen[ident] = what
 
 
 @contextmanager
@@ -99,9 +163,18 @@ def user_errors(prog: str):
     except (CLIError, ParameterError, StateError, ValueError, SimulationError, StrideFailed) as exc:
         print(f"{prog}: error: {exc}", file=sys.stderr)
         raise SystemExit(2) from None
+    except BrokenPipeError:
+        raise                     # `| head`: the program's entry ends quietly
     except OSError as exc:
         where = f" ({exc.filename})" if exc.filename else ""
         print(f"{prog}: error: {exc.strerror or exc}{where}", file=sys.stderr)
+        raise SystemExit(2) from None
+    except RuntimeError as exc:
+        if "MUJOCO_GL" not in str(exc):
+            raise
+        # MuJoCo refuses, at its import, an OpenGL backend it does not know
+        print(f"{prog}: error: {' '.join(str(exc).split())}: set MUJOCO_GL to egl, osmesa or glfw, "
+              "or leave it unset", file=sys.stderr)
         raise SystemExit(2) from None
 
 
@@ -109,17 +182,66 @@ def _terminate(signum, frame):
     raise KeyboardInterrupt
 
 
+def _prog(main) -> str:
+    mod = getattr(main, "__module__", "") or "slom_mj"
+    if mod == "__main__":        # run as python -m NAME: the module's own name
+        spec = getattr(sys.modules.get("__main__"), "__spec__", None)
+        mod = getattr(spec, "name", None) or "slom_mj"
+    for tail in (".cli", ".__main__", ".build"):
+        if mod.endswith(tail):
+            mod = mod[: -len(tail)]
+    return f"python -m {mod}"
+
+
+def _stdout_to_devnull() -> None:
+    """Standard output can take no more (closed reader, full disk): what is buffered is
+    dropped, so that the interpreter's last flush raises nothing at exit."""
+    try:
+        fd = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(fd, sys.stdout.fileno())
+    except (OSError, AttributeError, ValueError):
+        sys.stdout = None
+
+
 def entry(main) -> int:
     """Run a CLI's main as a program: SIGTERM stops it as Ctrl-C does; a closed pipe on
-    standard output (`| head`) ends it quietly."""
+    standard output (`| head`) ends it quietly; standard output closed (`>&-`) is refused
+    before any work, and one that cannot be written (`> /dev/full`) is said in one line."""
     signal.signal(signal.SIGTERM, _terminate)
+    prog = _prog(main)
+    if sys.stdout is None:
+        print(f"{prog}: error: standard output is closed: the results would be lost (give it a "
+              "file or a pipe)", file=sys.stderr)
+        return 2
     try:
         code = main()
-        sys.stdout.flush()
-        return code
+    except SystemExit:
+        _flush_stdout(prog, quiet=True)    # the error is said already
+        raise
     except BrokenPipeError:
-        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        _stdout_to_devnull()
         return 0
+    except OSError as exc:          # writing standard output failed (a full disk, say)
+        _stdout_to_devnull()
+        print(f"{prog}: error: cannot write standard output ({exc.strerror or exc})", file=sys.stderr)
+        return 2
     except KeyboardInterrupt:
+        _flush_stdout(prog, quiet=True)
         print("interrupted", file=sys.stderr)
         return 130
+    return code if _flush_stdout(prog) else 2
+
+
+def _flush_stdout(prog: str, quiet: bool = False) -> bool:
+    """Flush standard output; False (and one line, unless quiet) when it cannot be written."""
+    try:
+        sys.stdout.flush()
+        return True
+    except BrokenPipeError:
+        _stdout_to_devnull()
+        return True
+    except OSError as exc:
+        _stdout_to_devnull()
+        if not quiet:
+            print(f"{prog}: error: cannot write standard output ({exc.strerror or exc})", file=sys.stderr)
+        return False

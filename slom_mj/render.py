@@ -38,6 +38,10 @@ __all__ = ["RenderError", "ffmpeg_exe", "main", "read_frames", "render", "run", 
 FALLBACK_FLAG = "SLOM_RENDER_FALLBACK"
 MAX_SIZE = (1280, 960)   # the model's offscreen framebuffer (models/slom.xml, <visual><global>)
 SCALE_M = 0.1            # height of the scale bar drawn beside the first step, m
+FPS_RANGE = (1.0, 240.0)  # frames a second of simulated time
+MAX_HOPS = 100           # hops the tool (and the viewer) simulate at most: the frames stay in memory
+MAX_FRAME_BYTES = 2 << 30   # the frames of one render, held in memory at once
+VIDEO_SUFFIXES = (".mp4", ".gif", ".mov", ".mkv", ".webm")   # what the tool writes (ffmpeg, by the name)
 GL_PACKAGES = "libegl1 libegl-mesa0 libgbm1 libgl1-mesa-dri (EGL) or libosmesa6 (OSMesa)"
 
 
@@ -63,6 +67,14 @@ def _sequence(obj):
     else:
         raise TypeError(f"cannot render a {type(obj).__name__}: give a ClosedLoopResult, an "
                         "OpenLoopResult, a list of StrideResults or a Trajectory")
+    # a run that fell is drawn up to the last instant it has: its failed stride may carry
+    # no trajectory (it ended before one began)
+    strides = list(strides)
+    while strides and strides[-1].trajectory is None and not strides[-1].ok:
+        last = strides.pop()
+        if not strides:
+            raise ValueError(f"nothing to draw: the first stride failed before any motion "
+                             f"({last.status}: {last.reason})")
     trajs = [r.trajectory for r in strides]
     if not trajs or any(tr is None for tr in trajs):
         raise ValueError("the strides carry no trajectory: run them with trajectory=True")
@@ -81,14 +93,29 @@ def simulate(hops: int, controller: str | None, disturbance: str, height: float,
     if controller is None:
         from .analysis import nominal_fixed_point
         from .closed_loop import open_loop
-        rmap, fp = nominal_fixed_point(engine, params)
+        # the fixed point of the no-slip map (friction bounds the rigid map's domain, it
+        # changes nothing inside it), run on the plant with its friction
+        design, fp = nominal_fixed_point(engine, params.replace(mu=math.inf))
+        rmap = plant_map(design, params)
         return open_loop(rmap, fp.x, fp.u, hops, terrain), f"open loop, fixed point (Delta s = 0.05 m), {engine}"
     from .closed_loop import run
     from .controllers import PLANT_INPUTS, build, design_model
-    plant, rmap = design_model(engine, params, PLANT_INPUTS[controller])
+    plant, design = design_model(engine, params, PLANT_INPUTS[controller])
     c = build(controller, engine, params).at_setpoint(plant.x_bar, plant.u_bar)
-    res = run(rmap, c, plant.x_bar, terrain, max_hops=hops, trajectory=True, until_converged=False)
+    res = run(plant_map(design, params), c, plant.x_bar, terrain, max_hops=hops, trajectory=True,
+              until_converged=False)
     return res, f"{controller}, {disturbance} step {height:+.3f} m" + ("" if engine == "mujoco" else f", {engine}")
+
+
+def plant_map(design_map, params: Params):
+    """The return map the hops run on: the design map's inputs over an engine with the
+    plant's own parameters, its friction (Params.mu) among them (the design map is the
+    no-slip one)."""
+    from .analysis import ReturnMap
+    from .engines import make_engine
+    if design_map.engine.params == params:
+        return design_map
+    return ReturnMap(make_engine(design_map.engine.name, params), design_map.inputs, design_map.nominal)
 
 
 def _ground_pieces(ground, feet):
@@ -185,9 +212,16 @@ def render(obj, width: int = 640, height: int = 480, fps: float = 30.0, label: s
     import mujoco
     from .mujoco_engine import Coordinates
     params = params or Params()
+    check_fps(fps, "fps")
     if not (0 < width <= MAX_SIZE[0] and 0 < height <= MAX_SIZE[1]):
         raise ValueError(f"size {width}x{height}: at most {MAX_SIZE[0]}x{MAX_SIZE[1]} (the offscreen framebuffer)")
     traj, hop, ground, feet = _sequence(obj)
+    n_frames = int(math.ceil((traj.t[-1] - traj.t[0]) * fps))
+    if n_frames * width * height * 3 > MAX_FRAME_BYTES:
+        raise ValueError(f"{n_frames} frames of {width}x{height} at {fps:g} fps would take "
+                         f"{n_frames * width * height * 3 / 2**30:.1f} GiB, over the "
+                         f"{MAX_FRAME_BYTES / 2**30:g} GiB a render holds: render fewer hops, "
+                         "fewer frames a second or smaller frames")
     model = scene_spec(params, ground, feet).compile()
     renderer = make_renderer(model, width, height)
     data = mujoco.MjData(model)
@@ -210,6 +244,14 @@ def render(obj, width: int = 640, height: int = 480, fps: float = 30.0, label: s
 
 
 # --- the tool ----------------------------------------------------------------------------------
+
+def check_fps(fps, what: str = "fps") -> float:
+    """A frame rate: a number in FPS_RANGE (ValueError naming `what` otherwise)."""
+    lo, hi = FPS_RANGE
+    if isinstance(fps, bool) or not isinstance(fps, (int, float, np.floating)) or not lo <= fps <= hi:
+        raise ValueError(f"{what} {fps!r}: must be a number of frames a second in [{lo:g}, {hi:g}]")
+    return float(fps)
+
 
 def parse_size(text: str) -> tuple[int, int]:
     try:
@@ -251,6 +293,8 @@ def check_sequence_arguments(args) -> Params:
     params = parse_set(args.sets)
     if args.hops < 1:
         raise CLIError(f"--hops {args.hops}: must be at least 1")
+    if args.hops > MAX_HOPS:
+        raise CLIError(f"--hops {args.hops}: at most {MAX_HOPS} (every hop's frames are held in memory)")
     if args.controller is not None:
         from .controllers import CONTROLLERS
         if args.controller not in CONTROLLERS:
@@ -273,7 +317,9 @@ def main(argv=None) -> int:
         width, height = parse_size(args.size)
         if not (math.isfinite(args.fps) and args.fps > 0):
             raise CLIError(f"--fps {args.fps!r}: must be a positive number")
-        out = check_output_file(args.out or os.path.join("out", "hops.gif" if args.gif else "hops.mp4"), "--out")
+        check_fps(args.fps, "--fps")
+        out = check_output_file(args.out or os.path.join("out", "hops.gif" if args.gif else "hops.mp4"), "--out",
+                                VIDEO_SUFFIXES)
         try:
             _probe_gl()
         except RenderError as exc:

@@ -24,12 +24,13 @@ import sys
 import time
 
 from .. import __version__, thesis
-from ..cli import CLIError, Parser, check_distinct, check_output_file, entry, negative_values, user_errors
+from ..cli import (CLIError, Parser, add_workers, check_distinct, check_output_file, entry, negative_values,
+                   user_errors, workers_from)
 from ..engines import ENGINE_CHOICES
 from ..params import parse_set
 from ..terrain import DISTURBANCES, Terrain
 from .executors import DaskExecutor, local_executor
-from .maps import pyplot, MAP_STATES, basin_map, parse_range, write_map_png
+from .maps import MAP_STATES, MAX_CELLS, basin_map, parse_range, pyplot, write_map_png
 from .runs import CRITERIA, DESIGNS, SweepSettings
 from .search import COARSE_FACTOR, STOP_AFTER, explain, search
 from .store import Progress, Store
@@ -57,9 +58,9 @@ def parser() -> argparse.ArgumentParser:
     ap.add_argument("--set", dest="sets", action="append", default=[], metavar="NAME=VALUE")
     ap.add_argument("--engine-option", dest="engine_options", action="append", default=[], metavar="NAME=VALUE",
                     help="an option of the MuJoCo plant engines: timestep=SECONDS, or timeconst=STEPS (the "
-                         "contact's time constant, mujoco-contact); the controllers are designed on the "
-                         "engine's defaults (repeatable)")
-    ap.add_argument("--workers", type=int, default=None, help="processes (default: the machine's cores)")
+                         "contact's time constant, mujoco-contact); the controllers keep the gains of the "
+                         "engine's defaults, about the plant's own fixed point (repeatable)")
+    add_workers(ap)
     ap.add_argument("--scheduler", default=None, metavar="ADDRESS", help="a Dask scheduler to spread runs over")
     ap.add_argument("--out", default=None, metavar="FILE", help="JSON-lines record of every run (resumable)")
     ap.add_argument("--any-version", action="store_true",
@@ -78,7 +79,7 @@ def parser() -> argparse.ArgumentParser:
 
 
 def _choices(given, known, what: str) -> list[str]:
-    names = list(known) if "all" in given else list(given)
+    names = list(known) if "all" in given else list(dict.fromkeys(given))   # each once
     for n in names:
         if n not in known:
             raise CLIError(f"unknown {what} {n!r}; choose from {', '.join(known)} or all")
@@ -153,10 +154,11 @@ def main(argv=None) -> int:
             raise CLIError(f"--resolution {args.resolution!r}: must be a positive number of metres")
         if args.max_hops < 1:
             raise CLIError(f"--max-hops {args.max_hops}: must be at least 1")
-        engines = args.engine or (["mujoco"] if mapping else ["mujoco", "reference"])
-        workers = args.workers if args.workers is not None else (os.cpu_count() or 1)
-        if workers < 1:
-            raise CLIError(f"--workers {workers}: must be at least 1")
+        from ..closed_loop import MAX_HOPS_LIMIT
+        if args.max_hops > MAX_HOPS_LIMIT:
+            raise CLIError(f"--max-hops {args.max_hops}: at most {MAX_HOPS_LIMIT} (a run's history is held in memory)")
+        engines = list(dict.fromkeys(args.engine or (["mujoco"] if mapping else ["mujoco", "reference"])))
+        workers = workers_from(args, PROG)
         options = _engine_options(args.engine_options, engines)
         settings = SweepSettings.overriding(params, resolution=args.resolution, max_hops=args.max_hops,
                                             design=args.design, criterion=args.criterion,
@@ -210,6 +212,9 @@ def _map_args(args, disturbance: str):
     if not sep or name not in MAP_STATES:
         raise CLIError(f"--map-state {args.map_state!r}: expected NAME=START:STOP:COUNT with NAME in {', '.join(MAP_STATES)}")
     devs = parse_range(rng, "--map-state")
+    if heights.size * devs.size > MAX_CELLS:
+        raise CLIError(f"--map {args.map!r} x --map-state {args.map_state!r}: {heights.size * devs.size} "
+                       f"cells, over the {MAX_CELLS} a map holds")
     for H in heights:
         Terrain(disturbance, float(H))  # its sign rule
     return heights, name, devs
@@ -269,13 +274,15 @@ def _run_map(args, settings, c, d, e, executor, store, progress, map_args) -> in
         json.dump(data, fh)
     _write_tables(args, [cell for row in grid for cell in row])
     write_map_png(grid, name, f"{c} on {e}, {d} step against initial {name} deviation", args.map_out + ".png")
-    conv = sum(cell["status"] == "converged" for r in grid for cell in r)
+    conv = sum(cell["survived"] for r in grid for cell in r)   # the criterion's verdict
+    verb = {"converge": "converged", "survive": "survived"}.get(settings.criterion,
+                                                              "converged within the limits")
     if args.json:
         print(json.dumps(dict(map=args.map_out + ".json", png=args.map_out + ".png",
-                              converged=conv, cells=len(heights) * len(devs))))
+                              converged=conv, cells=len(heights) * len(devs), criterion=settings.criterion)))
     else:
-        print(f"basin map: {conv} of {len(heights) * len(devs)} runs converged; wrote "
-              f"{args.map_out}.json and {args.map_out}.png")
+        print(f"basin map: {conv} of {len(heights) * len(devs)} runs {verb} (criterion {settings.criterion}); "
+              f"wrote {args.map_out}.json and {args.map_out}.png")
     return 0
 
 

@@ -113,13 +113,11 @@ def optimise(objective: Objective, bounds: list[Bound], base: Params, evaluator:
     objective; the earliest of equals) and the number of evaluations."""
     if method not in METHODS:
         raise CLIError(f"--method {method!r}: choose one of {', '.join(METHODS)}")
-    for name, v in (("maxiter", maxiter), ("popsize", popsize)):
-        if isinstance(v, bool) or not isinstance(v, int) or v < 1:
-            raise CLIError(f"--{name} {v!r}: must be a whole number >= 1")
+    check_budget(maxiter, popsize, len(bounds))
     names = [b.name for b in bounds]
     as_values = lambda x: {n: float(v) for n, v in zip(names, x)}
     score = lambda xs: [r["objective"] for r in evaluator.many("search", objective, [as_values(x) for x in xs])]
-    x0 = np.array([min(max(b.nominal, b.lo), b.hi) for b in bounds])
+    x0 = np.array([start(bounds)[b.name] for b in bounds])
     nominal = evaluator.many("search", objective, [as_values(x0)])[0]
     box = [(b.lo, b.hi) for b in bounds]
     if method == "de":
@@ -133,8 +131,39 @@ def optimise(objective: Objective, bounds: list[Bound], base: Params, evaluator:
                           options=dict(maxfev=maxiter * popsize * len(bounds), xatol=1e-4 * width.min(),
                                        fatol=1e-9, initial_simplex=_simplex(x0, bounds)))
     runs = [evaluator.store.records[k] for k in evaluator.order if k.startswith('["search"')]
-    best = min(runs, key=lambda r: r["objective"])      # min is stable: the earliest of equals
+    # only designs inside the bounds are candidates (an optimiser may probe outside)
+    inside = [r for r in runs if within(r["values"], bounds)]
+    best = min(inside, key=lambda r: r["objective"])    # min is stable: the earliest of equals
     return dict(nominal=nominal, best=best, evaluations=len(runs))
+
+
+def start(bounds: list[Bound]) -> dict:
+    """The nominal design clipped into the bounds: where the search starts."""
+    return {b.name: min(max(b.nominal, b.lo), b.hi) for b in bounds}
+
+
+def within(values: dict, bounds: list[Bound]) -> bool:
+    """Every varied field of `values` inside its bounds."""
+    return all(b.lo <= values.get(b.name, math.nan) <= b.hi for b in bounds)
+
+
+MAX_POPULATION = 1_000      # designs one generation scores at most (popsize x fields)
+MAX_EVALUATIONS = 100_000   # designs one search scores at most (maxiter x population)
+
+
+def check_budget(maxiter: int, popsize: int, fields: int) -> None:
+    """--maxiter and --popsize: whole numbers >= 1 whose population and search stay within
+    MAX_POPULATION and MAX_EVALUATIONS."""
+    for name, v in (("maxiter", maxiter), ("popsize", popsize)):
+        if isinstance(v, bool) or not isinstance(v, int) or v < 1:
+            raise CLIError(f"--{name} {v!r}: must be a whole number >= 1")
+    population = popsize * fields
+    if population > MAX_POPULATION:
+        raise CLIError(f"--popsize {popsize}: a population of {population} ({popsize} x {fields} fields) "
+                       f"is over the {MAX_POPULATION} a generation scores")
+    if maxiter * population > MAX_EVALUATIONS:
+        raise CLIError(f"--maxiter {maxiter} x a population of {population}: {maxiter * population} "
+                       f"designs, over the {MAX_EVALUATIONS} a search scores")
 
 
 def _simplex(x0, bounds) -> np.ndarray:
