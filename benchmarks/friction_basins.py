@@ -76,8 +76,9 @@ def slipping_gait(mus) -> list[dict]:
     out = []
     for mu in mus:
         for engine in ("reference", "mujoco-contact"):
+            start = nominal_fixed_point(engine)[1].x     # from the no-slip gait
             try:
-                rmap, fp = nominal_fixed_point(engine, Params(mu=mu))
+                rmap, fp = nominal_fixed_point(engine, Params(mu=mu), x0=start)
             except FixedPointError as exc:
                 out.append(dict(mu=mu, engine=engine, fixed_point=None, why=str(exc)[:200]))
                 continue
@@ -111,7 +112,7 @@ def main() -> None:
         gait = slipping_gait((0.8,))
     else:
         rows = basins(MUS, CONTROLLERS, DISTURBANCES, ENGINES, args.resolution, args.workers, args.out)
-        gait = slipping_gait((0.6, 0.8, 1.0))
+        gait = slipping_gait((0.2, 0.3, 0.4, 0.5, 0.6, 0.8, 1.0))
     print(json.dumps(dict(basins=rows, slipping_gait=gait), indent=1))
 
 
