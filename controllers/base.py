@@ -66,11 +66,13 @@ class Controller:
     u = controller(x, k), applied(u) with the clipped input, observe(x_next).
 
     What the runner reads of every controller: `chatters` (a law that chatters by design
-    is judged by a band held for some hops, not by (3.6)) and `regulated_states` (the
-    number of leading states its design regulates: chapter 5's designs leave w_r free)."""
+    is judged by a band held for some hops, not by (3.6)), `chatter_band` (the band such a
+    law's own chatter needs, where it is wider than the runner's) and `regulated_states`
+    (the number of leading states its design regulates: chapter 5's designs leave w_r free)."""
 
     name = "controller"
     chatters = False
+    chatter_band = 0.0
 
     def __init__(self, design: Design):
         self.design = design

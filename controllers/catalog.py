@@ -1,7 +1,12 @@
 """The recipes of chapters 3-5, each registered under the name the command-line tools
-accept.  Every number a recipe uses is the thesis's (`slom_mj.thesis`), except the rotor
-speed bound of `wheel-optimal-wr` and the placement of `dual-pole`, which are this
-project's (documented below)."""
+accept.  A controller named as the thesis names it is built from the design data the thesis
+prints (`slom_mj.thesis`): the weights, poles and bounds, and where the thesis prints them,
+the Taylor model of 4.4, the saturation laws' K and phi and the switching matrix of (5.4).
+The project's own variants carry names of their own and no thesis basin: `dsmc-sat-deadbeat`
+(K and phi by (3.43) from the gamma computed on the design engine), `wheel-optimal-own` (the
+Taylor model computed on the design engine), `wheel-optimal-wr` (a rotor speed bound),
+`dual-pole` (scipy's placement), `dual-dsmc-gao-unit` and `dual-dsmc-sat-unit` (a switching
+matrix scaled to G B = I)."""
 from __future__ import annotations
 
 import numpy as np
@@ -12,7 +17,7 @@ from .linear import ObserverFeedback, StateFeedback, lqr_gain, placement_gain
 from .mpc import RecedingHorizon
 from .registry import DesignContext, register
 from .sliding import GaoDSMC, SaturationDSMC, switching_matrix, switching_vector
-from .taylor import OptimalFeedback
+from .taylor import OptimalFeedback, TaylorModel
 
 CH3, CH4, CH5 = ("ds",), ("tau",), ("ds", "tau")
 W_R_BOUND = 40.0   # rad/s: wheel-optimal-wr admits no input that takes |w_r| beyond this
@@ -79,8 +84,18 @@ def dsmc_gao(ctx: DesignContext):
 
 @register("dsmc-sat", inputs=CH3, chapter=3)
 def dsmc_sat(ctx: DesignContext):
-    """Discrete sliding mode, saturation reaching law (3.38)-(3.43) with gamma found by the
-    algorithm of 3.5.3."""
+    """Discrete sliding mode, saturation reaching law (3.38)-(3.41) with the printed
+    K = 0.7021, phi = 1.701 of 3.5.3 (gamma = 0.31 as printed)."""
+    G = dsmc_switching(ctx, thesis.LQR_Q, thesis.LQR_R, 2)
+    return SaturationDSMC(ctx.design, G, thesis.DISTURBANCE_BOUND, eps=thesis.SATURATION_EPS, name=ctx.name,
+                          **thesis.SATURATION_LAW)
+
+
+@register("dsmc-sat-deadbeat", inputs=CH3, chapter=3)
+def dsmc_sat_deadbeat(ctx: DesignContext):
+    """This project's variant of dsmc-sat: gamma by the algorithm of 3.5.3 on the design
+    engine and K, phi from it by (3.43) with equality (K / phi near 1: dead-beat inside the
+    boundary layer)."""
     G = dsmc_switching(ctx, thesis.LQR_Q, thesis.LQR_R, 2)
     return SaturationDSMC(ctx.design, G, ctx.gamma(G), eps=thesis.SATURATION_EPS, name=ctx.name)
 
@@ -95,7 +110,16 @@ def wheel_lqr(ctx: DesignContext):
 
 @register("wheel-optimal", inputs=CH4, chapter=4)
 def wheel_optimal(ctx: DesignContext):
-    """Taylor-series optimal feedback (4.16) on the three-state model."""
+    """Taylor-series optimal feedback (4.16) on the three-state model, with the D1, D2
+    printed in 4.4 beside the design's (A, B)."""
+    model = TaylorModel.printed(ctx.design3, thesis.WHEEL_TAYLOR_D1_T, thesis.WHEEL_TAYLOR_D2_T)
+    return OptimalFeedback(ctx.design3, model, thesis.WHEEL_OPTIMAL_W, thesis.WHEEL_TORQUE_BOUNDS, name=ctx.name)
+
+
+@register("wheel-optimal-own", inputs=CH4, chapter=4)
+def wheel_optimal_own(ctx: DesignContext):
+    """This project's variant of wheel-optimal: (4.16) on the Taylor model computed on the
+    design engine (central differences), which lacks the printed D2's large torque terms."""
     return OptimalFeedback(ctx.design3, ctx.taylor(), thesis.WHEEL_OPTIMAL_W, thesis.WHEEL_TORQUE_BOUNDS,
                            name=ctx.name)
 
@@ -139,19 +163,38 @@ def dual_pole_thesis(ctx: DesignContext):
 
 
 def _dual_switching(ctx: DesignContext) -> np.ndarray:
+    """The switching matrix on the design's (A, B) with the sliding pole 0.6 of 5.4,
+    scaled to G B = I (this project's own variants)."""
     G, _, _ = switching_matrix(ctx.design3.A, ctx.design3.B, thesis.DUAL_SLIDING_POLE)
     return G
 
 
 @register("dual-dsmc-gao", inputs=CH5, chapter=5)
 def dual_dsmc_gao(ctx: DesignContext):
-    """Sliding mode of 5.4, Gao's law with the thesis's per-input eps and q."""
+    """Sliding mode of 5.4 on the printed switching matrix G of (5.4), Gao's law with the
+    thesis's per-input eps and q (chosen for that G's scale)."""
+    return GaoDSMC(ctx.design3, thesis.DUAL_SWITCHING_MATRIX, **thesis.DUAL_GAO_LAW, name=ctx.name)
+
+
+@register("dual-dsmc-gao-unit", inputs=CH5, chapter=5)
+def dual_dsmc_gao_unit(ctx: DesignContext):
+    """This project's variant of dual-dsmc-gao: the same sliding surface (pole 0.6) with G
+    scaled to G B = I, about 12 times the printed G's rows, under the printed eps and q."""
     return GaoDSMC(ctx.design3, _dual_switching(ctx), **thesis.DUAL_GAO_LAW, name=ctx.name)
 
 
 @register("dual-dsmc-sat", inputs=CH5, chapter=5)
 def dual_dsmc_sat(ctx: DesignContext):
-    """Sliding mode of 5.4, the saturation law with the thesis's printed K, phi and gamma."""
+    """Sliding mode of 5.4 on the printed switching matrix G of (5.4), the saturation law
+    with the thesis's printed K, phi and gamma."""
+    return SaturationDSMC(ctx.design3, thesis.DUAL_SWITCHING_MATRIX, thesis.DISTURBANCE_BOUND, name=ctx.name,
+                          **thesis.DUAL_SATURATION_LAW)
+
+
+@register("dual-dsmc-sat-unit", inputs=CH5, chapter=5)
+def dual_dsmc_sat_unit(ctx: DesignContext):
+    """This project's variant of dual-dsmc-sat: G scaled to G B = I, under the printed K,
+    phi and gamma."""
     return SaturationDSMC(ctx.design3, _dual_switching(ctx), thesis.DISTURBANCE_BOUND, name=ctx.name,
                           **thesis.DUAL_SATURATION_LAW)
 

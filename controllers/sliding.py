@@ -112,7 +112,13 @@ class _SlidingMode(Controller):
 
 
 class GaoDSMC(_SlidingMode):
-    """Gao's reaching law s(k+1) = s - q tau s - eps tau sgn(s) (3.35), control (3.36)."""
+    """Gao's reaching law s(k+1) = s - q tau s - eps tau sgn(s) (3.35), control (3.36).
+
+    The law keeps s_i in its quasi-sliding band |s_i| <= 2 eps_i tau / (2 - q_i tau) (3.5.2's
+    QSMB) and chatters there; a state with |G_i dx| at that bound lies QSMB_i / |G_i| from
+    the fixed point along G_i.  `chatter_band` is the largest of these: the scale of the
+    deviation the chatter itself needs (about 1e-2 for chapter 5's eps = 0.01 on the printed
+    G of (5.4); 2.5e-4 for chapter 3's law, far inside the runner's own band)."""
 
     chatters = True
 
@@ -123,6 +129,8 @@ class GaoDSMC(_SlidingMode):
         if not (np.all(eps > 0) and np.all(q > 0) and np.all(1 - q * tau > 0)):
             raise ControllerDesignError(f"eps={eps.tolist()}, q={q.tolist()}, tau={tau}: need eps > 0, q > 0, 1 - q tau > 0 (3.37)")
         self.eps, self.q, self.tau, self.name = eps, q, tau, name
+        qsmb = 2 * eps * tau / (2 - q * tau)
+        self.chatter_band = float(np.max(qsmb / np.linalg.norm(self.G, axis=1)))
 
     def _law(self, dx, s):
         A = self.design.A

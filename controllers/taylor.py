@@ -72,7 +72,7 @@ class TaylorModel:
     B: np.ndarray
     D1: np.ndarray
     D2: np.ndarray
-    band: np.ndarray
+    band: np.ndarray | None = None     # the differences' band; None for a printed model
 
     def __call__(self, dx, du) -> np.ndarray:
         z = np.concatenate([np.asarray(dx, dtype=float), np.atleast_1d(du)])
@@ -83,6 +83,18 @@ class TaylorModel:
         n = self.A.shape[0]
         return (z[:, :n] @ self.A.T + z[:, n:] @ self.B.T
                 + 0.5 * f1_vector(z) @ self.D1.T + f2_vector(z) @ self.D2.T / 6.0)
+
+    @classmethod
+    def printed(cls, design: Design, D1_T, D2_T) -> "TaylorModel":
+        """The design's A, B with D1, D2 as a table prints them, transposed (one row per
+        term of f1, f2 in the order above)."""
+        D1, D2 = np.asarray(D1_T, dtype=float).T, np.asarray(D2_T, dtype=float).T
+        nz = design.n + design.m
+        want = ((design.n, len(second_order_terms(nz))), (design.n, len(third_order_terms(nz))))
+        if (D1.shape, D2.shape) != want:
+            raise ControllerDesignError(f"printed D1, D2 of shapes {D1.shape}, {D2.shape}: expected "
+                                        f"{want[0]}, {want[1]} for {design.n} states and {design.m} input(s)")
+        return cls(A=design.A, B=design.B, D1=D1, D2=D2)
 
     @classmethod
     def from_map(cls, rmap, design: Design, band=None) -> "TaylorModel":

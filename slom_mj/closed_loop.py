@@ -6,7 +6,8 @@ and every clip is recorded; the engine runs the stride over the terrain.  A run 
 * "converged": max |x(k) - xbar| < tol (3.6, tol = 1e-4) at a hop after the disturbance;
   for a controller that chatters by design (Gao's reaching law) the criterion is
   |x(k) - xbar| < 5e-3 in theta, ldot, thetadot (and 5e-2 rad/s in w_r) held for 10
-  consecutive hops;
+  consecutive hops, or within the controller's own `chatter_band` where that is wider (the
+  scale of the state its quasi-sliding band admits: see `GaoDSMC`);
 * "fell": a stride failed, or the simulation broke (the reason and the hop are kept);
 * "max_hops": neither within max_hops.
 """
@@ -269,6 +270,7 @@ def run(rmap: ReturnMap, controller, x_bar, terrain: Terrain = FLAT, x0=None,
     n_reg = min(x_bar.size, controller.regulated_states)
     first_check = terrain.last_disturbed_hop + 1
     held = 0
+    band = np.maximum(CHATTER_BAND[:n_reg], controller.chatter_band)
     for k in range(max_hops):
         u_new = np.atleast_1d(controller(x_meas, k))
         if sensor.delay:
@@ -293,7 +295,7 @@ def run(rmap: ReturnMap, controller, x_bar, terrain: Terrain = FLAT, x0=None,
         dev = np.abs((x - x_bar)[:n_reg])
         if k + 1 >= first_check and out.converged_at is None:
             if controller.chatters:
-                held = held + 1 if np.all(dev < CHATTER_BAND[:n_reg]) else 0
+                held = held + 1 if np.all(dev < band) else 0
                 done = held >= CHATTER_HOLD
             else:
                 done = float(np.max(dev)) < tol

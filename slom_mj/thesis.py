@@ -86,6 +86,10 @@ SWITCHING_POLES = (0.2068, 0.4158)                  # 3.5.3: the two dominant LQ
 GAO_LAW = dict(eps=1e-4, q=0.7, tau=1.0)            # 3.5.3 and 4.5: Gao's reaching law
 SATURATION_EPS = 1e-3                               # 3.5.3: eps of (3.43)
 DISTURBANCE_BOUND = 0.31                            # 3.5.3: gamma of (3.42), printed
+# 3.5.3: the saturation law's K and phi, as printed ("phi = 1.701, K = 0.7021, Delta t = 1,
+# eps = 0.001").  They follow from no gamma by (3.43) (K = gamma + 2e-3 and phi >= gamma +
+# 1e-3 would need gamma = 0.700 and phi >= 0.701); they are the law's design data.
+SATURATION_LAW = dict(K=0.7021, phi=1.701)
 
 # --- chapter 4: the reaction wheel ---------------------------------------------------------
 TORQUE_B = {                                        # Table 4.1: B of theta, ldot, thetadot
@@ -101,7 +105,27 @@ WHEEL_LQR_R = 5000.0                                # (4.15)
 WHEEL_LQR_GAIN = np.array([13.3564, -0.2181, 6.7144, 0.0020])  # (4.15)
 WHEEL_LQR_POLES = (0.2071, -0.0787, 0.8010, 0.4869)            # (4.15)
 WHEEL_SWITCHING_VECTOR = np.array([5.2774, -0.0060, 0.6285, 0.0019])   # 4.5
+WHEEL_SATURATION_LAW = dict(K=0.3120, phi=1.7601)   # 4.5: with "gamma = 0.31, as in 3.5.3"
 WHEEL_OPTIMAL_W = np.diag([10.0, 0.005, 0.05])      # (4.16)
+# 4.4: the wheel's Taylor model, D1 and D2 transposed (one row per term of f1, f2 of the
+# states and the torque), as printed, with one reading: the fifth row of D1 (the theta-ldot
+# term) is printed 0.02455 in its first entry where chapter 3's (3.21) prints 0.2455 for the
+# same term of the same map, and a model computed afresh gives 0.2456; a dropped digit, read
+# here as 0.2455.  The other state-only rows agree with chapter 3's within 1e-3.  The printed
+# D2 has torque-cubic and torque-squared-state rows far larger than a model computed afresh
+# gives (the fourth row, tau^3: [-0.0451, 5.9674, 0.9272] against about [0.002, 0.001, 0.006]);
+# the thesis's optimal law ran on this model.
+WHEEL_TAYLOR_D1_T = [[0.3339, -8.2284, 0.1950], [-0.0197, 0.0478, -0.0470], [0.0681, -0.3864, 0.1440],
+                     [0.0016, 0.0059, 0.0063], [0.2455, 0.3571, 1.7055], [0.2485, -1.9287, 0.4876],
+                     [0.0510, -0.1443, 0.1353], [0.3242, 0.1716, 1.1122], [0.0731, 0.0342, 0.2380],
+                     [0.0109, -0.0160, 0.0313]]
+WHEEL_TAYLOR_D2_T = [[-5.7681, -4.0440, -26.4422], [-0.0058, -0.0761, -0.0430], [0.0033, -0.0066, -0.0524],
+                     [-0.0451, 5.9674, 0.9272], [0.2299, -3.0807, 0.2002], [-2.8194, -2.0850, -10.7354],
+                     [-0.4510, -0.1095, -1.5150], [0.0156, 0.0623, 0.0073], [0.0527, 0.0764, 0.3128],
+                     [0.0118, 0.0649, 0.0833], [-0.7371, -0.5012, -2.5937], [0.0494, -0.5128, 0.0717],
+                     [0.0223, 0.0116, 0.0609], [0.0035, -0.7448, -0.1197], [-0.0014, -0.1638, -0.0428],
+                     [0.0083, -0.0619, 0.0066], [0.1593, -1.4535, 0.2792], [0.0323, -0.2556, 0.0680],
+                     [-0.0587, -0.0569, -0.2180], [0.0088, -0.0767, 0.0165]]
 WHEEL_TORQUE_BOUNDS = (-4.0, 4.0)                   # 4.4: [U_l, U_u] of tau, N m
 
 # --- chapter 5: both actuators -------------------------------------------------------------
@@ -114,9 +138,17 @@ DUAL_SATURATION_LAW = dict(K=(0.3120, 0.3120), phi=(0.6, 0.6))  # 5.4
 DUAL_SWITCHING_MATRIX = np.array([[0.3708, -0.9481, -0.3765], [6.7995, 0.0747, -1.1370]])  # (5.4)
 
 # --- basins of attraction: the largest surviving step H, m (UAN, DAN, UDTN, DUTN) -----------
-# Tables 3.2-3.4, 4.3, 4.4, 5.1 and the text of 5.3.  Table 4.3's columns disagree with the
-# text of 4.3 (which gives the classical controller -0.46 m DAN, -0.73 m DUTN): the table
-# is used here.  None: the thesis prints no basin for that controller.
+# Tables 3.2-3.4, 4.3, 4.4, 5.1 and the text of 5.3.  None: the thesis prints no basin for
+# that controller (the receding-horizon laws, and this project's own variants of the
+# thesis's laws, which are not the controllers the thesis ran).
+#
+# Table 4.3 prints its two columns the other way round from the rest of the thesis: the text
+# of 4.3 and the caption of Fig. 4.3 give the classical (LQR) controller 0.29, -0.46, 0.33,
+# -0.73 m, and the caption of Fig. 4.4 gives the optimal controller 0.29, -0.44, 0.33,
+# -0.67 m, while the table's classical column reads -0.44, -0.67 and its optimal column
+# -0.46, -0.73.  The text and the captions are used here: they agree with each other and with
+# the figures they caption (the closed loops drawn at those heights), and the runs side with
+# them (the LQR's no-saturation basins come out -0.465 and -0.730 m).
 BASINS = {
     "lqr": dict(UAN=0.043, DAN=-0.058, UDTN=0.030, DUTN=-0.065),            # Table 3.3
     "pole": dict(UAN=0.043, DAN=-0.058, UDTN=0.030, DUTN=-0.065),           # 3.2.1: same gain
@@ -127,15 +159,19 @@ BASINS = {
     "optimal": dict(UAN=0.22, DAN=-0.06, UDTN=0.05, DUTN=-0.08),            # Table 3.3
     "dsmc-gao": dict(UAN=0.052, DAN=-0.052, UDTN=0.035, DUTN=-0.070),       # Table 3.4
     "dsmc-sat": dict(UAN=0.066, DAN=-0.048, UDTN=0.044, DUTN=-0.075),       # Table 3.4
-    "wheel-lqr": dict(UAN=0.29, DAN=-0.44, UDTN=0.33, DUTN=-0.67),          # Table 4.3
-    "wheel-optimal": dict(UAN=0.29, DAN=-0.46, UDTN=0.33, DUTN=-0.73),      # Table 4.3
+    "dsmc-sat-deadbeat": None,
+    "wheel-lqr": dict(UAN=0.29, DAN=-0.46, UDTN=0.33, DUTN=-0.73),          # 4.3's text, Fig. 4.3
+    "wheel-optimal": dict(UAN=0.29, DAN=-0.44, UDTN=0.33, DUTN=-0.67),      # Fig. 4.4's caption
+    "wheel-optimal-own": None,
     "wheel-optimal-wr": None,
     "wheel-dsmc-gao": dict(UAN=0.29, DAN=-0.50, UDTN=0.33, DUTN=-0.77),     # Table 4.4
     "wheel-dsmc-sat": dict(UAN=0.29, DAN=-0.50, UDTN=0.33, DUTN=-0.81),     # Table 4.4
-    "dual-pole": dict(UAN=0.31, DAN=-0.80, UDTN=0.33, DUTN=-0.75),          # 5.3
+    "dual-pole": None,
     "dual-pole-thesis": dict(UAN=0.31, DAN=-0.80, UDTN=0.33, DUTN=-0.75),   # 5.3
     "dual-dsmc-gao": dict(UAN=0.30, DAN=-0.85, UDTN=0.33, DUTN=-0.54),      # Table 5.1
+    "dual-dsmc-gao-unit": None,
     "dual-dsmc-sat": dict(UAN=0.29, DAN=-0.81, UDTN=0.29, DUTN=-0.50),      # Table 5.1
+    "dual-dsmc-sat-unit": None,
     # beyond the thesis (its recommendation 6.2.5): the receding-horizon laws
     "mpc": None,
     "wheel-mpc": None,
