@@ -3,10 +3,10 @@ accept.  A controller named as the thesis names it is built from the design data
 prints (`slom_mj.thesis`): the weights, poles and bounds, and where the thesis prints them,
 the Taylor model of 4.4, the saturation laws' K and phi and the switching matrix of (5.4).
 The project's own variants carry names of their own and no thesis basin: `dsmc-sat-deadbeat`
-(K and phi by (3.43) from the gamma computed on the design engine), `wheel-optimal-own` (the
-Taylor model computed on the design engine), `wheel-optimal-wr` (a rotor speed bound),
-`dual-pole` (scipy's placement), `dual-dsmc-gao-unit` and `dual-dsmc-sat-unit` (a switching
-matrix scaled to G B = I)."""
+and `wheel-dsmc-sat-deadbeat` (K and phi by (3.43) from the gamma computed on the design
+engine), `wheel-optimal-own` (the Taylor model computed on the design engine),
+`wheel-optimal-wr` (a rotor speed bound), `dual-pole` (scipy's placement),
+`dual-dsmc-gao-unit` and `dual-dsmc-sat-unit` (a switching matrix scaled to G B = I)."""
 from __future__ import annotations
 
 import numpy as np
@@ -141,7 +141,17 @@ def wheel_dsmc_gao(ctx: DesignContext):
 
 @register("wheel-dsmc-sat", inputs=CH4, chapter=4)
 def wheel_dsmc_sat(ctx: DesignContext):
-    """Sliding mode of 4.5, the saturation law with gamma by the algorithm of 3.5.3."""
+    """Sliding mode of 4.5, the saturation law with the printed K = 0.3120, phi = 1.7601
+    of 4.5 (gamma = 0.31 as printed)."""
+    G = dsmc_switching(ctx, thesis.WHEEL_LQR_Q, thesis.WHEEL_LQR_R, 3)
+    return SaturationDSMC(ctx.design, G, thesis.DISTURBANCE_BOUND, eps=thesis.SATURATION_EPS, name=ctx.name,
+                          **thesis.WHEEL_SATURATION_LAW)
+
+
+@register("wheel-dsmc-sat-deadbeat", inputs=CH4, chapter=4)
+def wheel_dsmc_sat_deadbeat(ctx: DesignContext):
+    """This project's variant of wheel-dsmc-sat: gamma by the algorithm of 3.5.3 on the
+    design engine and K, phi from it by (3.43) with equality."""
     G = dsmc_switching(ctx, thesis.WHEEL_LQR_Q, thesis.WHEEL_LQR_R, 3)
     return SaturationDSMC(ctx.design, G, ctx.gamma(G), eps=thesis.SATURATION_EPS, name=ctx.name)
 

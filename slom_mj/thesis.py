@@ -166,6 +166,7 @@ BASINS = {
     "wheel-optimal-wr": None,
     "wheel-dsmc-gao": dict(UAN=0.29, DAN=-0.50, UDTN=0.33, DUTN=-0.77),     # Table 4.4
     "wheel-dsmc-sat": dict(UAN=0.29, DAN=-0.50, UDTN=0.33, DUTN=-0.81),     # Table 4.4
+    "wheel-dsmc-sat-deadbeat": None,
     "dual-pole": None,
     "dual-pole-thesis": dict(UAN=0.31, DAN=-0.80, UDTN=0.33, DUTN=-0.75),   # 5.3
     "dual-dsmc-gao": dict(UAN=0.30, DAN=-0.85, UDTN=0.33, DUTN=-0.54),      # Table 5.1

@@ -90,6 +90,14 @@ TOL: dict[str, dict[str, Tol]] = {
     "dual_59_poles": {   # (5.9): the closed-loop poles of a gain placing 0.5, 0.6, 0.2
         "thesis": Tol(abs=2e-3, why="the printed gain's 4 decimals move the poles by up to 2e-3"),
     },
+    "dual_54_pole": {    # (5.4): the sliding pole of a switching matrix on the printed (A, B)
+        "thesis": Tol(abs=1e-3, why="1e-3: the printed G gives 0.6004 (its own 4-decimal rounding moves "
+                      "that by 5e-5; the rest is the rounding of the printed A and B it was designed on)"),
+    },
+    "dual_54_surface": {  # (5.4): the printed G's sliding line against ours
+        "thesis": Tol(abs=1e-3, why="1e-3 rad: the two lines differ by 3e-4 rad, the printed G's "
+                      "4-decimal rounding moves its line by 1e-4"),
+    },
 }
 
 
@@ -180,16 +188,23 @@ KNOWN: dict[str, Known] = {
         "0.344 m where the thesis prints 0.33."),
 }
 
-def basin_known(row: dict, thesis_value: float, criterion: str, resolution: float) -> str | None:
+def basin_known(row: dict, thesis_value: float, criterion: str, resolution: float,
+                twin: dict | None = None) -> str | None:
     """The KNOWN reason (a key of KNOWN) that explains a basin row's difference from the
-    thesis, or None.  `row`: a row of the basin search."""
+    thesis, or None.  `row`: a row of the basin search; `twin`: the same controller,
+    disturbance and engine under the no-saturation criterion.  A converge row whose input
+    clips is KNOWN as `criterion` only where its twin agrees with the thesis (or is itself
+    KNOWN): only then does the criterion explain the difference."""
     if row.get("all_max_hops"):
         return "chattering"
     limit = row.get("up_step_limit")
     if (limit is not None and row["height"] > 0 and thesis_value >= UP_STEP_LIMIT_THESIS
             and row["height"] >= limit - max(resolution, UP_STEP_LIMIT_BAND) - 1e-12):
         return "up_step_limit"     # both at their geometric limits
-    if criterion == "converge" and row.get("best_clipped") and abs(row["height"]) > abs(thesis_value):
+    if (criterion == "converge" and row.get("best_clipped") and abs(row["height"]) > abs(thesis_value)
+            and twin is not None
+            and (basin_tol(thesis_value, resolution).ok(twin["height"], thesis_value)
+                 or basin_known(twin, thesis_value, "no-saturation", resolution) is not None)):
         return "criterion"
     return None
 

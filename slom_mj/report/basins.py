@@ -1,5 +1,6 @@
 """The report's basin tables: every controller the thesis tabulates, on each engine, under
-both criteria, from the basin tool's resumable stores in the output folder."""
+both criteria, from the basin tool's resumable stores in the output folder; and, in tables of
+their own without thesis values, this project's variants of those controllers."""
 from __future__ import annotations
 
 import os
@@ -16,8 +17,13 @@ BASIN_TABLES = [("ch3", "Tables 3.2-3.4: chapter 3's basins", ("lqr", "pole", "c
                                                                 "dsmc-sat")),
                 ("ch4", "Tables 4.3-4.4: chapter 4's basins", ("wheel-lqr", "wheel-optimal", "wheel-dsmc-gao",
                                                                 "wheel-dsmc-sat")),
-                ("ch5", "Table 5.1 and section 5.3: chapter 5's basins", ("dual-pole", "dual-pole-thesis",
-                                                                          "dual-dsmc-gao", "dual-dsmc-sat"))]
+                ("ch5", "Table 5.1 and section 5.3: chapter 5's basins", ("dual-pole-thesis", "dual-dsmc-gao",
+                                                                          "dual-dsmc-sat"))]
+# This project's own variants (no thesis value: the thesis ran the controllers above), by
+# the section whose controllers they vary.
+OWN_VARIANTS = {"ch3": ("dsmc-sat-deadbeat",),
+                "ch4": ("wheel-optimal-own", "wheel-dsmc-sat-deadbeat"),
+                "ch5": ("dual-pole", "dual-dsmc-gao-unit", "dual-dsmc-sat-unit")}
 
 
 def basins(engines, controllers, resolution: float, workers: int, out: str) -> dict:
@@ -48,6 +54,7 @@ def basins(engines, controllers, resolution: float, workers: int, out: str) -> d
 
 def basin_tables(rows: dict, engines, resolution: float) -> dict[str, list[Table]]:
     out: dict[str, list[Table]] = {}
+    twins = {(r["controller"], r["disturbance"], r["engine"]): r for r in rows.get("no-saturation", [])}
     for anchor, caption, ctrls in BASIN_TABLES:
         for criterion, found in rows.items():
             by = {(r["controller"], r["disturbance"], r["engine"]): r for r in found}
@@ -61,8 +68,23 @@ def basin_tables(rows: dict, engines, resolution: float) -> dict[str, list[Table
                     th = next((r["thesis"] for r in cells.values() if r), None)
                     if th is None:
                         continue
-                    known = {e: basin_known(r, th, criterion, resolution) for e, r in cells.items() if r}
+                    known = {e: basin_known(r, th, criterion, resolution, twins.get((c, d, e)))
+                             for e, r in cells.items() if r}
                     t.add(f"{c}, {d}", th, {e: r["height"] for e, r in cells.items() if r},
                           {e: basin_tol(th, resolution) for e in engines}, known)
+            out.setdefault(anchor, []).append(t)
+    for anchor, ctrls in OWN_VARIANTS.items():
+        for criterion, found in rows.items():
+            by = {(r["controller"], r["disturbance"], r["engine"]): r for r in found}
+            present = [c for c in ctrls if any(k[0] == c for k in by)]
+            if not present:
+                continue
+            t = Table(f"This project's own variants (no thesis value), criterion {criterion} "
+                      "(largest surviving step H, m)", list(engines))
+            for c in present:
+                for d in ("UAN", "DAN", "UDTN", "DUTN"):
+                    values = {e: by[c, d, e]["height"] for e in engines if (c, d, e) in by}
+                    if values:
+                        t.add(f"{c}, {d}", None, values, {})
             out.setdefault(anchor, []).append(t)
     return out

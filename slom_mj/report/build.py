@@ -16,7 +16,7 @@ from ..cli import CLIError, Parser, check_output_folder, entry, negative_values,
 from ..engines import ENGINES
 from ..params import Params
 from ..tolerances import KNOWN
-from .basins import BASIN_TABLES, basin_tables, basins
+from .basins import BASIN_TABLES, OWN_VARIANTS, basin_tables, basins
 from .chapters import chapter2, designs
 from .rows import FAIL, KNOWN_, PASS, Section
 from .page import write_html, write_markdown
@@ -81,7 +81,8 @@ def build_report(out: str, engines=ENGINES, resolution: float = 0.001, workers: 
     t0 = time.time()
     engines = list(engines)
     sections = [chapter2(engines, quick)] + designs(engines)
-    controllers = QUICK_CONTROLLERS if quick else tuple(c for _, _, cs in BASIN_TABLES for c in cs)
+    controllers = QUICK_CONTROLLERS if quick else (tuple(c for _, _, cs in BASIN_TABLES for c in cs)
+                                                   + tuple(c for cs in OWN_VARIANTS.values() for c in cs))
     rows = basins(engines, controllers, resolution, workers, out)
     by_anchor = {s.anchor: s for s in sections}
     for anchor, tables in basin_tables(rows, engines, resolution).items():

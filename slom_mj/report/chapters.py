@@ -79,7 +79,7 @@ def designs(engines) -> list[Section]:
     from ..controllers.catalog import dominant, dsmc_switching
     from ..controllers.linear import lqr_gain, measurement_row, observer_gain, placement_gain
     from ..controllers.registry import DesignContext
-    from ..controllers.sliding import canonical_transform, disturbance_bound, switching_vector
+    from ..controllers.sliding import canonical_transform, disturbance_bound, switching_matrix, switching_vector
     from ..analysis import ReturnMap, fixed_point, linearize
     from ..engines import make_engine
     from ..stride import Inputs
@@ -117,8 +117,15 @@ def designs(engines) -> list[Section]:
         d, rmap = design_model(e)
         Ge = dsmc_switching(DesignContext("dsmc-sat", e, Params(), d), thesis.LQR_Q, thesis.LQR_R, 2)
         gamma, _, _ = disturbance_bound(rmap, d.x_bar, d.u_bar, Ge)
-        t353.add(f"gamma ({e} map)", thesis.DISTURBANCE_BOUND, {e: gamma},
+        t353.add(f"gamma, 3.5.3's switching vector ({e} map)", thesis.DISTURBANCE_BOUND, {e: gamma},
                  {e: TOL["gamma_353"][e]}, {e: "gamma"})
+        # the same algorithm with chapter 4's switching vector (4.5), on the wheel's map
+        d4, rmap4 = design_model(e, inputs=("tau",))
+        G4 = dsmc_switching(DesignContext("wheel-dsmc-sat", e, Params(), d4), thesis.WHEEL_LQR_Q,
+                            thesis.WHEEL_LQR_R, 3)
+        gamma4, _, _ = disturbance_bound(rmap4, d4.x_bar, d4.u_bar, G4)
+        t353.add(f"gamma, 4.5's switching vector ({e} map)", thesis.DISTURBANCE_BOUND, {e: gamma4},
+                 {e: TOL["gamma_353"][e]})
     ch3.tables = [t37, t31, t353]
     ch4 = Section("ch4", "Chapter 4: the reaction wheel")
     t41 = Table("Table 4.1: B of the rotor torque, per torque profile", list(engines))
@@ -159,5 +166,17 @@ def designs(engines) -> list[Section]:
         ev = np.sort(np.linalg.eigvals(A - thesis.DUAL_B @ Kd).real)
         for i, p in enumerate(np.sort(thesis.DUAL_POLES)):
             t59.add(f"closed-loop pole {i + 1} [{name}]", p, {name: ev[i]}, {name: TOL["dual_59_poles"]["thesis"]})
-    ch5.tables = [t59]
+    t54 = Table("(5.4): the printed switching matrix G on the printed (A, B): the pole left on s = 0, "
+                "and the surface beside ours (scaled to G B = I)", [PRINTED])
+    Gp = thesis.DUAL_SWITCHING_MATRIX
+    Gu, _, _ = switching_matrix(A, thesis.DUAL_B, thesis.DUAL_SLIDING_POLE)
+    for name, Gs in (("printed G", Gp), ("G B = I", Gu)):
+        N = np.linalg.svd(Gs)[2][-1]                  # the surface s = 0: G's null space
+        Acl = A - thesis.DUAL_B @ np.linalg.solve(Gs @ thesis.DUAL_B, Gs @ A)
+        t54.add(f"sliding pole [{name}]", thesis.DUAL_SLIDING_POLE, {PRINTED: float(N @ Acl @ N)},
+                {PRINTED: TOL["dual_54_pole"]["thesis"]})
+    Np, Nu = (np.linalg.svd(Gs)[2][-1] for Gs in (Gp, Gu))
+    t54.add("angle between the two sliding lines (the null spaces of G), rad", 0.0,
+            {PRINTED: float(np.arccos(min(1.0, abs(Np @ Nu))))}, {PRINTED: TOL["dual_54_surface"]["thesis"]})
+    ch5.tables = [t59, t54]
     return [ch3, ch4, ch5]
