@@ -195,7 +195,7 @@ def fig_wheel_response(out):
 def fig_dual_response(out):
     from .terrain import Terrain
     runs = [(f"{c}, {name}", name, c, Terrain("DAN", -0.5)) for name in ENGINES
-            for c in ("dual-pole", "dual-dsmc-sat")]
+            for c in ("dual-pole-thesis", "dual-dsmc-sat")]
     _responses(out, runs, "Both actuators after a -0.5 m DAN step (section 5.3, Table 5.1)", n_states=4)
 
 

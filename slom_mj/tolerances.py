@@ -140,21 +140,29 @@ class Known:
 
 KNOWN: dict[str, Known] = {
     "criterion": Known(
-        "its input clips: the thesis counts that as failing (see the no-saturation criterion)",
+        "its input clips, and under the no-saturation criterion the same cell agrees with the thesis",
         "Basins and the no-saturation criterion",
         "The thesis's basin tables are basins within the operating limits.  Counted with the "
-        "convergence criterion (3.6) alone, a run whose retraction clips at 0 or 0.2 m may still "
-        "converge, and the hopper survives deeper pits (the LQR's DUTN basin is -0.085 m, "
-        "against the printed -0.065 m).  Under the no-saturation criterion (a run whose input "
-        "ever reaches its limit, or whose rotor exceeds 1080 rpm, fails) the LQR column of "
-        "Table 3.3 is reproduced exactly."),
+        "convergence criterion (3.6) alone, a run whose retraction clips at 0 or 0.2 m (or whose "
+        "torque reaches 4 N m) may still converge, and the hopper survives larger steps (the "
+        "LQR's DUTN basin is -0.085 m, against the printed -0.065 m).  Under the no-saturation "
+        "criterion (a run whose input ever reaches its limit, or whose rotor exceeds 1080 rpm, "
+        "fails) the LQR column of Table 3.3 is reproduced exactly.  A converge row is marked "
+        "KNOWN for this reason only where the same controller, disturbance and engine under "
+        "no-saturation passes (or is itself KNOWN): there the clipping is what makes the "
+        "difference.  Where the no-saturation row fails too, the converge row is a FAIL."),
     "gamma": Known(
-        "the thesis's own algorithm gives 0.0965 on the rigid-body model, not 0.31",
+        "with 3.5.3's own switching vector the algorithm gives 0.0965; the printed 0.31 is its bound "
+        "for 4.5's vector (next row)",
         "The disturbance bound gamma of 3.5.3",
         "gamma is the largest |G dx| over one stride from the fixed point for each step height "
-        "in -0.75:0.01:0.33.  That algorithm gives 0.0965 (at H = -0.75 m) on the rigid-body "
-        "model; the printed 0.31 could not be reproduced.  The sliding-mode laws use the "
-        "computed bound."),
+        "in -0.75:0.01:0.33.  With chapter 3's switching vector G = [0.5052, -0.0173, 0.3369] "
+        "that algorithm gives 0.0965 (at H = -0.75 m) on the rigid-body model; with chapter 4's "
+        "switching vector (4.5) it gives 0.308 on the wheel's map (0.307 with the printed vector), "
+        "the printed 0.31.  So the thesis printed the wheel's gamma in 3.5.3 and used it again "
+        "in 4.5 and 5.4 ('as mentioned in Section 3.5.3, gamma = 0.31').  The thesis's "
+        "saturation laws run on their printed K and phi, which need no gamma; this project's "
+        "variants dsmc-sat-deadbeat and wheel-dsmc-sat-deadbeat use the computed bound."),
     "square_wave": Known(
         "the thesis gives no formula for its square wave; a zero-mean +tau/-tau wave gives about a third",
         "Table 4.1's square wave",
@@ -165,19 +173,27 @@ KNOWN: dict[str, Known] = {
         "was found that gives the printed column."),
     "non_unique": Known(
         "multi-input pole placement is not unique: another gain places the same poles",
-        "The non-unique (5.9) and (5.4)",
+        "The non-unique (5.9), and the scale of (5.4)",
         "With two inputs, many gains place the poles 0.5, 0.6, 0.2; scipy's robust placement "
-        "returns a different one than the printed (5.9), and the switching matrix of (5.4) "
-        "depends on the same choice.  The report compares the closed-loop poles, which are "
-        "unique, and shows the gains side by side."),
+        "returns a different one than the printed (5.9).  The report compares the closed-loop "
+        "poles, which are unique, and shows the gains side by side; dual-pole-thesis runs the "
+        "printed gain, dual-pole this project's.  The switching matrix of (5.4) is a different "
+        "matter: its sliding line (the null space of G) is unique for the pole 0.6, and the "
+        "printed G and one scaled to G B = I share it (3e-4 rad apart); they differ in scale "
+        "(the printed G B is about [[-12.06, -0.15], [0, 0.48]]), which sets what the printed "
+        "eps, q, K and phi act on.  The chapter 5 sliding laws run on the printed G."),
     "chattering": Known(
-        "Gao's reaching law chatters by design: its basin is judged within a band, not at 1e-4",
+        "every run chatters beyond the band the law's convergence is judged in",
         "Gao's chattering",
-        "Gao's reaching law (section 3.5.2) keeps the state in a small limit cycle: on the "
-        "rigid-body model s settles into +-7.6e-5 and max|x - xbar| near 3e-3, so the 1e-4 "
-        "criterion (3.6) is never met.  Its runs converge here when they stay within 5e-3 "
-        "(5e-2 rad/s for w_r) for 10 hops; a controller whose every run reaches max_hops has "
-        "no basin under any criterion."),
+        "Gao's reaching law (section 3.5.2) keeps s in its quasi-sliding band |s_i| <= "
+        "2 eps_i tau / (2 - q_i tau) and the state in a small limit cycle, so the 1e-4 "
+        "criterion (3.6) is never met.  Its runs converge here when they stay for 10 hops within "
+        "5e-3 (5e-2 rad/s for w_r), or within the band the law's own quasi-sliding band implies "
+        "(QSMB_i / |G_i|) where that is wider.  Measured after a 1 cm UAN step on the rigid-body "
+        "model: chapter 3's law chatters with s +-7.6e-5 and max|x - xbar| near 3e-3 (its own "
+        "band 2.5e-4); chapter 5's on the printed G of (5.4) with ldot +-5.9e-3 m/s inside its "
+        "band of 1.1e-2.  A row is KNOWN for this reason only when every run of its search "
+        "reached max_hops."),
     "up_step_limit": Known(
         "the geometric up-step limit: the foot is 0.344 m up when phase 2 ends (thesis: about 0.335 m)",
         "The geometric 0.344 m up-step limit",
@@ -187,6 +203,19 @@ KNOWN: dict[str, Known] = {
         "but miss (4.12)'s printed B_tau by 2.5 %.  Up-step basins that reach the limit read "
         "0.344 m where the thesis prints 0.33."),
 }
+
+@dataclass(frozen=True)
+class Open:
+    """A difference that stays a FAIL: the rows it covers ("controller, disturbance") and
+    what was tried and ruled out, so a reader sees the work, not only the gap."""
+
+    rows: tuple
+    title: str
+    text: str
+
+
+OPEN: dict[str, Open] = {}
+
 
 def basin_known(row: dict, thesis_value: float, criterion: str, resolution: float,
                 twin: dict | None = None) -> str | None:

@@ -64,6 +64,28 @@ def test_quick_report_page_and_summary(quick_report):
     assert all(r["cells"]["reference"]["status"] == "PASS" for t in ch2[:3] for r in t["rows"])
 
 
+def criterion_twins(report) -> list[tuple[str, str, str]]:
+    """(item, column, the no-saturation twin's status) of every converge basin cell that is
+    KNOWN for the `criterion` reason."""
+    tables = {t["caption"]: t for s in report["sections"] for t in s["tables"]}
+    out = []
+    for caption, t in tables.items():
+        if "criterion converge" not in caption:
+            continue
+        twin = {r["item"]: r for r in tables[caption.replace("criterion converge", "criterion no-saturation")]["rows"]}
+        for r in t["rows"]:
+            for col, cell in r["cells"].items():
+                if cell["known"] == "criterion":
+                    out.append((r["item"], col, twin[r["item"]]["cells"][col]["status"]))
+    return out
+
+
+def test_every_criterion_known_has_a_no_saturation_twin_that_is_not_a_fail(quick_report):
+    twins = criterion_twins(quick_report[2])
+    assert twins                                   # the LQR's DAN and DUTN, at least
+    assert all(status in ("PASS", "KNOWN") for _, _, status in twins), twins
+
+
 def test_chromium_draws_the_tables(quick_report, tmp_path):
     out, _, report = quick_report
     chromium = shutil.which("chromium") or shutil.which("chromium-browser")
@@ -91,7 +113,8 @@ def test_tolerance_rules():
     row = dict(height=0.344, up_step_limit=0.3449, all_max_hops=False, best_clipped=False)
     assert basin_known(row, 0.33, "converge", 0.001) == "up_step_limit"
     assert basin_known(row, 0.29, "converge", 0.001) is None          # the thesis is below its limit
-    assert basin_known(dict(row, best_clipped=True), 0.29, "converge", 0.001) == "criterion"
+    assert basin_known(dict(row, best_clipped=True), 0.29, "converge", 0.001, dict(row, height=0.29)) == "criterion"
+    assert basin_known(dict(row, best_clipped=True), 0.29, "converge", 0.001, dict(row, height=0.25)) is None
     assert basin_known(dict(row, best_clipped=True), 0.29, "no-saturation", 0.001) is None
     assert set(KNOWN) >= {"criterion", "gamma", "square_wave", "non_unique", "chattering", "up_step_limit"}
     assert all(tol.why for per in TOL.values() for tol in per.values())

@@ -15,7 +15,7 @@ from .. import __version__
 from ..cli import CLIError, Parser, check_output_folder, entry, negative_values, user_errors
 from ..engines import ENGINES
 from ..params import Params
-from ..tolerances import KNOWN
+from ..tolerances import KNOWN, OPEN
 from .basins import BASIN_TABLES, OWN_VARIANTS, basin_tables, basins
 from .chapters import chapter2, designs
 from .rows import FAIL, KNOWN_, PASS, Section
@@ -98,7 +98,8 @@ def build_report(out: str, engines=ENGINES, resolution: float = 0.001, workers: 
                 software=_versions(), wall_s=wall, render=frame, render_caption=frame_caption)
     counts = summary(sections)
     report = dict(meta=meta, summary=counts, sections=[dataclasses.asdict(s) for s in sections],
-                  known={k: dataclasses.asdict(v) for k, v in KNOWN.items()})
+                  known={k: dataclasses.asdict(v) for k, v in KNOWN.items()},
+                  open={k: dataclasses.asdict(v) for k, v in OPEN.items()})
     with open(os.path.join(out, "report.json"), "w") as fh:
         json.dump(report, fh, indent=1, default=float)
     write_html(report, os.path.join(out, "index.html"))

@@ -87,6 +87,9 @@ def write_html(report: dict, path: str) -> None:
     out.append("<h2 id='known'>Known differences</h2>")
     for key, k in report["known"].items():
         out.append(f"<h3 id='known-{key}'>{e(k['title'])}</h3><p><b>{e(k['line'])}.</b> {e(k['text'])}</p>")
+    for key, o in report.get("open", {}).items():
+        out.append(f"<h3 id='open-{key}'>Not explained (FAIL): {e(o['title'])}</h3>"
+                   f"<p><b>Rows: {e(', '.join(o['rows']))}.</b> {e(o['text'])}</p>")
     out.append("</body></html>")
     with open(path, "w") as fh:
         fh.write("\n".join(out))
@@ -123,5 +126,8 @@ def write_markdown(report: dict, path: str) -> None:
     out += ["## Known differences", ""]
     for key, k in report["known"].items():
         out += [f"### {k['title']}", f'<a id="{key}"></a>', "", f"**{k['line']}.** {k['text']}", ""]
+    for key, o in report.get("open", {}).items():
+        out += [f"### Not explained (FAIL): {o['title']}", f'<a id="open-{key}"></a>', "",
+                f"**Rows: {', '.join(o['rows'])}.** {o['text']}", ""]
     with open(path, "w") as fh:
         fh.write("\n".join(out))
