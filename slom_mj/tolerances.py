@@ -214,7 +214,23 @@ class Open:
     text: str
 
 
-OPEN: dict[str, Open] = {}
+OPEN: dict[str, Open] = {
+    "ch3_up_steps": Open(
+        ("dsmc-gao, UAN", "dsmc-gao, UDTN", "dsmc-sat, UAN", "dsmc-sat, UDTN"),
+        "Table 3.4's up-steps of the sliding-mode laws",
+        "Both laws come out near the LQR (UAN 0.048 and 0.052 m, UDTN 0.032 and 0.033 m: on "
+        "both engines under the converge criterion, and the same under no-saturation on the "
+        "reference engine; the LQR's 0.044 / 0.031 m match Table 3.3), "
+        "below the printed 0.052 / 0.066 and 0.035 / 0.044 m.  Beyond the edge every run falls the "
+        "same way: after landing on the step the law asks for a negative retraction to shed "
+        "the energy the step added, the input clips at Delta s = 0 and the hopper loses its "
+        "hop within about nine strides.  Ruled out, on the reference engine at 1 mm: the design "
+        "model (on the printed (A, B) of (2.20) the edges are the same), max_hops (400 hops: "
+        "the same), islands beyond the edge (every height up to 0.075 m UAN and 0.050 m UDTN "
+        "falls), Gao's chatter band (1e-2 instead of 5e-3: the same) and the engine (MuJoCo "
+        "gives the same edges under the converge criterion).  With this project's earlier K and phi (dsmc-sat-deadbeat) the "
+        "saturation law's up-steps were lower still (0.044, 0.031 m)."),
+}
 
 
 def basin_known(row: dict, thesis_value: float, criterion: str, resolution: float,

@@ -4,8 +4,9 @@ variants keep their own names, their own designs and the basins they gave before
 
 The basins are checked at their edges: one run inside the thesis's number by the stated
 bound survives the step (converging, the input never at its limits: the no-saturation
-criterion), one run beyond it does not.  Each run is one closed loop, so the checks take
-seconds; the searches that find the edges at 1 mm are the report's (python -m slom_mj.report)."""
+criterion), one run beyond it does not, on both engines.  Each run is one closed loop, so
+the checks take seconds; the searches that find the edges at 1 mm are the report's
+(python -m slom_mj.report)."""
 from __future__ import annotations
 
 import numpy as np
@@ -108,7 +109,6 @@ def test_printed_designs_reach_the_thesis_basins_on_the_reference(name, disturba
     assert not survives(name, "reference", disturbance, beyond), beyond
 
 
-@pytest.mark.slow
 @pytest.mark.parametrize("name, disturbance, th, bound", EDGES)
 def test_printed_designs_reach_the_thesis_basins_on_mujoco(name, disturbance, th, bound):
     inside, beyond = th + bound * np.sign(-th), th - (bound + 0.001) * np.sign(-th)
@@ -123,6 +123,8 @@ def test_dual_dsmc_gao_has_a_basin_on_the_printed_switching_matrix():
     for d, H in (("UAN", 0.05), ("DAN", -0.05), ("UDTN", 0.05), ("DUTN", -0.05)):
         assert survives("dual-dsmc-gao", "reference", d, H), d
         assert not survives("dual-dsmc-gao-unit", "reference", d, H), d
+    for d, H in (("UAN", 0.05), ("DAN", -0.05), ("UDTN", 0.05)):
+        assert survives("dual-dsmc-gao", "mujoco", d, H), d
 
 
 # --- the own variants keep their basins -------------------------------------------------------
