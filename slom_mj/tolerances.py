@@ -230,6 +230,33 @@ OPEN: dict[str, Open] = {
         "falls), Gao's chatter band (1e-2 instead of 5e-3: the same) and the engine (MuJoCo "
         "gives the same edges under the converge criterion).  With this project's earlier K and phi (dsmc-sat-deadbeat) the "
         "saturation law's up-steps were lower still (0.044, 0.031 m)."),
+    "ch4_ch5_up_steps": Open(
+        ("wheel-lqr, UAN", "wheel-optimal, UAN", "wheel-dsmc-sat, UAN", "dual-dsmc-gao, UAN", "dual-dsmc-sat, UAN"),
+        "The up-steps of chapters 4 and 5 below the geometric limit",
+        "Under no-saturation on the reference engine: wheel-lqr 0.304 m (thesis 0.29), "
+        "wheel-optimal 0.278 m (0.29), wheel-dsmc-sat 0.245 m (0.29; its printed K, phi of 4.5: "
+        "with K, phi by (3.43) from the computed gamma, wheel-dsmc-sat-deadbeat, it reaches 0.301 "
+        "m), dual-dsmc-gao 0.256 m (0.30), dual-dsmc-sat 0.254 m (0.29).  Under the converge "
+        "criterion they all reach the geometric limit (0.344 m), so the edge is where an input "
+        "first reaches its limit (the rotor's 4 N m or 1080 rpm, or the retraction's 0 m).  "
+        "Ruled out: the engine for the chapter 5 laws (MuJoCo gives dual-dsmc-gao 0.256 m, the "
+        "same).  Not examined here: which limit ends each run first, and the thesis's own "
+        "foot height at the end of phase 2 ('about 0.335 m', 1 cm below this project's), "
+        "which moves where the retraction's schedule puts the landing."),
+    "ch4_ch5_down_steps": Open(
+        ("wheel-dsmc-gao, DAN", "wheel-dsmc-sat, DAN", "wheel-dsmc-sat, DUTN", "dual-pole-thesis, DAN",
+         "dual-pole-thesis, DUTN", "dual-dsmc-gao, DAN", "dual-dsmc-gao, DUTN", "dual-dsmc-sat, DAN",
+         "dual-dsmc-sat, DUTN"),
+        "Deeper down-steps than the thesis's in chapters 4 and 5",
+        "Under no-saturation on the reference engine the hopper survives deeper steps than "
+        "printed: wheel-dsmc-gao DAN -0.641 m (thesis -0.50), wheel-dsmc-sat -0.853 / -0.853 m "
+        "(-0.50 / -0.81), dual-pole-thesis -0.859 / -0.859 m (-0.80 / -0.75), dual-dsmc-gao "
+        "-0.872 / -0.872 m (-0.85 / -0.54), dual-dsmc-sat -0.836 / -0.824 m (-0.81 / -0.50); "
+        "MuJoCo gives the same DAN edges where checked (dual-dsmc-sat -0.836 m).  The "
+        "laws' printed design data are used throughout.  Not yet examined: the landing's "
+        "friction (these engines land without slip, as the thesis assumes, while a hard "
+        "landing below about -0.45 m needs a friction ratio |P_x / P_y| near 2 or more, which "
+        "Params.mu can bound)."),
 }
 
 
