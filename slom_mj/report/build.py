@@ -16,8 +16,8 @@ from ..cli import (CLIError, Parser, add_workers, check_output_folder, entry, ne
                    workers_from)
 from ..engines import ENGINES
 from ..params import Params
-from ..tolerances import KNOWN
-from .basins import BASIN_TABLES, basin_tables, basins
+from ..tolerances import KNOWN, OPEN
+from .basins import BASIN_TABLES, OWN_VARIANTS, basin_tables, basins
 from .chapters import chapter2, designs
 from .rows import FAIL, KNOWN_, PASS, Section
 from .page import write_html, write_markdown
@@ -82,7 +82,8 @@ def build_report(out: str, engines=ENGINES, resolution: float = 0.001, workers: 
     t0 = time.time()
     engines = list(engines)
     sections = [chapter2(engines, quick)] + designs(engines)
-    controllers = QUICK_CONTROLLERS if quick else tuple(c for _, _, cs in BASIN_TABLES for c in cs)
+    controllers = QUICK_CONTROLLERS if quick else (tuple(c for _, _, cs in BASIN_TABLES for c in cs)
+                                                   + tuple(c for cs in OWN_VARIANTS.values() for c in cs))
     rows = basins(engines, controllers, resolution, workers, out)
     by_anchor = {s.anchor: s for s in sections}
     for anchor, tables in basin_tables(rows, engines, resolution).items():
@@ -102,7 +103,8 @@ def build_report(out: str, engines=ENGINES, resolution: float = 0.001, workers: 
                 software=_versions(), wall_s=wall, render=frame, render_caption=frame_caption)
     counts = summary(sections)
     report = dict(meta=meta, summary=counts, sections=[dataclasses.asdict(s) for s in sections],
-                  known={k: dataclasses.asdict(v) for k, v in KNOWN.items()})
+                  known={k: dataclasses.asdict(v) for k, v in KNOWN.items()},
+                  open={k: dataclasses.asdict(v) for k, v in OPEN.items()})
     with open(os.path.join(out, "report.json"), "w") as fh:
         json.dump(report, fh, indent=1, default=float)
     write_html(report, os.path.join(out, "index.html"))
