@@ -141,14 +141,14 @@ def _controller(name: str, design: str, engine: str, params: tuple):
 
 
 def plant(engine: str, params: tuple, inputs: tuple, options: tuple = ()):
-    """(design, return map) of the plant engine about its own fixed point (on the engine's
-    default options); the return map's engine, built with `options`, belongs to the calling
-    thread."""
+    """(design, return map) of the plant engine about its own fixed point; the return map's
+    engine, built with the engine `options`, belongs to the calling thread.  The design is
+    the no-slip map's on the engine's defaults; where the plant's own gait differs (the
+    compliant engine with a finite mu, or engine options), its setpoint is moved there."""
     from ..analysis import ReturnMap
-    from ..engines import make_engine
+    from ..engines import RIGID_ENGINES, make_engine
     from ..stride import Inputs
     from ..thesis import NOMINAL_DS
-    from ..engines import RIGID_ENGINES
     if options or (engine not in RIGID_ENGINES and "mu" in dict(params)):
         design = _setpoint(engine, params, inputs, options)
     else:
@@ -190,7 +190,7 @@ def controller(name: str, design: str, engine: str, params: tuple):
 def warm(spec: RunSpec) -> None:
     """Design the plant and the controller of `spec` now (forked workers inherit them)."""
     from ..controllers import PLANT_INPUTS
-    _design(spec.engine, spec.params, PLANT_INPUTS[spec.controller])
+    plant(spec.engine, spec.params, PLANT_INPUTS[spec.controller], spec.engine_options)
     _controller(spec.controller, spec.design, spec.engine, spec.params)
 
 

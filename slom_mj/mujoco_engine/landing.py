@@ -147,8 +147,8 @@ def land_and_stance(dev: Devices, log: StrideLog, ds: float, H: float, t3: float
         fr = max(fr, dev.friction_ratio())
     # The take-off (l = L_to) inside the last step, by cubic Hermite interpolation: in q with
     # the velocities at both ends, in v with the accelerations (MuJoCo's stored velocity is
-    # half a step behind: v(t) = v_stored + dt/2 a).  A linear reading of the step would
-    # leave a jump of about 1e-4 in ldot wherever the stance gains a step.
+    # half a step behind: v(t) = v_stored + dt/2 a).  A linear reading of the step left a
+    # jump of about 7e-4 in ldot wherever the stance gained a step (Delta s = 0.15 m).
     a0 = d.qacc.copy()
     v0 = v0_s + 0.5 * dt * a0
     q1 = d.qpos.copy()
