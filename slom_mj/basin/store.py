@@ -103,9 +103,11 @@ class Store:
         os.fsync(self._fh.fileno())
 
     def add(self, rec: dict) -> None:
-        self.records[rec["key"]] = rec
+        """Write the record, then count it: an interrupt in between leaves the file with one
+        more record than the count, never one fewer (what a message says is recorded is)."""
         if self._fh is not None:
             self._append(rec)
+        self.records[rec["key"]] = rec
 
     def close(self) -> None:
         if self._fh is not None:
