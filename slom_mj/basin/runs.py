@@ -145,10 +145,7 @@ def plant(engine: str, params: tuple, inputs: tuple, options: tuple = ()):
     engine, built with the engine `options`, belongs to the calling thread.  The design is
     the no-slip map's on the engine's defaults; where the plant's own gait differs (the
     compliant engine with a finite mu, or engine options), its setpoint is moved there."""
-    from ..analysis import ReturnMap
-    from ..engines import RIGID_ENGINES, make_engine
-    from ..stride import Inputs
-    from ..thesis import NOMINAL_DS
+    from ..engines import RIGID_ENGINES
     if options or (engine not in RIGID_ENGINES and "mu" in dict(params)):
         design = _setpoint(engine, params, inputs, options)
     else:
@@ -156,9 +153,17 @@ def plant(engine: str, params: tuple, inputs: tuple, options: tuple = ()):
     maps = _local.__dict__.setdefault("maps", {})
     key = (engine, params, inputs, options)
     if key not in maps:
-        maps[key] = ReturnMap(make_engine(engine, Params(**dict(params)), **dict(options)), inputs,
-                              Inputs(ds=NOMINAL_DS))
+        maps[key] = _plant_map(engine, params, inputs, options)
     return design, maps[key]
+
+
+def _plant_map(engine: str, params: tuple, inputs: tuple, options: tuple):
+    """A return map over a new engine of the plant (its Params and engine options)."""
+    from ..analysis import ReturnMap
+    from ..engines import make_engine
+    from ..stride import Inputs
+    from ..thesis import NOMINAL_DS
+    return ReturnMap(make_engine(engine, Params(**dict(params)), **dict(options)), inputs, Inputs(ds=NOMINAL_DS))
 
 
 @functools.lru_cache(maxsize=8)
@@ -169,14 +174,10 @@ def _setpoint(engine: str, params: tuple, inputs: tuple, options: tuple):
     and regulate about the plant's own gait; where the plant has none, the default stays."""
     import dataclasses
 
-    from ..analysis import FixedPointError, ReturnMap, fixed_point
-    from ..engines import make_engine
-    from ..stride import Inputs
-    from ..thesis import NOMINAL_DS
+    from ..analysis import FixedPointError, fixed_point
     default = _design(engine, params, inputs)
-    rmap = ReturnMap(make_engine(engine, Params(**dict(params)), **dict(options)), inputs, Inputs(ds=NOMINAL_DS))
     try:
-        fp = fixed_point(rmap, default.u_bar, x0=default.x_bar)
+        fp = fixed_point(_plant_map(engine, params, inputs, options), default.u_bar, x0=default.x_bar)
     except FixedPointError:
         return default
     return dataclasses.replace(default, x_bar=fp.x, source=f"{default.source}, at the plant's own fixed point")
