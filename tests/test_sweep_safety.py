@@ -71,6 +71,56 @@ def test_dask_worker_with_two_threads_matches_a_serial_run(tmp_path, engine):
     assert all(dask_recs[k] == serial_recs[k] for k in common)
 
 
+def _wait_for(cond, what: str, timeout: float = 300.0) -> None:
+    """Wait on a condition (a file written, a store grown), not on a clock."""
+    deadline = time.time() + timeout
+    while not cond():
+        assert time.time() < deadline, f"gave up waiting for {what}"
+        time.sleep(0.05)
+
+
+def test_lost_dask_scheduler_is_one_line_and_the_store_resumes(tmp_path):
+    """The scheduler killed mid-sweep: one line (no traceback, not the client's reconnection
+    log), every finished run kept, and the resume gives the serial sweep's rows."""
+    sched_file = tmp_path / "scheduler.json"
+    procs = [subprocess.Popen([sys.executable, "-m", "distributed.cli.dask_scheduler", "--port", "0",
+                               "--no-dashboard", "--scheduler-file", str(sched_file)],
+                              stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)]
+    try:
+        _wait_for(lambda: sched_file.exists() and "address" in sched_file.read_text(), "the scheduler")
+        address = json.loads(sched_file.read_text())["address"]
+        procs.append(subprocess.Popen([sys.executable, "-m", "distributed.cli.dask_worker", address,
+                                       "--nthreads", "1", "--no-dashboard"],
+                                      stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL))
+        out = tmp_path / "runs.jsonl"
+        args = ["--engine", "reference", "--controller", "lqr", "--resolution", "0.0005", "--json"]
+        sweep = subprocess.Popen([sys.executable, "-m", "slom_mj.basin", *args, "--scheduler", address,
+                                  "--out", str(out)], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+        _wait_for(lambda: out.exists() and len(out.read_text().splitlines()) >= 4, "four records")
+        procs[0].kill()
+        _, err = sweep.communicate(timeout=300)
+    finally:
+        for p in procs:
+            p.kill()
+            p.wait()
+    assert sweep.returncode == 2, err
+    assert "Traceback" not in err and "ERROR" not in err, err
+    assert err.strip().splitlines()[-1].startswith(
+        "python -m slom_mj.basin: error: lost the Dask scheduler at"), err
+    kept = _records(out)
+    assert len(kept) >= 3
+    resumed = _cli(*args, "--workers", "1", "--out", str(out))
+    serial = _cli(*args, "--workers", "1", "--out", str(tmp_path / "serial.jsonl"))
+    assert resumed.returncode == serial.returncode == 0, resumed.stderr + serial.stderr
+    rows = [[(r["disturbance"], r["height"], r["gaps"]) for r in json.loads(p.stdout)["rows"]]
+            for p in (resumed, serial)]   # (the run counts differ: the store holds speculative runs)
+    assert rows[0] == rows[1]
+    kept_out = {r["key"]: _outcome(r) for r in kept}
+    serial_out = {r["key"]: _outcome(r) for r in _records(tmp_path / "serial.jsonl")}
+    common = set(kept_out) & set(serial_out)
+    assert len(common) >= 2 and all(kept_out[k] == serial_out[k] for k in common)
+
+
 SMALL = ["--engine", "reference", "--controller", "lqr", "--disturbance", "UAN", "--resolution", "0.004",
          "--workers", "1", "--json"]
 

@@ -89,10 +89,38 @@ class PoolExecutor(Executor):
         self.pool.shutdown(cancel_futures=True)
 
 
+class SchedulerLost(CLIError):
+    """The Dask scheduler went away mid-sweep: the runs already stored are kept."""
+
+
+class _DaskHandle:
+    """A Dask future whose result, when the scheduler is lost, is one clear error."""
+
+    def __init__(self, future, lost):
+        self.future, self.lost = future, lost
+
+    def result(self):
+        try:
+            return self.future.result()
+        except Exception as exc:
+            if self.future.status == "cancelled" or _is_lost(exc):
+                raise self.lost(exc) from None
+            raise
+
+
+def _is_lost(exc: BaseException) -> bool:
+    """A cancellation or a closed connection: the scheduler, not the run, failed."""
+    from asyncio import CancelledError as AsyncCancelled
+    from concurrent.futures import CancelledError
+    from distributed.comm.core import CommClosedError
+    return isinstance(exc, (CancelledError, AsyncCancelled, CommClosedError, OSError, TimeoutError))
+
+
 class DaskExecutor(Executor):
     """The workers of a Dask scheduler at `address`."""
 
     def __init__(self, address: str, timeout: float = 10.0):
+        self.address = address
         try:
             from distributed import Client
         except ImportError:  # pragma: no cover
@@ -103,17 +131,43 @@ class DaskExecutor(Executor):
         except Exception as exc:
             raise CLIError(f"cannot reach the Dask scheduler at {address!r}: {exc}") from None
         self.width = max(1, sum(self.client.nthreads().values()))
+        # a lost scheduler is reported by the sweep in one line; the client's own log of its
+        # reconnection attempts (tracebacks from its event loop) would bury it
+        import logging
+        self._log = logging.getLogger("distributed.client")
+        self._log_level = self._log.level
+        self._log.setLevel(logging.CRITICAL)
+
+    def lost(self, exc: BaseException) -> SchedulerLost:
+        return SchedulerLost(f"lost the Dask scheduler at {self.address!r} mid-sweep "
+                             f"({type(exc).__name__}): every run finished before it is kept in the "
+                             "store; the same command resumes from them")
 
     def submit(self, fn, item):
-        return self.client.submit(fn, item, pure=False)
+        try:
+            return _DaskHandle(self.client.submit(fn, item, pure=False), self.lost)
+        except Exception as exc:
+            if _is_lost(exc) or self.client.status not in ("running", "connecting"):
+                raise self.lost(exc) from None
+            raise
 
     def wait_any(self, handles):
         from distributed import wait as dwait
-        done, _ = dwait(list(handles), return_when="FIRST_COMPLETED")
-        return list(done)
+        by_future = {h.future: h for h in handles}
+        try:
+            done, _ = dwait(list(by_future), return_when="FIRST_COMPLETED")
+        except Exception as exc:
+            if _is_lost(exc):
+                raise self.lost(exc) from None
+            raise
+        return [by_future[f] for f in done]
 
     def close(self):
-        self.client.close()
+        try:
+            self.client.close(timeout=2)
+        except Exception:   # a lost scheduler: nothing left to close
+            pass
+        self._log.setLevel(self._log_level)
 
 
 def local_executor(settings, controllers, engines, workers: int) -> Executor:
