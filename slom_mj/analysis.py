@@ -197,16 +197,28 @@ def linearize(rmap: ReturnMap, x, u, dx=None, du=None) -> Linearization:
     floor_x, floor_u = rmap.engine.min_band
     dx = _band(dx, ddx, rmap.n, floor_x, "state", rmap.engine.name)
     du = _band(du, ddu, rmap.m, floor_u, "input", rmap.engine.name)
+    states = ("theta", "ldot", "thetadot", "w_r")[: rmap.n]
+
+    def side(xs, us, what, name, step, default):
+        try:
+            return rmap(xs, us)
+        except (StrideFailed, StateError) as exc:
+            raise BandError(f"{what} band {name}={step:g}: the stride from {name} {'+-'} {step:g} about the "
+                            f"operating point fails ({exc}); a band must stay where the return map is "
+                            f"defined (the default is {default:g})") from None
+
     A = np.zeros((rmap.n, rmap.n))
     B = np.zeros((rmap.n, rmap.m))
     for i in range(rmap.n):
         e = np.zeros(rmap.n)
         e[i] = dx[i]
-        A[:, i] = (rmap(x + e, u) - rmap(x - e, u)) / (2 * dx[i])
+        A[:, i] = (side(x + e, u, "state", states[i], dx[i], ddx[i])
+                   - side(x - e, u, "state", states[i], dx[i], ddx[i])) / (2 * dx[i])
     for j in range(rmap.m):
         e = np.zeros(rmap.m)
         e[j] = du[j]
-        B[:, j] = (rmap(x, u + e) - rmap(x, u - e)) / (2 * du[j])
+        B[:, j] = (side(x, u + e, "input", rmap.inputs[j], du[j], ddu[j])
+                   - side(x, u - e, "input", rmap.inputs[j], du[j], ddu[j])) / (2 * du[j])
     return Linearization(A=A, B=B, x=x, u=u, dx=np.array(dx), du=np.array(du))
 
 

@@ -18,6 +18,9 @@ def report(engine_name: str, params, ds: float, dx=None, du=None) -> dict:
     params.check_ds(ds)
     rmap, fp = nominal_fixed_point(engine_name, params, ds=ds)
     band = du[0] if du is not None else rmap.engine.input_band[0]
+    if band > 0 and 2 * band > params.ds_max and du is not None:
+        raise CLIError(f"--du {band!r} m: the linear band on Delta s must be below half the spring cavity "
+                       f"({params.ds_max / 2:g} m), so that ds +- du fits inside [0, {params.ds_max:g}] m")
     if band > 0 and not band <= ds <= params.ds_max - band:   # (a bad band: linearize says)
         raise CLIError(f"--ds {ds!r} m: the linear band {band:g} m around it must stay inside the spring "
                        f"cavity [0, {params.ds_max:g}] m (choose {band:g} <= ds <= {params.ds_max - band:g})")

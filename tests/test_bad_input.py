@@ -48,7 +48,8 @@ CASES = [
     (fixedpoint, ["--du", "0"], "input band 0.0 is below", 2),
     (fixedpoint, ["--du", "1e-15"], "input band 1e-15 is below", 2),
     (fixedpoint, ["--du", "nan"], "input band nan", 2),
-    (fixedpoint, ["--dx", "0.5", "5", "50"], "stride failed", 2),
+    (fixedpoint, ["--dx", "0.5", "5", "50"], "state band ldot=5: the stride from ldot +- 5", 2),
+    (fixedpoint, ["--du", "0.5"], "--du 0.5 m: the linear band on Delta s must be below half", 2),
     (fixedpoint, ["--engine", "mujoco", "--set", "K_s=1e12"], "K_s=1000000000000.0 breaks the rule", 2),
     (fixedpoint, ["--engine", "mujoco", "--du", "1e-7"], "input band 1e-07 is below what the mujoco", 2),
     # validate
