@@ -87,14 +87,19 @@ def _kind(mode: int) -> str:
     return "not a regular file"
 
 
-def check_output_file(path: str, what: str, suffixes: tuple[str, ...] = ()) -> str:
+def check_output_file(path: str, what: str, suffixes: tuple[str, ...] = (), stdout: bool = False) -> str:
     """Refuse, before any work, an output file that cannot be written, or that is there and
     is not a regular file (a device such as /dev/null, a folder, a fifo: the outputs are
     written to a temporary file and renamed over the target, which would replace it); with
     `suffixes`, a name that does not end in one of them (nothing is appended to a name).
-    Makes the file's folder when it is missing."""
+    ``-`` is standard output where `stdout` offers it, and refused elsewhere.  Makes the
+    file's folder when it is missing."""
     if not isinstance(path, str) or not path:
         raise CLIError(f"{what} {path!r}: give a file name")
+    if path == "-":
+        if stdout:
+            return path
+        raise CLIError(f"{what} '-': this output cannot go to standard output; give a file name")
     try:
         mode = os.stat(path).st_mode
     except FileNotFoundError:
@@ -143,7 +148,7 @@ def check_distinct(paths: dict[str, str]) -> None:
     """Refuse two outputs that are the same file (one would overwrite the other)."""
     seen: dict = {}
     for what, path in paths.items():
-        ident = _identity(path)
+        ident = ("stdout",) if path == "-" else _identity(path)
         if ident in seen:
             raise CLIError(f"{what} {path!r} is the same file as {seen[ident]}: give them different names")
         seen[ident] = what

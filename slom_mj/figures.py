@@ -26,6 +26,7 @@ import numpy as np
 
 from . import lagrangian as lg
 from .cli import Parser, check_output_folder, entry, negative_values, user_errors
+from .outputs import save_figure
 
 ENGINES = ("reference", "mujoco")
 STATE_AXES = (r"$\theta$ (rad)", r"$\dot{l}$ (m/s)", r"$\dot{\theta}$ (rad/s)")
@@ -47,7 +48,7 @@ def _finish(fig, axes, labels, xlabel, title, out, legend=dict()):
     axes[-1].set_xlabel(xlabel)
     fig.suptitle(title)
     fig.tight_layout()
-    fig.savefig(out)
+    save_figure(fig, out)
     plt.close(fig)
 
 

@@ -18,16 +18,42 @@ import math
 
 import numpy as np
 from scipy.integrate import solve_ivp
+from scipy.integrate._ivp.ivp import OdeResult
 
 from . import friction, lagrangian as lg
 from . import thesis
 from .analysis import ROTOR_BAND_TAU
 from .params import Params
-from .schedule import flight_times, quintic, rotor_speed, rotor_speed_peak, torque_breakpoints, torque_shape
+from .schedule import FLIGHT_T_MAX, STANCE_T_MAX, flight_times, long_flight, quintic, rotor_speed, rotor_speed_peak, torque_breakpoints, torque_shape
 from .stride import OK, Inputs, State, StrideResult, Trajectory, check_drop, check_stride, failure
 
-_STANCE_T_MAX = 5.0
-_FLIGHT_T_MAX = 10.0
+
+
+# right-hand-side evaluations one integration may make: DOP853 makes 12 a step, so this is
+# the compiled path's MAX_STEPS; a problem that needs more makes no progress (a state or a
+# parameter far outside the hopper's range) and ends as "no_progress", not running on
+MAX_EVALUATIONS = 12 * 100_000
+
+
+class _Stalled(Exception):
+    pass
+
+
+def _solve(rhs, span, y0, **kw):
+    """solve_ivp with the evaluation limit: past it, a result of status -1 (as scipy gives
+    when its step becomes too small) with its message."""
+    count = [0]
+
+    def counted(t, y):
+        count[0] += 1
+        if count[0] > MAX_EVALUATIONS:
+            raise _Stalled(t)
+        return rhs(t, y)
+    try:
+        return solve_ivp(counted, span, y0, **kw)
+    except _Stalled as exc:
+        return OdeResult(status=-1, t=np.array([float(exc.args[0])]), message=f"took {MAX_EVALUATIONS} "
+                         "evaluations of the equations of motion without finishing")
 
 
 def _event(fun, direction):
@@ -97,12 +123,12 @@ class ScipyReferenceEngine:
             a = lg.flight_accel(p, y[0], y[1], l, y[2], y[3], y[4], ld, y[5], ldd, tau_of_t(t))
             return [y[3], y[4], y[5], a[0], a[1], a[2]]
 
-        t_end = t0 + (T if math.isfinite(T) else _FLIGHT_T_MAX)
+        t_end = t0 + (T if math.isfinite(T) else FLIGHT_T_MAX)
         events = list(events) + [_event(lambda t, y: y[2], -1), _event(lambda t, y: math.pi - y[2], -1)]
-        sol = solve_ivp(rhs, (t0, t_end), y0, method=self.method, rtol=self.rtol, atol=self.atol,
-                        events=events, dense_output=traj is not None)
+        sol = _solve(rhs, (t0, t_end), y0, method=self.method, rtol=self.rtol, atol=self.atol,
+                     events=events, dense_output=traj is not None)
         sol.tumbled = sol.status == 1 and any(te.size for te in sol.t_events[-2:])
-        if traj is not None:
+        if traj is not None and sol.status != -1:
             traj.append(_flight_samples(sol, t0, leg, label, w_r_of_t))
         return sol
 
@@ -138,7 +164,7 @@ class ScipyReferenceEngine:
     def _stride(self, state: State, inputs: Inputs, landing_height: float = 0.0,
                 trajectory: bool = False) -> StrideResult:
         p = self.params
-        check_stride(p, inputs, landing_height)
+        check_stride(p, state, inputs, landing_height)
         traj: list[Trajectory] | None = [] if trajectory else None
         ds, tau = inputs.ds, inputs.tau
         L_to, L_d = p.L_to, p.L_to - ds
@@ -163,6 +189,8 @@ class ScipyReferenceEngine:
         if qd[1] <= 0:
             return result("no_flight", 0.0, f"vy_b+={qd[1]:.4g} m/s")
         ft = flight_times(p, qd[1])
+        if long_flight(ft):
+            return result("no_progress", 0.0, long_flight(ft))
         w_r0 = state.w_r
         zero = lambda t: 0.0  # noqa: E731
 
@@ -176,6 +204,8 @@ class ScipyReferenceEngine:
         leg1 = lambda t: (L_to, 0.0, 0.0)  # noqa: E731
         ev1 = _event(foot_height(lambda t: L_to, yg0 - 1e-9), -1)
         sol = self._flight(y, 0.0, ft.T1, leg1, zero, [ev1], traj, "flight1", lambda t: w_r0)
+        if sol.status == -1:
+            return result("no_progress", sol.t[-1], f"in flight phase 1: {sol.message}")
         if sol.tumbled:
             return result("fell", sol.t[-1], "tumbled in flight phase 1")
         if sol.status == 1:
@@ -199,6 +229,8 @@ class ScipyReferenceEngine:
                 if p.torque_profile == "square" else tau_t
             ev2 = _event(foot_height(lambda t: leg2(t)[0], yg0 - 1e-9), -1)
             sol = self._flight(y, a, b - a, leg2, seg_tau, [ev2], traj, "flight2", w_r_t)
+            if sol.status == -1:
+                return result("no_progress", sol.t[-1], f"in flight phase 2: {sol.message}")
             if sol.tumbled:
                 return result("fell", sol.t[-1], "tumbled in flight phase 2")
             if sol.status == 1:
@@ -241,6 +273,8 @@ class ScipyReferenceEngine:
         leg3 = lambda t: (L_d, 0.0, 0.0)  # noqa: E731
         ev3 = _event(foot_height, -1)
         sol = self._flight(y, t3, math.inf, leg3, lambda t: 0.0, [ev3], traj, "flight3", lambda t: w_r)
+        if sol.status == -1:
+            return result("no_progress", sol.t[-1], f"in flight phase 3: {sol.message}")
         if sol.tumbled:
             return result("fell", sol.t[-1], "tumbled in flight phase 3")
         if sol.status != 1:
@@ -291,9 +325,10 @@ class ScipyReferenceEngine:
                   _event(ev_fall_high, -1)]
         if self.natural_takeoff:
             events = events[1:]
-        sol = solve_ivp(rhs_st, (t_td, t_td + _STANCE_T_MAX), r0, method=self.method,
-                        rtol=self.rtol, atol=self.atol, events=events,
-                        dense_output=True)
+        sol = _solve(rhs_st, (t_td, t_td + STANCE_T_MAX), r0, method=self.method,
+                     rtol=self.rtol, atol=self.atol, events=events, dense_output=True)
+        if sol.status == -1:
+            return result("no_progress", sol.t[-1], f"in stance: {sol.message}", touchdown=touchdown)
         fr, t_pull = friction.stance_scan(p, sol, t_td)
         if traj is not None:
             traj.append(_stance_samples(p, sol, t_td, xf, yf, w_r))

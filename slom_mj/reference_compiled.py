@@ -68,7 +68,7 @@ class ReferenceEngine(ScipyReferenceEngine):
                 trajectory: bool = False) -> StrideResult:
         if self._core is None:
             return super()._stride(state, inputs, landing_height, trajectory)
-        check_stride(self.params, inputs, landing_height)
+        check_stride(self.params, state, inputs, landing_height)
         info, rows = _compiled_call(self._core.stride_core,
             self._P, self._profile, self.natural_takeoff, self.rtol, self.atol,
             float(state.theta), float(state.ldot), float(state.thetadot), float(state.w_r),

@@ -18,12 +18,26 @@ import numpy as np
 
 from .params import Params
 
+# The longest flight and stance any engine integrates, s.  The nominal hop's flight lasts
+# about 0.5 s and its stance 0.1 s; a flight whose estimate T_est exceeds FLIGHT_T_MAX
+# (a take-off speed above 49 m/s) is refused before it is integrated, as the integrator
+# would make no progress, and a stance still going at STANCE_T_MAX never ends.
+FLIGHT_T_MAX = 10.0
+STANCE_T_MAX = 5.0
+
 
 @dataclass(frozen=True)
 class FlightTimes:
     T_est: float   # estimated flight time 2 vy_b+ / g, s
     T1: float      # flight phase 1 duration, s
     T2: float      # flight phase 2 (actuation) duration, s
+
+
+def long_flight(ft: FlightTimes) -> str:
+    """Why a flight is not integrated ("" when it is): its estimate exceeds FLIGHT_T_MAX."""
+    if ft.T_est <= FLIGHT_T_MAX:
+        return ""
+    return f"the flight would last {ft.T_est:.3g} s, beyond the {FLIGHT_T_MAX:g} s integrated"
 
 
 def flight_times(p: Params, vy_body_after_takeoff: float) -> FlightTimes:

@@ -44,6 +44,7 @@ class State:
             v = getattr(self, name)
             if not isinstance(v, (int, float, np.floating)) or not math.isfinite(v):
                 raise StateError(f"state {name}={v!r}: must be a finite number")
+
         if not 0.0 < self.theta < math.pi:
             raise StateError(f"state theta={self.theta!r} rad: the leg must point up, 0 < theta < pi")
 
@@ -224,11 +225,31 @@ class Engine(Protocol):
         ...
 
 
-def check_stride(p: Params, inputs: "Inputs", landing_height: float) -> None:
+# The largest |value| a state a stride starts from may hold.  The nominal hop has ldot about
+# -1.3 m/s, thetadot about 0.6 rad/s and a rotor within Params.w_r_max (113 rad/s); these
+# bounds are orders of magnitude beyond anything a stride reaches from it, and far below
+# where the equations overflow (a state of 1e300 once hung the integrators).  A stride may
+# end beyond them; it may not start there.
+SPEED_MAX, RATE_MAX, ROTOR_MAX = 100.0, 1000.0, 1e5      # m/s, rad/s, rad/s
+DISTANCE_MAX, HEIGHT_MAX = 1e6, 1e3                       # m (along the ground, vertical)
+STATE_BOUNDS = {"ldot": (SPEED_MAX, "m/s"), "thetadot": (RATE_MAX, "rad/s"), "w_r": (ROTOR_MAX, "rad/s"),
+                "x_foot": (DISTANCE_MAX, "m"), "y_ground": (HEIGHT_MAX, "m")}
+
+
+def _bounded(name: str, v: float, bound: float, unit: str, what: str = "state") -> None:
+    if abs(v) > bound:
+        raise StateError(f"{what} {name}={v!r} {unit}: |{name}| must be at most {bound:g} {unit} "
+                         "(far beyond any hop of this hopper: no engine integrates it)")
+
+
+def check_stride(p: Params, state: "State", inputs: "Inputs", landing_height: float) -> None:
     """The arguments every engine's stride checks first."""
+    for name, (bound, unit) in STATE_BOUNDS.items():
+        _bounded(name, getattr(state, name), bound, unit)
     inputs.check(p)
     if not (isinstance(landing_height, (int, float, np.floating)) and math.isfinite(landing_height)):
         raise StateError(f"landing_height={landing_height!r}: must be a finite number of metres")
+    _bounded("landing_height", landing_height, HEIGHT_MAX, "m", "the")
 
 
 def check_drop(p: Params, q, qd, ground: float) -> None:
@@ -237,6 +258,11 @@ def check_drop(p: Params, q, qd, ground: float) -> None:
     qd = np.asarray(qd, dtype=float)
     if q.shape != (4,) or qd.shape != (4,) or not (np.all(np.isfinite(q)) and np.all(np.isfinite(qd))):
         raise StateError(f"flight state q={q.tolist()}, qd={qd.tolist()}: expected 4 finite numbers each")
+    for name, v, bound, unit in zip(("x_b", "y_b"), q[:2], (DISTANCE_MAX, HEIGHT_MAX), ("m", "m")):
+        _bounded(name, float(v), bound, unit, "flight state")
+    for name, v, bound, unit in zip(("x_b'", "y_b'", "l'", "theta'"), qd, (SPEED_MAX,) * 3 + (RATE_MAX,),
+                                    ("m/s",) * 3 + ("rad/s",)):
+        _bounded(name, float(v), bound, unit, "flight state")
     if not p.L_to - p.ds_max <= q[2] <= p.L_to:
         raise StateError(f"leg length l={q[2]!r} m is outside [L_to - ds_max, L_to]")
     y_foot = lg.foot_y(p, q[1], q[2], q[3])

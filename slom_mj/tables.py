@@ -33,10 +33,12 @@ def _columns(rows: list[dict]) -> list[str]:
     return list(cols)
 
 
-def write_csv(rows: list[dict], path: str) -> None:
-    """Rows as CSV (lists and dicts as JSON text)."""
-    with open(path, "w", newline="") as fh:
-        w = csv.DictWriter(fh, fieldnames=_columns(rows))
+def write_csv(rows: list[dict], path: str, columns: list[str] | None = None) -> None:
+    """Rows as CSV (lists and dicts as JSON text), written whole or not at all; ``-`` is
+    standard output.  `columns`: these, in this order (default: every key of the rows)."""
+    from .outputs import replacing
+    with replacing(path, "w", newline="") as fh:
+        w = csv.DictWriter(fh, fieldnames=columns or _columns(rows), extrasaction="ignore")
         w.writeheader()
         for r in rows:
             w.writerow({k: _plain(v) for k, v in r.items()})
@@ -47,4 +49,6 @@ def write_parquet(rows: list[dict], path: str) -> None:
     import importlib.util
     if importlib.util.find_spec("pyarrow") is None:  # pragma: no cover - the optional extra
         raise ImportError("Parquet needs pyarrow: pip install 'slom_mj[data]'")
-    to_dataframe([{k: _plain(v) for k, v in r.items()} for r in rows]).to_parquet(path, index=False)
+    from .outputs import replacing
+    with replacing(path, "wb") as fh:
+        to_dataframe([{k: _plain(v) for k, v in r.items()} for r in rows]).to_parquet(fh, index=False)

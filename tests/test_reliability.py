@@ -174,6 +174,54 @@ def test_continuation_writes_the_name_given(tmp_path, capsys):
     assert not list(tmp_path.iterdir())
 
 
+def test_csv_to_standard_output_as_dash(tmp_path, capsys, monkeypatch):
+    """`--csv -` writes the CSV to standard output (in place of the table) and no file named
+    '-'; outputs that cannot stream refuse '-' in one line."""
+    monkeypatch.chdir(tmp_path)
+    small = REF + ["--controller", "lqr", "--disturbance", "UAN", "--resolution", "0.01", "--workers", "1"]
+    for main, args, head in [(basin.main, small, "controller,disturbance,engine,design,height"),
+                             (robust.main, ROBUST, "controller,engine,sigma,trials,survived")]:
+        assert call(main, args + ["--csv", "-"]) == 0
+        out = capsys.readouterr().out.splitlines()
+        assert out[0].startswith(head) and len(out) == 2, out
+        assert call(main, args + ["--csv", "-", "--json"]) == 2
+        assert "--csv - and --json both write standard output" in one_line(capsys)
+    for main, args in [(basin.main, small + ["--out", "-"]), (robust.main, ROBUST + ["--png", "-"]),
+                       (design.main, ["--out", "-"]), (basin.main, small + ["--parquet", "-"])]:
+        assert call(main, args) == 2
+        assert "cannot go to standard output" in one_line(capsys)
+    assert not list(tmp_path.iterdir())
+
+
+def test_an_output_is_written_whole_or_not_at_all(tmp_path):
+    """A write that fails midway (here an exception in the writer) leaves the old file as it
+    was and no temporary file; a complete write replaces it with the mode open() gives."""
+    from slom_mj.outputs import replacing
+    from slom_mj.tables import write_csv
+    target = tmp_path / "table.csv"
+    write_csv([{"a": 1, "b": [1, 2]}], str(target))
+    old = target.read_text()
+    assert old.splitlines() == ["a,b", '1,"[1, 2]"']
+
+    class Boom(Exception):
+        pass
+    with pytest.raises(Boom):
+        with replacing(str(target)) as fh:
+            fh.write("half a table")
+            raise Boom
+    assert target.read_text() == old and sorted(p.name for p in tmp_path.iterdir()) == ["table.csv"]
+    with replacing(str(target)) as fh:
+        fh.write("new\n")
+    assert target.read_text() == "new\n"
+    assert oct(target.stat().st_mode & 0o777) == oct(0o666 & ~_umask())
+
+
+def _umask() -> int:
+    mask = os.umask(0)
+    os.umask(mask)
+    return mask
+
+
 # --- silent wrong results -------------------------------------------------------------------
 
 MAP = REF + ["--controller", "lqr", "--disturbance", "UAN", "--map-state", "ldot=0:0:1", "--workers", "1",
@@ -283,19 +331,74 @@ def test_render_checks_its_frame_rate():
 
 # --- hangs ------------------------------------------------------------------------------------
 
-def test_strides_far_outside_the_hopper_end_as_no_progress():
+ENGINES4 = ["reference", "reference-scipy", "mujoco", "mujoco-contact"]
+
+
+@pytest.mark.parametrize("engine", ENGINES4)
+def test_states_beyond_the_bounds_are_refused_by_name(engine):
+    """A stride from ldot = 1e300 once hung the compiled integrator (and overflowed MuJoCo's
+    impact): every engine refuses a start past the stated bounds, naming the field."""
+    from slom_mj.engines import make_engine
+    from slom_mj.stride import Inputs, State, StateError
+    e = make_engine(engine)
+    for field, value, words in [("ldot", 1e300, "|ldot| must be at most 100 m/s"),
+                                ("thetadot", -1e4, "|thetadot| must be at most 1000 rad/s"),
+                                ("w_r", 1e300, "|w_r| must be at most 100000 rad/s"),
+                                ("x_foot", 1e7, "|x_foot| must be at most 1e+06 m"),
+                                ("y_ground", -1e300, "|y_ground| must be at most 1000 m")]:
+        state = dict(theta=1.4, ldot=-1.3, thetadot=0.6)
+        state[field] = value
+        with pytest.raises(StateError, match=f"state {field}=.*" + words.replace("|", r"\|").replace("+", r"\+")):
+            e.stride(State(**state), Inputs(0.05))
+    with pytest.raises(StateError, match=r"landing_height=1e\+300 m: \|landing_height\| must be at most"):
+        e.stride(State(1.4, -1.3, 0.6), Inputs(0.05), landing_height=1e300)
+    if engine != "reference-scipy":
+        with pytest.raises(StateError, match=r"flight state y_b'=1e\+300 m/s"):
+            e.drop([0.0, 1.0, e.params.L_to - 0.05, 1.6], [0.0, 1e300, 0.0, 0.0])
+
+
+@pytest.mark.parametrize("engine", ENGINES4)
+def test_states_at_the_bounds_end_as_results(engine):
+    """Inside the bounds but far from any hop: each stride ends at once as a result (a
+    flight too long to integrate, a foot driven into the ground), never a hang or a raise."""
     from slom_mj.engines import make_engine
     from slom_mj.stride import FAILURES, Inputs, State
-    e = make_engine("reference")
-    for traj in (False, True):
-        r = e.stride(State(1.4, 1e300, 0.1), Inputs(0.05), trajectory=traj)
-        assert r.status == "no_progress" and r.reason.startswith(FAILURES["no_progress"])
+    e = make_engine(engine)
+    for state in (State(1.6, 100.0, 0.0), State(1.6, 1.0, -1000.0), State(1.6, -100.0, 1000.0)):
+        r = e.stride(state, Inputs(0.05))
+        assert r.status in ("no_progress", "takeoff_into_ground", "no_flight"), (state, r.reason)
+        assert r.reason.startswith(FAILURES[r.status])
+    r = e.stride(State(1.6, 100.0, 0.0), Inputs(0.05))
+    assert r.status == "no_progress" and "the flight would last 18.5 s, beyond the 10 s integrated" in r.reason
+
+
+def test_gravity_too_weak_for_a_flight_ends_as_no_progress():
+    from slom_mj.engines import make_engine
+    from slom_mj.stride import Inputs, State
     with pytest.raises(ValueError, match="rtol=1e-300: must be at least"):
         make_engine("reference", rtol=1e-300)
     with pytest.raises(ParameterError, match="g=9.81e-07 breaks the rule"):
         Params(g=9.81e-7)
-    r = make_engine("reference", Params(g=9.81e-6)).stride(State(1.4, 0.5, 0.1), Inputs(0.05))
-    assert r.status == "no_progress" and "beyond the 10 s integrated" in r.reason
+    for engine in ENGINES4:
+        r = make_engine(engine, Params(g=9.81e-6)).stride(State(1.4, 0.5, 0.1), Inputs(0.05))
+        assert r.status == "no_progress" and "beyond the 10 s integrated" in r.reason, (engine, r.reason)
+
+
+def test_the_scipy_path_stops_after_its_evaluation_limit(monkeypatch):
+    """solve_ivp has no step limit of its own: the readable path counts the evaluations of
+    the equations of motion and ends as no_progress past MAX_EVALUATIONS (here lowered, so
+    that a normal stride reaches it) instead of running on; under it, the stride is as
+    before."""
+    from slom_mj import reference
+    from slom_mj.engines import make_engine
+    from slom_mj.stride import Inputs, State
+    e = make_engine("reference-scipy")
+    ok = e.stride(State(1.4, 0.5, 0.1), Inputs(0.05))
+    assert ok.ok
+    monkeypatch.setattr(reference, "MAX_EVALUATIONS", 50)
+    r = e.stride(State(1.4, 0.5, 0.1), Inputs(0.05))
+    assert r.status == "no_progress" and "took 50 evaluations of the equations of motion" in r.reason, r.reason
+    assert r.reason.split("(")[1].startswith("in ")
 
 
 def test_the_integrator_stops_where_it_makes_no_progress():

@@ -19,7 +19,6 @@ from __future__ import annotations
 import argparse
 import json
 import math
-import os
 import sys
 import time
 
@@ -27,6 +26,7 @@ from .. import __version__, thesis
 from ..cli import (CLIError, Parser, add_workers, check_distinct, check_output_file, entry, negative_values,
                    user_errors, workers_from)
 from ..engines import ENGINE_CHOICES
+from ..outputs import replacing
 from ..params import parse_set
 from ..terrain import DISTURBANCES, Terrain
 from .executors import DaskExecutor, local_executor
@@ -66,7 +66,8 @@ def parser() -> argparse.ArgumentParser:
     ap.add_argument("--any-version", action="store_true",
                     help="reuse the runs in --out even if another version of slom_mj wrote them")
     ap.add_argument("--json", action="store_true", help="print one JSON object")
-    ap.add_argument("--csv", default=None, metavar="FILE", help="also write the table (or the map) as CSV")
+    ap.add_argument("--csv", default=None, metavar="FILE",
+                    help="also write the table (or the map) as CSV; - writes it to standard output instead of the table")
     ap.add_argument("--parquet", default=None, metavar="FILE",
                     help="also write the table (or the map) as Parquet (needs slom_mj[data])")
     ap.add_argument("--map", default=None, metavar="START:STOP:COUNT",
@@ -166,7 +167,9 @@ def main(argv=None) -> int:
         outputs = {}
         for opt in ("out", "csv", "parquet"):
             if getattr(args, opt):
-                outputs[f"--{opt}"] = check_output_file(getattr(args, opt), f"--{opt}")
+                outputs[f"--{opt}"] = check_output_file(getattr(args, opt), f"--{opt}", stdout=opt == "csv")
+        if args.csv == "-" and args.json:
+            raise CLIError("--csv - and --json both write standard output: give --csv a file name, or drop --json")
         if mapping:
             map_args = _map_args(args, dists[0])
             if len(ctrls) * len(dists) * len(engines) != 1:
@@ -247,6 +250,8 @@ def _sweep(args, settings, ctrls, dists, engines, workers, store, map_args) -> i
         r["difference"] = None if r["thesis"] is None else r["height"] - r["thesis"]
         r["reason"] = explain(r, settings)
     _write_tables(args, rows)
+    if args.csv == "-":            # the CSV is the standard output
+        return 0
     if args.json:
         print(json.dumps(dict(rows=rows, wall_s=wall, resolution=args.resolution, criterion=args.criterion,
                               version=__version__)))
@@ -270,10 +275,12 @@ def _run_map(args, settings, c, d, e, executor, store, progress, map_args) -> in
     data = dict(controller=c, disturbance=d, engine=e, design=args.design, state=name,
                 criterion=settings.criterion, heights=heights.tolist(), deviations=devs.tolist(),
                 grid=grid, version=__version__)
-    with open(args.map_out + ".json", "w") as fh:
+    with replacing(args.map_out + ".json") as fh:
         json.dump(data, fh)
     _write_tables(args, [cell for row in grid for cell in row])
     write_map_png(grid, name, f"{c} on {e}, {d} step against initial {name} deviation", args.map_out + ".png")
+    if args.csv == "-":
+        return 0
     conv = sum(cell["survived"] for r in grid for cell in r)   # the criterion's verdict
     verb = {"converge": "converged", "survive": "survived"}.get(settings.criterion,
                                                               "converged within the limits")

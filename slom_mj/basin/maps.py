@@ -6,6 +6,7 @@ import math
 import numpy as np
 
 from ..cli import CLIError
+from ..outputs import save_figure
 from .executors import Executor
 from .runs import SweepSettings, run_one
 from .store import Progress, Store
@@ -122,5 +123,5 @@ def write_map_png(grid, state, title, path):
     ax.set_ylabel("step height H (m)")
     ax.set_title(title, fontsize=9)
     fig.tight_layout()
-    fig.savefig(path, bbox_inches="tight")
+    save_figure(fig, path, bbox_inches="tight")
     plt.close(fig)

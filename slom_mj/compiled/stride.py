@@ -8,6 +8,7 @@ import math
 import numpy as np
 
 from .. import lagrangian as lg
+from ..schedule import FLIGHT_T_MAX, STANCE_T_MAX, FlightTimes, long_flight
 from ..stride import OK, State, StrideResult, Trajectory, failure
 from .dop853 import MAX_STEPS, _linspace, _sol, _solve
 from .hopper import (C_DS, C_GROUND, C_L, C_LEG_MODE, C_NATURAL, C_PROFILE, C_T2, C_T2START, C_TAU,
@@ -31,8 +32,6 @@ N_INFO = 35
 (D_NONE, D_FOOT_VY, D_VYB, D_TUMBLED, D_FLIGHT_PHASE, D_FOOT_H, D_IMPULSE, D_PULL, D_STALLED,
  D_LONG_FLIGHT) = range(10)
 PULL_TOL = 1e-9     # of the weight: R_y below -PULL_TOL M g inside a stance is a pull
-_FLIGHT_T_MAX = 10.0
-_STANCE_T_MAX = 5.0
 
 
 @_jit
@@ -145,7 +144,7 @@ def stride_core(P, profile, natural, rtol, atol, theta, ldot, thetadot, w_r0, xf
     if qd[1] <= 0:
         return _finish(info, 2, 0.0, D_VYB, qd[1]), rows[:nrows]
     T_est = 2.0 * qd[1] / P[lg.P_G]
-    if not T_est <= _FLIGHT_T_MAX:     # a flight longer than any phase is integrated for
+    if not T_est <= FLIGHT_T_MAX:     # a flight longer than any phase is integrated for
         return _finish(info, NO_PROGRESS, 0.0, D_LONG_FLIGHT, T_est), rows[:nrows]
     T1 = P[P_PHASE1] * T_est
     T2 = min(P[P_T_A], P[P_T_A_MAX] * T_est)
@@ -218,7 +217,7 @@ def land_and_stance(P, natural, rtol, atol, y, t3, L_d, H, w_r, info, rows, nrow
     c = _config()
     c[C_L] = L_d
     c[C_GROUND] = H
-    st, t, yy, ev, s_t, s_h, s_y, s_F, ns = _solve(FLIGHT, P, c, t3, t3 + _FLIGHT_T_MAX, y,
+    st, t, yy, ev, s_t, s_h, s_y, s_F, ns = _solve(FLIGHT, P, c, t3, t3 + FLIGHT_T_MAX, y,
                                                    rtol, atol, traj)
     if st < 0:
         return _finish(info, NO_PROGRESS, t, D_STALLED, 3.0), rows[:nrows]
@@ -255,7 +254,7 @@ def land_and_stance(P, natural, rtol, atol, y, t3, L_d, H, w_r, info, rows, nrow
         return _finish(info, 9, t_td, D_NONE, 0.0), rows[:nrows]
     c = _config()
     c[C_NATURAL] = 1.0 if natural else 0.0
-    st, t, r, ev, s_t, s_h, s_y, s_F, ns = _solve(STANCE, P, c, t_td, t_td + _STANCE_T_MAX, r0,
+    st, t, r, ev, s_t, s_h, s_y, s_F, ns = _solve(STANCE, P, c, t_td, t_td + STANCE_T_MAX, r0,
                                                   rtol, atol, True)
     if st < 0:
         return _finish(info, NO_PROGRESS, t, D_STALLED, 4.0), rows[:nrows]
@@ -330,7 +329,7 @@ def _detail(info: np.ndarray) -> str:
         where = ("", "flight phase 1", "flight phase 2", "flight phase 3", "stance")[int(v)]
         return f"in {where}: its step fell below the smallest step, or it took {MAX_STEPS} steps"
     if code == D_LONG_FLIGHT:
-        return f"the flight would last {v:.3g} s, beyond the {_FLIGHT_T_MAX:g} s integrated"
+        return long_flight(FlightTimes(v, math.nan, math.nan))
     return {D_NONE: "", D_FOOT_VY: f"foot vy={v:.4g} m/s", D_VYB: f"vy_b+={v:.4g} m/s",
             D_TUMBLED: f"tumbled in flight phase {int(v)}",
             D_FLIGHT_PHASE: f"flight phase {int(v)}",

@@ -4,6 +4,7 @@ from __future__ import annotations
 import numpy as np
 
 from .. import thesis
+from ..outputs import save_figure
 from ..params import Params
 from .hopper import HopperFamily
 from .points import Branch
@@ -87,5 +88,5 @@ def write_png(path: str, family: HopperFamily, branches: dict[str, Branch]) -> N
     fig.suptitle("fixed-point branch in " + ("Delta s" if family.kind == "ds" else family.param)
                  + f", {', '.join(branches)} engine" + ("s" if len(branches) > 1 else ""))
     fig.tight_layout()
-    fig.savefig(path, dpi=120, format="png")   # the name as given: no suffix added
+    save_figure(fig, path, dpi=120)   # the name as given: no suffix added
     plt.close(fig)

@@ -17,10 +17,10 @@ from scipy.optimize import brentq
 
 from .. import lagrangian as lg
 from ..params import Params
+from ..schedule import FLIGHT_T_MAX
 from ..stride import SimulationError
 from .model import Coordinates
 
-FLIGHT_T_MAX = 10.0
 TERRAIN_TILE = 10.0   # m: the terrain box (100 m long) is re-centred on this grid under the foot
 _WARNINGS = [(n, int(v)) for n, v in mujoco.mjtWarning.__members__.items() if n != "mjNWARNING"]
 

@@ -28,7 +28,7 @@ import numpy as np
 
 from .. import lagrangian as lg
 from ..params import Params
-from ..schedule import flight_times, rotor_speed_peak
+from ..schedule import flight_times, long_flight, rotor_speed_peak
 from ..stride import Inputs, State, StateError, StrideResult, check_drop, check_stride
 from . import native
 from .devices import Devices
@@ -127,7 +127,7 @@ class MuJoCoEngine:
 
     def _stride(self, state, inputs, landing_height, trajectory, lib) -> StrideResult:
         p, dev = self.params, self.dev
-        check_stride(p, inputs, landing_height)
+        check_stride(p, state, inputs, landing_height)
         m, d = self.model, self.data
         mujoco.mj_resetData(m, d)
         q, qd = lg.stance_q(p, state.x_foot, state.y_ground, p.L_to, state.theta, state.ldot,
@@ -171,6 +171,8 @@ class MuJoCoEngine:
         if vy_b0 <= 0:
             return log.fail("no_flight", f"vy_b+={vy_b0:.4g} m/s")
         ft = flight_times(p, vy_b0)
+        if long_flight(ft):
+            return log.fail("no_progress", long_flight(ft))
         ds, tau = inputs.ds, inputs.tau
         t2, t3 = ft.T1, ft.T1 + ft.T2
         log.times.update(flight1=ft.T1, flight2=ft.T2)

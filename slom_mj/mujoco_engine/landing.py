@@ -17,12 +17,12 @@ import numpy as np
 from scipy.optimize import brentq
 
 from .. import friction
+from ..schedule import STANCE_T_MAX
 from ..stride import State, StrideResult
 from .devices import FLIGHT_T_MAX, Devices
 from .log import StrideLog
 from .pinned import hermite
 
-STANCE_T_MAX = 5.0
 LANDING_IMPACT_STEPS = 3   # the landing energy is read this many steps after touchdown
 STANCE_CHUNK = 16          # stance steps per call between event checks
 LIFT_TOL = 1e-4            # m: a foot this far above its touchdown height has lifted

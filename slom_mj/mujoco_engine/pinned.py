@@ -27,13 +27,13 @@ from scipy.optimize import brentq
 
 from .. import friction
 from ..params import Params
+from ..schedule import STANCE_T_MAX
 from ..stride import State, StrideResult
 from .devices import Devices, MuJoCoWarningError
 from .log import StrideLog
 from .model import ModelError
 
 STEP_FACTOR = 2            # stance step = this x the flight timestep (RK4 is fourth order)
-STANCE_T_MAX = 5.0
 
 
 def stance_model(params: Params, timestep: float) -> mujoco.MjModel:

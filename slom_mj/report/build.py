@@ -15,6 +15,7 @@ from .. import __version__
 from ..cli import (CLIError, Parser, add_workers, check_output_folder, entry, negative_values, user_errors,
                    workers_from)
 from ..engines import ENGINES
+from ..outputs import replacing
 from ..params import Params
 from ..tolerances import KNOWN, OPEN
 from .basins import BASIN_TABLES, OWN_VARIANTS, basin_tables, basins
@@ -105,7 +106,7 @@ def build_report(out: str, engines=ENGINES, resolution: float = 0.001, workers: 
     report = dict(meta=meta, summary=counts, sections=[dataclasses.asdict(s) for s in sections],
                   known={k: dataclasses.asdict(v) for k, v in KNOWN.items()},
                   open={k: dataclasses.asdict(v) for k, v in OPEN.items()})
-    with open(os.path.join(out, "report.json"), "w") as fh:
+    with replacing(os.path.join(out, "report.json")) as fh:
         json.dump(report, fh, indent=1, default=float)
     write_html(report, os.path.join(out, "index.html"))
     write_markdown(report, os.path.join(out, "report.md"))

@@ -10,6 +10,7 @@ import os
 
 import numpy as np
 
+from ..outputs import save_figure
 from .rows import Section, Table
 
 RIGID, COMPLIANT = "mujoco", "mujoco-contact"
@@ -58,7 +59,7 @@ def _figure(errors: dict, timesteps, path: str) -> None:
     ax.grid(True, which="both", alpha=0.3)
     ax.legend(fontsize=7)
     fig.tight_layout()
-    fig.savefig(path, dpi=110)
+    save_figure(fig, path, dpi=110)
     plt.close(fig)
 
 

@@ -3,6 +3,8 @@ from __future__ import annotations
 
 import html
 
+from ..outputs import replacing
+
 STYLE = """
 body { font-family: sans-serif; margin: 1.5em auto; max-width: 72em; color: #222; }
 table.check { border-collapse: collapse; margin: 0.6em 0 1.6em; font-size: 0.85em; }
@@ -91,7 +93,7 @@ def write_html(report: dict, path: str) -> None:
         out.append(f"<h3 id='open-{key}'>Not explained (FAIL): {e(o['title'])}</h3>"
                    f"<p><b>Rows: {e(', '.join(o['rows']))}.</b> {e(o['text'])}</p>")
     out.append("</body></html>")
-    with open(path, "w") as fh:
+    with replacing(path) as fh:
         fh.write("\n".join(out))
 
 
@@ -129,5 +131,5 @@ def write_markdown(report: dict, path: str) -> None:
     for key, o in report.get("open", {}).items():
         out += [f"### Not explained (FAIL): {o['title']}", f'<a id="open-{key}"></a>', "",
                 f"**Rows: {', '.join(o['rows'])}.** {o['text']}", ""]
-    with open(path, "w") as fh:
+    with replacing(path) as fh:
         fh.write("\n".join(out))

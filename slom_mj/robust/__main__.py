@@ -15,9 +15,7 @@ store, --workers and --scheduler the same executors.
 from __future__ import annotations
 
 import argparse
-import csv
 import json
-import os
 import sys
 import time
 
@@ -29,7 +27,9 @@ from ..basin.store import Progress, Store
 from ..cli import (CLIError, Parser, add_workers, check_distinct, check_output_file, entry, negative_values,
                    user_errors, workers_from)
 from ..engines import ENGINE_CHOICES
+from ..outputs import save_figure
 from ..params import parse_set
+from ..tables import write_csv
 from ..terrain import ROUGH_MODELS
 from .survival import Study, summarise
 
@@ -58,7 +58,8 @@ def parser() -> argparse.ArgumentParser:
     ap.add_argument("--scheduler", default=None, metavar="ADDRESS", help="a Dask scheduler to spread trials over")
     ap.add_argument("--out", default=None, metavar="FILE", help="JSON-lines record of every trial (resumable)")
     ap.add_argument("--any-version", action="store_true", help="reuse a store written by another version")
-    ap.add_argument("--csv", default=None, metavar="FILE", help="write the table as CSV")
+    ap.add_argument("--csv", default=None, metavar="FILE",
+                    help="write the table as CSV; - writes it to standard output instead of the table")
     ap.add_argument("--png", default=None, metavar="FILE", help="survival against sigma, one curve a controller")
     ap.add_argument("--json", action="store_true", help="print one JSON object")
     ap.add_argument("--limit-cycle", action="store_true",
@@ -94,8 +95,10 @@ def main(argv=None) -> int:
                       SweepSettings.overriding(params).params, args.criterion)
         outputs = {f"--{k}": v for k, v in (("csv", args.csv), ("png", args.png), ("out", args.out)) if v}
         for what, path in outputs.items():
-            check_output_file(path, what, (".png",) if what == "--png" else ())
+            check_output_file(path, what, (".png",) if what == "--png" else (), stdout=what == "--csv")
         check_distinct(outputs)
+        if args.csv == "-" and args.json:
+            raise CLIError("--csv - and --json both write standard output: give --csv a file name, or drop --json")
         workers = workers_from(args, PROG)
         store = Store(args.out, study.config(), any_version=args.any_version, kind="robust",
                       warn=lambda text: print(f"robust: warning: {text}", file=sys.stderr))
@@ -121,9 +124,11 @@ def main(argv=None) -> int:
             store.close()
         wall = time.perf_counter() - t0
         if args.csv:
-            write_csv(args.csv, rows)
+            write_csv(rows, args.csv, CSV_COLUMNS)
         if args.png:
             write_png(args.png, rows, study)
+    if args.csv == "-":            # the CSV is the standard output
+        return 0
     if args.json:
         print(json.dumps(dict(rows=rows, wall_s=wall, ran=len(todo), study=study.config())))
     else:
@@ -146,16 +151,8 @@ def table(rows, study: Study, wall: float, ran: int) -> str:
     return "\n".join(lines)
 
 
-def write_csv(path: str, rows) -> None:
-    cols = ["controller", "engine", "sigma", "trials", "survived", "fraction", "wilson_lo", "wilson_hi",
-            "median_hops_to_fall", "reasons", "friction_peak"]
-    tmp = path + ".tmp"
-    with open(tmp, "w", newline="") as fh:
-        w = csv.DictWriter(fh, fieldnames=cols)
-        w.writeheader()
-        for r in rows:
-            w.writerow({**{k: r[k] for k in cols}, "reasons": json.dumps(r["reasons"])})
-    os.replace(tmp, path)
+CSV_COLUMNS = ["controller", "engine", "sigma", "trials", "survived", "fraction", "wilson_lo", "wilson_hi",
+               "median_hops_to_fall", "reasons", "friction_peak"]
 
 
 def write_png(path: str, rows, study: Study) -> None:
@@ -181,10 +178,8 @@ def write_png(path: str, rows, study: Study) -> None:
     ax.legend(fontsize=7)
     ax.set_title(f"{study.trials} seeded trials a point, Wilson 95 % intervals")
     fig.tight_layout()
-    tmp = path + ".tmp.png"
-    fig.savefig(tmp, format="png")
+    save_figure(fig, path)
     plt.close(fig)
-    os.replace(tmp, path)
 
 
 def run() -> int:
