@@ -3,7 +3,8 @@
 # llvmpipe, or OSMesa), Xvfb (the interactive viewer's tests), a C compiler (MuJoCo's
 # flight-phase-2 callback, built on first use) and Chromium (the report's page test); then
 # a virtual environment in .venv with the project and its test extras (fast, render, dask,
-# data) installed.
+# data) installed; last, the compiled parts are built (python -m slom_mj.warm), so that the
+# first run of a tool does not compile.
 set -euo pipefail
 cd "$(dirname "$0")"
 pkgs="libegl1 libegl-mesa0 libgbm1 libgl1-mesa-dri libosmesa6 xvfb xauth gcc libc6-dev chromium"
@@ -18,3 +19,5 @@ if [ -n "$missing" ]; then
 fi
 [ -x .venv/bin/python ] || python3 -m venv .venv
 .venv/bin/python -m pip install -q --disable-pip-version-check -e ".[test]"
+# compile the numba stride and MuJoCo's C callback now, not on the first run of a tool
+.venv/bin/python -m slom_mj.warm

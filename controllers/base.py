@@ -7,9 +7,10 @@ import control
 import numpy as np
 
 from slom_mj.analysis import numerical_rank
+from slom_mj.errors import InputError
 
 
-class ControllerDesignError(ValueError):
+class ControllerDesignError(InputError):
     """A controller cannot be designed as asked (names the broken rule)."""
 
 

@@ -25,6 +25,7 @@ from typing import Callable
 import numpy as np
 
 from slom_mj import thesis
+from slom_mj.errors import InputError
 from slom_mj.params import Params
 
 from .base import Controller, ControllerDesignError, Design
@@ -56,7 +57,7 @@ def register(name: str, inputs: tuple, chapter: int):
     """Decorator: add the recipe to the registry under `name`."""
     def add(recipe):
         if name in REGISTRY:
-            raise ValueError(f"controller {name!r} is registered twice")
+            raise InputError(f"controller {name!r} is registered twice")
         REGISTRY[name] = ControllerSpec(name, tuple(inputs), chapter, recipe,
                                         (recipe.__doc__ or "").strip())
         return recipe

@@ -13,8 +13,9 @@ import numpy as np
 from scipy import optimize
 
 from . import thesis
+from .errors import InputError
 from .params import Params
-from .stride import Engine, Inputs, State, StateError, StrideFailed, StrideResult
+from .stride import ROTOR_BAND_W, Engine, Inputs, State, StateError, StrideFailed, StrideResult
 
 INPUT_NAMES = ("ds", "tau")
 # Singular values of a controllability or observability matrix below this fraction of the
@@ -22,9 +23,6 @@ INPUT_NAMES = ("ds", "tau")
 # relative on the reference engine and on MuJoCo (1e-5 with its soft-contact stance); the
 # nominal hopper's smallest ratio is 3.4e-3, an uncontrollable one (d = 0) gives 1e-15.
 RANK_RTOL = 1e-6
-# Band for the rotor speed and the torque (not in the thesis; the map is linear in both).
-ROTOR_BAND_W = 1e-2
-ROTOR_BAND_TAU = 1e-2
 
 
 class FixedPointError(RuntimeError):
@@ -42,7 +40,7 @@ class ReturnMap:
                  nominal: Inputs = Inputs(ds=0.05, tau=0.0)):
         bad = [n for n in inputs if n not in INPUT_NAMES]
         if bad or not inputs:
-            raise ValueError(f"inputs {inputs!r}: each must be one of {INPUT_NAMES}")
+            raise InputError(f"inputs {inputs!r}: each must be one of {INPUT_NAMES}")
         self.engine, self.inputs, self.nominal = engine, tuple(inputs), nominal
         self.n = 4 if "tau" in self.inputs else 3
         self.m = len(self.inputs)
@@ -50,7 +48,7 @@ class ReturnMap:
     def make_inputs(self, u) -> Inputs:
         u = np.atleast_1d(np.asarray(u, dtype=float))
         if u.size != self.m:
-            raise ValueError(f"input vector of length {u.size}: expected {self.m} ({', '.join(self.inputs)})")
+            raise InputError(f"input vector of length {u.size}: expected {self.m} ({', '.join(self.inputs)})")
         values = {"ds": self.nominal.ds, "tau": self.nominal.tau}
         values.update({name: float(v) for name, v in zip(self.inputs, u)})
         return Inputs(**values)
@@ -168,7 +166,7 @@ def default_band(rmap: ReturnMap):
     return np.array(dx), np.array(du)
 
 
-class BandError(ValueError):
+class BandError(InputError):
     """A linearization band the engine's accuracy does not support."""
 
 

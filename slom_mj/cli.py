@@ -11,7 +11,8 @@ import sys
 from contextlib import contextmanager
 
 from .engines import ENGINE_CHOICES
-from .params import ParameterError, parse_set
+from .errors import InputError
+from .params import parse_set
 
 
 class CLIError(Exception):
@@ -157,15 +158,18 @@ def check_distinct(paths: dict[str, str]) -> None:
 @contextmanager
 def user_errors(prog: str):
     """Turn user errors into one clear line on stderr: exit status 2; 1 when no fixed
-    point exists (a finding about the hopper, not a bad input)."""
+    point exists (a finding about the hopper, not a bad input).  Only the project's own
+    errors are the user's (`errors.InputError` and its kinds, `CLIError`, a simulation that
+    broke): any other exception, a ValueError from numpy included, is a bug and shows as
+    its traceback."""
     from .analysis import FixedPointError
-    from .stride import SimulationError, StateError, StrideFailed
+    from .stride import SimulationError, StrideFailed
     try:
         yield
     except FixedPointError as exc:
         print(f"{prog}: error: {exc}", file=sys.stderr)
         raise SystemExit(1) from None
-    except (CLIError, ParameterError, StateError, ValueError, SimulationError, StrideFailed) as exc:
+    except (CLIError, InputError, SimulationError, StrideFailed) as exc:   # not any ValueError: a bug shows
         print(f"{prog}: error: {exc}", file=sys.stderr)
         raise SystemExit(2) from None
     except BrokenPipeError:

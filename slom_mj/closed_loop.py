@@ -19,6 +19,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .analysis import ReturnMap
+from .errors import InputError
 from .stride import SimulationError, State, StrideResult, Trajectory, failure
 from .terrain import FLAT, Terrain
 
@@ -49,7 +50,7 @@ def chain(strides: list[StrideResult]) -> Trajectory:
     """The trajectories of consecutive strides on one clock (each stride's clock starts at 0)."""
     trajs = [r.trajectory for r in strides if r.trajectory is not None]
     if not trajs:
-        raise ValueError("no stride has a trajectory: run with trajectory=True")
+        raise InputError("no stride has a trajectory: run with trajectory=True")
     return Trajectory.chain(trajs, [tr.t[-1] for tr in trajs])[0]
 
 
@@ -235,10 +236,10 @@ class Sensor:
     def __post_init__(self):
         bad = [v for v in self.noise if not (isinstance(v, (int, float)) and math.isfinite(v) and v >= 0)]
         if bad or len(self.noise) > 4:
-            raise ValueError(f"sensor noise {self.noise!r}: up to 4 standard deviations >= 0 "
+            raise InputError(f"sensor noise {self.noise!r}: up to 4 standard deviations >= 0 "
                              "(theta, ldot, thetadot, w_r)")
         if self.delay not in (0, 1):
-            raise ValueError(f"input delay {self.delay!r}: 0 or 1 hop")
+            raise InputError(f"input delay {self.delay!r}: 0 or 1 hop")
 
     def measure(self, x: np.ndarray, rng) -> np.ndarray:
         if not any(self.noise):
@@ -259,10 +260,10 @@ def check_run_arguments(max_hops, tol) -> None:
     MAX_HOPS_LIMIT], tol a finite positive number."""
     if isinstance(max_hops, bool) or not isinstance(max_hops, (int, np.integer)) or \
             not 1 <= max_hops <= MAX_HOPS_LIMIT:
-        raise ValueError(f"max_hops={max_hops!r}: must be a whole number of hops in [1, {MAX_HOPS_LIMIT}]")
+        raise InputError(f"max_hops={max_hops!r}: must be a whole number of hops in [1, {MAX_HOPS_LIMIT}]")
     if isinstance(tol, bool) or not isinstance(tol, (int, float, np.floating)) or \
             not (math.isfinite(tol) and tol > 0):
-        raise ValueError(f"tol={tol!r}: must be a finite positive number (the convergence band 3.6)")
+        raise InputError(f"tol={tol!r}: must be a finite positive number (the convergence band 3.6)")
 
 
 def _stride(rmap: ReturnMap, state, u, H: float, trajectory: bool) -> StrideResult:
@@ -283,7 +284,7 @@ def run(rmap: ReturnMap, controller, x_bar, terrain: Terrain = FLAT, x0=None,
     x_bar = np.asarray(x_bar, dtype=float)
     x = x_bar.copy() if x0 is None else np.asarray(x0, dtype=float)
     if x.shape != x_bar.shape:
-        raise ValueError(f"initial state of length {x.size}: the plant's state has {x_bar.size}")
+        raise InputError(f"initial state of length {x.size}: the plant's state has {x_bar.size}")
     rng = np.random.default_rng(sensor.seed)
     pending = None                      # the delayed input
     x_meas = sensor.measure(x, rng)     # what the controller sees (x itself without noise)

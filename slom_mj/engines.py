@@ -8,6 +8,7 @@ compiled default reproduces to 1e-12 (for checking it, and where numba is missin
 RIGID_ENGINES are those whose foot is a pin (a slip ends their stride)."""
 from __future__ import annotations
 
+from .errors import InputError
 from .params import Params
 
 ENGINES = ("reference", "mujoco", "mujoco-contact")
@@ -17,16 +18,13 @@ RIGID_ENGINES = ("reference", "reference-scipy", "mujoco")
 
 def make_engine(name: str, params: Params | None = None, **options):
     params = params or Params()
-    if name == "reference":
+    if name in ("reference", "reference-scipy"):
         from .reference import ReferenceEngine
-        return ReferenceEngine(params, **options)
-    if name == "reference-scipy":
-        from .reference import ScipyReferenceEngine
-        return ScipyReferenceEngine(params, **options)
+        return ReferenceEngine(params, **options, backend="compiled" if name == "reference" else "scipy")
     if name == "mujoco":
         from .mujoco_engine import MuJoCoEngine
         return MuJoCoEngine(params, **options)
     if name == "mujoco-contact":
         from .mujoco_engine import MuJoCoContactEngine
         return MuJoCoContactEngine(params, **options)
-    raise ValueError(f"unknown engine {name!r}; choose one of {', '.join(ENGINE_CHOICES)}")
+    raise InputError(f"unknown engine {name!r}; choose one of {', '.join(ENGINE_CHOICES)}")

@@ -173,7 +173,7 @@ def constrained_accelerations(p: Params, q, qd, J, Jdot_qd, rhs_c=None, Gamma=No
 #
 # The two cores below take the parameters packed into one sequence (`packed`) and only
 # scalars, so the same source runs as Python (the scipy path) and compiled by numba (the
-# default reference engine, `slom_mj/compiled/`).
+# default reference engine, `slom_mj/reference/compiled/`).
 
 # positions in `packed(p)`
 P_M_B, P_M_L, P_I_B, P_I_L, P_D, P_H, P_K_S, P_L_0, P_G, P_M, P_I_R, P_L_TO = range(12)

@@ -12,6 +12,8 @@ import sys
 import tempfile
 from contextlib import contextmanager
 
+from .errors import InputError
+
 STDOUT = "-"
 _UMASK = os.umask(0o022)
 os.umask(_UMASK)                # read once, at import (umask has no read-only call)
@@ -24,7 +26,7 @@ def replacing(path: str, mode: str = "w", newline: str | None = None):
     standard output (text modes only)."""
     if path == STDOUT:
         if "b" in mode:
-            raise ValueError("binary output cannot go to standard output: give a file name")
+            raise InputError("binary output cannot go to standard output: give a file name")
         yield sys.stdout
         sys.stdout.flush()
         return

@@ -13,8 +13,10 @@ import math
 from dataclasses import dataclass, field
 from typing import Any, Callable
 
+from .errors import InputError
 
-class ParameterError(ValueError):
+
+class ParameterError(InputError):
     """A parameter value breaks its documented rule."""
 
 

@@ -30,6 +30,7 @@ import numpy as np
 from .cli import CLIError, Parser, check_output_file, negative_values, user_errors
 from .params import Params, parse_set
 from .engines import ENGINE_CHOICES
+from .errors import InputError
 from .video import ffmpeg_exe, read_frames, show, write_video
 
 __all__ = ["RenderError", "ffmpeg_exe", "main", "read_frames", "render", "run", "scene_spec", "show",
@@ -73,11 +74,11 @@ def _sequence(obj):
     while strides and strides[-1].trajectory is None and not strides[-1].ok:
         last = strides.pop()
         if not strides:
-            raise ValueError(f"nothing to draw: the first stride failed before any motion "
+            raise InputError(f"nothing to draw: the first stride failed before any motion "
                              f"({last.status}: {last.reason})")
     trajs = [r.trajectory for r in strides]
     if not trajs or any(tr is None for tr in trajs):
-        raise ValueError("the strides carry no trajectory: run them with trajectory=True")
+        raise InputError("the strides carry no trajectory: run them with trajectory=True")
     ground = [g if math.isfinite(g) else ground[k - 1] if k else 0.0 for k, g in enumerate(ground)]
     traj, hop = Trajectory.chain(trajs, [tr.t[-1] for tr in trajs])
     return traj, hop, ground, feet
@@ -214,11 +215,11 @@ def render(obj, width: int = 640, height: int = 480, fps: float = 30.0, label: s
     params = params or Params()
     check_fps(fps, "fps")
     if not (0 < width <= MAX_SIZE[0] and 0 < height <= MAX_SIZE[1]):
-        raise ValueError(f"size {width}x{height}: at most {MAX_SIZE[0]}x{MAX_SIZE[1]} (the offscreen framebuffer)")
+        raise InputError(f"size {width}x{height}: at most {MAX_SIZE[0]}x{MAX_SIZE[1]} (the offscreen framebuffer)")
     traj, hop, ground, feet = _sequence(obj)
     n_frames = int(math.ceil((traj.t[-1] - traj.t[0]) * fps))
     if n_frames * width * height * 3 > MAX_FRAME_BYTES:
-        raise ValueError(f"{n_frames} frames of {width}x{height} at {fps:g} fps would take "
+        raise InputError(f"{n_frames} frames of {width}x{height} at {fps:g} fps would take "
                          f"{n_frames * width * height * 3 / 2**30:.1f} GiB, over the "
                          f"{MAX_FRAME_BYTES / 2**30:g} GiB a render holds: render fewer hops, "
                          "fewer frames a second or smaller frames")
@@ -249,7 +250,7 @@ def check_fps(fps, what: str = "fps") -> float:
     """A frame rate: a number in FPS_RANGE (ValueError naming `what` otherwise)."""
     lo, hi = FPS_RANGE
     if isinstance(fps, bool) or not isinstance(fps, (int, float, np.floating)) or not lo <= fps <= hi:
-        raise ValueError(f"{what} {fps!r}: must be a number of frames a second in [{lo:g}, {hi:g}]")
+        raise InputError(f"{what} {fps!r}: must be a number of frames a second in [{lo:g}, {hi:g}]")
     return float(fps)
 
 

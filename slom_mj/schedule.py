@@ -17,6 +17,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .params import Params
+from .errors import InputError
 
 # The longest flight and stance any engine integrates, s.  The nominal hop's flight lasts
 # about 0.5 s and its stance 0.1 s; a flight whose estimate T_est exceeds FLIGHT_T_MAX
@@ -74,7 +75,7 @@ def torque_shape(profile: str, s: float) -> float:
         if s < 0.75:
             return 2.0 - 4.0 * s
         return 4.0 * s - 4.0
-    raise ValueError(f"unknown torque profile {profile!r}")
+    raise InputError(f"unknown torque profile {profile!r}")
 
 
 def torque_shape_integral(profile: str, s: float) -> float:
@@ -92,7 +93,7 @@ def torque_shape_integral(profile: str, s: float) -> float:
         if s < 0.75:
             return 2.0 * s - 2.0 * s * s - 0.25
         return 2.0 * s * s - 4.0 * s + 2.0
-    raise ValueError(f"unknown torque profile {profile!r}")
+    raise InputError(f"unknown torque profile {profile!r}")
 
 
 def torque_breakpoints(profile: str) -> tuple[float, ...]:

@@ -15,13 +15,14 @@ from typing import Protocol
 import numpy as np
 
 from . import lagrangian as lg
+from .errors import InputError
 from .params import Params, ParameterError
 
 STATE_NAMES = ("theta", "ldot", "thetadot", "w_r")   # the return map's state, in order
 Q_NAMES = ("x_b", "y_b", "l", "theta")               # columns of Trajectory.q and .qd
 
 
-class StateError(ValueError):
+class StateError(InputError):
     """A state or input is not admissible (non-finite, foot below ground, ...)."""
 
 
@@ -77,6 +78,11 @@ class Inputs:
             raise ParameterError(f"tau={self.tau!r} N m is outside [-{p.tau_max}, {p.tau_max}] N m")
         return self
 
+
+# Bands of the linearization for the rotor speed and the torque, on every engine (not in the
+# thesis; the map is linear in both).  Table 2.4 gives those of the state and of Delta s.
+ROTOR_BAND_W = 1e-2
+ROTOR_BAND_TAU = 1e-2
 
 # Outcomes of a stride.  "ok" reaches the next standard position; the others are results,
 # not exceptions: the hopper fell (or could not go on), with the reason and the time.

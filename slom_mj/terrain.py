@@ -16,12 +16,14 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+from .errors import InputError
+
 DISTURBANCES = ("UAN", "DAN", "UDTN", "DUTN")
 H_MAX = 5.0   # m: no step beyond this (the hopper's flight apex is under 1 m above its take-off)
 _SIGN = {"UAN": 1, "DAN": -1, "UDTN": 1, "DUTN": -1}
 
 
-class TerrainError(ValueError):
+class TerrainError(InputError):
     pass
 
 

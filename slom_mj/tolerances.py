@@ -116,29 +116,35 @@ TOL: dict[str, dict[str, Tol]] = {
 }
 
 
-# Section 2.3's Tests 1-6 (python -m slom_mj.validate): per engine, the bound on each check.
-# Tolerances per engine, and why.  Reference: DOP853 at rtol 1e-10 keeps energy (about
-# 33 J) to 1e-7 J over a phase, positions and momenta to 1e-9; impact maps are linear
-# algebra.  MuJoCo: its impacts are rigid, from its own mass matrix and foot Jacobian
-# (linear algebra: 1e-9 relative); its flight is second order with the leg tracked and
-# no constraint active (energy 3e-13 J over a phase, the CG within 1e-9 m of its parabola,
-# the angular momentum 1e-8); its stance is RK4 on the pinned-foot model at 1 ms (energy
-# 5e-9 J); the natural take-off is interpolated between stance samples (1e-6 m).
-# mujoco-contact, about twice each measured value at 0.5 ms: flight phases 1 and 3 hold the
-# leg with the latch, a soft joint equality (energy 2.6e-7 J, the CG 1e-7 m off its
-# parabola, the angular momentum 8e-7); the stance's contact damps and creeps (1.8e-3 J of
-# 33 J); the soft landing loses 0.11-0.17 % less than the rigid impact, the stop's soft
-# take-off 1.5e-6 (relative) more; the contact releases the foot 2.5e-4 m after the closed
-# form's length (its force reaches 0 while the foot is still pressed in).
+# Section 2.3's Tests 1-6 (python -m slom_mj.validate): per engine, the bound on each check,
+# about ten times what is measured (or the rounding floor where the check is exact algebra).
+# Reference: DOP853 at rtol 1e-10 keeps the energy (about 33 J) to 3e-14 J over a flight
+# phase and 9e-9 J over the stance, the CG within 5e-11 m of its parabola and the angular
+# momentum to 3e-10; impact maps and the closed-form take-off length are linear algebra
+# (rounding: 1e-12 relative).  MuJoCo (pinned): its impacts are rigid, from its own mass
+# matrix and foot Jacobian (3e-14 relative); its flight is second order with the leg
+# tracked and no constraint active (energy 3e-13 J over a phase, the CG within 8e-10 m of
+# its parabola, the angular momentum 1.2e-8); its stance is RK4 on the pinned-foot model
+# (energy 5e-9 J); the natural take-off length is found by root-finding on the stance's
+# interpolant (exact to rounding).  mujoco-contact, about twice each measured value at
+# 0.5 ms: flight phases 1 and 3 hold the leg with the latch, a soft joint equality (energy
+# 2.6e-7 J, the CG 1e-7 m off its parabola, the angular momentum 8e-7); the stance's contact
+# damps and creeps (1.8e-3 J of 33 J); the soft landing loses 0.11-0.17 % less than the
+# rigid impact, the stop's soft take-off 5e-7 (relative) more; the contact releases the
+# foot 2.5e-4 m after the closed form's length (its force reaches 0 while the foot is still
+# pressed in).  thesis_natural: the thesis prints 0.6534 m; the closed form
+# L_0 + m_l g / K_s gives 0.65347 m: one unit of the last printed digit (it truncates).
 TESTS_TOL = {
-    "reference": dict(energy_flight=1e-7, energy_stance=1e-7, loss_rel=1e-9, landing_loss_rel=1e-9,
-                      ballistic=1e-9, natural=1e-9, momentum=1e-9, thesis_natural=1e-4),
-    "mujoco": dict(energy_flight=1e-9, energy_stance=1e-7, loss_rel=1e-9, landing_loss_rel=1e-9,
-                   ballistic=1e-8, natural=1e-6, momentum=1e-7, thesis_natural=1e-4),
-    "mujoco-contact": dict(energy_flight=1e-6, energy_stance=4e-3, loss_rel=1e-5, landing_loss_rel=3.5e-3,
+    "reference": dict(energy_flight=1e-12, energy_stance=1e-7, loss_rel=1e-12, landing_loss_rel=1e-12,
+                      ballistic=1e-9, natural=1e-12, momentum=3e-9, thesis_natural=1e-4),
+    "mujoco": dict(energy_flight=1e-11, energy_stance=5e-8, loss_rel=1e-12, landing_loss_rel=1e-12,
+                   ballistic=1e-8, natural=1e-12, momentum=1e-7, thesis_natural=1e-4),
+    "mujoco-contact": dict(energy_flight=1e-6, energy_stance=4e-3, loss_rel=5e-6, landing_loss_rel=3.5e-3,
                            ballistic=3e-7, natural=5e-4, momentum=2e-6, thesis_natural=5e-4),
 }
-THESIS_DROP_TOL = 3e-3   # J: the thesis prints 0.441 (its g = 9.8 gives 0.4410; ours 9.81: 0.4415)
+# J: the thesis prints 0.441 for the in-place drop; the closed form m_l g h gives 0.4410 with
+# its g = 9.8 and 0.4415 with ours (9.81): the 4.5e-4 J of g plus half a printed unit
+THESIS_DROP_TOL = 1e-3
 
 
 def basin_tol(thesis_value: float, resolution: float) -> Tol:
@@ -292,9 +298,7 @@ def basin_known(row: dict, thesis_value: float, criterion: str, resolution: floa
     KNOWN): only then does the criterion explain the difference."""
     if row.get("all_max_hops"):
         return "chattering"
-    limit = row.get("up_step_limit")
-    if (limit is not None and row["height"] > 0 and thesis_value >= UP_STEP_LIMIT_THESIS
-            and row["height"] >= limit - max(resolution, UP_STEP_LIMIT_BAND) - 1e-12):
+    if at_up_step_limit(row, thesis_value, resolution):
         return "up_step_limit"     # both at their geometric limits
     if (criterion == "converge" and row.get("best_clipped") and abs(row["height"]) > abs(thesis_value)
             and twin is not None
@@ -302,6 +306,15 @@ def basin_known(row: dict, thesis_value: float, criterion: str, resolution: floa
                  or basin_known(twin, thesis_value, "no-saturation", resolution) is not None)):
         return "criterion"
     return None
+
+
+def at_up_step_limit(row: dict, thesis_value: float, resolution: float) -> bool:
+    """Both basins at their geometric limits: the row's up-step basin within the band below
+    the height of the foot when phase 2 ends, and the thesis's at its own limit.  The one
+    rule for the report (KNOWN `up_step_limit`) and the basin tool's reason column."""
+    limit = row.get("up_step_limit")
+    return (limit is not None and row["height"] > 0 and thesis_value >= UP_STEP_LIMIT_THESIS
+            and row["height"] >= limit - max(resolution, UP_STEP_LIMIT_BAND) - 1e-12)
 
 
 UP_STEP_LIMIT_THESIS = 0.325   # m: basins the thesis prints at its own limit ("about 0.335 m")

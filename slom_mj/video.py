@@ -10,6 +10,8 @@ import shutil
 
 import numpy as np
 
+from .errors import InputError
+
 
 def ffmpeg_exe() -> str:
     """The system's ffmpeg, or the one imageio-ffmpeg ships."""
@@ -62,7 +64,7 @@ def read_frames(path: str) -> np.ndarray:
     probe = subprocess.run([ffmpeg_exe(), "-i", path], capture_output=True, text=True)
     m = re.search(r"Video: .*?, (\d+)x(\d+)", probe.stderr)
     if m is None:
-        raise ValueError(f"{path!r} does not decode as a video")
+        raise InputError(f"{path!r} does not decode as a video")
     w, h = int(m.group(1)), int(m.group(2))
     raw = subprocess.run([ffmpeg_exe(), "-v", "error", "-i", path, "-f", "rawvideo", "-pix_fmt", "rgb24", "-"],
                          capture_output=True, check=True).stdout

@@ -13,7 +13,7 @@ import sys
 import numpy as np
 import pytest
 
-from slom_mj.compiled import STATUS
+from slom_mj.reference.compiled import STATUS
 from slom_mj.params import Params
 from slom_mj.reference import ReferenceEngine, ScipyReferenceEngine
 from slom_mj.stride import Inputs, State
@@ -132,11 +132,15 @@ def test_drops_and_natural_takeoff(natural):
 
 def test_engine_names_and_tolerances():
     from slom_mj.engines import make_engine
-    assert make_engine("reference").name == "reference"
-    assert type(make_engine("reference-scipy")) is ScipyReferenceEngine
+    fast, slow = make_engine("reference"), make_engine("reference-scipy")
+    assert (fast.name, fast.backend, fast.compiled) == ("reference", "compiled", True)
+    assert (slow.name, slow.backend, slow.compiled) == ("reference-scipy", "scipy", False)
+    assert ScipyReferenceEngine().name == "reference-scipy" and type(slow) is ReferenceEngine
+    with pytest.raises(ValueError, match="backend='numba': choose 'compiled' or 'scipy'"):
+        ReferenceEngine(backend="numba")
     # another solve_ivp method is not compiled: it runs on scipy, as asked
     e = ReferenceEngine(method="RK45")
-    assert e._core is None
+    assert not e.compiled
     r = e.stride(State(1.4, 2.9, 0.15), Inputs(0.15))
     assert r.ok
 
@@ -148,7 +152,7 @@ def test_without_numba_reference_falls_back_to_scipy():
         "from slom_mj.reference import ReferenceEngine\n"
         "from slom_mj.stride import State, Inputs\n"
         "e = ReferenceEngine(); r = e.stride(State(1.4, 2.9, 0.15), Inputs(0.15))\n"
-        "print(e._core is None, r.ok)\n")
+        "print(not e.compiled, r.ok)\n")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert out.stdout.split() == ["True", "True"]
     assert "numba is not installed" in out.stderr

@@ -17,18 +17,19 @@ def rows():
 
 
 def test_one_stride_error_at_the_default_timestep(rows):
-    """At 0.5 ms every state component is within 1e-4 of the reference after one stride
-    (the target; the measured error is about 1e-8)."""
+    """At 0.5 ms every state component is within 1e-7 of the reference after one stride
+    (measured: 0.8e-9 to 9.1e-9 over the four landings; about ten times that)."""
     for row in rows:
-        assert row["max_error_default"] <= 1e-4, row
+        assert row["max_error_default"] <= 1e-7, row
 
 
 def test_one_stride_error_is_second_order(rows):
-    """The order fitted over 0.5 to 0.0625 ms is at least 1.8 for every component (the
-    reference runs 100 times tighter than its default, so its own error stays below)."""
+    """The order fitted over 0.5 to 0.0625 ms is at least 1.9 for every component
+    (measured: 2.00 to 3.05; the reference runs 100 times tighter than its default, so its
+    own error stays below)."""
     for row in rows:
         for c in bench.COMPONENTS:
-            assert row["order"][c] >= 1.8, (row["H"], c, row["errors"][c])
+            assert row["order"][c] >= 1.9, (row["H"], c, row["errors"][c])
 
 
 def test_the_mujoco_map_is_smooth_enough_for_the_taylor_model():

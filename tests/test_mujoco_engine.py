@@ -1,15 +1,10 @@
-"""The MuJoCo engine against its parameters, the physics of section 2.3 and the reference.
+"""The MuJoCo engine against its parameters and the reference engine.
 
-Tolerances, per quantity (timestep 0.5 ms):
-* flight phases 1-2 are leapfrog with the leg held exactly: energy to 1e-6 J; phase 3 is
-  held by the latch, a soft joint equality whose compliance stores up to ~2e-4 J against
-  the 104 N spring: 5e-4 J; stance runs on the soft contact, first order: 5e-3 J (1.5e-4
-  of the total);
-* angular momentum in flight to 1e-6 (phase 2's deadbeat leg force is internal);
-* the system CG on its parabola to 1e-6 m;
-* impact losses within 0.5 % of the rigid map at the same pre-impact state (the issue's bar;
-  seen: landing 0.1-0.2 %, take-off 1e-6);
-* fixed point 1e-3 relative, A 1 % of its column's largest entry, lambda_1 0.5 %, B 1 %.
+Section 2.3's Tests 1-6 on MuJoCo are validate's checks (tests/test_validate_cli.py), at
+the tolerances tolerances.TESTS_TOL states.  Here, the pinned engine's fixed point and
+linearization against the reference: the stride agrees to about 1e-8 relative, so the
+fixed point to 1e-7, A to 1e-6 of its column's largest entry, lambda_1 to 1e-7 and B to
+1e-5 (measured: 1e-8, 3e-8, 8e-10, 3e-7; the central differences' own error sets B's).
 """
 import math
 from pathlib import Path
@@ -23,7 +18,6 @@ from slom_mj.mujoco_engine import (ModelError, MuJoCoEngine, MuJoCoWarningError,
                                    model_path)
 from slom_mj.params import Params, ParameterError, parse_set
 from slom_mj.stride import Inputs, State, StateError
-from slom_mj import thesis
 
 
 P = Params()
@@ -86,111 +80,24 @@ def test_mujoco_energy_equals_lagrangian_energy():
         assert e.energy(d.qpos, d.qvel) == pytest.approx(mine, abs=1e-12)
 
 
-# --- section 2.3 on MuJoCo ------------------------------------------------------------
-
-@pytest.fixture(scope="module")
-def mj_stride(mujoco_fixed_point):
-    rmap, fp = mujoco_fixed_point()
-    return rmap.engine.stride(State.from_vector(fp.x), Inputs(0.05), trajectory=True)
-
-
-@pytest.fixture(scope="module")
-def mj_passive(mujoco_fixed_point):
-    rmap, fp = mujoco_fixed_point()
-    return rmap.engine.stride(State.from_vector(fp.x), Inputs(0.0), trajectory=True)
-
-
-def _E(e, tr):
-    return np.array([e.energy(*e.to_mujoco(q, qd, w)) for q, qd, w in zip(tr.q, tr.qd, tr.w_r)])
-
-
-def test1_energy_constant_in_passive_phases(mj_stride, mj_passive):
-    e = MuJoCoEngine()
-    for res, tol in ((mj_stride, dict(flight1=1e-6, flight3=5e-4, stance=5e-3)),
-                     (mj_passive, dict(flight1=1e-6, flight2=1e-6, flight3=1e-6, stance=5e-3))):
-        assert res.ok
-        E = _E(e, res.trajectory)
-        for ph, t in tol.items():
-            m = np.flatnonzero(res.trajectory.phase == ph)[2:]  # skip the steps of an impact
-            assert np.ptp(E[m]) < t, (ph, np.ptp(E[m]))
-
-
-def test2_landing_loss_in_place_drop():
-    res = MuJoCoEngine(IN_PLACE).drop(DROP_Q, np.zeros(4))
-    assert res.ok
-    loss = res.energies["landing_before"] - res.energies["landing_after"]
-    rigid = 0.5 * IN_PLACE.m_l * 2 * IN_PLACE.g * 0.15
-    assert loss == pytest.approx(rigid, rel=5e-3)
-    assert loss == pytest.approx(thesis.DROP_LANDING_LOSS_J, abs=3e-3)
-
-
-def test2_forward_landing_loss_against_rigid_map(mj_stride):
-    q, qd = mj_stride.extra["landing_state"]
-    qp, _ = lg.impact(P, q, qd, lg.foot_jacobian(P, q))
-    rigid = lg.energy(P, q, qd) - lg.energy(P, q, qp)
-    loss = mj_stride.energies["landing_before"] - mj_stride.energies["landing_after"]
-    assert loss == pytest.approx(rigid, rel=5e-3)
-
-
-@pytest.mark.parametrize("case", ["forward", "in_place"])
-def test3_takeoff_loss_against_rigid_map(case, mj_stride, mujoco_fixed_point):
-    if case == "forward":
-        p, res = P, mj_stride
-        rmap, fp = mujoco_fixed_point()
-        x = fp.x
-        state = State.from_vector(x)
-    else:
-        p = IN_PLACE
-        state = MuJoCoEngine(p).drop(DROP_Q, np.zeros(4)).state
-        res = MuJoCoEngine(p).stride(state, Inputs(0.0))
-    q, qd = lg.stance_q(p, 0.0, 0.0, p.L_to, state.theta, state.ldot, state.thetadot)
-    qp, _ = lg.impact(p, q, qd, lg.LEG_JACOBIAN)
-    rigid = lg.energy(p, q, qd) - lg.energy(p, q, qp)
-    loss = res.energies["takeoff_before"] - res.energies["takeoff_after"]
-    assert loss == pytest.approx(rigid, rel=5e-3)
-    if case == "in_place":  # m_b v- = (m_b + m_l) v+: the loss is m_b m_l v^2 / (2 M)
-        assert loss == pytest.approx(p.m_b * p.m_l * state.ldot ** 2 / (2 * p.M), rel=5e-3)
-
-
-def test4_flight_ballistic(mj_stride):
-    tr = mj_stride.trajectory
-    m = np.flatnonzero(np.isin(tr.phase, ["flight1", "flight2", "flight3"]))[2:]
-    t = tr.t[m] - tr.t[m[0]]
-    cg = np.array([lg.system_cg(P, q) for q in tr.q[m]])
-    q0, qd0 = tr.q[m[0]], tr.qd[m[0]]
-    v = (lg.mass_matrix(P, q0) @ qd0)[:2] / P.M
-    np.testing.assert_allclose(cg[:, 0], cg[0, 0] + v[0] * t, atol=1e-6)
-    np.testing.assert_allclose(cg[:, 1], cg[0, 1] + v[1] * t - 0.5 * P.g * t ** 2, atol=1e-6)
-
-
-def test5_natural_takeoff_length():
-    """Sampled once per step: the foot travels 0.85 mm a step, so 0.5 mm."""
-    res = MuJoCoEngine(IN_PLACE, natural_takeoff=True).drop(DROP_Q, np.zeros(4))
-    assert res.status == "foot_lifted"
-    assert res.extra["stance_end"][0] == pytest.approx(thesis.NATURAL_TAKEOFF_LENGTH, abs=5e-4)
-
-
-def test6_angular_momentum_in_flight(mj_stride):
-    tr = mj_stride.trajectory
-    m = np.flatnonzero(np.isin(tr.phase, ["flight1", "flight2", "flight3"]))[2:]
-    H = np.array([lg.angular_momentum_about_cg(P, q, qd) for q, qd in zip(tr.q[m], tr.qd[m])])
-    assert np.ptp(H) < 1e-6
-
+# Section 2.3's Tests 1-6 on the MuJoCo engines are `slom_mj.validate`'s checks, at the
+# tolerances of `tolerances.TESTS_TOL` (about ten times what is measured):
+# tests/test_validate_cli.py runs them on every engine.
 
 # --- against the reference -------------------------------------------------------------
 
 def test_fixed_point_matches_reference(reference_fixed_point, mujoco_fixed_point):
     _, fp = mujoco_fixed_point()
-    np.testing.assert_allclose(fp.x, reference_fixed_point(0.05).x, rtol=1e-3)
+    np.testing.assert_allclose(fp.x, reference_fixed_point(0.05).x, rtol=1e-7)
 
 
 def test_linearization_matches_reference(reference_linearization, mujoco_linearization):
     mj, ref = mujoco_linearization(), reference_linearization(0.05)
     col_max = np.abs(ref.A).max(axis=0)
-    assert np.all(np.abs(mj.A - ref.A) <= 0.01 * col_max), (mj.A, ref.A)
+    assert np.all(np.abs(mj.A - ref.A) <= 1e-6 * col_max), (mj.A, ref.A)
     l1 = lambda lin: np.max(np.abs(lin.eigenvalues))  # noqa: E731
-    assert l1(mj) == pytest.approx(l1(ref), rel=5e-3)
-    np.testing.assert_allclose(mj.B, ref.B, rtol=1e-2)
+    assert l1(mj) == pytest.approx(l1(ref), rel=1e-7)
+    np.testing.assert_allclose(mj.B, ref.B, rtol=1e-5)
     assert mj.controllability_rank == 3
 
 

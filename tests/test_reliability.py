@@ -389,13 +389,13 @@ def test_the_scipy_path_stops_after_its_evaluation_limit(monkeypatch):
     the equations of motion and ends as no_progress past MAX_EVALUATIONS (here lowered, so
     that a normal stride reaches it) instead of running on; under it, the stride is as
     before."""
-    from slom_mj import reference
+    from slom_mj.reference import scipy_path
     from slom_mj.engines import make_engine
     from slom_mj.stride import Inputs, State
     e = make_engine("reference-scipy")
     ok = e.stride(State(1.4, 0.5, 0.1), Inputs(0.05))
     assert ok.ok
-    monkeypatch.setattr(reference, "MAX_EVALUATIONS", 50)
+    monkeypatch.setattr(scipy_path, "MAX_EVALUATIONS", 50)
     r = e.stride(State(1.4, 0.5, 0.1), Inputs(0.05))
     assert r.status == "no_progress" and "took 50 evaluations of the equations of motion" in r.reason, r.reason
     assert r.reason.split("(")[1].startswith("in ")
@@ -412,8 +412,8 @@ def test_the_integrator_stops_where_it_makes_no_progress():
     tight = ReferenceEngine()
     tight.rtol = tight.atol = 1e-300          # no step meets it
     broken = ReferenceEngine()
-    broken._P = broken._P.copy()
-    broken._P[P_K_S] = np.nan                 # the stance's derivatives not a number
+    broken._compiled.P = broken._compiled.P.copy()
+    broken._compiled.P[P_K_S] = np.nan                 # the stance's derivatives not a number
     for engine in (tight, broken):
         r = engine.stride(State(1.4, 0.5, 0.1), Inputs(0.05))
         assert r.status == "no_progress" and "its step fell below the smallest step" in r.reason, r.reason
@@ -470,3 +470,30 @@ def test_view_without_a_display_raises(monkeypatch):
     monkeypatch.setenv("DISPLAY", ":987")          # a display nobody serves
     with pytest.raises(view.DisplayError, match="no window opens on the display ':987'"):
         view.check_display()
+
+
+def test_an_internal_value_error_is_a_traceback_not_a_user_error(monkeypatch):
+    """Only the project's own errors are the user's: a ValueError from inside (a numpy
+    shape mismatch, a bug) goes through a tool as its traceback, not as "error: ..."."""
+    from slom_mj import cli
+    from slom_mj.errors import InputError
+
+    def broken(*args, **kwargs):
+        return np.zeros(3) @ np.zeros(4)          # ValueError: matmul shapes
+    monkeypatch.setattr(fixedpoint, "report", broken)
+    with pytest.raises(ValueError, match="matmul"):
+        fixedpoint.main(["--engine", "reference"])
+    with pytest.raises(SystemExit) as exc, cli.user_errors("tool"):
+        raise InputError("x=1: must be 2")
+    assert exc.value.code == 2
+    for kind in ("ParameterError", "StateError", "TerrainError", "BandError", "SettingsError"):
+        assert issubclass(_find(kind), InputError), kind
+
+
+def _find(kind):
+    import importlib
+    for mod in ("slom_mj.params", "slom_mj.stride", "slom_mj.terrain", "slom_mj.analysis", "slom_mj.basin.runs"):
+        cls = getattr(importlib.import_module(mod), kind, None)
+        if cls is not None:
+            return cls
+    raise AssertionError(kind)

@@ -57,3 +57,20 @@ def test_a_controller_that_converges_somewhere_is_not_called_chattering():
     ex = Synthetic(outcome)
     [row] = search([("lqr", "DAN", "reference")], SETTINGS, ex)
     assert not row["chattering"] and row["height"] == -0.048
+
+
+def test_the_basin_tool_and_the_report_give_one_reason():
+    """One rule says why a basin differs (`tolerances.at_up_step_limit`): a 0.340 m basin
+    under a 0.3449 m limit was silent in the tool and "up-step limit" in the report."""
+    from slom_mj.basin import SweepSettings
+    from slom_mj.basin.search import explain
+    from slom_mj.tolerances import basin_known
+    settings = SweepSettings(resolution=0.005)
+    base = dict(height=0.340, up_step_limit=0.3449, all_max_hops=False, search_limit_reached=False,
+                best_clipped=False, no_gait=None)
+    for thesis_value, at_limit in ((0.33, True), (0.29, False)):
+        row = dict(base, thesis=thesis_value)
+        tool = explain(row, settings)
+        report = basin_known(row, thesis_value, "converge", 0.005)
+        assert tool.startswith("geometric up-step limit") is at_limit, tool
+        assert (report == "up_step_limit") is at_limit, report

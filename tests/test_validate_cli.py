@@ -7,14 +7,11 @@ def test_validate_json_side_by_side(capsys):
     assert validate.main(["--json"]) == 0
     out = json.loads(capsys.readouterr().out)
     assert set(out["reports"]) == {"reference", "mujoco", "mujoco-contact"} and out["failed"] == 0
-    for name, rep in out["reports"].items():
-        t2 = rep["test2_drop_landing_loss_J"]
-        assert abs(t2["engine"] - t2["leg_kinetic_energy"]) / t2["leg_kinetic_energy"] < 5e-3, name
-        imp = rep["impacts_at_fixed_point_J"]
-        assert abs(imp["landing"] - imp["landing_rigid"]) / imp["landing_rigid"] < 5e-3, name
-        assert abs(imp["takeoff"] - imp["takeoff_rigid"]) / imp["takeoff_rigid"] < 5e-3, name
-        assert abs(rep["test5_natural_takeoff_l_m"]["engine"] - 0.6534) < 5e-4, name
-        assert all(c["passed"] for c in out["checks"][name]) and len(out["checks"][name]) == 13
+    # every check of Tests 1-6 passes at its engine's tolerance (tolerances.TESTS_TOL)
+    for name in out["reports"]:
+        assert len(out["checks"][name]) == 13
+        failed = [c for c in out["checks"][name] if not c["passed"]]
+        assert failed == [], (name, failed)
 
 
 def test_validate_table_says_pass_or_fail(capsys, monkeypatch):

@@ -12,6 +12,7 @@ from dataclasses import asdict, dataclass
 import numpy as np
 
 from .. import __version__
+from ..errors import InputError
 from ..params import Params
 from ..terrain import RoughTerrain, Terrain
 
@@ -24,7 +25,7 @@ DESIGNS = ("same", "reference", "mujoco", "mujoco-contact", "thesis")
 RESOLUTION_RANGE = (1e-4, 0.04)   # m: finer needs millions of runs; coarser scans past the limit
 
 
-class SettingsError(ValueError):
+class SettingsError(InputError):
     """A sweep setting breaks its rule."""
 
 

@@ -26,6 +26,7 @@ from .executors import Executor, SerialExecutor
 from .runs import SweepSettings, run_one
 from .store import Progress, Store
 from ..terrain import Terrain
+from ..tolerances import at_up_step_limit
 
 COARSE_FACTOR = 5
 STOP_AFTER = 3                   # consecutive coarse failures that end the outward scan
@@ -213,9 +214,8 @@ def explain(row: dict, settings: SweepSettings) -> str:
         return "below resolution"
     if row["search_limit_reached"]:
         return "search limit"
-    limit = row.get("up_step_limit")
-    if limit is not None and row["height"] > 0 and row["height"] + settings.resolution >= limit - 1e-12:
-        return f"geometric up-step limit (the foot is {limit:.3f} m up when phase 2 ends)"
+    if at_up_step_limit(row, th, settings.resolution):
+        return f"geometric up-step limit (the foot is {row['up_step_limit']:.3f} m up when phase 2 ends)"
     if settings.criterion == "converge" and row["best_clipped"] and abs(row["height"]) > abs(th):
-        return "criterion (its input clips: see --criterion no-saturation)"
+        return "criterion: its input clips (--criterion no-saturation tells whether that explains it)"
     return ""

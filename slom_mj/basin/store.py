@@ -10,6 +10,7 @@ import sys
 
 from .. import __version__
 from ..cli import CLIError
+from ..errors import InputError
 
 
 class Store:
@@ -157,7 +158,7 @@ def read_runs(path: str) -> list[dict]:
         lines = fh.read().split(b"\n")
     head = _json_line(lines[0]) if lines else None
     if not (isinstance(head, dict) and any(k.endswith("_config") for k in head)):
-        raise ValueError(f"{path!r} is not a record file of a sweep (its first line is not a configuration)")
+        raise InputError(f"{path!r} is not a record file of a sweep (its first line is not a configuration)")
     out = []
     for line in lines[1:]:
         rec = _json_line(line)

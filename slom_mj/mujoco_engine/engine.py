@@ -27,6 +27,7 @@ import mujoco
 import numpy as np
 
 from .. import lagrangian as lg
+from ..errors import InputError
 from ..params import Params
 from ..schedule import flight_times, long_flight, rotor_speed_peak
 from ..stride import Inputs, State, StateError, StrideResult, check_drop, check_stride
@@ -83,7 +84,7 @@ class MuJoCoEngine:
                  stance: str = "pinned", timeconst: float = CONTACT_TIMECONST):
         self.params = params or Params()
         if stance not in STANCES:
-            raise ValueError(f"MuJoCoEngine stance={stance!r}: choose one of {', '.join(STANCES)}")
+            raise InputError(f"MuJoCoEngine stance={stance!r}: choose one of {', '.join(STANCES)}")
         self.stance = stance
         self.name = "mujoco" if stance == "pinned" else "mujoco-contact"
         for name, value in self.BANDS[stance].items():

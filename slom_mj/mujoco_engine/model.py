@@ -17,6 +17,7 @@ import mujoco
 import numpy as np
 
 from .. import lagrangian as lg
+from ..errors import InputError
 from ..params import Params
 
 DEFAULT_TIMESTEP = 5e-4
@@ -30,7 +31,7 @@ CONTACT_TIMECONST = 2.0   # the contact's, the stop's and the latch's solref tim
 JOINTS = ("root_x", "root_z", "pitch", "rotor", "leg")   # in the model's order
 
 
-class ModelError(ValueError):
+class ModelError(InputError):
     """The model file is missing or malformed, or the parameters make it invalid."""
 
 

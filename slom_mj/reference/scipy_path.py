@@ -1,10 +1,5 @@
-"""The reference engines: the exact rigid-body hopper of section 2.2, one stride at a time.
-
-Two paths compute the same stride.  `ScipyReferenceEngine` ("reference-scipy") is the
-readable one, written with scipy's solve_ivp; `ReferenceEngine` ("reference", the default)
-runs the same integrator, events and equations compiled with numba (`compiled/`), about
-sixty times faster, and agrees with the scipy path to 1e-12.  Without numba installed,
-"reference" falls back to the scipy path (and says so once, in the log).
+"""The reference stride on scipy's solve_ivp: the readable back-end of `ReferenceEngine`
+("reference-scipy"; the compiled back-end, `compiled/`, reproduces it to 1e-12).
 
 Flight is integrated in (x_b, y_b, theta) with the leg length prescribed (the constant
 latch lengths, or the quintic of phase 2); stance in (l, theta) with the foot fixed.
@@ -20,12 +15,10 @@ import numpy as np
 from scipy.integrate import solve_ivp
 from scipy.integrate._ivp.ivp import OdeResult
 
-from . import friction, lagrangian as lg
-from . import thesis
-from .analysis import ROTOR_BAND_TAU
-from .params import Params
-from .schedule import FLIGHT_T_MAX, STANCE_T_MAX, flight_times, long_flight, quintic, rotor_speed, rotor_speed_peak, torque_breakpoints, torque_shape
-from .stride import OK, Inputs, State, StrideResult, Trajectory, check_drop, check_stride, failure
+from .. import friction, lagrangian as lg
+from ..params import Params
+from ..schedule import FLIGHT_T_MAX, STANCE_T_MAX, flight_times, long_flight, quintic, rotor_speed, rotor_speed_peak, torque_breakpoints, torque_shape
+from ..stride import OK, Inputs, State, StrideResult, Trajectory, failure
 
 
 
@@ -84,39 +77,19 @@ def _stance_samples(p: Params, sol, t_td: float, xf: float, yf: float, w_r: floa
                       np.full(ts.size, "stance"), np.full(ts.size, w_r))
 
 
-RTOL_MIN = 100 * np.finfo(float).eps
+class ScipyPath:
+    """The stride on scipy's solve_ivp, for a `ReferenceEngine` (whose params, rtol, atol,
+    method and natural_takeoff it reads when it runs)."""
 
-
-class ScipyReferenceEngine:
-    """Rigid-body Lagrangian engine on scipy's solve_ivp.  rtol/atol are solve_ivp's
-    (DOP853 by default)."""
-
-    name = "reference-scipy"
-    input_band = (thesis.LINEAR_BAND_U, ROTOR_BAND_TAU)   # Table 2.4's band for Delta s
-    taylor_band_scale = 1.0
-    # strides agree with the exact map to about rtol = 1e-10 relative: bands down to 1e-8
-    # still give (2.20) to all printed digits; 1e-15 gives nonsense
-    min_band = (1e-8, 1e-8)
-
-    def __init__(self, params: Params | None = None, rtol: float = 1e-10, atol: float = 1e-12,
-                 method: str = "DOP853", natural_takeoff: bool = False):
-        self.params = params or Params()
-        for name, v in (("rtol", rtol), ("atol", atol)):
-            if isinstance(v, bool) or not isinstance(v, (int, float)) or not (math.isfinite(v) and 0 < v < 1):
-                raise ValueError(f"ReferenceEngine {name}={v!r}: must be a number in (0, 1)")
-        if rtol < RTOL_MIN:   # scipy raises such an rtol to this; the compiled path would only spin
-            raise ValueError(f"ReferenceEngine rtol={rtol!r}: must be at least {RTOL_MIN:.3g} "
-                             "(100 x the machine epsilon: no step meets a tighter tolerance)")
-        self.rtol, self.atol, self.method = rtol, atol, method
-        # natural_takeoff: no mechanical stop; stance ends when R_y = 0 (Test 5 only).
-        self.natural_takeoff = natural_takeoff
+    def __init__(self, engine):
+        self.engine = engine
 
     # -- phase integrators ----------------------------------------------------------
     def _flight(self, y0, t0, T, leg, tau_of_t, events, traj, label, w_r_of_t):
         """Integrate flight over [t0, t0+T] (T may be inf: ends at an event).
 
         y = [x_b, y_b, theta, x_b', y_b', theta']; leg(t) -> (l, l', l'')."""
-        p = self.params
+        p = self.engine.params
 
         def rhs(t, y):
             l, ld, ldd = leg(t)
@@ -125,7 +98,7 @@ class ScipyReferenceEngine:
 
         t_end = t0 + (T if math.isfinite(T) else FLIGHT_T_MAX)
         events = list(events) + [_event(lambda t, y: y[2], -1), _event(lambda t, y: math.pi - y[2], -1)]
-        sol = _solve(rhs, (t0, t_end), y0, method=self.method, rtol=self.rtol, atol=self.atol,
+        sol = _solve(rhs, (t0, t_end), y0, method=self.engine.method, rtol=self.engine.rtol, atol=self.engine.atol,
                      events=events, dense_output=traj is not None)
         sol.tumbled = sol.status == 1 and any(te.size for te in sol.t_events[-2:])
         if traj is not None and sol.status != -1:
@@ -135,36 +108,10 @@ class ScipyReferenceEngine:
     def _flight_q(self, y, l, ld):
         return (np.array([y[0], y[1], l, y[2]]), np.array([y[3], y[4], ld, y[5]]))
 
-    # -- one stride -------------------------------------------------------------------
     def stride(self, state: State, inputs: Inputs, landing_height: float = 0.0,
                trajectory: bool = False) -> StrideResult:
-        res = self._stride(state, inputs, landing_height, trajectory)
-        return self._friction(res, lambda: self._stride(state, inputs, landing_height, True))
-
-    def drop(self, q, qd, landing_height: float = 0.0, trajectory: bool = False) -> StrideResult:
-        """Flight from (q, q') with the leg latched at l = q[2], then landing and stance
-        (the in-place drop of section 2.3; the same code as flight phase 3 onwards)."""
-        res = self._drop(q, qd, landing_height, trajectory)
-        return self._friction(res, lambda: self._drop(q, qd, landing_height, True))
-
-    def _friction(self, res: StrideResult, with_trajectory) -> StrideResult:
-        """The landing impulse's |P_x / P_y| and the stance's |R_x / R_y|; with a finite mu,
-        "slipped" where either exceeds it (`friction.judge`)."""
-        landing = res.extra.get("landing_state")
-        if landing is None:
-            return res
-        p = self.params
-        q, qd = landing
-        _, lam = lg.impact(p, q, qd, lg.foot_jacobian(p, q))
-        ratio = friction.impulse_ratio(lam[0], lam[1]) if res.status != "landing_bounce" else math.nan
-        t_td = res.extra.get("touchdown_time", math.nan)
-        return friction.judge(p, res, ratio, res.friction_ratio, t_td,
-                              lambda: friction.slip_time(p, with_trajectory()))
-
-    def _stride(self, state: State, inputs: Inputs, landing_height: float = 0.0,
-                trajectory: bool = False) -> StrideResult:
-        p = self.params
-        check_stride(p, state, inputs, landing_height)
+        """One stride (the arguments already checked by the engine)."""
+        p = self.engine.params
         traj: list[Trajectory] | None = [] if trajectory else None
         ds, tau = inputs.ds, inputs.tau
         L_to, L_d = p.L_to, p.L_to - ds
@@ -248,14 +195,14 @@ class ScipyReferenceEngine:
         return self._land_and_stance(y, t3, L_d, H, w_r, traj, times, energies,
                                      dict(w_r_peak=w_r_peak, foot_height_end_phase2=foot_h))
 
-    def _drop(self, q, qd, landing_height: float = 0.0, trajectory: bool = False) -> StrideResult:
-        check_drop(self.params, q, qd, landing_height)
+    def drop(self, q, qd, landing_height: float = 0.0, trajectory: bool = False) -> StrideResult:
+        """The in-place drop (the arguments already checked by the engine)."""
         y = np.array([q[0], q[1], q[3], qd[0], qd[1], qd[3]], dtype=float)
         traj = [] if trajectory else None
         return self._land_and_stance(y, 0.0, float(q[2]), landing_height, 0.0, traj, {}, {}, {})
 
     def _land_and_stance(self, y, t3, L_d, H, w_r, traj, times, energies, kw):
-        p = self.params
+        p = self.engine.params
         L_to = p.L_to
 
         landing = {}
@@ -323,10 +270,10 @@ class ScipyReferenceEngine:
 
         events = [_event(ev_stop, 1), _event(ev_lift, -1), _event(ev_fall_low, -1),
                   _event(ev_fall_high, -1)]
-        if self.natural_takeoff:
+        if self.engine.natural_takeoff:
             events = events[1:]
-        sol = _solve(rhs_st, (t_td, t_td + STANCE_T_MAX), r0, method=self.method,
-                     rtol=self.rtol, atol=self.atol, events=events, dense_output=True)
+        sol = _solve(rhs_st, (t_td, t_td + STANCE_T_MAX), r0, method=self.engine.method,
+                     rtol=self.engine.rtol, atol=self.engine.atol, events=events, dense_output=True)
         if sol.status == -1:
             return result("no_progress", sol.t[-1], f"in stance: {sol.message}", touchdown=touchdown)
         fr, t_pull = friction.stance_scan(p, sol, t_td)
@@ -336,14 +283,14 @@ class ScipyReferenceEngine:
         if sol.status != 1:
             return result("stance_timeout", sol.t[-1], touchdown=touchdown, friction_ratio=fr)
         t_end = sol.t[-1]
-        if not self.natural_takeoff and t_pull < t_end:    # the ground pulled before the end
+        if not self.engine.natural_takeoff and t_pull < t_end:    # the ground pulled before the end
             times["stance"] = t_pull - t_td
             out = result("foot_lifted", t_pull, f"R_y < 0 inside the stance at t = {t_pull:.4f} s",
                          touchdown=touchdown, friction_ratio=fr)
             out.extra["stance_end"] = sol.sol(t_pull)
             return out
         hit = [i for i, te in enumerate(sol.t_events) if te.size]
-        kind = hit[0] if not self.natural_takeoff else hit[0] + 1
+        kind = hit[0] if not self.engine.natural_takeoff else hit[0] + 1
         times["stance"] = t_end - t_td
         if kind != 0:
             status = {1: "foot_lifted", 2: "fell", 3: "fell"}[kind]
@@ -358,7 +305,3 @@ class ScipyReferenceEngine:
         out.extra.update(landing)
         out.trajectory = Trajectory.concat(traj) if traj else None
         return out
-
-
-# the compiled engine ("reference"), on this one's seam; its own module keeps this one readable
-from .reference_compiled import ReferenceEngine  # noqa: E402,F401

@@ -9,7 +9,7 @@ import math
 import numpy as np
 from numba import njit
 
-from .. import lagrangian as lg
+from ... import lagrangian as lg
 
 _jit = njit(cache=True, nogil=True, error_model="numpy")
 

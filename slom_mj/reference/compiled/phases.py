@@ -1,5 +1,5 @@
 """One stride, compiled: take-off, flight phases 1-3, landing and stance, in the order and
-with the outcomes of `reference.ScipyReferenceEngine`; `result` turns its arrays into the
+with the outcomes of the scipy path (`reference.scipy_path`); `result` turns its arrays into the
 same `StrideResult`."""
 from __future__ import annotations
 
@@ -7,9 +7,9 @@ import math
 
 import numpy as np
 
-from .. import lagrangian as lg
-from ..schedule import FLIGHT_T_MAX, STANCE_T_MAX, FlightTimes, long_flight
-from ..stride import OK, State, StrideResult, Trajectory, failure
+from ... import lagrangian as lg
+from ...schedule import FLIGHT_T_MAX, STANCE_T_MAX, FlightTimes, long_flight
+from ...stride import OK, State, StrideResult, Trajectory, failure
 from .dop853 import MAX_STEPS, _linspace, _sol, _solve
 from .hopper import (C_DS, C_GROUND, C_L, C_LEG_MODE, C_NATURAL, C_PROFILE, C_T2, C_T2START, C_TAU,
                      C_TAU_CONST, C_TAU_MODE, FLIGHT, P_PHASE1, P_T_A, P_T_A_MAX, STANCE, _NC, _energy,

@@ -1,4 +1,4 @@
-"""The reference stride, compiled: the same stride as `reference.ScipyReferenceEngine`,
+"""The reference stride, compiled: the same stride as the scipy path (`..scipy_path`),
 in numba, about sixty times faster.
 
 It is a port, not a new method.  The integrator is scipy's DOP853 step for step: the same
@@ -12,12 +12,12 @@ rounding; `tests/test_compiled.py` holds them together to 1e-12 over random stat
 torque profile and every failure kind.
 
 Three rooms: `hopper.py` (the hopper's formulas, right-hand sides and events),
-`dop853.py` (the integrator) and `stride.py` (the phases of a stride; `stride_core`
+`dop853.py` (the integrator) and `phases.py` (the phases of a stride; `stride_core`
 returns plain arrays, `result` turns them into the `StrideResult` the scipy path
 builds).  numba caches the machine code on disk (`cache=True`): the first call in a fresh
 environment compiles for about 40 s, later processes load it in about a second.
 """
 from .hopper import PROFILES
-from .stride import LABELS, STATUS, drop_core, params_vector, result, stride_core
+from .phases import LABELS, STATUS, drop_core, params_vector, result, stride_core
 
 __all__ = ["LABELS", "PROFILES", "STATUS", "drop_core", "params_vector", "result", "stride_core"]

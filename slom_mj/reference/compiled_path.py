@@ -1,0 +1,67 @@
+"""The reference stride compiled with numba (`compiled/`): the back-end of `ReferenceEngine`
+("reference") that runs the scipy path's DOP853 steps, events and equations in machine
+code, within 1e-12 of it and about sixty times faster."""
+from __future__ import annotations
+
+import logging
+
+import numpy as np
+
+from ..stride import Inputs, State, StrideResult
+
+_log = logging.getLogger("slom_mj.reference")
+
+
+def compiled_module():
+    """The compiled module, or None without numba (said once in the log)."""
+    try:
+        from . import compiled
+    except ImportError as exc:   # numba is an optional extra ("fast")
+        if not getattr(compiled_module, "warned", False):
+            compiled_module.warned = True
+            _log.warning("numba is not installed (%s): the reference engine runs its scipy "
+                         "path, about sixty times slower; pip install 'slom_mj[fast]'", exc)
+        return None
+    return compiled
+
+
+def _call(fn, *args):
+    """Call a compiled function.  It runs without the GIL, so a Ctrl-C that arrives during
+    it is raised as the GIL comes back, and the call reports a SystemError with the
+    KeyboardInterrupt as its cause: that is an interruption, and is raised as one."""
+    try:
+        return fn(*args)
+    except SystemError as exc:
+        cause, depth = exc, 0
+        while cause is not None and depth < 8:     # the interrupt sits a link or two down
+            if isinstance(cause, KeyboardInterrupt):
+                raise KeyboardInterrupt from None
+            cause, depth = cause.__cause__ or cause.__context__, depth + 1
+        raise
+
+
+class CompiledPath:
+    """The compiled stride for a `ReferenceEngine` (whose params, rtol, atol and
+    natural_takeoff it reads; the packed parameters `P` are made once, from its params).
+    The compiled module is looked up, not stored, so the engine pickles (process pools)."""
+
+    def __init__(self, engine, core):
+        self.engine = engine
+        self.P = core.params_vector(engine.params)
+        self.profile = core.PROFILES.index(engine.params.torque_profile)
+
+    def stride(self, state: State, inputs: Inputs, landing_height: float = 0.0,
+               trajectory: bool = False) -> StrideResult:
+        core, e = compiled_module(), self.engine
+        info, rows = _call(core.stride_core, self.P, self.profile, e.natural_takeoff, e.rtol, e.atol,
+                           float(state.theta), float(state.ldot), float(state.thetadot), float(state.w_r),
+                           float(state.x_foot), float(state.y_ground), float(inputs.ds), float(inputs.tau),
+                           float(landing_height), bool(trajectory))
+        return core.result(info, rows, trajectory)
+
+    def drop(self, q, qd, landing_height: float = 0.0, trajectory: bool = False) -> StrideResult:
+        core, e = compiled_module(), self.engine
+        info, rows = _call(core.drop_core, self.P, e.natural_takeoff, e.rtol, e.atol,
+                           np.asarray(q, dtype=float), np.asarray(qd, dtype=float), float(landing_height),
+                           bool(trajectory))
+        return core.result(info, rows, trajectory)

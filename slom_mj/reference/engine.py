@@ -1,0 +1,95 @@
+"""`ReferenceEngine`: the exact rigid-body hopper of section 2.2, one stride at a time, on
+one of two back-ends that compute the same stride: "compiled" (numba, the default, engine
+name "reference") and "scipy" (the readable solve_ivp path, "reference-scipy")."""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from .. import friction, lagrangian as lg, thesis
+from ..errors import InputError
+from ..params import Params
+from ..stride import ROTOR_BAND_TAU, Inputs, State, StrideResult, check_drop, check_stride
+from .compiled_path import CompiledPath, compiled_module
+from .scipy_path import ScipyPath
+
+RTOL_MIN = 100 * np.finfo(float).eps
+BACKENDS = {"compiled": "reference", "scipy": "reference-scipy"}
+
+
+class ReferenceEngine:
+    """The reference engine.  rtol/atol are those of the DOP853 integrator (solve_ivp's on
+    the scipy back-end, the same steps compiled on the other); `method` another solve_ivp
+    method (the scipy back-end only); natural_takeoff: no mechanical stop, the stance ends
+    where R_y = 0 (Test 5 of section 2.3 only).  The compiled back-end without numba, or with
+    another method, runs the scipy path (said once in the log); `compiled` says which runs."""
+
+    input_band = (thesis.LINEAR_BAND_U, ROTOR_BAND_TAU)   # Table 2.4's band for Delta s
+    taylor_band_scale = 1.0
+    # strides agree with the exact map to about rtol = 1e-10 relative: bands down to 1e-8
+    # still give (2.20) to all printed digits; 1e-15 gives nonsense
+    min_band = (1e-8, 1e-8)
+
+    def __init__(self, params: Params | None = None, rtol: float = 1e-10, atol: float = 1e-12,
+                 method: str = "DOP853", natural_takeoff: bool = False, backend: str = "compiled"):
+        self.params = params or Params()
+        for name, v in (("rtol", rtol), ("atol", atol)):
+            if isinstance(v, bool) or not isinstance(v, (int, float)) or not (math.isfinite(v) and 0 < v < 1):
+                raise InputError(f"ReferenceEngine {name}={v!r}: must be a number in (0, 1)")
+        if rtol < RTOL_MIN:   # scipy raises such an rtol to this; the compiled path would only spin
+            raise InputError(f"ReferenceEngine rtol={rtol!r}: must be at least {RTOL_MIN:.3g} "
+                             "(100 x the machine epsilon: no step meets a tighter tolerance)")
+        if backend not in BACKENDS:
+            raise InputError(f"ReferenceEngine backend={backend!r}: choose {' or '.join(map(repr, BACKENDS))}")
+        self.rtol, self.atol, self.method, self.natural_takeoff = rtol, atol, method, natural_takeoff
+        self.backend, self.name = backend, BACKENDS[backend]
+        self._scipy = ScipyPath(self)
+        core = compiled_module() if backend == "compiled" and method == "DOP853" else None
+        self._compiled = CompiledPath(self, core) if core is not None else None
+
+    @property
+    def compiled(self) -> bool:
+        """Whether the strides run compiled."""
+        return self._compiled is not None
+
+    def __repr__(self) -> str:
+        return f"<ReferenceEngine {self.name!r} rtol={self.rtol:g} atol={self.atol:g}>"
+
+    def stride(self, state: State, inputs: Inputs, landing_height: float = 0.0,
+               trajectory: bool = False) -> StrideResult:
+        check_stride(self.params, state, inputs, landing_height)
+        path = self._compiled or self._scipy
+        res = path.stride(state, inputs, landing_height, trajectory)
+        return self._friction(res, lambda: path.stride(state, inputs, landing_height, True))
+
+    def drop(self, q, qd, landing_height: float = 0.0, trajectory: bool = False) -> StrideResult:
+        """Flight from (q, q') with the leg latched at l = q[2], then landing and stance
+        (the in-place drop of section 2.3; the same code as flight phase 3 onwards)."""
+        check_drop(self.params, q, qd, landing_height)
+        path = self._compiled or self._scipy
+        res = path.drop(q, qd, landing_height, trajectory)
+        return self._friction(res, lambda: path.drop(q, qd, landing_height, True))
+
+    def _friction(self, res: StrideResult, with_trajectory) -> StrideResult:
+        """The landing impulse's |P_x / P_y| and the stance's |R_x / R_y|; with a finite mu,
+        "slipped" where either exceeds it (`friction.judge`)."""
+        landing = res.extra.get("landing_state")
+        if landing is None:
+            return res
+        p = self.params
+        q, qd = landing
+        _, lam = lg.impact(p, q, qd, lg.foot_jacobian(p, q))
+        ratio = friction.impulse_ratio(lam[0], lam[1]) if res.status != "landing_bounce" else math.nan
+        t_td = res.extra.get("touchdown_time", math.nan)
+        return friction.judge(p, res, ratio, res.friction_ratio, t_td,
+                              lambda: friction.slip_time(p, with_trajectory()))
+
+
+class ScipyReferenceEngine(ReferenceEngine):
+    """The reference engine on its scipy back-end ("reference-scipy"): `ReferenceEngine`
+    with backend="scipy", under the name it has always had."""
+
+    def __init__(self, params: Params | None = None, rtol: float = 1e-10, atol: float = 1e-12,
+                 method: str = "DOP853", natural_takeoff: bool = False):
+        super().__init__(params, rtol, atol, method, natural_takeoff, backend="scipy")
