@@ -23,6 +23,11 @@ class Parser(argparse.ArgumentParser):
     """argparse with its usage errors on one line (`prog: error: ...`, exit status 2);
     --help shows the usage."""
 
+    def __init__(self, *args, **kwargs):
+        super().__init__(*args, **kwargs)
+        from . import __version__
+        self.add_argument("--version", action="version", version=f"%(prog)s (slom_mj {__version__})")
+
     def error(self, message: str):
         self.exit(2, f"{self.prog}: error: {message} (see --help)\n")
 

@@ -5,13 +5,13 @@
 from __future__ import annotations
 
 import argparse
-import json
 import sys
 
 import numpy as np
 
 from .analysis import FixedPointError, linearize, nominal_fixed_point
 from .cli import Parser, CLIError, add_common, entry, negative_values, params_from, user_errors
+from .outputs import json_text
 
 
 def report(engine_name: str, params, ds: float, dx=None, du=None) -> dict:
@@ -51,7 +51,7 @@ def main(argv=None) -> int:
             print(f"{prog}: error: {exc}", file=sys.stderr)
             return 1
     if args.json:
-        print(json.dumps(out))
+        print(json_text(out))
         return 0
     np.set_printoptions(precision=5, suppress=True)
     x = out["x"]

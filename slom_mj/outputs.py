@@ -53,3 +53,26 @@ def save_figure(fig, path: str, **kw) -> None:
     fmt = os.path.splitext(path)[1].lstrip(".").lower() or "png"
     with replacing(path, "wb") as fh:
         fig.savefig(fh, format=fmt, **kw)
+
+
+def strict(obj):
+    """`obj` with every non-finite float written as the string "inf", "-inf" or "nan" (and
+    numpy scalars and arrays as plain numbers and lists), so that it is JSON by the standard:
+    Python's json would write Infinity and NaN, which JSON does not have and JavaScript's
+    JSON.parse refuses.  float("inf") reads the strings back."""
+    import math
+    if isinstance(obj, dict):
+        return {k: strict(v) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple)):
+        return [strict(v) for v in obj]
+    if hasattr(obj, "tolist") and not isinstance(obj, (str, bytes)):   # numpy scalars, arrays
+        return strict(obj.tolist())
+    if isinstance(obj, float) and not math.isfinite(obj):
+        return "nan" if math.isnan(obj) else ("inf" if obj > 0 else "-inf")
+    return obj
+
+
+def json_text(obj, **kw) -> str:
+    """Strict JSON text of `obj` (see `strict`): what every tool's --json prints."""
+    import json
+    return json.dumps(strict(obj), allow_nan=False, **kw)

@@ -7,7 +7,6 @@ own tolerances (slom_mj/tolerances.py, TESTS_TOL).
 from __future__ import annotations
 
 import argparse
-import json
 import math
 import sys
 
@@ -20,6 +19,7 @@ from .cli import Parser, params_from, entry, negative_values, user_errors
 from .engines import ENGINES, make_engine
 from .stride import Inputs, State
 from .tolerances import TESTS_TOL as TOLERANCES, THESIS_DROP_TOL   # the one source of tolerances
+from .outputs import json_text
 
 DROP_Q = np.array([0.0, 0.8, 0.65, math.pi / 2])   # section 2.3's in-place drop
 THESIS = dict(drop_loss=thesis.DROP_LANDING_LOSS_J, natural_takeoff_l=thesis.NATURAL_TAKEOFF_LENGTH)
@@ -120,7 +120,7 @@ def main(argv=None) -> int:
                     for c, v, e, t in checks(name, r)] for name, r in reports.items()}
     failed = sum(not row["passed"] for rows in table.values() for row in rows)
     if args.json:
-        print(json.dumps(dict(reports=reports, checks=table, failed=failed)))
+        print(json_text(dict(reports=reports, checks=table, failed=failed)))
         return 1 if failed else 0
     for name in ENGINES:
         x = reports[name]["fixed_point"]

@@ -23,6 +23,21 @@ def test_json_report(capsys):
     assert out["params"]["K_s"] == 2000.0
 
 
+def _refuse(word):
+    raise ValueError(f"{word} is not JSON")
+
+
+def test_json_is_strict_json(capsys):
+    """`mu = inf` was written as Infinity, which JSON does not have (JavaScript's JSON.parse
+    refuses it): non-finite numbers are the strings "inf", "-inf", "nan"."""
+    assert fixedpoint.main(["--json"]) == 0
+    out = json.loads(capsys.readouterr().out, parse_constant=_refuse)
+    assert out["params"]["mu"] == "inf" and float(out["params"]["mu"]) == float("inf")
+    from slom_mj.outputs import json_text
+    assert json_text({"a": [float("nan"), -float("inf"), np.float64(2.5), np.arange(2)]}) == \
+        '{"a": ["nan", "-inf", 2.5, [0, 1]]}'
+
+
 def test_set_reaches_the_model(capsys):
     assert fixedpoint.main(["--json", "--set", "K_s=2200"]) == 0
     out = json.loads(capsys.readouterr().out)

@@ -497,3 +497,16 @@ def _find(kind):
         if cls is not None:
             return cls
     raise AssertionError(kind)
+
+
+@pytest.mark.parametrize("tool", ["basin", "fixedpoint", "robust", "validate", "continuation", "design",
+                                  "figures", "report", "render", "view"])
+def test_every_tool_says_its_version(tool, capsys):
+    import importlib
+    from slom_mj import __version__
+    mod = importlib.import_module({"basin": "slom_mj.basin.cli", "robust": "slom_mj.robust.__main__",
+                                   "continuation": "slom_mj.continuation.__main__",
+                                   "design": "slom_mj.design.__main__", "report": "slom_mj.report.build"}
+                                  .get(tool, f"slom_mj.{tool}"))
+    assert call(mod.main, ["--version"]) == 0
+    assert capsys.readouterr().out.strip() == f"python -m slom_mj.{tool} (slom_mj {__version__})"

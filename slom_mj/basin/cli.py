@@ -17,7 +17,6 @@ what is recorded: an interrupted sweep loses only the runs in flight.
 from __future__ import annotations
 
 import argparse
-import json
 import math
 import sys
 import time
@@ -26,7 +25,7 @@ from .. import __version__, thesis
 from ..cli import (CLIError, Parser, add_workers, check_distinct, check_output_file, entry, negative_values,
                    user_errors, workers_from)
 from ..engines import ENGINE_CHOICES
-from ..outputs import replacing
+from ..outputs import json_text, replacing
 from ..params import parse_set
 from ..terrain import DISTURBANCES, Terrain
 from .executors import DaskExecutor, local_executor
@@ -253,7 +252,7 @@ def _sweep(args, settings, ctrls, dists, engines, workers, store, map_args) -> i
     if args.csv == "-":            # the CSV is the standard output
         return 0
     if args.json:
-        print(json.dumps(dict(rows=rows, wall_s=wall, resolution=args.resolution, criterion=args.criterion,
+        print(json_text(dict(rows=rows, wall_s=wall, resolution=args.resolution, criterion=args.criterion,
                               version=__version__)))
         return 0
     print_table(rows, settings, wall)
@@ -276,7 +275,7 @@ def _run_map(args, settings, c, d, e, executor, store, progress, map_args) -> in
                 criterion=settings.criterion, heights=heights.tolist(), deviations=devs.tolist(),
                 grid=grid, version=__version__)
     with replacing(args.map_out + ".json") as fh:
-        json.dump(data, fh)
+        fh.write(json_text(data))
     _write_tables(args, [cell for row in grid for cell in row])
     write_map_png(grid, name, f"{c} on {e}, {d} step against initial {name} deviation", args.map_out + ".png")
     if args.csv == "-":
@@ -285,7 +284,7 @@ def _run_map(args, settings, c, d, e, executor, store, progress, map_args) -> in
     verb = {"converge": "converged", "survive": "survived"}.get(settings.criterion,
                                                               "converged within the limits")
     if args.json:
-        print(json.dumps(dict(map=args.map_out + ".json", png=args.map_out + ".png",
+        print(json_text(dict(map=args.map_out + ".json", png=args.map_out + ".png",
                               converged=conv, cells=len(heights) * len(devs), criterion=settings.criterion)))
     else:
         print(f"basin map: {conv} of {len(heights) * len(devs)} runs {verb} (criterion {settings.criterion}); "

@@ -3,7 +3,6 @@ line is the configuration, so a rerun with the same file skips what is recorded.
 sweeps store runs ("basin"); the design tool stores evaluations ("design") the same way."""
 from __future__ import annotations
 
-import fcntl
 import json
 import os
 import sys
@@ -11,6 +10,19 @@ import sys
 from .. import __version__
 from ..cli import CLIError
 from ..errors import InputError
+
+
+def _lock(fh) -> None:
+    """An exclusive lock on the open store, held until it is closed (OSError when another
+    process holds it).  POSIX flock; on Windows msvcrt's lock of the first byte."""
+    try:
+        import fcntl
+    except ImportError:  # pragma: no cover - Windows
+        import msvcrt
+        fh.seek(0)
+        msvcrt.locking(fh.fileno(), msvcrt.LK_NBLCK, 1)
+        return
+    fcntl.flock(fh.fileno(), fcntl.LOCK_EX | fcntl.LOCK_NB)
 
 
 class Store:
@@ -36,7 +48,7 @@ class Store:
         except OSError as exc:
             raise CLIError(f"--out {path!r}: cannot open it ({exc.strerror})") from None
         try:
-            fcntl.flock(fh.fileno(), fcntl.LOCK_EX | fcntl.LOCK_NB)
+            _lock(fh)
         except OSError:
             fh.close()
             raise CLIError(f"--out {path!r} is in use by another sweep (it is locked); wait for it "

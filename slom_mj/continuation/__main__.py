@@ -15,7 +15,6 @@ bisection.
 from __future__ import annotations
 
 import argparse
-import json
 import sys
 
 from .. import nondim, thesis
@@ -23,6 +22,7 @@ from ..engines import ENGINES
 from ..cli import CLIError, Parser, add_common, check_output_file, entry, negative_values, params_from, user_errors
 from .hopper import branch, default_range
 from .output import result, table, write_png
+from ..outputs import json_text
 
 PROG = "python -m slom_mj.continuation"
 
@@ -68,7 +68,7 @@ def main(argv=None) -> int:
         if args.passive:
             from .passive import study, study_table
             rows = {e: study(e, base) for e in engines}
-            print(json.dumps(rows) if args.json else
+            print(json_text(rows) if args.json else
                   "\n\n".join(f"engine {e}:\n{study_table(r)}" for e, r in rows.items()))
             return 0
         param = args.group or args.param or "ds"
@@ -80,7 +80,7 @@ def main(argv=None) -> int:
             write_png(args.png, family, {e: br for e, (_, br) in found.items()})
     if args.json:
         out = [result(f, br, lo, hi) for f, br in found.values()]
-        print(json.dumps(out[0] if len(out) == 1 else out))
+        print(json_text(out[0] if len(out) == 1 else out))
     else:
         print("\n\n".join(table(f, br, args.all) for f, br in found.values()))
     return 0

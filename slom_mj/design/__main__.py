@@ -16,7 +16,6 @@ evaluations in flight.
 from __future__ import annotations
 
 import argparse
-import json
 import sys
 import time
 
@@ -29,6 +28,7 @@ from ..params import parse_set
 from ..terrain import DISTURBANCES
 from .objectives import KINDS, Objective
 from .search import METHODS, Evaluator, basins, check_budget, config, open_store, optimise, parse_vary, start
+from ..outputs import json_text
 
 PROG = "python -m slom_mj.design"
 DEFAULT_VARY = ("K_s", "d", "m_l")
@@ -105,7 +105,7 @@ def main(argv=None) -> int:
                nominal=found["nominal"], best=found["best"], evaluations=found["evaluations"],
                computed=ev.computed, from_store=ev.reused, basins=table,
                wall_s=time.perf_counter() - t0, version=__version__)
-    print(json.dumps(out) if args.json else report(out))
+    print(json_text(out) if args.json else report(out))
     return 0
 
 

@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
-import json
 import math
 import os
 import platform
@@ -15,7 +14,7 @@ from .. import __version__
 from ..cli import (CLIError, Parser, add_workers, check_output_folder, entry, negative_values, user_errors,
                    workers_from)
 from ..engines import ENGINES
-from ..outputs import replacing
+from ..outputs import json_text, replacing
 from ..params import Params
 from ..tolerances import KNOWN, OPEN
 from .basins import BASIN_TABLES, OWN_VARIANTS, basin_tables, basins
@@ -107,7 +106,7 @@ def build_report(out: str, engines=ENGINES, resolution: float = 0.001, workers: 
                   known={k: dataclasses.asdict(v) for k, v in KNOWN.items()},
                   open={k: dataclasses.asdict(v) for k, v in OPEN.items()})
     with replacing(os.path.join(out, "report.json")) as fh:
-        json.dump(report, fh, indent=1, default=float)
+        fh.write(json_text(report, indent=1, default=float))
     write_html(report, os.path.join(out, "index.html"))
     write_markdown(report, os.path.join(out, "report.md"))
     return report

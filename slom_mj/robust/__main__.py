@@ -15,7 +15,6 @@ store, --workers and --scheduler the same executors.
 from __future__ import annotations
 
 import argparse
-import json
 import sys
 import time
 
@@ -27,7 +26,7 @@ from ..basin.store import Progress, Store
 from ..cli import (CLIError, Parser, add_workers, check_distinct, check_output_file, entry, negative_values,
                    user_errors, workers_from)
 from ..engines import ENGINE_CHOICES
-from ..outputs import save_figure
+from ..outputs import json_text, save_figure
 from ..params import parse_set
 from ..tables import write_csv
 from ..terrain import ROUGH_MODELS
@@ -88,7 +87,7 @@ def main(argv=None) -> int:
                 raise CLIError(f"--hops {args.hops}: must be a whole number in [1, {MAX_HOPS}] "
                                "(a run's history is held in memory)")
             rows = [limit_cycle(c, e, params, args.hops) for c in controllers for e in engines]
-            print(json.dumps(rows) if args.json else cycle_table(rows))
+            print(json_text(rows) if args.json else cycle_table(rows))
             return 0
         study = Study(controllers, engines, sigmas, args.trials, args.hops, args.model,
                       args.max_step, tuple(args.noise), args.delay, args.seed,
@@ -130,7 +129,7 @@ def main(argv=None) -> int:
     if args.csv == "-":            # the CSV is the standard output
         return 0
     if args.json:
-        print(json.dumps(dict(rows=rows, wall_s=wall, ran=len(todo), study=study.config())))
+        print(json_text(dict(rows=rows, wall_s=wall, ran=len(todo), study=study.config())))
     else:
         print(table(rows, study, wall, len(todo)))
     return 0
