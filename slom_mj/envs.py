@@ -1,0 +1,138 @@
+"""A Gymnasium environment of the hop-to-hop map: one step of the environment is one stride.
+
+`HopperEnv` is the Poincare map of chapter 2 as a reinforcement-learning problem.  The
+observation is the standard-position state x = (theta, ldot, thetadot), with the rotor's
+speed w_r as a fourth entry where the torque is an input; the action is what a hop-to-hop
+controller commands at flight phase 2: the spring retraction Delta s (m), and the rotor
+torque tau (N m) with ``inputs=("ds", "tau")``.  The action is clipped to the actuators'
+limits (and rounded to Params.ds_quantum, tau_quantum), exactly as the closed loop of
+`slom_mj.closed_loop.run` applies it.  The reward regulates the gait to its fixed point
+(x*, u*):
+
+    r = -sum(((x_next - x*) / STATE_SCALE)^2) - sum(((u - u*) / INPUT_SCALE)^2)
+
+with STATE_SCALE = (0.01 rad, 0.1 m/s, 0.1 rad/s, 1 rad/s) and INPUT_SCALE = (0.01 m,
+0.1 N m), and -`fall_penalty` for a stride that fails (the hopper fell, slipped, ...): that
+step ends the episode (`terminated`), and `info` says why.  An episode is truncated after
+`max_hops` strides.  The ground under landing k is `terrain.landing_height(k)`: a step
+disturbance of section 3.1 (`slom_mj.terrain.Terrain`) or a random rough ground
+(`RoughTerrain`); `reset(options={"terrain": ...})` changes it for one episode, and
+``options={"state": x}`` starts from x instead of the fixed point plus `init_noise`.
+
+    import gymnasium, slom_mj.envs
+    env = gymnasium.make("slom_mj/Hopper-v0", engine="reference")
+
+Needs the optional extra ``slom_mj[gym]`` (gymnasium).
+"""
+from __future__ import annotations
+
+import numpy as np
+
+try:
+    import gymnasium
+    from gymnasium import spaces
+except ImportError as exc:  # pragma: no cover - the optional extra
+    raise ImportError("the Gymnasium environment needs gymnasium: pip install 'slom_mj[gym]'") from exc
+
+from .analysis import nominal_fixed_point
+from .closed_loop import clip_inputs
+from .errors import InputError
+from .params import Params
+from .stride import RATE_MAX, ROTOR_MAX, SPEED_MAX, SimulationError, State
+from .terrain import FLAT
+
+STATE_SCALE = np.array([0.01, 0.1, 0.1, 1.0])
+INPUT_SCALE = {"ds": 0.01, "tau": 0.1}
+
+
+class HopperEnv(gymnasium.Env):
+    """One stride a step; see the module's docstring.  `engine`: "reference",
+    "reference-scipy", "mujoco" or "mujoco-contact"; `params`: the hopper (Params);
+    `inputs`: ("ds",) or ("ds", "tau"); `terrain`: the ground of every episode (flat by
+    default); `init_noise`: standard deviations of the start's offset from the fixed point
+    (theta, ldot, thetadot), drawn from the environment's seeded generator."""
+
+    metadata = {"render_modes": []}
+
+    def __init__(self, engine: str = "reference", params: Params | None = None, inputs=("ds",),
+                 terrain=FLAT, max_hops: int = 200, init_noise=(0.005, 0.05, 0.05),
+                 fall_penalty: float = 100.0):
+        if not isinstance(max_hops, (int, np.integer)) or isinstance(max_hops, bool) or max_hops < 1:
+            raise InputError(f"HopperEnv max_hops={max_hops!r}: must be a whole number >= 1")
+        noise = np.asarray(init_noise, dtype=float)
+        if noise.shape != (3,) or not np.all(np.isfinite(noise) & (noise >= 0)):
+            raise InputError(f"HopperEnv init_noise={init_noise!r}: three standard deviations >= 0")
+        if not np.isfinite(fall_penalty) or fall_penalty < 0:
+            raise InputError(f"HopperEnv fall_penalty={fall_penalty!r}: must be a number >= 0")
+        self.rmap, fp = nominal_fixed_point(engine, params, tuple(inputs))
+        self.x_star, self.u_star = fp.x.copy(), fp.u.copy()
+        self.terrain, self.max_hops, self.init_noise, self.fall_penalty = terrain, int(max_hops), noise, fall_penalty
+        p = self.rmap.engine.params
+        n = self.rmap.n
+        bound = np.array([np.pi, SPEED_MAX, RATE_MAX, ROTOR_MAX])[:n]
+        low = np.array([0.0, -SPEED_MAX, -RATE_MAX, -ROTOR_MAX])[:n]
+        self.observation_space = spaces.Box(low, bound, dtype=np.float64)
+        self.action_space = spaces.Box(np.array([0.0 if u == "ds" else -p.tau_max for u in self.rmap.inputs]),
+                                       np.array([p.ds_max if u == "ds" else p.tau_max for u in self.rmap.inputs]),
+                                       dtype=np.float64)
+        self._u_scale = np.array([INPUT_SCALE[u] for u in self.rmap.inputs])
+        self._state: State | None = None
+        self._hop = 0
+        self._episode_terrain = terrain
+
+    def __repr__(self) -> str:
+        return (f"<HopperEnv {self.rmap.engine.name!r} inputs={self.rmap.inputs} "
+                f"max_hops={self.max_hops}>")
+
+    def reset(self, *, seed=None, options=None):
+        super().reset(seed=seed)
+        options = dict(options or {})
+        unknown = set(options) - {"state", "terrain"}
+        if unknown:
+            raise InputError(f"HopperEnv.reset options {sorted(unknown)}: known are 'state' and 'terrain'")
+        self._episode_terrain = options.get("terrain", self.terrain)
+        if "state" in options:
+            x = np.asarray(options["state"], dtype=float)
+            if x.shape != self.x_star.shape:
+                raise InputError(f"HopperEnv.reset state of shape {x.shape}: expected {self.x_star.shape}")
+        else:
+            x = self.x_star.copy()
+            x[:3] += self.init_noise * self.np_random.standard_normal(3)
+        self._state = State.from_vector(x)
+        self._hop = 0
+        return self.rmap.vector(self._state), self._info("ok", "")
+
+    def step(self, action):
+        if self._state is None:
+            raise InputError("HopperEnv.step before reset: call reset() first")
+        u, clipped = clip_inputs(self.rmap, np.atleast_1d(np.asarray(action, dtype=float)))
+        H = self._episode_terrain.landing_height(self._hop)
+        try:
+            res = self.rmap.stride(self._state, u, landing_height=H)
+        except SimulationError as exc:
+            status, reason, ok = "simulation_error", str(exc), False
+        else:
+            status, reason, ok = res.status, res.reason, res.ok
+        self._hop += 1
+        cost_u = float(np.sum(((u - self.u_star) / self._u_scale) ** 2))
+        if not ok:
+            obs = self.rmap.vector(self._state)
+            self._state = None
+            return obs, -self.fall_penalty - cost_u, True, False, self._info(status, reason, u, clipped, H)
+        self._state = res.state
+        x = self.rmap.vector(res.state)
+        cost_x = float(np.sum(((x - self.x_star) / STATE_SCALE[: x.size]) ** 2))
+        truncated = self._hop >= self.max_hops
+        return x, -cost_x - cost_u, False, truncated, self._info(status, reason, u, clipped, H, res)
+
+    def _info(self, status, reason, u=None, clipped=None, ground=None, res=None) -> dict:
+        info = dict(status=status, reason=reason, hop=self._hop)
+        if u is not None:
+            info.update(u=u, clipped=clipped, ground=ground)
+        if res is not None:
+            info.update(x_foot=res.state.x_foot, friction_ratio=res.friction_ratio)
+        return info
+
+
+if "slom_mj/Hopper-v0" not in gymnasium.registry:
+    gymnasium.register(id="slom_mj/Hopper-v0", entry_point="slom_mj.envs:HopperEnv")
