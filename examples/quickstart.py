@@ -15,7 +15,9 @@ os.environ.setdefault("MUJOCO_GL", "egl")       # offscreen rendering, before mu
 import control
 import matplotlib
 
-matplotlib.use("Agg")
+IN_NOTEBOOK = "ipykernel" in sys.modules     # a Jupyter kernel: inline plots, its own argv
+if not IN_NOTEBOOK:
+    matplotlib.use("Agg")                      # a script: figures to files only
 import matplotlib.pyplot as plt
 import numpy as np
 
@@ -24,7 +26,8 @@ from slom_mj import render, thesis
 from slom_mj.controllers import Design
 from slom_mj.controllers.linear import StateFeedback
 
-out = sys.argv[1] if len(sys.argv) > 1 else os.path.join("out", "quickstart")
+# the output folder: the script's argument; a kernel's argv (-f FILE) is not ours
+out = sys.argv[1] if len(sys.argv) > 1 and not IN_NOTEBOOK else os.path.join("out", "quickstart")
 os.makedirs(out, exist_ok=True)
 
 # %% The fixed point at Delta s = 0.05 m (Table 2.3) and the linear return map (2.20)

@@ -1,8 +1,14 @@
 <!-- The world of the SLOM hopper: the robot (slom.xml), the ground the engine moves to each
      landing height, a light, a side camera and the offscreen framebuffer.
-     python -m mujoco.viewer --mjcf models/scene.xml shows it standing at its fixed point. -->
+     python -m mujoco.viewer --mjcf models/scene.xml opens on the hopper at its fixed point
+     (the keyframe), framed by the statistic below.  Left to itself it falls: without its
+     hop-to-hop controller the gait is unstable (|lambda_1| = 4.8), and only its foot
+     collides with the ground.  python -m slom_mj.view replays a controlled run instead. -->
 <mujoco model="slom scene">
   <include file="slom.xml"/>
+
+  <!-- the viewer's framing: the hopper (1 m tall) rather than the 100 m terrain box -->
+  <statistic center="0.3 0 0.45" extent="1.6" meansize="0.05"/>
 
   <visual>
     <global offwidth="1280" offheight="960"/>
