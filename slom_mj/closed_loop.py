@@ -14,192 +14,19 @@ and every clip is recorded; the engine runs the stride over the terrain.  A run 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 
 from .analysis import ReturnMap
 from .errors import InputError
+from .hops import ClosedLoopResult, Hop, chain  # noqa: F401  (the records of a run, here for callers)
 from .stride import SimulationError, State, StrideResult, Trajectory, failure
 from .terrain import FLAT, Terrain
 
 CONVERGENCE_TOL = 1e-4
 CHATTER_BAND = np.array([5e-3, 5e-3, 5e-3, 5e-2])   # theta, ldot, thetadot; w_r (rad/s)
 CHATTER_HOLD = 10
-ENERGY_KEYS = ("takeoff_before", "takeoff_after", "landing_before", "landing_after")
-
-
-@dataclass(frozen=True)
-class Hop:
-    """One hop of a closed loop: the input asked (u_cmd) and applied (u), which entries were
-    clipped, the landing height, the stride's result, the sliding variable the controller
-    reported, and after the hop the state (None if the stride failed) and the estimate."""
-
-    k: int
-    u_cmd: np.ndarray
-    u: np.ndarray
-    clipped: np.ndarray
-    ground: float
-    stride: StrideResult
-    s: object = None
-    x_next: np.ndarray | None = None
-    estimate: np.ndarray | None = None
-
-
-def chain(strides: list[StrideResult]) -> Trajectory:
-    """The trajectories of consecutive strides on one clock (each stride's clock starts at 0)."""
-    trajs = [r.trajectory for r in strides if r.trajectory is not None]
-    if not trajs:
-        raise InputError("no stride has a trajectory: run with trajectory=True")
-    return Trajectory.chain(trajs, [tr.t[-1] for tr in trajs])[0]
-
-
-@dataclass
-class ClosedLoopResult:
-    """History of a closed-loop run: one `Hop` per stride, and arrays derived from them.
-
-    status: "converged", "fell" or "max_hops"; reason: why it fell; hops: strides run;
-    converged_at: hop index k of convergence (or None); fail_hop: the hop that fell (or None);
-    x: (hops+1, n) states at the standard positions (fewer after a fall); u: (hops, m)
-    inputs applied; u_cmd: (hops, m) inputs asked; clipped: (hops, m) bool; estimate:
-    (hops+1, n) observer estimates (absolute) or None; s: (hops,) sliding variable or None;
-    energy: (hops, 4) take-off before/after, landing before/after (J); w_r_peak: (hops,)
-    rotor speed peaks (rad/s); ground: (hops,) landing heights (m); x_foot: (hops+1,) foot
-    positions (m); friction_ratio: (hops,) the friction each stride needed, friction_peak
-    the run's largest; slip: (hops,) each stride's foot travel in stance (m, signed; 0 on
-    the rigid engines), total_slip the sum of its magnitudes.  extra: w_r_limit_exceeded (strides over the rotor's speed limit) and,
-    when run with trajectory=True, trajectories (one per stride)."""
-
-    status: str
-    reason: str
-    converged_at: int | None
-    fail_hop: int | None
-    x0: np.ndarray
-    estimate0: np.ndarray | None
-    x_foot0: float
-    records: list[Hop]
-    extra: dict = field(default_factory=dict)
-    input_names: tuple = ()      # the plant's inputs, in the order of u's columns
-
-    @property
-    def converged(self) -> bool:
-        return self.status == "converged"
-
-    @property
-    def hops(self) -> int:
-        return len(self.records)
-
-    def _stack(self, name: str) -> np.ndarray:
-        return np.array([getattr(h, name) for h in self.records]).reshape(self.hops, -1)
-
-    @property
-    def x(self) -> np.ndarray:
-        return np.array([self.x0] + [h.x_next for h in self.records if h.x_next is not None])
-
-    @property
-    def u(self) -> np.ndarray:
-        return self._stack("u")
-
-    @property
-    def u_cmd(self) -> np.ndarray:
-        return self._stack("u_cmd")
-
-    @property
-    def clipped(self) -> np.ndarray:
-        return self._stack("clipped")
-
-    @property
-    def estimate(self) -> np.ndarray | None:
-        est = [self.estimate0] + [h.estimate for h in self.records if h.x_next is not None]
-        if all(v is None for v in est):
-            return None
-        return np.array([np.full(self.x0.size, np.nan) if v is None else v for v in est])
-
-    @property
-    def s(self) -> np.ndarray | None:
-        ss = [h.s for h in self.records]
-        if all(v is None for v in ss):
-            return None
-        return np.array([np.nan if v is None else v for v in ss])
-
-    @property
-    def energy(self) -> np.ndarray:
-        return np.array([[h.stride.energies.get(key, math.nan) for key in ENERGY_KEYS]
-                         for h in self.records]).reshape(self.hops, 4)
-
-    @property
-    def w_r_peak(self) -> np.ndarray:
-        return np.array([h.stride.w_r_peak for h in self.records])
-
-    @property
-    def ground(self) -> np.ndarray:
-        return np.array([h.ground for h in self.records])
-
-    @property
-    def friction_ratio(self) -> np.ndarray:
-        """(hops,) the friction each stride's no-slip foot needed (landing impulse or stance)."""
-        return np.array([h.stride.friction_ratio for h in self.records])
-
-    @property
-    def friction_peak(self) -> float:
-        """The most friction any completed stride of the run needed, or the stride that
-        slipped (nan before any): a stride that ended otherwise (the foot lifting, where
-        R_y reaches 0) tells nothing about friction."""
-        fr = np.array([h.stride.friction_ratio for h in self.records
-                       if h.stride.ok or h.stride.status == "slipped"])
-        fr = fr[np.isfinite(fr)]
-        return float(fr.max()) if fr.size else math.nan
-
-    @property
-    def slip(self) -> np.ndarray:
-        """(hops,) each stride's foot travel from touchdown to take-off (m, signed)."""
-        return np.array([h.stride.slip for h in self.records])
-
-    @property
-    def total_slip(self) -> float:
-        """The run's total slip: the sum of every stride's |slip| (m)."""
-        return float(np.sum(np.abs(self.slip))) if self.records else 0.0
-
-    @property
-    def x_foot(self) -> np.ndarray:
-        return np.array([self.x_foot0] + [h.stride.state.x_foot for h in self.records if h.stride.ok])
-
-    def trajectory(self) -> Trajectory:
-        """The whole run on one clock (needs trajectory=True): t (s), q columns
-        [x_b, y_b, l, theta], q', phase labels and w_r."""
-        return chain([h.stride for h in self.records])
-
-    def rows(self) -> list[dict]:
-        """One row per hop: k, the inputs asked and applied (by input name), clipped, the
-        landing height, the stride's status, the state after the hop (by state name), the
-        estimate, the sliding variable, the four impact energies and the rotor speed peak."""
-        from .stride import STATE_NAMES
-        names = self.input_names
-        out = []
-        for h in self.records:
-            row = dict(k=h.k, ground=h.ground, status=h.stride.status)
-            for j, n in enumerate(names):
-                row[n] = float(h.u[j])
-                row[f"{n}_asked"] = float(h.u_cmd[j])
-                row[f"{n}_clipped"] = bool(h.clipped[j])
-            for j, n in enumerate(STATE_NAMES[: self.x0.size]):
-                row[n] = float(h.x_next[j]) if h.x_next is not None else float("nan")
-                if h.estimate is not None:
-                    row[f"{n}_estimate"] = float(h.estimate[j])
-            if h.s is not None:
-                row["s"] = h.s
-            row.update({f"energy_{key}": h.stride.energies.get(key, math.nan) for key in ENERGY_KEYS})
-            row["w_r_peak"] = h.stride.w_r_peak
-            row["friction_ratio"] = h.stride.friction_ratio
-            row["slip"] = h.stride.slip
-            row["x_foot"] = h.stride.state.x_foot if h.stride.ok else float("nan")
-            out.append(row)
-        return out
-
-    def to_dataframe(self):
-        """`rows()` as a pandas DataFrame (needs slom_mj[data])."""
-        from .tables import to_dataframe
-        return to_dataframe(self.rows())
 
 
 def clip_inputs(rmap: ReturnMap, u) -> tuple[np.ndarray, np.ndarray]:

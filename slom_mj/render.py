@@ -28,9 +28,10 @@ import sys
 import numpy as np
 
 from .cli import CLIError, Parser, check_output_file, negative_values, user_errors
-from .params import Params, parse_set
-from .engines import ENGINE_CHOICES
+from .params import Params
 from .errors import InputError
+from .scene import (SCALE_M, add_sequence_arguments, caption,  # noqa: F401  (the viewer's too)
+                    check_sequence_arguments, scene_spec)
 from .video import ffmpeg_exe, read_frames, show, write_video
 
 __all__ = ["RenderError", "ffmpeg_exe", "main", "read_frames", "render", "run", "scene_spec", "show",
@@ -38,9 +39,7 @@ __all__ = ["RenderError", "ffmpeg_exe", "main", "read_frames", "render", "run", 
 
 FALLBACK_FLAG = "SLOM_RENDER_FALLBACK"
 MAX_SIZE = (1280, 960)   # the model's offscreen framebuffer (models/slom.xml, <visual><global>)
-SCALE_M = 0.1            # height of the scale bar drawn beside the first step, m
 FPS_RANGE = (1.0, 240.0)  # frames a second of simulated time
-MAX_HOPS = 100           # hops the tool (and the viewer) simulate at most: the frames stay in memory
 MAX_FRAME_BYTES = 2 << 30   # the frames of one render, held in memory at once
 VIDEO_SUFFIXES = (".mp4", ".gif", ".mov", ".mkv", ".webm")   # what the tool writes (ffmpeg, by the name)
 GL_PACKAGES = "libegl1 libegl-mesa0 libgbm1 libgl1-mesa-dri (EGL) or libosmesa6 (OSMesa)"
@@ -119,48 +118,6 @@ def plant_map(design_map, params: Params):
     return ReturnMap(make_engine(design_map.engine.name, params), design_map.inputs, design_map.nominal)
 
 
-def _ground_pieces(ground, feet):
-    """(start, end, height) of each stretch of ground: the take-off ground, then each
-    landing's, from midway between footholds; equal neighbours merged (no false edges)."""
-    heights = [0.0] + list(ground)
-    xs = list(feet) + [feet[-1] + 0.3] * (len(heights) - len(feet))
-    edges = [xs[0] - 3.0] + [0.5 * (a + b) for a, b in zip(xs[:-1], xs[1:])] + [xs[-1] + 3.0]
-    # a falling hopper can land behind its last foothold: the edges then never move back
-    edges = list(np.maximum.accumulate(edges))
-    pieces: list[list[float]] = []
-    for j, H in enumerate(heights):
-        a, b = edges[j], edges[j + 1]
-        if b - a < 1e-6:
-            continue   # that stance left no ground of its own to draw
-        if pieces and abs(pieces[-1][2] - H) < 1e-9:
-            pieces[-1][1] = b
-        else:
-            pieces.append([a, b, H])
-    return pieces
-
-
-def scene_spec(params: Params, ground, feet):
-    """The model with visual-only ground under each stance at its height, and a scale bar
-    (the collision terrain hidden)."""
-    import mujoco
-    from .mujoco_engine import build_spec
-    spec = build_spec(params)
-    spec.geom("terrain").rgba = [0, 0, 0, 0]
-    box = mujoco.mjtGeom.mjGEOM_BOX
-    for j, (a, b, H) in enumerate(_ground_pieces(ground, feet)):
-        shade = [0.70, 0.67, 0.60, 1] if abs(H) < 1e-9 else [0.80, 0.55, 0.35, 1] if H > 0 else [0.45, 0.50, 0.62, 1]
-        spec.worldbody.add_geom(name=f"step{j}", type=box, size=[(b - a) / 2, 0.4, 2.0],
-                                pos=[(a + b) / 2, 0.0, H - 2.0], contype=0, conaffinity=0, rgba=shade)
-    x0 = feet[0] - 0.5
-    spec.worldbody.add_geom(name="scale", type=box, size=[0.004, 0.005, SCALE_M / 2],
-                            pos=[x0, -0.45, SCALE_M / 2], contype=0, conaffinity=0, rgba=[0.1, 0.1, 0.1, 1])
-    for k in range(3):
-        spec.worldbody.add_geom(name=f"scale_tick{k}", type=box, size=[0.02, 0.005, 0.002],
-                                pos=[x0, -0.45, k * SCALE_M / 2], contype=0, conaffinity=0,
-                                rgba=[0.1, 0.1, 0.1, 1])
-    return spec
-
-
 def make_renderer(model, width: int, height: int):
     """mujoco.Renderer, or RenderError naming MUJOCO_GL and what to set."""
     import warnings
@@ -177,15 +134,6 @@ def make_renderer(model, width: int, height: int):
         raise RenderError(f"no working OpenGL backend for offscreen rendering (MUJOCO_GL={backend!r}: "
                           f"{' '.join(str(exc).split())}); set MUJOCO_GL=egl or osmesa, with "
                           f"{GL_PACKAGES} installed") from None
-
-
-def caption(img: np.ndarray, text: str) -> np.ndarray:
-    from PIL import Image, ImageDraw
-    im = Image.fromarray(img)
-    draw = ImageDraw.Draw(im)
-    draw.rectangle([0, 0, im.width, 18], fill=(0, 0, 0))
-    draw.text((6, 3), text, fill=(255, 255, 255))
-    return np.asarray(im)
 
 
 def render(obj, width: int = 640, height: int = 480, fps: float = 30.0, label: str = "",
@@ -274,34 +222,6 @@ def _probe_gl() -> None:
         raise CLIError(f"no working OpenGL backend for offscreen rendering: {exc}") from None
     m = mujoco.MjModel.from_xml_string("<mujoco><worldbody><geom size='1'/></worldbody></mujoco>")
     make_renderer(m, 16, 16).close()
-
-
-def add_sequence_arguments(ap) -> None:
-    """The arguments that say which hop sequence to simulate (this tool and the viewer's)."""
-    ap.add_argument("--hops", type=int, default=6, help="hops (default 6)")
-    ap.add_argument("--controller", default=None, help="a controller name (default: open loop)")
-    ap.add_argument("--disturbance", default="UAN", help="UAN, DAN, UDTN or DUTN")
-    ap.add_argument("--height", type=float, default=0.0, help="step height H, m")
-    ap.add_argument("--set", dest="sets", action="append", default=[], metavar="NAME=VALUE")
-    ap.add_argument("--engine", default="mujoco", choices=ENGINE_CHOICES,
-                    help="the engine that simulates the hops (default mujoco); every engine's strides "
-                         "are drawn through the MuJoCo model")
-
-
-def check_sequence_arguments(args) -> Params:
-    """Those arguments, checked before any work; returns the hopper's Params."""
-    from .terrain import Terrain
-    params = parse_set(args.sets)
-    if args.hops < 1:
-        raise CLIError(f"--hops {args.hops}: must be at least 1")
-    if args.hops > MAX_HOPS:
-        raise CLIError(f"--hops {args.hops}: at most {MAX_HOPS} (every hop's frames are held in memory)")
-    if args.controller is not None:
-        from .controllers import CONTROLLERS
-        if args.controller not in CONTROLLERS:
-            raise CLIError(f"unknown controller {args.controller!r}; choose from {', '.join(CONTROLLERS)}")
-    Terrain(args.disturbance, args.height)
-    return params
 
 
 def main(argv=None) -> int:
