@@ -389,13 +389,13 @@ def test_the_scipy_path_stops_after_its_evaluation_limit(monkeypatch):
     the equations of motion and ends as no_progress past MAX_EVALUATIONS (here lowered, so
     that a normal stride reaches it) instead of running on; under it, the stride is as
     before."""
-    from slom_mj.reference import scipy_path
+    from slom_mj.reference import solver
     from slom_mj.engines import make_engine
     from slom_mj.stride import Inputs, State
     e = make_engine("reference-scipy")
     ok = e.stride(State(1.4, 0.5, 0.1), Inputs(0.05))
     assert ok.ok
-    monkeypatch.setattr(scipy_path, "MAX_EVALUATIONS", 50)
+    monkeypatch.setattr(solver, "MAX_EVALUATIONS", 50)
     r = e.stride(State(1.4, 0.5, 0.1), Inputs(0.05))
     assert r.status == "no_progress" and "took 50 evaluations of the equations of motion" in r.reason, r.reason
     assert r.reason.split("(")[1].startswith("in ")

@@ -12,47 +12,13 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from scipy.integrate import solve_ivp
-from scipy.integrate._ivp.ivp import OdeResult
 
 from .. import friction, lagrangian as lg
 from ..params import Params
-from ..schedule import FLIGHT_T_MAX, STANCE_T_MAX, flight_times, long_flight, quintic, rotor_speed, rotor_speed_peak, torque_breakpoints, torque_shape
+from ..schedule import (FLIGHT_T_MAX, STANCE_T_MAX, flight_times, long_flight, quintic, rotor_speed,
+                        rotor_speed_peak, torque_breakpoints, torque_shape)
 from ..stride import OK, Inputs, State, StrideResult, Trajectory, failure
-
-
-
-# right-hand-side evaluations one integration may make: DOP853 makes 12 a step, so this is
-# the compiled path's MAX_STEPS; a problem that needs more makes no progress (a state or a
-# parameter far outside the hopper's range) and ends as "no_progress", not running on
-MAX_EVALUATIONS = 12 * 100_000
-
-
-class _Stalled(Exception):
-    pass
-
-
-def _solve(rhs, span, y0, **kw):
-    """solve_ivp with the evaluation limit: past it, a result of status -1 (as scipy gives
-    when its step becomes too small) with its message."""
-    count = [0]
-
-    def counted(t, y):
-        count[0] += 1
-        if count[0] > MAX_EVALUATIONS:
-            raise _Stalled(t)
-        return rhs(t, y)
-    try:
-        return solve_ivp(counted, span, y0, **kw)
-    except _Stalled as exc:
-        return OdeResult(status=-1, t=np.array([float(exc.args[0])]), message=f"took {MAX_EVALUATIONS} "
-                         "evaluations of the equations of motion without finishing")
-
-
-def _event(fun, direction):
-    fun.terminal = True
-    fun.direction = direction
-    return fun
+from .solver import _event, _solve
 
 
 def _samples(t0: float, t1: float) -> np.ndarray:
