@@ -84,6 +84,8 @@ def design_model(source: str, params: Params | None = None, inputs: tuple = ("ds
     among the inputs the state is [theta, ldot, thetadot, w_r] (4.9)."""
     # Friction bounds the map's domain and changes nothing inside it: every design is made
     # on the no-slip map (mu = inf), so a plant with a finite mu keeps its controllers.
+    if params is not None and not isinstance(params, Params):
+        raise InputError(f"params={params!r}: must be a Params (slom_mj.Params(...))")
     params = (params or Params()).replace(mu=math.inf)
     inputs = tuple(inputs)
     if source not in SOURCES:
@@ -171,6 +173,8 @@ def build(name: str, source: str = "reference", params: Params | None = None) ->
     """Design the named controller on the design model `source`.  The returned controller
     is the caller's own: its per-hop state is shared with no one.  It is designed on the
     no-slip map (mu = inf), as `design_model` says."""
+    if params is not None and not isinstance(params, Params):
+        raise InputError(f"params={params!r}: must be a Params (slom_mj.Params(...))")
     params = (params or Params()).replace(mu=math.inf)
     entry = spec(name)
     with _DESIGN_LOCK:

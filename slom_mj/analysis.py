@@ -13,7 +13,7 @@ import numpy as np
 from scipy import optimize
 
 from . import thesis
-from .errors import InputError
+from .errors import InputError, is_number
 from .params import Params
 from .stride import ROTOR_BAND_W, Engine, Inputs, State, StateError, StrideFailed, StrideResult
 
@@ -78,9 +78,26 @@ def nominal_fixed_point(engine: Engine | str, params: Params | None = None, inpu
     if isinstance(engine, str):
         from .engines import make_engine
         engine = make_engine(engine, params)
+    if not is_number(ds):
+        raise InputError(f"ds={ds!r}: must be a number of metres")
+    engine.params.check_ds(ds)
     rmap = ReturnMap(engine, tuple(inputs), Inputs(ds=ds))
     u = [ds if name == "ds" else 0.0 for name in rmap.inputs]
     return rmap, fixed_point(rmap, u, x0=x0)
+
+
+def _vector(v, size, what: str) -> np.ndarray:
+    """`v` as a vector of finite numbers of the given size (a size or a tuple of sizes)."""
+    sizes = tuple(dict.fromkeys(size)) if isinstance(size, tuple) else (size,)
+    try:
+        out = np.atleast_1d(np.asarray(v, dtype=float)).ravel()
+    except (TypeError, ValueError):
+        raise InputError(f"{what}={v!r}: expected {' or '.join(map(str, sizes))} numbers") from None
+    if out.size not in sizes:
+        raise InputError(f"{what} of length {out.size}: expected {' or '.join(map(str, sizes))} numbers")
+    if not np.all(np.isfinite(out)):
+        raise InputError(f"{what}={out.tolist()}: every entry must be a finite number")
+    return out
 
 
 def initial_guess(ds: float) -> np.ndarray:
@@ -105,11 +122,15 @@ def fixed_point(rmap: ReturnMap, u, x0=None, tol: float | None = None) -> FixedP
 
     With the rotor in the state (w_r), the fixed point has w_r = 0 and tau = 0: w_r is then
     held at 0 and only the first three components are searched."""
-    u = np.atleast_1d(np.asarray(u, dtype=float))
+    u = _vector(u, rmap.m, "u")
     if tol is None:
         tol = getattr(rmap.engine, "fixed_point_tol", 1e-11)
-    ds = rmap.make_inputs(u).ds
-    x0 = initial_guess(ds) if x0 is None else np.asarray(x0, dtype=float)[:3]
+    if not (is_number(tol) and 0 < tol < 1):
+        raise InputError(f"fixed_point tol={tol!r}: must be a number in (0, 1) (the residual to reach)")
+    inputs = rmap.make_inputs(u)
+    inputs.check(rmap.engine.params)
+    ds = inputs.ds
+    x0 = initial_guess(ds) if x0 is None else _vector(x0, (3, rmap.n), "x0")[:3]
     count = [0]
 
     def F(x3):
@@ -177,7 +198,10 @@ def _band(given, default, n: int, floor: float, what: str, engine: str) -> np.nd
         band = np.broadcast_to(np.asarray(given, dtype=float), (n,))
     except ValueError:
         raise BandError(f"{what} band {given!r}: expected {n} numbers") from None
-    bad = [float(b) for b in band if not (math.isfinite(b) and b >= floor)]
+    if not np.all(np.isfinite(band)) or np.any(band <= 0):
+        raise BandError(f"{what} band {np.asarray(given).tolist()!r}: each entry must be a finite "
+                        "positive number")
+    bad = [float(b) for b in band if not b >= floor]
     if bad:
         raise BandError(f"{what} band {bad[0]!r} is below what the {engine} engine's accuracy supports "
                         f"(each must be >= {floor:g}: a narrower central difference measures the "
@@ -189,8 +213,8 @@ def linearize(rmap: ReturnMap, x, u, dx=None, du=None) -> Linearization:
     """Central differences (2.19) of P about (x, u).  Default band: Table 2.4 for the state,
     the engine's `input_band` for the inputs.  A band below the engine's `min_band` is
     refused (BandError)."""
-    x = np.asarray(x, dtype=float)
-    u = np.atleast_1d(np.asarray(u, dtype=float))
+    x = _vector(x, rmap.n, "x")
+    u = _vector(u, rmap.m, "u")
     ddx, ddu = default_band(rmap)
     floor_x, floor_u = rmap.engine.min_band
     dx = _band(dx, ddx, rmap.n, floor_x, "state", rmap.engine.name)
@@ -226,6 +250,8 @@ def fixed_point_sweep(engine: Engine | str, ds_values, params: Params | None = N
     there is one, in lambda_i_imag) and the controllability rank.  Each fixed point starts
     from the previous one."""
     rows, x0 = [], None
+    if is_number(ds_values):
+        raise InputError(f"ds_values={ds_values!r}: give a list of Delta s values (e.g. [{ds_values!r}])")
     for ds in ds_values:
         rmap, fp = nominal_fixed_point(engine, params, ds=float(ds), x0=x0)
         engine = rmap.engine

@@ -15,6 +15,9 @@ from .errors import InputError
 from .params import parse_set
 
 
+_NEGATIVE = re.compile(r"^-(\d|\.\d|inf|nan)", re.IGNORECASE)
+
+
 class CLIError(Exception):
     """A user error: printed as one line, exit status 2."""
 
@@ -27,6 +30,23 @@ class Parser(argparse.ArgumentParser):
         super().__init__(*args, **kwargs)
         from . import __version__
         self.add_argument("--version", action="version", version=f"%(prog)s (slom_mj {__version__})")
+        # values that start with '-' and are numbers or ranges (-0.05, -1e-3, -inf, -0.05:0:3)
+        # are values, not options, also for options that take several (--noise -0.01 0 0):
+        # argparse's own pattern knows only -1 and -.5 (no option of ours looks like a number)
+        self._negative_number_matcher = _NEGATIVE
+
+    def parse_known_args(self, args=None, namespace=None):
+        """A single-value option given twice is refused (argparse would keep the last one
+        without a word: `--ds 0.05 --ds 0.07` ran at 0.07)."""
+        tokens = list(sys.argv[1:] if args is None else args)
+        for action in self._actions:
+            if type(action).__name__ != "_StoreAction" or not action.option_strings:
+                continue
+            n = sum(1 for tok in tokens for opt in action.option_strings
+                    if tok == opt or tok.startswith(opt + "="))
+            if n > 1:
+                self.error(f"{action.option_strings[-1]} is given {n} times: give it once")
+        return super().parse_known_args(args, namespace)
 
     def error(self, message: str):
         self.exit(2, f"{self.prog}: error: {message} (see --help)\n")
@@ -67,20 +87,25 @@ def params_from(args):
     return parse_set(args.sets)
 
 
-_NEGATIVE = re.compile(r"^-(\d|\.\d|inf|nan)", re.IGNORECASE)
 
 
 def negative_values(argv: list[str] | None) -> list[str]:
-    """`--height -0.05` as `--height=-0.05`: argparse would read a value that starts with
-    '-' (a negative number, or a range such as -0.05:0:3) as an unknown option."""
-    argv = list(sys.argv[1:] if argv is None else argv)
-    out: list[str] = []
-    for tok in argv:
-        if out and out[-1].startswith("--") and "=" not in out[-1] and _NEGATIVE.match(tok):
-            out[-1] = f"{out[-1]}={tok}"
-        else:
-            out.append(tok)
-    return out
+    """The arguments as given.  Values that start with '-' (a negative number, a range such
+    as -0.05:0:3) are read as values by `Parser` itself; this stays for the tools' calls."""
+    return list(sys.argv[1:] if argv is None else argv)
+
+
+def given(tokens: list[str], options) -> list[str]:
+    """Which of `options` the command line names (as `--opt value` or `--opt=value`)."""
+    return [o for o in options if any(t == o or t.startswith(o + "=") for t in tokens)]
+
+
+def not_with(tokens: list[str], mode: str, options) -> None:
+    """Refuse options that `mode` would ignore (an option silently ignored is a wrong answer
+    to what was asked)."""
+    used = given(tokens, options)
+    if used:
+        raise CLIError(f"{mode} does not use {', '.join(used)}: drop {'it' if len(used) == 1 else 'them'}")
 
 
 def _kind(mode: int) -> str:

@@ -93,6 +93,15 @@ def check_run_arguments(max_hops, tol) -> None:
         raise InputError(f"tol={tol!r}: must be a finite positive number (the convergence band 3.6)")
 
 
+def _check_plant(rmap, terrain) -> None:
+    from .terrain import RoughTerrain
+    if not isinstance(rmap, ReturnMap):
+        raise InputError(f"rmap={rmap!r}: must be a ReturnMap (slom_mj.nominal_fixed_point gives one)")
+    if not isinstance(terrain, (Terrain, RoughTerrain)):
+        raise InputError(f"terrain={terrain!r}: must be a Terrain (e.g. Terrain('UAN', 0.03)) or a "
+                         "RoughTerrain")
+
+
 def _stride(rmap: ReturnMap, state, u, H: float, trajectory: bool) -> StrideResult:
     try:
         return rmap.stride(state, u, landing_height=H, trajectory=trajectory)
@@ -108,6 +117,11 @@ def run(rmap: ReturnMap, controller, x_bar, terrain: Terrain = FLAT, x0=None,
     status still says whether and when it converged).  `terrain`: a step disturbance or
     `RoughTerrain`; `sensor`: noise on what the controller measures, a one-hop delay."""
     check_run_arguments(max_hops, tol)
+    _check_plant(rmap, terrain)
+    if not all(callable(getattr(controller, m, None)) for m in ("reset", "observe", "applied", "__call__")):
+        raise InputError(f"controller={controller!r}: must be a controller (slom_mj.build_controller, "
+                         "or a subclass of slom_mj.controllers.Controller; a gain matrix K is "
+                         "StateFeedback(design, K))")
     x_bar = np.asarray(x_bar, dtype=float)
     x = x_bar.copy() if x0 is None else np.asarray(x0, dtype=float)
     if x.shape != x_bar.shape:
@@ -184,6 +198,9 @@ def open_loop(rmap: ReturnMap, x0, u, hops: int, terrain: Terrain = FLAT,
               trajectory: bool = True) -> OpenLoopResult:
     """`hops` strides from x0 (a State or a state vector) with the inputs u held constant;
     stops at the first failed stride."""
+    _check_plant(rmap, terrain)
+    if isinstance(hops, bool) or not isinstance(hops, (int, np.integer)) or not 1 <= hops <= MAX_HOPS_LIMIT:
+        raise InputError(f"hops={hops!r}: must be a whole number of hops in [1, {MAX_HOPS_LIMIT}]")
     state = x0 if isinstance(x0, State) else State.from_vector(x0)
     out = OpenLoopResult([], [])
     for k in range(hops):

@@ -14,9 +14,19 @@ from .params import Params
 ENGINES = ("reference", "mujoco", "mujoco-contact")
 ENGINE_CHOICES = ENGINES + ("reference-scipy",)
 RIGID_ENGINES = ("reference", "reference-scipy", "mujoco")
+# The MuJoCo engines' options, the one rule for the library and the tools: the timestep (s;
+# above 2 ms a stance has fewer than 50 steps and the touchdown search loses its order,
+# below 10 us a stride takes millions of steps) and the contact's solref time constant
+# (timesteps; MuJoCo's contact is unstable below 2, and above 50 the foot sinks centimetres).
+TIMESTEP_RANGE = (1e-5, 2e-3)
+TIMECONST_RANGE = (2.0, 50.0)
 
 
 def make_engine(name: str, params: Params | None = None, **options):
+    """The engine `name` (one of ENGINE_CHOICES) for the hopper `params` (default Params());
+    `options` go to its constructor (MuJoCo: timestep, timeconst; reference: rtol, atol)."""
+    if params is not None and not isinstance(params, Params):
+        raise InputError(f"params={params!r}: must be a Params (slom_mj.Params(...), or parse_set)")
     params = params or Params()
     if name in ("reference", "reference-scipy"):
         from .reference import ReferenceEngine

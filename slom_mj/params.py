@@ -13,7 +13,7 @@ import math
 from dataclasses import dataclass, field
 from typing import Any, Callable
 
-from .errors import InputError
+from .errors import InputError, is_number
 
 
 class ParameterError(InputError):
@@ -90,7 +90,7 @@ class Params:
         for f in dataclasses.fields(self):
             value = getattr(self, f.name)
             if f.name != "torque_profile":
-                if isinstance(value, bool) or not isinstance(value, (int, float)):
+                if not is_number(value):
                     raise ParameterError(
                         f"parameter {f.name}={value!r}: must be a number ({f.metadata['doc']})")
                 if not math.isfinite(value) and not (f.name in INFINITE_OK and value == math.inf):
@@ -171,7 +171,7 @@ class Params:
 
     def check_ds(self, ds: float) -> float:
         """Validate a spring retraction Delta s (m) against the spring cavity."""
-        if not (isinstance(ds, (int, float)) and math.isfinite(ds)):
+        if not (is_number(ds) and math.isfinite(ds)):
             raise ParameterError(f"Delta s={ds!r}: must be a finite number of metres")
         if not 0.0 <= ds <= self.ds_max:
             raise ParameterError(
@@ -195,7 +195,12 @@ def parse_set(assignments: list[str] | None, base: Params | None = None) -> Para
     params = base or Params()
     changes: dict[str, Any] = {}
     names = field_names()
+    if isinstance(assignments, str):
+        raise ParameterError(f"assignments {assignments!r}: expected a list of 'NAME=VALUE' strings, "
+                             "not one string")
     for item in assignments or []:
+        if not isinstance(item, str):
+            raise ParameterError(f"--set {item!r}: expected a 'NAME=VALUE' string")
         name, sep, text = item.partition("=")
         name = name.strip()
         if not sep:

@@ -64,9 +64,11 @@ def _sequence(obj):
         strides = list(obj)
         ground = [r.state.y_ground if r.ok else math.nan for r in strides]
         feet = [0.0] + [r.state.x_foot for r in strides if r.ok]
+    elif isinstance(obj, (list, tuple)) and not obj:
+        raise InputError("nothing to render: the list of strides is empty")
     else:
-        raise TypeError(f"cannot render a {type(obj).__name__}: give a ClosedLoopResult, an "
-                        "OpenLoopResult, a list of StrideResults or a Trajectory")
+        raise InputError(f"cannot render a {type(obj).__name__}: give a ClosedLoopResult, an "
+                         "OpenLoopResult, a list of StrideResults or a Trajectory")
     # a run that fell is drawn up to the last instant it has: its failed stride may carry
     # no trajectory (it ended before one began)
     strides = list(strides)
@@ -162,6 +164,10 @@ def render(obj, width: int = 640, height: int = 480, fps: float = 30.0, label: s
     from .mujoco_engine import Coordinates
     params = params or Params()
     check_fps(fps, "fps")
+    for name, v, most in (("width", width, MAX_SIZE[0]), ("height", height, MAX_SIZE[1])):
+        if isinstance(v, bool) or not isinstance(v, (int, np.integer)) or not 1 <= v <= most:
+            raise InputError(f"{name}={v!r}: must be a whole number of pixels in [1, {most}] (the "
+                             "offscreen framebuffer)")
     if not (0 < width <= MAX_SIZE[0] and 0 < height <= MAX_SIZE[1]):
         raise InputError(f"size {width}x{height}: at most {MAX_SIZE[0]}x{MAX_SIZE[1]} (the offscreen framebuffer)")
     traj, hop, ground, feet = _sequence(obj)
@@ -203,6 +209,8 @@ def check_fps(fps, what: str = "fps") -> float:
 
 
 def parse_size(text: str) -> tuple[int, int]:
+    if not isinstance(text, str):
+        raise CLIError(f"--size {text!r}: expected WIDTHxHEIGHT, e.g. 640x480")
     try:
         w, h = (int(v) for v in text.lower().split("x"))
     except ValueError:

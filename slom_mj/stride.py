@@ -15,7 +15,7 @@ from typing import Protocol
 import numpy as np
 
 from . import lagrangian as lg
-from .errors import InputError
+from .errors import InputError, is_number
 from .params import Params, ParameterError
 
 STATE_NAMES = ("theta", "ldot", "thetadot", "w_r")   # the return map's state, in order
@@ -43,7 +43,7 @@ class State:
     def __post_init__(self) -> None:
         for name in ("theta", "ldot", "thetadot", "w_r", "x_foot", "y_ground"):
             v = getattr(self, name)
-            if not isinstance(v, (int, float, np.floating)) or not math.isfinite(v):
+            if not is_number(v) or not math.isfinite(v):
                 raise StateError(f"state {name}={v!r}: must be a finite number")
 
         if not 0.0 < self.theta < math.pi:
@@ -55,7 +55,12 @@ class State:
 
     @classmethod
     def from_vector(cls, x, **extra) -> "State":
-        x = np.asarray(x, dtype=float).ravel()
+        try:
+            if x is None:
+                raise TypeError
+            x = np.asarray(x, dtype=float).ravel()
+        except (TypeError, ValueError):
+            raise StateError(f"state vector {x!r}: expected 3 or 4 numbers") from None
         if x.size not in (3, 4):
             raise StateError(f"state vector of length {x.size}: expected 3 or 4 (with w_r)")
         if x.size == 4:
@@ -250,10 +255,14 @@ def _bounded(name: str, v: float, bound: float, unit: str, what: str = "state") 
 
 def check_stride(p: Params, state: "State", inputs: "Inputs", landing_height: float) -> None:
     """The arguments every engine's stride checks first."""
+    if not isinstance(state, State):
+        raise StateError(f"state={state!r}: must be a State (State.from_vector(x) makes one from a vector)")
+    if not isinstance(inputs, Inputs):
+        raise StateError(f"inputs={inputs!r}: must be an Inputs (Inputs(ds=..., tau=...))")
     for name, (bound, unit) in STATE_BOUNDS.items():
         _bounded(name, getattr(state, name), bound, unit)
     inputs.check(p)
-    if not (isinstance(landing_height, (int, float, np.floating)) and math.isfinite(landing_height)):
+    if not (is_number(landing_height) and math.isfinite(landing_height)):
         raise StateError(f"landing_height={landing_height!r}: must be a finite number of metres")
     _bounded("landing_height", landing_height, HEIGHT_MAX, "m", "the")
 

@@ -23,6 +23,9 @@ def pandas():
 
 def to_dataframe(rows: list[dict]):
     """A pandas DataFrame with one row per dict (columns: the union of their keys, in order)."""
+    if not isinstance(rows, (list, tuple)) or not all(isinstance(r, dict) for r in rows):
+        from .errors import InputError
+        raise InputError(f"rows={rows!r:.80}: expected a list of dicts (one per row)")
     return pandas().DataFrame.from_records(rows, columns=_columns(rows))
 
 

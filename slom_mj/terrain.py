@@ -19,6 +19,7 @@ from dataclasses import dataclass
 from .errors import InputError
 
 DISTURBANCES = ("UAN", "DAN", "UDTN", "DUTN")
+SIGMA_MAX = 1.0   # m: the roughest ground a rough terrain draws (its standard deviation)
 H_MAX = 5.0   # m: no step beyond this (the hopper's flight apex is under 1 m above its take-off)
 _SIGN = {"UAN": 1, "DAN": -1, "UDTN": 1, "DUTN": -1}
 
@@ -85,8 +86,10 @@ class RoughTerrain:
 
     def __post_init__(self):
         if not (isinstance(self.sigma, (int, float)) and not isinstance(self.sigma, bool)
-                and math.isfinite(self.sigma) and self.sigma >= 0):
-            raise TerrainError(f"rough terrain sigma={self.sigma!r}: must be a number of metres >= 0")
+                and math.isfinite(self.sigma) and 0 <= self.sigma <= SIGMA_MAX):
+            raise TerrainError(f"rough terrain sigma={self.sigma!r}: must be a number of metres in "
+                               f"[0, {SIGMA_MAX:g}] (a step of {SIGMA_MAX:g} m is three times the "
+                               "hopper's flight height)")
         if isinstance(self.seed, bool) or not isinstance(self.seed, int) or self.seed < 0:
             raise TerrainError(f"rough terrain seed={self.seed!r}: must be a whole number >= 0")
         if self.model not in ROUGH_MODELS:

@@ -44,6 +44,8 @@ _point_mediapy_at_ffmpeg()
 def write_video(path: str, frames, fps: float = 30.0, gif: bool | None = None) -> None:
     """Write frames as an mp4, or a GIF (by default when the name ends in .gif)."""
     gif = str(path).endswith(".gif") if gif is None else gif
+    if len(frames) == 0:
+        raise InputError(f"write_video {str(path)!r}: no frames to write")
     _mediapy().write_video(path, frames, fps=fps, **(dict(codec="gif") if gif else {}))
 
 

@@ -66,6 +66,14 @@ def _tables(tmp):
             (["--hops", "1000000000", "--limit-cycle"], "--hops 1000000000: must be a whole number in [1, 10000]"),
             (["--hops", "1000000000"], "--hops 1000000000: at most 10000"),
             (["--set", "m_b=1e300"], "m_b=1e+300 breaks the rule 3e-06 <= m_b <= 3e+06 kg"),
+            # options a mode would ignore, repeated options, values that start with '-'
+            (["--limit-cycle", "--sigma", "0.02"], "--limit-cycle does not use --sigma: drop it"),
+            (["--limit-cycle", "--noise", "0.01", "0", "0"], "--limit-cycle does not use --noise"),
+            (["--trials", "2", "--trials", "3"], "--trials is given 2 times: give it once"),
+            (["--noise", "-0.01", "0", "0"], "--noise [-0.01, 0.0, 0.0]: up to 4 standard deviations >= 0"),
+            (["--sigma", "1e300", "--trials", "2"], "rough terrain sigma=1e+300: must be a number of metres in [0, 1]"),
+            (ROBUST + ["--csv", ""], "--csv '': give a file name"),
+            (ROBUST + ["--scheduler", ""], "--scheduler '': give the scheduler's address"),
         ]),
         "basin": (basin.main, [
             (REF + ["--csv", str(fifo)], "is a named pipe (fifo), not a regular file"),
@@ -76,6 +84,13 @@ def _tables(tmp):
             (REF + ["--max-hops", "1000000000"], "--max-hops 1000000000: at most 100000"),
             (REF + ["--set", "m_b=1e300"], "m_b=1e+300 breaks the rule"),
             (REF + ["--set", "g=1e300"], "g=1e+300 breaks the rule 9.81e-06 <= g <= 9.81e+06"),
+            (REF + ["--csv", ""], "--csv '': give a file name"),
+            (REF + ["--parquet", ""], "--parquet '': give a file name"),
+            (REF + ["--scheduler", ""], "--scheduler '': give the scheduler's address"),
+            (REF + ["--map-state", "theta=0:0.01:2"], "--map-state 'theta=0:0.01:2' draws a basin map: give --map"),
+            (REF + ["--map-out", "m"], "--map-out 'm' draws a basin map: give --map"),
+            (REF + ["--map", "0:1e300:3", "--map-state", "ldot=0:0:1"], "every step height must be within +-5 m"),
+            (REF + ["--resolution", "0.01", "--resolution", "0.02"], "--resolution is given 2 times"),
         ]),
         "fixedpoint": (fixedpoint.main, [
             (["--set", "m_b=1e300"], "m_b=1e+300 breaks the rule"),
@@ -83,6 +98,11 @@ def _tables(tmp):
             (["--set", "K_s=1e12"], "K_s=1000000000000.0 breaks the rule 0.002 <= K_s <= 2e+09 N/m"),
             (["--set", "K_s=1e-300"], "K_s=1e-300 breaks the rule"),
             (["--set", "ds_quantum=1"], "ds_quantum <= ds_max"),
+            (["--ds", "0.05", "--ds", "0.07"], "--ds is given 2 times: give it once"),
+            (["--dx", "nan", "0.1", "0.1"], "state band [nan, 0.1, 0.1]: each entry must be a finite positive number"),
+            (["--dx", "inf", "1", "1"], "state band [inf, 1.0, 1.0]: each entry must be a finite positive number"),
+            (["--du", "nan"], "input band [nan]: each entry must be a finite positive number"),
+            (["--ds", "-1e-3"], "Delta s=-0.001 m is outside [0, 0.2] m"),
         ]),
         "validate": (validate.main, [
             (["--set", "K_s=1e12"], "K_s=1000000000000.0 breaks the rule"),
@@ -92,9 +112,14 @@ def _tables(tmp):
             (["--png", str(fifo_png)], "is a named pipe (fifo)"),
             (["--param", "K_s", "--range", "1000:1e300"], "--range end K_s = 1e+300: parameter K_s=1e+300 breaks the rule"),
             (["--param", "K_s", "--range", "1e12:1e13"], "--range end K_s = 1e+12"),
+            (["--ds", "0.07"], "a branch in Delta s (--param ds, the default), whose --range sets Delta s, "
+                               "does not use --ds"),
+            (["--passive", "--param", "K_s"], "--passive (its own study of the open-loop gait) does not use --param"),
+            (["--png", ""], "--png '': give a file name"),
             (["--set", "m_b=1e300"], "m_b=1e+300 breaks the rule"),
         ]),
         "design": (design.main, [
+            (["--objective", "spectral-radius", "--objective", "basin"], "--objective is given 2 times"),
             (["--vary", "K_s:1000:1e300", "--verify", "none"], "--vary bounds: the corner K_s=1e+300 breaks a rule"),
             (["--vary", "K_s:1e-300:1", "--verify", "none"], "--vary bounds: the corner K_s=1e-300 breaks a rule"),
             (["--popsize", "1000000000"], "--popsize 1000000000: a population of 3000000000"),
@@ -510,3 +535,63 @@ def test_every_tool_says_its_version(tool, capsys):
                                   .get(tool, f"slom_mj.{tool}"))
     assert call(mod.main, ["--version"]) == 0
     assert capsys.readouterr().out.strip() == f"python -m slom_mj.{tool} (slom_mj {__version__})"
+
+
+def _library_cases():
+    """(call, fragment of the InputError's message): bad arguments to the library that once
+    raised a Python error from inside (AttributeError, TypeError), were accepted (a wrong
+    answer) or named a symptom."""
+    from slom_mj import closed_loop, to_dataframe, video
+    from slom_mj.analysis import fixed_point, fixed_point_sweep, linearize, nominal_fixed_point
+    from slom_mj.controllers import build
+    from slom_mj.engines import make_engine
+    from slom_mj.params import parse_set
+    from slom_mj.stride import Inputs, State
+    from slom_mj.terrain import make_terrain
+    R, FP = nominal_fixed_point("reference")
+    x = State(1.39925, 2.91929, 0.14549)
+    return [
+        (lambda: parse_set([None]), "--set None: expected a 'NAME=VALUE' string"),
+        (lambda: parse_set("K_s=1"), "expected a list of 'NAME=VALUE' strings, not one string"),
+        (lambda: make_engine("reference", params="x"), "params='x': must be a Params"),
+        (lambda: make_engine("mujoco", timestep="0.001"), "timestep='0.001' s: must be a number of seconds in"),
+        (lambda: make_engine("mujoco", timestep=1e300), "timestep=1e+300 s: must be a number of seconds in [1e-05, 0.002]"),
+        (lambda: make_engine("reference").stride(x, None), "inputs=None: must be an Inputs"),
+        (lambda: make_engine("reference").stride(x, 0.05), "inputs=0.05: must be an Inputs"),
+        (lambda: make_engine("reference").stride((1.4, 2.9, 0.1), Inputs(0.05)), "must be a State"),
+        (lambda: nominal_fixed_point("reference", params="x"), "params='x': must be a Params"),
+        (lambda: nominal_fixed_point("reference", ds=math.nan), "Delta s=nan: must be a finite number"),
+        (lambda: nominal_fixed_point("reference", ds=1e300), "Delta s=1e+300 m is outside [0, 0.2] m"),
+        (lambda: nominal_fixed_point("reference", x0=[math.nan] * 3), "x0=[nan, nan, nan]: every entry must be"),
+        (lambda: nominal_fixed_point("reference", x0=[1.4]), "x0 of length 1: expected 3 numbers"),
+        (lambda: fixed_point_sweep("reference", 0.05), "ds_values=0.05: give a list of Delta s values"),
+        (lambda: fixed_point(R, [0.05], tol=math.nan), "fixed_point tol=nan: must be a number in (0, 1)"),
+        (lambda: fixed_point(R, [0.05], tol=0), "fixed_point tol=0: must be a number in (0, 1)"),
+        (lambda: fixed_point(R, [math.nan]), "u=[nan]: every entry must be a finite number"),
+        (lambda: linearize(R, [1.4, 2.9], FP.u), "x of length 2: expected 3 numbers"),
+        (lambda: linearize(R, [math.nan] * 3, FP.u), "x=[nan, nan, nan]: every entry must be"),
+        (lambda: linearize(R, FP.x, FP.u, dx=[math.nan] * 3), "each entry must be a finite positive number"),
+        (lambda: closed_loop.run(R, build("lqr"), FP.x, terrain="UAN"), "terrain='UAN': must be a Terrain"),
+        (lambda: closed_loop.run(R, None, FP.x), "controller=None: must be a controller"),
+        (lambda: closed_loop.run(R, np.eye(3), FP.x), "a gain matrix K is StateFeedback(design, K)"),
+        (lambda: closed_loop.open_loop(R, FP.x, [0.05], hops=1.5), "hops=1.5: must be a whole number"),
+        (lambda: closed_loop.open_loop(R, FP.x, [0.05], hops=-1), "hops=-1: must be a whole number"),
+        (lambda: build("lqr", params="x"), "params='x': must be a Params"),
+        (lambda: to_dataframe(None), "rows=None: expected a list of dicts"),
+        (lambda: to_dataframe([1, 2]), "rows=[1, 2]: expected a list of dicts"),
+        (lambda: video.write_video("never.mp4", []), "no frames to write"),
+        (lambda: State(True, 2.9, 0.1), "state theta=True: must be a finite number"),
+        (lambda: State.from_vector(None), "state vector None: expected 3 or 4 numbers"),
+        (lambda: make_terrain("rough", sigma=1e300), "rough terrain sigma=1e+300: must be a number of metres in [0, 1]"),
+        (lambda: Params(g=np.int64(0)), "g=np.int64(0) breaks the rule g > 0"),
+        (lambda: Params(m_b=np.float32("inf")), "m_b=np.float32(inf): must be finite"),
+    ]
+
+
+def test_bad_library_arguments_are_named():
+    from slom_mj.errors import InputError
+    for call_, words in _library_cases():
+        with pytest.raises(InputError) as exc:
+            call_()
+        assert words in str(exc.value), (words, str(exc.value))
+    assert Params(K_s=np.int64(2000)).K_s == 2000.0      # numpy numbers are numbers

@@ -21,19 +21,23 @@ import math
 import sys
 import time
 
+import numpy as np
+
 from .. import __version__, thesis
 from ..cli import (CLIError, Parser, add_workers, check_distinct, check_output_file, entry, negative_values,
                    user_errors, workers_from)
 from ..engines import ENGINE_CHOICES
 from ..outputs import json_text, replacing
 from ..params import parse_set
-from ..terrain import DISTURBANCES, Terrain
+from ..terrain import DISTURBANCES, H_MAX, Terrain
 from .executors import DaskExecutor, local_executor
 from .maps import MAP_STATES, MAX_CELLS, basin_map, parse_range, pyplot, write_map_png
 from .runs import CRITERIA, DESIGNS, SweepSettings
 from .search import COARSE_FACTOR, STOP_AFTER, explain, search
 from .store import Progress, Store
 
+MAP_STATE_DEFAULT = "ldot=-0.2:0.2:9"
+MAP_OUT_DEFAULT = "out/basin_map"
 PROG = "python -m slom_mj.basin"
 
 
@@ -71,10 +75,11 @@ def parser() -> argparse.ArgumentParser:
                     help="also write the table (or the map) as Parquet (needs slom_mj[data])")
     ap.add_argument("--map", default=None, metavar="START:STOP:COUNT",
                     help="basin map: step heights H to sweep (with --map-state)")
-    ap.add_argument("--map-state", default="ldot=-0.2:0.2:9", metavar="NAME=START:STOP:COUNT",
-                    help="basin map: initial deviation of one state (theta, ldot, thetadot)")
-    ap.add_argument("--map-out", default="out/basin_map", metavar="PREFIX",
-                    help="basin map: writes PREFIX.json and PREFIX.png")
+    ap.add_argument("--map-state", default=None, metavar="NAME=START:STOP:COUNT",
+                    help="basin map: initial deviation of one state (theta, ldot, thetadot; default "
+                         f"{MAP_STATE_DEFAULT})")
+    ap.add_argument("--map-out", default=None, metavar="PREFIX",
+                    help=f"basin map: writes PREFIX.json and PREFIX.png (default {MAP_OUT_DEFAULT})")
     return ap
 
 
@@ -145,6 +150,15 @@ def main(argv=None) -> int:
     with user_errors(PROG):
         params = parse_set(args.sets)
         mapping = args.map is not None   # a map draws one cell: its defaults are single
+        if not mapping:
+            for opt in ("map_state", "map_out"):
+                if getattr(args, opt) is not None:
+                    raise CLIError(f"--{opt.replace('_', '-')} {getattr(args, opt)!r} draws a basin map: "
+                                   "give --map START:STOP:COUNT too (without it the tool prints the "
+                                   "basin table)")
+        else:
+            args.map_state = args.map_state or MAP_STATE_DEFAULT
+            args.map_out = args.map_out or MAP_OUT_DEFAULT
         ctrls = _choices(args.controller or ["lqr"], CONTROLLERS, "controller")
         if "rough" in (args.disturbance or []):
             raise CLIError("--disturbance rough: rough terrain has no step height to search; its survival "
@@ -165,7 +179,7 @@ def main(argv=None) -> int:
                                             engine_options=options)
         outputs = {}
         for opt in ("out", "csv", "parquet"):
-            if getattr(args, opt):
+            if getattr(args, opt) is not None:
                 outputs[f"--{opt}"] = check_output_file(getattr(args, opt), f"--{opt}", stdout=opt == "csv")
         if args.csv == "-" and args.json:
             raise CLIError("--csv - and --json both write standard output: give --csv a file name, or drop --json")
@@ -217,13 +231,15 @@ def _map_args(args, disturbance: str):
     if heights.size * devs.size > MAX_CELLS:
         raise CLIError(f"--map {args.map!r} x --map-state {args.map_state!r}: {heights.size * devs.size} "
                        f"cells, over the {MAX_CELLS} a map holds")
+    if np.any(np.abs(heights) > H_MAX):
+        raise CLIError(f"--map {args.map!r}: every step height must be within +-{H_MAX:g} m")
     for H in heights:
         Terrain(disturbance, float(H))  # its sign rule
     return heights, name, devs
 
 
 def _sweep(args, settings, ctrls, dists, engines, workers, store, map_args) -> int:
-    if args.scheduler:
+    if args.scheduler is not None:
         executor = DaskExecutor(args.scheduler)
     else:
         executor = local_executor(settings, ctrls, engines, workers)

@@ -120,6 +120,8 @@ class DaskExecutor(Executor):
     """The workers of a Dask scheduler at `address`."""
 
     def __init__(self, address: str, timeout: float = 10.0):
+        if not isinstance(address, str) or not address.strip():
+            raise CLIError(f"--scheduler {address!r}: give the scheduler's address, e.g. tcp://host:8786")
         self.address = address
         try:
             from distributed import Client

@@ -12,6 +12,7 @@ from dataclasses import asdict, dataclass
 import numpy as np
 
 from .. import __version__
+from ..engines import TIMECONST_RANGE, TIMESTEP_RANGE
 from ..errors import InputError
 from ..params import Params
 from ..terrain import RoughTerrain, Terrain
@@ -19,8 +20,11 @@ from ..terrain import RoughTerrain, Terrain
 CRITERIA = ("converge", "no-saturation", "survive")
 # The engine options a sweep may set on its plant, with their rule: the timestep (s) of the
 # MuJoCo engines and the compliant contact's solref time constant (timesteps).
-ENGINE_OPTIONS = {"timestep": ("a number of seconds in [1e-5, 2e-3]", lambda v: 1e-5 <= v <= 2e-3),
-                  "timeconst": ("a number of timesteps in [2, 50] (mujoco-contact only)", lambda v: 2 <= v <= 50)}
+ENGINE_OPTIONS = {
+    "timestep": ("a number of seconds in [%g, %g]" % TIMESTEP_RANGE,
+                 lambda v: TIMESTEP_RANGE[0] <= v <= TIMESTEP_RANGE[1]),
+    "timeconst": ("a number of timesteps in [%g, %g] (mujoco-contact only)" % TIMECONST_RANGE,
+                  lambda v: TIMECONST_RANGE[0] <= v <= TIMECONST_RANGE[1])}
 DESIGNS = ("same", "reference", "mujoco", "mujoco-contact", "thesis")
 RESOLUTION_RANGE = (1e-4, 0.04)   # m: finer needs millions of runs; coarser scans past the limit
 

@@ -19,7 +19,8 @@ import sys
 
 from .. import nondim, thesis
 from ..engines import ENGINES
-from ..cli import CLIError, Parser, add_common, check_output_file, entry, negative_values, params_from, user_errors
+from ..cli import (CLIError, Parser, add_common, check_output_file, entry, negative_values, not_with, params_from,
+                   user_errors)
 from .hopper import branch, default_range
 from .output import result, table, write_png
 from ..outputs import json_text
@@ -59,10 +60,17 @@ def parser() -> argparse.ArgumentParser:
 
 def main(argv=None) -> int:
     ap = parser()
-    args = ap.parse_args(negative_values(argv))
+    tokens = negative_values(argv)
+    args = ap.parse_args(tokens)
     with user_errors(PROG):
+        if args.passive:
+            not_with(tokens, "--passive (its own study of the open-loop gait)",
+                     ["--param", "--group", "--range", "--ds", "--all", "--png"])
+        elif (args.group or args.param or "ds") == "ds":
+            not_with(tokens, "a branch in Delta s (--param ds, the default), whose --range sets Delta s,",
+                     ["--ds"])
         base = params_from(args)
-        if args.png:
+        if args.png is not None:
             check_output_file(args.png, "--png", (".png",))
         engines = [args.engine] + ([e for e in ENGINES if e != args.engine] if args.compare else [])
         if args.passive:
@@ -76,7 +84,7 @@ def main(argv=None) -> int:
         found = {e: branch(e, param, lo, hi, base=base, ds=args.ds) for e in engines}
         family = found[args.engine][0]
         lo, hi = (lo, hi) if args.range else default_range(family)
-        if args.png:
+        if args.png is not None:
             write_png(args.png, family, {e: br for e, (_, br) in found.items()})
     if args.json:
         out = [result(f, br, lo, hi) for f, br in found.values()]

@@ -82,7 +82,7 @@ def main(argv=None) -> int:
         bounds = parse_vary(args.vary or list(DEFAULT_VARY), args.span, base)
         verify = _verify_engines(args)
         workers = workers_from(args, PROG)
-        if args.out:
+        if args.out is not None:
             check_output_file(args.out, "--out")
         check_budget(args.maxiter, args.popsize, len(bounds))
         cfg = config(objective, bounds, base, args.method, args.seed, args.maxiter, args.popsize)

@@ -17,7 +17,8 @@ import mujoco
 import numpy as np
 
 from .. import lagrangian as lg
-from ..errors import InputError
+from ..engines import TIMECONST_RANGE, TIMESTEP_RANGE
+from ..errors import InputError, is_number
 from ..params import Params
 
 DEFAULT_TIMESTEP = 5e-4
@@ -108,12 +109,13 @@ def build_spec(params: Params, path: Path | str | None = None, timestep: float =
         raise ModelError(f"model file {str(path)!r} is malformed: {exc}") from None
     _required(spec, path)
     _check_file(spec, path)
-    if not (timestep > 0 and math.isfinite(timestep)):
-        raise ModelError(f"timestep={timestep!r} s: must be a positive number")
-    if isinstance(timeconst, bool) or not isinstance(timeconst, (int, float)) or not (
-            math.isfinite(timeconst) and timeconst >= 2):
-        raise ModelError(f"timeconst={timeconst!r}: must be a number of timesteps >= 2 (MuJoCo's "
-                         "contact is unstable with a time constant below two timesteps)")
+    lo, hi = TIMESTEP_RANGE
+    if not (is_number(timestep) and lo <= timestep <= hi):
+        raise ModelError(f"timestep={timestep!r} s: must be a number of seconds in [{lo:g}, {hi:g}]")
+    lo, hi = TIMECONST_RANGE
+    if not (is_number(timeconst) and lo <= timeconst <= hi):
+        raise ModelError(f"timeconst={timeconst!r}: must be a number of timesteps in [{lo:g}, {hi:g}] "
+                         "(MuJoCo's contact is unstable with a time constant below two timesteps)")
     p = params
     spec.option.timestep = timestep
     # Near-rigid, inelastic contact and stop: a time constant of two timesteps, critically

@@ -24,7 +24,7 @@ from ..basin.executors import DaskExecutor, local_executor
 from ..basin.runs import CRITERIA, SweepSettings, run_one
 from ..basin.store import Progress, Store
 from ..cli import (CLIError, Parser, add_workers, check_distinct, check_output_file, entry, negative_values,
-                   user_errors, workers_from)
+                   not_with, user_errors, workers_from)
 from ..engines import ENGINE_CHOICES
 from ..outputs import json_text, save_figure
 from ..params import parse_set
@@ -68,7 +68,8 @@ def parser() -> argparse.ArgumentParser:
 
 
 def main(argv=None) -> int:
-    args = parser().parse_args(negative_values(argv))
+    tokens = negative_values(argv)
+    args = parser().parse_args(tokens)
     t0 = time.perf_counter()
     with user_errors(PROG):
         params = parse_set(args.sets)
@@ -80,7 +81,10 @@ def main(argv=None) -> int:
             if c not in REGISTRY:
                 raise CLIError(f"--controller {c!r}: choose one of {', '.join(REGISTRY)}")
         engines = tuple(dict.fromkeys(args.engine or ["reference"]))
-        if args.limit_cycle:
+        if args.limit_cycle:   # flat ground, no noise, no store: the options of the trials do not apply
+            not_with(tokens, "--limit-cycle", ["--sigma", "--trials", "--model", "--max-step", "--noise",
+                                               "--delay", "--seed", "--criterion", "--out", "--csv", "--png",
+                                               "--scheduler", "--any-version", "--workers", "--workers-force"])
             from .cycles import limit_cycle, cycle_table
             from .survival import MAX_HOPS
             if not 1 <= args.hops <= MAX_HOPS:
@@ -92,7 +96,7 @@ def main(argv=None) -> int:
         study = Study(controllers, engines, sigmas, args.trials, args.hops, args.model,
                       args.max_step, tuple(args.noise), args.delay, args.seed,
                       SweepSettings.overriding(params).params, args.criterion)
-        outputs = {f"--{k}": v for k, v in (("csv", args.csv), ("png", args.png), ("out", args.out)) if v}
+        outputs = {f"--{k}": v for k, v in (("csv", args.csv), ("png", args.png), ("out", args.out)) if v is not None}
         for what, path in outputs.items():
             check_output_file(path, what, (".png",) if what == "--png" else (), stdout=what == "--csv")
         check_distinct(outputs)
@@ -103,7 +107,7 @@ def main(argv=None) -> int:
                       warn=lambda text: print(f"robust: warning: {text}", file=sys.stderr))
         try:
             todo = [spec for _, spec in study.specs() if spec.key not in store.records]
-            executor = DaskExecutor(args.scheduler) if args.scheduler else \
+            executor = DaskExecutor(args.scheduler) if args.scheduler is not None else \
                 local_executor(study.settings, controllers, engines, workers if len(todo) > 1 else 1)
             progress = Progress(not args.json, "trials")
             try:
@@ -122,9 +126,9 @@ def main(argv=None) -> int:
         finally:
             store.close()
         wall = time.perf_counter() - t0
-        if args.csv:
+        if args.csv is not None:
             write_csv(rows, args.csv, CSV_COLUMNS)
-        if args.png:
+        if args.png is not None:
             write_png(args.png, rows, study)
     if args.csv == "-":            # the CSV is the standard output
         return 0
