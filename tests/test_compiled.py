@@ -160,15 +160,30 @@ def test_without_numba_reference_falls_back_to_scipy():
 
 def test_ctrl_c_during_a_compiled_stride_is_an_interruption():
     """The compiled stride runs without the GIL; a SIGINT that lands in it comes back as a
-    SystemError chained to the KeyboardInterrupt, which the engine raises as the interrupt."""
+    SystemError chained to the KeyboardInterrupt, which the engine raises as the interrupt.
+    The interrupt is sent once strides are running and again until one arrives (a
+    condition, not a clock: on a busy machine a single timed signal once came too late)."""
     import os
     import signal
     import threading
     e = ReferenceEngine()
     state, inputs = State(1.39925, 2.91929, 0.14549), Inputs(0.05)
-    timer = threading.Timer(0.3, lambda: os.kill(os.getpid(), signal.SIGINT))
-    timer.start()
-    with pytest.raises(KeyboardInterrupt):
-        for _ in range(100_000):
-            e.stride(state, inputs)
-    timer.join()
+    striding, done = threading.Event(), threading.Event()
+
+    def interrupt():
+        striding.wait()
+        while not done.wait(0.2):
+            os.kill(os.getpid(), signal.SIGINT)
+    sender = threading.Thread(target=interrupt, daemon=True)
+    sender.start()
+    strides = 0
+    try:
+        with pytest.raises(KeyboardInterrupt):
+            while strides < 10_000_000:
+                e.stride(state, inputs)
+                strides += 1
+                striding.set()
+    finally:
+        done.set()
+        sender.join()
+    assert strides >= 1

@@ -36,7 +36,14 @@ def quick_report(tmp_path_factory):
     r = subprocess.run([sys.executable, "-m", "slom_mj.report", "--quick", "--out", str(out), "--workers", "2"],
                        capture_output=True, text=True, timeout=600)
     assert r.returncode == 0, r.stderr[-2000:]
-    return out, r.stdout, json.loads((out / "report.json").read_text())
+    # it says each stage as it starts (it printed nothing for minutes)
+    stages = [line for line in r.stderr.splitlines() if line.startswith("report: [")]
+    assert [s.split("] ")[1].split(" ")[0] for s in stages] == ["chapter", "basin", "figures", "the", "a"], stages
+    return out, r.stdout, json.loads((out / "report.json").read_text(), parse_constant=_not_json)
+
+
+def _not_json(word):
+    raise ValueError(f"report.json holds {word}, which is not JSON")
 
 
 def _counts(report):

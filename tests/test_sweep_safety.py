@@ -132,14 +132,14 @@ def _records(path: Path) -> list[dict]:
 
 def test_interrupted_serial_map_keeps_every_finished_run(tmp_path):
     out = tmp_path / "map.jsonl"
-    # 60 runs: with the compiled engine a dozen finish before the interrupt arrives
-    args = ["--engine", "reference", "--map", "0:0.03:6", "--map-state", "theta=-0.01:0.01:10",
+    # 2000 runs, minutes of work: the interrupt, sent once four are stored, always finds the
+    # map running (with 60, a busy machine once let it finish before the signal came)
+    args = ["--engine", "reference", "--map", "0:0.03:40", "--map-state", "theta=-0.01:0.01:50",
             "--disturbance", "UAN", "--workers", "1", "--out", str(out), "--map-out", str(tmp_path / "m")]
     proc = subprocess.Popen([sys.executable, "-m", "slom_mj.basin", *args], stdout=subprocess.PIPE,
                             stderr=subprocess.PIPE, text=True)
-    deadline = time.time() + 300
-    while time.time() < deadline and not (out.exists() and len(out.read_text().splitlines()) >= 4):
-        time.sleep(0.05)
+    _wait_for(lambda: out.exists() and len(out.read_text().splitlines()) >= 4, "four records")
+    assert proc.poll() is None, "the map finished before the interrupt: make it larger"
     proc.send_signal(signal.SIGINT)
     _, err = proc.communicate(timeout=120)
     assert proc.returncode == 130
@@ -155,9 +155,8 @@ def test_sigterm_is_an_interruption_and_leaves_no_worker(tmp_path):
             "--out", str(out), "--json"]
     proc = subprocess.Popen([sys.executable, "-m", "slom_mj.basin", *args], stdout=subprocess.PIPE,
                             stderr=subprocess.PIPE, text=True)
-    deadline = time.time() + 300
-    while time.time() < deadline and not (out.exists() and len(out.read_text().splitlines()) >= 3):
-        time.sleep(0.05)
+    _wait_for(lambda: out.exists() and len(out.read_text().splitlines()) >= 3, "three records")
+    assert proc.poll() is None, "the sweep finished before the signal: make it larger"
     children = _children(proc.pid)
     assert children, "the pool should have workers"
     proc.send_signal(signal.SIGTERM)
@@ -171,9 +170,8 @@ def test_sigkill_of_the_sweep_leaves_no_worker(tmp_path):
     proc = subprocess.Popen([sys.executable, "-m", "slom_mj.basin", "--engine", "reference", "--resolution",
                              "0.002", "--workers", "2", "--out", str(out)], stdout=subprocess.DEVNULL,
                             stderr=subprocess.DEVNULL)
-    deadline = time.time() + 300
-    while time.time() < deadline and not (out.exists() and len(out.read_text().splitlines()) >= 3):
-        time.sleep(0.05)
+    _wait_for(lambda: out.exists() and len(out.read_text().splitlines()) >= 3, "three records")
+    assert proc.poll() is None, "the sweep finished before the signal: make it larger"
     children = _children(proc.pid)
     assert children
     proc.kill()

@@ -26,8 +26,9 @@ OWN_VARIANTS = {"ch3": ("dsmc-sat-deadbeat",),
                 "ch5": ("dual-pole", "dual-dsmc-gao-unit", "dual-dsmc-sat-unit")}
 
 
-def basins(engines, controllers, resolution: float, workers: int, out: str) -> dict:
-    """Basin rows per criterion, from the basin tool's stores in `out` (resumable)."""
+def basins(engines, controllers, resolution: float, workers: int, out: str, progress: bool = False) -> dict:
+    """Basin rows per criterion, from the basin tool's stores in `out` (resumable);
+    `progress`: a bar of the runs on stderr."""
     from ..basin.executors import local_executor
     from ..basin.runs import SweepSettings
     from ..basin.search import COARSE_FACTOR, STOP_AFTER, explain, search
@@ -40,7 +41,7 @@ def basins(engines, controllers, resolution: float, workers: int, out: str) -> d
         executor = local_executor(settings, controllers, engines, workers)
         try:
             found = search([(c, d, e) for c in controllers for e in engines for d in DISTURBANCES],
-                           settings, executor, store, Progress(False))
+                           settings, executor, store, Progress(progress, f"runs ({criterion})"))
         finally:
             executor.close()
             store.close()

@@ -78,22 +78,32 @@ def summary(sections: list[Section]) -> dict[str, dict[str, int]]:
 
 
 def build_report(out: str, engines=ENGINES, resolution: float = 0.001, workers: int = 2,
-                 quick: bool = False) -> dict:
+                 quick: bool = False, say=None) -> dict:
+    """The report into the folder `out`; `say(text)` hears each stage as it starts (the
+    tool prints them on stderr, with the time so far)."""
     t0 = time.time()
+    quiet = say is None
+    say = say or (lambda text: None)
     engines = list(engines)
+    say(f"chapter 2 and the designs on {', '.join(engines)}")
     sections = [chapter2(engines, quick)] + designs(engines)
     controllers = QUICK_CONTROLLERS if quick else (tuple(c for _, _, cs in BASIN_TABLES for c in cs)
                                                    + tuple(c for cs in OWN_VARIANTS.values() for c in cs))
-    rows = basins(engines, controllers, resolution, workers, out)
+    say(f"basin tables: {len(controllers)} controllers x {len(engines)} engines x 4 steps at "
+        f"{resolution:g} m (the longest stage; its runs are kept in {out}/basins-*.jsonl)")
+    rows = basins(engines, controllers, resolution, workers, out, progress=not quiet)
     by_anchor = {s.anchor: s for s in sections}
     for anchor, tables in basin_tables(rows, engines, resolution).items():
         by_anchor[anchor].tables.extend(tables)
+    say("figures")
     for anchor, path, caption in figures(out, quick):
         by_anchor[anchor].figures.append((path, caption))
     from .compliant import section as compliant_section
+    say("the rigid and compliant MuJoCo engines side by side")
     compliant = compliant_section(sections, out, quick)
     if compliant is not None:
         sections.append(compliant)
+    say("a rendered frame")
     frame, frame_caption = render_frame(out)
     wall = time.time() - t0
     meta = dict(version=__version__, engines=engines, resolution=resolution, workers=workers, quick=quick,
@@ -148,7 +158,10 @@ def main(argv=None) -> int:
             raise CLIError(f"--resolution {resolution!r}: must be in (0, 0.05] m")
         workers = workers_from(args, ap.prog)
         check_output_folder(args.out, "--out")
-        report = build_report(args.out, engines, resolution, workers, args.quick)
+        t0 = time.time()
+        report = build_report(args.out, engines, resolution, workers, args.quick,
+                              say=lambda text: print(f"report: [{time.time() - t0:5.0f} s] {text}",
+                                                     file=sys.stderr, flush=True))
     print(f"report: {summary_line(report['summary'])}; wall time {report['meta']['wall_s']:.0f} s; "
           f"wrote {os.path.join(args.out, 'index.html')} and report.md")
     return 0
