@@ -87,8 +87,6 @@ def params_from(args):
     return parse_set(args.sets)
 
 
-
-
 def negative_values(argv: list[str] | None) -> list[str]:
     """The arguments as given.  Values that start with '-' (a negative number, a range such
     as -0.05:0:3) are read as values by `Parser` itself; this stays for the tools' calls."""

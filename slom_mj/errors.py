@@ -16,10 +16,3 @@ def is_number(v) -> bool:
     """A real number: int, float or a numpy scalar of either, not a bool."""
     import numbers
     return isinstance(v, numbers.Real) and not isinstance(v, bool) and type(v).__name__ != "bool_"
-
-
-def check_type(value, kind, what: str, words: str):
-    """`value` if it is a `kind`, else an InputError naming `what` and saying what it must be."""
-    if not isinstance(value, kind):
-        raise InputError(f"{what}={value!r}: must be {words}")
-    return value

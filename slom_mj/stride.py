@@ -45,7 +45,6 @@ class State:
             v = getattr(self, name)
             if not is_number(v) or not math.isfinite(v):
                 raise StateError(f"state {name}={v!r}: must be a finite number")
-
         if not 0.0 < self.theta < math.pi:
             raise StateError(f"state theta={self.theta!r} rad: the leg must point up, 0 < theta < pi")
 
@@ -236,8 +235,8 @@ class Engine(Protocol):
         ...
 
 
-# The largest |value| a state a stride starts from may hold.  The nominal hop has ldot about
-# -1.3 m/s, thetadot about 0.6 rad/s and a rotor within Params.w_r_max (113 rad/s); these
+# The largest |value| a state a stride starts from may hold.  The nominal gait has ldot about
+# 2.9 m/s, thetadot about 0.15 rad/s and a rotor within Params.w_r_max (113 rad/s); these
 # bounds are orders of magnitude beyond anything a stride reaches from it, and far below
 # where the equations overflow (a state of 1e300 once hung the integrators).  A stride may
 # end beyond them; it may not start there.
@@ -264,7 +263,7 @@ def check_stride(p: Params, state: "State", inputs: "Inputs", landing_height: fl
     inputs.check(p)
     if not (is_number(landing_height) and math.isfinite(landing_height)):
         raise StateError(f"landing_height={landing_height!r}: must be a finite number of metres")
-    _bounded("landing_height", landing_height, HEIGHT_MAX, "m", "the")
+    _bounded("landing_height", landing_height, HEIGHT_MAX, "m", "stride")
 
 
 def check_drop(p: Params, q, qd, ground: float) -> None:
