@@ -43,11 +43,11 @@ CASES = [
     (fixedpoint, ["--ds", "nan"], "Delta s=nan", 2),
     (fixedpoint, ["--ds", "0.2"], "--ds 0.2 m: the linear band 2e-05 m", 2),
     (fixedpoint, ["--ds", "0"], "no fixed point found", 1),
-    (fixedpoint, ["--dx", "0", "0", "0"], "state band 0.0 is below", 2),
+    (fixedpoint, ["--dx", "0", "0", "0"], "state band [0.0, 0.0, 0.0]: each entry must be a finite positive", 2),
     (fixedpoint, ["--dx", "1e-15", "1e-4", "1e-4"], "state band 1e-15 is below", 2),
-    (fixedpoint, ["--du", "0"], "input band 0.0 is below", 2),
+    (fixedpoint, ["--du", "0"], "input band [0.0]: each entry must be a finite positive number", 2),
     (fixedpoint, ["--du", "1e-15"], "input band 1e-15 is below", 2),
-    (fixedpoint, ["--du", "nan"], "input band nan", 2),
+    (fixedpoint, ["--du", "nan"], "input band [nan]: each entry must be a finite positive number", 2),
     (fixedpoint, ["--dx", "0.5", "5", "50"], "state band ldot=5: the stride from ldot +- 5", 2),
     (fixedpoint, ["--du", "0.5"], "--du 0.5 m: the linear band on Delta s must be below half", 2),
     (fixedpoint, ["--engine", "mujoco", "--set", "K_s=1e12"], "K_s=1000000000000.0 breaks the rule", 2),
@@ -195,8 +195,11 @@ def test_engine_options_are_checked():
     with pytest.raises(ValueError, match="atol"):
         ReferenceEngine(atol=math.inf)
     for bad in (1.0, 0.0, -2.0, math.nan, math.inf, True):
-        with pytest.raises(ValueError, match=r"timeconst=.*timesteps >= 2"):
+        with pytest.raises(ValueError, match=r"timeconst=.*: must be a number of timesteps in \[2, 50\]"):
             MuJoCoEngine(stance="contact", timeconst=bad)
+    for bad in (1e-6, 3e-3, math.nan, "0.001", True):
+        with pytest.raises(ValueError, match=r"timestep=.* s: must be a number of seconds in \[1e-05, 0.002\]"):
+            MuJoCoEngine(timestep=bad)
 
 
 def test_sweep_settings_are_checked():
