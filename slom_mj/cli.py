@@ -48,6 +48,12 @@ class Parser(argparse.ArgumentParser):
                 self.error(f"{action.option_strings[-1]} is given {n} times: give it once")
         return super().parse_known_args(args, namespace)
 
+    def _print_message(self, message, file=None):
+        """As argparse's, but a write that fails (--version or --help into a full disk) is
+        raised, for the tool to say so, not dropped."""
+        if message:
+            (file or sys.stderr).write(message)
+
     def error(self, message: str):
         self.exit(2, f"{self.prog}: error: {message} (see --help)\n")
 
@@ -252,8 +258,11 @@ def entry(main) -> int:
         return 2
     try:
         code = main()
-    except SystemExit:
-        _flush_stdout(prog, quiet=True)    # the error is said already
+    except SystemExit as exc:
+        # an error is said already; a clean exit (--help, --version) whose output is lost says so
+        ok = _flush_stdout(prog, quiet=bool(exc.code))
+        if not exc.code and not ok:
+            return 2
         raise
     except BrokenPipeError:
         _stdout_to_devnull()

@@ -36,12 +36,19 @@ except ImportError as exc:  # pragma: no cover - the optional extra
 
 from .analysis import nominal_fixed_point
 from .closed_loop import clip_inputs
-from .errors import InputError
+from .errors import InputError, is_number
 from .params import Params
 from .stride import RATE_MAX, ROTOR_MAX, SPEED_MAX, SimulationError, State
 from .terrain import FLAT
 
 STATE_SCALE = np.array([0.01, 0.1, 0.1, 1.0])
+
+
+def _check_terrain(terrain, what: str):
+    from .terrain import RoughTerrain, Terrain
+    if not isinstance(terrain, (Terrain, RoughTerrain)):
+        raise InputError(f"{what}={terrain!r}: must be a Terrain (e.g. Terrain('DAN', -0.05)) or a RoughTerrain")
+    return terrain
 INPUT_SCALE = {"ds": 0.01, "tau": 0.1}
 
 
@@ -62,8 +69,9 @@ class HopperEnv(gymnasium.Env):
         noise = np.asarray(init_noise, dtype=float)
         if noise.shape != (3,) or not np.all(np.isfinite(noise) & (noise >= 0)):
             raise InputError(f"HopperEnv init_noise={init_noise!r}: three standard deviations >= 0")
-        if not np.isfinite(fall_penalty) or fall_penalty < 0:
+        if not is_number(fall_penalty) or not np.isfinite(fall_penalty) or fall_penalty < 0:
             raise InputError(f"HopperEnv fall_penalty={fall_penalty!r}: must be a number >= 0")
+        _check_terrain(terrain, "HopperEnv terrain")
         self.rmap, fp = nominal_fixed_point(engine, params, tuple(inputs))
         self.x_star, self.u_star = fp.x.copy(), fp.u.copy()
         self.terrain, self.max_hops, self.init_noise, self.fall_penalty = terrain, int(max_hops), noise, fall_penalty
@@ -86,11 +94,13 @@ class HopperEnv(gymnasium.Env):
 
     def reset(self, *, seed=None, options=None):
         super().reset(seed=seed)
+        if options is not None and not isinstance(options, dict):
+            raise InputError(f"HopperEnv.reset options={options!r}: a dict (keys 'state', 'terrain')")
         options = dict(options or {})
         unknown = set(options) - {"state", "terrain"}
         if unknown:
             raise InputError(f"HopperEnv.reset options {sorted(unknown)}: known are 'state' and 'terrain'")
-        self._episode_terrain = options.get("terrain", self.terrain)
+        self._episode_terrain = _check_terrain(options.get("terrain", self.terrain), "HopperEnv.reset terrain")
         if "state" in options:
             x = np.asarray(options["state"], dtype=float)
             if x.shape != self.x_star.shape:
@@ -104,8 +114,16 @@ class HopperEnv(gymnasium.Env):
 
     def step(self, action):
         if self._state is None:
-            raise InputError("HopperEnv.step before reset: call reset() first")
-        u, clipped = clip_inputs(self.rmap, np.atleast_1d(np.asarray(action, dtype=float)))
+            raise InputError("HopperEnv.step without a running episode: call reset() first (before the "
+                             "first step, and after an episode ends)")
+        try:
+            a = np.asarray(action, dtype=float).reshape(-1) if action is not None else None
+        except (TypeError, ValueError):
+            a = None
+        if a is None or np.ndim(action) > 1 or a.size != self.rmap.m:
+            raise InputError(f"HopperEnv.step action={action!r}: expected {self.rmap.m} number"
+                             f"{'s' if self.rmap.m > 1 else ''} ({', '.join(self.rmap.inputs)})")
+        u, clipped = clip_inputs(self.rmap, a)
         H = self._episode_terrain.landing_height(self._hop)
         try:
             res = self.rmap.stride(self._state, u, landing_height=H)

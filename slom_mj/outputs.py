@@ -24,6 +24,10 @@ def replacing(path: str, mode: str = "w", newline: str | None = None):
     """A file object for `path`; on a clean exit the new content replaces the file at once,
     on an exception the target is untouched and the temporary file removed.  ``-`` gives
     standard output (text modes only)."""
+    if mode not in ("w", "wb"):
+        raise InputError(f"replacing mode={mode!r}: 'w' (text) or 'wb' (binary): it writes a new file")
+    if not isinstance(path, str) or not path:
+        raise InputError(f"replacing path={path!r}: give a file name")
     if path == STDOUT:
         if "b" in mode:
             raise InputError("binary output cannot go to standard output: give a file name")
@@ -31,6 +35,8 @@ def replacing(path: str, mode: str = "w", newline: str | None = None):
         sys.stdout.flush()
         return
     folder = os.path.dirname(os.path.abspath(path))
+    if not os.path.isdir(folder):
+        raise InputError(f"replacing path={path!r}: its folder {folder!r} does not exist")
     fd, tmp = tempfile.mkstemp(dir=folder, prefix=f".{os.path.basename(path)}.", suffix=".tmp")
     try:
         with os.fdopen(fd, mode, newline=newline) as fh:
@@ -75,4 +81,8 @@ def strict(obj):
 def json_text(obj, **kw) -> str:
     """Strict JSON text of `obj` (see `strict`): what every tool's --json prints."""
     import json
-    return json.dumps(strict(obj), allow_nan=False, **kw)
+    try:
+        plain = strict(obj)
+    except RecursionError:
+        raise InputError("json_text: the object contains itself (or nests too deep for JSON)") from None
+    return json.dumps(plain, allow_nan=False, **kw)

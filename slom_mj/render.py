@@ -248,7 +248,7 @@ def main(argv=None) -> int:
             raise CLIError(f"--fps {args.fps!r}: must be a positive number")
         check_fps(args.fps, "--fps")
         out = check_output_file(args.out or os.path.join("out", "hops.gif" if args.gif else "hops.mp4"), "--out",
-                                VIDEO_SUFFIXES)
+                                (".gif",) if args.gif else VIDEO_SUFFIXES)
         try:
             _probe_gl()
         except RenderError as exc:

@@ -38,10 +38,17 @@ def warm() -> dict[str, float]:
 
 
 def main(argv=None) -> int:
+    from .cli import Parser
+    Parser(prog="python -m slom_mj.warm", description=__doc__).parse_args(argv)   # --help, --version
     for what, seconds in warm().items():
         print(f"warm: {what}: {seconds:.1f} s")
     return 0
 
 
+def run() -> int:
+    from .cli import entry
+    return entry(main)
+
+
 if __name__ == "__main__":
-    sys.exit(main())
+    sys.exit(run())

@@ -55,7 +55,7 @@ def test_a_fall_ends_the_episode_with_its_reason(env):
     assert terminated and not truncated and info["status"] == "step_too_high"
     assert reward == pytest.approx(-env.fall_penalty) and "landing ground" in info["reason"]
     assert env.observation_space.contains(obs)
-    with pytest.raises(InputError, match="step before reset"):
+    with pytest.raises(InputError, match="step without a running episode"):
         env.step(env.u_star)
 
 
@@ -84,3 +84,19 @@ def test_bad_reset_options_are_named(env):
         env.reset(options={"terain": None})
     with pytest.raises(InputError, match=r"state of shape \(2,\)"):
         env.reset(options={"state": [1.0, 2.0]})
+
+
+def test_bad_actions_terrains_and_options_are_named():
+    env = HopperEnv("reference", inputs=("ds", "tau"))
+    env.reset(seed=0)
+    for action in ([0.05], [[0.05, 0.0]], None, "x"):
+        with pytest.raises(InputError, match="HopperEnv.step action=.*: expected 2 numbers"):
+            env.step(action)
+    with pytest.raises(InputError, match="HopperEnv.reset terrain='UAN': must be a Terrain"):
+        env.reset(options={"terrain": "UAN"})
+    with pytest.raises(InputError, match="HopperEnv.reset options='state': a dict"):
+        env.reset(options="state")
+    with pytest.raises(InputError, match="HopperEnv terrain='UAN': must be a Terrain"):
+        HopperEnv(terrain="UAN")
+    with pytest.raises(InputError, match="fall_penalty='x'"):
+        HopperEnv(fall_penalty="x")

@@ -483,6 +483,9 @@ def test_closed_or_full_standard_output_is_one_line():
             r = subprocess.run(cmd, stdout=full, stderr=subprocess.PIPE, text=True, timeout=300)
         err = r.stderr.strip().splitlines()
         assert r.returncode == 2 and len(err) == 1 and "cannot write standard output" in err[0], err
+        with open("/dev/full", "w") as full:     # --version's line lost: said, not exit 0
+            r = subprocess.run(cmd + ["--version"], stdout=full, stderr=subprocess.PIPE, text=True, timeout=300)
+        assert r.returncode == 2 and "cannot write standard output" in r.stderr, r.stderr
 
 
 def test_view_without_a_display_raises(monkeypatch):
@@ -595,3 +598,31 @@ def test_bad_library_arguments_are_named():
             call_()
         assert words in str(exc.value), (words, str(exc.value))
     assert Params(K_s=np.int64(2000)).K_s == 2000.0      # numpy numbers are numbers
+
+
+def test_second_red_team_findings(tmp_path, capsys):
+    """What the second red-team pass found: each a clear line or error now."""
+    from slom_mj import warm
+    from slom_mj.errors import InputError
+    from slom_mj.outputs import json_text, replacing
+    from slom_mj.report import build as report
+    assert call(render.main, ["--gif", "--out", str(tmp_path / "x.mp4")]) == 2
+    assert "--out" in one_line(capsys) and not list(tmp_path.iterdir())
+    assert call(design.main, ["--seed", "-1", "--verify", "none"]) == 2
+    assert "--seed -1: must be a whole number in [0, 2**32 - 1]" in one_line(capsys)
+    for engines, words in (("reference,reference", "name each engine once"),
+                           ("reference,", "a comma-separated list of")):
+        assert call(report.main, ["--quick", "--engines", engines, "--out", str(tmp_path / "r")]) == 2
+        assert words in one_line(capsys)
+    assert call(warm.main, ["--bogus"]) == 2
+    assert "unrecognized arguments: --bogus" in one_line(capsys)
+    for args, words in (((str(tmp_path / "no" / "x.txt"),), "does not exist"), (("",), "give a file name"),
+                        ((str(tmp_path / "r.txt"), "r"), "mode='r'")):
+        with pytest.raises(InputError, match=words):
+            with replacing(*args) as fh:
+                fh.write("x")
+    loop = []
+    loop.append(loop)
+    with pytest.raises(InputError, match="contains itself"):
+        json_text(loop)
+    assert not list(tmp_path.iterdir())

@@ -81,6 +81,8 @@ def main(argv=None) -> int:
                               args.resolution, args.criterion, ds=args.ds)
         bounds = parse_vary(args.vary or list(DEFAULT_VARY), args.span, base)
         verify = _verify_engines(args)
+        if args.seed < 0 or args.seed >= 2 ** 32:
+            raise CLIError(f"--seed {args.seed}: must be a whole number in [0, 2**32 - 1]")
         workers = workers_from(args, PROG)
         if args.out is not None:
             check_output_file(args.out, "--out")

@@ -149,10 +149,12 @@ def main(argv=None) -> int:
     args = ap.parse_args(negative_values(argv))
     os.environ.setdefault("MUJOCO_GL", "egl")    # before MuJoCo is loaded: the render needs it
     with user_errors(ap.prog):
-        engines = [e.strip() for e in args.engines.split(",") if e.strip()]
+        engines = [e.strip() for e in args.engines.split(",")]
         bad = [e for e in engines if e not in ENGINES]
         if not engines or bad:
-            raise CLIError(f"--engines {args.engines!r}: choose from {', '.join(ENGINES)}")
+            raise CLIError(f"--engines {args.engines!r}: a comma-separated list of {', '.join(ENGINES)}")
+        if len(set(engines)) < len(engines):
+            raise CLIError(f"--engines {args.engines!r}: name each engine once")
         resolution = args.resolution if args.resolution is not None else (0.01 if args.quick else 0.001)
         if not (math.isfinite(resolution) and 0 < resolution <= 0.05):
             raise CLIError(f"--resolution {resolution!r}: must be in (0, 0.05] m")
