@@ -611,7 +611,7 @@ def test_second_red_team_findings(tmp_path, capsys):
     assert call(design.main, ["--seed", "-1", "--verify", "none"]) == 2
     assert "--seed -1: must be a whole number in [0, 2**32 - 1]" in one_line(capsys)
     for engines, words in (("reference,reference", "name each engine once"),
-                           ("reference,", "a comma-separated list of")):
+                           ("reference,", "choose from reference")):
         assert call(report.main, ["--quick", "--engines", engines, "--out", str(tmp_path / "r")]) == 2
         assert words in one_line(capsys)
     assert call(warm.main, ["--bogus"]) == 2

@@ -152,7 +152,7 @@ def main(argv=None) -> int:
         engines = [e.strip() for e in args.engines.split(",")]
         bad = [e for e in engines if e not in ENGINES]
         if not engines or bad:
-            raise CLIError(f"--engines {args.engines!r}: a comma-separated list of {', '.join(ENGINES)}")
+            raise CLIError(f"--engines {args.engines!r}: choose from {', '.join(ENGINES)} (a comma-separated list)")
         if len(set(engines)) < len(engines):
             raise CLIError(f"--engines {args.engines!r}: name each engine once")
         resolution = args.resolution if args.resolution is not None else (0.01 if args.quick else 0.001)
