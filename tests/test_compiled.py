@@ -162,10 +162,13 @@ def test_ctrl_c_during_a_compiled_stride_is_an_interruption():
     """The compiled stride runs without the GIL; a SIGINT that lands in it comes back as a
     SystemError chained to the KeyboardInterrupt, which the engine raises as the interrupt.
     The interrupt is sent once strides are running and again until one arrives (a
-    condition, not a clock: on a busy machine a single timed signal once came too late)."""
+    condition, not a clock: on a busy machine a single timed signal once came too late).
+    Python's own SIGINT handler is installed for the test: a process started in the
+    background by a shell inherits SIGINT ignored, and would never see the interrupt."""
     import os
     import signal
     import threading
+    import time
     e = ReferenceEngine()
     state, inputs = State(1.39925, 2.91929, 0.14549), Inputs(0.05)
     striding, done = threading.Event(), threading.Event()
@@ -174,16 +177,18 @@ def test_ctrl_c_during_a_compiled_stride_is_an_interruption():
         striding.wait()
         while not done.wait(0.2):
             os.kill(os.getpid(), signal.SIGINT)
+    previous = signal.signal(signal.SIGINT, signal.default_int_handler)
     sender = threading.Thread(target=interrupt, daemon=True)
     sender.start()
-    strides = 0
+    strides, give_up = 0, time.monotonic() + 600     # only against a hang: the test fails then
     try:
         with pytest.raises(KeyboardInterrupt):
-            while strides < 10_000_000:
+            while time.monotonic() < give_up:
                 e.stride(state, inputs)
                 strides += 1
                 striding.set()
     finally:
         done.set()
         sender.join()
+        signal.signal(signal.SIGINT, previous)
     assert strides >= 1

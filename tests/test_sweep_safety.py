@@ -71,6 +71,12 @@ def test_dask_worker_with_two_threads_matches_a_serial_run(tmp_path, engine):
     assert all(dask_recs[k] == serial_recs[k] for k in common)
 
 
+def _sigint_default() -> None:
+    """In the child before it runs: SIGINT to its default, which Python turns into Ctrl-C
+    (a suite started in the background by a shell inherits SIGINT ignored)."""
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+
+
 def _wait_for(cond, what: str, timeout: float = 300.0) -> None:
     """Wait on a condition (a file written, a store grown), not on a clock."""
     deadline = time.time() + timeout
@@ -137,7 +143,7 @@ def test_interrupted_serial_map_keeps_every_finished_run(tmp_path):
     args = ["--engine", "reference", "--map", "0:0.03:40", "--map-state", "theta=-0.01:0.01:50",
             "--disturbance", "UAN", "--workers", "1", "--out", str(out), "--map-out", str(tmp_path / "m")]
     proc = subprocess.Popen([sys.executable, "-m", "slom_mj.basin", *args], stdout=subprocess.PIPE,
-                            stderr=subprocess.PIPE, text=True)
+                            stderr=subprocess.PIPE, text=True, preexec_fn=_sigint_default)
     _wait_for(lambda: out.exists() and len(out.read_text().splitlines()) >= 4, "four records")
     assert proc.poll() is None, "the map finished before the interrupt: make it larger"
     proc.send_signal(signal.SIGINT)
