@@ -42,6 +42,7 @@ from .stride import RATE_MAX, ROTOR_MAX, SPEED_MAX, SimulationError, State
 from .terrain import FLAT
 
 STATE_SCALE = np.array([0.01, 0.1, 0.1, 1.0])
+INPUT_SCALE = {"ds": 0.01, "tau": 0.1}
 
 
 def _check_terrain(terrain, what: str):
@@ -49,7 +50,6 @@ def _check_terrain(terrain, what: str):
     if not isinstance(terrain, (Terrain, RoughTerrain)):
         raise InputError(f"{what}={terrain!r}: must be a Terrain (e.g. Terrain('DAN', -0.05)) or a RoughTerrain")
     return terrain
-INPUT_SCALE = {"ds": 0.01, "tau": 0.1}
 
 
 class HopperEnv(gymnasium.Env):
