@@ -92,6 +92,13 @@ class Controller:
     def regulated_states(self) -> int:
         return self.design.n
 
+    def __repr__(self) -> str:
+        src = f", design from {self.design.source}" if self.design.source else ""
+        gain = getattr(self, "K", None)
+        K = f", K={np.round(gain, 5).tolist()}" if isinstance(gain, np.ndarray) and gain.ndim == 2 else ""
+        return (f"<{type(self).__name__} {self.name!r}: inputs {list(self.design.inputs)}, "
+                f"states {self.design.n}{K}{src}>")
+
     def dx(self, x) -> np.ndarray:
         return np.asarray(x, dtype=float)[: self.design.n] - self.x_bar
 

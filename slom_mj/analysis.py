@@ -45,6 +45,14 @@ class ReturnMap:
         self.n = 4 if "tau" in self.inputs else 3
         self.m = len(self.inputs)
 
+    def __repr__(self) -> str:
+        return f"ReturnMap({self.engine!r}, inputs={self.inputs!r}, nominal={self.nominal!r})"
+
+    @property
+    def u_nominal(self) -> np.ndarray:
+        """The nominal inputs as a vector in the order of `inputs`."""
+        return np.array([self.nominal.ds if n == "ds" else self.nominal.tau for n in self.inputs])
+
     def make_inputs(self, u) -> Inputs:
         u = np.atleast_1d(np.asarray(u, dtype=float))
         if u.size != self.m:
@@ -166,6 +174,18 @@ class Linearization:
 
     def __post_init__(self):
         self.eigenvalues = np.linalg.eigvals(self.A)
+
+    def __repr__(self) -> str:
+        return (f"Linearization(n={self.A.shape[0]}, m={self.B.shape[1]}, eigenvalues="
+                f"{np.round(self.eigenvalues, 5).tolist()}, about x={np.round(self.x, 6).tolist()}, "
+                f"u={np.round(self.u, 6).tolist()})")
+
+    def to_statespace(self):
+        """The deviational model as a python-control discrete-time system with one hop as its
+        time step: x(k+1) = A x(k) + B u(k), the whole state as output (C = I, D = 0)."""
+        import control
+        n, m = self.B.shape
+        return control.ss(self.A, self.B, np.eye(n), np.zeros((n, m)), dt=1)
 
     @property
     def controllability_rank(self) -> int:

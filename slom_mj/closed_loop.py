@@ -109,19 +109,46 @@ def _stride(rmap: ReturnMap, state, u, H: float, trajectory: bool) -> StrideResu
         return failure("simulation_error", math.nan, str(exc))
 
 
+def gain_feedback(rmap: ReturnMap, K, x_bar):
+    """State feedback u = u_bar - K (x - x_bar) (3.3) with a gain matrix K of shape (m, n)
+    (a vector of n for one input): u_bar the map's nominal inputs, the design the map's own
+    linearization about (x_bar, u_bar) (so the controller's closed_loop_poles mean what they
+    say)."""
+    from .analysis import linearize
+    from .controllers.base import Design
+    from .controllers.linear import StateFeedback
+    try:
+        gain = np.atleast_2d(np.asarray(K, dtype=float))
+    except (TypeError, ValueError):
+        raise InputError(f"controller={K!r}: a gain matrix must hold numbers") from None
+    x_bar = np.asarray(x_bar, dtype=float)
+    if gain.shape != (rmap.m, x_bar.size) or not np.all(np.isfinite(gain)):
+        raise InputError(f"gain matrix of shape {gain.shape}: expected {(rmap.m, x_bar.size)} finite "
+                         f"numbers (one row per input {list(rmap.inputs)}, one column per state)")
+    u_bar = rmap.u_nominal
+    lin = linearize(rmap, x_bar, u_bar)
+    design = Design(lin.A, lin.B, x_bar, u_bar, rmap.inputs, source=f"{rmap.engine.name} engine")
+    return StateFeedback(design, gain, name="gain")
+
+
 def run(rmap: ReturnMap, controller, x_bar, terrain: Terrain = FLAT, x0=None,
         max_hops: int = 200, tol: float = CONVERGENCE_TOL, trajectory: bool = False,
         until_converged: bool = True, sensor: Sensor = PERFECT) -> ClosedLoopResult:
     """Run `controller` on the plant `rmap` from x0 (default: the fixed point x_bar), until it
     converges (or, with until_converged=False, for all max_hops unless it falls: the
-    status still says whether and when it converged).  `terrain`: a step disturbance or
-    `RoughTerrain`; `sensor`: noise on what the controller measures, a one-hop delay."""
+    status still says whether and when it converged).  `controller`: a controller
+    (`slom_mj.build_controller`, a `controllers.Controller`), or a gain matrix K of shape
+    (m, n) for u = u_bar - K (x - x_bar) about the map's nominal inputs (`gain_feedback`).
+    `terrain`: a step disturbance or `RoughTerrain`; `sensor`: noise on what the controller
+    measures, a one-hop delay."""
     check_run_arguments(max_hops, tol)
     _check_plant(rmap, terrain)
+    if isinstance(controller, (np.ndarray, list, tuple)):
+        controller = gain_feedback(rmap, controller, x_bar)
     if not all(callable(getattr(controller, m, None)) for m in ("reset", "observe", "applied", "__call__")):
         raise InputError(f"controller={controller!r}: must be a controller (slom_mj.build_controller, "
-                         "or a subclass of slom_mj.controllers.Controller; a gain matrix K is "
-                         "StateFeedback(design, K))")
+                         "or a subclass of slom_mj.controllers.Controller) or a gain matrix K of "
+                         "shape (inputs, states) for u = u_bar - K (x - x_bar)")
     x_bar = np.asarray(x_bar, dtype=float)
     x = x_bar.copy() if x0 is None else np.asarray(x0, dtype=float)
     if x.shape != x_bar.shape:

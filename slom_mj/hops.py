@@ -8,9 +8,10 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .errors import InputError
-from .stride import StrideResult, Trajectory
+from .stride import STATE_NAMES, StrideResult, Trajectory
 
 ENERGY_KEYS = ("takeoff_before", "takeoff_after", "landing_before", "landing_after")
+HTML_ROWS = 20   # hops a notebook's table of a run shows (the first and the last half)
 
 
 @dataclass(frozen=True)
@@ -28,6 +29,12 @@ class Hop:
     s: object = None
     x_next: np.ndarray | None = None
     estimate: np.ndarray | None = None
+
+    def __repr__(self) -> str:
+        after = f", x_next={np.round(self.x_next, 6).tolist()}" if self.x_next is not None else ""
+        clip = ", clipped" if np.any(self.clipped) else ""
+        return (f"Hop(k={self.k}, u={np.round(self.u, 6).tolist()}{clip}, ground={self.ground:g} m, "
+                f"stride={self.stride.status!r}{after})")
 
 
 def chain(strides: list[StrideResult]) -> Trajectory:
@@ -68,6 +75,36 @@ class ClosedLoopResult:
     @property
     def converged(self) -> bool:
         return self.status == "converged"
+
+    def __repr__(self) -> str:
+        # short (a run of 200 hops would print its every record): the records are in .records,
+        # the table in rows() or to_dataframe()
+        if self.status == "converged":
+            outcome = f"converged at hop {self.converged_at}"
+        elif self.status == "fell":
+            outcome = f"fell at hop {self.fail_hop} ({self.reason})"
+        else:
+            outcome = f"neither converged nor fell in {self.hops} hops"
+        clips = int(np.sum(np.any(self.clipped, axis=1))) if self.hops else 0
+        return (f"ClosedLoopResult({outcome}; {self.hops} hops, inputs {list(self.input_names)}, "
+                f"{clips} with an input clipped; x[-1]={np.round(self.x[-1], 6).tolist()})")
+
+    def _repr_html_(self) -> str:
+        """In a notebook: the outcome and the hop table (the first and last hops of a long run)."""
+        import html
+        rows = self.rows()
+        keys = ["k", "ground", *self.input_names, "status", *STATE_NAMES[: self.x0.size]]
+        shown = rows if len(rows) <= HTML_ROWS else rows[: HTML_ROWS // 2] + [None] + rows[-HTML_ROWS // 2:]
+        head = "".join(f"<th>{html.escape(k)}</th>" for k in keys)
+        body = []
+        for r in shown:
+            if r is None:
+                body.append(f"<tr><td colspan='{len(keys)}'>... {len(rows) - HTML_ROWS} hops ...</td></tr>")
+                continue
+            cells = (f"{r[k]:.6g}" if isinstance(r[k], float) else str(r[k]) for k in keys)
+            body.append("<tr>" + "".join(f"<td>{html.escape(c)}</td>" for c in cells) + "</tr>")
+        return (f"<p>{html.escape(repr(self))}</p><table><thead><tr>{head}</tr></thead>"
+                f"<tbody>{''.join(body)}</tbody></table>")
 
     @property
     def hops(self) -> int:
@@ -157,7 +194,6 @@ class ClosedLoopResult:
         """One row per hop: k, the inputs asked and applied (by input name), clipped, the
         landing height, the stride's status, the state after the hop (by state name), the
         estimate, the sliding variable, the four impact energies and the rotor speed peak."""
-        from .stride import STATE_NAMES
         names = self.input_names
         out = []
         for h in self.records:

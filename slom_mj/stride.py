@@ -121,6 +121,10 @@ class Trajectory:
     phase: np.ndarray
     w_r: np.ndarray
 
+    def __repr__(self) -> str:
+        span = f"{self.t[0]:.4g}..{self.t[-1]:.4g} s" if self.t.size else "empty"
+        return f"Trajectory({self.t.size} samples, t {span}, phases {list(dict.fromkeys(self.phase.tolist()))})"
+
     def columns(self) -> dict[str, np.ndarray]:
         """Named columns: t, x_b, y_b, l, theta, their rates (x_b_dot, ...), phase, w_r."""
         out = {"t": self.t}
@@ -194,6 +198,12 @@ class StrideResult:
     @property
     def ok(self) -> bool:
         return self.status == OK
+
+    def __repr__(self) -> str:
+        # short: the full record (trajectory, energies, extra) is in the attributes
+        what = f"state={self.state!r}" if self.ok else f"reason={self.reason!r}"
+        traj = f", trajectory={self.trajectory.t.size} samples" if self.trajectory is not None else ""
+        return f"StrideResult(status={self.status!r}, {what}, t_end={self.t_end:.4g} s{traj})"
 
 
 class SimulationError(RuntimeError):

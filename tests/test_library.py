@@ -182,3 +182,39 @@ def test_model_files(tmp_path):
     with warnings.catch_warnings():
         warnings.simplefilter("error")
         MuJoCoEngine()                                      # the shipped files agree with Params
+
+
+def test_a_gain_matrix_runs_as_the_state_feedback_it_is():
+    """run(rmap, K, x_bar) with the LQR's own gain gives the LQR's run hop for hop, and the
+    linearization hands python-control the same discrete system dlqr designed it on."""
+    import control
+    from slom_mj import Terrain, build_controller, linearize, nominal_fixed_point, run
+    rmap, fp = nominal_fixed_point("reference")
+    lqr = build_controller("lqr")
+    terrain = Terrain("UAN", 0.03)
+    by_name = run(rmap, lqr, fp.x, terrain)
+    by_gain = run(rmap, lqr.K, fp.x, terrain)
+    assert by_name.converged and by_gain.hops == by_name.hops
+    # the same gain about the same fixed point: the same inputs and states, to rounding
+    np.testing.assert_allclose(by_gain.u, by_name.u, rtol=0, atol=1e-9)
+    np.testing.assert_allclose(by_gain.x, by_name.x, rtol=0, atol=1e-9)
+    sys_ = linearize(rmap, fp.x, fp.u).to_statespace()
+    assert sys_.isdtime(strict=True) and sys_.dt == 1
+    K, _, _ = control.dlqr(sys_.A, sys_.B, np.diag([1.0, 1.0, 10.0]), 200.0)
+    np.testing.assert_allclose(K, lqr.K, rtol=1e-6)   # the same design model (its own linearization)
+
+
+def test_results_print_short():
+    """A closed loop of 200 hops, its hops, strides, maps and controllers print in a line or
+    two (a notebook shows them), not their every record; a run shows its hop table as HTML."""
+    from slom_mj import build_controller, linearize, nominal_fixed_point, run
+    rmap, fp = nominal_fixed_point("reference")
+    c = build_controller("lqr")
+    res = run(rmap, c, fp.x, max_hops=200, until_converged=False)
+    assert res.hops == 200
+    for obj in (res, res.records[-1], res.records[-1].stride, rmap, c, linearize(rmap, fp.x, fp.u)):
+        assert "object at 0x" not in repr(obj) and len(repr(obj)) < 400, repr(obj)
+    assert repr(res).startswith("ClosedLoopResult(converged at hop ")
+    html = res._repr_html_()
+    assert html.count("<tr>") == 1 + 20 + 1    # the header, 20 hops and the row that says how many are left out
+    assert "180 hops" in html
