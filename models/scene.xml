@@ -1,9 +1,13 @@
 <!-- The world of the SLOM hopper: the robot (slom.xml), the ground the engine moves to each
      landing height, a light, a side camera and the offscreen framebuffer.
      python -m mujoco.viewer --mjcf models/scene.xml opens on the hopper at its fixed point
-     (the keyframe), framed by the statistic below.  Left to itself it falls: without its
-     hop-to-hop controller the gait is unstable (|lambda_1| = 4.8), and only its foot
-     collides with the ground.  python -m slom_mj.view replays a controlled run instead. -->
+     (load the keyframe "fixed_point": standing on its foot at the standard position, the
+     leg about to reach its stop), framed by the statistic below.  Stepped from there by
+     plain MuJoCo it takes off, and then falls over within a second: nothing controls it
+     (the gait is unstable, |lambda_1| = 4.8, and no latch holds the leg in flight).  It
+     lands on the floor: the torso's and the leg's hulls collide with the ground here (the
+     engines switch them off: in the thesis only the foot touches the ground).
+     python -m slom_mj.view replays a controlled run instead. -->
 <mujoco model="slom scene">
   <include file="slom.xml"/>
 
@@ -29,7 +33,7 @@
     <!-- The ground under the foot: its top face is moved to each landing height by the
          engine (the step disturbances of section 3.1.2); visual-only copies show the steps. -->
     <geom name="terrain" class="collision" type="box" size="50 1 0.5" pos="0 0 -0.5"
-          material="grid" group="0" friction="2 0.005 0.0001"/>
+          material="grid" group="0" friction="2 0.005 0.0001" conaffinity="3"/>
     <camera name="side" pos="0 -3 0.6" xyaxes="1 0 0 0 0 1" mode="fixed"/>
 
   </worldbody>

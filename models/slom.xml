@@ -17,6 +17,12 @@
       <geom contype="1" conaffinity="1" condim="3" group="3"
             solref="0.001 1" solimp="0.99 0.999 0.001 0.5 2"/>
     </default>
+    <!-- the torso's and the leg's hull: only for a model stepped on its own (the viewer), so a
+         fall lands on the floor; the engines switch them off (the thesis's hopper touches the
+         ground with its foot alone, and a stride that would need more has failed) -->
+    <default class="hull">
+      <geom contype="2" conaffinity="0" condim="3" group="3" density="0"/>
+    </default>
     <default class="visual">
       <geom contype="0" conaffinity="0" group="1" density="0"/>
     </default>
@@ -48,6 +54,8 @@
       <geom name="offset_link" class="visual" type="capsule" fromto="0 0 0 0 0 -0.1" size="0.012"
             material="torso"/>
       <geom name="body_mass" class="visual" type="sphere" size="0.06" material="torso"/>
+      <geom name="housing_hull" class="hull" type="box" size="0.2 0.012 0.03" pos="0.05 0.035 -0.1"/>
+      <geom name="body_hull" class="hull" type="sphere" size="0.06"/>
 
       <body name="rotor" pos="0 0 0">
         <joint name="rotor" type="hinge" axis="0 -1 0"/>
@@ -73,6 +81,8 @@
         <geom name="foot" class="collision" type="sphere" size="0.0001" priority="1"
               friction="2 0.005 0.0001" margin="1e-6" rgba="0.1 0.1 0.1 1" group="0"/>
         <geom name="foot_visual" class="visual" type="sphere" size="0.012" rgba="0.1 0.1 0.1 1"/>
+        <!-- from 3 cm above the foot tip: the foot alone touches the ground in a stance -->
+        <geom name="leg_hull" class="hull" type="capsule" fromto="0.03 0 0 0.65 0 0" size="0.014"/>
         <site name="foot_tip" pos="0 0 0" size="0.005"/>
       </body>
     </body>

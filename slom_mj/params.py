@@ -159,6 +159,15 @@ class Params:
     def M(self) -> float:
         return self.m_b + self.m_l
 
+    @classmethod
+    def from_model(cls, path=None, base: "Params | None" = None) -> "Params":
+        """The physical numbers of an MJCF model file (default: the project's own
+        models/scene.xml, which gives Params()), the rest from `base`: so an edited file can
+        be the model, on every engine.  Which numbers are read:
+        `slom_mj.mujoco_engine.model.params_from_file`."""
+        from .mujoco_engine.model import params_from_file
+        return params_from_file(path, base)
+
     def replace(self, **changes: Any) -> "Params":
         unknown = sorted(set(changes) - set(field_names()))
         if unknown:

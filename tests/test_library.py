@@ -184,6 +184,50 @@ def test_model_files(tmp_path):
         MuJoCoEngine()                                      # the shipped files agree with Params
 
 
+def test_the_model_stands_in_plain_mujoco():
+    """models/scene.xml stepped by plain MuJoCo for 2 s from its keyframe (the fixed point,
+    nothing controlling it): the hopper falls over, and it lands on the floor (the torso's and
+    the leg's hulls collide with it; before they did, the torso sank to z = -0.565 m)."""
+    import mujoco
+    from slom_mj.mujoco_engine import model_path
+    m = mujoco.MjModel.from_xml_path(str(model_path()))
+    d = mujoco.MjData(m)
+    mujoco.mj_resetDataKeyframe(m, d, m.key("fixed_point").id)
+    touched = set()
+    for _ in range(round(2.0 / m.opt.timestep)):
+        mujoco.mj_step(m, d)
+        touched.update(m.geom(int(c.geom[k])).name for c in d.contact[: d.ncon] for k in (0, 1))
+    assert touched - {"terrain", "foot"}, touched            # it fell, onto its hulls
+    # every body above the floor, within the contact's penetration (millimetres at most)
+    assert min(d.xpos[b][2] for b in range(1, m.nbody)) > 0.0
+    hulls = [g for g in range(m.ngeom) if m.geom_contype[g] and m.geom(g).name != "terrain"]
+    for g in hulls:
+        assert d.geom_xpos[g][2] > -1e-3, m.geom(g).name
+
+
+def test_params_from_an_edited_model_file(tmp_path):
+    """Params.from_model reads the physical numbers of the MJCF file: the shipped file gives
+    Params(); a file with the spring stiffened to 2500 N/m gives K_s = 2500, and the reference
+    and MuJoCo engines then find the same, moved fixed point (the engines agree to about 1e-8
+    at the default timestep), with no warning about the file."""
+    from slom_mj import Params, make_engine, nominal_fixed_point
+    from slom_mj.mujoco_engine import MuJoCoEngine
+    assert Params.from_model() == Params()
+    shutil.copytree(ROOT / "models", tmp_path / "models")
+    robot = (ROOT / "models" / "slom.xml").read_text()
+    (tmp_path / "models" / "slom.xml").write_text(robot.replace('stiffness="2000"', 'stiffness="2500"'))
+    scene = tmp_path / "models" / "scene.xml"
+    p = Params.from_model(scene)
+    assert p == Params(K_s=2500.0)
+    _, fp_default = nominal_fixed_point("reference")
+    _, fp_ref = nominal_fixed_point(make_engine("reference", p))
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        _, fp_mj = nominal_fixed_point(MuJoCoEngine(p, model_file=scene))
+    assert np.max(np.abs(fp_ref.x - fp_default.x)) > 0.3        # ldot rises by 0.36 m/s
+    np.testing.assert_allclose(fp_mj.x, fp_ref.x, rtol=0, atol=1e-7)
+
+
 def test_a_gain_matrix_runs_as_the_state_feedback_it_is():
     """run(rmap, K, x_bar) with the LQR's own gain gives the LQR's run hop for hop, and the
     linearization hands python-control the same discrete system dlqr designed it on."""

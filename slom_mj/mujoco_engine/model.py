@@ -67,16 +67,64 @@ def _file_numbers(spec: mujoco.MjSpec) -> dict:
     }
 
 
-def _check_file(spec: mujoco.MjSpec, path: Path) -> None:
-    """Warn (ModelWarning, naming the element) where the file's numbers are not Params'
-    defaults: the build writes Params over them, so an edit of the file has no effect."""
+def _check_file(spec: mujoco.MjSpec, path: Path, params: Params) -> None:
+    """Warn (ModelWarning, naming the element) where the file was edited (its number is not
+    Params' default) and the parameters in use say otherwise: the build writes `params`
+    over the file, so that edit has no effect unless the parameters come from the file
+    (`Params.from_model`)."""
     import warnings
     default = Params()
     for what, (value, of) in _file_numbers(spec).items():
-        if not math.isclose(float(value), of(default), rel_tol=1e-9, abs_tol=1e-12):
-            warnings.warn(f"{path.name}: {what} is {float(value):g} in the file but {of(default):g} in "
-                          "Params; the model uses Params (change it with --set or Params.replace)",
+        value = float(value)
+        if not (math.isclose(value, of(default), rel_tol=1e-9, abs_tol=1e-12)
+                or math.isclose(value, of(params), rel_tol=1e-9, abs_tol=1e-12)):
+            warnings.warn(f"{path.name}: {what} is {value:g} in the file but {of(params):g} in "
+                          "the parameters; the model uses the parameters (read the file's numbers "
+                          "with Params.from_model, or change them with --set or Params.replace)",
                           ModelWarning, stacklevel=3)
+
+
+def load_spec(path: Path | str | None = None) -> tuple[mujoco.MjSpec, Path]:
+    """The model file (default: models/scene.xml) as an MjSpec, checked for the elements the
+    engines need."""
+    path = Path(path) if path is not None else model_path()
+    if not path.is_file():
+        raise ModelError(f"model file {str(path)!r} does not exist")
+    try:
+        spec = mujoco.MjSpec.from_file(str(path))
+    except Exception as exc:  # mujoco raises ValueError with the parser's message
+        raise ModelError(f"model file {str(path)!r} is malformed: {exc}") from None
+    _required(spec, path)
+    return spec, path
+
+
+def params_from_file(path: Path | str | None = None, base: Params | None = None) -> Params:
+    """The physical numbers the model file holds, as Params (the others from `base`): the
+    masses and inertias of the torso, the rotor and the leg, the leg's centre of mass, its
+    position on the torso (L_to and the offset d), the leg joint's stiffness and springref
+    (K_s, delta), gravity, the wheel's torque range; and, where the file has the visual
+    geoms, the rigid leg's length L_L (the rod) and the body's L_UB (the housing).  The
+    file's numbers are in its own frame (as written, before the engine moves the torso to
+    the origin)."""
+    spec, path = load_spec(path)
+    torso, rotor, leg = spec.body("torso"), spec.body("rotor"), spec.body("leg")
+    joint = spec.joint("leg")
+    base = base or Params()
+    L_to = -float(leg.pos[0])
+    rod, housing = spec.geom("leg_rod"), spec.geom("housing")
+    L_L = float(np.linalg.norm(np.subtract(rod.fromto[3:], rod.fromto[:3]))) if rod is not None else base.L_L
+    # the file holds decimals: the lengths derived by a difference are read back at 12 digits
+    L_LB = float(f"{L_to - L_L:.12g}")
+    L_UB = float(f"{2.0 * float(housing.size[0]) - L_LB:.12g}") if housing is not None else base.L_UB
+    values = dict(m_b=float(torso.mass + rotor.mass), I_b=float(torso.inertia[1]), m_r=float(rotor.mass),
+                  I_r=float(rotor.inertia[1]), m_l=float(leg.mass), I_l=float(leg.inertia[1]),
+                  h=float(leg.ipos[0]), d=-float(leg.pos[2]), K_s=float(joint.stiffness[0]),
+                  delta=float(joint.springref), g=-float(spec.option.gravity[2]),
+                  tau_max=float(spec.actuator("wheel_motor").ctrlrange[1]), L_L=L_L, L_LB=L_LB, L_UB=L_UB)
+    try:
+        return base.replace(**values)
+    except InputError as exc:
+        raise ModelError(f"model file {str(path)!r}: {exc}") from None
 
 
 def _required(spec: mujoco.MjSpec, path: Path) -> None:
@@ -100,15 +148,8 @@ def build_spec(params: Params, path: Path | str | None = None, timestep: float =
                timeconst: float = CONTACT_TIMECONST) -> mujoco.MjSpec:
     """Load models/slom.xml and write every physical number from `params` into it; the
     contact, the stop and the latch get the solref time constant `timeconst` timesteps."""
-    path = Path(path) if path is not None else model_path()
-    if not path.is_file():
-        raise ModelError(f"model file {str(path)!r} does not exist")
-    try:
-        spec = mujoco.MjSpec.from_file(str(path))
-    except Exception as exc:  # mujoco raises ValueError with the parser's message
-        raise ModelError(f"model file {str(path)!r} is malformed: {exc}") from None
-    _required(spec, path)
-    _check_file(spec, path)
+    spec, path = load_spec(path)
+    _check_file(spec, path, params)
     lo, hi = TIMESTEP_RANGE
     if not (is_number(timestep) and lo <= timestep <= hi):
         raise ModelError(f"timestep={timestep!r} s: must be a number of seconds in [{lo:g}, {hi:g}]")
@@ -123,6 +164,11 @@ def build_spec(params: Params, path: Path | str | None = None, timestep: float =
     tc = float(timeconst) * timestep
     for name in ("terrain", "foot"):
         spec.geom(name).solref = [tc, 1.0]
+    # the foot is the only part that touches the ground (the thesis's hopper): the torso's and
+    # the leg's hulls, there for the model stepped on its own, are switched off
+    for g in spec.geoms:
+        if g.name not in ("terrain", "foot"):
+            g.contype, g.conaffinity = 0, 0
     spec.joint("leg").solref_limit = [tc, 1.0]
     spec.equality("latch").solref = [tc, 1.0]
     # Params.mu is the foot's friction (the foot's priority makes its own values the contact's)
