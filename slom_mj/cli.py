@@ -61,9 +61,18 @@ class Parser(argparse.ArgumentParser):
 def add_common(parser: argparse.ArgumentParser, engine_default: str = "reference") -> None:
     parser.add_argument("--engine", default=engine_default, choices=ENGINE_CHOICES,
                         help=f"which engine runs the strides (default {engine_default})")
-    parser.add_argument("--set", dest="sets", action="append", default=[], metavar="NAME=VALUE",
-                        help="override a parameter field (repeatable), e.g. --set K_s=2500")
+    add_params(parser)
     parser.add_argument("--json", action="store_true", help="print one JSON object")
+
+
+def add_params(parser: argparse.ArgumentParser) -> None:
+    """--model FILE (the physical numbers of an MJCF file) and --set NAME=VALUE over them."""
+    parser.add_argument("--model", metavar="FILE", default=None,
+                        help="read the hopper's physical numbers from this MJCF file (an edited "
+                             "models/scene.xml; default: the thesis's numbers)")
+    parser.add_argument("--set", dest="sets", action="append", default=[], metavar="NAME=VALUE",
+                        help="override a parameter field (repeatable), e.g. --set K_s=2500; "
+                             "applied after --model")
 
 
 def add_workers(parser: argparse.ArgumentParser, what: str = "runs") -> None:
@@ -90,7 +99,12 @@ def workers_from(args, prog: str) -> int:
 
 
 def params_from(args):
-    return parse_set(args.sets)
+    """The parameters of --model (or Params()) with the --set changes applied."""
+    base = None
+    if getattr(args, "model", None) is not None:
+        from .params import Params
+        base = Params.from_model(args.model)
+    return parse_set(args.sets, base)
 
 
 def negative_values(argv: list[str] | None) -> list[str]:

@@ -5,9 +5,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from .cli import CLIError
+from .cli import CLIError, add_params, params_from
 from .engines import ENGINE_CHOICES
-from .params import Params, parse_set
+from .params import Params
 
 SCALE_M = 0.1            # height of the scale bar drawn beside the first step, m
 MAX_HOPS = 100           # hops the tool (and the viewer) simulate at most: the frames stay in memory
@@ -70,7 +70,7 @@ def add_sequence_arguments(ap) -> None:
     ap.add_argument("--controller", default=None, help="a controller name (default: open loop)")
     ap.add_argument("--disturbance", default="UAN", help="UAN, DAN, UDTN or DUTN")
     ap.add_argument("--height", type=float, default=0.0, help="step height H, m")
-    ap.add_argument("--set", dest="sets", action="append", default=[], metavar="NAME=VALUE")
+    add_params(ap)
     ap.add_argument("--engine", default="mujoco", choices=ENGINE_CHOICES,
                     help="the engine that simulates the hops (default mujoco); every engine's strides "
                          "are drawn through the MuJoCo model")
@@ -79,7 +79,7 @@ def add_sequence_arguments(ap) -> None:
 def check_sequence_arguments(args) -> Params:
     """Those arguments, checked before any work; returns the hopper's Params."""
     from .terrain import Terrain
-    params = parse_set(args.sets)
+    params = params_from(args)
     if args.hops < 1:
         raise CLIError(f"--hops {args.hops}: must be at least 1")
     if args.hops > MAX_HOPS:

@@ -15,7 +15,7 @@ import numpy as np
 from . import lagrangian as lg
 from . import thesis
 from .analysis import ReturnMap, nominal_fixed_point
-from .cli import Parser, params_from, entry, negative_values, user_errors
+from .cli import Parser, add_params, entry, negative_values, params_from, user_errors
 from .engines import ENGINES, make_engine
 from .stride import Inputs, State
 from .tolerances import TESTS_TOL as TOLERANCES, THESIS_DROP_TOL   # the one source of tolerances
@@ -110,7 +110,7 @@ def checks(name: str, r: dict) -> list[tuple[str, float, float, float]]:
 def main(argv=None) -> int:
     ap = Parser(prog="python -m slom_mj.validate", description=__doc__,
                 formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--set", dest="sets", action="append", default=[], metavar="NAME=VALUE")
+    add_params(ap)
     ap.add_argument("--json", action="store_true")
     args = ap.parse_args(negative_values(argv))
     with user_errors(ap.prog):

@@ -45,6 +45,24 @@ def test_set_reaches_the_model(capsys):
     assert abs(out["x"][1] - thesis.FIXED_POINTS[0.05][1]) > 1e-3  # a stiffer spring moves the gait
 
 
+def test_model_file_is_the_model_and_set_applies_after_it(tmp_path, capsys):
+    """--model reads an edited MJCF (the spring at 2500 N/m): the fixed point is that of
+    --set K_s=2500, and a --set after it wins."""
+    import shutil
+    from pathlib import Path
+    models = Path(__file__).resolve().parent.parent / "models"
+    shutil.copytree(models, tmp_path / "models")
+    robot = tmp_path / "models" / "slom.xml"
+    robot.write_text(robot.read_text().replace('stiffness="2000"', 'stiffness="2500"'))
+    scene = str(tmp_path / "models" / "scene.xml")
+    outs = []
+    for args in (["--model", scene], ["--set", "K_s=2500"], ["--model", scene, "--set", "K_s=2000"], []):
+        assert fixedpoint.main(["--json", *args]) == 0
+        outs.append(json.loads(capsys.readouterr().out))
+    assert outs[0]["params"]["K_s"] == 2500.0 and outs[0]["x"] == outs[1]["x"]
+    assert outs[2]["x"] == outs[3]["x"] and outs[0]["x"] != outs[3]["x"]
+
+
 def test_unknown_set_name_is_one_clear_line():
     r = run("--set", "Ks=1")
     assert r.returncode != 0

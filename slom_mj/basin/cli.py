@@ -24,11 +24,10 @@ import time
 import numpy as np
 
 from .. import __version__, thesis
-from ..cli import (CLIError, Parser, add_workers, check_distinct, check_output_file, entry, negative_values,
-                   user_errors, workers_from)
+from ..cli import (CLIError, Parser, add_params, add_workers, check_distinct, check_output_file, entry,
+                   negative_values, params_from, user_errors, workers_from)
 from ..engines import ENGINE_CHOICES
 from ..outputs import json_text, replacing
-from ..params import parse_set
 from ..terrain import DISTURBANCES, H_MAX, Terrain
 from .executors import DaskExecutor, local_executor
 from .maps import MAP_STATES, MAX_CELLS, basin_map, parse_range, pyplot, write_map_png
@@ -58,7 +57,7 @@ def parser() -> argparse.ArgumentParser:
                          "input ever reaching its limits or the rotor exceeding its speed limit "
                          "(no-saturation: reproduces Table 3.3); or still hopping after --max-hops "
                          "(survive: for digital inputs)")
-    ap.add_argument("--set", dest="sets", action="append", default=[], metavar="NAME=VALUE")
+    add_params(ap)
     ap.add_argument("--engine-option", dest="engine_options", action="append", default=[], metavar="NAME=VALUE",
                     help="an option of the MuJoCo plant engines: timestep=SECONDS, or timeconst=STEPS (the "
                          "contact's time constant, mujoco-contact); the controllers keep the gains of the "
@@ -148,7 +147,7 @@ def main(argv=None) -> int:
     args = parser().parse_args(negative_values(argv))
     from ..controllers import CONTROLLERS
     with user_errors(PROG):
-        params = parse_set(args.sets)
+        params = params_from(args)
         mapping = args.map is not None   # a map draws one cell: its defaults are single
         if not mapping:
             for opt in ("map_state", "map_out"):

@@ -22,9 +22,9 @@ import time
 from .. import __version__, thesis
 from ..basin.executors import PoolExecutor, SerialExecutor
 from ..basin.store import Progress
-from ..cli import CLIError, Parser, add_workers, check_output_file, entry, negative_values, user_errors, workers_from
+from ..cli import (CLIError, Parser, add_params, add_workers, check_output_file, entry, negative_values,
+                   params_from, user_errors, workers_from)
 from ..engines import ENGINE_CHOICES
-from ..params import parse_set
 from ..terrain import DISTURBANCES
 from .objectives import KINDS, Objective
 from .search import METHODS, Evaluator, basins, check_budget, config, open_store, optimise, parse_vary, start
@@ -52,8 +52,7 @@ def parser() -> argparse.ArgumentParser:
     ap.add_argument("--popsize", type=int, default=5, help="population = popsize x fields (de)")
     ap.add_argument("--verify", action="append", default=None, metavar="ENGINE",
                     help="also measure the basins on this engine (repeatable; default mujoco; 'none')")
-    ap.add_argument("--set", dest="sets", action="append", default=[], metavar="NAME=VALUE",
-                    help="the base hopper (default: the thesis's)")
+    add_params(ap)      # the base hopper (default: the thesis's)
     add_workers(ap, "evaluations")
     ap.add_argument("--out", default=None, metavar="FILE", help="JSON-lines record of every evaluation (resumable)")
     ap.add_argument("--any-version", action="store_true", help="reuse a store written by another version")
@@ -76,7 +75,7 @@ def main(argv=None) -> int:
     args = parser().parse_args(negative_values(argv))
     t0 = time.perf_counter()
     with user_errors(PROG):
-        base = parse_set(args.sets)
+        base = params_from(args)
         objective = Objective(args.objective, args.controller, args.disturbance, args.engine,
                               args.resolution, args.criterion, ds=args.ds)
         bounds = parse_vary(args.vary or list(DEFAULT_VARY), args.span, base)

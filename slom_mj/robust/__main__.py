@@ -23,11 +23,10 @@ import numpy as np
 from ..basin.executors import DaskExecutor, local_executor
 from ..basin.runs import CRITERIA, SweepSettings, run_one
 from ..basin.store import Progress, Store
-from ..cli import (CLIError, Parser, add_workers, check_distinct, check_output_file, entry, negative_values,
-                   not_with, user_errors, workers_from)
+from ..cli import (CLIError, Parser, add_params, add_workers, check_distinct, check_output_file, entry,
+                   negative_values, not_with, params_from, user_errors, workers_from)
 from ..engines import ENGINE_CHOICES
 from ..outputs import json_text, save_figure
-from ..params import parse_set
 from ..tables import write_csv
 from ..terrain import ROUGH_MODELS
 from .survival import Study, summarise
@@ -52,7 +51,7 @@ def parser() -> argparse.ArgumentParser:
     ap.add_argument("--seed", type=int, default=0, help="the first trial's seed (default 0)")
     ap.add_argument("--criterion", default="converge", choices=CRITERIA,
                     help="no-saturation: a trial that reaches an actuator limit does not survive")
-    ap.add_argument("--set", dest="sets", action="append", default=[], metavar="NAME=VALUE")
+    add_params(ap)
     add_workers(ap, "trials")
     ap.add_argument("--scheduler", default=None, metavar="ADDRESS", help="a Dask scheduler to spread trials over")
     ap.add_argument("--out", default=None, metavar="FILE", help="JSON-lines record of every trial (resumable)")
@@ -72,7 +71,7 @@ def main(argv=None) -> int:
     args = parser().parse_args(tokens)
     t0 = time.perf_counter()
     with user_errors(PROG):
-        params = parse_set(args.sets)
+        params = params_from(args)
         # a setting named twice is one setting: its trials are the same seeds, counted once
         controllers = tuple(dict.fromkeys(args.controller or ["lqr"]))
         sigmas = tuple(dict.fromkeys(float(s) for s in (args.sigma or SIGMAS)))
