@@ -3,8 +3,12 @@ engine's own: gains (3.7), Table 3.1, T and G of 3.5.3, gamma (3.42), D1 and D2 
 (3.22), (4.15), G of 4.5, (5.9), G of 5.4, Table 4.1, and the hops the LQR needs from
 Delta x0 = [-0.01, 0.1, 0.01] for R = 50 ... 250.
 
-    python benchmarks/controller_report.py        -> one JSON object (takes about a minute)
+    python benchmarks/controller_report.py [--quick]   -> one JSON object (takes about a minute)
+
+--quick: from the printed (A, B) and the reference engine only, without the LQR's hops and
+Table 4.1 (seconds): that the benchmark runs.
 """
+import argparse
 import json
 
 import numpy as np
@@ -41,11 +45,15 @@ def chapter3(source):
     return out
 
 
-def main():
-    report = {}
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--quick", action="store_true", help="the printed (A, B) and the reference only (seconds)")
+    quick = ap.parse_args(argv).quick
+    engines = ("reference",) if quick else ("reference", "mujoco")
+    report = {"quick": quick}
     printed = chapter3("thesis")
     report["chapter3_from_thesis_AB"] = printed
-    for eng in ("reference", "mujoco"):
+    for eng in engines:
         own = chapter3(eng)
         own["relative_change_from_thesis_AB"] = {
             "K_p": rel(own["K_p"], printed["K_p"]), "G": rel(own["G"], printed["G"]),
@@ -68,7 +76,7 @@ def main():
                              D1_entries_off_by_more_than_5pct=off1, D2_entries_off_by_more_than_5pct=off2)
         plant, rmap = design_model(eng)
         hops = {}
-        for R in (50, 100, 150, 200, 250):
+        for R in () if quick else (50, 100, 150, 200, 250):
             res = run(rmap, StateFeedback.lqr(plant, thesis.LQR_Q, R), plant.x_bar,
                       x0=plant.x_bar + np.array([-0.01, 0.1, 0.01]), max_hops=80)
             hops[str(R)] = res.converged_at
@@ -76,7 +84,7 @@ def main():
         report[f"chapter3_{eng}"] = own
     # chapter 4
     ch4 = {}
-    for src in ("thesis", "reference", "mujoco"):
+    for src in ("thesis", *engines):
         d, _ = design_model(src, inputs=("tau",))
         K = lqr_gain(d.A, d.B, thesis.WHEEL_LQR_Q, thesis.WHEEL_LQR_R)
         G = dsmc_switching(DesignContext("wheel-dsmc-sat", src, Params(), d),
@@ -85,7 +93,7 @@ def main():
                         G=G.ravel().tolist(), B_e=d.B.ravel().tolist())
     ch4["thesis_printed"] = dict(K_p=[13.3564, -0.2181, 6.7144, 0.0020], G=[5.2774, -0.0060, 0.6285, 0.0019])
     table41 = {}
-    for eng in ("reference", "mujoco"):
+    for eng in () if quick else engines:
         for prof in ("step", "quadratic", "square", "triangle"):
             rm = ReturnMap(make_engine(eng, Params(torque_profile=prof)), ("tau",), Inputs(0.05))
             fp = fixed_point(rm, [0.0])
@@ -96,7 +104,7 @@ def main():
     report["chapter4"] = ch4
     # chapter 5
     ch5 = {}
-    for src in ("thesis", "reference", "mujoco"):
+    for src in ("thesis", *engines):
         d, _ = design_model(src, inputs=("ds", "tau"))
         A, B = d.A[:3, :3], d.B[:3]
         K = placement_gain(A, B, thesis.DUAL_POLES)

@@ -12,7 +12,9 @@ stopping at convergence, and reports:
   step) of any run that fell, per controller: the margin the threshold has below it.
 
     python benchmarks/early_exit.py [--engine reference] [--resolution 0.001] [--workers 2]
-                                                                      -> one JSON object
+                                    [--quick]                         -> one JSON object
+
+--quick: the LQR against UAN at 1 cm for 50 hops (seconds): that the benchmark runs.
 """
 from __future__ import annotations
 
@@ -69,9 +71,13 @@ def main(argv=None):
     ap.add_argument("--resolution", type=float, default=0.001)
     ap.add_argument("--max-hops", type=int, default=200)
     ap.add_argument("--workers", type=int, default=2)
+    ap.add_argument("--quick", action="store_true", help="the LQR against UAN at 1 cm, 50 hops (seconds)")
     args = ap.parse_args(argv)
+    if args.quick:
+        args.resolution, args.max_hops, args.workers = 0.01, 50, 1
     t0 = time.perf_counter()
-    cells = [(c, d, args.engine, args.resolution, args.max_hops) for c in CONTROLLERS for d in DISTURBANCES]
+    cells = [(c, d, args.engine, args.resolution, args.max_hops)
+             for c in (("lqr",) if args.quick else CONTROLLERS) for d in (("UAN",) if args.quick else DISTURBANCES)]
     with ProcessPoolExecutor(args.workers) as pool:
         results = list(pool.map(_cell, cells))
     wrong, closest = [], {}
@@ -83,12 +89,12 @@ def main(argv=None):
                 c = closest.setdefault(name, dict(closest=np.inf))
                 if r["closest"] < c["closest"]:
                     closest[name] = dict(closest=r["closest"], disturbance=dist, H=r["H"])
-    margin = min(c["closest"] for c in closest.values())
+    margin = min((c["closest"] for c in closest.values()), default=float("inf"))
     print(json.dumps(dict(benchmark="early_exit", engine=args.engine, resolution=args.resolution,
                           max_hops=args.max_hops, runs=sum(len(r) for _, _, r in results),
                           converged_then_fell=wrong, closest_approach_of_a_fall=closest,
                           smallest_closest_approach=margin, tol=CONVERGENCE_TOL,
-                          safe=not wrong and margin > CONVERGENCE_TOL,
+                          safe=not wrong and margin > CONVERGENCE_TOL, quick=args.quick,
                           wall_s=time.perf_counter() - t0)))
 
 

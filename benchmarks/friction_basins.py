@@ -22,6 +22,7 @@ import argparse
 import json
 import math
 import os
+import sys
 import time
 
 import numpy as np
@@ -66,7 +67,7 @@ def basins(mus, controllers, disturbances, engines, resolution, workers, out, op
                              total_slip=r["total_slip"], runs=r["runs"], why_zero=why))
         store.close()
         print(json.dumps(dict(mu=None if math.isinf(mu) else mu, engine_options=dict(options),
-                              wall_s=time.time() - t0)), flush=True)
+                              wall_s=time.time() - t0)), file=sys.stderr, flush=True)   # progress
     return rows
 
 

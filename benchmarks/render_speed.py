@@ -1,6 +1,8 @@
 """Render speed: frames per second at 640x480 (offscreen, MUJOCO_GL as set; default egl).
 
-    python benchmarks/render_speed.py [--frames 60]     -> one JSON object
+    python benchmarks/render_speed.py [--frames 60] [--quick]     -> one JSON object
+
+--quick: 10 frames at 160x120 (seconds): that the benchmark runs.
 """
 import argparse
 import json
@@ -20,7 +22,10 @@ def main(argv=None):
     ap = argparse.ArgumentParser()
     ap.add_argument("--frames", type=int, default=60)
     ap.add_argument("--size", default="640x480")
+    ap.add_argument("--quick", action="store_true", help="10 frames at 160x120 (seconds)")
     args = ap.parse_args(argv)
+    if args.quick:
+        args.frames, args.size = 10, "160x120"
     w, h = (int(v) for v in args.size.split("x"))
     m = build_model(Params())
     d = mujoco.MjData(m)
@@ -36,7 +41,7 @@ def main(argv=None):
         times.append(time.perf_counter() - t)
     med = statistics.median(times[5:])
     print(json.dumps(dict(benchmark="render_speed", backend=os.environ["MUJOCO_GL"], size=args.size,
-                          frames=args.frames, median_frame_ms=1e3 * med, fps=1 / med)))
+                          frames=args.frames, median_frame_ms=1e3 * med, fps=1 / med, quick=args.quick)))
 
 
 if __name__ == "__main__":

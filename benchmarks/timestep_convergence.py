@@ -11,7 +11,9 @@ Both for the default stance (the pinned-foot model) and, with --contact, for MuJ
 soft-contact stance beside it; also the cost of a stride in each mode (medians of
 interleaved rounds, in one process).
 
-    python benchmarks/timestep_convergence.py [--out out/timestep_convergence.png] [--contact]
+    python benchmarks/timestep_convergence.py [--out out/timestep_convergence.png] [--contact] [--quick]
+
+--quick: two timesteps, two landings, a short cost round (seconds): that the benchmark runs.
 """
 import argparse
 import json
@@ -92,12 +94,14 @@ def cost(rounds: int = 7, n: int = 40) -> dict:
     return dict(ms_per_stride=med, pinned_over_contact=med["pinned"] / med["contact"])
 
 
-def study(contact: bool = False) -> dict:
+def study(contact: bool = False, quick: bool = False) -> dict:
     modes = ("pinned", "contact") if contact else ("pinned",)
-    out = dict(benchmark="timestep_convergence", timesteps=list(TIMESTEPS))
+    steps = TIMESTEPS[:2] if quick else TIMESTEPS
+    out = dict(benchmark="timestep_convergence", timesteps=list(steps), quick=quick)
     for s in modes:
-        out[s] = dict(one_stride=one_stride(s), fixed_point=fixed_point_study(s))
-    out["cost"] = cost()
+        out[s] = dict(one_stride=one_stride(s, steps, LANDINGS[1:3] if quick else LANDINGS),
+                      fixed_point=fixed_point_study(s, steps))
+    out["cost"] = cost(1, 2) if quick else cost()
     return out
 
 
@@ -130,8 +134,9 @@ def main(argv=None):
     ap = argparse.ArgumentParser()
     ap.add_argument("--out", default="out/timestep_convergence.png")
     ap.add_argument("--contact", action="store_true", help="also MuJoCo's soft-contact stance")
+    ap.add_argument("--quick", action="store_true", help="two timesteps, two landings (seconds)")
     args = ap.parse_args(argv)
-    res = study(args.contact)
+    res = study(args.contact, args.quick)
     plot(res, args.out)
     res["png"] = args.out
     print(json.dumps(res))
