@@ -17,21 +17,20 @@ from ..basin.runs import RunSpec, SweepSettings
 from ..cli import CLIError
 from ..terrain import ROUGH_MODELS, RoughTerrain, TerrainError
 
-Z95 = 1.959963984540054        # the two-sided 95 % normal quantile
 SENSOR_SEED_OFFSET = 1_000_003  # a trial's sensor noise is drawn from its seed plus this
 MAX_TRIALS = 100_000            # trials a study runs at most (their records are held in memory)
 MAX_HOPS = 10_000               # hops a trial runs at most (a run's history is held in memory)
 
 
-def wilson(k: int, n: int, z: float = Z95) -> tuple[float, float]:
-    """The Wilson score interval of a binomial proportion k / n (95 % by default)."""
+def wilson(k: int, n: int, confidence: float = 0.95) -> tuple[float, float]:
+    """The Wilson score interval of a binomial proportion k / n (95 % by default), as scipy
+    computes it (`scipy.stats.binomtest(k, n).proportion_ci(method="wilson")`); (nan, nan)
+    for no trials."""
     if n <= 0:
         return (math.nan, math.nan)
-    p = k / n
-    d = 1 + z * z / n
-    centre = (p + z * z / (2 * n)) / d
-    half = z * math.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / d
-    return (max(0.0, centre - half), min(1.0, centre + half))
+    from scipy.stats import binomtest
+    ci = binomtest(int(k), int(n)).proportion_ci(confidence_level=confidence, method="wilson")
+    return (float(ci.low), float(ci.high))
 
 
 @dataclass(frozen=True)
