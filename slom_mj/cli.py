@@ -65,14 +65,42 @@ def add_common(parser: argparse.ArgumentParser, engine_default: str = "reference
     parser.add_argument("--json", action="store_true", help="print one JSON object")
 
 
+def controller_help(what: str) -> str:
+    """--controller's help: `what`, then every registered name (the registry, read at once)."""
+    from .controllers import REGISTRY
+    return f"{what}; one of: {', '.join(REGISTRY)} (--list-controllers describes them)"
+
+
+def add_list_controllers(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--list-controllers", action=_ListControllers, nargs=0,
+                        help="list the registered controllers (name, chapter, inputs, what it is) and exit")
+
+
+def _first_sentence(doc: str, width: int = 100) -> str:
+    text = " ".join(doc.split())
+    end = text.find(". ")
+    text = text if end < 0 else text[: end + 1]
+    return text if len(text) <= width else text[: width - 3].rstrip() + "..."
+
+
+class _ListControllers(argparse.Action):
+    def __call__(self, parser, namespace, values, option_string=None):
+        from .controllers import REGISTRY
+        width = max(map(len, REGISTRY))
+        lines = [f"{s.name:<{width}}  ch{s.chapter}  {'+'.join(s.inputs):<6}  {_first_sentence(s.doc)}"
+                 for s in REGISTRY.values()]
+        parser._print_message("\n".join(lines) + "\n", sys.stdout)
+        parser.exit(0)
+
+
 def add_params(parser: argparse.ArgumentParser) -> None:
-    """--model FILE (the physical numbers of an MJCF file) and --set NAME=VALUE over them."""
-    parser.add_argument("--model", metavar="FILE", default=None,
+    """--mjcf FILE (the physical numbers of an MJCF file) and --set NAME=VALUE over them."""
+    parser.add_argument("--mjcf", metavar="FILE", default=None,
                         help="read the hopper's physical numbers from this MJCF file (an edited "
                              "models/scene.xml; default: the thesis's numbers)")
     parser.add_argument("--set", dest="sets", action="append", default=[], metavar="NAME=VALUE",
                         help="override a parameter field (repeatable), e.g. --set K_s=2500; "
-                             "applied after --model")
+                             "applied after --mjcf")
 
 
 def add_workers(parser: argparse.ArgumentParser, what: str = "runs") -> None:
@@ -99,11 +127,11 @@ def workers_from(args, prog: str) -> int:
 
 
 def params_from(args):
-    """The parameters of --model (or Params()) with the --set changes applied."""
+    """The parameters of --mjcf (or Params()) with the --set changes applied."""
     base = None
-    if getattr(args, "model", None) is not None:
+    if getattr(args, "mjcf", None) is not None:
         from .params import Params
-        base = Params.from_model(args.model)
+        base = Params.from_model(args.mjcf)
     return parse_set(args.sets, base)
 
 

@@ -236,7 +236,7 @@ def main(argv=None) -> int:
     ap = Parser(prog="python -m slom_mj.render", description=__doc__,
                 formatter_class=argparse.RawDescriptionHelpFormatter)
     add_sequence_arguments(ap)
-    ap.add_argument("--fps", type=float, default=30.0)
+    ap.add_argument("--fps", type=float, default=30.0, help="frames a second of the hopper's time, and of the video (default 30: real time)")
     ap.add_argument("--size", default="640x480", help="WIDTHxHEIGHT in pixels (at most 1280x960)")
     ap.add_argument("--out", default=None, help="output file (default out/hops.mp4, or .gif with --gif)")
     ap.add_argument("--gif", action="store_true", help="write a GIF instead of an mp4")

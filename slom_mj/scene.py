@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .cli import CLIError, add_params, params_from
+from .cli import (CLIError, add_list_controllers, add_params, controller_help, params_from)
 from .engines import ENGINE_CHOICES
 from .params import Params
 
@@ -67,7 +67,8 @@ def caption(img: np.ndarray, text: str) -> np.ndarray:
 def add_sequence_arguments(ap) -> None:
     """The arguments that say which hop sequence to simulate (this tool and the viewer's)."""
     ap.add_argument("--hops", type=int, default=6, help="hops (default 6)")
-    ap.add_argument("--controller", default=None, help="a controller name (default: open loop)")
+    ap.add_argument("--controller", default=None, help=controller_help("a controller name (default: open loop)"))
+    add_list_controllers(ap)
     ap.add_argument("--disturbance", default="UAN", help="UAN, DAN, UDTN or DUTN")
     ap.add_argument("--height", type=float, default=0.0, help="step height H, m")
     add_params(ap)

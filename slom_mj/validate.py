@@ -111,7 +111,7 @@ def main(argv=None) -> int:
     ap = Parser(prog="python -m slom_mj.validate", description=__doc__,
                 formatter_class=argparse.RawDescriptionHelpFormatter)
     add_params(ap)
-    ap.add_argument("--json", action="store_true")
+    ap.add_argument("--json", action="store_true", help="print one JSON object")
     args = ap.parse_args(negative_values(argv))
     with user_errors(ap.prog):
         params = params_from(args)

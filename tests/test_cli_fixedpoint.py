@@ -46,7 +46,7 @@ def test_set_reaches_the_model(capsys):
 
 
 def test_model_file_is_the_model_and_set_applies_after_it(tmp_path, capsys):
-    """--model reads an edited MJCF (the spring at 2500 N/m): the fixed point is that of
+    """--mjcf reads an edited MJCF (the spring at 2500 N/m): the fixed point is that of
     --set K_s=2500, and a --set after it wins."""
     import shutil
     from pathlib import Path
@@ -56,7 +56,7 @@ def test_model_file_is_the_model_and_set_applies_after_it(tmp_path, capsys):
     robot.write_text(robot.read_text().replace('stiffness="2000"', 'stiffness="2500"'))
     scene = str(tmp_path / "models" / "scene.xml")
     outs = []
-    for args in (["--model", scene], ["--set", "K_s=2500"], ["--model", scene, "--set", "K_s=2000"], []):
+    for args in (["--mjcf", scene], ["--set", "K_s=2500"], ["--mjcf", scene, "--set", "K_s=2000"], []):
         assert fixedpoint.main(["--json", *args]) == 0
         outs.append(json.loads(capsys.readouterr().out))
     assert outs[0]["params"]["K_s"] == 2500.0 and outs[0]["x"] == outs[1]["x"]

@@ -540,6 +540,43 @@ def test_every_tool_says_its_version(tool, capsys):
     assert capsys.readouterr().out.strip() == f"python -m slom_mj.{tool} (slom_mj {__version__})"
 
 
+@pytest.mark.parametrize("tool", ["basin", "fixedpoint", "robust", "validate", "continuation", "design",
+                                  "figures", "report", "render", "view"])
+def test_every_tool_has_help_for_every_option(tool, capsys):
+    """--help works and every option says what it does (argparse prints an option with no
+    help as its name alone); the tools that take --controller list the registered names,
+    and --list-controllers describes them."""
+    import argparse
+    import importlib
+    from slom_mj.controllers import REGISTRY
+    mod = importlib.import_module({"basin": "slom_mj.basin.cli", "robust": "slom_mj.robust.__main__",
+                                   "continuation": "slom_mj.continuation.__main__",
+                                   "design": "slom_mj.design.__main__", "report": "slom_mj.report.build"}
+                                  .get(tool, f"slom_mj.{tool}"))
+    assert call(mod.main, ["--help"]) == 0
+    captured = []
+    real = argparse.ArgumentParser.parse_args
+
+    def spy(self, *a, **k):
+        captured.append(self)
+        return real(self, *a, **k)
+    argparse.ArgumentParser.parse_args = spy
+    try:
+        call(mod.main, ["--help"])
+    finally:
+        argparse.ArgumentParser.parse_args = real
+    parser = captured[0]
+    silent = [a.option_strings[0] for a in parser._actions if a.option_strings and not a.help]
+    assert not silent, f"{tool}: options without help: {silent}"
+    controller = [a for a in parser._actions if "--controller" in a.option_strings]
+    if controller:
+        assert all(name in controller[0].help for name in REGISTRY)
+        capsys.readouterr()
+        assert call(mod.main, ["--list-controllers"]) == 0
+        listed = capsys.readouterr().out.splitlines()
+        assert [line.split()[0] for line in listed] == list(REGISTRY)
+
+
 def _library_cases():
     """(call, fragment of the InputError's message): bad arguments to the library that once
     raised a Python error from inside (AttributeError, TypeError), were accepted (a wrong

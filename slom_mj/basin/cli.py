@@ -24,8 +24,9 @@ import time
 import numpy as np
 
 from .. import __version__, thesis
-from ..cli import (CLIError, Parser, add_params, add_workers, check_distinct, check_output_file, entry,
-                   negative_values, params_from, user_errors, workers_from)
+from ..cli import (CLIError, Parser, add_list_controllers, add_params, add_workers, check_distinct,
+                   check_output_file, controller_help, entry, negative_values, params_from, user_errors,
+                   workers_from)
 from ..engines import ENGINE_CHOICES
 from ..outputs import json_text, replacing
 from ..terrain import DISTURBANCES, H_MAX, Terrain
@@ -45,7 +46,9 @@ def parser() -> argparse.ArgumentParser:
                                  formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--engine", action="append", choices=ENGINE_CHOICES,
                     help="plant engine (repeatable; default: mujoco and reference; mujoco for --map)")
-    ap.add_argument("--controller", action="append", help="controller name (repeatable) or 'all' (default lqr)")
+    ap.add_argument("--controller", action="append",
+                    help=controller_help("controller name (repeatable) or 'all' (default lqr)"))
+    add_list_controllers(ap)
     ap.add_argument("--disturbance", action="append",
                     help="UAN, DAN, UDTN, DUTN (repeatable) or 'all' (default all; UAN for --map)")
     ap.add_argument("--design", default="same", choices=DESIGNS,

@@ -22,8 +22,8 @@ import time
 from .. import __version__, thesis
 from ..basin.executors import PoolExecutor, SerialExecutor
 from ..basin.store import Progress
-from ..cli import (CLIError, Parser, add_params, add_workers, check_output_file, entry, negative_values,
-                   params_from, user_errors, workers_from)
+from ..cli import (CLIError, Parser, add_list_controllers, add_params, add_workers, check_output_file,
+                   controller_help, entry, negative_values, params_from, user_errors, workers_from)
 from ..engines import ENGINE_CHOICES
 from ..terrain import DISTURBANCES
 from .objectives import KINDS, Objective
@@ -40,14 +40,16 @@ def parser() -> argparse.ArgumentParser:
                     help=f"a Params field to vary (repeatable; default {' '.join(DEFAULT_VARY)})")
     ap.add_argument("--span", type=float, default=0.3, help="bounds of a bare --vary NAME: nominal -+ this fraction")
     ap.add_argument("--objective", default="basin", help=f"one of {', '.join(KINDS)} (default basin)")
-    ap.add_argument("--controller", default="lqr", help="the controller whose basin is scored (default lqr)")
+    ap.add_argument("--controller", default="lqr",
+                    help=controller_help("the controller whose basin is scored (default lqr)"))
+    add_list_controllers(ap)
     ap.add_argument("--disturbance", default="UAN", help=f"the step scored: {', '.join(DISTURBANCES)}")
     ap.add_argument("--engine", default="reference", choices=ENGINE_CHOICES, help="the optimising engine")
     ap.add_argument("--resolution", type=float, default=1e-3, help="basin height resolution, m (default 0.001)")
     ap.add_argument("--criterion", default="converge", help="basin criterion: converge or no-saturation")
     ap.add_argument("--ds", type=float, default=thesis.NOMINAL_DS, help="Delta s of the spectral radius, m")
     ap.add_argument("--method", default="de", choices=METHODS, help="optimiser (default de)")
-    ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--seed", type=int, default=0, help="the optimiser's random seed (default 0): the same seed, the same search")
     ap.add_argument("--maxiter", type=int, default=10, help="generations (de) or evaluations / (popsize x fields)")
     ap.add_argument("--popsize", type=int, default=5, help="population = popsize x fields (de)")
     ap.add_argument("--verify", action="append", default=None, metavar="ENGINE",

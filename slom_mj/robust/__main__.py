@@ -23,8 +23,9 @@ import numpy as np
 from ..basin.executors import DaskExecutor, local_executor
 from ..basin.runs import CRITERIA, SweepSettings, run_one
 from ..basin.store import Progress, Store
-from ..cli import (CLIError, Parser, add_params, add_workers, check_distinct, check_output_file, entry,
-                   negative_values, not_with, params_from, user_errors, workers_from)
+from ..cli import (CLIError, Parser, add_list_controllers, add_params, add_workers, check_distinct,
+                   check_output_file, controller_help, entry, negative_values, not_with, params_from,
+                   user_errors, workers_from)
 from ..engines import ENGINE_CHOICES
 from ..outputs import json_text, save_figure
 from ..tables import write_csv
@@ -37,7 +38,8 @@ SIGMAS = (0.005, 0.01, 0.02, 0.04)
 
 def parser() -> argparse.ArgumentParser:
     ap = Parser(prog=PROG, description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--controller", action="append", help="controller (repeatable; default lqr)")
+    ap.add_argument("--controller", action="append", help=controller_help("controller (repeatable; default lqr)"))
+    add_list_controllers(ap)
     ap.add_argument("--engine", action="append", choices=ENGINE_CHOICES, help="plant engine (default reference)")
     ap.add_argument("--sigma", action="append", type=float, help="terrain roughness, m (repeatable; "
                     "default " + " ".join(f"{s:g}" for s in SIGMAS) + ")")
