@@ -1,6 +1,11 @@
 """A first session with slom_mj, in cells (# %%) that run as a script or in a notebook.
 
     MUJOCO_GL=egl python examples/quickstart.py [OUTPUT_FOLDER]     (default: out/quickstart)
+    jupytext --to notebook examples/quickstart.py                   (then open it in Jupyter)
+
+In a notebook the plots and the video show inline, and the files go to the folder named
+by the environment variable QUICKSTART_OUT (default: out/quickstart); nothing else is
+written.
 
 The fixed point of the nominal gait on MuJoCo -> its linear return map (A, B) ->
 control.dlqr with the thesis's weights (3.7) -> a closed loop across a 3 cm step up ->
@@ -26,8 +31,12 @@ from slom_mj import render, thesis
 from slom_mj.controllers import Design
 from slom_mj.controllers.linear import StateFeedback
 
-# the output folder: the script's argument; a kernel's argv (-f FILE) is not ours
-out = sys.argv[1] if len(sys.argv) > 1 and not IN_NOTEBOOK else os.path.join("out", "quickstart")
+# the output folder: the script's argument; in a kernel (whose argv, -f FILE, is not ours)
+# the environment variable QUICKSTART_OUT
+if IN_NOTEBOOK:
+    out = os.environ.get("QUICKSTART_OUT", os.path.join("out", "quickstart"))
+else:
+    out = sys.argv[1] if len(sys.argv) > 1 else os.path.join("out", "quickstart")
 os.makedirs(out, exist_ok=True)
 
 # %% The fixed point at Delta s = 0.05 m (Table 2.3) and the linear return map (2.20)
@@ -58,9 +67,14 @@ axes[3].set_xlabel("hop k")
 fig.suptitle("LQR (3.7) on MuJoCo across a 3 cm step up")
 fig.tight_layout()
 fig.savefig(os.path.join(out, "closed_loop.png"))
+if IN_NOTEBOOK:
+    plt.show()
 
 # %% The same run as a table (pandas), and as a GIF
 print(result.to_dataframe()[["k", "ds", "theta", "ldot", "thetadot", "status"]].head())
 frames = render.render(result, width=320, height=240, fps=10, label="my-lqr, UAN +0.03 m")
 render.write_video(os.path.join(out, "hops.gif"), frames, fps=10)
+if IN_NOTEBOOK:
+    import mediapy
+    mediapy.show_video(frames, fps=10, codec="gif")
 print("wrote", os.path.join(out, "closed_loop.png"), "and", os.path.join(out, "hops.gif"))

@@ -89,6 +89,34 @@ def test_example_runs_and_writes_its_figures(tmp_path):
     assert (tmp_path / "hops.gif").read_bytes()[:3] == b"GIF"
 
 
+def test_example_runs_as_a_notebook_in_a_fresh_kernel(tmp_path):
+    """The quickstart as a notebook (jupytext), executed in a fresh kernel (nbclient) from an
+    empty folder: every cell runs, the plot and the video show inline, and the files go to
+    the folder QUICKSTART_OUT names, nothing anywhere else."""
+    import jupytext
+    import nbclient
+    nb = jupytext.read(ROOT / "examples" / "quickstart.py")
+    work, out = tmp_path / "cwd", tmp_path / "mine"
+    work.mkdir()
+    env = dict(os.environ, MUJOCO_GL="egl", QUICKSTART_OUT=str(out))
+    old = dict(os.environ)
+    os.environ.update(env)          # the kernel inherits this process's environment
+    try:
+        nbclient.NotebookClient(nb, timeout=600, kernel_name="python3",
+                                resources={"metadata": {"path": str(work)}}).execute()
+    finally:
+        os.environ.clear()
+        os.environ.update(old)
+    outputs = [o for cell in nb.cells if cell.cell_type == "code" for o in cell.get("outputs", [])]
+    assert not [o for o in outputs if o.output_type == "error"]
+    text = "".join(o.get("text", "") for o in outputs if o.output_type == "stream")
+    assert "converged" in text
+    assert any("image/png" in o.get("data", {}) for o in outputs)      # the plot, inline
+    assert any("text/html" in o.get("data", {}) for o in outputs)      # the video, inline
+    assert sorted(p.name for p in out.iterdir()) == ["closed_loop.png", "hops.gif"]
+    assert list(work.iterdir()) == []                                  # nothing beside it
+
+
 def test_results_as_tables(tmp_path):
     import pandas as pd
     rmap, fp = slom_mj.nominal_fixed_point("reference")
