@@ -140,7 +140,8 @@ def summary_line(counts: dict) -> str:
 def main(argv=None) -> int:
     ap = Parser(prog="python -m slom_mj.report", description=__doc__,
                 formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--out", default="report", help="output folder (default report; made if missing)")
+    ap.add_argument("--out", default=os.path.join("out", "report"),
+                    help="output folder (default out/report, beside the other tools' outputs; made if missing)")
     ap.add_argument("--engines", default=",".join(ENGINES), help="comma-separated (default reference,mujoco,mujoco-contact)")
     ap.add_argument("--resolution", type=float, default=None,
                     help="basin resolution, m (default 0.001; 0.01 with --quick)")
