@@ -217,6 +217,11 @@ class ClosedLoopResult:
         return out
 
     def to_dataframe(self):
-        """`rows()` as a pandas DataFrame (needs slom_mj[data])."""
+        """`rows()` as a pandas DataFrame (needs slom_mj[data]): row k is hop k, its inputs and
+        the state after it, x(k+1) (the run's start, x(0), is `x0`); the units in
+        `df.attrs["units"]`.  The trajectory table (`trajectory().to_dataframe()`) shares
+        the column names and joins on its `hop` column."""
         from .tables import to_dataframe
-        return to_dataframe(self.rows())
+        df = to_dataframe(self.rows())
+        df.attrs["rows"] = "row k: hop k's inputs and landing height, and the state after it, x(k+1)"
+        return df

@@ -21,12 +21,40 @@ def pandas():
     return pd
 
 
+# The unit of every column the tables share (one set of names across the hop table, the
+# trajectory table and the fixed-point sweep); a table carries those of its columns in
+# df.attrs["units"].  "1": a ratio or a count; no entry: text or a flag.
+UNITS = {
+    "k": "1", "hop": "1", "t": "s", "ground": "m", "H": "m", "ds": "m", "tau": "N m",
+    "theta": "rad", "ldot": "m/s", "thetadot": "rad/s", "w_r": "rad/s",
+    "x_b": "m", "y_b": "m", "l": "m", "x_bdot": "m/s", "y_bdot": "m/s",
+    "x_foot": "m", "slip": "m", "friction_ratio": "1", "w_r_peak": "rad/s", "s": "1",
+    "residual": "1", "height": "m", "resolution": "m",
+}
+for _name in ("takeoff_before", "takeoff_after", "landing_before", "landing_after"):
+    UNITS[f"energy_{_name}"] = "J"
+for _name in ("ds", "tau"):
+    UNITS[f"{_name}_asked"] = UNITS[_name]
+for _name in ("theta", "ldot", "thetadot", "w_r"):
+    UNITS[f"{_name}_estimate"] = UNITS[_name]
+
+
+def to_frame(columns: dict):
+    """Named columns as a DataFrame, the units of those UNITS knows in df.attrs["units"]."""
+    df = pandas().DataFrame(columns)
+    df.attrs["units"] = {c: UNITS[c] for c in df.columns if c in UNITS}
+    return df
+
+
 def to_dataframe(rows: list[dict]):
-    """A pandas DataFrame with one row per dict (columns: the union of their keys, in order)."""
+    """A pandas DataFrame with one row per dict (columns: the union of their keys, in order),
+    the units of the columns it knows in df.attrs["units"]."""
     if not isinstance(rows, (list, tuple)) or not all(isinstance(r, dict) for r in rows):
         from .errors import InputError
         raise InputError(f"rows={rows!r:.80}: expected a list of dicts (one per row)")
-    return pandas().DataFrame.from_records(rows, columns=_columns(rows))
+    df = pandas().DataFrame.from_records(rows, columns=_columns(rows))
+    df.attrs["units"] = {c: UNITS[c] for c in df.columns if c in UNITS}
+    return df
 
 
 def _columns(rows: list[dict]) -> list[str]:

@@ -128,7 +128,14 @@ def test_results_as_tables(tmp_path):
     tr = res.trajectory()
     assert np.all(np.diff(tr.t) >= 0)                       # one clock over the whole run
     tdf = tr.to_dataframe()
-    assert {"t", "x_b", "y_b", "l", "theta", "theta_dot", "phase", "w_r"} <= set(tdf.columns)
+    assert {"hop", "t", "x_b", "y_b", "l", "theta", "ldot", "thetadot", "phase", "w_r"} <= set(tdf.columns)
+    # one set of names: the hop table's state columns are the trajectory's at each take-off
+    # (the last sample of hop k, the standard position before its take-off, is x(k+1))
+    last = tdf.groupby("hop").tail(1).set_index("hop")
+    np.testing.assert_allclose(last[["theta", "ldot", "thetadot"]].to_numpy(),
+                               df[["theta", "ldot", "thetadot"]].to_numpy(), atol=1e-9)
+    assert tdf.attrs["units"]["thetadot"] == "rad/s" and df.attrs["units"]["ds"] == "m"
+    assert df.attrs["units"]["energy_landing_after"] == "J" and "hop" in tdf.attrs["units"]
     sweep = slom_mj.to_dataframe(slom_mj.fixed_point_sweep("reference", [0.05]))
     assert sweep.loc[0, "theta"] == pytest.approx(slom_mj.thesis.FIXED_POINTS[0.05][0], rel=1e-3)
     assert isinstance(df, pd.DataFrame)
