@@ -170,9 +170,37 @@ class DesignContext:
 
 
 def build(name: str, source: str = "reference", params: Params | None = None) -> Controller:
-    """Design the named controller on the design model `source`.  The returned controller
-    is the caller's own: its per-hop state is shared with no one.  It is designed on the
-    no-slip map (mu = inf), as `design_model` says."""
+    """Design a registered controller of the thesis (or one of this project's variants).
+
+    Parameters
+    ----------
+    name : str
+        A registered name (``slom_mj.CONTROLLERS``; ``python -m slom_mj.basin
+        --list-controllers`` describes each): ``"lqr"`` (3.7), ``"dsmc-sat"`` (3.5.3),
+        ``"wheel-lqr"`` (4.15), ``"dual-pole-thesis"`` (5.9), ...
+    source : str
+        The design model: an engine name (its own linearization at its fixed point) or
+        ``"thesis"`` (the printed (A, B)).
+    params : Params, optional
+        The hopper it is designed for (default ``Params()``).
+
+    Returns
+    -------
+    Controller
+        The caller's own (its per-hop state is shared with no one), designed on the no-slip
+        map (mu = inf), as `design_model` says.
+
+    Raises
+    ------
+    ControllerDesignError
+        For an unknown name, or a design that cannot be made as asked.
+
+    Examples
+    --------
+    >>> from slom_mj import build_controller
+    >>> build_controller("lqr", "thesis").K.round(4).tolist()      # (3.7): [2.9847, -0.0537, 1.5013]
+    [[2.9847, -0.0537, 1.5013]]
+    """
     if params is not None and not isinstance(params, Params):
         raise InputError(f"params={params!r}: must be a Params (slom_mj.Params(...))")
     params = (params or Params()).replace(mu=math.inf)

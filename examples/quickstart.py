@@ -1,3 +1,10 @@
+# %% [markdown]
+# # Quickstart
+#
+# The fixed point of the nominal gait on MuJoCo, its linear return map, a discrete LQR with
+# the thesis's weights, a closed loop across a 3 cm step up, plots and a GIF of the hops.
+
+# %%
 """A first session with slom_mj, in cells (# %%) that run as a script or in a notebook.
 
     MUJOCO_GL=egl python examples/quickstart.py [OUTPUT_FOLDER]     (default: out/quickstart)

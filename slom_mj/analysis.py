@@ -34,7 +34,26 @@ class FixedPointError(RuntimeError):
 
 
 class ReturnMap:
-    """P(x, u) over one engine; u is a vector in the order of `inputs`."""
+    """The Poincare return map P(x, u) of (2.12) over one engine.
+
+    Parameters
+    ----------
+    engine : Engine
+        Where the strides run (`make_engine`).
+    inputs : tuple of str
+        The inputs u holds, in order: ``("ds",)`` (the spring retraction Delta s, m; chapter
+        3), ``("tau",)`` (the rotor torque, N m; chapter 4, with w_r in the state) or
+        ``("ds", "tau")`` (chapter 5).
+    nominal : Inputs
+        The values of the inputs not in u (default Delta s = 0.05 m, tau = 0).
+
+    Notes
+    -----
+    The state x is ``[theta, ldot, thetadot]`` at the standard position (rad, m/s, rad/s),
+    and ``w_r`` (rad/s) after them when tau is an input.  ``rmap(x, u)`` returns the next
+    state (or raises `StrideFailed`); ``rmap.stride(x, u, landing_height)`` returns the
+    whole `StrideResult`.
+    """
 
     def __init__(self, engine: Engine, inputs: tuple[str, ...] = ("ds",),
                  nominal: Inputs = Inputs(ds=0.05, tau=0.0)):
@@ -81,8 +100,40 @@ class ReturnMap:
 
 def nominal_fixed_point(engine: Engine | str, params: Params | None = None, inputs: tuple = ("ds",),
                         ds: float = thesis.NOMINAL_DS, x0=None) -> tuple[ReturnMap, "FixedPoint"]:
-    """The return map over `engine` (an engine, or its name with `params`) with the given
-    inputs about Delta s = ds (the torque at 0), and its fixed point."""
+    """The nominal gait: the return map and its fixed point at Delta s = ds (torque 0).
+
+    Parameters
+    ----------
+    engine : Engine or str
+        An engine, or its name (`make_engine`) to build with `params`.
+    params : Params, optional
+        The hopper, where `engine` is a name (default ``Params()``).
+    inputs : tuple of str
+        The map's inputs (see `ReturnMap`).
+    ds : float
+        The spring retraction, m (default 0.05: Table 2.3's middle row).
+    x0 : array_like, optional
+        Where the fixed-point search starts (default: a fit of Table 2.3).
+
+    Returns
+    -------
+    (ReturnMap, FixedPoint)
+        The map, and its fixed point (``fp.x``, ``fp.u``, ``fp.residual``).
+
+    Raises
+    ------
+    InputError
+        For a bad engine, parameters or Delta s.
+    FixedPointError
+        When no fixed point is found (it carries the residual reached).
+
+    Examples
+    --------
+    >>> from slom_mj import nominal_fixed_point
+    >>> rmap, fp = nominal_fixed_point("reference")
+    >>> fp.x.round(4).tolist()
+    [1.3992, 2.9193, 0.1455]
+    """
     if isinstance(engine, str):
         from .engines import make_engine
         engine = make_engine(engine, params)
@@ -115,7 +166,7 @@ def initial_guess(ds: float) -> np.ndarray:
 
 @dataclass
 class FixedPoint:
-    """x (state at the standard position), u (inputs), residual |x - P(x, u)|_inf."""
+    """x (state at the standard position), u (inputs), residual ``max|x - P(x, u)|``."""
 
     x: np.ndarray
     u: np.ndarray
@@ -125,7 +176,7 @@ class FixedPoint:
 
 def fixed_point(rmap: ReturnMap, u, x0=None, tol: float | None = None) -> FixedPoint:
     """Solve F(x) = x - P(x, u) = 0 (2.14) with a hybrid Powell method (scipy.optimize.root).
-    `tol`: the residual |F|_inf to reach; by default the engine's `fixed_point_tol` (1e-11 on
+    `tol`: the residual ``max|F|`` to reach; by default the engine's `fixed_point_tol` (1e-11 on
     the smooth maps; the compliant contact's map has a floor near 1e-5, see its engine).
 
     With the rotor in the state (w_r), the fixed point has w_r = 0 and tau = 0: w_r is then
@@ -230,9 +281,39 @@ def _band(given, default, n: int, floor: float, what: str, engine: str) -> np.nd
 
 
 def linearize(rmap: ReturnMap, x, u, dx=None, du=None) -> Linearization:
-    """Central differences (2.19) of P about (x, u).  Default band: Table 2.4 for the state,
-    the engine's `input_band` for the inputs.  A band below the engine's `min_band` is
-    refused (BandError)."""
+    """The linear deviational model Delta x(k+1) = A Delta x(k) + B Delta u(k) of (2.16),
+    by central differences (2.19) of P about (x, u).
+
+    Parameters
+    ----------
+    rmap : ReturnMap
+        The map.
+    x, u : array_like
+        The operating point (a fixed point, usually).
+    dx, du : array_like, optional
+        The half-widths of the differences: default Table 2.4's band for the state and the
+        engine's ``input_band`` for the inputs.
+
+    Returns
+    -------
+    Linearization
+        ``A``, ``B``, ``eigenvalues``, ``controllability_rank``; ``to_statespace()`` for
+        python-control.
+
+    Raises
+    ------
+    BandError
+        For a band below what the engine's accuracy supports (its ``min_band``), or one that
+        leaves the map's domain.
+
+    Examples
+    --------
+    >>> from slom_mj import linearize, nominal_fixed_point
+    >>> rmap, fp = nominal_fixed_point("reference")
+    >>> lin = linearize(rmap, fp.x, fp.u)
+    >>> round(float(max(abs(lin.eigenvalues))), 3)      # (2.20): lambda_1 = 4.8274 in the thesis
+    4.826
+    """
     x = _vector(x, rmap.n, "x")
     u = _vector(u, rmap.m, "u")
     ddx, ddu = default_band(rmap)

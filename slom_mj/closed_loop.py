@@ -134,13 +134,56 @@ def gain_feedback(rmap: ReturnMap, K, x_bar):
 def run(rmap: ReturnMap, controller, x_bar, terrain: Terrain = FLAT, x0=None,
         max_hops: int = 200, tol: float = CONVERGENCE_TOL, trajectory: bool = False,
         until_converged: bool = True, sensor: Sensor = PERFECT) -> ClosedLoopResult:
-    """Run `controller` on the plant `rmap` from x0 (default: the fixed point x_bar), until it
-    converges (or, with until_converged=False, for all max_hops unless it falls: the
-    status still says whether and when it converged).  `controller`: a controller
-    (`slom_mj.build_controller`, a `controllers.Controller`), or a gain matrix K of shape
-    (m, n) for u = u_bar - K (x - x_bar) about the map's nominal inputs (`gain_feedback`).
-    `terrain`: a step disturbance or `RoughTerrain`; `sensor`: noise on what the controller
-    measures, a one-hop delay."""
+    """The hop-to-hop closed loop of section 3.1.1.
+
+    Each hop the controller sees the state (or its measurement), its input is clipped to the
+    actuators' limits (every clip recorded), and the plant strides over the terrain.
+
+    Parameters
+    ----------
+    rmap : ReturnMap
+        The plant.
+    controller : Controller or array_like
+        A controller (`build_controller`, or a subclass of `controllers.Controller`), or a
+        gain matrix K of shape (inputs, states) for u = u_bar - K (x - x_bar) about the
+        map's nominal inputs (`gain_feedback`).
+    x_bar : array_like
+        The fixed point to regulate to.
+    terrain : Terrain or RoughTerrain
+        The ground (default flat).
+    x0 : array_like, optional
+        The start (default x_bar).
+    max_hops : int
+        Hops at most (default 200).
+    tol : float
+        The convergence threshold of (3.6) on ``max|x(k) - x_bar|`` (default 1e-4).
+    trajectory : bool
+        Keep each stride's dense trajectory (for renders and ``result.trajectory()``).
+    until_converged : bool
+        Stop at convergence (default); False runs all max_hops unless it falls.
+    sensor : Sensor
+        Noise on what the controller measures, and a one-hop delay (default: perfect).
+
+    Returns
+    -------
+    ClosedLoopResult
+        ``status`` (``"converged"``, ``"fell"`` or ``"max_hops"``), ``reason``,
+        ``converged_at``, ``fail_hop``; the states ``x``, inputs ``u`` and clips hop by
+        hop; ``to_dataframe()``.  A fall is a result, not an exception.
+
+    Raises
+    ------
+    InputError
+        For a bad controller, terrain, state or setting.
+
+    Examples
+    --------
+    >>> from slom_mj import Terrain, build_controller, nominal_fixed_point, run
+    >>> rmap, fp = nominal_fixed_point("reference")
+    >>> res = run(rmap, build_controller("lqr"), fp.x, Terrain("UAN", 0.03))
+    >>> res.status, res.converged_at
+    ('converged', 16)
+    """
     check_run_arguments(max_hops, tol)
     _check_plant(rmap, terrain)
     if isinstance(controller, (np.ndarray, list, tuple)):

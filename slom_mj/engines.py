@@ -23,8 +23,39 @@ TIMECONST_RANGE = (2.0, 50.0)
 
 
 def make_engine(name: str, params: Params | None = None, **options):
-    """The engine `name` (one of ENGINE_CHOICES) for the hopper `params` (default Params());
-    `options` go to its constructor (MuJoCo: timestep, timeconst; reference: rtol, atol)."""
+    """An engine: the one seam every tool strides through ("one stride from this state with
+    these inputs over this terrain").
+
+    Parameters
+    ----------
+    name : str
+        ``"reference"`` (the exact rigid-body model, compiled), ``"reference-scipy"`` (the
+        same on scipy's DOP853), ``"mujoco"`` (MuJoCo with rigid impacts and the pinned
+        stance) or ``"mujoco-contact"`` (MuJoCo's own contact, stop and latch).
+    params : Params, optional
+        The hopper (default ``Params()``, the thesis's Tables 2.1 and 4.2).
+    **options
+        Passed to the engine's constructor: ``timestep`` (s) and ``timeconst`` (timesteps)
+        for the MuJoCo engines; ``rtol``, ``atol`` for the reference engines.
+
+    Returns
+    -------
+    Engine
+        An object with ``stride(state, inputs, landing_height=0.0, trajectory=False)``
+        returning a `StrideResult`.
+
+    Raises
+    ------
+    InputError
+        For an unknown name, parameters that are not a `Params`, or a bad option.
+
+    Examples
+    --------
+    >>> from slom_mj import make_engine, State, Inputs
+    >>> res = make_engine("reference").stride(State(1.39925, 2.91929, 0.14549), Inputs(ds=0.05))
+    >>> res.status
+    'ok'
+    """
     if params is not None and not isinstance(params, Params):
         raise InputError(f"params={params!r}: must be a Params (slom_mj.Params(...), or parse_set)")
     params = params or Params()

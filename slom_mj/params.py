@@ -45,8 +45,21 @@ def _f(default: float, doc: str, unit: str, rule=_POS) -> Any:
 
 @dataclass(frozen=True)
 class Params:
-    """Hopper, rotor and stride-schedule parameters (thesis Tables 2.1, 4.2, and the stride schedule of
-    section 2.4.2 as this project reads it: see `schedule.py`)."""
+    """Hopper, rotor and stride-schedule parameters: the single source of every number.
+
+    Tables 2.1 (the hopper) and 4.2 (the rotor) of the thesis, the actuator limits, the
+    stride schedule of section 2.4.2 as this project reads it (see `schedule.py`), the
+    digital-input grids and the foot's friction.  Frozen; every field has its unit and rule
+    in its metadata (`describe()`), and a value that breaks its rule raises
+    `ParameterError` naming the field, the value and the rule.
+
+    Examples
+    --------
+    >>> from slom_mj import Params
+    >>> p = Params().replace(K_s=2500.0)
+    >>> p.K_s, round(p.L_to, 3)
+    (2500.0, 0.65)
+    """
 
     # --- Table 2.1: the hopper -------------------------------------------------
     m_b: float = _f(3.0, "body mass (includes the rotary actuator, section 4.2)", "kg")

@@ -171,10 +171,10 @@ class StrideResult:
     (None on failure); t_end: time of the end or of the failure, s from the take-off;
     phase_times: durations (s) of flight1, flight2, flight3, stance; energies (J): total
     mechanical energy before/after the take-off and the landing impacts; touchdown: (x, y)
-    of the foot at landing; w_r_peak: largest |rotor speed| (absolute, rad/s) over the stride;
+    of the foot at landing; w_r_peak: largest ``|w_r|`` (absolute, rad/s) over the stride;
     friction_ratio: the friction the no-slip foot needs: the largest of the landing impulse's
-    |P_x / P_y| and the stance force's |R_x / R_y| (each part in extra: landing_impulse_ratio,
-    stance_friction_ratio); on "mujoco-contact" the largest |tangential / normal| force of
+    ``|P_x / P_y|`` and the stance force's ``|R_x / R_y|`` (each part in extra: landing_impulse_ratio,
+    stance_friction_ratio); on "mujoco-contact" the largest ``|tangential / normal|`` force of
     MuJoCo's foot contact over the landing impact (its impulse) and the stance;
     foot_height_end_phase2: foot height above the landing ground when the latch engages.
 

@@ -30,6 +30,25 @@ class TerrainError(InputError):
 
 @dataclass(frozen=True)
 class Terrain:
+    """A step disturbance of section 3.1.2, met from the fixed point.
+
+    Parameters
+    ----------
+    kind : str
+        ``"UAN"`` (every landing ``H > 0`` higher: a step up that stays), ``"DAN"`` (the same
+        with ``H < 0``), ``"UDTN"`` (the first landing on a block of height ``H > 0``, the
+        next back on the normal ground) or ``"DUTN"`` (the first in a pit of depth ``|H|``).
+    H : float
+        The step height, m (its sign as the kind needs; ``|H| <= 1``).
+
+    Examples
+    --------
+    >>> from slom_mj import Terrain
+    >>> t = Terrain("UDTN", 0.03)
+    >>> t.landing_height(0), t.landing_height(1)
+    (0.03, 0.0)
+    """
+
     kind: str = "UAN"
     H: float = 0.0
 

@@ -297,3 +297,19 @@ def test_results_print_short():
     html = res._repr_html_()
     assert html.count("<tr>") == 1 + 20 + 1    # the header, 20 hops and the row that says how many are left out
     assert "180 hops" in html
+
+
+def test_the_guide_and_the_docstring_examples_run():
+    """The user guide's code (docs/guide.md, in order, in one namespace) and the examples in
+    the public entry points' docstrings run as written, with the outputs they show."""
+    import doctest
+    import importlib
+    import re
+    code = "\n".join(re.findall(r"```python\n(.*?)```", (ROOT / "docs" / "guide.md").read_text(), re.S))
+    namespace: dict = {}
+    exec(compile(code, "docs/guide.md", "exec"), namespace)
+    assert namespace["res"].status in ("converged", "fell", "max_hops") and namespace["rows"]
+    for name in ("slom_mj.engines", "slom_mj.terrain", "slom_mj.analysis", "slom_mj.closed_loop",
+                 "slom_mj.params", "slom_mj.controllers.registry"):
+        result = doctest.testmod(importlib.import_module(name), optionflags=doctest.NORMALIZE_WHITESPACE)
+        assert result.failed == 0 and result.attempted > 0, (name, result)
