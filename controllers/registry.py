@@ -99,15 +99,15 @@ def _design_model(source: str, params: Params, inputs: tuple):
         return _engine_design(source, params, inputs)
     _, rmap = _engine_design("reference", params, inputs)
     if inputs == ("ds",):
-        return Design(thesis.LINEAR_A, thesis.LINEAR_B, thesis.LINEAR_X, [thesis.NOMINAL_DS], inputs,
+        return Design(thesis.LINEAR_A, thesis.LINEAR_B, thesis.LINEAR_X, np.array([thesis.NOMINAL_DS]), inputs,
                       "thesis"), rmap
     Ae = np.block([[thesis.LINEAR_A, np.zeros((3, 1))], [np.zeros((1, 3)), np.ones((1, 1))]])
     x_bar = np.append(thesis.LINEAR_X, 0.0)
     if inputs == ("tau",):
         Be = np.vstack([thesis.WHEEL_B, [[-thesis.ROTOR_GAIN]]])
-        return Design(Ae, Be, x_bar, [0.0], inputs, "thesis"), rmap
+        return Design(Ae, Be, x_bar, np.array([0.0]), inputs, "thesis"), rmap
     Be = np.vstack([thesis.DUAL_B, [[0.0, -thesis.ROTOR_GAIN]]])
-    return Design(Ae, Be, x_bar, [thesis.NOMINAL_DS, 0.0], inputs, "thesis"), rmap
+    return Design(Ae, Be, x_bar, np.array([thesis.NOMINAL_DS, 0.0]), inputs, "thesis"), rmap
 
 
 def reduced(design: Design, n: int = 3) -> Design:

@@ -93,7 +93,7 @@ class ReturnMap:
 
     def __call__(self, x, u) -> np.ndarray:
         res = self.stride(x, u)
-        if not res.ok:
+        if not res.ok or res.state is None:
             raise StrideFailed(res)
         return self.vector(res.state)
 
@@ -136,11 +136,13 @@ def nominal_fixed_point(engine: Engine | str, params: Params | None = None, inpu
     """
     if isinstance(engine, str):
         from .engines import make_engine
-        engine = make_engine(engine, params)
+        eng: Engine = make_engine(engine, params)
+    else:
+        eng = engine
     if not is_number(ds):
         raise InputError(f"ds={ds!r}: must be a number of metres")
-    engine.params.check_ds(ds)
-    rmap = ReturnMap(engine, tuple(inputs), Inputs(ds=ds))
+    eng.params.check_ds(ds)
+    rmap = ReturnMap(eng, tuple(inputs), Inputs(ds=ds))
     u = [ds if name == "ds" else 0.0 for name in rmap.inputs]
     return rmap, fixed_point(rmap, u, x0=x0)
 

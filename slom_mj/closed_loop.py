@@ -22,7 +22,7 @@ from .analysis import ReturnMap
 from .errors import InputError
 from .hops import ClosedLoopResult, Hop, chain  # noqa: F401  (the records of a run, here for callers)
 from .stride import SimulationError, State, StrideResult, Trajectory, failure
-from .terrain import FLAT, Terrain
+from .terrain import FLAT, RoughTerrain, Terrain
 
 CONVERGENCE_TOL = 1e-4
 CHATTER_BAND = np.array([5e-3, 5e-3, 5e-3, 5e-2])   # theta, ldot, thetadot; w_r (rad/s)
@@ -94,7 +94,6 @@ def check_run_arguments(max_hops, tol) -> None:
 
 
 def _check_plant(rmap, terrain) -> None:
-    from .terrain import RoughTerrain
     if not isinstance(rmap, ReturnMap):
         raise InputError(f"rmap={rmap!r}: must be a ReturnMap (slom_mj.nominal_fixed_point gives one)")
     if not isinstance(terrain, (Terrain, RoughTerrain)):
@@ -131,7 +130,7 @@ def gain_feedback(rmap: ReturnMap, K, x_bar):
     return StateFeedback(design, gain, name="gain")
 
 
-def run(rmap: ReturnMap, controller, x_bar, terrain: Terrain = FLAT, x0=None,
+def run(rmap: ReturnMap, controller, x_bar, terrain: Terrain | RoughTerrain = FLAT, x0=None,
         max_hops: int = 200, tol: float = CONVERGENCE_TOL, trajectory: bool = False,
         until_converged: bool = True, sensor: Sensor = PERFECT) -> ClosedLoopResult:
     """The hop-to-hop closed loop of section 3.1.1.
@@ -222,7 +221,7 @@ def run(rmap: ReturnMap, controller, x_bar, terrain: Terrain = FLAT, x0=None,
         H = terrain.landing_height(k)
         res = _stride(rmap, state, u, H, trajectory)
         hop = dict(k=k, u_cmd=u_cmd, u=u, clipped=clipped, ground=H, stride=res, s=controller.sliding())
-        if not res.ok:
+        if not res.ok or res.state is None:
             out.records.append(Hop(**hop))
             out.status, out.reason, out.fail_hop = "fell", f"{res.status}: {res.reason}", k
             break
@@ -258,7 +257,7 @@ class OpenLoopResult:
 
     @property
     def x_foot(self) -> list[float]:
-        return [0.0] + [r.state.x_foot for r in self.strides if r.ok]
+        return [0.0] + [r.state.x_foot for r in self.strides if r.state is not None]
 
     def trajectory(self) -> Trajectory:
         return chain(self.strides)
@@ -278,7 +277,7 @@ def open_loop(rmap: ReturnMap, x0, u, hops: int, terrain: Terrain = FLAT,
         res = rmap.stride(state, u, landing_height=H, trajectory=trajectory)
         out.strides.append(res)
         out.ground.append(H)
-        if not res.ok:
+        if not res.ok or res.state is None:
             break
         state = res.state
     return out

@@ -183,7 +183,8 @@ class ClosedLoopResult:
 
     @property
     def x_foot(self) -> np.ndarray:
-        return np.array([self.x_foot0] + [h.stride.state.x_foot for h in self.records if h.stride.ok])
+        return np.array([self.x_foot0] + [h.stride.state.x_foot for h in self.records
+                                          if h.stride.state is not None])
 
     def trajectory(self) -> Trajectory:
         """The whole run on one clock (needs trajectory=True): t (s), q columns
@@ -212,7 +213,7 @@ class ClosedLoopResult:
             row["w_r_peak"] = h.stride.w_r_peak
             row["friction_ratio"] = h.stride.friction_ratio
             row["slip"] = h.stride.slip
-            row["x_foot"] = h.stride.state.x_foot if h.stride.ok else float("nan")
+            row["x_foot"] = h.stride.state.x_foot if h.stride.state is not None else float("nan")
             out.append(row)
         return out
 

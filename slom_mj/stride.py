@@ -147,9 +147,11 @@ class Trajectory:
 
     @classmethod
     def concat(cls, parts: list["Trajectory"]) -> "Trajectory":
-        fields = ("t", "q", "qd", "phase", "w_r")
-        hop = None if any(p.hop is None for p in parts) else np.concatenate([p.hop for p in parts])
-        return cls(*(np.concatenate([getattr(p, f) for p in parts]) for f in fields), hop=hop)
+        def cat(f: str) -> np.ndarray:
+            return np.concatenate([getattr(p, f) for p in parts])
+        hops = [p.hop for p in parts if p.hop is not None]
+        hop = np.concatenate(hops) if len(hops) == len(parts) else None
+        return cls(cat("t"), cat("q"), cat("qd"), cat("phase"), cat("w_r"), hop=hop)
 
     @classmethod
     def chain(cls, strides: list["Trajectory"], durations: list[float]) -> tuple["Trajectory", np.ndarray]:
@@ -160,6 +162,7 @@ class Trajectory:
             parts.append(cls(tr.t + t0, tr.q, tr.qd, tr.phase, tr.w_r, np.full(tr.t.size, k)))
             t0 += T
         out = cls.concat(parts)
+        assert out.hop is not None        # every part has its hop
         return out, out.hop
 
 

@@ -29,13 +29,20 @@ def _flight_mask(tr):
     return np.flatnonzero(np.isin(tr.phase, ["flight1", "flight2", "flight3"]))[2:]
 
 
+def _trajectory(res):
+    """The stride's trajectory (a test stride that fails is the engine's defect, said)."""
+    if res.trajectory is None:
+        raise RuntimeError(f"a test stride failed: {res.status} ({res.reason})")
+    return res.trajectory
+
+
 def engine_report(name: str, params) -> dict:
     p = params
     rmap, fp = nominal_fixed_point(name, p)
     x = State.from_vector(fp.x)
     out: dict = dict(engine=name, fixed_point=fp.x.tolist())
     passive = rmap.stride(x, [0.0], trajectory=True)
-    tr = passive.trajectory
+    tr = _trajectory(passive)
     E = np.array([lg.energy(p, q, qd) + 0.5 * p.I_r * w ** 2 for q, qd, w in zip(tr.q, tr.qd, tr.w_r)])
     out["test1_energy_variation_J"] = {ph: float(np.ptp(E[np.flatnonzero(tr.phase == ph)[2:]]))
                                        for ph in ("flight1", "flight2", "flight3", "stance")}
@@ -52,7 +59,7 @@ def engine_report(name: str, params) -> dict:
         engine=to.energies["takeoff_before"] - to.energies["takeoff_after"],
         momentum_closed_form=ip.m_b * ip.m_l * vm * vm / (2 * ip.M))
     fwd = rmap.stride(x, [0.05], trajectory=True)
-    tr = fwd.trajectory
+    tr = _trajectory(fwd)
     m = _flight_mask(tr)
     t = tr.t[m] - tr.t[m[0]]
     cg = np.array([lg.system_cg(p, q) for q in tr.q[m]])

@@ -30,7 +30,7 @@ from ..cli import (CLIError, Parser, add_list_controllers, add_params, add_worke
 from ..engines import ENGINE_CHOICES
 from ..outputs import json_text, replacing
 from ..terrain import DISTURBANCES, H_MAX, Terrain
-from .executors import DaskExecutor, local_executor
+from .executors import DaskExecutor, Executor, local_executor
 from .maps import MAP_STATES, MAX_CELLS, basin_map, parse_range, pyplot, write_map_png
 from .runs import CRITERIA, DESIGNS, SweepSettings
 from .search import COARSE_FACTOR, STOP_AFTER, explain, search
@@ -241,6 +241,7 @@ def _map_args(args, disturbance: str):
 
 
 def _sweep(args, settings, ctrls, dists, engines, workers, store, map_args) -> int:
+    executor: Executor
     if args.scheduler is not None:
         executor = DaskExecutor(args.scheduler)
     else:

@@ -49,8 +49,8 @@ def cell(rec: dict, H: float, dev: float) -> dict:
 def parse_range(text: str, what: str) -> np.ndarray:
     """'START:STOP:COUNT' -> COUNT values from START to STOP inclusive."""
     try:
-        a, b, n = text.split(":")
-        a, b, n = float(a), float(b), int(n)
+        ta, tb, tn = text.split(":")
+        a, b, n = float(ta), float(tb), int(tn)
     except ValueError:
         raise CLIError(f"{what} {text!r}: expected START:STOP:COUNT, e.g. 0:0.06:13") from None
     if n < 1 or not (math.isfinite(a) and math.isfinite(b)):

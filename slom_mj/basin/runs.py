@@ -225,6 +225,7 @@ def run_one(spec: RunSpec) -> dict:
         dx0 = np.zeros(plant_design.n)
         dx0[: len(spec.dx0)] = spec.dx0
         x0 = plant_design.x_bar + dx0
+    terrain: Terrain | RoughTerrain
     if spec.terrain:
         model, sigma, seed, max_step = spec.terrain
         terrain = RoughTerrain(sigma, seed, model, max_step)

@@ -114,7 +114,7 @@ class _Cell:
         return self.stopped and self.fine is not None and all(H in self.outcomes for H in self.fine)
 
     def row(self) -> tuple[float, list[float]]:
-        ok = self.coarse_ok + [H for H in self.fine if self.outcomes[H]]
+        ok = self.coarse_ok + [H for H in self.fine or () if self.outcomes[H]]
         best = max(ok, key=abs) if ok else 0.0
         gaps = sorted((H for H in self.coarse_fail if abs(H) < abs(best)), key=abs)
         return best, gaps

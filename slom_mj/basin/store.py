@@ -6,6 +6,7 @@ from __future__ import annotations
 import json
 import os
 import sys
+from typing import Any, BinaryIO
 
 from .. import __version__
 from ..cli import CLIError
@@ -20,7 +21,7 @@ def _lock(fh) -> None:
     except ImportError:  # pragma: no cover - Windows
         import msvcrt
         fh.seek(0)
-        msvcrt.locking(fh.fileno(), msvcrt.LK_NBLCK, 1)
+        msvcrt.locking(fh.fileno(), msvcrt.LK_NBLCK, 1)  # type: ignore[attr-defined]
         return
     fcntl.flock(fh.fileno(), fcntl.LOCK_EX | fcntl.LOCK_NB)
 
@@ -36,11 +37,12 @@ class Store:
 
     def __init__(self, path: str | None, config: dict, any_version: bool = False, warn=None,
                  kind: str = "basin", valid=None):
-        self.path, self.records, self.config = path, {}, config
+        self.records: dict[str, dict] = {}
+        self.path, self.config = path, config
         # a line is a record when it has a key and passes `valid` (basin: a converged flag)
         self.kind, self.valid = kind, valid or (lambda rec: isinstance(rec.get("converged"), bool))
         self.warn = warn or (lambda text: print(f"{kind}: warning: {text}", file=sys.stderr))
-        self._fh = None
+        self._fh: BinaryIO | None = None
         if path is None:
             return
         try:
@@ -68,7 +70,8 @@ class Store:
             raise
 
     def _load(self, data: bytes, any_version: bool) -> None:
-        path = self.path
+        path, fh = self.path, self._fh
+        assert fh is not None
         complete = data.rfind(b"\n") + 1
         lines = data[:complete].split(b"\n")[:-1]
         head = _json_line(lines[0] if lines else data)
@@ -80,7 +83,9 @@ class Store:
             raise CLIError(f"--out {path!r} holds runs of a different configuration "
                            f"({head[f'{kind}_config']}); use another file")
         versions = {head.get("version")}
-        records, skipped, where = {}, 0, {}
+        records: dict[str, dict] = {}
+        where: dict[str, int] = {}
+        skipped = 0
         for n, line in enumerate(lines[1:], start=2):
             rec = _json_line(line)
             if not (isinstance(rec, dict) and isinstance(rec.get("key"), str) and self.valid(rec)):
@@ -102,18 +107,20 @@ class Store:
                            f"(this is {__version__}); use another file, or --any-version to reuse them")
         self.records = records
         if not lines:            # the header alone, its newline not yet written
-            self._fh.write(b"\n")
+            fh.write(b"\n")
         elif complete < len(data):
-            self._fh.truncate(complete)
+            fh.truncate(complete)
             self.warn(f"{path}: cut off a torn last line ({len(data) - complete} bytes, a run "
                       "interrupted in mid-write; it is run again)")
         if skipped:
             self.warn(f"{path}: skipped {skipped} line(s) that are not run records")
 
     def _append(self, obj: dict) -> None:
-        self._fh.write((json.dumps(obj) + "\n").encode())
-        self._fh.flush()
-        os.fsync(self._fh.fileno())
+        fh = self._fh
+        assert fh is not None, "a store without a file appends nothing"
+        fh.write((json.dumps(obj) + "\n").encode())
+        fh.flush()
+        os.fsync(fh.fileno())
 
     def add(self, rec: dict) -> None:
         """Write the record, then count it: an interrupt in between leaves the file with one
@@ -184,7 +191,8 @@ class Progress:
     updates often; in a log (CI, a file) every 15 s, so the log stays short."""
 
     def __init__(self, enabled: bool, what: str = "runs"):
-        self.enabled, self.what, self.bar = enabled, what, None
+        self.enabled, self.what = enabled, what
+        self.bar: Any = None
 
     def tick(self, pending: int) -> None:
         if not self.enabled:

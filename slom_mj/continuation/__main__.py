@@ -83,7 +83,7 @@ def main(argv=None) -> int:
         lo, hi = parse_span(args.range) if args.range else (None, None)
         found = {e: branch(e, param, lo, hi, base=base, ds=args.ds) for e in engines}
         family = found[args.engine][0]
-        lo, hi = (lo, hi) if args.range else default_range(family)
+        lo, hi = (lo, hi) if lo is not None and hi is not None else default_range(family)
         if args.png is not None:
             write_png(args.png, family, {e: br for e, (_, br) in found.items()})
     if args.json:

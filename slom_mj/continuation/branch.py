@@ -211,7 +211,8 @@ def _special_points(tr: _Tracer, points: list[Point], xtol: float) -> list[Speci
         for kind in TESTS:
             if kind not in ta or kind not in tb or not ta[kind] * tb[kind] < 0:
                 continue
-            if kind == "controllability" and min(a.controllability_rank, b.controllability_rank) < len(a.x):
+            ra, rb = a.controllability_rank, b.controllability_rank
+            if kind == "controllability" and ra is not None and rb is not None and min(ra, rb) < len(a.x):
                 continue      # the sign of a determinant that is already zero: rounding
             sp = _refine(tr, a, b, kind, xtol)
             if sp is not None:

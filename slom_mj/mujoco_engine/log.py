@@ -25,13 +25,10 @@ class StrideLog:
         self.penetration = 0.0
         self.impact_steps = 0
         self.constraint_rows: dict = {}
-        self.rec = [] if trajectory else None
+        self.recording = bool(trajectory)    # whether the samples are kept (self.rec)
+        self.rec: list = []
         self.extra: dict = {}
         dev.steps_taken = 0
-
-    @property
-    def recording(self) -> bool:
-        return self.rec is not None
 
     def step(self, label: str) -> None:
         dev = self.dev
@@ -40,14 +37,14 @@ class StrideLog:
         dev.steps_taken += 1
         if d.nefc > self.constraint_rows.get(label, 0):
             self.constraint_rows[label] = int(d.nefc)
-        if self.rec is not None:
+        if self.recording:
             self.rec.append((d.time, d.qpos.copy(), d.qvel + 0.5 * dev.dt * d.qacc, label))
 
     def steps(self, n: int, label: str) -> None:
         dev = self.dev
         if n <= 0:
             return
-        if self.rec is None:
+        if not self.recording:
             mujoco.mj_step(dev.model, dev.data, nstep=n)
             dev.steps_taken += n
         else:

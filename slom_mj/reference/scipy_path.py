@@ -10,6 +10,7 @@ direction (touchdown, the stop l = L_to, the foot lifting, the leg falling); see
 from __future__ import annotations
 
 import math
+from typing import Callable
 
 import numpy as np
 
@@ -138,8 +139,10 @@ class ScipyPath:
             cuts = [t2, t2 + T2]
         for a, b in zip(cuts[:-1], cuts[1:]):
             mid = 0.5 * (a + b)
-            seg_tau = (lambda t, m=mid: tau * torque_shape(p.torque_profile, (m - t2) / T2)) \
-                if p.torque_profile == "square" else tau_t
+            seg_tau: Callable[[float], float] = tau_t
+            if p.torque_profile == "square":
+                def seg_tau(t: float, m: float = mid) -> float:     # the half-period's sign
+                    return tau * torque_shape(p.torque_profile, (m - t2) / T2)
             ev2 = _event(foot_height(lambda t: leg2(t)[0], yg0 - 1e-9), -1)
             sol = self._flight(y, a, b - a, leg2, seg_tau, [ev2], traj, "flight2", w_r_t)
             if sol.status == -1:
@@ -164,7 +167,7 @@ class ScipyPath:
     def drop(self, q, qd, landing_height: float = 0.0, trajectory: bool = False) -> StrideResult:
         """The in-place drop (the arguments already checked by the engine)."""
         y = np.array([q[0], q[1], q[3], qd[0], qd[1], qd[3]], dtype=float)
-        traj = [] if trajectory else None
+        traj: list | None = [] if trajectory else None
         return self._land_and_stance(y, 0.0, float(q[2]), landing_height, 0.0, traj, {}, {}, {})
 
     def _land_and_stance(self, y, t3, L_d, H, w_r, traj, times, energies, kw):

@@ -124,7 +124,7 @@ def build_report(out: str, engines=ENGINES, resolution: float = 0.001, workers: 
 
 def _versions() -> dict:
     import importlib.metadata as md
-    out = {}
+    out: dict[str, str | None] = {}
     for name in ("mujoco", "numpy", "scipy", "control", "numba"):
         try:
             out[name] = md.version(name)

@@ -19,7 +19,7 @@ def chapter2(engines, quick: bool) -> Section:
     ds_values = sorted(thesis.FIXED_POINTS)
     if quick:
         ds_values = ds_values[::7]
-    sweeps = {e: {} for e in engines}
+    sweeps: dict[str, dict] = {e: {} for e in engines}
     for e in engines:
         for ds in ds_values:   # each from the thesis's point: a failure stays one row's
             try:

@@ -295,7 +295,7 @@ def result(info: np.ndarray, rows: np.ndarray, trajectory: bool) -> StrideResult
     times = {k: float(info[i]) for k, i in (
         ("flight1", I_T1), ("flight2", I_T2), ("flight3", I_T3),
         ("stance", I_TST)) if present(i)}
-    kw = dict(phase_times=times, energies=energies)
+    kw: dict[str, object] = dict(phase_times=times, energies=energies)
     if present(I_WR_PEAK):
         kw["w_r_peak"] = float(info[I_WR_PEAK])
     if present(I_FOOT_H):
@@ -306,7 +306,7 @@ def result(info: np.ndarray, rows: np.ndarray, trajectory: bool) -> StrideResult
     t_end = float(info[I_T_END])
     if status == OK:
         n = info[I_NEXT:I_NEXT + 6]
-        out = StrideResult(status=OK, state=State(*(float(v) for v in n)), t_end=t_end, **kw)
+        out = StrideResult(status=OK, state=State(*(float(v) for v in n)), t_end=t_end, **kw)  # type: ignore[arg-type]
     else:
         out = failure(status, t_end, _detail(info), **kw)
     if present(I_LAND_Q):
