@@ -139,10 +139,9 @@ class ScipyPath:
             cuts = [t2, t2 + T2]
         for a, b in zip(cuts[:-1], cuts[1:]):
             mid = 0.5 * (a + b)
-            seg_tau: Callable[[float], float] = tau_t
-            if p.torque_profile == "square":
-                def seg_tau(t: float, m: float = mid) -> float:     # the half-period's sign
-                    return tau * torque_shape(p.torque_profile, (m - t2) / T2)
+            def half_period(t: float, m: float = mid) -> float:     # the square wave's sign here
+                return tau * torque_shape(p.torque_profile, (m - t2) / T2)
+            seg_tau: Callable[[float], float] = half_period if p.torque_profile == "square" else tau_t
             ev2 = _event(foot_height(lambda t: leg2(t)[0], yg0 - 1e-9), -1)
             sol = self._flight(y, a, b - a, leg2, seg_tau, [ev2], traj, "flight2", w_r_t)
             if sol.status == -1:
