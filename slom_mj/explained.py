@@ -115,12 +115,18 @@ OPEN: dict[str, Open] = {
         "wheel-optimal 0.278 m (0.29), wheel-dsmc-sat 0.245 m (0.29; its printed K, phi of 4.5: "
         "with K, phi by (3.43) from the computed gamma, wheel-dsmc-sat-deadbeat, it reaches 0.301 "
         "m), dual-dsmc-gao 0.256 m (0.30), dual-dsmc-sat 0.254 m (0.29).  Under the converge "
-        "criterion they all reach the geometric limit (0.344 m), so the edge is where an input "
-        "first reaches its limit (the rotor's 4 N m or 1080 rpm, or the retraction's 0 m).  "
-        "Ruled out: the engine for the chapter 5 laws (MuJoCo gives dual-dsmc-gao 0.256 m, the "
-        "same).  Not examined here: which limit ends each run first, and the thesis's own "
-        "foot height at the end of phase 2 ('about 0.335 m', 1 cm below this project's), "
-        "which moves where the retraction's schedule puts the landing."),
+        "criterion they all reach the geometric limit (0.344 m).  Which limit sets the "
+        "no-saturation edge, measured one millimetre beyond it: in all five the rotor's speed "
+        "limit, 1080 rpm (Table 4.2's gearhead output speed), within the first 3-18 hops; no "
+        "input clips (the torque stays below 4 N m).  The rotor's peak speed grows by about "
+        "10 rad/s a centimetre of step (wheel-lqr UAN: 98.3 rad/s at 0.29 m, 108.2 at 0.30 m, "
+        "113.4 at 0.305 m).  Ruled out: the engine for the chapter 5 laws (MuJoCo gives "
+        "dual-dsmc-gao 0.256 m, the same); the rotor's speed relative to the body instead of "
+        "its absolute speed (0.2 rad/s apart: 0.2 mm of basin); and any one speed limit, since "
+        "the thesis's numbers lie on both sides of this project's (wheel-lqr 0.29 below 0.304 "
+        "m, wheel-optimal 0.29 above 0.278 m).  Not examined: the thesis's own foot height at "
+        "the end of phase 2 ('about 0.335 m', 1 cm below this project's), which moves where "
+        "the retraction's schedule puts the landing."),
     "ch4_ch5_down_steps": Open(
         ("wheel-dsmc-gao, DAN", "wheel-dsmc-sat, DAN", "wheel-dsmc-sat, DUTN", "dual-pole-thesis, DAN",
          "dual-pole-thesis, DUTN", "dual-dsmc-gao, DAN", "dual-dsmc-gao, DUTN", "dual-dsmc-sat, DAN",
@@ -131,8 +137,13 @@ OPEN: dict[str, Open] = {
         "(-0.50 / -0.81), dual-pole-thesis -0.859 / -0.859 m (-0.80 / -0.75), dual-dsmc-gao "
         "-0.872 / -0.872 m (-0.85 / -0.54), dual-dsmc-sat -0.836 / -0.824 m (-0.81 / -0.50); "
         "MuJoCo gives the same DAN edges where checked (dual-dsmc-sat -0.836 m).  The "
-        "laws' printed design data are used throughout.  Not yet examined: the landing's "
-        "friction (these engines land without slip, as the thesis assumes, while a hard "
-        "landing below about -0.45 m needs a friction ratio |P_x / P_y| near 2 or more, which "
-        "Params.mu can bound)."),
+        "laws' printed design data are used throughout.  Which limit sets the edge, measured "
+        "one millimetre beyond it: the rotor's 1080 rpm for the sliding-mode laws, in the "
+        "first stride after the landing for most (hop 1), and for dual-pole-thesis the "
+        "retraction clipping at 0 m at hop 1; no run falls.  Ruled out: a limit of the first "
+        "landing itself, such as its friction (these engines land without slip, as the thesis "
+        "assumes; the hardest landings need a friction ratio |P_x / P_y| of 1.8-2.4): a DAN "
+        "and a DUTN step of one height begin with the same landing, and the thesis prints "
+        "-0.50 and -0.81 m for wheel-dsmc-sat's, -0.85 and -0.54 m for dual-dsmc-gao's, where "
+        "this project's edges are alike (-0.853 / -0.853, -0.872 / -0.872 m)."),
 }
