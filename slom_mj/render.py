@@ -14,8 +14,10 @@ Tool::
                              [--fps 30] [--size 640x480] [--out out/hops.mp4] [--gif]
 
 Without --controller: the open-loop fixed point (Fig. 2.19), Delta s = 0.05 m every hop.
-The camera follows the hopper; the ground of each landing is drawn at its height, with a
-10 cm scale; a caption gives the hop, the run and the time.  The tool picks MUJOCO_GL=egl
+A still side camera frames the whole sequence at its true scale (--camera follow tracks the
+body instead); the ground of each landing is drawn at its height, with a 10 cm scale and
+the body's path traced; a caption gives the hop, the run, the state and the time.
+--compare ENGINE draws the same run on a second engine beside it.  The tool picks MUJOCO_GL=egl
 when it is unset and falls back to osmesa (with a message) when EGL is not available.
 """
 from __future__ import annotations
@@ -28,10 +30,11 @@ import sys
 import numpy as np
 
 from .cli import CLIError, Parser, check_output_file, negative_values, user_errors
+from .engines import ENGINE_CHOICES
 from .params import Params
 from .errors import InputError
-from .scene import (SCALE_M, add_sequence_arguments, caption,  # noqa: F401  (the viewer's too)
-                    check_sequence_arguments, scene_spec)
+from .scene import (CAMERAS, SCALE_M, TRACE_DT, add_sequence_arguments, add_trace,  # noqa: F401
+                    caption, check_sequence_arguments, scene_spec, side_camera)
 from .video import ffmpeg_exe, read_frames, show, write_video
 
 __all__ = ["RenderError", "ffmpeg_exe", "main", "read_frames", "render", "run", "scene_spec", "show",
@@ -139,7 +142,7 @@ def make_renderer(model, width: int, height: int):
 
 
 def render(obj, width: int = 640, height: int = 480, fps: float = 30.0, label: str = "",
-           params: Params | None = None) -> list[np.ndarray]:
+           params: Params | None = None, camera: str = "side", trace: bool = True) -> list[np.ndarray]:
     """Frames (height x width x 3, uint8) of a hop sequence, `fps` a second of its time.
 
     Parameters
@@ -154,6 +157,14 @@ def render(obj, width: int = 640, height: int = 480, fps: float = 30.0, label: s
         Caption text beside the hop number and the time.
     params : Params
         The hopper drawn (default: the nominal one).
+    camera : str
+        ``"side"`` (default): a still side view framing the whole sequence at its true scale
+        (the ground stays still); ``"follow"``: a camera that tracks the body.
+    trace : bool
+        Draw the body's path so far (default True).
+
+    Each frame's caption gives the hop, the label, the landing height and the state at the
+    hop's standard position, x = [theta, ldot, thetadot].
 
     Raises
     ------
@@ -164,6 +175,8 @@ def render(obj, width: int = 640, height: int = 480, fps: float = 30.0, label: s
     from .mujoco_engine import Coordinates
     params = params or Params()
     check_fps(fps, "fps")
+    if camera not in CAMERAS:
+        raise InputError(f"camera={camera!r}: choose one of {', '.join(CAMERAS)}")
     for name, v, most in (("width", width, MAX_SIZE[0]), ("height", height, MAX_SIZE[1])):
         if isinstance(v, bool) or not isinstance(v, (int, np.integer)) or not 1 <= v <= most:
             raise InputError(f"{name}={v!r}: must be a whole number of pixels in [1, {most}] (the "
@@ -185,20 +198,40 @@ def render(obj, width: int = 640, height: int = 480, fps: float = 30.0, label: s
     rel = traj.w_r - traj.qd[:, 3]
     angle = np.concatenate([[0.0], np.cumsum(0.5 * (rel[1:] + rel[:-1]) * np.diff(traj.t))])
     frames = []
-    cam = model.camera("track").id
+    cam = (side_camera(traj, ground, width, height, float(model.vis.global_.fovy)) if camera == "side"
+           else model.camera("track").id)
+    path = np.column_stack([traj.q[:, 0], np.zeros(traj.t.size), traj.q[:, 1]])   # the body's CG
+    starts = np.searchsorted(hop, np.arange(int(hop[-1]) + 1))     # each hop's standard position
+    dots = np.unique(np.searchsorted(traj.t, np.arange(traj.t[0], traj.t[-1], TRACE_DT)))
     for t in np.arange(traj.t[0], traj.t[-1], 1.0 / fps):
         i = min(int(np.searchsorted(traj.t, t)), traj.t.size - 1)
         data.qpos[:], _ = coords.to_mujoco(traj.q[i], traj.qd[i], traj.w_r[i], rotor_angle=angle[i])
         mujoco.mj_forward(model, data)
         renderer.update_scene(data, camera=cam)
-        H = ground[min(int(hop[i]), len(ground) - 1)]
-        frames.append(caption(renderer.render(), f"hop {int(hop[i]) + 1}  {label}  ground {H:+.3f} m  "
-                                                 f"(bar {SCALE_M * 100:.0f} cm)  t = {t:5.2f} s"))
+        if trace:
+            add_trace(renderer.scene, path[dots[dots <= i]])
+        k = int(hop[i])
+        H = ground[min(k, len(ground) - 1)]
+        # the last standard position reached: the end of the hop before (just before its
+        # take-off, where x = [theta, ldot, thetadot] is read); none yet in the first hop
+        s = starts[k] - 1
+        state = f"x({k}) = [{traj.q[s, 3]:.3f}, {traj.qd[s, 2]:.3f}, {traj.qd[s, 3]:+.3f}]" if s >= 0 else ""
+        frames.append(caption(renderer.render(), f"hop {k + 1}  {label}  ground {H:+.3f} m  {state}  "
+                                                 f"t = {t:5.2f} s  (bar {SCALE_M * 100:.0f} cm)"))
     renderer.close()
     return frames
 
 
 # --- the tool ----------------------------------------------------------------------------------
+
+def side_by_side(left: list[np.ndarray], right: list[np.ndarray]) -> list[np.ndarray]:
+    """Two renders as one, left and right on one clock (the shorter holds its last frame)."""
+    if not left or not right:
+        raise InputError("side_by_side: both renders need at least one frame")
+    n = max(len(left), len(right))
+    pad = lambda f: list(f) + [f[-1]] * (n - len(f))  # noqa: E731
+    return [np.hstack([a, b]) for a, b in zip(pad(left), pad(right))]
+
 
 def check_fps(fps, what: str = "fps") -> float:
     """A frame rate: a number in FPS_RANGE (ValueError naming `what` otherwise)."""
@@ -240,6 +273,13 @@ def main(argv=None) -> int:
     ap.add_argument("--size", default="640x480", help="WIDTHxHEIGHT in pixels (at most 1280x960)")
     ap.add_argument("--out", default=None, help="output file (default out/hops.mp4, or .gif with --gif)")
     ap.add_argument("--gif", action="store_true", help="write a GIF instead of an mp4")
+    ap.add_argument("--camera", default="side", choices=CAMERAS,
+                    help="side: a still view framing the whole run at its true scale (default); "
+                         "follow: a camera that tracks the body")
+    ap.add_argument("--no-trace", action="store_true", help="do not draw the body's path")
+    ap.add_argument("--compare", default=None, metavar="ENGINE", choices=ENGINE_CHOICES,
+                    help="the same run on a second engine, drawn beside the first (each half "
+                         "--size wide)")
     args = ap.parse_args(negative_values(argv))
     with user_errors(ap.prog):
         params = check_sequence_arguments(args)
@@ -256,7 +296,18 @@ def main(argv=None) -> int:
                 return 0   # not reached: the tool has re-run itself on OSMesa
             raise CLIError(str(exc)) from None
         result, label = simulate(args.hops, args.controller, args.disturbance, args.height, params, args.engine)
-        frames = render(result, width, height, args.fps, label, params)
+        draw = dict(fps=args.fps, params=params, camera=args.camera, trace=not args.no_trace)
+        if args.compare is None:
+            frames = render(result, width, height, label=label, **draw)
+        else:
+            other, other_label = simulate(args.hops, args.controller, args.disturbance, args.height, params,
+                                          args.compare)
+            def named(text, engine):
+                return text if engine in text else f"{text}, {engine}"
+            frames = side_by_side(render(result, width // 2, height, label=named(label, args.engine), **draw),
+                                  render(other, width // 2, height, label=named(other_label, args.compare),
+                                         **draw))
+            width = 2 * (width // 2)
         write_video(out, frames, args.fps, gif=args.gif or out.endswith(".gif"))
     print(f"wrote {out}: {len(frames)} frames, {width}x{height}, {args.fps:g} fps "
           f"({os.environ.get('MUJOCO_GL')})")

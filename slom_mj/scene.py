@@ -3,6 +3,8 @@ its landing height (the collision terrain hidden), a 10 cm scale bar, the captio
 arguments that say which hop sequence the render tool and the viewer simulate."""
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from .cli import (CLIError, add_list_controllers, add_params, controller_help, params_from)
@@ -55,12 +57,58 @@ def scene_spec(params: Params, ground, feet):
     return spec
 
 
+CAMERAS = ("side", "follow")   # a still side view framing the whole sequence; the body-tracking one
+TRACE_DT = 0.01                # s between the points of the body's traced path
+TRACE_MAX = 3000               # points of the traced path at most (the scene's geoms)
+
+
+def side_camera(traj, ground, width: int, height: int, fovy_deg: float):
+    """A still camera from the side (looking along +y) that frames the whole sequence at its
+    true scale: every body position, each ground's height and a margin, so the ground stays
+    still and a step is as big as it is."""
+    import mujoco
+    # the body's CG, its foot (about 0.65 m behind and below it) and the scale bar
+    x = np.concatenate([traj.q[:, 0], traj.q[:, 0] - 0.7, [traj.q[0, 0] - 0.6]])
+    z_lo = min(min(ground), 0.0) - 0.05
+    z_hi = float(np.max(traj.q[:, 1])) + 0.35                       # the body's top above its CG
+    half_w, half_h = 0.5 * np.ptp(x) + 0.35, 0.5 * (z_hi - z_lo) + 0.05
+    tan = math.tan(math.radians(fovy_deg) / 2)
+    cam = mujoco.MjvCamera()
+    cam.type = mujoco.mjtCamera.mjCAMERA_FREE
+    cam.lookat[:] = [0.5 * (x.min() + x.max()), 0.0, 0.5 * (z_lo + z_hi)]
+    cam.distance = max(half_h / tan, half_w / (tan * width / height))
+    cam.azimuth, cam.elevation = 90.0, 0.0
+    return cam
+
+
+def add_trace(scene, points: np.ndarray, rgba=(0.9, 0.2, 0.1, 1.0)) -> None:
+    """The body's path so far: small spheres at `points` (N x 3, world), as many as the
+    scene has room for."""
+    import mujoco
+    room = scene.maxgeom - scene.ngeom
+    for p in points[-min(room, TRACE_MAX):]:
+        mujoco.mjv_initGeom(scene.geoms[scene.ngeom], mujoco.mjtGeom.mjGEOM_SPHERE,
+                            np.array([0.006, 0.0, 0.0]), np.asarray(p, dtype=float), np.eye(3).ravel(),
+                            np.asarray(rgba, dtype=np.float32))
+        scene.ngeom += 1
+
+
 def caption(img: np.ndarray, text: str) -> np.ndarray:
+    """The text in a black band at the top, on two lines at most (it breaks at double
+    spaces, between its parts; what a narrow frame has no room for is left out)."""
     from PIL import Image, ImageDraw
     im = Image.fromarray(img)
     draw = ImageDraw.Draw(im)
-    draw.rectangle([0, 0, im.width, 18], fill=(0, 0, 0))
-    draw.text((6, 3), text, fill=(255, 255, 255))
+    lines: list[str] = []
+    for part in text.split("  "):
+        if lines and draw.textlength(f"{lines[-1]}  {part}") <= im.width - 12:
+            lines[-1] = f"{lines[-1]}  {part}"
+        else:
+            lines.append(part)
+    lines = lines[:2]
+    draw.rectangle([0, 0, im.width, 4 + 13 * len(lines)], fill=(0, 0, 0))
+    for j, line in enumerate(lines):
+        draw.text((6, 3 + 13 * j), line, fill=(255, 255, 255))
     return np.asarray(im)
 
 
