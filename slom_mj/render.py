@@ -14,10 +14,10 @@ Tool::
                              [--fps 30] [--size 640x480] [--out out/hops.mp4] [--gif]
 
 Without --controller: the open-loop fixed point (Fig. 2.19), Delta s = 0.05 m every hop.
-A still side camera frames the whole sequence at its true scale (--camera follow tracks the
-body instead); the ground of each landing is drawn at its height, with a 10 cm scale and
-the body's path traced; a caption gives the hop, the run, the state and the time.
---compare ENGINE draws the same run on a second engine beside it.  The tool picks MUJOCO_GL=egl
+A still side camera frames the whole run at its true scale (--camera follow tracks the body);
+each landing's ground is drawn at its height, with a 10 cm scale and the body's path traced;
+a caption gives the hop, the run, the state and the time; --compare ENGINE adds a second
+engine's run beside it.  The tool picks MUJOCO_GL=egl
 when it is unset and falls back to osmesa (with a message) when EGL is not available.
 """
 from __future__ import annotations
@@ -34,7 +34,7 @@ from .engines import ENGINE_CHOICES
 from .params import Params
 from .errors import InputError
 from .scene import (CAMERAS, SCALE_M, TRACE_DT, add_sequence_arguments, add_trace,  # noqa: F401
-                    caption, check_sequence_arguments, scene_spec, side_camera)
+                    caption, check_sequence_arguments, scene_spec, side_camera, simulate)
 from .video import ffmpeg_exe, read_frames, show, write_video
 
 __all__ = ["RenderError", "ffmpeg_exe", "main", "read_frames", "render", "run", "scene_spec", "show",
@@ -86,41 +86,6 @@ def _sequence(obj):
     ground = [g if math.isfinite(g) else ground[k - 1] if k else 0.0 for k, g in enumerate(ground)]
     traj, hop = Trajectory.chain(trajs, [tr.t[-1] for tr in trajs])
     return traj, hop, ground, feet
-
-
-def simulate(hops: int, controller: str | None, disturbance: str, height: float, params: Params,
-             engine: str = "mujoco"):
-    """The tool's run on `engine` (default the MuJoCo engine): the open-loop fixed point,
-    or the named controller (designed on that engine) for all `hops` hops; returns
-    (result, caption label)."""
-    from .terrain import Terrain
-    terrain = Terrain(disturbance, height)
-    if controller is None:
-        from .analysis import nominal_fixed_point
-        from .closed_loop import open_loop
-        # the fixed point of the no-slip map (friction bounds the rigid map's domain, it
-        # changes nothing inside it), run on the plant with its friction
-        design, fp = nominal_fixed_point(engine, params.replace(mu=math.inf))
-        rmap = plant_map(design, params)
-        return open_loop(rmap, fp.x, fp.u, hops, terrain), f"open loop, fixed point (Delta s = 0.05 m), {engine}"
-    from .closed_loop import run
-    from .controllers import PLANT_INPUTS, build, design_model
-    plant, design = design_model(engine, params, PLANT_INPUTS[controller])
-    c = build(controller, engine, params).at_setpoint(plant.x_bar, plant.u_bar)
-    res = run(plant_map(design, params), c, plant.x_bar, terrain, max_hops=hops, trajectory=True,
-              until_converged=False)
-    return res, f"{controller}, {disturbance} step {height:+.3f} m" + ("" if engine == "mujoco" else f", {engine}")
-
-
-def plant_map(design_map, params: Params):
-    """The return map the hops run on: the design map's inputs over an engine with the
-    plant's own parameters, its friction (Params.mu) among them (the design map is the
-    no-slip one)."""
-    from .analysis import ReturnMap
-    from .engines import make_engine
-    if design_map.engine.params == params:
-        return design_map
-    return ReturnMap(make_engine(design_map.engine.name, params), design_map.inputs, design_map.nominal)
 
 
 def make_renderer(model, width: int, height: int):
