@@ -1,4 +1,5 @@
 """Offscreen rendering on a machine without a GPU, the figures, and their bad input."""
+import json
 import os
 import subprocess
 import sys
@@ -86,29 +87,42 @@ def test_the_side_camera_keeps_the_ground_still_and_the_path_is_traced():
     """render(camera="side"), the default: one still camera frames the whole run, so the
     ground (a 3 cm step up, its edge a colour boundary) is the same pixels in the first and
     the last frame, where the following camera moves it; the traced path adds red dots; two
-    renders side by side make one frame twice as wide; a bad camera is one InputError."""
-    os.environ.setdefault("MUJOCO_GL", "egl")
-    from slom_mj import Terrain, build_controller, nominal_fixed_point, run
-    from slom_mj.errors import InputError
-    from slom_mj.render import render, side_by_side
-    rmap, fp = nominal_fixed_point("reference")
-    res = run(rmap, build_controller("lqr"), fp.x, Terrain("UAN", 0.03), max_hops=3,
-              until_converged=False, trajectory=True)
-    side = render(res, 200, 150, fps=5)
-    follow = render(res, 200, 150, fps=5, camera="follow")
-    bare = render(res, 200, 150, fps=5, trace=False)
-    ground = slice(145, 150)                     # the bottom rows: the ground alone (no shadow)
-    assert np.array_equal(side[0][ground], side[-1][ground])
-    assert not np.array_equal(follow[0][ground], follow[-1][ground])
-
-    def red(f):
-        f = f[40:].astype(int)
-        return int(np.sum((f[..., 0] > 180) & (f[..., 1] < 90) & (f[..., 2] < 80)))
-    assert red(side[-1]) > red(bare[-1]) + 20     # the dots of three hops' path
-    both = side_by_side(side, follow[:3])
-    assert len(both) == len(side) and both[0].shape == (150, 400, 3)
-    with pytest.raises(InputError, match="camera='top': choose one of side, follow"):
-        render(res, 200, 150, fps=5, camera="top")
+    renders side by side make one frame twice as wide; a bad camera is one InputError.  (In
+    a process of its own: MUJOCO_GL must be set before MuJoCo is first imported.)"""
+    code = """
+import json
+import numpy as np
+from slom_mj import Terrain, build_controller, nominal_fixed_point, run
+from slom_mj.errors import InputError
+from slom_mj.render import render, side_by_side
+rmap, fp = nominal_fixed_point("reference")
+res = run(rmap, build_controller("lqr"), fp.x, Terrain("UAN", 0.03), max_hops=3,
+          until_converged=False, trajectory=True)
+side = render(res, 200, 150, fps=5)
+follow = render(res, 200, 150, fps=5, camera="follow")
+bare = render(res, 200, 150, fps=5, trace=False)
+ground = slice(145, 150)                      # the bottom rows: the ground alone (no shadow)
+def red(f):
+    f = f[40:].astype(int)
+    return int(np.sum((f[..., 0] > 180) & (f[..., 1] < 90) & (f[..., 2] < 80)))
+both = side_by_side(side, follow[:3])
+try:
+    render(res, 200, 150, fps=5, camera="top")
+    bad = None
+except InputError as exc:
+    bad = str(exc)
+print(json.dumps(dict(side_still=bool(np.array_equal(side[0][ground], side[-1][ground])),
+                      follow_still=bool(np.array_equal(follow[0][ground], follow[-1][ground])),
+                      red_traced=red(side[-1]), red_bare=red(bare[-1]), n=len(side), n_both=len(both),
+                      shape=list(both[0].shape), bad=bad)))
+"""
+    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=300, env=ENV)
+    assert r.returncode == 0, r.stderr
+    out = json.loads(r.stdout.strip().splitlines()[-1])
+    assert out["side_still"] and not out["follow_still"]
+    assert out["red_traced"] > out["red_bare"] + 20      # the dots of three hops' path
+    assert out["n_both"] == out["n"] and out["shape"] == [150, 400, 3]
+    assert out["bad"] == "camera='top': choose one of side, follow"
 
 
 def test_compare_draws_two_engines_side_by_side(tmp_path):
