@@ -57,9 +57,15 @@ class ReturnMap:
 
     def __init__(self, engine: Engine, inputs: tuple[str, ...] = ("ds",),
                  nominal: Inputs = Inputs(ds=0.05, tau=0.0)):
+        if not callable(getattr(engine, "stride", None)) or not isinstance(getattr(engine, "params", None), Params):
+            raise InputError(f"engine={engine!r}: must be an engine (slom_mj.make_engine('reference'), ...)")
+        if isinstance(inputs, str) or not isinstance(inputs, (tuple, list)):
+            raise InputError(f"inputs {inputs!r}: give a tuple of input names, e.g. ('ds',)")
         bad = [n for n in inputs if n not in INPUT_NAMES]
         if bad or not inputs:
             raise InputError(f"inputs {inputs!r}: each must be one of {INPUT_NAMES}")
+        if len(set(inputs)) < len(inputs):
+            raise InputError(f"inputs {tuple(inputs)!r}: name each input once")
         self.engine, self.inputs, self.nominal = engine, tuple(inputs), nominal
         self.n = 4 if "tau" in self.inputs else 3
         self.m = len(self.inputs)
@@ -73,7 +79,10 @@ class ReturnMap:
         return np.array([self.nominal.ds if n == "ds" else self.nominal.tau for n in self.inputs])
 
     def make_inputs(self, u) -> Inputs:
-        u = np.atleast_1d(np.asarray(u, dtype=float))
+        try:
+            u = np.atleast_1d(np.asarray(u, dtype=float))
+        except (TypeError, ValueError):
+            raise InputError(f"input vector {u!r}: expected {self.m} numbers ({', '.join(self.inputs)})") from None
         if u.size != self.m:
             raise InputError(f"input vector of length {u.size}: expected {self.m} ({', '.join(self.inputs)})")
         values = {"ds": self.nominal.ds, "tau": self.nominal.tau}
@@ -138,6 +147,9 @@ def nominal_fixed_point(engine: Engine | str, params: Params | None = None, inpu
         from .engines import make_engine
         eng: Engine = make_engine(engine, params)
     else:
+        if params is not None and params != getattr(engine, "params", None):
+            raise InputError("nominal_fixed_point(engine, params=...): an engine brings its own parameters; "
+                             "give params with an engine's name, or make the engine with them")
         eng = engine
     if not is_number(ds):
         raise InputError(f"ds={ds!r}: must be a number of metres")
@@ -183,6 +195,7 @@ def fixed_point(rmap: ReturnMap, u, x0=None, tol: float | None = None) -> FixedP
 
     With the rotor in the state (w_r), the fixed point has w_r = 0 and tau = 0: w_r is then
     held at 0 and only the first three components are searched."""
+    _check_map(rmap)
     u = _vector(u, rmap.m, "u")
     if tol is None:
         tol = getattr(rmap.engine, "fixed_point_tol", 1e-11)
@@ -193,21 +206,24 @@ def fixed_point(rmap: ReturnMap, u, x0=None, tol: float | None = None) -> FixedP
     ds = inputs.ds
     x0 = initial_guess(ds) if x0 is None else _vector(x0, (3, rmap.n), "x0")[:3]
     count = [0]
+    failed: list[str] = []     # why the strides outside the map's domain failed, the last one
 
     def F(x3):
         x = np.concatenate([x3, [0.0]]) if rmap.n == 4 else x3
         count[0] += 1
         try:
             return (x - rmap(x, u))[:3]
-        except (StrideFailed, StateError):
+        except (StrideFailed, StateError) as exc:
+            failed[:] = [str(exc)]
             return np.full(3, 1e3)  # outside the map's domain: push the solver back
 
     sol = optimize.root(F, x0, method="hybr", options=dict(xtol=1e-13))
     resid = float(np.max(np.abs(F(sol.x))))
     if not math.isfinite(resid) or resid > tol:
+        why = (f"; the stride fails there ({failed[0]})" if failed and resid >= 1e3 else "")
         raise FixedPointError(
             f"no fixed point found at u={u.tolist()}: residual {resid:.3g} (tolerance {tol:g}) "
-            f"after {count[0]} strides ({' '.join(str(sol.message).split())})", resid, sol.x)
+            f"after {count[0]} strides ({' '.join(str(sol.message).split())}){why}", resid, sol.x)
     x = np.concatenate([sol.x, [0.0]]) if rmap.n == 4 else sol.x
     return FixedPoint(x=x, u=u, residual=resid, evaluations=count[0])
 
@@ -282,6 +298,11 @@ def _band(given, default, n: int, floor: float, what: str, engine: str) -> np.nd
     return band
 
 
+def _check_map(rmap) -> None:
+    if not isinstance(rmap, ReturnMap):
+        raise InputError(f"rmap={rmap!r}: must be a ReturnMap (slom_mj.nominal_fixed_point(...) returns one)")
+
+
 def linearize(rmap: ReturnMap, x, u, dx=None, du=None) -> Linearization:
     """The linear deviational model Delta x(k+1) = A Delta x(k) + B Delta u(k) of (2.16),
     by central differences (2.19) of P about (x, u).
@@ -316,6 +337,7 @@ def linearize(rmap: ReturnMap, x, u, dx=None, du=None) -> Linearization:
     >>> round(float(max(abs(lin.eigenvalues))), 3)      # (2.20): lambda_1 = 4.8274 in the thesis
     4.826
     """
+    _check_map(rmap)
     x = _vector(x, rmap.n, "x")
     u = _vector(u, rmap.m, "u")
     ddx, ddu = default_band(rmap)
@@ -353,9 +375,11 @@ def fixed_point_sweep(engine: Engine | str, ds_values, params: Params | None = N
     there is one, in lambda_i_imag) and the controllability rank.  Each fixed point starts
     from the previous one."""
     rows, x0 = [], None
-    if is_number(ds_values):
-        raise InputError(f"ds_values={ds_values!r}: give a list of Delta s values (e.g. [{ds_values!r}])")
+    if is_number(ds_values) or isinstance(ds_values, str):
+        raise InputError(f"ds_values={ds_values!r}: give a list of Delta s values (e.g. [0.05])")
     for ds in ds_values:
+        if not is_number(ds):
+            raise InputError(f"ds_values: {ds!r} is not a number of metres")
         rmap, fp = nominal_fixed_point(engine, params, ds=float(ds), x0=x0)
         engine = rmap.engine
         lin = linearize(rmap, fp.x, fp.u)

@@ -18,8 +18,9 @@ from .params import parse_set
 _NEGATIVE = re.compile(r"^-(\d|\.\d|inf|nan)", re.IGNORECASE)
 
 
-class CLIError(Exception):
-    """A user error: printed as one line, exit status 2."""
+class CLIError(InputError):
+    """A user error worded for the command line (it names the flag): printed as one line,
+    exit status 2.  An InputError, so a library caller catches it with the rest."""
 
 
 class Parser(argparse.ArgumentParser):
@@ -197,6 +198,13 @@ def check_output_file(path: str, what: str, suffixes: tuple[str, ...] = (), stdo
     check_output_folder(folder, what)
     if not os.access(folder, os.W_OK) or (mode is not None and not os.access(path, os.W_OK)):
         raise CLIError(f"{what} {path!r} is not writable")
+    import tempfile
+    try:    # a file made and removed there: what the permission bits do not say (/proc, a full disk)
+        fd, probe = tempfile.mkstemp(dir=folder, prefix=".slom-probe-")
+        os.close(fd)
+        os.unlink(probe)
+    except OSError as exc:
+        raise CLIError(f"{what} {path!r}: cannot write a file in {folder!r} ({exc.strerror})") from None
     return path
 
 

@@ -21,7 +21,7 @@ import numpy as np
 from .analysis import ReturnMap
 from .errors import InputError
 from .hops import ClosedLoopResult, Hop, chain  # noqa: F401  (the records of a run, here for callers)
-from .stride import SimulationError, State, StrideResult, Trajectory, failure
+from .stride import STATE_NAMES, SimulationError, State, StrideResult, Trajectory, failure
 from .terrain import FLAT, RoughTerrain, Terrain
 
 CONVERGENCE_TOL = 1e-4
@@ -61,12 +61,18 @@ class Sensor:
     seed: int = 0
 
     def __post_init__(self):
-        bad = [v for v in self.noise if not (isinstance(v, (int, float)) and math.isfinite(v) and v >= 0)]
+        if not isinstance(self.noise, (tuple, list)):
+            raise InputError(f"sensor noise {self.noise!r}: give a tuple of up to 4 standard deviations "
+                             "(theta, ldot, thetadot, w_r), e.g. (0.001, 0.01, 0.01)")
+        bad = [v for v in self.noise if isinstance(v, bool)
+               or not (isinstance(v, (int, float)) and math.isfinite(v) and v >= 0)]
         if bad or len(self.noise) > 4:
             raise InputError(f"sensor noise {self.noise!r}: up to 4 standard deviations >= 0 "
                              "(theta, ldot, thetadot, w_r)")
-        if self.delay not in (0, 1):
+        if isinstance(self.delay, bool) or self.delay not in (0, 1):
             raise InputError(f"input delay {self.delay!r}: 0 or 1 hop")
+        if isinstance(self.seed, bool) or not isinstance(self.seed, (int, np.integer)) or self.seed < 0:
+            raise InputError(f"sensor seed={self.seed!r}: must be a whole number >= 0")
 
     def measure(self, x: np.ndarray, rng) -> np.ndarray:
         if not any(self.noise):
@@ -106,6 +112,16 @@ def _stride(rmap: ReturnMap, state, u, H: float, trajectory: bool) -> StrideResu
         return rmap.stride(state, u, landing_height=H, trajectory=trajectory)
     except SimulationError as exc:  # the simulation broke: the run ends, named
         return failure("simulation_error", math.nan, str(exc))
+
+
+def _state_vector(x, what: str) -> np.ndarray:
+    try:
+        v = np.asarray(x, dtype=float)
+    except (TypeError, ValueError):
+        raise InputError(f"{what}={x!r}: expected the state's numbers") from None
+    if v.ndim != 1 or not np.all(np.isfinite(v)):
+        raise InputError(f"{what}={np.asarray(x).tolist()!r}: must be a vector of finite numbers")
+    return v
 
 
 def gain_feedback(rmap: ReturnMap, K, x_bar):
@@ -185,16 +201,26 @@ def run(rmap: ReturnMap, controller, x_bar, terrain: Terrain | RoughTerrain = FL
     """
     check_run_arguments(max_hops, tol)
     _check_plant(rmap, terrain)
+    if not isinstance(sensor, Sensor):
+        raise InputError(f"sensor={sensor!r}: must be a Sensor (slom_mj.closed_loop.Sensor(noise=..., delay=...))")
+    if any(sensor.noise[rmap.n:]):
+        raise InputError(f"sensor noise {sensor.noise!r}: the plant's state has {rmap.n} entries "
+                         f"({', '.join(STATE_NAMES[: rmap.n])}); noise on more would be dropped")
     if isinstance(controller, (np.ndarray, list, tuple)):
         controller = gain_feedback(rmap, controller, x_bar)
     if not all(callable(getattr(controller, m, None)) for m in ("reset", "observe", "applied", "__call__")):
         raise InputError(f"controller={controller!r}: must be a controller (slom_mj.build_controller, "
                          "or a subclass of slom_mj.controllers.Controller) or a gain matrix K of "
                          "shape (inputs, states) for u = u_bar - K (x - x_bar)")
-    x_bar = np.asarray(x_bar, dtype=float)
-    x = x_bar.copy() if x0 is None else np.asarray(x0, dtype=float)
+    x_bar = _state_vector(x_bar, "x_bar")
+    x = x_bar.copy() if x0 is None else _state_vector(x0, "x0")
     if x.shape != x_bar.shape:
         raise InputError(f"initial state of length {x.size}: the plant's state has {x_bar.size}")
+    design = getattr(controller, "design", None)
+    if design is not None and tuple(design.inputs) != tuple(rmap.inputs):
+        raise InputError(f"controller {getattr(controller, 'name', '')!r} drives {tuple(design.inputs)!r}; "
+                         f"the plant's map has the inputs {tuple(rmap.inputs)!r} (make it with "
+                         f"nominal_fixed_point(..., inputs={tuple(design.inputs)!r}))")
     rng = np.random.default_rng(sensor.seed)
     pending = None                      # the delayed input
     x_meas = sensor.measure(x, rng)     # what the controller sees (x itself without noise)

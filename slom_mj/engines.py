@@ -59,6 +59,12 @@ def make_engine(name: str, params: Params | None = None, **options):
     if params is not None and not isinstance(params, Params):
         raise InputError(f"params={params!r}: must be a Params (slom_mj.Params(...), or parse_set)")
     params = params or Params()
+    if "backend" in options:
+        raise InputError("make_engine backend=...: the back-end is in the name: 'reference' (compiled) or "
+                         "'reference-scipy'")
+    if name == "mujoco" and "timeconst" in options:
+        raise InputError("make_engine('mujoco', timeconst=...): the rigid MuJoCo engine has no soft "
+                         "contact to tune; timeconst applies to 'mujoco-contact'")
     if name in ("reference", "reference-scipy"):
         from .reference import ReferenceEngine
         return ReferenceEngine(params, **options, backend="compiled" if name == "reference" else "scipy")

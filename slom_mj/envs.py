@@ -102,9 +102,16 @@ class HopperEnv(gymnasium.Env):
             raise InputError(f"HopperEnv.reset options {sorted(unknown)}: known are 'state' and 'terrain'")
         self._episode_terrain = _check_terrain(options.get("terrain", self.terrain), "HopperEnv.reset terrain")
         if "state" in options:
-            x = np.asarray(options["state"], dtype=float)
+            try:
+                x = np.asarray(options["state"], dtype=float)
+            except (TypeError, ValueError):
+                raise InputError(f"HopperEnv.reset state={options['state']!r}: expected "
+                                 f"{self.x_star.size} numbers") from None
             if x.shape != self.x_star.shape:
                 raise InputError(f"HopperEnv.reset state of shape {x.shape}: expected {self.x_star.shape}")
+            if not self.observation_space.contains(x):
+                raise InputError(f"HopperEnv.reset state={x.tolist()}: outside the observation space "
+                                 f"[{self.observation_space.low.tolist()}, {self.observation_space.high.tolist()}]")
         else:
             x = self.x_star.copy()
             x[:3] += self.init_noise * self.np_random.standard_normal(3)

@@ -34,9 +34,8 @@ def replacing(path: str, mode: str = "w", newline: str | None = None):
         yield sys.stdout
         sys.stdout.flush()
         return
-    folder = os.path.dirname(os.path.abspath(path))
-    if not os.path.isdir(folder):
-        raise InputError(f"replacing path={path!r}: its folder {folder!r} does not exist")
+    target = writable_target(path)
+    folder = os.path.dirname(target)
     fd, tmp = tempfile.mkstemp(dir=folder, prefix=f".{os.path.basename(path)}.", suffix=".tmp")
     try:
         with os.fdopen(fd, mode, newline=newline) as fh:
@@ -44,13 +43,35 @@ def replacing(path: str, mode: str = "w", newline: str | None = None):
             fh.flush()
             os.fsync(fh.fileno())
         os.chmod(tmp, 0o666 & ~_UMASK)     # as open() would make it (mkstemp makes 0600)
-        os.replace(tmp, path)
+        os.replace(tmp, target)
     except BaseException:
         try:
             os.unlink(tmp)
         except FileNotFoundError:
             pass
         raise
+
+
+def writable_target(path: str) -> str:
+    """The file `replacing` writes for `path`: through a symbolic link to the file it names
+    (the link stays a link), and only a regular file or a new name: a device (/dev/null), a
+    named pipe, a socket or a folder is refused, since renaming over it would replace it."""
+    import stat
+    target = os.path.realpath(path)
+    folder = os.path.dirname(target)
+    if not os.path.isdir(folder):
+        raise InputError(f"output {path!r}: its folder {folder!r} does not exist")
+    try:
+        st = os.stat(target)
+    except FileNotFoundError:
+        return target
+    if stat.S_ISDIR(st.st_mode):
+        raise InputError(f"output {path!r} is a folder: give a file name")
+    if not stat.S_ISREG(st.st_mode):
+        raise InputError(f"output {path!r}{'' if target == os.path.abspath(path) else f' (-> {target!r})'} "
+                         "is not a regular file (a device, pipe or socket): writing would replace it; "
+                         "give a file name")
+    return target
 
 
 def save_figure(fig, path: str, **kw) -> None:
@@ -85,4 +106,8 @@ def json_text(obj, **kw) -> str:
         plain = strict(obj)
     except RecursionError:
         raise InputError("json_text: the object contains itself (or nests too deep for JSON)") from None
-    return json.dumps(plain, allow_nan=False, **kw)
+    try:
+        return json.dumps(plain, allow_nan=False, **kw)
+    except (TypeError, ValueError) as exc:   # a set, a complex number, a key that is not text
+        raise InputError(f"json_text: {exc} (JSON holds numbers, text, lists and objects with text "
+                         "keys)") from None

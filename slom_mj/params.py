@@ -213,7 +213,9 @@ def describe() -> list[dict[str, str]]:
 
 
 def parse_set(assignments: list[str] | None, base: Params | None = None) -> Params:
-    """Apply `NAME=VALUE` strings (the CLIs' --set) to `base`."""
+    """Apply `NAME=VALUE` strings (the CLIs' --set) to `base`; each name at most once."""
+    if base is not None and not isinstance(base, Params):
+        raise ParameterError(f"base={base!r}: must be a Params (slom_mj.Params(...))")
     params = base or Params()
     changes: dict[str, Any] = {}
     names = field_names()
@@ -229,6 +231,8 @@ def parse_set(assignments: list[str] | None, base: Params | None = None) -> Para
             raise ParameterError(f"--set {item!r}: expected NAME=VALUE")
         if name not in names:
             raise ParameterError(f"--set {item!r}: unknown parameter {name!r}; known: {', '.join(names)}")
+        if name in changes:
+            raise ParameterError(f"--set {item!r}: {name} is set twice; give each parameter once")
         if name == "torque_profile":
             changes[name] = text.strip()
         else:

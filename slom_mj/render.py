@@ -35,7 +35,7 @@ from .params import Params
 from .errors import InputError
 from .scene import (CAMERAS, SCALE_M, TRACE_DT, add_sequence_arguments, add_trace,  # noqa: F401
                     caption, check_sequence_arguments, scene_spec, side_camera, simulate)
-from .video import ffmpeg_exe, read_frames, show, write_video
+from .video import VIDEO_SUFFIXES, ffmpeg_exe, read_frames, show, write_video
 
 __all__ = ["RenderError", "ffmpeg_exe", "main", "read_frames", "render", "run", "scene_spec", "show",
            "simulate", "write_video"]
@@ -44,7 +44,6 @@ FALLBACK_FLAG = "SLOM_RENDER_FALLBACK"
 MAX_SIZE = (1280, 960)   # the model's offscreen framebuffer (models/slom.xml, <visual><global>)
 FPS_RANGE = (1.0, 240.0)  # frames a second of simulated time
 MAX_FRAME_BYTES = 2 << 30   # the frames of one render, held in memory at once
-VIDEO_SUFFIXES = (".mp4", ".gif", ".mov", ".mkv", ".webm")   # what the tool writes (ffmpeg, by the name)
 GL_PACKAGES = "libegl1 libegl-mesa0 libgbm1 libgl1-mesa-dri (EGL) or libosmesa6 (OSMesa)"
 
 
@@ -138,6 +137,8 @@ def render(obj, width: int = 640, height: int = 480, fps: float = 30.0, label: s
     """
     import mujoco
     from .mujoco_engine import Coordinates
+    if params is not None and not isinstance(params, Params):
+        raise InputError(f"params={params!r}: must be a Params")
     params = params or Params()
     check_fps(fps, "fps")
     if camera not in CAMERAS:
@@ -276,6 +277,8 @@ def main(argv=None) -> int:
         write_video(out, frames, args.fps, gif=args.gif or out.endswith(".gif"))
     print(f"wrote {out}: {len(frames)} frames, {width}x{height}, {args.fps:g} fps "
           f"({os.environ.get('MUJOCO_GL')})")
+    if getattr(result, "status", None) == "fell":       # a fall is a result: said, with its hop and why
+        print(f"the hopper fell at hop {result.fail_hop} ({result.reason})")
     return 0
 
 

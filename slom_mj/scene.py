@@ -117,8 +117,8 @@ def add_sequence_arguments(ap) -> None:
     ap.add_argument("--hops", type=int, default=6, help="hops (default 6)")
     ap.add_argument("--controller", default=None, help=controller_help("a controller name (default: open loop)"))
     add_list_controllers(ap)
-    ap.add_argument("--disturbance", default="UAN", help="UAN, DAN, UDTN or DUTN")
-    ap.add_argument("--height", type=float, default=0.0, help="step height H, m")
+    ap.add_argument("--disturbance", default=None, help="UAN, DAN, UDTN or DUTN (default UAN); needs --height")
+    ap.add_argument("--height", type=float, default=None, help="step height H, m (default 0: flat ground)")
     add_params(ap)
     ap.add_argument("--engine", default="mujoco", choices=ENGINE_CHOICES,
                     help="the engine that simulates the hops (default mujoco); every engine's strides "
@@ -137,6 +137,11 @@ def check_sequence_arguments(args) -> Params:
         from .controllers import CONTROLLERS
         if args.controller not in CONTROLLERS:
             raise CLIError(f"unknown controller {args.controller!r}; choose from {', '.join(CONTROLLERS)}")
+    if args.disturbance is not None and args.height is None:
+        raise CLIError(f"--disturbance {args.disturbance}: give its step height with --height H (m); "
+                       "without one the ground is flat")
+    args.disturbance = args.disturbance or "UAN"
+    args.height = 0.0 if args.height is None else args.height
     Terrain(args.disturbance, args.height)
     return params
 

@@ -55,7 +55,8 @@ class Terrain:
     def __post_init__(self):
         if self.kind not in DISTURBANCES:
             raise TerrainError(f"unknown disturbance {self.kind!r}; choose one of {', '.join(DISTURBANCES)}")
-        if not (isinstance(self.H, (int, float)) and math.isfinite(self.H) and abs(self.H) <= H_MAX):
+        if not (isinstance(self.H, (int, float)) and not isinstance(self.H, bool)
+                and math.isfinite(self.H) and abs(self.H) <= H_MAX):
             raise TerrainError(f"step height H={self.H!r}: must be a number of metres with |H| <= {H_MAX:g}")
         if self.H * _SIGN[self.kind] < 0:
             raise TerrainError(f"step height H={self.H!r} m: {self.kind} needs "
@@ -63,6 +64,7 @@ class Terrain:
 
     def landing_height(self, k: int) -> float:
         """Ground height (m, relative to the start) where landing k (k = 0, 1, ...) happens."""
+        _check_landing(k)
         if self.kind in ("UAN", "DAN"):
             return self.H
         return self.H if k == 0 else 0.0
@@ -80,6 +82,12 @@ class Terrain:
 
 
 FLAT = Terrain("UAN", 0.0)
+
+
+def _check_landing(k) -> None:
+    import numbers
+    if isinstance(k, bool) or not isinstance(k, numbers.Integral) or k < 0:
+        raise TerrainError(f"landing k={k!r}: must be a whole number >= 0 (the first landing is 0)")
 
 
 # --- random rough terrain (thesis recommendation 6.2.3: a ground with unevenness) -----------
@@ -124,6 +132,7 @@ class RoughTerrain:
         return _rough_heights(self.sigma, self.seed, self.model, self.max_step, blocks)[:n]
 
     def landing_height(self, k: int) -> float:
+        _check_landing(k)
         return float(self.heights(k + 1)[k])
 
     @property
@@ -164,5 +173,5 @@ def make_terrain(kind: str, H: float = 0.0, sigma: float | None = None, seed: in
     if kind == "rough":
         if sigma is None:
             raise TerrainError("rough terrain needs its sigma (m)")
-        return RoughTerrain(float(sigma), seed, model, max_step)
+        return RoughTerrain(sigma, seed, model, max_step)
     return Terrain(kind, H)

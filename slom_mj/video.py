@@ -41,12 +41,38 @@ def _point_mediapy_at_ffmpeg() -> None:
 _point_mediapy_at_ffmpeg()
 
 
+VIDEO_SUFFIXES = (".mp4", ".gif", ".mov", ".mkv", ".webm")   # what ffmpeg writes here, by the name
+
+
 def write_video(path: str, frames, fps: float = 30.0, gif: bool | None = None) -> None:
-    """Write frames as an mp4, or a GIF (by default when the name ends in .gif)."""
-    gif = str(path).endswith(".gif") if gif is None else gif
+    """Write frames as an mp4, or a GIF (by default when the name ends in .gif), whole or not
+    at all: the video is made beside the target and renamed over it when complete."""
+    import os
+    import tempfile
+    from .outputs import writable_target
+    if not isinstance(path, (str, os.PathLike)) or str(path) in ("", "-"):
+        raise InputError(f"write_video path={path!r}: give a file name ending in {' or '.join(VIDEO_SUFFIXES)}")
+    path = str(path)
+    suffix = os.path.splitext(path)[1].lower()
+    if suffix not in VIDEO_SUFFIXES:
+        raise InputError(f"write_video {path!r}: the name must end in {' or '.join(VIDEO_SUFFIXES)} "
+                         "(ffmpeg picks the format by it)")
+    gif = suffix == ".gif" if gif is None else gif
     if len(frames) == 0:
-        raise InputError(f"write_video {str(path)!r}: no frames to write")
-    _mediapy().write_video(path, frames, fps=fps, **(dict(codec="gif") if gif else {}))
+        raise InputError(f"write_video {path!r}: no frames to write")
+    target = writable_target(path)
+    fd, tmp = tempfile.mkstemp(dir=os.path.dirname(target), prefix=f".{os.path.basename(target)}.",
+                               suffix=suffix)
+    os.close(fd)
+    try:
+        _mediapy().write_video(tmp, frames, fps=fps, **(dict(codec="gif") if gif else {}))
+        os.replace(tmp, target)
+    except RuntimeError as exc:      # ffmpeg's own failure, in its many lines
+        raise InputError(f"write_video {path!r}: ffmpeg could not write it "
+                         f"({' '.join(str(exc).split())[:200]})") from None
+    finally:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
 
 
 def show(frames, fps: float = 30.0) -> None:

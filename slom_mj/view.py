@@ -22,6 +22,7 @@ import time
 import numpy as np
 
 from .cli import CLIError, Parser, entry, negative_values, user_errors
+from .errors import InputError
 from .params import Params
 from .render import _sequence, add_sequence_arguments, check_sequence_arguments, scene_spec, simulate
 
@@ -76,11 +77,17 @@ def view(obj, speed: float = 1.0, max_frames: int | None = None, params: Params 
     max_frames : int, optional
         Stop after this many frames (default: loop until the window is closed).
     """
+    if params is not None and not isinstance(params, Params):
+        raise InputError(f"params={params!r}: must be a Params")
+    params = params or Params()
+    if isinstance(speed, bool) or not isinstance(speed, (int, float)) or not (math.isfinite(speed) and 0 < speed <= 100):
+        raise InputError(f"speed={speed!r}: must be a number in (0, 100] (times real time)")
+    if max_frames is not None and (isinstance(max_frames, bool) or not isinstance(max_frames, int) or max_frames < 1):
+        raise InputError(f"max_frames={max_frames!r}: must be a whole number >= 1 (or None: all)")
     check_display()
     import mujoco
     import mujoco.viewer
     from .mujoco_engine import Coordinates
-    params = params or Params()
     traj, _, ground, feet = _sequence(obj)
     model = scene_spec(params, ground, feet).compile()
     data = mujoco.MjData(model)

@@ -79,7 +79,7 @@ def _tables(tmp):
             (REF + ["--csv", str(fifo)], "is a named pipe (fifo), not a regular file"),
             (REF + ["--map", "0:0.05:1000000000", "--map-state", "ldot=0:0:1", "--disturbance", "UAN"],
              "COUNT 1000000000 is over 100000"),
-            (REF + ["--map", "0:0.05:1000", "--map-state", "ldot=0:0:1000", "--disturbance", "UAN"],
+            (REF + ["--map", "0:0.05:1000", "--map-state", "ldot=0:0.1:1000", "--disturbance", "UAN"],
              "1000000 cells, over the 100000 a map holds"),
             (REF + ["--max-hops", "1000000000"], "--max-hops 1000000000: at most 100000"),
             (REF + ["--set", "m_b=1e300"], "m_b=1e+300 breaks the rule"),
@@ -121,7 +121,7 @@ def _tables(tmp):
         "design": (design.main, [
             (["--objective", "spectral-radius", "--objective", "basin"], "--objective is given 2 times"),
             (["--vary", "K_s:1000:1e300", "--verify", "none"], "--vary bounds: the corner K_s=1e+300 breaks a rule"),
-            (["--vary", "K_s:1e-300:1", "--verify", "none"], "--vary bounds: the corner K_s=1e-300 breaks a rule"),
+            (["--set", "K_s=0.5", "--vary", "K_s:1e-300:1", "--verify", "none"], "--vary bounds: the corner K_s=1e-300 breaks a rule"),
             (["--popsize", "1000000000"], "--popsize 1000000000: a population of 3000000000"),
             (["--maxiter", "1000000", "--popsize", "1000"], "--popsize 1000: a population of 3000"),
             (["--maxiter", "1000000", "--popsize", "100"], "designs, over the 100000 a search scores"),
@@ -284,12 +284,17 @@ def test_repeated_settings_are_counted_once(repeat, capsys):
 
 
 def test_design_best_lies_within_its_bounds(capsys):
-    """The nominal d = 0.1 (outside d:0:0.05) was scored first and reported as the best."""
-    assert call(design.main, ["--objective", "spectral-radius", "--vary", "d:0.0:0.05", "--maxiter", "1",
-                              "--popsize", "2", "--verify", "none", "--workers", "1", "--json"]) == 0
+    """The nominal d = 0.1 (outside d:0:0.05) was scored first and reported as the best; a
+    base outside the bounds is now refused (its clamped start was reported as the nominal),
+    and with the base inside them the best stays inside."""
+    args = ["--objective", "spectral-radius", "--maxiter", "1", "--popsize", "2", "--verify", "none",
+            "--workers", "1", "--json"]
+    assert call(design.main, args + ["--vary", "d:0.0:0.05"]) == 2
+    assert "the base hopper's d = 0.1 lies outside 0:0.05" in capsys.readouterr().err
+    assert call(design.main, args + ["--set", "d=0.02", "--vary", "d:0.0:0.05"]) == 0
     out = json.loads(capsys.readouterr().out)
     assert 0.0 <= out["best"]["values"]["d"] <= 0.05
-    assert 0.0 <= out["nominal"]["values"]["d"] <= 0.05
+    assert out["nominal"]["values"]["d"] == 0.02
 
 
 def test_render_runs_the_plant_with_its_friction():

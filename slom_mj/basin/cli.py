@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import argparse
 import math
+import os
 import sys
 import time
 
@@ -86,11 +87,10 @@ def parser() -> argparse.ArgumentParser:
 
 
 def _choices(given, known, what: str) -> list[str]:
-    names = list(known) if "all" in given else list(dict.fromkeys(given))   # each once
-    for n in names:
-        if n not in known:
+    for n in given:                     # every name given is checked, 'all' beside it too
+        if n != "all" and n not in known:
             raise CLIError(f"unknown {what} {n!r}; choose from {', '.join(known)} or all")
-    return names
+    return list(known) if "all" in given else list(dict.fromkeys(given))   # each once
 
 
 def _fmt(v):
@@ -191,9 +191,13 @@ def main(argv=None) -> int:
                 raise CLIError("--map draws one controller, one disturbance and one engine: name each "
                                f"once (got {len(ctrls)} controllers, {len(dists)} disturbances, "
                                f"{len(engines)} engines)")
+            _check_map_prefix(args.map_out)
             for ext in (".json", ".png"):
                 outputs[f"--map-out {ext[1:]}"] = check_output_file(args.map_out + ext, "--map-out")
         check_distinct(outputs)
+        if args.any_version and args.out is None:
+            raise CLIError("--any-version reuses the runs of a store written by another version: "
+                           "it needs --out FILE")
         store = Store(args.out, settings.config(COARSE_FACTOR, STOP_AFTER), any_version=args.any_version)
         try:
             return _sweep(args, settings, ctrls, dists, engines, workers, store,
@@ -202,11 +206,26 @@ def main(argv=None) -> int:
             store.close()
 
 
+def _check_map_prefix(prefix: str) -> None:
+    """--map-out PREFIX names two files, PREFIX.json and PREFIX.png: a prefix that is a folder
+    (or ends in one), standard output or an existing non-file (a device) is refused."""
+    if prefix == "-":
+        raise CLIError("--map-out '-': the map is two files (PREFIX.json and PREFIX.png), not "
+                       "standard output; give a name prefix")
+    if not os.path.basename(prefix) or os.path.isdir(prefix):
+        raise CLIError(f"--map-out {prefix!r} is a folder: give a name prefix (e.g. {os.path.join(prefix, 'map')!r})")
+    if os.path.exists(prefix) and not os.path.isfile(prefix):
+        raise CLIError(f"--map-out {prefix!r} is not a regular file's name (a device or pipe): give a "
+                       "name prefix in a folder of your own")
+
+
 def _engine_options(given: list[str], engines: list[str]) -> tuple:
     """--engine-option NAME=VALUE ..., sorted; only for the MuJoCo engines that take them."""
     out = {}
     for item in given:
         name, sep, value = item.partition("=")
+        if name in out:
+            raise CLIError(f"--engine-option {item!r}: {name} is given twice; give each option once")
         try:
             out[name] = float(value) if sep else None
         except ValueError:

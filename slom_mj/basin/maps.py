@@ -57,7 +57,13 @@ def parse_range(text: str, what: str) -> np.ndarray:
         raise CLIError(f"{what} {text!r}: COUNT must be >= 1 and the ends finite")
     if n > MAX_CELLS:
         raise CLIError(f"{what} {text!r}: COUNT {n} is over {MAX_CELLS} (a map holds at most {MAX_CELLS} cells)")
-    return np.linspace(a, b, n)
+    if n == 1 and a != b:
+        raise CLIError(f"{what} {text!r}: COUNT 1 is one value: give START = STOP (or a COUNT of 2 or more)")
+    values = np.linspace(a, b, n)
+    if len({round(float(v), 9) for v in values}) < n:     # the runs' heights and states are kept to 1e-9
+        raise CLIError(f"{what} {text!r}: gives the same value more than once (START = STOP, or "
+                       "steps below 1e-9): each cell of a map is one run")
+    return values
 
 
 def basin_map(controller: str, disturbance: str, engine: str, heights, state: str, devs,

@@ -157,8 +157,12 @@ def _differs(a: dict, b: dict) -> str:
 
 
 def _torn_header(data: bytes, header: dict) -> bool:
-    """The file holds only the start of this store's own header (a kill while writing it)."""
-    return b"\n" not in data and (json.dumps(header) + "\n").encode().startswith(data)
+    """The file holds only the start of this store's own header (a kill while writing it),
+    at least as far as its first key: a shorter file (a lone "{") may be anyone's, and is
+    refused as not a record file rather than overwritten."""
+    text = (json.dumps(header) + "\n").encode()
+    first_key = text[: text.index(b":") + 1]          # '{"basin_config":'
+    return b"\n" not in data and len(data) >= len(first_key) and text.startswith(data)
 
 
 def _json_line(line: bytes):
@@ -173,8 +177,13 @@ def read_runs(path: str) -> list[dict]:
     run's), read-only (a sweep may be writing it): each record's
     spec flattened into its columns (controller, engine, disturbance, H, ...).  Lines that
     are not records (a torn last line among them) are left out."""
-    with open(path, "rb") as fh:
-        lines = fh.read().split(b"\n")
+    if not isinstance(path, (str, os.PathLike)):
+        raise InputError(f"read_runs path={path!r}: give the store's file name")
+    try:
+        with open(path, "rb") as fh:
+            lines = fh.read().split(b"\n")
+    except OSError as exc:
+        raise InputError(f"read_runs {str(path)!r}: cannot read it ({exc.strerror})") from None
     head = _json_line(lines[0]) if lines else None
     if not (isinstance(head, dict) and any(k.endswith("_config") for k in head)):
         raise InputError(f"{path!r} is not a record file of a sweep (its first line is not a configuration)")

@@ -80,6 +80,8 @@ def main(argv=None) -> int:
                   "\n\n".join(f"engine {e}:\n{study_table(r)}" for e, r in rows.items()))
             return 0
         param = args.group or args.param or "ds"
+        if args.range is not None and not args.range.strip():
+            raise CLIError("--range '': expected LOW:HIGH, two numbers (leave --range out for the default)")
         lo, hi = parse_span(args.range) if args.range else (None, None)
         found = {e: branch(e, param, lo, hi, base=base, ds=args.ds) for e in engines}
         family = found[args.engine][0]

@@ -124,6 +124,9 @@ def default_range(family: HopperFamily) -> tuple[float, float]:
     if family.kind == "ds":
         return DS_RANGE
     v = family.nominal
+    if not math.isfinite(v):
+        raise CLIError(f"{family.param} is {v:g} on this hopper (mu: the no-slip foot), so it has no "
+                       f"default range around it: give --range LOW:HIGH (or --set {family.param}=VALUE)")
     return (DEFAULT_SPAN[0] * v, DEFAULT_SPAN[1] * v) if v > 0 else (0.0, 1.0)
 
 
@@ -145,6 +148,9 @@ def branch(engine: str = "reference", param: str = "ds", lo: float | None = None
     (continued to the range first where the nominal value lies outside it).  `marks`:
     values to land on (default: Table 2.3's Delta s for the nominal hopper's Delta s
     branch, the nominal value otherwise)."""
+    from ..errors import InputError
+    if base is not None and not isinstance(base, Params):
+        raise InputError(f"base={base!r}: must be a Params")
     family = HopperFamily(engine, param, base, ds)
     d_lo, d_hi = default_range(family)
     lo, hi = (d_lo if lo is None else float(lo)), (d_hi if hi is None else float(hi))

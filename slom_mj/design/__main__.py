@@ -23,7 +23,7 @@ from .. import __version__, thesis
 from ..basin.executors import PoolExecutor, SerialExecutor
 from ..basin.store import Progress
 from ..cli import (CLIError, Parser, add_list_controllers, add_params, add_workers, check_output_file,
-                   controller_help, entry, negative_values, params_from, user_errors, workers_from)
+                   controller_help, entry, negative_values, not_with, params_from, user_errors, workers_from)
 from ..engines import ENGINE_CHOICES
 from ..terrain import DISTURBANCES
 from .objectives import KINDS, Objective
@@ -67,6 +67,9 @@ def _verify_engines(args) -> list[str]:
     items = args.verify or ["mujoco"]
     if items == ["none"]:
         return []
+    if "none" in items:
+        raise CLIError(f"--verify {' --verify '.join(items)}: 'none' verifies on no engine, so it "
+                       "stands alone; drop it or the engines")
     bad = [e for e in items if e not in ENGINE_CHOICES]
     if bad:
         raise CLIError(f"--verify {bad[0]!r}: choose one of {', '.join(ENGINE_CHOICES)}, or none")
@@ -74,9 +77,17 @@ def _verify_engines(args) -> list[str]:
 
 
 def main(argv=None) -> int:
-    args = parser().parse_args(negative_values(argv))
+    tokens = negative_values(argv)
+    args = parser().parse_args(tokens)
     t0 = time.perf_counter()
     with user_errors(PROG):
+        if args.objective == "spectral-radius":
+            not_with(tokens, "--objective spectral-radius (the gait's largest eigenvalue, no basin)",
+                     ["--controller", "--disturbance", "--resolution", "--criterion"])
+        elif args.objective in KINDS:
+            not_with(tokens, f"--objective {args.objective} (a basin; --ds is the spectral radius's)", ["--ds"])
+        if args.method != "de":
+            not_with(tokens, f"--method {args.method} (popsize is differential evolution's)", ["--popsize"])
         base = params_from(args)
         objective = Objective(args.objective, args.controller, args.disturbance, args.engine,
                               args.resolution, args.criterion, ds=args.ds)

@@ -50,6 +50,10 @@ def parse_vary(items: list[str], span: float, base: Params) -> list[Bound]:
             raise CLIError(f"--vary {item!r}: {name} is varied twice")
         seen.add(name)
         v = float(getattr(base, name))
+        if not math.isfinite(v):
+            raise CLIError(f"--vary {item!r}: {name} is {v:g} on the base hopper (mu: the no-slip foot), "
+                           f"so the search has no start: give the base a value (--set {name}=VALUE) "
+                           "inside the bounds")
         if len(parts) == 1:
             lo, hi = v * (1 - span), v * (1 + span)
         elif len(parts) == 3:
@@ -61,6 +65,10 @@ def parse_vary(items: list[str], span: float, base: Params) -> list[Bound]:
             raise CLIError(f"--vary {item!r}: expected NAME or NAME:LOW:HIGH")
         if not (math.isfinite(lo) and math.isfinite(hi) and lo < hi):
             raise CLIError(f"--vary {item!r}: the bounds {lo:g}:{hi:g} are empty (LOW < HIGH)")
+        if not lo <= v <= hi:
+            raise CLIError(f"--vary {item!r}: the base hopper's {name} = {v:g} lies outside {lo:g}:{hi:g}; "
+                           "the search starts from the base and compares with it: give bounds around "
+                           f"it, or move the base (--set {name}=VALUE)")
         out.append(Bound(name, lo, hi, v))
     if not out:
         raise CLIError("--vary: give at least one parameter to vary")
@@ -111,6 +119,16 @@ def optimise(objective: Objective, bounds: list[Bound], base: Params, evaluator:
              method: str = "de", seed: int = 0, maxiter: int = 10, popsize: int = 5) -> dict:
     """Run the optimiser; returns the nominal and the best evaluation (the lowest
     objective; the earliest of equals) and the number of evaluations."""
+    from ..errors import InputError
+    from ..params import Params
+    if not isinstance(objective, Objective):
+        raise InputError(f"objective={objective!r}: must be a design.Objective")
+    if not isinstance(bounds, (list, tuple)) or not bounds or not all(isinstance(b, Bound) for b in bounds):
+        raise InputError(f"bounds={bounds!r}: give a list of design.Bound (parse_vary makes them)")
+    if not isinstance(base, Params):
+        raise InputError(f"base={base!r}: must be a Params")
+    if not isinstance(evaluator, Evaluator):
+        raise InputError(f"evaluator={evaluator!r}: must be a design.Evaluator")
     if method not in METHODS:
         raise CLIError(f"--method {method!r}: choose one of {', '.join(METHODS)}")
     check_budget(maxiter, popsize, len(bounds))

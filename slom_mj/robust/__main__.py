@@ -94,6 +94,13 @@ def main(argv=None) -> int:
             rows = [limit_cycle(c, e, params, args.hops) for c in controllers for e in engines]
             print(json_text(rows) if args.json else cycle_table(rows))
             return 0
+        if len(args.noise) > 3 and args.noise[3] != 0:
+            from ..controllers import PLANT_INPUTS
+            three = [c for c in controllers if "tau" not in PLANT_INPUTS[c]]
+            if three:
+                raise CLIError(f"--noise {' '.join(f'{v:g}' for v in args.noise)}: the fourth (w_r) is "
+                               f"noise on the rotor speed, which {three[0]}'s plant does not have "
+                               "(its state is theta, ldot, thetadot)")
         study = Study(controllers, engines, sigmas, args.trials, args.hops, args.model,
                       args.max_step, tuple(args.noise), args.delay, args.seed,
                       SweepSettings.overriding(params).params, args.criterion)
