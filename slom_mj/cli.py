@@ -28,6 +28,8 @@ class Parser(argparse.ArgumentParser):
     --help shows the usage."""
 
     def __init__(self, *args, **kwargs):
+        if isinstance(kwargs.get("prog"), str):
+            kwargs["prog"] = label(kwargs["prog"])      # a console script's own name
         super().__init__(*args, **kwargs)
         from . import __version__
         self.add_argument("--version", action="version", version=f"%(prog)s (slom_mj {__version__})")
@@ -248,6 +250,7 @@ def user_errors(prog: str):
     its traceback."""
     from .analysis import FixedPointError
     from .stride import SimulationError, StrideFailed
+    prog = label(prog)
     try:
         yield
     except FixedPointError as exc:
@@ -275,6 +278,13 @@ def _terminate(signum, frame):
     raise KeyboardInterrupt
 
 
+def label(prog: str) -> str:
+    """The name a tool's messages begin with: the one the user typed.  A console script
+    (`slom-basin`) is labelled by its own name, `python -m slom_mj.basin` by that."""
+    typed = os.path.basename(sys.argv[0]) if sys.argv and sys.argv[0] else ""
+    return typed if typed.startswith("slom-") and prog.startswith("python -m slom_mj") else prog
+
+
 def _prog(main) -> str:
     mod = getattr(main, "__module__", "") or "slom_mj"
     if mod == "__main__":        # run as python -m NAME: the module's own name
@@ -283,7 +293,7 @@ def _prog(main) -> str:
     for tail in (".cli", ".__main__", ".build"):
         if mod.endswith(tail):
             mod = mod[: -len(tail)]
-    return f"python -m {mod}"
+    return label(f"python -m {mod}")
 
 
 def _stdout_to_devnull() -> None:

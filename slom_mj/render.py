@@ -34,10 +34,10 @@ from .engines import ENGINE_CHOICES
 from .params import Params
 from .errors import InputError
 from .scene import (CAMERAS, SCALE_M, TRACE_DT, add_sequence_arguments, add_trace,  # noqa: F401
-                    caption, check_sequence_arguments, scene_spec, side_camera, simulate)
+                    caption, check_sequence_arguments, scene_spec, side_by_side, side_camera, simulate)
 from .video import VIDEO_SUFFIXES, ffmpeg_exe, read_frames, show, write_video
 
-__all__ = ["RenderError", "ffmpeg_exe", "main", "read_frames", "render", "run", "scene_spec", "show",
+__all__ = ["RenderError", "ffmpeg_exe", "main", "read_frames", "render", "run", "scene_spec", "show", "side_by_side",
            "simulate", "write_video"]
 
 FALLBACK_FLAG = "SLOM_RENDER_FALLBACK"
@@ -137,7 +137,7 @@ def render(obj, width: int = 640, height: int = 480, fps: float = 30.0, label: s
     """
     import mujoco
     from .mujoco_engine import Coordinates
-    if params is not None and not isinstance(params, Params):
+    if not isinstance(params or Params(), Params):
         raise InputError(f"params={params!r}: must be a Params")
     params = params or Params()
     check_fps(fps, "fps")
@@ -189,15 +189,6 @@ def render(obj, width: int = 640, height: int = 480, fps: float = 30.0, label: s
 
 
 # --- the tool ----------------------------------------------------------------------------------
-
-def side_by_side(left: list[np.ndarray], right: list[np.ndarray]) -> list[np.ndarray]:
-    """Two renders as one, left and right on one clock (the shorter holds its last frame)."""
-    if not left or not right:
-        raise InputError("side_by_side: both renders need at least one frame")
-    n = max(len(left), len(right))
-    pad = lambda f: list(f) + [f[-1]] * (n - len(f))  # noqa: E731
-    return [np.hstack([a, b]) for a, b in zip(pad(left), pad(right))]
-
 
 def check_fps(fps, what: str = "fps") -> float:
     """A frame rate: a number in FPS_RANGE (ValueError naming `what` otherwise)."""

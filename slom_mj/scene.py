@@ -9,6 +9,7 @@ import numpy as np
 
 from .cli import (CLIError, add_list_controllers, add_params, controller_help, params_from)
 from .engines import ENGINE_CHOICES
+from .errors import InputError
 from .params import Params
 
 SCALE_M = 0.1            # height of the scale bar drawn beside the first step, m
@@ -91,6 +92,15 @@ def add_trace(scene, points: np.ndarray, rgba=(0.9, 0.2, 0.1, 1.0)) -> None:
                             np.array([0.006, 0.0, 0.0]), np.asarray(p, dtype=float), np.eye(3).ravel(),
                             np.asarray(rgba, dtype=np.float32))
         scene.ngeom += 1
+
+
+def side_by_side(left: list[np.ndarray], right: list[np.ndarray]) -> list[np.ndarray]:
+    """Two renders as one, left and right on one clock (the shorter holds its last frame)."""
+    if not left or not right:
+        raise InputError("side_by_side: both renders need at least one frame")
+    n = max(len(left), len(right))
+    pad = lambda f: list(f) + [f[-1]] * (n - len(f))  # noqa: E731
+    return [np.hstack([a, b]) for a, b in zip(pad(left), pad(right))]
 
 
 def caption(img: np.ndarray, text: str) -> np.ndarray:

@@ -181,6 +181,11 @@ def test_console_scripts():
     assert json.loads(r.stdout)["x"][0] == pytest.approx(1.39925, abs=1e-4)
     for name in ("slom-basin", "slom-validate", "slom-render", "slom-figures", "slom-view", "slom-report"):
         assert (BIN / name).exists(), name
+    # a console script's messages carry the name the user typed
+    r = subprocess.run([str(BIN / "slom-fixedpoint"), "--set", "bogus=1"], capture_output=True, text=True, timeout=300)
+    assert r.returncode == 2 and r.stderr.startswith("slom-fixedpoint: error: --set 'bogus=1': unknown parameter")
+    r = subprocess.run([str(BIN / "slom-basin"), "--version"], capture_output=True, text=True, timeout=300)
+    assert r.stdout.startswith("slom-basin (slom_mj ")
 
 
 def test_public_surface_version_and_citation():
