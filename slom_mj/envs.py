@@ -59,11 +59,15 @@ class HopperEnv(gymnasium.Env):
     default); `init_noise`: standard deviations of the start's offset from the fixed point
     (theta, ldot, thetadot), drawn from the environment's seeded generator."""
 
-    metadata = {"render_modes": []}
+    metadata = {"render_modes": ["rgb_array"], "render_fps": 30}
 
     def __init__(self, engine: str = "reference", params: Params | None = None, inputs=("ds",),
                  terrain=FLAT, max_hops: int = 200, init_noise=(0.005, 0.05, 0.05),
-                 fall_penalty: float = 100.0):
+                 fall_penalty: float = 100.0, render_mode: str | None = None, render_size=(320, 240)):
+        if render_mode not in (None, "rgb_array"):
+            raise InputError(f"HopperEnv render_mode={render_mode!r}: None or 'rgb_array' (frames by "
+                             "slom_mj.render, offscreen: set MUJOCO_GL=egl or osmesa)")
+        self.render_mode, self.render_size = render_mode, tuple(render_size)
         if not isinstance(max_hops, (int, np.integer)) or isinstance(max_hops, bool) or max_hops < 1:
             raise InputError(f"HopperEnv max_hops={max_hops!r}: must be a whole number >= 1")
         noise = np.asarray(init_noise, dtype=float)
@@ -87,6 +91,7 @@ class HopperEnv(gymnasium.Env):
         self._state: State | None = None
         self._hop = 0
         self._episode_terrain = terrain
+        self._last = None          # the last stride (with its trajectory when rendering)
 
     def __repr__(self) -> str:
         return (f"<HopperEnv {self.rmap.engine.name!r} inputs={self.rmap.inputs} "
@@ -117,6 +122,7 @@ class HopperEnv(gymnasium.Env):
             x[:3] += self.init_noise * self.np_random.standard_normal(3)
         self._state = State.from_vector(x)
         self._hop = 0
+        self._last = None
         return self.rmap.vector(self._state), self._info("ok", "")
 
     def step(self, action):
@@ -133,11 +139,12 @@ class HopperEnv(gymnasium.Env):
         u, clipped = clip_inputs(self.rmap, a)
         H = self._episode_terrain.landing_height(self._hop)
         try:
-            res = self.rmap.stride(self._state, u, landing_height=H)
+            res = self.rmap.stride(self._state, u, landing_height=H, trajectory=self.render_mode is not None)
         except SimulationError as exc:
             status, reason, ok = "simulation_error", str(exc), False
         else:
             status, reason, ok = res.status, res.reason, res.ok
+            self._last = res
         self._hop += 1
         cost_u = float(np.sum(((u - self.u_star) / self._u_scale) ** 2))
         if not ok:
@@ -149,6 +156,22 @@ class HopperEnv(gymnasium.Env):
         cost_x = float(np.sum(((x - self.x_star) / STATE_SCALE[: x.size]) ** 2))
         truncated = self._hop >= self.max_hops
         return x, -cost_x - cost_u, False, truncated, self._info(status, reason, u, clipped, H, res)
+
+    def render(self):
+        """With render_mode "rgb_array": the frame (height x width x 3, uint8) at the end of
+        the last stride, drawn by `slom_mj.render.render` (the same scene as the tool's);
+        None before the first step and without a render mode."""
+        if self.render_mode is None or self._last is None or self._last.trajectory is None:
+            return None
+        import dataclasses
+        from .render import render
+        from .stride import Trajectory
+        tr = self._last.trajectory
+        last = [-1, -1]            # the stride's last sample, held for one frame at 20 fps: its end
+        end = Trajectory(tr.t[last] + np.array([0.0, 0.05]), tr.q[last], tr.qd[last], tr.phase[last], tr.w_r[last])
+        w, h = self.render_size
+        return render([dataclasses.replace(self._last, trajectory=end)], w, h, fps=20.0,
+                      params=self.rmap.engine.params, trace=False)[-1]
 
     def _info(self, status, reason, u=None, clipped=None, ground=None, res=None) -> dict:
         info = dict(status=status, reason=reason, hop=self._hop)

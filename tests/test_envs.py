@@ -100,3 +100,37 @@ def test_bad_actions_terrains_and_options_are_named():
         HopperEnv(terrain="UAN")
     with pytest.raises(InputError, match="fall_penalty='x'"):
         HopperEnv(fall_penalty="x")
+
+
+def test_rgb_array_renders_the_end_of_each_stride():
+    """render_mode="rgb_array": render() is the frame at the end of the last stride, drawn by
+    slom_mj.render (None before the first step); the checker passes with it.  In a process of
+    its own: MUJOCO_GL must be set before MuJoCo is first imported."""
+    import json
+    import os
+    import subprocess
+    import sys
+    code = """
+import json
+import numpy as np
+import gymnasium
+import slom_mj.envs
+from gymnasium.utils.env_checker import check_env
+env = gymnasium.make("slom_mj/Hopper-v0", render_mode="rgb_array", render_size=(160, 120))
+env.reset(seed=0)
+before = env.render()
+env.step(np.array([0.05]))
+a = env.render()
+env.step(np.array([0.05]))
+b = env.render()
+check_env(env.unwrapped)
+print(json.dumps(dict(before=before is None, shape=list(a.shape), dtype=str(a.dtype),
+                      moved=bool(np.any(a != b)))))
+"""
+    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=300,
+                       env=dict(os.environ, MUJOCO_GL="egl"))
+    assert r.returncode == 0, r.stderr
+    out = json.loads(r.stdout.strip().splitlines()[-1])
+    assert out == dict(before=True, shape=[120, 160, 3], dtype="uint8", moved=True)
+    with pytest.raises(InputError, match="render_mode='human': None or 'rgb_array'"):
+        HopperEnv(render_mode="human")
