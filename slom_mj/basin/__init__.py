@@ -9,12 +9,12 @@
 """
 from .cli import main
 from .executors import DaskExecutor, Executor, PoolExecutor, SerialExecutor
-from .maps import basin_map, write_map_png
+from .maps import basin_map, map_dataset, write_map_png
 from .runs import RunSpec, SettingsError, SweepSettings, run_one
 from .search import search
 from .store import Progress, Store, read_runs
 from ..tables import to_dataframe
 
 __all__ = ["DaskExecutor", "Executor", "PoolExecutor", "Progress", "RunSpec", "SerialExecutor", "SettingsError", "Store",
-           "SweepSettings", "basin_map", "main", "read_runs", "run_one", "search", "to_dataframe",
+           "SweepSettings", "basin_map", "main", "map_dataset", "read_runs", "run_one", "search", "to_dataframe",
            "write_map_png"]

@@ -91,6 +91,34 @@ def basin_map(controller: str, disturbance: str, engine: str, heights, state: st
     return grid
 
 
+def map_dataset(grid, state: str):
+    """A basin map (`basin_map`'s grid) as an xarray Dataset on the coordinates H (m) and the
+    initial deviation of `state`: `survived` (bool), `hops` (to convergence, or to the fall;
+    nan where none), `status` and `reason` (text); the units in each variable's attrs.
+    Needs xarray (pip install xarray)."""
+    try:
+        import xarray as xr
+    except ImportError:  # pragma: no cover - the optional extra
+        raise ImportError("a basin map as a Dataset needs xarray: pip install 'slom_mj[data]'") from None
+    from ..tables import UNITS
+    H = [row[0]["H"] for row in grid]
+    dev = [c["dev"] for c in grid[0]]
+    dims = ("H", state)
+
+    def field(name, fill):
+        return [[fill(c.get(name)) for c in row] for row in grid]
+    ds = xr.Dataset(
+        {"survived": (dims, np.array(field("survived", bool))),
+         "hops": (dims, np.array(field("hops", lambda v: np.nan if v is None else float(v)))),
+         "status": (dims, np.array(field("status", str))),
+         "reason": (dims, np.array(field("reason", lambda v: v or "")))},
+        coords={"H": ("H", np.array(H, dtype=float), {"units": "m", "long_name": "step height"}),
+                state: (state, np.array(dev, dtype=float),
+                        {"units": UNITS.get(state, ""), "long_name": f"initial deviation of {state}"})})
+    ds["hops"].attrs["units"] = "1"
+    return ds
+
+
 def pyplot():
     """matplotlib's pyplot on the Agg backend.  The map tool loads it before its runs start,
     so that an interrupt (Ctrl-C) never lands inside this import, where it would surface
