@@ -91,7 +91,7 @@ def dsmc_sat(ctx: DesignContext):
                           **thesis.SATURATION_LAW)
 
 
-@register("dsmc-sat-deadbeat", inputs=CH3, chapter=3)
+@register("dsmc-sat-deadbeat", inputs=CH3, chapter=3, variant_of="dsmc-sat")
 def dsmc_sat_deadbeat(ctx: DesignContext):
     """This project's variant of dsmc-sat: gamma by the algorithm of 3.5.3 on the design
     engine and K, phi from it by (3.43) with equality (K / phi near 1: dead-beat inside the
@@ -116,7 +116,7 @@ def wheel_optimal(ctx: DesignContext):
     return OptimalFeedback(ctx.design3, model, thesis.WHEEL_OPTIMAL_W, thesis.WHEEL_TORQUE_BOUNDS, name=ctx.name)
 
 
-@register("wheel-optimal-own", inputs=CH4, chapter=4)
+@register("wheel-optimal-own", inputs=CH4, chapter=4, variant_of="wheel-optimal")
 def wheel_optimal_own(ctx: DesignContext):
     """This project's variant of wheel-optimal: (4.16) on the Taylor model computed on the
     design engine (central differences), which lacks the printed D2's large torque terms."""
@@ -148,7 +148,7 @@ def wheel_dsmc_sat(ctx: DesignContext):
                           **thesis.WHEEL_SATURATION_LAW)
 
 
-@register("wheel-dsmc-sat-deadbeat", inputs=CH4, chapter=4)
+@register("wheel-dsmc-sat-deadbeat", inputs=CH4, chapter=4, variant_of="wheel-dsmc-sat")
 def wheel_dsmc_sat_deadbeat(ctx: DesignContext):
     """This project's variant of wheel-dsmc-sat: gamma by the algorithm of 3.5.3 on the
     design engine and K, phi from it by (3.43) with equality."""
@@ -158,7 +158,7 @@ def wheel_dsmc_sat_deadbeat(ctx: DesignContext):
 
 # --- chapter 5: both actuators --------------------------------------------------------------
 
-@register("dual-pole", inputs=CH5, chapter=5)
+@register("dual-pole", inputs=CH5, chapter=5, variant_of="dual-pole-thesis")
 def dual_pole(ctx: DesignContext):
     """Placement of [0.5, 0.6, 0.2] (5.3) by scipy's robust method: multi-input placement is
     not unique, so this gain differs from the printed (5.9)."""
@@ -186,7 +186,7 @@ def dual_dsmc_gao(ctx: DesignContext):
     return GaoDSMC(ctx.design3, thesis.DUAL_SWITCHING_MATRIX, **thesis.DUAL_GAO_LAW, name=ctx.name)
 
 
-@register("dual-dsmc-gao-unit", inputs=CH5, chapter=5)
+@register("dual-dsmc-gao-unit", inputs=CH5, chapter=5, variant_of="dual-dsmc-gao")
 def dual_dsmc_gao_unit(ctx: DesignContext):
     """This project's variant of dual-dsmc-gao: the same sliding surface (pole 0.6) with G
     scaled to G B = I, about 12 times the printed G's rows, under the printed eps and q."""
@@ -201,7 +201,7 @@ def dual_dsmc_sat(ctx: DesignContext):
                           **thesis.DUAL_SATURATION_LAW)
 
 
-@register("dual-dsmc-sat-unit", inputs=CH5, chapter=5)
+@register("dual-dsmc-sat-unit", inputs=CH5, chapter=5, variant_of="dual-dsmc-sat")
 def dual_dsmc_sat_unit(ctx: DesignContext):
     """This project's variant of dual-dsmc-sat: G scaled to G B = I, under the printed K,
     phi and gamma."""

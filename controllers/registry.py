@@ -45,6 +45,7 @@ class ControllerSpec:
     chapter: int
     recipe: Callable[["DesignContext"], Controller]
     doc: str = ""
+    variant_of: str | None = None     # this project's own variant of the thesis's controller of that name
 
 
 REGISTRY: dict[str, ControllerSpec] = {}
@@ -53,13 +54,14 @@ REGISTRY: dict[str, ControllerSpec] = {}
 _DESIGN_LOCK = threading.RLock()
 
 
-def register(name: str, inputs: tuple, chapter: int):
-    """Decorator: add the recipe to the registry under `name`."""
+def register(name: str, inputs: tuple, chapter: int, variant_of: str | None = None):
+    """Decorator: add the recipe to the registry under `name` (`variant_of`: the thesis's
+    controller this project's own design varies)."""
     def add(recipe):
         if name in REGISTRY:
             raise InputError(f"controller {name!r} is registered twice")
         REGISTRY[name] = ControllerSpec(name, tuple(inputs), chapter, recipe,
-                                        (recipe.__doc__ or "").strip())
+                                        (recipe.__doc__ or "").strip(), variant_of)
         return recipe
     return add
 

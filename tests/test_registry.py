@@ -36,3 +36,23 @@ def test_registry_order_is_the_thesis_order():
 def test_unknown_name_lists_the_known_ones():
     with pytest.raises(ControllerDesignError, match="unknown controller 'pid'; choose one of lqr, pole"):
         spec("pid")
+
+
+def test_the_report_tables_come_from_the_registry():
+    """The report's per-chapter basin tables are the registry's controllers of that chapter
+    with a thesis basin, in the registry's order, and its own-variant tables those registered
+    as a variant of a thesis controller of the same chapter."""
+    from slom_mj import thesis
+    from slom_mj.controllers import REGISTRY
+    from slom_mj.report.basins import BASIN_TABLES, OWN_VARIANTS
+    assert [cs for _, _, cs in BASIN_TABLES] == [
+        ("lqr", "pole", "current-theta", "current-ldot", "current-thetadot", "optimal", "dsmc-gao", "dsmc-sat"),
+        ("wheel-lqr", "wheel-optimal", "wheel-dsmc-gao", "wheel-dsmc-sat"),
+        ("dual-pole-thesis", "dual-dsmc-gao", "dual-dsmc-sat")]
+    assert OWN_VARIANTS == {"ch3": ("dsmc-sat-deadbeat",), "ch4": ("wheel-optimal-own", "wheel-dsmc-sat-deadbeat"),
+                            "ch5": ("dual-pole", "dual-dsmc-gao-unit", "dual-dsmc-sat-unit")}
+    for cs in OWN_VARIANTS.values():
+        for name in cs:
+            base = REGISTRY[REGISTRY[name].variant_of]
+            assert base.chapter == REGISTRY[name].chapter and thesis.BASINS[base.name] is not None
+            assert thesis.BASINS[name] is None

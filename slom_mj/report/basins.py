@@ -6,24 +6,24 @@ from __future__ import annotations
 import os
 
 from .. import thesis
+from ..controllers import REGISTRY
 from ..tolerances import basin_known, basin_tol
 from .rows import Table
 
 
 # --- basins ------------------------------------------------------------------------------
 
-BASIN_TABLES = [("ch3", "Tables 3.2-3.4: chapter 3's basins", ("lqr", "pole", "current-theta", "current-ldot",
-                                                                "current-thetadot", "optimal", "dsmc-gao",
-                                                                "dsmc-sat")),
-                ("ch4", "Tables 4.3-4.4: chapter 4's basins", ("wheel-lqr", "wheel-optimal", "wheel-dsmc-gao",
-                                                                "wheel-dsmc-sat")),
-                ("ch5", "Table 5.1 and section 5.3: chapter 5's basins", ("dual-pole-thesis", "dual-dsmc-gao",
-                                                                          "dual-dsmc-sat"))]
-# This project's own variants (no thesis value: the thesis ran the controllers above), by
-# the section whose controllers they vary.
-OWN_VARIANTS = {"ch3": ("dsmc-sat-deadbeat",),
-                "ch4": ("wheel-optimal-own", "wheel-dsmc-sat-deadbeat"),
-                "ch5": ("dual-pole", "dual-dsmc-gao-unit", "dual-dsmc-sat-unit")}
+CAPTIONS = {3: "Tables 3.2-3.4: chapter 3's basins", 4: "Tables 4.3-4.4: chapter 4's basins",
+            5: "Table 5.1 and section 5.3: chapter 5's basins"}
+# From the controller registry's chapter tags: each chapter's table holds the registered
+# controllers the thesis prints basins for, in the registry's order; this project's own
+# variants of them (no thesis value: the thesis ran the controllers above) have tables of
+# their own in the same section.
+BASIN_TABLES = [(f"ch{c}", caption, tuple(n for n, s in REGISTRY.items()
+                                          if s.chapter == c and thesis.BASINS.get(n) is not None))
+                for c, caption in CAPTIONS.items()]
+OWN_VARIANTS = {f"ch{c}": tuple(n for n, s in REGISTRY.items() if s.chapter == c and s.variant_of is not None)
+                for c in CAPTIONS}
 
 
 def basins(engines, controllers, resolution: float, workers: int, out: str, progress: bool = False) -> dict:
