@@ -1,4 +1,5 @@
-"""Engine registry: the names the CLIs accept.
+"""Engine registry: the names the CLIs accept, each registered with its factory by the
+`engine` decorator (as the controllers are), so the lists below are read off one place.
 
 ENGINES are the models compared throughout: the exact rigid-body model ("reference"),
 MuJoCo integrating the rigid-body dynamics with the rigid impact law and the pinned foot
@@ -8,12 +9,67 @@ compiled default reproduces to 1e-12 (for checking it, and where numba is missin
 RIGID_ENGINES are those whose foot is a pin (a slip ends their stride)."""
 from __future__ import annotations
 
+from dataclasses import dataclass
+from typing import Callable
+
 from .errors import InputError
 from .params import Params
 
-ENGINES = ("reference", "mujoco", "mujoco-contact")
-ENGINE_CHOICES = ENGINES + ("reference-scipy",)
-RIGID_ENGINES = ("reference", "reference-scipy", "mujoco")
+
+@dataclass(frozen=True)
+class EngineSpec:
+    """A registered engine: its name, its factory (params, **options) -> engine, whether its
+    foot is a pin (rigid), and whether it is one of the models the tools compare."""
+
+    name: str
+    factory: Callable
+    rigid: bool
+    compared: bool = True
+
+
+REGISTRY: dict[str, EngineSpec] = {}
+
+
+def engine(name: str, rigid: bool, compared: bool = True):
+    """Decorator: register the factory under `name`."""
+    def add(factory):
+        if name in REGISTRY:
+            raise InputError(f"engine {name!r} is registered twice")
+        REGISTRY[name] = EngineSpec(name, factory, rigid, compared)
+        return factory
+    return add
+
+
+@engine("reference", rigid=True)
+def _reference(params: Params, **options):
+    from .reference import ReferenceEngine
+    return ReferenceEngine(params, **options, backend="compiled")
+
+
+@engine("mujoco", rigid=True)
+def _mujoco(params: Params, **options):
+    if "timeconst" in options:
+        raise InputError("make_engine('mujoco', timeconst=...): the rigid MuJoCo engine has no soft "
+                         "contact to tune; timeconst applies to 'mujoco-contact'")
+    from .mujoco_engine import MuJoCoEngine
+    return MuJoCoEngine(params, **options)
+
+
+@engine("mujoco-contact", rigid=False)
+def _mujoco_contact(params: Params, **options):
+    from .mujoco_engine import MuJoCoContactEngine
+    return MuJoCoContactEngine(params, **options)
+
+
+@engine("reference-scipy", rigid=True, compared=False)
+def _reference_scipy(params: Params, **options):
+    from .reference import ReferenceEngine
+    return ReferenceEngine(params, **options, backend="scipy")
+
+
+ENGINES = tuple(n for n, s in REGISTRY.items() if s.compared)
+ENGINE_CHOICES = ENGINES + tuple(n for n, s in REGISTRY.items() if not s.compared)
+RIGID_ENGINES = tuple(n for n, s in REGISTRY.items() if s.rigid)
 # The MuJoCo engines' options, the one rule for the library and the tools: the timestep (s;
 # above 2 ms a stance has fewer than 50 steps and the touchdown search loses its order,
 # below 10 us a stride takes millions of steps) and the contact's solref time constant
@@ -62,16 +118,6 @@ def make_engine(name: str, params: Params | None = None, **options):
     if "backend" in options:
         raise InputError("make_engine backend=...: the back-end is in the name: 'reference' (compiled) or "
                          "'reference-scipy'")
-    if name == "mujoco" and "timeconst" in options:
-        raise InputError("make_engine('mujoco', timeconst=...): the rigid MuJoCo engine has no soft "
-                         "contact to tune; timeconst applies to 'mujoco-contact'")
-    if name in ("reference", "reference-scipy"):
-        from .reference import ReferenceEngine
-        return ReferenceEngine(params, **options, backend="compiled" if name == "reference" else "scipy")
-    if name == "mujoco":
-        from .mujoco_engine import MuJoCoEngine
-        return MuJoCoEngine(params, **options)
-    if name == "mujoco-contact":
-        from .mujoco_engine import MuJoCoContactEngine
-        return MuJoCoContactEngine(params, **options)
-    raise InputError(f"unknown engine {name!r}; choose one of {', '.join(ENGINE_CHOICES)}")
+    if not isinstance(name, str) or name not in REGISTRY:
+        raise InputError(f"unknown engine {name!r}; choose one of {', '.join(ENGINE_CHOICES)}")
+    return REGISTRY[name].factory(params, **options)

@@ -56,3 +56,17 @@ def test_the_report_tables_come_from_the_registry():
             base = REGISTRY[REGISTRY[name].variant_of]
             assert base.chapter == REGISTRY[name].chapter and thesis.BASINS[base.name] is not None
             assert thesis.BASINS[name] is None
+
+
+def test_the_engine_names_come_from_one_registry():
+    """ENGINES, ENGINE_CHOICES and RIGID_ENGINES are read off the engine registry (the
+    `engine` decorator), and make_engine builds each registered name."""
+    from slom_mj import engines
+    assert engines.ENGINES == ("reference", "mujoco", "mujoco-contact")
+    assert engines.ENGINE_CHOICES == engines.ENGINES + ("reference-scipy",)
+    assert set(engines.RIGID_ENGINES) == {"reference", "reference-scipy", "mujoco"}
+    assert tuple(engines.REGISTRY) == ("reference", "mujoco", "mujoco-contact", "reference-scipy")
+    for name in engines.ENGINE_CHOICES:
+        assert engines.make_engine(name).name == name
+    with pytest.raises(engines.InputError, match="engine 'reference' is registered twice"):
+        engines.engine("reference", rigid=True)(lambda params: None)
