@@ -291,8 +291,28 @@ class OpenLoopResult:
 
 def open_loop(rmap: ReturnMap, x0, u, hops: int, terrain: Terrain = FLAT,
               trajectory: bool = True) -> OpenLoopResult:
-    """`hops` strides from x0 (a State or a state vector) with the inputs u held constant;
-    stops at the first failed stride."""
+    """Open-loop strides with the inputs held constant (Fig. 2.19's unstable gait).
+
+    Parameters
+    ----------
+    rmap : ReturnMap
+        The plant.
+    x0 : State or array_like
+        The start (a state vector stands on the origin).
+    u : array_like
+        The inputs, in the order of ``rmap.inputs``.
+    hops : int
+        Strides to run; it stops at the first that fails.
+    terrain : Terrain or RoughTerrain
+        The ground (default flat).
+    trajectory : bool
+        Keep each stride's trajectory (default True: for renders).
+
+    Returns
+    -------
+    OpenLoopResult
+        ``strides`` (each a `StrideResult`), ``ground``, ``x_foot``.
+    """
     _check_plant(rmap, terrain)
     if isinstance(hops, bool) or not isinstance(hops, (int, np.integer)) or not 1 <= hops <= MAX_HOPS_LIMIT:
         raise InputError(f"hops={hops!r}: must be a whole number of hops in [1, {MAX_HOPS_LIMIT}]")

@@ -53,11 +53,45 @@ def _check_terrain(terrain, what: str):
 
 
 class HopperEnv(gymnasium.Env):
-    """One stride a step; see the module's docstring.  `engine`: "reference",
-    "reference-scipy", "mujoco" or "mujoco-contact"; `params`: the hopper (Params);
-    `inputs`: ("ds",) or ("ds", "tau"); `terrain`: the ground of every episode (flat by
-    default); `init_noise`: standard deviations of the start's offset from the fixed point
-    (theta, ldot, thetadot), drawn from the environment's seeded generator."""
+    """The hop-to-hop map as a Gymnasium environment: one stride a step.
+
+    Parameters
+    ----------
+    engine : str
+        ``"reference"``, ``"reference-scipy"``, ``"mujoco"`` or ``"mujoco-contact"``.
+    params : Params, optional
+        The hopper (default ``Params()``).
+    inputs : tuple of str
+        ``("ds",)`` (the action is Delta s, m) or ``("ds", "tau")`` (and the torque, N m).
+    terrain : Terrain or RoughTerrain
+        The ground of every episode (default flat; ``reset(options={"terrain": ...})``
+        changes it for one).
+    max_hops : int
+        Steps before an episode is truncated (default 200).
+    init_noise : sequence of 3 floats
+        Standard deviations of the start's offset from the fixed point (theta, ldot,
+        thetadot), drawn from the environment's seeded generator.
+    fall_penalty : float
+        Subtracted from the reward of the step that falls (default 100).
+    render_mode : str, optional
+        ``"rgb_array"``: ``render()`` draws the end of the last stride.
+    render_size : (int, int)
+        Its width and height in pixels.
+
+    Notes
+    -----
+    The observation is the standard-position state; the reward is minus the regulation cost
+    to the fixed point (states and inputs scaled by STATE_SCALE and INPUT_SCALE); a fall
+    terminates the episode with its reason in ``info``.
+
+    Examples
+    --------
+    >>> import gymnasium, slom_mj.envs
+    >>> env = gymnasium.make("slom_mj/Hopper-v0")
+    >>> obs, info = env.reset(seed=0)
+    >>> obs.shape
+    (3,)
+    """
 
     metadata = {"render_modes": ["rgb_array"], "render_fps": 30}
 

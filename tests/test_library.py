@@ -315,6 +315,6 @@ def test_the_guide_and_the_docstring_examples_run():
     exec(compile(code, "docs/guide.md", "exec"), namespace)
     assert namespace["res"].status in ("converged", "fell", "max_hops") and namespace["rows"]
     for name in ("slom_mj.engines", "slom_mj.terrain", "slom_mj.analysis", "slom_mj.closed_loop",
-                 "slom_mj.params", "slom_mj.controllers.registry"):
+                 "slom_mj.params", "slom_mj.controllers.registry", "slom_mj.envs"):
         result = doctest.testmod(importlib.import_module(name), optionflags=doctest.NORMALIZE_WHITESPACE)
         assert result.failed == 0 and result.attempted > 0, (name, result)
