@@ -89,6 +89,10 @@ def strict(obj):
     JSON.parse refuses.  float("inf") reads the strings back."""
     import math
     if isinstance(obj, dict):
+        bad = [k for k in obj if isinstance(k, float) and not math.isfinite(k)]
+        if bad:
+            raise InputError(f"json_text: the key {bad[0]!r} is not a finite number (JSON's keys are text; "
+                             "a nan or inf key has no JSON form)")
         return {k: strict(v) for k, v in obj.items()}
     if isinstance(obj, (list, tuple)):
         return [strict(v) for v in obj]

@@ -123,6 +123,7 @@ def _library_cases():
         (lambda: optimise("x", [], None, None), "objective='x': must be a design.Objective"),
         (lambda: json_text({1, 2}), "json_text: Object of type set is not JSON serializable"),
         (lambda: json_text(1j), "json_text: Object of type complex is not JSON serializable"),
+        (lambda: json_text({float("nan"): 1}), "json_text: the key nan is not a finite number"),
         (lambda: read_runs(5), "read_runs path=5: give the store's file name"),
         (lambda: read_runs("/nonexistent/runs.jsonl"), "read_runs '/nonexistent/runs.jsonl': cannot read it"),
     ]

@@ -133,12 +133,15 @@ class DaskExecutor(Executor):
         except Exception as exc:
             raise CLIError(f"cannot reach the Dask scheduler at {address!r}: {exc}") from None
         self.width = max(1, sum(self.client.nthreads().values()))
-        # a lost scheduler is reported by the sweep in one line; the client's own log of its
-        # reconnection attempts (tracebacks from its event loop) would bury it
+        # a lost scheduler is reported by the sweep in one line; the client's own logs of its
+        # reconnection attempts and closed connections (tracebacks from its event loop, from
+        # distributed.client, distributed.batched, ...) would bury it: every distributed
+        # logger is quiet while the sweep runs
         import logging
-        self._log = logging.getLogger("distributed.client")
-        self._log_level = self._log.level
-        self._log.setLevel(logging.CRITICAL)
+        names = ["distributed"] + [n for n in logging.root.manager.loggerDict if n.startswith("distributed.")]
+        self._logs = {n: logging.getLogger(n).level for n in names}
+        for n in names:
+            logging.getLogger(n).setLevel(logging.CRITICAL)
 
     def lost(self, exc: BaseException) -> SchedulerLost:
         return SchedulerLost(f"lost the Dask scheduler at {self.address!r} mid-sweep "
@@ -169,7 +172,9 @@ class DaskExecutor(Executor):
             self.client.close(timeout=2)
         except Exception:   # a lost scheduler: nothing left to close
             pass
-        self._log.setLevel(self._log_level)
+        import logging
+        for n, level in self._logs.items():
+            logging.getLogger(n).setLevel(level)
 
 
 def local_executor(settings, controllers, engines, workers: int) -> Executor:
