@@ -63,7 +63,17 @@ def require_stable_poles(poles, what: str = "poles") -> np.ndarray:
 
 
 class Controller:
-    """Per-hop hooks the closed-loop runner calls: reset(x0) once; then each hop
+    """The base of every hop-to-hop controller, and of your own: subclass it and define
+    ``__call__(x, k)``, the input for hop k from the state x at its standard position.
+
+    Parameters
+    ----------
+    design : Design
+        The linear model and fixed point (x_bar, u_bar) the law is designed about.
+
+    Notes
+    -----
+    Per-hop hooks the closed-loop runner calls: reset(x0) once; then each hop
     u = controller(x, k), applied(u) with the clipped input, observe(x_next).
 
     What the runner reads of every controller: `chatters` (a law that chatters by design

@@ -29,10 +29,26 @@ class StateError(InputError):
 
 @dataclass(frozen=True)
 class State:
-    """Standard position (2.13): stance, l = L_to reached from below, just before take-off.
+    """A standard position (2.13): stance, l = L_to reached from below, just before take-off.
 
-    theta (rad), ldot (m/s), thetadot (rad/s): the Poincare state x.  w_r (rad/s): the
-    rotor's absolute speed (chapter 4).  x_foot, y_ground (m): where the foot stands."""
+    Parameters
+    ----------
+    theta : float
+        The leg's angle from the horizontal, rad (0 < theta < pi).
+    ldot : float
+        The leg's extension rate, m/s.
+    thetadot : float
+        The leg's angular rate, rad/s.
+    w_r : float
+        The rotor's absolute speed, rad/s (chapter 4; default 0).
+    x_foot, y_ground : float
+        Where the foot stands, m (default the origin).
+
+    Notes
+    -----
+    ``(theta, ldot, thetadot)`` is the Poincare state x of (2.12); ``State.from_vector(x)``
+    makes one from a vector of 3 (or 4, with w_r) numbers.
+    """
 
     theta: float
     ldot: float
@@ -70,7 +86,16 @@ class State:
 
 @dataclass(frozen=True)
 class Inputs:
-    """Per-stride inputs: spring retraction Delta s (m) and rotor torque amplitude tau (N m)."""
+    """Per-stride inputs.
+
+    Parameters
+    ----------
+    ds : float
+        The spring retraction Delta s of flight phase 2, m (0 to ``Params.ds_max``).
+    tau : float
+        The rotor torque's amplitude over flight phase 2, N m (``|tau| <= Params.tau_max``;
+        its profile is ``Params.torque_profile``).
+    """
 
     ds: float
     tau: float = 0.0
