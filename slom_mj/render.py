@@ -137,7 +137,7 @@ def render(obj, width: int = 640, height: int = 480, fps: float = 30.0, label: s
     """
     import mujoco
     from .mujoco_engine import Coordinates
-    if not isinstance(params or Params(), Params):
+    if params is not None and not isinstance(params, Params):
         raise InputError(f"params={params!r}: must be a Params")
     params = params or Params()
     check_fps(fps, "fps")

@@ -14,6 +14,7 @@ there, under the predicted landing point.
 from __future__ import annotations
 
 import math
+import numbers
 from dataclasses import dataclass
 
 from .errors import InputError
@@ -85,7 +86,6 @@ FLAT = Terrain("UAN", 0.0)
 
 
 def _check_landing(k) -> None:
-    import numbers
     if isinstance(k, bool) or not isinstance(k, numbers.Integral) or k < 0:
         raise TerrainError(f"landing k={k!r}: must be a whole number >= 0 (the first landing is 0)")
 
