@@ -19,7 +19,8 @@ from slom_mj import thesis
 from slom_mj.controllers.catalog import dominant, dsmc_switching
 from slom_mj.controllers.registry import DesignContext
 from slom_mj.controllers.sliding import canonical_transform, disturbance_bound, switching_matrix, switching_vector
-from slom_mj.analysis import ReturnMap, fixed_point, linearize
+from slom_mj.analysis import ReturnMap, fixed_point
+from slom_mj.linearization import linearize
 from slom_mj.closed_loop import run
 from slom_mj.engines import make_engine
 from slom_mj.params import Params

@@ -36,7 +36,7 @@ COMPLIANCE = ((("timeconst", 2.0),), (("timeconst", 4.0),), (("timeconst", 8.0),
 
 
 def basins(mus, controllers, disturbances, engines, resolution, workers, out, options=()) -> list[dict]:
-    from slom_mj.basin.executors import local_executor
+    from slom_mj.basin.executors import executing, warm_designs
     from slom_mj.basin.runs import SweepSettings
     from slom_mj.basin.search import COARSE_FACTOR, STOP_AFTER, search
     from slom_mj.basin.store import Progress, Store
@@ -47,13 +47,10 @@ def basins(mus, controllers, disturbances, engines, resolution, workers, out, op
         os.makedirs(out, exist_ok=True)
         tag = "".join(f"-{k}-{v:g}" for k, v in options)
         store = Store(os.path.join(out, f"mu-{mu:g}{tag}.jsonl"), settings.config(COARSE_FACTOR, STOP_AFTER))
-        executor = local_executor(settings, controllers, engines, workers)
         t0 = time.time()
-        try:
+        with executing(workers, warm=warm_designs(settings, controllers, engines)) as executor:
             found = search([(c, d, e) for c in controllers for d in disturbances for e in engines],
                            settings, executor, store, Progress(False))
-        finally:
-            executor.close()
         for r in found:
             why = None
             if r["height"] == 0:   # the first coarse run's outcome says why
@@ -72,7 +69,8 @@ def basins(mus, controllers, disturbances, engines, resolution, workers, out, op
 
 
 def slipping_gait(mus) -> list[dict]:
-    from slom_mj.analysis import FixedPointError, linearize, nominal_fixed_point
+    from slom_mj.analysis import FixedPointError, nominal_fixed_point
+    from slom_mj.linearization import linearize
     from slom_mj.params import Params
     out = []
     for mu in mus:

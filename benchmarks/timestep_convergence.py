@@ -23,7 +23,9 @@ import time
 
 import numpy as np
 
-from slom_mj.analysis import ReturnMap, fixed_point, linearize
+from slom_mj.analysis import ReturnMap, fixed_point
+
+from slom_mj.linearization import linearize
 from slom_mj.mujoco_engine import MuJoCoEngine
 from slom_mj.reference import ReferenceEngine
 from slom_mj.stride import Inputs, State

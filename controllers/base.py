@@ -6,7 +6,7 @@ from dataclasses import dataclass
 import control
 import numpy as np
 
-from slom_mj.analysis import numerical_rank
+from slom_mj.linearization import numerical_rank
 from slom_mj.errors import InputError
 
 

@@ -4,7 +4,7 @@ from __future__ import annotations
 import control
 import numpy as np
 
-from slom_mj.analysis import numerical_rank
+from slom_mj.linearization import numerical_rank
 from slom_mj.stride import STATE_NAMES
 
 from .base import (Controller, ControllerDesignError, Design, require_controllable,

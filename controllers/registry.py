@@ -26,7 +26,7 @@ import numpy as np
 
 from slom_mj import thesis
 from slom_mj.errors import InputError
-from slom_mj.params import Params
+from slom_mj.params import Params, check_params
 
 from .base import Controller, ControllerDesignError, Design
 from .sliding import disturbance_bound
@@ -75,7 +75,8 @@ def spec(name: str) -> ControllerSpec:
 
 @functools.lru_cache(maxsize=None)
 def _engine_design(source: str, params: Params, inputs: tuple):
-    from slom_mj.analysis import linearize, nominal_fixed_point
+    from slom_mj.analysis import nominal_fixed_point
+    from slom_mj.linearization import linearize
     rmap, fp = nominal_fixed_point(source, params, inputs)
     lin = linearize(rmap, fp.x, fp.u)
     return Design(lin.A, lin.B, fp.x, fp.u, inputs, source), rmap
@@ -86,8 +87,7 @@ def design_model(source: str, params: Params | None = None, inputs: tuple = ("ds
     among the inputs the state is [theta, ldot, thetadot, w_r] (4.9)."""
     # Friction bounds the map's domain and changes nothing inside it: every design is made
     # on the no-slip map (mu = inf), so a plant with a finite mu keeps its controllers.
-    if params is not None and not isinstance(params, Params):
-        raise InputError(f"params={params!r}: must be a Params (slom_mj.Params(...))")
+    check_params(params)
     params = (params or Params()).replace(mu=math.inf)
     inputs = tuple(inputs)
     if source not in SOURCES:
@@ -203,8 +203,7 @@ def build(name: str, source: str = "reference", params: Params | None = None) ->
     >>> build_controller("lqr", "thesis").K.round(4).tolist()      # (3.7): [2.9847, -0.0537, 1.5013]
     [[2.9847, -0.0537, 1.5013]]
     """
-    if params is not None and not isinstance(params, Params):
-        raise InputError(f"params={params!r}: must be a Params (slom_mj.Params(...))")
+    check_params(params)
     params = (params or Params()).replace(mu=math.inf)
     entry = spec(name)
     with _DESIGN_LOCK:

@@ -19,7 +19,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .analysis import ReturnMap
-from .errors import InputError
+from .errors import InputError, finite_vector
 from .hops import ClosedLoopResult, Hop, chain  # noqa: F401  (the records of a run, here for callers)
 from .stride import STATE_NAMES, SimulationError, State, StrideResult, Trajectory, failure
 from .terrain import FLAT, RoughTerrain, Terrain
@@ -114,22 +114,12 @@ def _stride(rmap: ReturnMap, state, u, H: float, trajectory: bool) -> StrideResu
         return failure("simulation_error", math.nan, str(exc))
 
 
-def _state_vector(x, what: str) -> np.ndarray:
-    try:
-        v = np.asarray(x, dtype=float)
-    except (TypeError, ValueError):
-        raise InputError(f"{what}={x!r}: expected the state's numbers") from None
-    if v.ndim != 1 or not np.all(np.isfinite(v)):
-        raise InputError(f"{what}={np.asarray(x).tolist()!r}: must be a vector of finite numbers")
-    return v
-
-
 def gain_feedback(rmap: ReturnMap, K, x_bar):
     """State feedback u = u_bar - K (x - x_bar) (3.3) with a gain matrix K of shape (m, n)
     (a vector of n for one input): u_bar the map's nominal inputs, the design the map's own
     linearization about (x_bar, u_bar) (so the controller's closed_loop_poles mean what they
     say)."""
-    from .analysis import linearize
+    from .linearization import linearize
     from .controllers.base import Design
     from .controllers.linear import StateFeedback
     try:
@@ -212,8 +202,8 @@ def run(rmap: ReturnMap, controller, x_bar, terrain: Terrain | RoughTerrain = FL
         raise InputError(f"controller={controller!r}: must be a controller (slom_mj.build_controller, "
                          "or a subclass of slom_mj.controllers.Controller) or a gain matrix K of "
                          "shape (inputs, states) for u = u_bar - K (x - x_bar)")
-    x_bar = _state_vector(x_bar, "x_bar")
-    x = x_bar.copy() if x0 is None else _state_vector(x0, "x0")
+    x_bar = finite_vector(x_bar, "x_bar")
+    x = x_bar.copy() if x0 is None else finite_vector(x0, "x0")
     if x.shape != x_bar.shape:
         raise InputError(f"initial state of length {x.size}: the plant's state has {x_bar.size}")
     design = getattr(controller, "design", None)

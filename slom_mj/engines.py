@@ -13,7 +13,7 @@ from dataclasses import dataclass
 from typing import Callable
 
 from .errors import InputError
-from .params import Params
+from .params import Params, check_params
 
 
 @dataclass(frozen=True)
@@ -112,8 +112,7 @@ def make_engine(name: str, params: Params | None = None, **options):
     >>> res.status
     'ok'
     """
-    if params is not None and not isinstance(params, Params):
-        raise InputError(f"params={params!r}: must be a Params (slom_mj.Params(...), or parse_set)")
+    check_params(params)
     params = params or Params()
     if "backend" in options:
         raise InputError("make_engine backend=...: the back-end is in the name: 'reference' (compiled) or "

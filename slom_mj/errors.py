@@ -12,7 +12,52 @@ class InputError(ValueError):
     """A bad argument to the library, named in the message with its value and the rule."""
 
 
+class ArgumentError(InputError):
+    """A bad argument as its parts: the Python `argument`, its `value` and the `rule` it
+    breaks.  The library says ``argument=value: rule``; a command-line tool says the same
+    with its own flag for the argument (``--flag shown: rule``, `as_flag`), so a Python
+    caller is told about the argument it passed and a shell user about the option typed.
+    `shown`: the value as the option spells it (default: its repr)."""
+
+    def __init__(self, argument: str, value, rule: str, shown: str | None = None):
+        self.argument, self.value, self.rule = argument, value, rule
+        self.shown = repr(value) if shown is None else shown
+        super().__init__(f"{argument}={value!r}: {rule}")
+
+    def as_flag(self, flags: dict[str, str] | None = None) -> str:
+        """The message with the argument spelled as a tool's option: `flags` maps argument
+        names to options (default: ``--`` and the name, underscores as dashes)."""
+        flag = (flags or {}).get(self.argument, "--" + self.argument.replace("_", "-"))
+        return f"{flag} {self.shown}: {self.rule}" if self.shown else f"{flag}: {self.rule}"
+
+
+class CLIError(InputError):
+    """A user error worded for the command line (it names the flag): printed as one line,
+    exit status 2.  An InputError, so a library caller catches it with the rest."""
+
+
 def is_number(v) -> bool:
     """A real number: int, float or a numpy scalar of either, not a bool."""
     import numbers
     return isinstance(v, numbers.Real) and not isinstance(v, bool) and type(v).__name__ != "bool_"
+
+
+def finite_vector(v, what: str, size=None):
+    """`v` as a flat numpy vector of finite numbers (of `size` entries, or one of a tuple of
+    sizes, where given); else InputError naming the argument `what`.  The one check of a
+    state or input vector."""
+    import numpy as np
+    sizes = () if size is None else tuple(dict.fromkeys(size)) if isinstance(size, tuple) else (size,)
+    expected = " or ".join(map(str, sizes)) + " numbers" if sizes else "a vector of numbers"
+    try:
+        arr = np.asarray(v, dtype=float)
+    except (TypeError, ValueError):
+        raise InputError(f"{what}={v!r}: expected {expected}") from None
+    if size is None and arr.ndim != 1:
+        raise InputError(f"{what}={arr.tolist()!r}: must be a vector of finite numbers")
+    out = np.atleast_1d(arr).ravel()
+    if sizes and out.size not in sizes:
+        raise InputError(f"{what} of length {out.size}: expected {expected}")
+    if not np.all(np.isfinite(out)):
+        raise InputError(f"{what}={out.tolist()}: every entry must be a finite number")
+    return out

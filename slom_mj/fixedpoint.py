@@ -9,7 +9,9 @@ import sys
 
 import numpy as np
 
-from .analysis import FixedPointError, linearize, nominal_fixed_point
+from .analysis import FixedPointError, nominal_fixed_point
+
+from .linearization import linearize
 from .cli import Parser, CLIError, add_common, entry, negative_values, params_from, user_errors
 from .outputs import json_text
 

@@ -22,7 +22,7 @@ from __future__ import annotations
 
 import math
 
-from .params import ParameterError, Params
+from .params import ParameterError, Params, check_params
 
 GROUPS = {
     "mass_ratio": "m_b / m_l",
@@ -68,8 +68,7 @@ def from_groups(values: dict[str, float], base: Params | None = None) -> Params:
     """The `Params` with the given groups (the others as in `base`), holding base's m_l, d,
     g and L_LB.  A set of groups no hopper has (a negative I_b, a leg shorter than its
     stop) raises ParameterError naming the group."""
-    if base is not None and not isinstance(base, Params):
-        raise ParameterError(f"base={base!r}: must be a Params")
+    check_params(base, "base")
     if not isinstance(values, dict):
         raise ParameterError(f"values={values!r}: give a dict of group values, e.g. {{'kappa': 1.2}}")
     base = base or Params()

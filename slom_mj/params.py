@@ -212,10 +212,17 @@ def describe() -> list[dict[str, str]]:
             for f in dataclasses.fields(Params)]
 
 
+def check_params(value, what: str = "params", optional: bool = True) -> None:
+    """The one check of a hopper argument: a `Params` (or None, where `optional`); else
+    ParameterError naming the argument."""
+    if isinstance(value, Params) or (optional and value is None):
+        return
+    raise ParameterError(f"{what}={value!r}: must be a Params (slom_mj.Params(...), or parse_set)")
+
+
 def parse_set(assignments: list[str] | None, base: Params | None = None) -> Params:
     """Apply `NAME=VALUE` strings (the CLIs' --set) to `base`; each name at most once."""
-    if base is not None and not isinstance(base, Params):
-        raise ParameterError(f"base={base!r}: must be a Params (slom_mj.Params(...))")
+    check_params(base, "base")
     params = base or Params()
     changes: dict[str, Any] = {}
     names = field_names()

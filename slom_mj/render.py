@@ -31,7 +31,7 @@ import numpy as np
 
 from .cli import CLIError, Parser, check_output_file, negative_values, user_errors
 from .engines import ENGINE_CHOICES
-from .params import Params
+from .params import Params, check_params
 from .errors import InputError
 from .scene import (CAMERAS, SCALE_M, TRACE_DT, add_sequence_arguments, add_trace,  # noqa: F401
                     caption, check_sequence_arguments, scene_spec, side_by_side, side_camera, simulate)
@@ -137,8 +137,7 @@ def render(obj, width: int = 640, height: int = 480, fps: float = 30.0, label: s
     """
     import mujoco
     from .mujoco_engine import Coordinates
-    if params is not None and not isinstance(params, Params):
-        raise InputError(f"params={params!r}: must be a Params")
+    check_params(params)
     params = params or Params()
     check_fps(fps, "fps")
     if camera not in CAMERAS:

@@ -23,7 +23,7 @@ import numpy as np
 
 from .cli import CLIError, Parser, entry, negative_values, user_errors
 from .errors import InputError
-from .params import Params
+from .params import Params, check_params
 from .render import _sequence, add_sequence_arguments, check_sequence_arguments, scene_spec, simulate
 
 
@@ -77,8 +77,7 @@ def view(obj, speed: float = 1.0, max_frames: int | None = None, params: Params 
     max_frames : int, optional
         Stop after this many frames (default: loop until the window is closed).
     """
-    if params is not None and not isinstance(params, Params):
-        raise InputError(f"params={params!r}: must be a Params")
+    check_params(params)
     params = params or Params()
     if isinstance(speed, bool) or not isinstance(speed, (int, float)) or not (math.isfinite(speed) and 0 < speed <= 100):
         raise InputError(f"speed={speed!r}: must be a number in (0, 100] (times real time)")

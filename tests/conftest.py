@@ -3,7 +3,9 @@ import functools
 
 import pytest
 
-from slom_mj.analysis import linearize, nominal_fixed_point
+from slom_mj.analysis import nominal_fixed_point
+
+from slom_mj.linearization import linearize
 from slom_mj.reference import ReferenceEngine
 
 

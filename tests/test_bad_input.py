@@ -10,7 +10,8 @@ import numpy as np
 import pytest
 
 from slom_mj import basin, fixedpoint, figures, render, report, validate
-from slom_mj.analysis import BandError, linearize, nominal_fixed_point
+from slom_mj.analysis import nominal_fixed_point
+from slom_mj.linearization import BandError, linearize
 from slom_mj.basin import SettingsError, SweepSettings
 from slom_mj.controllers import ControllerDesignError, build
 from slom_mj.mujoco_engine import MuJoCoEngine
@@ -159,7 +160,7 @@ def test_store_lines_that_are_not_records_are_skipped_with_a_warning(tmp_path, c
     assert call(basin.main, STORE_ARGS + ["--out", str(out)]) == 0
     first = json.loads(capsys.readouterr().out)["rows"]
     with open(out, "a") as fh:
-        fh.write('42\n[1, 2]\n{"no": "key"}\n{"key": 5, "converged": true}\n')
+        fh.write('42\n[1, 2]\n{"no": "key"}\n{"key": 5, "survived": true}\n')
     assert call(basin.main, STORE_ARGS + ["--out", str(out)]) == 0
     cap = capsys.readouterr()
     assert "skipped 4 line(s) that are not run records" in cap.err
@@ -177,6 +178,31 @@ def test_store_of_another_version_is_refused_unless_asked(tmp_path, capsys):
     assert call(basin.main, STORE_ARGS + ["--out", str(out)]) == 2
     assert "written by slom_mj 0.0.1" in capsys.readouterr().err
     assert call(basin.main, STORE_ARGS + ["--out", str(out), "--any-version"]) == 0
+
+
+def test_a_store_of_slom_mj_0_3_is_refused_or_read_with_its_verdict_renamed(tmp_path, capsys):
+    """slom_mj 0.3 wrote the criterion's verdict as `converged`; this version calls it
+    `survived` and moved its version: the old store is refused, and with --any-version its
+    records are read with the field renamed (no run is repeated: the same table, from the
+    store alone)."""
+    out = tmp_path / "runs.jsonl"
+    assert call(basin.main, STORE_ARGS + ["--out", str(out)]) == 0
+    fresh = json.loads(capsys.readouterr().out)
+    lines = out.read_text().splitlines()
+    head = dict(json.loads(lines[0]), version="0.3.0")
+    old = [{("converged" if k == "survived" else k): v for k, v in dict(json.loads(line), version="0.3.0").items()}
+           for line in lines[1:]]
+    assert all("converged" in r and "survived" not in r for r in old)
+    out.write_text("\n".join(json.dumps(r) for r in [head] + old) + "\n")
+    assert call(basin.main, STORE_ARGS + ["--out", str(out)]) == 2
+    assert "written by slom_mj 0.3.0" in capsys.readouterr().err
+    assert call(basin.main, STORE_ARGS + ["--out", str(out), "--any-version"]) == 0
+    again = json.loads(capsys.readouterr().out)
+    assert len(out.read_text().splitlines()) == len(lines)            # nothing was run again
+    strip = lambda rows: [{k: v for k, v in r.items() if k != "wall_s"} for r in rows]
+    assert strip(again["rows"]) == strip(fresh["rows"])
+    recs = basin.read_runs(str(out))
+    assert recs and all(isinstance(r["survived"], bool) and "converged" not in r for r in recs)
 
 
 def test_a_store_in_use_is_refused(tmp_path, capsys):
@@ -265,7 +291,7 @@ def test_a_scan_that_starts_past_the_search_limit_ends():
     fine = cell.wanted()                  # no coarse height: only the fine ones below it
     assert cell.stopped and cell.limit_reached and fine == [0.1, 0.2, 0.3, 0.4]
     for H in fine:
-        cell.record(H, dict(converged=H < 0.25, status="converged" if H < 0.25 else "fell", hops=1))
+        cell.record(H, dict(survived=H < 0.25, status="converged" if H < 0.25 else "fell", hops=1))
     assert cell.done and cell.row() == (0.2, [])
 
 

@@ -104,10 +104,10 @@ def test_controllers_are_designed_without_slip():
 def test_the_basin_record_carries_the_runs_friction():
     from slom_mj.basin.runs import SweepSettings, run_one
     rec = run_one(SweepSettings(resolution=5e-3).spec("lqr", "reference", "DAN", -0.03))
-    assert rec["converged"] and 1.0 < rec["friction_peak"] < 1.2
+    assert rec["survived"] and 1.0 < rec["friction_peak"] < 1.2
     slipped = run_one(SweepSettings.overriding(P.replace(mu=0.8), resolution=5e-3)
                       .spec("lqr", "reference", "DAN", -0.03))
-    assert not slipped["converged"] and slipped["status"] == "fell"
+    assert not slipped["survived"] and slipped["status"] == "fell"
     assert "slipped" in slipped["reason"] and slipped["fail_hop"] == 0
 
 

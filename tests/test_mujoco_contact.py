@@ -62,7 +62,7 @@ def test_fixed_points_and_lambda_1_against_the_reference():
     """Table 2.3's rows at Delta s = 0.05 and 0.10 m: within 5e-4 and 3e-3 (relative) of the
     reference's (3.1e-4 and 5.1e-4 measured), lambda_1 within 0.1 % (2e-4 and 2e-5); the
     solve reaches the engine's residual floor, not a FixedPointError."""
-    from slom_mj.analysis import linearize
+    from slom_mj.linearization import linearize
     for ds, rel in ((0.05, 5e-4), (0.10, 3e-3)):
         r, f = nominal_fixed_point("reference", ds=ds)
         c, g = nominal_fixed_point("mujoco-contact", ds=ds, x0=f.x)

@@ -21,7 +21,7 @@ NO_SATURATION = SweepSettings(criterion="no-saturation")
 
 
 def survives(name: str, engine: str, disturbance: str, H: float) -> bool:
-    return run_one(NO_SATURATION.spec(name, engine, disturbance, H))["converged"]
+    return run_one(NO_SATURATION.spec(name, engine, disturbance, H))["survived"]
 
 
 # --- the printed data are the controllers' data ----------------------------------------------

@@ -110,8 +110,8 @@ def _tables(tmp):
         "continuation": (continuation.main, [
             (["--png", str(tmp / "branch")], "--png '" + str(tmp / "branch") + "': the file name must end in .png"),
             (["--png", str(fifo_png)], "is a named pipe (fifo)"),
-            (["--param", "K_s", "--range", "1000:1e300"], "--range end K_s = 1e+300: parameter K_s=1e+300 breaks the rule"),
-            (["--param", "K_s", "--range", "1e12:1e13"], "--range end K_s = 1e+12"),
+            (["--param", "K_s", "--range", "1000:1e300"], "--range 1000:1e+300: the end K_s = 1e+300: parameter K_s=1e+300 breaks the rule"),
+            (["--param", "K_s", "--range", "1e12:1e13"], "--range 1e+12:1e+13: the end K_s = 1e+12"),
             (["--ds", "0.07"], "a branch in Delta s (--param ds, the default), whose --range sets Delta s, "
                                "does not use --ds"),
             (["--passive", "--param", "K_s"], "--passive (its own study of the open-loop gait) does not use --param"),
@@ -260,7 +260,7 @@ def test_map_cells_carry_the_criterion_verdict(tmp_path, capsys):
                                    "--map-out", str(tmp_path / "m")]) == 0
     out = json.loads(capsys.readouterr().out)
     cell = json.loads((tmp_path / "m.json").read_text())["grid"][0][0]
-    assert out["converged"] == 0 and not cell["survived"] and cell["status"] == "outside the limits"
+    assert out["survived"] == 0 and not cell["survived"] and cell["status"] == "outside the limits"
 
 
 def test_map_cells_of_survive_count_the_survivors(tmp_path, capsys):
@@ -270,7 +270,7 @@ def test_map_cells_of_survive_count_the_survivors(tmp_path, capsys):
                                    "--map", "0.01:0.01:1", "--map-out", str(tmp_path / "m")]) == 0
     out = json.loads(capsys.readouterr().out)
     cell = json.loads((tmp_path / "m.json").read_text())["grid"][0][0]
-    assert out["converged"] == 1 and cell["survived"] and cell["status"] in ("survived", "converged")
+    assert out["survived"] == 1 and cell["survived"] and cell["status"] in ("survived", "converged")
 
 
 @pytest.mark.parametrize("repeat", [["--sigma", "0.02", "--sigma", "0.02"],
@@ -330,14 +330,14 @@ def test_store_refuses_two_lines_for_one_run_that_disagree(tmp_path, capsys):
     lines = out.read_text().splitlines()
     rec = json.loads(lines[1])
     same = dict(rec, wall_s=rec["wall_s"] + 1.0)            # a repeat: harmless
-    flipped = dict(rec, converged=not rec["converged"])      # another outcome for one run
+    flipped = dict(rec, survived=not rec["survived"])      # another outcome for one run
     out.write_text("\n".join(lines + [json.dumps(same)]) + "\n")
     assert call(basin.main, STORE_ARGS + ["--out", str(out)]) == 0
     capsys.readouterr()
     before = "\n".join(lines + [json.dumps(same), json.dumps(flipped)]) + "\n"
     out.write_text(before)
     assert call(basin.main, STORE_ARGS + ["--out", str(out)]) == 2
-    assert "record one run with different outcomes (converged" in one_line(capsys)
+    assert "record one run with different outcomes (survived" in one_line(capsys)
     assert out.read_text() == before                        # left as it was
 
 
@@ -587,7 +587,8 @@ def _library_cases():
     raised a Python error from inside (AttributeError, TypeError), were accepted (a wrong
     answer) or named a symptom."""
     from slom_mj import closed_loop, to_dataframe, video
-    from slom_mj.analysis import fixed_point, fixed_point_sweep, linearize, nominal_fixed_point
+    from slom_mj.analysis import fixed_point, nominal_fixed_point
+    from slom_mj.linearization import fixed_point_sweep, linearize
     from slom_mj.controllers import build
     from slom_mj.engines import make_engine
     from slom_mj.params import parse_set

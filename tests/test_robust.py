@@ -46,7 +46,7 @@ def test_sigma_zero_survival_equals_a_plain_closed_loop():
     a, b = _loop("lqr", RoughTerrain(0.0, seed=5)), _loop("lqr", FLAT)
     assert np.array_equal(a.x, b.x) and np.array_equal(a.u, b.u)
     rec = run_one(Study(("lqr",), ("reference",), (0.0,), trials=1, hops=60).spec("lqr", "reference", 0.0, 0))
-    assert rec["converged"] and rec["hops"] == 60
+    assert rec["survived"] and rec["hops"] == 60
 
 
 def test_quantisation_is_applied_to_every_input():

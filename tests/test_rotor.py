@@ -8,7 +8,8 @@ from slom_mj import thesis
 from slom_mj.tolerances import TOL
 from slom_mj.controllers.catalog import dominant
 from slom_mj.controllers.sliding import switching_matrix, switching_vector
-from slom_mj.analysis import ReturnMap, fixed_point, linearize
+from slom_mj.analysis import ReturnMap, fixed_point
+from slom_mj.linearization import linearize
 from slom_mj.closed_loop import run
 from slom_mj.engines import make_engine
 from slom_mj.params import Params

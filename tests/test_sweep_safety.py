@@ -292,7 +292,7 @@ def test_map_records_carry_the_criterion(tmp_path):
     assert data["criterion"] == "no-saturation"
     # at 0.05 m the LQR's input clips (Table 3.3: 0.043): not surviving under this criterion
     top = next(rec for rec in recs if rec["spec"]["H"] == 0.05)
-    assert top["clipped"] > 0 and not top["converged"]
+    assert top["clipped"] > 0 and not top["survived"]
 
 
 def test_map_with_a_wheel_controller(tmp_path):

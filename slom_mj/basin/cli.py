@@ -18,28 +18,24 @@ from __future__ import annotations
 
 import argparse
 import math
-import os
-import sys
 import time
 
-import numpy as np
 
 from .. import __version__, thesis
 from ..cli import (CLIError, Parser, add_list_controllers, add_params, add_workers, check_distinct,
-                   check_output_file, controller_help, entry, negative_values, params_from, user_errors,
-                   workers_from)
+                   check_output_file, controller_help, entry, interrupted, negative_values, params_from,
+                   user_errors, workers_from)
 from ..engines import ENGINE_CHOICES
-from ..outputs import json_text, replacing
-from ..terrain import DISTURBANCES, H_MAX, Terrain
-from .executors import DaskExecutor, Executor, local_executor
-from .maps import MAP_STATES, MAX_CELLS, basin_map, parse_range, pyplot, write_map_png
+from ..outputs import json_text
+from ..terrain import DISTURBANCES
+from .executors import executing, warm_designs
+from .map_cli import MAP_OUT_DEFAULT, MAP_STATE_DEFAULT, check_map_prefix, parse_map_args, run_map, write_tables
 from .runs import CRITERIA, DESIGNS, SweepSettings
 from .search import COARSE_FACTOR, STOP_AFTER, explain, search
 from .store import Progress, Store
 
-MAP_STATE_DEFAULT = "ldot=-0.2:0.2:9"
-MAP_OUT_DEFAULT = "out/basin_map"
 PROG = "python -m slom_mj.basin"
+FLAGS = {"path": "--out", "address": "--scheduler"}   # library arguments -> this tool's options
 
 
 def parser() -> argparse.ArgumentParser:
@@ -149,7 +145,7 @@ def print_table(rows, settings: SweepSettings, wall: float) -> None:
 def main(argv=None) -> int:
     args = parser().parse_args(negative_values(argv))
     from ..controllers import CONTROLLERS
-    with user_errors(PROG):
+    with user_errors(PROG, FLAGS):
         params = params_from(args)
         mapping = args.map is not None   # a map draws one cell: its defaults are single
         if not mapping:
@@ -186,12 +182,12 @@ def main(argv=None) -> int:
         if args.csv == "-" and args.json:
             raise CLIError("--csv - and --json both write standard output: give --csv a file name, or drop --json")
         if mapping:
-            map_args = _map_args(args, dists[0])
+            map_args = parse_map_args(args, dists[0])
             if len(ctrls) * len(dists) * len(engines) != 1:
                 raise CLIError("--map draws one controller, one disturbance and one engine: name each "
                                f"once (got {len(ctrls)} controllers, {len(dists)} disturbances, "
                                f"{len(engines)} engines)")
-            _check_map_prefix(args.map_out)
+            check_map_prefix(args.map_out)
             for ext in (".json", ".png"):
                 outputs[f"--map-out {ext[1:]}"] = check_output_file(args.map_out + ext, "--map-out")
         check_distinct(outputs)
@@ -204,19 +200,6 @@ def main(argv=None) -> int:
                           map_args if mapping else None)
         finally:
             store.close()
-
-
-def _check_map_prefix(prefix: str) -> None:
-    """--map-out PREFIX names two files, PREFIX.json and PREFIX.png: a prefix that is a folder
-    (or ends in one), standard output or an existing non-file (a device) is refused."""
-    if prefix == "-":
-        raise CLIError("--map-out '-': the map is two files (PREFIX.json and PREFIX.png), not "
-                       "standard output; give a name prefix")
-    if not os.path.basename(prefix) or os.path.isdir(prefix):
-        raise CLIError(f"--map-out {prefix!r} is a folder: give a name prefix (e.g. {os.path.join(prefix, 'map')!r})")
-    if os.path.exists(prefix) and not os.path.isfile(prefix):
-        raise CLIError(f"--map-out {prefix!r} is not a regular file's name (a device or pipe): give a "
-                       "name prefix in a folder of your own")
 
 
 def _engine_options(given: list[str], engines: list[str]) -> tuple:
@@ -242,51 +225,25 @@ def _engine_options(given: list[str], engines: list[str]) -> tuple:
     return tuple(sorted(out.items()))
 
 
-def _map_args(args, disturbance: str):
-    """(heights, state name, deviations) of --map and --map-state, checked before any work."""
-    heights = parse_range(args.map, "--map")
-    name, sep, rng = args.map_state.partition("=")
-    if not sep or name not in MAP_STATES:
-        raise CLIError(f"--map-state {args.map_state!r}: expected NAME=START:STOP:COUNT with NAME in {', '.join(MAP_STATES)}")
-    devs = parse_range(rng, "--map-state")
-    if heights.size * devs.size > MAX_CELLS:
-        raise CLIError(f"--map {args.map!r} x --map-state {args.map_state!r}: {heights.size * devs.size} "
-                       f"cells, over the {MAX_CELLS} a map holds")
-    if np.any(np.abs(heights) > H_MAX):
-        raise CLIError(f"--map {args.map!r}: every step height must be within +-{H_MAX:g} m")
-    for H in heights:
-        Terrain(disturbance, float(H))  # its sign rule
-    return heights, name, devs
-
-
 def _sweep(args, settings, ctrls, dists, engines, workers, store, map_args) -> int:
-    executor: Executor
-    if args.scheduler is not None:
-        executor = DaskExecutor(args.scheduler)
-    else:
-        executor = local_executor(settings, ctrls, engines, workers)
     progress = Progress(not args.json)
     t0 = time.time()
-    try:
-        if map_args is not None:
-            return _run_map(args, settings, ctrls[0], dists[0], engines[0], executor, store, progress, map_args)
-        rows = search([(c, d, e) for c in ctrls for e in engines for d in dists], settings, executor,
-                      store, progress)
-    except KeyboardInterrupt:
-        progress.close()
-        print(f"{PROG}: interrupted; {len(store.records)} runs recorded"
-              + (f" in {args.out}" if args.out else ""), file=sys.stderr)
-        return 130
-    finally:
-        executor.close()
-        progress.close()
+    with interrupted(PROG, store.records, "runs", args.out), \
+            executing(workers, args.scheduler, warm_designs(settings, ctrls, engines)) as executor:
+        try:
+            if map_args is not None:
+                return run_map(args, settings, ctrls[0], dists[0], engines[0], executor, store, progress, map_args)
+            rows = search([(c, d, e) for c in ctrls for e in engines for d in dists], settings, executor,
+                          store, progress)
+        finally:
+            progress.close()
     wall = time.time() - t0
     for r in rows:
         th = thesis.BASINS.get(r["controller"])
         r["thesis"] = None if th is None else th[r["disturbance"]]
         r["difference"] = None if r["thesis"] is None else r["height"] - r["thesis"]
         r["reason"] = explain(r, settings)
-    _write_tables(args, rows)
+    write_tables(args, rows)
     if args.csv == "-":            # the CSV is the standard output
         return 0
     if args.json:
@@ -294,39 +251,6 @@ def _sweep(args, settings, ctrls, dists, engines, workers, store, map_args) -> i
                               version=__version__)))
         return 0
     print_table(rows, settings, wall)
-    return 0
-
-
-def _write_tables(args, rows: list[dict]) -> None:
-    from ..tables import write_csv, write_parquet
-    if args.csv:
-        write_csv(rows, args.csv)
-    if args.parquet:
-        write_parquet(rows, args.parquet)
-
-
-def _run_map(args, settings, c, d, e, executor, store, progress, map_args) -> int:
-    heights, name, devs = map_args
-    pyplot()      # loaded before the runs: an interrupt must not land in an import
-    grid = basin_map(c, d, e, heights, name, devs, settings, executor, store, progress)
-    data = dict(controller=c, disturbance=d, engine=e, design=args.design, state=name,
-                criterion=settings.criterion, heights=heights.tolist(), deviations=devs.tolist(),
-                grid=grid, version=__version__)
-    with replacing(args.map_out + ".json") as fh:
-        fh.write(json_text(data))
-    _write_tables(args, [cell for row in grid for cell in row])
-    write_map_png(grid, name, f"{c} on {e}, {d} step against initial {name} deviation", args.map_out + ".png")
-    if args.csv == "-":
-        return 0
-    conv = sum(cell["survived"] for r in grid for cell in r)   # the criterion's verdict
-    verb = {"converge": "converged", "survive": "survived"}.get(settings.criterion,
-                                                              "converged within the limits")
-    if args.json:
-        print(json_text(dict(map=args.map_out + ".json", png=args.map_out + ".png",
-                              converged=conv, cells=len(heights) * len(devs), criterion=settings.criterion)))
-    else:
-        print(f"basin map: {conv} of {len(heights) * len(devs)} runs {verb} (criterion {settings.criterion}); "
-              f"wrote {args.map_out}.json and {args.map_out}.png")
     return 0
 
 

@@ -3,8 +3,9 @@ search needs of an executor only `submit(fn, item)`, `wait_any(handles)` and `wi
 from __future__ import annotations
 
 from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
+from contextlib import contextmanager
 
-from ..cli import CLIError
+from ..errors import ArgumentError, CLIError
 
 
 class Executor:
@@ -121,12 +122,12 @@ class DaskExecutor(Executor):
 
     def __init__(self, address: str, timeout: float = 10.0):
         if not isinstance(address, str) or not address.strip():
-            raise CLIError(f"--scheduler {address!r}: give the scheduler's address, e.g. tcp://host:8786")
+            raise ArgumentError("address", address, "give the scheduler's address, e.g. tcp://host:8786")
         self.address = address
         try:
             from distributed import Client
         except ImportError:  # pragma: no cover
-            raise CLIError("--scheduler needs dask.distributed (pip install 'dask[distributed]')") from None
+            raise CLIError("a Dask scheduler needs dask.distributed (pip install 'dask[distributed]')") from None
         try:
             self.client = Client(address, timeout=timeout)
             self.client.wait_for_workers(1, timeout=timeout)
@@ -177,13 +178,33 @@ class DaskExecutor(Executor):
             logging.getLogger(n).setLevel(level)
 
 
-def local_executor(settings, controllers, engines, workers: int) -> Executor:
-    """Runs here: a process pool of `workers` (>1), with every controller designed on every
-    engine first, so the forked workers inherit the warm caches; else serial."""
-    if workers <= 1:
-        return SerialExecutor()
-    from .runs import warm
-    for c in controllers:
-        for e in engines:
-            warm(settings.spec(c, e, "UAN", 0.0))
-    return PoolExecutor(workers)
+def warm_designs(settings, controllers, engines):
+    """What a process pool's workers should inherit: every controller designed on every
+    engine in this process first (forked workers then start with warm caches)."""
+    def warm_all():
+        from .runs import warm
+        for c in controllers:
+            for e in engines:
+                warm(settings.spec(c, e, "UAN", 0.0))
+    return warm_all
+
+
+@contextmanager
+def executing(workers: int, scheduler: str | None = None, warm=None):
+    """The one lifecycle of a sweep's executor: the workers of the Dask scheduler at
+    `scheduler`; else a process pool of `workers` (> 1), started after `warm()` has done
+    in this process what the forked workers should inherit; else serial, here.  Closed
+    however the block ends (an interrupt cancels what has not started)."""
+    executor: Executor
+    if scheduler is not None:
+        executor = DaskExecutor(scheduler)
+    elif workers > 1:
+        if warm is not None:
+            warm()
+        executor = PoolExecutor(workers)
+    else:
+        executor = SerialExecutor()
+    try:
+        yield executor
+    finally:
+        executor.close()

@@ -1,11 +1,8 @@
 """Basin maps: the outcome of every (step height, initial deviation of one state) pair."""
 from __future__ import annotations
 
-import math
-
 import numpy as np
 
-from ..cli import CLIError
 from ..outputs import save_figure
 from .executors import Executor
 from .runs import SweepSettings, run_one
@@ -31,11 +28,11 @@ OUTSIDE_LIMITS = "outside the limits"   # a run that stood but broke the no-satu
 
 def cell(rec: dict, H: float, dev: float) -> dict:
     """A map cell from its run record: the verdict is the criterion's (the record's
-    `converged`: converged under 3.6, still hopping under survive, and within the actuator
+    `survived`: converged under 3.6, still hopping under survive, and within the actuator
     limits too under no-saturation), never the bare status.  status: "converged", or
     "survived" (survive: standing after max_hops without meeting 3.6), or why it failed:
     the stride's failure ("fell"), "max_hops", or OUTSIDE_LIMITS."""
-    ok = bool(rec["converged"])
+    ok = bool(rec["survived"])
     if ok:
         status = "converged" if rec["status"] == "converged" else "survived"
     else:
@@ -44,26 +41,6 @@ def cell(rec: dict, H: float, dev: float) -> dict:
     reason = rec["reason"].split(":")[0] if status == "fell" else status if not ok else ""
     hops = rec["converged_at"] if rec["converged_at"] is not None or not ok else rec["hops"]
     return dict(H=H, dev=dev, status=status, survived=ok, hops=hops, reason=reason)
-
-
-def parse_range(text: str, what: str) -> np.ndarray:
-    """'START:STOP:COUNT' -> COUNT values from START to STOP inclusive."""
-    try:
-        ta, tb, tn = text.split(":")
-        a, b, n = float(ta), float(tb), int(tn)
-    except ValueError:
-        raise CLIError(f"{what} {text!r}: expected START:STOP:COUNT, e.g. 0:0.06:13") from None
-    if n < 1 or not (math.isfinite(a) and math.isfinite(b)):
-        raise CLIError(f"{what} {text!r}: COUNT must be >= 1 and the ends finite")
-    if n > MAX_CELLS:
-        raise CLIError(f"{what} {text!r}: COUNT {n} is over {MAX_CELLS} (a map holds at most {MAX_CELLS} cells)")
-    if n == 1 and a != b:
-        raise CLIError(f"{what} {text!r}: COUNT 1 is one value: give START = STOP (or a COUNT of 2 or more)")
-    values = np.linspace(a, b, n)
-    if len({round(float(v), 9) for v in values}) < n:     # the runs' heights and states are kept to 1e-9
-        raise CLIError(f"{what} {text!r}: gives the same value more than once (START = STOP, or "
-                       "steps below 1e-9): each cell of a map is one run")
-    return values
 
 
 def basin_map(controller: str, disturbance: str, engine: str, heights, state: str, devs,
@@ -76,11 +53,8 @@ def basin_map(controller: str, disturbance: str, engine: str, heights, state: st
         dx0[i] = float(v)
         return settings.spec(controller, engine, disturbance, float(round(H, 9)), tuple(dx0))
 
-    specs = {sp.key: sp for sp in (spec(H, v) for H in heights for v in devs)}
-    todo = [sp for k, sp in specs.items() if k not in store.records]
-    for rec in executor.map_unordered(run_one, todo):
-        store.add(rec)
-        progress.tick(0)
+    store.run_missing([(sp.key, sp) for sp in (spec(H, v) for H in heights for v in devs)], run_one,
+                      executor, lambda rec: progress.tick(0))
     grid = []
     for H in heights:
         row = []

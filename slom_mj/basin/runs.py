@@ -241,7 +241,7 @@ def run_one(spec: RunSpec) -> dict:
     else:
         survived = res.converged and (spec.criterion != "no-saturation" or within_limits)
     # the spec as JSON gives it back, so a fresh record equals the one read from a store
-    return dict(key=spec.key, spec=json.loads(json.dumps(asdict(spec))), status=res.status, converged=survived,
+    return dict(key=spec.key, spec=json.loads(json.dumps(asdict(spec))), status=res.status, survived=survived,
                 hops=res.hops, converged_at=res.converged_at, reason=res.reason,
                 fail_hop=res.fail_hop, clipped=int(res.clipped.sum()),
                 first_foot_height=_first_foot_height(res),

@@ -83,7 +83,7 @@ class _Cell:
         return out
 
     def record(self, H: float, rec: dict) -> None:
-        self.outcomes[H] = rec["converged"]
+        self.outcomes[H] = rec["survived"]
         self.statuses[H] = rec["status"]
         self.strides += rec.get("hops", 0)
         h1 = rec.get("first_foot_height")

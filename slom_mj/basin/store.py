@@ -9,8 +9,7 @@ import sys
 from typing import Any, BinaryIO
 
 from .. import __version__
-from ..cli import CLIError
-from ..errors import InputError
+from ..errors import ArgumentError, InputError
 
 
 def _lock(fh) -> None:
@@ -40,7 +39,7 @@ class Store:
         self.records: dict[str, dict] = {}
         self.path, self.config = path, config
         # a line is a record when it has a key and passes `valid` (basin: a converged flag)
-        self.kind, self.valid = kind, valid or (lambda rec: isinstance(rec.get("converged"), bool))
+        self.kind, self.valid = kind, valid or (lambda rec: isinstance(rec.get("survived"), bool))
         self.warn = warn or (lambda text: print(f"{kind}: warning: {text}", file=sys.stderr))
         self._fh: BinaryIO | None = None
         if path is None:
@@ -48,13 +47,13 @@ class Store:
         try:
             fh = open(path, "a+b")
         except OSError as exc:
-            raise CLIError(f"--out {path!r}: cannot open it ({exc.strerror})") from None
+            raise ArgumentError("path", path, f"cannot open it ({exc.strerror})") from None
         try:
             _lock(fh)
         except OSError:
             fh.close()
-            raise CLIError(f"--out {path!r} is in use by another sweep (it is locked); wait for it "
-                           "or use another file") from None
+            raise ArgumentError("path", path, "the store is in use by another sweep (it is locked); wait "
+                                "for it or use another file") from None
         self._fh = fh
         try:
             fh.seek(0)
@@ -77,17 +76,17 @@ class Store:
         head = _json_line(lines[0] if lines else data)
         kind = self.kind
         if not (isinstance(head, dict) and isinstance(head.get(f"{kind}_config"), dict)):
-            raise CLIError(f"--out {path!r} is not a {kind} record file (its first line is not a "
-                           f"{kind} configuration)")
+            raise ArgumentError("path", path, f"the file is not a {kind} record file (its first line is not "
+                                f"a {kind} configuration)")
         if head[f"{kind}_config"] != self.config:
-            raise CLIError(f"--out {path!r} holds runs of a different configuration "
-                           f"({head[f'{kind}_config']}); use another file")
+            raise ArgumentError("path", path, "the store holds runs of a different configuration "
+                                f"({head[f'{kind}_config']}); use another file")
         versions = {head.get("version")}
         records: dict[str, dict] = {}
         where: dict[str, int] = {}
         skipped = 0
         for n, line in enumerate(lines[1:], start=2):
-            rec = _json_line(line)
+            rec = _migrated(_json_line(line))
             if not (isinstance(rec, dict) and isinstance(rec.get("key"), str) and self.valid(rec)):
                 skipped += 1
                 continue
@@ -95,16 +94,17 @@ class Store:
             old = records.get(rec["key"])
             if old is not None:   # one run recorded twice: the same outcome, or the file is not to be trusted
                 if _outcome(old) != _outcome(rec):
-                    raise CLIError(f"--out {path!r}: lines {where[rec['key']]} and {n} record one run with "
-                                   f"different outcomes ({_differs(old, rec)}); the file was changed "
-                                   "outside this tool: remove the wrong line or use another file")
+                    raise ArgumentError("path", path, f"lines {where[rec['key']]} and {n} record one run with "
+                                        f"different outcomes ({_differs(old, rec)}); the file was changed "
+                                        "outside this tool: remove the wrong line or use another file")
                 continue          # a repeat of the same outcome: the first is kept
             records[rec["key"]] = rec
             where[rec["key"]] = n
         other = sorted(str(v) for v in versions if v != __version__)
         if other and not any_version:
-            raise CLIError(f"--out {path!r} holds runs written by slom_mj {', '.join(other)} "
-                           f"(this is {__version__}); use another file, or --any-version to reuse them")
+            raise ArgumentError("path", path, f"the store holds runs written by slom_mj {', '.join(other)} "
+                                f"(this is {__version__}); use another file, or open it with any "
+                                "version allowed (any_version, --any-version) to reuse them")
         self.records = records
         if not lines:            # the header alone, its newline not yet written
             fh.write(b"\n")
@@ -128,6 +128,27 @@ class Store:
         if self._fh is not None:
             self._append(rec)
         self.records[rec["key"]] = rec
+
+    def missing(self, work) -> dict:
+        """The items of `work` ((key, item) pairs) whose key is not recorded, by key (a key
+        given twice is one item: one run)."""
+        todo: dict = {}
+        for k, item in work:
+            if k not in self.records and k not in todo:
+                todo[k] = item
+        return todo
+
+    def run_missing(self, work, fn, executor, on_record=None) -> int:
+        """Run `fn` on `executor` for every item of `work` ((key, item) pairs) the store
+        lacks; each record is added (and synced) as soon as it finishes, then passed to
+        `on_record`.  What a sweep, a map, a study or a design search runs goes through
+        here, so an interrupted one loses only the runs in flight.  Returns how many ran."""
+        todo = self.missing(work)
+        for rec in executor.map_unordered(fn, todo.values()):
+            self.add(rec)
+            if on_record is not None:
+                on_record(rec)
+        return len(todo)
 
     def close(self) -> None:
         if self._fh is not None:
@@ -154,6 +175,15 @@ def _differs(a: dict, b: dict) -> str:
         if a.get(k) != b.get(k):
             return f"{k} {a.get(k)!r} and {b.get(k)!r}"
     return ""
+
+
+def _migrated(rec):
+    """A record as this version names its fields: slom_mj 0.3 called the criterion's verdict
+    `converged` (it held "survived" under every criterion); read with any version allowed,
+    such a record is read as `survived`."""
+    if isinstance(rec, dict) and "survived" not in rec and isinstance(rec.get("converged"), bool):
+        rec = {("survived" if k == "converged" else k): v for k, v in rec.items()}
+    return rec
 
 
 def _torn_header(data: bytes, header: dict) -> bool:
@@ -189,7 +219,7 @@ def read_runs(path: str) -> list[dict]:
         raise InputError(f"{path!r} is not a record file of a sweep (its first line is not a configuration)")
     out = []
     for line in lines[1:]:
-        rec = _json_line(line)
+        rec = _migrated(_json_line(line))
         if isinstance(rec, dict) and isinstance(rec.get("key"), str) and isinstance(rec.get("spec"), dict):
             out.append({**rec["spec"], **{k: v for k, v in rec.items() if k not in ("spec", "key")}})
     return out
@@ -212,6 +242,27 @@ class Progress:
             self.bar = tqdm(total=None, unit="run", desc=self.what, file=sys.stderr,
                             mininterval=0.2 if tty else 15.0, ascii=not tty)
         self.bar.update(1)
+
+    def missing(self, work) -> dict:
+        """The items of `work` ((key, item) pairs) whose key is not recorded, by key (a key
+        given twice is one item: one run)."""
+        todo: dict = {}
+        for k, item in work:
+            if k not in self.records and k not in todo:
+                todo[k] = item
+        return todo
+
+    def run_missing(self, work, fn, executor, on_record=None) -> int:
+        """Run `fn` on `executor` for every item of `work` ((key, item) pairs) the store
+        lacks; each record is added (and synced) as soon as it finishes, then passed to
+        `on_record`.  What a sweep, a map, a study or a design search runs goes through
+        here, so an interrupted one loses only the runs in flight.  Returns how many ran."""
+        todo = self.missing(work)
+        for rec in executor.map_unordered(fn, todo.values()):
+            self.add(rec)
+            if on_record is not None:
+                on_record(rec)
+        return len(todo)
 
     def close(self) -> None:
         if self.bar is not None:

@@ -26,6 +26,7 @@ from .output import result, table, write_png
 from ..outputs import json_text
 
 PROG = "python -m slom_mj.continuation"
+FLAGS = {"lo, hi": "--range"}   # the branch's arguments as this tool's options (else --NAME)
 
 
 def parse_span(text: str) -> tuple[float, float]:
@@ -62,7 +63,7 @@ def main(argv=None) -> int:
     ap = parser()
     tokens = negative_values(argv)
     args = ap.parse_args(tokens)
-    with user_errors(PROG):
+    with user_errors(PROG, FLAGS):
         if args.passive:
             not_with(tokens, "--passive (its own study of the open-loop gait)",
                      ["--param", "--group", "--range", "--ds", "--all", "--png"])

@@ -10,9 +10,9 @@ import numpy as np
 
 from .. import nondim, thesis
 from ..analysis import FixedPointError, ReturnMap, fixed_point, initial_guess
-from ..cli import CLIError
+from ..errors import ArgumentError, InputError
 from ..engines import make_engine
-from ..params import ParameterError, Params, field_names
+from ..params import ParameterError, Params, check_params, field_names
 from ..stride import Inputs
 from .branch import follow
 from .points import Branch, BranchError, Problem
@@ -125,20 +125,22 @@ def default_range(family: HopperFamily) -> tuple[float, float]:
         return DS_RANGE
     v = family.nominal
     if not math.isfinite(v):
-        raise CLIError(f"{family.param} is {v:g} on this hopper (mu: the no-slip foot), so it has no "
-                       f"default range around it: give --range LOW:HIGH (or --set {family.param}=VALUE)")
+        raise ArgumentError("param", family.param, f"{family.param} is {v:g} on this hopper (mu: the no-slip "
+                            "foot), so it has no default range around it: give the range's ends "
+                            f"(or the hopper a finite {family.param})", shown=family.param)
     return (DEFAULT_SPAN[0] * v, DEFAULT_SPAN[1] * v) if v > 0 else (0.0, 1.0)
 
 
 def check_range(family: HopperFamily, lo: float, hi: float) -> None:
     """Refuse, in one line, a range that is empty or whose ends break a parameter rule."""
     if not (math.isfinite(lo) and math.isfinite(hi)) or not lo < hi:
-        raise CLIError(f"--range {lo:g}:{hi:g} is empty: give LOW:HIGH with LOW < HIGH")
+        raise ArgumentError("lo, hi", (lo, hi), "the range is empty: give LOW < HIGH", shown=f"{lo:g}:{hi:g}")
     for end in (lo, hi):
         try:
             family.params_at(end).check_ds(family.ds_at(end))
         except ParameterError as exc:
-            raise CLIError(f"--range end {family.param} = {end:g}: {exc}") from None
+            raise ArgumentError("lo, hi", (lo, hi), f"the end {family.param} = {end:g}: {exc}",
+                                shown=f"{lo:g}:{hi:g}") from None
 
 
 def branch(engine: str = "reference", param: str = "ds", lo: float | None = None, hi: float | None = None,
@@ -148,9 +150,7 @@ def branch(engine: str = "reference", param: str = "ds", lo: float | None = None
     (continued to the range first where the nominal value lies outside it).  `marks`:
     values to land on (default: Table 2.3's Delta s for the nominal hopper's Delta s
     branch, the nominal value otherwise)."""
-    from ..errors import InputError
-    if base is not None and not isinstance(base, Params):
-        raise InputError(f"base={base!r}: must be a Params")
+    check_params(base, "base")
     family = HopperFamily(engine, param, base, ds)
     d_lo, d_hi = default_range(family)
     lo, hi = (d_lo if lo is None else float(lo)), (d_hi if hi is None else float(hi))
@@ -166,7 +166,7 @@ def branch(engine: str = "reference", param: str = "ds", lo: float | None = None
         br = follow(family, x0, lam0, wide_lo, wide_hi, marks=sorted(set(marks) | {lo, hi}) if wide else marks,
                     **options)
     except BranchError as exc:
-        raise CLIError(f"{family.param}: {exc}") from None
+        raise InputError(f"{family.param}: {exc}") from None
     if wide:
         br = _crop(br, lo, hi, marks)
     return family, br

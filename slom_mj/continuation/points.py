@@ -80,7 +80,7 @@ class Point:
     def controllability_rank(self) -> int | None:
         if self.b is None:
             return None
-        from ..analysis import numerical_rank
+        from ..linearization import numerical_rank
         return numerical_rank(_ctrb(self.A, self.b))
 
     def tests(self) -> dict[str, float]:

@@ -20,10 +20,10 @@ import sys
 import time
 
 from .. import __version__, thesis
-from ..basin.executors import PoolExecutor, SerialExecutor
+from ..basin.executors import SerialExecutor, executing
 from ..basin.store import Progress
 from ..cli import (CLIError, Parser, add_list_controllers, add_params, add_workers, check_output_file,
-                   controller_help, entry, negative_values, not_with, params_from, user_errors, workers_from)
+                   controller_help, entry, interrupted, negative_values, not_with, params_from, user_errors, workers_from)
 from ..engines import ENGINE_CHOICES
 from ..terrain import DISTURBANCES
 from .objectives import KINDS, Objective
@@ -31,6 +31,8 @@ from .search import METHODS, Evaluator, basins, check_budget, config, open_store
 from ..outputs import json_text
 
 PROG = "python -m slom_mj.design"
+# the objective's, the search's and the store's arguments as this tool's options (else --NAME)
+FLAGS = {"kind": "--objective", "items": "--vary", "path": "--out", "address": "--scheduler"}
 DEFAULT_VARY = ("K_s", "d", "m_l")
 
 
@@ -80,7 +82,7 @@ def main(argv=None) -> int:
     tokens = negative_values(argv)
     args = parser().parse_args(tokens)
     t0 = time.perf_counter()
-    with user_errors(PROG):
+    with user_errors(PROG, FLAGS):
         if args.objective == "spectral-radius":
             not_with(tokens, "--objective spectral-radius (the gait's largest eigenvalue, no basin)",
                      ["--controller", "--disturbance", "--resolution", "--criterion"])
@@ -101,19 +103,19 @@ def main(argv=None) -> int:
         check_budget(args.maxiter, args.popsize, len(bounds))
         cfg = config(objective, bounds, base, args.method, args.seed, args.maxiter, args.popsize)
         store = open_store(args.out, cfg, args.any_version)
-        executor = SerialExecutor()
         progress = Progress(args.progress, "evaluations")
+        ev = Evaluator(base, store, SerialExecutor(), progress)
         try:
-            ev = Evaluator(base, store, executor, progress)
-            ev.many("search", objective, [start(bounds)])   # warms this process
-            if workers > 1:
-                ev.executor = PoolExecutor(workers)
-            found = optimise(objective, bounds, base, ev, args.method, args.seed, args.maxiter, args.popsize)
-            designs = {"nominal": found["nominal"]["values"], "best": found["best"]["values"]}
-            table = basins(objective, ev, designs, [args.engine] + verify)
+            with interrupted(PROG, store.records, "evaluations", args.out):
+                ev.many("search", objective, [start(bounds)])   # here first: the pool's forked workers inherit it
+                with executing(workers) as executor:
+                    ev.executor = executor
+                    found = optimise(objective, bounds, base, ev, args.method, args.seed, args.maxiter,
+                                     args.popsize)
+                    designs = {"nominal": found["nominal"]["values"], "best": found["best"]["values"]}
+                    table = basins(objective, ev, designs, [args.engine] + verify)
         finally:
             progress.close()
-            ev.executor.close()
             store.close()
     out = dict(objective=objective.describe(), method=args.method, seed=args.seed, bounds=cfg["bounds"],
                nominal=found["nominal"], best=found["best"], evaluations=found["evaluations"],

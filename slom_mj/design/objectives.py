@@ -19,7 +19,7 @@ from dataclasses import asdict, dataclass
 
 from .. import __version__, thesis
 from ..basin.runs import CRITERIA, RESOLUTION_RANGE, SweepSettings
-from ..cli import CLIError
+from ..errors import ArgumentError
 from ..engines import ENGINE_CHOICES
 from ..params import Params
 from ..terrain import DISTURBANCES
@@ -43,23 +43,24 @@ class Objective:
 
     def __post_init__(self):
         if self.kind == "survival":
-            raise CLIError("--objective survival needs the rough-terrain survival study, which this "
-                           "version of slom_mj does not have; choose basin or spectral-radius")
+            raise ArgumentError("kind", self.kind, "the survival objective needs the rough-terrain survival "
+                                "study, which this version of slom_mj does not have; choose basin or "
+                                "spectral-radius")
         if self.kind not in KINDS:
-            raise CLIError(f"--objective {self.kind!r}: choose one of {', '.join(KINDS)}")
+            raise ArgumentError("kind", self.kind, f"choose one of {', '.join(KINDS)}")
         if self.engine not in ENGINE_CHOICES:
-            raise CLIError(f"--engine {self.engine!r}: choose one of {', '.join(ENGINE_CHOICES)}")
+            raise ArgumentError("engine", self.engine, f"choose one of {', '.join(ENGINE_CHOICES)}")
         if self.kind == "basin":
             from ..controllers import REGISTRY
             if self.controller not in REGISTRY:
-                raise CLIError(f"--controller {self.controller!r}: choose one of {', '.join(REGISTRY)}")
+                raise ArgumentError("controller", self.controller, f"choose one of {', '.join(REGISTRY)}")
             if self.disturbance not in DISTURBANCES:
-                raise CLIError(f"--disturbance {self.disturbance!r}: choose one of {', '.join(DISTURBANCES)}")
+                raise ArgumentError("disturbance", self.disturbance, f"choose one of {', '.join(DISTURBANCES)}")
             if self.criterion not in CRITERIA:
-                raise CLIError(f"--criterion {self.criterion!r}: choose one of {', '.join(CRITERIA)}")
+                raise ArgumentError("criterion", self.criterion, f"choose one of {', '.join(CRITERIA)}")
             lo, hi = RESOLUTION_RANGE
             if not (isinstance(self.resolution, (int, float)) and lo <= self.resolution <= hi):
-                raise CLIError(f"--resolution {self.resolution!r} m: must be in [{lo:g}, {hi:g}]")
+                raise ArgumentError("resolution", self.resolution, f"must be in [{lo:g}, {hi:g}] m")
         Params().check_ds(self.ds)
 
     def describe(self) -> str:
@@ -79,7 +80,8 @@ class Objective:
         from ..stride import StrideFailed
         try:
             if self.kind == "spectral-radius":
-                from ..analysis import linearize, nominal_fixed_point
+                from ..analysis import nominal_fixed_point
+                from ..linearization import linearize
                 rmap, fp = nominal_fixed_point(self.engine, params, ds=self.ds)
                 rho = float(max(abs(linearize(rmap, fp.x, fp.u).eigenvalues)))
                 return dict(objective=rho, value=rho, reason="")

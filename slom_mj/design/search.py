@@ -17,8 +17,8 @@ from scipy import optimize
 
 from ..basin.executors import Executor
 from ..basin.store import Progress, Store
-from ..cli import CLIError
-from ..params import ParameterError, Params, field_names
+from ..errors import ArgumentError
+from ..params import ParameterError, Params, check_params, field_names
 from ..terrain import DISTURBANCES
 from .objectives import Objective, evaluate_one, key
 
@@ -38,40 +38,40 @@ class Bound:
 def parse_vary(items: list[str], span: float, base: Params) -> list[Bound]:
     """`NAME` (nominal times 1 -+ span) or `NAME:LOW:HIGH`, each a numeric Params field."""
     if not (isinstance(span, (int, float)) and math.isfinite(span) and 0 < span < 1):
-        raise CLIError(f"--span {span!r}: must be a fraction in (0, 1)")
+        raise ArgumentError("span", span, "must be a fraction in (0, 1)")
     out, seen = [], set()
     names = [f for f in field_names() if f != "torque_profile"]
     for item in items:
         parts = item.split(":")
         name = parts[0].strip()
         if name not in names:
-            raise CLIError(f"--vary {item!r}: unknown parameter {name!r}; known: {', '.join(names)}")
+            raise ArgumentError("items", item, f"unknown parameter {name!r}; known: {', '.join(names)}")
         if name in seen:
-            raise CLIError(f"--vary {item!r}: {name} is varied twice")
+            raise ArgumentError("items", item, f"{name} is varied twice")
         seen.add(name)
         v = float(getattr(base, name))
         if not math.isfinite(v):
-            raise CLIError(f"--vary {item!r}: {name} is {v:g} on the base hopper (mu: the no-slip foot), "
-                           f"so the search has no start: give the base a value (--set {name}=VALUE) "
-                           "inside the bounds")
+            raise ArgumentError("items", item, f"{name} is {v:g} on the base hopper (mu: the no-slip foot), "
+                                "so the search has no start: give the base hopper a value of "
+                                f"{name} inside the bounds")
         if len(parts) == 1:
             lo, hi = v * (1 - span), v * (1 + span)
         elif len(parts) == 3:
             try:
                 lo, hi = float(parts[1]), float(parts[2])
             except ValueError:
-                raise CLIError(f"--vary {item!r}: expected NAME or NAME:LOW:HIGH with numbers") from None
+                raise ArgumentError("items", item, "expected NAME or NAME:LOW:HIGH with numbers") from None
         else:
-            raise CLIError(f"--vary {item!r}: expected NAME or NAME:LOW:HIGH")
+            raise ArgumentError("items", item, "expected NAME or NAME:LOW:HIGH")
         if not (math.isfinite(lo) and math.isfinite(hi) and lo < hi):
-            raise CLIError(f"--vary {item!r}: the bounds {lo:g}:{hi:g} are empty (LOW < HIGH)")
+            raise ArgumentError("items", item, f"the bounds {lo:g}:{hi:g} are empty (LOW < HIGH)")
         if not lo <= v <= hi:
-            raise CLIError(f"--vary {item!r}: the base hopper's {name} = {v:g} lies outside {lo:g}:{hi:g}; "
-                           "the search starts from the base and compares with it: give bounds around "
-                           f"it, or move the base (--set {name}=VALUE)")
+            raise ArgumentError("items", item, f"the base hopper's {name} = {v:g} lies outside {lo:g}:{hi:g}; "
+                                "the search starts from the base and compares with it: give bounds "
+                                f"around it, or move the base hopper's {name}")
         out.append(Bound(name, lo, hi, v))
     if not out:
-        raise CLIError("--vary: give at least one parameter to vary")
+        raise ArgumentError("items", items, "give at least one parameter to vary", shown="")
     check_bounds(out, base)
     return out
 
@@ -85,7 +85,8 @@ def check_bounds(bounds: list[Bound], base: Params) -> None:
             base.replace(**values)
         except ParameterError as exc:
             where = ", ".join(f"{n}={v:g}" for n, v in values.items())
-            raise CLIError(f"--vary bounds: the corner {where} breaks a rule: {exc}") from None
+            raise ArgumentError("items", [f"{b.name}:{b.lo:g}:{b.hi:g}" for b in bounds],
+                                f"the corner {where} breaks a rule: {exc}", shown="bounds") from None
 
 
 class Evaluator:
@@ -100,18 +101,13 @@ class Evaluator:
 
     def many(self, tag: str, objective: Objective, values: list[dict]) -> list[dict]:
         keys = [key(tag, v) for v in values]
-        missing, items = set(), []
-        for k, v in zip(keys, values):
+        for k in keys:
             if k not in self.order:
                 self.order.append(k)
                 self.reused += k in self.initial
-            if k not in self.store.records and k not in missing:
-                missing.add(k)
-                items.append((tag, objective, self.base, v))
-        for rec in self.executor.map_unordered(evaluate_one, items):
-            self.store.add(rec)
-            self.computed += 1
-            self.progress.tick(0)
+        self.computed += self.store.run_missing(
+            [(k, (tag, objective, self.base, v)) for k, v in zip(keys, values)], evaluate_one,
+            self.executor, lambda rec: self.progress.tick(0))
         return [self.store.records[k] for k in keys]
 
 
@@ -120,17 +116,15 @@ def optimise(objective: Objective, bounds: list[Bound], base: Params, evaluator:
     """Run the optimiser; returns the nominal and the best evaluation (the lowest
     objective; the earliest of equals) and the number of evaluations."""
     from ..errors import InputError
-    from ..params import Params
     if not isinstance(objective, Objective):
         raise InputError(f"objective={objective!r}: must be a design.Objective")
     if not isinstance(bounds, (list, tuple)) or not bounds or not all(isinstance(b, Bound) for b in bounds):
         raise InputError(f"bounds={bounds!r}: give a list of design.Bound (parse_vary makes them)")
-    if not isinstance(base, Params):
-        raise InputError(f"base={base!r}: must be a Params")
+    check_params(base, "base", optional=False)
     if not isinstance(evaluator, Evaluator):
         raise InputError(f"evaluator={evaluator!r}: must be a design.Evaluator")
     if method not in METHODS:
-        raise CLIError(f"--method {method!r}: choose one of {', '.join(METHODS)}")
+        raise ArgumentError("method", method, f"choose one of {', '.join(METHODS)}")
     check_budget(maxiter, popsize, len(bounds))
     names = [b.name for b in bounds]
     as_values = lambda x: {n: float(v) for n, v in zip(names, x)}
@@ -174,13 +168,13 @@ def check_budget(maxiter: int, popsize: int, fields: int) -> None:
     MAX_POPULATION and MAX_EVALUATIONS."""
     for name, v in (("maxiter", maxiter), ("popsize", popsize)):
         if isinstance(v, bool) or not isinstance(v, int) or v < 1:
-            raise CLIError(f"--{name} {v!r}: must be a whole number >= 1")
+            raise ArgumentError(name, v, "must be a whole number >= 1")
     population = popsize * fields
     if population > MAX_POPULATION:
-        raise CLIError(f"--popsize {popsize}: a population of {population} ({popsize} x {fields} fields) "
+        raise ArgumentError("popsize", popsize, f"a population of {population} ({popsize} x {fields} fields) "
                        f"is over the {MAX_POPULATION} a generation scores")
     if maxiter * population > MAX_EVALUATIONS:
-        raise CLIError(f"--maxiter {maxiter} x a population of {population}: {maxiter * population} "
+        raise ArgumentError("maxiter", maxiter, f"x a population of {population}: {maxiter * population} "
                        f"designs, over the {MAX_EVALUATIONS} a search scores")
 
 

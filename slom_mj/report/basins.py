@@ -29,7 +29,7 @@ OWN_VARIANTS = {f"ch{c}": tuple(n for n, s in REGISTRY.items() if s.chapter == c
 def basins(engines, controllers, resolution: float, workers: int, out: str, progress: bool = False) -> dict:
     """Basin rows per criterion, from the basin tool's stores in `out` (resumable);
     `progress`: a bar of the runs on stderr."""
-    from ..basin.executors import local_executor
+    from ..basin.executors import executing, warm_designs
     from ..basin.runs import SweepSettings
     from ..basin.search import COARSE_FACTOR, STOP_AFTER, explain, search
     from ..basin.store import Progress, Store
@@ -38,12 +38,11 @@ def basins(engines, controllers, resolution: float, workers: int, out: str, prog
     for criterion in ("converge", "no-saturation"):
         settings = SweepSettings(resolution=resolution, criterion=criterion)
         store = Store(os.path.join(out, f"basins-{criterion}.jsonl"), settings.config(COARSE_FACTOR, STOP_AFTER))
-        executor = local_executor(settings, controllers, engines, workers)
         try:
-            found = search([(c, d, e) for c in controllers for e in engines for d in DISTURBANCES],
-                           settings, executor, store, Progress(progress, f"runs ({criterion})"))
+            with executing(workers, warm=warm_designs(settings, controllers, engines)) as executor:
+                found = search([(c, d, e) for c in controllers for e in engines for d in DISTURBANCES],
+                               settings, executor, store, Progress(progress, f"runs ({criterion})"))
         finally:
-            executor.close()
             store.close()
         for r in found:
             th = thesis.BASINS.get(r["controller"])

@@ -149,7 +149,7 @@ def main(argv=None) -> int:
     ap.add_argument("--quick", action="store_true", help="1 cm basins of three controllers, fewer rows: CI's check")
     args = ap.parse_args(negative_values(argv))
     os.environ.setdefault("MUJOCO_GL", "egl")    # before MuJoCo is loaded: the render needs it
-    with user_errors(ap.prog):
+    with user_errors(ap.prog, {"path": "store"}):   # its stores are files in --out
         engines = [e.strip() for e in args.engines.split(",")]
         bad = [e for e in engines if e not in ENGINES]
         if not engines or bad:

@@ -13,7 +13,8 @@ from .rows import PRINTED, Section, Table
 # --- chapter 2 ---------------------------------------------------------------------------
 
 def chapter2(engines, quick: bool) -> Section:
-    from ..analysis import FixedPointError, linearize, nominal_fixed_point
+    from ..analysis import FixedPointError, nominal_fixed_point
+    from ..linearization import linearize
     from ..validate import checks, engine_report
     sec = Section("ch2", "Chapter 2: the model, the Poincare map, the fixed points")
     ds_values = sorted(thesis.FIXED_POINTS)
@@ -80,7 +81,8 @@ def designs(engines) -> list[Section]:
     from ..controllers.linear import lqr_gain, measurement_row, observer_gain, placement_gain
     from ..controllers.registry import DesignContext
     from ..controllers.sliding import canonical_transform, disturbance_bound, switching_matrix, switching_vector
-    from ..analysis import ReturnMap, fixed_point, linearize
+    from ..analysis import ReturnMap, fixed_point
+    from ..linearization import linearize
     from ..engines import make_engine
     from ..stride import Inputs
     cols = [PRINTED] + list(engines)

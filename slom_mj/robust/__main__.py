@@ -20,11 +20,11 @@ import time
 
 import numpy as np
 
-from ..basin.executors import DaskExecutor, local_executor
+from ..basin.executors import executing, warm_designs
 from ..basin.runs import CRITERIA, SweepSettings, run_one
 from ..basin.store import Progress, Store
 from ..cli import (CLIError, Parser, add_list_controllers, add_params, add_workers, check_distinct,
-                   check_output_file, controller_help, entry, negative_values, not_with, params_from,
+                   check_output_file, controller_help, entry, interrupted, negative_values, not_with, params_from,
                    user_errors, workers_from)
 from ..engines import ENGINE_CHOICES
 from ..outputs import json_text, save_figure
@@ -33,6 +33,8 @@ from ..terrain import ROUGH_MODELS
 from .survival import Study, summarise
 
 PROG = "python -m slom_mj.robust"
+# the study's and the store's arguments as this tool's options (the others are --NAME)
+FLAGS = {"sigmas": "--sigma", "seed0": "--seed", "path": "--out", "address": "--scheduler"}
 SIGMAS = (0.005, 0.01, 0.02, 0.04)
 
 
@@ -72,7 +74,7 @@ def main(argv=None) -> int:
     tokens = negative_values(argv)
     args = parser().parse_args(tokens)
     t0 = time.perf_counter()
-    with user_errors(PROG):
+    with user_errors(PROG, FLAGS):
         params = params_from(args)
         # a setting named twice is one setting: its trials are the same seeds, counted once
         controllers = tuple(dict.fromkeys(args.controller or ["lqr"]))
@@ -114,22 +116,16 @@ def main(argv=None) -> int:
         store = Store(args.out, study.config(), any_version=args.any_version, kind="robust",
                       warn=lambda text: print(f"robust: warning: {text}", file=sys.stderr))
         try:
-            todo = [spec for _, spec in study.specs() if spec.key not in store.records]
-            executor = DaskExecutor(args.scheduler) if args.scheduler is not None else \
-                local_executor(study.settings, controllers, engines, workers if len(todo) > 1 else 1)
+            work = [(spec.key, spec) for _, spec in study.specs()]
+            todo = store.missing(work)
             progress = Progress(not args.json, "trials")
-            try:
-                for rec in executor.map_unordered(run_one, todo):
-                    store.add(rec)
-                    progress.tick(0)
-            except KeyboardInterrupt:
-                print(f"{PROG}: interrupted; {len(store.records)} trials recorded"
-                      + (f" in {args.out}: rerun with the same --out to go on" if args.out else ""),
-                      file=sys.stderr)
-                raise SystemExit(130) from None
-            finally:
-                progress.close()
-                executor.close()
+            with interrupted(PROG, store.records, "trials", args.out), \
+                    executing(workers if len(todo) > 1 else 1, args.scheduler,
+                              warm_designs(study.settings, controllers, engines)) as executor:
+                try:
+                    store.run_missing(work, run_one, executor, lambda rec: progress.tick(0))
+                finally:
+                    progress.close()
             rows = summarise(study, store.records)
         finally:
             store.close()

@@ -14,7 +14,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..basin.runs import RunSpec, SweepSettings
-from ..cli import CLIError
+from ..errors import ArgumentError, InputError
 from ..terrain import ROUGH_MODELS, RoughTerrain, TerrainError
 
 SENSOR_SEED_OFFSET = 1_000_003  # a trial's sensor noise is drawn from its seed plus this
@@ -60,33 +60,33 @@ class Study:
             try:
                 RoughTerrain(s)
             except TerrainError as exc:
-                raise CLIError(f"--sigma {s!r}: {exc}") from None
+                raise ArgumentError("sigmas", s, str(exc)) from None
         if not self.sigmas:
-            raise CLIError("--sigma: give at least one")
+            raise ArgumentError("sigmas", self.sigmas, "give at least one", shown="")
         for name, most in (("trials", MAX_TRIALS), ("hops", MAX_HOPS)):
             v = getattr(self, name)
             if isinstance(v, bool) or not isinstance(v, int) or v < 1:
-                raise CLIError(f"--{name} {v!r}: must be a whole number >= 1")
+                raise ArgumentError(name, v, "must be a whole number >= 1")
             if v > most:
-                raise CLIError(f"--{name} {v}: at most {most} (every {name[:-1]} is kept in memory)")
+                raise ArgumentError(name, v, f"at most {most} (every {name[:-1]} is kept in memory)")
         total = len(self.controllers) * len(self.engines) * len(self.sigmas) * self.trials
         if total > MAX_TRIALS:
-            raise CLIError(f"{total} trials (controllers x engines x sigmas x --trials): at most "
+            raise InputError(f"{total} trials (controllers x engines x sigmas x trials): at most "
                            f"{MAX_TRIALS} a study (every trial's record is kept in memory)")
         if self.model not in ROUGH_MODELS:
-            raise CLIError(f"--model {self.model!r}: choose one of {', '.join(ROUGH_MODELS)}")
+            raise ArgumentError("model", self.model, f"choose one of {', '.join(ROUGH_MODELS)}")
         try:
             RoughTerrain(0.0, 0, self.model, self.max_step)
         except TerrainError as exc:
-            raise CLIError(f"--max-step: {exc}") from None
+            raise ArgumentError("max_step", self.max_step, str(exc)) from None
         bad = [v for v in self.noise if not (math.isfinite(v) and v >= 0)]
         if bad or len(self.noise) > 4:
-            raise CLIError(f"--noise {list(self.noise)!r}: up to 4 standard deviations >= 0 "
+            raise ArgumentError("noise", list(self.noise), "up to 4 standard deviations >= 0 "
                            "(theta rad, ldot m/s, thetadot rad/s, w_r rad/s)")
         if self.delay not in (0, 1):
-            raise CLIError(f"--delay {self.delay!r}: 0 or 1 hop")
+            raise ArgumentError("delay", self.delay, "0 or 1 hop")
         if isinstance(self.seed0, bool) or not isinstance(self.seed0, int) or self.seed0 < 0:
-            raise CLIError(f"--seed {self.seed0!r}: must be a whole number >= 0")
+            raise ArgumentError("seed0", self.seed0, "must be a whole number >= 0")
 
     @property
     def settings(self) -> SweepSettings:
@@ -128,15 +128,15 @@ def summarise(study: Study, records: dict) -> list[dict]:
             for s in study.sigmas:
                 recs = groups.get((c, e, s), [])
                 n = len(recs)
-                k = sum(r["converged"] for r in recs)
-                fell = [r for r in recs if not r["converged"]]
+                k = sum(r["survived"] for r in recs)
+                fell = [r for r in recs if not r["survived"]]
                 lo, hi = wilson(k, n)
                 reasons = Counter(_reason(r) for r in fell)
                 rows.append(dict(controller=c, engine=e, sigma=float(s), trials=n, survived=k,
                                  fraction=k / n if n else math.nan, wilson_lo=lo, wilson_hi=hi,
                                  median_hops_to_fall=float(np.median([r["hops"] for r in fell])) if fell else None,
                                  reasons=dict(reasons.most_common()),
-                                 friction_peak=_max([r.get("friction_peak") for r in recs if r["converged"]])))
+                                 friction_peak=_max([r.get("friction_peak") for r in recs if r["survived"]])))
     return rows
 
 

@@ -1,0 +1,141 @@
+"""How a command-line tool runs as a program: the project's own errors as one line (any
+other exception is a bug and shows its traceback), SIGTERM as Ctrl-C, one exit for an
+interrupted sweep (status 130, what is recorded said), a closed pipe on standard output
+ended quietly."""
+from __future__ import annotations
+
+import os
+import signal
+import sys
+from contextlib import contextmanager
+
+from .errors import ArgumentError, CLIError, InputError
+
+
+@contextmanager
+def user_errors(prog: str, flags: dict[str, str] | None = None):
+    """Turn user errors into one clear line on stderr: exit status 2; 1 when no fixed
+    point exists (a finding about the hopper, not a bad input).  Only the project's own
+    errors are the user's (`errors.InputError` and its kinds, `CLIError`, a simulation that
+    broke): any other exception, a ValueError from numpy included, is a bug and shows as
+    its traceback.  A library `ArgumentError` is said with the tool's option for its
+    argument: `flags` maps argument names to options (default ``--name``)."""
+    from .analysis import FixedPointError
+    from .stride import SimulationError, StrideFailed
+    prog = label(prog)
+    try:
+        yield
+    except FixedPointError as exc:
+        print(f"{prog}: error: {exc}", file=sys.stderr)
+        raise SystemExit(1) from None
+    except ArgumentError as exc:
+        print(f"{prog}: error: {exc.as_flag(flags)}", file=sys.stderr)
+        raise SystemExit(2) from None
+    except (CLIError, InputError, SimulationError, StrideFailed) as exc:   # not any ValueError: a bug shows
+        print(f"{prog}: error: {exc}", file=sys.stderr)
+        raise SystemExit(2) from None
+    except BrokenPipeError:
+        raise                     # `| head`: the program's entry ends quietly
+    except OSError as exc:
+        where = f" ({exc.filename})" if exc.filename else ""
+        print(f"{prog}: error: {exc.strerror or exc}{where}", file=sys.stderr)
+        raise SystemExit(2) from None
+    except RuntimeError as exc:
+        if "MUJOCO_GL" not in str(exc):
+            raise
+        # MuJoCo refuses, at its import, an OpenGL backend it does not know
+        print(f"{prog}: error: {' '.join(str(exc).split())}: set MUJOCO_GL to egl, osmesa or glfw, "
+              "or leave it unset", file=sys.stderr)
+        raise SystemExit(2) from None
+
+
+@contextmanager
+def interrupted(prog: str, records, what: str = "runs", out: str | None = None):
+    """The one exit of an interrupted sweep (Ctrl-C, or SIGTERM through `entry`): says how
+    many `what` are recorded (`records`: the store's records) and where, then exits with
+    status 130.  Nothing recorded is lost: a rerun with the same store goes on from them."""
+    try:
+        yield
+    except KeyboardInterrupt:
+        where = f" in {out}: rerun with the same --out to go on" if out else ""
+        print(f"{label(prog)}: interrupted; {len(records)} {what} recorded{where}", file=sys.stderr)
+        raise SystemExit(130) from None
+
+
+def _terminate(signum, frame):
+    raise KeyboardInterrupt
+
+
+def label(prog: str) -> str:
+    """The name a tool's messages begin with: the one the user typed.  A console script
+    (`slom-basin`) is labelled by its own name, `python -m slom_mj.basin` by that."""
+    typed = os.path.basename(sys.argv[0]) if sys.argv and sys.argv[0] else ""
+    return typed if typed.startswith("slom-") and prog.startswith("python -m slom_mj") else prog
+
+
+def _prog(main) -> str:
+    mod = getattr(main, "__module__", "") or "slom_mj"
+    if mod == "__main__":        # run as python -m NAME: the module's own name
+        spec = getattr(sys.modules.get("__main__"), "__spec__", None)
+        mod = getattr(spec, "name", None) or "slom_mj"
+    for tail in (".cli", ".__main__", ".build"):
+        if mod.endswith(tail):
+            mod = mod[: -len(tail)]
+    return label(f"python -m {mod}")
+
+
+def _stdout_to_devnull() -> None:
+    """Standard output can take no more (closed reader, full disk): what is buffered is
+    dropped, so that the interpreter's last flush raises nothing at exit."""
+    try:
+        fd = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(fd, sys.stdout.fileno())
+    except (OSError, AttributeError, ValueError):
+        sys.stdout = None
+
+
+def entry(main) -> int:
+    """Run a CLI's main as a program: SIGTERM stops it as Ctrl-C does; a closed pipe on
+    standard output (`| head`) ends it quietly; standard output closed (`>&-`) is refused
+    before any work, and one that cannot be written (`> /dev/full`) is said in one line."""
+    signal.signal(signal.SIGTERM, _terminate)
+    prog = _prog(main)
+    if sys.stdout is None:
+        print(f"{prog}: error: standard output is closed: the results would be lost (give it a "
+              "file or a pipe)", file=sys.stderr)
+        return 2
+    try:
+        code = main()
+    except SystemExit as exc:
+        # an error is said already; a clean exit (--help, --version) whose output is lost says so
+        ok = _flush_stdout(prog, quiet=bool(exc.code))
+        if not exc.code and not ok:
+            return 2
+        raise
+    except BrokenPipeError:
+        _stdout_to_devnull()
+        return 0
+    except OSError as exc:          # writing standard output failed (a full disk, say)
+        _stdout_to_devnull()
+        print(f"{prog}: error: cannot write standard output ({exc.strerror or exc})", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        _flush_stdout(prog, quiet=True)
+        print("interrupted", file=sys.stderr)
+        return 130
+    return code if _flush_stdout(prog) else 2
+
+
+def _flush_stdout(prog: str, quiet: bool = False) -> bool:
+    """Flush standard output; False (and one line, unless quiet) when it cannot be written."""
+    try:
+        sys.stdout.flush()
+        return True
+    except BrokenPipeError:
+        _stdout_to_devnull()
+        return True
+    except OSError as exc:
+        _stdout_to_devnull()
+        if not quiet:
+            print(f"{prog}: error: cannot write standard output ({exc.strerror or exc})", file=sys.stderr)
+        return False
