@@ -85,7 +85,7 @@ class _Recorder:
     def __call__(self, m, d, nstep=1):
         s = np.empty(mujoco.mj_stateSize(m, self.SPEC))
         mujoco.mj_getState(m, d, s, self.SPEC)
-        g = self.e.dev.g_terrain if m is self.e.model else None
+        g = self.e.dev.world.g_terrain if m is self.e.model else None
         self.calls.append((m, s, m.opt.disableflags, None if g is None else m.geom_pos[g].copy(), nstep))
         return self.real(m, d, nstep)
 
@@ -119,7 +119,7 @@ def mujoco_floor(rounds: int, name: str = "mujoco") -> dict:
                 mujoco.mj_setState(m, d, s, rec.SPEC)
                 m.opt.disableflags = flags
                 if pos is not None:
-                    m.geom_pos[e.dev.g_terrain] = pos
+                    m.geom_pos[e.dev.world.g_terrain] = pos
                 t = time.perf_counter()
                 mujoco.mj_step(m, d, nstep)
                 total += time.perf_counter() - t

@@ -1,8 +1,13 @@
 """The MuJoCo engine behind the stride seam.
 
 * `model.py`: models/slom.xml built from `Params` (MjSpec), and the coordinate map;
-* `devices.py`: what the engine does to MuJoCo between steps (the leg force, the latch,
-  impacts, event prediction, contact readings);
+* `devices.py`: `Devices`, the pieces below over the flight model's (model, data);
+* `world.py`: the terrain's place under the foot and the constraint switches (contact, stop, latch);
+* `stepper.py`: stepping with the leg actuator (deadbeat leg force, tracked steps, save, restore);
+* `impacts.py`: the rigid impact from MuJoCo's M and J, and impacts MuJoCo's constraints perform;
+* `sensors.py`: the foot's readings (tip position, contact force, depth, friction ratio);
+* `checks.py`: the check of a state after steps (finite, no MuJoCo warning), `MuJoCoWarningError`;
+* `touchdown.py`: the touchdown prediction of the rigid hopper's passive flight;
 * `engine.py`: `MuJoCoEngine` ("mujoco": MuJoCo integrates the rigid-body dynamics, the
   engine applies the rigid impact law and the pin) and `MuJoCoContactEngine`
   ("mujoco-contact": MuJoCo's contact, stop and latch decide), the take-off and flight
@@ -10,9 +15,11 @@
 * `flight.py`: the tracked flight phases, the touchdown on a step boundary;
 * `pinned.py`: the rigid landing and the stance on the pinned-foot model (models/stance.xml);
 * `landing.py`: the compliant engine's flight phase 3, landing and stance on MuJoCo's contact;
-* `log.py`: the book-keeping of one stride.
+* `log.py`: the book-keeping of one stride;
+* `native.py` and `phase2.c`: the tracked steps inside MuJoCo's C step (an `mjcb_control`
+  callback built on first use).
 """
-from .devices import MuJoCoWarningError
+from .checks import MuJoCoWarningError
 from .engine import MuJoCoContactEngine, MuJoCoEngine
 from .model import CONTACT_TIMECONST, DEFAULT_TIMESTEP, NO_SLIP_FRICTION, Coordinates, ModelError, ModelWarning, build_model, build_spec, model_path
 

@@ -16,8 +16,9 @@ solver performs the take-off at the stop (the leg joint's limit), the latch (a j
 equality) holds the leg in phases 1 and 3, and the landing, the stance and any slip run on
 MuJoCo's foot contact with the terrain geom (`landing.py`).
 
-`devices.py` holds what the engine does to MuJoCo between steps, `model.py` the model and
-the coordinates, `log.py` the book-keeping of a stride.
+`devices.py` holds what the engine works MuJoCo with between steps (`world.py`, `stepper.py`,
+`impacts.py`, `sensors.py`), `model.py` the model and the coordinates, `log.py` the
+book-keeping of a stride.
 """
 from __future__ import annotations
 
@@ -94,13 +95,13 @@ class MuJoCoEngine:
         self.data = mujoco.MjData(self.model)
         self.coords = Coordinates(self.model, self.params)
         self.dev = Devices(self.model, self.data, self.coords, self.params, check_warnings)
-        self.dev.correct_velocity = stance == "pinned"
+        self.dev.stepper.correct_velocity = stance == "pinned"
         self.pinned = PinnedStance(self.params, timestep) if stance == "pinned" else None
         # natural_takeoff: no stop event; stance ends when the ground stops pushing (Test 5)
         self.natural_takeoff = natural_takeoff
 
     def __repr__(self) -> str:
-        return f"<{type(self).__name__} {self.name!r} timestep={self.dev.dt:g} s>"
+        return f"<{type(self).__name__} {self.name!r} timestep={self.dev.stepper.dt:g} s>"
 
     # -- coordinates and the world ----------------------------------------------------------
     def to_mujoco(self, q, qd, w_r: float = 0.0, rotor_angle: float = 0.0):
@@ -113,12 +114,12 @@ class MuJoCoEngine:
         return self.coords.energy(qpos, qvel)
 
     def set_ground(self, height: float, x: float = 0.0) -> None:
-        self.dev.set_ground(height, x)
+        self.dev.world.set_ground(height, x)
 
     @property
     def steps_taken(self) -> int:
         """MuJoCo steps of the last stride."""
-        return self.dev.steps_taken
+        return self.dev.stepper.steps_taken
 
     # -- the stride -------------------------------------------------------------------------
     def stride(self, state: State, inputs: Inputs, landing_height: float = 0.0,
@@ -134,38 +135,39 @@ class MuJoCoEngine:
         q, qd = lg.stance_q(p, state.x_foot, state.y_ground, p.L_to, state.theta, state.ldot,
                             state.thetadot)
         qpos, qvel = self.to_mujoco(q, qd, state.w_r)
-        dev.set_ground(state.y_ground, state.x_foot)
+        dev.world.set_ground(state.y_ground, state.x_foot)
         d.qpos[:], d.qvel[:] = qpos, qvel
-        if dev.foot()[1] < state.y_ground - 1e-9:
-            raise StateError(f"foot at z={dev.foot()[1]:.6g} m is below the ground {state.y_ground} m")
+        z_foot = dev.sensors.foot()[1]
+        if z_foot < state.y_ground - 1e-9:
+            raise StateError(f"foot at z={z_foot:.6g} m is below the ground {state.y_ground} m")
         log = StrideLog(dev, trajectory)
         log.energies["takeoff_before"] = self.energy(qpos, qvel)
-        dt = dev.dt
+        dt = dev.stepper.dt
         if self.pinned is not None:
             # The rigid take-off impact (the stop's impulse brings l' to 0), from MuJoCo's M.
             # Contacts stay off: the landing is a rigid impact too (pinned.py).
-            v_plus, _ = dev.rigid_impact(qpos, qvel, dev.leg_row)
-            foot_vy = float((dev.foot_jacobian(qpos) @ v_plus)[1])
+            v_plus, _ = dev.impacts.rigid(qpos, qvel, dev.impacts.leg_row)
+            foot_vy = float((dev.impacts.foot_jacobian(qpos) @ v_plus)[1])
             if foot_vy < -1e-12:       # as the reference engine checks, first
                 return log.fail("takeoff_into_ground", f"foot vy={foot_vy:.4g} m/s")
             d.qvel[:] = v_plus
-            dev.write_true_state(qpos, v_plus, 0.0, dev.held_accel())
-            vy_b0 = float(v_plus[dev.iv["root_z"]])
+            dev.stepper.write_true_state(qpos, v_plus, 0.0, dev.stepper.held_accel())
+            vy_b0 = float(v_plus[dev.coords.iv["root_z"]])
         else:
             # Take-off impact: contacts off (the foot is free), the stop on.
-            dev.start_impact(qpos, qvel, 0.0, contact=False, limit=True, steps=TAKEOFF_IMPACT_STEPS,
-                             zero_leg=True)
+            dev.impacts.start(qpos, qvel, 0.0, contact=False, limit=True, steps=TAKEOFF_IMPACT_STEPS,
+                              zero_leg=True)
             d.ctrl[:] = 0.0
             for _ in range(TAKEOFF_IMPACT_STEPS):
                 log.step("takeoff")
             # The leg actuator takes over at the stop: a deadbeat step puts the leg back on
             # L_to exactly (it absorbs what the soft stop left); after a second the flight
             # is smooth.
-            dev.flags(contact=True, limit=False)
+            dev.world.flags(contact=True, limit=False)
             for _ in range(2):  # the second step leaves the stored leg velocity at zero
-                d.ctrl[dev.a_leg] = dev.leg_force(0.0)
+                d.ctrl[dev.stepper.a_leg] = dev.stepper.leg_force(0.0)
                 log.step("takeoff")
-            a = dev.held_accel()
+            a = dev.stepper.held_accel()
             qt, qdt, _ = self.from_mujoco(d.qpos, d.qvel + 0.5 * dt * a)
             # vy_b just after the impact: the flight is ballistic, extrapolate back to t = 0.
             vy_b0 = qdt[1] + p.g * d.time
@@ -187,27 +189,27 @@ class MuJoCoEngine:
             if failed is not None:
                 return failed
         else:
-            dev.latch(0.0)
+            dev.world.latch(0.0)
             log.steps(n1, "flight1")
             failed = flight.check(dev, log, state.y_ground - 1e-6, 1)
             if failed is not None:
                 return failed
         # phase 1 is passive: its energy is the energy just after the take-off impact
-        a = dev.held_accel()
+        a = dev.stepper.held_accel()
         log.energies["takeoff_after"] = self.energy(d.qpos, d.qvel + 0.5 * dt * a)
-        dev.latch(None)
+        dev.world.latch(None)
         failed = flight.phase2(dev, log, p, state.y_ground, ds, tau, ft.T2, t2, t3, lib)
         if failed is not None:
             return failed
         # peak rotor speed over phase 2, from I_r w_r' = -tau (4.2), as on the reference engine
         log.w_r_peak = rotor_speed_peak(p, state.w_r, tau, ft.T2)
-        d.ctrl[dev.a_wheel] = 0.0
-        dev.check()
-        foot_h = dev.foot()[1] - landing_height
+        d.ctrl[dev.stepper.a_wheel] = 0.0
+        dev.stepper.check()
+        foot_h = dev.sensors.foot()[1] - landing_height
         log.foot_height_end_phase2 = foot_h
         if foot_h <= 0:
             return log.fail("step_too_high", f"foot {foot_h:+.4f} m relative to the landing ground")
-        dev.set_ground(landing_height, dev.foot()[0])
+        dev.world.set_ground(landing_height, dev.sensors.foot()[0])
         return self._land(log, -ds, landing_height, t3, lib)
 
     def _land(self, log: StrideLog, s_target: float, H: float, t3: float, lib) -> StrideResult:
@@ -233,13 +235,13 @@ class MuJoCoEngine:
         mujoco.mj_resetData(m, d)
         check_drop(self.params, q, qd, landing_height)
         qpos, qvel = self.to_mujoco(q, qd)
-        dev.set_ground(landing_height, lg.foot_position(self.params, q)[0])
-        dev.flags(contact=self.pinned is None, limit=False)
+        dev.world.set_ground(landing_height, lg.foot_position(self.params, q)[0])
+        dev.world.flags(contact=self.pinned is None, limit=False)
         d.qpos[:], d.qvel[:] = qpos, qvel
         if self.pinned is None:
-            dev.latch(q[2] - self.params.L_to)
-        a0 = dev.held_accel()
-        dev.write_true_state(qpos, qvel, 0.0, a0)
+            dev.world.latch(q[2] - self.params.L_to)
+        a0 = dev.stepper.held_accel()
+        dev.stepper.write_true_state(qpos, qvel, 0.0, a0)
         log = StrideLog(dev, trajectory)
         return self._land(log, q[2] - self.params.L_to, landing_height, 0.0, lib)
 

@@ -1,6 +1,6 @@
 """Flight on the MuJoCo engine with the leg tracked: each step's leg actuator force is
 deadbeat on the next step's leg length (through the inverse inertia from mj_solveM), so l
-follows its schedule exactly at every step (Devices.tracked_step).
+follows its schedule exactly at every step (`Stepper.tracked_step`).
 
 * phase 2: the quintic retraction, with the wheel torque averaged over each step's window
   (the exact impulse); both engines' contact modes use it;
@@ -22,21 +22,22 @@ import mujoco
 import numpy as np
 
 from ..params import Params
-from ..schedule import quintic, torque_shape_integral
+from ..schedule import FLIGHT_T_MAX, quintic, torque_shape_integral
 from ..stride import StrideResult
 from . import native
-from .devices import FLIGHT_T_MAX, Devices
+from .devices import Devices
 from .log import StrideLog
 from .model import PHASE2_HEADER
+from .touchdown import predict_touchdown
 
 CHUNK = 128                # tracked steps per MuJoCo call on the native path (a multiple of 8)
 NO_FLOOR = -1e300          # no foot check (phase 3 flies down to the landing ground)
 
 
 def check(dev: Devices, log: StrideLog, y_floor: float, phase: int) -> StrideResult | None:
-    if dev.foot()[1] < y_floor:
+    if dev.sensors.foot()[1] < y_floor:
         return log.fail("foot_hit_ground", f"flight phase {phase}")
-    if not 0 < dev.data.qpos[dev.iq["pitch"]] < math.pi:
+    if not 0 < dev.data.qpos[dev.coords.iq["pitch"]] < math.pi:
         return log.fail("fell", f"tumbled in flight phase {phase}")
     return None
 
@@ -56,11 +57,11 @@ def tracked(dev: Devices, log: StrideLog, targets, torques, y_floor: float, phas
                 return failed
         return None
     for k in range(n):
-        d.ctrl[dev.a_wheel] = torques[k]
+        d.ctrl[dev.stepper.a_wheel] = torques[k]
         if not log.recording:
-            dev.tracked_step(targets[k])
+            dev.stepper.tracked_step(targets[k])
         else:
-            d.ctrl[dev.a_leg] = dev.leg_force(targets[k])
+            d.ctrl[dev.stepper.a_leg] = dev.stepper.leg_force(targets[k])
             log.step(label)
         if k % 8 == 7 or k == n - 1:
             failed = check(dev, log, y_floor, phase)
@@ -76,23 +77,23 @@ def _native(dev: Devices, log: StrideLog, targets, torques, y_floor: float, phas
     d, m = dev.data, dev.model
     n, u = len(targets), d.userdata
     H = PHASE2_HEADER
-    u[:H] = (native.MAGIC, 0, n, dev.dt, dev.iq["leg"], dev.iv["leg"], dev.iv["rotor"],
-             dev.a_leg, dev.a_wheel, y_floor, dev.params.L_to, dev.params.d,
-             1.0 if dev.correct_velocity else 0.0, 0.0)
+    st, iq, iv = dev.stepper, dev.coords.iq, dev.coords.iv
+    u[:H] = (native.MAGIC, 0, n, st.dt, iq["leg"], iv["leg"], iv["rotor"], st.a_leg, st.a_wheel,
+             y_floor, dev.params.L_to, dev.params.d, 1.0 if st.correct_velocity else 0.0, 0.0)
     u[H:H + n] = targets
     u[H + n:H + 2 * n] = torques
     try:
         k = 0
         while k < n:
             step = min(CHUNK, n - k)
-            dev.save()
+            dev.stepper.save()
             mujoco.mj_step(m, d, nstep=step)
             failed_at = int(u[native.U_FAILED])
             if failed_at:
-                dev.restore(0)
+                dev.stepper.restore(0)
                 step = failed_at - k
                 mujoco.mj_step(m, d, nstep=step)
-            dev.steps_taken += step
+            dev.stepper.steps_taken += step
             k += step
             if failed_at or k == n:
                 failed = check(dev, log, y_floor, phase)
@@ -106,7 +107,7 @@ def _native(dev: Devices, log: StrideLog, targets, torques, y_floor: float, phas
 def phase2(dev: Devices, log: StrideLog, p: Params, y_ground: float, ds: float, tau: float,
            T2: float, t2: float, t3: float, lib) -> StrideResult | None:
     """Flight phase 2: the quintic and the wheel torque over the grid of step times."""
-    d, dt = dev.data, dev.dt
+    d, dt = dev.data, dev.stepper.dt
     # steps up to the first whose torque window [t - dt/2, t + dt/2] reaches t3 (the
     # windows of phase 1's end and phase 2's must cover [t2, t3] whole: the torque's impulse)
     n2 = max(0, math.ceil((t3 - d.time) / dt + 0.5 - 1e-9))
@@ -125,26 +126,26 @@ def _short_step(dev: Devices, log: StrideLog, target: float, h: float) -> None:
     """One tracked step of length h < dt: the stored half-step velocity is moved to the
     half of the short step first (v(t) - h/2 a), and the timestep restored after."""
     m, d = dev.model, dev.data
-    dt = dev.dt
-    a = dev.held_accel()
+    dt = dev.stepper.dt
+    a = dev.stepper.held_accel()
     d.qvel[:] = d.qvel + 0.5 * (dt - h) * a
-    m.opt.timestep, dev.dt = h, h
+    m.opt.timestep, dev.stepper.dt = h, h
     try:
         if log.recording:
-            d.ctrl[dev.a_leg] = dev.leg_force(target)
+            d.ctrl[dev.stepper.a_leg] = dev.stepper.leg_force(target)
             log.step("flight3")
         else:
-            dev.tracked_step(target)
+            dev.stepper.tracked_step(target)
     finally:
-        m.opt.timestep, dev.dt = dt, dt
-    d.qvel[:] = d.qvel + 0.5 * (h - dt) * dev.held_accel()     # back to the dt half step
+        m.opt.timestep, dev.stepper.dt = dt, dt
+    d.qvel[:] = d.qvel + 0.5 * (h - dt) * dev.stepper.held_accel()     # back to the dt half step
 
 
 def phase3(dev: Devices, log: StrideLog, s_target: float, H: float, t3: float, lib):
     """Flight phase 3 with the leg held at s_target, to the touchdown on a step boundary.
     Returns (qpos, true velocity, time) at touchdown, or a failure."""
-    d, dt = dev.data, dev.dt
-    t_pred = dev.predict_touchdown(H)
+    d, dt = dev.data, dev.stepper.dt
+    t_pred = predict_touchdown(dev, H)
     if not math.isfinite(t_pred):
         return log.fail("no_landing")
     n = max(0, int(t_pred / dt) - 2)
@@ -154,7 +155,7 @@ def phase3(dev: Devices, log: StrideLog, s_target: float, H: float, t3: float, l
     while True:
         if d.time - t3 > FLIGHT_T_MAX:
             return log.fail("no_landing")
-        t_pred = dev.predict_touchdown(H)
+        t_pred = predict_touchdown(dev, H)
         if not math.isfinite(t_pred):
             return log.fail("no_landing")
         if t_pred <= dt * (1 + 1e-9):
@@ -168,8 +169,8 @@ def phase3(dev: Devices, log: StrideLog, s_target: float, H: float, t3: float, l
         failed = check(dev, log, NO_FLOOR, 3)
         if failed is not None:
             return failed
-        t_pred = dev.predict_touchdown(H)
+        t_pred = predict_touchdown(dev, H)
         if not (math.isfinite(t_pred) and t_pred > 1e-12 * dt):
             break
-    a = dev.held_accel()
+    a = dev.stepper.held_accel()
     return d.qpos.copy(), d.qvel + 0.5 * dt * a, float(d.time)

@@ -17,11 +17,12 @@ import numpy as np
 from scipy.optimize import brentq
 
 from .. import friction
-from ..schedule import STANCE_T_MAX
+from ..schedule import FLIGHT_T_MAX, STANCE_T_MAX
 from ..stride import State, StrideResult
-from .devices import FLIGHT_T_MAX, Devices
+from .devices import Devices
 from .log import StrideLog
 from .pinned import hermite
+from .touchdown import predict_touchdown
 
 LANDING_IMPACT_STEPS = 3   # the landing energy is read this many steps after touchdown
 STANCE_CHUNK = 16          # stance steps per call between event checks
@@ -32,20 +33,20 @@ def _flight3(dev: Devices, log: StrideLog, H: float, t3: float):
     """Step to the first step end with the foot at or below H.  Returns (z0, q0, t0) of
     the step before the crossing, or a failure."""
     d = dev.data
-    t_pred = dev.predict_touchdown(H)
+    t_pred = predict_touchdown(dev, H)
     if not math.isfinite(t_pred):
         return log.fail("no_landing")
-    log.steps(max(0, int(t_pred / dev.dt) - 3), "flight3")
+    log.steps(max(0, int(t_pred / dev.stepper.dt) - 3), "flight3")
     while True:
         if d.time - t3 > FLIGHT_T_MAX:
             return log.fail("no_landing")
-        z0 = dev.foot()[1]
+        z0 = dev.sensors.foot()[1]
         q0 = d.qpos.copy()
         t0 = d.time
         log.step("flight3")
-        if not 0 < d.qpos[dev.iq["pitch"]] < math.pi:
+        if not 0 < d.qpos[dev.coords.iq["pitch"]] < math.pi:
             return log.fail("fell", "tumbled in flight phase 3")
-        if dev.foot()[1] <= H:
+        if dev.sensors.foot()[1] <= H:
             return z0, q0, t0
 
 
@@ -54,14 +55,14 @@ def land_and_stance(dev: Devices, log: StrideLog, ds: float, H: float, t3: float
     """Flight phase 3 with the leg latched at L_to - ds, then the landing and the stance on
     MuJoCo's foot contact, to the standard position (or, with natural_takeoff, to where the
     ground stops pushing).  The foot may slide: its travel is the stride's `slip`."""
-    p, d, dt = dev.params, dev.data, dev.dt
-    dev.latch(-ds)
+    p, d, dt = dev.params, dev.data, dev.stepper.dt
+    dev.world.latch(-ds)
     crossing = _flight3(dev, log, H, t3)
     if isinstance(crossing, StrideResult):
         return crossing
     z0, q0, t0 = crossing
-    z1 = dev.foot()[1]
-    dev.check()
+    z1 = dev.sensors.foot()[1]
+    dev.stepper.check()
     alpha = (z0 - H) / (z0 - z1)
     v_half, a = d.qvel.copy(), d.qacc.copy()
     q_td = q0 + alpha * (d.qpos - q0)
@@ -73,19 +74,19 @@ def land_and_stance(dev: Devices, log: StrideLog, ds: float, H: float, t3: float
     # acceleration of the dynamics after the event (latch released, no contact yet): the
     # contact constraint then projects it exactly as the rigid impact would.
     log.trim(1)
-    dev.start_impact(q_td, v_td, t0 + alpha * dt, contact=True, limit=False,
-                     steps=LANDING_IMPACT_STEPS, zero_leg=False)
-    x_td, z_td = dev.foot()
+    dev.impacts.start(q_td, v_td, t0 + alpha * dt, contact=True, limit=False,
+                      steps=LANDING_IMPACT_STEPS, zero_leg=False)
+    x_td, z_td = dev.sensors.foot()
     log.touchdown = (x_td, z_td)
-    vz_td = abs(float((dev.foot_jacobian(q_td) @ v_td)[1]))
+    vz_td = abs(float((dev.impacts.foot_jacobian(q_td) @ v_td)[1]))
     t_td = d.time
     log.extra["touchdown_time"] = t_td
     if log.recording:
         log.rec.append((t_td, q_td.copy(), np.asarray(v_td, dtype=float).copy(), "stance"))
     # Landing impact and stance: latch released, contacts on, the stop off until l = L_to.
     d.ctrl[:] = 0.0
-    dev.flags(contact=True, limit=False)
-    i_leg, i_pitch = dev.iq["leg"], dev.iq["pitch"]
+    dev.world.flags(contact=True, limit=False)
+    i_leg, i_pitch = dev.coords.iq["leg"], dev.coords.iq["pitch"]
     fr = 0.0
     impulse = np.zeros(2)          # the contact's (normal, tangential) impulse over the impact
     n = 0
@@ -94,42 +95,42 @@ def land_and_stance(dev: Devices, log: StrideLog, ds: float, H: float, t3: float
     impact_done = False
 
     def fail(status: str, detail: str = "") -> StrideResult:
-        log.slip = dev.foot()[0] - x_td      # the foot's travel up to the failure
+        log.slip = dev.sensors.foot()[0] - x_td      # the foot's travel up to the failure
         return _with_friction(log.fail(status, detail), impulse, fr)
 
     while True:
         if chunk > 1 and impact_done and not natural_takeoff:
             # a chunk of steps in one call; on any event, go back and step singly
-            dev.save()
+            dev.stepper.save()
             log.steps(chunk, "stance")
-            z_f = dev.foot()[1]
+            z_f = dev.sensors.foot()[1]
             if (d.qpos[i_leg] < 0.0 and d.time - t_td <= STANCE_T_MAX
                     and 0 < d.qpos[i_pitch] < math.pi and z_f - z_td <= LIFT_TOL):
                 n += chunk
-                fr = max(fr, dev.friction_ratio())
-                log.penetration = max(log.penetration, dev.penetration())
+                fr = max(fr, dev.sensors.friction_ratio())
+                log.penetration = max(log.penetration, dev.sensors.penetration())
                 continue
-            dev.restore(chunk)
+            dev.stepper.restore(chunk)
             log.trim(chunk)
             chunk = 1
         q0, v0_s = d.qpos.copy(), d.qvel.copy()
         t0 = d.time
         log.step("stance")
         n += 1
-        log.penetration = max(log.penetration, dev.penetration())
-        f = dev.contact_force()
+        log.penetration = max(log.penetration, dev.sensors.penetration())
+        f = dev.sensors.contact_force()
         if n <= LANDING_IMPACT_STEPS:
             impulse += dt * np.array([f[0], math.hypot(f[1], f[2])])
         if n == LANDING_IMPACT_STEPS:
             log.energies["landing_after"] = dev.coords.energy(d.qpos, d.qvel + 0.5 * dt * d.qacc)
         if not impact_done:
-            vz = abs(float((dev.foot_jacobian(d.qpos) @ (d.qvel + 0.5 * dt * d.qacc))[1]))
+            vz = abs(float((dev.impacts.foot_jacobian(d.qpos) @ (d.qvel + 0.5 * dt * d.qacc))[1]))
             if vz <= 0.01 * vz_td and log.impact_steps == 0:
                 log.impact_steps = n
             impact_done = n >= LANDING_IMPACT_STEPS and log.impact_steps > 0
         if natural_takeoff:
             # the contact force of a step belongs to the positions it started from
-            f_n, l_n = dev.normal_force(), q0[i_leg] + p.L_to
+            f_n, l_n = dev.sensors.normal_force(), q0[i_leg] + p.L_to
             if n > LANDING_IMPACT_STEPS and f_n <= 0.0:
                 w = f_prev / (f_prev - f_n)
                 log.extra["stance_end"] = np.array([l_prev + w * (l_n - l_prev), q0[i_pitch]])
@@ -141,10 +142,10 @@ def land_and_stance(dev: Devices, log: StrideLog, ds: float, H: float, t3: float
             return fail("stance_timeout")
         if not 0 < d.qpos[i_pitch] < math.pi:
             return fail("fell")
-        z_f = dev.foot()[1]
+        z_f = dev.sensors.foot()[1]
         if z_f - z_td > LIFT_TOL:
             return fail("foot_lifted", f"foot {z_f - z_td:.3g} m above the ground")
-        fr = max(fr, dev.friction_ratio())
+        fr = max(fr, dev.sensors.friction_ratio())
     # The take-off (l = L_to) inside the last step, by cubic Hermite interpolation: in q with
     # the velocities at both ends, in v with the accelerations (MuJoCo's stored velocity is
     # half a step behind: v(t) = v_stored + dt/2 a).  A linear reading of the step left a

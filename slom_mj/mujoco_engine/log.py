@@ -28,17 +28,17 @@ class StrideLog:
         self.recording = bool(trajectory)    # whether the samples are kept (self.rec)
         self.rec: list = []
         self.extra: dict = {}
-        dev.steps_taken = 0
+        dev.stepper.steps_taken = 0
 
     def step(self, label: str) -> None:
         dev = self.dev
         d = dev.data
         mujoco.mj_step(dev.model, d)
-        dev.steps_taken += 1
+        dev.stepper.steps_taken += 1
         if d.nefc > self.constraint_rows.get(label, 0):
             self.constraint_rows[label] = int(d.nefc)
         if self.recording:
-            self.rec.append((d.time, d.qpos.copy(), d.qvel + 0.5 * dev.dt * d.qacc, label))
+            self.rec.append((d.time, d.qpos.copy(), d.qvel + 0.5 * dev.stepper.dt * d.qacc, label))
 
     def steps(self, n: int, label: str) -> None:
         dev = self.dev
@@ -46,7 +46,7 @@ class StrideLog:
             return
         if not self.recording:
             mujoco.mj_step(dev.model, dev.data, nstep=n)
-            dev.steps_taken += n
+            dev.stepper.steps_taken += n
         else:
             for _ in range(n):
                 self.step(label)
@@ -77,9 +77,9 @@ class StrideLog:
                     constraint_rows=dict(self.constraint_rows))
 
     def fail(self, status: str, detail: str = "") -> StrideResult:
-        self.dev.check()
+        self.dev.stepper.check()
         return self._finish(failure(status, self.dev.data.time, detail, **self._common()))
 
     def done(self, state: State, t_end: float) -> StrideResult:
-        self.dev.check()
+        self.dev.stepper.check()
         return self._finish(StrideResult(status=OK, state=state, t_end=t_end, **self._common()))

@@ -2,7 +2,7 @@
  * (mjcb_control) that applies the deadbeat leg force and the wheel torque of each step.
  *
  * It computes exactly what the engine's Python loop computes between mj_step1 and
- * mj_step2 (Devices.tracked_step), in the same floating-point operations and order, so
+ * mj_step2 (Stepper.tracked_step), in the same floating-point operations and order, so
  * the two give bit-identical strides.  Its state lives in the MjData's userdata, so each
  * MjData carries its own and one callback serves every thread; a MjData whose userdata
  * does not start with SLOM_MAGIC is left alone.
@@ -53,7 +53,7 @@ void slom_phase2_control(const mjModel* m, mjData* d) {
     /* MuJoCo's step evaluates the velocity-dependent forces at the stored velocity, half a
      * step behind the step's time, which leaves a stride first order in the timestep: apply
      * their difference from the forces at the velocity of the step's own time, v + dt/2 a
-     * (a: the previous step's acceleration), as an applied force (Devices.correct_velocity) */
+     * (a: the previous step's acceleration), as an applied force (Stepper.correct_velocity) */
     mjtNum vs[SLOM_MAXNV], bt[SLOM_MAXNV];
     for (int i = 0; i < nv; i++) {
       vs[i] = d->qvel[i];

@@ -29,7 +29,8 @@ from .. import friction
 from ..params import Params
 from ..schedule import STANCE_T_MAX
 from ..stride import State, StrideResult
-from .devices import Devices, MuJoCoWarningError
+from .checks import MuJoCoWarningError
+from .devices import Devices
 from .log import StrideLog
 from .model import ModelError
 
@@ -98,7 +99,7 @@ def land_and_stance(dev: Devices, log: StrideLog, pinned: PinnedStance, q_td, v_
     position (or, with natural_takeoff, to where the ground stops pushing)."""
     p = dev.params
     log.energies["landing_before"] = dev.coords.energy(q_td, v_td)
-    v_plus, P = dev.rigid_impact(q_td, v_td, dev.foot_jacobian(q_td))
+    v_plus, P = dev.impacts.rigid(q_td, v_td, dev.impacts.foot_jacobian(q_td))
     log.energies["landing_after"] = dev.coords.energy(q_td, v_plus)
     x_f, z_f = dev.coords.foot(q_td)
     log.touchdown = (x_f, z_f)
@@ -109,7 +110,7 @@ def land_and_stance(dev: Devices, log: StrideLog, pinned: PinnedStance, q_td, v_
     q, qd, w_r = dev.coords.from_mujoco(q_td, v_plus)
     mB, dB = pinned.model, pinned.data
     mujoco.mj_resetData(mB, dB)
-    dB.qpos[:] = (q[3], q[2] - p.L_to, q_td[dev.iq["rotor"]])
+    dB.qpos[:] = (q[3], q[2] - p.L_to, q_td[dev.coords.iq["rotor"]])
     dB.qvel[:] = (qd[3], qd[2], w_r - qd[3])
     dB.time = t_td
     h = pinned.h
@@ -147,7 +148,7 @@ def land_and_stance(dev: Devices, log: StrideLog, pinned: PinnedStance, q_td, v_
         R_prev, qB_prev = R_y, dB.qpos[:2].copy()
         q0, v0, a0, t0 = dB.qpos.copy(), dB.qvel.copy(), dB.qacc.copy(), dB.time
         mujoco.mj_step(mB, dB)
-        dev.steps_taken += 1
+        dev.stepper.steps_taken += 1
         if not (np.all(np.isfinite(dB.qpos)) and np.all(np.isfinite(dB.qvel))) or dB.warning.number.any():
             raise MuJoCoWarningError(f"MuJoCo produced a non-finite state or a warning in the stance model "
                                      f"at t={dB.time:.4f} s")
