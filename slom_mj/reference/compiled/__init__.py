@@ -11,13 +11,16 @@ the very functions the scipy path calls (`lagrangian.flight_accel_core`,
 rounding; `tests/test_compiled.py` holds them together to 1e-12 over random states, every
 torque profile and every failure kind.
 
-Three rooms: `hopper.py` (the hopper's formulas, right-hand sides and events),
-`dop853.py` (the integrator) and `phases.py` (the phases of a stride; `stride_core`
-returns plain arrays, `result` turns them into the `StrideResult` the scipy path
-builds).  numba caches the machine code on disk (`cache=True`): the first call in a fresh
-environment compiles for about 40 s, later processes load it in about a second.
+Six rooms: `hopper.py` (the hopper's formulas, right-hand sides and events),
+`dop853_tables.py` (the integrator's tables), `dop853.py` (the integrator's steps and event
+rule), `dense.py` (its dense output and brentq), `phases.py` (the phases of a stride;
+`stride_core` returns plain arrays) and `outcome.py` (the arrays' codes and layout;
+`result` turns them into the `StrideResult` the scipy path builds).  numba caches the
+machine code on disk (`cache=True`): the first call in a fresh environment compiles for
+about 40 s, later processes load it in about a second.
 """
 from .hopper import PROFILES
-from .phases import LABELS, STATUS, drop_core, params_vector, result, stride_core
+from .outcome import LABELS, STATUS, result
+from .phases import drop_core, params_vector, stride_core
 
 __all__ = ["LABELS", "PROFILES", "STATUS", "drop_core", "params_vector", "result", "stride_core"]

@@ -1,30 +1,18 @@
-"""DOP853 as scipy.integrate.solve_ivp runs it, compiled: the same tables (read from
-scipy), initial step, error norm, step-size control, dense output, event rule and brentq,
-and scipy's OdeSolution and np.linspace for sampling it."""
+"""DOP853 as scipy.integrate.solve_ivp runs it, compiled: the same initial step, error
+norm, step-size control and event rule.  The tables (read from scipy) are in
+`dop853_tables.py`; the dense output, brentq on it, and the sampling of the solution in
+`dense.py`."""
 from __future__ import annotations
 
 import math
 
 import numpy as np
-from scipy.integrate._ivp import dop853_coefficients as _dop
 
+from .dense import _brentq, _dense_coefficients, _dense_eval
+from .dop853_tables import (_A, _B, _C, _E3, _E5, _ERR_EXP, _MAX_FACTOR, _MIN_FACTOR, _NF, _NS, _NX,
+                            _SAFETY)
 from .hopper import C_NATURAL, STANCE, _event, _event_direction, _jit, _n_events, _rhs
 
-# DOP853 (scipy.integrate.DOP853's tables)
-_NS = _dop.N_STAGES                    # 12
-_A = np.ascontiguousarray(_dop.A[:_NS, :_NS])
-_B = np.ascontiguousarray(_dop.B)
-_C = np.ascontiguousarray(_dop.C[:_NS])
-_E3 = np.ascontiguousarray(_dop.E3)
-_E5 = np.ascontiguousarray(_dop.E5)
-_D = np.ascontiguousarray(_dop.D)
-_A_EXTRA = np.ascontiguousarray(_dop.A[_NS + 1:])
-_C_EXTRA = np.ascontiguousarray(_dop.C[_NS + 1:])
-_NX = _dop.N_STAGES_EXTENDED           # 16
-_NF = _dop.INTERPOLATOR_POWER          # 7
-_SAFETY, _MIN_FACTOR, _MAX_FACTOR = 0.9, 0.2, 10.0
-_ERR_EXP = -1.0 / 8.0                  # -1 / (error estimator order 7 + 1)
-_EPS = np.finfo(float).eps
 # steps (accepted and rejected) one integration may take: a stride's phases take tens to
 # hundreds; a problem that needs more makes no progress (a state or a parameter far outside
 # the hopper's range), and ends with status -1 rather than running on
@@ -61,94 +49,6 @@ def _initial_step(kind, P, c, t0, y0, t_bound, f0, direction, rtol, atol):
     else:
         h1 = (0.01 / max(d1, d2)) ** (1.0 / 8.0)
     return min(100 * h0, h1, interval_length)
-
-
-@_jit
-def _dense_coefficients(kind, P, c, t_old, h, y_old, y_new, f_new, K):
-    """DOP853._dense_output_impl: the three extra stages, then F (7, n)."""
-    n = y_old.size
-    ytmp, dy = np.empty(n), np.empty(n)
-    for s in range(_NS + 1, _NX):
-        np.dot(K[:s].T, _A_EXTRA[s - _NS - 1, :s], dy)
-        for i in range(n):
-            ytmp[i] = y_old[i] + dy[i] * h
-        _rhs(kind, P, c, t_old + _C_EXTRA[s - _NS - 1] * h, ytmp, K[s])
-    F = np.empty((_NF, n))
-    f_old = K[0]
-    delta_y = y_new - y_old
-    F[0] = delta_y
-    F[1] = h * f_old - delta_y
-    F[2] = 2 * delta_y - h * (f_new + f_old)
-    DK = np.empty((4, n))
-    np.dot(_D, K, DK)
-    F[3:] = h * DK
-    return F
-
-
-@_jit
-def _dense_eval(t_old, h, y_old, F, t):
-    x = (t - t_old) / h
-    y = np.empty(y_old.size)
-    for k in range(y_old.size):
-        v = 0.0
-        for i in range(_NF):
-            v += F[_NF - 1 - i, k]
-            if i % 2 == 0:
-                v *= x
-            else:
-                v *= 1 - x
-        y[k] = v + y_old[k]
-    return y
-
-
-@_jit
-def _event_on_dense(kind, P, c, k, t_old, h, y_old, F, t):
-    return _event(kind, P, c, k, t, _dense_eval(t_old, h, y_old, F, t))
-
-
-@_jit
-def _brentq(kind, P, c, k, t_old, h, y_old, F, xa, xb):
-    """scipy.optimize.brentq (its C code) on event k of the dense output, xtol = rtol = 4 eps."""
-    xtol = rtol = 4 * _EPS
-    xpre, xcur = xa, xb
-    xblk, fblk, spre, scur = 0.0, 0.0, 0.0, 0.0
-    fpre = _event_on_dense(kind, P, c, k, t_old, h, y_old, F, xpre)
-    fcur = _event_on_dense(kind, P, c, k, t_old, h, y_old, F, xcur)
-    if fpre == 0:
-        return xpre
-    if fcur == 0:
-        return xcur
-    for _ in range(100):
-        if fpre != 0 and fcur != 0 and (np.signbit(fpre) != np.signbit(fcur)):
-            xblk, fblk = xpre, fpre
-            spre = scur = xcur - xpre
-        if abs(fblk) < abs(fcur):
-            xpre, xcur, xblk = xcur, xblk, xcur
-            fpre, fcur, fblk = fcur, fblk, fcur
-        delta = (xtol + rtol * abs(xcur)) / 2
-        sbis = (xblk - xcur) / 2
-        if fcur == 0 or abs(sbis) < delta:
-            return xcur
-        if abs(spre) > delta and abs(fcur) < abs(fpre):
-            if xpre == xblk:
-                stry = -fcur * (xcur - xpre) / (fcur - fpre)
-            else:
-                dpre = (fpre - fcur) / (xpre - xcur)
-                dblk = (fblk - fcur) / (xblk - xcur)
-                stry = -fcur * (fblk * dblk - fpre * dpre) / (dblk * dpre * (fblk - fpre))
-            if 2 * abs(stry) < min(abs(spre), 3 * abs(sbis) - delta):
-                spre, scur = scur, stry
-            else:
-                spre, scur = sbis, sbis
-        else:
-            spre, scur = sbis, sbis
-        xpre, fpre = xcur, fcur
-        if abs(scur) > delta:
-            xcur += scur
-        else:
-            xcur += delta if sbis > 0 else -delta
-        fcur = _event_on_dense(kind, P, c, k, t_old, h, y_old, F, xcur)
-    return xcur
 
 
 @_jit
@@ -306,29 +206,3 @@ def _solve(kind, P, c, t0, t_bound, y0, rtol, atol, dense):
     if status == -2:
         status = 0
     return status, t, y, event, seg_t, seg_h, seg_y, seg_F, nseg
-
-
-@_jit
-def _sol(seg_t, seg_h, seg_y, seg_F, nseg, t_end, t):
-    """scipy's OdeSolution at t: the segment whose (t_old, t_new] holds t (the lower one
-    at a boundary); its breakpoints are the steps' starts and the end time."""
-    ind = nseg
-    for i in range(1, nseg):
-        if seg_t[i] >= t:
-            ind = i
-            break
-    seg = min(max(ind - 1, 0), nseg - 1)
-    return _dense_eval(seg_t[seg], seg_h[seg], seg_y[seg], seg_F[seg], t)
-
-
-@_jit
-def _linspace(start, stop, num):
-    """np.linspace(start, stop, num) as numpy computes it (i * step + start, the end exact)."""
-    div = num - 1
-    delta = stop - start
-    step = delta / div
-    out = np.empty(num)
-    for i in range(num):
-        out[i] = (i / div) * delta + start if step == 0 else i * step + start
-    out[num - 1] = stop
-    return out

@@ -1,6 +1,6 @@
 """One stride, compiled: take-off, flight phases 1-3, landing and stance, in the order and
-with the outcomes of the scipy path (`reference.scipy_path`); `result` turns its arrays into the
-same `StrideResult`."""
+with the outcomes of the scipy path (`reference.scipy_path`); `outcome.result` turns its
+arrays into the same `StrideResult`."""
 from __future__ import annotations
 
 import math
@@ -8,29 +8,19 @@ import math
 import numpy as np
 
 from ... import lagrangian as lg
-from ...schedule import FLIGHT_T_MAX, STANCE_T_MAX, FlightTimes, long_flight
-from ...stride import OK, State, StrideResult, Trajectory, failure
-from .dop853 import MAX_STEPS, _linspace, _sol, _solve
+from ...schedule import FLIGHT_T_MAX, STANCE_T_MAX
+from .dense import _linspace, _sol
+from .dop853 import _solve
 from .hopper import (C_DS, C_GROUND, C_L, C_LEG_MODE, C_NATURAL, C_PROFILE, C_T2, C_T2START, C_TAU,
                      C_TAU_CONST, C_TAU_MODE, FLIGHT, P_PHASE1, P_T_A, P_T_A_MAX, STANCE, _NC, _energy,
                      _foot_jacobian, _foot_y, _impact, _jit, _leg, _rotor_speed, _stance_accel,
                      _stance_q, _torque_shape)
+from .outcome import (D_FLIGHT_PHASE, D_FOOT_H, D_FOOT_VY, D_IMPULSE, D_LONG_FLIGHT, D_NONE, D_PULL,
+                      D_STALLED, D_TUMBLED, D_VYB, I_DETAIL, I_DETAIL_VALUE, I_E_LD_A, I_E_LD_B,
+                      I_E_TO_A, I_E_TO_B, I_FOOT_H, I_FRICTION, I_LAND_Q, I_LAND_QD, I_NEXT,
+                      I_STANCE_END, I_STATUS, I_T1, I_T2, I_T3, I_T_END, I_TD_X, I_TD_Y, I_TST,
+                      I_WR_PEAK, N_INFO, NO_PROGRESS)
 
-# outcome codes (the order of STATUS) and trajectory phase labels (the order of LABELS)
-STATUS = ("ok", "takeoff_into_ground", "no_flight", "fell", "foot_hit_ground",
-          "step_too_high", "no_landing", "landing_bounce", "stance_timeout", "foot_lifted",
-          "no_progress")
-NO_PROGRESS = 10
-LABELS = ("flight1", "flight2", "flight3", "stance")
-# the info vector stride_core returns (nan: not reached)
-(I_T_END, I_E_TO_B, I_E_TO_A, I_E_LD_B, I_E_LD_A, I_T1, I_T2, I_T3, I_TST, I_TD_X, I_TD_Y,
- I_WR_PEAK, I_FRICTION, I_FOOT_H, I_NEXT, I_LAND_Q, I_LAND_QD, I_STANCE_END, I_DETAIL,
- I_DETAIL_VALUE, I_STATUS) = (0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 20, 24, 28, 32,
-                              33, 34)
-N_INFO = 35
-# detail codes: what the reason's parenthesis says
-(D_NONE, D_FOOT_VY, D_VYB, D_TUMBLED, D_FLIGHT_PHASE, D_FOOT_H, D_IMPULSE, D_PULL, D_STALLED,
- D_LONG_FLIGHT) = range(10)
 PULL_TOL = 1e-9     # of the weight: R_y below -PULL_TOL M g inside a stance is a pull
 
 
@@ -283,56 +273,3 @@ def drop_core(P, natural, rtol, atol, q, qd, H, traj):
     rows = np.empty((64 if traj else 0, 11))
     y = np.array([q[0], q[1], q[3], qd[0], qd[1], qd[3]])
     return land_and_stance(P, natural, rtol, atol, y, 0.0, q[2], H, 0.0, info, rows, 0, traj)
-
-
-def result(info: np.ndarray, rows: np.ndarray, trajectory: bool) -> StrideResult:
-    """The StrideResult the scipy path builds, from stride_core's (or drop_core's) arrays."""
-    status = STATUS[int(info[I_STATUS])]
-    present = lambda i: not math.isnan(info[i])  # noqa: E731
-    energies = {k: float(info[i]) for k, i in (
-        ("takeoff_before", I_E_TO_B), ("takeoff_after", I_E_TO_A),
-        ("landing_before", I_E_LD_B), ("landing_after", I_E_LD_A)) if present(i)}
-    times = {k: float(info[i]) for k, i in (
-        ("flight1", I_T1), ("flight2", I_T2), ("flight3", I_T3),
-        ("stance", I_TST)) if present(i)}
-    kw: dict[str, object] = dict(phase_times=times, energies=energies)
-    if present(I_WR_PEAK):
-        kw["w_r_peak"] = float(info[I_WR_PEAK])
-    if present(I_FOOT_H):
-        kw["foot_height_end_phase2"] = float(info[I_FOOT_H])
-    if present(I_TD_X):
-        kw["touchdown"] = (float(info[I_TD_X]), float(info[I_TD_Y]))
-        kw["friction_ratio"] = float(info[I_FRICTION])
-    t_end = float(info[I_T_END])
-    if status == OK:
-        n = info[I_NEXT:I_NEXT + 6]
-        out = StrideResult(status=OK, state=State(*(float(v) for v in n)), t_end=t_end, **kw)  # type: ignore[arg-type]
-    else:
-        out = failure(status, t_end, _detail(info), **kw)
-    if present(I_LAND_Q):
-        out.extra["landing_state"] = (info[I_LAND_Q:I_LAND_Q + 4].copy(),
-                                      info[I_LAND_QD:I_LAND_QD + 4].copy())
-        out.extra["touchdown_time"] = float(sum(info[i] for i in (I_T1, I_T2, I_T3) if present(i)))
-    if status != OK:
-        if present(I_STANCE_END):
-            out.extra["stance_end"] = info[I_STANCE_END:I_STANCE_END + 4].copy()
-    if trajectory and rows.shape[0]:
-        labels = np.array(LABELS)[rows[:, 9].astype(int)]
-        out.trajectory = Trajectory(rows[:, 0].copy(), rows[:, 1:5].copy(),
-                                    rows[:, 5:9].copy(), labels, rows[:, 10].copy())
-    return out
-
-
-def _detail(info: np.ndarray) -> str:
-    code, v = int(info[I_DETAIL]), float(info[I_DETAIL_VALUE])
-    if code == D_STALLED:
-        where = ("", "flight phase 1", "flight phase 2", "flight phase 3", "stance")[int(v)]
-        return f"in {where}: its step fell below the smallest step, or it took {MAX_STEPS} steps"
-    if code == D_LONG_FLIGHT:
-        return long_flight(FlightTimes(v, math.nan, math.nan))
-    return {D_NONE: "", D_FOOT_VY: f"foot vy={v:.4g} m/s", D_VYB: f"vy_b+={v:.4g} m/s",
-            D_TUMBLED: f"tumbled in flight phase {int(v)}",
-            D_FLIGHT_PHASE: f"flight phase {int(v)}",
-            D_FOOT_H: f"foot {v:+.4f} m relative to the landing ground",
-            D_IMPULSE: f"vertical impulse {v:.4g} N s",
-            D_PULL: f"R_y < 0 inside the stance at t = {v:.4f} s"}[code]
