@@ -243,27 +243,6 @@ class Progress:
                             mininterval=0.2 if tty else 15.0, ascii=not tty)
         self.bar.update(1)
 
-    def missing(self, work) -> dict:
-        """The items of `work` ((key, item) pairs) whose key is not recorded, by key (a key
-        given twice is one item: one run)."""
-        todo: dict = {}
-        for k, item in work:
-            if k not in self.records and k not in todo:
-                todo[k] = item
-        return todo
-
-    def run_missing(self, work, fn, executor, on_record=None) -> int:
-        """Run `fn` on `executor` for every item of `work` ((key, item) pairs) the store
-        lacks; each record is added (and synced) as soon as it finishes, then passed to
-        `on_record`.  What a sweep, a map, a study or a design search runs goes through
-        here, so an interrupted one loses only the runs in flight.  Returns how many ran."""
-        todo = self.missing(work)
-        for rec in executor.map_unordered(fn, todo.values()):
-            self.add(rec)
-            if on_record is not None:
-                on_record(rec)
-        return len(todo)
-
     def close(self) -> None:
         if self.bar is not None:
             self.bar.close()
