@@ -13,10 +13,32 @@ from __future__ import annotations
 
 import importlib
 import logging
+import os
 from importlib import metadata
 
 # a library logs and lets the application decide where it goes (MuJoCo's warnings among it)
 logging.getLogger(__name__).addHandler(logging.NullHandler())
+
+
+def _checkout_subpackages() -> None:
+    """slom_mj.controllers and slom_mj.models are the top-level folders controllers/ and
+    models/ (pyproject.toml maps them with package-dir): a wheel installs them inside
+    slom_mj/, and the editable install's import hook maps them.  A checkout imported from
+    its own folder (its root the working directory, as the tests run, or on PYTHONPATH) has
+    them beside slom_mj/, not inside, and the hook, which only answers after slom_mj/ was
+    searched, may be another checkout's.  So here the checkout's root is searched for
+    slom_mj's subpackages too, after slom_mj/ itself (nothing in it is shadowed), and a
+    checkout loads its own controllers and model, never an installed one's.  (The root's
+    other folders, tests/ or docs/, become importable as slom_mj.tests and so on; nothing
+    imports them so.)"""
+    here = os.path.dirname(os.path.abspath(__file__))
+    root = os.path.dirname(here)
+    if (not os.path.isdir(os.path.join(here, "controllers"))
+            and os.path.isfile(os.path.join(root, "controllers", "__init__.py"))):
+        __path__.append(root)
+
+
+_checkout_subpackages()
 
 try:
     __version__ = metadata.version("slom_mj")

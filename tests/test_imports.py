@@ -1,28 +1,45 @@
 """No import cycle anywhere in the package: the graph of module-level imports (read from the
 source, every statement outside a function) has no cycle, and every module imports on its
 own in a fresh interpreter (a cycle once made `import slom_mj.reference_compiled` fail with
-"cannot import name ... from partially initialized module")."""
+"cannot import name ... from partially initialized module").
+
+The package installs plain files: the top-level controllers/ and models/ become
+slom_mj.controllers and slom_mj.models through pyproject.toml's package-dir, with no
+symbolic link in the checkout or the wheel."""
 import ast
+import importlib.util
+import os
+import shutil
+import stat
 import subprocess
 import sys
+import zipfile
 from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
 import slom_mj
+import slom_mj.controllers
+import slom_mj.models
 
 PACKAGE = Path(slom_mj.__file__).resolve().parent
+ROOT = Path(__file__).resolve().parent.parent
+# where each package's files are: in a checkout controllers/ and models/ sit beside slom_mj/
+PACKAGES = {"slom_mj": PACKAGE,
+            "slom_mj.controllers": Path(slom_mj.controllers.__file__).resolve().parent,
+            "slom_mj.models": Path(slom_mj.models.__file__).resolve().parent}
 
 
 def _modules() -> dict[str, Path]:
     """Every module of the package by dotted name (controllers and models included)."""
     out = {}
-    for path in sorted(PACKAGE.rglob("*.py")):
-        rel = path.relative_to(PACKAGE).with_suffix("")
-        parts = ["slom_mj", *rel.parts]
-        if parts[-1] == "__init__":
-            parts = parts[:-1]
-        if "__pycache__" not in parts:
-            out[".".join(parts)] = path
+    for package, folder in PACKAGES.items():
+        for path in sorted(folder.rglob("*.py")):
+            rel = path.relative_to(folder).with_suffix("")
+            parts = [*package.split("."), *rel.parts]
+            if parts[-1] == "__init__":
+                parts = parts[:-1]
+            if "__pycache__" not in parts:
+                out[".".join(parts)] = path
     return out
 
 
@@ -112,3 +129,56 @@ def test_every_module_imports_on_its_own_in_a_fresh_interpreter():
     with ThreadPoolExecutor(2) as pool:
         failed = [r for r in pool.map(fresh, names) if r[1] != 0]
     assert failed == []
+
+
+def _links(folder: Path) -> list[str]:
+    return sorted(str(p.relative_to(folder)) for p in folder.rglob("*") if p.is_symlink())
+
+
+def test_controllers_and_models_are_the_checkouts_own():
+    """In a checkout, slom_mj.controllers and slom_mj.models are the folders beside slom_mj/
+    (slom_mj/__init__.py searches the checkout's root), whatever else is installed."""
+    if (PACKAGE.parent / "controllers" / "__init__.py").is_file():
+        assert PACKAGES["slom_mj.controllers"] == PACKAGE.parent / "controllers"
+        assert PACKAGES["slom_mj.models"] == PACKAGE.parent / "models"
+    assert (PACKAGES["slom_mj.models"] / "scene.xml").is_file()
+
+
+def test_the_wheel_has_controllers_and_models_as_plain_files(tmp_path):
+    """The wheel holds slom_mj/controllers and slom_mj/models (package-dir maps the top-level
+    folders there) and no symbolic link, nor does the checkout's slom_mj/.  The wheel is
+    built from a copy, so that nothing is written into the checkout; where no bdist_wheel
+    command is installed (setuptools before 70.1 without the wheel package), the tree
+    setuptools' build_py makes, which is what the wheel packs, is checked instead."""
+    assert _links(ROOT / "slom_mj") == []
+    src = tmp_path / "src"
+    src.mkdir()
+    for name in ("pyproject.toml", "README.md", "LICENSE"):
+        shutil.copy2(ROOT / name, src / name)
+    for name in ("slom_mj", "controllers", "models"):
+        shutil.copytree(ROOT / name, src / name, symlinks=True,
+                        ignore=shutil.ignore_patterns("__pycache__", "_native"))
+    env = dict(os.environ, PIP_DISABLE_PIP_VERSION_CHECK="1")
+    if importlib.util.find_spec("wheel") or importlib.util.find_spec("setuptools.command.bdist_wheel"):
+        out = tmp_path / "dist"
+        r = subprocess.run([sys.executable, "-m", "pip", "wheel", "-q", "--no-deps", "--no-build-isolation",
+                            "-w", str(out), str(src)], capture_output=True, text=True, timeout=300, env=env)
+        assert r.returncode == 0, r.stderr
+        [wheel] = out.glob("slom_mj-*.whl")
+        with zipfile.ZipFile(wheel) as z:
+            names = set(z.namelist())
+            links = [i.filename for i in z.infolist() if stat.S_ISLNK(i.external_attr >> 16)]
+    else:
+        lib = tmp_path / "lib"
+        r = subprocess.run([sys.executable, "-c", "from setuptools import setup; setup()", "-q",
+                            "build_py", "--build-lib", str(lib)], capture_output=True, text=True, timeout=300,
+                           cwd=src, env=env)
+        assert r.returncode == 0, r.stderr
+        names = {p.relative_to(lib).as_posix() for p in lib.rglob("*")}
+        links = _links(lib)
+    for name in ("slom_mj/__init__.py", "slom_mj/controllers/__init__.py", "slom_mj/controllers/catalog.py",
+                 "slom_mj/models/__init__.py", "slom_mj/models/scene.xml", "slom_mj/models/slom.xml",
+                 "slom_mj/models/stance.xml"):
+        assert name in names, name
+    assert not any(n.startswith(("controllers/", "models/")) for n in names)
+    assert links == []
