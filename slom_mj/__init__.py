@@ -14,28 +14,46 @@ from __future__ import annotations
 import importlib
 import logging
 import os
+import sys
 from importlib import metadata
 
 # a library logs and lets the application decide where it goes (MuJoCo's warnings among it)
 logging.getLogger(__name__).addHandler(logging.NullHandler())
 
 
-def _checkout_subpackages() -> None:
+class _CheckoutFolders:
     """slom_mj.controllers and slom_mj.models are the top-level folders controllers/ and
     models/ (pyproject.toml maps them with package-dir): a wheel installs them inside
     slom_mj/, and the editable install's import hook maps them.  A checkout imported from
     its own folder (its root the working directory, as the tests run, or on PYTHONPATH) has
-    them beside slom_mj/, not inside, and the hook, which only answers after slom_mj/ was
-    searched, may be another checkout's.  So here the checkout's root is searched for
-    slom_mj's subpackages too, after slom_mj/ itself (nothing in it is shadowed), and a
-    checkout loads its own controllers and model, never an installed one's.  (The root's
-    other folders, tests/ or docs/, become importable as slom_mj.tests and so on; nothing
-    imports them so.)"""
+    them beside slom_mj/, not inside, and the editable hook may be another checkout's.  This
+    finder, first on sys.meta_path and only in such a checkout, answers for exactly these
+    two names with the checkout's own folders; every other name is left to the usual
+    search."""
+
+    def __init__(self, root: str):
+        self.root = root
+
+    def find_spec(self, name, path=None, target=None):
+        head, _, sub = name.partition(".")
+        if head != __name__ or sub not in _FOLDERS:
+            return None
+        import importlib.util
+        folder = os.path.join(self.root, sub)
+        return importlib.util.spec_from_file_location(name, os.path.join(folder, "__init__.py"),
+                                                      submodule_search_locations=[folder])
+
+
+_FOLDERS = ("controllers", "models")
+
+
+def _checkout_subpackages() -> None:
     here = os.path.dirname(os.path.abspath(__file__))
     root = os.path.dirname(here)
     if (not os.path.isdir(os.path.join(here, "controllers"))
-            and os.path.isfile(os.path.join(root, "controllers", "__init__.py"))):
-        __path__.append(root)
+            and os.path.isfile(os.path.join(root, "controllers", "__init__.py"))
+            and not any(isinstance(f, _CheckoutFolders) for f in sys.meta_path)):
+        sys.meta_path.insert(0, _CheckoutFolders(root))
 
 
 _checkout_subpackages()

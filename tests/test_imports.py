@@ -137,10 +137,13 @@ def _links(folder: Path) -> list[str]:
 
 def test_controllers_and_models_are_the_checkouts_own():
     """In a checkout, slom_mj.controllers and slom_mj.models are the folders beside slom_mj/
-    (slom_mj/__init__.py searches the checkout's root), whatever else is installed."""
+    (a finder in slom_mj/__init__.py maps exactly these two names), whatever else is
+    installed; the checkout's other folders are not made part of the package."""
     if (PACKAGE.parent / "controllers" / "__init__.py").is_file():
         assert PACKAGES["slom_mj.controllers"] == PACKAGE.parent / "controllers"
         assert PACKAGES["slom_mj.models"] == PACKAGE.parent / "models"
+        for other in ("tests", "benchmarks", "docs", "slom_mj"):
+            assert importlib.util.find_spec(f"slom_mj.{other}") is None, other
     assert (PACKAGES["slom_mj.models"] / "scene.xml").is_file()
 
 
