@@ -58,7 +58,7 @@ def one_stride(stance: str, timesteps=TIMESTEPS, landings=LANDINGS) -> list[dict
             m = MuJoCoEngine(timestep=h, stance=stance).stride(x, Inputs(0.05), landing_height=H)
             errs.append(np.abs(m.state.x - r.state.x) if m.ok else np.full(3, np.nan))
         errs = np.array(errs)
-        rows.append(dict(H=H, landing_speed=float(np.hypot(*r.extra["landing_state"][1][:2])),
+        rows.append(dict(H=H, landing_speed=float(np.hypot(*r.landing_state[1][:2])),
                          errors={c: errs[:, i].tolist() for i, c in enumerate(COMPONENTS)},
                          order={c: fitted_order(timesteps, errs[:, i]) for i, c in enumerate(COMPONENTS)},
                          max_error_default=float(np.max(errs[0]))))

@@ -12,6 +12,7 @@ peak over the landing impulse and the stance, and `extra` holds both parts
 """
 from __future__ import annotations
 
+from dataclasses import replace
 import math
 
 import numpy as np
@@ -37,9 +38,8 @@ def judge(p: Params, res: StrideResult, landing_ratio: float, stance_ratio: floa
     """Record the friction the stride needed; with a finite mu, a stride that needed more
     is "slipped" (at the landing impact, or in stance at `stance_slip_time()`, the first
     time its stance force leaves the cone, where the engine can say)."""
-    res.extra["landing_impulse_ratio"] = landing_ratio
-    res.extra["stance_friction_ratio"] = stance_ratio
-    res.friction_ratio = peak(landing_ratio, stance_ratio)
+    res = replace(res, landing_impulse_ratio=landing_ratio, stance_friction_ratio=stance_ratio,
+                  friction_ratio=peak(landing_ratio, stance_ratio))
     mu = p.mu
     if math.isinf(mu):
         return res
@@ -56,13 +56,12 @@ def judge(p: Params, res: StrideResult, landing_ratio: float, stance_ratio: floa
 
 
 def _slipped(res: StrideResult, t: float, detail: str) -> StrideResult:
-    out = failure("slipped", t, detail, phase_times=res.phase_times, energies=res.energies,
-                  touchdown=res.touchdown, w_r_peak=res.w_r_peak, friction_ratio=res.friction_ratio,
-                  foot_height_end_phase2=res.foot_height_end_phase2)
-    out.trajectory = res.trajectory
-    out.extra.update(res.extra)
-    out.extra["slip_time"] = t
-    return out
+    return failure("slipped", t, detail, phase_times=res.phase_times, energies=res.energies,
+                   touchdown=res.touchdown, w_r_peak=res.w_r_peak, friction_ratio=res.friction_ratio,
+                   foot_height_end_phase2=res.foot_height_end_phase2, trajectory=res.trajectory,
+                   landing_state=res.landing_state, touchdown_time=res.touchdown_time,
+                   stance_end=res.stance_end, landing_impulse_ratio=res.landing_impulse_ratio,
+                   stance_friction_ratio=res.stance_friction_ratio, slip_time=t)
 
 
 # --- the reference engine's stance, sampled (its scipy path; the compiled one mirrors it) -

@@ -17,10 +17,9 @@ import numpy as np
 from . import lagrangian as lg
 from .errors import InputError, is_number
 from .params import Params, ParameterError
+from .trajectory import Trajectory
 
 STATE_NAMES = ("theta", "ldot", "thetadot", "w_r")   # the return map's state, in order
-Q_NAMES = ("x_b", "y_b", "l", "theta")               # columns of Trajectory.q and .qd
-RATE_NAMES = {"x_b": "x_bdot", "y_b": "y_bdot", "l": "ldot", "theta": "thetadot"}   # as STATE_NAMES
 
 
 class StateError(InputError):
@@ -133,65 +132,7 @@ FAILURES = {
 }
 
 
-@dataclass
-class Trajectory:
-    """Dense trajectory of one stride (its clock starts at 0) or of several on one clock
-    (`Trajectory.chain`, `ClosedLoopResult.trajectory()`): t (N,) s; q (N, 4) with columns
-    [x_b, y_b, l, theta] (m, m, m, rad) and qd (N, 4) their rates; phase (N,) labels
-    ('flight1', 'flight2', 'flight3', 'stance', MuJoCo also 'takeoff'); w_r (N,) the rotor's
-    absolute speed, rad/s; hop (N,) the hop index k of every sample, where the trajectory is
-    a run's (None for one stride).  `columns()` names them, with the hop table's names for
-    the rates (`ldot`, `thetadot`; `x_bdot`, `y_bdot`)."""
-
-    t: np.ndarray
-    q: np.ndarray
-    qd: np.ndarray
-    phase: np.ndarray
-    w_r: np.ndarray
-    hop: np.ndarray | None = None
-
-    def __repr__(self) -> str:
-        span = f"{self.t[0]:.4g}..{self.t[-1]:.4g} s" if self.t.size else "empty"
-        return f"Trajectory({self.t.size} samples, t {span}, phases {list(dict.fromkeys(self.phase.tolist()))})"
-
-    def columns(self) -> dict[str, np.ndarray]:
-        """Named columns: hop (a run's), t, x_b, y_b, l, theta, their rates (x_bdot, y_bdot,
-        ldot, thetadot), phase, w_r."""
-        out = {} if self.hop is None else {"hop": self.hop}
-        out["t"] = self.t
-        out.update({n: self.q[:, i] for i, n in enumerate(Q_NAMES)})
-        out.update({RATE_NAMES[n]: self.qd[:, i] for i, n in enumerate(Q_NAMES)})
-        out.update(phase=self.phase, w_r=self.w_r)
-        return out
-
-    def to_dataframe(self):
-        """`columns()` as a pandas DataFrame (needs slom_mj[data]), the units in
-        `df.attrs["units"]`."""
-        from .tables import to_frame
-        return to_frame(self.columns())
-
-    @classmethod
-    def concat(cls, parts: list["Trajectory"]) -> "Trajectory":
-        def cat(f: str) -> np.ndarray:
-            return np.concatenate([getattr(p, f) for p in parts])
-        hops = [p.hop for p in parts if p.hop is not None]
-        hop = np.concatenate(hops) if len(hops) == len(parts) else None
-        return cls(cat("t"), cat("q"), cat("qd"), cat("phase"), cat("w_r"), hop=hop)
-
-    @classmethod
-    def chain(cls, strides: list["Trajectory"], durations: list[float]) -> tuple["Trajectory", np.ndarray]:
-        """Strides one after another on one clock (each stride's own clock starts at 0), each
-        sample with its hop index (also returned)."""
-        parts, t0 = [], 0.0
-        for k, (tr, T) in enumerate(zip(strides, durations)):
-            parts.append(cls(tr.t + t0, tr.q, tr.qd, tr.phase, tr.w_r, np.full(tr.t.size, k)))
-            t0 += T
-        out = cls.concat(parts)
-        assert out.hop is not None        # every part has its hop
-        return out, out.hop
-
-
-@dataclass
+@dataclass(frozen=True)
 class StrideResult:
     """What one stride did.
 
@@ -201,8 +142,8 @@ class StrideResult:
     mechanical energy before/after the take-off and the landing impacts; touchdown: (x, y)
     of the foot at landing; w_r_peak: largest ``|w_r|`` (absolute, rad/s) over the stride;
     friction_ratio: the friction the no-slip foot needs: the largest of the landing impulse's
-    ``|P_x / P_y|`` and the stance force's ``|R_x / R_y|`` (each part in extra: landing_impulse_ratio,
-    stance_friction_ratio); on "mujoco-contact" the largest ``|tangential / normal|`` force of
+    ``|P_x / P_y|`` and the stance force's ``|R_x / R_y|`` (each part its own field:
+    landing_impulse_ratio, stance_friction_ratio); on "mujoco-contact" the largest ``|tangential / normal|`` force of
     MuJoCo's foot contact over the landing impact (its impulse) and the stance;
     foot_height_end_phase2: foot height above the landing ground when the latch engages.
 
@@ -212,7 +153,15 @@ class StrideResult:
     into the ground in the landing and stance (m); impact_steps, the steps from touchdown
     until the foot's vertical speed fell below 1 % of its touchdown speed (the landing
     impact's duration); constraint_rows, per phase, the most constraint rows MuJoCo had
-    active in one step (its stop, contact, latch), where the phase was stepped singly."""
+    active in one step (its stop, contact, latch), where the phase was stepped singly.
+
+    Where the stride reached them (None or nan otherwise): landing_state, the Lagrangian
+    (q, q') just before the landing impact (what an impact law is checked on); touchdown_time,
+    s from the take-off; stance_end, (l, theta, ...) where a stance ended without a take-off
+    (a natural take-off's leg length is its first entry); slip_time, when a foot that needed
+    more friction than mu would have slipped (the "slipped" status).
+
+    Frozen: an engine builds it whole (`dataclasses.replace` for a changed copy)."""
 
     status: str
     reason: str = ""
@@ -229,14 +178,19 @@ class StrideResult:
     impact_steps: int = 0
     constraint_rows: dict = field(default_factory=dict)
     trajectory: Trajectory | None = None
-    extra: dict = field(default_factory=dict)
+    landing_state: tuple | None = None
+    touchdown_time: float = float("nan")
+    stance_end: np.ndarray | None = None
+    landing_impulse_ratio: float = float("nan")
+    stance_friction_ratio: float = float("nan")
+    slip_time: float = float("nan")
 
     @property
     def ok(self) -> bool:
         return self.status == OK
 
     def __repr__(self) -> str:
-        # short: the full record (trajectory, energies, extra) is in the attributes
+        # short: the full record (trajectory, energies, the landing facts) is in the attributes
         what = f"state={self.state!r}" if self.ok else f"reason={self.reason!r}"
         traj = f", trajectory={self.trajectory.t.size} samples" if self.trajectory is not None else ""
         return f"StrideResult(status={self.status!r}, {what}, t_end={self.t_end:.4g} s{traj})"

@@ -138,9 +138,9 @@ DUAL_SATURATION_LAW = dict(K=(0.3120, 0.3120), phi=(0.6, 0.6))  # 5.4
 DUAL_SWITCHING_MATRIX = np.array([[0.3708, -0.9481, -0.3765], [6.7995, 0.0747, -1.1370]])  # (5.4)
 
 # --- basins of attraction: the largest surviving step H, m (UAN, DAN, UDTN, DUTN) -----------
-# Tables 3.2-3.4, 4.3, 4.4, 5.1 and the text of 5.3.  None: the thesis prints no basin for
-# that controller (the receding-horizon laws, and this project's own variants of the
-# thesis's laws, which are not the controllers the thesis ran).
+# Tables 3.2-3.4, 4.3, 4.4, 5.1 and the text of 5.3, keyed by the name of the controller the
+# thesis ran (`BASINS.get(name)` is None for every other: the receding-horizon laws, and
+# this project's own variants of the thesis's laws).
 #
 # Table 4.3 prints its two columns the other way round from the rest of the thesis: the text
 # of 4.3 and the caption of Fig. 4.3 give the classical (LQR) controller 0.29, -0.46, 0.33,
@@ -155,26 +155,14 @@ BASINS = {
     "current-theta": dict(UAN=0.0030, DAN=-0.0037, UDTN=0.0024, DUTN=-0.0021),   # Table 3.2
     "current-ldot": dict(UAN=2e-7, DAN=-4e-7, UDTN=2e-7, DUTN=-2e-7),       # Table 3.2
     "current-thetadot": dict(UAN=0.0018, DAN=-0.0032, UDTN=0.0018, DUTN=-0.0015),  # Table 3.2
-    "predictor-theta": None,
     "optimal": dict(UAN=0.22, DAN=-0.06, UDTN=0.05, DUTN=-0.08),            # Table 3.3
     "dsmc-gao": dict(UAN=0.052, DAN=-0.052, UDTN=0.035, DUTN=-0.070),       # Table 3.4
     "dsmc-sat": dict(UAN=0.066, DAN=-0.048, UDTN=0.044, DUTN=-0.075),       # Table 3.4
-    "dsmc-sat-deadbeat": None,
     "wheel-lqr": dict(UAN=0.29, DAN=-0.46, UDTN=0.33, DUTN=-0.73),          # 4.3's text, Fig. 4.3
     "wheel-optimal": dict(UAN=0.29, DAN=-0.44, UDTN=0.33, DUTN=-0.67),      # Fig. 4.4's caption
-    "wheel-optimal-own": None,
-    "wheel-optimal-wr": None,
     "wheel-dsmc-gao": dict(UAN=0.29, DAN=-0.50, UDTN=0.33, DUTN=-0.77),     # Table 4.4
     "wheel-dsmc-sat": dict(UAN=0.29, DAN=-0.50, UDTN=0.33, DUTN=-0.81),     # Table 4.4
-    "wheel-dsmc-sat-deadbeat": None,
-    "dual-pole": None,
     "dual-pole-thesis": dict(UAN=0.31, DAN=-0.80, UDTN=0.33, DUTN=-0.75),   # 5.3
     "dual-dsmc-gao": dict(UAN=0.30, DAN=-0.85, UDTN=0.33, DUTN=-0.54),      # Table 5.1
-    "dual-dsmc-gao-unit": None,
     "dual-dsmc-sat": dict(UAN=0.29, DAN=-0.81, UDTN=0.29, DUTN=-0.50),      # Table 5.1
-    "dual-dsmc-sat-unit": None,
-    # beyond the thesis (its recommendation 6.2.5): the receding-horizon laws
-    "mpc": None,
-    "wheel-mpc": None,
-    "dual-mpc": None,
 }

@@ -44,13 +44,13 @@ _CONTACT = ("MuJoCo's own contact is first order in the timestep (its friction a
 # check -> design source or engine -> tolerance.  "thesis": computed from the thesis's own
 # printed (A, B), so only its rounding separates the two.
 TOL: dict[str, dict[str, Tol]] = {
-    "table_2_3": {   # fixed points, 15 rows
+    "fixed_points": {   # Table 2.3: the fixed points, 15 rows
         "reference": Tol(rel=1e-3, why=_DIGITS),
         "mujoco": Tol(rel=1e-3, why=_DIGITS + "; " + _MUJOCO_STANCE),
         "mujoco-contact": Tol(rel=2e-3, why=_DIGITS + "; " + _CONTACT + ", and its fixed points are within "
                               "9e-4 (relative) of the reference's, the largest at Delta s = 0.15 m"),
     },
-    "table_2_7": {   # open-loop eigenvalues, 15 rows
+    "open_loop_eigenvalues": {   # Table 2.7: the open-loop eigenvalues, 15 rows
         "reference": Tol(rel=5e-3, abs=5e-4, why="0.5 %, with 5e-4 absolute where an eigenvalue is small "
                          "(lambda_2 crosses 0 near Delta s = 0.045 m; the same band scatters 2-4e-4)"),
         "mujoco": Tol(rel=5e-3, abs=5e-4, why="as on the reference engine, with the same band: "
@@ -59,26 +59,26 @@ TOL: dict[str, dict[str, Tol]] = {
                               "0.6 % of the reference's (the largest difference, 0.47 %, in lambda_2 at "
                               "Delta s = 0.01 m)"),
     },
-    "linear_220": {  # (2.20): A and B at Delta s = 0.05 m
+    "linear_model": {  # (2.20): A and B at Delta s = 0.05 m
         "reference": Tol(rel=5e-3, abs=2e-3, why="0.5 %, 2e-3 absolute for entries below 0.4 (the printed "
                          "4 decimals and the ode45 map)"),
         "mujoco": Tol(rel=5e-3, abs=2e-3, why="as on the reference engine: " + _MUJOCO_STANCE),
         "mujoco-contact": Tol(rel=5e-3, abs=2e-3, why="as on the reference engine: the compliant map's A "
                               "and B are within 0.16 % of the reference's"),
     },
-    "lqr_37": {      # (3.7): K_p and the closed-loop poles
+    "lqr_gain": {      # (3.7): K_p and the closed-loop poles
         "thesis": Tol(rel=1e-2, why="dlqr on the printed (A, B): 4-digit rounding"),
         "reference": Tol(rel=5e-3, abs=1e-3, why="dlqr on the engine's own (A, B), which is within 0.5 %"),
         "mujoco": Tol(rel=5e-3, abs=1e-3, why="dlqr on MuJoCo's own (A, B), which is within 0.5 %"),
         "mujoco-contact": Tol(rel=5e-3, abs=1e-3, why="dlqr on the compliant map's (A, B), which is within 0.5 %"),
     },
-    "table_3_1": {   # observer gains
+    "observer_gains": {   # Table 3.1: the observer gains
         "thesis": Tol(rel=1e-2, why="placement on the printed (A, C A): 4-digit rounding"),
     },
-    "canonical_353": {   # T and the switching vector G of 3.5.3
+    "switching_vector": {   # T and the switching vector G of 3.5.3
         "thesis": Tol(rel=1e-2, abs=2e-3, why="from the printed (A, B): 4-digit rounding"),
     },
-    "table_4_1": {   # B of the torque per profile
+    "torque_input_matrix": {   # Table 4.1: B of the torque per profile
         "reference": Tol(rel=2e-2, abs=1e-4, why="2 %, 1e-4 absolute: the printed 4 decimals of small entries, "
                          "and the thesis's phase-2 timing, which it does not print"),
         "mujoco": Tol(rel=2e-2, abs=1e-4, why="as on the reference engine: the torque acts in flight, "
@@ -86,32 +86,32 @@ TOL: dict[str, dict[str, Tol]] = {
         "mujoco-contact": Tol(rel=2e-2, abs=1e-4, why="as on the reference engine: the torque acts in flight; "
                               "the compliant stance moves B by 0.2 % at most"),
     },
-    "lqr_415": {     # (4.15): K_p
+    "wheel_lqr_gain": {     # (4.15): K_p
         "thesis": Tol(rel=1e-2, abs=2e-4, why="dlqr on the printed (A_e, B_e): 4-digit rounding"),
     },
-    "lqr_415_poles": {
+    "wheel_lqr_poles": {   # (4.15): the closed-loop poles of that gain
         "thesis": Tol(abs=2e-3, why="the closed-loop poles of that gain, printed to 4 decimals"),
     },
-    "switching_45": {   # 4.5: G of the wheel's sliding surface
+    "wheel_switching_vector": {   # 4.5: G of the wheel's sliding surface
         "thesis": Tol(rel=5e-3, abs=1e-3, why="1e-3 absolute (2e-4 of the largest entry): the second entry "
                       "is printed -0.0060 and comes out -0.0053 from the 4-decimal poles"),
     },
-    "gamma_353": {   # 3.5.3: the disturbance bound, by the thesis's own algorithm on each map
+    "disturbance_bound": {   # 3.5.3: the disturbance bound, by the thesis's own algorithm on each map
         "reference": Tol(rel=0.1, why="10 %: a bound, used with a margin (K = gamma + 2e-3)"),
         "mujoco": Tol(rel=0.1, why="10 %: a bound, used with a margin (K = gamma + 2e-3)"),
         "mujoco-contact": Tol(rel=0.1, why="10 %: a bound, used with a margin (K = gamma + 2e-3)"),
     },
-    "dual_59_gain": {   # (5.9): our gain's entries beside the printed ones
+    "dual_pole_gain": {   # (5.9): our gain's entries beside the printed ones
         "ours": Tol(rel=1e-2, why="1 %: the printed 4 decimals, were the placement unique"),
     },
-    "dual_59_poles": {   # (5.9): the closed-loop poles of a gain placing 0.5, 0.6, 0.2
+    "dual_pole_poles": {   # (5.9): the closed-loop poles of a gain placing 0.5, 0.6, 0.2
         "thesis": Tol(abs=2e-3, why="the printed gain's 4 decimals move the poles by up to 2e-3"),
     },
-    "dual_54_pole": {    # (5.4): the sliding pole of a switching matrix on the printed (A, B)
+    "dual_sliding_pole": {    # (5.4): the sliding pole of a switching matrix on the printed (A, B)
         "thesis": Tol(abs=1e-3, why="1e-3: the printed G gives 0.6004 (its own 4-decimal rounding moves "
                       "that by 5e-5; the rest is the rounding of the printed A and B it was designed on)"),
     },
-    "dual_54_surface": {  # (5.4): the printed G's sliding line against ours
+    "dual_sliding_surface": {  # (5.4): the printed G's sliding line against ours
         "thesis": Tol(abs=1e-3, why="1e-3 rad: the two lines differ by 3e-4 rad, the printed G's "
                       "4-decimal rounding moves its line by 1e-4"),
     },

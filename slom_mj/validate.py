@@ -68,12 +68,13 @@ def engine_report(name: str, params) -> dict:
         np.max(np.abs(cg[:, 0] - cg[0, 0] - vc[0] * t)),
         np.max(np.abs(cg[:, 1] - cg[0, 1] - vc[1] * t + 0.5 * p.g * t * t))))
     nat = make_engine(name, ip, natural_takeoff=True).drop(DROP_Q, np.zeros(4))
-    out["test5_natural_takeoff_l_m"] = dict(engine=float(nat.extra["stance_end"][0]),
+    out["test5_natural_takeoff_l_m"] = dict(engine=float(nat.stance_end[0]) if nat.stance_end is not None else float("nan"),
                                             closed_form=ip.L_0 + ip.m_l * ip.g / ip.K_s,
                                             thesis=THESIS["natural_takeoff_l"])
     H = np.array([lg.angular_momentum_about_cg(p, q, qd) for q, qd in zip(tr.q[m], tr.qd[m])])
     out["test6_flight_angular_momentum_variation"] = float(np.ptp(H))
-    q, qd = fwd.extra["landing_state"]
+    assert fwd.landing_state is not None     # a stride that landed
+    q, qd = fwd.landing_state
     qp, _ = lg.impact(p, q, qd, lg.foot_jacobian(p, q))
     q0, qd0 = lg.stance_q(p, 0.0, 0.0, p.L_to, x.theta, x.ldot, x.thetadot)
     qp0, _ = lg.impact(p, q0, qd0, lg.LEG_JACOBIAN)

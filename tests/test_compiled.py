@@ -44,14 +44,14 @@ def assert_same(a, b, what=""):
             continue
         np.testing.assert_allclose(getattr(a, k), getattr(b, k), rtol=TOL, atol=TOL,
                                    err_msg=f"{what} {k}")
-    assert a.extra.keys() == b.extra.keys(), what
-    for k, v in a.extra.items():
-        if k == "stance_friction_ratio" and a.status == "foot_lifted":
+    for k in ("landing_state", "touchdown_time", "stance_end", "landing_impulse_ratio",
+              "stance_friction_ratio", "slip_time"):     # the stride's facts beyond the seam's state
+        v, w = getattr(a, k), getattr(b, k)
+        assert (v is None) == (w is None), (what, k)
+        if v is None or (k == "stance_friction_ratio" and a.status == "foot_lifted"):
             continue          # friction_ratio's stance part: left out for the same reason
-        np.testing.assert_allclose(np.concatenate([np.ravel(x) for x in v]) if isinstance(v, tuple) else v,
-                                   np.concatenate([np.ravel(x) for x in b.extra[k]])
-                                   if isinstance(v, tuple) else b.extra[k],
-                                   rtol=0, atol=TOL, err_msg=f"{what} {k}")
+        flat = (lambda x: np.concatenate([np.ravel(y) for y in x])) if isinstance(v, tuple) else np.asarray
+        np.testing.assert_allclose(flat(v), flat(w), rtol=0, atol=TOL, err_msg=f"{what} {k}")
     assert (a.trajectory is None) == (b.trajectory is None), what
     if a.trajectory is not None:
         ta, tb = a.trajectory, b.trajectory
@@ -192,3 +192,12 @@ def test_ctrl_c_during_a_compiled_stride_is_an_interruption():
         sender.join()
         signal.signal(signal.SIGINT, previous)
     assert strides >= 1
+
+
+def test_the_compiled_outcomes_hold_every_guard_of_the_stride():
+    """The guards are named once (reference/guards.py); the compiled path reports what each
+    ends a stride with among its outcome codes."""
+    from slom_mj.reference.compiled.outcome import STATUS
+    from slom_mj.reference.guards import FOOT_DOWN_EARLY, STANCE, TOUCHDOWN, TUMBLE
+    for g in (*TUMBLE, FOOT_DOWN_EARLY, TOUCHDOWN, *STANCE):
+        assert g.status in STATUS and g.direction in (-1, 1), g

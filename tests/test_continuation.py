@@ -98,8 +98,8 @@ def test_ds_branch_reproduces_tables_2_3_and_2_7(ds_branch):
     assert sorted(marks) == sorted(thesis.FIXED_POINTS)
     for ds, p in marks.items():
         assert p.residual < 1e-10
-        assert TOL["table_2_3"]["reference"].ok(p.x, thesis.FIXED_POINTS[ds]), (ds, p.x)
-        assert TOL["table_2_7"]["reference"].ok(np.sort(p.eigenvalues.real), np.sort(thesis.EIGENVALUES[ds]))
+        assert TOL["fixed_points"]["reference"].ok(p.x, thesis.FIXED_POINTS[ds]), (ds, p.x)
+        assert TOL["open_loop_eigenvalues"]["reference"].ok(np.sort(p.eigenvalues.real), np.sort(thesis.EIGENVALUES[ds]))
     assert ds_branch.points[0].lam == pytest.approx(0.005) and ds_branch.points[-1].lam == pytest.approx(0.2)
     assert not any(p.stable for p in ds_branch.points)      # Table 2.7: unstable everywhere
 
@@ -129,7 +129,7 @@ def test_mujoco_branch_through_the_zero_crossing(ds_branch):
     and its zero crossing within the same 5e-5 m of the thesis's."""
     _, br = branch("mujoco", "ds", 0.04, 0.06)
     for p in br.marks():
-        assert TOL["table_2_3"]["mujoco"].ok(p.x, thesis.FIXED_POINTS[round(p.lam, 6)])
+        assert TOL["fixed_points"]["mujoco"].ok(p.x, thesis.FIXED_POINTS[round(p.lam, 6)])
     zero = [sp for sp in br.special if sp.kind == "zero_eigenvalue"]
     assert len(zero) == 1 and abs(zero[0].point.lam - thesis_zero_crossing()) < ZERO_CROSSING_TOL
 

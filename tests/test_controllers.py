@@ -17,7 +17,7 @@ THESIS_DESIGN = Design(thesis.LINEAR_A, thesis.LINEAR_B, thesis.LINEAR_X, [0.05]
 
 def test_lqr_gain_37_from_thesis_AB():
     K = lqr_gain(thesis.LINEAR_A, thesis.LINEAR_B, thesis.LQR_Q, thesis.LQR_R).ravel()
-    tol = TOL["lqr_37"]["thesis"]
+    tol = TOL["lqr_gain"]["thesis"]
     assert tol.ok(K, thesis.LQR_GAIN), K
     poles = np.sort(np.linalg.eigvals(thesis.LINEAR_A - thesis.LINEAR_B @ K[None]).real)
     assert tol.ok(poles, np.sort(thesis.LQR_POLES)), poles
@@ -39,7 +39,7 @@ def test_pole_placement_gives_the_lqr_gain():
 ])
 def test_observer_gains_table_3_1(kind, measured, expected):
     Ke = observer_gain(thesis.LINEAR_A, measurement_row(measured, 3), thesis.OBSERVER_POLES, kind).ravel()
-    assert TOL["table_3_1"]["thesis"].ok(Ke, expected), Ke
+    assert TOL["observer_gains"]["thesis"].ok(Ke, expected), Ke
     # and the observer error dynamics have the asked poles
     C = measurement_row(measured, 3)
     Cx = C if kind == "predictor" else C @ thesis.LINEAR_A
@@ -49,7 +49,7 @@ def test_observer_gains_table_3_1(kind, measured, expected):
 
 def test_canonical_transform_and_switching_vector_353():
     T, Ac, Bc = canonical_transform(thesis.LINEAR_A, thesis.LINEAR_B)
-    tol = TOL["canonical_353"]["thesis"]
+    tol = TOL["switching_vector"]["thesis"]
     assert tol.ok(T, thesis.CANONICAL_T), T
     np.testing.assert_allclose(np.linalg.inv(T) @ thesis.LINEAR_A @ T, Ac, atol=1e-9)
     np.testing.assert_allclose(Ac[:-1, :-1], [[0, 1], [0, 0]], atol=1e-12)

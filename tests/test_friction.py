@@ -31,14 +31,14 @@ def test_landing_impulse_is_the_momentum_change(engine, H):
     across the impact (the ground's impulse is the only external impulse there)."""
     res = make_engine(engine).stride(X05, Inputs(0.05), landing_height=H, trajectory=True)
     assert res.ok
-    q, qd_minus = res.extra["landing_state"]
+    q, qd_minus = res.landing_state
     tr = res.trajectory
     i = np.flatnonzero(tr.phase == "stance")[0]
-    assert tr.t[i] == pytest.approx(res.extra["touchdown_time"], abs=1e-12)
+    assert tr.t[i] == pytest.approx(res.touchdown_time, abs=1e-12)
     dp = momentum(tr.q[i], tr.qd[i]) - momentum(q, qd_minus)
     assert dp[1] > 0
-    assert res.extra["landing_impulse_ratio"] == pytest.approx(abs(dp[0] / dp[1]), rel=1e-9)
-    assert res.friction_ratio == max(res.extra["landing_impulse_ratio"], res.extra["stance_friction_ratio"])
+    assert res.landing_impulse_ratio == pytest.approx(abs(dp[0] / dp[1]), rel=1e-9)
+    assert res.friction_ratio == max(res.landing_impulse_ratio, res.stance_friction_ratio)
 
 
 @pytest.mark.parametrize("engine", ENGINES)
@@ -57,7 +57,7 @@ def test_stance_force_is_newtons_law(engine):
         R_ref = lg.stance_accel(P, tr.q[i, 2], tr.q[i, 3], tr.qd[i, 2], tr.qd[i, 3])[2:]
         assert np.abs(R - R_ref).max() < 1e-3 * P.M * P.g
         worst = max(worst, abs(R_ref[0]) / R_ref[1])
-    assert res.extra["stance_friction_ratio"] >= worst - 1e-9
+    assert res.stance_friction_ratio >= worst - 1e-9
 
 
 @pytest.mark.parametrize("engine", ENGINES)
@@ -65,9 +65,9 @@ def test_a_landing_that_needs_more_friction_slips(engine):
     """The nominal gait's landing needs |P_x / P_y| = 1.06: with mu = 0.9 it slips there."""
     base = make_engine(engine).stride(X05, Inputs(0.05))
     res = make_engine(engine, P.replace(mu=0.9)).stride(X05, Inputs(0.05))
-    assert base.ok and base.extra["landing_impulse_ratio"] > 0.9
+    assert base.ok and base.landing_impulse_ratio > 0.9
     assert res.status == "slipped" and "landing impact" in res.reason and "mu = 0.9" in res.reason
-    assert res.t_end == pytest.approx(base.extra["touchdown_time"], abs=1e-12)
+    assert res.t_end == pytest.approx(base.touchdown_time, abs=1e-12)
     assert res.friction_ratio == pytest.approx(base.friction_ratio, rel=1e-12)
 
 
@@ -78,8 +78,8 @@ def test_a_stance_that_needs_more_friction_slips_on_both_engines_at_the_same_tim
     for engine in ENGINES:
         res = make_engine(engine, P.replace(mu=0.9)).stride(X05, Inputs(0.05), landing_height=-1.0)
         assert res.status == "slipped" and "in stance" in res.reason, res.reason
-        assert res.extra["landing_impulse_ratio"] < 0.9 < res.extra["stance_friction_ratio"]
-        assert res.extra["touchdown_time"] < res.t_end
+        assert res.landing_impulse_ratio < 0.9 < res.stance_friction_ratio
+        assert res.touchdown_time < res.t_end
         out[engine] = res.t_end
     assert abs(out["reference"] - out["mujoco"]) <= 2e-3
 

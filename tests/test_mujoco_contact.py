@@ -120,7 +120,7 @@ def test_impact_losses_against_the_rigid_maps():
     p = Params()
     s = _start(0.05)
     res = make_engine("mujoco-contact").stride(s, Inputs(0.05))
-    q, qd = res.extra["landing_state"]
+    q, qd = res.landing_state
     qp, _ = lg.impact(p, q, qd, lg.foot_jacobian(p, q))
     rigid = lg.energy(p, q, qd) - lg.energy(p, q, qp)
     soft = res.energies["landing_before"] - res.energies["landing_after"]

@@ -87,7 +87,7 @@ def test_table_4_3_read_from_the_text_and_captions():
 def test_own_variants_have_no_thesis_basin():
     for name in ("dsmc-sat-deadbeat", "wheel-optimal-own", "wheel-dsmc-sat-deadbeat", "dual-pole",
                  "dual-dsmc-gao-unit", "dual-dsmc-sat-unit"):
-        assert thesis.BASINS[name] is None, name
+        assert thesis.BASINS.get(name) is None, name
 
 
 # --- the printed data reproduce the thesis's basins -------------------------------------------

@@ -1,4 +1,10 @@
-"""Section 2.3, Tests 1-6, on the reference engine.
+"""The reference engine's physics beyond section 2.3's Tests 1-6.
+
+Tests 1-6 themselves are written once, in `slom_mj.validate`, and run on every engine at the
+tolerances of `tolerances.TESTS_TOL` by tests/test_validate_cli.py.  This file checks what
+they do not: the work of phase 2's retraction, the thesis's printed numbers of the drop and of
+the in-place take-off, the forward take-off's momentum row by row, Test 6's closed form, the
+rotor's momentum balance, and failures as results.
 
 Tolerances follow from the integrator (DOP853, rtol 1e-10, atol 1e-12): over one phase the
 accumulated relative error stays below ~1e-9, so energy (about 33 J) is held to 1e-7 J,
@@ -29,52 +35,24 @@ def forward_stride():
     return ReferenceEngine().stride(X05, Inputs(0.05), trajectory=True)
 
 
-@pytest.fixture(scope="module")
-def passive_stride():
-    """A stride with Delta s = 0 and no torque: every phase is passive."""
-    return ReferenceEngine().stride(X05, Inputs(0.0), trajectory=True)
-
-
 def _energy(traj, p=P):
     return np.array([lg.energy(p, q, qd) for q, qd in zip(traj.q, traj.qd)])
 
 
-def test1_energy_constant_in_each_passive_phase(forward_stride, passive_stride):
-    for res, phases in ((forward_stride, ("flight1", "flight3", "stance")),
-                        (passive_stride, ("flight1", "flight2", "flight3", "stance"))):
-        assert res.ok
-        E = _energy(res.trajectory)
-        for ph in phases:
-            e = E[res.trajectory.phase == ph]
-            assert e.size > 10
-            assert np.ptp(e) < 1e-7, (ph, np.ptp(e))
-    # and the retraction of phase 2 does work: energy rises there
-    e2 = _energy(forward_stride.trajectory)[forward_stride.trajectory.phase == "flight2"]
+def test_phase2_retraction_does_work(forward_stride):
+    """The retraction of phase 2 is the one phase that does work: energy rises there (Test 1
+    holds it constant in the passive phases)."""
+    tr = forward_stride.trajectory
+    e2 = _energy(tr)[tr.phase == "flight2"]
     assert e2[-1] - e2[0] > 1.0
 
 
-def test2_landing_loss_equals_leg_kinetic_energy_in_place_drop():
+def test2_drop_energy_matches_the_thesis():
+    """The drop's energy before the landing: the thesis prints "24.7 J" (its loss, 0.441 J,
+    is Test 2, in validate)."""
     res = ReferenceEngine(IN_PLACE).drop(DROP_Q, np.zeros(4))
     assert res.ok
-    loss = res.energies["landing_before"] - res.energies["landing_after"]
-    v = math.sqrt(2 * IN_PLACE.g * (0.8 - 0.65))  # foot drops 0.15 m
-    assert loss == pytest.approx(0.5 * IN_PLACE.m_l * v ** 2, abs=1e-9)
-    assert loss == pytest.approx(thesis.DROP_LANDING_LOSS_J, abs=1e-3)   # thesis prints 0.441 J
-    assert res.energies["landing_before"] == pytest.approx(24.7, abs=0.05)  # "24.7 J"
-
-
-def test2_forward_landing_loss_matches_impact_closed_form(forward_stride):
-    """At the fixed point the landing loss is 1/2 (q'-)^T (D J^T (J D^-1 J^T)^-1 J) ... i.e.
-    the kinetic energy of the velocity change, 1/2 dq'^T D dq' (Carnot)."""
-    res = forward_stride
-    tr = res.trajectory
-    i = np.flatnonzero(tr.phase == "flight3")[-1]
-    q, qd = tr.q[i], tr.qd[i]
-    qp, _ = lg.impact(P, q, qd, lg.foot_jacobian(P, q))
-    carnot = 0.5 * (qd - qp) @ lg.mass_matrix(P, q) @ (qd - qp)
-    loss = res.energies["landing_before"] - res.energies["landing_after"]
-    assert loss == pytest.approx(carnot, rel=1e-6)
-    assert loss > 1.0
+    assert res.energies["landing_before"] == pytest.approx(24.7, abs=0.05)
 
 
 def test3_takeoff_conserves_vertical_momentum_in_place():
@@ -106,36 +84,10 @@ def test3_forward_takeoff_conserves_linear_and_angular_momentum(forward_stride):
         lg.angular_momentum_about_cg(P, q, qd), abs=1e-12)
 
 
-def test4_flight_is_ballistic(forward_stride):
-    """The system CG follows y0 + v0 t - g t^2 / 2 in all three flight phases (the leg's
-    retraction is internal), to 1e-9 m."""
+def test6_closed_form_in_the_fixed_length_phases(forward_stride):
+    """Test 6's closed form where the leg's length is fixed (phases 1 and 3): H = I_CG
+    thetadot (its constancy over the flight is Test 6, in validate)."""
     tr = forward_stride.trajectory
-    m = np.isin(tr.phase, ["flight1", "flight2", "flight3"])
-    t = tr.t[m] - tr.t[0]
-    cg = np.array([lg.system_cg(P, q) for q in tr.q[m]])
-    x0, y0 = cg[0]
-    # CG velocity at the start from the first two rows of the momentum
-    q0, qd0 = tr.q[0], tr.qd[0]
-    vx0 = (lg.mass_matrix(P, q0) @ qd0)[0] / P.M
-    vy0 = (lg.mass_matrix(P, q0) @ qd0)[1] / P.M
-    np.testing.assert_allclose(cg[:, 0], x0 + vx0 * t, atol=1e-9)
-    np.testing.assert_allclose(cg[:, 1], y0 + vy0 * t - 0.5 * P.g * t ** 2, atol=1e-9)
-
-
-def test5_natural_takeoff_length():
-    res = ReferenceEngine(IN_PLACE, natural_takeoff=True).drop(DROP_Q, np.zeros(4))
-    assert res.status == "foot_lifted"
-    l_to = res.extra["stance_end"][0]
-    assert l_to == pytest.approx(IN_PLACE.L_0 + IN_PLACE.m_l * IN_PLACE.g / IN_PLACE.K_s, abs=1e-9)
-    assert l_to == pytest.approx(thesis.NATURAL_TAKEOFF_LENGTH, abs=1e-4)  # thesis: 0.6534 m
-
-
-def test6_angular_momentum_constant_in_flight(forward_stride):
-    tr = forward_stride.trajectory
-    m = np.isin(tr.phase, ["flight1", "flight2", "flight3"])
-    H = np.array([lg.angular_momentum_about_cg(P, q, qd) for q, qd in zip(tr.q[m], tr.qd[m])])
-    assert np.ptp(H) < 1e-9
-    # closed form of Test 6 in phases 1 and 3 (l fixed): H = I_CG thetadot
     for ph in ("flight1", "flight3"):
         i = np.flatnonzero(tr.phase == ph)[0]
         l, thd = tr.q[i, 2], tr.qd[i, 3]

@@ -11,11 +11,19 @@ from slom_mj.basin import SweepSettings, run_one
 from slom_mj.controllers import CONTROLLERS, PLANT_INPUTS, REGISTRY, ControllerDesignError, build, spec
 
 
+# registered controllers the thesis prints no basin for and that are not tagged as a variant
+# of one it does: the predictor law of chapter 3, the optimal law with a rotor speed bound,
+# and the receding-horizon laws beyond the thesis (its recommendation 6.2.5)
+NO_PRINTED_BASIN = ("predictor-theta", "wheel-optimal-wr", "mpc", "wheel-mpc", "dual-mpc")
+
+
 @pytest.mark.parametrize("name", CONTROLLERS)
 def test_every_registered_controller(name):
     entry = spec(name)
     assert entry.inputs == PLANT_INPUTS[name] and entry.chapter in (3, 4, 5) and entry.doc
-    assert name in thesis.BASINS                       # the thesis's number, or None, is known
+    # the thesis prints its basins, or it is this project's variant of a controller whose it
+    # prints, or one of those known to have none printed
+    assert name in thesis.BASINS or entry.variant_of is not None or name in NO_PRINTED_BASIN
     a, b = build(name), build(name)
     assert a is not b                                  # each caller owns its controller
     x = a.x_bar + 0.001
@@ -30,7 +38,7 @@ def test_every_registered_controller(name):
 
 
 def test_registry_order_is_the_thesis_order():
-    assert list(REGISTRY) == list(thesis.BASINS)
+    assert [n for n in REGISTRY if n in thesis.BASINS] == list(thesis.BASINS)
 
 
 def test_unknown_name_lists_the_known_ones():
@@ -54,8 +62,8 @@ def test_the_report_tables_come_from_the_registry():
     for cs in OWN_VARIANTS.values():
         for name in cs:
             base = REGISTRY[REGISTRY[name].variant_of]
-            assert base.chapter == REGISTRY[name].chapter and thesis.BASINS[base.name] is not None
-            assert thesis.BASINS[name] is None
+            assert base.chapter == REGISTRY[name].chapter and thesis.BASINS.get(base.name) is not None
+            assert thesis.BASINS.get(name) is None
 
 
 def test_the_engine_names_come_from_one_registry():

@@ -31,7 +31,7 @@ def test_table_4_1_B(engine, profile):
     rmap = ReturnMap(make_engine(engine, p), ("tau",), Inputs(0.05))
     fp = fixed_point(rmap, [0.0])
     lin = linearize(rmap, fp.x, fp.u)
-    assert TOL["table_4_1"][engine].ok(lin.B[:3, 0], thesis.TORQUE_B[profile]), lin.B[:3, 0]
+    assert TOL["torque_input_matrix"][engine].ok(lin.B[:3, 0], thesis.TORQUE_B[profile]), lin.B[:3, 0]
     # the rotor row of B_e is -(integral of the profile) / I_r: -T_a / I_r for the step
     mean = {"step": 1.0, "triangle": 0.0}[profile]
     assert lin.B[3, 0] == pytest.approx(-mean * p.T_a / p.I_r, abs=1e-3)
@@ -40,9 +40,9 @@ def test_table_4_1_B(engine, profile):
 
 def test_wheel_lqr_415_from_thesis_model():
     K = lqr_gain(AE, BE, thesis.WHEEL_LQR_Q, thesis.WHEEL_LQR_R).ravel()
-    assert TOL["lqr_415"]["thesis"].ok(K, thesis.WHEEL_LQR_GAIN), K
+    assert TOL["wheel_lqr_gain"]["thesis"].ok(K, thesis.WHEEL_LQR_GAIN), K
     poles = np.sort(np.linalg.eigvals(AE - BE @ K[None]).real)
-    assert TOL["lqr_415_poles"]["thesis"].ok(poles, np.sort(thesis.WHEEL_LQR_POLES)), poles
+    assert TOL["wheel_lqr_poles"]["thesis"].ok(poles, np.sort(thesis.WHEEL_LQR_POLES)), poles
 
 
 def test_wheel_switching_vector_45():
@@ -50,7 +50,7 @@ def test_wheel_switching_vector_45():
     G, _, _ = switching_vector(AE, BE, poles)
     # each entry within 1e-3 absolute (2e-4 of the largest entry): the second entry is printed
     # as -0.0060 and comes out -0.0053; the thesis's own poles are rounded to 4 decimals
-    assert TOL["switching_45"]["thesis"].ok(G, thesis.WHEEL_SWITCHING_VECTOR), G
+    assert TOL["wheel_switching_vector"]["thesis"].ok(G, thesis.WHEEL_SWITCHING_VECTOR), G
 
 
 def test_dual_pole_placement_both_gains_place_the_poles():
@@ -59,7 +59,7 @@ def test_dual_pole_placement_both_gains_place_the_poles():
     ours = placement_gain(thesis.LINEAR_A, thesis.DUAL_B, thesis.DUAL_POLES)
     for K in (ours, thesis.DUAL_GAIN):
         ev = np.sort(np.linalg.eigvals(thesis.LINEAR_A - thesis.DUAL_B @ K).real)
-        assert TOL["dual_59_poles"]["thesis"].ok(ev, np.sort(thesis.DUAL_POLES)), ev
+        assert TOL["dual_pole_poles"]["thesis"].ok(ev, np.sort(thesis.DUAL_POLES)), ev
     assert np.max(np.abs(ours - thesis.DUAL_GAIN)) > 1e-2
 
 

@@ -16,12 +16,12 @@ def test_table_2_3_fixed_points(ds, reference_fixed_point):
     and its interp1 event location)."""
     fp = reference_fixed_point(ds)
     assert fp.residual < 1e-11
-    assert TOL["table_2_3"]["reference"].ok(fp.x, thesis.FIXED_POINTS[ds]), (fp.x, thesis.FIXED_POINTS[ds])
+    assert TOL["fixed_points"]["reference"].ok(fp.x, thesis.FIXED_POINTS[ds]), (fp.x, thesis.FIXED_POINTS[ds])
 
 
 def test_linearization_220_at_005(ref_lin05):
     """Every entry within 0.5 %, or 2e-3 absolute where the entry is below 0.4 in size."""
-    tol = TOL["linear_220"]["reference"]
+    tol = TOL["linear_model"]["reference"]
     for M, T in ((ref_lin05.A, thesis.LINEAR_A), (ref_lin05.B.ravel(), thesis.LINEAR_B.ravel())):
         assert tol.ok(M, T), (M, T)
     assert ref_lin05.controllability_rank == 3
@@ -35,11 +35,11 @@ def test_table_2_7_eigenvalues(ds, reference_linearization):
     rows).  Rows 0.01 and 0.02 use the adapted phase-2 duration (0.7 T_est) and agree too."""
     ev = np.sort(reference_linearization(ds).eigenvalues.real)
     th = np.sort(thesis.EIGENVALUES[ds])
-    assert TOL["table_2_7"]["reference"].ok(ev, th), (ev, th)
+    assert TOL["open_loop_eigenvalues"]["reference"].ok(ev, th), (ev, th)
 
 
 def test_dlqr_37_from_computed_AB(ref_lin05):
     K, _, poles = control.dlqr(ref_lin05.A, ref_lin05.B, np.diag([1.0, 1.0, 10.0]), 200.0)
     K = np.asarray(K).ravel()
-    tol = TOL["lqr_37"]["reference"]
+    tol = TOL["lqr_gain"]["reference"]
     assert tol.ok(K, thesis.LQR_GAIN) and tol.ok(np.sort(poles.real), np.sort(thesis.LQR_POLES)), (K, poles)

@@ -10,6 +10,7 @@
 """
 from __future__ import annotations
 
+from dataclasses import replace
 import math
 
 import mujoco
@@ -69,7 +70,7 @@ def land_and_stance(dev: Devices, log: StrideLog, ds: float, H: float, t3: float
     v_td = v_half + (alpha - 0.5) * dt * a
     log.times["flight3"] = t0 + alpha * dt - t3
     log.energies["landing_before"] = dev.coords.energy(q_td, v_td)
-    log.extra["landing_state"] = dev.coords.from_mujoco(q_td, v_td)[:2]
+    log.facts["landing_state"] = dev.coords.from_mujoco(q_td, v_td)[:2]
     # Rewind to the touchdown instant.  The stored (half-step) velocity is taken with the
     # acceleration of the dynamics after the event (latch released, no contact yet): the
     # contact constraint then projects it exactly as the rigid impact would.
@@ -80,7 +81,7 @@ def land_and_stance(dev: Devices, log: StrideLog, ds: float, H: float, t3: float
     log.touchdown = (x_td, z_td)
     vz_td = abs(float((dev.impacts.foot_jacobian(q_td) @ v_td)[1]))
     t_td = d.time
-    log.extra["touchdown_time"] = t_td
+    log.facts["touchdown_time"] = t_td
     if log.recording:
         log.rec.append((t_td, q_td.copy(), np.asarray(v_td, dtype=float).copy(), "stance"))
     # Landing impact and stance: latch released, contacts on, the stop off until l = L_to.
@@ -133,7 +134,7 @@ def land_and_stance(dev: Devices, log: StrideLog, ds: float, H: float, t3: float
             f_n, l_n = dev.sensors.normal_force(), q0[i_leg] + p.L_to
             if n > LANDING_IMPACT_STEPS and f_n <= 0.0:
                 w = f_prev / (f_prev - f_n)
-                log.extra["stance_end"] = np.array([l_prev + w * (l_n - l_prev), q0[i_pitch]])
+                log.facts["stance_end"] = np.array([l_prev + w * (l_n - l_prev), q0[i_pitch]])
                 return fail("foot_lifted", "natural take-off")
             f_prev, l_prev = f_n, l_n
         elif d.qpos[i_leg] >= 0.0 and (q0[i_leg] < 0.0 or (n >= LANDING_IMPACT_STEPS and d.qvel[i_leg] > 0)):
@@ -178,7 +179,5 @@ def _with_friction(res: StrideResult, impulse, stance_ratio: float) -> StrideRes
     """The friction MuJoCo's contact used (its landing impulse's ratio and the stance's
     peak) on a stride of the compliant engine: slip is physics here, never a failure."""
     landing = impulse[1] / impulse[0] if impulse[0] > 0 else math.nan
-    res.extra["landing_impulse_ratio"] = landing
-    res.extra["stance_friction_ratio"] = stance_ratio
-    res.friction_ratio = friction.peak(landing, stance_ratio)
-    return res
+    return replace(res, landing_impulse_ratio=landing, stance_friction_ratio=stance_ratio,
+                   friction_ratio=friction.peak(landing, stance_ratio))

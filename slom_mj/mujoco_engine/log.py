@@ -2,6 +2,7 @@
 figures its `StrideResult` carries."""
 from __future__ import annotations
 
+from dataclasses import replace
 import mujoco
 import numpy as np
 
@@ -27,7 +28,7 @@ class StrideLog:
         self.constraint_rows: dict = {}
         self.recording = bool(trajectory)    # whether the samples are kept (self.rec)
         self.rec: list = []
-        self.extra: dict = {}
+        self.facts: dict = {}        # StrideResult fields found on the way (landing_state, touchdown_time, stance_end)
         dev.stepper.steps_taken = 0
 
     def step(self, label: str) -> None:
@@ -65,9 +66,7 @@ class StrideLog:
                           np.array([c for _, _, c in qs]))
 
     def _finish(self, out: StrideResult) -> StrideResult:
-        out.trajectory = self.trajectory()
-        out.extra.update(self.extra)
-        return out
+        return replace(out, trajectory=self.trajectory(), **self.facts)
 
     def _common(self) -> dict:
         return dict(phase_times=self.times, energies=self.energies, touchdown=self.touchdown,

@@ -17,6 +17,7 @@ order in the timestep (its error grows with the landing speed).  Here instead:
 """
 from __future__ import annotations
 
+from dataclasses import replace
 import math
 from importlib import resources
 from pathlib import Path
@@ -103,7 +104,7 @@ def land_and_stance(dev: Devices, log: StrideLog, pinned: PinnedStance, q_td, v_
     log.energies["landing_after"] = dev.coords.energy(q_td, v_plus)
     x_f, z_f = dev.coords.foot(q_td)
     log.touchdown = (x_f, z_f)
-    log.extra.update(landing_state=dev.coords.from_mujoco(q_td, v_td)[:2], touchdown_time=t_td)
+    log.facts.update(landing_state=dev.coords.from_mujoco(q_td, v_td)[:2], touchdown_time=t_td)
     if P[1] <= 0:
         return log.fail("landing_bounce", f"vertical impulse {P[1]:.4g} N s")
     landing_ratio = friction.impulse_ratio(P[0], P[1])
@@ -137,7 +138,7 @@ def land_and_stance(dev: Devices, log: StrideLog, pinned: PinnedStance, q_td, v_
             if R_prev is not None:
                 w = R_prev / (R_prev - R_y)
                 stance_end = qB_prev + w * (dB.qpos[:2] - qB_prev)
-                log.extra["stance_end"] = np.array([stance_end[1] + p.L_to, stance_end[0]])
+                log.facts["stance_end"] = np.array([stance_end[1] + p.L_to, stance_end[0]])
             why = "natural take-off" if natural_takeoff else f"R_y = {R_y:.4g} N at t = {dB.time:.4f} s"
             result = log.fail("foot_lifted", why)
             break
@@ -182,7 +183,7 @@ def land_and_stance(dev: Devices, log: StrideLog, pinned: PinnedStance, q_td, v_
                     x_foot=float(x_f), y_ground=float(H))
         result = log.done(nxt, t0 + s * h)
     else:
-        result.friction_ratio = fr
-        result.t_end = float(dB.time)          # the stance's clock, not the flight model's
-    result.extra.update(log.extra)
+        result = replace(result, friction_ratio=fr,
+                         t_end=float(dB.time))  # the stance's clock, not the flight model's
+    result = replace(result, **log.facts)
     return friction.judge(p, result, landing_ratio, fr, t_td, lambda: slip_t)

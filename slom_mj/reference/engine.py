@@ -74,14 +74,14 @@ class ReferenceEngine:
     def _friction(self, res: StrideResult, with_trajectory) -> StrideResult:
         """The landing impulse's |P_x / P_y| and the stance's |R_x / R_y|; with a finite mu,
         "slipped" where either exceeds it (`friction.judge`)."""
-        landing = res.extra.get("landing_state")
+        landing = res.landing_state
         if landing is None:
             return res
         p = self.params
         q, qd = landing
         _, lam = lg.impact(p, q, qd, lg.foot_jacobian(p, q))
         ratio = friction.impulse_ratio(lam[0], lam[1]) if res.status != "landing_bounce" else math.nan
-        t_td = res.extra.get("touchdown_time", math.nan)
+        t_td = res.touchdown_time
         return friction.judge(p, res, ratio, res.friction_ratio, t_td,
                               lambda: friction.slip_time(p, with_trajectory()))
 

@@ -19,7 +19,8 @@ from ..params import Params
 from ..schedule import (FLIGHT_T_MAX, STANCE_T_MAX, flight_times, long_flight, quintic, rotor_speed,
                         rotor_speed_peak, torque_breakpoints, torque_shape)
 from ..stride import OK, Inputs, State, StrideResult, Trajectory, failure
-from .solver import _event, _solve
+from .guards import FOOT_DOWN_EARLY, STANCE, TOUCHDOWN, TUMBLE
+from .solver import _solve
 
 
 def _samples(t0: float, t1: float) -> np.ndarray:
@@ -64,7 +65,8 @@ class ScipyPath:
             return [y[3], y[4], y[5], a[0], a[1], a[2]]
 
         t_end = t0 + (T if math.isfinite(T) else FLIGHT_T_MAX)
-        events = list(events) + [_event(lambda t, y: y[2], -1), _event(lambda t, y: math.pi - y[2], -1)]
+        back, forward = TUMBLE
+        events = list(events) + [back.event(lambda t, y: y[2]), forward.event(lambda t, y: math.pi - y[2])]
         sol = _solve(rhs, (t0, t_end), y0, method=self.engine.method, rtol=self.engine.rtol, atol=self.engine.atol,
                      events=events, dense_output=traj is not None)
         sol.tumbled = sol.status == 1 and any(te.size for te in sol.t_events[-2:])
@@ -88,9 +90,8 @@ class ScipyPath:
         times: dict[str, float] = {}
 
         def result(status, t, detail="", **kw):
-            out = failure(status, t, detail, phase_times=times, energies=energies, **kw)
-            out.trajectory = Trajectory.concat(traj) if traj else None
-            return out
+            return failure(status, t, detail, phase_times=times, energies=energies,
+                           trajectory=Trajectory.concat(traj) if traj else None, **kw)
 
         # Standard position and take-off impact (leg-length constraint only).
         q, qd = lg.stance_q(p, xf0, yg0, L_to, state.theta, state.ldot, state.thetadot)
@@ -116,7 +117,7 @@ class ScipyPath:
         # Flight phase 1: leg at L_to.
         y = np.array([q[0], q[1], q[3], qd[0], qd[1], qd[3]])
         leg1 = lambda t: (L_to, 0.0, 0.0)  # noqa: E731
-        ev1 = _event(foot_height(lambda t: L_to, yg0 - 1e-9), -1)
+        ev1 = FOOT_DOWN_EARLY.event(foot_height(lambda t: L_to, yg0 - 1e-9))
         sol = self._flight(y, 0.0, ft.T1, leg1, zero, [ev1], traj, "flight1", lambda t: w_r0)
         if sol.status == -1:
             return result("no_progress", sol.t[-1], f"in flight phase 1: {sol.message}")
@@ -142,7 +143,7 @@ class ScipyPath:
             def half_period(t: float, m: float = mid) -> float:     # the square wave's sign here
                 return tau * torque_shape(p.torque_profile, (m - t2) / T2)
             seg_tau: Callable[[float], float] = half_period if p.torque_profile == "square" else tau_t
-            ev2 = _event(foot_height(lambda t: leg2(t)[0], yg0 - 1e-9), -1)
+            ev2 = FOOT_DOWN_EARLY.event(foot_height(lambda t: leg2(t)[0], yg0 - 1e-9))
             sol = self._flight(y, a, b - a, leg2, seg_tau, [ev2], traj, "flight2", w_r_t)
             if sol.status == -1:
                 return result("no_progress", sol.t[-1], f"in flight phase 2: {sol.message}")
@@ -171,22 +172,18 @@ class ScipyPath:
 
     def _land_and_stance(self, y, t3, L_d, H, w_r, traj, times, energies, kw):
         p = self.engine.params
-        L_to = p.L_to
-
-        landing = {}
+        landing: dict = {}
 
         def result(status, t, detail="", **more):
-            out = failure(status, t, detail, phase_times=times, energies=energies, **{**kw, **more})
-            out.trajectory = Trajectory.concat(traj) if traj else None
-            out.extra.update(landing)
-            return out
+            return failure(status, t, detail, phase_times=times, energies=energies,
+                           trajectory=Trajectory.concat(traj) if traj else None, **{**kw, **more, **landing})
 
         def foot_height(t, y):
             return lg.foot_y(p, y[1], L_d, y[2]) - H
 
         # Flight phase 3: latched at L_d until the foot reaches the landing ground.
         leg3 = lambda t: (L_d, 0.0, 0.0)  # noqa: E731
-        ev3 = _event(foot_height, -1)
+        ev3 = TOUCHDOWN.event(foot_height)
         sol = self._flight(y, t3, math.inf, leg3, lambda t: 0.0, [ev3], traj, "flight3", lambda t: w_r)
         if sol.status == -1:
             return result("no_progress", sol.t[-1], f"in flight phase 3: {sol.message}")
@@ -208,68 +205,59 @@ class ScipyPath:
         if -lam[1] <= 0:
             return result("landing_bounce", t_td, f"vertical impulse {-lam[1]:.4g} N s")
 
-        # Stance: (l, theta) with the foot fixed at the touchdown point.
-        xf, yf = touchdown
-        r0 = [q[2], q[3], qd[2], qd[3]]
-        at_stop = r0[0] >= L_to and r0[2] > 0.0    # a stance of no length: take-off at once
-        if not at_stop and lg.stance_accel(p, *r0)[3] <= 0.0:
-            # the ground would pull from the first instant: the lift event below, which
-            # watches for R_y crossing 0, cannot see it
-            times["stance"] = 0.0
-            out = result("foot_lifted", t_td, touchdown=touchdown, friction_ratio=math.nan)
-            out.extra["stance_end"] = np.array(r0)
-            return out
+        return _stance(self.engine, q, qd, touchdown, t_td, w_r, traj, times, energies, result,
+                       dict(kw, **landing))
 
-        def rhs_st(t, r):
-            a = lg.stance_accel(p, r[0], r[1], r[2], r[3])
-            return [r[2], r[3], a[0], a[1]]
 
-        def ev_stop(t, r):
-            return r[0] - L_to
+def _stance(engine, q, qd, touchdown, t_td: float, w_r: float, traj, times: dict, energies: dict,
+            result, kw: dict) -> StrideResult:
+    """Stance in (l, theta) with the foot fixed at the touchdown point, from the state just
+    after the landing impact, to the take-off at the stop or the guard that ends it
+    (`result` makes a failure; `kw`: what the stride found before, for a take-off)."""
+    p = engine.params
+    L_to = p.L_to
+    xf, yf = touchdown
+    r0 = [q[2], q[3], qd[2], qd[3]]
+    at_stop = r0[0] >= L_to and r0[2] > 0.0    # a stance of no length: take-off at once
+    if not at_stop and lg.stance_accel(p, *r0)[3] <= 0.0:
+        # the ground would pull from the first instant: the lift event below, which
+        # watches for R_y crossing 0, cannot see it
+        times["stance"] = 0.0
+        return result("foot_lifted", t_td, touchdown=touchdown, friction_ratio=math.nan,
+                      stance_end=np.array(r0))
 
-        def ev_lift(t, r):
-            return lg.stance_accel(p, r[0], r[1], r[2], r[3])[3]
+    def rhs_st(t, r):
+        a = lg.stance_accel(p, r[0], r[1], r[2], r[3])
+        return [r[2], r[3], a[0], a[1]]
 
-        def ev_fall_low(t, r):
-            return r[1]
-
-        def ev_fall_high(t, r):
-            return math.pi - r[1]
-
-        events = [_event(ev_stop, 1), _event(ev_lift, -1), _event(ev_fall_low, -1),
-                  _event(ev_fall_high, -1)]
-        if self.engine.natural_takeoff:
-            events = events[1:]
-        sol = _solve(rhs_st, (t_td, t_td + STANCE_T_MAX), r0, method=self.engine.method,
-                     rtol=self.engine.rtol, atol=self.engine.atol, events=events, dense_output=True)
-        if sol.status == -1:
-            return result("no_progress", sol.t[-1], f"in stance: {sol.message}", touchdown=touchdown)
-        fr, t_pull = friction.stance_scan(p, sol, t_td)
-        if traj is not None:
-            traj.append(_stance_samples(p, sol, t_td, xf, yf, w_r))
-        kw = dict(kw, touchdown=touchdown, friction_ratio=fr)
-        if sol.status != 1:
-            return result("stance_timeout", sol.t[-1], touchdown=touchdown, friction_ratio=fr)
-        t_end = sol.t[-1]
-        if not self.engine.natural_takeoff and t_pull < t_end:    # the ground pulled before the end
-            times["stance"] = t_pull - t_td
-            out = result("foot_lifted", t_pull, f"R_y < 0 inside the stance at t = {t_pull:.4f} s",
-                         touchdown=touchdown, friction_ratio=fr)
-            out.extra["stance_end"] = sol.sol(t_pull)
-            return out
-        hit = [i for i, te in enumerate(sol.t_events) if te.size]
-        kind = hit[0] if not self.engine.natural_takeoff else hit[0] + 1
-        times["stance"] = t_end - t_td
-        if kind != 0:
-            status = {1: "foot_lifted", 2: "fell", 3: "fell"}[kind]
-            out = result(status, t_end, touchdown=touchdown, friction_ratio=fr)
-            out.extra["stance_end"] = sol.y[:, -1].copy()
-            return out
-        r = sol.y[:, -1]
-        nxt = State(theta=float(r[1]), ldot=float(r[2]), thetadot=float(r[3]), w_r=float(w_r),
-                    x_foot=float(xf), y_ground=float(yf))
-        out = StrideResult(status=OK, state=nxt, t_end=t_end, phase_times=times,
-                           energies=energies, **kw)
-        out.extra.update(landing)
-        out.trajectory = Trajectory.concat(traj) if traj else None
-        return out
+    watched = {"stop": lambda t, r: r[0] - L_to,
+               "lift": lambda t, r: lg.stance_accel(p, r[0], r[1], r[2], r[3])[3],
+               "fell back": lambda t, r: r[1], "fell forward": lambda t, r: math.pi - r[1]}
+    # a natural take-off has no stop: the stance ends where the foot lifts
+    guards = STANCE[1:] if engine.natural_takeoff else STANCE
+    events = [g.event(watched[g.name]) for g in guards]
+    sol = _solve(rhs_st, (t_td, t_td + STANCE_T_MAX), r0, method=engine.method,
+                 rtol=engine.rtol, atol=engine.atol, events=events, dense_output=True)
+    if sol.status == -1:
+        return result("no_progress", sol.t[-1], f"in stance: {sol.message}", touchdown=touchdown)
+    fr, t_pull = friction.stance_scan(p, sol, t_td)
+    if traj is not None:
+        traj.append(_stance_samples(p, sol, t_td, xf, yf, w_r))
+    kw = dict(kw, touchdown=touchdown, friction_ratio=fr)
+    if sol.status != 1:
+        return result("stance_timeout", sol.t[-1], touchdown=touchdown, friction_ratio=fr)
+    t_end = sol.t[-1]
+    if not engine.natural_takeoff and t_pull < t_end:    # the ground pulled before the end
+        times["stance"] = t_pull - t_td
+        return result("foot_lifted", t_pull, f"R_y < 0 inside the stance at t = {t_pull:.4f} s",
+                      touchdown=touchdown, friction_ratio=fr, stance_end=sol.sol(t_pull))
+    fired = guards[next(i for i, te in enumerate(sol.t_events) if te.size)]
+    times["stance"] = t_end - t_td
+    if fired.status != OK:
+        return result(fired.status, t_end, touchdown=touchdown, friction_ratio=fr,
+                      stance_end=sol.y[:, -1].copy())
+    r = sol.y[:, -1]
+    nxt = State(theta=float(r[1]), ldot=float(r[2]), thetadot=float(r[3]), w_r=float(w_r),
+                x_foot=float(xf), y_ground=float(yf))
+    return StrideResult(status=OK, state=nxt, t_end=t_end, phase_times=times, energies=energies,
+                        trajectory=Trajectory.concat(traj) if traj else None, **kw)

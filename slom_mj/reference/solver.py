@@ -1,5 +1,5 @@
-"""solve_ivp as the scipy path runs it: terminal events with a direction, and a limit on the
-evaluations of the equations of motion, so that no integration runs on without progress."""
+"""solve_ivp as the scipy path runs it: with a limit on the evaluations of the equations of
+motion, so that no integration runs on without progress (its events: `guards.py`)."""
 from __future__ import annotations
 
 import numpy as np
@@ -31,9 +31,3 @@ def _solve(rhs, span, y0, **kw):
     except _Stalled as exc:
         return OdeResult(status=-1, t=np.array([float(exc.args[0])]), message=f"took {MAX_EVALUATIONS} "
                          "evaluations of the equations of motion without finishing")
-
-
-def _event(fun, direction):
-    fun.terminal = True
-    fun.direction = direction
-    return fun

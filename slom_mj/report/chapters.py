@@ -37,12 +37,12 @@ def chapter2(engines, quick: bool) -> Section:
         for i, n in enumerate(("theta", "ldot", "thetadot")):
             t23.add(f"Delta s = {ds:.2f} m, {n}", thesis.FIXED_POINTS[ds][i],
                     {e: sweeps[e][ds] and sweeps[e][ds][n] for e in engines},
-                    {e: TOL["table_2_3"][e] for e in engines})
+                    {e: TOL["fixed_points"][e] for e in engines})
         th = sorted(thesis.EIGENVALUES[ds])
         for i in range(3):
             vals = {e: sweeps[e][ds] and sweeps[e][ds]["eig"][i] for e in engines}
             t27.add(f"Delta s = {ds:.2f} m, lambda (sorted) {i + 1}", th[i], vals,
-                    {e: TOL["table_2_7"][e] for e in engines})
+                    {e: TOL["open_loop_eigenvalues"][e] for e in engines})
     t220 = Table("(2.20): the linear return map at Delta s = 0.05 m (band of Table 2.4: "
                  f"x {thesis.LINEAR_BAND_X}, Delta s {thesis.LINEAR_BAND_U} m on the reference engine)",
                  list(engines))
@@ -53,10 +53,10 @@ def chapter2(engines, quick: bool) -> Section:
     for i in range(3):
         for j in range(3):
             t220.add(f"A[{i + 1},{j + 1}]", thesis.LINEAR_A[i, j], {e: lins[e].A[i, j] for e in engines},
-                     {e: TOL["linear_220"][e] for e in engines})
+                     {e: TOL["linear_model"][e] for e in engines})
     for i in range(3):
         t220.add(f"B[{i + 1}]", thesis.LINEAR_B[i, 0], {e: lins[e].B[i, 0] for e in engines},
-                 {e: TOL["linear_220"][e] for e in engines})
+                 {e: TOL["linear_model"][e] for e in engines})
     tests = Table("Section 2.3, Tests 1-6, and the impact losses at the fixed point (python -m slom_mj.validate)",
                   list(engines))
     per_engine = {e: checks(e, engine_report(e, Params())) for e in engines}
@@ -92,7 +92,7 @@ def designs(engines) -> list[Section]:
     col = lambda src: PRINTED if src == "thesis" else src  # noqa: E731
     K = {col(s): lqr_gain(d.A, d.B, thesis.LQR_Q, thesis.LQR_R).ravel() for s, d in d3.items()}
     poles = {col(s): np.sort(np.linalg.eigvals(d.A - d.B @ K[col(s)][None]).real) for s, d in d3.items()}
-    tol37 = {col(s): TOL["lqr_37"][s] for s in d3}
+    tol37 = {col(s): TOL["lqr_gain"][s] for s in d3}
     for i in range(3):
         t37.add(f"K_p[{i + 1}]", thesis.LQR_GAIN[i], {c: K[c][i] for c in K}, tol37)
     for i, p in enumerate(np.sort(thesis.LQR_POLES)):
@@ -104,30 +104,30 @@ def designs(engines) -> list[Section]:
         Ke = observer_gain(A, measurement_row(m, 3), thesis.OBSERVER_POLES, kind).ravel()
         for i in range(3):
             t31.add(f"{kind} observer, {m} measured, K_e[{i + 1}]", expected[i], {PRINTED: Ke[i]},
-                    {PRINTED: TOL["table_3_1"]["thesis"]})
+                    {PRINTED: TOL["observer_gains"]["thesis"]})
     t353 = Table("3.5.3: the canonical transformation T, the switching vector G and the disturbance "
                  "bound gamma", [PRINTED] + list(engines))
     T, _, _ = canonical_transform(A, B)
     for i in range(3):
         for j in range(3):
             t353.add(f"T[{i + 1},{j + 1}]", thesis.CANONICAL_T[i, j], {PRINTED: T[i, j]},
-                     {PRINTED: TOL["canonical_353"]["thesis"]})
+                     {PRINTED: TOL["switching_vector"]["thesis"]})
     G, _, F1 = switching_vector(A, B, list(thesis.SWITCHING_POLES))
     for i in range(3):
-        t353.add(f"G[{i + 1}]", thesis.SWITCHING_VECTOR[i], {PRINTED: G[i]}, {PRINTED: TOL["canonical_353"]["thesis"]})
+        t353.add(f"G[{i + 1}]", thesis.SWITCHING_VECTOR[i], {PRINTED: G[i]}, {PRINTED: TOL["switching_vector"]["thesis"]})
     for e in engines:
         d, rmap = design_model(e)
         Ge = dsmc_switching(DesignContext("dsmc-sat", e, Params(), d), thesis.LQR_Q, thesis.LQR_R, 2)
         gamma, _, _ = disturbance_bound(rmap, d.x_bar, d.u_bar, Ge)
         t353.add(f"gamma, 3.5.3's switching vector ({e} map)", thesis.DISTURBANCE_BOUND, {e: gamma},
-                 {e: TOL["gamma_353"][e]}, {e: "gamma"})
+                 {e: TOL["disturbance_bound"][e]}, {e: "gamma"})
         # the same algorithm with chapter 4's switching vector (4.5), on the wheel's map
         d4, rmap4 = design_model(e, inputs=("tau",))
         G4 = dsmc_switching(DesignContext("wheel-dsmc-sat", e, Params(), d4), thesis.WHEEL_LQR_Q,
                             thesis.WHEEL_LQR_R, 3)
         gamma4, _, _ = disturbance_bound(rmap4, d4.x_bar, d4.u_bar, G4)
         t353.add(f"gamma, 4.5's switching vector ({e} map)", thesis.DISTURBANCE_BOUND, {e: gamma4},
-                 {e: TOL["gamma_353"][e]})
+                 {e: TOL["disturbance_bound"][e]})
     ch3.tables = [t37, t31, t353]
     ch4 = Section("ch4", "Chapter 4: the reaction wheel")
     t41 = Table("Table 4.1: B of the rotor torque, per torque profile", list(engines))
@@ -140,21 +140,21 @@ def designs(engines) -> list[Section]:
     for prof, expected in thesis.TORQUE_B.items():
         for i, n in enumerate(("theta", "ldot", "thetadot")):
             t41.add(f"{prof}, {n}", expected[i], {e: Bs[e, prof][i] for e in engines},
-                    {e: TOL["table_4_1"][e] for e in engines},
+                    {e: TOL["torque_input_matrix"][e] for e in engines},
                     {e: "square_wave" for e in engines} if prof == "square" else None)
     t415 = Table("(4.15): the wheel LQR gain for Q = diag(100, 1, 5, 1), R = 5000, from the printed "
                  "(A_e, B_e), and 4.5's switching vector", [PRINTED])
     de = design_model("thesis", inputs=("tau",))[0]
     Kw = lqr_gain(de.A, de.B, thesis.WHEEL_LQR_Q, thesis.WHEEL_LQR_R).ravel()
     for i in range(4):
-        t415.add(f"K_p[{i + 1}]", thesis.WHEEL_LQR_GAIN[i], {PRINTED: Kw[i]}, {PRINTED: TOL["lqr_415"]["thesis"]})
+        t415.add(f"K_p[{i + 1}]", thesis.WHEEL_LQR_GAIN[i], {PRINTED: Kw[i]}, {PRINTED: TOL["wheel_lqr_gain"]["thesis"]})
     pw = np.sort(np.linalg.eigvals(de.A - de.B @ Kw[None]).real)
     for i, p in enumerate(np.sort(thesis.WHEEL_LQR_POLES)):
-        t415.add(f"pole {i + 1}", p, {PRINTED: pw[i]}, {PRINTED: TOL["lqr_415_poles"]["thesis"]})
+        t415.add(f"pole {i + 1}", p, {PRINTED: pw[i]}, {PRINTED: TOL["wheel_lqr_poles"]["thesis"]})
     Gw, _, _ = switching_vector(de.A, de.B, dominant(np.linalg.eigvals(de.A - de.B @ Kw[None]), 3))
     for i in range(4):
         t415.add(f"G[{i + 1}] (4.5)", thesis.WHEEL_SWITCHING_VECTOR[i], {PRINTED: np.ravel(Gw)[i]},
-                 {PRINTED: TOL["switching_45"]["thesis"]})
+                 {PRINTED: TOL["wheel_switching_vector"]["thesis"]})
     ch4.tables = [t41, t415]
     ch5 = Section("ch5", "Chapter 5: both actuators")
     t59 = Table("(5.9): a gain placing 0.5, 0.6, 0.2 with both inputs: the printed gain and ours "
@@ -163,11 +163,11 @@ def designs(engines) -> list[Section]:
     for i in range(2):
         for j in range(3):
             t59.add(f"K[{i + 1},{j + 1}]", thesis.DUAL_GAIN[i, j], {"ours": ours[i, j]},
-                    {"ours": TOL["dual_59_gain"]["ours"]}, {"ours": "non_unique"})
+                    {"ours": TOL["dual_pole_gain"]["ours"]}, {"ours": "non_unique"})
     for name, Kd in ((PRINTED, thesis.DUAL_GAIN), ("ours", ours)):
         ev = np.sort(np.linalg.eigvals(A - thesis.DUAL_B @ Kd).real)
         for i, p in enumerate(np.sort(thesis.DUAL_POLES)):
-            t59.add(f"closed-loop pole {i + 1} [{name}]", p, {name: ev[i]}, {name: TOL["dual_59_poles"]["thesis"]})
+            t59.add(f"closed-loop pole {i + 1} [{name}]", p, {name: ev[i]}, {name: TOL["dual_pole_poles"]["thesis"]})
     t54 = Table("(5.4): the printed switching matrix G on the printed (A, B): the pole left on s = 0, "
                 "and the surface beside ours (scaled to G B = I)", [PRINTED])
     Gp = thesis.DUAL_SWITCHING_MATRIX
@@ -176,9 +176,9 @@ def designs(engines) -> list[Section]:
         N = np.linalg.svd(Gs)[2][-1]                  # the surface s = 0: G's null space
         Acl = A - thesis.DUAL_B @ np.linalg.solve(Gs @ thesis.DUAL_B, Gs @ A)
         t54.add(f"sliding pole [{name}]", thesis.DUAL_SLIDING_POLE, {PRINTED: float(N @ Acl @ N)},
-                {PRINTED: TOL["dual_54_pole"]["thesis"]})
+                {PRINTED: TOL["dual_sliding_pole"]["thesis"]})
     Np, Nu = (np.linalg.svd(Gs)[2][-1] for Gs in (Gp, Gu))
     t54.add("angle between the two sliding lines (the null spaces of G), rad", 0.0,
-            {PRINTED: float(np.arccos(min(1.0, abs(Np @ Nu))))}, {PRINTED: TOL["dual_54_surface"]["thesis"]})
+            {PRINTED: float(np.arccos(min(1.0, abs(Np @ Nu))))}, {PRINTED: TOL["dual_sliding_surface"]["thesis"]})
     ch5.tables = [t59, t54]
     return [ch3, ch4, ch5]

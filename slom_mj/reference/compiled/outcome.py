@@ -47,23 +47,19 @@ def result(info: np.ndarray, rows: np.ndarray, trajectory: bool) -> StrideResult
         kw["touchdown"] = (float(info[I_TD_X]), float(info[I_TD_Y]))
         kw["friction_ratio"] = float(info[I_FRICTION])
     t_end = float(info[I_T_END])
-    if status == OK:
-        n = info[I_NEXT:I_NEXT + 6]
-        out = StrideResult(status=OK, state=State(*(float(v) for v in n)), t_end=t_end, **kw)  # type: ignore[arg-type]
-    else:
-        out = failure(status, t_end, _detail(info), **kw)
     if present(I_LAND_Q):
-        out.extra["landing_state"] = (info[I_LAND_Q:I_LAND_Q + 4].copy(),
-                                      info[I_LAND_QD:I_LAND_QD + 4].copy())
-        out.extra["touchdown_time"] = float(sum(info[i] for i in (I_T1, I_T2, I_T3) if present(i)))
-    if status != OK:
-        if present(I_STANCE_END):
-            out.extra["stance_end"] = info[I_STANCE_END:I_STANCE_END + 4].copy()
+        kw["landing_state"] = (info[I_LAND_Q:I_LAND_Q + 4].copy(), info[I_LAND_QD:I_LAND_QD + 4].copy())
+        kw["touchdown_time"] = float(sum(info[i] for i in (I_T1, I_T2, I_T3) if present(i)))
+    if status != OK and present(I_STANCE_END):
+        kw["stance_end"] = info[I_STANCE_END:I_STANCE_END + 4].copy()
     if trajectory and rows.shape[0]:
         labels = np.array(LABELS)[rows[:, 9].astype(int)]
-        out.trajectory = Trajectory(rows[:, 0].copy(), rows[:, 1:5].copy(),
-                                    rows[:, 5:9].copy(), labels, rows[:, 10].copy())
-    return out
+        kw["trajectory"] = Trajectory(rows[:, 0].copy(), rows[:, 1:5].copy(),
+                                      rows[:, 5:9].copy(), labels, rows[:, 10].copy())
+    if status == OK:
+        n = info[I_NEXT:I_NEXT + 6]
+        return StrideResult(status=OK, state=State(*(float(v) for v in n)), t_end=t_end, **kw)  # type: ignore[arg-type]
+    return failure(status, t_end, _detail(info), **kw)
 
 
 def _detail(info: np.ndarray) -> str:
