@@ -3,7 +3,6 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-import control
 import numpy as np
 
 from slom_mj.linearization import numerical_rank
@@ -48,8 +47,32 @@ class Design:
         return self.B.shape[1]
 
 
+def ctrb(A, B) -> np.ndarray:
+    """The controllability matrix [B, A B, ..., A^(n-1) B], as python-control's `ctrb`."""
+    A, B = np.atleast_2d(np.asarray(A, dtype=float)), np.atleast_2d(np.asarray(B, dtype=float))
+    blocks = [B]
+    for _ in range(A.shape[0] - 1):
+        blocks.append(A @ blocks[-1])
+    return np.hstack(blocks)
+
+
+def dlqr(A, B, Q, R) -> np.ndarray:
+    """The discrete LQR gain K of python-control's `dlqr`, by the same steps as its scipy
+    method (the Riccati solution X of scipy's solve_discrete_are, then K = (B'XB + R)^-1
+    B'XA), so the gain is the same to the last bit (a test holds it).  Written here because
+    importing python-control (scipy.signal, matplotlib) takes longer than a whole basin job
+    of the classical laws; the placement laws, which need python-control's own algorithms,
+    import it when they are designed."""
+    from scipy.linalg import solve, solve_discrete_are
+    A, B = np.array(A, ndmin=2, dtype=float), np.array(B, ndmin=2, dtype=float)
+    Q, R = np.array(Q, ndmin=2, dtype=float), np.array(R, ndmin=2, dtype=float)
+    S = np.zeros((Q.shape[0], R.shape[1]))
+    X = solve_discrete_are(A, B, Q, R, e=None, s=S)
+    return solve(B.T @ X @ B + R, B.T @ X @ A + S.T)
+
+
 def require_controllable(A, B, what: str = "(A, B)") -> None:
-    rank = numerical_rank(control.ctrb(A, B))
+    rank = numerical_rank(ctrb(A, B))
     if rank < A.shape[0]:
         raise ControllerDesignError(f"{what} is not controllable: controllability rank {rank} < {A.shape[0]}")
 

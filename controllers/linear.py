@@ -1,13 +1,12 @@
 """Classical state feedback (section 3.2, 4.3, 5.3) and full-order observers (section 3.3)."""
 from __future__ import annotations
 
-import control
 import numpy as np
 
 from slom_mj.linearization import numerical_rank
 from slom_mj.stride import STATE_NAMES
 
-from .base import (Controller, ControllerDesignError, Design, require_controllable,
+from .base import (Controller, ControllerDesignError, Design, dlqr, require_controllable,
                    require_stable_poles)
 
 
@@ -20,13 +19,13 @@ def lqr_gain(A, B, Q, R) -> np.ndarray:
     if np.any(np.linalg.eigvalsh((Q + Q.T) / 2) < 0):
         raise ControllerDesignError(f"Q={Q.tolist()} must be positive semidefinite")
     require_controllable(A, B)
-    K, _, _ = control.dlqr(A, B, Q, R)
-    return np.atleast_2d(np.asarray(K))
+    return np.atleast_2d(dlqr(A, B, Q, R))
 
 
 def placement_gain(A, B, poles) -> np.ndarray:
     """K with eig(A - B K) = poles (Ackermann for one input, scipy's robust YT method for
     several: multi-input placement is not unique)."""
+    import control
     poles = require_stable_poles(poles)
     require_controllable(A, B)
     if B.shape[1] == 1:
@@ -81,6 +80,7 @@ def measurement_row(name: str, n: int) -> np.ndarray:
 def observer_gain(A, C, poles, kind: str) -> np.ndarray:
     """K_e placing the observer poles, by duality: on (A^T, C^T) for the predictor
     observer (3.10), on (A^T, (C A)^T) for the current observer (3.11)."""
+    import control
     poles = require_stable_poles(poles, "observer poles")
     if kind not in ("predictor", "current"):
         raise ControllerDesignError(f"observer kind {kind!r}: 'predictor' or 'current'")

@@ -8,9 +8,8 @@ law (3.38)-(3.41) with gamma (3.42) found by the algorithm of 3.5.3.
 from __future__ import annotations
 
 import numpy as np
-import control
 
-from .base import Controller, ControllerDesignError, Design, require_controllable, require_stable_poles
+from .base import Controller, ControllerDesignError, Design, ctrb, require_controllable, require_stable_poles
 
 
 def canonical_transform(A, B):
@@ -26,7 +25,7 @@ def canonical_transform(A, B):
     Ac[-1, :] = -a[::-1][:-1]
     Bc = np.zeros((n, 1))
     Bc[-1, 0] = 1.0
-    T = control.ctrb(A, B) @ np.linalg.inv(control.ctrb(Ac, Bc))
+    T = ctrb(A, B) @ np.linalg.inv(ctrb(Ac, Bc))
     return T, Ac, Bc
 
 
@@ -39,6 +38,7 @@ def switching_vector(A, B, poles):
         raise ControllerDesignError(f"{len(poles)} sliding-surface poles given: need n - m = {n - 1}")
     T, Ac, _ = canonical_transform(A, B)
     A11, A12 = Ac[:-1, :-1], Ac[:-1, -1:]
+    import control       # python-control's Ackermann placement (imported where it is used)
     F1 = np.asarray(control.acker(A11, A12, poles)).real.reshape(1, -1)
     G = np.hstack([F1, [[1.0]]]) @ np.linalg.inv(T)
     return G.ravel(), T, F1.ravel()

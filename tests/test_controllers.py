@@ -190,3 +190,21 @@ def test_optimal_grid_costs_are_the_scalar_cost_in_one_operation(name):
         scalar = np.array([ctrl.cost(dx, du) for du in grid])
         np.testing.assert_allclose(ctrl.costs(dx, grid), scalar, rtol=1e-12, atol=1e-15)
         assert np.argmin(ctrl.costs(dx, grid)) == np.argmin(scalar)
+
+
+def test_the_lqr_gain_is_python_controls_to_the_bit(ref_lin05):
+    """controllers.base.dlqr and ctrb run python-control's own steps without importing it
+    (its import costs more than a basin job): the gains of the thesis's LQR designs and the
+    controllability matrices equal python-control's exactly."""
+    import control
+    from slom_mj.controllers.base import ctrb, dlqr
+    rng = np.random.default_rng(3)
+    cases = [(ref_lin05.A, ref_lin05.B, np.diag([1.0, 1.0, 1.0]), np.array([[1.0]]))]
+    for _ in range(5):
+        A, B = rng.normal(size=(4, 4)) * 0.5, rng.normal(size=(4, 2))
+        Q = np.diag(rng.uniform(0.1, 2.0, 4))
+        cases.append((A, B, Q, np.diag(rng.uniform(0.1, 2.0, 2))))
+    for A, B, Q, R in cases:
+        K, _, _ = control.dlqr(A, B, Q, R)
+        np.testing.assert_array_equal(dlqr(A, B, Q, R), K)
+        np.testing.assert_array_equal(ctrb(A, B), control.ctrb(A, B))
