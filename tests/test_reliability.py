@@ -525,7 +525,8 @@ def test_an_internal_value_error_is_a_traceback_not_a_user_error(monkeypatch):
 
 def _find(kind):
     import importlib
-    for mod in ("slom_mj.params", "slom_mj.stride", "slom_mj.terrain", "slom_mj.analysis", "slom_mj.basin.runs"):
+    for mod in ("slom_mj.params", "slom_mj.stride", "slom_mj.terrain", "slom_mj.analysis", "slom_mj.linearization",
+                "slom_mj.basin.runs"):
         cls = getattr(importlib.import_module(mod), kind, None)
         if cls is not None:
             return cls

@@ -19,7 +19,7 @@ class Synthetic(SerialExecutor):
     def submit(self, fn, spec):
         self.asked.append(spec.H)
         status, hops, h1 = self.outcome(spec)
-        rec = dict(key=spec.key, status=status, converged=status == "converged", hops=hops,
+        rec = dict(key=spec.key, status=status, survived=status == "converged", within_limits=True, hops=hops,
                    converged_at=hops if status == "converged" else None, clipped=0,
                    w_r_limit_exceeded=0, first_foot_height=h1)
         return super().submit(lambda _: rec, spec)
