@@ -180,29 +180,30 @@ def test_store_of_another_version_is_refused_unless_asked(tmp_path, capsys):
     assert call(basin.main, STORE_ARGS + ["--out", str(out), "--any-version"]) == 0
 
 
-def test_a_store_of_slom_mj_0_3_is_refused_or_read_with_its_verdict_renamed(tmp_path, capsys):
-    """slom_mj 0.3 wrote the criterion's verdict as `converged`; this version calls it
-    `survived` and moved its version: the old store is refused, and with --any-version its
-    records are read with the field renamed (no run is repeated: the same table, from the
-    store alone)."""
+def test_a_store_of_slom_mj_0_3_is_refused_and_kept(tmp_path, capsys):
+    """slom_mj 0.3 kept one store per criterion (its header names the criterion) and wrote
+    the verdict as `converged`; this version shares a store between the converge and
+    no-saturation sweeps (the header names the runs' mode) and writes `survived` and
+    `within_limits`.  An old store is another configuration: refused, with or without
+    --any-version, and left as it is (its runs are not read under a meaning they lack)."""
     out = tmp_path / "runs.jsonl"
     assert call(basin.main, STORE_ARGS + ["--out", str(out)]) == 0
-    fresh = json.loads(capsys.readouterr().out)
+    capsys.readouterr()
     lines = out.read_text().splitlines()
-    head = dict(json.loads(lines[0]), version="0.3.0")
-    old = [{("converged" if k == "survived" else k): v for k, v in dict(json.loads(line), version="0.3.0").items()}
-           for line in lines[1:]]
-    assert all("converged" in r and "survived" not in r for r in old)
-    out.write_text("\n".join(json.dumps(r) for r in [head] + old) + "\n")
-    assert call(basin.main, STORE_ARGS + ["--out", str(out)]) == 2
-    assert "written by slom_mj 0.3.0" in capsys.readouterr().err
-    assert call(basin.main, STORE_ARGS + ["--out", str(out), "--any-version"]) == 0
-    again = json.loads(capsys.readouterr().out)
-    assert len(out.read_text().splitlines()) == len(lines)            # nothing was run again
-    strip = lambda rows: [{k: v for k, v in r.items() if k != "wall_s"} for r in rows]
-    assert strip(again["rows"]) == strip(fresh["rows"])
-    recs = basin.read_runs(str(out))
-    assert recs and all(isinstance(r["survived"], bool) and "converged" not in r for r in recs)
+    head = json.loads(lines[0])
+    cfg = {("criterion" if k == "runs" else k): v for k, v in head["basin_config"].items()}
+    old = [json.dumps(dict(basin_config=cfg, version="0.3.0"))]
+    for line in lines[1:]:
+        rec = dict(json.loads(line), version="0.3.0")
+        rec["converged"] = rec.pop("survived")
+        rec.pop("within_limits")
+        old.append(json.dumps(rec))
+    out.write_text("\n".join(old) + "\n")
+    before = out.read_bytes()
+    for extra in ([], ["--any-version"]):
+        assert call(basin.main, STORE_ARGS + ["--out", str(out)] + extra) == 2
+        assert "holds runs of a different configuration" in capsys.readouterr().err
+    assert out.read_bytes() == before
 
 
 def test_a_store_in_use_is_refused(tmp_path, capsys):

@@ -136,3 +136,26 @@ def test_wheel_lqr_basin_table_4_3():
     got = {r["disturbance"]: r["height"] for r in rows}
     assert 0.29 <= got["UAN"] <= 0.345
     assert got["DAN"] <= -0.44
+
+
+def test_one_store_serves_converge_and_no_saturation(tmp_path, capsys):
+    """A run is the same under converge and no-saturation (the criterion is a verdict over
+    its record): a no-saturation sweep on the store a converge sweep filled runs only the
+    heights the converge search did not, and gives the rows of a no-saturation sweep alone.
+    wheel-lqr on an up step clips its input near the edge, so the two criteria differ."""
+    cells = ["--engine", "reference", "--controller", "wheel-lqr", "--disturbance", "UAN",
+             "--resolution", "0.01", "--json", "--workers", "1"]
+    alone, shared = tmp_path / "alone.jsonl", tmp_path / "shared.jsonl"
+    strip = lambda out: [{k: v for k, v in r.items() if k != "wall_s"} for r in json.loads(out)["rows"]]
+    assert basin.main(cells + ["--criterion", "no-saturation", "--out", str(alone)]) == 0
+    rows_alone = strip(capsys.readouterr().out)
+    assert basin.main(cells + ["--criterion", "converge", "--out", str(shared)]) == 0
+    rows_converge = strip(capsys.readouterr().out)
+    n_converge = len(shared.read_text().splitlines())
+    assert basin.main(cells + ["--criterion", "no-saturation", "--out", str(shared)]) == 0
+    rows_shared = strip(capsys.readouterr().out)
+    assert rows_shared == rows_alone and rows_converge != rows_alone
+    n_alone, n_shared = len(alone.read_text().splitlines()), len(shared.read_text().splitlines())
+    assert n_shared - n_converge < n_alone - 1      # the shared sweep ran fewer than it needs alone
+    heads = [json.loads(p.read_text().splitlines()[0]) for p in (alone, shared)]
+    assert heads[0] == heads[1] and heads[0]["basin_config"]["runs"] == "converge"

@@ -14,6 +14,7 @@ import pytest
 
 from slom_mj import thesis
 from slom_mj.basin import SweepSettings, run_one
+from slom_mj.basin.runs import verdict
 from slom_mj.controllers import build
 from slom_mj.tolerances import basin_known
 
@@ -21,7 +22,7 @@ NO_SATURATION = SweepSettings(criterion="no-saturation")
 
 
 def survives(name: str, engine: str, disturbance: str, H: float) -> bool:
-    return run_one(NO_SATURATION.spec(name, engine, disturbance, H))["survived"]
+    return verdict(run_one(NO_SATURATION.spec(name, engine, disturbance, H)), "no-saturation")
 
 
 # --- the printed data are the controllers' data ----------------------------------------------

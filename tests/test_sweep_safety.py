@@ -280,19 +280,24 @@ def test_kills_at_random_points_never_lose_or_repeat_a_record(tmp_path):
     assert torn_trials >= 1
 
 
-def test_map_records_carry_the_criterion(tmp_path):
+def test_map_records_carry_the_mode_and_the_cells_the_criterion(tmp_path):
+    """A no-saturation map's runs are converge runs (the mode is in each record's spec; the
+    limits are a verdict over the record), and its cells judge them by the criterion."""
     out = tmp_path / "map.jsonl"
     r = _cli("--engine", "reference", "--map", "0.02:0.05:2", "--map-state", "theta=0:0:1", "--disturbance",
              "UAN", "--criterion", "no-saturation", "--workers", "1", "--out", str(out),
              "--map-out", str(tmp_path / "m"), "--json")
     assert r.returncode == 0, r.stderr
     recs = _records(out)
-    assert recs and all(rec["spec"]["criterion"] == "no-saturation" for rec in recs)
+    assert recs and all(rec["spec"]["criterion"] == "converge" for rec in recs)
     data = json.loads((tmp_path / "m.json").read_text())
     assert data["criterion"] == "no-saturation"
     # at 0.05 m the LQR's input clips (Table 3.3: 0.043): not surviving under this criterion
     top = next(rec for rec in recs if rec["spec"]["H"] == 0.05)
-    assert top["clipped"] > 0 and not top["survived"]
+    assert top["clipped"] > 0 and not top["within_limits"]
+    cell = next(c for row in data["grid"] for c in row if c["H"] == 0.05)
+    assert not cell["survived"]
+    assert cell["status"] == ("outside the limits" if top["survived"] else top["status"])
 
 
 def test_map_with_a_wheel_controller(tmp_path):

@@ -5,7 +5,7 @@ import numpy as np
 
 from ..outputs import save_figure
 from .executors import Executor
-from .runs import SweepSettings, run_one
+from .runs import SweepSettings, run_one, verdict
 from .store import Progress, Store
 
 MAP_STATES = ("theta", "ldot", "thetadot")
@@ -26,13 +26,13 @@ def _words(reason: str) -> str:
 OUTSIDE_LIMITS = "outside the limits"   # a run that stood but broke the no-saturation criterion
 
 
-def cell(rec: dict, H: float, dev: float) -> dict:
-    """A map cell from its run record: the verdict is the criterion's (the record's
-    `survived`: converged under 3.6, still hopping under survive, and within the actuator
-    limits too under no-saturation), never the bare status.  status: "converged", or
+def cell(rec: dict, H: float, dev: float, criterion: str = "converge") -> dict:
+    """A map cell from its run record: the verdict is the criterion's (`runs.verdict`:
+    converged under 3.6, still hopping under survive, and within the actuator limits too
+    under no-saturation), never the bare status.  status: "converged", or
     "survived" (survive: standing after max_hops without meeting 3.6), or why it failed:
     the stride's failure ("fell"), "max_hops", or OUTSIDE_LIMITS."""
-    ok = bool(rec["survived"])
+    ok = verdict(rec, criterion)
     if ok:
         status = "converged" if rec["status"] == "converged" else "survived"
     else:
@@ -60,7 +60,7 @@ def basin_map(controller: str, disturbance: str, engine: str, heights, state: st
         row = []
         for v in devs:
             rec = store.records[spec(H, v).key]
-            row.append(cell(rec, float(H), float(v)))
+            row.append(cell(rec, float(H), float(v), settings.criterion))
         grid.append(row)
     return grid
 

@@ -29,6 +29,21 @@ DESIGNS = ("same", "reference", "mujoco", "mujoco-contact", "thesis")
 RESOLUTION_RANGE = (1e-4, 0.04)   # m: finer needs millions of runs; coarser scans past the limit
 
 
+def run_mode(criterion: str) -> str:
+    """What a run does for a criterion: "survive" runs all max_hops; "converge" and
+    "no-saturation" run until convergence (or the fall, or max_hops), the same run: the
+    actuator limits are a verdict over its record, not a change to its physics.  So one
+    run, recorded once, serves both (its spec and store carry the mode, not the criterion)."""
+    return "survive" if criterion == "survive" else "converge"
+
+
+def verdict(rec: dict, criterion: str) -> bool:
+    """A criterion's verdict on a run record: `survived` (it converged, or, for a trial or
+    under survive, it still stood after max_hops) and, under no-saturation, no input
+    clipped and the rotor within its speed limit (`within_limits`)."""
+    return bool(rec["survived"]) and (criterion != "no-saturation" or bool(rec["within_limits"]))
+
+
 class SettingsError(InputError):
     """A sweep setting breaks its rule."""
 
@@ -45,9 +60,9 @@ class RunSpec:
     max_hops: int
     params: tuple        # sorted (name, value) overrides of Params
     dx0: tuple = ()      # initial deviation from the fixed point (basin maps)
-    criterion: str = "converge"   # "no-saturation": a run that reaches an actuator limit fails;
-    # "survive": a run that is still hopping after max_hops counts (digital inputs never
-    # converge to the fixed point: they circle it)
+    criterion: str = "converge"   # the run's mode (`run_mode`): "converge" runs until it
+    # converges; "survive" runs all max_hops (digital inputs never converge to the fixed point:
+    # they circle it).  The no-saturation criterion is a verdict over a converge run's record.
     # a survival trial (slom_mj.robust): rough terrain (model, sigma, seed, max_step) and the
     # sensor (noise per component, delay, seed); the run goes all max_hops, and surviving
     # them is what counts
@@ -114,12 +129,13 @@ class SweepSettings:
 
     def spec(self, controller: str, engine: str, disturbance: str, H: float, dx0: tuple = ()) -> RunSpec:
         return RunSpec(controller, self.design, engine, disturbance, H, self.max_hops, self.params,
-                       dx0, self.criterion, engine_options=self.engine_options)
+                       dx0, run_mode(self.criterion), engine_options=self.engine_options)
 
     def config(self, coarse_factor: int, stop_after: int) -> dict:
         """The record store's configuration header: runs of other settings do not mix."""
+        # the runs' mode, not the criterion: converge and no-saturation sweeps share a store
         out = dict(resolution=self.resolution, max_hops=self.max_hops, design=self.design,
-                   criterion=self.criterion, params=[list(p) for p in self.params],
+                   runs=run_mode(self.criterion), params=[list(p) for p in self.params],
                    coarse_factor=coarse_factor, stop_after=stop_after)
         if self.engine_options:
             out["engine_options"] = [list(o) for o in self.engine_options]
@@ -235,13 +251,13 @@ def run_one(spec: RunSpec) -> dict:
     trial = bool(spec.terrain or spec.sensor) or spec.criterion == "survive"
     res = run(rmap, ctrl, plant_design.x_bar, terrain, x0=x0, max_hops=spec.max_hops,
               until_converged=not trial, sensor=sensor)
-    within_limits = not res.clipped.any() and res.extra.get("w_r_limit_exceeded", 0) == 0
-    if trial:     # a survival trial: standing after max_hops (within the limits, if asked)
-        survived = res.status != "fell" and (spec.criterion != "no-saturation" or within_limits)
-    else:
-        survived = res.converged and (spec.criterion != "no-saturation" or within_limits)
+    within_limits = bool(not res.clipped.any() and res.extra.get("w_r_limit_exceeded", 0) == 0)
+    # a survival trial: standing after max_hops; else converged (each criterion's verdict, the
+    # limits included, is `verdict` over this record)
+    survived = res.status != "fell" if trial else res.converged
     # the spec as JSON gives it back, so a fresh record equals the one read from a store
     return dict(key=spec.key, spec=json.loads(json.dumps(asdict(spec))), status=res.status, survived=survived,
+                within_limits=within_limits,
                 hops=res.hops, converged_at=res.converged_at, reason=res.reason,
                 fail_hop=res.fail_hop, clipped=int(res.clipped.sum()),
                 first_foot_height=_first_foot_height(res),

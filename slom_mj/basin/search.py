@@ -23,7 +23,7 @@ from __future__ import annotations
 import math
 
 from .executors import Executor, SerialExecutor
-from .runs import SweepSettings, run_one
+from .runs import SweepSettings, run_one, verdict
 from .store import Progress, Store
 from ..terrain import Terrain
 from ..tolerances import at_up_step_limit
@@ -38,8 +38,9 @@ class _Cell:
     fail, then the fine heights above the largest coarse success.  Up to `ahead` coarse
     heights are in flight at once (speculatively)."""
 
-    def __init__(self, key, sign: int, coarse: float, resolution: float, ahead: int):
+    def __init__(self, key, sign: int, coarse: float, resolution: float, ahead: int, criterion: str):
         self.key, self.sign, self.coarse, self.resolution, self.ahead = key, sign, coarse, resolution, ahead
+        self.criterion = criterion
         self.outcomes: dict[float, bool] = {}
         self.statuses: dict[float, str] = {}
         self.strides = 0
@@ -83,7 +84,7 @@ class _Cell:
         return out
 
     def record(self, H: float, rec: dict) -> None:
-        self.outcomes[H] = rec["survived"]
+        self.outcomes[H] = verdict(rec, self.criterion)
         self.statuses[H] = rec["status"]
         self.strides += rec.get("hops", 0)
         h1 = rec.get("first_foot_height")
@@ -129,7 +130,8 @@ def search(cells, settings: SweepSettings = SweepSettings(), executor: Executor 
     store = store or Store(None, {})
     progress = progress or Progress(False)
     coarse = COARSE_FACTOR * settings.resolution
-    state = {cell: _Cell(cell, Terrain.sign(cell[1]), coarse, settings.resolution, 1) for cell in cells}
+    state = {cell: _Cell(cell, Terrain.sign(cell[1]), coarse, settings.resolution, 1, settings.criterion)
+             for cell in cells}
 
     def spec(cell, H):
         c, dist, eng = cell

@@ -86,7 +86,7 @@ class Store:
         where: dict[str, int] = {}
         skipped = 0
         for n, line in enumerate(lines[1:], start=2):
-            rec = _migrated(_json_line(line))
+            rec = _json_line(line)
             if not (isinstance(rec, dict) and isinstance(rec.get("key"), str) and self.valid(rec)):
                 skipped += 1
                 continue
@@ -177,15 +177,6 @@ def _differs(a: dict, b: dict) -> str:
     return ""
 
 
-def _migrated(rec):
-    """A record as this version names its fields: slom_mj 0.3 called the criterion's verdict
-    `converged` (it held "survived" under every criterion); read with any version allowed,
-    such a record is read as `survived`."""
-    if isinstance(rec, dict) and "survived" not in rec and isinstance(rec.get("converged"), bool):
-        rec = {("survived" if k == "converged" else k): v for k, v in rec.items()}
-    return rec
-
-
 def _torn_header(data: bytes, header: dict) -> bool:
     """The file holds only the start of this store's own header (a kill while writing it),
     at least as far as its first key: a shorter file (a lone "{") may be anyone's, and is
@@ -219,7 +210,7 @@ def read_runs(path: str) -> list[dict]:
         raise InputError(f"{path!r} is not a record file of a sweep (its first line is not a configuration)")
     out = []
     for line in lines[1:]:
-        rec = _migrated(_json_line(line))
+        rec = _json_line(line)
         if isinstance(rec, dict) and isinstance(rec.get("key"), str) and isinstance(rec.get("spec"), dict):
             out.append({**rec["spec"], **{k: v for k, v in rec.items() if k not in ("spec", "key")}})
     return out

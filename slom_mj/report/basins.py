@@ -27,28 +27,32 @@ OWN_VARIANTS = {f"ch{c}": tuple(n for n, s in REGISTRY.items() if s.chapter == c
 
 
 def basins(engines, controllers, resolution: float, workers: int, out: str, progress: bool = False) -> dict:
-    """Basin rows per criterion, from the basin tool's stores in `out` (resumable);
-    `progress`: a bar of the runs on stderr."""
+    """Basin rows per criterion, from the basin tool's store in `out` (resumable): the
+    converge and no-saturation searches share its runs (a run is the same under both; the
+    criterion is a verdict over its record), so the second runs only the heights the first
+    did not; `progress`: a bar of the runs on stderr."""
     from ..basin.executors import executing, warm_designs
     from ..basin.runs import SweepSettings
     from ..basin.search import COARSE_FACTOR, STOP_AFTER, explain, search
     from ..basin.store import Progress, Store
     from ..terrain import DISTURBANCES
     rows = {}
-    for criterion in ("converge", "no-saturation"):
-        settings = SweepSettings(resolution=resolution, criterion=criterion)
-        store = Store(os.path.join(out, f"basins-{criterion}.jsonl"), settings.config(COARSE_FACTOR, STOP_AFTER))
-        try:
-            with executing(workers, warm=warm_designs(settings, controllers, engines)) as executor:
+    criteria = ("converge", "no-saturation")
+    first = SweepSettings(resolution=resolution, criterion=criteria[0])
+    store = Store(os.path.join(out, "basins.jsonl"), first.config(COARSE_FACTOR, STOP_AFTER))
+    try:
+        with executing(workers, warm=warm_designs(first, controllers, engines)) as executor:
+            for criterion in criteria:
+                settings = SweepSettings(resolution=resolution, criterion=criterion)
                 found = search([(c, d, e) for c in controllers for e in engines for d in DISTURBANCES],
                                settings, executor, store, Progress(progress, f"runs ({criterion})"))
-        finally:
-            store.close()
-        for r in found:
-            th = thesis.BASINS.get(r["controller"])
-            r["thesis"] = None if th is None else th[r["disturbance"]]
-            r["why"] = explain(r, settings)
-        rows[criterion] = found
+                for r in found:
+                    th = thesis.BASINS.get(r["controller"])
+                    r["thesis"] = None if th is None else th[r["disturbance"]]
+                    r["why"] = explain(r, settings)
+                rows[criterion] = found
+    finally:
+        store.close()
     return rows
 
 

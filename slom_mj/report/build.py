@@ -90,7 +90,7 @@ def build_report(out: str, engines=ENGINES, resolution: float = 0.001, workers: 
     controllers = QUICK_CONTROLLERS if quick else (tuple(c for _, _, cs in BASIN_TABLES for c in cs)
                                                    + tuple(c for cs in OWN_VARIANTS.values() for c in cs))
     say(f"basin tables: {len(controllers)} controllers x {len(engines)} engines x 4 steps at "
-        f"{resolution:g} m (the longest stage; its runs are kept in {out}/basins-*.jsonl)")
+        f"{resolution:g} m (the longest stage; its runs are kept in {out}/basins.jsonl)")
     rows = basins(engines, controllers, resolution, workers, out, progress=not quiet)
     by_anchor = {s.anchor: s for s in sections}
     for anchor, tables in basin_tables(rows, engines, resolution).items():

@@ -13,7 +13,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..basin.runs import RunSpec, SweepSettings
+from ..basin.runs import RunSpec, SweepSettings, run_mode, verdict
 from ..errors import ArgumentError, InputError
 from ..terrain import ROUGH_MODELS, RoughTerrain, TerrainError
 
@@ -97,7 +97,7 @@ class Study:
         sensor = (tuple(float(v) for v in self.noise), self.delay, seed + SENSOR_SEED_OFFSET) \
             if (any(self.noise) or self.delay) else ()
         return RunSpec(controller, "same", engine, "rough", float(sigma), self.hops, self.params,
-                       criterion=self.criterion, terrain=(self.model, float(sigma), seed, self.max_step),
+                       criterion=run_mode(self.criterion), terrain=(self.model, float(sigma), seed, self.max_step),
                        sensor=sensor)
 
     def specs(self):
@@ -110,7 +110,7 @@ class Study:
     def config(self) -> dict:
         """The record store's header: trials of another study do not mix."""
         return dict(hops=self.hops, model=self.model, max_step=self.max_step, noise=list(self.noise),
-                    delay=self.delay, params=[list(p) for p in self.params], criterion=self.criterion)
+                    delay=self.delay, params=[list(p) for p in self.params], runs=run_mode(self.criterion))
 
 
 def summarise(study: Study, records: dict) -> list[dict]:
@@ -128,15 +128,16 @@ def summarise(study: Study, records: dict) -> list[dict]:
             for s in study.sigmas:
                 recs = groups.get((c, e, s), [])
                 n = len(recs)
-                k = sum(r["survived"] for r in recs)
-                fell = [r for r in recs if not r["survived"]]
+                ok = [verdict(r, study.criterion) for r in recs]
+                k = sum(ok)
+                fell = [r for r, v in zip(recs, ok) if not v]
                 lo, hi = wilson(k, n)
                 reasons = Counter(_reason(r) for r in fell)
                 rows.append(dict(controller=c, engine=e, sigma=float(s), trials=n, survived=k,
                                  fraction=k / n if n else math.nan, wilson_lo=lo, wilson_hi=hi,
                                  median_hops_to_fall=float(np.median([r["hops"] for r in fell])) if fell else None,
                                  reasons=dict(reasons.most_common()),
-                                 friction_peak=_max([r.get("friction_peak") for r in recs if r["survived"]])))
+                                 friction_peak=_max([r.get("friction_peak") for r, v in zip(recs, ok) if v])))
     return rows
 
 
