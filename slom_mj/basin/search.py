@@ -38,7 +38,8 @@ class _Cell:
     fail, then the fine heights above the largest coarse success.  Up to `ahead` coarse
     heights are in flight at once (speculatively)."""
 
-    def __init__(self, key, sign: int, coarse: float, resolution: float, ahead: int, criterion: str):
+    def __init__(self, key, sign: int, coarse: float, resolution: float, ahead: int,
+                 criterion: str = "converge"):
         self.key, self.sign, self.coarse, self.resolution, self.ahead = key, sign, coarse, resolution, ahead
         self.criterion = criterion
         self.outcomes: dict[float, bool] = {}
