@@ -187,7 +187,7 @@ def packed(p: Params) -> tuple:
 
 def flight_accel_core(P, xb, yb, l, th, xbd, ybd, ld, thd, ldd, tau):
     """`flight_accel` on packed parameters."""
-    d, h, ml, M, g = P[4], P[5], P[1], P[9], P[8]
+    d, h, ml, M, g = P[P_D], P[P_H], P[P_M_L], P[P_M], P[P_G]
     s, c = math.sin(th), math.cos(th)
     lh = l - h
     A = lh * s + d * c
@@ -196,7 +196,7 @@ def flight_accel_core(P, xb, yb, l, th, xbd, ybd, ld, thd, ldd, tau):
     r0 = -(2 * ml * ld * s * thd + ml * B * thd2) + ml * c * ldd
     r1 = -(-2 * ml * ld * c * thd + ml * A * thd2 + M * g) + ml * s * ldd
     r3 = tau - (2 * ml * lh * ld * thd - ml * g * B) + d * ml * ldd
-    I = P[2] + P[3] + ml * (lh * lh + d * d)
+    I = P[P_I_B] + P[P_I_L] + ml * (lh * lh + d * d)
     thdd = (r3 - ml * A * r0 / M + ml * B * r1 / M) / (I - ml * ml * (A * A + B * B) / M)
     return (r0 - ml * A * thdd) / M, (r1 + ml * B * thdd) / M, thdd
 
@@ -211,7 +211,7 @@ def flight_accel(p: Params, xb, yb, l, th, xbd, ybd, ld, thd, ldd, tau):
 
 def stance_accel_core(P, l, th, ld, thd):
     """`stance_accel` on packed parameters."""
-    d, h, ml, M, g, K_s, L_0 = P[4], P[5], P[1], P[9], P[8], P[6], P[7]
+    d, h, ml, M, g, K_s, L_0 = P[P_D], P[P_H], P[P_M_L], P[P_M], P[P_G], P[P_K_S], P[P_L_0]
     s, c = math.sin(th), math.cos(th)
     # J_r columns: u = dq/dl = (c, s, 1, 0), v = dq/dtheta = (jt0, jt1, 0, 1)
     jt0, jt1 = -l * s - d * c, l * c - d * s
@@ -220,7 +220,7 @@ def stance_accel_core(P, l, th, ld, thd):
     lh = l - h
     A = lh * s + d * c
     B = lh * c - d * s
-    I = P[2] + P[3] + ml * (lh * lh + d * d)
+    I = P[P_I_B] + P[P_I_L] + ml * (lh * lh + d * d)
     # D of (2.2), row by row (symmetric)
     D00, D01, D02, D03 = M, 0.0, -ml * c, ml * A
     D11, D12, D13 = M, -ml * s, -ml * B

@@ -8,6 +8,7 @@ import math
 import numpy as np
 
 from ... import lagrangian as lg
+from ...friction import PULL_TOL
 from ...schedule import FLIGHT_T_MAX, STANCE_T_MAX
 from .dense import _linspace, _sol
 from .dop853 import _solve
@@ -21,7 +22,6 @@ from .outcome import (D_FLIGHT_PHASE, D_FOOT_H, D_FOOT_VY, D_IMPULSE, D_LONG_FLI
                       I_STANCE_END, I_STATUS, I_T1, I_T2, I_T3, I_T_END, I_TD_X, I_TD_Y, I_TST,
                       I_WR_PEAK, N_INFO, NO_PROGRESS)
 
-PULL_TOL = 1e-9     # of the weight: R_y below -PULL_TOL M g inside a stance is a pull
 
 
 @_jit
