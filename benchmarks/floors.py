@@ -6,8 +6,8 @@
   mj_step call of a stride, on every model it steps (flight and, for mujoco, the pinned
   stance), is recorded with the full state before it, then replayed from those states as
   bare mj_step(nstep=...) calls with timers off (the phase-2 callback installed, since its
-  work is part of the step); also the same stride with phase 2 stepped in Python; and the
-  compliant stride's cost over the rigid one's;
+  work is part of the step); also the same stride with phase 2 and the stance stepped in
+  Python; and the compliant stride's cost over the rigid one's;
 * --table: the full basin table (every controller of chapters 3-5, four disturbances) at
   --resolution on each engine, from an empty store, on --workers workers: wall times.
 
@@ -28,7 +28,7 @@ import time
 import mujoco
 import numpy as np
 
-from slom_mj.mujoco_engine import MuJoCoEngine, native
+from slom_mj.mujoco_engine import MuJoCoEngine, native, pinned
 from slom_mj.params import Params
 from slom_mj.reference import ReferenceEngine, ScipyReferenceEngine
 from slom_mj.stride import Inputs, State
@@ -99,10 +99,12 @@ def mujoco_floor(rounds: int, name: str = "mujoco") -> dict:
     e.stride(state, inputs)
     rec = _Recorder(e)
     mujoco.mj_step = rec
+    pinned.C_STANCE = False        # the stance's loop in Python, so that its mj_step calls are seen
     try:
         e.stride(state, inputs)
     finally:
         mujoco.mj_step = rec.real
+        pinned.C_STANCE = True
     datas = {id(e.model): e.data}
     if e.pinned is not None:
         datas[id(e.pinned.model)] = e.pinned.data
@@ -129,7 +131,7 @@ def mujoco_floor(rounds: int, name: str = "mujoco") -> dict:
     stride_t, python_t, floor_t = [], [], []
     for _ in range(rounds):
         stride_t.append(_time(lambda: e.stride(state, inputs), 20))
-        native._state["lib"] = None            # phase 2 stepped in Python, for comparison
+        native._state["lib"] = None            # phase 2 and the stance stepped in Python, for comparison
         try:
             python_t.append(_time(lambda: e.stride(state, inputs), 20))
         finally:
@@ -137,9 +139,9 @@ def mujoco_floor(rounds: int, name: str = "mujoco") -> dict:
         floor_t.append(statistics.median(replay() for _ in range(20)))
     s, py, fl = (statistics.median(x) for x in (stride_t, python_t, floor_t))
     return dict(engine=name, steps=steps, mj_step_calls=len(rec.calls), stride_ms=1e3 * s,
-                python_phase2_ms=1e3 * py, floor_ms=1e3 * fl, ratio_to_floor=s / fl,
-                python_phase2_ratio_to_floor=py / fl, native_callback=lib is not None, target_ratio=1.2,
-                meets_target=s / fl <= 1.2)
+                python_loops_ms=1e3 * py, floor_ms=1e3 * fl, ratio_to_floor=s / fl,
+                python_loops_ratio_to_floor=py / fl, native_callback=lib is not None, target_ratio=1.1,
+                meets_target=s / fl <= 1.1)
 
 
 def table(engine: str, resolution: float, workers: int) -> dict:

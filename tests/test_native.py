@@ -99,3 +99,32 @@ def test_callback_and_timers_only_while_a_stride_runs():
         mujoco.mj_step(m, d1, 50)
     mujoco.mj_step(m, d2, 50)
     assert np.array_equal(d1.qpos, d2.qpos) and not d1.userdata.any()
+
+
+def _stance_outcome(engine, r):
+    state = None if r.state is None else (r.state.theta, r.state.ldot, r.state.thetadot, r.state.w_r,
+                                          r.state.x_foot, r.state.y_ground)
+    end = None if r.stance_end is None else r.stance_end.tolist()
+    return repr((r.status, r.reason, state, r.t_end, r.friction_ratio, r.phase_times, r.energies, r.slip_time,
+                 end, r.landing_impulse_ratio, r.stance_friction_ratio, engine.steps_taken))
+
+
+def test_native_stance_is_bit_identical_to_python(python_phase2):
+    """The pinned stance's step loop in C (phase2.c's slom_pinned_stance) against the same
+    loop in Python: every field of every stride equal to the bit, on the no-slip foot and at
+    mu = 0.6 (where strides slip), and a natural take-off's drop; every way a stance ends."""
+    from slom_mj.params import Params
+    cases = _cases(20, 100, seed=2)
+    engines = [MuJoCoEngine(), MuJoCoEngine(Params(mu=0.6))]
+    natural = MuJoCoEngine(natural_takeoff=True)
+    drop = (np.array([0.0, 0.8, 0.65, np.pi / 2]), np.zeros(4))
+
+    def outcomes():
+        out = [_stance_outcome(e, e.stride(*c)) for e in engines for c in cases]
+        return out + [_stance_outcome(natural, natural.drop(*drop))]
+    fast = outcomes()
+    python_phase2()
+    slow = outcomes()
+    assert fast == slow           # exact equality of every float
+    ends = {o.split("'")[1] for o in fast}
+    assert {"ok", "slipped", "foot_lifted", "fell"} <= ends, ends

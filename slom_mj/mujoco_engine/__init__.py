@@ -17,7 +17,7 @@
 * `landing.py`: the compliant engine's flight phase 3, landing and stance on MuJoCo's contact;
 * `log.py`: the book-keeping of one stride;
 * `native.py` and `phase2.c`: the tracked steps inside MuJoCo's C step (an `mjcb_control`
-  callback built on first use).
+  callback) and the pinned stance's step loop, in C, built on first use.
 """
 from .checks import MuJoCoWarningError
 from .engine import MuJoCoContactEngine, MuJoCoEngine

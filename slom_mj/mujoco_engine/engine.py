@@ -222,7 +222,7 @@ class MuJoCoEngine:
             return got
         q_td, v_td, t_td = got
         log.times["flight3"] = t_td - t3
-        return pinned_stance(dev, log, self.pinned, q_td, v_td, t_td, H, self.natural_takeoff)
+        return pinned_stance(dev, log, self.pinned, q_td, v_td, t_td, H, self.natural_takeoff, lib)
 
     def drop(self, q, qd, landing_height: float = 0.0, trajectory: bool = False) -> StrideResult:
         """Flight from (q, q') with the leg latched at l = q[2], then landing and stance."""

@@ -1,5 +1,6 @@
-"""Flight phase 2 at MuJoCo's C speed: `phase2.c`, built once with the system's C compiler
-against the MuJoCo library the `mujoco` package ships, loaded with ctypes.
+"""Flight phase 2 and the pinned stance at MuJoCo's C speed: `phase2.c` (phase 2's control
+callback, and the stance's step loop, `pinned.stance_loop`), built once with the system's C
+compiler against the MuJoCo library the `mujoco` package ships, loaded with ctypes.
 
 `stepping()` installs the callback and switches MuJoCo's built-in timers off (nothing
 here reads `MjData.timer`) for as long as any engine in the process is inside a stride,
@@ -29,6 +30,7 @@ import mujoco
 from .model import PHASE2_HEADER
 
 MAGIC = 5107.0
+STANCE_OUT_SIZE = 20           # the numbers phase2.c's slom_pinned_stance returns (its S_N)
 U_FAILED = PHASE2_HEADER - 1   # where phase2.c records the first failing step count
 SOURCE = Path(__file__).with_name("phase2.c")
 _log = logging.getLogger(__name__)
@@ -90,6 +92,10 @@ def library():
                 lib.slom_phase2_header.restype = ctypes.c_int
                 if lib.slom_phase2_header() != PHASE2_HEADER:
                     raise RuntimeError(f"{path} has another userdata layout")
+                lib.slom_stance_out_size.restype = ctypes.c_int
+                if lib.slom_stance_out_size() != STANCE_OUT_SIZE:
+                    raise RuntimeError(f"{path} has another stance output layout")
+                lib.slom_pinned_stance.restype = None
                 _state["lib"] = lib
                 return lib
             except (OSError, RuntimeError) as exc:

@@ -77,3 +77,65 @@ void slom_phase2_control(const mjModel* m, mjData* d) {
   d->ctrl[al] = (((targets[k] - d->qpos[iq]) / dt - d->qvel[iv]) / dt - a0) / x;
   u[U_K] = k + 1;
 }
+
+/* The pinned stance (pinned.stance_loop) in C: the loop of the Python path, step by step in
+ * the same operations and order, so the two give bit-identical strides.  Each step: the
+ * forward dynamics, the ground's force on the foot (the leg's interaction force after
+ * mj_rnePostConstraint), the peak of |R_x / R_y| and the first time it exceeds mu, then one
+ * RK4 step of the stance model; until the foot lifts (R_y <= 0), the leg reaches L_to from
+ * below (not for a natural take-off), the leg leaves (0, pi), the stance outlasts t_max, or
+ * MuJoCo's state is non-finite or warns.  `out` (slom_stance_out_size() numbers): what the
+ * Python loop holds when it ends, in the order of the S_ names. */
+enum { S_CODE, S_STEPS, S_FR, S_SLIP_T, S_RX, S_RY, S_HAS_PREV, S_R_PREV, S_QB_PREV,
+       S_Q0 = S_QB_PREV + 2, S_V0 = S_Q0 + 3, S_A0 = S_V0 + 3, S_T0 = S_A0 + 3, S_N };
+enum { STANCE_LIFTED = 1, STANCE_TAKEOFF, STANCE_FELL, STANCE_TIMEOUT, STANCE_BROKEN };
+
+int slom_stance_out_size(void) { return S_N; }
+
+static int stance_broken(const mjModel* m, const mjData* d) {
+  for (int i = 0; i < m->nq; i++) if (!isfinite(d->qpos[i])) return 1;
+  for (int i = 0; i < m->nv; i++) if (!isfinite(d->qvel[i])) return 1;
+  for (int i = 0; i < mjNWARNING; i++) if (d->warning[i].number) return 1;
+  return 0;
+}
+
+void slom_pinned_stance(const mjModel* m, mjData* d, int b_leg, double mu, int natural,
+                        double t_td, double t_max, double* out) {
+  double fr = 0.0, slip_t = NAN, R_x = 0.0, R_y = 0.0;
+  int code = 0;
+  long steps = 0;
+  out[S_HAS_PREV] = 0.0;
+  if (m->nq != 3 || m->nv != 3) { out[S_CODE] = -1.0; return; }   /* not the stance model */
+  for (;;) {
+    mj_forward(m, d);
+    mj_rnePostConstraint(m, d);
+    R_x = d->cfrc_int[6 * b_leg + 3];
+    R_y = d->cfrc_int[6 * b_leg + 5];
+    if (R_y <= 0.0) { code = STANCE_LIFTED; break; }
+    double ratio = fabs(R_x) / R_y;
+    if (ratio > fr) fr = ratio;                      /* Python's max(fr, ratio) */
+    if (isnan(slip_t) && ratio > mu) slip_t = d->time;
+    out[S_HAS_PREV] = 1.0;
+    out[S_R_PREV] = R_y;
+    out[S_QB_PREV] = d->qpos[0];
+    out[S_QB_PREV + 1] = d->qpos[1];
+    for (int i = 0; i < 3; i++) {
+      out[S_Q0 + i] = d->qpos[i];
+      out[S_V0 + i] = d->qvel[i];
+      out[S_A0 + i] = d->qacc[i];
+    }
+    out[S_T0] = d->time;
+    mj_step(m, d);
+    steps++;
+    if (stance_broken(m, d)) { code = STANCE_BROKEN; break; }
+    if (!natural && out[S_Q0 + 1] < 0.0 && 0.0 <= d->qpos[1]) { code = STANCE_TAKEOFF; break; }
+    if (!(0.0 < d->qpos[0] && d->qpos[0] < M_PI)) { code = STANCE_FELL; break; }
+    if (d->time - t_td > t_max) { code = STANCE_TIMEOUT; break; }
+  }
+  out[S_CODE] = code;
+  out[S_STEPS] = (double)steps;
+  out[S_FR] = fr;
+  out[S_SLIP_T] = slip_t;
+  out[S_RX] = R_x;
+  out[S_RY] = R_y;
+}

@@ -9,16 +9,18 @@ order in the timestep (its error grows with the landing speed).  Here instead:
   P = -(J M^-1 J^T)^-1 J v-, and v+ = v- + M^-1 J^T P;
 * the stance runs on a second MuJoCo model whose generalized coordinates are those of the
   pinned hopper (theta at the foot, l, the rotor), with no constraint at all, integrated by
-  MuJoCo's RK4 at `STEP_FACTOR` times the flight timestep; the take-off (l = L_to) is found
-  inside the step by Hermite interpolation;
+  MuJoCo's RK4 at `STEP_FACTOR` times the flight timestep, its step loop in C where the
+  native library is built (`stance_loop`; the Python loop is bit-identical); the take-off
+  (l = L_to) is found inside the step by Hermite interpolation;
 * the ground's force on the foot is MuJoCo's interaction force between the leg and the world
   (`cfrc_int` after `mj_rnePostConstraint`): its ratio |R_x / R_y| is the friction the
   stance needs, and R_y <= 0 is a foot that lifts.
 """
 from __future__ import annotations
 
-from dataclasses import replace
+import ctypes
 import math
+from dataclasses import dataclass, replace
 from importlib import resources
 from pathlib import Path
 
@@ -30,12 +32,16 @@ from .. import friction
 from ..params import Params
 from ..schedule import STANCE_T_MAX
 from ..stride import State, StrideResult
+from . import native
 from .checks import MuJoCoWarningError
 from .devices import Devices
 from .log import StrideLog
 from .model import ModelError
 
 STEP_FACTOR = 2            # stance step = this x the flight timestep (RK4 is fourth order)
+# the stance's step loop in C where the native library is built; False: the Python loop
+# (bit-identical), whose every mj_step call Python sees (benchmarks/floors.py records them)
+C_STANCE = True
 
 
 def stance_model(params: Params, timestep: float) -> mujoco.MjModel:
@@ -68,6 +74,7 @@ class PinnedStance:
         self.data = mujoco.MjData(self.model)
         self.h = self.model.opt.timestep
         self.b_leg = self.model.body("leg").id
+        self.out_size = native.STANCE_OUT_SIZE
 
     def reaction(self) -> tuple[float, float]:
         """The ground's force on the foot (R_x, R_y) at the data's state (after forward)."""
@@ -95,9 +102,10 @@ def hermite(y0, y1, m0, m1, h, s):
 
 
 def land_and_stance(dev: Devices, log: StrideLog, pinned: PinnedStance, q_td, v_td, t_td: float,
-                    H: float, natural_takeoff: bool) -> StrideResult:
+                    H: float, natural_takeoff: bool, lib=None) -> StrideResult:
     """The rigid landing at (q_td, v_td, t_td), then the pinned stance to the standard
-    position (or, with natural_takeoff, to where the ground stops pushing)."""
+    position (or, with natural_takeoff, to where the ground stops pushing).  `lib`: the
+    native library, whose loop runs the stance's steps in C (`stance_loop`)."""
     p = dev.params
     log.energies["landing_before"] = dev.coords.energy(q_td, v_td)
     v_plus, P = dev.impacts.rigid(q_td, v_td, dev.impacts.foot_jacobian(q_td))
@@ -115,8 +123,6 @@ def land_and_stance(dev: Devices, log: StrideLog, pinned: PinnedStance, q_td, v_
     dB.qvel[:] = (qd[3], qd[2], w_r - qd[3])
     dB.time = t_td
     h = pinned.h
-    fr, slip_t = 0.0, math.nan
-    R_prev = qB_prev = None
     result = None
     if not natural_takeoff and dB.qpos[1] >= 0.0 and dB.qvel[1] > 0.0:
         # landed at the stop (Delta s = 0) with the leg extending: the standard position is
@@ -129,38 +135,22 @@ def land_and_stance(dev: Devices, log: StrideLog, pinned: PinnedStance, q_td, v_
                     x_foot=float(x_f), y_ground=float(H))
         res = log.done(nxt, t_td)
         return friction.judge(p, res, landing_ratio, log.friction_ratio, t_td, lambda: math.nan)
-    while True:
-        mujoco.mj_forward(mB, dB)
-        R_x, R_y = pinned.reaction()
-        if log.recording:
-            log.rec.append((dB.time, *pinned.to_main(dev.coords, x_f, z_f, dB.qpos, dB.qvel), "stance"))
-        if R_y <= 0.0:
-            if R_prev is not None:
-                w = R_prev / (R_prev - R_y)
-                stance_end = qB_prev + w * (dB.qpos[:2] - qB_prev)
-                log.facts["stance_end"] = np.array([stance_end[1] + p.L_to, stance_end[0]])
-            why = "natural take-off" if natural_takeoff else f"R_y = {R_y:.4g} N at t = {dB.time:.4f} s"
-            result = log.fail("foot_lifted", why)
-            break
-        ratio = abs(R_x) / R_y
-        fr = max(fr, ratio)
-        if math.isnan(slip_t) and ratio > p.mu:
-            slip_t = float(dB.time)
-        R_prev, qB_prev = R_y, dB.qpos[:2].copy()
-        q0, v0, a0, t0 = dB.qpos.copy(), dB.qvel.copy(), dB.qacc.copy(), dB.time
-        mujoco.mj_step(mB, dB)
-        dev.stepper.steps_taken += 1
-        if not (np.all(np.isfinite(dB.qpos)) and np.all(np.isfinite(dB.qvel))) or dB.warning.number.any():
-            raise MuJoCoWarningError(f"MuJoCo produced a non-finite state or a warning in the stance model "
-                                     f"at t={dB.time:.4f} s")
-        if not natural_takeoff and q0[1] < 0.0 <= dB.qpos[1]:     # l reaches L_to from below
-            break
-        if not 0.0 < dB.qpos[0] < math.pi:
-            result = log.fail("fell")
-            break
-        if dB.time - t_td > STANCE_T_MAX:
-            result = log.fail("stance_timeout")
-            break
+    loop = stance_loop(pinned, dev, log, t_td, natural_takeoff, p.mu, lib)
+    fr, slip_t, q0, v0, a0, t0 = loop.fr, loop.slip_t, loop.q0, loop.v0, loop.a0, loop.t0
+    if loop.end == "lifted":
+        if loop.R_prev is not None:
+            w = loop.R_prev / (loop.R_prev - loop.R_y)
+            stance_end = loop.qB_prev + w * (dB.qpos[:2] - loop.qB_prev)
+            log.facts["stance_end"] = np.array([stance_end[1] + p.L_to, stance_end[0]])
+        why = "natural take-off" if natural_takeoff else f"R_y = {loop.R_y:.4g} N at t = {dB.time:.4f} s"
+        result = log.fail("foot_lifted", why)
+    elif loop.end == "broken":
+        raise MuJoCoWarningError(f"MuJoCo produced a non-finite state or a warning in the stance model "
+                                 f"at t={dB.time:.4f} s")
+    elif loop.end == "fell":
+        result = log.fail("fell")
+    elif loop.end == "timeout":
+        result = log.fail("stance_timeout")
     if result is None:
         # the take-off inside the last step: cubic Hermite in q (with v) and in v (with a)
         q1, v1 = dB.qpos.copy(), dB.qvel.copy()
@@ -187,3 +177,81 @@ def land_and_stance(dev: Devices, log: StrideLog, pinned: PinnedStance, q_td, v_
                          t_end=float(dB.time))  # the stance's clock, not the flight model's
     result = replace(result, **log.facts)
     return friction.judge(p, result, landing_ratio, fr, t_td, lambda: slip_t)
+
+
+@dataclass
+class StanceLoop:
+    """Where the stance's step loop ended and what it held then: `end` ("takeoff": the leg
+    reached L_to inside the last step, "lifted", "fell", "timeout", "broken": a non-finite
+    state or a MuJoCo warning); the peak friction ratio `fr` and the first time `slip_t` it
+    exceeded mu; the ground's last vertical force `R_y`, and the one before it (`R_prev`,
+    with `qB_prev`, the stance's (theta, l - L_to) then; None before the first step); the
+    state (`q0`, `v0`, `a0`, `t0`) at the start of the last step."""
+
+    end: str
+    fr: float
+    slip_t: float
+    R_y: float
+    R_prev: float | None
+    qB_prev: np.ndarray | None
+    q0: np.ndarray
+    v0: np.ndarray
+    a0: np.ndarray
+    t0: float
+
+
+_ENDS = {1: "lifted", 2: "takeoff", 3: "fell", 4: "timeout", 5: "broken"}   # phase2.c's STANCE_ codes
+
+
+def stance_loop(pinned: PinnedStance, dev: Devices, log: StrideLog, t_td: float, natural: bool,
+                mu: float, lib=None) -> StanceLoop:
+    """The stance's steps from the pinned model's current state until one ends it: in C
+    (`slom_pinned_stance` of phase2.c, the same operations in the same order: bit-identical)
+    where the native library is loaded and no trajectory is recorded, else here."""
+    mB, dB = pinned.model, pinned.data
+    if lib is not None and C_STANCE and not log.recording:
+        out = np.zeros(pinned.out_size)
+        lib.slom_pinned_stance(ctypes.c_void_p(mB._address), ctypes.c_void_p(dB._address),
+                               ctypes.c_int(pinned.b_leg), ctypes.c_double(mu), ctypes.c_int(int(natural)),
+                               ctypes.c_double(t_td), ctypes.c_double(STANCE_T_MAX),
+                               out.ctypes.data_as(ctypes.POINTER(ctypes.c_double)))
+        if out[0] < 0:
+            raise MuJoCoWarningError("the stance model is not the pinned hopper's (3 coordinates)")
+        dev.stepper.steps_taken += int(out[1])
+        has_prev = out[6] != 0.0
+        return StanceLoop(_ENDS[int(out[0])], float(out[2]), float(out[3]), float(out[5]),
+                          float(out[7]) if has_prev else None, out[8:10].copy() if has_prev else None,
+                          out[10:13].copy(), out[13:16].copy(), out[16:19].copy(), float(out[19]))
+    fr, slip_t = 0.0, math.nan
+    R_prev = qB_prev = None
+    q0 = v0 = a0 = np.zeros(3)
+    t0 = math.nan
+    while True:
+        mujoco.mj_forward(mB, dB)
+        R_x, R_y = pinned.reaction()
+        if log.recording:
+            log.rec.append((dB.time, *pinned.to_main(dev.coords, *log.touchdown, dB.qpos, dB.qvel), "stance"))
+        if R_y <= 0.0:
+            end = "lifted"
+            break
+        ratio = abs(R_x) / R_y
+        fr = max(fr, ratio)
+        if math.isnan(slip_t) and ratio > mu:
+            slip_t = float(dB.time)
+        R_prev, qB_prev = R_y, dB.qpos[:2].copy()
+        q0, v0, a0, t0 = dB.qpos.copy(), dB.qvel.copy(), dB.qacc.copy(), dB.time
+        mujoco.mj_step(mB, dB)
+        dev.stepper.steps_taken += 1
+        if not (np.all(np.isfinite(dB.qpos)) and np.all(np.isfinite(dB.qvel))) or dB.warning.number.any():
+            end = "broken"
+            break
+        if not natural and q0[1] < 0.0 <= dB.qpos[1]:     # l reaches L_to from below
+            end = "takeoff"
+            break
+        if not 0.0 < dB.qpos[0] < math.pi:
+            end = "fell"
+            break
+        if dB.time - t_td > STANCE_T_MAX:
+            end = "timeout"
+            break
+    return StanceLoop(end, fr, slip_t, float(R_y), R_prev, qB_prev, q0, v0, a0, float(t0))
