@@ -86,7 +86,7 @@ void slom_phase2_control(const mjModel* m, mjData* d) {
  * below (not for a natural take-off), the leg leaves (0, pi), the stance outlasts t_max, or
  * MuJoCo's state is non-finite or warns.  `out` (slom_stance_out_size() numbers): what the
  * Python loop holds when it ends, in the order of the S_ names. */
-enum { S_CODE, S_STEPS, S_FR, S_SLIP_T, S_RX, S_RY, S_HAS_PREV, S_R_PREV, S_QB_PREV,
+enum { S_CODE, S_STEPS, S_FR, S_SLIP_T, S_RY, S_HAS_PREV, S_R_PREV, S_QB_PREV,
        S_Q0 = S_QB_PREV + 2, S_V0 = S_Q0 + 3, S_A0 = S_V0 + 3, S_T0 = S_A0 + 3, S_N };
 enum { STANCE_LIFTED = 1, STANCE_TAKEOFF, STANCE_FELL, STANCE_TIMEOUT, STANCE_BROKEN };
 
@@ -101,7 +101,7 @@ static int stance_broken(const mjModel* m, const mjData* d) {
 
 void slom_pinned_stance(const mjModel* m, mjData* d, int b_leg, double mu, int natural,
                         double t_td, double t_max, double* out) {
-  double fr = 0.0, slip_t = NAN, R_x = 0.0, R_y = 0.0;
+  double fr = 0.0, slip_t = NAN, R_y = 0.0;
   int code = 0;
   long steps = 0;
   out[S_HAS_PREV] = 0.0;
@@ -109,7 +109,7 @@ void slom_pinned_stance(const mjModel* m, mjData* d, int b_leg, double mu, int n
   for (;;) {
     mj_forward(m, d);
     mj_rnePostConstraint(m, d);
-    R_x = d->cfrc_int[6 * b_leg + 3];
+    double R_x = d->cfrc_int[6 * b_leg + 3];
     R_y = d->cfrc_int[6 * b_leg + 5];
     if (R_y <= 0.0) { code = STANCE_LIFTED; break; }
     double ratio = fabs(R_x) / R_y;
@@ -136,6 +136,5 @@ void slom_pinned_stance(const mjModel* m, mjData* d, int b_leg, double mu, int n
   out[S_STEPS] = (double)steps;
   out[S_FR] = fr;
   out[S_SLIP_T] = slip_t;
-  out[S_RX] = R_x;
   out[S_RY] = R_y;
 }

@@ -74,7 +74,6 @@ class PinnedStance:
         self.data = mujoco.MjData(self.model)
         self.h = self.model.opt.timestep
         self.b_leg = self.model.body("leg").id
-        self.out_size = native.STANCE_OUT_SIZE
 
     def reaction(self) -> tuple[float, float]:
         """The ground's force on the foot (R_x, R_y) at the data's state (after forward)."""
@@ -201,6 +200,9 @@ class StanceLoop:
 
 
 _ENDS = {1: "lifted", 2: "takeoff", 3: "fell", 4: "timeout", 5: "broken"}   # phase2.c's STANCE_ codes
+# where slom_pinned_stance's `out` holds each number (phase2.c's S_ names)
+(S_CODE, S_STEPS, S_FR, S_SLIP_T, S_RY, S_HAS_PREV, S_R_PREV, S_QB_PREV, S_Q0, S_V0, S_A0,
+ S_T0) = (0, 1, 2, 3, 4, 5, 6, 7, 9, 12, 15, 18)
 
 
 def stance_loop(pinned: PinnedStance, dev: Devices, log: StrideLog, t_td: float, natural: bool,
@@ -210,18 +212,20 @@ def stance_loop(pinned: PinnedStance, dev: Devices, log: StrideLog, t_td: float,
     where the native library is loaded and no trajectory is recorded, else here."""
     mB, dB = pinned.model, pinned.data
     if lib is not None and C_STANCE and not log.recording:
-        out = np.zeros(pinned.out_size)
+        out = np.zeros(native.STANCE_OUT_SIZE)
         lib.slom_pinned_stance(ctypes.c_void_p(mB._address), ctypes.c_void_p(dB._address),
                                ctypes.c_int(pinned.b_leg), ctypes.c_double(mu), ctypes.c_int(int(natural)),
                                ctypes.c_double(t_td), ctypes.c_double(STANCE_T_MAX),
                                out.ctypes.data_as(ctypes.POINTER(ctypes.c_double)))
-        if out[0] < 0:
+        if out[S_CODE] < 0:
             raise MuJoCoWarningError("the stance model is not the pinned hopper's (3 coordinates)")
-        dev.stepper.steps_taken += int(out[1])
-        has_prev = out[6] != 0.0
-        return StanceLoop(_ENDS[int(out[0])], float(out[2]), float(out[3]), float(out[5]),
-                          float(out[7]) if has_prev else None, out[8:10].copy() if has_prev else None,
-                          out[10:13].copy(), out[13:16].copy(), out[16:19].copy(), float(out[19]))
+        dev.stepper.steps_taken += int(out[S_STEPS])
+        has_prev = out[S_HAS_PREV] != 0.0
+        return StanceLoop(_ENDS[int(out[S_CODE])], float(out[S_FR]), float(out[S_SLIP_T]), float(out[S_RY]),
+                          float(out[S_R_PREV]) if has_prev else None,
+                          out[S_QB_PREV:S_QB_PREV + 2].copy() if has_prev else None,
+                          out[S_Q0:S_Q0 + 3].copy(), out[S_V0:S_V0 + 3].copy(), out[S_A0:S_A0 + 3].copy(),
+                          float(out[S_T0]))
     fr, slip_t = 0.0, math.nan
     R_prev = qB_prev = None
     q0 = v0 = a0 = np.zeros(3)
