@@ -78,21 +78,30 @@ def torque_shape(profile: str, s: float) -> float:
     raise InputError(f"unknown torque profile {profile!r}")
 
 
-def torque_shape_integral(profile: str, s: float) -> float:
-    """Integral of torque_shape from 0 to s (in units of s)."""
-    s = min(max(s, 0.0), 1.0)
+def torque_shape_integral(profile: str, s):
+    """Integral of torque_shape from 0 to s (in units of s); s a float or an array (the same
+    arithmetic, element by element)."""
+    if isinstance(s, np.ndarray):
+        s = np.clip(s, 0.0, 1.0)
+        if profile == "square":
+            return np.where(s < 0.5, s, 1.0 - s)
+        if profile == "triangle":
+            return np.where(s < 0.25, 2.0 * s * s,
+                            np.where(s < 0.75, 2.0 * s - 2.0 * s * s - 0.25, 2.0 * s * s - 4.0 * s + 2.0))
+    else:
+        s = min(max(s, 0.0), 1.0)
+        if profile == "square":
+            return s if s < 0.5 else 1.0 - s
+        if profile == "triangle":
+            if s < 0.25:
+                return 2.0 * s * s
+            if s < 0.75:
+                return 2.0 * s - 2.0 * s * s - 0.25
+            return 2.0 * s * s - 4.0 * s + 2.0
     if profile == "step":
         return s
     if profile == "quadratic":
-        return 2.0 * s * s - 4.0 * s ** 3 / 3.0
-    if profile == "square":
-        return s if s < 0.5 else 1.0 - s
-    if profile == "triangle":
-        if s < 0.25:
-            return 2.0 * s * s
-        if s < 0.75:
-            return 2.0 * s - 2.0 * s * s - 0.25
-        return 2.0 * s * s - 4.0 * s + 2.0
+        return 2.0 * s * s - 4.0 * (s * s * s) / 3.0
     raise InputError(f"unknown torque profile {profile!r}")
 
 
@@ -101,8 +110,8 @@ def torque_breakpoints(profile: str) -> tuple[float, ...]:
     return {"square": (0.5,), "triangle": (0.25, 0.75)}.get(profile, ())
 
 
-def rotor_speed(p: Params, w_r0: float, tau: float, T2: float, t: float) -> float:
-    """Absolute rotor speed during phase 2 from I_r w_r' = -tau (4.2)."""
+def rotor_speed(p: Params, w_r0: float, tau: float, T2: float, t):
+    """Absolute rotor speed during phase 2 from I_r w_r' = -tau (4.2); t a float or an array."""
     return w_r0 - tau * T2 * torque_shape_integral(p.torque_profile, t / T2) / p.I_r
 
 
@@ -110,4 +119,4 @@ def rotor_speed_peak(p: Params, w_r0: float, tau: float, T2: float) -> float:
     """Largest |w_r| (absolute, rad/s) over phase 2, sampled at 101 points."""
     if tau == 0.0:
         return abs(w_r0)     # every sample is w_r0 - 0
-    return max(abs(rotor_speed(p, w_r0, tau, T2, k * T2 / 100.0)) for k in range(101))
+    return float(np.max(np.abs(rotor_speed(p, w_r0, tau, T2, np.arange(101) * T2 / 100.0))))

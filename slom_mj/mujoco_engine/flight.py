@@ -114,9 +114,9 @@ def phase2(dev: Devices, log: StrideLog, p: Params, y_ground: float, ds: float, 
     times = d.time + dt * np.arange(n2)
     targets = quintic(p.L_to, ds, T2, times + dt - t2)[0] - p.L_to
     if tau != 0.0:
-        integral = np.vectorize(lambda s: torque_shape_integral(p.torque_profile, s))
-        torques = tau * (integral((times + 0.5 * dt - t2) / T2)
-                         - integral((times - 0.5 * dt - t2) / T2)) * T2 / dt
+        prof = p.torque_profile
+        torques = tau * (torque_shape_integral(prof, (times + 0.5 * dt - t2) / T2)
+                         - torque_shape_integral(prof, (times - 0.5 * dt - t2) / T2)) * T2 / dt
     else:
         torques = np.zeros(n2)
     return tracked(dev, log, targets, torques, y_ground - 1e-6, 2, lib, "flight2")

@@ -82,7 +82,7 @@ void slom_phase2_control(const mjModel* m, mjData* d) {
  * the same operations and order, so the two give bit-identical strides.  Each step: the
  * forward dynamics, the ground's force on the foot (the leg's interaction force after
  * mj_rnePostConstraint), the peak of |R_x / R_y| and the first time it exceeds mu, then one
- * RK4 step of the stance model; until the foot lifts (R_y <= 0), the leg reaches L_to from
+ * RK4 step of the stance model (mj_step less its repeated forward); until the foot lifts (R_y <= 0), the leg reaches L_to from
  * below (not for a natural take-off), the leg leaves (0, pi), the stance outlasts t_max, or
  * MuJoCo's state is non-finite or warns.  `out` (slom_stance_out_size() numbers): what the
  * Python loop holds when it ends, in the order of the S_ names. */
@@ -125,7 +125,17 @@ void slom_pinned_stance(const mjModel* m, mjData* d, int b_leg, double mu, int n
       out[S_A0 + i] = d->qacc[i];
     }
     out[S_T0] = d->time;
-    mj_step(m, d);
+    /* mj_step(m, d) without its first mj_forward, which would repeat the one above (the
+     * stance model has no constraint and its forward dynamics depend on the state alone):
+     * mj_step's checks, then its RK4 integrator.  A check that resets the data (a bad
+     * position or velocity) makes mj_step's forward see the reset state: redo it then. */
+    int bad = d->warning[mjWARN_BADQPOS].number + d->warning[mjWARN_BADQVEL].number;
+    mj_checkPos(m, d);
+    mj_checkVel(m, d);
+    if (d->warning[mjWARN_BADQPOS].number + d->warning[mjWARN_BADQVEL].number != bad) mj_forward(m, d);
+    mj_checkAcc(m, d);
+    if (m->opt.integrator == mjINT_RK4) mj_RungeKutta(m, d, 4);
+    else mj_step(m, d);       /* not the stance model's integrator: the whole step, as before */
     steps++;
     if (stance_broken(m, d)) { code = STANCE_BROKEN; break; }
     if (!natural && out[S_Q0 + 1] < 0.0 && 0.0 <= d->qpos[1]) { code = STANCE_TAKEOFF; break; }

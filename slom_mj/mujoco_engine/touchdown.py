@@ -11,10 +11,15 @@ from .. import lagrangian as lg
 from ..schedule import FLIGHT_T_MAX
 from .devices import Devices
 
+GRID = np.linspace(0.0, FLIGHT_T_MAX, 2001)   # the times scanned for the first crossing
+BLOCK = 64                                     # grid intervals scanned at a time
+
 
 def predict_touchdown(dev: Devices, H: float) -> float:
     """Time from now until the foot reaches height H with the leg latched: the system
-    CG is ballistic and the rigid hopper turns at constant rate (flight is passive)."""
+    CG is ballistic and the rigid hopper turns at constant rate (flight is passive).  The
+    first crossing is bracketed on GRID and located by Brent's method; GRID is scanned a
+    block at a time from t = 0, so a near touchdown costs one short block."""
     p, d = dev.params, dev.data
     a = dev.stepper.held_accel()
     q, qd, _ = dev.coords.from_mujoco(d.qpos, d.qvel + 0.5 * dev.stepper.dt * a)
@@ -30,10 +35,10 @@ def predict_touchdown(dev: Devices, H: float) -> float:
 
     if z(0.0) <= 0:
         return 0.0
-    ts = np.linspace(0.0, FLIGHT_T_MAX, 2001)
-    zs = z(ts)
-    below = np.flatnonzero(zs <= 0)
-    if below.size == 0:
-        return math.inf
-    k = below[0]
-    return brentq(z, ts[k - 1], ts[k], xtol=1e-12)
+    for start in range(0, len(GRID) - 1, BLOCK):
+        block = GRID[start:start + BLOCK + 1]
+        below = np.flatnonzero(z(block) <= 0)
+        if below.size:
+            k = start + below[0]
+            return brentq(z, GRID[k - 1], GRID[k], xtol=1e-12)
+    return math.inf

@@ -64,7 +64,7 @@ def _torque_shape_integral(profile, s):
     if profile == 0:
         return s
     if profile == 1:
-        return 2.0 * s * s - 4.0 * s ** 3 / 3.0
+        return 2.0 * s * s - 4.0 * (s * s * s) / 3.0
     if profile == 2:
         return s if s < 0.5 else 1.0 - s
     if s < 0.25:

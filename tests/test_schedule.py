@@ -1,0 +1,105 @@
+"""The stride schedule's closed forms (schedule.py) and the MuJoCo engine's touchdown
+prediction (mujoco_engine/touchdown.py), each against what it must equal."""
+import math
+
+import numpy as np
+import pytest
+from scipy.integrate import quad
+
+from slom_mj import lagrangian as lg
+from slom_mj.mujoco_engine import MuJoCoEngine
+from slom_mj.mujoco_engine.touchdown import predict_touchdown
+from slom_mj.params import Params
+from slom_mj.schedule import rotor_speed, rotor_speed_peak, torque_breakpoints, torque_shape, torque_shape_integral
+
+PROFILES = ("step", "quadratic", "square", "triangle")
+
+
+@pytest.mark.parametrize("profile", PROFILES)
+def test_torque_shape_integral_is_the_integral_of_the_shape(profile):
+    """The closed form against quadrature of torque_shape, split at the profile's kinks
+    (quad's own error estimate is below 1e-13 on these pieces)."""
+    for s in np.linspace(0.0, 1.0, 41):
+        cuts = [0.0] + [b for b in torque_breakpoints(profile) if b < s] + [s]
+        num = sum(quad(lambda x: torque_shape(profile, x), a, b, epsabs=1e-14)[0] for a, b in zip(cuts, cuts[1:]))
+        assert torque_shape_integral(profile, float(s)) == pytest.approx(num, abs=1e-13)
+    # the impulse over the whole phase, as the README gives it: the mean of each profile
+    mean = {"step": 1.0, "quadratic": 2.0 / 3.0, "square": 0.0, "triangle": 0.0}[profile]
+    assert torque_shape_integral(profile, 1.0) == pytest.approx(mean, abs=1e-15)
+
+
+@pytest.mark.parametrize("profile", PROFILES)
+def test_torque_shape_integral_of_an_array_is_the_scalar_one_bit_for_bit(profile):
+    """The MuJoCo engine's phase 2 takes each step's torque impulse from the array form;
+    it must be the scalar form's arithmetic, element by element (outside [0, 1], at the
+    kinks and just beside them too)."""
+    rng = np.random.default_rng(3)
+    s = np.r_[rng.uniform(-0.5, 1.5, 20000), 0.0, -0.0, 0.25, 0.5, 0.75, 1.0,
+              np.nextafter(0.25, 0.0), np.nextafter(0.5, 0.0), np.nextafter(0.75, 1.0)]
+    got = torque_shape_integral(profile, s)
+    want = np.array([torque_shape_integral(profile, float(v)) for v in s])
+    assert np.array_equal(got, want)
+
+
+@pytest.mark.parametrize("profile", PROFILES)
+def test_rotor_speed_peak_is_the_largest_of_its_samples(profile):
+    """The peak over phase 2's 101 samples, each from I_r w_r' = -tau (4.2) one at a time."""
+    p = Params(torque_profile=profile)
+    rng = np.random.default_rng(4)
+    for _ in range(50):
+        w, tau, T2 = rng.uniform(-60, 60), rng.uniform(-2, 2), rng.uniform(0.05, 0.4)
+        samples = [abs(rotor_speed(p, w, tau, T2, k * T2 / 100.0)) for k in range(101)]
+        assert rotor_speed_peak(p, w, tau, T2) == max(samples)
+    assert rotor_speed_peak(p, 12.5, 0.0, 0.26) == 12.5
+
+
+def _flight_state(engine, rng):
+    """A random flight state with the leg held (q, q', w_r), written into the engine."""
+    p = engine.params
+    q = np.array([0.0, rng.uniform(0.3, 2.5), rng.uniform(0.55, 0.95), rng.uniform(0.7, 2.4)])
+    qd = np.array([rng.uniform(-2, 2), rng.uniform(-5, 5), 0.0, rng.uniform(-6, 6)])
+    qpos, qvel = engine.to_mujoco(q, qd, rng.uniform(-30, 30))
+    engine.dev.world.flags(contact=False, limit=False)
+    engine.dev.world.latch(None)
+    engine.data.qpos[:], engine.data.qvel[:] = qpos, qvel
+    a = engine.dev.stepper.held_accel()
+    engine.data.qvel[:] = qvel - 0.5 * engine.dev.stepper.dt * a     # stored as the half-step velocity
+    q, qd, _ = engine.from_mujoco(engine.data.qpos, qvel)
+    return p, q, qd
+
+
+def test_predicted_touchdown_is_the_first_crossing_of_the_passive_flight():
+    """The foot of the rigid hopper in passive flight: its CG falls ballistically and it
+    turns at a constant rate.  The predicted time must be where that foot first reaches H,
+    near (inside the first scanned block) and far (beyond it, up to seconds away): z is 0
+    there to 1e-9 m and positive on a grid 100 times finer than the scan's before it."""
+    engine = MuJoCoEngine()
+    rng = np.random.default_rng(5)
+    near = far = 0
+    for _ in range(150):
+        p, q, qd = _flight_state(engine, rng)
+        H = rng.uniform(-0.3, 0.3)
+        t = predict_touchdown(engine.dev, H)
+        xc, yc = lg.system_cg(p, q)
+        vyc = (lg.mass_matrix(p, q) @ qd)[1] / p.M
+        fx, fz = lg.foot_position(p, q)
+
+        def z(t):
+            return yc + vyc * t - 0.5 * p.g * t * t + np.sin(qd[3] * t) * (fx - xc) + np.cos(qd[3] * t) * (fz - yc) - H
+
+        if z(0.0) <= 0:
+            assert t == 0.0
+            continue
+        assert math.isfinite(t) and abs(z(t)) < 1e-9
+        before = np.linspace(0.0, t - 1e-9, max(2, int(t / 5e-5)))
+        assert np.all(z(before) > -1e-12)
+        near += t < 0.32
+        far += t >= 0.32
+    assert near > 10 and far > 10
+
+
+def test_a_foot_that_never_comes_down_has_no_touchdown():
+    """A landing ground far below: no crossing within the longest flight integrated."""
+    engine = MuJoCoEngine()
+    _flight_state(engine, np.random.default_rng(6))
+    assert predict_touchdown(engine.dev, -1e4) == math.inf
