@@ -39,7 +39,8 @@ def basins(mus, controllers, disturbances, engines, resolution, workers, out, op
     from slom_mj.basin.executors import executing, warm_designs
     from slom_mj.basin.runs import SweepSettings
     from slom_mj.basin.search import COARSE_FACTOR, STOP_AFTER, search
-    from slom_mj.basin.store import Progress, Store
+    from slom_mj.basin.store import Store
+    from slom_mj.progress import Progress
     rows = []
     for mu in mus:
         params = () if math.isinf(mu) else (("mu", float(mu)),)

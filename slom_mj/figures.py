@@ -27,6 +27,7 @@ import numpy as np
 from . import lagrangian as lg
 from .cli import Parser, check_output_folder, entry, negative_values, user_errors
 from .outputs import save_figure
+from .progress import Progress
 
 ENGINES = ("reference", "mujoco")
 STATE_AXES = (r"$\theta$ (rad)", r"$\dot{l}$ (m/s)", r"$\dot{\theta}$ (rad/s)")
@@ -214,10 +215,17 @@ def main(argv=None) -> int:
     args = ap.parse_args(negative_values(argv))
     with user_errors(ap.prog):
         check_output_folder(args.out, "--out")
-        for name in args.only or FIGURES:
-            path = os.path.join(args.out, f"{name}.png")
-            FIGURES[name](path)
-            print(f"wrote {path}")
+        names = list(dict.fromkeys(args.only or FIGURES))
+        progress = Progress(True, "figures", "figure", len(names))
+        progress.start()
+        try:
+            for name in names:
+                path = os.path.join(args.out, f"{name}.png")
+                FIGURES[name](path)
+                print(f"wrote {path}")
+                progress.tick()
+        finally:
+            progress.close()
     return 0
 
 

@@ -71,6 +71,8 @@ def test_figures_write_pngs(tmp_path):
     assert r.returncode == 0, r.stderr
     for name in ("fixed_point_sequence", "in_place_energy"):
         assert (tmp_path / f"{name}.png").read_bytes()[:4] == b"\x89PNG"
+    # one progress bar for the stage, on standard error, that ends at 2 of 2 figures
+    assert "figures:" in r.stderr and "2/2" in r.stderr, r.stderr
     bad = subprocess.run([sys.executable, "-m", "slom_mj.figures", "--out", __file__ + "/figs"],
                          capture_output=True, text=True)
     assert bad.returncode != 0 and "cannot make the folder" in bad.stderr

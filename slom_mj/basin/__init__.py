@@ -12,7 +12,8 @@ from .executors import DaskExecutor, Executor, PoolExecutor, SerialExecutor
 from .maps import basin_map, map_dataset, write_map_png
 from .runs import RunSpec, SettingsError, SweepSettings, run_one
 from .search import search
-from .store import Progress, Store, read_runs
+from ..progress import Progress
+from .store import Store, read_runs
 from ..tables import to_dataframe
 
 __all__ = ["DaskExecutor", "Executor", "PoolExecutor", "Progress", "RunSpec", "SerialExecutor", "SettingsError", "Store",

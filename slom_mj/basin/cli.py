@@ -32,7 +32,8 @@ from .executors import executing, warm_designs
 from .map_cli import MAP_OUT_DEFAULT, MAP_STATE_DEFAULT, check_map_prefix, parse_map_args, run_map, write_tables
 from .runs import CRITERIA, DESIGNS, SweepSettings
 from .search import COARSE_FACTOR, STOP_AFTER, explain, search
-from .store import Progress, Store
+from .store import Store
+from ..progress import Progress
 
 PROG = "python -m slom_mj.basin"
 FLAGS = {"path": "--out", "address": "--scheduler"}   # library arguments -> this tool's options

@@ -6,7 +6,8 @@ import numpy as np
 from ..outputs import save_figure
 from .executors import Executor
 from .runs import SweepSettings, run_one, verdict
-from .store import Progress, Store
+from .store import Store
+from ..progress import Progress
 
 MAP_STATES = ("theta", "ldot", "thetadot")
 MAX_CELLS = 100_000    # runs one map may ask for (its grid and records are held in memory)

@@ -24,7 +24,8 @@ import math
 
 from .executors import Executor, SerialExecutor
 from .runs import SweepSettings, run_one, verdict
-from .store import Progress, Store
+from .store import Store
+from ..progress import Progress
 from ..terrain import Terrain
 from ..tolerances import at_up_step_limit
 

@@ -6,7 +6,7 @@ from __future__ import annotations
 import json
 import os
 import sys
-from typing import Any, BinaryIO
+from typing import BinaryIO
 
 from .. import __version__
 from ..errors import ArgumentError, InputError
@@ -216,25 +216,3 @@ def read_runs(path: str) -> list[dict]:
     return out
 
 
-class Progress:
-    """Runs done and the rate, by tqdm (tqdm.auto: a widget in notebooks).  On a terminal it
-    updates often; in a log (CI, a file) every 15 s, so the log stays short."""
-
-    def __init__(self, enabled: bool, what: str = "runs"):
-        self.enabled, self.what = enabled, what
-        self.bar: Any = None
-
-    def tick(self, pending: int) -> None:
-        if not self.enabled:
-            return
-        if self.bar is None:   # made at the first finished run: an early error stays one line
-            from tqdm.auto import tqdm
-            tty = sys.stderr.isatty()
-            self.bar = tqdm(total=None, unit="run", desc=self.what, file=sys.stderr,
-                            mininterval=0.2 if tty else 15.0, ascii=not tty)
-        self.bar.update(1)
-
-    def close(self) -> None:
-        if self.bar is not None:
-            self.bar.close()
-            self.bar = None

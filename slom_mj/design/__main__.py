@@ -21,7 +21,7 @@ import time
 
 from .. import __version__, thesis
 from ..basin.executors import SerialExecutor, executing
-from ..basin.store import Progress
+from ..progress import Progress
 from ..cli import (CLIError, Parser, add_list_controllers, add_params, add_workers, check_output_file,
                    controller_help, entry, interrupted, negative_values, not_with, params_from, user_errors, workers_from)
 from ..engines import ENGINE_CHOICES

@@ -16,7 +16,8 @@ import numpy as np
 from scipy import optimize
 
 from ..basin.executors import Executor
-from ..basin.store import Progress, Store
+from ..basin.store import Store
+from ..progress import Progress
 from ..errors import ArgumentError
 from ..params import ParameterError, Params, check_params, field_names
 from ..terrain import DISTURBANCES

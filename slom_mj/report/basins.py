@@ -34,7 +34,8 @@ def basins(engines, controllers, resolution: float, workers: int, out: str, prog
     from ..basin.executors import executing, warm_designs
     from ..basin.runs import SweepSettings
     from ..basin.search import COARSE_FACTOR, STOP_AFTER, explain, search
-    from ..basin.store import Progress, Store
+    from ..basin.store import Store
+    from ..progress import Progress
     from ..terrain import DISTURBANCES
     rows = {}
     criteria = ("converge", "no-saturation")

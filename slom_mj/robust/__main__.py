@@ -22,7 +22,8 @@ import numpy as np
 
 from ..basin.executors import executing, warm_designs
 from ..basin.runs import CRITERIA, SweepSettings, run_one
-from ..basin.store import Progress, Store
+from ..basin.store import Store
+from ..progress import Progress
 from ..cli import (CLIError, Parser, add_list_controllers, add_params, add_workers, check_distinct,
                    check_output_file, controller_help, entry, interrupted, negative_values, not_with, params_from,
                    user_errors, workers_from)

@@ -1,0 +1,35 @@
+"""A progress bar for the tools' long stages (tqdm)."""
+from __future__ import annotations
+
+import sys
+from typing import Any
+
+
+class Progress:
+    """Units done (runs, figures, ...) and the rate, by tqdm (tqdm.auto: a widget in
+    notebooks), on standard error; with `total`, the share done.  On a terminal it updates
+    often; in a log (CI, a file) every 15 s, so the log stays short.  The bar appears at
+    `start()` or at the first unit done (so an early error stays one line)."""
+
+    def __init__(self, enabled: bool, what: str = "runs", unit: str = "run", total: int | None = None):
+        self.enabled, self.what, self.unit, self.total = enabled, what, unit, total
+        self.bar: Any = None
+
+    def start(self) -> None:
+        if self.enabled and self.bar is None:
+            from tqdm.auto import tqdm
+            tty = sys.stderr.isatty()
+            self.bar = tqdm(total=self.total, unit=self.unit, desc=self.what, file=sys.stderr,
+                            mininterval=0.2 if tty else 15.0, ascii=not tty)
+
+    def tick(self, pending: int = 0) -> None:
+        """One unit done (`pending`: how many are still in flight; not shown)."""
+        if not self.enabled:
+            return
+        self.start()
+        self.bar.update(1)
+
+    def close(self) -> None:
+        if self.bar is not None:
+            self.bar.close()
+            self.bar = None
