@@ -79,30 +79,20 @@ def torque_shape(profile: str, s: float) -> float:
 
 
 def torque_shape_integral(profile: str, s):
-    """Integral of torque_shape from 0 to s (in units of s); s a float or an array (the same
-    arithmetic, element by element)."""
-    if isinstance(s, np.ndarray):
-        s = np.clip(s, 0.0, 1.0)
-        if profile == "square":
-            return np.where(s < 0.5, s, 1.0 - s)
-        if profile == "triangle":
-            return np.where(s < 0.25, 2.0 * s * s,
-                            np.where(s < 0.75, 2.0 * s - 2.0 * s * s - 0.25, 2.0 * s * s - 4.0 * s + 2.0))
-    else:
-        s = min(max(s, 0.0), 1.0)
-        if profile == "square":
-            return s if s < 0.5 else 1.0 - s
-        if profile == "triangle":
-            if s < 0.25:
-                return 2.0 * s * s
-            if s < 0.75:
-                return 2.0 * s - 2.0 * s * s - 0.25
-            return 2.0 * s * s - 4.0 * s + 2.0
+    """Integral of torque_shape from 0 to s (in units of s); s a float or an array, one
+    arithmetic for both (element by element)."""
+    x = np.clip(np.asarray(s, dtype=float), 0.0, 1.0)
     if profile == "step":
-        return s
-    if profile == "quadratic":
-        return 2.0 * s * s - 4.0 * (s * s * s) / 3.0
-    raise InputError(f"unknown torque profile {profile!r}")
+        out = x
+    elif profile == "quadratic":
+        out = 2.0 * x * x - 4.0 * (x * x * x) / 3.0
+    elif profile == "square":
+        out = np.where(x < 0.5, x, 1.0 - x)
+    elif profile == "triangle":
+        out = np.where(x < 0.25, 2.0 * x * x, np.where(x < 0.75, 2.0 * x - 2.0 * x * x - 0.25, 2.0 * x * x - 4.0 * x + 2.0))
+    else:
+        raise InputError(f"unknown torque profile {profile!r}")
+    return out if isinstance(s, np.ndarray) else float(out)
 
 
 def torque_breakpoints(profile: str) -> tuple[float, ...]:

@@ -128,3 +128,31 @@ def test_native_stance_is_bit_identical_to_python(python_phase2):
     assert fast == slow           # exact equality of every float
     ends = {o.split("'")[1] for o in fast}
     assert {"ok", "slipped", "foot_lifted", "fell"} <= ends, ends
+
+
+def test_native_touchdown_prediction_is_bit_identical_to_python():
+    """phase2.c's slom_predict_touchdown against touchdown.py's Python path, from random
+    flight states: the same time to the bit (0, finite and never), and the same qacc left
+    behind (the next tracked step's velocity correction reads it)."""
+    from slom_mj.mujoco_engine.touchdown import predict_touchdown
+    lib = native.library()
+    assert lib is not None, "the callback library did not build"
+    e = MuJoCoEngine()
+    rng = np.random.default_rng(7)
+    seen = {"zero": 0, "finite": 0, "never": 0}
+    for _ in range(400):
+        q = np.array([0.0, rng.uniform(0.2, 3.0), rng.uniform(0.5, 1.0), rng.uniform(0.6, 2.5)])
+        qd = np.array([rng.uniform(-2, 2), rng.uniform(-6, 6), rng.uniform(-1, 1), rng.uniform(-8, 8)])
+        qpos, qvel = e.to_mujoco(q, qd, rng.uniform(-30, 30))
+        H = float(rng.choice([rng.uniform(-0.3, 0.3), -1e4]))
+        e.dev.world.flags(contact=False, limit=False)
+        got = []
+        for use in (None, lib):
+            e.data.qpos[:], e.data.qvel[:] = qpos, qvel
+            with native.stepping():
+                t = predict_touchdown(e.dev, H, use)
+            got.append((repr(t), e.data.qacc.tobytes()))
+        assert got[0] == got[1]
+        t = float(got[0][0])
+        seen["zero" if t == 0 else "never" if t == float("inf") else "finite"] += 1
+    assert min(seen.values()) >= 10, seen

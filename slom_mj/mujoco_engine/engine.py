@@ -216,7 +216,7 @@ class MuJoCoEngine:
         """Flight phase 3 with the leg at s_target = l - L_to, the landing and the stance."""
         dev = self.dev
         if self.pinned is None:
-            return land_and_stance(dev, log, -s_target, H, t3, self.natural_takeoff)
+            return land_and_stance(dev, log, -s_target, H, t3, self.natural_takeoff, lib)
         got = flight.phase3(dev, log, s_target, H, t3, lib)
         if isinstance(got, StrideResult):
             return got

@@ -145,7 +145,7 @@ def phase3(dev: Devices, log: StrideLog, s_target: float, H: float, t3: float, l
     """Flight phase 3 with the leg held at s_target, to the touchdown on a step boundary.
     Returns (qpos, true velocity, time) at touchdown, or a failure."""
     d, dt = dev.data, dev.stepper.dt
-    t_pred = predict_touchdown(dev, H)
+    t_pred = predict_touchdown(dev, H, lib)
     if not math.isfinite(t_pred):
         return log.fail("no_landing")
     n = max(0, int(t_pred / dt) - 2)
@@ -155,7 +155,7 @@ def phase3(dev: Devices, log: StrideLog, s_target: float, H: float, t3: float, l
     while True:
         if d.time - t3 > FLIGHT_T_MAX:
             return log.fail("no_landing")
-        t_pred = predict_touchdown(dev, H)
+        t_pred = predict_touchdown(dev, H, lib)
         if not math.isfinite(t_pred):
             return log.fail("no_landing")
         if t_pred <= dt * (1 + 1e-9):
@@ -169,7 +169,7 @@ def phase3(dev: Devices, log: StrideLog, s_target: float, H: float, t3: float, l
         failed = check(dev, log, NO_FLOOR, 3)
         if failed is not None:
             return failed
-        t_pred = predict_touchdown(dev, H)
+        t_pred = predict_touchdown(dev, H, lib)
         if not (math.isfinite(t_pred) and t_pred > 1e-12 * dt):
             break
     a = dev.stepper.held_accel()

@@ -30,11 +30,11 @@ STANCE_CHUNK = 16          # stance steps per call between event checks
 LIFT_TOL = 1e-4            # m: a foot this far above its touchdown height has lifted
 
 
-def _flight3(dev: Devices, log: StrideLog, H: float, t3: float):
+def _flight3(dev: Devices, log: StrideLog, H: float, t3: float, lib):
     """Step to the first step end with the foot at or below H.  Returns (z0, q0, t0) of
     the step before the crossing, or a failure."""
     d = dev.data
-    t_pred = predict_touchdown(dev, H)
+    t_pred = predict_touchdown(dev, H, lib)
     if not math.isfinite(t_pred):
         return log.fail("no_landing")
     log.steps(max(0, int(t_pred / dev.stepper.dt) - 3), "flight3")
@@ -52,13 +52,14 @@ def _flight3(dev: Devices, log: StrideLog, H: float, t3: float):
 
 
 def land_and_stance(dev: Devices, log: StrideLog, ds: float, H: float, t3: float,
-                    natural_takeoff: bool) -> StrideResult:
+                    natural_takeoff: bool, lib=None) -> StrideResult:
     """Flight phase 3 with the leg latched at L_to - ds, then the landing and the stance on
     MuJoCo's foot contact, to the standard position (or, with natural_takeoff, to where the
-    ground stops pushing).  The foot may slide: its travel is the stride's `slip`."""
+    ground stops pushing).  The foot may slide: its travel is the stride's `slip`.  `lib`:
+    the native library, which predicts the touchdown in C."""
     p, d, dt = dev.params, dev.data, dev.stepper.dt
     dev.world.latch(-ds)
-    crossing = _flight3(dev, log, H, t3)
+    crossing = _flight3(dev, log, H, t3, lib)
     if isinstance(crossing, StrideResult):
         return crossing
     z0, q0, t0 = crossing

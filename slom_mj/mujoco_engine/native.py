@@ -1,6 +1,7 @@
-"""Flight phase 2 and the pinned stance at MuJoCo's C speed: `phase2.c` (phase 2's control
-callback, and the stance's step loop, `pinned.stance_loop`), built once with the system's C
-compiler against the MuJoCo library the `mujoco` package ships, loaded with ctypes.
+"""Flight phase 2, the touchdown prediction and the pinned stance at MuJoCo's C speed:
+`phase2.c` (phase 2's control callback, `touchdown.predict_touchdown`, and the stance's step
+loop, `pinned.stance_loop`), built once with the system's C compiler against the MuJoCo
+library the `mujoco` package ships, loaded with ctypes.
 
 `stepping()` installs the callback and switches MuJoCo's built-in timers off (nothing
 here reads `MjData.timer`) for as long as any engine in the process is inside a stride,
@@ -31,6 +32,7 @@ from .model import PHASE2_HEADER
 
 MAGIC = 5107.0
 STANCE_OUT_SIZE = 19           # the numbers phase2.c's slom_pinned_stance returns (its S_N)
+TOUCHDOWN_SIZE = 13            # the numbers phase2.c's slom_predict_touchdown reads (its T_N)
 U_FAILED = PHASE2_HEADER - 1   # where phase2.c records the first failing step count
 SOURCE = Path(__file__).with_name("phase2.c")
 _log = logging.getLogger(__name__)
@@ -96,6 +98,12 @@ def library():
                 if lib.slom_stance_out_size() != STANCE_OUT_SIZE:
                     raise RuntimeError(f"{path} has another stance output layout")
                 lib.slom_pinned_stance.restype = None
+                lib.slom_touchdown_size.restype = ctypes.c_int
+                if lib.slom_touchdown_size() != TOUCHDOWN_SIZE:
+                    raise RuntimeError(f"{path} has another touchdown input layout")
+                lib.slom_predict_touchdown.restype = ctypes.c_double
+                lib.slom_predict_touchdown.argtypes = [ctypes.c_void_p, ctypes.c_void_p,
+                                                       ctypes.POINTER(ctypes.c_double)]
                 _state["lib"] = lib
                 return lib
             except (OSError, RuntimeError) as exc:

@@ -17,6 +17,7 @@
  * at], then the n leg targets,
  * then the n wheel torques.  qpos is (x, z, pitch, rotor, l - L_to) (model.Coordinates).
  * Build: cc -O2 -ffp-contract=off -shared -fPIC (see native.py). */
+#include <float.h>
 #include <math.h>
 #include <mujoco/mujoco.h>
 
@@ -82,9 +83,9 @@ void slom_phase2_control(const mjModel* m, mjData* d) {
  * the same operations and order, so the two give bit-identical strides.  Each step: the
  * forward dynamics, the ground's force on the foot (the leg's interaction force after
  * mj_rnePostConstraint), the peak of |R_x / R_y| and the first time it exceeds mu, then one
- * RK4 step of the stance model (mj_step less its repeated forward); until the foot lifts (R_y <= 0), the leg reaches L_to from
- * below (not for a natural take-off), the leg leaves (0, pi), the stance outlasts t_max, or
- * MuJoCo's state is non-finite or warns.  `out` (slom_stance_out_size() numbers): what the
+ * RK4 step of the stance model (mj_step less its repeated forward); until the foot lifts
+ * (R_y <= 0), the leg reaches L_to from below (not for a natural take-off), the leg leaves
+ * (0, pi), the stance outlasts t_max, or MuJoCo's state is non-finite or warns.  `out` (slom_stance_out_size() numbers): what the
  * Python loop holds when it ends, in the order of the S_ names. */
 enum { S_CODE, S_STEPS, S_FR, S_SLIP_T, S_RY, S_HAS_PREV, S_R_PREV, S_QB_PREV,
        S_Q0 = S_QB_PREV + 2, S_V0 = S_Q0 + 3, S_A0 = S_V0 + 3, S_T0 = S_A0 + 3, S_N };
@@ -147,4 +148,106 @@ void slom_pinned_stance(const mjModel* m, mjData* d, int b_leg, double mu, int n
   out[S_FR] = fr;
   out[S_SLIP_T] = slip_t;
   out[S_RY] = R_y;
+}
+
+/* The touchdown prediction of the flight (touchdown.predict_touchdown), in the same
+ * operations and order as its Python path, so the two give the same bits: the acceleration
+ * with the leg held (Stepper.held_accel, left in qacc as that leaves it), the state at the
+ * step's own time, and the first time the rigid hopper's foot reaches the height, with its
+ * system CG ballistic and its pitch rate constant: bracketed on the grid of t_max / (n - 1)
+ * steps from t = 0, then located by Brent's method.  Returns 0 when the foot is at or below
+ * the height now, INFINITY when it never gets there within t_max.  qpos and qvel are
+ * (x, z, pitch, rotor, l - L_to) (model.Coordinates).  `c`: the T_ numbers. */
+enum { T_DT, T_IV_LEG, T_A_LEG, T_L_TO, T_D, T_H, T_M_B, T_M_L, T_M, T_G, T_HEIGHT, T_T_MAX,
+       T_GRID, T_N };
+
+int slom_touchdown_size(void) { return T_N; }
+
+/* the foot's height above the landing height at time t, from k = (yc, vyc, g, rx, rz, w, H) */
+static double td_height(const double* k, double t) {
+  double s = sin(k[5] * t), c = cos(k[5] * t);
+  return k[0] + k[1] * t - 0.5 * k[2] * t * t + s * k[3] + c * k[4] - k[6];
+}
+
+/* Brent's root finder on [a, b] (f(a), f(b) of opposite signs), to xtol + rtol |x| */
+static double td_brent(const double* k, double a, double b, double xtol, double rtol, int maxiter) {
+  double xpre = a, xcur = b, xblk = 0.0, fblk = 0.0, spre = 0.0, scur = 0.0;
+  double fpre = td_height(k, xpre), fcur = td_height(k, xcur);
+  if (fpre == 0.0) return xpre;
+  if (fcur == 0.0) return xcur;
+  for (int i = 0; i < maxiter; i++) {
+    if (fpre != 0.0 && fcur != 0.0 && ((fpre < 0.0) != (fcur < 0.0))) {
+      xblk = xpre;
+      fblk = fpre;
+      spre = scur = xcur - xpre;
+    }
+    if (fabs(fblk) < fabs(fcur)) {
+      xpre = xcur; xcur = xblk; xblk = xpre;
+      fpre = fcur; fcur = fblk; fblk = fpre;
+    }
+    double delta = (xtol + rtol * fabs(xcur)) / 2.0;
+    double sbis = (xblk - xcur) / 2.0;
+    if (fcur == 0.0 || fabs(sbis) < delta) return xcur;
+    if (fabs(spre) > delta && fabs(fcur) < fabs(fpre)) {
+      double stry;
+      if (xpre == xblk) {
+        stry = -fcur * (xcur - xpre) / (fcur - fpre);                 /* secant */
+      } else {
+        double dpre = (fpre - fcur) / (xpre - xcur);                  /* inverse quadratic */
+        double dblk = (fblk - fcur) / (xblk - xcur);
+        stry = -fcur * (fblk * dblk - fpre * dpre) / (dblk * dpre * (fblk - fpre));
+      }
+      double lim = 3.0 * fabs(sbis) - delta;
+      if (2.0 * fabs(stry) < (lim < fabs(spre) ? lim : fabs(spre))) {
+        spre = scur;
+        scur = stry;
+      } else {
+        spre = scur = sbis;
+      }
+    } else {
+      spre = scur = sbis;
+    }
+    xpre = xcur;
+    fpre = fcur;
+    xcur += fabs(scur) > delta ? scur : (sbis > 0.0 ? delta : -delta);
+    fcur = td_height(k, xcur);
+  }
+  return xcur;
+}
+
+double slom_predict_touchdown(const mjModel* m, mjData* d, const double* c) {
+  int nv = m->nv, iv = (int)c[T_IV_LEG], n = (int)c[T_GRID];
+  if (nv > SLOM_MAXNV || m->nq < 5) return NAN;
+  double e[SLOM_MAXNV], x[SLOM_MAXNV], v[SLOM_MAXNV];
+  /* Stepper.held_accel */
+  d->ctrl[(int)c[T_A_LEG]] = 0.0;
+  for (int i = 0; i < nv; i++) { d->qfrc_applied[i] = 0.0; e[i] = 0.0; }
+  mj_forward(m, d);
+  e[iv] = 1.0;
+  mj_solveM(m, d, x, e, 1);
+  double F = -d->qacc[iv] / x[iv];
+  double half = 0.5 * c[T_DT];
+  for (int i = 0; i < nv; i++) {
+    d->qacc[i] = d->qacc[i] + F * x[i];
+    v[i] = d->qvel[i] + half * d->qacc[i];
+  }
+  /* the rigid hopper's (q, q') (model.Coordinates.from_mujoco), its CG and foot (lagrangian) */
+  double xb = d->qpos[0], yb = d->qpos[1], l = d->qpos[4] + c[T_L_TO], th = d->qpos[2];
+  double ybd = v[1], ld = v[4], thd = v[2];
+  double dd = c[T_D], h = c[T_H], mb = c[T_M_B], ml = c[T_M_L], M = c[T_M];
+  double s = sin(th), co = cos(th);
+  double xl = xb - (l - h) * co + dd * s, yl = yb - (l - h) * s - dd * co;
+  double xc = (mb * xb + ml * xl) / M, yc = (mb * yb + ml * yl) / M;
+  double B = (l - h) * co - dd * s;
+  double vyc = (mb * ybd + ml * (ybd - ld * s - B * thd)) / M;
+  double fx = xb - l * co + dd * s, fz = yb - l * s - dd * co;
+  double k[7] = {yc, vyc, c[T_G], fx - xc, fz - yc, thd, c[T_HEIGHT]};
+  if (td_height(k, 0.0) <= 0.0) return 0.0;
+  double step = c[T_T_MAX] / (n - 1), t_prev = 0.0;
+  for (int i = 1; i < n; i++) {
+    double t = i < n - 1 ? i * step : c[T_T_MAX];
+    if (td_height(k, t) <= 0.0) return td_brent(k, t_prev, t, 1e-12, 4.0 * DBL_EPSILON, 100);
+    t_prev = t;
+  }
+  return INFINITY;
 }

@@ -1,44 +1,107 @@
 """The touchdown prediction of the MuJoCo engine's flight: when the foot reaches a height
-with the leg held, from the rigid hopper's passive flight."""
+with the leg held, from the rigid hopper's passive flight.
+
+With the native library (`native.py`) it runs in C (phase2.c's slom_predict_touchdown),
+which makes the same operations in the same order as the Python path here: the two give
+the same bits (a test holds them equal).
+"""
 from __future__ import annotations
 
+import ctypes
 import math
+import sys
 
-import numpy as np
-from scipy.optimize import brentq
-
-from .. import lagrangian as lg
 from ..schedule import FLIGHT_T_MAX
 from .devices import Devices
 
-GRID = np.linspace(0.0, FLIGHT_T_MAX, 2001)   # the times scanned for the first crossing
-BLOCK = 64                                     # grid intervals scanned at a time
+GRID = 2001               # times scanned for the first crossing: FLIGHT_T_MAX / (GRID - 1) apart
+XTOL, RTOL, MAXITER = 1e-12, 4 * sys.float_info.epsilon, 100    # Brent's method's tolerances
+# where slom_predict_touchdown reads each number (phase2.c's T_ names)
+(T_DT, T_IV_LEG, T_A_LEG, T_L_TO, T_D, T_H, T_M_B, T_M_L, T_M, T_G, T_HEIGHT, T_T_MAX, T_GRID,
+ T_N) = range(14)      # T_N: native.TOUCHDOWN_SIZE
 
 
-def predict_touchdown(dev: Devices, H: float) -> float:
+def predict_touchdown(dev: Devices, H: float, lib=None) -> float:
     """Time from now until the foot reaches height H with the leg latched: the system
     CG is ballistic and the rigid hopper turns at constant rate (flight is passive).  The
-    first crossing is bracketed on GRID and located by Brent's method; GRID is scanned a
-    block at a time from t = 0, so a near touchdown costs one short block."""
-    p, d = dev.params, dev.data
-    a = dev.stepper.held_accel()
-    q, qd, _ = dev.coords.from_mujoco(d.qpos, d.qvel + 0.5 * dev.stepper.dt * a)
-    xc, yc = lg.system_cg(p, q)
-    vyc = (lg.mass_matrix(p, q) @ qd)[1] / p.M
-    fx, fz = lg.foot_position(p, q)
-    rx, rz = fx - xc, fz - yc
-    w = qd[3]
-
-    def z(t):
-        c, s = np.cos(w * t), np.sin(w * t)
-        return yc + vyc * t - 0.5 * p.g * t * t + s * rx + c * rz - H
-
-    if z(0.0) <= 0:
+    first crossing is bracketed on a grid of GRID times over FLIGHT_T_MAX, scanned from
+    t = 0, and located by Brent's method; 0 when the foot is at or below H now, inf when it
+    does not come down to H in FLIGHT_T_MAX.  Leaves qacc as `Stepper.held_accel` does.
+    `lib`: the native library, which runs the same arithmetic in C."""
+    p, d, st = dev.params, dev.data, dev.stepper
+    if lib is not None:
+        c = (ctypes.c_double * T_N)()
+        c[T_DT], c[T_IV_LEG], c[T_A_LEG], c[T_L_TO], c[T_D], c[T_H] = st.dt, dev.coords.iv["leg"], st.a_leg, \
+            p.L_to, p.d, p.h
+        c[T_M_B], c[T_M_L], c[T_M], c[T_G], c[T_HEIGHT], c[T_T_MAX], c[T_GRID] = p.m_b, p.m_l, p.M, p.g, H, \
+            FLIGHT_T_MAX, GRID
+        return lib.slom_predict_touchdown(ctypes.c_void_p(dev.model._address), ctypes.c_void_p(d._address), c)
+    a = st.held_accel()
+    v = d.qvel + 0.5 * st.dt * a
+    q, qd, _ = dev.coords.from_mujoco(d.qpos, v)
+    xb, yb, l, th = (float(x) for x in q)
+    ybd, ld, thd = float(qd[1]), float(qd[2]), float(qd[3])
+    s, c = math.sin(th), math.cos(th)
+    # the CG (lagrangian.system_cg, leg_cg), its vertical velocity and the foot (foot_position)
+    xl, yl = xb - (l - p.h) * c + p.d * s, yb - (l - p.h) * s - p.d * c
+    xc, yc = (p.m_b * xb + p.m_l * xl) / p.M, (p.m_b * yb + p.m_l * yl) / p.M
+    B = (l - p.h) * c - p.d * s
+    vyc = (p.m_b * ybd + p.m_l * (ybd - ld * s - B * thd)) / p.M
+    fx, fz = xb - l * c + p.d * s, yb - l * s - p.d * c
+    k = (yc, vyc, p.g, fx - xc, fz - yc, thd, H)
+    if _height(k, 0.0) <= 0.0:
         return 0.0
-    for start in range(0, len(GRID) - 1, BLOCK):
-        block = GRID[start:start + BLOCK + 1]
-        below = np.flatnonzero(z(block) <= 0)
-        if below.size:
-            k = start + below[0]
-            return brentq(z, GRID[k - 1], GRID[k], xtol=1e-12)
+    step, t_prev = FLIGHT_T_MAX / (GRID - 1), 0.0
+    for i in range(1, GRID):
+        t = i * step if i < GRID - 1 else FLIGHT_T_MAX
+        if _height(k, t) <= 0.0:
+            return _brent(k, t_prev, t)
+        t_prev = t
     return math.inf
+
+
+def _height(k, t: float) -> float:
+    """The foot's height above H at time t, for k = (yc, vyc, g, rx, rz, w, H)."""
+    yc, vyc, g, rx, rz, w, H = k
+    s, c = math.sin(w * t), math.cos(w * t)
+    return yc + vyc * t - 0.5 * g * t * t + s * rx + c * rz - H
+
+
+def _brent(k, a: float, b: float) -> float:
+    """Brent's root finder of _height on [a, b] (its values there of opposite signs), to
+    XTOL + RTOL |t|: phase2.c's td_brent, step for step."""
+    xpre, xcur, xblk, fblk, spre, scur = a, b, 0.0, 0.0, 0.0, 0.0
+    fpre, fcur = _height(k, xpre), _height(k, xcur)
+    if fpre == 0.0:
+        return xpre
+    if fcur == 0.0:
+        return xcur
+    for _ in range(MAXITER):
+        if fpre != 0.0 and fcur != 0.0 and ((fpre < 0.0) != (fcur < 0.0)):
+            xblk, fblk = xpre, fpre
+            spre = scur = xcur - xpre
+        if abs(fblk) < abs(fcur):
+            xpre, xcur, xblk = xcur, xblk, xcur
+            fpre, fcur, fblk = fcur, fblk, fcur
+        delta = (XTOL + RTOL * abs(xcur)) / 2.0
+        sbis = (xblk - xcur) / 2.0
+        if fcur == 0.0 or abs(sbis) < delta:
+            return xcur
+        if abs(spre) > delta and abs(fcur) < abs(fpre):
+            if xpre == xblk:
+                stry = -fcur * (xcur - xpre) / (fcur - fpre)                       # secant
+            else:
+                dpre = (fpre - fcur) / (xpre - xcur)                               # inverse quadratic
+                dblk = (fblk - fcur) / (xblk - xcur)
+                stry = -fcur * (fblk * dblk - fpre * dpre) / (dblk * dpre * (fblk - fpre))
+            lim = 3.0 * abs(sbis) - delta
+            if 2.0 * abs(stry) < (lim if lim < abs(spre) else abs(spre)):
+                spre, scur = scur, stry
+            else:
+                spre = scur = sbis
+        else:
+            spre = scur = sbis
+        xpre, fpre = xcur, fcur
+        xcur += scur if abs(scur) > delta else (delta if sbis > 0.0 else -delta)
+        fcur = _height(k, xcur)
+    return xcur

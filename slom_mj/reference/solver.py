@@ -3,8 +3,6 @@ motion, so that no integration runs on without progress (its events: `guards.py`
 from __future__ import annotations
 
 import numpy as np
-from scipy.integrate import solve_ivp
-from scipy.integrate._ivp.ivp import OdeResult
 
 # right-hand-side evaluations one integration may make: DOP853 makes 12 a step, so this is
 # the compiled path's MAX_STEPS; a problem that needs more makes no progress (a state or a
@@ -18,7 +16,11 @@ class _Stalled(Exception):
 
 def _solve(rhs, span, y0, **kw):
     """solve_ivp with the evaluation limit: past it, a result of status -1 (as scipy gives
-    when its step becomes too small) with its message."""
+    when its step becomes too small) with its message.  scipy.integrate is imported here,
+    on the first integration: the compiled path, which every tool runs by default, has no
+    need of it (it takes 0.3 s to import)."""
+    from scipy.integrate import solve_ivp
+    from scipy.integrate._ivp.ivp import OdeResult
     count = [0]
 
     def counted(t, y):
