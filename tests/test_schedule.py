@@ -103,3 +103,21 @@ def test_a_foot_that_never_comes_down_has_no_touchdown():
     engine = MuJoCoEngine()
     _flight_state(engine, np.random.default_rng(6))
     assert predict_touchdown(engine.dev, -1e4) == math.inf
+
+
+def test_the_engines_brent_is_scipys_brentq_to_the_bit():
+    """roots.brent (and phase2.c's brent, which the native tests hold to it) makes brentq's
+    steps: the same root, to the bit, on the stance's take-off Hermites and on polynomials
+    and trigonometric functions with one root anywhere in the bracket."""
+    from scipy.optimize import brentq
+    from slom_mj.mujoco_engine.pinned import hermite
+    from slom_mj.mujoco_engine.roots import brent
+    rng = np.random.default_rng(8)
+    for _ in range(3000):
+        y0, y1, m0, m1 = -rng.uniform(1e-6, 1e-2), rng.uniform(0, 1e-2), rng.uniform(0, 2), rng.uniform(0, 2)
+        def f(s):
+            return hermite(y0, y1, m0, m1, 1e-3, s)
+        assert brent(f, 0.0, 1.0, 1e-15) == brentq(f, 0.0, 1.0, xtol=1e-15)
+        r, w = rng.uniform(0.01, 0.99), rng.uniform(0.5, 20.0)
+        for g in (lambda x: (x - r) * (1 + x * x), lambda x: math.sin(w * (x - r)) + 1.5 * w * (x - r)):
+            assert brent(g, 0.0, 1.0, 1e-12) == brentq(g, 0.0, 1.0, xtol=1e-12)

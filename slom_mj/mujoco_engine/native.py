@@ -31,7 +31,7 @@ import mujoco
 from .model import PHASE2_HEADER
 
 MAGIC = 5107.0
-STANCE_OUT_SIZE = 19           # the numbers phase2.c's slom_pinned_stance returns (its S_N)
+STANCE_OUT_SIZE = 24           # the numbers phase2.c's slom_pinned_stance returns (its S_N)
 TOUCHDOWN_SIZE = 13            # the numbers phase2.c's slom_predict_touchdown reads (its T_N)
 U_FAILED = PHASE2_HEADER - 1   # where phase2.c records the first failing step count
 SOURCE = Path(__file__).with_name("phase2.c")

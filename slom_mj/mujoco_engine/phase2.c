@@ -79,19 +79,115 @@ void slom_phase2_control(const mjModel* m, mjData* d) {
   u[U_K] = k + 1;
 }
 
+/* Brent's root finder of f(k, .) on [a, b] (f(a), f(b) of opposite signs), to xtol + rtol |x|:
+ * scipy.optimize.brentq's steps (its rtol is 4 eps, its maxiter 100), as roots.brent does */
+typedef double (*scalar_fn)(const double* k, double x);
+
+static double brent(scalar_fn f, const double* k, double a, double b, double xtol) {
+  const double rtol = 4.0 * DBL_EPSILON;
+  const int maxiter = 100;
+  double xpre = a, xcur = b, xblk = 0.0, fblk = 0.0, spre = 0.0, scur = 0.0;
+  double fpre = f(k, xpre), fcur = f(k, xcur);
+  if (fpre == 0.0) return xpre;
+  if (fcur == 0.0) return xcur;
+  for (int i = 0; i < maxiter; i++) {
+    if (fpre != 0.0 && fcur != 0.0 && ((fpre < 0.0) != (fcur < 0.0))) {
+      xblk = xpre;
+      fblk = fpre;
+      spre = scur = xcur - xpre;
+    }
+    if (fabs(fblk) < fabs(fcur)) {
+      xpre = xcur; xcur = xblk; xblk = xpre;
+      fpre = fcur; fcur = fblk; fblk = fpre;
+    }
+    double delta = (xtol + rtol * fabs(xcur)) / 2.0;
+    double sbis = (xblk - xcur) / 2.0;
+    if (fcur == 0.0 || fabs(sbis) < delta) return xcur;
+    if (fabs(spre) > delta && fabs(fcur) < fabs(fpre)) {
+      double stry;
+      if (xpre == xblk) {
+        stry = -fcur * (xcur - xpre) / (fcur - fpre);                 /* secant */
+      } else {
+        double dpre = (fpre - fcur) / (xpre - xcur);                  /* inverse quadratic */
+        double dblk = (fblk - fcur) / (xblk - xcur);
+        stry = -fcur * (fblk * dblk - fpre * dpre) / (dblk * dpre * (fblk - fpre));
+      }
+      double lim = 3.0 * fabs(sbis) - delta;
+      if (2.0 * fabs(stry) < (lim < fabs(spre) ? lim : fabs(spre))) {
+        spre = scur;
+        scur = stry;
+      } else {
+        spre = scur = sbis;
+      }
+    } else {
+      spre = scur = sbis;
+    }
+    xpre = xcur;
+    fpre = fcur;
+    xcur += fabs(scur) > delta ? scur : (sbis > 0.0 ? delta : -delta);
+    fcur = f(k, xcur);
+  }
+  return xcur;
+}
+
 /* The pinned stance (pinned.stance_loop) in C: the loop of the Python path, step by step in
  * the same operations and order, so the two give bit-identical strides.  Each step: the
  * forward dynamics, the ground's force on the foot (the leg's interaction force after
  * mj_rnePostConstraint), the peak of |R_x / R_y| and the first time it exceeds mu, then one
  * RK4 step of the stance model (mj_step less its repeated forward); until the foot lifts
  * (R_y <= 0), the leg reaches L_to from below (not for a natural take-off), the leg leaves
- * (0, pi), the stance outlasts t_max, or MuJoCo's state is non-finite or warns.  `out` (slom_stance_out_size() numbers): what the
+ * (0, pi), the stance outlasts t_max, or MuJoCo's state is non-finite or warns.  At a
+ * take-off, the take-off inside the last step (pinned.takeoff): the fraction s of the step
+ * where l = L_to, by Brent's method on the cubic Hermite of l, the state there from the
+ * Hermites of q (with v) and v (with a), written into the data, and the ground's force
+ * there counted in the friction peak.  `out` (slom_stance_out_size() numbers): what the
  * Python loop holds when it ends, in the order of the S_ names. */
 enum { S_CODE, S_STEPS, S_FR, S_SLIP_T, S_RY, S_HAS_PREV, S_R_PREV, S_QB_PREV,
-       S_Q0 = S_QB_PREV + 2, S_V0 = S_Q0 + 3, S_A0 = S_V0 + 3, S_T0 = S_A0 + 3, S_N };
+       S_Q0 = S_QB_PREV + 2, S_V0 = S_Q0 + 3, S_A0 = S_V0 + 3, S_T0 = S_A0 + 3, S_TO_S, S_TO_TH,
+       S_TO_THD, S_TO_LD, S_TO_ROTD, S_N };
 enum { STANCE_LIFTED = 1, STANCE_TAKEOFF, STANCE_FELL, STANCE_TIMEOUT, STANCE_BROKEN };
 
 int slom_stance_out_size(void) { return S_N; }
+
+/* pinned.hermite: the cubic Hermite on [0, h] from k = (y0, y1, m0, m1, h), at the fraction s */
+static double hermite(const double* k, double s) {
+  double s2 = s * s, s3 = s * s * s;
+  return ((2 * s3 - 3 * s2 + 1) * k[0] + (s3 - 2 * s2 + s) * k[4] * k[2] + (-2 * s3 + 3 * s2) * k[1]
+          + (s3 - s2) * k[4] * k[3]);
+}
+
+/* pinned.takeoff: the take-off inside the last step, from out's state at its start */
+static void stance_takeoff(const mjModel* m, mjData* d, int b_leg, double mu, double* out) {
+  double h = m->opt.timestep, q1[3], v1[3], a1[3];
+  const double *q0 = out + S_Q0, *v0 = out + S_V0, *a0 = out + S_A0;
+  for (int i = 0; i < 3; i++) { q1[i] = d->qpos[i]; v1[i] = d->qvel[i]; }
+  mj_forward(m, d);
+  for (int i = 0; i < 3; i++) a1[i] = d->qacc[i];
+  double kl[5] = {q0[1], q1[1], v0[1], v1[1], h};
+  double s = brent(hermite, kl, 0.0, 1.0, 1e-15);
+  double kth[5] = {q0[0], q1[0], v0[0], v1[0], h};
+  double th = hermite(kth, s), w[3];
+  for (int i = 0; i < 3; i++) {
+    double kv[5] = {v0[i], v1[i], a0[i], a1[i], h};
+    w[i] = hermite(kv, s);
+  }
+  d->qpos[0] = th;
+  d->qpos[1] = 0.0;
+  for (int i = 0; i < 3; i++) d->qvel[i] = w[i];
+  mj_forward(m, d);
+  mj_rnePostConstraint(m, d);
+  double R_x = d->cfrc_int[6 * b_leg + 3], R_y = d->cfrc_int[6 * b_leg + 5];
+  if (R_y > 0) {
+    double ratio = fabs(R_x) / R_y;
+    if (ratio > out[S_FR]) out[S_FR] = ratio;        /* Python's max(fr, ratio) */
+    if (isnan(out[S_SLIP_T]) && fabs(R_x) > mu * R_y) out[S_SLIP_T] = out[S_T0] + s * h;
+  }
+  out[S_TO_S] = s;
+  out[S_TO_TH] = th;
+  out[S_TO_THD] = w[0];
+  out[S_TO_LD] = w[1];
+  out[S_TO_ROTD] = w[2];
+}
 
 static int stance_broken(const mjModel* m, const mjData* d) {
   for (int i = 0; i < m->nq; i++) if (!isfinite(d->qpos[i])) return 1;
@@ -148,6 +244,7 @@ void slom_pinned_stance(const mjModel* m, mjData* d, int b_leg, double mu, int n
   out[S_FR] = fr;
   out[S_SLIP_T] = slip_t;
   out[S_RY] = R_y;
+  if (code == STANCE_TAKEOFF) stance_takeoff(m, d, b_leg, mu, out);
 }
 
 /* The touchdown prediction of the flight (touchdown.predict_touchdown), in the same
@@ -167,52 +264,6 @@ int slom_touchdown_size(void) { return T_N; }
 static double td_height(const double* k, double t) {
   double s = sin(k[5] * t), c = cos(k[5] * t);
   return k[0] + k[1] * t - 0.5 * k[2] * t * t + s * k[3] + c * k[4] - k[6];
-}
-
-/* Brent's root finder on [a, b] (f(a), f(b) of opposite signs), to xtol + rtol |x| */
-static double td_brent(const double* k, double a, double b, double xtol, double rtol, int maxiter) {
-  double xpre = a, xcur = b, xblk = 0.0, fblk = 0.0, spre = 0.0, scur = 0.0;
-  double fpre = td_height(k, xpre), fcur = td_height(k, xcur);
-  if (fpre == 0.0) return xpre;
-  if (fcur == 0.0) return xcur;
-  for (int i = 0; i < maxiter; i++) {
-    if (fpre != 0.0 && fcur != 0.0 && ((fpre < 0.0) != (fcur < 0.0))) {
-      xblk = xpre;
-      fblk = fpre;
-      spre = scur = xcur - xpre;
-    }
-    if (fabs(fblk) < fabs(fcur)) {
-      xpre = xcur; xcur = xblk; xblk = xpre;
-      fpre = fcur; fcur = fblk; fblk = fpre;
-    }
-    double delta = (xtol + rtol * fabs(xcur)) / 2.0;
-    double sbis = (xblk - xcur) / 2.0;
-    if (fcur == 0.0 || fabs(sbis) < delta) return xcur;
-    if (fabs(spre) > delta && fabs(fcur) < fabs(fpre)) {
-      double stry;
-      if (xpre == xblk) {
-        stry = -fcur * (xcur - xpre) / (fcur - fpre);                 /* secant */
-      } else {
-        double dpre = (fpre - fcur) / (xpre - xcur);                  /* inverse quadratic */
-        double dblk = (fblk - fcur) / (xblk - xcur);
-        stry = -fcur * (fblk * dblk - fpre * dpre) / (dblk * dpre * (fblk - fpre));
-      }
-      double lim = 3.0 * fabs(sbis) - delta;
-      if (2.0 * fabs(stry) < (lim < fabs(spre) ? lim : fabs(spre))) {
-        spre = scur;
-        scur = stry;
-      } else {
-        spre = scur = sbis;
-      }
-    } else {
-      spre = scur = sbis;
-    }
-    xpre = xcur;
-    fpre = fcur;
-    xcur += fabs(scur) > delta ? scur : (sbis > 0.0 ? delta : -delta);
-    fcur = td_height(k, xcur);
-  }
-  return xcur;
 }
 
 double slom_predict_touchdown(const mjModel* m, mjData* d, const double* c) {
@@ -246,7 +297,7 @@ double slom_predict_touchdown(const mjModel* m, mjData* d, const double* c) {
   double step = c[T_T_MAX] / (n - 1), t_prev = 0.0;
   for (int i = 1; i < n; i++) {
     double t = i < n - 1 ? i * step : c[T_T_MAX];
-    if (td_height(k, t) <= 0.0) return td_brent(k, t_prev, t, 1e-12, 4.0 * DBL_EPSILON, 100);
+    if (td_height(k, t) <= 0.0) return brent(td_height, k, t_prev, t, 1e-12);
     t_prev = t;
   }
   return INFINITY;

@@ -26,7 +26,6 @@ from pathlib import Path
 
 import mujoco
 import numpy as np
-from scipy.optimize import brentq
 
 from .. import friction
 from ..params import Params
@@ -37,6 +36,7 @@ from .checks import MuJoCoWarningError
 from .devices import Devices
 from .log import StrideLog
 from .model import ModelError
+from .roots import brent
 
 STEP_FACTOR = 2            # stance step = this x the flight timestep (RK4 is fourth order)
 # the stance's step loop in C where the native library is built; False: the Python loop
@@ -135,7 +135,7 @@ def land_and_stance(dev: Devices, log: StrideLog, pinned: PinnedStance, q_td, v_
         res = log.done(nxt, t_td)
         return friction.judge(p, res, landing_ratio, log.friction_ratio, t_td, lambda: math.nan)
     loop = stance_loop(pinned, dev, log, t_td, natural_takeoff, p.mu, lib)
-    fr, slip_t, q0, v0, a0, t0 = loop.fr, loop.slip_t, loop.q0, loop.v0, loop.a0, loop.t0
+    fr, slip_t, t0 = loop.fr, loop.slip_t, loop.t0
     if loop.end == "lifted":
         if loop.R_prev is not None:
             w = loop.R_prev / (loop.R_prev - loop.R_y)
@@ -151,21 +151,7 @@ def land_and_stance(dev: Devices, log: StrideLog, pinned: PinnedStance, q_td, v_
     elif loop.end == "timeout":
         result = log.fail("stance_timeout")
     if result is None:
-        # the take-off inside the last step: cubic Hermite in q (with v) and in v (with a)
-        q1, v1 = dB.qpos.copy(), dB.qvel.copy()
-        mujoco.mj_forward(mB, dB)
-        a1 = dB.qacc.copy()
-        s = brentq(lambda s: hermite(q0[1], q1[1], v0[1], v1[1], h, s), 0.0, 1.0, xtol=1e-15)
-        th = hermite(q0[0], q1[0], v0[0], v1[0], h, s)
-        thd, ld, rotd = (hermite(v0[i], v1[i], a0[i], a1[i], h, s) for i in range(3))
-        # the ground's force at the take-off itself (where it is smallest: the peak ratio)
-        dB.qpos[:2], dB.qvel[:] = (th, 0.0), (thd, ld, rotd)
-        mujoco.mj_forward(mB, dB)
-        R_x, R_y = pinned.reaction()
-        if R_y > 0:
-            fr = max(fr, abs(R_x) / R_y)
-            if math.isnan(slip_t) and abs(R_x) > p.mu * R_y:
-                slip_t = float(t0 + s * h)
+        s, th, thd, ld, rotd = loop.takeoff    # the take-off inside the last step (`takeoff`)
         log.times["stance"] = t0 + s * h - t_td
         log.friction_ratio = fr
         nxt = State(theta=float(th), ldot=float(ld), thetadot=float(thd), w_r=float(thd + rotd),
@@ -185,7 +171,9 @@ class StanceLoop:
     state or a MuJoCo warning); the peak friction ratio `fr` and the first time `slip_t` it
     exceeded mu; the ground's last vertical force `R_y`, and the one before it (`R_prev`,
     with `qB_prev`, the stance's (theta, l - L_to) then; None before the first step); the
-    state (`q0`, `v0`, `a0`, `t0`) at the start of the last step."""
+    state (`q0`, `v0`, `a0`, `t0`) at the start of the last step; at a take-off, `takeoff`:
+    (s, theta, theta', l', rotor rate) there (`takeoff`), with `fr` and `slip_t` counting the
+    ground's force there."""
 
     end: str
     fr: float
@@ -197,12 +185,13 @@ class StanceLoop:
     v0: np.ndarray
     a0: np.ndarray
     t0: float
+    takeoff: tuple | None = None
 
 
 _ENDS = {1: "lifted", 2: "takeoff", 3: "fell", 4: "timeout", 5: "broken"}   # phase2.c's STANCE_ codes
 # where slom_pinned_stance's `out` holds each number (phase2.c's S_ names)
 (S_CODE, S_STEPS, S_FR, S_SLIP_T, S_RY, S_HAS_PREV, S_R_PREV, S_QB_PREV, S_Q0, S_V0, S_A0,
- S_T0) = (0, 1, 2, 3, 4, 5, 6, 7, 9, 12, 15, 18)
+ S_T0, S_TO) = (0, 1, 2, 3, 4, 5, 6, 7, 9, 12, 15, 18, 19)    # S_TO: (s, theta, theta', l', rotor rate)
 
 
 def stance_loop(pinned: PinnedStance, dev: Devices, log: StrideLog, t_td: float, natural: bool,
@@ -221,11 +210,13 @@ def stance_loop(pinned: PinnedStance, dev: Devices, log: StrideLog, t_td: float,
             raise MuJoCoWarningError("the stance model is not the pinned hopper's (3 coordinates)")
         dev.stepper.steps_taken += int(out[S_STEPS])
         has_prev = out[S_HAS_PREV] != 0.0
-        return StanceLoop(_ENDS[int(out[S_CODE])], float(out[S_FR]), float(out[S_SLIP_T]), float(out[S_RY]),
+        end = _ENDS[int(out[S_CODE])]
+        return StanceLoop(end, float(out[S_FR]), float(out[S_SLIP_T]), float(out[S_RY]),
                           float(out[S_R_PREV]) if has_prev else None,
                           out[S_QB_PREV:S_QB_PREV + 2].copy() if has_prev else None,
                           out[S_Q0:S_Q0 + 3].copy(), out[S_V0:S_V0 + 3].copy(), out[S_A0:S_A0 + 3].copy(),
-                          float(out[S_T0]))
+                          float(out[S_T0]),
+                          tuple(float(v) for v in out[S_TO:S_TO + 5]) if end == "takeoff" else None)
     fr, slip_t = 0.0, math.nan
     R_prev = qB_prev = None
     q0 = v0 = a0 = np.zeros(3)
@@ -258,4 +249,31 @@ def stance_loop(pinned: PinnedStance, dev: Devices, log: StrideLog, t_td: float,
         if dB.time - t_td > STANCE_T_MAX:
             end = "timeout"
             break
-    return StanceLoop(end, fr, slip_t, float(R_y), R_prev, qB_prev, q0, v0, a0, float(t0))
+    to = None
+    if end == "takeoff":
+        to, fr, slip_t = takeoff(pinned, q0, v0, a0, float(t0), fr, slip_t, mu)
+    return StanceLoop(end, fr, slip_t, float(R_y), R_prev, qB_prev, q0, v0, a0, float(t0), to)
+
+
+def takeoff(pinned: PinnedStance, q0, v0, a0, t0: float, fr: float, slip_t: float, mu: float):
+    """The take-off inside the last step, from the state (q0, v0, a0, t0) at its start: the
+    fraction s of the step where l = L_to, by Brent's method on the cubic Hermite of l (in q,
+    with v), and the state there from the Hermites of q (with v) and v (with a), written
+    into the stance model's data; the ground's force there (where it is smallest, so the
+    peak ratio) is counted in the friction peak fr and the slip time.  Returns
+    ((s, theta, theta', l', rotor rate), fr, slip_t)."""
+    mB, dB, h = pinned.model, pinned.data, pinned.h
+    q1, v1 = dB.qpos.copy(), dB.qvel.copy()
+    mujoco.mj_forward(mB, dB)
+    a1 = dB.qacc.copy()
+    s = brent(lambda s: hermite(q0[1], q1[1], v0[1], v1[1], h, s), 0.0, 1.0, 1e-15)
+    th = hermite(q0[0], q1[0], v0[0], v1[0], h, s)
+    thd, ld, rotd = (hermite(v0[i], v1[i], a0[i], a1[i], h, s) for i in range(3))
+    dB.qpos[:2], dB.qvel[:] = (th, 0.0), (thd, ld, rotd)
+    mujoco.mj_forward(mB, dB)
+    R_x, R_y = pinned.reaction()
+    if R_y > 0:
+        fr = max(fr, abs(R_x) / R_y)
+        if math.isnan(slip_t) and abs(R_x) > mu * R_y:
+            slip_t = float(t0 + s * h)
+    return (float(s), float(th), float(thd), float(ld), float(rotd)), fr, slip_t

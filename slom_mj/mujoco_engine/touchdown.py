@@ -9,13 +9,13 @@ from __future__ import annotations
 
 import ctypes
 import math
-import sys
 
 from ..schedule import FLIGHT_T_MAX
 from .devices import Devices
+from .roots import brent
 
 GRID = 2001               # times scanned for the first crossing: FLIGHT_T_MAX / (GRID - 1) apart
-XTOL, RTOL, MAXITER = 1e-12, 4 * sys.float_info.epsilon, 100    # Brent's method's tolerances
+XTOL = 1e-12              # s: Brent's method's tolerance on the touchdown time
 # where slom_predict_touchdown reads each number (phase2.c's T_ names)
 (T_DT, T_IV_LEG, T_A_LEG, T_L_TO, T_D, T_H, T_M_B, T_M_L, T_M, T_G, T_HEIGHT, T_T_MAX, T_GRID,
  T_N) = range(14)      # T_N: native.TOUCHDOWN_SIZE
@@ -55,7 +55,7 @@ def predict_touchdown(dev: Devices, H: float, lib=None) -> float:
     for i in range(1, GRID):
         t = i * step if i < GRID - 1 else FLIGHT_T_MAX
         if _height(k, t) <= 0.0:
-            return _brent(k, t_prev, t)
+            return brent(lambda t: _height(k, t), t_prev, t, XTOL)
         t_prev = t
     return math.inf
 
@@ -65,43 +65,3 @@ def _height(k, t: float) -> float:
     yc, vyc, g, rx, rz, w, H = k
     s, c = math.sin(w * t), math.cos(w * t)
     return yc + vyc * t - 0.5 * g * t * t + s * rx + c * rz - H
-
-
-def _brent(k, a: float, b: float) -> float:
-    """Brent's root finder of _height on [a, b] (its values there of opposite signs), to
-    XTOL + RTOL |t|: phase2.c's td_brent, step for step."""
-    xpre, xcur, xblk, fblk, spre, scur = a, b, 0.0, 0.0, 0.0, 0.0
-    fpre, fcur = _height(k, xpre), _height(k, xcur)
-    if fpre == 0.0:
-        return xpre
-    if fcur == 0.0:
-        return xcur
-    for _ in range(MAXITER):
-        if fpre != 0.0 and fcur != 0.0 and ((fpre < 0.0) != (fcur < 0.0)):
-            xblk, fblk = xpre, fpre
-            spre = scur = xcur - xpre
-        if abs(fblk) < abs(fcur):
-            xpre, xcur, xblk = xcur, xblk, xcur
-            fpre, fcur, fblk = fcur, fblk, fcur
-        delta = (XTOL + RTOL * abs(xcur)) / 2.0
-        sbis = (xblk - xcur) / 2.0
-        if fcur == 0.0 or abs(sbis) < delta:
-            return xcur
-        if abs(spre) > delta and abs(fcur) < abs(fpre):
-            if xpre == xblk:
-                stry = -fcur * (xcur - xpre) / (fcur - fpre)                       # secant
-            else:
-                dpre = (fpre - fcur) / (xpre - xcur)                               # inverse quadratic
-                dblk = (fblk - fcur) / (xblk - xcur)
-                stry = -fcur * (fblk * dblk - fpre * dpre) / (dblk * dpre * (fblk - fpre))
-            lim = 3.0 * abs(sbis) - delta
-            if 2.0 * abs(stry) < (lim if lim < abs(spre) else abs(spre)):
-                spre, scur = scur, stry
-            else:
-                spre = scur = sbis
-        else:
-            spre = scur = sbis
-        xpre, fpre = xcur, fcur
-        xcur += scur if abs(scur) > delta else (delta if sbis > 0.0 else -delta)
-        fcur = _height(k, xcur)
-    return xcur
