@@ -1,5 +1,6 @@
-"""MuJoCo's flight phase 2 in C (the mjcb_control callback of phase2.c) against the same
-computation in Python: bit-identical strides, every failure of phase 2 included; one
+"""MuJoCo's flight phase 2 in C (the mjcb_control callback of phase2.c), and the touchdown
+prediction and the pinned stance there too, against the same computations in Python:
+bit-identical strides, every failure of phase 2 included; one
 callback shared by threads, each MjData with its own state; installed, with the timers
 off, only while a stride runs."""
 from __future__ import annotations

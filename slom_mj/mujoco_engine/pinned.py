@@ -11,7 +11,7 @@ order in the timestep (its error grows with the landing speed).  Here instead:
   pinned hopper (theta at the foot, l, the rotor), with no constraint at all, integrated by
   MuJoCo's RK4 at `STEP_FACTOR` times the flight timestep, its step loop in C where the
   native library is built (`stance_loop`; the Python loop is bit-identical); the take-off
-  (l = L_to) is found inside the step by Hermite interpolation;
+  (l = L_to) is found inside the step by Hermite interpolation (`takeoff`, in C too);
 * the ground's force on the foot is MuJoCo's interaction force between the leg and the world
   (`cfrc_int` after `mj_rnePostConstraint`): its ratio |R_x / R_y| is the friction the
   stance needs, and R_y <= 0 is a foot that lifts.
