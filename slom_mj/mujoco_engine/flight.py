@@ -30,7 +30,7 @@ from .log import StrideLog
 from .model import PHASE2_HEADER
 from .touchdown import predict_touchdown
 
-CHUNK = 128                # tracked steps per MuJoCo call on the native path (a multiple of 8)
+CHUNK = 512                # tracked steps per MuJoCo call on the native path (a multiple of 8)
 NO_FLOOR = -1e300          # no foot check (phase 3 flies down to the landing ground)
 
 
