@@ -151,6 +151,7 @@ def land_and_stance(dev: Devices, log: StrideLog, pinned: PinnedStance, q_td, v_
     elif loop.end == "timeout":
         result = log.fail("stance_timeout")
     if result is None:
+        assert loop.takeoff is not None        # the loop ended at a take-off: it located it
         s, th, thd, ld, rotd = loop.takeoff    # the take-off inside the last step (`takeoff`)
         log.times["stance"] = t0 + s * h - t_td
         log.friction_ratio = fr
@@ -185,7 +186,7 @@ class StanceLoop:
     v0: np.ndarray
     a0: np.ndarray
     t0: float
-    takeoff: tuple | None = None
+    takeoff: tuple[float, float, float, float, float] | None = None
 
 
 _ENDS = {1: "lifted", 2: "takeoff", 3: "fell", 4: "timeout", 5: "broken"}   # phase2.c's STANCE_ codes
@@ -216,7 +217,7 @@ def stance_loop(pinned: PinnedStance, dev: Devices, log: StrideLog, t_td: float,
                           out[S_QB_PREV:S_QB_PREV + 2].copy() if has_prev else None,
                           out[S_Q0:S_Q0 + 3].copy(), out[S_V0:S_V0 + 3].copy(), out[S_A0:S_A0 + 3].copy(),
                           float(out[S_T0]),
-                          tuple(float(v) for v in out[S_TO:S_TO + 5]) if end == "takeoff" else None)
+                          _takeoff_of(out) if end == "takeoff" else None)
     fr, slip_t = 0.0, math.nan
     R_prev = qB_prev = None
     q0 = v0 = a0 = np.zeros(3)
@@ -253,6 +254,11 @@ def stance_loop(pinned: PinnedStance, dev: Devices, log: StrideLog, t_td: float,
     if end == "takeoff":
         to, fr, slip_t = takeoff(pinned, q0, v0, a0, float(t0), fr, slip_t, mu)
     return StanceLoop(end, fr, slip_t, float(R_y), R_prev, qB_prev, q0, v0, a0, float(t0), to)
+
+
+def _takeoff_of(out) -> tuple[float, float, float, float, float]:
+    s, th, thd, ld, rotd = (float(v) for v in out[S_TO:S_TO + 5])
+    return s, th, thd, ld, rotd
 
 
 def takeoff(pinned: PinnedStance, q0, v0, a0, t0: float, fr: float, slip_t: float, mu: float):

@@ -30,12 +30,12 @@ def predict_touchdown(dev: Devices, H: float, lib=None) -> float:
     `lib`: the native library, which runs the same arithmetic in C."""
     p, d, st = dev.params, dev.data, dev.stepper
     if lib is not None:
-        c = (ctypes.c_double * T_N)()
-        c[T_DT], c[T_IV_LEG], c[T_A_LEG], c[T_L_TO], c[T_D], c[T_H] = st.dt, dev.coords.iv["leg"], st.a_leg, \
-            p.L_to, p.d, p.h
-        c[T_M_B], c[T_M_L], c[T_M], c[T_G], c[T_HEIGHT], c[T_T_MAX], c[T_GRID] = p.m_b, p.m_l, p.M, p.g, H, \
-            FLIGHT_T_MAX, GRID
-        return lib.slom_predict_touchdown(ctypes.c_void_p(dev.model._address), ctypes.c_void_p(d._address), c)
+        args = (ctypes.c_double * T_N)()
+        args[T_DT], args[T_IV_LEG], args[T_A_LEG], args[T_L_TO], args[T_D], args[T_H] = \
+            st.dt, dev.coords.iv["leg"], st.a_leg, p.L_to, p.d, p.h
+        args[T_M_B], args[T_M_L], args[T_M], args[T_G], args[T_HEIGHT], args[T_T_MAX], args[T_GRID] = \
+            p.m_b, p.m_l, p.M, p.g, H, FLIGHT_T_MAX, GRID
+        return lib.slom_predict_touchdown(ctypes.c_void_p(dev.model._address), ctypes.c_void_p(d._address), args)
     a = st.held_accel()
     v = d.qvel + 0.5 * st.dt * a
     q, qd, _ = dev.coords.from_mujoco(d.qpos, v)
