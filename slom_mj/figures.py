@@ -20,7 +20,6 @@ from __future__ import annotations
 import argparse
 import math
 import os
-import sys
 
 import numpy as np
 
@@ -28,6 +27,7 @@ from . import lagrangian as lg
 from .cli import Parser, check_output_folder, entry, negative_values, user_errors
 from .outputs import save_figure
 from .progress import Progress
+from .program import exit_program
 
 ENGINES = ("reference", "mujoco")
 STATE_AXES = (r"$\theta$ (rad)", r"$\dot{l}$ (m/s)", r"$\dot{\theta}$ (rad/s)")
@@ -235,4 +235,4 @@ def run() -> int:
 
 
 if __name__ == "__main__":
-    sys.exit(run())
+    exit_program(run())

@@ -14,6 +14,7 @@ from .analysis import FixedPointError, nominal_fixed_point
 from .linearization import linearize
 from .cli import Parser, CLIError, add_common, entry, negative_values, params_from, user_errors
 from .outputs import json_text
+from .program import exit_program
 
 
 def report(engine_name: str, params, ds: float, dx=None, du=None) -> dict:
@@ -75,4 +76,4 @@ def run() -> int:
 
 
 if __name__ == "__main__":
-    sys.exit(run())
+    exit_program(run())

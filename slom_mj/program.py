@@ -4,10 +4,13 @@ interrupted sweep (status 130, what is recorded said), a closed pipe on standard
 ended quietly."""
 from __future__ import annotations
 
+import atexit
 import os
 import signal
 import sys
+import threading
 from contextlib import contextmanager
+from typing import NoReturn
 
 from .errors import ArgumentError, CLIError, InputError
 
@@ -124,6 +127,27 @@ def entry(main) -> int:
         print("interrupted", file=sys.stderr)
         return 130
     return code if _flush_stdout(prog) else 2
+
+
+def exit_program(code: int) -> NoReturn:
+    """End a tool's process with `code` once its run is over (`python -m slom_mj.NAME`): the
+    exit handlers run and standard output and error are flushed, as at any exit, and then
+    the process ends without the interpreter's teardown of every object, which takes about
+    0.4 s once the compiled reference stride is loaded (LLVM's objects freed one by one).
+    A tool has closed what it wrote (its stores, files and executors) before it returns;
+    should another thread still run, the interpreter's own exit waits for it instead."""
+    if threading.active_count() > 1:
+        sys.exit(code)
+    try:
+        atexit._run_exitfuncs()
+    finally:
+        for stream in (sys.stdout, sys.stderr):
+            try:
+                if stream is not None:
+                    stream.flush()
+            except (OSError, ValueError):     # a closed pipe: what is lost was said already
+                pass
+        os._exit(code)
 
 
 def _flush_stdout(prog: str, quiet: bool = False) -> bool:

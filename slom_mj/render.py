@@ -29,6 +29,7 @@ import sys
 
 import numpy as np
 
+from .program import exit_program
 from .cli import CLIError, Parser, check_output_file, negative_values, user_errors
 from .engines import ENGINE_CHOICES
 from .params import Params, check_params
@@ -291,4 +292,4 @@ def run() -> int:
 
 
 if __name__ == "__main__":
-    sys.exit(run())
+    exit_program(run())

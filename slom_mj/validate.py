@@ -8,7 +8,6 @@ from __future__ import annotations
 
 import argparse
 import math
-import sys
 
 import numpy as np
 
@@ -20,6 +19,7 @@ from .engines import ENGINES, make_engine
 from .stride import Inputs, State
 from .tolerances import TESTS_TOL as TOLERANCES, THESIS_DROP_TOL   # the one source of tolerances
 from .outputs import json_text
+from .program import exit_program
 
 DROP_Q = np.array([0.0, 0.8, 0.65, math.pi / 2])   # section 2.3's in-place drop
 THESIS = dict(drop_loss=thesis.DROP_LANDING_LOSS_J, natural_takeoff_l=thesis.NATURAL_TAKEOFF_LENGTH)
@@ -149,4 +149,4 @@ def run() -> int:
 
 
 if __name__ == "__main__":
-    sys.exit(run())
+    exit_program(run())

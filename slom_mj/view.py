@@ -24,6 +24,7 @@ import numpy as np
 from .cli import CLIError, Parser, entry, negative_values, user_errors
 from .errors import InputError
 from .params import Params, check_params
+from .program import exit_program
 from .render import _sequence, add_sequence_arguments, check_sequence_arguments, scene_spec, simulate
 
 
@@ -144,4 +145,4 @@ def run() -> int:
 
 
 if __name__ == "__main__":
-    sys.exit(run())
+    exit_program(run())

@@ -10,8 +10,9 @@ engine (every compiled function the tools call) and one stride on each MuJoCo en
 prints what each took.  `setup.sh` runs it."""
 from __future__ import annotations
 
-import sys
 import time
+
+from .program import exit_program
 
 
 def warm() -> dict[str, float]:
@@ -51,4 +52,4 @@ def run() -> int:
 
 
 if __name__ == "__main__":
-    sys.exit(run())
+    exit_program(run())

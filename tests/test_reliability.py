@@ -673,3 +673,30 @@ def test_second_red_team_findings(tmp_path, capsys):
     with pytest.raises(InputError, match="contains itself"):
         json_text(loop)
     assert not list(tmp_path.iterdir())
+
+
+def test_a_tools_quick_exit_keeps_its_output_its_exit_handlers_and_its_status(tmp_path):
+    """`program.exit_program` skips the interpreter's teardown, not the exit: what is still
+    buffered on standard output and error is written, the exit handlers run (a temporary
+    folder's clean-up among them), the status is the tool's; with a second thread still
+    running it exits as the interpreter does, after the thread."""
+    code = (
+        "import atexit, sys, tempfile, threading, time\n"
+        "from slom_mj.program import exit_program\n"
+        "tmp = tempfile.TemporaryDirectory(dir=sys.argv[1])\n"
+        "atexit.register(lambda: print('handler ran', file=sys.stderr))\n"
+        "if sys.argv[2] == 'thread':\n"
+        "    threading.Thread(target=lambda: (time.sleep(0.2), print('thread done'))).start()\n"
+        "print('x' * 100000, end='')\n"
+        "exit_program(3)\n")
+    for mode in ("alone", "thread"):
+        r = subprocess.run([sys.executable, "-c", code, str(tmp_path), mode], capture_output=True, text=True,
+                           timeout=60)
+        assert r.returncode == 3, r.stderr
+        assert r.stdout.startswith("x" * 100000) and r.stderr.strip() == "handler ran"
+        assert r.stdout.endswith("thread done\n") == (mode == "thread")
+        assert list(tmp_path.iterdir()) == []       # TemporaryDirectory's clean-up ran
+    # a tool run as `python -m` ends through it: its JSON whole, its status 0
+    r = subprocess.run([sys.executable, "-m", "slom_mj.fixedpoint", "--engine", "reference", "--json"],
+                       capture_output=True, text=True, timeout=300)
+    assert r.returncode == 0 and json.loads(r.stdout)["engine"] == "reference", r.stderr

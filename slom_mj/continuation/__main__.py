@@ -15,7 +15,6 @@ bisection.
 from __future__ import annotations
 
 import argparse
-import sys
 
 from .. import nondim, thesis
 from ..engines import ENGINES
@@ -24,6 +23,7 @@ from ..cli import (CLIError, Parser, add_common, check_output_file, entry, negat
 from .hopper import branch, default_range
 from .output import result, table, write_png
 from ..outputs import json_text
+from ..program import exit_program
 
 PROG = "python -m slom_mj.continuation"
 FLAGS = {"lo, hi": "--range"}   # the branch's arguments as this tool's options (else --NAME)
@@ -103,4 +103,4 @@ def run() -> int:
 
 
 if __name__ == "__main__":
-    sys.exit(run())
+    exit_program(run())

@@ -16,7 +16,6 @@ evaluations in flight.
 from __future__ import annotations
 
 import argparse
-import sys
 import time
 
 from .. import __version__, thesis
@@ -29,6 +28,7 @@ from ..terrain import DISTURBANCES
 from .objectives import KINDS, Objective
 from .search import METHODS, Evaluator, basins, check_budget, config, open_store, optimise, parse_vary, start
 from ..outputs import json_text
+from ..program import exit_program
 
 PROG = "python -m slom_mj.design"
 # the objective's, the search's and the store's arguments as this tool's options (else --NAME)
@@ -149,4 +149,4 @@ def run() -> int:
 
 
 if __name__ == "__main__":
-    sys.exit(run())
+    exit_program(run())

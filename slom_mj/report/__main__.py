@@ -1,5 +1,4 @@
-import sys
-
 from .build import run
+from ..program import exit_program
 
-sys.exit(run())
+exit_program(run())

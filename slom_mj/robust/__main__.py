@@ -32,6 +32,7 @@ from ..outputs import json_text, save_figure
 from ..tables import write_csv
 from ..terrain import ROUGH_MODELS
 from .survival import Study, summarise
+from ..program import exit_program
 
 PROG = "python -m slom_mj.robust"
 # the study's and the store's arguments as this tool's options (the others are --NAME)
@@ -196,4 +197,4 @@ def run() -> int:
 
 
 if __name__ == "__main__":
-    sys.exit(run())
+    exit_program(run())
