@@ -10,8 +10,10 @@ from __future__ import annotations
 import ctypes
 import math
 
+from .. import lagrangian as lg
 from ..schedule import FLIGHT_T_MAX
 from .devices import Devices
+from .model import ModelError
 from .roots import brent
 
 GRID = 2001               # times scanned for the first crossing: FLIGHT_T_MAX / (GRID - 1) apart
@@ -35,19 +37,22 @@ def predict_touchdown(dev: Devices, H: float, lib=None) -> float:
             st.dt, dev.coords.iv["leg"], st.a_leg, p.L_to, p.d, p.h
         args[T_M_B], args[T_M_L], args[T_M], args[T_G], args[T_HEIGHT], args[T_T_MAX], args[T_GRID] = \
             p.m_b, p.m_l, p.M, p.g, H, FLIGHT_T_MAX, GRID
-        return lib.slom_predict_touchdown(ctypes.c_void_p(dev.model._address), ctypes.c_void_p(d._address), args)
+        t = lib.slom_predict_touchdown(ctypes.c_void_p(dev.model._address), ctypes.c_void_p(d._address), args)
+        if math.isnan(t):        # phase2.c refuses a model of other sizes (never the engine's)
+            raise ModelError(f"the touchdown prediction in C cannot run on this model (nq={dev.model.nq}, "
+                             f"nv={dev.model.nv}: it needs nq >= 5 and nv <= 64)")
+        return t
     a = st.held_accel()
     v = d.qvel + 0.5 * st.dt * a
-    q, qd, _ = dev.coords.from_mujoco(d.qpos, v)
-    xb, yb, l, th = (float(x) for x in q)
+    q_, qd, _ = dev.coords.from_mujoco(d.qpos, v)
+    q = tuple(float(x) for x in q_)
+    _, _, l, th = q
     ybd, ld, thd = float(qd[1]), float(qd[2]), float(qd[3])
-    s, c = math.sin(th), math.cos(th)
-    # the CG (lagrangian.system_cg, leg_cg), its vertical velocity and the foot (foot_position)
-    xl, yl = xb - (l - p.h) * c + p.d * s, yb - (l - p.h) * s - p.d * c
-    xc, yc = (p.m_b * xb + p.m_l * xl) / p.M, (p.m_b * yb + p.m_l * yl) / p.M
-    B = (l - p.h) * c - p.d * s
-    vyc = (p.m_b * ybd + p.m_l * (ybd - ld * s - B * thd)) / p.M
-    fx, fz = xb - l * c + p.d * s, yb - l * s - p.d * c
+    xc, yc = lg.system_cg(p, q)
+    fx, fz = lg.foot_position(p, q)
+    # the CG's vertical velocity, (m_b y_b' + m_l y_l') / M with y_l' from (A.6)
+    B = (l - p.h) * math.cos(th) - p.d * math.sin(th)
+    vyc = (p.m_b * ybd + p.m_l * (ybd - ld * math.sin(th) - B * thd)) / p.M
     k = (yc, vyc, p.g, fx - xc, fz - yc, thd, H)
     if _height(k, 0.0) <= 0.0:
         return 0.0
