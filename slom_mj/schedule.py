@@ -89,7 +89,8 @@ def torque_shape_integral(profile: str, s):
     elif profile == "square":
         out = np.where(x < 0.5, x, 1.0 - x)
     elif profile == "triangle":
-        out = np.where(x < 0.25, 2.0 * x * x, np.where(x < 0.75, 2.0 * x - 2.0 * x * x - 0.25, 2.0 * x * x - 4.0 * x + 2.0))
+        out = np.where(x < 0.25, 2.0 * x * x,
+                       np.where(x < 0.75, 2.0 * x - 2.0 * x * x - 0.25, 2.0 * x * x - 4.0 * x + 2.0))
     else:
         raise InputError(f"unknown torque profile {profile!r}")
     return out if isinstance(s, np.ndarray) else float(out)

@@ -135,7 +135,9 @@ def test_native_touchdown_prediction_is_bit_identical_to_python():
     """phase2.c's slom_predict_touchdown against touchdown.py's Python path, from random
     flight states: the same time to the bit (0, finite and never), and the same qacc left
     behind (the next tracked step's velocity correction reads it)."""
+    from slom_mj.mujoco_engine import touchdown
     from slom_mj.mujoco_engine.touchdown import predict_touchdown
+    assert touchdown.T_GRID == native.TOUCHDOWN_SIZE - 1       # every number phase2.c reads is named
     lib = native.library()
     assert lib is not None, "the callback library did not build"
     e = MuJoCoEngine()

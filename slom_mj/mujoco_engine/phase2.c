@@ -284,7 +284,7 @@ double slom_predict_touchdown(const mjModel* m, mjData* d, const double* c) {
   }
   /* the rigid hopper's (q, q') (model.Coordinates.from_mujoco), its CG and foot (lagrangian) */
   double xb = d->qpos[0], yb = d->qpos[1], l = d->qpos[4] + c[T_L_TO], th = d->qpos[2];
-  double ybd = v[1], ld = v[4], thd = v[2];
+  double ybd = v[1], ld = v[iv], thd = v[2];
   double dd = c[T_D], h = c[T_H], mb = c[T_M_B], ml = c[T_M_L], M = c[T_M];
   double s = sin(th), co = cos(th);
   double xl = xb - (l - h) * co + dd * s, yl = yb - (l - h) * s - dd * co;

@@ -12,15 +12,16 @@ import math
 
 from .. import lagrangian as lg
 from ..schedule import FLIGHT_T_MAX
+from . import native
 from .devices import Devices
 from .model import ModelError
 from .roots import brent
 
 GRID = 2001               # times scanned for the first crossing: FLIGHT_T_MAX / (GRID - 1) apart
 XTOL = 1e-12              # s: Brent's method's tolerance on the touchdown time
-# where slom_predict_touchdown reads each number (phase2.c's T_ names)
-(T_DT, T_IV_LEG, T_A_LEG, T_L_TO, T_D, T_H, T_M_B, T_M_L, T_M, T_G, T_HEIGHT, T_T_MAX, T_GRID,
- T_N) = range(14)      # T_N: native.TOUCHDOWN_SIZE
+# where slom_predict_touchdown reads each number (phase2.c's T_ names; native.TOUCHDOWN_SIZE of them)
+(T_DT, T_IV_LEG, T_A_LEG, T_L_TO, T_D, T_H, T_M_B, T_M_L, T_M, T_G, T_HEIGHT, T_T_MAX,
+ T_GRID) = range(13)
 
 
 def predict_touchdown(dev: Devices, H: float, lib=None) -> float:
@@ -32,7 +33,7 @@ def predict_touchdown(dev: Devices, H: float, lib=None) -> float:
     `lib`: the native library, which runs the same arithmetic in C."""
     p, d, st = dev.params, dev.data, dev.stepper
     if lib is not None:
-        args = (ctypes.c_double * T_N)()
+        args = (ctypes.c_double * native.TOUCHDOWN_SIZE)()
         args[T_DT], args[T_IV_LEG], args[T_A_LEG], args[T_L_TO], args[T_D], args[T_H] = \
             st.dt, dev.coords.iv["leg"], st.a_leg, p.L_to, p.d, p.h
         args[T_M_B], args[T_M_L], args[T_M], args[T_G], args[T_HEIGHT], args[T_T_MAX], args[T_GRID] = \
