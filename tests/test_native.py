@@ -159,3 +159,57 @@ def test_native_touchdown_prediction_is_bit_identical_to_python():
         t = float(got[0][0])
         seen["zero" if t == 0 else "never" if t == float("inf") else "finite"] += 1
     assert min(seen.values()) >= 10, seen
+
+
+def _full_model_twin(monkeypatch, make):
+    """The engine `make()` builds, on the full model (every geom, camera and light) and with
+    MuJoCo's constraint stage run at every step, as the engines stepped before both
+    shortcuts."""
+    import slom_mj.mujoco_engine.engine as engine_module
+    build = engine_module.build_model
+    with monkeypatch.context() as mp:
+        mp.setattr(engine_module, "build_model", lambda *a, physics_only=False, **k: build(*a, **k))
+        twin = make()
+    twin.dev.world.skip_idle_constraint = False
+    return twin
+
+
+@pytest.mark.parametrize("which", ["mujoco", "mujoco mu=0.6", "mujoco-contact"])
+def test_the_engines_stepping_model_steps_as_the_full_model_to_the_bit(monkeypatch, which):
+    """The engines step the model without what only a picture needs, and skip MuJoCo's
+    constraint stage where nothing is on (the pinned flight): every stride, failures
+    included, equals the full model's with the stage run, on both paths."""
+    from slom_mj.mujoco_engine import MuJoCoContactEngine
+    from slom_mj.params import Params
+    make = {"mujoco": MuJoCoEngine, "mujoco mu=0.6": lambda: MuJoCoEngine(Params(mu=0.6)),
+            "mujoco-contact": MuJoCoContactEngine}[which]
+    engine, twin = make(), _full_model_twin(monkeypatch, make)
+    assert (engine.model.ngeom, engine.model.ncam, engine.model.nlight) == (2, 0, 0)
+    assert (twin.model.ngeom, twin.model.ncam, twin.model.nlight) == (13, 2, 1)
+    cases = _cases(8, 16, seed=5) if which == "mujoco-contact" else _cases(15, 35, seed=5)
+    lib = native.library()
+    for use_lib in (lib, None):
+        monkeypatch.setitem(native._state, "lib", use_lib)
+        got = [_outcome(engine, c) for c in cases]
+        assert got == [_outcome(twin, c) for c in cases]
+        # strides through the stance (ok, or slipped at mu = 0.6), not only early failures
+        assert sum(o.startswith(("('ok'", "('slipped'")) for o in got) >= 5
+
+
+def test_the_constraint_stage_is_off_exactly_while_nothing_is_on():
+    world = MuJoCoEngine().dev.world
+    off = lambda: bool(world.model.opt.disableflags & mujoco.mjtDisableBit.mjDSBL_CONSTRAINT)  # noqa: E731
+    world.latch(None)
+    world.flags(contact=False, limit=False)
+    assert off()
+    world.latch(0.0)
+    assert not off()
+    world.latch(None)
+    assert off()
+    for contact, limit in [(True, False), (False, True), (True, True)]:
+        world.flags(contact=contact, limit=limit)
+        assert not off()
+    world.flags(contact=False, limit=False)
+    world.skip_idle_constraint = False
+    world.flags(contact=False, limit=False)
+    assert not off()

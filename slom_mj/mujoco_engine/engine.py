@@ -90,7 +90,7 @@ class MuJoCoEngine:
         self.name = "mujoco" if stance == "pinned" else "mujoco-contact"
         for name, value in self.BANDS[stance].items():
             setattr(self, name, value)
-        self.model = build_model(self.params, model_file, timestep, timeconst)
+        self.model = build_model(self.params, model_file, timestep, timeconst, physics_only=True)
         self.timeconst = float(timeconst)
         self.data = mujoco.MjData(self.model)
         self.coords = Coordinates(self.model, self.params)

@@ -139,6 +139,9 @@ def _required(spec: mujoco.MjSpec, path: Path) -> None:
                 raise ModelError(f"model file {str(path)!r} has no {kind} named {n!r}")
 
 
+COLLIDING_GEOMS = ("terrain", "foot")   # the only geoms that touch (build_spec switches the rest off)
+
+
 def foot_friction(params: Params) -> float:
     """The foot contact's sliding friction in the model: Params.mu, or NO_SLIP_FRICTION for inf."""
     return NO_SLIP_FRICTION if math.isinf(params.mu) else float(params.mu)
@@ -167,7 +170,7 @@ def build_spec(params: Params, path: Path | str | None = None, timestep: float =
     # the foot is the only part that touches the ground (the thesis's hopper): the torso's and
     # the leg's hulls, there for the model stepped on its own, are switched off
     for g in spec.geoms:
-        if g.name not in ("terrain", "foot"):
+        if g.name not in COLLIDING_GEOMS:
             g.contype, g.conaffinity = 0, 0
     spec.joint("leg").solref_limit = [tc, 1.0]
     spec.equality("latch").solref = [tc, 1.0]
@@ -220,9 +223,27 @@ def _visual_geometry(spec: mujoco.MjSpec, p: Params) -> None:
 PHASE2_HEADER = 14   # the userdata header of phase2.c (U_HEADER)
 
 
+def _inertia_from_geoms(spec: mujoco.MjSpec) -> bool:
+    """Whether the compiler derives a body's inertia from its geoms (a model file may ask)."""
+    how = spec.compiler.inertiafromgeom
+    if how == mujoco.mjtInertiaFromGeom.mjINERTIAFROMGEOM_TRUE:
+        return True
+    return how == mujoco.mjtInertiaFromGeom.mjINERTIAFROMGEOM_AUTO and not all(
+        b.explicitinertial for b in spec.bodies[1:])
+
+
 def build_model(params: Params, path=None, timestep: float = DEFAULT_TIMESTEP,
-                timeconst: float = CONTACT_TIMECONST) -> mujoco.MjModel:
+                timeconst: float = CONTACT_TIMECONST, physics_only: bool = False) -> mujoco.MjModel:
+    """The compiled model.  physics_only: without what only a picture needs (the geoms that
+    touch nothing, the cameras, the lights), as the engines step it: MuJoCo then places 2
+    geoms a step instead of 13, and its dynamics are the same to the bit (every inertia is
+    written from Params; a file whose inertias come from its geoms keeps them all)."""
     spec = build_spec(params, path, timestep, timeconst)
+    if physics_only and not _inertia_from_geoms(spec):
+        for g in [g for g in spec.geoms if g.name not in COLLIDING_GEOMS]:
+            spec.delete(g)
+        for element in [*spec.cameras, *spec.lights]:
+            spec.delete(element)
     try:
         return spec.compile()
     except Exception as exc:

@@ -1,5 +1,7 @@
 """The flight model's world between steps: where the terrain stands under the foot, and
-which constraints are on (the foot contact, the stop, the latch)."""
+which constraints are on (the foot contact, the stop, the latch).  With none of them on,
+MuJoCo's constraint stage is switched off as well: it would find no row to solve, and its
+step without them is the same to the bit (`tests/test_mujoco_engine.py`), only shorter."""
 from __future__ import annotations
 
 import mujoco
@@ -19,6 +21,8 @@ class World:
         self.e_latch = m.equality("latch").id
         self.a_leg = m.actuator("leg_actuator").id
         self._flags0 = m.opt.disableflags | mujoco.mjtDisableBit.mjDSBL_AUTORESET
+        self._on = (True, True)     # (contact, limit) as last switched
+        self.skip_idle_constraint = True    # False: the constraint stage always runs
 
     def set_ground(self, height: float, x: float = 0.0) -> None:
         """Move the terrain's top face so that the foot tip touches it at `height`, and its
@@ -30,11 +34,19 @@ class World:
 
     def flags(self, contact: bool, limit: bool) -> None:
         """Switch the foot contact and the stop (the leg joint's limit) on or off."""
+        self._on = (bool(contact), bool(limit))
+        self._apply()
+
+    def _apply(self) -> None:
+        contact, limit = self._on
+        bit = mujoco.mjtDisableBit
         f = self._flags0
         if not contact:
-            f |= mujoco.mjtDisableBit.mjDSBL_CONTACT
+            f |= bit.mjDSBL_CONTACT
         if not limit:
-            f |= mujoco.mjtDisableBit.mjDSBL_LIMIT
+            f |= bit.mjDSBL_LIMIT
+        if self.skip_idle_constraint and not (contact or limit or self.data.eq_active[self.e_latch]):
+            f |= bit.mjDSBL_CONSTRAINT
         self.model.opt.disableflags = f
 
     def latch(self, s_target: float | None) -> None:
@@ -47,3 +59,4 @@ class World:
             self.model.eq_data[self.e_latch][0] = s_target
             d.eq_active[self.e_latch] = 1
             d.ctrl[self.a_leg] = 0.0
+        self._apply()
