@@ -213,3 +213,30 @@ def test_the_constraint_stage_is_off_exactly_while_nothing_is_on():
     world.skip_idle_constraint = False
     world.flags(contact=False, limit=False)
     assert not off()
+
+
+def test_native_phase3_is_bit_identical_to_python_on_drops(python_phase2):
+    """Flight phase 3 in one C call (phase2.c's slom_phase3) against its Python loop, on
+    drops that land, tumble in phase 3, or fly up for longer than FLIGHT_T_MAX (no landing):
+    the same result, time and step count to the bit."""
+    rng = np.random.default_rng(3)
+    cases = [(np.array([0.0, rng.uniform(0.7, 1.2), rng.uniform(0.55, 0.65), rng.uniform(1.0, 2.1)]),
+              np.array([rng.uniform(-1, 1), rng.uniform(-2, 2), 0.0, rng.uniform(-6, 6)]),
+              float(rng.uniform(-0.2, 0.1))) for _ in range(40)]
+    cases.append((np.array([0.0, 0.8, 0.6, 1.4]), np.array([0.0, 60.0, 0.0, 0.0]), 0.0))  # 12 s up
+    engine = MuJoCoEngine()
+
+    def outcome(case):
+        r = engine.drop(*case)
+        state = None if r.state is None else (r.state.theta, r.state.ldot, r.state.thetadot, r.state.w_r,
+                                              r.state.x_foot)
+        landing = None if r.landing_state is None else [v.tolist() for v in r.landing_state]
+        # repr of floats (not of arrays): exact
+        return repr((r.status, r.reason, state, r.t_end, landing, engine.steps_taken))
+
+    native_out = [outcome(c) for c in cases]
+    python_phase2()
+    assert native_out == [outcome(c) for c in cases]
+    statuses = [o.split(",")[0] for o in native_out]
+    assert statuses.count("('ok'") >= 10 and statuses[-1] == "('no_landing'"
+    assert sum("tumbled in flight phase 3" in o for o in native_out) >= 10

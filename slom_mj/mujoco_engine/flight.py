@@ -16,6 +16,7 @@ mj_step2.
 """
 from __future__ import annotations
 
+import ctypes
 import math
 
 import mujoco
@@ -24,7 +25,7 @@ import numpy as np
 from ..params import Params
 from ..schedule import FLIGHT_T_MAX, quintic, torque_shape_integral
 from ..stride import StrideResult
-from . import native
+from . import native, touchdown
 from .devices import Devices
 from .log import StrideLog
 from .model import PHASE2_HEADER
@@ -77,9 +78,7 @@ def _native(dev: Devices, log: StrideLog, targets, torques, y_floor: float, phas
     d, m = dev.data, dev.model
     n, u = len(targets), d.userdata
     H = PHASE2_HEADER
-    st, iq, iv = dev.stepper, dev.coords.iq, dev.coords.iv
-    u[:H] = (native.MAGIC, 0, n, st.dt, iq["leg"], iv["leg"], iv["rotor"], st.a_leg, st.a_wheel,
-             y_floor, dev.params.L_to, dev.params.d, 1.0 if st.correct_velocity else 0.0, 0.0)
+    _header(dev, n, y_floor)
     u[H:H + n] = targets
     u[H + n:H + 2 * n] = torques
     try:
@@ -102,6 +101,14 @@ def _native(dev: Devices, log: StrideLog, targets, torques, y_floor: float, phas
         return None
     finally:
         u[0] = 0.0    # disarmed: the callback leaves this MjData alone
+
+
+def _header(dev: Devices, n: int, y_floor: float, armed: bool = True) -> None:
+    """The callback's userdata header (phase2.c's U_ layout) for n tracked steps."""
+    st, iq, iv = dev.stepper, dev.coords.iq, dev.coords.iv
+    dev.data.userdata[:PHASE2_HEADER] = (
+        native.MAGIC if armed else 0.0, 0, n, st.dt, iq["leg"], iv["leg"], iv["rotor"], st.a_leg,
+        st.a_wheel, y_floor, dev.params.L_to, dev.params.d, 1.0 if st.correct_velocity else 0.0, 0.0)
 
 
 def phase2(dev: Devices, log: StrideLog, p: Params, y_ground: float, ds: float, tau: float,
@@ -143,7 +150,11 @@ def _short_step(dev: Devices, log: StrideLog, target: float, h: float) -> None:
 
 def phase3(dev: Devices, log: StrideLog, s_target: float, H: float, t3: float, lib):
     """Flight phase 3 with the leg held at s_target, to the touchdown on a step boundary.
-    Returns (qpos, true velocity, time) at touchdown, or a failure."""
+    Returns (qpos, true velocity, time) at touchdown, or a failure.  With the native library
+    (and no trajectory recorded) the whole of it runs in C (phase2.c's slom_phase3), in the
+    same operations as here."""
+    if lib is not None and not log.recording:
+        return _phase3_native(dev, log, s_target, H, t3, lib)
     d, dt = dev.data, dev.stepper.dt
     t_pred = predict_touchdown(dev, H, lib)
     if not math.isfinite(t_pred):
@@ -174,3 +185,20 @@ def phase3(dev: Devices, log: StrideLog, s_target: float, H: float, t3: float, l
             break
     a = dev.stepper.held_accel()
     return d.qpos.copy(), d.qvel + 0.5 * dt * a, float(d.time)
+
+
+def _phase3_native(dev: Devices, log: StrideLog, s_target: float, H: float, t3: float, lib):
+    """`phase3` in one call of phase2.c's slom_phase3."""
+    d, m = dev.data, dev.model
+    _header(dev, 0, NO_FLOOR, armed=False)
+    out = (ctypes.c_double * (1 + m.nv))()
+    code = lib.slom_phase3(ctypes.c_void_p(m._address), ctypes.c_void_p(d._address),
+                           touchdown.native_args(dev, H), ctypes.c_double(s_target), ctypes.c_double(t3), out)
+    if code < 0:
+        raise touchdown.unsupported(dev, "flight phase 3")
+    dev.stepper.steps_taken += int(out[0])
+    if code == 1:
+        return log.fail("no_landing")
+    if code == 2:
+        return log.fail("fell", "tumbled in flight phase 3")
+    return d.qpos.copy(), np.array(out[1:]), float(d.time)

@@ -104,6 +104,9 @@ def library():
                 lib.slom_predict_touchdown.restype = ctypes.c_double
                 lib.slom_predict_touchdown.argtypes = [ctypes.c_void_p, ctypes.c_void_p,
                                                        ctypes.POINTER(ctypes.c_double)]
+                lib.slom_phase3.restype = ctypes.c_int
+                lib.slom_phase3.argtypes = [ctypes.c_void_p, ctypes.c_void_p, ctypes.POINTER(ctypes.c_double),
+                                            ctypes.c_double, ctypes.c_double, ctypes.POINTER(ctypes.c_double)]
                 _state["lib"] = lib
                 return lib
             except (OSError, RuntimeError) as exc:

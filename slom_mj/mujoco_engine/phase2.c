@@ -266,22 +266,27 @@ static double td_height(const double* k, double t) {
   return k[0] + k[1] * t - 0.5 * k[2] * t * t + s * k[3] + c * k[4] - k[6];
 }
 
-double slom_predict_touchdown(const mjModel* m, mjData* d, const double* c) {
-  int nv = m->nv, iv = (int)c[T_IV_LEG], n = (int)c[T_GRID];
-  if (nv > SLOM_MAXNV || m->nq < 5) return NAN;
-  double e[SLOM_MAXNV], x[SLOM_MAXNV], v[SLOM_MAXNV];
-  /* Stepper.held_accel */
+/* Stepper.held_accel: qacc with the leg actuator holding the leg (zero leg acceleration),
+ * left in qacc as that leaves it */
+static void held_accel(const mjModel* m, mjData* d, const double* c) {
+  int nv = m->nv, iv = (int)c[T_IV_LEG];
+  double e[SLOM_MAXNV], x[SLOM_MAXNV];
   d->ctrl[(int)c[T_A_LEG]] = 0.0;
   for (int i = 0; i < nv; i++) { d->qfrc_applied[i] = 0.0; e[i] = 0.0; }
   mj_forward(m, d);
   e[iv] = 1.0;
   mj_solveM(m, d, x, e, 1);
   double F = -d->qacc[iv] / x[iv];
+  for (int i = 0; i < nv; i++) d->qacc[i] = d->qacc[i] + F * x[i];
+}
+
+double slom_predict_touchdown(const mjModel* m, mjData* d, const double* c) {
+  int nv = m->nv, iv = (int)c[T_IV_LEG], n = (int)c[T_GRID];
+  if (nv > SLOM_MAXNV || m->nq < 5) return NAN;
+  double v[SLOM_MAXNV];
+  held_accel(m, d, c);
   double half = 0.5 * c[T_DT];
-  for (int i = 0; i < nv; i++) {
-    d->qacc[i] = d->qacc[i] + F * x[i];
-    v[i] = d->qvel[i] + half * d->qacc[i];
-  }
+  for (int i = 0; i < nv; i++) v[i] = d->qvel[i] + half * d->qacc[i];
   /* the rigid hopper's (q, q') (model.Coordinates.from_mujoco), its CG and foot (lagrangian) */
   double xb = d->qpos[0], yb = d->qpos[1], l = d->qpos[4] + c[T_L_TO], th = d->qpos[2];
   double ybd = v[1], ld = v[iv], thd = v[2];
@@ -301,4 +306,98 @@ double slom_predict_touchdown(const mjModel* m, mjData* d, const double* c) {
     t_prev = t;
   }
   return INFINITY;
+}
+
+/* Flight phase 3 of the pinned mode (flight.phase3) in C, in the same operations and order
+ * as its Python path, so the two give the same bits: the leg held at s_target by the tracked
+ * steps of the callback above, stepped to a few steps before the predicted touchdown (in
+ * blocks of the userdata's capacity, with the callback's check of every eighth step and the
+ * check of each block's end, as flight.tracked makes them), then single steps until the
+ * touchdown is at most one step away, then up to three short steps onto it (flight._short_step:
+ * the stored velocity moved to the short step's half, the timestep h, and back).  The
+ * userdata header must be filled as flight._native fills it (its magic is set and cleared
+ * here).  `c`: the touchdown's T_ numbers; t3: the time phase 3 began.  Returns 0 at the
+ * touchdown (`out`: the steps taken, then the true velocity there, v + dt/2 a), 1 for no
+ * landing (none predicted, or FLIGHT_T_MAX flown), 2 when the hopper tumbled (its pitch left
+ * (0, pi)), -1 for a model of other sizes. */
+static void arm(mjtNum* u, int n, double dt, double s_target) {
+  u[U_MAGIC] = SLOM_MAGIC;
+  u[U_K] = 0.0;
+  u[U_N] = n;
+  u[U_DT] = dt;
+  u[U_FAILED] = 0.0;
+  for (int i = 0; i < n; i++) {
+    u[U_HEADER + i] = s_target;
+    u[U_HEADER + n + i] = 0.0;
+  }
+}
+
+/* flight.check on the state now: the foot below the floor, or the pitch outside (0, pi) */
+static int flight_failed(const mjData* d, const mjtNum* u) {
+  const mjtNum* q = d->qpos;
+  mjtNum th = q[2], l = q[4] + u[U_L_TO];
+  mjtNum foot_y = q[1] - l * sin(th) - u[U_D] * cos(th);
+  return foot_y < u[U_FLOOR] || !(0 < th && th < M_PI);
+}
+
+int slom_phase3(mjModel* m, mjData* d, const double* c, double s_target, double t3, double* out) {
+  int nv = m->nv;
+  if (nv > SLOM_MAXNV || m->nq < 5 || m->nuserdata < U_HEADER + 2 * 8) return -1;
+  mjtNum* u = d->userdata;
+  double dt = c[T_DT];
+  long steps = 0;
+  int code = 0;
+  double t_pred = slom_predict_touchdown(m, d, c);
+  if (isnan(t_pred)) return -1;
+  if (!isfinite(t_pred)) { code = 1; goto end; }
+  long n = (long)(t_pred / dt) - 2;
+  if (n < 0) n = 0;
+  int cap = (m->nuserdata - U_HEADER) / 2 / 8 * 8;
+  for (long k0 = 0; k0 < n; k0 += cap) {
+    int blk = (int)(n - k0 < cap ? n - k0 : cap);
+    arm(u, blk, dt, s_target);
+    for (int k = 0; k < blk; k++) {
+      /* the callback's check of every eighth step, before the step it would make it in */
+      if (k > 0 && k % 8 == 0 && flight_failed(d, u)) { code = 2; goto end; }
+      mj_step(m, d);
+      steps++;
+    }
+    u[U_MAGIC] = 0.0;
+    if (flight_failed(d, u)) { code = 2; goto end; }
+  }
+  for (;;) {
+    if (d->time - t3 > c[T_T_MAX]) { code = 1; goto end; }
+    t_pred = slom_predict_touchdown(m, d, c);
+    if (!isfinite(t_pred)) { code = 1; goto end; }
+    if (t_pred <= dt * (1 + 1e-9)) break;
+    arm(u, 1, dt, s_target);
+    mj_step(m, d);
+    u[U_MAGIC] = 0.0;
+    steps++;
+    if (flight_failed(d, u)) { code = 2; goto end; }
+  }
+  for (int i = 0; i < 3; i++) {
+    if (t_pred > 1e-12 * dt) {
+      double h = t_pred;
+      held_accel(m, d, c);
+      for (int j = 0; j < nv; j++) d->qvel[j] = d->qvel[j] + 0.5 * (dt - h) * d->qacc[j];
+      m->opt.timestep = h;
+      arm(u, 1, h, s_target);
+      mj_step(m, d);
+      u[U_MAGIC] = 0.0;
+      m->opt.timestep = dt;
+      steps++;
+      held_accel(m, d, c);
+      for (int j = 0; j < nv; j++) d->qvel[j] = d->qvel[j] + 0.5 * (h - dt) * d->qacc[j];
+    }
+    if (flight_failed(d, u)) { code = 2; goto end; }
+    t_pred = slom_predict_touchdown(m, d, c);
+    if (!(isfinite(t_pred) && t_pred > 1e-12 * dt)) break;
+  }
+  held_accel(m, d, c);
+  for (int j = 0; j < nv; j++) out[1 + j] = d->qvel[j] + 0.5 * dt * d->qacc[j];
+end:
+  u[U_MAGIC] = 0.0;
+  out[0] = (double)steps;
+  return code;
 }

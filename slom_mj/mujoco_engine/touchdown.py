@@ -33,15 +33,10 @@ def predict_touchdown(dev: Devices, H: float, lib=None) -> float:
     `lib`: the native library, which runs the same arithmetic in C."""
     p, d, st = dev.params, dev.data, dev.stepper
     if lib is not None:
-        args = (ctypes.c_double * native.TOUCHDOWN_SIZE)()
-        args[T_DT], args[T_IV_LEG], args[T_A_LEG], args[T_L_TO], args[T_D], args[T_H] = \
-            st.dt, dev.coords.iv["leg"], st.a_leg, p.L_to, p.d, p.h
-        args[T_M_B], args[T_M_L], args[T_M], args[T_G], args[T_HEIGHT], args[T_T_MAX], args[T_GRID] = \
-            p.m_b, p.m_l, p.M, p.g, H, FLIGHT_T_MAX, GRID
-        t = lib.slom_predict_touchdown(ctypes.c_void_p(dev.model._address), ctypes.c_void_p(d._address), args)
+        t = lib.slom_predict_touchdown(ctypes.c_void_p(dev.model._address), ctypes.c_void_p(d._address),
+                                       native_args(dev, H))
         if math.isnan(t):        # phase2.c refuses a model of other sizes (never the engine's)
-            raise ModelError(f"the touchdown prediction in C cannot run on this model (nq={dev.model.nq}, "
-                             f"nv={dev.model.nv}: it needs nq >= 5 and nv <= 64)")
+            raise unsupported(dev, "the touchdown prediction")
         return t
     a = st.held_accel()
     v = d.qvel + 0.5 * st.dt * a
@@ -64,6 +59,22 @@ def predict_touchdown(dev: Devices, H: float, lib=None) -> float:
             return brent(lambda t: _height(k, t), t_prev, t, XTOL)
         t_prev = t
     return math.inf
+
+
+def native_args(dev: Devices, H: float):
+    """The numbers phase2.c's prediction reads (its T_ layout) for the landing height H."""
+    p, st = dev.params, dev.stepper
+    args = (ctypes.c_double * native.TOUCHDOWN_SIZE)()
+    args[T_DT], args[T_IV_LEG], args[T_A_LEG], args[T_L_TO], args[T_D], args[T_H] = \
+        st.dt, dev.coords.iv["leg"], st.a_leg, p.L_to, p.d, p.h
+    args[T_M_B], args[T_M_L], args[T_M], args[T_G], args[T_HEIGHT], args[T_T_MAX], args[T_GRID] = \
+        p.m_b, p.m_l, p.M, p.g, H, FLIGHT_T_MAX, GRID
+    return args
+
+
+def unsupported(dev: Devices, what: str) -> ModelError:
+    return ModelError(f"{what} in C cannot run on this model (nq={dev.model.nq}, nv={dev.model.nv}: "
+                      f"it needs nq >= 5 and nv <= 64)")
 
 
 def _height(k, t: float) -> float:
