@@ -28,7 +28,7 @@ import time
 import mujoco
 import numpy as np
 
-from slom_mj.mujoco_engine import MuJoCoEngine, native, pinned
+from slom_mj.mujoco_engine import MuJoCoEngine, flight, native, pinned
 from slom_mj.params import Params
 from slom_mj.reference import ReferenceEngine, ScipyReferenceEngine
 from slom_mj.stride import Inputs, State
@@ -99,12 +99,13 @@ def mujoco_floor(rounds: int, name: str = "mujoco") -> dict:
     e.stride(state, inputs)
     rec = _Recorder(e)
     mujoco.mj_step = rec
-    pinned.C_STANCE = False        # the stance's loop in Python, so that its mj_step calls are seen
+    # the stance's loop and phase 3 in Python, so that their mj_step calls are seen
+    pinned.C_STANCE = flight.C_PHASE3 = False
     try:
         e.stride(state, inputs)
     finally:
         mujoco.mj_step = rec.real
-        pinned.C_STANCE = True
+        pinned.C_STANCE = flight.C_PHASE3 = True
     datas = {id(e.model): e.data}
     if e.pinned is not None:
         datas[id(e.pinned.model)] = e.pinned.data

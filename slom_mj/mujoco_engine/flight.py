@@ -33,6 +33,9 @@ from .touchdown import predict_touchdown
 
 CHUNK = 512                # tracked steps per MuJoCo call on the native path (a multiple of 8)
 NO_FLOOR = -1e300          # no foot check (phase 3 flies down to the landing ground)
+# phase 3 in one C call where the native library is built; False: the Python loop
+# (bit-identical), whose mj_step calls Python sees (benchmarks/floors.py records them)
+C_PHASE3 = True
 
 
 def check(dev: Devices, log: StrideLog, y_floor: float, phase: int) -> StrideResult | None:
@@ -153,7 +156,7 @@ def phase3(dev: Devices, log: StrideLog, s_target: float, H: float, t3: float, l
     Returns (qpos, true velocity, time) at touchdown, or a failure.  With the native library
     (and no trajectory recorded) the whole of it runs in C (phase2.c's slom_phase3), in the
     same operations as here."""
-    if lib is not None and not log.recording:
+    if lib is not None and C_PHASE3 and not log.recording:
         return _phase3_native(dev, log, s_target, H, t3, lib)
     d, dt = dev.data, dev.stepper.dt
     t_pred = predict_touchdown(dev, H, lib)
