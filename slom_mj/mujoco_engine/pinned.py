@@ -161,7 +161,7 @@ def land_and_stance(dev: Devices, log: StrideLog, pinned: PinnedStance, q_td, v_
     else:
         result = replace(result, friction_ratio=fr,
                          t_end=float(dB.time))  # the stance's clock, not the flight model's
-    result = replace(result, **log.facts)
+    # (log.done and log.fail have put the facts found on the way into the result)
     return friction.judge(p, result, landing_ratio, fr, t_td, lambda: slip_t)
 
 
