@@ -14,8 +14,6 @@ actuators': 0 <= Delta s <= ds_max, |tau| <= tau_max.
 from __future__ import annotations
 
 import numpy as np
-import scipy.linalg
-from scipy.optimize import lsq_linear
 
 from .base import Controller, ControllerDesignError, Design, require_controllable
 from .linear import lqr_gain
@@ -34,6 +32,7 @@ class RecedingHorizon(Controller):
         R = np.atleast_2d(np.asarray(R, dtype=float))
         require_controllable(A, B)
         self.K_lqr = lqr_gain(A, B, Q, R)
+        import scipy.linalg      # here, not with the registry: scipy's solvers take 0.3 s to import
         P = scipy.linalg.solve_discrete_are(A, B, Q, R)
         self.lo, self.hi = np.asarray(lo, dtype=float), np.asarray(hi, dtype=float)
         self.N, self.name = horizon, name
@@ -56,6 +55,7 @@ class RecedingHorizon(Controller):
         dx = self.dx(x)
         lb = np.tile(self.lo - self.u_bar, self.N)
         ub = np.tile(self.hi - self.u_bar, self.N)
+        from scipy.optimize import lsq_linear
         sol = lsq_linear(self._M, -self._Fx @ dx, bounds=(lb, ub), method="bvls", tol=1e-12)
         self.last_status = sol.status
         u0 = np.clip(sol.x[: self.design.m], lb[: self.design.m], ub[: self.design.m])

@@ -75,11 +75,41 @@ def spec(name: str) -> ControllerSpec:
 
 @functools.lru_cache(maxsize=None)
 def _engine_design(source: str, params: Params, inputs: tuple):
-    from slom_mj.analysis import nominal_fixed_point
+    """(Design, return map) of the engine `source` about its own fixed point: computed
+    once a process, and kept on disk between runs (`slom_mj.cache`: the same numbers, read
+    back to the bit, where the same code made them for the same request)."""
+    from slom_mj import cache
+    from slom_mj.analysis import ReturnMap, nominal_fixed_point
+    from slom_mj.engines import make_engine
     from slom_mj.linearization import linearize
-    rmap, fp = nominal_fixed_point(source, params, inputs)
+    from slom_mj.stride import Inputs
+    request = dict(source=source, params=repr(sorted(params.as_dict().items())), inputs=list(inputs))
+    design = _stored_design(cache.load("design", request), source, inputs)
+    if design is not None:
+        return design, ReturnMap(make_engine(source, params), inputs, Inputs(ds=thesis.NOMINAL_DS))
+    rmap, fp = nominal_fixed_point(source, params, inputs, ds=thesis.NOMINAL_DS)
     lin = linearize(rmap, fp.x, fp.u)
-    return Design(lin.A, lin.B, fp.x, fp.u, inputs, source), rmap
+    design = Design(lin.A, lin.B, fp.x, fp.u, inputs, source)
+    cache.store("design", request, dict(A=design.A.tolist(), B=design.B.tolist(), x_bar=design.x_bar.tolist(),
+                                        u_bar=design.u_bar.tolist()))
+    return design, rmap
+
+
+def _stored_design(value: dict | None, source: str, inputs: tuple) -> Design | None:
+    """The Design a cache entry holds, or None where it holds none of the right shapes."""
+    if value is None:
+        return None
+    try:
+        design = Design(np.array(value["A"], dtype=float), np.array(value["B"], dtype=float),
+                        np.array(value["x_bar"], dtype=float), np.array(value["u_bar"], dtype=float),
+                        inputs, source)
+    except (KeyError, TypeError, ValueError, ControllerDesignError):
+        return None
+    n = 4 if "tau" in inputs else 3
+    if design.A.shape != (n, n) or design.B.shape != (n, len(inputs)) or not (
+            np.all(np.isfinite(design.x_bar)) and np.all(np.isfinite(design.u_bar))):
+        return None
+    return design
 
 
 def design_model(source: str, params: Params | None = None, inputs: tuple = ("ds",)):

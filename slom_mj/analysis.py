@@ -11,7 +11,6 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-from scipy import optimize
 
 from . import thesis
 from .errors import InputError, finite_vector, is_number
@@ -199,6 +198,7 @@ def fixed_point(rmap: ReturnMap, u, x0=None, tol: float | None = None) -> FixedP
             failed[:] = [str(exc)]
             return np.full(3, 1e3)  # outside the map's domain: push the solver back
 
+    from scipy import optimize      # here: 0.3 s to import, and a cached design needs none
     sol = optimize.root(F, x0, method="hybr", options=dict(xtol=1e-13))
     resid = float(np.max(np.abs(F(sol.x))))
     if not math.isfinite(resid) or resid > tol:

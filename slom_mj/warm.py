@@ -6,8 +6,10 @@ reference stride in numba (`reference/compiled/`, about 40 s to compile; cached 
 source, or in numba's user-wide cache where the package folder is read-only) and MuJoCo's
 phase-2 callback in C (`mujoco_engine/phase2.c`, about 1 s; cached in the package folder or
 in $XDG_CACHE_HOME/slom_mj).  This runs one stride and one drop on the compiled reference
-engine (every compiled function the tools call) and one stride on each MuJoCo engine, and
-prints what each took.  `setup.sh` runs it."""
+engine (every compiled function the tools call) and one stride on each MuJoCo engine; then
+it designs the main job's controllers (the fixed point and linearization of the MuJoCo and
+reference engines, which the disk cache of `slom_mj.cache` keeps), and prints what each
+took.  `setup.sh` runs it."""
 from __future__ import annotations
 
 import time
@@ -35,6 +37,11 @@ def warm() -> dict[str, float]:
         t0 = time.perf_counter()
         make_engine(name).stride(state, inputs)
         took[f"{name} (phase-2 callback)"] = time.perf_counter() - t0
+    from .controllers import design_model
+    t0 = time.perf_counter()
+    for name in ("mujoco", "reference"):    # the main job's (python -m slom_mj.basin)
+        design_model(name)
+    took["the main job's designs (cached)"] = time.perf_counter() - t0
     return took
 
 

@@ -1,5 +1,10 @@
-"""Shared fixtures: the engines' fixed points and linearizations, computed once a session."""
+"""Shared fixtures: the engines' fixed points and linearizations, computed once a session.
+The disk cache of designs (`slom_mj.cache`) is a folder of the session's own, so no test
+reads what another run, or the user's tools, left there."""
 import functools
+import os
+import shutil
+import tempfile
 
 import pytest
 
@@ -73,3 +78,16 @@ def one_line_error(capsys):
         err = capsys.readouterr().err.strip().splitlines()
         assert len(err) == 1 and words in err[0], err
     return check
+
+
+def pytest_configure(config):
+    config._slom_mj_cache = os.environ.get("SLOM_MJ_CACHE")
+    os.environ["SLOM_MJ_CACHE"] = config._slom_mj_cache_dir = tempfile.mkdtemp(prefix="slom_mj-test-cache-")
+
+
+def pytest_unconfigure(config):
+    shutil.rmtree(config._slom_mj_cache_dir, ignore_errors=True)
+    if config._slom_mj_cache is None:
+        os.environ.pop("SLOM_MJ_CACHE", None)
+    else:
+        os.environ["SLOM_MJ_CACHE"] = config._slom_mj_cache

@@ -210,10 +210,17 @@ def controller(name: str, design: str, engine: str, params: tuple):
 
 
 def warm(spec: RunSpec) -> None:
-    """Design the plant and the controller of `spec` now (forked workers inherit them)."""
+    """Design the plant and the controller of `spec` now, and stride the plant once (which
+    loads a compiled stride: 0.3 s for the reference engine's, which a design read from the
+    disk cache no longer loads on the way), so that forked workers inherit them all."""
     from ..controllers import PLANT_INPUTS
-    plant(spec.engine, spec.params, PLANT_INPUTS[spec.controller], spec.engine_options)
+    from ..stride import SimulationError
+    design, rmap = plant(spec.engine, spec.params, PLANT_INPUTS[spec.controller], spec.engine_options)
     _controller(spec.controller, spec.design, spec.engine, spec.params)
+    try:
+        rmap.stride(design.x_bar, design.u_bar)
+    except SimulationError:     # the run itself will report it
+        pass
 
 
 def _first_foot_height(res) -> float | None:

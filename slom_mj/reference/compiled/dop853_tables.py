@@ -1,9 +1,33 @@
 """The constants of DOP853 as scipy.integrate.DOP853 has them: its Butcher tables (read
-from scipy), their sizes, and the step-size control's factors."""
+from scipy's own module of them), their sizes, and the step-size control's factors."""
 from __future__ import annotations
 
+import importlib.util
+import sys
+from pathlib import Path
+
 import numpy as np
-from scipy.integrate._ivp import dop853_coefficients as _dop
+
+
+def _scipy_tables():
+    """scipy.integrate._ivp.dop853_coefficients, the module itself (it needs numpy alone),
+    without importing the scipy.integrate package first, which takes 0.35 s (scipy.special,
+    scipy.optimize, scipy.sparse) that a compiled stride never uses; imported the normal
+    way where scipy.integrate is loaded already, or where scipy's file is not found."""
+    name = "scipy.integrate._ivp.dop853_coefficients"
+    if "scipy.integrate" not in sys.modules:
+        top = importlib.util.find_spec("scipy")
+        if top is not None and top.submodule_search_locations:
+            path = Path(next(iter(top.submodule_search_locations)), "integrate", "_ivp", "dop853_coefficients.py")
+            spec = importlib.util.spec_from_file_location("_slom_mj_dop853_coefficients", path)
+            if path.is_file() and spec is not None and spec.loader is not None:
+                module = importlib.util.module_from_spec(spec)
+                spec.loader.exec_module(module)
+                return module
+    return importlib.import_module(name)
+
+
+_dop = _scipy_tables()
 
 # DOP853 (scipy.integrate.DOP853's tables)
 _NS = _dop.N_STAGES                    # 12

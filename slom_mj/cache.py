@@ -1,0 +1,123 @@
+"""What a tool computes once and keeps on disk between runs: the engines' designs (the fixed
+point and the linearization that a controller is designed on), which every tool's first step
+would otherwise recompute with dozens of strides.
+
+An entry is found by a key that names everything its numbers depend on: the request (the
+engine, every parameter, the inputs) and the code that computes them (a digest of every
+source and model file of the package, and the versions of Python, numpy, scipy, MuJoCo and
+numba, or numba's absence).  A change to any of them is another key, so an entry is never
+stale.  Entries are strict JSON, written whole (to a temporary file in the folder, then
+renamed over the entry), so a reader never sees half of one and two processes writing the
+same entry leave one whole file; an entry that does not read back as what was asked (torn
+by a full disk, edited by hand) is computed again and written anew.
+
+The folder: $SLOM_MJ_CACHE (``off``: no cache), else $XDG_CACHE_HOME/slom_mj (by default
+~/.cache/slom_mj).  A folder that cannot be written leaves the tools as fast as without one.
+"""
+from __future__ import annotations
+
+import functools
+import hashlib
+import importlib.util
+import json
+import logging
+import os
+import platform
+import sys
+import tempfile
+from pathlib import Path
+
+_log = logging.getLogger(__name__)
+CODE_SUFFIXES = (".py", ".c", ".xml")
+
+
+def folder() -> Path | None:
+    """Where entries live, or None when the cache is off."""
+    where = os.environ.get("SLOM_MJ_CACHE")
+    if where is not None:
+        return None if where.strip().lower() in ("off", "") else Path(where)
+    xdg = os.environ.get("XDG_CACHE_HOME") or os.path.join(os.path.expanduser("~"), ".cache")
+    return Path(xdg) / "slom_mj"
+
+
+@functools.lru_cache(maxsize=1)
+def fingerprint() -> str:
+    """A digest of the code that computes an entry: every source and model file of the
+    package (slom_mj, its controllers and models) and the versions of what it runs on."""
+    import numpy
+    import scipy
+    import mujoco
+    import slom_mj
+    from slom_mj import controllers, models
+    h = hashlib.sha256()
+    numba = importlib.util.find_spec("numba")
+    versions = [sys.version, platform.machine(), numpy.__version__, scipy.__version__, mujoco.__version__,
+                _version("numba") if numba is not None else "no numba"]
+    h.update(repr(versions).encode())
+    roots = [Path(str(m.__file__)).parent for m in (slom_mj, controllers, models)]
+    files = sorted({f for root in roots for f in root.rglob("*") if f.suffix in CODE_SUFFIXES and f.is_file()})
+    for f in files:
+        h.update(f.name.encode())
+        h.update(f.read_bytes())
+    return h.hexdigest()
+
+
+def _version(name: str) -> str:
+    from importlib.metadata import PackageNotFoundError, version
+    try:
+        return version(name)
+    except PackageNotFoundError:
+        return "unknown"
+
+
+def _key(kind: str, request: dict) -> str:
+    text = json.dumps(dict(kind=kind, code=fingerprint(), request=request), sort_keys=True, allow_nan=False)
+    return hashlib.sha256(text.encode()).hexdigest()
+
+
+def _path(kind: str, request: dict) -> Path | None:
+    root = folder()
+    return None if root is None else root / kind / f"{_key(kind, request)}.json"
+
+
+def load(kind: str, request: dict) -> dict | None:
+    """The value stored for `request`, or None (none stored, the cache off, or an entry that
+    does not read back whole and for this request)."""
+    path = _path(kind, request)
+    if path is None:
+        return None
+    try:
+        entry = json.loads(path.read_text())
+    except (OSError, ValueError):
+        return None
+    if not isinstance(entry, dict) or entry.get("key") != path.stem or entry.get("request") != request:
+        return None
+    value = entry.get("value")
+    return value if isinstance(value, dict) else None
+
+
+def store(kind: str, request: dict, value: dict) -> None:
+    """Keep `value` for `request` (whole or not at all; a folder that cannot be written is
+    left alone)."""
+    path = _path(kind, request)
+    if path is None:
+        return
+    text = json.dumps(dict(key=path.stem, request=request, value=value), allow_nan=False)
+    tmp = None
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        fd, tmp = tempfile.mkstemp(prefix=f".{path.stem}.", suffix=".tmp", dir=path.parent)
+        with os.fdopen(fd, "w") as f:
+            f.write(text)
+            f.flush()
+            os.fsync(f.fileno())
+        os.replace(tmp, path)
+        tmp = None
+    except OSError as exc:
+        _log.debug("design cache %s not written: %s", path, exc)
+    finally:
+        if tmp is not None:
+            try:
+                os.unlink(tmp)
+            except OSError:
+                pass
