@@ -159,7 +159,7 @@ def land_and_stance(dev: Devices, log: StrideLog, ds: float, H: float, t3: float
     a1 = d.qacc.copy()
     v1 = d.qvel + 0.5 * dt * a1
     if q0[i_leg] < 0.0:
-        s = brent(lambda s: hermite(q0[i_leg], q1[i_leg], v0[i_leg], v1[i_leg], dt, s), 0.0, 1.0, 1e-15)
+        s = float(brent(lambda s: hermite(q0[i_leg], q1[i_leg], v0[i_leg], v1[i_leg], dt, s), 0.0, 1.0, 1e-15))
     else:     # landed at the stop and never compressed: the stance ends where the leg extends
         s = 0.0
     q_end = hermite(q0, q1, v0, v1, dt, s)
