@@ -3,6 +3,7 @@ measures (`Sensor`: noise and a one-hop delay) and the inputs the actuators appl
 (`clip_inputs`: their limits and digital grids)."""
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass
 
@@ -10,26 +11,36 @@ import numpy as np
 
 from .analysis import ReturnMap
 from .errors import InputError
+from .params import Params
 
 
 def clip_inputs(rmap: ReturnMap, u) -> tuple[np.ndarray, np.ndarray]:
     """The inputs the actuators apply: clipped to their limits, then rounded to their grids
     (Params.ds_quantum, tau_quantum: digital inputs) within the limits.  Returns (u,
     clipped)."""
-    p = rmap.engine.params
-    lo = np.array([0.0 if n == "ds" else -p.tau_max for n in rmap.inputs])
-    hi = np.array([p.ds_max if n == "ds" else p.tau_max for n in rmap.inputs])
+    lo, hi, q, digital = _limits(rmap.engine.params, rmap.inputs)
     u = np.asarray(u, dtype=float)
     uc = np.clip(u, lo, hi)
     clipped = uc != u
-    q = np.array([p.ds_quantum if n == "ds" else p.tau_quantum for n in rmap.inputs])
-    if np.any(q > 0):
+    if digital:
         grid = np.where(q > 0, q, 1.0)
         rounded = np.round(uc / grid) * grid
         # the nearest grid point inside the limits
         rounded = np.where(rounded > hi, rounded - grid, np.where(rounded < lo, rounded + grid, rounded))
         uc = np.where(q > 0, rounded, uc)
     return uc, clipped
+
+
+@functools.lru_cache(maxsize=64)
+def _limits(p: Params, inputs: tuple) -> tuple[np.ndarray, np.ndarray, np.ndarray, bool]:
+    """(lower limits, upper limits, grid steps, whether any input is digital) of the inputs,
+    once per hopper (read-only arrays: every hop of every run shares them)."""
+    lo = np.array([0.0 if n == "ds" else -p.tau_max for n in inputs])
+    hi = np.array([p.ds_max if n == "ds" else p.tau_max for n in inputs])
+    q = np.array([p.ds_quantum if n == "ds" else p.tau_quantum for n in inputs])
+    for a in (lo, hi, q):
+        a.flags.writeable = False
+    return lo, hi, q, bool(np.any(q > 0))
 
 
 @dataclass(frozen=True)

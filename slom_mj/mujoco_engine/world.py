@@ -20,7 +20,9 @@ class World:
         self.terrain_half = float(m.geom_size[self.g_terrain][2])
         self.e_latch = m.equality("latch").id
         self.a_leg = m.actuator("leg_actuator").id
-        self._flags0 = m.opt.disableflags | mujoco.mjtDisableBit.mjDSBL_AUTORESET
+        bit = mujoco.mjtDisableBit
+        self._flags0 = int(m.opt.disableflags | bit.mjDSBL_AUTORESET)
+        self._bits = (int(bit.mjDSBL_CONTACT), int(bit.mjDSBL_LIMIT), int(bit.mjDSBL_CONSTRAINT))
         self._on = (True, True)     # (contact, limit) as last switched
         self.skip_idle_constraint = True    # False: the constraint stage always runs
 
@@ -39,14 +41,14 @@ class World:
 
     def _apply(self) -> None:
         contact, limit = self._on
-        bit = mujoco.mjtDisableBit
+        no_contact, no_limit, no_constraint = self._bits
         f = self._flags0
         if not contact:
-            f |= bit.mjDSBL_CONTACT
+            f |= no_contact
         if not limit:
-            f |= bit.mjDSBL_LIMIT
+            f |= no_limit
         if self.skip_idle_constraint and not (contact or limit or self.data.eq_active[self.e_latch]):
-            f |= bit.mjDSBL_CONSTRAINT
+            f |= no_constraint
         self.model.opt.disableflags = f
 
     def latch(self, s_target: float | None) -> None:

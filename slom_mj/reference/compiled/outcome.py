@@ -30,26 +30,27 @@ N_INFO = 35
 
 def result(info: np.ndarray, rows: np.ndarray, trajectory: bool) -> StrideResult:
     """The StrideResult the scipy path builds, from stride_core's (or drop_core's) arrays."""
-    status = STATUS[int(info[I_STATUS])]
-    present = lambda i: not math.isnan(info[i])  # noqa: E731
-    energies = {k: float(info[i]) for k, i in (
+    v = info.tolist()              # Python floats, the same values: cheap to read one by one
+    status = STATUS[int(v[I_STATUS])]
+    present = lambda i: v[i] == v[i]  # noqa: E731   (not nan)
+    energies = {k: v[i] for k, i in (
         ("takeoff_before", I_E_TO_B), ("takeoff_after", I_E_TO_A),
         ("landing_before", I_E_LD_B), ("landing_after", I_E_LD_A)) if present(i)}
-    times = {k: float(info[i]) for k, i in (
+    times = {k: v[i] for k, i in (
         ("flight1", I_T1), ("flight2", I_T2), ("flight3", I_T3),
         ("stance", I_TST)) if present(i)}
     kw: dict[str, object] = dict(phase_times=times, energies=energies)
     if present(I_WR_PEAK):
-        kw["w_r_peak"] = float(info[I_WR_PEAK])
+        kw["w_r_peak"] = v[I_WR_PEAK]
     if present(I_FOOT_H):
-        kw["foot_height_end_phase2"] = float(info[I_FOOT_H])
+        kw["foot_height_end_phase2"] = v[I_FOOT_H]
     if present(I_TD_X):
-        kw["touchdown"] = (float(info[I_TD_X]), float(info[I_TD_Y]))
-        kw["friction_ratio"] = float(info[I_FRICTION])
-    t_end = float(info[I_T_END])
+        kw["touchdown"] = (v[I_TD_X], v[I_TD_Y])
+        kw["friction_ratio"] = v[I_FRICTION]
+    t_end = v[I_T_END]
     if present(I_LAND_Q):
         kw["landing_state"] = (info[I_LAND_Q:I_LAND_Q + 4].copy(), info[I_LAND_QD:I_LAND_QD + 4].copy())
-        kw["touchdown_time"] = float(sum(info[i] for i in (I_T1, I_T2, I_T3) if present(i)))
+        kw["touchdown_time"] = float(sum(v[i] for i in (I_T1, I_T2, I_T3) if present(i)))
     if status != OK and present(I_STANCE_END):
         kw["stance_end"] = info[I_STANCE_END:I_STANCE_END + 4].copy()
     if trajectory and rows.shape[0]:
@@ -57,8 +58,7 @@ def result(info: np.ndarray, rows: np.ndarray, trajectory: bool) -> StrideResult
         kw["trajectory"] = Trajectory(rows[:, 0].copy(), rows[:, 1:5].copy(),
                                       rows[:, 5:9].copy(), labels, rows[:, 10].copy())
     if status == OK:
-        n = info[I_NEXT:I_NEXT + 6]
-        return StrideResult(status=OK, state=State(*(float(v) for v in n)), t_end=t_end, **kw)  # type: ignore[arg-type]
+        return StrideResult(status=OK, state=State(*v[I_NEXT:I_NEXT + 6]), t_end=t_end, **kw)  # type: ignore[arg-type]
     return failure(status, t_end, _detail(info), **kw)
 
 
