@@ -4,12 +4,13 @@ would otherwise recompute with dozens of strides.
 
 An entry is found by a key that names everything its numbers depend on: the request (the
 engine, every parameter, the inputs) and the code that computes them (a digest of every
-source and model file of the package, and the versions of Python, numpy, scipy, MuJoCo and
-numba, or numba's absence).  A change to any of them is another key, so an entry is never
-stale.  Entries are strict JSON, written whole (to a temporary file in the folder, then
-renamed over the entry), so a reader never sees half of one and two processes writing the
-same entry leave one whole file; an entry that does not read back as what was asked (torn
-by a full disk, edited by hand) is computed again and written anew.
+source and model file of the package; the versions of Python, numpy, scipy, MuJoCo and
+numba, or numba's absence; the processor and the settings numba compiles for).  A change
+to any of them is another key, so an entry is never stale.  Entries are strict JSON,
+written whole (to a temporary file in the folder, then renamed over the entry), so a reader
+never sees half of one and two processes writing the same entry leave one whole file; an
+entry that does not read back as what was asked (torn by a full disk, edited by hand) is
+computed again and written anew.
 
 The folder: $SLOM_MJ_CACHE (``off``: no cache), else $XDG_CACHE_HOME/slom_mj (by default
 ~/.cache/slom_mj).  A folder that cannot be written leaves the tools as fast as without one.
@@ -50,9 +51,13 @@ def fingerprint() -> str:
     import slom_mj
     from slom_mj import controllers, models
     h = hashlib.sha256()
-    numba = importlib.util.find_spec("numba")
+    numba = importlib.util.find_spec("numba") is not None
     versions = [sys.version, platform.machine(), numpy.__version__, scipy.__version__, mujoco.__version__,
-                _version("numba") if numba is not None else "no numba"]
+                _version("numba") if numba else "no numba"]
+    if numba:   # what numba compiles for: the processor, and its settings from the environment
+        from llvmlite import binding
+        versions += [binding.get_host_cpu_name(), binding.get_host_cpu_features().flatten(),
+                     sorted((k, v) for k, v in os.environ.items() if k.startswith("NUMBA_"))]
     h.update(repr(versions).encode())
     roots = [Path(str(m.__file__)).parent for m in (slom_mj, controllers, models)]
     files = sorted({f for root in roots for f in root.rglob("*") if f.suffix in CODE_SUFFIXES and f.is_file()})

@@ -85,6 +85,16 @@ def test_the_fingerprint_follows_every_source_file(monkeypatch, tmp_path):
     assert before.strip() and after.strip() and before != after
 
 
+def test_the_fingerprint_follows_numbas_settings():
+    """numba's settings from the environment (here its optimisation level) name other code."""
+    import os
+    code = "import slom_mj.cache as c; print(c.fingerprint())"
+    env = {k: v for k, v in os.environ.items() if not k.startswith("NUMBA_")}
+    runs = [subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True,
+                           env=dict(env, **extra)).stdout for extra in ({}, {}, {"NUMBA_OPT": "0"})]
+    assert runs[0].strip() and runs[0] == runs[1] != runs[2]
+
+
 @pytest.mark.parametrize("damage", ["truncated", "not json", "another request", "wrong shape", "not finite"])
 def test_a_damaged_entry_is_computed_again_and_written_whole(folder, computed, damage):
     p = Params()
