@@ -81,8 +81,15 @@ def _key(kind: str, request: dict) -> str:
 
 
 def _path(kind: str, request: dict) -> Path | None:
+    """The entry's file; None with the cache off, or where the code cannot be read to name it."""
     root = folder()
-    return None if root is None else root / kind / f"{_key(kind, request)}.json"
+    if root is None:
+        return None
+    try:
+        return root / kind / f"{_key(kind, request)}.json"
+    except (OSError, ImportError) as exc:
+        _log.debug("design cache off: the package's code could not be read (%s)", exc)
+        return None
 
 
 def load(kind: str, request: dict) -> dict | None:

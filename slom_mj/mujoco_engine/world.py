@@ -1,7 +1,7 @@
 """The flight model's world between steps: where the terrain stands under the foot, and
 which constraints are on (the foot contact, the stop, the latch).  With none of them on,
 MuJoCo's constraint stage is switched off as well: it would find no row to solve, and its
-step without them is the same to the bit (`tests/test_mujoco_engine.py`), only shorter."""
+step without them is the same to the bit (`tests/test_native.py`), only shorter."""
 from __future__ import annotations
 
 import mujoco
