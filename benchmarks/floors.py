@@ -72,8 +72,8 @@ def reference(rounds: int) -> dict:
 
 
 class _Recorder:
-    """Wraps mujoco.mj_step: keeps, per call, the model stepped, its full state, its flags,
-    the terrain position (on the flight model) and nstep.  A stride of the "mujoco" engine
+    """Wraps mujoco.mj_step: keeps, per call, the model stepped, its full state, its flags
+    and integrator, the terrain position (on the flight model) and nstep.  A stride of the "mujoco" engine
     steps two models (flight: models/slom.xml; stance: models/stance.xml), one of
     "mujoco-contact" only the first."""
 
@@ -86,7 +86,8 @@ class _Recorder:
         s = np.empty(mujoco.mj_stateSize(m, self.SPEC))
         mujoco.mj_getState(m, d, s, self.SPEC)
         g = self.e.dev.world.g_terrain if m is self.e.model else None
-        self.calls.append((m, s, m.opt.disableflags, None if g is None else m.geom_pos[g].copy(), nstep))
+        self.calls.append((m, s, (m.opt.disableflags, m.opt.integrator), None if g is None else m.geom_pos[g].copy(),
+                           nstep))
         return self.real(m, d, nstep)
 
 
@@ -120,7 +121,7 @@ def mujoco_floor(rounds: int, name: str = "mujoco") -> dict:
             for m, s, flags, pos, nstep in rec.calls:
                 d = datas[id(m)]
                 mujoco.mj_setState(m, d, s, rec.SPEC)
-                m.opt.disableflags = flags
+                m.opt.disableflags, m.opt.integrator = flags
                 if pos is not None:
                     m.geom_pos[e.dev.world.g_terrain] = pos
                 t = time.perf_counter()

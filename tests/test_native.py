@@ -162,9 +162,9 @@ def test_native_touchdown_prediction_is_bit_identical_to_python():
 
 
 def _full_model_twin(monkeypatch, make):
-    """The engine `make()` builds, on the full model (every geom, camera and light) and with
-    MuJoCo's constraint stage run at every step, as the engines stepped before both
-    shortcuts."""
+    """The engine `make()` builds, on the full model (every geom, camera and light), with
+    MuJoCo's constraint stage run at every step and the model's implicitfast integrator, as
+    the engines stepped before the shortcuts."""
     import slom_mj.mujoco_engine.engine as engine_module
     build = engine_module.build_model
     with monkeypatch.context() as mp:
@@ -177,8 +177,9 @@ def _full_model_twin(monkeypatch, make):
 @pytest.mark.parametrize("which", ["mujoco", "mujoco mu=0.6", "mujoco-contact"])
 def test_the_engines_stepping_model_steps_as_the_full_model_to_the_bit(monkeypatch, which):
     """The engines step the model without what only a picture needs, and skip MuJoCo's
-    constraint stage where nothing is on (the pinned flight): every stride, failures
-    included, equals the full model's with the stage run, on both paths."""
+    constraint stage where nothing is on (the pinned flight), stepping Euler's integrator
+    there: every stride, failures included, equals the full model's with the stage and
+    implicitfast run, on both paths."""
     from slom_mj.mujoco_engine import MuJoCoContactEngine
     from slom_mj.params import Params
     make = {"mujoco": MuJoCoEngine, "mujoco mu=0.6": lambda: MuJoCoEngine(Params(mu=0.6)),
@@ -197,8 +198,15 @@ def test_the_engines_stepping_model_steps_as_the_full_model_to_the_bit(monkeypat
 
 
 def test_the_constraint_stage_is_off_exactly_while_nothing_is_on():
+    """... and Euler's integrator steps then, in place of the model's implicitfast (the
+    engine's model has no velocity-dependent force: its D is 0)."""
     world = MuJoCoEngine().dev.world
-    off = lambda: bool(world.model.opt.disableflags & mujoco.mjtDisableBit.mjDSBL_CONSTRAINT)  # noqa: E731
+    euler, implicitfast = mujoco.mjtIntegrator.mjINT_EULER, mujoco.mjtIntegrator.mjINT_IMPLICITFAST
+
+    def off():
+        stage_off = bool(world.model.opt.disableflags & mujoco.mjtDisableBit.mjDSBL_CONSTRAINT)
+        assert world.model.opt.integrator == (euler if stage_off else implicitfast)
+        return stage_off
     world.latch(None)
     world.flags(contact=False, limit=False)
     assert off()
@@ -240,3 +248,30 @@ def test_native_phase3_is_bit_identical_to_python_on_drops(python_phase2):
     statuses = [o.split(",")[0] for o in native_out]
     assert statuses.count("('ok'") >= 10 and statuses[-1] == "('no_landing'"
     assert sum("tumbled in flight phase 3" in o for o in native_out) >= 10
+
+
+def test_euler_stands_in_for_implicitfast_only_without_velocity_forces():
+    """A model with joint damping (a velocity-dependent force: implicitfast's D is not 0)
+    keeps its integrator in the pinned flight."""
+    from slom_mj.mujoco_engine.world import World, _no_velocity_forces
+    engine = MuJoCoEngine()
+    assert _no_velocity_forces(engine.model)
+    engine.model.dof_damping[engine.dev.coords.iv["rotor"]] = 0.01
+    world = World(engine.model, engine.data)
+    world.latch(None)
+    world.flags(contact=False, limit=False)
+    assert engine.model.opt.integrator == mujoco.mjtIntegrator.mjINT_IMPLICITFAST
+    assert engine.model.opt.disableflags & mujoco.mjtDisableBit.mjDSBL_CONSTRAINT
+
+
+def test_a_model_with_another_constraint_keeps_its_constraint_stage():
+    """Friction loss on a joint is a constraint the three switches do not turn off: the
+    constraint stage (and implicitfast) stay on in the pinned flight."""
+    from slom_mj.mujoco_engine.world import World
+    engine = MuJoCoEngine()
+    engine.model.dof_frictionloss[engine.dev.coords.iv["rotor"]] = 0.01
+    world = World(engine.model, engine.data)
+    world.latch(None)
+    world.flags(contact=False, limit=False)
+    assert not engine.model.opt.disableflags & mujoco.mjtDisableBit.mjDSBL_CONSTRAINT
+    assert engine.model.opt.integrator == mujoco.mjtIntegrator.mjINT_IMPLICITFAST

@@ -1,10 +1,20 @@
 """The flight model's world between steps: where the terrain stands under the foot, and
-which constraints are on (the foot contact, the stop, the latch).  With none of them on,
-MuJoCo's constraint stage is switched off as well: it would find no row to solve, and its
-step without them is the same to the bit (`tests/test_native.py`), only shorter."""
+which constraints are on (the foot contact, the stop, the latch).
+
+Two shortcuts make the steps shorter and change no bit (`tests/test_native.py`):
+* with none of the three on, MuJoCo's constraint stage is off: it would find no row to
+  solve (taken only where the model has no other constraint: no other equality, no
+  friction loss, no tendon, no flex);
+* then, where no smooth force depends on the velocity (no joint damping, no actuator with
+  a velocity term, no fluid, no tendon), the model's implicitfast integrator steps as
+  Euler's does (its matrix M - h D is M itself, D = 0, and its solve the forward
+  dynamics' own), so Euler's steps, which skips both.
+`skip_idle_constraint = False` turns both off.
+"""
 from __future__ import annotations
 
 import mujoco
+import numpy as np
 
 TERRAIN_TILE = 10.0   # m: the terrain box (100 m long) is re-centred on this grid under the foot
 
@@ -24,7 +34,15 @@ class World:
         self._flags0 = int(m.opt.disableflags | bit.mjDSBL_AUTORESET)
         self._bits = (int(bit.mjDSBL_CONTACT), int(bit.mjDSBL_LIMIT), int(bit.mjDSBL_CONSTRAINT))
         self._on = (True, True)     # (contact, limit) as last switched
-        self.skip_idle_constraint = True    # False: the constraint stage always runs
+        # the shortcuts, where they change no bit: the model's constraints are the three
+        # switched here (a model file with other equalities, friction loss, tendons or
+        # flexes keeps its constraint stage)
+        self.skip_idle_constraint = (m.neq == 1 and m.ntendon == 0 and m.nflex == 0
+                                     and not np.any(m.dof_frictionloss > 0))
+        self._integrator = int(m.opt.integrator)
+        self._euler = int(mujoco.mjtIntegrator.mjINT_EULER)
+        self._euler_is_same = (self._integrator == int(mujoco.mjtIntegrator.mjINT_IMPLICITFAST)
+                               and _no_velocity_forces(m))
 
     def set_ground(self, height: float, x: float = 0.0) -> None:
         """Move the terrain's top face so that the foot tip touches it at `height`, and its
@@ -47,9 +65,11 @@ class World:
             f |= no_contact
         if not limit:
             f |= no_limit
-        if self.skip_idle_constraint and not (contact or limit or self.data.eq_active[self.e_latch]):
+        idle = self.skip_idle_constraint and not (contact or limit or self.data.eq_active[self.e_latch])
+        if idle:
             f |= no_constraint
         self.model.opt.disableflags = f
+        self.model.opt.integrator = self._euler if idle and self._euler_is_same else self._integrator
 
     def latch(self, s_target: float | None) -> None:
         """Engage the latch (joint equality) at leg coordinate s_target, with the leg
@@ -62,3 +82,14 @@ class World:
             d.eq_active[self.e_latch] = 1
             d.ctrl[self.a_leg] = 0.0
         self._apply()
+
+
+def _no_velocity_forces(m: mujoco.MjModel) -> bool:
+    """Whether no smooth force of the model depends on the velocity: what implicitfast
+    differentiates (joint damping, actuators' velocity terms, fluid forces, tendons) is all
+    absent, so its D is 0."""
+    fixed, none = int(mujoco.mjtGain.mjGAIN_FIXED), int(mujoco.mjtBias.mjBIAS_NONE)
+    return bool(np.all(m.dof_damping == 0.0) and m.ntendon == 0 and m.opt.viscosity == 0.0
+                and m.opt.density == 0.0 and np.all(m.actuator_gaintype == fixed)
+                and np.all(m.actuator_biastype == none)
+                and np.all(m.actuator_dyntype == int(mujoco.mjtDyn.mjDYN_NONE)))
