@@ -264,6 +264,23 @@ def test_euler_stands_in_for_implicitfast_only_without_velocity_forces():
     assert engine.model.opt.disableflags & mujoco.mjtDisableBit.mjDSBL_CONSTRAINT
 
 
+def test_an_integrator_set_on_the_engines_model_is_kept():
+    engine = MuJoCoEngine()
+    world, opt = engine.dev.world, engine.model.opt
+    world.latch(None)
+    world.flags(contact=False, limit=False)
+    assert opt.integrator == mujoco.mjtIntegrator.mjINT_EULER          # standing in for implicitfast
+    world.flags(contact=True, limit=False)
+    assert opt.integrator == mujoco.mjtIntegrator.mjINT_IMPLICITFAST
+    opt.integrator = mujoco.mjtIntegrator.mjINT_RK4                    # a user's choice
+    for contact in (False, True, False):
+        world.flags(contact=contact, limit=False)
+        assert opt.integrator == mujoco.mjtIntegrator.mjINT_RK4
+    opt.integrator = mujoco.mjtIntegrator.mjINT_EULER
+    world.flags(contact=True, limit=False)
+    assert opt.integrator == mujoco.mjtIntegrator.mjINT_EULER
+
+
 def test_a_model_with_another_constraint_keeps_its_constraint_stage():
     """Friction loss on a joint is a constraint the three switches do not turn off: the
     constraint stage (and implicitfast) stay on in the pinned flight."""

@@ -39,10 +39,11 @@ class World:
         # flexes keeps its constraint stage)
         self.skip_idle_constraint = (m.neq == 1 and m.ntendon == 0 and m.nflex == 0
                                      and not np.any(m.dof_frictionloss > 0))
-        self._integrator = int(m.opt.integrator)
+        self._integrator = int(m.opt.integrator)    # the model's own (as compiled, or as set since)
         self._euler = int(mujoco.mjtIntegrator.mjINT_EULER)
-        self._euler_is_same = (self._integrator == int(mujoco.mjtIntegrator.mjINT_IMPLICITFAST)
-                               and _no_velocity_forces(m))
+        self._implicitfast = int(mujoco.mjtIntegrator.mjINT_IMPLICITFAST)
+        self._in_euler = False                       # Euler's stands in now
+        self._no_velocity_forces = _no_velocity_forces(m)
 
     def set_ground(self, height: float, x: float = 0.0) -> None:
         """Move the terrain's top face so that the foot tip touches it at `height`, and its
@@ -69,7 +70,11 @@ class World:
         if idle:
             f |= no_constraint
         self.model.opt.disableflags = f
-        self.model.opt.integrator = self._euler if idle and self._euler_is_same else self._integrator
+        now = int(self.model.opt.integrator)
+        if not (self._in_euler and now == self._euler):
+            self._integrator = now                   # an integrator set on the model is kept
+        self._in_euler = idle and self._no_velocity_forces and self._integrator == self._implicitfast
+        self.model.opt.integrator = self._euler if self._in_euler else self._integrator
 
     def latch(self, s_target: float | None) -> None:
         """Engage the latch (joint equality) at leg coordinate s_target, with the leg
