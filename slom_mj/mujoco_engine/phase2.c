@@ -29,18 +29,22 @@ enum { U_MAGIC, U_K, U_N, U_DT, U_IQ_LEG, U_IV_LEG, U_IV_ROTOR, U_A_LEG, U_A_WHE
 
 int slom_phase2_header(void) { return U_HEADER; }
 
+/* flight.check on the state now, in its own arithmetic (lagrangian.foot_y): the foot below the
+ * floor, or the pitch outside (0, pi) */
+static int flight_failed(const mjData* d, const mjtNum* u) {
+  const mjtNum* q = d->qpos;
+  mjtNum th = q[2], l = q[4] + u[U_L_TO];
+  mjtNum foot_y = q[1] - l * sin(th) - u[U_D] * cos(th);
+  return foot_y < u[U_FLOOR] || !(0 < th && th < M_PI);
+}
+
 void slom_phase2_control(const mjModel* m, mjData* d) {
   if (m->nuserdata < U_HEADER) return;
   mjtNum* u = d->userdata;
   if (u[U_MAGIC] != SLOM_MAGIC) return;
   int k = (int)u[U_K], n = (int)u[U_N], nv = m->nv;
-  if (k > 0 && k % 8 == 0 && u[U_FAILED] == 0.0) {
-    /* the state after k steps: the engine's checks, in its own arithmetic (lagrangian.foot_y) */
-    const mjtNum* q = d->qpos;
-    mjtNum th = q[2], l = q[4] + u[U_L_TO];
-    mjtNum foot_y = q[1] - l * sin(th) - u[U_D] * cos(th);
-    if (foot_y < u[U_FLOOR] || !(0 < th && th < M_PI)) u[U_FAILED] = k;
-  }
+  /* the state after k steps: the engine's checks */
+  if (k > 0 && k % 8 == 0 && u[U_FAILED] == 0.0 && flight_failed(d, u)) u[U_FAILED] = k;
   if (k >= n || nv > SLOM_MAXNV || m->nuserdata < U_HEADER + 2 * n) return;
   int iq = (int)u[U_IQ_LEG], iv = (int)u[U_IV_LEG], ir = (int)u[U_IV_ROTOR];
   int al = (int)u[U_A_LEG], aw = (int)u[U_A_WHEEL];
@@ -330,14 +334,6 @@ static void arm(mjtNum* u, int n, double dt, double s_target) {
     u[U_HEADER + i] = s_target;
     u[U_HEADER + n + i] = 0.0;
   }
-}
-
-/* flight.check on the state now: the foot below the floor, or the pitch outside (0, pi) */
-static int flight_failed(const mjData* d, const mjtNum* u) {
-  const mjtNum* q = d->qpos;
-  mjtNum th = q[2], l = q[4] + u[U_L_TO];
-  mjtNum foot_y = q[1] - l * sin(th) - u[U_D] * cos(th);
-  return foot_y < u[U_FLOOR] || !(0 < th && th < M_PI);
 }
 
 int slom_phase3(mjModel* m, mjData* d, const double* c, double s_target, double t3, double* out) {
