@@ -48,6 +48,21 @@ def _term_indices(nz: int):
 
 
 _TERMS: dict = {}
+_IN_INPUT: dict = {}
+
+
+def _input_powers(n: int):
+    """For one input (nz = n + 1): f1's and f2's index arrays with the input's index
+    pointing at a 1 (index n of [dx..., 1]), their multiplicities, and one-hot matrices
+    (terms x 4) of each term's power of the input (cached by n)."""
+    if n not in _IN_INPUT:
+        i, j, m1, (a, b, c), m2 = _term_indices(n + 1)
+        S1 = np.zeros((i.size, 4))
+        S1[np.arange(i.size), (i == n).astype(int) + (j == n)] = 1.0
+        S2 = np.zeros((a.size, 4))
+        S2[np.arange(a.size), (a == n).astype(int) + (b == n) + (c == n)] = 1.0
+        _IN_INPUT[n] = (i, j, m1, a, b, c, m2, S1, S2)
+    return _IN_INPUT[n]
 
 
 def f1_vector(z):
@@ -83,6 +98,23 @@ class TaylorModel:
         n = self.A.shape[0]
         return (z[:, :n] @ self.A.T + z[:, n:] @ self.B.T
                 + 0.5 * f1_vector(z) @ self.D1.T + f2_vector(z) @ self.D2.T / 6.0)
+
+    def in_input(self, dx) -> np.ndarray:
+        """For one input and the state deviation dx: f_hat(dx, du) as the cubic in du it is,
+        its coefficients C (4, n): f_hat = C[0] + C[1] du + C[2] du^2 + C[3] du^3.  Each
+        term of f1 and f2 gives its product of the dx entries, times its multiplicity, to
+        the power of du it carries."""
+        n = self.A.shape[0]
+        if self.B.shape[1] != 1:
+            raise ValueError(f"in_input is written for one input, not {self.B.shape[1]}")
+        i, j, m1, a, b, c, m2, S1, S2 = _input_powers(n)
+        zp = np.empty(n + 1)
+        zp[:n] = dx
+        zp[n] = 1.0
+        C = 0.5 * ((self.D1 * (zp[i] * zp[j] * m1)) @ S1).T + ((self.D2 * (zp[a] * zp[b] * zp[c] * m2)) @ S2).T / 6.0
+        C[0] += self.A @ zp[:n]
+        C[1] += self.B[:, 0]
+        return C
 
     @classmethod
     def printed(cls, design: Design, D1_T, D2_T) -> "TaylorModel":
@@ -148,6 +180,7 @@ class TaylorModel:
 
 ZOOM_POINTS = 41      # points of each zoom grid: each narrows the bracket 20 times
 ZOOM_XTOL = 1e-10     # the input's resolution, in its units (m or N m)
+_ZOOM_FRACTIONS = np.linspace(0.0, 1.0, ZOOM_POINTS)
 
 
 class OptimalFeedback(Controller):
@@ -178,12 +211,12 @@ class OptimalFeedback(Controller):
         f = self.model(dx, du)
         return float(f @ self.W @ f)
 
-    def costs(self, dx, grid) -> np.ndarray:
-        """The cost of every input of `grid`, in one array operation."""
-        z = np.empty((grid.size, dx.size + 1))
-        z[:, :dx.size] = dx
-        z[:, dx.size] = grid
-        F = self.model.batch(z)
+    def costs(self, dx, grid, C=None) -> np.ndarray:
+        """The cost of every input of `grid`, in one array operation: f_hat at each input
+        from its cubic in the input (`TaylorModel.in_input`; C, that cubic's coefficients
+        for this dx, if known), then f_hat^T W f_hat."""
+        C = self.model.in_input(dx) if C is None else C
+        F = C[0] + grid[:, None] * (C[1] + grid[:, None] * (C[2] + grid[:, None] * C[3]))
         return np.einsum("gi,ij,gj->g", F, self.W, F)
 
     def _interval(self) -> tuple[float, float]:
@@ -200,14 +233,15 @@ class OptimalFeedback(Controller):
         dx = self.dx(x)
         lo, hi = self._interval()
         grid = np.linspace(lo, hi, self.grid.size) if (lo, hi) != self.bounds else self.grid
-        costs = self.costs(dx, grid)
+        C = self.model.in_input(dx)     # once a hop: every grid below is a cubic's values
+        costs = self.costs(dx, grid, C)
         i = int(np.argmin(costs))
         du, best = grid[i], costs[i]
         # zoom: finer grids over the best point's neighbours until they are ZOOM_XTOL apart
         a, b = grid[max(i - 1, 0)], grid[min(i + 1, grid.size - 1)]
         while b - a > ZOOM_XTOL:
-            pts = np.linspace(a, b, ZOOM_POINTS)
-            cs = self.costs(dx, pts)
+            pts = a + (b - a) * _ZOOM_FRACTIONS
+            cs = self.costs(dx, pts, C)
             j = int(np.argmin(cs))
             if cs[j] < best:
                 du, best = pts[j], cs[j]

@@ -116,6 +116,34 @@ def test_every_failure_kind():
     assert any("flight phase 1" in r for r in found) and any("flight phase 2" in r for r in found)
 
 
+def test_the_landing_impulse_ratio_is_the_impact_laws_to_the_bit(reference_fixed_point):
+    """Each path gives the landing impulse's |P_x / P_y| from its own landing impact; the
+    compiled one is, bit for bit, that of `lagrangian.impact` at the stride's landing state
+    (what the engine solved again before), over strides that land, and nan where the
+    landing bounces."""
+    from slom_mj import friction, lagrangian as lg
+    p = Params()
+    fast = ReferenceEngine(p)
+    x_bar = reference_fixed_point(0.15).x
+    rng = np.random.default_rng(11)
+    landed = 0
+    for _ in range(60):
+        x = x_bar + rng.normal(0, [0.03, 0.2, 0.3])
+        state = State(float(x[0]), float(x[1]), float(x[2]), w_r=float(rng.uniform(-50, 50)))
+        res = fast.stride(state, Inputs(float(rng.uniform(0.0, 0.2)), float(rng.uniform(-2, 2))),
+                          float(rng.uniform(-0.4, 0.2)))
+        if res.landing_state is None:
+            continue
+        q, qd = res.landing_state
+        lam = lg.impact(p, q, qd, lg.foot_jacobian(p, q))[1]
+        if res.status == "landing_bounce":
+            assert math.isnan(res.landing_impulse_ratio)
+            continue
+        assert res.landing_impulse_ratio == friction.impulse_ratio(lam[0], lam[1])
+        landed += 1
+    assert landed >= 30
+
+
 @pytest.mark.parametrize("natural", [False, True])
 def test_drops_and_natural_takeoff(natural):
     p = Params()

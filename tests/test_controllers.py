@@ -179,8 +179,9 @@ def test_lqr_basin_without_saturation_is_table_3_3():
 
 @pytest.mark.parametrize("name", ["optimal", "wheel-optimal"])
 def test_optimal_grid_costs_are_the_scalar_cost_in_one_operation(name):
-    """The vectorised grid (one array operation) gives each input's cost (3.13) as the
-    scalar definition f_hat^T W f_hat does, to rounding, and so the same input."""
+    """The vectorised grid (f_hat from its cubic in the input, `TaylorModel.in_input`, in
+    one array operation) gives each input's cost (3.13) as the scalar definition
+    f_hat^T W f_hat of the Taylor polynomial does, to rounding, and so the same input."""
     ctrl = build(name)
     rng = np.random.default_rng(3)
     n = ctrl.design.n

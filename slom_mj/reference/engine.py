@@ -7,7 +7,7 @@ import math
 
 import numpy as np
 
-from .. import friction, lagrangian as lg, thesis
+from .. import friction, thesis
 from ..errors import InputError
 from ..params import Params
 from ..stride import ROTOR_BAND_TAU, Inputs, State, StrideResult, check_drop, check_stride
@@ -72,17 +72,13 @@ class ReferenceEngine:
         return self._friction(res, lambda: path.drop(q, qd, landing_height, True))
 
     def _friction(self, res: StrideResult, with_trajectory) -> StrideResult:
-        """The landing impulse's |P_x / P_y| and the stance's |R_x / R_y|; with a finite mu,
-        "slipped" where either exceeds it (`friction.judge`)."""
-        landing = res.landing_state
-        if landing is None:
+        """The landing impulse's |P_x / P_y| (each path gives it from its landing impact,
+        nan for a bounce) and the stance's |R_x / R_y|; with a finite mu, "slipped" where
+        either exceeds it (`friction.judge`)."""
+        if res.landing_state is None:
             return res
         p = self.params
-        q, qd = landing
-        _, lam = lg.impact(p, q, qd, lg.foot_jacobian(p, q))
-        ratio = friction.impulse_ratio(lam[0], lam[1]) if res.status != "landing_bounce" else math.nan
-        t_td = res.touchdown_time
-        return friction.judge(p, res, ratio, res.friction_ratio, t_td,
+        return friction.judge(p, res, res.landing_impulse_ratio, res.friction_ratio, res.touchdown_time,
                               lambda: friction.slip_time(p, with_trajectory()))
 
 

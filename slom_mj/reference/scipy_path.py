@@ -204,6 +204,7 @@ class ScipyPath:
         energies["landing_after"] = lg.energy(p, q, qd)
         if -lam[1] <= 0:
             return result("landing_bounce", t_td, f"vertical impulse {-lam[1]:.4g} N s")
+        landing.update(landing_impulse_ratio=friction.impulse_ratio(lam[0], lam[1]))
 
         return _stance(self.engine, q, qd, touchdown, t_td, w_r, traj, times, energies, result,
                        dict(kw, **landing))

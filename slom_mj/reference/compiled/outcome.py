@@ -7,6 +7,7 @@ import math
 
 import numpy as np
 
+from ...friction import impulse_ratio
 from ...schedule import FlightTimes, long_flight
 from ...stride import OK, State, StrideResult, Trajectory, failure
 from .dop853 import MAX_STEPS
@@ -20,9 +21,9 @@ LABELS = ("flight1", "flight2", "flight3", "stance")
 # the info vector stride_core returns (nan: not reached)
 (I_T_END, I_E_TO_B, I_E_TO_A, I_E_LD_B, I_E_LD_A, I_T1, I_T2, I_T3, I_TST, I_TD_X, I_TD_Y,
  I_WR_PEAK, I_FRICTION, I_FOOT_H, I_NEXT, I_LAND_Q, I_LAND_QD, I_STANCE_END, I_DETAIL,
- I_DETAIL_VALUE, I_STATUS) = (0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 20, 24, 28, 32,
-                              33, 34)
-N_INFO = 35
+ I_DETAIL_VALUE, I_STATUS, I_LAND_LAM) = (0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 20, 24, 28,
+                                          32, 33, 34, 35)
+N_INFO = 37     # I_LAND_LAM: the landing impact's lambda (2), where the landing pushed
 # detail codes: what the reason's parenthesis says
 (D_NONE, D_FOOT_VY, D_VYB, D_TUMBLED, D_FLIGHT_PHASE, D_FOOT_H, D_IMPULSE, D_PULL, D_STALLED,
  D_LONG_FLIGHT) = range(10)
@@ -51,6 +52,8 @@ def result(info: np.ndarray, rows: np.ndarray, trajectory: bool) -> StrideResult
     if present(I_LAND_Q):
         kw["landing_state"] = (info[I_LAND_Q:I_LAND_Q + 4].copy(), info[I_LAND_QD:I_LAND_QD + 4].copy())
         kw["touchdown_time"] = float(sum(v[i] for i in (I_T1, I_T2, I_T3) if present(i)))
+    if present(I_LAND_LAM):
+        kw["landing_impulse_ratio"] = impulse_ratio(v[I_LAND_LAM], v[I_LAND_LAM + 1])
     if status != OK and present(I_STANCE_END):
         kw["stance_end"] = info[I_STANCE_END:I_STANCE_END + 4].copy()
     if trajectory and rows.shape[0]:

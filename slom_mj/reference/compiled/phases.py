@@ -18,7 +18,7 @@ from .hopper import (C_DS, C_GROUND, C_L, C_LEG_MODE, C_NATURAL, C_PROFILE, C_T2
                      _stance_q, _torque_shape)
 from .outcome import (D_FLIGHT_PHASE, D_FOOT_H, D_FOOT_VY, D_IMPULSE, D_LONG_FLIGHT, D_NONE, D_PULL,
                       D_STALLED, D_TUMBLED, D_VYB, I_DETAIL, I_DETAIL_VALUE, I_E_LD_A, I_E_LD_B,
-                      I_E_TO_A, I_E_TO_B, I_FOOT_H, I_FRICTION, I_LAND_Q, I_LAND_QD, I_NEXT,
+                      I_E_TO_A, I_E_TO_B, I_FOOT_H, I_FRICTION, I_LAND_LAM, I_LAND_Q, I_LAND_QD, I_NEXT,
                       I_STANCE_END, I_STATUS, I_T1, I_T2, I_T3, I_T_END, I_TD_X, I_TD_Y, I_TST,
                       I_WR_PEAK, N_INFO, NO_PROGRESS)
 
@@ -232,6 +232,7 @@ def land_and_stance(P, natural, rtol, atol, y, t3, L_d, H, w_r, info, rows, nrow
     info[I_E_LD_A] = _energy(P, q, qd)
     if -lam[1] <= 0:
         return _finish(info, 7, t_td, D_IMPULSE, -lam[1]), rows[:nrows]
+    info[I_LAND_LAM:I_LAND_LAM + 2] = lam      # the friction the landing needs (a pushing impulse)
     # stance: (l, theta) with the foot fixed
     r0 = np.array([q[2], q[3], qd[2], qd[3]])
     info[I_TD_X], info[I_TD_Y] = xf, yf
