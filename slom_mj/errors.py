@@ -38,6 +38,8 @@ class CLIError(InputError):
 
 def is_number(v) -> bool:
     """A real number: int, float or a numpy scalar of either, not a bool."""
+    if type(v) is float or type(v) is int:      # the common case, without the ABC's checks
+        return True
     import numbers
     return isinstance(v, numbers.Real) and not isinstance(v, bool) and type(v).__name__ != "bool_"
 

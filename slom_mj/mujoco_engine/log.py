@@ -2,7 +2,6 @@
 figures its `StrideResult` carries."""
 from __future__ import annotations
 
-from dataclasses import replace
 import mujoco
 import numpy as np
 
@@ -65,20 +64,19 @@ class StrideLog:
                           np.array([b for _, b, _ in qs]), np.array([r[3] for r in self.rec]),
                           np.array([c for _, _, c in qs]))
 
-    def _finish(self, out: StrideResult) -> StrideResult:
-        return replace(out, trajectory=self.trajectory(), **self.facts)
-
     def _common(self) -> dict:
+        """What every result of the stride holds: its book-keeping, the trajectory and the
+        facts found on the way (`facts`), so the result is built once."""
         return dict(phase_times=self.times, energies=self.energies, touchdown=self.touchdown,
                     w_r_peak=self.w_r_peak, friction_ratio=self.friction_ratio,
                     foot_height_end_phase2=self.foot_height_end_phase2, slip=self.slip,
                     penetration=self.penetration, impact_steps=self.impact_steps,
-                    constraint_rows=dict(self.constraint_rows))
+                    constraint_rows=dict(self.constraint_rows), trajectory=self.trajectory(), **self.facts)
 
     def fail(self, status: str, detail: str = "") -> StrideResult:
         self.dev.stepper.check()
-        return self._finish(failure(status, self.dev.data.time, detail, **self._common()))
+        return failure(status, self.dev.data.time, detail, **self._common())
 
     def done(self, state: State, t_end: float) -> StrideResult:
         self.dev.stepper.check()
-        return self._finish(StrideResult(status=OK, state=state, t_end=t_end, **self._common()))
+        return StrideResult(status=OK, state=state, t_end=t_end, **self._common())
