@@ -145,5 +145,10 @@ OPEN: dict[str, Open] = {
         "assumes; the hardest landings need a friction ratio |P_x / P_y| of 1.8-2.4): a DAN "
         "and a DUTN step of one height begin with the same landing, and the thesis prints "
         "-0.50 and -0.81 m for wheel-dsmc-sat's, -0.85 and -0.54 m for dual-dsmc-gao's, where "
-        "this project's edges are alike (-0.853 / -0.853, -0.872 / -0.872 m)."),
+        "this project's edges are alike (-0.853 / -0.853, -0.872 / -0.872 m).  Noted, not "
+        "counted: Table 4.4's DAN entry, -0.50 m for both wheel laws, is also the height of "
+        "Fig. 4.5's example run, and the text calls only Fig. 4.6's DUTN heights the 'possible "
+        "maximum step size'; here both laws converge within the limits at -0.50 m on both "
+        "engines (in 36 and 78 hops), so the printed -0.50 m may be a height they survived "
+        "rather than their edge."),
 }
