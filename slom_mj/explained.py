@@ -124,9 +124,11 @@ OPEN: dict[str, Open] = {
         "dual-dsmc-gao 0.256 m, the same); the rotor's speed relative to the body instead of "
         "its absolute speed (0.2 rad/s apart: 0.2 mm of basin); and any one speed limit, since "
         "the thesis's numbers lie on both sides of this project's (wheel-lqr 0.29 below 0.304 "
-        "m, wheel-optimal 0.29 above 0.278 m).  Not examined: the thesis's own foot height at "
-        "the end of phase 2 ('about 0.335 m', 1 cm below this project's), which moves where "
-        "the retraction's schedule puts the landing."),
+        "m, wheel-optimal 0.29 above 0.278 m); and the schedule's end of phase 2: ended 10 ms "
+        "later, so that the foot is 0.335 m up then as the thesis says (T_a = 0.27 s, or phase "
+        "1 lasting 0.2187 T_est; the controllers designed on that map), the edges move by "
+        "7 mm at most and the same way for all (wheel-lqr 0.298 and 0.303 m, wheel-optimal "
+        "0.275 and 0.275 m, wheel-dsmc-sat 0.238 and 0.243 m)."),
     "ch4_ch5_down_steps": Open(
         ("wheel-dsmc-gao, DAN", "wheel-dsmc-sat, DAN", "wheel-dsmc-sat, DUTN", "dual-pole-thesis, DAN",
          "dual-pole-thesis, DUTN", "dual-dsmc-gao, DAN", "dual-dsmc-gao, DUTN", "dual-dsmc-sat, DAN",

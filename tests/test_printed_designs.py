@@ -16,6 +16,7 @@ from slom_mj import thesis
 from slom_mj.basin import SweepSettings, run_one
 from slom_mj.basin.runs import verdict
 from slom_mj.controllers import build
+from slom_mj.params import Params
 from slom_mj.tolerances import basin_known
 
 NO_SATURATION = SweepSettings(criterion="no-saturation")
@@ -151,6 +152,18 @@ def test_the_wheel_sliding_laws_converge_at_table_4_4s_dan_height():
     for name, hops in (("wheel-dsmc-gao", 36), ("wheel-dsmc-sat", 78)):
         rec = run_one(NO_SATURATION.spec(name, "reference", "DAN", -0.50))
         assert verdict(rec, "no-saturation") and rec["converged_at"] == hops, (name, rec["converged_at"])
+
+
+def test_phase_2_ended_10_ms_later_puts_the_foot_at_the_thesiss_height_and_moves_the_edge_little():
+    """The known differences rule out the end of phase 2 for chapter 4's up-steps: with
+    T_a = 0.27 s the foot is 0.335 m up when phase 2 ends (the thesis's 'about 0.335 m'),
+    and wheel-lqr's UAN edge under no-saturation is 0.298 m (0.304 m with the schedule
+    used), not the printed 0.29 m."""
+    settings = SweepSettings.overriding(Params(T_a=0.27), resolution=1e-3, criterion="no-saturation")
+    rec = run_one(settings.spec("wheel-lqr", "reference", "UAN", 0.298))
+    assert rec["first_foot_height"] == pytest.approx(0.3346, abs=5e-5)
+    assert verdict(rec, "no-saturation")
+    assert not verdict(run_one(settings.spec("wheel-lqr", "reference", "UAN", 0.299)), "no-saturation")
 
 
 # --- KNOWN means explained ----------------------------------------------------------------
