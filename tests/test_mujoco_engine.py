@@ -86,6 +86,30 @@ def test_mujoco_energy_equals_lagrangian_energy():
 
 # --- against the reference -------------------------------------------------------------
 
+def test_the_impacts_solve_is_numpys_to_the_bit():
+    """The rigid impacts call numpy's LAPACK solver directly (`impacts.solve`); it is
+    np.linalg.solve exactly, for one right-hand side and several, on mass matrices of the
+    hopper and on random symmetric positive definite ones."""
+    from slom_mj.mujoco_engine.impacts import solve
+    rng = np.random.default_rng(7)
+    e = MuJoCoEngine()
+    for k in range(200):
+        if k < 20:
+            q = np.array([0.0, 0.8, e.params.L_to - rng.uniform(0, 0.2), rng.uniform(0.5, 2.6)])
+            qpos, qvel = e.to_mujoco(q, rng.normal(size=4), rng.normal())
+            e.data.qpos[:], e.data.qvel[:] = qpos, qvel
+            mujoco.mj_forward(e.model, e.data)
+            M = np.zeros((e.model.nv, e.model.nv))
+            mujoco.mj_fullM(e.model, e.data, M)
+        else:
+            X = rng.normal(size=(5, 5))
+            M = X @ X.T + 0.1 * np.eye(5)
+        for b in (rng.normal(size=5), rng.normal(size=(5, 2)), rng.normal(size=(5, 1))):
+            np.testing.assert_array_equal(solve(M, b), np.linalg.solve(M, b))
+        J = rng.normal(size=(2, 5))
+        np.testing.assert_array_equal(solve(M, J.T), np.linalg.solve(M, J.T))   # a transposed view
+
+
 def test_fixed_point_matches_reference(reference_fixed_point, mujoco_fixed_point):
     _, fp = mujoco_fixed_point()
     np.testing.assert_allclose(fp.x, reference_fixed_point(0.05).x, rtol=1e-7)

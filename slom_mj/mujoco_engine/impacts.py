@@ -14,6 +14,20 @@ from .model import Coordinates
 from .stepper import Stepper
 from .world import World
 
+try:    # numpy's own LAPACK solvers, the ones np.linalg.solve calls (the same bits)
+    from numpy.linalg import _umath_linalg as _lapack
+except ImportError:      # pragma: no cover - a numpy without them: its public solve
+    _lapack = None
+
+
+def solve(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """np.linalg.solve(a, b) for float arrays, as its own gufunc call: without its argument
+    checks and error state, which cost more than the solve at these sizes (a mass matrix
+    is never singular; a non-finite result is caught by the state checks that follow)."""
+    if _lapack is None:
+        return np.linalg.solve(a, b)
+    return (_lapack.solve1 if b.ndim == 1 else _lapack.solve)(a, b, signature="dd->d")
+
 
 class Impacts:
     """The impacts of one (model, data) pair, with the world's switches and the stepper
@@ -70,16 +84,15 @@ class Impacts:
         MuJoCo's own mass matrix M (latch released, no contact, no stop): the impulse
         P = -(J M^-1 J^T)^-1 J v- and v+ = v- + M^-1 J^T P."""
         m, d = self.model, self.data
-        self.world.latch(None)
-        self.world.flags(contact=False, limit=False)
+        self.world.free()
         d.ctrl[:] = 0.0
         d.qfrc_applied[:] = 0.0
         d.qpos[:], d.qvel[:] = qpos, v_pre
         mujoco.mj_forward(m, d)
         M = np.zeros((m.nv, m.nv))
         mujoco.mj_fullM(m, d, M)
-        MiJt = np.linalg.solve(M, J.T)
-        P = -np.linalg.solve(J @ MiJt, J @ np.asarray(v_pre))
+        MiJt = solve(M, J.T)
+        P = -solve(J @ MiJt, J @ np.asarray(v_pre))
         return np.asarray(v_pre) + MiJt @ P, P
 
     def foot_jacobian(self, qpos) -> np.ndarray:

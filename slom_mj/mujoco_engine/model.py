@@ -278,10 +278,10 @@ class Coordinates:
     def from_mujoco(self, qpos, qvel):
         """(q, q', w_r) in the thesis's coordinates."""
         iq, iv = self.iq, self.iv
-        q = np.array([qpos[iq["root_x"]], qpos[iq["root_z"]], qpos[iq["leg"]] + self.params.L_to,
-                      qpos[iq["pitch"]]])
-        qd = np.array([qvel[iv["root_x"]], qvel[iv["root_z"]], qvel[iv["leg"]], qvel[iv["pitch"]]])
-        return q, qd, float(qvel[iv["pitch"]] + qvel[iv["rotor"]])
+        qp, qv = np.asarray(qpos, dtype=float).tolist(), np.asarray(qvel, dtype=float).tolist()   # floats: read cheaply
+        q = np.array([qp[iq["root_x"]], qp[iq["root_z"]], qp[iq["leg"]] + self._L_to, qp[iq["pitch"]]])
+        qd = np.array([qv[iv["root_x"]], qv[iv["root_z"]], qv[iv["leg"]], qv[iv["pitch"]]])
+        return q, qd, qv[iv["pitch"]] + qv[iv["rotor"]]
 
     def foot(self, qpos) -> tuple[float, float]:
         """Foot tip (x, z) of a qpos, by the kinematics (A.53): lagrangian.foot_x and

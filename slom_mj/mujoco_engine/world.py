@@ -76,6 +76,12 @@ class World:
         self._in_euler = idle and self._no_velocity_forces and self._integrator == self._implicitfast
         self.model.opt.integrator = self._euler if self._in_euler else self._integrator
 
+    def free(self) -> None:
+        """Latch released, contact and stop off (`latch(None)` and `flags(False, False)` in
+        one switch): the free hopper an impact law is solved on."""
+        self.data.eq_active[self.e_latch] = 0
+        self.flags(contact=False, limit=False)
+
     def latch(self, s_target: float | None) -> None:
         """Engage the latch (joint equality) at leg coordinate s_target, with the leg
         actuator off, or release it."""
