@@ -66,6 +66,16 @@ def test_quick_report_page_and_summary(quick_report):
         assert f"{col}: {c['PASS']} PASS, {c['KNOWN']} KNOWN, {c['FAIL']} FAIL" in stdout
     assert (out / "report.md").read_text().count("\n| ") >= rows
     assert report["meta"]["render"] == "render.png" and (out / "render.png").stat().st_size > 10_000
+    # where the time went: every stage's wall time, summing to the whole, and the basin runs'
+    # cost per engine, which counts every run of the store and every hop of the rows
+    meta = report["meta"]
+    assert list(meta["stages_s"]) == ["designs", "basins", "figures", "compliant", "render"]
+    assert sum(meta["stages_s"].values()) == pytest.approx(meta["wall_s"], abs=1e-6)
+    cost = meta["basin_cost"]
+    assert set(cost) == set(meta["engines"]) and all(c["worker_s"] > 0 for c in cost.values())
+    store = {r["key"]: r for r in map(json.loads, (out / "basins.jsonl").read_text().splitlines()[1:])}
+    assert sum(c["runs"] for c in cost.values()) == len(store)
+    assert sum(c["hops"] for c in cost.values()) == sum(r["hops"] for r in store.values())
     # the reference engine's Table 2.3 and (2.20) pass (the tests assert the same tolerances)
     ch2 = report["sections"][0]["tables"]
     assert all(r["cells"]["reference"]["status"] == "PASS" for t in ch2[:3] for r in t["rows"])

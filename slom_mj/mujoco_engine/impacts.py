@@ -17,7 +17,7 @@ from .world import World
 try:    # numpy's own LAPACK solvers, the ones np.linalg.solve calls (the same bits)
     from numpy.linalg import _umath_linalg as _lapack
 except ImportError:      # pragma: no cover - a numpy without them: its public solve
-    _lapack = None
+    _lapack = None  # type: ignore[assignment]
 
 
 def solve(a: np.ndarray, b: np.ndarray) -> np.ndarray:

@@ -26,11 +26,13 @@ OWN_VARIANTS = {f"ch{c}": tuple(n for n, s in REGISTRY.items() if s.chapter == c
                 for c in CAPTIONS}
 
 
-def basins(engines, controllers, resolution: float, workers: int, out: str, progress: bool = False) -> dict:
+def basins(engines, controllers, resolution: float, workers: int, out: str, progress: bool = False,
+           cost: dict | None = None) -> dict:
     """Basin rows per criterion, from the basin tool's store in `out` (resumable): the
     converge and no-saturation searches share its runs (a run is the same under both; the
     criterion is a verdict over its record), so the second runs only the heights the first
-    did not; `progress`: a bar of the runs on stderr."""
+    did not; `progress`: a bar of the runs on stderr.  `cost`, where given, is filled with
+    what the rows' runs cost on each engine (`run_cost`)."""
     from ..basin.executors import executing, warm_designs
     from ..basin.runs import SweepSettings
     from ..basin.search import COARSE_FACTOR, STOP_AFTER, explain, search
@@ -52,9 +54,24 @@ def basins(engines, controllers, resolution: float, workers: int, out: str, prog
                     r["thesis"] = None if th is None else th[r["disturbance"]]
                     r["why"] = explain(r, settings)
                 rows[criterion] = found
+        if cost is not None:
+            cost.update(run_cost(store.records.values()))
     finally:
         store.close()
     return rows
+
+
+def run_cost(records) -> dict:
+    """Per plant engine: its runs, their hops and the seconds the workers spent on them
+    (each run's own wall time, as recorded when it ran: a resumed store keeps its first
+    run's)."""
+    out: dict[str, dict] = {}
+    for rec in records:
+        c = out.setdefault(rec["spec"]["engine"], dict(runs=0, hops=0, worker_s=0.0))
+        c["runs"] += 1
+        c["hops"] += rec.get("hops", 0)
+        c["worker_s"] += rec.get("wall_s", 0.0)
+    return out
 
 
 def basin_tables(rows: dict, engines, resolution: float) -> dict[str, list[Table]]:

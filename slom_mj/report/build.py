@@ -80,37 +80,48 @@ def summary(sections: list[Section]) -> dict[str, dict[str, int]]:
 def build_report(out: str, engines=ENGINES, resolution: float = 0.001, workers: int = 2,
                  quick: bool = False, say=None) -> dict:
     """The report into the folder `out`; `say(text)` hears each stage as it starts (the
-    tool prints them on stderr, with the time so far)."""
+    tool prints them on stderr, with the time so far).  Its meta holds each stage's wall
+    time (`stages_s`) and what the basin runs cost per engine (`basin_cost`)."""
     t0 = time.time()
     quiet = say is None
-    say = say or (lambda text: None)
+    tell = say or (lambda text: None)
+    starts: list[tuple[str, float]] = []      # (stage, its start), in order
+
+    def stage(key: str, text: str) -> None:
+        starts.append((key, time.time() if starts else t0))     # the stages cover the whole
+        tell(text)
+
     engines = list(engines)
-    say(f"chapter 2 and the designs on {', '.join(engines)}")
+    stage("designs", f"chapter 2 and the designs on {', '.join(engines)}")
     sections = [chapter2(engines, quick)] + designs(engines)
     controllers = QUICK_CONTROLLERS if quick else (tuple(c for _, _, cs in BASIN_TABLES for c in cs)
                                                    + tuple(c for cs in OWN_VARIANTS.values() for c in cs))
-    say(f"basin tables: {len(controllers)} controllers x {len(engines)} engines x 4 steps at "
+    stage("basins", f"basin tables: {len(controllers)} controllers x {len(engines)} engines x 4 steps at "
         f"{resolution:g} m (the longest stage; its runs are kept in {out}/basins.jsonl)")
-    rows = basins(engines, controllers, resolution, workers, out, progress=not quiet)
+    cost: dict = {}
+    rows = basins(engines, controllers, resolution, workers, out, progress=not quiet, cost=cost)
     by_anchor = {s.anchor: s for s in sections}
     for anchor, tables in basin_tables(rows, engines, resolution).items():
         by_anchor[anchor].tables.extend(tables)
-    say("figures")
+    stage("figures", "figures")
     for anchor, path, caption in figures(out, quick):
         by_anchor[anchor].figures.append((path, caption))
     from .compliant import section as compliant_section
-    say("the rigid and compliant MuJoCo engines side by side")
+    stage("compliant", "the rigid and compliant MuJoCo engines side by side")
     compliant = compliant_section(sections, out, quick)
     if compliant is not None:
         sections.append(compliant)
-    say("a rendered frame")
+    stage("render", "a rendered frame")
     frame, frame_caption = render_frame(out)
-    wall = time.time() - t0
+    end = time.time()
+    wall = end - t0
+    stages = {k: b - a for (k, a), (_, b) in zip(starts, starts[1:] + [("end", end)])}
     meta = dict(version=__version__, engines=engines, resolution=resolution, workers=workers, quick=quick,
                 params={f.name: getattr(Params(), f.name) for f in dataclasses.fields(Params)},
                 machine=dict(platform=platform.platform(), python=sys.version.split()[0],
                              cpus=os.cpu_count(), processor=platform.processor() or platform.machine()),
-                software=_versions(), wall_s=wall, render=frame, render_caption=frame_caption)
+                software=_versions(), wall_s=wall, stages_s=stages, basin_cost=cost,
+                render=frame, render_caption=frame_caption)
     counts = summary(sections)
     report = dict(meta=meta, summary=counts, sections=[dataclasses.asdict(s) for s in sections],
                   known={k: dataclasses.asdict(v) for k, v in KNOWN.items()},
