@@ -106,12 +106,14 @@ class TaylorModel:
         the power of du it carries."""
         n = self.A.shape[0]
         if self.B.shape[1] != 1:
-            raise ValueError(f"in_input is written for one input, not {self.B.shape[1]}")
+            raise ControllerDesignError(f"the cubic in the input is written for one input, not {self.B.shape[1]}")
         i, j, m1, a, b, c, m2, S1, S2 = _input_powers(n)
         zp = np.empty(n + 1)
         zp[:n] = dx
         zp[n] = 1.0
-        C = 0.5 * ((self.D1 * (zp[i] * zp[j] * m1)) @ S1).T + ((self.D2 * (zp[a] * zp[b] * zp[c] * m2)) @ S2).T / 6.0
+        second = (self.D1 * (zp[i] * zp[j] * m1)) @ S1        # (n, 4): by the power of du
+        third = (self.D2 * (zp[a] * zp[b] * zp[c] * m2)) @ S2
+        C = (0.5 * second + third / 6.0).T
         C[0] += self.A @ zp[:n]
         C[1] += self.B[:, 0]
         return C

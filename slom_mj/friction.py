@@ -7,7 +7,7 @@ landing impulse needs |P_x / P_y| > mu, or whose stance force leaves the cone, e
 failure "slipped", with the time, the phase and the ratio it needed.
 
 Every stride reports what it needed, whatever mu is: `StrideResult.friction_ratio` is the
-peak over the landing impulse and the stance, and `extra` holds both parts
+peak over the landing impulse and the stance, and each part has its own field
 (`landing_impulse_ratio`, `stance_friction_ratio`).
 """
 from __future__ import annotations

@@ -148,10 +148,11 @@ def test_own_variants_keep_their_old_basins(name, disturbance, edge):
 def test_the_wheel_sliding_laws_converge_at_table_4_4s_dan_height():
     """The known differences say of Table 4.4's DAN entry (-0.50 m for both wheel sliding
     laws, Fig. 4.5's example height) that both laws converge there within the limits, in 36
-    and 78 hops: on the reference engine, as said."""
-    for name, hops in (("wheel-dsmc-gao", 36), ("wheel-dsmc-sat", 78)):
-        rec = run_one(NO_SATURATION.spec(name, "reference", "DAN", -0.50))
-        assert verdict(rec, "no-saturation") and rec["converged_at"] == hops, (name, rec["converged_at"])
+    and 78 hops, on both engines."""
+    for engine in ("reference", "mujoco"):
+        for name, hops in (("wheel-dsmc-gao", 36), ("wheel-dsmc-sat", 78)):
+            rec = run_one(NO_SATURATION.spec(name, engine, "DAN", -0.50))
+            assert verdict(rec, "no-saturation") and rec["converged_at"] == hops, (engine, name, rec["converged_at"])
 
 
 def test_phase_2_ended_10_ms_later_puts_the_foot_at_the_thesiss_height_and_moves_the_edge_little():

@@ -32,7 +32,7 @@ def basins(engines, controllers, resolution: float, workers: int, out: str, prog
     converge and no-saturation searches share its runs (a run is the same under both; the
     criterion is a verdict over its record), so the second runs only the heights the first
     did not; `progress`: a bar of the runs on stderr.  `cost`, where given, is filled with
-    what the rows' runs cost on each engine (`run_cost`)."""
+    what the store's runs of these controllers cost on each engine (`run_cost`)."""
     from ..basin.executors import executing, warm_designs
     from ..basin.runs import SweepSettings
     from ..basin.search import COARSE_FACTOR, STOP_AFTER, explain, search
@@ -55,7 +55,8 @@ def basins(engines, controllers, resolution: float, workers: int, out: str, prog
                     r["why"] = explain(r, settings)
                 rows[criterion] = found
         if cost is not None:
-            cost.update(run_cost(store.records.values()))
+            cost.update(run_cost(r for r in store.records.values()
+                                 if r["spec"]["controller"] in controllers and r["spec"]["engine"] in engines))
     finally:
         store.close()
     return rows

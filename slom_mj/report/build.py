@@ -96,8 +96,8 @@ def build_report(out: str, engines=ENGINES, resolution: float = 0.001, workers: 
     sections = [chapter2(engines, quick)] + designs(engines)
     controllers = QUICK_CONTROLLERS if quick else (tuple(c for _, _, cs in BASIN_TABLES for c in cs)
                                                    + tuple(c for cs in OWN_VARIANTS.values() for c in cs))
-    stage("basins", f"basin tables: {len(controllers)} controllers x {len(engines)} engines x 4 steps at "
-        f"{resolution:g} m (the longest stage; its runs are kept in {out}/basins.jsonl)")
+    stage("basins", f"basin tables: {len(controllers)} controllers x {len(engines)} engines x 4 steps "
+          f"at {resolution:g} m (the longest stage; its runs are kept in {out}/basins.jsonl)")
     cost: dict = {}
     rows = basins(engines, controllers, resolution, workers, out, progress=not quiet, cost=cost)
     by_anchor = {s.anchor: s for s in sections}
