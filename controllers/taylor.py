@@ -107,6 +107,9 @@ class TaylorModel:
         n = self.A.shape[0]
         if self.B.shape[1] != 1:
             raise ControllerDesignError(f"the cubic in the input is written for one input, not {self.B.shape[1]}")
+        dx = np.asarray(dx, dtype=float)
+        if dx.shape != (n,):
+            raise ControllerDesignError(f"dx of shape {dx.shape}: the Taylor model has {n} states")
         i, j, m1, a, b, c, m2, S1, S2 = _input_powers(n)
         zp = np.empty(n + 1)
         zp[:n] = dx

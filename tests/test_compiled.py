@@ -116,32 +116,39 @@ def test_every_failure_kind():
     assert any("flight phase 1" in r for r in found) and any("flight phase 2" in r for r in found)
 
 
-def test_the_landing_impulse_ratio_is_the_impact_laws_to_the_bit(reference_fixed_point):
-    """Each path gives the landing impulse's |P_x / P_y| from its own landing impact; the
-    compiled one is, bit for bit, that of `lagrangian.impact` at the stride's landing state
-    (what the engine solved again before), over strides that land, and nan where the
-    landing bounces."""
+def test_the_landing_impulse_ratio_is_the_impact_laws():
+    """Each path gives the landing impulse's |P_x / P_y| from its own landing impact; it is
+    that of `lagrangian.impact` at the result's landing state (what the engine solved again
+    before), and nan where the landing bounces, on both paths, with mu = inf and 0.6 (a
+    slip keeps it).  The compiled path's impact is numba's LAPACK solve and the check's
+    numpy's: equal to the bit with this project's wheels, within 2 ulp allowed."""
     from slom_mj import friction, lagrangian as lg
-    p = Params()
-    fast = ReferenceEngine(p)
-    x_bar = reference_fixed_point(0.15).x
-    rng = np.random.default_rng(11)
-    landed = 0
-    for _ in range(60):
-        x = x_bar + rng.normal(0, [0.03, 0.2, 0.3])
-        state = State(float(x[0]), float(x[1]), float(x[2]), w_r=float(rng.uniform(-50, 50)))
-        res = fast.stride(state, Inputs(float(rng.uniform(0.0, 0.2)), float(rng.uniform(-2, 2))),
-                          float(rng.uniform(-0.4, 0.2)))
-        if res.landing_state is None:
-            continue
-        q, qd = res.landing_state
-        lam = lg.impact(p, q, qd, lg.foot_jacobian(p, q))[1]
-        if res.status == "landing_bounce":
-            assert math.isnan(res.landing_impulse_ratio)
-            continue
-        assert res.landing_impulse_ratio == friction.impulse_ratio(lam[0], lam[1])
-        landed += 1
-    assert landed >= 30
+    rng = np.random.default_rng(5)                 # the seeded search of test_every_failure_kind
+    cases: dict[str, list] = {}
+    fast = ReferenceEngine()
+    for _ in range(4000):
+        state = State(float(rng.uniform(0.2, 2.9)), float(rng.uniform(-2, 6)), float(rng.uniform(-12, 12)))
+        inputs = Inputs(float(rng.uniform(0, 0.2)), float(rng.uniform(-4, 4)))
+        H = float(rng.uniform(-0.8, 0.35))
+        r = fast.stride(state, inputs, H)
+        if r.landing_state is not None and len(cases.setdefault(r.status, [])) < 6:
+            cases[r.status].append((state, inputs, H))
+    assert "landing_bounce" in cases and "ok" in cases and "foot_lifted" in cases
+    checked = 0
+    for p in (Params(), Params(mu=0.6)):
+        for engine in (ReferenceEngine(p), ScipyReferenceEngine(p)):
+            for status, args in cases.items():
+                for a in args[:2] if engine.name == "reference-scipy" else args:
+                    res = engine.stride(*a)
+                    q, qd = res.landing_state
+                    lam = lg.impact(p, q, qd, lg.foot_jacobian(p, q))[1]
+                    if status == "landing_bounce":
+                        assert res.status == status and math.isnan(res.landing_impulse_ratio)
+                    else:
+                        np.testing.assert_array_max_ulp(res.landing_impulse_ratio,
+                                                        friction.impulse_ratio(lam[0], lam[1]), maxulp=2)
+                    checked += 1
+    assert checked >= 60
 
 
 @pytest.mark.parametrize("natural", [False, True])

@@ -160,11 +160,12 @@ def test_phase_2_ended_10_ms_later_puts_the_foot_at_the_thesiss_height_and_moves
     T_a = 0.27 s the foot is 0.335 m up when phase 2 ends (the thesis's 'about 0.335 m'),
     and wheel-lqr's UAN edge under no-saturation is 0.298 m (0.304 m with the schedule
     used), not the printed 0.29 m."""
-    settings = SweepSettings.overriding(Params(T_a=0.27), resolution=1e-3, criterion="no-saturation")
-    rec = run_one(settings.spec("wheel-lqr", "reference", "UAN", 0.298))
-    assert rec["first_foot_height"] == pytest.approx(0.3346, abs=5e-5)
-    assert verdict(rec, "no-saturation")
-    assert not verdict(run_one(settings.spec("wheel-lqr", "reference", "UAN", 0.299)), "no-saturation")
+    for settings, edge, foot in ((SweepSettings.overriding(Params(T_a=0.27), criterion="no-saturation"), 0.298, 0.3346),
+                                 (NO_SATURATION, 0.304, 0.3449)):
+        rec = run_one(settings.spec("wheel-lqr", "reference", "UAN", edge))
+        assert rec["first_foot_height"] == pytest.approx(foot, abs=5e-5)
+        assert verdict(rec, "no-saturation")
+        assert not verdict(run_one(settings.spec("wheel-lqr", "reference", "UAN", edge + 0.001)), "no-saturation")
 
 
 # --- KNOWN means explained ----------------------------------------------------------------

@@ -74,8 +74,9 @@ def test_quick_report_page_and_summary(quick_report):
     cost = meta["basin_cost"]
     assert set(cost) == set(meta["engines"]) and all(c["worker_s"] > 0 for c in cost.values())
     store = {r["key"]: r for r in map(json.loads, (out / "basins.jsonl").read_text().splitlines()[1:])}
-    assert sum(c["runs"] for c in cost.values()) == len(store)
+    assert sum(c["runs"] for c in cost.values()) == len(store)      # from an empty store: all made now
     assert sum(c["hops"] for c in cost.values()) == sum(r["hops"] for r in store.values())
+    assert all(c["reused"] == 0 for c in cost.values())
     # the reference engine's Table 2.3 and (2.20) pass (the tests assert the same tolerances)
     ch2 = report["sections"][0]["tables"]
     assert all(r["cells"]["reference"]["status"] == "PASS" for t in ch2[:3] for r in t["rows"])
@@ -160,3 +161,8 @@ def test_a_second_run_reuses_the_basin_store(quick_report):
     assert [len(p.read_text().splitlines()) for p in stores] == before      # no basin run again
     again = json.loads((out / "report.json").read_text())
     assert again["summary"] == first["summary"]
+    # its cost: no run made now, every run read from the store, and the page says so
+    cost = again["meta"]["basin_cost"]
+    assert all(c["runs"] == c["hops"] == 0 and c["worker_s"] == 0.0 for c in cost.values())
+    assert sum(c["reused"] for c in cost.values()) == sum(c["runs"] for c in first["meta"]["basin_cost"].values())
+    assert "0 runs, 0 hops, 0 worker-seconds, and" in (out / "report.md").read_text()

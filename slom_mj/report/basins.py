@@ -32,7 +32,8 @@ def basins(engines, controllers, resolution: float, workers: int, out: str, prog
     converge and no-saturation searches share its runs (a run is the same under both; the
     criterion is a verdict over its record), so the second runs only the heights the first
     did not; `progress`: a bar of the runs on stderr.  `cost`, where given, is filled with
-    what the store's runs of these controllers cost on each engine (`run_cost`)."""
+    what the runs of these controllers cost on each engine, made now or read from the
+    store (`run_cost`)."""
     from ..basin.executors import executing, warm_designs
     from ..basin.runs import SweepSettings
     from ..basin.search import COARSE_FACTOR, STOP_AFTER, explain, search
@@ -43,6 +44,7 @@ def basins(engines, controllers, resolution: float, workers: int, out: str, prog
     criteria = ("converge", "no-saturation")
     first = SweepSettings(resolution=resolution, criterion=criteria[0])
     store = Store(os.path.join(out, "basins.jsonl"), first.config(COARSE_FACTOR, STOP_AFTER))
+    stored = set(store.records)          # what an earlier run of the report left
     try:
         with executing(workers, warm=warm_designs(first, controllers, engines)) as executor:
             for criterion in criteria:
@@ -55,20 +57,24 @@ def basins(engines, controllers, resolution: float, workers: int, out: str, prog
                     r["why"] = explain(r, settings)
                 rows[criterion] = found
         if cost is not None:
-            cost.update(run_cost(r for r in store.records.values()
-                                 if r["spec"]["controller"] in controllers and r["spec"]["engine"] in engines))
+            cost.update(run_cost((r for r in store.records.values()
+                                  if r["spec"]["controller"] in controllers and r["spec"]["engine"] in engines),
+                                 stored))
     finally:
         store.close()
     return rows
 
 
-def run_cost(records) -> dict:
-    """Per plant engine: its runs, their hops and the seconds the workers spent on them
-    (each run's own wall time, as recorded when it ran: a resumed store keeps its first
-    run's)."""
+def run_cost(records, stored=frozenset()) -> dict:
+    """Per plant engine: the runs made now (those whose key is not in `stored`, the keys
+    an earlier run left in the store), their hops and the seconds the workers spent on
+    them (each run's own wall time); and `reused`, the runs read from the store instead."""
     out: dict[str, dict] = {}
     for rec in records:
-        c = out.setdefault(rec["spec"]["engine"], dict(runs=0, hops=0, worker_s=0.0))
+        c = out.setdefault(rec["spec"]["engine"], dict(runs=0, hops=0, worker_s=0.0, reused=0))
+        if rec["key"] in stored:
+            c["reused"] += 1
+            continue
         c["runs"] += 1
         c["hops"] += rec.get("hops", 0)
         c["worker_s"] += rec.get("wall_s", 0.0)

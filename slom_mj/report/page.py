@@ -35,14 +35,18 @@ def _meta_lines(meta: dict) -> list[str]:
             + ("; quick mode" if meta["quick"] else ""),
             f"machine: {m['platform']}, {m['cpus']} CPUs, {m['processor']}, Python {m['python']}; "
             f"wall time {meta['wall_s']:.1f} s"
-            + (" (" + ", ".join(f"{k} {v:.0f} s" for k, v in meta["stages_s"].items()) + ")"
+            + (" (" + ", ".join(f"{k} {v:.1f} s" for k, v in meta["stages_s"].items()) + ")"
                if meta.get("stages_s") else ""),
             *([] if not meta.get("basin_cost") else [
-                "basin runs: " + "; ".join(f"{e}: {c['runs']} runs, {c['hops']} hops, {c['worker_s']:.0f} "
-                                           f"worker-seconds ({1e3 * c['worker_s'] / max(c['hops'], 1):.2f} ms a hop)"
-                                           for e, c in meta["basin_cost"].items())]),
+                "basin runs made now: " + "; ".join(_cost_text(e, c) for e, c in meta["basin_cost"].items())]),
             "parameters: " + ", ".join(f"{k} = {v:g}" if isinstance(v, float) else f"{k} = {v}"
                                        for k, v in meta["params"].items())]
+
+
+def _cost_text(engine: str, c: dict) -> str:
+    per_hop = f" ({1e3 * c['worker_s'] / c['hops']:.2f} ms a hop)" if c["hops"] else ""
+    reused = f", and {c['reused']} read from the store" if c.get("reused") else ""
+    return f"{engine}: {c['runs']} runs, {c['hops']} hops, {c['worker_s']:.0f} worker-seconds{per_hop}{reused}"
 
 
 def summary_text(summary: dict) -> str:
