@@ -84,9 +84,12 @@ def _engine_design(source: str, params: Params, inputs: tuple):
     from slom_mj.linearization import linearize
     from slom_mj.stride import Inputs
     request = dict(source=source, params=repr(sorted(params.as_dict().items())), inputs=list(inputs))
-    design = _stored_design(cache.load("design", request), source, inputs)
-    if design is not None:
-        return design, ReturnMap(make_engine(source, params), inputs, Inputs(ds=thesis.NOMINAL_DS))
+    stored = cache.load("design", request)
+    if stored is not None:
+        rmap = ReturnMap(make_engine(source, params), inputs, Inputs(ds=thesis.NOMINAL_DS))
+        design = _stored_design(stored, rmap, source)
+        if design is not None:
+            return design, rmap
     rmap, fp = nominal_fixed_point(source, params, inputs, ds=thesis.NOMINAL_DS)
     lin = linearize(rmap, fp.x, fp.u)
     design = Design(lin.A, lin.B, fp.x, fp.u, inputs, source)
@@ -95,18 +98,17 @@ def _engine_design(source: str, params: Params, inputs: tuple):
     return design, rmap
 
 
-def _stored_design(value: dict | None, source: str, inputs: tuple) -> Design | None:
-    """The Design a cache entry holds, or None where it holds none of the right shapes."""
-    if value is None:
-        return None
+def _stored_design(value: dict, rmap, source: str) -> Design | None:
+    """The Design a cache entry holds for the return map `rmap`, or None where it holds
+    none of the map's shapes (rmap.n states, rmap.m inputs)."""
     try:
         design = Design(np.array(value["A"], dtype=float), np.array(value["B"], dtype=float),
                         np.array(value["x_bar"], dtype=float), np.array(value["u_bar"], dtype=float),
-                        inputs, source)
+                        rmap.inputs, source)
     except (KeyError, TypeError, ValueError, ControllerDesignError):
         return None
-    n = 4 if "tau" in inputs else 3
-    if design.A.shape != (n, n) or design.B.shape != (n, len(inputs)) or not (
+    n = rmap.n
+    if design.A.shape != (n, n) or design.B.shape != (n, rmap.m) or not (
             np.all(np.isfinite(design.x_bar)) and np.all(np.isfinite(design.u_bar))):
         return None
     return design

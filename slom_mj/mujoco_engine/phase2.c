@@ -312,18 +312,7 @@ double slom_predict_touchdown(const mjModel* m, mjData* d, const double* c) {
   return INFINITY;
 }
 
-/* Flight phase 3 of the pinned mode (flight.phase3) in C, in the same operations and order
- * as its Python path, so the two give the same bits: the leg held at s_target by the tracked
- * steps of the callback above, stepped to a few steps before the predicted touchdown (in
- * blocks of the userdata's capacity, with the callback's check of every eighth step and the
- * check of each block's end, as flight.tracked makes them), then single steps until the
- * touchdown is at most one step away, then up to three short steps onto it (flight._short_step:
- * the stored velocity moved to the short step's half, the timestep h, and back).  The
- * userdata header must be filled as flight._native fills it (its magic is set and cleared
- * here).  `c`: the touchdown's T_ numbers; t3: the time phase 3 began.  Returns 0 at the
- * touchdown (`out`: the steps taken, then the true velocity there, v + dt/2 a), 1 for no
- * landing (none predicted, or FLIGHT_T_MAX flown), 2 when the hopper tumbled (its pitch left
- * (0, pi)), -1 for a model of other sizes. */
+/* the callback armed for n tracked steps of length dt holding the leg at s_target */
 static void arm(mjtNum* u, int n, double dt, double s_target) {
   u[U_MAGIC] = SLOM_MAGIC;
   u[U_K] = 0.0;
@@ -336,6 +325,18 @@ static void arm(mjtNum* u, int n, double dt, double s_target) {
   }
 }
 
+/* Flight phase 3 of the pinned mode (flight.phase3) in C, in the same operations and order
+ * as its Python path, so the two give the same bits: the leg held at s_target by the tracked
+ * steps of the callback above, stepped to a few steps before the predicted touchdown (in
+ * blocks of the userdata's capacity, with the callback's check of every eighth step and the
+ * check of each block's end, as flight.tracked makes them), then single steps until the
+ * touchdown is at most one step away, then up to three short steps onto it (flight._short_step:
+ * the stored velocity moved to the short step's half, the timestep h, and back).  The
+ * userdata header must be filled as flight._native fills it (its magic is set and cleared
+ * here).  `c`: the touchdown's T_ numbers; t3: the time phase 3 began.  Returns 0 at the
+ * touchdown (`out`: the steps taken, then the true velocity there, v + dt/2 a), 1 for no
+ * landing (none predicted, or FLIGHT_T_MAX flown), 2 when the hopper tumbled (its pitch left
+ * (0, pi)), -1 for a model of other sizes. */
 int slom_phase3(mjModel* m, mjData* d, const double* c, double s_target, double t3, double* out) {
   int nv = m->nv;
   if (nv > SLOM_MAXNV || m->nq < 5 || m->nuserdata < U_HEADER + 2 * 8) return -1;

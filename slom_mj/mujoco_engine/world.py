@@ -79,8 +79,8 @@ class World:
     def free(self) -> None:
         """Latch released, contact and stop off (`latch(None)` and `flags(False, False)` in
         one switch): the free hopper an impact law is solved on."""
-        self.data.eq_active[self.e_latch] = 0
-        self.flags(contact=False, limit=False)
+        self._on = (False, False)
+        self.latch(None)
 
     def latch(self, s_target: float | None) -> None:
         """Engage the latch (joint equality) at leg coordinate s_target, with the leg
