@@ -28,7 +28,7 @@ import time
 import mujoco
 import numpy as np
 
-from slom_mj.mujoco_engine import MuJoCoEngine, flight, native, pinned
+from slom_mj.mujoco_engine import MuJoCoEngine, flight, native, pinned, rigid_stride
 from slom_mj.params import Params
 from slom_mj.reference import ReferenceEngine, ScipyReferenceEngine
 from slom_mj.stride import Inputs, State
@@ -100,13 +100,13 @@ def mujoco_floor(rounds: int, name: str = "mujoco") -> dict:
     e.stride(state, inputs)
     rec = _Recorder(e)
     mujoco.mj_step = rec
-    # the stance's loop and phase 3 in Python, so that their mj_step calls are seen
-    pinned.C_STANCE = flight.C_PHASE3 = False
+    # the stride, the stance's loop and phase 3 in Python, so that their mj_step calls are seen
+    pinned.C_STANCE = flight.C_PHASE3 = rigid_stride.C_STRIDE = False
     try:
         e.stride(state, inputs)
     finally:
         mujoco.mj_step = rec.real
-        pinned.C_STANCE = flight.C_PHASE3 = True
+        pinned.C_STANCE = flight.C_PHASE3 = rigid_stride.C_STRIDE = True
     datas = {id(e.model): e.data}
     if e.pinned is not None:
         datas[id(e.pinned.model)] = e.pinned.data

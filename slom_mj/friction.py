@@ -38,11 +38,22 @@ def judge(p: Params, res: StrideResult, landing_ratio: float, stance_ratio: floa
     """Record the friction the stride needed; with a finite mu, a stride that needed more
     is "slipped" (at the landing impact, or in stance at `stance_slip_time()`, the first
     time its stance force leaves the cone, where the engine can say)."""
-    res = replace(res, landing_impulse_ratio=landing_ratio, stance_friction_ratio=stance_ratio,
-                  friction_ratio=peak(landing_ratio, stance_ratio))
+    return verdict(p, replace(res, **fields(landing_ratio, stance_ratio)), t_touchdown, stance_slip_time)
+
+
+def fields(landing_ratio: float, stance_ratio: float) -> dict:
+    """A result's friction fields: each part's ratio and their peak."""
+    return dict(landing_impulse_ratio=landing_ratio, stance_friction_ratio=stance_ratio,
+                friction_ratio=peak(landing_ratio, stance_ratio))
+
+
+def verdict(p: Params, res: StrideResult, t_touchdown: float, stance_slip_time=None) -> StrideResult:
+    """`judge` of a result whose friction fields are set: itself, or "slipped" where a
+    part needed more than a finite mu."""
     mu = p.mu
     if math.isinf(mu):
         return res
+    landing_ratio, stance_ratio = res.landing_impulse_ratio, res.stance_friction_ratio
     if landing_ratio > mu:
         return _slipped(res, t_touchdown, f"at the landing impact, t = {t_touchdown:.4f} s: the impulse "
                         f"needs |P_x / P_y| = {landing_ratio:.3g} > mu = {mu:g}")

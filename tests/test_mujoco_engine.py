@@ -86,28 +86,31 @@ def test_mujoco_energy_equals_lagrangian_energy():
 
 # --- against the reference -------------------------------------------------------------
 
-def test_the_impacts_solve_is_numpys_to_the_bit():
-    """The rigid impacts call numpy's LAPACK solver directly (`impacts.solve`); it is
-    np.linalg.solve exactly, for one right-hand side and several, on mass matrices of the
-    hopper and on random symmetric positive definite ones."""
-    from slom_mj.mujoco_engine.impacts import solve
+def test_the_rigid_impact_is_the_impulse_law_on_mujocos_mass_matrix():
+    """`Impacts.rigid` (M^-1 J^T from MuJoCo's factor of M, then Cramer's rule on the one or
+    two rows, in scalars as the native stride computes it) against the impulse law solved
+    by numpy on mj_fullM, at 300 random states, for the stop's row and the foot's two:
+    P and v+ within 1e-14 (measured: 1.6e-15), the constraint J v+ = 0 to 1e-14 of J v-
+    (1.1e-15), and the momentum jump M (v+ - v-) = J^T P to 1e-12 of |J^T P| (1.4e-13:
+    M's entries span four decades)."""
     rng = np.random.default_rng(7)
     e = MuJoCoEngine()
-    for k in range(200):
-        if k < 20:
-            q = np.array([0.0, 0.8, e.params.L_to - rng.uniform(0, 0.2), rng.uniform(0.5, 2.6)])
-            qpos, qvel = e.to_mujoco(q, rng.normal(size=4), rng.normal())
-            e.data.qpos[:], e.data.qvel[:] = qpos, qvel
-            mujoco.mj_forward(e.model, e.data)
-            M = np.zeros((e.model.nv, e.model.nv))
+    imp = e.dev.impacts
+    for _ in range(300):
+        q = np.array([rng.normal(), rng.uniform(0.5, 1.2), e.params.L_to - rng.uniform(0, 0.2),
+                      rng.uniform(0.3, 2.8)])
+        qpos, qvel = e.to_mujoco(q, rng.normal(size=4) * 2, rng.normal() * 20)
+        for J in (imp.leg_row, imp.foot_jacobian(qpos)):
+            v_plus, P = imp.rigid(qpos, qvel, J)
+            P = np.array(P)
+            M = np.zeros((5, 5))
             mujoco.mj_fullM(e.model, e.data, M)
-        else:
-            X = rng.normal(size=(5, 5))
-            M = X @ X.T + 0.1 * np.eye(5)
-        for b in (rng.normal(size=5), rng.normal(size=(5, 2)), rng.normal(size=(5, 1))):
-            np.testing.assert_array_equal(solve(M, b), np.linalg.solve(M, b))
-        J = rng.normal(size=(2, 5))
-        np.testing.assert_array_equal(solve(M, J.T), np.linalg.solve(M, J.T))   # a transposed view
+            MiJt = np.linalg.solve(M, J.T)
+            P_np = -np.linalg.solve(J @ MiJt, J @ qvel)
+            assert np.max(np.abs(P - P_np)) <= 1e-14 * np.max(np.abs(P_np))
+            assert np.max(np.abs(v_plus - (qvel + MiJt @ P_np))) <= 1e-14 * np.max(np.abs(qvel))
+            assert np.max(np.abs(J @ v_plus)) <= 1e-14 * np.max(np.abs(J @ qvel))
+            assert np.max(np.abs(M @ (v_plus - qvel) - J.T @ P)) <= 1e-12 * np.max(np.abs(J.T @ P))
 
 
 def test_fixed_point_matches_reference(reference_fixed_point, mujoco_fixed_point):

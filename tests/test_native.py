@@ -12,7 +12,7 @@ import mujoco
 import numpy as np
 import pytest
 
-from slom_mj.mujoco_engine import MuJoCoEngine, native
+from slom_mj.mujoco_engine import MuJoCoEngine, native, rigid_stride
 from slom_mj.stride import Inputs, State
 
 
@@ -78,18 +78,18 @@ def test_callback_and_timers_only_while_a_stride_runs():
     before = timer.value
     seen = {}
     e = MuJoCoEngine()
-    real = mujoco.mj_step
+    real = rigid_stride._result     # the stride's result, made right after its steps (one C call)
 
-    def spy(m, d, nstep=1):
+    def spy(*args):
         seen["callback"] = mujoco.get_mjcb_control() is not None
         seen["timer"] = timer.value
-        return real(m, d, nstep)
+        return real(*args)
 
-    mujoco.mj_step = spy
+    rigid_stride._result = spy
     try:
         e.stride(State(1.39925, 2.91929, 0.14549), Inputs(0.05))
     finally:
-        mujoco.mj_step = real
+        rigid_stride._result = real
     assert seen == {"callback": True, "timer": None}
     assert mujoco.get_mjcb_control() is None and timer.value == before
     # a MjData the engine has not armed is left alone by an installed callback
@@ -110,13 +110,16 @@ def _stance_outcome(engine, r):
                  end, r.landing_impulse_ratio, r.stance_friction_ratio, engine.steps_taken))
 
 
-def test_native_stance_is_bit_identical_to_python(python_phase2):
-    """The pinned stance's step loop in C (phase2.c's slom_pinned_stance) against the same
-    loop in Python: every field of every stride equal to the bit, on the no-slip foot and at
-    mu = 0.6 (where strides slip), and a natural take-off's drop; every way a stance ends."""
+def test_native_stance_is_bit_identical_to_python(python_phase2, monkeypatch):
+    """The whole pinned stride in one C call (phase2.c's slom_pinned_stride: the impacts,
+    the flight, the stance's step loop) against the same steps in Python, both with its
+    pieces in C (as when a trajectory is recorded) and with none (no compiler): every field
+    of every stride equal to the bit, on the no-slip foot and at mu = 0.6 (where strides
+    slip), with each torque profile, and a natural take-off's drop; every way a stance ends."""
     from slom_mj.params import Params
     cases = _cases(20, 100, seed=2)
-    engines = [MuJoCoEngine(), MuJoCoEngine(Params(mu=0.6))]
+    engines = [MuJoCoEngine(), MuJoCoEngine(Params(mu=0.6))] + [
+        MuJoCoEngine(Params(torque_profile=prof)) for prof in ("quadratic", "square", "triangle")]
     natural = MuJoCoEngine(natural_takeoff=True)
     drop = (np.array([0.0, 0.8, 0.65, np.pi / 2]), np.zeros(4))
 
@@ -124,9 +127,11 @@ def test_native_stance_is_bit_identical_to_python(python_phase2):
         out = [_stance_outcome(e, e.stride(*c)) for e in engines for c in cases]
         return out + [_stance_outcome(natural, natural.drop(*drop))]
     fast = outcomes()
+    monkeypatch.setattr(rigid_stride, "C_STRIDE", False)
+    pieces = outcomes()
     python_phase2()
     slow = outcomes()
-    assert fast == slow           # exact equality of every float
+    assert fast == pieces == slow           # exact equality of every float
     ends = {o.split("'")[1] for o in fast}
     assert {"ok", "slipped", "foot_lifted", "fell"} <= ends, ends
 

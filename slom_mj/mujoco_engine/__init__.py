@@ -10,14 +10,17 @@
 * `touchdown.py`: the touchdown prediction of the rigid hopper's passive flight;
 * `engine.py`: `MuJoCoEngine` ("mujoco": MuJoCo integrates the rigid-body dynamics, the
   engine applies the rigid impact law and the pin) and `MuJoCoContactEngine`
-  ("mujoco-contact": MuJoCo's contact, stop and latch decide), the take-off and flight
-  phases 1-2;
+  ("mujoco-contact": MuJoCo's contact, stop and latch decide), and the compliant
+  engine's take-off and flight phases 1-2;
 * `flight.py`: the tracked flight phases, the touchdown on a step boundary;
-* `pinned.py`: the rigid landing and the stance on the pinned-foot model (models/stance.xml);
+* `rigid_stride.py`: the pinned mode's stride, from the rigid take-off impact to the
+  stance's end (one C call, or the same steps in Python), and its result;
+* `pinned.py`: the stance on the pinned-foot model (models/stance.xml);
 * `landing.py`: the compliant engine's flight phase 3, landing and stance on MuJoCo's contact;
 * `log.py`: the book-keeping of one stride;
 * `native.py` and `phase2.c`: the tracked steps inside MuJoCo's C step (an `mjcb_control`
-  callback) and the pinned stance's step loop, in C, built on first use.
+  callback), the touchdown prediction, phase 3, the pinned stance's step loop and the
+  whole pinned stride, in C, built on first use.
 """
 from .checks import MuJoCoWarningError
 from .engine import MuJoCoContactEngine, MuJoCoEngine

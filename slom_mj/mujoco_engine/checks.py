@@ -1,8 +1,9 @@
 """The check of a MuJoCo state after steps: finite, and no MuJoCo warning raised."""
 from __future__ import annotations
 
+import math
+
 import mujoco
-import numpy as np
 
 from ..stride import SimulationError
 
@@ -17,7 +18,7 @@ def check_state(data: mujoco.MjData, warnings: bool = True) -> None:
     """Raise MuJoCoWarningError on a non-finite state, or (with `warnings`) on any MuJoCo
     warning counted in `data`."""
     d = data
-    if not (np.all(np.isfinite(d.qpos)) and np.all(np.isfinite(d.qvel))):
+    if not all(map(math.isfinite, d.qpos.tolist() + d.qvel.tolist())):
         raise MuJoCoWarningError(f"MuJoCo produced a non-finite state at t={d.time:.4f} s")
     if warnings and d.warning.number.any():   # all counts in one read
         for name, w in _WARNINGS:

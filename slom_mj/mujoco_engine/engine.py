@@ -25,7 +25,6 @@ from __future__ import annotations
 import math
 
 import mujoco
-import numpy as np
 
 from .. import lagrangian as lg
 from ..errors import InputError
@@ -34,10 +33,10 @@ from ..schedule import flight_times, long_flight, rotor_speed_peak
 from ..stride import Inputs, State, StateError, StrideResult, check_drop, check_stride
 from . import native
 from .devices import Devices
-from . import flight
+from . import flight, rigid_stride
 from .landing import land_and_stance
 from .log import StrideLog
-from .pinned import PinnedStance, land_and_stance as pinned_stance
+from .pinned import PinnedStance
 
 STANCES = ("pinned", "contact")   # the stance on the pinned-foot model, or on MuJoCo's contact
 from .model import CONTACT_TIMECONST, DEFAULT_TIMESTEP, Coordinates, build_model
@@ -97,6 +96,7 @@ class MuJoCoEngine:
         self.dev = Devices(self.model, self.data, self.coords, self.params, check_warnings)
         self.dev.stepper.correct_velocity = stance == "pinned"
         self.pinned = PinnedStance(self.params, timestep) if stance == "pinned" else None
+        self.rigid = rigid_stride.RigidStride(self.dev, self.pinned) if self.pinned is not None else None
         # natural_takeoff: no stop event; stance ends when the ground stops pushing (Test 5)
         self.natural_takeoff = natural_takeoff
 
@@ -141,36 +141,29 @@ class MuJoCoEngine:
         if z_foot < state.y_ground - 1e-9:
             raise StateError(f"foot at z={z_foot:.6g} m is below the ground {state.y_ground} m")
         log = StrideLog(dev, trajectory)
+        if self.rigid is not None:
+            # the rigid take-off impact from MuJoCo's M, the tracked flight, the rigid landing
+            # and the pinned stance (contacts stay off): `rigid_stride.py`
+            return self.rigid.stride(log, state.w_r, inputs, state.y_ground, landing_height, self.natural_takeoff,
+                                     lib)
         log.energies["takeoff_before"] = self.energy(qpos, qvel)
         dt = dev.stepper.dt
-        if self.pinned is not None:
-            # The rigid take-off impact (the stop's impulse brings l' to 0), from MuJoCo's M.
-            # Contacts stay off: the landing is a rigid impact too (pinned.py).
-            v_plus, _ = dev.impacts.rigid(qpos, qvel, dev.impacts.leg_row)
-            foot_vy = float((dev.impacts.foot_jacobian(qpos) @ v_plus)[1])
-            if foot_vy < -1e-12:       # as the reference engine checks, first
-                return log.fail("takeoff_into_ground", f"foot vy={foot_vy:.4g} m/s")
-            d.qvel[:] = v_plus
-            dev.stepper.write_true_state(qpos, v_plus, 0.0, dev.stepper.held_accel())
-            vy_b0 = float(v_plus[dev.coords.iv["root_z"]])
-        else:
-            # Take-off impact: contacts off (the foot is free), the stop on.
-            dev.impacts.start(qpos, qvel, 0.0, contact=False, limit=True, steps=TAKEOFF_IMPACT_STEPS,
-                              zero_leg=True)
-            d.ctrl[:] = 0.0
-            for _ in range(TAKEOFF_IMPACT_STEPS):
-                log.step("takeoff")
-            # The leg actuator takes over at the stop: a deadbeat step puts the leg back on
-            # L_to exactly (it absorbs what the soft stop left); after a second the flight
-            # is smooth.
-            dev.world.flags(contact=True, limit=False)
-            for _ in range(2):  # the second step leaves the stored leg velocity at zero
-                d.ctrl[dev.stepper.a_leg] = dev.stepper.leg_force(0.0)
-                log.step("takeoff")
-            a = dev.stepper.held_accel()
-            qt, qdt, _ = self.from_mujoco(d.qpos, d.qvel + 0.5 * dt * a)
-            # vy_b just after the impact: the flight is ballistic, extrapolate back to t = 0.
-            vy_b0 = qdt[1] + p.g * d.time
+        # Take-off impact: contacts off (the foot is free), the stop on.
+        dev.impacts.start(qpos, qvel, 0.0, contact=False, limit=True, steps=TAKEOFF_IMPACT_STEPS,
+                          zero_leg=True)
+        d.ctrl[:] = 0.0
+        for _ in range(TAKEOFF_IMPACT_STEPS):
+            log.step("takeoff")
+        # The leg actuator takes over at the stop: a deadbeat step puts the leg back on L_to
+        # exactly (it absorbs what the soft stop left); after a second the flight is smooth.
+        dev.world.flags(contact=True, limit=False)
+        for _ in range(2):  # the second step leaves the stored leg velocity at zero
+            d.ctrl[dev.stepper.a_leg] = dev.stepper.leg_force(0.0)
+            log.step("takeoff")
+        a = dev.stepper.held_accel()
+        qt, qdt, _ = self.from_mujoco(d.qpos, d.qvel + 0.5 * dt * a)
+        # vy_b just after the impact: the flight is ballistic, extrapolate back to t = 0.
+        vy_b0 = qdt[1] + p.g * d.time
         if vy_b0 <= 0:
             return log.fail("no_flight", f"vy_b+={vy_b0:.4g} m/s")
         ft = flight_times(p, vy_b0)
@@ -180,20 +173,14 @@ class MuJoCoEngine:
         t2, t3 = ft.T1, ft.T1 + ft.T2
         log.times.update(flight1=ft.T1, flight2=ft.T2)
 
-        # Flight phase 1: the leg at the stop (tracked, or latched in the contact mode), up
-        # to the first step whose torque window [t - dt/2, t + dt/2] reaches t2.
+        # Flight phase 1: the leg latched at the stop, up to the first step whose torque
+        # window [t - dt/2, t + dt/2] reaches t2.
         n1 = max(0, math.ceil((t2 - 0.5 * dt - d.time) / dt - 1e-9))
-        if self.pinned is not None:
-            failed = flight.tracked(dev, log, np.zeros(n1), np.zeros(n1), state.y_ground - 1e-6, 1, lib,
-                                    "flight1")
-            if failed is not None:
-                return failed
-        else:
-            dev.world.latch(0.0)
-            log.steps(n1, "flight1")
-            failed = flight.check(dev, log, state.y_ground - 1e-6, 1)
-            if failed is not None:
-                return failed
+        dev.world.latch(0.0)
+        log.steps(n1, "flight1")
+        failed = flight.check(dev, log, state.y_ground - 1e-6, 1)
+        if failed is not None:
+            return failed
         # phase 1 is passive: its energy is the energy just after the take-off impact
         a = dev.stepper.held_accel()
         log.energies["takeoff_after"] = self.energy(d.qpos, d.qvel + 0.5 * dt * a)
@@ -210,19 +197,7 @@ class MuJoCoEngine:
         if foot_h <= 0:
             return log.fail("step_too_high", f"foot {foot_h:+.4f} m relative to the landing ground")
         dev.world.set_ground(landing_height, dev.sensors.foot()[0])
-        return self._land(log, -ds, landing_height, t3, lib)
-
-    def _land(self, log: StrideLog, s_target: float, H: float, t3: float, lib) -> StrideResult:
-        """Flight phase 3 with the leg at s_target = l - L_to, the landing and the stance."""
-        dev = self.dev
-        if self.pinned is None:
-            return land_and_stance(dev, log, -s_target, H, t3, self.natural_takeoff, lib)
-        got = flight.phase3(dev, log, s_target, H, t3, lib)
-        if isinstance(got, StrideResult):
-            return got
-        q_td, v_td, t_td = got
-        log.times["flight3"] = t_td - t3
-        return pinned_stance(dev, log, self.pinned, q_td, v_td, t_td, H, self.natural_takeoff, lib)
+        return land_and_stance(dev, log, ds, landing_height, t3, self.natural_takeoff, lib)
 
     def drop(self, q, qd, landing_height: float = 0.0, trajectory: bool = False) -> StrideResult:
         """Flight from (q, q') with the leg latched at l = q[2], then landing and stance."""
@@ -238,12 +213,15 @@ class MuJoCoEngine:
         dev.world.set_ground(landing_height, lg.foot_position(self.params, q)[0])
         dev.world.flags(contact=self.pinned is None, limit=False)
         d.qpos[:], d.qvel[:] = qpos, qvel
+        s_target = q[2] - self.params.L_to
         if self.pinned is None:
-            dev.world.latch(q[2] - self.params.L_to)
+            dev.world.latch(s_target)
         a0 = dev.stepper.held_accel()
         dev.stepper.write_true_state(qpos, qvel, 0.0, a0)
         log = StrideLog(dev, trajectory)
-        return self._land(log, q[2] - self.params.L_to, landing_height, 0.0, lib)
+        if self.rigid is None:
+            return land_and_stance(dev, log, -s_target, landing_height, 0.0, self.natural_takeoff, lib)
+        return self.rigid.land(log, s_target, landing_height, 0.0, self.natural_takeoff, lib)
 
 
 class MuJoCoContactEngine(MuJoCoEngine):

@@ -38,28 +38,50 @@ NO_FLOOR = -1e300          # no foot check (phase 3 flies down to the landing gr
 C_PHASE3 = True
 
 
-def check(dev: Devices, log: StrideLog, y_floor: float, phase: int) -> StrideResult | None:
+FOOT_HIT, TUMBLED = 1, 2     # what `failed` finds (phase2.c's flight_check codes)
+
+
+def failed(dev: Devices, y_floor: float) -> int:
+    """0, or FOOT_HIT (the foot below y_floor), or TUMBLED (the pitch outside (0, pi))."""
     if dev.sensors.foot()[1] < y_floor:
-        return log.fail("foot_hit_ground", f"flight phase {phase}")
+        return FOOT_HIT
     if not 0 < dev.data.qpos[dev.coords.iq["pitch"]] < math.pi:
-        return log.fail("fell", f"tumbled in flight phase {phase}")
-    return None
+        return TUMBLED
+    return 0
+
+
+def failure(log: StrideLog, code: int, phase: int) -> StrideResult:
+    """The stride's failure for a `failed` code in flight phase `phase`."""
+    if code == FOOT_HIT:
+        return log.fail("foot_hit_ground", f"flight phase {phase}")
+    return log.fail("fell", f"tumbled in flight phase {phase}")
+
+
+def check(dev: Devices, log: StrideLog, y_floor: float, phase: int) -> StrideResult | None:
+    code = failed(dev, y_floor)
+    return failure(log, code, phase) if code else None
 
 
 def tracked(dev: Devices, log: StrideLog, targets, torques, y_floor: float, phase: int, lib,
             label: str) -> StrideResult | None:
     """Step len(targets) tracked steps (leg coordinate targets, wheel torques), checking
     every eighth step and the last.  Returns a failure, or None."""
+    code = tracked_code(dev, log, targets, torques, y_floor, lib, label)
+    return failure(log, code, phase) if code else None
+
+
+def tracked_code(dev: Devices, log: StrideLog, targets, torques, y_floor: float, lib, label: str) -> int:
+    """`tracked`, returning the `failed` code (0 when the steps are done)."""
     d = dev.data
     n = len(targets)
     if lib is not None and not log.recording:
         # blocks of whole eights, so the callback's checks fall where the loop's do
         capacity = (dev.model.nuserdata - PHASE2_HEADER) // 2 // 8 * 8
         for k in range(0, n, capacity):
-            failed = _native(dev, log, targets[k:k + capacity], torques[k:k + capacity], y_floor, phase)
-            if failed is not None:
-                return failed
-        return None
+            code = _native(dev, targets[k:k + capacity], torques[k:k + capacity], y_floor)
+            if code:
+                return code
+        return 0
     for k in range(n):
         d.ctrl[dev.stepper.a_wheel] = torques[k]
         if not log.recording:
@@ -68,13 +90,13 @@ def tracked(dev: Devices, log: StrideLog, targets, torques, y_floor: float, phas
             d.ctrl[dev.stepper.a_leg] = dev.stepper.leg_force(targets[k])
             log.step(label)
         if k % 8 == 7 or k == n - 1:
-            failed = check(dev, log, y_floor, phase)
-            if failed is not None:
-                return failed
-    return None
+            code = failed(dev, y_floor)
+            if code:
+                return code
+    return 0
 
 
-def _native(dev: Devices, log: StrideLog, targets, torques, y_floor: float, phase: int):
+def _native(dev: Devices, targets, torques, y_floor: float) -> int:
     """The tracked steps in MuJoCo's C loop: the callback (phase2.c) computes each step's
     forces and makes the every-eighth-step check; a chunk whose check failed is replayed
     from its start up to the failing step, where the check here reports it."""
@@ -98,10 +120,10 @@ def _native(dev: Devices, log: StrideLog, targets, torques, y_floor: float, phas
             dev.stepper.steps_taken += step
             k += step
             if failed_at or k == n:
-                failed = check(dev, log, y_floor, phase)
-                if failed is not None:
-                    return failed
-        return None
+                code = failed(dev, y_floor)
+                if code:
+                    return code
+        return 0
     finally:
         u[0] = 0.0    # disarmed: the callback leaves this MjData alone
 
@@ -151,46 +173,47 @@ def _short_step(dev: Devices, log: StrideLog, target: float, h: float) -> None:
     d.qvel[:] = d.qvel + 0.5 * (h - dt) * dev.stepper.held_accel()     # back to the dt half step
 
 
+NO_LANDING = 3               # phase 3's own code besides `failed`'s (phase2.c's slom_phase3 returns 1)
+
+
 def phase3(dev: Devices, log: StrideLog, s_target: float, H: float, t3: float, lib):
     """Flight phase 3 with the leg held at s_target, to the touchdown on a step boundary.
-    Returns (qpos, true velocity, time) at touchdown, or a failure.  With the native library
-    (and no trajectory recorded) the whole of it runs in C (phase2.c's slom_phase3), in the
-    same operations as here."""
+    Returns (0, qpos, true velocity, time) at touchdown, or (NO_LANDING or TUMBLED, None,
+    None, None).  With the native library (and no trajectory recorded) the whole of it
+    runs in C (phase2.c's slom_phase3), in the same operations as here."""
     if lib is not None and C_PHASE3 and not log.recording:
-        return _phase3_native(dev, log, s_target, H, t3, lib)
+        return _phase3_native(dev, s_target, H, t3, lib)
+    nothing = (None, None, None)
     d, dt = dev.data, dev.stepper.dt
     t_pred = predict_touchdown(dev, H, lib)
     if not math.isfinite(t_pred):
-        return log.fail("no_landing")
+        return (NO_LANDING, *nothing)
     n = max(0, int(t_pred / dt) - 2)
-    failed = tracked(dev, log, np.full(n, s_target), np.zeros(n), NO_FLOOR, 3, lib, "flight3")
-    if failed is not None:
-        return failed
+    if tracked_code(dev, log, np.full(n, s_target), np.zeros(n), NO_FLOOR, lib, "flight3"):
+        return (TUMBLED, *nothing)
     while True:
         if d.time - t3 > FLIGHT_T_MAX:
-            return log.fail("no_landing")
+            return (NO_LANDING, *nothing)
         t_pred = predict_touchdown(dev, H, lib)
         if not math.isfinite(t_pred):
-            return log.fail("no_landing")
+            return (NO_LANDING, *nothing)
         if t_pred <= dt * (1 + 1e-9):
             break
-        failed = tracked(dev, log, [s_target], [0.0], NO_FLOOR, 3, None, "flight3")
-        if failed is not None:
-            return failed
+        if tracked_code(dev, log, [s_target], [0.0], NO_FLOOR, None, "flight3"):
+            return (TUMBLED, *nothing)
     for _ in range(3):     # the rigid hopper's touchdown time, corrected for MuJoCo's own flight
         if t_pred > 1e-12 * dt:
             _short_step(dev, log, s_target, t_pred)
-        failed = check(dev, log, NO_FLOOR, 3)
-        if failed is not None:
-            return failed
+        if failed(dev, NO_FLOOR):
+            return (TUMBLED, *nothing)
         t_pred = predict_touchdown(dev, H, lib)
         if not (math.isfinite(t_pred) and t_pred > 1e-12 * dt):
             break
     a = dev.stepper.held_accel()
-    return d.qpos.copy(), d.qvel + 0.5 * dt * a, float(d.time)
+    return 0, d.qpos.copy(), d.qvel + 0.5 * dt * a, float(d.time)
 
 
-def _phase3_native(dev: Devices, log: StrideLog, s_target: float, H: float, t3: float, lib):
+def _phase3_native(dev: Devices, s_target: float, H: float, t3: float, lib):
     """`phase3` in one call of phase2.c's slom_phase3."""
     d, m = dev.data, dev.model
     _header(dev, 0, NO_FLOOR, armed=False)
@@ -201,7 +224,7 @@ def _phase3_native(dev: Devices, log: StrideLog, s_target: float, H: float, t3: 
         raise touchdown.unsupported(dev, "flight phase 3")
     dev.stepper.steps_taken += int(out[0])
     if code == 1:
-        return log.fail("no_landing")
+        return NO_LANDING, None, None, None
     if code == 2:
-        return log.fail("fell", "tumbled in flight phase 3")
-    return d.qpos.copy(), np.array(out[1:]), float(d.time)
+        return TUMBLED, None, None, None
+    return 0, d.qpos.copy(), np.array(out[1:]), float(d.time)

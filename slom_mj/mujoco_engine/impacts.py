@@ -14,19 +14,36 @@ from .model import Coordinates
 from .stepper import Stepper
 from .world import World
 
-try:    # numpy's own LAPACK solvers, the ones np.linalg.solve calls (the same bits)
-    from numpy.linalg import _umath_linalg as _lapack
-except ImportError:      # pragma: no cover - a numpy without them: its public solve
-    _lapack = None  # type: ignore[assignment]
 
-
-def solve(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """np.linalg.solve(a, b) for float arrays, as its own gufunc call: without its argument
-    checks and error state, which cost more than the solve at these sizes (a mass matrix
-    is never singular; a non-finite result is caught by the state checks that follow)."""
-    if _lapack is None:
-        return np.linalg.solve(a, b)
-    return (_lapack.solve1 if b.ndim == 1 else _lapack.solve)(a, b, signature="dd->d")
+def impulse(J: list, X: list, v: list) -> tuple[np.ndarray, list]:
+    """(v+, P) of the rigid impact from the k = 1 or 2 constraint rows J, X = M^-1 J^T (as
+    rows) and the velocity v before it: A = J X^T, b = J v, P = -A^-1 b (Cramer's rule for
+    two rows), v+ = v + X^T P; in scalars, in the order phase2.c's rigid computes them."""
+    k, nv = len(J), len(v)
+    A = [[0.0] * k for _ in range(k)]
+    b = [0.0] * k
+    for i in range(k):
+        for j in range(k):
+            acc = 0.0
+            for t in range(nv):
+                acc += J[i][t] * X[j][t]
+            A[i][j] = acc
+        acc = 0.0
+        for t in range(nv):
+            acc += J[i][t] * v[t]
+        b[i] = acc
+    if k == 1:
+        P = [-(b[0] / A[0][0])]
+    else:
+        det = A[0][0] * A[1][1] - A[0][1] * A[1][0]
+        P = [-((b[0] * A[1][1] - A[0][1] * b[1]) / det), -((A[0][0] * b[1] - b[0] * A[1][0]) / det)]
+    v_plus = []
+    for t in range(nv):
+        acc = 0.0
+        for i in range(k):
+            acc += X[i][t] * P[i]
+        v_plus.append(v[t] + acc)
+    return np.array(v_plus), P
 
 
 class Impacts:
@@ -80,20 +97,19 @@ class Impacts:
         self.stepper.check()
 
     def rigid(self, qpos, v_pre, J: np.ndarray):
-        """(v+, P) of the rigid inelastic impact that brings J v to zero at qpos, from
-        MuJoCo's own mass matrix M (latch released, no contact, no stop): the impulse
-        P = -(J M^-1 J^T)^-1 J v- and v+ = v- + M^-1 J^T P."""
+        """(v+, P) of the rigid inelastic impact that brings J v to zero at qpos (J: one or
+        two rows), from MuJoCo's own mass matrix M (latch released, no contact, no stop):
+        the impulse P = -(J M^-1 J^T)^-1 J v- and v+ = v- + M^-1 J^T P, with M^-1 J^T from
+        MuJoCo's factor of M (mj_solveM)."""
         m, d = self.model, self.data
         self.world.free()
         d.ctrl[:] = 0.0
         d.qfrc_applied[:] = 0.0
         d.qpos[:], d.qvel[:] = qpos, v_pre
         mujoco.mj_forward(m, d)
-        M = np.zeros((m.nv, m.nv))
-        mujoco.mj_fullM(m, d, M)
-        MiJt = solve(M, J.T)
-        P = -solve(J @ MiJt, J @ np.asarray(v_pre))
-        return np.asarray(v_pre) + MiJt @ P, P
+        X = np.zeros((len(J), m.nv))
+        mujoco.mj_solveM(m, d, X, np.ascontiguousarray(J, dtype=float))
+        return impulse(np.asarray(J, dtype=float).tolist(), X.tolist(), np.asarray(v_pre, dtype=float).tolist())
 
     def foot_jacobian(self, qpos) -> np.ndarray:
         """The foot tip's (x, z) rows of its Jacobian at qpos."""

@@ -73,9 +73,10 @@ class StrideLog:
                     penetration=self.penetration, impact_steps=self.impact_steps,
                     constraint_rows=dict(self.constraint_rows), trajectory=self.trajectory(), **self.facts)
 
-    def fail(self, status: str, detail: str = "") -> StrideResult:
+    def fail(self, status: str, detail: str = "", t: float | None = None) -> StrideResult:
+        """The failure `status` at t (the flight model's time if None)."""
         self.dev.stepper.check()
-        return failure(status, self.dev.data.time, detail, **self._common())
+        return failure(status, self.dev.data.time if t is None else t, detail, **self._common())
 
     def done(self, state: State, t_end: float) -> StrideResult:
         self.dev.stepper.check()

@@ -16,7 +16,6 @@ from pathlib import Path
 import mujoco
 import numpy as np
 
-from .. import lagrangian as lg
 from ..engines import TIMECONST_RANGE, TIMESTEP_RANGE
 from ..errors import InputError, is_number
 from ..params import Params
@@ -292,6 +291,20 @@ class Coordinates:
         return x - l * c + self._d * s, z - l * s - self._d * c
 
     def energy(self, qpos, qvel) -> float:
-        """Total mechanical energy in the thesis's terms plus the rotor's spin, J."""
-        q, qd, w_r = self.from_mujoco(qpos, qvel)
-        return lg.energy(self.params, q, qd) + 0.5 * self.params.I_r * w_r ** 2
+        """Total mechanical energy in the thesis's terms plus the rotor's spin, J: the T + V
+        of (A.19) (lagrangian.energy) written out in scalars, in the order phase2.c's energy
+        computes it (the native stride's energies are these to the bit)."""
+        p = self.params
+        _, z, th, _, sl = np.asarray(qpos, dtype=float).tolist()
+        vx, vz, vth, vrot, vl = np.asarray(qvel, dtype=float).tolist()
+        l, w_r = sl + self._L_to, vth + vrot
+        dd, ml, M = self._d, p.m_l, p.M
+        s, c, lh = math.sin(th), math.cos(th), l - p.h
+        A, B = lh * s + dd * c, lh * c - dd * s
+        inertia = p.I_b + p.I_l + ml * (lh * lh + dd * dd)
+        qMq = (M * vx * vx + M * vz * vz + ml * vl * vl + inertia * vth * vth
+               + 2.0 * (-ml * c * vx * vl + ml * A * vx * vth - ml * s * vz * vl - ml * B * vz * vth
+                        - dd * ml * vl * vth))
+        stretch = l - p.L_0
+        V = 0.5 * p.K_s * stretch * stretch + M * p.g * z - ml * p.g * A
+        return 0.5 * qMq + V + 0.5 * p.I_r * w_r * w_r

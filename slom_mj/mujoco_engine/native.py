@@ -1,7 +1,8 @@
-"""Flight phase 2, the touchdown prediction and the pinned stance at MuJoCo's C speed:
-`phase2.c` (phase 2's control callback, `touchdown.predict_touchdown`, and the stance's step
-loop, `pinned.stance_loop`), built once with the system's C compiler against the MuJoCo
-library the `mujoco` package ships, loaded with ctypes.
+"""Flight phase 2, the touchdown prediction, the pinned stance and the whole pinned stride at
+MuJoCo's C speed: `phase2.c` (phase 2's control callback, `touchdown.predict_touchdown`,
+`flight.phase3`, the stance's step loop `pinned.stance_loop`, and `rigid_stride`'s stride
+and drop landing), built once with the system's C compiler against the MuJoCo library the
+`mujoco` package ships, loaded with ctypes.
 
 `stepping()` installs the callback and switches MuJoCo's built-in timers off (nothing
 here reads `MjData.timer`) for as long as any engine in the process is inside a stride,
@@ -14,7 +15,6 @@ folder if it is writable, else in $XDG_CACHE_HOME/slom_mj (~/.cache/slom_mj).
 """
 from __future__ import annotations
 
-import contextlib
 import ctypes
 import glob
 import hashlib
@@ -33,6 +33,7 @@ from .model import PHASE2_HEADER
 MAGIC = 5107.0
 STANCE_OUT_SIZE = 24           # the numbers phase2.c's slom_pinned_stance returns (its S_N)
 TOUCHDOWN_SIZE = 13            # the numbers phase2.c's slom_predict_touchdown reads (its T_N)
+STRIDE_SIZES = (23, 58, 34)    # phase2.c's slom_stride_sizes: its P_N, R_N and R_S (rigid_stride's layouts)
 U_FAILED = PHASE2_HEADER - 1   # where phase2.c records the first failing step count
 SOURCE = Path(__file__).with_name("phase2.c")
 _log = logging.getLogger(__name__)
@@ -104,6 +105,15 @@ def library():
                 lib.slom_predict_touchdown.restype = ctypes.c_double
                 lib.slom_predict_touchdown.argtypes = [ctypes.c_void_p, ctypes.c_void_p,
                                                        ctypes.POINTER(ctypes.c_double)]
+                sizes = (ctypes.c_int * 2)()
+                lib.slom_stride_sizes.restype = ctypes.c_int
+                r_s = lib.slom_stride_sizes(sizes)
+                if (sizes[0], sizes[1], r_s) != STRIDE_SIZES:
+                    raise RuntimeError(f"{path} has another stride layout")
+                lib.slom_pinned_stride.restype = ctypes.c_int
+                lib.slom_pinned_stride.argtypes = [ctypes.c_void_p] * 7
+                lib.slom_pinned_land.restype = ctypes.c_int
+                lib.slom_pinned_land.argtypes = [ctypes.c_void_p] * 6 + [ctypes.c_double] * 2 + [ctypes.c_void_p]
                 lib.slom_phase3.restype = ctypes.c_int
                 lib.slom_phase3.argtypes = [ctypes.c_void_p, ctypes.c_void_p, ctypes.POINTER(ctypes.c_double),
                                             ctypes.c_double, ctypes.c_double, ctypes.POINTER(ctypes.c_double)]
@@ -123,26 +133,32 @@ def _time_callback() -> ctypes.c_void_p:
     return _state["timer"]
 
 
-@contextlib.contextmanager
-def stepping():
-    """While inside: the phase-2 callback is installed (where it could be built) and
-    MuJoCo's timers are off.  Nested and concurrent users share one installation (counted
-    under a lock).  Yields the library, or None."""
-    lib = library()
-    with _lock:
-        if _state["users"] == 0:
-            if lib is not None:
-                mujoco.set_mjcb_control(lib.slom_phase2_control)
-            timer = _time_callback()
-            _state["saved_time"] = timer.value
-            timer.value = None
-        _state["users"] += 1
-    try:
-        yield lib
-    finally:
+class stepping:
+    """While inside (`with stepping() as lib:`): the phase-2 callback is installed (where it
+    could be built) and MuJoCo's timers are off.  Nested and concurrent users share one
+    installation (counted under a lock).  Yields the library, or None."""
+
+    def __enter__(self):
+        lib = _state["lib"] if _state["loaded"] else library()
+        with _lock:
+            if _state["users"] == 0:
+                self._install(lib)
+            _state["users"] += 1
+        self.lib = lib
+        return lib
+
+    def __exit__(self, *exc) -> None:
         with _lock:
             _state["users"] -= 1
             if _state["users"] == 0:
-                if lib is not None:
+                if self.lib is not None:
                     mujoco.set_mjcb_control(None)
                 _time_callback().value = _state["saved_time"]
+
+    @staticmethod
+    def _install(lib) -> None:
+        if lib is not None:
+            mujoco.set_mjcb_control(lib.slom_phase2_control)
+        timer = _time_callback()
+        _state["saved_time"] = timer.value
+        timer.value = None

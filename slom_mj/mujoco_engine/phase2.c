@@ -398,3 +398,304 @@ end:
   out[0] = (double)steps;
   return code;
 }
+
+/* ---- The whole pinned stride in C (engine.pinned_stride's native path) ----------------
+ * From the take-off state written in d (qpos, and the true velocity before the stop's
+ * impact in qvel) to the end of the stance, in the same operations and order as the
+ * Python path (engine._pinned_python), so the two give the same bits: the rigid take-off
+ * impact, flight phases 1 and 2 (the phase-2 schedule computed here, as schedule.quintic
+ * and schedule.torque_shape_integral compute it), the check after phase 2, the landing
+ * ground, phase 3 (slom_phase3), the rigid landing impact and the pinned stance
+ * (slom_pinned_stance).  qpos and qvel are (x, z, pitch, rotor, l - L_to), the joints'
+ * order model.Coordinates requires.  `tc`: the touchdown's T_ numbers (its height the
+ * landing ground's); `pc`: the P_ numbers; `out`: the R_ numbers (the stance's S_ numbers
+ * from R_S on).  Returns out's R_CODE, or -1 for a model of other sizes. */
+enum { P_A_WHEEL, P_S_FOOT, P_B_LEG, P_MU, P_NATURAL, P_STANCE_T_MAX, P_Y_GROUND, P_DS, P_TAU,
+       P_PROFILE, P_PHASE1_FRACTION, P_T_A, P_T_A_MAX_FRACTION, P_K_S, P_L_0, P_I_B, P_I_L, P_I_R,
+       P_G_TERRAIN, P_R_FOOT, P_TERRAIN_HALF, P_TILE, P_CHECK_WARNINGS, P_N };
+enum { R_CODE, R_STEPS, R_FOOT_VY, R_VY_B0, R_T_EST, R_T1, R_T2, R_E_TAKEOFF_BEFORE, R_E_TAKEOFF_AFTER,
+       R_FOOT_H, R_T_TD, R_Q_TD, R_V_TD = R_Q_TD + 5, R_V_PLUS = R_V_TD + 5, R_P = R_V_PLUS + 5,
+       R_E_LANDING_BEFORE = R_P + 2, R_E_LANDING_AFTER, R_X_F, R_Z_F, R_STOP_RX, R_STOP_RY, R_S,
+       R_N = R_S + S_N };
+/* R_CODE: how the stride ended (engine.PINNED_ENDS names them) */
+enum { E_STANCE, E_TAKEOFF_INTO_GROUND, E_NO_FLIGHT, E_NO_PROGRESS, E_FOOT_HIT_1, E_FELL_1, E_FOOT_HIT_2,
+       E_FELL_2, E_BROKEN_FLIGHT, E_STEP_TOO_HIGH, E_NO_LANDING, E_FELL_3, E_LANDING_BOUNCE, E_AT_STOP };
+enum { PROFILE_STEP, PROFILE_QUADRATIC, PROFILE_SQUARE, PROFILE_TRIANGLE };
+
+int slom_stride_sizes(int* sizes) {
+  sizes[0] = P_N;
+  sizes[1] = R_N;
+  return R_S;
+}
+
+/* model.Coordinates.energy: the total mechanical energy plus the rotor's spin, as written
+ * there (lagrangian.energy's terms, in the same order) */
+static double energy(const double* tc, const double* pc, const double* q, const double* v) {
+  double L_to = tc[T_L_TO], dd = tc[T_D], h = tc[T_H], ml = tc[T_M_L], M = tc[T_M], g = tc[T_G];
+  double z = q[1], th = q[2], l = q[4] + L_to;
+  double vx = v[0], vz = v[1], vth = v[2], vl = v[4], w_r = v[2] + v[3];
+  double s = sin(th), c = cos(th), lh = l - h;
+  double A = lh * s + dd * c, B = lh * c - dd * s;
+  double I = pc[P_I_B] + pc[P_I_L] + ml * (lh * lh + dd * dd);
+  double qMq = M * vx * vx + M * vz * vz + ml * vl * vl + I * vth * vth
+               + 2.0 * (-ml * c * vx * vl + ml * A * vx * vth - ml * s * vz * vl - ml * B * vz * vth
+                        - dd * ml * vl * vth);
+  double stretch = l - pc[P_L_0];
+  double V = 0.5 * pc[P_K_S] * stretch * stretch + M * g * z - ml * g * A;
+  return 0.5 * qMq + V + 0.5 * pc[P_I_R] * w_r * w_r;
+}
+
+/* model.Coordinates.foot: the foot tip's (x, z) */
+static void foot(const double* tc, const double* q, double* xz) {
+  double l = q[4] + tc[T_L_TO], s = sin(q[2]), c = cos(q[2]);
+  xz[0] = q[0] - l * c + tc[T_D] * s;
+  xz[1] = q[1] - l * s - tc[T_D] * c;
+}
+
+/* impacts.Impacts.foot_jacobian: the foot tip's (x, z) Jacobian rows at d's qpos */
+static void foot_jacobian(const mjModel* m, mjData* d, int site, double* J) {
+  double J3[3 * SLOM_MAXNV];
+  mj_kinematics(m, d);
+  mj_comPos(m, d);
+  mj_jacSite(m, d, J3, NULL, site);
+  for (int i = 0; i < m->nv; i++) { J[i] = J3[i]; J[m->nv + i] = J3[2 * m->nv + i]; }
+}
+
+/* impacts.Impacts.rigid: the rigid inelastic impact that brings J v to zero (k = 1 or 2
+ * rows), from MuJoCo's mass matrix at qpos (the hopper free: nothing on, no force applied):
+ * X = M^-1 J^T by mj_solveM, P = -(J X)^-1 J v (Cramer's rule for two rows), v+ = v + X P */
+static void rigid(const mjModel* m, mjData* d, const double* qpos, const double* v, const double* J, int k,
+                  double* vplus, double* P) {
+  int nv = m->nv;
+  double X[2 * SLOM_MAXNV], A[4], b[2];
+  for (int i = 0; i < m->nu; i++) d->ctrl[i] = 0.0;
+  for (int i = 0; i < nv; i++) { d->qfrc_applied[i] = 0.0; d->qpos[i] = qpos[i]; d->qvel[i] = v[i]; }
+  mj_forward(m, d);
+  mj_solveM(m, d, X, J, k);
+  for (int i = 0; i < k; i++) {
+    for (int j = 0; j < k; j++) {
+      double acc = 0.0;
+      for (int t = 0; t < nv; t++) acc += J[i * nv + t] * X[j * nv + t];
+      A[i * 2 + j] = acc;
+    }
+    double acc = 0.0;
+    for (int t = 0; t < nv; t++) acc += J[i * nv + t] * v[t];
+    b[i] = acc;
+  }
+  if (k == 1) {
+    P[0] = -(b[0] / A[0]);
+  } else {
+    double det = A[0] * A[3] - A[1] * A[2];
+    P[0] = -((b[0] * A[3] - A[1] * b[1]) / det);
+    P[1] = -((A[0] * b[1] - b[0] * A[2]) / det);
+  }
+  for (int t = 0; t < nv; t++) {
+    double acc = 0.0;
+    for (int i = 0; i < k; i++) acc += X[i * nv + t] * P[i];
+    vplus[t] = v[t] + acc;
+  }
+}
+
+/* flight._header: the callback's userdata header, disarmed */
+static void header(mjtNum* u, const double* tc, const double* pc, double y_floor) {
+  u[U_MAGIC] = 0.0;
+  u[U_K] = 0.0;
+  u[U_N] = 0.0;
+  u[U_DT] = tc[T_DT];
+  u[U_IQ_LEG] = 4;
+  u[U_IV_LEG] = tc[T_IV_LEG];
+  u[U_IV_ROTOR] = 3;
+  u[U_A_LEG] = tc[T_A_LEG];
+  u[U_A_WHEEL] = pc[P_A_WHEEL];
+  u[U_FLOOR] = y_floor;
+  u[U_L_TO] = tc[T_L_TO];
+  u[U_D] = tc[T_D];
+  u[U_CORRECT] = 1.0;
+  u[U_FAILED] = 0.0;
+}
+
+/* schedule.torque_shape_integral of one number (its clip included) */
+static double shape_integral(int profile, double s) {
+  double x = s < 0.0 ? 0.0 : (s > 1.0 ? 1.0 : s);
+  switch (profile) {
+    case PROFILE_QUADRATIC: return 2.0 * x * x - 4.0 * (x * x * x) / 3.0;
+    case PROFILE_SQUARE: return x < 0.5 ? x : 1.0 - x;
+    case PROFILE_TRIANGLE:
+      return x < 0.25 ? 2.0 * x * x : (x < 0.75 ? 2.0 * x - 2.0 * x * x - 0.25 : 2.0 * x * x - 4.0 * x + 2.0);
+    default: return x;
+  }
+}
+
+/* flight.check after a tracked step: 1 the foot below y_floor, 2 the pitch outside (0, pi) */
+static int flight_check(const double* tc, const mjData* d, double y_floor) {
+  double xz[2];
+  foot(tc, d->qpos, xz);
+  if (xz[1] < y_floor) return 1;
+  if (!(0 < d->qpos[2] && d->qpos[2] < M_PI)) return 2;
+  return 0;
+}
+
+/* flight.tracked: n tracked steps, phase 1 (the leg at the stop, no torque) or phase 2
+ * (the quintic from t2 over T2 and the torque's window averages, at the step times t0 +
+ * dt k), in blocks of the userdata's capacity, checked every eighth step and at the last.
+ * Returns 0, or flight_check's code. */
+static int tracked(mjModel* m, mjData* d, const double* tc, const double* pc, long n, int phase2,
+                   double t0, double t2, double T2, double y_floor, long* steps) {
+  mjtNum* u = d->userdata;
+  double dt = tc[T_DT], L_to = tc[T_L_TO], ds = pc[P_DS], tau = pc[P_TAU];
+  int profile = (int)pc[P_PROFILE];
+  int cap = (m->nuserdata - U_HEADER) / 2 / 8 * 8;
+  header(u, tc, pc, y_floor);
+  for (long k0 = 0; k0 < n; k0 += cap) {
+    int blk = (int)(n - k0 < cap ? n - k0 : cap);
+    u[U_MAGIC] = SLOM_MAGIC;
+    u[U_K] = 0.0;
+    u[U_N] = blk;
+    u[U_FAILED] = 0.0;
+    for (int j = 0; j < blk; j++) {
+      double target = 0.0, torque = 0.0;
+      if (phase2) {
+        double t = t0 + dt * (double)(k0 + j);
+        double s = (t + dt - t2) / T2;
+        s = s < 0.0 ? 0.0 : (s > 1.0 ? 1.0 : s);
+        double s2 = s * s;
+        target = (L_to - ds * s2 * s * (10 - 15 * s + 6 * s2)) - L_to;
+        if (tau != 0.0)
+          torque = tau * (shape_integral(profile, (t + 0.5 * dt - t2) / T2)
+                          - shape_integral(profile, (t - 0.5 * dt - t2) / T2)) * T2 / dt;
+      }
+      u[U_HEADER + j] = target;
+      u[U_HEADER + blk + j] = torque;
+    }
+    for (int j = 0; j < blk; j++) {
+      mj_step(m, d);
+      (*steps)++;
+      long k = k0 + j;
+      if (k % 8 == 7 || k == n - 1) {
+        int code = flight_check(tc, d, y_floor);
+        if (code) { u[U_MAGIC] = 0.0; return code; }
+      }
+    }
+    u[U_MAGIC] = 0.0;
+  }
+  return 0;
+}
+
+/* stepper.check's test: a non-finite state, or (with warnings) a MuJoCo warning counted */
+static int flight_broken(const mjModel* m, const mjData* d, int warnings) {
+  for (int i = 0; i < m->nq; i++) if (!isfinite(d->qpos[i])) return 1;
+  for (int i = 0; i < m->nv; i++) if (!isfinite(d->qvel[i])) return 1;
+  if (warnings) for (int i = 0; i < mjNWARNING; i++) if (d->warning[i].number) return 1;
+  return 0;
+}
+
+/* pinned.land_and_stance after flight phase 3 (slom_phase3 from the leg at s_target,
+ * phase 3 begun at t3): the rigid landing impact and the stance */
+int slom_pinned_land(mjModel* m, mjData* d, const mjModel* mB, mjData* dB, const double* tc,
+                     const double* pc, double s_target, double t3, double* out) {
+  int nv = m->nv;
+  if (nv != 5 || m->nq != 5 || mB->nq != 3 || mB->nv != 3) return -1;
+  double o3[1 + SLOM_MAXNV], J[2 * SLOM_MAXNV];
+  long steps = (long)out[R_STEPS];
+  header(d->userdata, tc, pc, -1e300);
+  int code = slom_phase3(m, d, tc, s_target, t3, o3);
+  steps += (long)o3[0];
+  out[R_STEPS] = (double)steps;
+  if (code < 0) return out[R_CODE] = -1;
+  if (code == 1) return out[R_CODE] = E_NO_LANDING;
+  if (code == 2) return out[R_CODE] = E_FELL_3;
+  double *q = out + R_Q_TD, *v = out + R_V_TD, *vp = out + R_V_PLUS, *P = out + R_P;
+  for (int i = 0; i < nv; i++) { q[i] = d->qpos[i]; v[i] = o3[1 + i]; }
+  out[R_T_TD] = d->time;
+  out[R_E_LANDING_BEFORE] = energy(tc, pc, q, v);
+  foot_jacobian(m, d, (int)pc[P_S_FOOT], J);
+  rigid(m, d, q, v, J, 2, vp, P);
+  out[R_E_LANDING_AFTER] = energy(tc, pc, q, vp);
+  double xz[2];
+  foot(tc, q, xz);
+  out[R_X_F] = xz[0];
+  out[R_Z_F] = xz[1];
+  if (P[1] <= 0) return out[R_CODE] = E_LANDING_BOUNCE;
+  /* the stance model's state: (theta, l - L_to, rotor angle), rates (theta', l', rotor's) */
+  double L_to = tc[T_L_TO], t_td = d->time;
+  mj_resetData(mB, dB);
+  dB->qpos[0] = q[2];
+  dB->qpos[1] = (q[4] + L_to) - L_to;
+  dB->qpos[2] = q[3];
+  dB->qvel[0] = vp[2];
+  dB->qvel[1] = vp[4];
+  dB->qvel[2] = (vp[2] + vp[3]) - vp[2];
+  dB->time = t_td;
+  int b_leg = (int)pc[P_B_LEG], natural = (int)pc[P_NATURAL];
+  if (!natural && dB->qpos[1] >= 0.0 && dB->qvel[1] > 0.0) {
+    mj_forward(mB, dB);
+    mj_rnePostConstraint(mB, dB);
+    out[R_STOP_RX] = dB->cfrc_int[6 * b_leg + 3];
+    out[R_STOP_RY] = dB->cfrc_int[6 * b_leg + 5];
+    return out[R_CODE] = E_AT_STOP;
+  }
+  slom_pinned_stance(mB, dB, b_leg, pc[P_MU], natural, t_td, pc[P_STANCE_T_MAX], out + R_S);
+  out[R_STEPS] = (double)(steps + (long)out[R_S + S_STEPS]);
+  if (out[R_S + S_CODE] < 0) return out[R_CODE] = -1;
+  return out[R_CODE] = E_STANCE;
+}
+
+int slom_pinned_stride(mjModel* m, mjData* d, const mjModel* mB, mjData* dB, const double* tc,
+                       const double* pc, double* out) {
+  int nv = m->nv;
+  if (nv != 5 || m->nq != 5 || mB->nq != 3 || mB->nv != 3) return out[R_CODE] = -1;
+  double q[SLOM_MAXNV], v[SLOM_MAXNV], vp[SLOM_MAXNV], P[2], J[2 * SLOM_MAXNV], x[SLOM_MAXNV];
+  double dt = tc[T_DT];
+  long steps = 0;
+  out[R_STEPS] = 0.0;
+  for (int i = 0; i < nv; i++) { q[i] = d->qpos[i]; v[i] = d->qvel[i]; }
+  out[R_E_TAKEOFF_BEFORE] = energy(tc, pc, q, v);
+  /* the rigid take-off impact: the stop's row (l' -> 0) */
+  double row[SLOM_MAXNV];
+  for (int i = 0; i < nv; i++) row[i] = 0.0;
+  row[4] = 1.0;
+  rigid(m, d, q, v, row, 1, vp, P);
+  foot_jacobian(m, d, (int)pc[P_S_FOOT], J);
+  double foot_vy = 0.0;
+  for (int i = 0; i < nv; i++) foot_vy += J[nv + i] * vp[i];
+  out[R_FOOT_VY] = foot_vy;
+  if (foot_vy < -1e-12) return out[R_CODE] = E_TAKEOFF_INTO_GROUND;
+  for (int i = 0; i < nv; i++) d->qvel[i] = vp[i];
+  held_accel(m, d, tc);
+  for (int i = 0; i < nv; i++) { d->qpos[i] = q[i]; d->qvel[i] = vp[i] - 0.5 * dt * d->qacc[i]; }
+  d->time = 0.0;
+  double vy = vp[1];
+  out[R_VY_B0] = vy;
+  if (vy <= 0) return out[R_CODE] = E_NO_FLIGHT;
+  /* schedule.flight_times and long_flight */
+  double T_est = 2.0 * vy / tc[T_G];
+  double T1 = pc[P_PHASE1_FRACTION] * T_est, T2 = pc[P_T_A_MAX_FRACTION] * T_est;
+  if (pc[P_T_A] <= T2) T2 = pc[P_T_A];
+  out[R_T_EST] = T_est;
+  out[R_T1] = T1;
+  out[R_T2] = T2;
+  if (!(T_est <= tc[T_T_MAX])) return out[R_CODE] = E_NO_PROGRESS;
+  double t2 = T1, t3 = T1 + T2, y_floor = pc[P_Y_GROUND] - 1e-6;
+  double n1 = ceil((t2 - 0.5 * dt - d->time) / dt - 1e-9);
+  int code = tracked(m, d, tc, pc, n1 > 0 ? (long)n1 : 0, 0, 0.0, 0.0, 1.0, y_floor, &steps);
+  out[R_STEPS] = (double)steps;
+  if (code) return out[R_CODE] = code == 1 ? E_FOOT_HIT_1 : E_FELL_1;
+  held_accel(m, d, tc);
+  for (int i = 0; i < nv; i++) { q[i] = d->qpos[i]; x[i] = d->qvel[i] + 0.5 * dt * d->qacc[i]; }
+  out[R_E_TAKEOFF_AFTER] = energy(tc, pc, q, x);
+  double n2 = ceil((t3 - d->time) / dt + 0.5 - 1e-9);
+  code = tracked(m, d, tc, pc, n2 > 0 ? (long)n2 : 0, 1, d->time, t2, T2, y_floor, &steps);
+  out[R_STEPS] = (double)steps;
+  if (code) return out[R_CODE] = code == 1 ? E_FOOT_HIT_2 : E_FELL_2;
+  d->ctrl[(int)pc[P_A_WHEEL]] = 0.0;
+  if (flight_broken(m, d, (int)pc[P_CHECK_WARNINGS])) return out[R_CODE] = E_BROKEN_FLIGHT;
+  double xz[2], H = tc[T_HEIGHT];
+  foot(tc, d->qpos, xz);
+  out[R_FOOT_H] = xz[1] - H;
+  if (out[R_FOOT_H] <= 0) return out[R_CODE] = E_STEP_TOO_HIGH;
+  /* world.set_ground(H, foot x): the terrain's top face at H, centred on the tile grid */
+  mjtNum* pos = m->geom_pos + 3 * (int)pc[P_G_TERRAIN];
+  pos[0] = pc[P_TILE] * nearbyint(xz[0] / pc[P_TILE]);
+  pos[2] = H - pc[P_R_FOOT] - pc[P_TERRAIN_HALF];
+  return slom_pinned_land(m, d, mB, dB, tc, pc, -pc[P_DS], t3, out);
+}

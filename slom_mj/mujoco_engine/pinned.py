@@ -1,4 +1,4 @@
-"""The landing impact and the stance on the pinned-foot model (models/stance.xml).
+"""The stance on the pinned-foot model (models/stance.xml).
 
 The thesis's foot does not slip: in stance it is a pin.  MuJoCo's soft contact holds a pin
 only to within its constraint's time constant, two timesteps, and leaves the stance first
@@ -6,7 +6,8 @@ order in the timestep (its error grows with the landing speed).  Here instead:
 
 * the landing impact is the rigid, inelastic one, from MuJoCo's own mass matrix M and foot
   Jacobian J at the touchdown configuration (the latch released): the ground's impulse
-  P = -(J M^-1 J^T)^-1 J v-, and v+ = v- + M^-1 J^T P;
+  P = -(J M^-1 J^T)^-1 J v-, and v+ = v- + M^-1 J^T P (`impacts.Impacts.rigid`, applied by
+  `rigid_stride.py`);
 * the stance runs on a second MuJoCo model whose generalized coordinates are those of the
   pinned hopper (theta at the foot, l, the rotor), with no constraint at all, integrated by
   MuJoCo's RK4 at `STEP_FACTOR` times the flight timestep, its step loop in C where the
@@ -20,17 +21,15 @@ from __future__ import annotations
 
 import ctypes
 import math
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 from importlib import resources
 from pathlib import Path
 
 import mujoco
 import numpy as np
 
-from .. import friction
 from ..params import Params
 from ..schedule import STANCE_T_MAX
-from ..stride import State, StrideResult
 from . import native
 from .checks import MuJoCoWarningError
 from .devices import Devices
@@ -100,71 +99,6 @@ def hermite(y0, y1, m0, m1, h, s):
             + (s3 - s2) * h * m1)
 
 
-def land_and_stance(dev: Devices, log: StrideLog, pinned: PinnedStance, q_td, v_td, t_td: float,
-                    H: float, natural_takeoff: bool, lib=None) -> StrideResult:
-    """The rigid landing at (q_td, v_td, t_td), then the pinned stance to the standard
-    position (or, with natural_takeoff, to where the ground stops pushing).  `lib`: the
-    native library, whose loop runs the stance's steps in C (`stance_loop`)."""
-    p = dev.params
-    log.energies["landing_before"] = dev.coords.energy(q_td, v_td)
-    v_plus, P = dev.impacts.rigid(q_td, v_td, dev.impacts.foot_jacobian(q_td))
-    log.energies["landing_after"] = dev.coords.energy(q_td, v_plus)
-    x_f, z_f = dev.coords.foot(q_td)
-    log.touchdown = (x_f, z_f)
-    log.facts.update(landing_state=dev.coords.from_mujoco(q_td, v_td)[:2], touchdown_time=t_td)
-    if P[1] <= 0:
-        return log.fail("landing_bounce", f"vertical impulse {P[1]:.4g} N s")
-    landing_ratio = friction.impulse_ratio(P[0], P[1])
-    q, qd, w_r = dev.coords.from_mujoco(q_td, v_plus)
-    mB, dB = pinned.model, pinned.data
-    mujoco.mj_resetData(mB, dB)
-    dB.qpos[:] = (q[3], q[2] - p.L_to, q_td[dev.coords.iq["rotor"]])
-    dB.qvel[:] = (qd[3], qd[2], w_r - qd[3])
-    dB.time = t_td
-    h = pinned.h
-    result = None
-    if not natural_takeoff and dB.qpos[1] >= 0.0 and dB.qvel[1] > 0.0:
-        # landed at the stop (Delta s = 0) with the leg extending: the standard position is
-        # the touchdown itself, a stance of no length (as on the reference engine)
-        mujoco.mj_forward(mB, dB)
-        R_x, R_y = pinned.reaction()
-        log.times["stance"] = 0.0
-        log.friction_ratio = abs(R_x) / R_y if R_y > 0 else math.nan
-        nxt = State(theta=float(q[3]), ldot=float(qd[2]), thetadot=float(qd[3]), w_r=float(w_r),
-                    x_foot=float(x_f), y_ground=float(H))
-        res = log.done(nxt, t_td)
-        return friction.judge(p, res, landing_ratio, log.friction_ratio, t_td, lambda: math.nan)
-    loop = stance_loop(pinned, dev, log, t_td, natural_takeoff, p.mu, lib)
-    fr, slip_t, t0 = loop.fr, loop.slip_t, loop.t0
-    if loop.end == "lifted":
-        if loop.R_prev is not None:
-            w = loop.R_prev / (loop.R_prev - loop.R_y)
-            stance_end = loop.qB_prev + w * (dB.qpos[:2] - loop.qB_prev)
-            log.facts["stance_end"] = np.array([stance_end[1] + p.L_to, stance_end[0]])
-        why = "natural take-off" if natural_takeoff else f"R_y = {loop.R_y:.4g} N at t = {dB.time:.4f} s"
-        result = log.fail("foot_lifted", why)
-    elif loop.end == "broken":
-        raise MuJoCoWarningError(f"MuJoCo produced a non-finite state or a warning in the stance model "
-                                 f"at t={dB.time:.4f} s")
-    elif loop.end == "fell":
-        result = log.fail("fell")
-    elif loop.end == "timeout":
-        result = log.fail("stance_timeout")
-    if result is None:
-        assert loop.takeoff is not None        # the loop ended at a take-off: it located it
-        s, th, thd, ld, rotd = loop.takeoff    # the take-off inside the last step (`takeoff`)
-        log.times["stance"] = t0 + s * h - t_td
-        log.friction_ratio = fr
-        nxt = State(theta=float(th), ldot=float(ld), thetadot=float(thd), w_r=float(thd + rotd),
-                    x_foot=float(x_f), y_ground=float(H))
-        result = log.done(nxt, t0 + s * h)
-    else:
-        result = replace(result, friction_ratio=fr,
-                         t_end=float(dB.time))  # the stance's clock, not the flight model's
-    # (log.done and log.fail have put the facts found on the way into the result)
-    return friction.judge(p, result, landing_ratio, fr, t_td, lambda: slip_t)
-
-
 @dataclass
 class StanceLoop:
     """Where the stance's step loop ended and what it held then: `end` ("takeoff": the leg
@@ -210,14 +144,7 @@ def stance_loop(pinned: PinnedStance, dev: Devices, log: StrideLog, t_td: float,
         if out[S_CODE] < 0:
             raise MuJoCoWarningError("the stance model is not the pinned hopper's (3 coordinates)")
         dev.stepper.steps_taken += int(out[S_STEPS])
-        has_prev = out[S_HAS_PREV] != 0.0
-        end = _ENDS[int(out[S_CODE])]
-        return StanceLoop(end, float(out[S_FR]), float(out[S_SLIP_T]), float(out[S_RY]),
-                          float(out[S_R_PREV]) if has_prev else None,
-                          out[S_QB_PREV:S_QB_PREV + 2].copy() if has_prev else None,
-                          out[S_Q0:S_Q0 + 3].copy(), out[S_V0:S_V0 + 3].copy(), out[S_A0:S_A0 + 3].copy(),
-                          float(out[S_T0]),
-                          _takeoff_of(out) if end == "takeoff" else None)
+        return loop_of(out)
     fr, slip_t = 0.0, math.nan
     R_prev = qB_prev = None
     q0 = v0 = a0 = np.zeros(3)
@@ -254,6 +181,17 @@ def stance_loop(pinned: PinnedStance, dev: Devices, log: StrideLog, t_td: float,
     if end == "takeoff":
         to, fr, slip_t = takeoff(pinned, q0, v0, a0, float(t0), fr, slip_t, mu)
     return StanceLoop(end, fr, slip_t, float(R_y), R_prev, qB_prev, q0, v0, a0, float(t0), to)
+
+
+def loop_of(out) -> StanceLoop:
+    """The StanceLoop of slom_pinned_stance's `out` numbers (its S_ layout)."""
+    o = np.asarray(out, dtype=float)[:native.STANCE_OUT_SIZE].tolist()     # floats, read once
+    has_prev = o[S_HAS_PREV] != 0.0
+    end = _ENDS[int(o[S_CODE])]
+    return StanceLoop(end, o[S_FR], o[S_SLIP_T], o[S_RY], o[S_R_PREV] if has_prev else None,
+                      np.array(o[S_QB_PREV:S_QB_PREV + 2]) if has_prev else None,
+                      np.array(o[S_Q0:S_Q0 + 3]), np.array(o[S_V0:S_V0 + 3]), np.array(o[S_A0:S_A0 + 3]), o[S_T0],
+                      _takeoff_of(o) if end == "takeoff" else None)
 
 
 def _takeoff_of(out) -> tuple[float, float, float, float, float]:

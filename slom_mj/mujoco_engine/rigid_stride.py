@@ -1,0 +1,307 @@
+"""The pinned mode's stride from the take-off to the end of the stance, and a drop's landing
+and stance: in one C call (phase2.c's slom_pinned_stride and slom_pinned_land) where the
+native library is built and no trajectory is recorded, else the same operations here, in
+the same order (bit-identical; `tests/test_native.py` holds them equal).
+
+Either path fills one vector of numbers (phase2.c's R_ layout) and ends with one of the
+`ENDS`; `_result` makes the stride's result from them, once, for both.  The steps:
+
+* the rigid take-off impact (the stop's impulse brings l' to 0), from MuJoCo's own M;
+* flight phases 1 and 2 tracked (`flight.py`), the check after phase 2, the landing ground;
+* phase 3 to the touchdown on a step boundary, the rigid landing impact from MuJoCo's M
+  and the foot's Jacobian, and the stance on the pinned-foot model (`pinned.py`).
+"""
+from __future__ import annotations
+
+import math
+
+import mujoco
+import numpy as np
+
+from .. import friction
+from ..schedule import (STANCE_T_MAX, FlightTimes, flight_times, long_flight, quintic, rotor_speed_peak,
+                        torque_shape_integral)
+from ..stride import Inputs, State, StrideResult
+from . import flight, native, touchdown
+from .checks import MuJoCoWarningError
+from .devices import Devices
+from .log import StrideLog
+from .pinned import PinnedStance, StanceLoop, loop_of, stance_loop
+from .world import TERRAIN_TILE
+
+# the whole stride in one C call where the native library is built; False: the steps here
+# (bit-identical), whose pieces run in C or in Python as their own switches say
+C_STRIDE = True
+
+# phase2.c's P_ layout: what its stride reads besides the touchdown's T_ numbers
+(P_A_WHEEL, P_S_FOOT, P_B_LEG, P_MU, P_NATURAL, P_STANCE_T_MAX, P_Y_GROUND, P_DS, P_TAU, P_PROFILE,
+ P_PHASE1_FRACTION, P_T_A, P_T_A_MAX_FRACTION, P_K_S, P_L_0, P_I_B, P_I_L, P_I_R, P_G_TERRAIN, P_R_FOOT,
+ P_TERRAIN_HALF, P_TILE, P_CHECK_WARNINGS, P_N) = range(24)
+# phase2.c's R_ layout: what a stride found on the way (the stance's S_ numbers from R_S)
+(R_CODE, R_STEPS, R_FOOT_VY, R_VY_B0, R_T_EST, R_T1, R_T2, R_E_TAKEOFF_BEFORE, R_E_TAKEOFF_AFTER,
+ R_FOOT_H, R_T_TD, R_Q_TD) = range(12)
+R_V_TD = R_Q_TD + 5
+R_V_PLUS = R_V_TD + 5
+R_P = R_V_PLUS + 5
+R_E_LANDING_BEFORE, R_E_LANDING_AFTER, R_X_F, R_Z_F, R_STOP_RX, R_STOP_RY, R_S = range(R_P + 2, R_P + 9)
+R_N = R_S + native.STANCE_OUT_SIZE
+assert (P_N, R_N, R_S) == native.STRIDE_SIZES
+# how a stride ended (R_CODE; phase2.c's E_ names), in the order the stride meets them
+ENDS = ("stance", "takeoff_into_ground", "no_flight", "no_progress", "foot_hit_1", "fell_1", "foot_hit_2",
+        "fell_2", "broken_flight", "step_too_high", "no_landing", "fell_3", "landing_bounce", "at_stop")
+E = {name: i for i, name in enumerate(ENDS)}
+PROFILES = ("step", "quadratic", "square", "triangle")     # phase2.c's PROFILE_ codes
+
+
+class RigidStride:
+    """The pinned mode's stride and drop landing of one engine (its devices and its
+    pinned-stance model), with the native calls' number vectors made once."""
+
+    def __init__(self, dev: Devices, pinned: PinnedStance):
+        self.dev, self.pinned = dev, pinned
+        self.out = np.zeros(R_N)
+        self.tc = np.array(touchdown.native_args(dev, 0.0)[:])
+        self.pc = np.zeros(P_N)
+        p, w, pc = dev.params, dev.world, self.pc
+        pc[P_A_WHEEL], pc[P_S_FOOT], pc[P_B_LEG] = dev.stepper.a_wheel, dev.impacts.s_foot, pinned.b_leg
+        pc[P_MU], pc[P_STANCE_T_MAX], pc[P_PROFILE] = p.mu, STANCE_T_MAX, PROFILES.index(p.torque_profile)
+        pc[P_PHASE1_FRACTION], pc[P_T_A], pc[P_T_A_MAX_FRACTION] = p.phase1_fraction, p.T_a, p.T_a_max_fraction
+        pc[P_K_S], pc[P_L_0], pc[P_I_B], pc[P_I_L], pc[P_I_R] = p.K_s, p.L_0, p.I_b, p.I_l, p.I_r
+        pc[P_G_TERRAIN], pc[P_R_FOOT], pc[P_TERRAIN_HALF], pc[P_TILE] = (w.g_terrain, w.r_foot, w.terrain_half,
+                                                                        TERRAIN_TILE)
+        self._addresses = (dev.model._address, dev.data._address, pinned.model._address, pinned.data._address,
+                           self.tc.ctypes.data, self.pc.ctypes.data)
+        self._out = self.out.ctypes.data
+
+    def _native(self, lib, log: StrideLog, inputs: Inputs, y_ground: float, H: float, natural: bool) -> bool:
+        """Whether the native path runs; if so, its numbers are set for this call."""
+        if lib is None or not C_STRIDE or log.recording:
+            return False
+        self.dev.world.free()
+        self.out.fill(0.0)
+        self.tc[touchdown.T_HEIGHT] = H
+        pc = self.pc
+        pc[P_NATURAL], pc[P_Y_GROUND], pc[P_DS], pc[P_TAU] = float(natural), y_ground, inputs.ds, inputs.tau
+        pc[P_CHECK_WARNINGS] = float(self.dev.stepper.check_warnings)
+        return True
+
+    def stride(self, log: StrideLog, w_r0: float, inputs: Inputs, y_ground: float, H: float, natural: bool,
+               lib) -> StrideResult:
+        """The stride from the take-off state written in the data (qpos, and the true
+        velocity before the take-off impact in qvel), over the take-off ground y_ground,
+        onto H; w_r0: the rotor's speed at the take-off."""
+        dev, pinned = self.dev, self.pinned
+        if self._native(lib, log, inputs, y_ground, H, natural):
+            out = self.out
+            code = lib.slom_pinned_stride(*self._addresses, self._out)
+            _count(dev, out, code)
+            loop = None
+        else:
+            out = np.zeros(R_N)
+            code, loop = _stride_python(dev, pinned, log, inputs, y_ground, H, natural, lib, out)
+        return _result(dev, pinned, log, out, code, loop, w_r0, inputs, H, natural)
+
+    def land(self, log: StrideLog, s_target: float, H: float, t3: float, natural: bool, lib) -> StrideResult:
+        """Flight phase 3 with the leg at s_target (from t3), the landing on H and the stance."""
+        dev, pinned = self.dev, self.pinned
+        if self._native(lib, log, Inputs(0.0), 0.0, H, natural):
+            out = self.out
+            code = lib.slom_pinned_land(*self._addresses, s_target, t3, self._out)
+            _count(dev, out, code)
+            loop = None
+        else:
+            out = np.zeros(R_N)
+            code, loop = _land_python(dev, pinned, log, s_target, H, t3, natural, lib, out)
+        return _landing_result(dev, pinned, log, out, code, loop, t3, H, natural)
+
+
+def _count(dev: Devices, out: np.ndarray, code: int) -> None:
+    if code < 0:
+        raise touchdown.unsupported(dev, "the pinned stride")
+    dev.stepper.steps_taken += int(out[R_STEPS])
+
+
+# -- the Python path: phase2.c's slom_pinned_stride and slom_pinned_land, step by step ----------
+def _stride_python(dev: Devices, pinned: PinnedStance, log: StrideLog, inputs: Inputs, y_ground: float,
+                   H: float, natural: bool, lib, out: np.ndarray) -> tuple[int, StanceLoop | None]:
+    """The stride's steps; returns how it ended (`ENDS`) and the stance's loop if it ran."""
+    p, d, st = dev.params, dev.data, dev.stepper
+    dt = st.dt
+    qpos, qvel = d.qpos.copy(), d.qvel.copy()
+    out[R_E_TAKEOFF_BEFORE] = dev.coords.energy(qpos, qvel)
+    v_plus, _ = dev.impacts.rigid(qpos, qvel, dev.impacts.leg_row)
+    J = dev.impacts.foot_jacobian(qpos)[1].tolist()
+    foot_vy = 0.0
+    for j, v in zip(J, v_plus.tolist()):
+        foot_vy += j * v
+    out[R_FOOT_VY] = foot_vy
+    if foot_vy < -1e-12:       # as the reference engine checks, first
+        return E["takeoff_into_ground"], None
+    d.qvel[:] = v_plus
+    st.write_true_state(qpos, v_plus, 0.0, st.held_accel())
+    vy = out[R_VY_B0] = v_plus[dev.coords.iv["root_z"]]
+    if vy <= 0:
+        return E["no_flight"], None
+    ft = flight_times(p, vy)
+    out[R_T_EST], out[R_T1], out[R_T2] = ft.T_est, ft.T1, ft.T2
+    if long_flight(ft):
+        return E["no_progress"], None
+    t2, T2 = ft.T1, ft.T2
+    t3, y_floor = t2 + T2, y_ground - 1e-6
+    # phase 1: the leg at the stop, up to the first step whose torque window [t - dt/2,
+    # t + dt/2] reaches t2
+    n1 = max(0, math.ceil((t2 - 0.5 * dt - d.time) / dt - 1e-9))
+    code = flight.tracked_code(dev, log, np.zeros(n1), np.zeros(n1), y_floor, lib, "flight1")
+    if code:
+        return (E["foot_hit_1"] if code == flight.FOOT_HIT else E["fell_1"]), None
+    a = st.held_accel()        # phase 1 is passive: its energy is the energy just after the take-off impact
+    out[R_E_TAKEOFF_AFTER] = dev.coords.energy(d.qpos, d.qvel + 0.5 * dt * a)
+    # phase 2: the quintic and the wheel torque over the grid of step times, up to the first
+    # step whose window reaches t3 (the windows cover [t2, t3] whole: the torque's impulse)
+    n2 = max(0, math.ceil((t3 - d.time) / dt + 0.5 - 1e-9))
+    times = d.time + dt * np.arange(n2)
+    targets = quintic(p.L_to, inputs.ds, T2, times + dt - t2)[0] - p.L_to
+    torques = np.zeros(n2)
+    if inputs.tau != 0.0:
+        prof = p.torque_profile
+        torques = inputs.tau * (torque_shape_integral(prof, (times + 0.5 * dt - t2) / T2)
+                                - torque_shape_integral(prof, (times - 0.5 * dt - t2) / T2)) * T2 / dt
+    code = flight.tracked_code(dev, log, targets, torques, y_floor, lib, "flight2")
+    if code:
+        return (E["foot_hit_2"] if code == flight.FOOT_HIT else E["fell_2"]), None
+    d.ctrl[st.a_wheel] = 0.0
+    st.check()                  # a non-finite state or a MuJoCo warning raises here (C: "broken_flight")
+    x_f, z_f = dev.sensors.foot()
+    foot_h = out[R_FOOT_H] = z_f - H
+    if foot_h <= 0:
+        return E["step_too_high"], None
+    dev.world.set_ground(H, x_f)
+    return _land_python(dev, pinned, log, -inputs.ds, H, t3, natural, lib, out)
+
+
+def _land_python(dev: Devices, pinned: PinnedStance, log: StrideLog, s_target: float, H: float, t3: float,
+                 natural: bool, lib, out: np.ndarray) -> tuple[int, StanceLoop | None]:
+    p, coords = dev.params, dev.coords
+    code, q_td, v_td, t_td = flight.phase3(dev, log, s_target, H, t3, lib)
+    if code:
+        return (E["no_landing"] if code == flight.NO_LANDING else E["fell_3"]), None
+    out[R_Q_TD:R_Q_TD + 5], out[R_V_TD:R_V_TD + 5], out[R_T_TD] = q_td, v_td, t_td
+    out[R_E_LANDING_BEFORE] = coords.energy(q_td, v_td)
+    v_plus, P = dev.impacts.rigid(q_td, v_td, dev.impacts.foot_jacobian(q_td))
+    out[R_V_PLUS:R_V_PLUS + 5], out[R_P:R_P + 2] = v_plus, P
+    out[R_E_LANDING_AFTER] = coords.energy(q_td, v_plus)
+    out[R_X_F], out[R_Z_F] = log.touchdown = coords.foot(q_td)    # (the stance's samples are drawn from it)
+    if P[1] <= 0:
+        return E["landing_bounce"], None
+    q, qd, w_r = coords.from_mujoco(q_td, v_plus)
+    mB, dB = pinned.model, pinned.data
+    mujoco.mj_resetData(mB, dB)
+    dB.qpos[:] = (q[3], q[2] - p.L_to, q_td[coords.iq["rotor"]])
+    dB.qvel[:] = (qd[3], qd[2], w_r - qd[3])
+    dB.time = t_td
+    if not natural and dB.qpos[1] >= 0.0 and dB.qvel[1] > 0.0:
+        mujoco.mj_forward(mB, dB)
+        out[R_STOP_RX], out[R_STOP_RY] = pinned.reaction()
+        return E["at_stop"], None
+    return E["stance"], stance_loop(pinned, dev, log, t_td, natural, p.mu, lib)
+
+
+# -- the result, from either path's numbers --------------------------------------------------
+def _result(dev: Devices, pinned: PinnedStance, log: StrideLog, out: np.ndarray, code: int,
+            loop: StanceLoop | None, w_r0: float, inputs: Inputs, H: float, natural: bool) -> StrideResult:
+    """The stride's result from its numbers `out`, how it ended (`code`) and, on the Python
+    path, the stance's loop (on the native path it is read from `out`)."""
+    p = dev.params
+    log.energies["takeoff_before"] = float(out[R_E_TAKEOFF_BEFORE])
+    if code == E["takeoff_into_ground"]:
+        return log.fail("takeoff_into_ground", f"foot vy={out[R_FOOT_VY]:.4g} m/s")
+    if code == E["no_flight"]:
+        return log.fail("no_flight", f"vy_b+={out[R_VY_B0]:.4g} m/s")
+    ft = FlightTimes(float(out[R_T_EST]), float(out[R_T1]), float(out[R_T2]))
+    if code == E["no_progress"]:
+        return log.fail("no_progress", long_flight(ft))
+    log.times.update(flight1=ft.T1, flight2=ft.T2)
+    if code in (E["foot_hit_1"], E["fell_1"]):
+        return flight.failure(log, flight.FOOT_HIT if code == E["foot_hit_1"] else flight.TUMBLED, 1)
+    log.energies["takeoff_after"] = float(out[R_E_TAKEOFF_AFTER])
+    if code in (E["foot_hit_2"], E["fell_2"]):
+        return flight.failure(log, flight.FOOT_HIT if code == E["foot_hit_2"] else flight.TUMBLED, 2)
+    # peak rotor speed over phase 2, from I_r w_r' = -tau (4.2), as on the reference engine
+    log.w_r_peak = rotor_speed_peak(p, w_r0, inputs.tau, ft.T2)
+    if code == E["broken_flight"]:
+        dev.stepper.check()                 # raises MuJoCoWarningError on the state C found broken
+    log.foot_height_end_phase2 = float(out[R_FOOT_H])
+    if code == E["step_too_high"]:
+        return log.fail("step_too_high", f"foot {out[R_FOOT_H]:+.4f} m relative to the landing ground")
+    return _landing_result(dev, pinned, log, out, code, loop, ft.T1 + ft.T2, H, natural)
+
+
+def _landing_result(dev: Devices, pinned: PinnedStance, log: StrideLog, out: np.ndarray, code: int,
+                    loop: StanceLoop | None, t3: float, H: float, natural: bool) -> StrideResult:
+    """The result from flight phase 3 on (phase 3 begun at t3)."""
+    p = dev.params
+    if code == E["no_landing"]:
+        return log.fail("no_landing")
+    if code == E["fell_3"]:
+        return log.fail("fell", "tumbled in flight phase 3")
+    t_td = float(out[R_T_TD])
+    q_td, v_td = out[R_Q_TD:R_Q_TD + 5], out[R_V_TD:R_V_TD + 5]
+    log.times["flight3"] = t_td - t3
+    log.energies["landing_before"] = float(out[R_E_LANDING_BEFORE])
+    log.energies["landing_after"] = float(out[R_E_LANDING_AFTER])
+    x_f, z_f = log.touchdown = (float(out[R_X_F]), float(out[R_Z_F]))
+    log.facts.update(landing_state=dev.coords.from_mujoco(q_td, v_td)[:2], touchdown_time=t_td)
+    if code == E["landing_bounce"]:
+        return log.fail("landing_bounce", f"vertical impulse {out[R_P + 1]:.4g} N s")
+    landing_ratio = friction.impulse_ratio(float(out[R_P]), float(out[R_P + 1]))
+    if code == E["at_stop"]:
+        # landed at the stop (Delta s = 0) with the leg extending: the standard position is
+        # the touchdown itself, a stance of no length (as on the reference engine)
+        _, qd, w_r = dev.coords.from_mujoco(q_td, out[R_V_PLUS:R_V_PLUS + 5])
+        R_x, R_y = float(out[R_STOP_RX]), float(out[R_STOP_RY])
+        log.times["stance"] = 0.0
+        _friction(log, landing_ratio, abs(R_x) / R_y if R_y > 0 else math.nan)
+        nxt = State(theta=float(q_td[2]), ldot=float(qd[2]), thetadot=float(qd[3]), w_r=float(w_r),
+                    x_foot=x_f, y_ground=float(H))
+        return friction.verdict(p, log.done(nxt, t_td), t_td, lambda: math.nan)
+    if loop is None:
+        loop = loop_of(out[R_S:])
+    return _stance_result(dev, pinned, log, loop, landing_ratio, x_f, t_td, H, natural)
+
+
+def _stance_result(dev: Devices, pinned: PinnedStance, log: StrideLog, loop: StanceLoop, landing_ratio: float,
+                   x_f: float, t_td: float, H: float, natural: bool) -> StrideResult:
+    p, dB, h = dev.params, pinned.data, pinned.h
+    fr, slip_t, t0 = loop.fr, loop.slip_t, loop.t0
+    _friction(log, landing_ratio, fr)
+    t_stance = float(dB.time)     # a failure's time: the stance's clock, not the flight model's
+    if loop.end == "lifted":
+        if loop.R_prev is not None:
+            w = loop.R_prev / (loop.R_prev - loop.R_y)
+            stance_end = loop.qB_prev + w * (dB.qpos[:2] - loop.qB_prev)
+            log.facts["stance_end"] = np.array([stance_end[1] + p.L_to, stance_end[0]])
+        why = "natural take-off" if natural else f"R_y = {loop.R_y:.4g} N at t = {dB.time:.4f} s"
+        result = log.fail("foot_lifted", why, t_stance)
+    elif loop.end == "broken":
+        raise MuJoCoWarningError(f"MuJoCo produced a non-finite state or a warning in the stance model "
+                                 f"at t={dB.time:.4f} s")
+    elif loop.end == "fell":
+        result = log.fail("fell", "", t_stance)
+    elif loop.end == "timeout":
+        result = log.fail("stance_timeout", "", t_stance)
+    else:
+        assert loop.takeoff is not None        # the loop ended at a take-off: it located it
+        s, th, thd, ld, rotd = loop.takeoff    # the take-off inside the last step (`pinned.takeoff`)
+        log.times["stance"] = t0 + s * h - t_td
+        nxt = State(theta=float(th), ldot=float(ld), thetadot=float(thd), w_r=float(thd + rotd),
+                    x_foot=float(x_f), y_ground=float(H))
+        result = log.done(nxt, t0 + s * h)
+    # (log.done and log.fail have put the facts found on the way into the result)
+    return friction.verdict(p, result, t_td, lambda: slip_t)
+
+
+def _friction(log: StrideLog, landing_ratio: float, stance_ratio: float) -> None:
+    """The friction fields the result is built with (`friction.fields`)."""
+    f = friction.fields(landing_ratio, stance_ratio)
+    log.friction_ratio = f.pop("friction_ratio")
+    log.facts.update(f)
