@@ -33,7 +33,7 @@ from .model import PHASE2_HEADER
 MAGIC = 5107.0
 STANCE_OUT_SIZE = 24           # the numbers phase2.c's slom_pinned_stance returns (its S_N)
 TOUCHDOWN_SIZE = 13            # the numbers phase2.c's slom_predict_touchdown reads (its T_N)
-STRIDE_SIZES = (23, 58, 34)    # phase2.c's slom_stride_sizes: its P_N, R_N and R_S (rigid_stride's layouts)
+STRIDE_SIZES = (24, 59, 35)    # phase2.c's slom_stride_sizes: its P_N, R_N and R_S (rigid_stride's layouts)
 U_FAILED = PHASE2_HEADER - 1   # where phase2.c records the first failing step count
 SOURCE = Path(__file__).with_name("phase2.c")
 _log = logging.getLogger(__name__)

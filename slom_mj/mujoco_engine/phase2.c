@@ -412,10 +412,10 @@ end:
  * from R_S on).  Returns out's R_CODE, or -1 for a model of other sizes. */
 enum { P_A_WHEEL, P_S_FOOT, P_B_LEG, P_MU, P_NATURAL, P_STANCE_T_MAX, P_Y_GROUND, P_DS, P_TAU,
        P_PROFILE, P_PHASE1_FRACTION, P_T_A, P_T_A_MAX_FRACTION, P_K_S, P_L_0, P_I_B, P_I_L, P_I_R,
-       P_G_TERRAIN, P_R_FOOT, P_TERRAIN_HALF, P_TILE, P_CHECK_WARNINGS, P_N };
+       P_G_TERRAIN, P_R_FOOT, P_TERRAIN_HALF, P_TILE, P_CHECK_WARNINGS, P_W_R0, P_N };
 enum { R_CODE, R_STEPS, R_FOOT_VY, R_VY_B0, R_T_EST, R_T1, R_T2, R_E_TAKEOFF_BEFORE, R_E_TAKEOFF_AFTER,
        R_FOOT_H, R_T_TD, R_Q_TD, R_V_TD = R_Q_TD + 5, R_V_PLUS = R_V_TD + 5, R_P = R_V_PLUS + 5,
-       R_E_LANDING_BEFORE = R_P + 2, R_E_LANDING_AFTER, R_X_F, R_Z_F, R_STOP_RX, R_STOP_RY, R_S,
+       R_E_LANDING_BEFORE = R_P + 2, R_E_LANDING_AFTER, R_X_F, R_Z_F, R_STOP_RX, R_STOP_RY, R_W_R_PEAK, R_S,
        R_N = R_S + S_N };
 /* R_CODE: how the stride ended (engine.PINNED_ENDS names them) */
 enum { E_STANCE, E_TAKEOFF_INTO_GROUND, E_NO_FLIGHT, E_NO_PROGRESS, E_FOOT_HIT_1, E_FELL_1, E_FOOT_HIT_2,
@@ -524,6 +524,20 @@ static double shape_integral(int profile, double s) {
       return x < 0.25 ? 2.0 * x * x : (x < 0.75 ? 2.0 * x - 2.0 * x * x - 0.25 : 2.0 * x * x - 4.0 * x + 2.0);
     default: return x;
   }
+}
+
+/* schedule.rotor_speed_peak: the largest |w_r| over phase 2 from I_r w_r' = -tau (4.2), at
+ * 101 samples k T2 / 100 (as the compiled reference engine's phases.py computes it too) */
+static double rotor_speed_peak(const double* pc, double T2) {
+  double w_r0 = pc[P_W_R0], tau = pc[P_TAU];
+  if (tau == 0.0) return fabs(w_r0);
+  double peak = 0.0;
+  for (int k = 0; k <= 100; k++) {
+    double t = (double)k * T2 / 100.0;
+    double w = fabs(w_r0 - tau * T2 * shape_integral((int)pc[P_PROFILE], t / T2) / pc[P_I_R]);
+    if (k == 0 || w > peak) peak = w;
+  }
+  return peak;
 }
 
 /* flight.check after a tracked step: 1 the foot below y_floor, 2 the pitch outside (0, pi) */
@@ -687,6 +701,7 @@ int slom_pinned_stride(mjModel* m, mjData* d, const mjModel* mB, mjData* dB, con
   code = tracked(m, d, tc, pc, n2 > 0 ? (long)n2 : 0, 1, d->time, t2, T2, y_floor, &steps);
   out[R_STEPS] = (double)steps;
   if (code) return out[R_CODE] = code == 1 ? E_FOOT_HIT_2 : E_FELL_2;
+  out[R_W_R_PEAK] = rotor_speed_peak(pc, T2);
   d->ctrl[(int)pc[P_A_WHEEL]] = 0.0;
   if (flight_broken(m, d, (int)pc[P_CHECK_WARNINGS])) return out[R_CODE] = E_BROKEN_FLIGHT;
   double xz[2], H = tc[T_HEIGHT];

@@ -36,14 +36,14 @@ C_STRIDE = True
 # phase2.c's P_ layout: what its stride reads besides the touchdown's T_ numbers
 (P_A_WHEEL, P_S_FOOT, P_B_LEG, P_MU, P_NATURAL, P_STANCE_T_MAX, P_Y_GROUND, P_DS, P_TAU, P_PROFILE,
  P_PHASE1_FRACTION, P_T_A, P_T_A_MAX_FRACTION, P_K_S, P_L_0, P_I_B, P_I_L, P_I_R, P_G_TERRAIN, P_R_FOOT,
- P_TERRAIN_HALF, P_TILE, P_CHECK_WARNINGS, P_N) = range(24)
+ P_TERRAIN_HALF, P_TILE, P_CHECK_WARNINGS, P_W_R0, P_N) = range(25)
 # phase2.c's R_ layout: what a stride found on the way (the stance's S_ numbers from R_S)
 (R_CODE, R_STEPS, R_FOOT_VY, R_VY_B0, R_T_EST, R_T1, R_T2, R_E_TAKEOFF_BEFORE, R_E_TAKEOFF_AFTER,
  R_FOOT_H, R_T_TD, R_Q_TD) = range(12)
 R_V_TD = R_Q_TD + 5
 R_V_PLUS = R_V_TD + 5
 R_P = R_V_PLUS + 5
-R_E_LANDING_BEFORE, R_E_LANDING_AFTER, R_X_F, R_Z_F, R_STOP_RX, R_STOP_RY, R_S = range(R_P + 2, R_P + 9)
+R_E_LANDING_BEFORE, R_E_LANDING_AFTER, R_X_F, R_Z_F, R_STOP_RX, R_STOP_RY, R_W_R_PEAK, R_S = range(R_P + 2, R_P + 10)
 R_N = R_S + native.STANCE_OUT_SIZE
 assert (P_N, R_N, R_S) == native.STRIDE_SIZES
 # how a stride ended (R_CODE; phase2.c's E_ names), in the order the stride meets them
@@ -73,7 +73,8 @@ class RigidStride:
                            self.tc.ctypes.data, self.pc.ctypes.data)
         self._out = self.out.ctypes.data
 
-    def _native(self, lib, log: StrideLog, inputs: Inputs, y_ground: float, H: float, natural: bool) -> bool:
+    def _native(self, lib, log: StrideLog, inputs: Inputs, y_ground: float, H: float, natural: bool,
+                w_r0: float = 0.0) -> bool:
         """Whether the native path runs; if so, its numbers are set for this call."""
         if lib is None or not C_STRIDE or log.recording:
             return False
@@ -82,7 +83,7 @@ class RigidStride:
         self.tc[touchdown.T_HEIGHT] = H
         pc = self.pc
         pc[P_NATURAL], pc[P_Y_GROUND], pc[P_DS], pc[P_TAU] = float(natural), y_ground, inputs.ds, inputs.tau
-        pc[P_CHECK_WARNINGS] = float(self.dev.stepper.check_warnings)
+        pc[P_CHECK_WARNINGS], pc[P_W_R0] = float(self.dev.stepper.check_warnings), w_r0
         return True
 
     def stride(self, log: StrideLog, w_r0: float, inputs: Inputs, y_ground: float, H: float, natural: bool,
@@ -91,15 +92,15 @@ class RigidStride:
         velocity before the take-off impact in qvel), over the take-off ground y_ground,
         onto H; w_r0: the rotor's speed at the take-off."""
         dev, pinned = self.dev, self.pinned
-        if self._native(lib, log, inputs, y_ground, H, natural):
+        if self._native(lib, log, inputs, y_ground, H, natural, w_r0):
             out = self.out
             code = lib.slom_pinned_stride(*self._addresses, self._out)
             _count(dev, out, code)
             loop = None
         else:
             out = np.zeros(R_N)
-            code, loop = _stride_python(dev, pinned, log, inputs, y_ground, H, natural, lib, out)
-        return _result(dev, pinned, log, out, code, loop, w_r0, inputs, H, natural)
+            code, loop = _stride_python(dev, pinned, log, w_r0, inputs, y_ground, H, natural, lib, out)
+        return _result(dev, pinned, log, out, code, loop, H, natural)
 
     def land(self, log: StrideLog, s_target: float, H: float, t3: float, natural: bool, lib) -> StrideResult:
         """Flight phase 3 with the leg at s_target (from t3), the landing on H and the stance."""
@@ -122,8 +123,8 @@ def _count(dev: Devices, out: np.ndarray, code: int) -> None:
 
 
 # -- the Python path: phase2.c's slom_pinned_stride and slom_pinned_land, step by step ----------
-def _stride_python(dev: Devices, pinned: PinnedStance, log: StrideLog, inputs: Inputs, y_ground: float,
-                   H: float, natural: bool, lib, out: np.ndarray) -> tuple[int, StanceLoop | None]:
+def _stride_python(dev: Devices, pinned: PinnedStance, log: StrideLog, w_r0: float, inputs: Inputs,
+                   y_ground: float, H: float, natural: bool, lib, out: np.ndarray) -> tuple[int, StanceLoop | None]:
     """The stride's steps; returns how it ended (`ENDS`) and the stance's loop if it ran."""
     p, d, st = dev.params, dev.data, dev.stepper
     dt = st.dt
@@ -169,6 +170,8 @@ def _stride_python(dev: Devices, pinned: PinnedStance, log: StrideLog, inputs: I
     code = flight.tracked_code(dev, log, targets, torques, y_floor, lib, "flight2")
     if code:
         return (E["foot_hit_2"] if code == flight.FOOT_HIT else E["fell_2"]), None
+    # peak rotor speed over phase 2, from I_r w_r' = -tau (4.2), as on the reference engine
+    out[R_W_R_PEAK] = rotor_speed_peak(p, w_r0, inputs.tau, T2)
     d.ctrl[st.a_wheel] = 0.0
     st.check()                  # a non-finite state or a MuJoCo warning raises here (C: "broken_flight")
     x_f, z_f = dev.sensors.foot()
@@ -208,10 +211,9 @@ def _land_python(dev: Devices, pinned: PinnedStance, log: StrideLog, s_target: f
 
 # -- the result, from either path's numbers --------------------------------------------------
 def _result(dev: Devices, pinned: PinnedStance, log: StrideLog, out: np.ndarray, code: int,
-            loop: StanceLoop | None, w_r0: float, inputs: Inputs, H: float, natural: bool) -> StrideResult:
+            loop: StanceLoop | None, H: float, natural: bool) -> StrideResult:
     """The stride's result from its numbers `out`, how it ended (`code`) and, on the Python
     path, the stance's loop (on the native path it is read from `out`)."""
-    p = dev.params
     log.energies["takeoff_before"] = float(out[R_E_TAKEOFF_BEFORE])
     if code == E["takeoff_into_ground"]:
         return log.fail("takeoff_into_ground", f"foot vy={out[R_FOOT_VY]:.4g} m/s")
@@ -226,10 +228,10 @@ def _result(dev: Devices, pinned: PinnedStance, log: StrideLog, out: np.ndarray,
     log.energies["takeoff_after"] = float(out[R_E_TAKEOFF_AFTER])
     if code in (E["foot_hit_2"], E["fell_2"]):
         return flight.failure(log, flight.FOOT_HIT if code == E["foot_hit_2"] else flight.TUMBLED, 2)
-    # peak rotor speed over phase 2, from I_r w_r' = -tau (4.2), as on the reference engine
-    log.w_r_peak = rotor_speed_peak(p, w_r0, inputs.tau, ft.T2)
+    log.w_r_peak = float(out[R_W_R_PEAK])
     if code == E["broken_flight"]:
         dev.stepper.check()                 # raises MuJoCoWarningError on the state C found broken
+        raise MuJoCoWarningError(f"MuJoCo produced a non-finite state or a warning at t={dev.data.time:.4f} s")
     log.foot_height_end_phase2 = float(out[R_FOOT_H])
     if code == E["step_too_high"]:
         return log.fail("step_too_high", f"foot {out[R_FOOT_H]:+.4f} m relative to the landing ground")
