@@ -6,8 +6,9 @@
   mj_step call of a stride, on every model it steps (flight and, for mujoco, the pinned
   stance), is recorded with the full state before it, then replayed from those states as
   bare mj_step(nstep=...) calls with timers off (the phase-2 callback installed, since its
-  work is part of the step); also the same stride with phase 2 and the stance stepped in
-  Python; and the compliant stride's cost over the rigid one's;
+  work is part of the step), 20 strides and 20 replays a round, the median of the rounds'
+  ratios; also the same stride stepped in Python; and the compliant stride's cost over
+  the rigid one's;
 * --table: the full basin table (every controller of chapters 3-5, four disturbances) at
   --resolution on each engine, from an empty store, on --workers workers: wall times.
 
@@ -132,18 +133,21 @@ def mujoco_floor(rounds: int, name: str = "mujoco") -> dict:
     lib = native.library()
     stride_t, python_t, floor_t = [], [], []
     for _ in range(rounds):
+        # 20 strides, then 20 replays of their floor: a round's ratio, both run warm and
+        # side by side (the machine's speed drifts between rounds)
         stride_t.append(_time(lambda: e.stride(state, inputs), 20))
-        native._state["lib"] = None            # phase 2 and the stance stepped in Python, for comparison
+        floor_t.append(statistics.median(replay() for _ in range(20)))
+        native._state["lib"] = None            # the stride stepped in Python, for comparison
         try:
-            python_t.append(_time(lambda: e.stride(state, inputs), 20))
+            python_t.append(_time(lambda: e.stride(state, inputs), 5))
         finally:
             native._state["lib"] = lib
-        floor_t.append(statistics.median(replay() for _ in range(20)))
     s, py, fl = (statistics.median(x) for x in (stride_t, python_t, floor_t))
+    ratio = statistics.median(a / b for a, b in zip(stride_t, floor_t))    # each round's own ratio
     return dict(engine=name, steps=steps, mj_step_calls=len(rec.calls), stride_ms=1e3 * s,
-                python_loops_ms=1e3 * py, floor_ms=1e3 * fl, ratio_to_floor=s / fl,
+                python_loops_ms=1e3 * py, floor_ms=1e3 * fl, ratio_to_floor=ratio,
                 python_loops_ratio_to_floor=py / fl, native_callback=lib is not None, target_ratio=1.1,
-                meets_target=s / fl <= 1.1)
+                meets_target=ratio <= 1.1)
 
 
 def table(engine: str, resolution: float, workers: int) -> dict:

@@ -185,7 +185,7 @@ def stance_loop(pinned: PinnedStance, dev: Devices, log: StrideLog, t_td: float,
 
 def loop_of(out) -> StanceLoop:
     """The StanceLoop of slom_pinned_stance's `out` numbers (its S_ layout)."""
-    o = np.asarray(out, dtype=float)[:native.STANCE_OUT_SIZE].tolist()     # floats, read once
+    o = (out.tolist() if isinstance(out, np.ndarray) else list(out))[:native.STANCE_OUT_SIZE]   # floats
     has_prev = o[S_HAS_PREV] != 0.0
     end = _ENDS[int(o[S_CODE])]
     return StanceLoop(end, o[S_FR], o[S_SLIP_T], o[S_RY], o[S_R_PREV] if has_prev else None,

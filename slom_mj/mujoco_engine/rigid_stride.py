@@ -100,7 +100,7 @@ class RigidStride:
         else:
             out = np.zeros(R_N)
             code, loop = _stride_python(dev, pinned, log, w_r0, inputs, y_ground, H, natural, lib, out)
-        return _result(dev, pinned, log, out, code, loop, H, natural)
+        return _result(dev, pinned, log, out.tolist(), code, loop, H, natural)
 
     def land(self, log: StrideLog, s_target: float, H: float, t3: float, natural: bool, lib) -> StrideResult:
         """Flight phase 3 with the leg at s_target (from t3), the landing on H and the stance."""
@@ -113,7 +113,7 @@ class RigidStride:
         else:
             out = np.zeros(R_N)
             code, loop = _land_python(dev, pinned, log, s_target, H, t3, natural, lib, out)
-        return _landing_result(dev, pinned, log, out, code, loop, t3, H, natural)
+        return _landing_result(dev, pinned, log, out.tolist(), code, loop, t3, H, natural)
 
 
 def _count(dev: Devices, out: np.ndarray, code: int) -> None:
@@ -210,35 +210,36 @@ def _land_python(dev: Devices, pinned: PinnedStance, log: StrideLog, s_target: f
 
 
 # -- the result, from either path's numbers --------------------------------------------------
-def _result(dev: Devices, pinned: PinnedStance, log: StrideLog, out: np.ndarray, code: int,
+def _result(dev: Devices, pinned: PinnedStance, log: StrideLog, o: list, code: int,
             loop: StanceLoop | None, H: float, natural: bool) -> StrideResult:
-    """The stride's result from its numbers `out`, how it ended (`code`) and, on the Python
-    path, the stance's loop (on the native path it is read from `out`)."""
-    log.energies["takeoff_before"] = float(out[R_E_TAKEOFF_BEFORE])
+    """The stride's result from its numbers `o` (the R_ layout, as floats), how it ended
+    (`code`) and, on the Python path, the stance's loop (on the native path it is read from
+    `o`)."""
+    log.energies["takeoff_before"] = o[R_E_TAKEOFF_BEFORE]
     if code == E["takeoff_into_ground"]:
-        return log.fail("takeoff_into_ground", f"foot vy={out[R_FOOT_VY]:.4g} m/s")
+        return log.fail("takeoff_into_ground", f"foot vy={o[R_FOOT_VY]:.4g} m/s")
     if code == E["no_flight"]:
-        return log.fail("no_flight", f"vy_b+={out[R_VY_B0]:.4g} m/s")
-    ft = FlightTimes(float(out[R_T_EST]), float(out[R_T1]), float(out[R_T2]))
+        return log.fail("no_flight", f"vy_b+={o[R_VY_B0]:.4g} m/s")
+    ft = FlightTimes(o[R_T_EST], o[R_T1], o[R_T2])
     if code == E["no_progress"]:
         return log.fail("no_progress", long_flight(ft))
     log.times.update(flight1=ft.T1, flight2=ft.T2)
     if code in (E["foot_hit_1"], E["fell_1"]):
         return flight.failure(log, flight.FOOT_HIT if code == E["foot_hit_1"] else flight.TUMBLED, 1)
-    log.energies["takeoff_after"] = float(out[R_E_TAKEOFF_AFTER])
+    log.energies["takeoff_after"] = o[R_E_TAKEOFF_AFTER]
     if code in (E["foot_hit_2"], E["fell_2"]):
         return flight.failure(log, flight.FOOT_HIT if code == E["foot_hit_2"] else flight.TUMBLED, 2)
-    log.w_r_peak = float(out[R_W_R_PEAK])
+    log.w_r_peak = o[R_W_R_PEAK]
     if code == E["broken_flight"]:
         dev.stepper.check()                 # raises MuJoCoWarningError on the state C found broken
         raise MuJoCoWarningError(f"MuJoCo produced a non-finite state or a warning at t={dev.data.time:.4f} s")
-    log.foot_height_end_phase2 = float(out[R_FOOT_H])
+    log.foot_height_end_phase2 = o[R_FOOT_H]
     if code == E["step_too_high"]:
-        return log.fail("step_too_high", f"foot {out[R_FOOT_H]:+.4f} m relative to the landing ground")
-    return _landing_result(dev, pinned, log, out, code, loop, ft.T1 + ft.T2, H, natural)
+        return log.fail("step_too_high", f"foot {o[R_FOOT_H]:+.4f} m relative to the landing ground")
+    return _landing_result(dev, pinned, log, o, code, loop, ft.T1 + ft.T2, H, natural)
 
 
-def _landing_result(dev: Devices, pinned: PinnedStance, log: StrideLog, out: np.ndarray, code: int,
+def _landing_result(dev: Devices, pinned: PinnedStance, log: StrideLog, o: list, code: int,
                     loop: StanceLoop | None, t3: float, H: float, natural: bool) -> StrideResult:
     """The result from flight phase 3 on (phase 3 begun at t3)."""
     p = dev.params
@@ -246,28 +247,28 @@ def _landing_result(dev: Devices, pinned: PinnedStance, log: StrideLog, out: np.
         return log.fail("no_landing")
     if code == E["fell_3"]:
         return log.fail("fell", "tumbled in flight phase 3")
-    t_td = float(out[R_T_TD])
-    q_td, v_td = out[R_Q_TD:R_Q_TD + 5], out[R_V_TD:R_V_TD + 5]
+    t_td = o[R_T_TD]
+    q_td, v_td = o[R_Q_TD:R_Q_TD + 5], o[R_V_TD:R_V_TD + 5]
     log.times["flight3"] = t_td - t3
-    log.energies["landing_before"] = float(out[R_E_LANDING_BEFORE])
-    log.energies["landing_after"] = float(out[R_E_LANDING_AFTER])
-    x_f, z_f = log.touchdown = (float(out[R_X_F]), float(out[R_Z_F]))
+    log.energies["landing_before"] = o[R_E_LANDING_BEFORE]
+    log.energies["landing_after"] = o[R_E_LANDING_AFTER]
+    x_f, z_f = log.touchdown = (o[R_X_F], o[R_Z_F])
     log.facts.update(landing_state=dev.coords.from_mujoco(q_td, v_td)[:2], touchdown_time=t_td)
     if code == E["landing_bounce"]:
-        return log.fail("landing_bounce", f"vertical impulse {out[R_P + 1]:.4g} N s")
-    landing_ratio = friction.impulse_ratio(float(out[R_P]), float(out[R_P + 1]))
+        return log.fail("landing_bounce", f"vertical impulse {o[R_P + 1]:.4g} N s")
+    landing_ratio = friction.impulse_ratio(o[R_P], o[R_P + 1])
     if code == E["at_stop"]:
         # landed at the stop (Delta s = 0) with the leg extending: the standard position is
         # the touchdown itself, a stance of no length (as on the reference engine)
-        _, qd, w_r = dev.coords.from_mujoco(q_td, out[R_V_PLUS:R_V_PLUS + 5])
-        R_x, R_y = float(out[R_STOP_RX]), float(out[R_STOP_RY])
+        _, qd, w_r = dev.coords.from_mujoco(q_td, o[R_V_PLUS:R_V_PLUS + 5])
+        R_x, R_y = o[R_STOP_RX], o[R_STOP_RY]
         log.times["stance"] = 0.0
         _friction(log, landing_ratio, abs(R_x) / R_y if R_y > 0 else math.nan)
         nxt = State(theta=float(q_td[2]), ldot=float(qd[2]), thetadot=float(qd[3]), w_r=float(w_r),
                     x_foot=x_f, y_ground=float(H))
         return friction.verdict(p, log.done(nxt, t_td), t_td, lambda: math.nan)
     if loop is None:
-        loop = loop_of(out[R_S:])
+        loop = loop_of(o[R_S:])
     return _stance_result(dev, pinned, log, loop, landing_ratio, x_f, t_td, H, natural)
 
 
