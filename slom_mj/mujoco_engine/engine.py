@@ -9,7 +9,10 @@ A stride runs the schedule of `schedule.py`.  In the default, pinned mode:
   applies the torque profile averaged over each step's window (the exact impulse); the
   touchdown falls on a step boundary (`flight.py`);
 * landing and stance: the rigid landing impact from MuJoCo's M and foot Jacobian, then the
-  stance on the pinned-foot model (`pinned.py`, models/stance.xml).
+  stance on the pinned-foot model (`pinned.py`, models/stance.xml);
+
+the whole of it from the take-off state in `rigid_stride.py` (one C call where the native
+library is built).
 
 In the contact mode (stance="contact", the engine "mujoco-contact"), MuJoCo's constraint
 solver performs the take-off at the stop (the leg joint's limit), the latch (a joint
