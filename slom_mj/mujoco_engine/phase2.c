@@ -16,6 +16,8 @@
  * dof, leg actuator, wheel actuator, floor, L_to, d, correct velocity terms (0/1), failed
  * at], then the n leg targets,
  * then the n wheel torques.  qpos is (x, z, pitch, rotor, l - L_to) (model.Coordinates).
+ * Below the callback: the pinned stance's step loop, the touchdown prediction, flight
+ * phase 3 and the whole pinned stride, each in the operations of its Python path.
  * Build: cc -O2 -ffp-contract=off -shared -fPIC (see native.py). */
 #include <float.h>
 #include <math.h>
@@ -399,14 +401,14 @@ end:
   return code;
 }
 
-/* ---- The whole pinned stride in C (engine.pinned_stride's native path) ----------------
+/* ---- The whole pinned stride in C (rigid_stride.RigidStride's native path) -----------
  * From the take-off state written in d (qpos, and the true velocity before the stop's
  * impact in qvel) to the end of the stance, in the same operations and order as the
- * Python path (engine._pinned_python), so the two give the same bits: the rigid take-off
+ * Python path (rigid_stride._stride_python), so the two give the same bits: the rigid take-off
  * impact, flight phases 1 and 2 (the phase-2 schedule computed here, as schedule.quintic
  * and schedule.torque_shape_integral compute it), the check after phase 2, the landing
  * ground, phase 3 (slom_phase3), the rigid landing impact and the pinned stance
- * (slom_pinned_stance).  qpos and qvel are (x, z, pitch, rotor, l - L_to), the joints'
+ * (slom_pinned_stance); the peak rotor speed and the energies on the way.  qpos and qvel are (x, z, pitch, rotor, l - L_to), the joints'
  * order model.Coordinates requires.  `tc`: the touchdown's T_ numbers (its height the
  * landing ground's); `pc`: the P_ numbers; `out`: the R_ numbers (the stance's S_ numbers
  * from R_S on).  Returns out's R_CODE, or -1 for a model of other sizes. */
@@ -417,7 +419,7 @@ enum { R_CODE, R_STEPS, R_FOOT_VY, R_VY_B0, R_T_EST, R_T1, R_T2, R_E_TAKEOFF_BEF
        R_FOOT_H, R_T_TD, R_Q_TD, R_V_TD = R_Q_TD + 5, R_V_PLUS = R_V_TD + 5, R_P = R_V_PLUS + 5,
        R_E_LANDING_BEFORE = R_P + 2, R_E_LANDING_AFTER, R_X_F, R_Z_F, R_STOP_RX, R_STOP_RY, R_W_R_PEAK, R_S,
        R_N = R_S + S_N };
-/* R_CODE: how the stride ended (engine.PINNED_ENDS names them) */
+/* R_CODE: how the stride ended (rigid_stride.ENDS names them) */
 enum { E_STANCE, E_TAKEOFF_INTO_GROUND, E_NO_FLIGHT, E_NO_PROGRESS, E_FOOT_HIT_1, E_FELL_1, E_FOOT_HIT_2,
        E_FELL_2, E_BROKEN_FLIGHT, E_STEP_TOO_HIGH, E_NO_LANDING, E_FELL_3, E_LANDING_BOUNCE, E_AT_STOP };
 enum { PROFILE_STEP, PROFILE_QUADRATIC, PROFILE_SQUARE, PROFILE_TRIANGLE };
@@ -603,7 +605,7 @@ static int flight_broken(const mjModel* m, const mjData* d, int warnings) {
   return 0;
 }
 
-/* pinned.land_and_stance after flight phase 3 (slom_phase3 from the leg at s_target,
+/* rigid_stride._land_python: flight phase 3 (slom_phase3 from the leg at s_target,
  * phase 3 begun at t3): the rigid landing impact and the stance */
 int slom_pinned_land(mjModel* m, mjData* d, const mjModel* mB, mjData* dB, const double* tc,
                      const double* pc, double s_target, double t3, double* out) {
