@@ -31,13 +31,34 @@ enum { U_MAGIC, U_K, U_N, U_DT, U_IQ_LEG, U_IV_LEG, U_IV_ROTOR, U_A_LEG, U_A_WHE
 
 int slom_phase2_header(void) { return U_HEADER; }
 
-/* flight.check on the state now, in its own arithmetic (lagrangian.foot_y): the foot below the
- * floor, or the pitch outside (0, pi) */
+/* model.Coordinates.foot: the foot tip's (x, z) at q, for the leg's L_to and offset d */
+static void foot(const double* q, double L_to, double dd, double* xz) {
+  double l = q[4] + L_to, s = sin(q[2]), c = cos(q[2]);
+  xz[0] = q[0] - l * c + dd * s;
+  xz[1] = q[1] - l * s - dd * c;
+}
+
+/* flight.failed on the state q, in its own arithmetic: 1 the foot below the floor, 2 the
+ * pitch outside (0, pi), else 0 */
+static int flight_code(const double* q, double L_to, double dd, double y_floor) {
+  double xz[2];
+  foot(q, L_to, dd, xz);
+  if (xz[1] < y_floor) return 1;
+  if (!(0 < q[2] && q[2] < M_PI)) return 2;
+  return 0;
+}
+
+/* flight_code with the callback's numbers (its header's L_to, d and floor): whether it fails */
 static int flight_failed(const mjData* d, const mjtNum* u) {
-  const mjtNum* q = d->qpos;
-  mjtNum th = q[2], l = q[4] + u[U_L_TO];
-  mjtNum foot_y = q[1] - l * sin(th) - u[U_D] * cos(th);
-  return foot_y < u[U_FLOOR] || !(0 < th && th < M_PI);
+  return flight_code(d->qpos, u[U_L_TO], u[U_D], u[U_FLOOR]) != 0;
+}
+
+/* stepper.check's test: a non-finite state, or (with warnings) a MuJoCo warning counted */
+static int broken(const mjModel* m, const mjData* d, int warnings) {
+  for (int i = 0; i < m->nq; i++) if (!isfinite(d->qpos[i])) return 1;
+  for (int i = 0; i < m->nv; i++) if (!isfinite(d->qvel[i])) return 1;
+  if (warnings) for (int i = 0; i < mjNWARNING; i++) if (d->warning[i].number) return 1;
+  return 0;
 }
 
 void slom_phase2_control(const mjModel* m, mjData* d) {
@@ -195,13 +216,6 @@ static void stance_takeoff(const mjModel* m, mjData* d, int b_leg, double mu, do
   out[S_TO_ROTD] = w[2];
 }
 
-static int stance_broken(const mjModel* m, const mjData* d) {
-  for (int i = 0; i < m->nq; i++) if (!isfinite(d->qpos[i])) return 1;
-  for (int i = 0; i < m->nv; i++) if (!isfinite(d->qvel[i])) return 1;
-  for (int i = 0; i < mjNWARNING; i++) if (d->warning[i].number) return 1;
-  return 0;
-}
-
 void slom_pinned_stance(const mjModel* m, mjData* d, int b_leg, double mu, int natural,
                         double t_td, double t_max, double* out) {
   double fr = 0.0, slip_t = NAN, R_y = 0.0;
@@ -240,7 +254,7 @@ void slom_pinned_stance(const mjModel* m, mjData* d, int b_leg, double mu, int n
     if (m->opt.integrator == mjINT_RK4) mj_RungeKutta(m, d, 4);
     else mj_step(m, d);       /* not the stance model's integrator: the whole step, as before */
     steps++;
-    if (stance_broken(m, d)) { code = STANCE_BROKEN; break; }
+    if (broken(m, d, 1)) { code = STANCE_BROKEN; break; }
     if (!natural && out[S_Q0 + 1] < 0.0 && 0.0 <= d->qpos[1]) { code = STANCE_TAKEOFF; break; }
     if (!(0.0 < d->qpos[0] && d->qpos[0] < M_PI)) { code = STANCE_FELL; break; }
     if (d->time - t_td > t_max) { code = STANCE_TIMEOUT; break; }
@@ -447,13 +461,6 @@ static double energy(const double* tc, const double* pc, const double* q, const 
   return 0.5 * qMq + V + 0.5 * pc[P_I_R] * w_r * w_r;
 }
 
-/* model.Coordinates.foot: the foot tip's (x, z) */
-static void foot(const double* tc, const double* q, double* xz) {
-  double l = q[4] + tc[T_L_TO], s = sin(q[2]), c = cos(q[2]);
-  xz[0] = q[0] - l * c + tc[T_D] * s;
-  xz[1] = q[1] - l * s - tc[T_D] * c;
-}
-
 /* impacts.Impacts.foot_jacobian: the foot tip's (x, z) Jacobian rows at d's qpos */
 static void foot_jacobian(const mjModel* m, mjData* d, int site, double* J) {
   double J3[3 * SLOM_MAXNV];
@@ -542,19 +549,10 @@ static double rotor_speed_peak(const double* pc, double T2) {
   return peak;
 }
 
-/* flight.check after a tracked step: 1 the foot below y_floor, 2 the pitch outside (0, pi) */
-static int flight_check(const double* tc, const mjData* d, double y_floor) {
-  double xz[2];
-  foot(tc, d->qpos, xz);
-  if (xz[1] < y_floor) return 1;
-  if (!(0 < d->qpos[2] && d->qpos[2] < M_PI)) return 2;
-  return 0;
-}
-
 /* flight.tracked: n tracked steps, phase 1 (the leg at the stop, no torque) or phase 2
  * (the quintic from t2 over T2 and the torque's window averages, at the step times t0 +
  * dt k), in blocks of the userdata's capacity, checked every eighth step and at the last.
- * Returns 0, or flight_check's code. */
+ * Returns 0, or flight_code's code. */
 static int tracked(mjModel* m, mjData* d, const double* tc, const double* pc, long n, int phase2,
                    double t0, double t2, double T2, double y_floor, long* steps) {
   mjtNum* u = d->userdata;
@@ -588,20 +586,12 @@ static int tracked(mjModel* m, mjData* d, const double* tc, const double* pc, lo
       (*steps)++;
       long k = k0 + j;
       if (k % 8 == 7 || k == n - 1) {
-        int code = flight_check(tc, d, y_floor);
+        int code = flight_code(d->qpos, tc[T_L_TO], tc[T_D], y_floor);
         if (code) { u[U_MAGIC] = 0.0; return code; }
       }
     }
     u[U_MAGIC] = 0.0;
   }
-  return 0;
-}
-
-/* stepper.check's test: a non-finite state, or (with warnings) a MuJoCo warning counted */
-static int flight_broken(const mjModel* m, const mjData* d, int warnings) {
-  for (int i = 0; i < m->nq; i++) if (!isfinite(d->qpos[i])) return 1;
-  for (int i = 0; i < m->nv; i++) if (!isfinite(d->qvel[i])) return 1;
-  if (warnings) for (int i = 0; i < mjNWARNING; i++) if (d->warning[i].number) return 1;
   return 0;
 }
 
@@ -628,7 +618,7 @@ int slom_pinned_land(mjModel* m, mjData* d, const mjModel* mB, mjData* dB, const
   rigid(m, d, q, v, J, 2, vp, P);
   out[R_E_LANDING_AFTER] = energy(tc, pc, q, vp);
   double xz[2];
-  foot(tc, q, xz);
+  foot(q, tc[T_L_TO], tc[T_D], xz);
   out[R_X_F] = xz[0];
   out[R_Z_F] = xz[1];
   if (P[1] <= 0) return out[R_CODE] = E_LANDING_BOUNCE;
@@ -705,9 +695,9 @@ int slom_pinned_stride(mjModel* m, mjData* d, const mjModel* mB, mjData* dB, con
   if (code) return out[R_CODE] = code == 1 ? E_FOOT_HIT_2 : E_FELL_2;
   out[R_W_R_PEAK] = rotor_speed_peak(pc, T2);
   d->ctrl[(int)pc[P_A_WHEEL]] = 0.0;
-  if (flight_broken(m, d, (int)pc[P_CHECK_WARNINGS])) return out[R_CODE] = E_BROKEN_FLIGHT;
+  if (broken(m, d, (int)pc[P_CHECK_WARNINGS])) return out[R_CODE] = E_BROKEN_FLIGHT;
   double xz[2], H = tc[T_HEIGHT];
-  foot(tc, d->qpos, xz);
+  foot(d->qpos, tc[T_L_TO], tc[T_D], xz);
   out[R_FOOT_H] = xz[1] - H;
   if (out[R_FOOT_H] <= 0) return out[R_CODE] = E_STEP_TOO_HIGH;
   /* world.set_ground(H, foot x): the terrain's top face at H, centred on the tile grid */
