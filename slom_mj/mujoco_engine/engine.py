@@ -25,8 +25,6 @@ book-keeping of a stride.
 """
 from __future__ import annotations
 
-import math
-
 import mujoco
 
 from .. import lagrangian as lg
@@ -178,7 +176,7 @@ class MuJoCoEngine:
 
         # Flight phase 1: the leg latched at the stop, up to the first step whose torque
         # window [t - dt/2, t + dt/2] reaches t2.
-        n1 = max(0, math.ceil((t2 - 0.5 * dt - d.time) / dt - 1e-9))
+        n1 = flight.phase1_steps(t2, d.time, dt)
         dev.world.latch(0.0)
         log.steps(n1, "flight1")
         failed = flight.check(dev, log, state.y_ground - 1e-6, 1)

@@ -136,9 +136,22 @@ def _header(dev: Devices, n: int, y_floor: float, armed: bool = True) -> None:
         st.a_wheel, y_floor, dev.params.L_to, dev.params.d, 1.0 if st.correct_velocity else 0.0, 0.0)
 
 
+def phase1_steps(t2: float, t0: float, dt: float) -> int:
+    """Phase 1's steps from t0: up to the first step whose torque window [t - dt/2,
+    t + dt/2] reaches t2."""
+    return max(0, math.ceil((t2 - 0.5 * dt - t0) / dt - 1e-9))
+
+
 def phase2(dev: Devices, log: StrideLog, p: Params, y_ground: float, ds: float, tau: float,
            T2: float, t2: float, t3: float, lib) -> StrideResult | None:
     """Flight phase 2: the quintic and the wheel torque over the grid of step times."""
+    code = phase2_code(dev, log, p, y_ground, ds, tau, T2, t2, t3, lib)
+    return failure(log, code, 2) if code else None
+
+
+def phase2_code(dev: Devices, log: StrideLog, p: Params, y_ground: float, ds: float, tau: float,
+                T2: float, t2: float, t3: float, lib) -> int:
+    """`phase2`, returning the `failed` code (0 when phase 2 is done)."""
     d, dt = dev.data, dev.stepper.dt
     # steps up to the first whose torque window [t - dt/2, t + dt/2] reaches t3 (the
     # windows of phase 1's end and phase 2's must cover [t2, t3] whole: the torque's impulse)
@@ -151,7 +164,7 @@ def phase2(dev: Devices, log: StrideLog, p: Params, y_ground: float, ds: float, 
                          - torque_shape_integral(prof, (times - 0.5 * dt - t2) / T2)) * T2 / dt
     else:
         torques = np.zeros(n2)
-    return tracked(dev, log, targets, torques, y_ground - 1e-6, 2, lib, "flight2")
+    return tracked_code(dev, log, targets, torques, y_ground - 1e-6, lib, "flight2")
 
 
 def _short_step(dev: Devices, log: StrideLog, target: float, h: float) -> None:

@@ -19,8 +19,7 @@ import mujoco
 import numpy as np
 
 from .. import friction
-from ..schedule import (STANCE_T_MAX, FlightTimes, flight_times, long_flight, quintic, rotor_speed_peak,
-                        torque_shape_integral)
+from ..schedule import STANCE_T_MAX, FlightTimes, flight_times, long_flight, rotor_speed_peak
 from ..stride import Inputs, State, StrideResult
 from . import flight, native, touchdown
 from .checks import MuJoCoWarningError
@@ -148,26 +147,14 @@ def _stride_python(dev: Devices, pinned: PinnedStance, log: StrideLog, w_r0: flo
     if long_flight(ft):
         return E["no_progress"], None
     t2, T2 = ft.T1, ft.T2
-    t3, y_floor = t2 + T2, y_ground - 1e-6
-    # phase 1: the leg at the stop, up to the first step whose torque window [t - dt/2,
-    # t + dt/2] reaches t2
-    n1 = max(0, math.ceil((t2 - 0.5 * dt - d.time) / dt - 1e-9))
-    code = flight.tracked_code(dev, log, np.zeros(n1), np.zeros(n1), y_floor, lib, "flight1")
+    t3 = t2 + T2
+    n1 = flight.phase1_steps(t2, d.time, dt)          # phase 1: the leg at the stop
+    code = flight.tracked_code(dev, log, np.zeros(n1), np.zeros(n1), y_ground - 1e-6, lib, "flight1")
     if code:
         return (E["foot_hit_1"] if code == flight.FOOT_HIT else E["fell_1"]), None
     a = st.held_accel()        # phase 1 is passive: its energy is the energy just after the take-off impact
     out[R_E_TAKEOFF_AFTER] = dev.coords.energy(d.qpos, d.qvel + 0.5 * dt * a)
-    # phase 2: the quintic and the wheel torque over the grid of step times, up to the first
-    # step whose window reaches t3 (the windows cover [t2, t3] whole: the torque's impulse)
-    n2 = max(0, math.ceil((t3 - d.time) / dt + 0.5 - 1e-9))
-    times = d.time + dt * np.arange(n2)
-    targets = quintic(p.L_to, inputs.ds, T2, times + dt - t2)[0] - p.L_to
-    torques = np.zeros(n2)
-    if inputs.tau != 0.0:
-        prof = p.torque_profile
-        torques = inputs.tau * (torque_shape_integral(prof, (times + 0.5 * dt - t2) / T2)
-                                - torque_shape_integral(prof, (times - 0.5 * dt - t2) / T2)) * T2 / dt
-    code = flight.tracked_code(dev, log, targets, torques, y_floor, lib, "flight2")
+    code = flight.phase2_code(dev, log, p, y_ground, inputs.ds, inputs.tau, T2, t2, t3, lib)
     if code:
         return (E["foot_hit_2"] if code == flight.FOOT_HIT else E["fell_2"]), None
     # peak rotor speed over phase 2, from I_r w_r' = -tau (4.2), as on the reference engine
