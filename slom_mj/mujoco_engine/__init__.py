@@ -1,6 +1,7 @@
 """The MuJoCo engine behind the stride seam.
 
-* `model.py`: models/slom.xml built from `Params` (MjSpec), and the coordinate map;
+* `model.py`: models/slom.xml built from `Params` (MjSpec);
+* `coordinates.py`: the map between MuJoCo's coordinates and the thesis's;
 * `devices.py`: `Devices`, the pieces below over the flight model's (model, data);
 * `world.py`: the terrain's place under the foot and the constraint switches (contact, stop, latch);
 * `stepper.py`: stepping with the leg actuator (deadbeat leg force, tracked steps, save, restore);
@@ -24,7 +25,8 @@
 """
 from .checks import MuJoCoWarningError
 from .engine import MuJoCoContactEngine, MuJoCoEngine
-from .model import CONTACT_TIMECONST, DEFAULT_TIMESTEP, NO_SLIP_FRICTION, Coordinates, ModelError, ModelWarning, build_model, build_spec, model_path
+from .coordinates import Coordinates
+from .model import CONTACT_TIMECONST, DEFAULT_TIMESTEP, NO_SLIP_FRICTION, ModelError, ModelWarning, build_model, build_spec, model_path
 
 __all__ = ["CONTACT_TIMECONST", "DEFAULT_TIMESTEP", "NO_SLIP_FRICTION", "Coordinates", "ModelError",
            "ModelWarning", "MuJoCoContactEngine", "MuJoCoEngine", "MuJoCoWarningError",

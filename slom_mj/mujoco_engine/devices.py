@@ -8,7 +8,7 @@ import mujoco
 
 from ..params import Params
 from .impacts import Impacts
-from .model import Coordinates
+from .coordinates import Coordinates
 from .sensors import FootSensors
 from .stepper import Stepper
 from .world import World

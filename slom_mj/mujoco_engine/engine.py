@@ -20,7 +20,7 @@ equality) holds the leg in phases 1 and 3, and the landing, the stance and any s
 MuJoCo's foot contact with the terrain geom (`landing.py`).
 
 `devices.py` holds what the engine works MuJoCo with between steps (`world.py`, `stepper.py`,
-`impacts.py`, `sensors.py`), `model.py` the model and the coordinates, `log.py` the
+`impacts.py`, `sensors.py`), `model.py` the model, `coordinates.py` its coordinates, `log.py` the
 book-keeping of a stride.
 """
 from __future__ import annotations
@@ -40,7 +40,8 @@ from .log import StrideLog
 from .pinned import PinnedStance
 
 STANCES = ("pinned", "contact")   # the stance on the pinned-foot model, or on MuJoCo's contact
-from .model import CONTACT_TIMECONST, DEFAULT_TIMESTEP, Coordinates, build_model
+from .coordinates import Coordinates
+from .model import CONTACT_TIMECONST, DEFAULT_TIMESTEP, build_model
 
 TAKEOFF_IMPACT_STEPS = 2   # steps with the stop active before the leg actuator holds it
 

@@ -10,7 +10,7 @@ from __future__ import annotations
 import mujoco
 import numpy as np
 
-from .model import Coordinates
+from .coordinates import Coordinates
 from .stepper import Stepper
 from .world import World
 

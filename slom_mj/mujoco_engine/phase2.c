@@ -15,7 +15,7 @@
  * userdata layout: [magic, k (next step), n (steps), dt, leg qpos index, leg dof, rotor
  * dof, leg actuator, wheel actuator, floor, L_to, d, correct velocity terms (0/1), failed
  * at], then the n leg targets,
- * then the n wheel torques.  qpos is (x, z, pitch, rotor, l - L_to) (model.Coordinates).
+ * then the n wheel torques.  qpos is (x, z, pitch, rotor, l - L_to) (coordinates.Coordinates).
  * Below the callback: the pinned stance's step loop, the touchdown prediction, flight
  * phase 3 and the whole pinned stride, each in the operations of its Python path.
  * Build: cc -O2 -ffp-contract=off -shared -fPIC (see native.py). */
@@ -31,7 +31,7 @@ enum { U_MAGIC, U_K, U_N, U_DT, U_IQ_LEG, U_IV_LEG, U_IV_ROTOR, U_A_LEG, U_A_WHE
 
 int slom_phase2_header(void) { return U_HEADER; }
 
-/* model.Coordinates.foot: the foot tip's (x, z) at q, for the leg's L_to and offset d */
+/* coordinates.Coordinates.foot: the foot tip's (x, z) at q, for the leg's L_to and offset d */
 static void foot(const double* q, double L_to, double dd, double* xz) {
   double l = q[4] + L_to, s = sin(q[2]), c = cos(q[2]);
   xz[0] = q[0] - l * c + dd * s;
@@ -274,7 +274,7 @@ void slom_pinned_stance(const mjModel* m, mjData* d, int b_leg, double mu, int n
  * system CG ballistic and its pitch rate constant: bracketed on the grid of t_max / (n - 1)
  * steps from t = 0, then located by Brent's method.  Returns 0 when the foot is at or below
  * the height now, INFINITY when it never gets there within t_max.  qpos and qvel are
- * (x, z, pitch, rotor, l - L_to) (model.Coordinates).  `c`: the T_ numbers. */
+ * (x, z, pitch, rotor, l - L_to) (coordinates.Coordinates).  `c`: the T_ numbers. */
 enum { T_DT, T_IV_LEG, T_A_LEG, T_L_TO, T_D, T_H, T_M_B, T_M_L, T_M, T_G, T_HEIGHT, T_T_MAX,
        T_GRID, T_N };
 
@@ -307,7 +307,7 @@ double slom_predict_touchdown(const mjModel* m, mjData* d, const double* c) {
   held_accel(m, d, c);
   double half = 0.5 * c[T_DT];
   for (int i = 0; i < nv; i++) v[i] = d->qvel[i] + half * d->qacc[i];
-  /* the rigid hopper's (q, q') (model.Coordinates.from_mujoco), its CG and foot (lagrangian) */
+  /* the rigid hopper's (q, q') (coordinates.Coordinates.from_mujoco), its CG and foot (lagrangian) */
   double xb = d->qpos[0], yb = d->qpos[1], l = d->qpos[4] + c[T_L_TO], th = d->qpos[2];
   double ybd = v[1], ld = v[iv], thd = v[2];
   double dd = c[T_D], h = c[T_H], mb = c[T_M_B], ml = c[T_M_L], M = c[T_M];
@@ -423,7 +423,7 @@ end:
  * and schedule.torque_shape_integral compute it), the check after phase 2, the landing
  * ground, phase 3 (slom_phase3), the rigid landing impact and the pinned stance
  * (slom_pinned_stance); the peak rotor speed and the energies on the way.  qpos and qvel are (x, z, pitch, rotor, l - L_to), the joints'
- * order model.Coordinates requires.  `tc`: the touchdown's T_ numbers (its height the
+ * order coordinates.Coordinates requires.  `tc`: the touchdown's T_ numbers (its height the
  * landing ground's); `pc`: the P_ numbers; `out`: the R_ numbers (the stance's S_ numbers
  * from R_S on).  Returns out's R_CODE, or -1 for a model of other sizes. */
 enum { P_A_WHEEL, P_S_FOOT, P_B_LEG, P_MU, P_NATURAL, P_STANCE_T_MAX, P_Y_GROUND, P_DS, P_TAU,
@@ -444,7 +444,7 @@ int slom_stride_sizes(int* sizes) {
   return R_S;
 }
 
-/* model.Coordinates.energy: the total mechanical energy plus the rotor's spin, as written
+/* coordinates.Coordinates.energy: the total mechanical energy plus the rotor's spin, as written
  * there (lagrangian.energy's terms, in the same order) */
 static double energy(const double* tc, const double* pc, const double* q, const double* v) {
   double L_to = tc[T_L_TO], dd = tc[T_D], h = tc[T_H], ml = tc[T_M_L], M = tc[T_M], g = tc[T_G];

@@ -7,7 +7,7 @@ import math
 import mujoco
 import numpy as np
 
-from .model import Coordinates
+from .coordinates import Coordinates
 
 
 class FootSensors:

@@ -11,7 +11,7 @@ import mujoco
 import numpy as np
 
 from .checks import check_state
-from .model import Coordinates
+from .coordinates import Coordinates
 
 
 class Stepper:
