@@ -62,16 +62,9 @@ def check(dev: Devices, log: StrideLog, y_floor: float, phase: int) -> StrideRes
     return failure(log, code, phase) if code else None
 
 
-def tracked(dev: Devices, log: StrideLog, targets, torques, y_floor: float, phase: int, lib,
-            label: str) -> StrideResult | None:
-    """Step len(targets) tracked steps (leg coordinate targets, wheel torques), checking
-    every eighth step and the last.  Returns a failure, or None."""
-    code = tracked_code(dev, log, targets, torques, y_floor, lib, label)
-    return failure(log, code, phase) if code else None
-
-
 def tracked_code(dev: Devices, log: StrideLog, targets, torques, y_floor: float, lib, label: str) -> int:
-    """`tracked`, returning the `failed` code (0 when the steps are done)."""
+    """Step len(targets) tracked steps (leg coordinate targets, wheel torques), checking
+    every eighth step and the last.  Returns the `failed` code (0 when the steps are done)."""
     d = dev.data
     n = len(targets)
     if lib is not None and not log.recording:

@@ -345,7 +345,7 @@ static void arm(mjtNum* u, int n, double dt, double s_target) {
  * as its Python path, so the two give the same bits: the leg held at s_target by the tracked
  * steps of the callback above, stepped to a few steps before the predicted touchdown (in
  * blocks of the userdata's capacity, with the callback's check of every eighth step and the
- * check of each block's end, as flight.tracked makes them), then single steps until the
+ * check of each block's end, as flight.tracked_code makes them), then single steps until the
  * touchdown is at most one step away, then up to three short steps onto it (flight._short_step:
  * the stored velocity moved to the short step's half, the timestep h, and back).  The
  * userdata header must be filled as flight._native fills it (its magic is set and cleared
@@ -549,7 +549,7 @@ static double rotor_speed_peak(const double* pc, double T2) {
   return peak;
 }
 
-/* flight.tracked: n tracked steps, phase 1 (the leg at the stop, no torque) or phase 2
+/* flight.tracked_code: n tracked steps, phase 1 (the leg at the stop, no torque) or phase 2
  * (the quintic from t2 over T2 and the torque's window averages, at the step times t0 +
  * dt k), in blocks of the userdata's capacity, checked every eighth step and at the last.
  * Returns 0, or flight_code's code. */
