@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Set up a fresh machine: the Debian packages offscreen rendering needs (EGL through Mesa's
-# llvmpipe, or OSMesa), Xvfb (the interactive viewer's tests), a C compiler (MuJoCo's
-# flight-phase-2 callback, built on first use) and Chromium (the report's page test); then
+# llvmpipe, or OSMesa), Xvfb (the interactive viewer's tests), a C compiler (the MuJoCo
+# engine's C steps, built on first use) and Chromium (the report's page test); then
 # a virtual environment in .venv with the project and its test extras (fast, render, dask,
 # data) installed; last, the compiled parts are built (python -m slom_mj.warm), so that the
 # first run of a tool does not compile.

@@ -3,12 +3,13 @@
 * reference: the compiled stride against the scipy path it ports (the same strides,
   interleaved, medians of rounds);
 * mujoco and mujoco-contact: each stride against the C floor of its own steps: every
-  mj_step call of a stride, on every model it steps (flight and, for mujoco, the pinned
+  stepping call of a stride, on every model it steps (flight and, for mujoco, the pinned
   stance), is recorded with the full state before it, then replayed from those states as
-  bare mj_step(nstep=...) calls with timers off (the phase-2 callback installed, since its
-  work is part of the step), 20 strides and 20 replays a round, the median of the rounds'
-  ratios; also the same stride stepped in Python; and the compliant stride's cost over
-  the rigid one's;
+  bare calls with timers off: mj_step(nstep=...), and the C loop of the tracked flight
+  steps (phase2.c's slom_tracked_steps: mj_step1 and mj_step2 with each step's leg force
+  and wheel torque between them, whose work is part of the step), 20 strides and 20
+  replays a round, the median of the rounds' ratios; also the same stride stepped in
+  Python; and the compliant stride's cost over the rigid one's;
 * --table: the full basin table (every controller of chapters 3-5, four disturbances) at
   --resolution on each engine, from an empty store, on --workers workers: wall times.
 
@@ -18,6 +19,7 @@
 from __future__ import annotations
 
 import argparse
+import ctypes
 import json
 import os
 import statistics
@@ -73,48 +75,73 @@ def reference(rounds: int) -> dict:
 
 
 class _Recorder:
-    """Wraps mujoco.mj_step: keeps, per call, the model stepped, its full state, its flags
-    and integrator, the terrain position (on the flight model) and nstep.  A stride of the "mujoco" engine
-    steps two models (flight: models/slom.xml; stance: models/stance.xml), one of
-    "mujoco-contact" only the first."""
+    """Wraps mujoco.mj_step and the native library's tracked steps (slom_tracked_steps):
+    keeps, per call, the model stepped, its full state, its flags and integrator, the
+    terrain position (on the flight model) and nstep (None for the tracked steps, whose
+    count the userdata holds).  A stride of the "mujoco" engine steps two models (flight:
+    models/slom.xml; stance: models/stance.xml), one of "mujoco-contact" only the first."""
 
     SPEC = mujoco.mjtState.mjSTATE_FULLPHYSICS | mujoco.mjtState.mjSTATE_USER
 
-    def __init__(self, e: MuJoCoEngine):
-        self.e, self.calls, self.real = e, [], mujoco.mj_step
+    def __init__(self, e: MuJoCoEngine, lib):
+        self.e, self.calls, self.real, self.lib = e, [], mujoco.mj_step, lib
+        self.real_tracked = lib.slom_tracked_steps
+        self.tracked_steps = 0
 
-    def __call__(self, m, d, nstep=1):
+    def _keep(self, m, d, nstep):
         s = np.empty(mujoco.mj_stateSize(m, self.SPEC))
         mujoco.mj_getState(m, d, s, self.SPEC)
         g = self.e.dev.world.g_terrain if m is self.e.model else None
         self.calls.append((m, s, (m.opt.disableflags, m.opt.integrator), None if g is None else m.geom_pos[g].copy(),
                            nstep))
+
+    def __call__(self, m, d, nstep=1):
+        self._keep(m, d, nstep)
         return self.real(m, d, nstep)
+
+    def tracked(self, m_ptr, d_ptr, out):
+        e = self.e
+        self._keep(e.model, e.data, None)
+        code = self.real_tracked(m_ptr, d_ptr, out)
+        self.tracked_steps += int(out[0])
+        return code
+
+    def __enter__(self):
+        mujoco.mj_step = self
+        self.lib.slom_tracked_steps = self.tracked
+        return self
+
+    def __exit__(self, *exc):
+        mujoco.mj_step = self.real
+        self.lib.slom_tracked_steps = self.real_tracked
 
 
 def mujoco_floor(rounds: int, name: str = "mujoco") -> dict:
-    """The stride of the MuJoCo engine `name` against the C floor of the mj_step calls it
+    """The stride of the MuJoCo engine `name` against the C floor of the stepping calls it
     makes, on every model it steps."""
     from slom_mj.engines import make_engine
     e = make_engine(name)
     state, inputs = State(1.39919415, 2.9190179, 0.14547024), Inputs(0.05)
     e.stride(state, inputs)
-    rec = _Recorder(e)
-    mujoco.mj_step = rec
-    # the stride, the stance's loop and phase 3 in Python, so that their mj_step calls are seen
+    lib = native.library()
+    if lib is None:
+        raise RuntimeError("the native library did not build: no C floor to measure")
+    # the stride, the stance's loop and phase 3 in Python, so that their stepping calls are seen
     pinned.C_STANCE = flight.C_PHASE3 = rigid_stride.C_STRIDE = False
     try:
-        e.stride(state, inputs)
+        with _Recorder(e, lib) as rec:
+            e.stride(state, inputs)
     finally:
-        mujoco.mj_step = rec.real
         pinned.C_STANCE = flight.C_PHASE3 = rigid_stride.C_STRIDE = True
     datas = {id(e.model): e.data}
     if e.pinned is not None:
         datas[id(e.pinned.model)] = e.pinned.data
-    steps = {}
+    steps = {"flight": rec.tracked_steps}
     for m, *_, nstep in rec.calls:
-        key = "flight" if m is e.model else "stance"
-        steps[key] = steps.get(key, 0) + nstep
+        if nstep is not None:
+            key = "flight" if m is e.model else "stance"
+            steps[key] = steps.get(key, 0) + nstep
+    out = (ctypes.c_double * 1)()
 
     def replay() -> float:
         total = 0.0
@@ -125,12 +152,16 @@ def mujoco_floor(rounds: int, name: str = "mujoco") -> dict:
                 m.opt.disableflags, m.opt.integrator = flags
                 if pos is not None:
                     m.geom_pos[e.dev.world.g_terrain] = pos
-                t = time.perf_counter()
-                mujoco.mj_step(m, d, nstep)
+                if nstep is None:
+                    ptrs = ctypes.c_void_p(m._address), ctypes.c_void_p(d._address)
+                    t = time.perf_counter()
+                    lib.slom_tracked_steps(*ptrs, out)
+                else:
+                    t = time.perf_counter()
+                    mujoco.mj_step(m, d, nstep)
                 total += time.perf_counter() - t
         return total
 
-    lib = native.library()
     stride_t, python_t, floor_t = [], [], []
     for _ in range(rounds):
         # 20 strides, then 20 replays of their floor: a round's ratio, both run warm and
@@ -144,9 +175,9 @@ def mujoco_floor(rounds: int, name: str = "mujoco") -> dict:
             native._state["lib"] = lib
     s, py, fl = (statistics.median(x) for x in (stride_t, python_t, floor_t))
     ratio = statistics.median(a / b for a, b in zip(stride_t, floor_t))    # each round's own ratio
-    return dict(engine=name, steps=steps, mj_step_calls=len(rec.calls), stride_ms=1e3 * s,
+    return dict(engine=name, steps=steps, stepping_calls=len(rec.calls), stride_ms=1e3 * s,
                 python_loops_ms=1e3 * py, floor_ms=1e3 * fl, ratio_to_floor=ratio,
-                python_loops_ratio_to_floor=py / fl, native_callback=lib is not None, target_ratio=1.1,
+                python_loops_ratio_to_floor=py / fl, native_library=True, target_ratio=1.1,
                 meets_target=ratio <= 1.1)
 
 

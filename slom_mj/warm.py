@@ -4,7 +4,7 @@ first run.
 Two parts of the project are machine code built on first use and cached on disk: the
 reference stride in numba (`reference/compiled/`, about 40 s to compile; cached beside its
 source, or in numba's user-wide cache where the package folder is read-only) and MuJoCo's
-phase-2 callback in C (`mujoco_engine/phase2.c`, about 1 s; cached in the package folder or
+C steps (`mujoco_engine/phase2.c`, about 1 s; cached in the package folder or
 in $XDG_CACHE_HOME/slom_mj).  This runs one stride and one drop on the compiled reference
 engine (every compiled function the tools call) and one stride on each MuJoCo engine; then
 it designs the main job's controllers (the fixed point and linearization of the MuJoCo and
@@ -36,7 +36,7 @@ def warm() -> dict[str, float]:
     for name in ("mujoco", "mujoco-contact"):
         t0 = time.perf_counter()
         make_engine(name).stride(state, inputs)
-        took[f"{name} (phase-2 callback)"] = time.perf_counter() - t0
+        took[f"{name} (C steps)"] = time.perf_counter() - t0
     from .controllers import design_model
     t0 = time.perf_counter()
     for name in ("mujoco", "reference"):    # the main job's (python -m slom_mj.basin)

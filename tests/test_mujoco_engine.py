@@ -113,6 +113,41 @@ def test_the_rigid_impact_is_the_impulse_law_on_mujocos_mass_matrix():
             assert np.max(np.abs(M @ (v_plus - qvel) - J.T @ P)) <= 1e-12 * np.max(np.abs(J.T @ P))
 
 
+def test_a_tracked_step_is_the_leapfrog_step_with_the_forces_at_its_own_time():
+    """`Stepper.tracked_step` of the pinned flight (velocity correction on), from 200 random
+    flight states (random stored velocity, previous acceleration and wheel torque): the
+    acceleration it integrates is, to the bit, MuJoCo's own forward dynamics (mj_forward)
+    evaluated apart at the step's time, (q, v + dt/2 a), with the step's controls; the
+    integration is the semi-implicit Euler step v+ = v + dt a+, q+ = q + dt v+ from the
+    stored velocity, to the bit; and the leg lands on its target (the deadbeat force) within
+    1e-16 m (measured: 9e-19)."""
+    rng = np.random.default_rng(11)
+    e = MuJoCoEngine()
+    st, m, d = e.dev.stepper, e.model, e.data
+    assert st.correct_velocity
+    e.dev.world.free()
+    ref = mujoco.MjData(m)
+    il = e.dev.coords.iq["leg"]
+    for _ in range(200):
+        q = np.array([rng.normal(), rng.uniform(0.5, 1.2), e.params.L_to - rng.uniform(0, 0.2),
+                      rng.uniform(0.3, 2.8)])
+        qpos, qvel = e.to_mujoco(q, rng.normal(size=4) * 2, rng.normal() * 20)
+        a_prev = rng.normal(size=5) * 5
+        d.qpos[:], d.qvel[:], d.qacc[:] = qpos, qvel, a_prev
+        d.ctrl[:] = 0.0
+        d.ctrl[st.a_wheel] = rng.uniform(-4, 4)
+        target = qpos[il] + rng.uniform(-1e-3, 1e-3)
+        st.tracked_step(target)
+        # MuJoCo's forward dynamics, on their own, at the step's time with its controls
+        ref.qpos[:], ref.qvel[:], ref.ctrl[:] = qpos, qvel + 0.5 * st.dt * a_prev, d.ctrl
+        mujoco.mj_forward(m, ref)
+        assert np.array_equal(d.qacc, ref.qacc)
+        v_plus = qvel + st.dt * d.qacc
+        assert np.array_equal(d.qvel, v_plus)
+        assert np.array_equal(d.qpos[:4], qpos[:4] + st.dt * v_plus[:4])
+        assert abs(d.qpos[il] - target) <= 1e-16
+
+
 def test_fixed_point_matches_reference(reference_fixed_point, mujoco_fixed_point):
     _, fp = mujoco_fixed_point()
     np.testing.assert_allclose(fp.x, reference_fixed_point(0.05).x, rtol=1e-7)

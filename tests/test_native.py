@@ -1,8 +1,8 @@
-"""MuJoCo's flight phase 2 in C (the mjcb_control callback of phase2.c), and the touchdown
-prediction and the pinned stance there too, against the same computations in Python:
-bit-identical strides, every failure of phase 2 included; one
-callback shared by threads, each MjData with its own state; installed, with the timers
-off, only while a stride runs."""
+"""MuJoCo's tracked flight steps in C (phase2.c's slom_tracked_steps), and the touchdown
+prediction, the pinned stance and the whole pinned stride there too, against the same
+computations in Python: bit-identical strides, every failure of the flight included; one
+library shared by threads, each stepping its own MjData; no MuJoCo callback installed, and
+the timers off only while a stride runs."""
 from __future__ import annotations
 
 import ctypes
@@ -37,7 +37,7 @@ def _outcome(engine, case):
 @pytest.fixture
 def python_phase2(monkeypatch):
     """Run with phase 2 stepped in Python (as where no C compiler is found)."""
-    assert native.library() is not None, "the callback library did not build"
+    assert native.library() is not None, "the native library did not build"
     def use():
         monkeypatch.setitem(native._state, "lib", None)
     return use
@@ -55,7 +55,7 @@ def test_native_phase2_is_bit_identical_to_python(python_phase2):
     assert sum(o.startswith("('ok'") for o in fast) >= 15
 
 
-def test_threads_share_the_callback_each_with_its_own_state():
+def test_threads_share_the_library_each_with_its_own_data():
     cases = _cases(12, 24, seed=1)
     serial = [_outcome(MuJoCoEngine(), c) for c in cases]
     results: dict = {}
@@ -73,7 +73,7 @@ def test_threads_share_the_callback_each_with_its_own_state():
         assert results[i] == serial[i::3]
 
 
-def test_callback_and_timers_only_while_a_stride_runs():
+def test_no_callback_and_the_timers_off_only_while_a_stride_runs():
     timer = ctypes.c_void_p.in_dll(ctypes.CDLL(native.mujoco_library()), "mjcb_time")
     before = timer.value
     seen = {}
@@ -90,9 +90,9 @@ def test_callback_and_timers_only_while_a_stride_runs():
         e.stride(State(1.39925, 2.91929, 0.14549), Inputs(0.05))
     finally:
         rigid_stride._result = real
-    assert seen == {"callback": True, "timer": None}
+    assert seen == {"callback": False, "timer": None}
     assert mujoco.get_mjcb_control() is None and timer.value == before
-    # a MjData the engine has not armed is left alone by an installed callback
+    # another model stepped while the timers are off steps as it does with them on
     m = mujoco.MjModel.from_xml_string('<mujoco><size nuserdata="20"/><worldbody><body><freejoint/>'
                                        '<geom size=".1"/></body></worldbody></mujoco>')
     d1, d2 = mujoco.MjData(m), mujoco.MjData(m)
@@ -144,7 +144,7 @@ def test_native_touchdown_prediction_is_bit_identical_to_python():
     from slom_mj.mujoco_engine.touchdown import predict_touchdown
     assert touchdown.T_GRID == native.TOUCHDOWN_SIZE - 1       # every number phase2.c reads is named
     lib = native.library()
-    assert lib is not None, "the callback library did not build"
+    assert lib is not None, "the native library did not build"
     e = MuJoCoEngine()
     rng = np.random.default_rng(7)
     seen = {"zero": 0, "finite": 0, "never": 0}

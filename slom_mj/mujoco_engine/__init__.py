@@ -19,9 +19,9 @@
 * `pinned.py`: the stance on the pinned-foot model (models/stance.xml);
 * `landing.py`: the compliant engine's flight phase 3, landing and stance on MuJoCo's contact;
 * `log.py`: the book-keeping of one stride;
-* `native.py` and `phase2.c`: the tracked steps inside MuJoCo's C step (an `mjcb_control`
-  callback), the touchdown prediction, phase 3, the pinned stance's step loop and the
-  whole pinned stride, in C, built on first use.
+* `native.py` and `phase2.c`: the tracked flight steps (mj_step1, the step's leg force and
+  wheel torque, mj_step2), the touchdown prediction, phase 3, the pinned stance's step loop
+  and the whole pinned stride, in C, built on first use.
 """
 from .checks import MuJoCoWarningError
 from .engine import MuJoCoContactEngine, MuJoCoEngine

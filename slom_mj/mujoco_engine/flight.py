@@ -10,28 +10,26 @@ follows its schedule exactly at every step (`Stepper.tracked_step`).
 * the touchdown of the pinned mode falls on a step boundary: the flight is stepped to the
   predicted touchdown of the rigid hopper, and the last step is shortened to end there.
 
-With the native callback (`native.py`) MuJoCo steps the tracked steps in C, CHUNK a call;
-without it, or when recording, the same force is computed here between mj_step1 and
-mj_step2.
+With the native library (`native.py`) the tracked steps run in C (phase2.c's
+slom_tracked_steps), a block of the userdata's capacity a call; without it, or when
+recording, `Stepper.tracked_step` makes the same MuJoCo calls and the same arithmetic here.
 """
 from __future__ import annotations
 
 import ctypes
 import math
 
-import mujoco
 import numpy as np
 
 from ..params import Params
 from ..schedule import FLIGHT_T_MAX, quintic, torque_shape_integral
 from ..stride import StrideResult
-from . import native, touchdown
+from . import touchdown
 from .devices import Devices
 from .log import StrideLog
 from .model import PHASE2_HEADER
 from .touchdown import predict_touchdown
 
-CHUNK = 512                # tracked steps per MuJoCo call on the native path (a multiple of 8)
 NO_FLOOR = -1e300          # no foot check (phase 3 flies down to the landing ground)
 # phase 3 in one C call where the native library is built; False: the Python loop
 # (bit-identical), whose mj_step calls Python sees (benchmarks/floors.py records them)
@@ -68,20 +66,18 @@ def tracked_code(dev: Devices, log: StrideLog, targets, torques, y_floor: float,
     d = dev.data
     n = len(targets)
     if lib is not None and not log.recording:
-        # blocks of whole eights, so the callback's checks fall where the loop's do
+        # blocks of whole eights, so the C loop's checks fall where this loop's do
         capacity = (dev.model.nuserdata - PHASE2_HEADER) // 2 // 8 * 8
         for k in range(0, n, capacity):
-            code = _native(dev, targets[k:k + capacity], torques[k:k + capacity], y_floor)
+            code = _native(dev, lib, targets[k:k + capacity], torques[k:k + capacity], y_floor)
             if code:
                 return code
         return 0
     for k in range(n):
         d.ctrl[dev.stepper.a_wheel] = torques[k]
-        if not log.recording:
-            dev.stepper.tracked_step(targets[k])
-        else:
-            d.ctrl[dev.stepper.a_leg] = dev.stepper.leg_force(targets[k])
-            log.step(label)
+        dev.stepper.tracked_step(targets[k])
+        if log.recording:
+            log.stepped(label)
         if k % 8 == 7 or k == n - 1:
             code = failed(dev, y_floor)
             if code:
@@ -89,44 +85,29 @@ def tracked_code(dev: Devices, log: StrideLog, targets, torques, y_floor: float,
     return 0
 
 
-def _native(dev: Devices, targets, torques, y_floor: float) -> int:
-    """The tracked steps in MuJoCo's C loop: the callback (phase2.c) computes each step's
-    forces and makes the every-eighth-step check; a chunk whose check failed is replayed
-    from its start up to the failing step, where the check here reports it."""
+def _native(dev: Devices, lib, targets, torques, y_floor: float) -> int:
+    """The tracked steps in one C call (phase2.c's slom_tracked_steps: the same steps and
+    checks as the loop above); returns the `failed` code."""
     d, m = dev.data, dev.model
     n, u = len(targets), d.userdata
     H = PHASE2_HEADER
     _header(dev, n, y_floor)
     u[H:H + n] = targets
     u[H + n:H + 2 * n] = torques
-    try:
-        k = 0
-        while k < n:
-            step = min(CHUNK, n - k)
-            dev.stepper.save()
-            mujoco.mj_step(m, d, nstep=step)
-            failed_at = int(u[native.U_FAILED])
-            if failed_at:
-                dev.stepper.restore(0)
-                step = failed_at - k
-                mujoco.mj_step(m, d, nstep=step)
-            dev.stepper.steps_taken += step
-            k += step
-            if failed_at or k == n:
-                code = failed(dev, y_floor)
-                if code:
-                    return code
-        return 0
-    finally:
-        u[0] = 0.0    # disarmed: the callback leaves this MjData alone
+    out = (ctypes.c_double * 1)()
+    code = lib.slom_tracked_steps(ctypes.c_void_p(m._address), ctypes.c_void_p(d._address), out)
+    dev.stepper.steps_taken += int(out[0])
+    if code < 0:
+        raise touchdown.unsupported(dev, "the tracked flight steps")
+    return code
 
 
-def _header(dev: Devices, n: int, y_floor: float, armed: bool = True) -> None:
-    """The callback's userdata header (phase2.c's U_ layout) for n tracked steps."""
+def _header(dev: Devices, n: int, y_floor: float) -> None:
+    """The tracked steps' userdata header (phase2.c's U_ layout) for n steps."""
     st, iq, iv = dev.stepper, dev.coords.iq, dev.coords.iv
     dev.data.userdata[:PHASE2_HEADER] = (
-        native.MAGIC if armed else 0.0, 0, n, st.dt, iq["leg"], iv["leg"], iv["rotor"], st.a_leg,
-        st.a_wheel, y_floor, dev.params.L_to, dev.params.d, 1.0 if st.correct_velocity else 0.0, 0.0)
+        0, n, st.dt, iq["leg"], iv["leg"], iv["rotor"], st.a_leg, st.a_wheel, y_floor, dev.params.L_to,
+        dev.params.d, 1.0 if st.correct_velocity else 0.0)
 
 
 def phase1_steps(t2: float, t0: float, dt: float) -> int:
@@ -169,11 +150,9 @@ def _short_step(dev: Devices, log: StrideLog, target: float, h: float) -> None:
     d.qvel[:] = d.qvel + 0.5 * (dt - h) * a
     m.opt.timestep, dev.stepper.dt = h, h
     try:
+        dev.stepper.tracked_step(target)
         if log.recording:
-            d.ctrl[dev.stepper.a_leg] = dev.stepper.leg_force(target)
-            log.step("flight3")
-        else:
-            dev.stepper.tracked_step(target)
+            log.stepped("flight3")
     finally:
         m.opt.timestep, dev.stepper.dt = dt, dt
     d.qvel[:] = d.qvel + 0.5 * (h - dt) * dev.stepper.held_accel()     # back to the dt half step
@@ -222,7 +201,7 @@ def phase3(dev: Devices, log: StrideLog, s_target: float, H: float, t3: float, l
 def _phase3_native(dev: Devices, s_target: float, H: float, t3: float, lib):
     """`phase3` in one call of phase2.c's slom_phase3."""
     d, m = dev.data, dev.model
-    _header(dev, 0, NO_FLOOR, armed=False)
+    _header(dev, 0, NO_FLOOR)
     out = (ctypes.c_double * (1 + m.nv))()
     code = lib.slom_phase3(ctypes.c_void_p(m._address), ctypes.c_void_p(d._address),
                            touchdown.native_args(dev, H), ctypes.c_double(s_target), ctypes.c_double(t3), out)

@@ -31,10 +31,15 @@ class StrideLog:
         dev.stepper.steps_taken = 0
 
     def step(self, label: str) -> None:
+        mujoco.mj_step(self.dev.model, self.dev.data)
+        self.dev.stepper.steps_taken += 1
+        self.stepped(label)
+
+    def stepped(self, label: str) -> None:
+        """The book-keeping of a step just made (counted by whoever made it): the constraint
+        rows seen, and the sample where a trajectory is recorded."""
         dev = self.dev
         d = dev.data
-        mujoco.mj_step(dev.model, d)
-        dev.stepper.steps_taken += 1
         if d.nefc > self.constraint_rows.get(label, 0):
             self.constraint_rows[label] = int(d.nefc)
         if self.recording:

@@ -173,7 +173,7 @@ def build_spec(params: Params, path: Path | str | None = None, timestep: float =
     # Params.mu is the foot's friction (the foot's priority makes its own values the contact's)
     spec.geom("foot").friction[0] = foot_friction(params)
     spec.option.gravity = [0.0, 0.0, -p.g]
-    # userdata: the phase-2 callback's state and its per-step leg targets and torques
+    # userdata: the tracked steps' header and their per-step leg targets and torques
     # (phase2.c); phase 2 lasts at most T_a
     spec.nuserdata = PHASE2_HEADER + 2 * (math.ceil(p.T_a / timestep) + 4)
     torso, rotor, leg = spec.body("torso"), spec.body("rotor"), spec.body("leg")
@@ -216,7 +216,7 @@ def _visual_geometry(spec: mujoco.MjSpec, p: Params) -> None:
                 setattr(g, attr, value)
 
 
-PHASE2_HEADER = 14   # the userdata header of phase2.c (U_HEADER)
+PHASE2_HEADER = 12   # the tracked steps' userdata header in phase2.c (U_HEADER)
 
 
 def _inertia_from_geoms(spec: mujoco.MjSpec) -> bool:

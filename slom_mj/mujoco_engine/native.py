@@ -1,16 +1,14 @@
-"""Flight phase 2, the touchdown prediction, the pinned stance and the whole pinned stride at
-MuJoCo's C speed: `phase2.c` (phase 2's control callback, `touchdown.predict_touchdown`,
+"""The tracked flight steps, the touchdown prediction, the pinned stance and the whole pinned
+stride at MuJoCo's C speed: `phase2.c` (`Stepper.tracked_step`'s steps, `touchdown.predict_touchdown`,
 `flight.phase3`, the stance's step loop `pinned.stance_loop`, and `rigid_stride`'s stride
 and drop landing), built once with the system's C compiler against the MuJoCo library the
-`mujoco` package ships, loaded with ctypes.
+`mujoco` package ships, loaded with ctypes.  Each call works on the (model, data) pair it
+is given, so threads with their own MjData share the library.
 
-`stepping()` installs the callback and switches MuJoCo's built-in timers off (nothing
-here reads `MjData.timer`) for as long as any engine in the process is inside a stride,
-and restores both after.  The callback acts only on a MjData whose userdata the engine
-has armed for phase 2, so the engines' other steps, and other threads' MjData, are
-untouched by it.  Where no compiler is found or the build fails, `library()` is
-None and the engine runs the same computation in Python (bit-identical, slower), saying
-so once in the log.  The library is cached per source and MuJoCo version: in the package
+`stepping()` switches MuJoCo's built-in timers off (nothing here reads `MjData.timer`) for
+as long as any engine in the process is inside a stride, and restores them after.  Where
+no compiler is found or the build fails, `library()` is None and the engine runs the same
+computation in Python (bit-identical, slower), saying so once in the log.  The library is cached per source and MuJoCo version: in the package
 folder if it is writable, else in $XDG_CACHE_HOME/slom_mj (~/.cache/slom_mj).
 """
 from __future__ import annotations
@@ -30,11 +28,9 @@ import mujoco
 
 from .model import PHASE2_HEADER
 
-MAGIC = 5107.0
 STANCE_OUT_SIZE = 24           # the numbers phase2.c's slom_pinned_stance returns (its S_N)
 TOUCHDOWN_SIZE = 13            # the numbers phase2.c's slom_predict_touchdown reads (its T_N)
 STRIDE_SIZES = (24, 59, 35)    # phase2.c's slom_stride_sizes: its P_N, R_N and R_S (rigid_stride's layouts)
-U_FAILED = PHASE2_HEADER - 1   # where phase2.c records the first failing step count
 SOURCE = Path(__file__).with_name("phase2.c")
 _log = logging.getLogger(__name__)
 _lock = threading.RLock()
@@ -77,8 +73,8 @@ def _build(target: Path) -> None:
 
 
 def library():
-    """The loaded callback library (building it on first use), or None where it cannot be
-    built: then the engine's Python loop runs instead."""
+    """The loaded library (building it on first use), or None where it cannot be built:
+    then the engine's Python loop runs instead."""
     with _lock:
         if _state["loaded"]:
             return _state["lib"]
@@ -92,9 +88,12 @@ def library():
                 if not path.exists():
                     _build(path)
                 lib = ctypes.CDLL(str(path))
-                lib.slom_phase2_header.restype = ctypes.c_int
-                if lib.slom_phase2_header() != PHASE2_HEADER:
+                lib.slom_tracked_header.restype = ctypes.c_int
+                if lib.slom_tracked_header() != PHASE2_HEADER:
                     raise RuntimeError(f"{path} has another userdata layout")
+                lib.slom_tracked_steps.restype = ctypes.c_int
+                lib.slom_tracked_steps.argtypes = [ctypes.c_void_p, ctypes.c_void_p,
+                                                   ctypes.POINTER(ctypes.c_double)]
                 lib.slom_stance_out_size.restype = ctypes.c_int
                 if lib.slom_stance_out_size() != STANCE_OUT_SIZE:
                     raise RuntimeError(f"{path} has another stance output layout")
@@ -121,8 +120,8 @@ def library():
                 return lib
             except (OSError, RuntimeError) as exc:
                 errors.append(f"{folder}: {exc}")
-        _log.warning("the MuJoCo phase-2 callback could not be built (%s): phase 2 steps in "
-                     "Python, bit-identical but slower", "; ".join(errors))
+        _log.warning("the MuJoCo engine's C steps could not be built (%s): the flight and "
+                     "the stance step in Python, bit-identical but slower", "; ".join(errors))
         return None
 
 
@@ -134,15 +133,17 @@ def _time_callback() -> ctypes.c_void_p:
 
 
 class stepping:
-    """While inside (`with stepping() as lib:`): the phase-2 callback is installed (where it
-    could be built) and MuJoCo's timers are off.  Nested and concurrent users share one
-    installation (counted under a lock).  Yields the library, or None."""
+    """While inside (`with stepping() as lib:`): MuJoCo's timers are off.  Nested and
+    concurrent users share one switch (counted under a lock).  Yields the library (built
+    on first use), or None."""
 
     def __enter__(self):
         lib = _state["lib"] if _state["loaded"] else library()
         with _lock:
             if _state["users"] == 0:
-                self._install(lib)
+                timer = _time_callback()
+                _state["saved_time"] = timer.value
+                timer.value = None
             _state["users"] += 1
         self.lib = lib
         return lib
@@ -151,14 +152,4 @@ class stepping:
         with _lock:
             _state["users"] -= 1
             if _state["users"] == 0:
-                if self.lib is not None:
-                    mujoco.set_mjcb_control(None)
                 _time_callback().value = _state["saved_time"]
-
-    @staticmethod
-    def _install(lib) -> None:
-        if lib is not None:
-            mujoco.set_mjcb_control(lib.slom_phase2_control)
-        timer = _time_callback()
-        _state["saved_time"] = timer.value
-        timer.value = None

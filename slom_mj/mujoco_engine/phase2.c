@@ -1,35 +1,34 @@
-/* Flight phase 2 of the MuJoCo engine inside MuJoCo's own step: a control callback
- * (mjcb_control) that applies the deadbeat leg force and the wheel torque of each step.
+/* The MuJoCo engine's flight at C speed: its tracked steps (the deadbeat leg force and the
+ * wheel torque of each step, flight.py's Stepper.tracked_step), the touchdown prediction,
+ * flight phase 3, the pinned stance's step loop and the whole pinned stride, each in the
+ * same floating-point operations and order as its Python path, so the two give
+ * bit-identical strides.
  *
- * It computes exactly what the engine's Python loop computes between mj_step1 and
- * mj_step2 (Stepper.tracked_step), in the same floating-point operations and order, so
- * the two give bit-identical strides.  Its state lives in the MjData's userdata, so each
- * MjData carries its own and one callback serves every thread; a MjData whose userdata
- * does not start with SLOM_MAGIC is left alone.
+ * A tracked step is mj_step1 and mj_step2 with the control computed between them: the
+ * wheel torque, and the leg force that puts the leg coordinate on its target after the
+ * step (through the inverse inertia from mj_solveM).  With the velocity correction on
+ * (the pinned mode), mj_step1's velocity stage is evaluated at the velocity of the step's
+ * own time, v + dt/2 a (MuJoCo's stored velocity is half a step behind; a: the previous
+ * step's acceleration), and the stored velocity put back before mj_step2 integrates: the
+ * stride is then second order in the timestep.
  *
- * It also makes the engine's check of every eighth step (the foot below the take-off
- * ground, the leg outside (0, pi)) on the state it sees, and records the first step count
- * that fails it, so the engine can step many steps a call and still stop where its loop
- * would have (it replays up to that count from its saved state).
- *
- * userdata layout: [magic, k (next step), n (steps), dt, leg qpos index, leg dof, rotor
- * dof, leg actuator, wheel actuator, floor, L_to, d, correct velocity terms (0/1), failed
- * at], then the n leg targets,
- * then the n wheel torques.  qpos is (x, z, pitch, rotor, l - L_to) (coordinates.Coordinates).
- * Below the callback: the pinned stance's step loop, the touchdown prediction, flight
- * phase 3 and the whole pinned stride, each in the operations of its Python path.
+ * The steps to make live in the MjData's userdata: [k (next step), n (steps), dt, leg qpos
+ * index, leg dof, rotor dof, leg actuator, wheel actuator, floor, L_to, d, correct velocity
+ * terms (0/1)], then the n leg targets, then the n wheel torques.  qpos is (x, z, pitch,
+ * rotor, l - L_to) (coordinates.Coordinates).  The steps are checked as the engine's loop
+ * checks them: after every eighth step and the last, the foot below the floor or the
+ * pitch outside (0, pi).
  * Build: cc -O2 -ffp-contract=off -shared -fPIC (see native.py). */
 #include <float.h>
 #include <math.h>
 #include <mujoco/mujoco.h>
 
-#define SLOM_MAGIC 5107.0
 #define SLOM_MAXNV 64
 
-enum { U_MAGIC, U_K, U_N, U_DT, U_IQ_LEG, U_IV_LEG, U_IV_ROTOR, U_A_LEG, U_A_WHEEL, U_FLOOR, U_L_TO,
-       U_D, U_CORRECT, U_FAILED, U_HEADER };
+enum { U_K, U_N, U_DT, U_IQ_LEG, U_IV_LEG, U_IV_ROTOR, U_A_LEG, U_A_WHEEL, U_FLOOR, U_L_TO, U_D,
+       U_CORRECT, U_HEADER };
 
-int slom_phase2_header(void) { return U_HEADER; }
+int slom_tracked_header(void) { return U_HEADER; }
 
 /* coordinates.Coordinates.foot: the foot tip's (x, z) at q, for the leg's L_to and offset d */
 static void foot(const double* q, double L_to, double dd, double* xz) {
@@ -48,7 +47,7 @@ static int flight_code(const double* q, double L_to, double dd, double y_floor) 
   return 0;
 }
 
-/* flight_code with the callback's numbers (its header's L_to, d and floor): whether it fails */
+/* flight_code with the userdata header's L_to, d and floor: whether it fails */
 static int flight_failed(const mjData* d, const mjtNum* u) {
   return flight_code(d->qpos, u[U_L_TO], u[U_D], u[U_FLOOR]) != 0;
 }
@@ -61,39 +60,37 @@ static int broken(const mjModel* m, const mjData* d, int warnings) {
   return 0;
 }
 
-void slom_phase2_control(const mjModel* m, mjData* d) {
-  if (m->nuserdata < U_HEADER) return;
+/* One tracked step: step k of the userdata's n (k < n) */
+static void tracked_step(const mjModel* m, mjData* d) {
   mjtNum* u = d->userdata;
-  if (u[U_MAGIC] != SLOM_MAGIC) return;
   int k = (int)u[U_K], n = (int)u[U_N], nv = m->nv;
-  /* the state after k steps: the engine's checks */
-  if (k > 0 && k % 8 == 0 && u[U_FAILED] == 0.0 && flight_failed(d, u)) u[U_FAILED] = k;
-  if (k >= n || nv > SLOM_MAXNV || m->nuserdata < U_HEADER + 2 * n) return;
   int iq = (int)u[U_IQ_LEG], iv = (int)u[U_IV_LEG], ir = (int)u[U_IV_ROTOR];
-  int al = (int)u[U_A_LEG], aw = (int)u[U_A_WHEEL];
+  int al = (int)u[U_A_LEG], aw = (int)u[U_A_WHEEL], correct = u[U_CORRECT] != 0.0;
   mjtNum dt = u[U_DT];
   const mjtNum* targets = u + U_HEADER;
   const mjtNum* torques = targets + n;
-  mjtNum rhs[2 * SLOM_MAXNV], sol[2 * SLOM_MAXNV];
+  mjtNum rhs[2 * SLOM_MAXNV], sol[2 * SLOM_MAXNV], vs[SLOM_MAXNV];
 
-  d->ctrl[aw] = torques[k];
-  if (u[U_CORRECT] != 0.0) {
-    /* MuJoCo's step evaluates the velocity-dependent forces at the stored velocity, half a
-     * step behind the step's time, which leaves a stride first order in the timestep: apply
-     * their difference from the forces at the velocity of the step's own time, v + dt/2 a
-     * (a: the previous step's acceleration), as an applied force (Stepper.correct_velocity) */
-    mjtNum vs[SLOM_MAXNV], bt[SLOM_MAXNV];
+  /* mj_step1, its velocity stage at the step's own time with the correction */
+  mj_checkPos(m, d);
+  mj_checkVel(m, d);
+  mj_fwdPosition(m, d);
+  mj_sensorPos(m, d);
+  mj_energyPos(m, d);
+  if (correct) {
     for (int i = 0; i < nv; i++) {
       vs[i] = d->qvel[i];
       d->qvel[i] = vs[i] + 0.5 * dt * d->qacc[i];
+      d->qfrc_applied[i] = 0.0;
     }
-    mj_comVel(m, d);
-    mj_rne(m, d, 0, bt);
-    for (int i = 0; i < nv; i++) d->qvel[i] = vs[i];
-    mj_comVel(m, d);
-    for (int i = 0; i < nv; i++) d->qfrc_applied[i] = d->qfrc_bias[i] - bt[i];
   }
-  /* the smooth forces (no constraint is active in phase 2), and the leg's unit vector */
+  mj_fwdVelocity(m, d);
+  mj_sensorVel(m, d);
+  mj_energyVel(m, d);
+  if (correct) for (int i = 0; i < nv; i++) d->qvel[i] = vs[i];
+  /* the wheel torque; the smooth forces (no constraint is active in the tracked flight)
+   * and the leg's unit vector through M^-1; the leg force */
+  d->ctrl[aw] = torques[k];
   for (int i = 0; i < nv; i++) {
     rhs[i] = d->qfrc_passive[i] - d->qfrc_bias[i] + d->qfrc_applied[i];
     rhs[nv + i] = 0.0;
@@ -104,6 +101,33 @@ void slom_phase2_control(const mjModel* m, mjData* d) {
   mjtNum a0 = sol[iv], x = sol[nv + iv];
   d->ctrl[al] = (((targets[k] - d->qpos[iq]) / dt - d->qvel[iv]) / dt - a0) / x;
   u[U_K] = k + 1;
+  mj_step2(m, d);
+}
+
+/* The userdata's n tracked steps from its step k, checked after every eighth step and the
+ * last (counted from 0, as flight.tracked_code counts them).  Returns 0, or flight_code's
+ * code for the floor in the userdata; *steps counts the steps made. */
+static int tracked_run(const mjModel* m, mjData* d, long* steps) {
+  mjtNum* u = d->userdata;
+  int n = (int)u[U_N];
+  if (m->nv > SLOM_MAXNV || m->nuserdata < U_HEADER + 2 * n) return -1;
+  for (int k = (int)u[U_K]; k < n; k++) {
+    tracked_step(m, d);
+    (*steps)++;
+    if (k % 8 == 7 || k == n - 1) {
+      int code = flight_code(d->qpos, u[U_L_TO], u[U_D], u[U_FLOOR]);
+      if (code) return code;
+    }
+  }
+  return 0;
+}
+
+/* tracked_run for the engine's Python loop (flight._native): out[0], the steps made */
+int slom_tracked_steps(const mjModel* m, mjData* d, double* out) {
+  long steps = 0;
+  int code = tracked_run(m, d, &steps);
+  out[0] = (double)steps;
+  return code;
 }
 
 /* Brent's root finder of f(k, .) on [a, b] (f(a), f(b) of opposite signs), to xtol + rtol |x|:
@@ -328,13 +352,11 @@ double slom_predict_touchdown(const mjModel* m, mjData* d, const double* c) {
   return INFINITY;
 }
 
-/* the callback armed for n tracked steps of length dt holding the leg at s_target */
+/* the userdata armed for n tracked steps of length dt holding the leg at s_target */
 static void arm(mjtNum* u, int n, double dt, double s_target) {
-  u[U_MAGIC] = SLOM_MAGIC;
   u[U_K] = 0.0;
   u[U_N] = n;
   u[U_DT] = dt;
-  u[U_FAILED] = 0.0;
   for (int i = 0; i < n; i++) {
     u[U_HEADER + i] = s_target;
     u[U_HEADER + n + i] = 0.0;
@@ -343,13 +365,11 @@ static void arm(mjtNum* u, int n, double dt, double s_target) {
 
 /* Flight phase 3 of the pinned mode (flight.phase3) in C, in the same operations and order
  * as its Python path, so the two give the same bits: the leg held at s_target by the tracked
- * steps of the callback above, stepped to a few steps before the predicted touchdown (in
- * blocks of the userdata's capacity, with the callback's check of every eighth step and the
- * check of each block's end, as flight.tracked_code makes them), then single steps until the
+ * steps above, stepped to a few steps before the predicted touchdown (in blocks of the
+ * userdata's capacity, checked as flight.tracked_code checks them), then single steps until the
  * touchdown is at most one step away, then up to three short steps onto it (flight._short_step:
  * the stored velocity moved to the short step's half, the timestep h, and back).  The
- * userdata header must be filled as flight._native fills it (its magic is set and cleared
- * here).  `c`: the touchdown's T_ numbers; t3: the time phase 3 began.  Returns 0 at the
+ * userdata header must be filled as flight._native fills it.  `c`: the touchdown's T_ numbers; t3: the time phase 3 began.  Returns 0 at the
  * touchdown (`out`: the steps taken, then the true velocity there, v + dt/2 a), 1 for no
  * landing (none predicted, or FLIGHT_T_MAX flown), 2 when the hopper tumbled (its pitch left
  * (0, pi)), -1 for a model of other sizes. */
@@ -369,14 +389,7 @@ int slom_phase3(mjModel* m, mjData* d, const double* c, double s_target, double 
   for (long k0 = 0; k0 < n; k0 += cap) {
     int blk = (int)(n - k0 < cap ? n - k0 : cap);
     arm(u, blk, dt, s_target);
-    for (int k = 0; k < blk; k++) {
-      /* the callback's check of every eighth step, before the step it would make it in */
-      if (k > 0 && k % 8 == 0 && flight_failed(d, u)) { code = 2; goto end; }
-      mj_step(m, d);
-      steps++;
-    }
-    u[U_MAGIC] = 0.0;
-    if (flight_failed(d, u)) { code = 2; goto end; }
+    if (tracked_run(m, d, &steps)) { code = 2; goto end; }
   }
   for (;;) {
     if (d->time - t3 > c[T_T_MAX]) { code = 1; goto end; }
@@ -384,10 +397,7 @@ int slom_phase3(mjModel* m, mjData* d, const double* c, double s_target, double 
     if (!isfinite(t_pred)) { code = 1; goto end; }
     if (t_pred <= dt * (1 + 1e-9)) break;
     arm(u, 1, dt, s_target);
-    mj_step(m, d);
-    u[U_MAGIC] = 0.0;
-    steps++;
-    if (flight_failed(d, u)) { code = 2; goto end; }
+    if (tracked_run(m, d, &steps)) { code = 2; goto end; }
   }
   for (int i = 0; i < 3; i++) {
     if (t_pred > 1e-12 * dt) {
@@ -396,8 +406,7 @@ int slom_phase3(mjModel* m, mjData* d, const double* c, double s_target, double 
       for (int j = 0; j < nv; j++) d->qvel[j] = d->qvel[j] + 0.5 * (dt - h) * d->qacc[j];
       m->opt.timestep = h;
       arm(u, 1, h, s_target);
-      mj_step(m, d);
-      u[U_MAGIC] = 0.0;
+      tracked_step(m, d);
       m->opt.timestep = dt;
       steps++;
       held_accel(m, d, c);
@@ -410,7 +419,6 @@ int slom_phase3(mjModel* m, mjData* d, const double* c, double s_target, double 
   held_accel(m, d, c);
   for (int j = 0; j < nv; j++) out[1 + j] = d->qvel[j] + 0.5 * dt * d->qacc[j];
 end:
-  u[U_MAGIC] = 0.0;
   out[0] = (double)steps;
   return code;
 }
@@ -505,9 +513,8 @@ static void rigid(const mjModel* m, mjData* d, const double* qpos, const double*
   }
 }
 
-/* flight._header: the callback's userdata header, disarmed */
+/* flight._header: the tracked steps' userdata header, for no steps yet */
 static void header(mjtNum* u, const double* tc, const double* pc, double y_floor) {
-  u[U_MAGIC] = 0.0;
   u[U_K] = 0.0;
   u[U_N] = 0.0;
   u[U_DT] = tc[T_DT];
@@ -520,7 +527,6 @@ static void header(mjtNum* u, const double* tc, const double* pc, double y_floor
   u[U_L_TO] = tc[T_L_TO];
   u[U_D] = tc[T_D];
   u[U_CORRECT] = 1.0;
-  u[U_FAILED] = 0.0;
 }
 
 /* schedule.torque_shape_integral of one number (its clip included) */
@@ -562,10 +568,8 @@ static int tracked(mjModel* m, mjData* d, const double* tc, const double* pc, lo
   header(u, tc, pc, y_floor);
   for (long k0 = 0; k0 < n; k0 += cap) {
     int blk = (int)(n - k0 < cap ? n - k0 : cap);
-    u[U_MAGIC] = SLOM_MAGIC;
     u[U_K] = 0.0;
     u[U_N] = blk;
-    u[U_FAILED] = 0.0;
     for (int j = 0; j < blk; j++) {
       double target = 0.0, torque = 0.0;
       if (phase2) {
@@ -581,16 +585,9 @@ static int tracked(mjModel* m, mjData* d, const double* tc, const double* pc, lo
       u[U_HEADER + j] = target;
       u[U_HEADER + blk + j] = torque;
     }
-    for (int j = 0; j < blk; j++) {
-      mj_step(m, d);
-      (*steps)++;
-      long k = k0 + j;
-      if (k % 8 == 7 || k == n - 1) {
-        int code = flight_code(d->qpos, tc[T_L_TO], tc[T_D], y_floor);
-        if (code) { u[U_MAGIC] = 0.0; return code; }
-      }
-    }
-    u[U_MAGIC] = 0.0;
+    /* blocks of whole eights: each block's checks fall where the whole run's do */
+    int code = tracked_run(m, d, steps);
+    if (code) return code;
   }
   return 0;
 }

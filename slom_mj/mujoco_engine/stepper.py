@@ -32,7 +32,6 @@ class Stepper:
         self.a_wheel = m.actuator("wheel_motor").id
         self._e_leg = np.zeros((1, m.nv))
         self._e_leg[0, self.iv["leg"]] = 1.0
-        self._bias = np.zeros(m.nv)
         self.correct_velocity = False    # second-order tracked steps (the pinned mode)
         self._x2 = np.zeros((1, m.nv))
         self._x = self._x2[0]
@@ -42,44 +41,40 @@ class Stepper:
         self._state_buf = np.zeros(mujoco.mj_stateSize(m, self._state_spec))
 
     def leg_force(self, s_target: float) -> float:
-        """Leg actuator force that puts the leg coordinate on s_target after the next step."""
+        """Leg actuator force that puts the leg coordinate on s_target after the next
+        mj_step (the steps without the velocity correction: the contact engine's take-off)."""
         m, d = self.model, self.data
         d.ctrl[self.a_leg] = 0.0
-        if self.correct_velocity:     # the tracked step's correction: its velocity stage first
-            d.qfrc_applied[:] = 0.0
-            mujoco.mj_fwdPosition(m, d)
-            mujoco.mj_fwdVelocity(m, d)
-            self.velocity_terms()
         mujoco.mj_forward(m, d)
         mujoco.mj_solveM(m, d, self._x2, self._e_leg)
         i = self.iv["leg"]
         dt = self.dt
         return (((s_target - d.qpos[self.iq["leg"]]) / dt - d.qvel[i]) / dt - d.qacc[i]) / self._x[i]
 
-    def velocity_terms(self) -> None:
-        """With `correct_velocity`: set qfrc_applied to the difference between the
-        velocity-dependent forces at the stored velocity (half a step behind) and at the
-        velocity of the step's own time, v + dt/2 a (a: the previous step's acceleration),
-        so that a tracked step is second order (phase2.c does the same, in the same
-        arithmetic).  Needs the velocity stage (mj_step1 or mj_forward) done."""
-        m, d = self.model, self.data
-        if not self.correct_velocity:
-            return
-        v_s = d.qvel.copy()
-        d.qvel[:] = v_s + 0.5 * self.dt * d.qacc
-        mujoco.mj_comVel(m, d)
-        mujoco.mj_rne(m, d, 0, self._bias)
-        d.qvel[:] = v_s
-        mujoco.mj_comVel(m, d)
-        d.qfrc_applied[:] = d.qfrc_bias - self._bias
-
     def tracked_step(self, s_target: float) -> None:
-        """One step with the deadbeat leg force, computed between mj_step1 and mj_step2 so
-        that the dynamics are evaluated once (the same force as `leg_force`; flight phase 2
-        has no active constraint, so the acceleration is M^-1 times the smooth forces)."""
+        """One step with the deadbeat leg force: mj_step1, the force computed from its
+        forces (the tracked flight has no active constraint, so the acceleration is M^-1
+        times the smooth forces), then mj_step2, so that the dynamics are evaluated once.
+        With `correct_velocity`, mj_step1's velocity stage is evaluated at the velocity of
+        the step's own time, v + dt/2 a (the stored velocity is half a step behind; a: the
+        previous step's acceleration), with no applied force, and the stored velocity is put
+        back before mj_step2 integrates: the step is then second order.  phase2.c's
+        tracked_step makes the same calls in the same arithmetic."""
         m, d = self.model, self.data
-        mujoco.mj_step1(m, d)
-        self.velocity_terms()
+        mujoco.mj_checkPos(m, d)
+        mujoco.mj_checkVel(m, d)
+        mujoco.mj_fwdPosition(m, d)
+        mujoco.mj_sensorPos(m, d)
+        mujoco.mj_energyPos(m, d)
+        if self.correct_velocity:
+            v_s = d.qvel.copy()
+            d.qvel[:] = v_s + 0.5 * self.dt * d.qacc
+            d.qfrc_applied[:] = 0.0
+        mujoco.mj_fwdVelocity(m, d)
+        mujoco.mj_sensorVel(m, d)
+        mujoco.mj_energyVel(m, d)
+        if self.correct_velocity:
+            d.qvel[:] = v_s
         f = d.qfrc_passive - d.qfrc_bias + d.qfrc_applied
         f[self.iv["rotor"]] += m.actuator_gear[self.a_wheel][0] * d.ctrl[self.a_wheel]
         self._rhs2[0] = f
