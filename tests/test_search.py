@@ -74,3 +74,49 @@ def test_the_basin_tool_and_the_report_give_one_reason():
         report = basin_known(row, thesis_value, "converge", 0.005)
         assert tool.startswith("geometric up-step limit") is at_limit, tool
         assert (report == "up_step_limit") is at_limit, report
+
+
+def _scan_row(ok, sign: int, coarse: float, fine: float):
+    """The row by the search's definition, from every height's outcome: the coarse heights
+    outward until STOP_AFTER fail in a row, every fine height above the largest coarse
+    success; the largest success of all, and the coarse failures below it."""
+    coarse_ok, coarse_fail, k, in_row = [], [], 0, 0
+    while in_row < STOP_AFTER:
+        k += 1
+        H = round(sign * coarse * k, 9)
+        (coarse_ok if ok(H) else coarse_fail).append(H)
+        in_row = 0 if ok(H) else in_row + 1
+    base = max(coarse_ok, key=abs) if coarse_ok else 0.0
+    fine_ok = [H for H in (round(base + sign * fine * j, 9) for j in range(1, 5)) if ok(H)]
+    best = max(coarse_ok + fine_ok, key=abs) if coarse_ok + fine_ok else 0.0
+    return best, sorted((H for H in coarse_fail if abs(H) < abs(best)), key=abs)
+
+
+def test_the_fine_heights_run_from_the_outermost_until_one_succeeds():
+    """The row (height, gaps, the best run's hops) is the one every fine height would give,
+    with fewer runs: over 200 random survivable sets, with holes (seeded), each row equals
+    the definition's, and the fine heights run are the outermost ones down to the first
+    success, and at most one more (one cell searched alone has two runs in flight)."""
+    import random
+    rng = random.Random(5)
+    res = SETTINGS.resolution
+    saved = 0
+    for trial in range(200):
+        sign = rng.choice((1, -1))
+        edge = rng.uniform(0.0, 0.08)
+        holes = {round(sign * res * rng.randrange(1, 45), 9) for _ in range(rng.randrange(0, 6))}
+        ok = lambda H: abs(H) < edge and H not in holes      # noqa: E731
+        hops = lambda H: 5 + int(round(abs(H) / res))        # noqa: E731
+        ex = Synthetic(lambda s: ("converged", hops(s.H), 0.5) if ok(s.H) else ("fell", 1, 0.5))
+        dist = "UAN" if sign > 0 else "DAN"
+        [row] = search([("lqr", dist, "reference")], SETTINGS, ex)
+        best, gaps = _scan_row(ok, sign, 5 * res, res)
+        assert (row["height"], row["gaps"]) == (best, gaps), (trial, edge, sorted(holes))
+        assert row["hops"] == (hops(best) if best else None)
+        fine_run = sorted((H for H in ex.asked if round(abs(H) / res) % 5), key=abs, reverse=True)
+        base = max((H for H in ex.asked if not round(abs(H) / res) % 5 and ok(H)), key=abs, default=0.0)
+        fine = [round(base + sign * res * j, 9) for j in range(4, 0, -1)]
+        needed = next((i + 1 for i, H in enumerate(fine) if ok(H)), 4)
+        assert fine_run == fine[:len(fine_run)] and needed <= len(fine_run) <= needed + 1, (trial, fine_run)
+        saved += 4 - len(fine_run)
+    assert saved >= 150        # fine heights the outward order did not run (measured: 168 of 800)

@@ -2,9 +2,10 @@
 which the controlled hopper, started at the fixed point, survives and converges.
 
 Heights are scanned at a coarse spacing (5 x the resolution) outward until three coarse
-heights in a row fail; then the fine heights above the largest coarse success; the coarse
-heights below it that failed are reported as gaps (the survivable set is not assumed to be
-an interval).
+heights in a row fail; then the fine heights above the largest coarse success, from the
+outermost inward, until one succeeds (those below it cannot change the row); the coarse
+heights below the largest success that failed are reported as gaps (the survivable set is
+not assumed to be an interval).
 
 Runs are spent only where the answer is:
 
@@ -36,8 +37,9 @@ H_LIMIT = {1: 0.40, -1: 1.00}    # no search beyond these |H| (m); rows that rea
 
 class _Cell:
     """The search of one cell: coarse heights k * coarse outward until STOP_AFTER in a row
-    fail, then the fine heights above the largest coarse success.  Up to `ahead` coarse
-    heights are in flight at once (speculatively)."""
+    fail, then the fine heights above the largest coarse success, outermost first, until
+    one succeeds.  Up to `ahead` coarse or fine heights are in flight at once
+    (speculatively)."""
 
     def __init__(self, key, sign: int, coarse: float, resolution: float, ahead: int,
                  criterion: str = "converge"):
@@ -78,12 +80,24 @@ class _Cell:
                     break
                 out.append(H)
                 self.next_k += 1
-        elif self.fine is None:
-            base = max(self.coarse_ok, key=abs) if self.coarse_ok else 0.0
-            fine = (round(base + self.sign * self.resolution * k, 9) for k in range(1, COARSE_FACTOR))
-            self.fine = [H for H in fine if not self._beyond_limit(H)]
-            out += self.fine
+        else:
+            if self.fine is None:
+                base = max(self.coarse_ok, key=abs) if self.coarse_ok else 0.0
+                fine = (round(base + self.sign * self.resolution * k, 9) for k in range(COARSE_FACTOR - 1, 0, -1))
+                self.fine = [H for H in fine if not self._beyond_limit(H)]     # outermost first
+            if self._fine_best() is None:
+                out += [H for H in self.fine if H not in self.outcomes][:self.ahead]
         return out
+
+    def _fine_best(self):
+        """The outermost fine success once every fine height outside it has failed; False
+        when all failed; None while that is not known yet."""
+        for H in self.fine or ():
+            if H not in self.outcomes:
+                return None
+            if self.outcomes[H]:
+                return H
+        return False
 
     def record(self, H: float, rec: dict) -> None:
         self.outcomes[H] = verdict(rec, self.criterion)
@@ -114,10 +128,10 @@ class _Cell:
 
     @property
     def done(self) -> bool:
-        return self.stopped and self.fine is not None and all(H in self.outcomes for H in self.fine)
+        return self.stopped and self.fine is not None and self._fine_best() is not None
 
     def row(self) -> tuple[float, list[float]]:
-        ok = self.coarse_ok + [H for H in self.fine or () if self.outcomes[H]]
+        ok = self.coarse_ok + [H for H in self.fine or () if self.outcomes.get(H)]
         best = max(ok, key=abs) if ok else 0.0
         gaps = sorted((H for H in self.coarse_fail if abs(H) < abs(best)), key=abs)
         return best, gaps
