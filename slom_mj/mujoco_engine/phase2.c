@@ -72,11 +72,12 @@ static void tracked_step(const mjModel* m, mjData* d) {
   mjtNum rhs[2 * SLOM_MAXNV], sol[2 * SLOM_MAXNV], vs[SLOM_MAXNV];
 
   /* mj_step1, its velocity stage at the step's own time with the correction */
+  int energy = mjENABLED(mjENBL_ENERGY);
   mj_checkPos(m, d);
   mj_checkVel(m, d);
   mj_fwdPosition(m, d);
   mj_sensorPos(m, d);
-  mj_energyPos(m, d);
+  if (energy) mj_energyPos(m, d);
   if (correct) {
     for (int i = 0; i < nv; i++) {
       vs[i] = d->qvel[i];
@@ -86,7 +87,7 @@ static void tracked_step(const mjModel* m, mjData* d) {
   }
   mj_fwdVelocity(m, d);
   mj_sensorVel(m, d);
-  mj_energyVel(m, d);
+  if (energy) mj_energyVel(m, d);
   if (correct) for (int i = 0; i < nv; i++) d->qvel[i] = vs[i];
   /* the wheel torque; the smooth forces (no constraint is active in the tracked flight)
    * and the leg's unit vector through M^-1; the leg force */

@@ -61,18 +61,21 @@ class Stepper:
         back before mj_step2 integrates: the step is then second order.  phase2.c's
         tracked_step makes the same calls in the same arithmetic."""
         m, d = self.model, self.data
+        energy = bool(m.opt.enableflags & mujoco.mjtEnableBit.mjENBL_ENERGY)   # as mj_step1 asks
         mujoco.mj_checkPos(m, d)
         mujoco.mj_checkVel(m, d)
         mujoco.mj_fwdPosition(m, d)
         mujoco.mj_sensorPos(m, d)
-        mujoco.mj_energyPos(m, d)
+        if energy:
+            mujoco.mj_energyPos(m, d)
         if self.correct_velocity:
             v_s = d.qvel.copy()
             d.qvel[:] = v_s + 0.5 * self.dt * d.qacc
             d.qfrc_applied[:] = 0.0
         mujoco.mj_fwdVelocity(m, d)
         mujoco.mj_sensorVel(m, d)
-        mujoco.mj_energyVel(m, d)
+        if energy:
+            mujoco.mj_energyVel(m, d)
         if self.correct_velocity:
             d.qvel[:] = v_s
         f = d.qfrc_passive - d.qfrc_bias + d.qfrc_applied
