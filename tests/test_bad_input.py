@@ -289,11 +289,13 @@ def test_a_scan_that_starts_past_the_search_limit_ends():
     """A coarse step beyond the search limit (here 0.5 m up) ends the scan at once: no spin."""
     from slom_mj.basin.search import _Cell
     cell = _Cell(("lqr", "UAN", "reference"), 1, 0.5, 0.1, 1)
-    fine = cell.wanted()                  # no coarse height: only the fine ones below it
-    assert cell.stopped and cell.limit_reached and fine == [0.1, 0.2, 0.3, 0.4]
-    for H in fine:
+    asked = []
+    while not cell.done:                  # no coarse height: only the fine ones below it,
+        [H] = cell.wanted()               # outermost first, one at a time
+        asked.append(H)
         cell.record(H, dict(survived=H < 0.25, status="converged" if H < 0.25 else "fell", hops=1))
-    assert cell.done and cell.row() == (0.2, [])
+    assert cell.stopped and cell.limit_reached and asked == [0.4, 0.3, 0.2]
+    assert cell.row() == (0.2, [])
 
 
 def test_render_scene_with_a_landing_behind_the_last_one():
