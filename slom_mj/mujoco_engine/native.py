@@ -1,5 +1,5 @@
 """The tracked flight steps, the touchdown prediction, the pinned stance and the whole pinned
-stride at MuJoCo's C speed: `phase2.c` (`Stepper.tracked_step`'s steps, `touchdown.predict_touchdown`,
+stride at MuJoCo's C speed: `phase2.c` (`Stepper.tracked_step`, `touchdown.predict_touchdown`,
 `flight.phase3`, the stance's step loop `pinned.stance_loop`, and `rigid_stride`'s stride
 and drop landing), built once with the system's C compiler against the MuJoCo library the
 `mujoco` package ships, loaded with ctypes.  Each call works on the (model, data) pair it
@@ -8,8 +8,9 @@ is given, so threads with their own MjData share the library.
 `stepping()` switches MuJoCo's built-in timers off (nothing here reads `MjData.timer`) for
 as long as any engine in the process is inside a stride, and restores them after.  Where
 no compiler is found or the build fails, `library()` is None and the engine runs the same
-computation in Python (bit-identical, slower), saying so once in the log.  The library is cached per source and MuJoCo version: in the package
-folder if it is writable, else in $XDG_CACHE_HOME/slom_mj (~/.cache/slom_mj).
+computation in Python (bit-identical, slower), saying so once in the log.  The library is
+cached per source and MuJoCo version: in the package folder if it is writable, else in
+$XDG_CACHE_HOME/slom_mj (~/.cache/slom_mj).
 """
 from __future__ import annotations
 
@@ -145,7 +146,6 @@ class stepping:
                 _state["saved_time"] = timer.value
                 timer.value = None
             _state["users"] += 1
-        self.lib = lib
         return lib
 
     def __exit__(self, *exc) -> None:

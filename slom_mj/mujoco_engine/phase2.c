@@ -367,10 +367,11 @@ static void arm(mjtNum* u, int n, double dt, double s_target) {
 /* Flight phase 3 of the pinned mode (flight.phase3) in C, in the same operations and order
  * as its Python path, so the two give the same bits: the leg held at s_target by the tracked
  * steps above, stepped to a few steps before the predicted touchdown (in blocks of the
- * userdata's capacity, checked as flight.tracked_code checks them), then single steps until the
- * touchdown is at most one step away, then up to three short steps onto it (flight._short_step:
- * the stored velocity moved to the short step's half, the timestep h, and back).  The
- * userdata header must be filled as flight._native fills it.  `c`: the touchdown's T_ numbers; t3: the time phase 3 began.  Returns 0 at the
+ * userdata's capacity, checked as flight.tracked_code checks them), then single steps until
+ * the touchdown is at most one step away, then up to three short steps onto it
+ * (flight._short_step: the stored velocity moved to the short step's half, the timestep h,
+ * and back).  The userdata header must be filled as flight._header fills it.  `c`: the
+ * touchdown's T_ numbers; t3: the time phase 3 began.  Returns 0 at the
  * touchdown (`out`: the steps taken, then the true velocity there, v + dt/2 a), 1 for no
  * landing (none predicted, or FLIGHT_T_MAX flown), 2 when the hopper tumbled (its pitch left
  * (0, pi)), -1 for a model of other sizes. */
