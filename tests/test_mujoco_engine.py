@@ -148,6 +148,24 @@ def test_a_tracked_step_is_the_leapfrog_step_with_the_forces_at_its_own_time():
         assert abs(d.qpos[il] - target) <= 1e-16
 
 
+def test_recording_a_trajectory_leaves_the_stride_unchanged():
+    """A stride recorded for a render steps in Python (each tracked step, then its sample
+    kept): every field of its result, the trajectory aside, equals the unrecorded stride's
+    to the bit, on both MuJoCo engines."""
+    from test_native import _cases, _stance_outcome
+    from slom_mj.mujoco_engine import MuJoCoContactEngine
+    cases = _cases(10, 20, seed=4)
+    for engine in (MuJoCoEngine(), MuJoCoContactEngine()):
+        plain = [_stance_outcome(engine, engine.stride(*c)) for c in cases]
+        recorded, kept = [], 0
+        for c in cases:
+            r = engine.stride(*c, trajectory=True)
+            recorded.append(_stance_outcome(engine, r))
+            kept += r.status == "ok" and r.trajectory is not None and len(r.trajectory.t) > 100
+        assert plain == recorded
+        assert kept == sum(o.startswith("('ok'") for o in plain) >= 3
+
+
 def test_fixed_point_matches_reference(reference_fixed_point, mujoco_fixed_point):
     _, fp = mujoco_fixed_point()
     np.testing.assert_allclose(fp.x, reference_fixed_point(0.05).x, rtol=1e-7)

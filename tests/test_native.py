@@ -136,23 +136,6 @@ def test_native_stance_is_bit_identical_to_python(python_phase2, monkeypatch):
     assert {"ok", "slipped", "foot_lifted", "fell"} <= ends, ends
 
 
-def test_recording_a_trajectory_leaves_the_stride_unchanged():
-    """A stride recorded for a render steps in Python (each tracked step, then its sample
-    kept): every field of its result, the trajectory aside, equals the unrecorded stride's
-    to the bit, on both MuJoCo engines."""
-    from slom_mj.mujoco_engine import MuJoCoContactEngine
-    cases = _cases(10, 20, seed=4)
-    for engine in (MuJoCoEngine(), MuJoCoContactEngine()):
-        plain = [_stance_outcome(engine, engine.stride(*c)) for c in cases]
-        recorded, kept = [], 0
-        for c in cases:
-            r = engine.stride(*c, trajectory=True)
-            recorded.append(_stance_outcome(engine, r))
-            kept += r.status == "ok" and r.trajectory is not None and len(r.trajectory.t) > 100
-        assert plain == recorded
-        assert kept == sum(o.startswith("('ok'") for o in plain) >= 3
-
-
 def test_native_touchdown_prediction_is_bit_identical_to_python():
     """phase2.c's slom_predict_touchdown against touchdown.py's Python path, from random
     flight states: the same time to the bit (0, finite and never), and the same qacc left
