@@ -47,9 +47,9 @@ static int flight_code(const double* q, double L_to, double dd, double y_floor) 
   return 0;
 }
 
-/* flight_code with the userdata header's L_to, d and floor: whether it fails */
-static int flight_failed(const mjData* d, const mjtNum* u) {
-  return flight_code(d->qpos, u[U_L_TO], u[U_D], u[U_FLOOR]) != 0;
+/* flight_code with the userdata header's L_to, d and floor */
+static int header_flight_code(const mjData* d, const mjtNum* u) {
+  return flight_code(d->qpos, u[U_L_TO], u[U_D], u[U_FLOOR]);
 }
 
 /* stepper.check's test: a non-finite state, or (with warnings) a MuJoCo warning counted */
@@ -116,7 +116,7 @@ static int tracked_run(const mjModel* m, mjData* d, long* steps) {
     tracked_step(m, d);
     (*steps)++;
     if (k % 8 == 7 || k == n - 1) {
-      int code = flight_code(d->qpos, u[U_L_TO], u[U_D], u[U_FLOOR]);
+      int code = header_flight_code(d, u);
       if (code) return code;
     }
   }
@@ -414,7 +414,7 @@ int slom_phase3(mjModel* m, mjData* d, const double* c, double s_target, double 
       held_accel(m, d, c);
       for (int j = 0; j < nv; j++) d->qvel[j] = d->qvel[j] + 0.5 * (h - dt) * d->qacc[j];
     }
-    if (flight_failed(d, u)) { code = 2; goto end; }
+    if (header_flight_code(d, u)) { code = 2; goto end; }
     t_pred = slom_predict_touchdown(m, d, c);
     if (!(isfinite(t_pred) && t_pred > 1e-12 * dt)) break;
   }

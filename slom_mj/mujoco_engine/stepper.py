@@ -52,9 +52,10 @@ class Stepper:
         return (((s_target - d.qpos[self.iq["leg"]]) / dt - d.qvel[i]) / dt - d.qacc[i]) / self._x[i]
 
     def tracked_step(self, s_target: float) -> None:
-        """One step with the deadbeat leg force: mj_step1, the force computed from its
-        forces (the tracked flight has no active constraint, so the acceleration is M^-1
-        times the smooth forces), then mj_step2, so that the dynamics are evaluated once.
+        """One step with the deadbeat leg force: mj_step1's stages, then the leg force from
+        the smooth forces they computed (the tracked flight has no active constraint, so the
+        acceleration is M^-1 times those forces), then mj_step2, so that the dynamics are
+        evaluated once.
         With `correct_velocity`, mj_step1's velocity stage is evaluated at the velocity of
         the step's own time, v + dt/2 a (the stored velocity is half a step behind; a: the
         previous step's acceleration), with no applied force, and the stored velocity is put
