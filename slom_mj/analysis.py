@@ -203,6 +203,9 @@ def fixed_point(rmap: ReturnMap, u, x0=None, tol: float | None = None) -> FixedP
     resid = float(np.max(np.abs(F(sol.x))))
     if not math.isfinite(resid) or resid > tol:
         why = (f"; the stride fails there ({failed[0]})" if failed and resid >= 1e3 else "")
+        if why and "foot_hit_ground" in why and "phase 2" in why and math.isinf(rmap.engine.params.T_a_max_fraction):
+            why += ("; this hop is too short for flight phase 2's fixed T_a = "
+                    f"{rmap.engine.params.T_a:g} s: Params().capped() ends phase 2 at 0.7 T_est instead")
         raise FixedPointError(
             f"no fixed point found at u={u.tolist()}: residual {resid:.3g} (tolerance {tol:g}) "
             f"after {count[0]} strides ({' '.join(str(sol.message).split())}){why}", resid, sol.x)

@@ -27,15 +27,20 @@ def _spec(doc: str, unit: str, rule: str, check: Callable[[float], bool]) -> Any
 _POS = (lambda v: v > 0, "> 0")
 _NONNEG = (lambda v: v >= 0, ">= 0")
 _FRACTION = (lambda v: 0 < v < 1, "in (0, 1)")
+_CAP = (lambda v: 0 < v < 1 or v == math.inf, "in (0, 1), or inf (no cap)")
 
 TORQUE_PROFILES = ("step", "quadratic", "square", "triangle")
-INFINITE_OK = ("mu",)   # fields that may be +inf
+INFINITE_OK = ("mu", "T_a_max_fraction")   # fields that may be +inf
 # How far a field may move from the thesis's value: a factor of RANGE_FACTOR either way
 # (for a field that may be 0, from 0 up).  Far beyond, no stride's physics survives in
 # double precision (1e300 kg overflows the first product; 1e-300 N/m leaves no spring),
 # and the integrators would only spin: such a value is refused here, with its field.
 RANGE_FACTOR = 1e6
-NOT_SCALED = ("mu", "ds_quantum", "tau_quantum")   # inf allowed; bounded by their limits
+# The capped schedule's fraction (`Params.capped`): phase 2 lasts at most 0.7 T_est, which
+# leaves the shortest hop of Table 2.3 (Delta s = 0.01 m) time to finish its retraction before
+# it lands; its fixed points move by less than 1e-3 relative against other such fractions.
+CAP_FRACTION = 0.7
+NOT_SCALED = ("mu", "ds_quantum", "tau_quantum", "T_a_max_fraction")   # inf allowed; bounded by their limits
 
 
 def _f(default: float, doc: str, unit: str, rule=_POS) -> Any:
@@ -84,9 +89,10 @@ class Params:
     # --- stride schedule (section 2.4.2; the durations are this project's reading) -
     phase1_fraction: float = _f(
         0.2, "flight phase 1 lasts this fraction of T_est = 2 vy_b+ / g", "1", _FRACTION)
-    T_a: float = _f(0.26, "flight phase 2 (actuation) duration", "s")
+    T_a: float = _f(0.26, "flight phase 2 (actuation) duration, fixed during each hop (section 4.2.1)", "s")
     T_a_max_fraction: float = _f(
-        0.7, "flight phase 2 lasts min(T_a, this * T_est): short hops adapt", "1", _FRACTION)
+        math.inf, "flight phase 2 lasts min(T_a, this * T_est): inf (the default) is the thesis's fixed "
+        "T_a; Params.capped() sets CAP_FRACTION, so that short hops land after the retraction", "1", _CAP)
     # --- digital inputs (thesis recommendation 6.2.4) --------------------------------
     ds_quantum: float = _f(0.0, "grid of the applied spring retraction: every Delta s is rounded "
                            "to a multiple of it (0: continuous)", "m", _NONNEG)
@@ -180,6 +186,13 @@ class Params:
         `slom_mj.mujoco_engine.model.params_from_file`."""
         from .mujoco_engine.model import params_from_file
         return params_from_file(path, base)
+
+    def capped(self, fraction: float | None = None) -> "Params":
+        """This hopper on the capped schedule: flight phase 2 lasts min(T_a, fraction * T_est)
+        (default CAP_FRACTION), so that a hop too short for the thesis's fixed T_a (Delta s
+        <= 0.02 m, or a passive hop in place) lands after its retraction.  The thesis's schedule
+        (the default, T_a_max_fraction = inf) keeps phase 2 at T_a on every hop."""
+        return self.replace(T_a_max_fraction=CAP_FRACTION if fraction is None else fraction)
 
     def replace(self, **changes: Any) -> "Params":
         unknown = sorted(set(changes) - set(field_names()))

@@ -4,11 +4,19 @@ Take-off impact; flight phase 1 with the leg at L_to for `phase1_fraction * T_es
 (T_est = 2 vy_b+ / g, vy_b+ the body's vertical velocity just after take-off); flight
 phase 2, the quintic retraction (2.6)-(2.8) from L_to to L_to - Delta s with zero velocity
 and acceleration at both ends, the rotor torque profile applied over the same interval,
-lasting min(T_a, T_a_max_fraction * T_est) (T_a = 0.26 s, the actuation time of chapter 4,
-reproduces (2.20) best; the cap lets the short hops of Delta s <= 0.02 m land after the
-retraction; the thesis gives neither number for phase 1 and 2); flight phase 3
+lasting T_a = 0.26 s on every hop (section 4.2.1: the actuation time is "fixed during each
+hop"; it also reproduces (2.20) best; the thesis gives no number for phase 1); flight phase 3
 with the leg latched at L_d = L_to - Delta s until the foot lands; landing impact (latch
 released); stance until l = L_to from below: the next standard position.
+
+Where the thesis leaves a case open, the next landing coming before the retraction and the
+torque end, this project reads the schedule as fixed: such a hop fails, as
+"foot_hit_ground" (the foot back on the take-off ground during phase 2) or "step_too_high"
+(the foot below a raised landing ground when phase 2 ends: it would have landed during the
+retraction).  The other reading, phase 2 shortened to fit the flight, is the capped schedule
+(`Params.capped()`: phase 2 lasts min(T_a, 0.7 T_est)); it is what the two shortest hops of
+Table 2.3 and 2.7 (Delta s = 0.01 and 0.02 m, `CAPPED_ROWS`) need, whose flights are shorter
+than phase 1 + T_a.
 """
 from __future__ import annotations
 
@@ -39,6 +47,21 @@ def long_flight(ft: FlightTimes) -> str:
     if ft.T_est <= FLIGHT_T_MAX:
         return ""
     return f"the flight would last {ft.T_est:.3g} s, beyond the {FLIGHT_T_MAX:g} s integrated"
+
+
+# Table 2.3's rows whose hop is too short for phase 1 + T_a: on the thesis's schedule the foot is
+# back on the ground 0.113 s (0.01 m) and 0.2 s (0.02 m) into a 0.26 s phase 2.  Every other row
+# has its fixed point on the thesis's schedule (0.03 m lands 16 ms after phase 2 ends).
+CAPPED_ROWS = (0.01, 0.02)
+
+
+def row_params(ds: float, base: Params | None = None) -> Params:
+    """The hopper a Table 2.3 / 2.7 row is computed on: `base` (default ``Params()``), on the
+    capped schedule for the rows of `CAPPED_ROWS` (where its own schedule has no cap)."""
+    p = Params() if base is None else base
+    if any(abs(ds - r) < 1e-12 for r in CAPPED_ROWS) and p.T_a_max_fraction == float("inf"):
+        return p.capped()
+    return p
 
 
 def flight_times(p: Params, vy_body_after_takeoff: float) -> FlightTimes:

@@ -119,8 +119,10 @@ OK = "ok"
 FAILURES = {
     "no_flight": "the body has no upward velocity after take-off",
     "takeoff_into_ground": "the foot would move into the ground after the take-off impact",
-    "foot_hit_ground": "the foot hit the take-off ground during flight phases 1-2",
-    "step_too_high": "the foot is below the landing ground when the retraction ends",
+    "foot_hit_ground": "the foot came back to the take-off ground in flight phase 1 or 2, before "
+                       "the retraction and the torque ended (a hop shorter than phase 1 + T_a)",
+    "step_too_high": "the foot is below the landing ground when the retraction ends (it would "
+                     "have landed during the retraction, or the step is above its reach)",
     "no_landing": "the foot did not land",
     "foot_lifted": "the foot would have to pull on the ground in stance (R_y < 0)",
     "fell": "the hopper fell over (theta left (0, pi))",

@@ -12,11 +12,12 @@ from slom_mj.analysis import nominal_fixed_point
 
 from slom_mj.linearization import linearize
 from slom_mj.reference import ReferenceEngine
+from slom_mj.schedule import row_params
 
 
 @functools.lru_cache(maxsize=None)
 def _reference_fixed_point(ds: float):
-    return nominal_fixed_point(ReferenceEngine(), ds=ds)
+    return nominal_fixed_point(ReferenceEngine(row_params(ds)), ds=ds)
 
 
 @functools.lru_cache(maxsize=None)
@@ -28,7 +29,8 @@ def _reference_linearization(ds: float):
 @functools.lru_cache(maxsize=None)
 def _mujoco_fixed_point(ds: float = 0.05, timestep: float = 5e-4):
     from slom_mj.mujoco_engine import MuJoCoEngine
-    return nominal_fixed_point(MuJoCoEngine(timestep=timestep), ds=ds, x0=_reference_fixed_point(ds)[1].x)
+    return nominal_fixed_point(MuJoCoEngine(row_params(ds), timestep=timestep), ds=ds,
+                               x0=_reference_fixed_point(ds)[1].x)
 
 
 @functools.lru_cache(maxsize=None)

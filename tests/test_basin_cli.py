@@ -142,8 +142,9 @@ def test_one_store_serves_converge_and_no_saturation(tmp_path, capsys):
     """A run is the same under converge and no-saturation (the criterion is a verdict over
     its record): a no-saturation sweep on the store a converge sweep filled runs only the
     heights the converge search did not, and gives the rows of a no-saturation sweep alone.
-    wheel-lqr on an up step clips its input near the edge, so the two criteria differ."""
-    cells = ["--engine", "reference", "--controller", "wheel-lqr", "--disturbance", "UAN",
+    The LQR in a pit clips its input near the edge (DUTN -0.085 m under converge, -0.065 m
+    under no-saturation), so the two criteria differ."""
+    cells = ["--engine", "reference", "--controller", "lqr", "--disturbance", "DUTN",
              "--resolution", "0.01", "--json", "--workers", "1"]
     alone, shared = tmp_path / "alone.jsonl", tmp_path / "shared.jsonl"
     strip = lambda out: [{k: v for k, v in r.items() if k != "wall_s"} for r in json.loads(out)["rows"]]

@@ -88,20 +88,35 @@ def test_bad_ranges_and_starts_say_so():
 
 @pytest.fixture(scope="module")
 def ds_branch():
-    return branch("reference")[1]
+    """The Delta s branch on the capped schedule, which reaches the shortest hops."""
+    return branch("reference", base=Params().capped())[1]
 
 
-def test_ds_branch_reproduces_tables_2_3_and_2_7(ds_branch):
-    """The branch lands on all 15 rows of Table 2.3 within the fixed-point tests'
-    tolerance, and its eigenvalues meet Table 2.7's."""
-    marks = {round(p.lam, 6): p for p in ds_branch.marks()}
-    assert sorted(marks) == sorted(thesis.FIXED_POINTS)
+def _lands_on_the_tables(br, rows):
+    marks = {round(p.lam, 6): p for p in br.marks()}
+    assert sorted(marks) == rows
     for ds, p in marks.items():
         assert p.residual < 1e-10
         assert TOL["fixed_points"]["reference"].ok(p.x, thesis.FIXED_POINTS[ds]), (ds, p.x)
         assert TOL["open_loop_eigenvalues"]["reference"].ok(np.sort(p.eigenvalues.real), np.sort(thesis.EIGENVALUES[ds]))
+    assert not any(p.stable for p in br.points)      # Table 2.7: unstable everywhere
+
+
+def test_ds_branch_reproduces_tables_2_3_and_2_7(ds_branch):
+    """On the capped schedule the branch runs from 0.005 to 0.2 m and lands on all 15 rows
+    of Table 2.3 within the fixed-point tests' tolerance; its eigenvalues meet Table 2.7's."""
+    _lands_on_the_tables(ds_branch, sorted(thesis.FIXED_POINTS))
     assert ds_branch.points[0].lam == pytest.approx(0.005) and ds_branch.points[-1].lam == pytest.approx(0.2)
-    assert not any(p.stable for p in ds_branch.points)      # Table 2.7: unstable everywhere
+
+
+def test_ds_branch_on_the_thesis_schedule_ends_where_the_hop_is_too_short():
+    """On the thesis's schedule (phase 2 lasts T_a on every hop) the branch lands on the rows
+    0.03-0.15 m and ends below 0.03 m, at the Delta s where the foot is back on the ground
+    before phase 2 ends: the reason `schedule.CAPPED_ROWS` holds 0.01 and 0.02 m."""
+    br = branch("reference")[1]
+    _lands_on_the_tables(br, [d for d in sorted(thesis.FIXED_POINTS) if d >= 0.03])
+    assert 0.02 < br.points[0].lam < 0.03 and br.points[-1].lam == pytest.approx(0.2)
+    assert "foot_hit_ground" in br.ends[0] and "flight phase 2" in br.ends[0]
 
 
 def thesis_zero_crossing() -> float:

@@ -51,7 +51,8 @@ def test_native_phase2_is_bit_identical_to_python(python_phase2):
     slow = [_outcome(e, c) for c in cases]
     assert fast == slow           # exact equality of every float
     assert any("tumbled in flight phase 2" in o for o in fast)
-    assert any("hit the take-off ground during flight phases 1-2 (flight phase 2)" in o for o in fast)
+    assert any("came back to the take-off ground in flight phase 1 or 2" in o and "(flight phase 2)" in o
+               for o in fast)
     assert sum(o.startswith("('ok'") for o in fast) >= 15
 
 

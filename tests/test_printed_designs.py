@@ -155,17 +155,28 @@ def test_the_wheel_sliding_laws_converge_at_table_4_4s_dan_height():
             assert verdict(rec, "no-saturation") and rec["converged_at"] == hops, (engine, name, rec["converged_at"])
 
 
-def test_phase_2_ended_10_ms_later_puts_the_foot_at_the_thesiss_height_and_moves_the_edge_little():
-    """The known differences rule out the end of phase 2 for chapter 4's up-steps: with
-    T_a = 0.27 s the foot is 0.335 m up when phase 2 ends (the thesis's 'about 0.335 m'),
-    and wheel-lqr's UAN edge under no-saturation is 0.298 m (0.304 m with the schedule
-    used), not the printed 0.29 m."""
-    for settings, edge, foot in ((SweepSettings.overriding(Params(T_a=0.27), criterion="no-saturation"), 0.298, 0.3346),
-                                 (NO_SATURATION, 0.304, 0.3449)):
+@pytest.mark.parametrize("schedule", ("thesis", "capped"))
+def test_phase_2_ended_10_ms_later_puts_the_foot_at_the_thesiss_height_and_moves_the_edge_little(schedule):
+    """What the explanations of chapter 4's up-steps say of the end of phase 2: with
+    T_a = 0.27 s the foot is 0.335 m up when phase 2 ends (the thesis's 'about 0.335 m';
+    0.3449 m with T_a = 0.26 s), and wheel-lqr's UAN edge under no-saturation moves by
+    13 mm at most.  On the thesis's schedule the edge is 0.306 m (0.293 m with T_a = 0.27 s),
+    and 1 mm beyond it the first hop from the step is too short: the foot is back on the
+    step during phase 2, at hop 1; on the capped schedule it is 0.304 m (0.298 m), and 1 mm
+    beyond it the rotor exceeds its speed limit."""
+    cases = {"thesis": ((Params(T_a=0.27), 0.293, 0.3346), (Params(), 0.306, 0.3449)),
+             "capped": ((Params(T_a=0.27).capped(), 0.298, 0.3346), (Params().capped(), 0.304, 0.3449))}
+    for p, edge, foot in cases[schedule]:
+        settings = SweepSettings.overriding(p, criterion="no-saturation") if p != Params() else NO_SATURATION
         rec = run_one(settings.spec("wheel-lqr", "reference", "UAN", edge))
         assert rec["first_foot_height"] == pytest.approx(foot, abs=5e-5)
         assert verdict(rec, "no-saturation")
-        assert not verdict(run_one(settings.spec("wheel-lqr", "reference", "UAN", edge + 0.001)), "no-saturation")
+        beyond = run_one(settings.spec("wheel-lqr", "reference", "UAN", edge + 0.001))
+        assert not verdict(beyond, "no-saturation")
+        if schedule == "thesis":
+            assert beyond["fail_hop"] == 1 and "foot_hit_ground" in beyond["reason"] and "phase 2" in beyond["reason"]
+        else:
+            assert beyond["survived"] and beyond["w_r_limit_exceeded"] > 0
 
 
 # --- KNOWN means explained ----------------------------------------------------------------

@@ -423,10 +423,10 @@ def test_the_scipy_path_stops_after_its_evaluation_limit(monkeypatch):
     from slom_mj.engines import make_engine
     from slom_mj.stride import Inputs, State
     e = make_engine("reference-scipy")
-    ok = e.stride(State(1.4, 0.5, 0.1), Inputs(0.05))
+    ok = e.stride(State(1.4, 2.9, 0.15), Inputs(0.05))
     assert ok.ok
     monkeypatch.setattr(solver, "MAX_EVALUATIONS", 50)
-    r = e.stride(State(1.4, 0.5, 0.1), Inputs(0.05))
+    r = e.stride(State(1.4, 2.9, 0.15), Inputs(0.05))
     assert r.status == "no_progress" and "took 50 evaluations of the equations of motion" in r.reason, r.reason
     assert r.reason.split("(")[1].startswith("in ")
 
@@ -445,7 +445,7 @@ def test_the_integrator_stops_where_it_makes_no_progress():
     broken._compiled.P = broken._compiled.P.copy()
     broken._compiled.P[P_K_S] = np.nan                 # the stance's derivatives not a number
     for engine in (tight, broken):
-        r = engine.stride(State(1.4, 0.5, 0.1), Inputs(0.05))
+        r = engine.stride(State(1.4, 2.9, 0.15), Inputs(0.05))
         assert r.status == "no_progress" and "its step fell below the smallest step" in r.reason, r.reason
 
 

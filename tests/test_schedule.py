@@ -7,6 +7,7 @@ import pytest
 from scipy.integrate import quad
 
 from slom_mj import lagrangian as lg
+from slom_mj.engines import make_engine
 from slom_mj.mujoco_engine import MuJoCoEngine
 from slom_mj.mujoco_engine.touchdown import predict_touchdown
 from slom_mj.params import Params
@@ -121,3 +122,49 @@ def test_the_engines_brent_is_scipys_brentq_to_the_bit():
         r, w = rng.uniform(0.01, 0.99), rng.uniform(0.5, 20.0)
         for g in (lambda x: (x - r) * (1 + x * x), lambda x: math.sin(w * (x - r)) + 1.5 * w * (x - r)):
             assert brent(g, 0.0, 1.0, 1e-12) == brentq(g, 0.0, 1.0, xtol=1e-12)
+
+
+@pytest.fixture(scope="module")
+def after_uan_025():
+    """The standard position after a 0.25 m UAN step from the nominal fixed point (the
+    hopper stands on the step): its next hop is shorter than the nominal one."""
+    from slom_mj.analysis import nominal_fixed_point
+    from slom_mj.stride import Inputs, State
+    _, fp = nominal_fixed_point("reference")
+    res = make_engine("reference", Params()).stride(State.from_vector(fp.x), Inputs(0.05), landing_height=0.25)
+    assert res.ok
+    return res.state
+
+
+@pytest.mark.parametrize("engine", ("reference", "reference-scipy", "mujoco", "mujoco-contact"))
+def test_phase_2_lasts_T_a_after_a_uan_step_and_the_capped_option_shortens_it(engine, after_uan_025):
+    """Section 4.2.1: the actuation time is fixed during each hop.  On the hop after a 0.25 m
+    UAN step, T_est = 0.347 s, so the capped schedule (`Params.capped()`, the default before)
+    ends phase 2 at 0.7 T_est = 0.243 s; the default keeps it at T_a = 0.26 s, on every
+    engine and path."""
+    from slom_mj.stride import Inputs
+    for p, capped in ((Params(), False), (Params().capped(), True)):
+        res = make_engine(engine, p).stride(after_uan_025, Inputs(0.05), landing_height=0.25)
+        assert res.ok, res
+        T_est = res.phase_times["flight1"] / p.phase1_fraction
+        assert 0.7 * T_est < p.T_a - 0.01      # the cap binds on this hop
+        want = 0.7 * T_est if capped else p.T_a
+        assert res.phase_times["flight2"] == pytest.approx(want, rel=1e-12)
+
+
+def test_the_capped_rows_are_the_rows_too_short_for_the_thesis_schedule():
+    """`CAPPED_ROWS` by measurement: from Table 2.3's own point, the stride at Delta s = 0.01
+    and 0.02 m hits the ground in flight phase 2 on the thesis's schedule; at 0.03 m it lands
+    after phase 2, which lasts T_a."""
+    from slom_mj import thesis
+    from slom_mj.schedule import CAPPED_ROWS, row_params
+    from slom_mj.stride import Inputs, State
+    eng = make_engine("reference", Params())
+    for ds in sorted(thesis.FIXED_POINTS)[:3]:
+        res = eng.stride(State.from_vector(thesis.FIXED_POINTS[ds]), Inputs(ds))
+        if ds in CAPPED_ROWS:
+            assert res.status == "foot_hit_ground" and "phase 2" in res.reason, res
+            assert row_params(ds).T_a_max_fraction == 0.7
+        else:
+            assert res.ok and res.phase_times["flight2"] == 0.26
+            assert row_params(ds) == Params()

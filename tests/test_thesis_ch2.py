@@ -32,7 +32,8 @@ def test_table_2_7_eigenvalues(ds, reference_linearization):
     """Within 0.5 % of the thesis, with an absolute floor of 5e-4 for eigenvalues below 0.1
     in size (lambda_2 crosses zero near Delta s = 0.045: at 0.04 the thesis prints 0.01966,
     where 0.5 % would be 1e-4, finer than the 2-4e-4 scatter the same band shows on the other
-    rows).  Rows 0.01 and 0.02 use the adapted phase-2 duration (0.7 T_est) and agree too."""
+    rows).  Rows 0.01 and 0.02 are on the capped schedule (phase 2 at most 0.7 T_est: their
+    hops are shorter than phase 1 + T_a) and agree too."""
     ev = np.sort(reference_linearization(ds).eigenvalues.real)
     th = np.sort(thesis.EIGENVALUES[ds])
     assert TOL["open_loop_eigenvalues"]["reference"].ok(ev, th), (ev, th)

@@ -149,7 +149,10 @@ def branch(engine: str = "reference", param: str = "ds", lo: float | None = None
     field or group 0.5 to 1.5 times its nominal value), started from the nominal hopper
     (continued to the range first where the nominal value lies outside it).  `marks`:
     values to land on (default: Table 2.3's Delta s for the nominal hopper's Delta s
-    branch, the nominal value otherwise)."""
+    branch, on either schedule, the nominal value otherwise).  On the thesis's schedule the
+    Delta s branch ends near 0.028 m, where the hop becomes too short for phase 1 + T_a (the
+    foot is back on the ground before the retraction ends); `base=Params().capped()` follows
+    it down to 0.005 m."""
     check_params(base, "base")
     family = HopperFamily(engine, param, base, ds)
     d_lo, d_hi = default_range(family)
@@ -157,7 +160,8 @@ def branch(engine: str = "reference", param: str = "ds", lo: float | None = None
     check_range(family, lo, hi)
     lam0 = family.nominal
     if marks is None:
-        marks = sorted(thesis.FIXED_POINTS) if family.kind == "ds" and family.base == Params() else [lam0]
+        nominal = family.base in (Params(), Params().capped())     # either schedule
+        marks = sorted(thesis.FIXED_POINTS) if family.kind == "ds" and nominal else [lam0]
     marks = [m for m in marks if lo <= m <= hi]
     x0 = start(family, lam0)
     wide_lo, wide_hi = min(lo, lam0), max(hi, lam0)

@@ -22,6 +22,18 @@ from .chapters import chapter2, designs
 from .rows import FAIL, KNOWN_, PASS, Section
 from .page import write_html, write_markdown
 QUICK_CONTROLLERS = ("lqr", "wheel-lqr", "dual-pole")
+DESCRIPTION = """\
+Every table of the thesis this project reproduces (the fixed points and eigenvalues of
+chapter 2, the designs of chapters 3-5 and their basins of attraction under both criteria),
+computed on each engine beside the thesis's number, with the difference, the tolerance and
+a status: PASS, KNOWN (a documented cause, linked) or FAIL (with what is known of it).
+Writes index.html, report.md and report.json into --out, with the figures and a rendered
+frame.
+
+How long: the full report (1 mm basins, three engines) makes about 19,000 closed-loop runs,
+10-25 minutes on two cores from an empty folder; --quick (1 cm basins of three controllers)
+takes about a minute.  The basin runs are kept in --out/basins.jsonl, so a second run, or
+one resumed after an interruption, only runs what is missing."""
 
 
 # --- figures and the render ---------------------------------------------------------------
@@ -77,6 +89,38 @@ def summary(sections: list[Section]) -> dict[str, dict[str, int]]:
     return counts
 
 
+def failing_rows(sections: list[Section]) -> dict[str, list[str]]:
+    """Each basin row label ("controller, disturbance") that has a FAIL cell, with where it
+    fails ("engine, criterion"), in the page's order."""
+    out: dict[str, list[str]] = {}
+    for s in sections:
+        for t in s.tables:
+            criterion = t.caption.split("criterion ")[1].split(" ")[0] if "criterion " in t.caption else ""
+            for r in t.rows:
+                for col, cell in r["cells"].items():
+                    if cell["status"] == FAIL:
+                        out.setdefault(r["item"], []).append(f"{col}{', ' + criterion if criterion else ''}")
+    return out
+
+
+def open_groups(sections: list[Section]) -> dict[str, dict]:
+    """The unexplained FAIL groups (`explained.OPEN`) that this report has FAILs of: each
+    with only its rows that fail here, and where; a group with none is left out, so the
+    page's headings agree with its summary."""
+    failing = failing_rows(sections)
+    out = {}
+    for key, group in OPEN.items():
+        rows = [r for r in group.rows if r in failing]
+        if rows:
+            out[key] = dict(dataclasses.asdict(group), rows=rows, where={r: failing[r] for r in rows})
+    grouped = {r for group in OPEN.values() for r in group.rows}
+    rest = [r for r in failing if r not in grouped]
+    if rest:
+        out["ungrouped"] = dict(rows=rest, where={r: failing[r] for r in rest}, title="rows no group covers",
+                                text="These FAIL rows have no account in slom_mj/explained.py yet.")
+    return out
+
+
 def build_report(out: str, engines=ENGINES, resolution: float = 0.001, workers: int = 2,
                  quick: bool = False, say=None) -> dict:
     """The report into the folder `out`; `say(text)` hears each stage as it starts (the
@@ -125,7 +169,7 @@ def build_report(out: str, engines=ENGINES, resolution: float = 0.001, workers: 
     counts = summary(sections)
     report = dict(meta=meta, summary=counts, sections=[dataclasses.asdict(s) for s in sections],
                   known={k: dataclasses.asdict(v) for k, v in KNOWN.items()},
-                  open={k: dataclasses.asdict(v) for k, v in OPEN.items()})
+                  open=open_groups(sections))
     with replacing(os.path.join(out, "report.json")) as fh:
         fh.write(json_text(report, indent=1, default=float))
     write_html(report, os.path.join(out, "index.html"))
@@ -149,7 +193,7 @@ def summary_line(counts: dict) -> str:
 
 
 def main(argv=None) -> int:
-    ap = Parser(prog="python -m slom_mj.report", description=__doc__,
+    ap = Parser(prog="python -m slom_mj.report", description=DESCRIPTION,
                 formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--out", default=os.path.join("out", "report"),
                     help="output folder (default out/report, beside the other tools' outputs; made if missing)")

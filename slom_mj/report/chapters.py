@@ -15,6 +15,7 @@ from .rows import PRINTED, Section, Table
 def chapter2(engines, quick: bool) -> Section:
     from ..analysis import FixedPointError, nominal_fixed_point
     from ..linearization import linearize
+    from ..schedule import CAPPED_ROWS, row_params
     from ..validate import checks, engine_report
     sec = Section("ch2", "Chapter 2: the model, the Poincare map, the fixed points")
     ds_values = sorted(thesis.FIXED_POINTS)
@@ -24,15 +25,18 @@ def chapter2(engines, quick: bool) -> Section:
     for e in engines:
         for ds in ds_values:   # each from the thesis's point: a failure stays one row's
             try:
-                rmap, fp = nominal_fixed_point(e, ds=ds, x0=thesis.FIXED_POINTS[ds])
+                rmap, fp = nominal_fixed_point(e, row_params(ds), ds=ds, x0=thesis.FIXED_POINTS[ds])
             except FixedPointError as exc:
                 sweeps[e][ds] = None
                 sec.text += f"{e}, Delta s = {ds:.2f} m: {exc}. "
                 continue
             ev = np.sort(linearize(rmap, fp.x, fp.u).eigenvalues.real)
             sweeps[e][ds] = dict(zip(("theta", "ldot", "thetadot"), fp.x), eig=ev)
-    t23 = Table("Table 2.3: fixed points (theta rad, ldot m/s, thetadot rad/s)", list(engines))
-    t27 = Table("Table 2.7: open-loop eigenvalues", list(engines))
+    capped = " and ".join(f"{r:.2f}" for r in CAPPED_ROWS)
+    on_cap = (f"; rows {capped} m on the capped schedule, phase 2 at most 0.7 T_est: their hops are "
+              "shorter than phase 1 + T_a")
+    t23 = Table(f"Table 2.3: fixed points (theta rad, ldot m/s, thetadot rad/s{on_cap})", list(engines))
+    t27 = Table(f"Table 2.7: open-loop eigenvalues ({on_cap[2:]})", list(engines))
     for ds in ds_values:
         for i, n in enumerate(("theta", "ldot", "thetadot")):
             t23.add(f"Delta s = {ds:.2f} m, {n}", thesis.FIXED_POINTS[ds][i],

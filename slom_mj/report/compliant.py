@@ -63,6 +63,15 @@ def _figure(errors: dict, timesteps, path: str) -> None:
     plt.close(fig)
 
 
+def table_label(caption: str) -> str:
+    """A table's short name for the rows it lends: the caption's head ("Table 2.3"), and its
+    criterion where it has one (the basin tables come once per criterion, with the same rows)."""
+    head = caption.split(":")[0]
+    if "criterion " in caption:
+        head += ", criterion " + caption.split("criterion ")[1].split(" ")[0]
+    return head
+
+
 def section(sections: list[Section], out: str, quick: bool) -> Section | None:
     """The section, from the other sections' tables (None unless both MuJoCo engines ran)."""
     sec = Section("compliant", "Rigid and compliant: the two MuJoCo engines")
@@ -77,9 +86,8 @@ def section(sections: list[Section], out: str, quick: bool) -> Section | None:
                 a, b = (r["cells"].get(c, {}).get("value") for c in (RIGID, COMPLIANT))
                 if a is None or b is None:
                     continue
-                t.add(f"{table.caption.split(':')[0]}: {r['item']}", None,
-                      {RIGID: a, COMPLIANT: b, "difference": b - a}, {})
-                key = table.caption.split(":")[0]
+                key = table_label(table.caption)
+                t.add(f"{key}: {r['item']}", None, {RIGID: a, COMPLIANT: b, "difference": b - a}, {})
                 rel = abs(b - a) / max(abs(a), 1e-12)
                 largest[key] = max(largest.get(key, 0.0), rel)
     if not t.rows:

@@ -49,6 +49,12 @@ def _cost_text(engine: str, c: dict) -> str:
     return f"{engine}: {c['runs']} runs, {c['hops']} hops, {c['worker_s']:.0f} worker-seconds{per_hop}{reused}"
 
 
+def _where(group: dict) -> str:
+    """An unexplained group's failing rows, each with its engines and criteria."""
+    where = group.get("where", {})
+    return "; ".join(f"{r} ({', '.join(where[r])})" if r in where else r for r in group["rows"])
+
+
 def summary_text(summary: dict) -> str:
     return "; ".join(f"{col}: {c['PASS']} PASS, {c['KNOWN']} KNOWN, {c['FAIL']} FAIL" for col, c in summary.items())
 
@@ -101,7 +107,7 @@ def write_html(report: dict, path: str) -> None:
         out.append(f"<h3 id='known-{key}'>{e(k['title'])}</h3><p><b>{e(k['line'])}.</b> {e(k['text'])}</p>")
     for key, o in report.get("open", {}).items():
         out.append(f"<h3 id='open-{key}'>Not explained (FAIL): {e(o['title'])}</h3>"
-                   f"<p><b>Rows: {e(', '.join(o['rows']))}.</b> {e(o['text'])}</p>")
+                   f"<p><b>FAIL rows here: {e(_where(o))}.</b> {e(o['text'])}</p>")
     out.append("</body></html>")
     with replacing(path) as fh:
         fh.write("\n".join(out))
@@ -140,6 +146,6 @@ def write_markdown(report: dict, path: str) -> None:
         out += [f"### {k['title']}", f'<a id="{key}"></a>', "", f"**{k['line']}.** {k['text']}", ""]
     for key, o in report.get("open", {}).items():
         out += [f"### Not explained (FAIL): {o['title']}", f'<a id="open-{key}"></a>', "",
-                f"**Rows: {', '.join(o['rows'])}.** {o['text']}", ""]
+                f"**FAIL rows here: {_where(o)}.** {o['text']}", ""]
     with replacing(path) as fh:
         fh.write("\n".join(out))
