@@ -9,7 +9,8 @@ numba, or numba's absence; the processor and the settings numba compiles for).  
 to any of them is another key, so an entry is never stale.  Entries are strict JSON,
 written whole (to a temporary file in the folder, then renamed over the entry), so a reader
 never sees half of one and two processes writing the same entry leave one whole file; an
-entry that does not read back as what was asked (torn by a full disk, edited by hand) is
+entry that does not read back as what was asked (torn by a full disk, edited by hand: each
+entry carries a digest of its value, so an edit that leaves valid JSON is caught too) is
 computed again and written anew.
 
 The folder: $SLOM_MJ_CACHE (``off``: no cache), else $XDG_CACHE_HOME/slom_mj (by default
@@ -105,7 +106,19 @@ def load(kind: str, request: dict) -> dict | None:
     if not isinstance(entry, dict) or entry.get("key") != path.stem or entry.get("request") != request:
         return None
     value = entry.get("value")
-    return value if isinstance(value, dict) else None
+    if not isinstance(value, dict):
+        return None
+    try:
+        whole = entry.get("digest") == _digest(value)      # its numbers as they were written
+    except (TypeError, ValueError):
+        return None
+    return value if whole else None
+
+
+def _digest(value: dict) -> str:
+    """A digest of an entry's value (its strict JSON, keys sorted): an entry whose numbers
+    were changed after it was written no longer matches the digest written with it."""
+    return hashlib.sha256(json.dumps(value, sort_keys=True, allow_nan=False).encode()).hexdigest()
 
 
 def store(kind: str, request: dict, value: dict) -> None:
@@ -114,7 +127,7 @@ def store(kind: str, request: dict, value: dict) -> None:
     path = _path(kind, request)
     if path is None:
         return
-    text = json.dumps(dict(key=path.stem, request=request, value=value), allow_nan=False)
+    text = json.dumps(dict(key=path.stem, request=request, value=value, digest=_digest(value)), allow_nan=False)
     tmp = None
     try:
         path.parent.mkdir(parents=True, exist_ok=True)

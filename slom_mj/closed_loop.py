@@ -22,7 +22,7 @@ from .analysis import ReturnMap
 from .errors import InputError, finite_vector
 from .signals import PERFECT, Sensor, clip_inputs
 from .hops import ClosedLoopResult, Hop, chain  # noqa: F401  (the records of a run, here for callers)
-from .stride import STATE_NAMES, SimulationError, State, StrideResult, Trajectory, failure
+from .stride import STATE_NAMES, SimulationError, State, StrideFailed, StrideResult, Trajectory, failure
 from .terrain import FLAT, RoughTerrain, Terrain
 
 CONVERGENCE_TOL = 1e-4
@@ -59,11 +59,12 @@ def _stride(rmap: ReturnMap, state, u, H: float, trajectory: bool) -> StrideResu
         return failure("simulation_error", math.nan, str(exc))
 
 
-def gain_feedback(rmap: ReturnMap, K, x_bar):
+def gain_feedback(rmap: ReturnMap, K, x_bar, tol: float = CONVERGENCE_TOL):
     """State feedback u = u_bar - K (x - x_bar) (3.3) with a gain matrix K of shape (m, n)
     (a vector of n for one input): u_bar the map's nominal inputs, the design the map's own
     linearization about (x_bar, u_bar) (so the controller's closed_loop_poles mean what they
-    say)."""
+    say).  x_bar must be the map's fixed point at u_bar within `tol` (a loop about another
+    point settles elsewhere and never meets the convergence threshold): InputError if not."""
     from .linearization import linearize
     from .controllers.base import Design
     from .controllers.linear import StateFeedback
@@ -76,6 +77,15 @@ def gain_feedback(rmap: ReturnMap, K, x_bar):
         raise InputError(f"gain matrix of shape {gain.shape}: expected {(rmap.m, x_bar.size)} finite "
                          f"numbers (one row per input {list(rmap.inputs)}, one column per state)")
     u_bar = rmap.u_nominal
+    try:
+        residual = float(np.max(np.abs(rmap(x_bar, u_bar) - x_bar)))
+    except StrideFailed as exc:
+        raise InputError(f"x_bar={x_bar.tolist()}: not a fixed point of the map at u_bar={u_bar.tolist()} "
+                         f"(the stride from it fails: {exc.result.status})") from None
+    if not residual <= tol:
+        raise InputError(f"x_bar={x_bar.tolist()}: not a fixed point of the map at u_bar={u_bar.tolist()}: "
+                         f"max|P(x_bar, u_bar) - x_bar| = {residual:.3g} > {tol:g}, the run's convergence "
+                         "threshold (slom_mj.fixed_point(rmap, u_bar) finds the fixed point)")
     lin = linearize(rmap, x_bar, u_bar)
     design = Design(lin.A, lin.B, x_bar, u_bar, rmap.inputs, source=f"{rmap.engine.name} engine")
     return StateFeedback(design, gain, name="gain")
@@ -142,7 +152,7 @@ def run(rmap: ReturnMap, controller, x_bar, terrain: Terrain | RoughTerrain = FL
         raise InputError(f"sensor noise {sensor.noise!r}: the plant's state has {rmap.n} entries "
                          f"({', '.join(STATE_NAMES[: rmap.n])}); noise on more would be dropped")
     if isinstance(controller, (np.ndarray, list, tuple)):
-        controller = gain_feedback(rmap, controller, x_bar)
+        controller = gain_feedback(rmap, controller, x_bar, tol)
     if not all(callable(getattr(controller, m, None)) for m in ("reset", "observe", "applied", "__call__")):
         raise InputError(f"controller={controller!r}: must be a controller (slom_mj.build_controller, "
                          "or a subclass of slom_mj.controllers.Controller) or a gain matrix K of "

@@ -189,6 +189,8 @@ class HopperEnv(gymnasium.Env):
         x = self.rmap.vector(res.state)
         cost_x = float(np.sum(((x - self.x_star) / STATE_SCALE[: x.size]) ** 2))
         truncated = self._hop >= self.max_hops
+        if truncated:
+            self._state = None      # the episode has ended: the next step needs reset(), as after a fall
         return x, -cost_x - cost_u, False, truncated, self._info(status, reason, u, clipped, H, res)
 
     def render(self):

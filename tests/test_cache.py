@@ -95,7 +95,8 @@ def test_the_fingerprint_follows_numbas_settings():
     assert runs[0].strip() and runs[0] == runs[1] != runs[2]
 
 
-@pytest.mark.parametrize("damage", ["truncated", "not json", "another request", "wrong shape", "not finite"])
+@pytest.mark.parametrize("damage", ["truncated", "not json", "another request", "wrong shape", "not finite",
+                                    "edited number"])
 def test_a_damaged_entry_is_computed_again_and_written_whole(folder, computed, damage):
     p = Params()
     good, _ = ENGINE_DESIGN("reference", p, ("ds",))
@@ -111,6 +112,9 @@ def test_a_damaged_entry_is_computed_again_and_written_whole(folder, computed, d
         path.write_text(json.dumps(entry))
     elif damage == "wrong shape":
         entry["value"]["A"] = entry["value"]["A"][:2]
+        path.write_text(json.dumps(entry))
+    elif damage == "edited number":           # valid JSON, the same key and request, one number changed
+        entry["value"]["A"][0][0] += 1e-9
         path.write_text(json.dumps(entry))
     else:
         assert repr(float(good.x_bar[0])) in text

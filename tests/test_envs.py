@@ -66,6 +66,10 @@ def test_seeded_resets_repeat_and_episodes_truncate():
     np.testing.assert_array_equal(a, b)
     flags = [env.step(env.u_star)[3] for _ in range(3)]
     assert flags == [False, False, True]
+    with pytest.raises(InputError, match=r"call reset\(\) first"):    # a truncated episode has ended
+        env.step(env.u_star)
+    env.reset(seed=7)
+    assert env.step(env.u_star)[3] is False
 
 
 @pytest.mark.parametrize("kwargs, words", [

@@ -268,3 +268,27 @@ def test_a_broken_simulation_ends_a_closed_loop_as_a_named_result():
     c = build("lqr", "mujoco").at_setpoint(plant.x_bar, plant.u_bar)
     res = run(broken, c, plant.x_bar, max_hops=3)
     assert res.status == "fell" and res.fail_hop == 0 and "simulation_error" in res.reason
+
+
+@pytest.mark.parametrize("stance", ("pinned", "contact"))
+def test_a_copied_or_pickled_engine_simulates_the_same_strides(stance):
+    """copy.deepcopy and pickle give an engine of its own (before, every stride of a copy
+    was takeoff_into_ground; a copy of the model after a stride kept its terrain where the
+    stride left it): the same strides to the bit, and an option set on the engine's model
+    (its integrator) kept."""
+    import copy
+    import pickle
+    import mujoco
+    from slom_mj.stride import Inputs, State
+    e = MuJoCoEngine(stance=stance)
+    e.model.opt.integrator = mujoco.mjtIntegrator.mjINT_EULER
+    cases = [(State(1.39925, 2.91929, 0.14549), Inputs(0.05), 0.0), (State(1.39, 3.2, 0.1), Inputs(0.08), -0.1)]
+    fresh = copy.deepcopy(e)                 # before any stride, and after (below)
+    want = [e.stride(s, u, h) for s, u, h in cases]
+    for other in (fresh, copy.deepcopy(e), pickle.loads(pickle.dumps(e))):
+        assert other.model is not e.model and other.data is not e.data
+        assert other.model.opt.integrator == mujoco.mjtIntegrator.mjINT_EULER and other.name == e.name
+        for (s, u, h), w in zip(cases, want):
+            got = other.stride(s, u, h)
+            assert got.ok and got.state == w.state and got.t_end == w.t_end
+    assert e.stride(*cases[0]).state == want[0].state      # the original is untouched

@@ -26,6 +26,7 @@ book-keeping of a stride.
 from __future__ import annotations
 
 import mujoco
+import numpy as np
 
 from .. import lagrangian as lg
 from ..errors import InputError
@@ -84,6 +85,20 @@ class MuJoCoEngine:
     def __init__(self, params: Params | None = None, timestep: float = DEFAULT_TIMESTEP,
                  model_file=None, check_warnings: bool = True, natural_takeoff: bool = False,
                  stance: str = "pinned", timeconst: float = CONTACT_TIMECONST):
+        self._setup(params, timestep, model_file, check_warnings, natural_takeoff, stance, timeconst)
+
+    def __reduce__(self):
+        """A copy or a pickle is the same engine built anew (its model, MuJoCo data, stance
+        model and native stepping context its own), with this engine's `model.opt` (an option
+        set on the model, such as its integrator, is kept): `copy.deepcopy`, `pickle` and the
+        process pools and vector environments that pickle an engine get one that simulates
+        the same strides.  The model is built anew rather than copied, since a stride leaves
+        its terrain and contacts where it ended."""
+        return (_restore, (type(self), self._init_args, _options(self.model.opt)))
+
+    def _setup(self, params, timestep, model_file, check_warnings, natural_takeoff, stance, timeconst):
+        self._init_args = dict(params=params, timestep=timestep, model_file=model_file, check_warnings=check_warnings,
+                               natural_takeoff=natural_takeoff, stance=stance, timeconst=timeconst)
         self.params = params or Params()
         if stance not in STANCES:
             raise InputError(f"MuJoCoEngine stance={stance!r}: choose one of {', '.join(STANCES)}")
@@ -239,3 +254,27 @@ class MuJoCoContactEngine(MuJoCoEngine):
                  timeconst: float = CONTACT_TIMECONST):
         super().__init__(params, timestep, model_file, check_warnings, natural_takeoff, stance="contact",
                          timeconst=timeconst)
+
+
+def _options(opt) -> dict:
+    """The fields of an MjOption, by name (numbers, and arrays as lists)."""
+    out = {}
+    for name in dir(opt):
+        value = getattr(opt, name)
+        if name.startswith("_") or callable(value):
+            continue
+        out[name] = value.tolist() if isinstance(value, np.ndarray) else value
+    return out
+
+
+def _restore(cls, init_args: dict, options: dict) -> MuJoCoEngine:
+    """`MuJoCoEngine.__reduce__`'s rebuild: the engine of `init_args`, with `options` on its model."""
+    engine = cls.__new__(cls)
+    MuJoCoEngine._setup(engine, **init_args)
+    opt = engine.model.opt
+    for name, value in options.items():
+        if isinstance(getattr(opt, name), np.ndarray):
+            getattr(opt, name)[:] = value
+        else:
+            setattr(opt, name, value)
+    return engine
