@@ -118,7 +118,14 @@ def add_workers(parser: argparse.ArgumentParser, what: str = "runs") -> None:
 
 def workers_from(args, prog: str) -> int:
     """--workers checked: at least 1; above the machine's cores, capped to them with a
-    warning (each would only wait for a core) unless --workers-force."""
+    warning (each would only wait for a core) unless --workers-force.  Under --scheduler the
+    cluster's own workers run the jobs: --workers there is refused rather than dropped."""
+    if getattr(args, "scheduler", None) is not None:
+        if args.workers is not None or getattr(args, "workers_force", False):
+            flag = "--workers-force" if args.workers is None else f"--workers {args.workers}"
+            raise CLIError(f"{flag}: with --scheduler the cluster's workers run the jobs, not local "
+                           "processes: give --workers or --scheduler, not both")
+        return 1
     cores = os.cpu_count() or 1
     n = cores if args.workers is None else args.workers
     if n < 1:
@@ -212,7 +219,11 @@ def check_output_file(path: str, what: str, suffixes: tuple[str, ...] = (), stdo
 
 
 def check_output_folder(folder: str, what: str) -> str:
-    """An output folder: made when missing, refused when it cannot be (a file on the way)."""
+    """An output folder: made when missing, refused when it cannot be (a file on the way),
+    and refused as "-", which names standard output for a file but cannot be a folder."""
+    if folder.strip() == "-":
+        raise CLIError(f"{what} {folder!r}: this output is a folder of files; '-' (standard output) "
+                       "cannot hold it: name a folder")
     try:
         os.makedirs(folder, exist_ok=True)
     except OSError as exc:

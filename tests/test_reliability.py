@@ -703,3 +703,25 @@ def test_a_tools_quick_exit_keeps_its_output_its_exit_handlers_and_its_status(tm
     r = subprocess.run([sys.executable, "-m", "slom_mj.fixedpoint", "--engine", "reference", "--json"],
                        capture_output=True, text=True, timeout=300)
     assert r.returncode == 0 and json.loads(r.stdout)["engine"] == "reference", r.stderr
+
+
+@pytest.mark.parametrize("tool", ("report", "figures"))
+def test_a_folder_output_named_dash_is_refused(tool, tmp_path, monkeypatch, capsys):
+    """--out - names standard output for a file tool; the report and the figures write a
+    folder of files, so '-' is refused in one line (before, a folder named '-' was made)."""
+    import importlib
+    main = importlib.import_module(f"slom_mj.{tool}").main
+    monkeypatch.chdir(tmp_path)
+    assert call(main, ["--out", "-"]) == 2
+    assert "'-' (standard output) cannot hold it" in one_line(capsys)
+    assert not list(tmp_path.iterdir())
+
+
+@pytest.mark.parametrize("tool", ("slom_mj.basin.cli", "slom_mj.robust.__main__"))
+def test_workers_beside_a_scheduler_are_refused_not_dropped(tool, capsys):
+    """Under --scheduler the cluster's workers run the jobs: a --workers beside it was
+    dropped without a word (robust even warned about the local cores); now one line."""
+    import importlib
+    main = importlib.import_module(tool).main
+    assert call(main, ["--scheduler", "tcp://127.0.0.1:1", "--workers", "4"]) == 2
+    assert "--workers 4: with --scheduler the cluster's workers run the jobs" in one_line(capsys)
