@@ -725,3 +725,22 @@ def test_workers_beside_a_scheduler_are_refused_not_dropped(tool, capsys):
     main = importlib.import_module(tool).main
     assert call(main, ["--scheduler", "tcp://127.0.0.1:1", "--workers", "4"]) == 2
     assert "--workers 4: with --scheduler the cluster's workers run the jobs" in one_line(capsys)
+
+
+def test_a_model_file_or_include_that_is_not_a_file_is_named(tmp_path):
+    """A folder, a fifo or a device as the model file, or named by its <include>: one line
+    naming what it is (before: "does not exist", "Empty file", or a parser blocked on the
+    fifo until Ctrl-C)."""
+    from slom_mj.mujoco_engine.model import ModelError, load_spec
+    from slom_mj.models import __file__ as models_init
+    from pathlib import Path
+    fifo = tmp_path / "fifo"
+    os.mkfifo(fifo)
+    scene = (Path(models_init).parent / "scene.xml").read_text()
+    for target, kind in ((tmp_path, "is a folder"), (fifo, "is a fifo"), (Path("/dev/null"), "is a device")):
+        with pytest.raises(ModelError, match=f"'{target}' {kind}, not an MJCF file"):
+            load_spec(target)
+        included = tmp_path / "scene.xml"
+        included.write_text(scene.replace('file="slom.xml"', f'file="{target}"'))
+        with pytest.raises(ModelError, match=f"its <include file='{target}'>: model file '{target}' {kind}"):
+            load_spec(included)

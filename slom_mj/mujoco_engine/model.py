@@ -7,6 +7,7 @@ parameters dataclass into it through MjSpec, so `--set` reaches the model.  Its 
 from __future__ import annotations
 
 import math
+import os
 from importlib import resources
 from pathlib import Path
 
@@ -80,12 +81,52 @@ def _check_file(spec: mujoco.MjSpec, path: Path, params: Params) -> None:
                           ModelWarning, stacklevel=3)
 
 
+def _check_model_path(path: Path) -> None:
+    """A model file is a regular file: a folder, a fifo or a device is named as what it is
+    (a fifo would block the parser until something writes to it)."""
+    import stat
+    try:
+        mode = path.stat().st_mode
+    except FileNotFoundError:
+        raise ModelError(f"model file {str(path)!r} does not exist") from None
+    except OSError as exc:
+        raise ModelError(f"model file {str(path)!r}: cannot read it ({exc.strerror})") from None
+    if stat.S_ISDIR(mode):
+        raise ModelError(f"model file {str(path)!r} is a folder, not an MJCF file")
+    if not stat.S_ISREG(mode):
+        kind = "a fifo" if stat.S_ISFIFO(mode) else "a device" if stat.S_ISCHR(mode) or stat.S_ISBLK(mode) \
+            else "a socket" if stat.S_ISSOCK(mode) else "not a regular file"
+        raise ModelError(f"model file {str(path)!r} is {kind}, not an MJCF file: give the path of one")
+
+
+def _check_includes(path: Path, main_dir: Path, depth: int = 0) -> None:
+    """Every file an <include> names, checked as the model file is (a fifo there would block
+    the parser; a folder or a device read as an empty file): where it resolves, beside the
+    including file or the main one, it must be a regular file."""
+    import re
+    try:   # read as MuJoCo's lenient parser does (its comments may hold "--"): the tags, comments cut
+        text = re.sub(r"<!--.*?-->", "", path.read_text(errors="replace"), flags=re.S)
+    except OSError:
+        return                                  # MuJoCo's parser names what is wrong with it
+    for name in re.findall(r"""<include\b[^>]*?\bfile\s*=\s*["']([^"']*)["']""", text):
+        if not name or depth > 16:
+            continue
+        for where in dict.fromkeys((path.parent / name, main_dir / name)):
+            if os.path.lexists(where):
+                try:
+                    _check_model_path(where)
+                except ModelError as exc:
+                    raise ModelError(f"model file {str(path)!r}: its <include file={name!r}>: {exc}") from None
+                _check_includes(where, main_dir, depth + 1)
+                break
+
+
 def load_spec(path: Path | str | None = None) -> tuple[mujoco.MjSpec, Path]:
     """The model file (default: models/scene.xml) as an MjSpec, checked for the elements the
     engines need."""
     path = Path(path) if path is not None else model_path()
-    if not path.is_file():
-        raise ModelError(f"model file {str(path)!r} does not exist")
+    _check_model_path(path)
+    _check_includes(path, path.parent)
     try:
         spec = mujoco.MjSpec.from_file(str(path))
     except Exception as exc:  # mujoco raises ValueError with the parser's message
