@@ -40,6 +40,7 @@ RANGE_FACTOR = 1e6
 # leaves the shortest hop of Table 2.3 (Delta s = 0.01 m) time to finish its retraction before
 # it lands; its fixed points move by less than 1e-3 relative against other such fractions.
 CAP_FRACTION = 0.7
+QUANTUM_MIN = 1e-9    # the finest input grid, as a fraction of the input's limit (ds_max, tau_max)
 NOT_SCALED = ("mu", "ds_quantum", "tau_quantum", "T_a_max_fraction")   # inf allowed; bounded by their limits
 
 
@@ -121,6 +122,13 @@ class Params:
                     f"{f.metadata['rule']} ({f.metadata['doc']}, {f.metadata['unit']})")
         for f in dataclasses.fields(self):
             self._check_scale(f)
+        for name, limit in (("ds_quantum", self.ds_max), ("tau_quantum", self.tau_max)):
+            q = getattr(self, name)
+            if 0 < q < QUANTUM_MIN * limit:
+                raise ParameterError(
+                    f"parameter {name}={q!r} breaks the rule {name} = 0 or {name} >= {QUANTUM_MIN:g} x its "
+                    f"limit ({QUANTUM_MIN * limit:g}): a finer grid moves no input by more than the engines' "
+                    "own precision, and one near 1e-320 overflows the rounding")
         if not self.ds_quantum <= self.ds_max:
             raise ParameterError(f"parameter ds_quantum={self.ds_quantum!r} breaks the rule "
                                  f"ds_quantum <= ds_max={self.ds_max!r} (a coarser grid leaves no input)")

@@ -93,6 +93,7 @@ def _check_landing(k) -> None:
 # --- random rough terrain (thesis recommendation 6.2.3: a ground with unevenness) -----------
 ROUGH_MODELS = ("gaussian", "walk")
 _ROUGH_BLOCK = 256          # heights are drawn in blocks of this many landings
+ROUGH_LANDINGS_MAX = 10 ** 7   # 80 MB of heights; a closed loop runs at most 100,000 hops
 
 
 @dataclass(frozen=True)
@@ -117,8 +118,9 @@ class RoughTerrain:
             raise TerrainError(f"rough terrain sigma={self.sigma!r}: must be a number of metres in "
                                f"[0, {SIGMA_MAX:g}] (a step of {SIGMA_MAX:g} m is three times the "
                                "hopper's flight height)")
-        if isinstance(self.seed, bool) or not isinstance(self.seed, int) or self.seed < 0:
+        if isinstance(self.seed, bool) or not isinstance(self.seed, numbers.Integral) or self.seed < 0:
             raise TerrainError(f"rough terrain seed={self.seed!r}: must be a whole number >= 0")
+        object.__setattr__(self, "seed", int(self.seed))      # numpy's integers too, as a plain int
         if self.model not in ROUGH_MODELS:
             raise TerrainError(f"unknown rough terrain model {self.model!r}; choose one of "
                                f"{', '.join(ROUGH_MODELS)}")
@@ -127,7 +129,11 @@ class RoughTerrain:
             raise TerrainError(f"rough terrain max_step={self.max_step!r}: must be a number of metres > 0")
 
     def heights(self, n: int):
-        """The first n landing heights (m, relative to the take-off ground of hop 0)."""
+        """The first n landing heights (m, relative to the take-off ground of hop 0); n at
+        most ROUGH_LANDINGS_MAX (a run's hops are bounded far below it)."""
+        if isinstance(n, bool) or not isinstance(n, numbers.Integral) or not 0 <= n <= ROUGH_LANDINGS_MAX:
+            raise TerrainError(f"rough terrain heights(n={n!r}): n must be a whole number in "
+                               f"[0, {ROUGH_LANDINGS_MAX}] (landings; each is 8 bytes, drawn at once)")
         blocks = -(-max(n, 1) // _ROUGH_BLOCK)
         return _rough_heights(self.sigma, self.seed, self.model, self.max_step, blocks)[:n]
 

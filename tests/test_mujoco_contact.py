@@ -98,9 +98,14 @@ def test_the_foot_slides_and_the_slip_is_the_foots_travel_in_mujocos_data():
 
 
 def test_no_slip_friction_and_mu_reach_the_model():
-    for mu, expected in ((math.inf, NO_SLIP_FRICTION), (0.5, 0.5), (5.0, 5.0)):
+    """mu reaches the model up to NO_SLIP_FRICTION; inf and any mu above it are that cone,
+    which gives the same stride (mu = 1e300 overflowed MuJoCo's solver before)."""
+    for mu, expected in ((math.inf, NO_SLIP_FRICTION), (0.5, 0.5), (5.0, 5.0), (1e300, NO_SLIP_FRICTION)):
         eng = MuJoCoContactEngine(Params(mu=mu))
         assert eng.model.geom_friction[eng.model.geom("foot").id][0] == expected
+    s = _start(0.05)
+    strides = [MuJoCoContactEngine(Params(mu=mu)).stride(s, Inputs(0.05)) for mu in (math.inf, 1e300)]
+    assert strides[0].ok and strides[1].state == strides[0].state
 
 
 def test_the_constraints_mujoco_decides_in_each_phase():

@@ -594,7 +594,7 @@ def _library_cases():
     from slom_mj.engines import make_engine
     from slom_mj.params import parse_set
     from slom_mj.stride import Inputs, State
-    from slom_mj.terrain import make_terrain
+    from slom_mj.terrain import RoughTerrain, make_terrain
     R, FP = nominal_fixed_point("reference")
     x = State(1.39925, 2.91929, 0.14549)
     return [
@@ -638,6 +638,9 @@ def _library_cases():
         (lambda: make_terrain("rough", sigma=1e300), "rough terrain sigma=1e+300: must be a number of metres in [0, 1]"),
         (lambda: Params(g=np.int64(0)), "g=np.int64(0) breaks the rule g > 0"),
         (lambda: Params(m_b=np.float32("inf")), "m_b=np.float32(inf): must be finite"),
+        (lambda: Params(ds_quantum=1e-320), "ds_quantum=1e-320 breaks the rule ds_quantum = 0 or ds_quantum >= 1e-09"),
+        (lambda: Params(tau_quantum=1e-12), "tau_quantum=1e-12 breaks the rule tau_quantum = 0 or"),
+        (lambda: RoughTerrain(0.01).heights(10 ** 9), "heights(n=1000000000): n must be a whole number in [0, 10000000]"),
     ]
 
 
@@ -648,6 +651,8 @@ def test_bad_library_arguments_are_named():
             call_()
         assert words in str(exc.value), (words, str(exc.value))
     assert Params(K_s=np.int64(2000)).K_s == 2000.0      # numpy numbers are numbers
+    from slom_mj.terrain import RoughTerrain
+    assert RoughTerrain(0.01, seed=np.int64(3)) == RoughTerrain(0.01, seed=3)    # numpy's integers too
 
 
 def test_second_red_team_findings(tmp_path, capsys):

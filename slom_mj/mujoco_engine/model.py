@@ -180,8 +180,11 @@ COLLIDING_GEOMS = ("terrain", "foot")   # the only geoms that touch (build_spec 
 
 
 def foot_friction(params: Params) -> float:
-    """The foot contact's sliding friction in the model: Params.mu, or NO_SLIP_FRICTION for inf."""
-    return NO_SLIP_FRICTION if math.isinf(params.mu) else float(params.mu)
+    """The foot contact's sliding friction in the model: Params.mu, or NO_SLIP_FRICTION for inf
+    and for any finite mu above it (a cone of 100 already holds every stride of this hopper
+    that a larger one does, and one near 1e300 overflows MuJoCo's solver: its strides ended
+    as a non-finite state that did not name mu)."""
+    return NO_SLIP_FRICTION if params.mu > NO_SLIP_FRICTION else float(params.mu)
 
 
 def build_spec(params: Params, path: Path | str | None = None, timestep: float = DEFAULT_TIMESTEP,
