@@ -209,6 +209,9 @@ def _cli(*args):
     (["--param", "d", "--range", "-0.1:0.1"], "d >= 0"),
     (["--range", "0:0.3"], "spring cavity"),
     (["--param", "torque_profile"], "not a number"),
+    (["--param", "K_s", "--range", "1000:inf"], "both ends must be finite numbers"),
+    (["--param", "ds_quantum"], "rounds the applied Delta s to a grid"),
+    (["--param", "tau_quantum"], "rounds the applied torque to a grid"),
 ])
 def test_cli_bad_input_is_one_line(args, words):
     out = _cli(*args)

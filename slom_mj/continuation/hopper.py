@@ -104,18 +104,30 @@ class HopperFamily(Problem):
         return (rmap(x, [hi]) - rmap(x, [lo])) / (hi - lo)
 
 
+# Fields that are numbers but no smooth parameter of the gait: the map jumps with them, so the
+# continuation's derivatives (by differences) are meaningless there (its SVD failed on them).
+NOT_CONTINUOUS = {
+    "ds_quantum": "rounds the applied Delta s to a grid (the map is a staircase in it)",
+    "tau_quantum": "rounds the applied torque to a grid (the map is a staircase in it)",
+    "T_a_max_fraction": "caps phase 2 at this fraction of T_est only on hops where that is shorter "
+                        "than T_a (a kink in the map; inf, no cap, is its default)",
+}
+
+
 def _kind(param: str) -> str:
     if param == "ds":
         return "ds"
     if param in field_names():
         if param == "torque_profile":
             raise ParameterError("parameter torque_profile is not a number: it cannot be continued")
+        if param in NOT_CONTINUOUS:
+            raise ParameterError(f"parameter {param} {NOT_CONTINUOUS[param]}: it cannot be continued")
         return "field"
     try:
         nondim.canonical(param)
     except ParameterError:
         raise ParameterError(f"unknown parameter {param!r}: choose ds, a Params field "
-                             f"({', '.join(f for f in field_names() if f != 'torque_profile')}) "
+                             f"({', '.join(f for f in field_names() if f != 'torque_profile' and f not in NOT_CONTINUOUS)}) "
                              f"or a group ({', '.join(nondim.GROUPS)})") from None
     return "group"
 
@@ -133,7 +145,10 @@ def default_range(family: HopperFamily) -> tuple[float, float]:
 
 def check_range(family: HopperFamily, lo: float, hi: float) -> None:
     """Refuse, in one line, a range that is empty or whose ends break a parameter rule."""
-    if not (math.isfinite(lo) and math.isfinite(hi)) or not lo < hi:
+    if not (math.isfinite(lo) and math.isfinite(hi)):
+        raise ArgumentError("lo, hi", (lo, hi), "both ends must be finite numbers (a branch is followed "
+                            "step by step between them)", shown=f"{lo:g}:{hi:g}")
+    if not lo < hi:
         raise ArgumentError("lo, hi", (lo, hi), "the range is empty: give LOW < HIGH", shown=f"{lo:g}:{hi:g}")
     for end in (lo, hi):
         try:

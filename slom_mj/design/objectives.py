@@ -43,9 +43,10 @@ class Objective:
 
     def __post_init__(self):
         if self.kind == "survival":
-            raise ArgumentError("kind", self.kind, "the survival objective needs the rough-terrain survival "
-                                "study, which this version of slom_mj does not have; choose basin or "
-                                "spectral-radius")
+            raise ArgumentError("kind", self.kind, "the design search has no survival objective (it "
+                                "scores a candidate by a basin or by the spectral radius: choose basin or "
+                                "spectral-radius); survival on rough terrain is its own study, "
+                                "python -m slom_mj.robust, which runs a hopper and controller as given")
         if self.kind not in KINDS:
             raise ArgumentError("kind", self.kind, f"choose one of {', '.join(KINDS)}")
         if self.engine not in ENGINE_CHOICES:
