@@ -39,6 +39,7 @@ from .closed_loop import clip_inputs
 from .errors import InputError, is_number
 from .params import Params
 from .stride import RATE_MAX, ROTOR_MAX, SPEED_MAX, SimulationError, State
+from .scene import MAX_SIZE
 from .terrain import FLAT
 
 STATE_SCALE = np.array([0.01, 0.1, 0.1, 1.0])
@@ -101,7 +102,12 @@ class HopperEnv(gymnasium.Env):
         if render_mode not in (None, "rgb_array"):
             raise InputError(f"HopperEnv render_mode={render_mode!r}: None or 'rgb_array' (frames by "
                              "slom_mj.render, offscreen: set MUJOCO_GL=egl or osmesa)")
-        self.render_mode, self.render_size = render_mode, tuple(render_size)
+        size_ok = isinstance(render_size, (tuple, list)) and len(render_size) == 2 and all(
+            isinstance(v, (int, np.integer)) and not isinstance(v, bool) for v in render_size)
+        if not size_ok or not (0 < render_size[0] <= MAX_SIZE[0] and 0 < render_size[1] <= MAX_SIZE[1]):
+            raise InputError(f"HopperEnv render_size={render_size!r}: (width, height), whole numbers of pixels "
+                             f"up to {MAX_SIZE[0]} x {MAX_SIZE[1]} (the model's offscreen framebuffer)")
+        self.render_mode, self.render_size = render_mode, (int(render_size[0]), int(render_size[1]))
         if not isinstance(max_hops, (int, np.integer)) or isinstance(max_hops, bool) or max_hops < 1:
             raise InputError(f"HopperEnv max_hops={max_hops!r}: must be a whole number >= 1")
         noise = np.asarray(init_noise, dtype=float)

@@ -36,6 +36,22 @@ class CLIError(InputError):
     exit status 2.  An InputError, so a library caller catches it with the rest."""
 
 
+class RenderError(RuntimeError):
+    """No OpenGL context for offscreen rendering: names MUJOCO_GL and what to set."""
+
+
+def import_mujoco_for_rendering() -> None:
+    """Import MuJoCo, whose import refuses a MUJOCO_GL it does not know with a RuntimeError of
+    its own: as a RenderError that says what to set."""
+    try:
+        import mujoco  # noqa: F401
+    except RuntimeError as exc:
+        if "MUJOCO_GL" not in str(exc):
+            raise
+        raise RenderError(f"{' '.join(str(exc).split())}: set MUJOCO_GL to egl or osmesa (offscreen), glfw "
+                          "(a window), or leave it unset, before MuJoCo is imported") from None
+
+
 def is_number(v) -> bool:
     """A real number: int, float or a numpy scalar of either, not a bool."""
     if type(v) is float or type(v) is int:      # the common case, without the ABC's checks

@@ -192,6 +192,7 @@ class Params:
         models/scene.xml, which gives Params()), the rest from `base`: so an edited file can
         be the model, on every engine.  Which numbers are read:
         `slom_mj.mujoco_engine.model.params_from_file`."""
+        check_params(base, "base")
         from .mujoco_engine.model import params_from_file
         return params_from_file(path, base)
 

@@ -29,12 +29,13 @@ import sys
 
 import numpy as np
 
+from .errors import RenderError, import_mujoco_for_rendering
 from .program import exit_program
 from .cli import CLIError, Parser, check_output_file, negative_values, user_errors
 from .engines import ENGINE_CHOICES
 from .params import Params, check_params
 from .errors import InputError
-from .scene import (CAMERAS, SCALE_M, TRACE_DT, add_sequence_arguments, add_trace,  # noqa: F401
+from .scene import (CAMERAS, MAX_SIZE, SCALE_M, TRACE_DT, add_sequence_arguments, add_trace,  # noqa: F401
                     caption, check_sequence_arguments, scene_spec, side_by_side, side_camera, simulate)
 from .video import VIDEO_SUFFIXES, ffmpeg_exe, read_frames, show, write_video
 
@@ -42,14 +43,9 @@ __all__ = ["RenderError", "ffmpeg_exe", "main", "read_frames", "render", "run", 
            "simulate", "write_video"]
 
 FALLBACK_FLAG = "SLOM_RENDER_FALLBACK"
-MAX_SIZE = (1280, 960)   # the model's offscreen framebuffer (models/slom.xml, <visual><global>)
 FPS_RANGE = (1.0, 240.0)  # frames a second of simulated time
 MAX_FRAME_BYTES = 2 << 30   # the frames of one render, held in memory at once
 GL_PACKAGES = "libegl1 libegl-mesa0 libgbm1 libgl1-mesa-dri (EGL) or libosmesa6 (OSMesa)"
-
-
-class RenderError(RuntimeError):
-    """No OpenGL context for offscreen rendering: names MUJOCO_GL and what to set."""
 
 
 def _sequence(obj):
@@ -134,8 +130,9 @@ def render(obj, width: int = 640, height: int = 480, fps: float = 30.0, label: s
     Raises
     ------
     RenderError
-        No OpenGL context (MUJOCO_GL unset or not working).
+        No OpenGL context (MUJOCO_GL unset, not working, or a value MuJoCo does not know).
     """
+    import_mujoco_for_rendering()
     import mujoco
     from .mujoco_engine import Coordinates
     check_params(params)

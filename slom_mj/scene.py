@@ -13,6 +13,7 @@ from .errors import InputError
 from .params import Params
 
 SCALE_M = 0.1            # height of the scale bar drawn beside the first step, m
+MAX_SIZE = (1280, 960)   # the largest frame: the model's offscreen framebuffer (models/scene.xml, <visual><global>)
 MAX_HOPS = 100           # hops the tool (and the viewer) simulate at most: the frames stay in memory
 
 

@@ -58,8 +58,7 @@ def write_video(path: str, frames, fps: float = 30.0, gif: bool | None = None) -
         raise InputError(f"write_video {path!r}: the name must end in {' or '.join(VIDEO_SUFFIXES)} "
                          "(ffmpeg picks the format by it)")
     gif = suffix == ".gif" if gif is None else gif
-    if len(frames) == 0:
-        raise InputError(f"write_video {path!r}: no frames to write")
+    _check_frames(frames, f"write_video {path!r}")
     target = writable_target(path)
     fd, tmp = tempfile.mkstemp(dir=os.path.dirname(target), prefix=f".{os.path.basename(target)}.",
                                suffix=suffix)
@@ -75,8 +74,25 @@ def write_video(path: str, frames, fps: float = 30.0, gif: bool | None = None) -
             os.unlink(tmp)
 
 
+def _check_frames(frames, what: str, verb: str = "write") -> None:
+    """Frames to write or show: a non-empty sequence (or array) of images, each height x
+    width x 3 (or 4) numbers, as `render.render` returns them."""
+    try:
+        n = len(frames)
+    except TypeError:
+        raise InputError(f"{what}: frames={frames!r}: expected a list or array of images "
+                         "(slom_mj.render.render returns one)") from None
+    if n == 0:
+        raise InputError(f"{what}: no frames to {verb}")
+    first = np.asarray(frames[0])
+    if first.ndim != 3 or first.shape[-1] not in (3, 4) or first.dtype.kind not in "uif":
+        raise InputError(f"{what}: a frame of shape {first.shape} ({first.dtype}): expected height x width x 3 "
+                         "(or 4) numbers")
+
+
 def show(frames, fps: float = 30.0) -> None:
     """Display frames in a Jupyter notebook."""
+    _check_frames(frames, "show", "show")
     _mediapy().show_video(frames, fps=fps)
 
 

@@ -77,6 +77,8 @@ def test_seeded_resets_repeat_and_episodes_truncate():
     (dict(init_noise=(0.1, -1, 0)), "init_noise=(0.1, -1, 0): three standard deviations >= 0"),
     (dict(fall_penalty=math.nan), "fall_penalty=nan"),
     (dict(engine="nope"), "unknown engine 'nope'"),
+    (dict(render_size="abc"), "render_size='abc': (width, height), whole numbers of pixels up to 1280 x 960"),
+    (dict(render_size=(0, 10)), "render_size=(0, 10): (width, height)"),
 ])
 def test_bad_arguments_are_named(kwargs, words):
     with pytest.raises(InputError, match=words.replace("(", r"\(").replace(")", r"\)")):

@@ -595,6 +595,7 @@ def _library_cases():
     from slom_mj.params import parse_set
     from slom_mj.stride import Inputs, State
     from slom_mj.terrain import RoughTerrain, make_terrain
+    from slom_mj.reference import ReferenceEngine
     R, FP = nominal_fixed_point("reference")
     x = State(1.39925, 2.91929, 0.14549)
     return [
@@ -633,6 +634,12 @@ def _library_cases():
         (lambda: to_dataframe(None), "rows=None: expected a list of dicts"),
         (lambda: to_dataframe([1, 2]), "rows=[1, 2]: expected a list of dicts"),
         (lambda: video.write_video("never.mp4", []), "no frames to write"),
+        (lambda: video.show(None), "show: frames=None: expected a list or array of images"),
+        (lambda: video.show([]), "show: no frames to show"),
+        (lambda: Params.from_model(None, base=3), "base=3: must be a Params"),
+        (lambda: Params.from_model(None, base="<mujoco/>"), "base='<mujoco/>': must be a Params"),
+        (lambda: Params.from_model(None, base={"K_s": 1}), "base={'K_s': 1}: must be a Params"),
+        (lambda: ReferenceEngine(method="bogus"), "method='bogus': choose one of solve_ivp's methods"),
         (lambda: State(True, 2.9, 0.1), "state theta=True: must be a finite number"),
         (lambda: State.from_vector(None), "state vector None: expected 3 or 4 numbers"),
         (lambda: make_terrain("rough", sigma=1e300), "rough terrain sigma=1e+300: must be a number of metres in [0, 1]"),
@@ -749,3 +756,16 @@ def test_a_model_file_or_include_that_is_not_a_file_is_named(tmp_path):
         included.write_text(scene.replace('file="slom.xml"', f'file="{target}"'))
         with pytest.raises(ModelError, match=f"its <include file='{target}'>: model file '{target}' {kind}"):
             load_spec(included)
+
+
+def test_a_mujoco_gl_that_mujoco_refuses_is_a_render_error_in_the_library():
+    """render.render with MUJOCO_GL=bogus: MuJoCo's own import refuses it with a RuntimeError;
+    the library says so as a RenderError that names what to set."""
+    code = ("from slom_mj import nominal_fixed_point, render\n"
+            "rm, fp = nominal_fixed_point('reference')\n"
+            "try:\n    render.render([rm.stride(fp.x, fp.u, trajectory=True)], 64, 48)\n"
+            "except render.RenderError as exc:\n    print('RenderError:', exc)\n")
+    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=300,
+                       env=dict(os.environ, MUJOCO_GL="bogus"))
+    assert r.stdout.startswith("RenderError: invalid value for environment variable MUJOCO_GL: bogus: set "
+                               "MUJOCO_GL to egl or osmesa"), (r.stdout, r.stderr)

@@ -9,12 +9,18 @@ import numpy as np
 
 from .. import friction, thesis
 from ..errors import InputError
-from ..params import Params
+from ..params import Params, check_params
 from ..stride import ROTOR_BAND_TAU, Inputs, State, StrideResult, check_drop, check_stride
 from .compiled_path import CompiledPath, compiled_module
 from .scipy_path import ScipyPath
 
 RTOL_MIN = 100 * np.finfo(float).eps
+METHODS = ("DOP853", "RK45", "RK23", "Radau", "BDF", "LSODA")     # scipy.integrate.solve_ivp's
+
+
+def _is_ode_solver(method) -> bool:
+    from scipy.integrate import OdeSolver
+    return isinstance(method, type) and issubclass(method, OdeSolver)
 BACKENDS = {"compiled": "reference", "scipy": "reference-scipy"}
 
 
@@ -33,6 +39,7 @@ class ReferenceEngine:
 
     def __init__(self, params: Params | None = None, rtol: float = 1e-10, atol: float = 1e-12,
                  method: str = "DOP853", natural_takeoff: bool = False, backend: str = "compiled"):
+        check_params(params)
         self.params = params or Params()
         for name, v in (("rtol", rtol), ("atol", atol)):
             if isinstance(v, bool) or not isinstance(v, (int, float)) or not (math.isfinite(v) and 0 < v < 1):
@@ -42,6 +49,9 @@ class ReferenceEngine:
                              "(100 x the machine epsilon: no step meets a tighter tolerance)")
         if backend not in BACKENDS:
             raise InputError(f"ReferenceEngine backend={backend!r}: choose {' or '.join(map(repr, BACKENDS))}")
+        if not (isinstance(method, str) and method in METHODS) and not _is_ode_solver(method):
+            raise InputError(f"ReferenceEngine method={method!r}: choose one of solve_ivp's methods "
+                             f"({', '.join(METHODS)}) or an OdeSolver subclass")
         self.rtol, self.atol, self.method, self.natural_takeoff = rtol, atol, method, natural_takeoff
         self.backend, self.name = backend, BACKENDS[backend]
         self._scipy = ScipyPath(self)
