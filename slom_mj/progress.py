@@ -5,6 +5,35 @@ import sys
 from typing import Any
 
 
+class _Quiet:
+    """A stream for the bar that stops writing at the first failure (standard error closed,
+    or on a full disk), so that a failing progress bar never ends the job it reports on."""
+
+    def __init__(self, stream):
+        self.stream, self.broken = stream, stream is None
+
+    def write(self, text: str) -> int:
+        if not self.broken:
+            try:
+                return self.stream.write(text)
+            except (OSError, ValueError):       # closed (ValueError), full or gone (OSError)
+                self.broken = True
+        return len(text)
+
+    def flush(self) -> None:
+        if not self.broken:
+            try:
+                self.stream.flush()
+            except (OSError, ValueError):
+                self.broken = True
+
+    def isatty(self) -> bool:
+        try:
+            return not self.broken and self.stream.isatty()
+        except (OSError, ValueError):
+            return False
+
+
 class Progress:
     """Units done (runs, figures, ...) and the rate, by tqdm (tqdm.auto: a widget in
     notebooks), on standard error; with `total`, the share done.  On a terminal it updates
@@ -18,8 +47,9 @@ class Progress:
     def start(self) -> None:
         if self.enabled and self.bar is None:
             from tqdm.auto import tqdm
-            tty = sys.stderr.isatty()
-            self.bar = tqdm(total=self.total, unit=self.unit, desc=self.what, file=sys.stderr,
+            stream = _Quiet(sys.stderr)
+            tty = stream.isatty()
+            self.bar = tqdm(total=self.total, unit=self.unit, desc=self.what, file=stream,
                             mininterval=0.2 if tty else 15.0, ascii=not tty)
 
     def tick(self, pending: int = 0) -> None:

@@ -769,3 +769,22 @@ def test_a_mujoco_gl_that_mujoco_refuses_is_a_render_error_in_the_library():
                        env=dict(os.environ, MUJOCO_GL="bogus"))
     assert r.stdout.startswith("RenderError: invalid value for environment variable MUJOCO_GL: bogus: set "
                                "MUJOCO_GL to egl or osmesa"), (r.stdout, r.stderr)
+
+
+@pytest.mark.parametrize("stderr", ("closed", "full"))
+@pytest.mark.parametrize("tool", ("basin", "robust"))
+def test_a_closed_or_full_standard_error_does_not_end_the_job(tool, stderr, tmp_path):
+    """The progress bar writes on standard error; closed (2>&-) or full (2>/dev/full), its
+    first write once ended basin and robust after their first run, with no table.  Now the
+    bar falls silent and the job prints its table on standard output."""
+    if stderr == "full" and not os.path.exists("/dev/full"):
+        pytest.skip("no /dev/full on this system")
+    args = {"basin": ["slom_mj.basin", "--controller", "lqr", "--disturbance", "UAN", "--resolution", "0.01"],
+            "robust": ["slom_mj.robust", "--trials", "3", "--hops", "5", "--sigma", "0.005", "--workers", "1"]}[tool]
+    cmd = " ".join([sys.executable, "-m", *args, "--out", str(tmp_path / "store.jsonl")])
+    cmd += " 2>&-" if stderr == "closed" else " 2>/dev/full"
+    r = subprocess.run(cmd, shell=True, capture_output=True, text=True, timeout=300)
+    assert r.returncode == 0, r
+    table = r.stdout.splitlines()
+    assert any(line.startswith("lqr") for line in table), r.stdout
+    assert table[0].startswith("Basins of attraction" if tool == "basin" else "Survival over rough terrain"), r.stdout
