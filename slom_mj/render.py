@@ -31,6 +31,7 @@ import numpy as np
 
 from .errors import RenderError, import_mujoco_for_rendering
 from .program import exit_program
+from .progress import Progress
 from .cli import CLIError, Parser, check_output_file, negative_values, user_errors
 from .engines import ENGINE_CHOICES
 from .params import Params, check_params
@@ -103,7 +104,8 @@ def make_renderer(model, width: int, height: int):
 
 
 def render(obj, width: int = 640, height: int = 480, fps: float = 30.0, label: str = "",
-           params: Params | None = None, camera: str = "side", trace: bool = True) -> list[np.ndarray]:
+           params: Params | None = None, camera: str = "side", trace: bool = True,
+           progress: bool = False) -> list[np.ndarray]:
     """Frames (height x width x 3, uint8) of a hop sequence, `fps` a second of its time.
 
     Parameters
@@ -123,6 +125,8 @@ def render(obj, width: int = 640, height: int = 480, fps: float = 30.0, label: s
         (the ground stays still); ``"follow"``: a camera that tracks the body.
     trace : bool
         Draw the body's path so far (default True).
+    progress : bool
+        A bar of the frames drawn, with their total, on standard error (the tool's).
 
     Each frame's caption gives the hop, the label, the landing height and the state at the
     hop's standard position, x = [theta, ldot, thetadot].
@@ -166,7 +170,9 @@ def render(obj, width: int = 640, height: int = 480, fps: float = 30.0, label: s
     path = np.column_stack([traj.q[:, 0], np.zeros(traj.t.size), traj.q[:, 1]])   # the body's CG
     starts = np.searchsorted(hop, np.arange(int(hop[-1]) + 1))     # each hop's standard position
     dots = np.unique(np.searchsorted(traj.t, np.arange(traj.t[0], traj.t[-1], TRACE_DT)))
-    for t in np.arange(traj.t[0], traj.t[-1], 1.0 / fps):
+    times = np.arange(traj.t[0], traj.t[-1], 1.0 / fps)
+    bar = Progress(progress, f"frames{' (' + label + ')' if label else ''}", "frame", total=times.size)
+    for t in times:
         i = min(int(np.searchsorted(traj.t, t)), traj.t.size - 1)
         data.qpos[:], _ = coords.to_mujoco(traj.q[i], traj.qd[i], traj.w_r[i], rotor_angle=angle[i])
         mujoco.mj_forward(model, data)
@@ -181,6 +187,8 @@ def render(obj, width: int = 640, height: int = 480, fps: float = 30.0, label: s
         state = f"x({k}) = [{traj.q[s, 3]:.3f}, {traj.qd[s, 2]:.3f}, {traj.qd[s, 3]:+.3f}]" if s >= 0 else ""
         frames.append(caption(renderer.render(), f"hop {k + 1}  {label}  ground {H:+.3f} m  {state}  "
                                                  f"t = {t:5.2f} s  (bar {SCALE_M * 100:.0f} cm)"))
+        bar.tick()
+    bar.close()
     renderer.close()
     return frames
 
@@ -249,11 +257,14 @@ def main(argv=None) -> int:
             if _fall_back(argv, exc):
                 return 0   # not reached: the tool has re-run itself on OSMesa
             raise CLIError(str(exc)) from None
+        say(f"simulating {args.hops} hops on {args.engine}")
         result, label = simulate(args.hops, args.controller, args.disturbance, args.height, params, args.engine)
-        draw = dict(fps=args.fps, params=params, camera=args.camera, trace=not args.no_trace)
+        draw = dict(fps=args.fps, params=params, camera=args.camera, trace=not args.no_trace, progress=True)
+        other = None
         if args.compare is None:
             frames = render(result, width, height, label=label, **draw)
         else:
+            say(f"simulating {args.hops} hops on {args.compare}")
             other, other_label = simulate(args.hops, args.controller, args.disturbance, args.height, params,
                                           args.compare)
             def named(text, engine):
@@ -265,9 +276,32 @@ def main(argv=None) -> int:
         write_video(out, frames, args.fps, gif=args.gif or out.endswith(".gif"))
     print(f"wrote {out}: {len(frames)} frames, {width}x{height}, {args.fps:g} fps "
           f"({os.environ.get('MUJOCO_GL')})")
-    if getattr(result, "status", None) == "fell":       # a fall is a result: said, with its hop and why
-        print(f"the hopper fell at hop {result.fail_hop} ({result.reason})")
+    for engine, run_ in ((args.engine, result), (args.compare, other)):
+        fell = fall_of(run_)                          # a fall is a result: said, with its hop and why
+        if fell:
+            print(f"the hopper fell on {engine} {fell}")
     return 0
+
+
+def say(text: str) -> None:
+    """A stage of the tool, on standard error (silent where that is closed or full)."""
+    try:
+        print(f"render: {text}", file=sys.stderr, flush=True)
+    except (OSError, ValueError):
+        pass
+
+
+def fall_of(run_) -> str:
+    """'at hop k (why)' of a closed or open loop that fell, '' otherwise."""
+    from .closed_loop import OpenLoopResult
+    if run_ is None:
+        return ""
+    if isinstance(run_, OpenLoopResult):
+        bad = [(k, r) for k, r in enumerate(run_.strides) if not r.ok]
+        return f"at hop {bad[0][0]} ({bad[0][1].status}: {bad[0][1].reason})" if bad else ""
+    if getattr(run_, "status", None) == "fell":
+        return f"at hop {run_.fail_hop} ({run_.reason})"
+    return ""
 
 
 def _fall_back(argv, exc) -> bool:

@@ -23,6 +23,9 @@ def test_render_short_sequence_offscreen(tmp_path, ext):
     r = run_render("--hops", "2", "--size", "160x120", "--fps", "10", "--out", str(out))
     assert r.returncode == 0, r.stderr
     frames = read_frames(str(out))
+    # the tool says what it does before it goes quiet for a while: the simulation, then the
+    # frames against their total
+    assert "render: simulating 2 hops on mujoco" in r.stderr and f"/{frames.shape[0]}" in r.stderr, r.stderr
     duration_s = 2 * 0.66  # two strides of about 0.66 s
     assert abs(frames.shape[0] - duration_s * 10) <= 2
     assert frames.shape[1:] == (120, 160, 3)
@@ -133,3 +136,18 @@ def test_compare_draws_two_engines_side_by_side(tmp_path):
                    "--fps", "5", "--out", str(out))
     assert r.returncode == 0, r.stderr
     assert read_frames(str(out)).shape[1:] == (120, 240, 3)
+
+
+def test_a_fall_is_named_for_every_run_drawn():
+    """The tool says when a run falls: a closed loop, an open loop (before, only a closed
+    loop was named) and the --compare engine's run alike."""
+    from slom_mj.closed_loop import OpenLoopResult
+    from slom_mj.render import fall_of
+    from slom_mj.stride import failure
+    fell = failure("fell", 0.3, "tumbled in flight phase 2")
+    ok = type("Ok", (), {"ok": True})()
+    assert fall_of(OpenLoopResult([ok, ok, fell], [0.0, 0.0, 0.0])) == \
+        "at hop 2 (fell: the hopper fell over (theta left (0, pi)) (tumbled in flight phase 2))"
+    assert fall_of(OpenLoopResult([ok], [0.0])) == "" and fall_of(None) == ""
+    closed = type("Run", (), {"status": "fell", "fail_hop": 4, "reason": "step_too_high: ..."})()
+    assert fall_of(closed) == "at hop 4 (step_too_high: ...)"
