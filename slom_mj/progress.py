@@ -63,3 +63,12 @@ class Progress:
         if self.bar is not None:
             self.bar.close()
             self.bar = None
+
+
+def stage(tool: str, text: str) -> None:
+    """A tool's stage, one line on standard error before a long quiet step (silent where
+    standard error is closed or full)."""
+    try:
+        print(f"{tool}: {text}", file=sys.stderr, flush=True)
+    except (OSError, ValueError):
+        pass

@@ -31,7 +31,7 @@ import numpy as np
 
 from .errors import RenderError, import_mujoco_for_rendering
 from .program import exit_program
-from .progress import Progress
+from .progress import Progress, stage
 from .cli import CLIError, Parser, check_output_file, negative_values, user_errors
 from .engines import ENGINE_CHOICES
 from .params import Params, check_params
@@ -257,14 +257,14 @@ def main(argv=None) -> int:
             if _fall_back(argv, exc):
                 return 0   # not reached: the tool has re-run itself on OSMesa
             raise CLIError(str(exc)) from None
-        say(f"simulating {args.hops} hops on {args.engine}")
+        stage("render", f"simulating {args.hops} hops on {args.engine}")
         result, label = simulate(args.hops, args.controller, args.disturbance, args.height, params, args.engine)
         draw = dict(fps=args.fps, params=params, camera=args.camera, trace=not args.no_trace, progress=True)
         other = None
         if args.compare is None:
             frames = render(result, width, height, label=label, **draw)
         else:
-            say(f"simulating {args.hops} hops on {args.compare}")
+            stage("render", f"simulating {args.hops} hops on {args.compare}")
             other, other_label = simulate(args.hops, args.controller, args.disturbance, args.height, params,
                                           args.compare)
             def named(text, engine):
@@ -281,14 +281,6 @@ def main(argv=None) -> int:
         if fell:
             print(f"the hopper fell on {engine} {fell}")
     return 0
-
-
-def say(text: str) -> None:
-    """A stage of the tool, on standard error (silent where that is closed or full)."""
-    try:
-        print(f"render: {text}", file=sys.stderr, flush=True)
-    except (OSError, ValueError):
-        pass
 
 
 def fall_of(run_) -> str:

@@ -24,6 +24,7 @@ from .hopper import branch, default_range
 from .output import result, table, write_png
 from ..outputs import json_text
 from ..program import exit_program
+from ..progress import stage
 
 PROG = "python -m slom_mj.continuation"
 FLAGS = {"lo, hi": "--range"}   # the branch's arguments as this tool's options (else --NAME)
@@ -76,7 +77,7 @@ def main(argv=None) -> int:
         engines = [args.engine] + ([e for e in ENGINES if e != args.engine] if args.compare else [])
         if args.passive:
             from .passive import study, study_table
-            rows = {e: study(e, base) for e in engines}
+            rows = {e: study(e, base, progress=not args.json) for e in engines}
             print(json_text(rows) if args.json else
                   "\n\n".join(f"engine {e}:\n{study_table(r)}" for e, r in rows.items()))
             return 0
@@ -84,7 +85,11 @@ def main(argv=None) -> int:
         if args.range is not None and not args.range.strip():
             raise CLIError("--range '': expected LOW:HIGH, two numbers (leave --range out for the default)")
         lo, hi = parse_span(args.range) if args.range else (None, None)
-        found = {e: branch(e, param, lo, hi, base=base, ds=args.ds) for e in engines}
+        found = {}
+        for e in engines:
+            if len(engines) > 1 and not args.json:
+                stage("continuation", f"following {param} on {e} (engine {engines.index(e) + 1} of {len(engines)})")
+            found[e] = branch(e, param, lo, hi, base=base, ds=args.ds)
         family = found[args.engine][0]
         lo, hi = (lo, hi) if lo is not None and hi is not None else default_range(family)
         if args.png is not None:

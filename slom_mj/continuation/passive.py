@@ -49,12 +49,16 @@ def _inside(base: Params, name: str, v: float, end: float) -> float:
     return v + 0.99 * (good - v)
 
 
-def study(engine: str = "reference", base: Params | None = None) -> list[dict]:
+def study(engine: str = "reference", base: Params | None = None, progress: bool = False) -> list[dict]:
     """One row per branch of `plan`: its ends, the smallest spectral radius along it and
-    where, the stable fraction of its points, and its special points."""
+    where, the stable fraction of its points, and its special points.  `progress`: a bar of
+    the branches followed, against their number, on standard error (the tool's)."""
+    from ..progress import Progress
     base = base or Params()
     rows = []
-    for label, param, lo, hi, held in plan(base):
+    branches = plan(base)
+    bar = Progress(progress, f"branches on {engine}", "branch", total=len(branches))
+    for label, param, lo, hi, held in branches:
         params = base.replace(d=held["d"]) if "d" in held else base
         _, br = branch(engine, param, lo, hi, base=params, ds=held.get("ds", thesis.NOMINAL_DS), marks=[])
         best = min(br.points, key=lambda p: p.spectral_radius)
@@ -62,6 +66,8 @@ def study(engine: str = "reference", base: Params | None = None) -> list[dict]:
                          points=len(br.points), min_spectral_radius=best.spectral_radius, at=best.lam,
                          x_at=best.x.tolist(), stable_fraction=sum(p.stable for p in br.points) / len(br.points),
                          special=[f"{sp.kind} at {sp.point.lam:.6g}" for sp in br.special], ends=list(br.ends)))
+        bar.tick()
+    bar.close()
     return rows
 
 
