@@ -79,7 +79,9 @@ KNOWN: dict[str, Known] = {
         "this project's stride schedule the foot is 0.3449 m above the take-off ground then "
         "(the thesis says about 0.335 m); ending phase 2 about 10 ms later would give 0.335 m "
         "but miss (4.12)'s printed B_tau by 2.5 %.  Up-step basins that reach the limit read "
-        "0.344 m where the thesis prints 0.33."),
+        "0.344 m where the thesis prints 0.33.  On the thesis's schedule no chapter 4-5 row "
+        "reaches it (the hop after the step lands during the retraction first); on the capped "
+        "schedule the converge rows and the UDTN rows do."),
 }
 
 @dataclass(frozen=True)
@@ -109,26 +111,56 @@ OPEN: dict[str, Open] = {
         "gives the same edges under the converge criterion).  With this project's earlier K and phi (dsmc-sat-deadbeat) the "
         "saturation law's up-steps were lower still (0.044, 0.031 m)."),
     "ch4_ch5_up_steps": Open(
-        ("wheel-lqr, UAN", "wheel-optimal, UAN", "wheel-dsmc-sat, UAN", "dual-dsmc-gao, UAN", "dual-dsmc-sat, UAN"),
-        "The up-steps of chapters 4 and 5 below the geometric limit",
-        "Under no-saturation on the reference engine: wheel-lqr 0.304 m (thesis 0.29), "
-        "wheel-optimal 0.278 m (0.29), wheel-dsmc-sat 0.245 m (0.29; its printed K, phi of 4.5: "
-        "with K, phi by (3.43) from the computed gamma, wheel-dsmc-sat-deadbeat, it reaches 0.301 "
-        "m), dual-dsmc-gao 0.256 m (0.30), dual-dsmc-sat 0.254 m (0.29).  Under the converge "
-        "criterion they all reach the geometric limit (0.344 m).  Which limit sets the "
-        "no-saturation edge, measured one millimetre beyond it: in all five the rotor's speed "
-        "limit, 1080 rpm (Table 4.2's gearhead output speed), within the first 3-18 hops; no "
-        "input clips (the torque stays below 4 N m).  The rotor's peak speed grows by about "
-        "10 rad/s a centimetre of step (wheel-lqr UAN: 98.3 rad/s at 0.29 m, 108.2 at 0.30 m, "
-        "113.4 at 0.305 m).  Ruled out: the engine for the chapter 5 laws (MuJoCo gives "
-        "dual-dsmc-gao 0.256 m, the same); the rotor's speed relative to the body instead of "
-        "its absolute speed (0.2 rad/s apart: 0.2 mm of basin); and any one speed limit, since "
-        "the thesis's numbers lie on both sides of this project's (wheel-lqr 0.29 below 0.304 "
-        "m, wheel-optimal 0.29 above 0.278 m); and the schedule's end of phase 2: ended 10 ms "
-        "later, so that the foot is 0.335 m up then as the thesis says (T_a = 0.27 s, or phase "
-        "1 lasting 0.2187 T_est; the controllers designed on that map), the edges move by "
-        "7 mm at most and the same way for all (wheel-lqr 0.298 and 0.303 m, wheel-optimal "
-        "0.275 and 0.275 m, wheel-dsmc-sat 0.238 and 0.243 m)."),
+        ("wheel-lqr, UAN", "wheel-dsmc-gao, UAN", "wheel-optimal, UAN", "wheel-dsmc-sat, UAN", "dual-dsmc-gao, UAN",
+         "dual-dsmc-sat, UAN", "dual-pole-thesis, UAN"),
+        "The up-steps of chapters 4 and 5",
+        "On the thesis's schedule (phase 2 lasts T_a = 0.26 s on every hop), on the reference "
+        "engine, under no-saturation: wheel-lqr 0.306 m (thesis 0.29), wheel-dsmc-gao 0.306 m "
+        "(0.29), wheel-optimal 0.290 m (0.29, a PASS), wheel-dsmc-sat 0.254 m (0.29), "
+        "dual-dsmc-gao 0.275 m (0.30), dual-dsmc-sat 0.265 m (0.29), dual-pole-thesis 0.327 m "
+        "(0.31); under converge 0.306-0.313 m, and dual-pole-thesis 0.327 m.  MuJoCo's two "
+        "engines give the same edges within 1 mm.  What sets the edge, measured one millimetre "
+        "beyond it: for wheel-lqr, wheel-dsmc-gao and dual-pole-thesis under both criteria, and "
+        "for every converge row, a landing during the retraction: the hop after the landing on "
+        "the step is short (the step took energy), its foot is back on the step before phase "
+        "2's T_a ends, and the stride fails at hop 1 (foot_hit_ground in flight phase 2); for "
+        "wheel-dsmc-sat, dual-dsmc-gao, dual-dsmc-sat and wheel-optimal under no-saturation, "
+        "the rotor's speed limit, 1080 rpm (the run converges, beyond the limit).  Ruled out: "
+        "the schedule.  On the capped schedule (phase 2 at most 0.7 T_est, Params().capped(), "
+        "this project's default before) the no-saturation edges are wheel-lqr 0.304, "
+        "wheel-dsmc-gao 0.289, wheel-optimal 0.278, wheel-dsmc-sat 0.245, dual-dsmc-gao 0.256, "
+        "dual-dsmc-sat 0.254 and dual-pole-thesis 0.320 m, all set by the rotor's speed limit, "
+        "and every converge row reaches the geometric limit, 0.344 m; with phase 2 ended 10 ms "
+        "later (T_a = 0.27 s, the foot 0.335 m up when it ends, as the thesis says, but (4.12)'s "
+        "printed B_tau missed by 2.5 %), wheel-lqr's edge is 0.293 m on the thesis's schedule "
+        "and 0.298 m on the capped one.  The thesis's numbers lie on both sides of this "
+        "project's under every schedule tried (wheel-lqr above 0.29 m, wheel-dsmc-sat and the "
+        "chapter 5 sliding laws below), so no one reading of phase 2 reaches them.  Ruled out "
+        "as well: the engine; the rotor's speed relative to the body instead of its absolute "
+        "speed (0.2 rad/s apart: 0.2 mm of basin)."),
+    "ch4_ch5_up_down": Open(
+        ("wheel-lqr, UDTN", "wheel-optimal, UDTN", "wheel-dsmc-gao, UDTN", "wheel-dsmc-sat, UDTN",
+         "dual-dsmc-gao, UDTN", "dual-dsmc-sat, UDTN"),
+        "The up-down steps (UDTN) of chapters 4 and 5",
+        "On the thesis's schedule every chapter 4-5 UDTN edge is 0.306-0.313 m under both "
+        "criteria (thesis 0.33 m; dual-dsmc-sat 0.29 m; dual-pole-thesis's 0.327 m is a PASS), on "
+        "all three engines within 1 mm.  What sets it, one millimetre beyond: the first hop from "
+        "the block is short, and its foot comes back to the block's level before phase 2 ends "
+        "(foot_hit_ground at hop 1), as on a UAN step: the engines take the ground a hop "
+        "leaves from to extend under its flight phases 1 and 2.  On the capped schedule these "
+        "rows reached the geometric limit, 0.344 m (KNOWN as up_step_limit), where the thesis "
+        "prints its own limit, 0.33 m.  Not measured: a block that ends before the foot comes "
+        "down again (only the normal ground under that hop), which the thesis's 0.33 m, at its "
+        "own geometric limit, may imply."),
+    "compliant_lift": Open(
+        ("optimal, UAN",),
+        "The compliant engine's up-step of the chapter 3 optimal law",
+        "The rigid engines give 0.220 m (the thesis's 0.22); one millimetre beyond, the stance "
+        "of hop 5-7 would need the ground to pull on the foot (R_y < 0: foot_lifted).  MuJoCo's "
+        "contact lets the foot leave the ground there, by less than the 0.1 mm that the "
+        "compliant engine counts as a lift, and the runs go on: its edge is 0.239 m, where the "
+        "foot rises 0.104 mm.  So this row is set by the compliant engine's lift threshold, "
+        "which was not chosen by measurement; the thesis's value is the rigid engines'."),
     "ch4_ch5_down_steps": Open(
         ("wheel-dsmc-gao, DAN", "wheel-dsmc-sat, DAN", "wheel-dsmc-sat, DUTN", "dual-pole-thesis, DAN",
          "dual-pole-thesis, DUTN", "dual-dsmc-gao, DAN", "dual-dsmc-gao, DUTN", "dual-dsmc-sat, DAN",
@@ -152,5 +184,7 @@ OPEN: dict[str, Open] = {
         "Fig. 4.5's example run, and the text calls only Fig. 4.6's DUTN heights the 'possible "
         "maximum step size'; here both laws converge within the limits at -0.50 m on both "
         "engines (in 36 and 78 hops), so the printed -0.50 m may be a height they survived "
-        "rather than their edge."),
+        "rather than their edge.  On mujoco-contact, dual-dsmc-sat's DUTN edge is -0.705 m on "
+        "the thesis's schedule (-0.821 m on the capped one; the rigid engines -0.824 m on both), "
+        "set by the rotor's speed limit."),
 }

@@ -103,6 +103,12 @@ def failing_rows(sections: list[Section]) -> dict[str, list[str]]:
     return out
 
 
+def known_used(sections: list[Section]) -> set[str]:
+    """The KNOWN reasons some cell of this report is marked with (the page lists those)."""
+    return {cell["known"] for s in sections for t in s.tables for r in t.rows
+            for cell in r["cells"].values() if cell.get("known")}
+
+
 def open_groups(sections: list[Section]) -> dict[str, dict]:
     """The unexplained FAIL groups (`explained.OPEN`) that this report has FAILs of: each
     with only its rows that fail here, and where; a group with none is left out, so the
@@ -168,7 +174,7 @@ def build_report(out: str, engines=ENGINES, resolution: float = 0.001, workers: 
                 render=frame, render_caption=frame_caption)
     counts = summary(sections)
     report = dict(meta=meta, summary=counts, sections=[dataclasses.asdict(s) for s in sections],
-                  known={k: dataclasses.asdict(v) for k, v in KNOWN.items()},
+                  known={k: dataclasses.asdict(v) for k, v in KNOWN.items() if k in known_used(sections)},
                   open=open_groups(sections))
     with replacing(os.path.join(out, "report.json")) as fh:
         fh.write(json_text(report, indent=1, default=float))
