@@ -166,3 +166,43 @@ def test_a_second_run_reuses_the_basin_store(quick_report):
     assert all(c["runs"] == c["hops"] == 0 and c["worker_s"] == 0.0 for c in cost.values())
     assert sum(c["reused"] for c in cost.values()) == sum(c["runs"] for c in first["meta"]["basin_cost"].values())
     assert "0 runs, 0 hops, 0 worker-seconds, and" in (out / "report.md").read_text()
+
+
+def test_the_page_heads_only_what_it_has():
+    """The summary and the headings agree: an unexplained group is headed only where this
+    report has FAIL cells of its rows (and lists only those, with engine and criterion), a
+    FAIL no group covers is listed as such, and only the KNOWN reasons used are explained;
+    the compliant section names each basin table's criterion (its rows repeat per criterion)."""
+    from slom_mj.report.build import known_used, open_groups
+    from slom_mj.report.compliant import table_label
+    from slom_mj.report.page import _where
+    from slom_mj.report.rows import Section, Table
+    from slom_mj.tolerances import basin_tol
+
+    def sections(uan: float, dutn_known: bool):
+        t = Table("Tables 4.3-4.4: chapter 4's basins, criterion no-saturation (largest surviving step H, m)",
+                  ["reference", "mujoco"])
+        t.add("wheel-lqr, UAN", 0.29, {"reference": uan, "mujoco": 0.29}, {e: basin_tol(0.29, 0.001) for e in t.columns})
+        t.add("lqr, DUTN", -0.065, {"reference": -0.085}, {"reference": basin_tol(-0.065, 0.001)},
+              {"reference": "criterion" if dutn_known else None})
+        return [Section("ch4", "Chapter 4", [t])]
+
+    clean = sections(0.29, True)
+    assert open_groups(clean) == {} and known_used(clean) == {"criterion"}
+    one = open_groups(sections(0.306, True))
+    assert list(one) == ["ch4_ch5_up_steps"] and one["ch4_ch5_up_steps"]["rows"] == ["wheel-lqr, UAN"]
+    assert _where(one["ch4_ch5_up_steps"]) == "wheel-lqr, UAN (no-saturation: reference)"
+    stray = open_groups(sections(0.29, False))
+    assert list(stray) == ["ungrouped"] and stray["ungrouped"]["rows"] == ["lqr, DUTN"]
+    assert table_label("Tables 3.2-3.4: chapter 3's basins, criterion converge (largest surviving step H, m)") == \
+        "Tables 3.2-3.4, criterion converge"
+    assert table_label("Table 2.3: fixed points (theta rad)") == "Table 2.3"
+
+
+def test_the_help_says_what_the_report_is_and_how_long_it_takes(capsys):
+    from slom_mj.report.build import main
+    with pytest.raises(SystemExit):
+        main(["--help"])
+    text = capsys.readouterr().out
+    assert "Every table of the thesis this project reproduces" in text and "How long:" in text
+    assert "page.py" not in text and "its sections (chapters.py" not in text      # not the module's layout

@@ -90,8 +90,9 @@ def summary(sections: list[Section]) -> dict[str, dict[str, int]]:
 
 
 def failing_rows(sections: list[Section]) -> dict[str, list[str]]:
-    """Each basin row label ("controller, disturbance") that has a FAIL cell, with where it
-    fails ("engine, criterion"), in the page's order."""
+    """Each row label ("controller, disturbance" in the basin tables) that has a FAIL cell,
+    with where it fails: [engine, criterion] pairs (criterion "" outside the basin tables),
+    in the page's order."""
     out: dict[str, list[str]] = {}
     for s in sections:
         for t in s.tables:
@@ -99,7 +100,7 @@ def failing_rows(sections: list[Section]) -> dict[str, list[str]]:
             for r in t.rows:
                 for col, cell in r["cells"].items():
                     if cell["status"] == FAIL:
-                        out.setdefault(r["item"], []).append(f"{col}{', ' + criterion if criterion else ''}")
+                        out.setdefault(r["item"], []).append([col, criterion])
     return out
 
 

@@ -50,9 +50,15 @@ def _cost_text(engine: str, c: dict) -> str:
 
 
 def _where(group: dict) -> str:
-    """An unexplained group's failing rows, each with its engines and criteria."""
+    """An unexplained group's failing rows, each with where it fails: "lqr, UAN (converge:
+    reference, mujoco; no-saturation: mujoco)"."""
+    def one(pairs) -> str:
+        by: dict[str, list[str]] = {}
+        for engine, criterion in pairs:
+            by.setdefault(criterion, []).append(engine)
+        return "; ".join(f"{c}: {', '.join(es)}" if c else ", ".join(es) for c, es in by.items())
     where = group.get("where", {})
-    return "; ".join(f"{r} ({', '.join(where[r])})" if r in where else r for r in group["rows"])
+    return "; ".join(f"{r} ({one(where[r])})" if r in where else r for r in group["rows"])
 
 
 def summary_text(summary: dict) -> str:
