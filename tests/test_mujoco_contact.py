@@ -194,3 +194,24 @@ def test_processes_and_one_worker_store_the_same_records(tmp_path):
     common = set(recs1) & set(recs2)
     assert len(common) >= len(recs1) - 2
     assert all(recs1[k] == recs2[k] for k in common)
+
+
+def test_contact_settings_that_let_the_foot_sink_are_refused_or_raise():
+    """A pyramidal cone with the no-slip friction is refused before the stride, in one line
+    naming both; a stance deeper than PENETRATION_MAX (5 mm, 20 times the deepest measured
+    over the timesteps, landings and frictions the tools use) is a SimulationError naming
+    the depth: a pyramid with mu = 20 sank 27 mm, and read "ok" before."""
+    from slom_mj.errors import InputError
+    from slom_mj.mujoco_engine.landing import PENETRATION_MAX
+    from slom_mj.stride import SimulationError
+    s = _start(0.05)
+    noslip = MuJoCoContactEngine(Params())
+    noslip.model.opt.cone = mujoco.mjtCone.mjCONE_PYRAMIDAL
+    with pytest.raises(InputError, match=r"cone is pyramidal with the foot's no-slip friction \(100, for mu = inf\)"):
+        noslip.stride(s, Inputs(0.05))
+    steep = MuJoCoContactEngine(Params(mu=20.0))
+    steep.model.opt.cone = mujoco.mjtCone.mjCONE_PYRAMIDAL
+    with pytest.raises(SimulationError, match=r"the foot sank 2\d\.\d mm into the ground .*\(at most 5 mm"):
+        steep.stride(s, Inputs(0.05))
+    elliptic = MuJoCoContactEngine(Params(mu=20.0)).stride(s, Inputs(0.05), -0.5)
+    assert elliptic.ok and 0 < elliptic.penetration < PENETRATION_MAX / 20

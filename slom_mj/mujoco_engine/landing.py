@@ -18,7 +18,8 @@ import numpy as np
 
 from .. import friction
 from ..schedule import FLIGHT_T_MAX, STANCE_T_MAX
-from ..stride import State, StrideResult
+from ..errors import InputError
+from ..stride import SimulationError, State, StrideResult
 from .devices import Devices
 from .log import StrideLog
 from .pinned import hermite
@@ -28,6 +29,12 @@ from .touchdown import predict_touchdown
 LANDING_IMPACT_STEPS = 3   # the landing energy is read this many steps after touchdown
 STANCE_CHUNK = 16          # stance steps per call between event checks
 LIFT_TOL = 1e-4            # m: a foot this far above its touchdown height has lifted
+# The deepest the foot may go into the ground in a landing and stance.  Measured from the
+# nominal state over Delta s 0.05 and 0.15 m, landing heights +0.3 to -0.9 m and mu inf and
+# 0.3, at every timestep from 2 ms to 62.5 us: at most 0.24 mm (0.5 ms, mu 0.3, H = -0.5 m).
+# A pyramidal cone with the no-slip friction let it sink 94 mm, and the stride still read
+# "ok"; 5 mm, 20 times the largest measured, is a contact that no longer holds the foot.
+PENETRATION_MAX = 5e-3
 
 
 def _flight3(dev: Devices, log: StrideLog, H: float, t3: float, lib):
@@ -58,6 +65,7 @@ def land_and_stance(dev: Devices, log: StrideLog, ds: float, H: float, t3: float
     ground stops pushing).  The foot may slide: its travel is the stride's `slip`.  `lib`:
     the native library, which predicts the touchdown in C."""
     p, d, dt = dev.params, dev.data, dev.stepper.dt
+    check_contact_settings(dev.model)
     dev.world.latch(-ds)
     crossing = _flight3(dev, log, H, t3, lib)
     if isinstance(crossing, StrideResult):
@@ -98,6 +106,7 @@ def land_and_stance(dev: Devices, log: StrideLog, ds: float, H: float, t3: float
 
     def fail(status: str, detail: str = "") -> StrideResult:
         log.slip = dev.sensors.foot()[0] - x_td      # the foot's travel up to the failure
+        check_penetration(log.penetration)
         return _with_friction(log.fail(status, detail), impulse, fr)
 
     while True:
@@ -168,12 +177,32 @@ def land_and_stance(dev: Devices, log: StrideLog, ds: float, H: float, t3: float
     log.times["stance"] = t0 + s * dt - t_td
     if log.recording:
         log.rec[-1] = (t0 + s * dt, q_end, v_end.copy(), "stance")
+    check_penetration(log.penetration)
     q, qd, w_r = dev.coords.from_mujoco(q_end, v_end)
     x_end = dev.coords.foot(q_end)[0]
     log.slip = x_end - x_td
     nxt = State(theta=float(q[3]), ldot=float(qd[2]), thetadot=float(qd[3]), w_r=w_r,
                 x_foot=float(x_end), y_ground=float(H))
     return _with_friction(log.done(nxt, t0 + s * dt), impulse, fr)
+
+
+def check_penetration(depth: float) -> None:
+    """A stance whose foot went deeper than PENETRATION_MAX is no stance: SimulationError."""
+    if depth > PENETRATION_MAX:
+        raise SimulationError(f"the foot sank {depth * 1e3:.3g} mm into the ground in the landing and stance "
+                              f"(at most {PENETRATION_MAX * 1e3:g} mm: MuJoCo's contact no longer holds it; "
+                              "check the model's contact settings, such as its cone and friction)")
+
+
+def check_contact_settings(model) -> None:
+    """Contact settings that give no stance: a pyramidal cone with the no-slip friction (its
+    pyramid lets the foot sink 94 mm) is refused, naming both."""
+    from .model import NO_SLIP_FRICTION
+    foot = model.geom("foot").id
+    if model.opt.cone == mujoco.mjtCone.mjCONE_PYRAMIDAL and model.geom_friction[foot, 0] >= NO_SLIP_FRICTION:
+        raise InputError(f"the model's cone is pyramidal with the foot's no-slip friction "
+                         f"({model.geom_friction[foot, 0]:g}, for mu = inf): its pyramid lets the foot sink "
+                         "(94 mm measured); use cone elliptic (the default) or a finite mu")
 
 
 def _with_friction(res: StrideResult, impulse, stance_ratio: float) -> StrideResult:

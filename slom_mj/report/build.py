@@ -89,11 +89,11 @@ def summary(sections: list[Section]) -> dict[str, dict[str, int]]:
     return counts
 
 
-def failing_rows(sections: list[Section]) -> dict[str, list[str]]:
+def failing_rows(sections: list[Section]) -> dict[str, list[list[str]]]:
     """Each row label ("controller, disturbance" in the basin tables) that has a FAIL cell,
     with where it fails: [engine, criterion] pairs (criterion "" outside the basin tables),
     in the page's order."""
-    out: dict[str, list[str]] = {}
+    out: dict[str, list[list[str]]] = {}
     for s in sections:
         for t in s.tables:
             criterion = t.caption.split("criterion ")[1].split(" ")[0] if "criterion " in t.caption else ""
