@@ -42,6 +42,9 @@ _point_mediapy_at_ffmpeg()
 
 
 VIDEO_SUFFIXES = (".mp4", ".gif", ".mov", ".mkv", ".webm")   # what ffmpeg writes here, by the name
+# the codec a container needs where mediapy's default (h264) is not one it takes: WebM holds
+# VP8, VP9 or AV1 only (each suffix is written in a test)
+CODECS = {".webm": dict(codec="vp9")}
 
 
 def write_video(path: str, frames, fps: float = 30.0, gif: bool | None = None) -> None:
@@ -64,7 +67,7 @@ def write_video(path: str, frames, fps: float = 30.0, gif: bool | None = None) -
                                suffix=suffix)
     os.close(fd)
     try:
-        _mediapy().write_video(tmp, frames, fps=fps, **(dict(codec="gif") if gif else {}))
+        _mediapy().write_video(tmp, frames, fps=fps, **(dict(codec="gif") if gif else CODECS.get(suffix, {})))
         os.replace(tmp, target)
     except RuntimeError as exc:      # ffmpeg's own failure, in its many lines
         raise InputError(f"write_video {path!r}: ffmpeg could not write it "

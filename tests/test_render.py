@@ -151,3 +151,17 @@ def test_a_fall_is_named_for_every_run_drawn():
     assert fall_of(OpenLoopResult([ok], [0.0])) == "" and fall_of(None) == ""
     closed = type("Run", (), {"status": "fell", "fail_hop": 4, "reason": "step_too_high: ..."})()
     assert fall_of(closed) == "at hop 4 (step_too_high: ...)"
+
+
+@pytest.mark.parametrize("suffix", (".mp4", ".gif", ".mov", ".mkv", ".webm"))
+def test_every_video_suffix_the_tools_accept_is_written_and_read_back(suffix, tmp_path):
+    """Each name the render tool accepts is a video ffmpeg writes (WebM needed its own codec:
+    it was accepted, and failed after the whole render) and read_frames decodes."""
+    from slom_mj.video import VIDEO_SUFFIXES, write_video
+    assert suffix in VIDEO_SUFFIXES
+    frames = np.zeros((4, 48, 64, 3), np.uint8)
+    frames[:, 10:20, 10:30] = (200, 120, 40)
+    path = tmp_path / f"v{suffix}"
+    write_video(str(path), frames, 10.0)
+    back = read_frames(str(path))
+    assert back.shape == frames.shape and np.abs(back[:, 15, 20].astype(int) - (200, 120, 40)).max() < 40
