@@ -120,7 +120,7 @@ def workers_from(args, prog: str) -> int:
     """--workers checked: at least 1; above the machine's cores, capped to them with a
     warning (each would only wait for a core) unless --workers-force.  Under --scheduler the
     cluster's own workers run the jobs: --workers there is refused rather than dropped."""
-    if getattr(args, "scheduler", None) is not None:
+    if getattr(args, "scheduler", None):       # (an empty address gets its own line later)
         if args.workers is not None or getattr(args, "workers_force", False):
             flag = "--workers-force" if args.workers is None else f"--workers {args.workers}"
             raise CLIError(f"{flag}: with --scheduler the cluster's workers run the jobs, not local "

@@ -64,7 +64,7 @@ def test_best_basin_design_is_never_worse_than_nominal(capsys):
     (["--vary", "h:0.2:0.6"], "breaks a rule"),
     (["--vary", "K_s", "--vary", "K_s"], "varied twice"),
     (["--span", "1.5"], "--span"),
-    (["--objective", "survival"], "rough-terrain"),
+    (["--objective", "survival"], "survival on rough terrain is its own study, python -m slom_mj.robust"),
     (["--objective", "nope"], "choose one of basin, spectral-radius"),
     (["--controller", "nope"], "--controller 'nope'"),
     (["--disturbance", "nope"], "--disturbance 'nope'"),

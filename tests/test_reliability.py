@@ -8,6 +8,7 @@ fifo, a symbolic link to /dev/null), never the real devices."""
 import json
 import math
 import os
+import re
 import subprocess
 import sys
 from argparse import Namespace
@@ -788,3 +789,41 @@ def test_a_closed_or_full_standard_error_does_not_end_the_job(tool, stderr, tmp_
     table = r.stdout.splitlines()
     assert any(line.startswith("lqr") for line in table), r.stdout
     assert table[0].startswith("Basins of attraction" if tool == "basin" else "Survival over rough terrain"), r.stdout
+
+
+UNREAD_EDITS = {   # an edit of models/slom.xml the engines do not read, and the field it is named by
+    "tilted gravity": ('gravity="0 0 -9.81"', 'gravity="0.5 0 -9.81"', "option gravity"),
+    "joint damping": ('stiffness="2000" springref="0.002"', 'stiffness="2000" springref="0.002" damping="3"',
+                      "dof_damping of 'leg'"),
+    "the leg's range": ('range="-0.2 0"', 'range="-0.15 0"', "jnt_range of 'leg'"),
+    "an asymmetric wheel range": ('ctrlrange="-4 4"', 'ctrlrange="-3 4"', "actuator_ctrlrange of 'wheel_motor'"),
+    "the foot's friction": ('friction="2 0.005 0.0001" margin="1e-6" rgba',
+                            'friction="0.5 0.005 0.0001" margin="1e-6" rgba', "geom_friction of 'foot'"),
+    "a rotated leg": ('<body name="leg" pos="-0.65 0 -0.1">', '<body name="leg" pos="-0.65 0 -0.1" euler="0 0.1 0">',
+                      "body_quat of 'leg'"),
+    "an offset torso CG": ('<inertial pos="0 0 0" mass="2.5"', '<inertial pos="0.02 0 0" mass="2.5"',
+                           "body_ipos of 'torso'"),
+    "fullinertia": ('mass="2.5" diaginertia="0.8 0.8 0.8"', 'mass="2.5" fullinertia="0.8 0.8 0.8 0 0 0"',
+                    "body 'torso' gives its inertia as fullinertia"),
+    "inertiafromgeom": ('inertiafromgeom="false"', 'inertiafromgeom="true"', "does not compile as a whole"),
+}
+
+
+@pytest.mark.parametrize("edit", sorted(UNREAD_EDITS))
+def test_a_model_edit_the_engines_do_not_read_is_refused(edit, tmp_path):
+    """--mjcf and Params.from_model dropped every edit they did not read, each output
+    byte-identical to the default's (fullinertia read as I_b = 0): such a file is refused,
+    naming what differs.  An edit of a number that is read, or of a colour, is taken."""
+    import shutil
+    from slom_mj.mujoco_engine.model import ModelError, model_path
+    folder = tmp_path / "models"
+    shutil.copytree(model_path().parent, folder)
+    text = (folder / "slom.xml").read_text()
+    old, new, named = UNREAD_EDITS[edit]
+    assert old in text
+    (folder / "slom.xml").write_text(text.replace(old, new, 1))
+    with pytest.raises(ModelError, match=re.escape(named)):
+        Params.from_model(folder / "scene.xml")
+    (folder / "slom.xml").write_text(text.replace('stiffness="2000"', 'stiffness="2500"', 1)
+                                     .replace('rgba="0.15 0.35 0.75 1"', 'rgba="0.9 0.35 0.75 1"', 1))
+    assert Params.from_model(folder / "scene.xml") == Params(K_s=2500.0)

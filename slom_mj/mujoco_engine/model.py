@@ -147,6 +147,11 @@ def params_from_file(path: Path | str | None = None, base: Params | None = None)
     torso, rotor, leg = spec.body("torso"), spec.body("rotor"), spec.body("leg")
     joint = spec.joint("leg")
     base = base or Params()
+    for body in (torso, rotor, leg):
+        if not math.isnan(body.fullinertia[0]):
+            raise ModelError(f"model file {str(path)!r}: body {body.name!r} gives its inertia as fullinertia; "
+                             "the engines read diaginertia (its y entry, the pitch axis, for a body whose "
+                             "principal axes are the body's): write diaginertia")
     L_to = -float(leg.pos[0])
     rod, housing = spec.geom("leg_rod"), spec.geom("housing")
     L_L = float(np.linalg.norm(np.subtract(rod.fromto[3:], rod.fromto[:3]))) if rod is not None else base.L_L
@@ -159,9 +164,88 @@ def params_from_file(path: Path | str | None = None, base: Params | None = None)
                   delta=float(joint.springref), g=-float(spec.option.gravity[2]),
                   tau_max=float(spec.actuator("wheel_motor").ctrlrange[1]), L_L=L_L, L_LB=L_LB, L_UB=L_UB)
     try:
-        return base.replace(**values)
+        params = base.replace(**values)
     except InputError as exc:
         raise ModelError(f"model file {str(path)!r}: {exc}") from None
+    _refuse_unread_edits(spec, path, params)
+    return params
+
+
+# The compiled fields compared against the project's own file with the numbers read written
+# into it: every physical quantity of the bodies, joints, geoms, actuators and the latch, and
+# the world's options, except the pose the file stands in (the torso's place and the joints'
+# ref, which only say where qpos0 puts it) and the visual geoms' shapes.
+_COMPARED = {
+    "body": ("body_quat", "body_ipos", "body_iquat", "body_mass", "body_inertia"),
+    "jnt": ("jnt_type", "jnt_axis", "jnt_pos", "jnt_range", "jnt_limited", "jnt_stiffness", "jnt_margin"),
+    "dof": ("dof_damping", "dof_armature", "dof_frictionloss"),
+    "geom": ("geom_type", "geom_size", "geom_pos", "geom_quat", "geom_friction", "geom_priority", "geom_condim"),
+    "actuator": ("actuator_gear", "actuator_ctrlrange", "actuator_ctrllimited", "actuator_forcerange",
+                 "actuator_gainprm", "actuator_biasprm", "actuator_dyntype", "actuator_gaintype",
+                 "actuator_biastype"),
+    "eq": ("eq_type", "eq_obj1id", "eq_obj2id"),
+}
+_COUNTS = {"body": "nbody", "jnt": "njnt", "dof": "nv", "geom": "ngeom", "actuator": "nu", "eq": "neq"}
+_OPTIONS = ("gravity", "wind", "magnetic", "density", "viscosity")
+_NAMES = {"body": mujoco.mjtObj.mjOBJ_BODY, "jnt": mujoco.mjtObj.mjOBJ_JOINT, "dof": mujoco.mjtObj.mjOBJ_JOINT,
+          "geom": mujoco.mjtObj.mjOBJ_GEOM, "actuator": mujoco.mjtObj.mjOBJ_ACTUATOR, "eq": mujoco.mjtObj.mjOBJ_EQUALITY}
+_VISUAL = ("housing", "offset_link", "leg_rod", "spring_coil")     # shapes drawn from the lengths read
+
+
+def _write_read_numbers(spec: mujoco.MjSpec, p: Params) -> None:
+    """Write into a spec, in the file's own frame, exactly the numbers params_from_file reads."""
+    torso, rotor, leg = spec.body("torso"), spec.body("rotor"), spec.body("leg")
+    torso.mass, torso.inertia = p.m_b - p.m_r, [p.I_b] * 3
+    rotor.mass, rotor.inertia = p.m_r, [p.I_r] * 3
+    leg.mass, leg.inertia, leg.ipos, leg.pos = p.m_l, [p.I_l] * 3, [p.h, 0.0, 0.0], [-p.L_to, 0.0, -p.d]
+    spec.joint("leg").stiffness[0] = p.K_s
+    spec.joint("leg").springref = p.delta
+    spec.option.gravity = [0.0, 0.0, -p.g]
+    spec.actuator("wheel_motor").ctrlrange = [-p.tau_max, p.tau_max]
+    _visual_geometry(spec, p)
+
+
+def unread_edits(spec: mujoco.MjSpec, params: Params) -> list[str]:
+    """What a model file holds that the engines do not read: its compiled physics against the
+    project's own file with `params` (the numbers read from it) written in, field by field."""
+    mine, _ = load_spec(model_path())
+    _write_read_numbers(mine, params)
+    try:
+        a, b = spec.compile(), mine.compile()
+    except Exception as exc:
+        return [f"the file does not compile as a whole ({' '.join(str(exc).split())[:200]})"]
+    out = []
+    for kind, fields in _COMPARED.items():
+        count = _COUNTS[kind]
+        if getattr(a, count) != getattr(b, count):
+            out.append(f"{getattr(a, count)} {kind} elements where the hopper has {getattr(b, count)}")
+            continue
+        for field in fields:
+            x, y = np.asarray(getattr(a, field)), np.asarray(getattr(b, field))
+            if x.shape != y.shape:
+                out.append(field)
+                continue
+            rows = np.flatnonzero(~np.all(np.isclose(x.reshape(len(x), -1), y.reshape(len(y), -1),
+                                                     rtol=1e-9, atol=1e-12), axis=1)) if len(x) else []
+            for i in rows:
+                ident = int(a.dof_jntid[i]) if kind == "dof" else int(i)
+                name = mujoco.mj_id2name(a, _NAMES[kind], ident) or f"#{ident}"
+                if kind == "geom" and name in _VISUAL:
+                    continue
+                out.append(f"{field} of {name!r}")
+    for field in _OPTIONS:
+        if not np.allclose(getattr(a.opt, field), getattr(b.opt, field), rtol=1e-9, atol=1e-12):
+            out.append(f"option {field}")
+    return out
+
+
+def _refuse_unread_edits(spec: mujoco.MjSpec, path: Path, params: Params) -> None:
+    edits = unread_edits(spec, params)
+    if edits:
+        shown = ", ".join(edits[:8]) + (f" and {len(edits) - 8} more" if len(edits) > 8 else "")
+        raise ModelError(f"model file {str(path)!r} differs from the hopper in what the engines do not read: "
+                         f"{shown} (the numbers read are listed in models/README.md; the others are the "
+                         "project's own, so these edits would have no effect)")
 
 
 def _required(spec: mujoco.MjSpec, path: Path) -> None:
