@@ -187,14 +187,17 @@ class Params:
         return self.m_b + self.m_l
 
     @classmethod
-    def from_model(cls, path=None, base: "Params | None" = None) -> "Params":
+    def from_model(cls, path=None, base: "Params | None" = None, strict: bool = True) -> "Params":
         """The physical numbers of an MJCF model file (default: the project's own
         models/scene.xml, which gives Params()), the rest from `base`: so an edited file can
         be the model, on every engine.  Which numbers are read:
-        `slom_mj.mujoco_engine.model.params_from_file`."""
+        `slom_mj.mujoco_engine.model.params_from_file` (and models/README.md).  A file that
+        differs in anything else the engines simulate is refused (ModelError naming each
+        field), or, with strict=False, named in a ModelWarning (for a file that is also a
+        MuJoCo engine's model_file)."""
         check_params(base, "base")
         from .mujoco_engine.model import params_from_file
-        return params_from_file(path, base)
+        return params_from_file(path, base, strict)
 
     def capped(self, fraction: float | None = None) -> "Params":
         """This hopper on the capped schedule: flight phase 2 lasts min(T_a, fraction * T_est)

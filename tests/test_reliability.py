@@ -827,3 +827,17 @@ def test_a_model_edit_the_engines_do_not_read_is_refused(edit, tmp_path):
     (folder / "slom.xml").write_text(text.replace('stiffness="2000"', 'stiffness="2500"', 1)
                                      .replace('rgba="0.15 0.35 0.75 1"', 'rgba="0.9 0.35 0.75 1"', 1))
     assert Params.from_model(folder / "scene.xml") == Params(K_s=2500.0)
+
+
+def test_a_model_edit_is_only_named_where_the_file_is_also_an_engines_model(tmp_path):
+    """strict=False (a file that is also MuJoCoEngine's model_file) names the unread edits in
+    a ModelWarning and reads the rest."""
+    import shutil
+    from slom_mj.mujoco_engine.model import ModelWarning, model_path
+    folder = tmp_path / "models"
+    shutil.copytree(model_path().parent, folder)
+    text = (folder / "slom.xml").read_text()
+    (folder / "slom.xml").write_text(text.replace('stiffness="2000" springref="0.002"',
+                                                  'stiffness="2500" springref="0.002" damping="3"', 1))
+    with pytest.warns(ModelWarning, match="dof_damping of 'leg'"):
+        assert Params.from_model(folder / "scene.xml", strict=False) == Params(K_s=2500.0)

@@ -135,7 +135,7 @@ def load_spec(path: Path | str | None = None) -> tuple[mujoco.MjSpec, Path]:
     return spec, path
 
 
-def params_from_file(path: Path | str | None = None, base: Params | None = None) -> Params:
+def params_from_file(path: Path | str | None = None, base: Params | None = None, strict: bool = True) -> Params:
     """The physical numbers the model file holds, as Params (the others from `base`): the
     masses and inertias of the torso, the rotor and the leg, the leg's centre of mass, its
     position on the torso (L_to and the offset d), the leg joint's stiffness and springref
@@ -167,7 +167,7 @@ def params_from_file(path: Path | str | None = None, base: Params | None = None)
         params = base.replace(**values)
     except InputError as exc:
         raise ModelError(f"model file {str(path)!r}: {exc}") from None
-    _refuse_unread_edits(spec, path, params)
+    _refuse_unread_edits(spec, path, params, strict)
     return params
 
 
@@ -239,13 +239,19 @@ def unread_edits(spec: mujoco.MjSpec, params: Params) -> list[str]:
     return out
 
 
-def _refuse_unread_edits(spec: mujoco.MjSpec, path: Path, params: Params) -> None:
+def _refuse_unread_edits(spec: mujoco.MjSpec, path: Path, params: Params, strict: bool = True) -> None:
+    """ModelError naming the edits `unread_edits` finds; with strict=False a ModelWarning
+    (for a file also passed to a MuJoCo engine as its model_file, which steps some of them)."""
+    import warnings
     edits = unread_edits(spec, params)
     if edits:
         shown = ", ".join(edits[:8]) + (f" and {len(edits) - 8} more" if len(edits) > 8 else "")
-        raise ModelError(f"model file {str(path)!r} differs from the hopper in what the engines do not read: "
-                         f"{shown} (the numbers read are listed in models/README.md; the others are the "
-                         "project's own, so these edits would have no effect)")
+        text = (f"model file {str(path)!r} differs from the hopper in what the engines do not read: "
+                f"{shown} (the numbers read are listed in models/README.md; the others are the "
+                "project's own, so on every engine built from the parameters alone these edits have no effect)")
+        if strict:
+            raise ModelError(text)
+        warnings.warn(text, ModelWarning, stacklevel=4)
 
 
 def _required(spec: mujoco.MjSpec, path: Path) -> None:
