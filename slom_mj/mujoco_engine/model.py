@@ -225,8 +225,10 @@ def unread_edits(spec: mujoco.MjSpec, params: Params) -> list[str]:
             if x.shape != y.shape:
                 out.append(field)
                 continue
+            if not len(x):
+                continue
             rows = np.flatnonzero(~np.all(np.isclose(x.reshape(len(x), -1), y.reshape(len(y), -1),
-                                                     rtol=1e-9, atol=1e-12), axis=1)) if len(x) else []
+                                                     rtol=1e-9, atol=1e-12), axis=1))
             for i in rows:
                 ident = int(a.dof_jntid[i]) if kind == "dof" else int(i)
                 name = mujoco.mj_id2name(a, _NAMES[kind], ident) or f"#{ident}"
