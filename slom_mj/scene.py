@@ -161,32 +161,24 @@ def simulate(hops: int, controller: str | None, disturbance: str, height: float,
              engine: str = "mujoco"):
     """The tool's run on `engine` (default the MuJoCo engine): the open-loop fixed point,
     or the named controller (designed on that engine) for all `hops` hops; returns
-    (result, caption label)."""
+    (result, caption label).  The plant, its setpoint and the controller are the basin
+    tool's own (`basin.runs.plant` and `controller`): on the compliant engine with a finite
+    mu the loop regulates about the plant's own gait, where the foot slides, as the basin's
+    runs do (before, the render regulated about the no-slip gait and drew a fall that the
+    basin's loop does not have)."""
+    from .basin.runs import controller as designed, plant
+    from .controllers import PLANT_INPUTS
     from .terrain import Terrain
     terrain = Terrain(disturbance, height)
+    default = Params()
+    overrides = tuple(sorted((k, v) for k, v in params.as_dict().items() if v != getattr(default, k)))
     if controller is None:
-        from .analysis import nominal_fixed_point
         from .closed_loop import open_loop
-        # the fixed point of the no-slip map (friction bounds the rigid map's domain, it
-        # changes nothing inside it), run on the plant with its friction
-        design, fp = nominal_fixed_point(engine, params.replace(mu=math.inf))
-        rmap = plant_map(design, params)
-        return open_loop(rmap, fp.x, fp.u, hops, terrain), f"open loop, fixed point (Delta s = 0.05 m), {engine}"
+        design, rmap = plant(engine, overrides, ("ds",))
+        return (open_loop(rmap, design.x_bar, design.u_bar, hops, terrain),
+                f"open loop, fixed point (Delta s = 0.05 m), {engine}")
     from .closed_loop import run
-    from .controllers import PLANT_INPUTS, build, design_model
-    plant, design = design_model(engine, params, PLANT_INPUTS[controller])
-    c = build(controller, engine, params).at_setpoint(plant.x_bar, plant.u_bar)
-    res = run(plant_map(design, params), c, plant.x_bar, terrain, max_hops=hops, trajectory=True,
-              until_converged=False)
+    design, rmap = plant(engine, overrides, PLANT_INPUTS[controller])
+    c = designed(controller, "same", engine, overrides).at_setpoint(design.x_bar, design.u_bar)
+    res = run(rmap, c, design.x_bar, terrain, max_hops=hops, trajectory=True, until_converged=False)
     return res, f"{controller}, {disturbance} step {height:+.3f} m" + ("" if engine == "mujoco" else f", {engine}")
-
-
-def plant_map(design_map, params: Params):
-    """The return map the hops run on: the design map's inputs over an engine with the
-    plant's own parameters, its friction (Params.mu) among them (the design map is the
-    no-slip one)."""
-    from .analysis import ReturnMap
-    from .engines import make_engine
-    if design_map.engine.params == params:
-        return design_map
-    return ReturnMap(make_engine(design_map.engine.name, params), design_map.inputs, design_map.nominal)

@@ -165,3 +165,18 @@ def test_every_video_suffix_the_tools_accept_is_written_and_read_back(suffix, tm
     write_video(str(path), frames, 10.0)
     back = read_frames(str(path))
     assert back.shape == frames.shape and np.abs(back[:, 15, 20].astype(int) - (200, 120, 40)).max() < 40
+
+
+@pytest.mark.parametrize("mu", (0.6, 0.8))
+def test_the_render_runs_the_loop_the_basin_tool_runs(mu):
+    """On the compliant engine with a finite mu the render regulated about the no-slip gait
+    (never converging, or drawing a fall the basin's loop does not have); it now runs the
+    basin tool's plant, setpoint and controller: the same hop of convergence or of the fall."""
+    from slom_mj.basin import SweepSettings, run_one
+    from slom_mj.params import Params
+    from slom_mj.scene import simulate
+    p = Params(mu=mu)
+    res, _ = simulate(30, "lqr", "UAN", 0.02, p, "mujoco-contact")
+    rec = run_one(SweepSettings.overriding(p).spec("lqr", "mujoco-contact", "UAN", 0.02))
+    assert (res.converged_at, res.fail_hop) == (rec["converged_at"], rec["fail_hop"]), (res.reason, rec["reason"])
+    assert rec["converged_at"] is not None or rec["fail_hop"] is not None
