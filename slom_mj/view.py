@@ -65,6 +65,11 @@ def check_display() -> None:
                            "Wayland display; on a machine without one, run it under xvfb-run -a)")
 
 
+# Playback speeds, times real time: a frame every speed / fps of simulated time, so a hop
+# sequence of 30 s at 1/100 is 90,000 frames (1e-300 asked for 1e302 of them).
+SPEED_RANGE = (0.01, 100.0)
+
+
 def view(obj, speed: float = 1.0, max_frames: int | None = None, params: Params | None = None,
          fps: float = 60.0) -> int:
     """Replay `obj` in the passive viewer at `speed` times real time; returns the frames shown.
@@ -80,8 +85,9 @@ def view(obj, speed: float = 1.0, max_frames: int | None = None, params: Params 
     """
     check_params(params)
     params = params or Params()
-    if isinstance(speed, bool) or not isinstance(speed, (int, float)) or not (math.isfinite(speed) and 0 < speed <= 100):
-        raise InputError(f"speed={speed!r}: must be a number in (0, 100] (times real time)")
+    lo, hi = SPEED_RANGE
+    if isinstance(speed, bool) or not isinstance(speed, (int, float)) or not (math.isfinite(speed) and lo <= speed <= hi):
+        raise InputError(f"speed={speed!r}: must be a number in [{lo:g}, {hi:g}] (times real time)")
     if max_frames is not None and (isinstance(max_frames, bool) or not isinstance(max_frames, int) or max_frames < 1):
         raise InputError(f"max_frames={max_frames!r}: must be a whole number >= 1 (or None: all)")
     check_display()
@@ -124,8 +130,10 @@ def main(argv=None) -> int:
     args = ap.parse_args(negative_values(argv))
     with user_errors(ap.prog):
         params = check_sequence_arguments(args)
-        if not (math.isfinite(args.speed) and args.speed > 0):
-            raise CLIError(f"--speed {args.speed!r}: must be a positive number")
+        lo, hi = SPEED_RANGE
+        if not (math.isfinite(args.speed) and lo <= args.speed <= hi):
+            raise CLIError(f"--speed {args.speed!r}: must be a number in [{lo:g}, {hi:g}] (times real time: "
+                           "a slower replay would hold more frames than memory)")
         if args.frames is not None and args.frames < 1:
             raise CLIError(f"--frames {args.frames}: must be at least 1")
         try:

@@ -198,8 +198,9 @@ def test_a_map_counts_each_cell_once_and_view_refuses_no_frames():
     rmap, fp = nominal_fixed_point("reference")
     seq = open_loop(rmap, fp.x, fp.u, 1)
     for kw, words in ((dict(max_frames=0), "max_frames=0: must be a whole number >= 1"),
-                      (dict(speed=0), "speed=0: must be a number in (0, 100]"),
-                      (dict(speed=math.nan), "speed=nan: must be a number in (0, 100]"),
+                      (dict(speed=0), "speed=0: must be a number in [0.01, 100]"),
+                      (dict(speed=1e-300), "speed=1e-300: must be a number in [0.01, 100]"),
+                      (dict(speed=math.nan), "speed=nan: must be a number in [0.01, 100]"),
                       (dict(params="x"), "params='x': must be a Params")):
         with pytest.raises(InputError, match=words.replace("(", r"\(").replace(")", r"\)").replace("[", r"\[")
                            .replace("]", r"\]")):

@@ -841,3 +841,10 @@ def test_a_model_edit_is_only_named_where_the_file_is_also_an_engines_model(tmp_
                                                   'stiffness="2500" springref="0.002" damping="3"', 1))
     with pytest.warns(ModelWarning, match="dof_damping of 'leg'"):
         assert Params.from_model(folder / "scene.xml", strict=False) == Params(K_s=2500.0)
+
+
+def test_view_refuses_a_speed_that_would_hold_endless_frames(capsys):
+    """--speed 1e-300 asked for 1e302 frames and ended in a traceback."""
+    from slom_mj import view
+    assert call(view.main, ["--speed", "1e-300"]) == 2
+    assert "--speed 1e-300: must be a number in [0.01, 100]" in one_line(capsys)
