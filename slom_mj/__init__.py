@@ -58,6 +58,36 @@ def _checkout_subpackages() -> None:
 
 _checkout_subpackages()
 
+
+def _quiet_interrupt_while_a_tool_loads() -> None:
+    """`python -m slom_mj.TOOL` or a console script (slom-...): a Ctrl-C while the tool's
+    modules are still importing (numpy, scipy, MuJoCo, matplotlib take seconds) ends it with
+    "interrupted" and status 130, as a Ctrl-C inside the tool does, not a traceback.  The
+    tool's entry (`program.entry`) puts Python's own handler back before its work starts;
+    a library user's process (a notebook, a script) is never touched."""
+    import signal
+    argv0 = sys.argv[0] if sys.argv else ""
+    if argv0 != "-m" and not os.path.basename(argv0).startswith("slom-"):
+        return
+    if signal.getsignal(signal.SIGINT) is not signal.default_int_handler:
+        return
+
+    def interrupted(signum, frame):
+        try:
+            sys.stderr.write("interrupted\n")
+            sys.stderr.flush()
+        except (OSError, ValueError, AttributeError):
+            pass
+        os._exit(130)
+
+    try:
+        signal.signal(signal.SIGINT, interrupted)
+    except ValueError:            # not the main thread: nothing to do
+        pass
+
+
+_quiet_interrupt_while_a_tool_loads()
+
 try:
     __version__ = metadata.version("slom_mj")
 except metadata.PackageNotFoundError:  # running from a checkout that is not installed

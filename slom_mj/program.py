@@ -102,6 +102,7 @@ def entry(main) -> int:
     standard output (`| head`) ends it quietly; standard output closed (`>&-`) is refused
     before any work, and one that cannot be written (`> /dev/full`) is said in one line."""
     signal.signal(signal.SIGTERM, _terminate)
+    signal.signal(signal.SIGINT, signal.default_int_handler)   # a Ctrl-C is KeyboardInterrupt again (see slom_mj/__init__)
     prog = _prog(main)
     if sys.stdout is None:
         print(f"{prog}: error: standard output is closed: the results would be lost (give it a "

@@ -848,3 +848,18 @@ def test_view_refuses_a_speed_that_would_hold_endless_frames(capsys):
     from slom_mj import view
     assert call(view.main, ["--speed", "1e-300"]) == 2
     assert "--speed 1e-300: must be a number in [0.01, 100]" in one_line(capsys)
+
+
+def test_a_ctrl_c_while_a_tool_imports_ends_it_in_one_line():
+    """A Ctrl-C while `python -m slom_mj.TOOL` is still importing its modules ended in a
+    traceback: slom_mj, imported first as a tool's package, holds the interrupt until the
+    tool's entry puts Python's own handler back.  Here the interrupt arrives at that moment,
+    by construction (the process signals itself right after `import slom_mj`)."""
+    code = ("import sys, os, signal, time\nsys.argv[0] = '-m'\nimport slom_mj\n"
+            "os.kill(os.getpid(), signal.SIGINT)\ntime.sleep(30)\nprint('not interrupted')\n")
+    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
+    assert r.returncode == 130 and r.stderr == "interrupted\n" and not r.stdout, r
+    # a library user's process keeps Python's own KeyboardInterrupt
+    lib = subprocess.run([sys.executable, "-c", code.replace("sys.argv[0] = '-m'\n", "")],
+                         capture_output=True, text=True, timeout=120)
+    assert lib.returncode != 130 and "KeyboardInterrupt" in lib.stderr
