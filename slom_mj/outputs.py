@@ -15,7 +15,7 @@ from contextlib import contextmanager
 from .errors import InputError
 
 STDOUT = "-"
-_UMASK = os.umask(0o022)
+UMASK = _UMASK = os.umask(0o022)   # UMASK: for the other writers (video)
 os.umask(_UMASK)                # read once, at import (umask has no read-only call)
 
 

@@ -52,7 +52,7 @@ def write_video(path: str, frames, fps: float = 30.0, gif: bool | None = None) -
     at all: the video is made beside the target and renamed over it when complete."""
     import os
     import tempfile
-    from .outputs import writable_target
+    from .outputs import UMASK, writable_target
     if not isinstance(path, (str, os.PathLike)) or str(path) in ("", "-"):
         raise InputError(f"write_video path={path!r}: give a file name ending in {' or '.join(VIDEO_SUFFIXES)}")
     path = str(path)
@@ -68,6 +68,7 @@ def write_video(path: str, frames, fps: float = 30.0, gif: bool | None = None) -
     os.close(fd)
     try:
         _mediapy().write_video(tmp, frames, fps=fps, **(dict(codec="gif") if gif else CODECS.get(suffix, {})))
+        os.chmod(tmp, 0o666 & ~UMASK)     # as open() would make it, like every other output (mkstemp: 0600)
         os.replace(tmp, target)
     except RuntimeError as exc:      # ffmpeg's own failure, in its many lines
         raise InputError(f"write_video {path!r}: ffmpeg could not write it "

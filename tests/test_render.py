@@ -165,6 +165,9 @@ def test_every_video_suffix_the_tools_accept_is_written_and_read_back(suffix, tm
     write_video(str(path), frames, 10.0)
     back = read_frames(str(path))
     assert back.shape == frames.shape and np.abs(back[:, 15, 20].astype(int) - (200, 120, 40)).max() < 40
+    umask = os.umask(0o022)
+    os.umask(umask)
+    assert (path.stat().st_mode & 0o777) == 0o666 & ~umask      # as every other output (it was 0600)
 
 
 @pytest.mark.parametrize("mu", (0.6, 0.8))
