@@ -163,6 +163,14 @@ class StrideResult:
     (a natural take-off's leg length is its first entry); slip_time, when a foot that needed
     more friction than mu would have slipped (the "slipped" status).
 
+    The compliant stance's own (0 on the rigid engines): stance_hop_peak, the highest the
+    foot rose above its touchdown height from the touchdown to the take-off (m: the sliding
+    contact's micro-hops, up to about 3 mm after a hard sliding landing); stance_air_time,
+    the stance's time without foot contact in all (s), and stance_air_longest, its longest
+    stretch, all counted at every step.  A foot off the ground for more than 25 ms in one
+    stretch has left it for real ("foot_lifted": `mujoco_engine.landing.LIFT_TIME` says how
+    that was measured).
+
     Frozen: an engine builds it whole (`dataclasses.replace` for a changed copy)."""
 
     status: str
@@ -186,6 +194,9 @@ class StrideResult:
     landing_impulse_ratio: float = float("nan")
     stance_friction_ratio: float = float("nan")
     slip_time: float = float("nan")
+    stance_hop_peak: float = 0.0
+    stance_air_time: float = 0.0
+    stance_air_longest: float = 0.0
 
     @property
     def ok(self) -> bool:

@@ -215,3 +215,96 @@ def test_contact_settings_that_let_the_foot_sink_are_refused_or_raise():
         steep.stride(s, Inputs(0.05))
     elliptic = MuJoCoContactEngine(Params(mu=20.0)).stride(s, Inputs(0.05), -0.5)
     assert elliptic.ok and 0 < elliptic.penetration < PENETRATION_MAX / 20
+
+
+def _contact_cases(n: int, seed: int):
+    rng = np.random.default_rng(seed)
+    near = [(State(1.39925 + rng.normal(0, 0.01), 2.91929 + rng.normal(0, 0.1), 0.14549 + rng.normal(0, 0.05)),
+             Inputs(float(rng.uniform(0.03, 0.15))), float(rng.uniform(-0.4, 0.15))) for _ in range(n)]
+    wild = [(State(rng.uniform(0.3, 2.8), rng.uniform(0, 5), rng.uniform(-8, 8)),
+             Inputs(rng.uniform(0, 0.2), rng.uniform(-4, 4)), float(rng.uniform(-0.5, 0.3))) for _ in range(n)]
+    return near + wild
+
+
+def _every_field(r) -> str:
+    import dataclasses
+    out = {}
+    for f in dataclasses.fields(r):
+        v = getattr(r, f.name)
+        if f.name == "state":
+            v = v and dataclasses.astuple(v)
+        elif f.name in ("trajectory",):
+            continue
+        elif isinstance(v, tuple) and f.name == "landing_state":
+            v = [a.tolist() for a in v]
+        elif isinstance(v, np.ndarray):
+            v = v.tolist()
+        out[f.name] = v
+    return repr(out)       # repr: exact for floats, and nan equals nan
+
+
+def test_the_compliant_stance_in_c_is_bit_identical_to_python(monkeypatch):
+    """The compliant stance's steps in one C call (phase2.c's slom_contact_stance) against
+    its Python loop and against a process with no C at all: every field of every stride equal
+    to the bit, on the no-slip foot and at mu = 0.3 (where every stride slides), at 0.5 and
+    1 ms."""
+    from slom_mj.mujoco_engine import landing, native
+    cases = _contact_cases(12, seed=5)
+    engines = [MuJoCoContactEngine(Params(mu=mu), timestep=dt) for mu in (math.inf, 0.3) for dt in (5e-4, 1e-3)]
+
+    def outcomes():
+        return [_every_field(e.stride(*c)) for e in engines for c in cases]
+    fast = outcomes()
+    monkeypatch.setattr(landing, "C_STANCE", False)
+    loop = outcomes()
+    monkeypatch.setitem(native._state, "lib", None)
+    bare = outcomes()
+    assert fast == loop == bare
+    assert sum("'status': 'ok'" in o for o in fast) >= 24
+    assert any(e.stride(*c).stance_air_time > 0 for e in engines[2:] for c in cases[:3])   # mu = 0.3: micro-hops
+
+
+@pytest.mark.parametrize("timestep", (5e-4, 1e-3))
+def test_a_sliding_foot_is_not_a_fall(timestep):
+    """Its micro-hops (up to a fraction of a millimetre here) once ended every sliding stride at
+    1 ms as foot_lifted ('the foot would have to pull on the ground'), and the compliant
+    engine had no fixed point below mu of about 1: now the gait has one at every mu from 0.2
+    to 1, its stride slides (less with more friction), and it reports the foot's hops."""
+    from slom_mj.analysis import nominal_fixed_point
+    slips = []
+    for mu in (0.2, 0.3, 0.4, 0.6, 0.8, 1.0):
+        rmap, fp = nominal_fixed_point(MuJoCoContactEngine(Params(mu=mu), timestep=timestep))
+        r = rmap.stride(fp.x, fp.u)
+        assert r.ok and fp.residual < 1e-9, (mu, r.reason)
+        assert 0 <= r.stance_air_longest <= r.stance_air_time and r.stance_hop_peak < 0.5e-3
+        slips.append(r.slip)
+    assert all(a > b > 0 for a, b in zip(slips, slips[1:]))       # more friction, less slip
+    assert slips[1] == pytest.approx(4.7e-3, abs=0.1e-3)          # mu = 0.3: 4.7 mm
+
+
+@pytest.mark.parametrize("timestep", (2e-3, 1e-3, 5e-4, 1.25e-4))
+def test_the_lift_time_lies_far_above_the_sliding_contacts_micro_hops(timestep):
+    """LIFT_TIME by measurement, at timesteps across the range the engine takes: hard sliding
+    landings (random states, mu 0.2 and 0.3) leave the ground in hops up to millimetres high
+    but never a third of LIFT_TIME long, and their strides reach the take-off; a stance whose
+    foot stays off longer is a lift, said with its time and height (here forced by a lower
+    threshold)."""
+    from slom_mj.mujoco_engine import landing
+    rng = np.random.default_rng(11)
+    cases = [(State(rng.uniform(1.3, 1.45), rng.uniform(2.0, 4.5), rng.uniform(-0.1, 0.4)),
+              Inputs(rng.uniform(0.02, 0.15)), rng.uniform(-0.6, 0.15)) for _ in range(6)]
+    longest = 0.0
+    for mu in (0.2, 0.3):
+        e = MuJoCoContactEngine(Params(mu=mu), timestep=timestep)
+        for c in cases:
+            r = e.stride(*c)
+            assert r.status != "foot_lifted", r.reason
+            longest = max(longest, r.stance_air_longest)
+    assert 0 < longest < landing.LIFT_TIME / 3
+    landing.LIFT_TIME, saved = 0.5 * longest, landing.LIFT_TIME
+    try:
+        lifted = [e.stride(*c) for c in cases]
+    finally:
+        landing.LIFT_TIME = saved
+    r = next(x for x in lifted if x.status == "foot_lifted")
+    assert "the foot left the ground for real:" in r.reason and "ms without contact" in r.reason

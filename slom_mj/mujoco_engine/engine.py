@@ -59,8 +59,9 @@ class MuJoCoEngine:
     constraint solver performs the take-off at the stop (the leg joint's limit), the
     landing, the stance on the ground or step geom, the latch (a joint equality) and any
     slip, with Params.mu as the foot's friction; first order in the timestep, as MuJoCo's
-    soft contact is (its friction acts on velocities, so the foot creeps 0.03-0.25 mm a
-    stance even well inside the cone).
+    soft contact is (its friction rows act on the velocity alone, with no position term: the
+    foot creeps 0.03-0.25 mm a stance even well inside the cone, and a sliding foot leaves
+    the ground in micro-hops, which the stance reports and does not take for a lift).
 
     `input_band`: the default central-difference band for the inputs (Delta s, tau);
     `taylor_band_scale`: how much wider than the reference's the Taylor model's band is;

@@ -27,8 +27,19 @@ from .roots import brent
 from .touchdown import predict_touchdown
 
 LANDING_IMPACT_STEPS = 3   # the landing energy is read this many steps after touchdown
-STANCE_CHUNK = 16          # stance steps per call between event checks
-LIFT_TOL = 1e-4            # m: a foot this far above its touchdown height has lifted
+# A foot without contact for longer than this, in one stretch, has left the ground for real
+# (s).  Measured on the compliant stance, every step, over 60 random strides (theta 1.3-1.45,
+# ldot 2-4.5 m/s, Delta s 0.02-0.15 m, landings -0.6 to +0.15 m) for mu 0.2, 0.3, 0.6, 1 and
+# inf at timesteps 2 ms, 1 ms, 0.5 ms and 0.125 ms: a sliding foot leaves the ground in
+# micro-hops (MuJoCo's friction rows act on the velocity alone), up to 2.8 mm high after a
+# hard sliding landing and at most 8.1 ms long, and the stride goes on to its take-off; where
+# the rigid stance would need the ground to pull (chapter 3's optimal law past its UAN
+# edge, hops 6-7), the foot is off for 6-13.5 ms, 1.9-4.4 mm high, and the run is lost
+# within the hop.  No height separates the two (a micro-hop can be higher than a lift), and
+# neither does a time below 13.5 ms: 25 ms, three times the longest micro-hop and a quarter
+# of the nominal stance, is a foot in flight.  (It was a height, 0.1 mm, which every sliding
+# stride at 1 ms crossed: a slide taken for a fall.)
+LIFT_TIME = 0.025
 # The deepest the foot may go into the ground in a landing and stance.  Measured from the
 # nominal state over Delta s 0.05 and 0.15 m, landing heights +0.3 to -0.9 m and mu inf and
 # 0.3, at every timestep from 2 ms to 62.5 us: at most 0.24 mm (0.5 ms, mu 0.3, H = -0.5 m).
@@ -97,66 +108,88 @@ def land_and_stance(dev: Devices, log: StrideLog, ds: float, H: float, t3: float
     d.ctrl[:] = 0.0
     dev.world.flags(contact=True, limit=False)
     i_leg, i_pitch = dev.coords.iq["leg"], dev.coords.iq["pitch"]
-    fr = 0.0
     impulse = np.zeros(2)          # the contact's (normal, tangential) impulse over the impact
     n = 0
-    chunk = STANCE_CHUNK
     f_prev = l_prev = 0.0
     impact_done = False
+    # the stance's running figures, in the order of phase2.c's C_ outputs: friction peak,
+    # penetration, highest foot above its touchdown height, time without contact
+    run = np.zeros(C_N)
+    k = np.array([i_leg, i_pitch, p.L_to, p.d, z_td, t_td, STANCE_T_MAX, LIFT_TIME], dtype=float)
 
     def fail(status: str, detail: str = "") -> StrideResult:
         log.slip = dev.sensors.foot()[0] - x_td      # the foot's travel up to the failure
+        log.penetration = max(log.penetration, float(run[C_PEN]))
         check_penetration(log.penetration)
-        return _with_friction(log.fail(status, detail), impulse, fr)
+        log.facts.update(stance_hop_peak=float(run[C_HOP]), stance_air_time=float(run[C_AIR]),
+                         stance_air_longest=float(run[C_LONGEST]))
+        return _with_friction(log.fail(status, detail), impulse, float(run[C_FR]))
 
-    while True:
-        if chunk > 1 and impact_done and not natural_takeoff:
-            # a chunk of steps in one call; on any event, go back and step singly
-            dev.stepper.save()
-            log.steps(chunk, "stance")
-            z_f = dev.sensors.foot()[1]
-            if (d.qpos[i_leg] < 0.0 and d.time - t_td <= STANCE_T_MAX
-                    and 0 < d.qpos[i_pitch] < math.pi and z_f - z_td <= LIFT_TOL):
-                n += chunk
-                fr = max(fr, dev.sensors.friction_ratio())
-                log.penetration = max(log.penetration, dev.sensors.penetration())
-                continue
-            dev.stepper.restore(chunk)
-            log.trim(chunk)
-            chunk = 1
+    def lifted() -> StrideResult:
+        return fail("foot_lifted", f"the foot left the ground for real: {run[C_STRETCH] * 1e3:.3g} ms without "
+                                   f"contact, up to {run[C_HOP] * 1e3:.3g} mm above it (the sliding contact's "
+                                   f"micro-hops last under {LIFT_TIME * 1e3:g} ms)")
+
+    # The landing impact, step by step, until the foot has stopped (and the whole stance of a
+    # natural take-off, which watches the normal force)
+    while not impact_done or natural_takeoff:
         q0, v0_s = d.qpos.copy(), d.qvel.copy()
         t0 = d.time
         log.step("stance")
         n += 1
-        log.penetration = max(log.penetration, dev.sensors.penetration())
+        f_n, ratio = _stance_step_figures(dev, run)
         f = dev.sensors.contact_force()
         if n <= LANDING_IMPACT_STEPS:
             impulse += dt * np.array([f[0], math.hypot(f[1], f[2])])
         if n == LANDING_IMPACT_STEPS:
             log.energies["landing_after"] = dev.coords.energy(d.qpos, d.qvel + 0.5 * dt * d.qacc)
-        if not impact_done:
-            vz = abs(float((dev.impacts.foot_jacobian(d.qpos) @ (d.qvel + 0.5 * dt * d.qacc))[1]))
-            if vz <= 0.01 * vz_td and log.impact_steps == 0:
-                log.impact_steps = n
-            impact_done = n >= LANDING_IMPACT_STEPS and log.impact_steps > 0
+        vz = abs(float((dev.impacts.foot_jacobian(d.qpos) @ (d.qvel + 0.5 * dt * d.qacc))[1]))
+        if vz <= 0.01 * vz_td and log.impact_steps == 0:
+            log.impact_steps = n
+        impact_done = n >= LANDING_IMPACT_STEPS and log.impact_steps > 0
         if natural_takeoff:
             # the contact force of a step belongs to the positions it started from
-            f_n, l_n = dev.sensors.normal_force(), q0[i_leg] + p.L_to
+            l_n = q0[i_leg] + p.L_to
             if n > LANDING_IMPACT_STEPS and f_n <= 0.0:
                 w = f_prev / (f_prev - f_n)
                 log.facts["stance_end"] = np.array([l_prev + w * (l_n - l_prev), q0[i_pitch]])
                 return fail("foot_lifted", "natural take-off")
             f_prev, l_prev = f_n, l_n
         elif d.qpos[i_leg] >= 0.0 and (q0[i_leg] < 0.0 or (n >= LANDING_IMPACT_STEPS and d.qvel[i_leg] > 0)):
-            break     # l reaches L_to from below (or, landed at the stop, the leg extends)
+            code = CONTACT_TAKEOFF     # l reaches L_to from below (or, landed at the stop, the leg extends)
+            break
         if d.time - t_td > STANCE_T_MAX:
             return fail("stance_timeout")
         if not 0 < d.qpos[i_pitch] < math.pi:
             return fail("fell")
-        z_f = dev.sensors.foot()[1]
-        if z_f - z_td > LIFT_TOL:
-            return fail("foot_lifted", f"foot {z_f - z_td:.3g} m above the ground")
-        fr = max(fr, dev.sensors.friction_ratio())
+        if _foot_off(dev, run, k):
+            return lifted()
+        run[C_FR] = ratio if ratio > run[C_FR] else run[C_FR]
+    else:
+        # the stance: every step checked (the take-off, the time, the pitch, a lift) and
+        # counted (friction, penetration, the foot's height and its time in the air), in C
+        # where the library is built and no trajectory is recorded, else in Python (the
+        # same operations in the same order: bit-identical)
+        run[C_NEFC] = log.constraint_rows.get("stance", 0)
+        if lib is not None and C_STANCE and not log.recording:
+            lib.slom_contact_stance(dev.model._address, d._address, k.ctypes.data, run.ctypes.data)
+            dev.stepper.steps_taken += int(run[C_STEPS])
+            if run[C_NEFC] > log.constraint_rows.get("stance", 0):
+                log.constraint_rows["stance"] = int(run[C_NEFC])
+        else:
+            _stance_python(dev, log, k, run)
+        code = int(run[C_CODE])
+        q0, v0_s, t0 = run[C_Q0:C_Q0 + 5].copy(), run[C_V0:C_V0 + 5].copy(), float(run[C_T0])
+        if code == CONTACT_TIMEOUT:
+            return fail("stance_timeout")
+        if code == CONTACT_FELL:
+            return fail("fell")
+        if code == CONTACT_LIFTED:
+            return lifted()
+    log.penetration = max(log.penetration, float(run[C_PEN]))
+    fr = float(run[C_FR])
+    log.facts.update(stance_hop_peak=float(run[C_HOP]), stance_air_time=float(run[C_AIR]),
+                     stance_air_longest=float(run[C_LONGEST]))
     # The take-off (l = L_to) inside the last step, by cubic Hermite interpolation: in q with
     # the velocities at both ends, in v with the accelerations (MuJoCo's stored velocity is
     # half a step behind: v(t) = v_stored + dt/2 a).  A linear reading of the step left a
@@ -184,6 +217,77 @@ def land_and_stance(dev: Devices, log: StrideLog, ds: float, H: float, t3: float
     nxt = State(theta=float(q[3]), ldot=float(qd[2]), thetadot=float(qd[3]), w_r=w_r,
                 x_foot=float(x_end), y_ground=float(H))
     return _with_friction(log.done(nxt, t0 + s * dt), impulse, fr)
+
+
+# phase2.c's slom_contact_stance: its inputs k (K_ names) and its outputs (C_ names)
+K_N = 8
+C_CODE, C_STEPS, C_FR, C_PEN, C_HOP, C_AIR, C_STRETCH, C_LONGEST, C_NEFC, C_T0, C_Q0 = range(11)
+C_V0 = C_Q0 + 5
+C_N = C_V0 + 5
+CONTACT_TAKEOFF, CONTACT_TIMEOUT, CONTACT_FELL, CONTACT_LIFTED = 1, 2, 3, 4
+C_STANCE = True     # the stance's steps in C where the library is built; False: the Python loop
+
+
+def _stance_step_figures(dev: Devices, run: np.ndarray) -> tuple[float, float]:
+    """After a stance step: the penetration's peak and the time without contact (in all, and
+    in the present stretch) counted into `run`; returns the contact's normal force and
+    |tangential| / normal (0 without contact or a force below 1e-9 N), in phase2.c's
+    arithmetic."""
+    d = dev.data
+    f_n = f_t = 0.0
+    if d.ncon:
+        depth = -float(d.contact.dist[0])
+        depth = 0.0 if depth < 0.0 else depth
+        if depth > run[C_PEN]:
+            run[C_PEN] = depth
+        f = dev.sensors.contact_force()
+        f_n, f_t = float(f[0]), math.sqrt(float(f[1]) * float(f[1]) + float(f[2]) * float(f[2]))
+    if f_n <= 0.0:
+        run[C_AIR] += dev.model.opt.timestep
+        run[C_STRETCH] += dev.model.opt.timestep
+        if run[C_STRETCH] > run[C_LONGEST]:
+            run[C_LONGEST] = run[C_STRETCH]
+    else:
+        run[C_STRETCH] = 0.0
+    return f_n, (f_t / f_n if f_n > 1e-9 else 0.0)
+
+
+def _foot_off(dev: Devices, run: np.ndarray, k: np.ndarray) -> bool:
+    """The foot's height above its touchdown height counted into `run` (its peak); whether
+    the present stretch without contact is beyond LIFT_TIME (the foot has left the ground)."""
+    h = dev.sensors.foot()[1] - float(k[4])
+    if h > run[C_HOP]:
+        run[C_HOP] = h
+    return run[C_STRETCH] > k[7]
+
+
+def _stance_python(dev: Devices, log: StrideLog, k: np.ndarray, run: np.ndarray) -> None:
+    """phase2.c's slom_contact_stance in Python: the stance's steps after the landing impact,
+    each checked and counted, until the take-off, the time limit, a fall or a lift."""
+    d = dev.data
+    i_leg, i_pitch = int(k[0]), int(k[1])
+    steps, code = 0, 0
+    while True:
+        run[C_Q0:C_Q0 + 5] = d.qpos
+        run[C_V0:C_V0 + 5] = d.qvel
+        run[C_T0] = d.time
+        log.step("stance")
+        steps += 1
+        _, ratio = _stance_step_figures(dev, run)
+        if d.qpos[i_leg] >= 0.0 and (run[C_Q0 + i_leg] < 0.0 or d.qvel[i_leg] > 0):
+            code = CONTACT_TAKEOFF
+            break
+        if d.time - k[5] > k[6]:
+            code = CONTACT_TIMEOUT
+            break
+        if not 0 < d.qpos[i_pitch] < math.pi:
+            code = CONTACT_FELL
+            break
+        if _foot_off(dev, run, k):
+            code = CONTACT_LIFTED
+            break
+        run[C_FR] = ratio if ratio > run[C_FR] else run[C_FR]
+    run[C_CODE], run[C_STEPS] = code, steps
 
 
 def check_penetration(depth: float) -> None:

@@ -1,7 +1,7 @@
 """The tracked flight steps, the touchdown prediction, the pinned stance and the whole pinned
 stride at MuJoCo's C speed: `phase2.c` (`Stepper.tracked_step`, `touchdown.predict_touchdown`,
-`flight.phase3`, the stance's step loop `pinned.stance_loop`, and `rigid_stride`'s stride
-and drop landing), built once with the system's C compiler against the MuJoCo library the
+`flight.phase3`, the stance's step loop `pinned.stance_loop`, the compliant stance's steps
+`landing._stance_python`, and `rigid_stride`'s stride and drop landing), built once with the system's C compiler against the MuJoCo library the
 `mujoco` package ships, loaded with ctypes.  Each call works on the (model, data) pair it
 is given, so threads with their own MjData share the library.
 
@@ -32,6 +32,7 @@ from .model import PHASE2_HEADER
 STANCE_OUT_SIZE = 24           # the numbers phase2.c's slom_pinned_stance returns (its S_N)
 TOUCHDOWN_SIZE = 13            # the numbers phase2.c's slom_predict_touchdown reads (its T_N)
 STRIDE_SIZES = (24, 59, 35)    # phase2.c's slom_stride_sizes: its P_N, R_N and R_S (rigid_stride's layouts)
+CONTACT_SIZES = (8, 20)        # phase2.c's slom_contact_sizes: its K_N and C_N (landing's K_N and C_N)
 SOURCE = Path(__file__).with_name("phase2.c")
 _log = logging.getLogger(__name__)
 _lock = threading.RLock()
@@ -114,6 +115,11 @@ def library():
                 lib.slom_pinned_stride.argtypes = [ctypes.c_void_p] * 7
                 lib.slom_pinned_land.restype = ctypes.c_int
                 lib.slom_pinned_land.argtypes = [ctypes.c_void_p] * 6 + [ctypes.c_double] * 2 + [ctypes.c_void_p]
+                lib.slom_contact_sizes.restype = ctypes.c_int
+                if lib.slom_contact_sizes(sizes) != CONTACT_SIZES[1] or sizes[0] != CONTACT_SIZES[0]:
+                    raise RuntimeError(f"{path} has another contact stance layout")
+                lib.slom_contact_stance.restype = None
+                lib.slom_contact_stance.argtypes = [ctypes.c_void_p] * 4
                 lib.slom_phase3.restype = ctypes.c_int
                 lib.slom_phase3.argtypes = [ctypes.c_void_p, ctypes.c_void_p, ctypes.POINTER(ctypes.c_double),
                                             ctypes.c_double, ctypes.c_double, ctypes.POINTER(ctypes.c_double)]

@@ -292,6 +292,74 @@ void slom_pinned_stance(const mjModel* m, mjData* d, int b_leg, double mu, int n
   if (code == STANCE_TAKEOFF) stance_takeoff(m, d, b_leg, mu, out);
 }
 
+/* The compliant stance (landing.land_and_stance after the landing impact) in C: the loop of
+ * its Python path (landing._stance_python), step by step in the same operations and order.
+ * Each step: the state before it kept (for the take-off's interpolation), mj_step, the most
+ * constraint rows, the foot contact's depth, normal and tangential force, then the checks:
+ * the leg at L_to from below (or extending at the stop) is the take-off; the stance past
+ * its time limit; the pitch outside (0, pi); the foot's height above its touchdown height,
+ * its peak counted; the time without contact counted, in all and in the present stretch,
+ * a stretch beyond the lift time being a lift; the friction ratio's peak.  k: [leg qpos
+ * index, pitch qpos index, L_to, d, touchdown height, touchdown time, the stance's time
+ * limit, lift time]; out (slom_contact_sizes): in the order of the C_ names, its running
+ * figures (friction peak, depth, foot height, time without contact, the present stretch and
+ * the longest, constraint rows) read at the start and written at the end. */
+enum { K_IQ_LEG, K_IQ_PITCH, K_L_TO, K_D, K_Z_TD, K_T_TD, K_T_MAX, K_LIFT, K_N };
+enum { C_CODE, C_STEPS, C_FR, C_PEN, C_HOP, C_AIR, C_STRETCH, C_LONGEST, C_NEFC, C_T0, C_Q0,
+       C_V0 = C_Q0 + 5, C_N = C_V0 + 5 };
+enum { CONTACT_TAKEOFF = 1, CONTACT_TIMEOUT, CONTACT_FELL, CONTACT_LIFTED };
+
+int slom_contact_sizes(int* sizes) { sizes[0] = K_N; return C_N; }
+
+void slom_contact_stance(const mjModel* m, mjData* d, const double* k, double* out) {
+  int il = (int)k[K_IQ_LEG], ip = (int)k[K_IQ_PITCH], code = 0, nefc = (int)out[C_NEFC];
+  double fr = out[C_FR], pen = out[C_PEN], hop = out[C_HOP], air = out[C_AIR], stretch = out[C_STRETCH];
+  double longest = out[C_LONGEST], f6[6], xz[2];
+  long steps = 0;
+  if (m->nq != 5 || m->nv != 5) { out[C_CODE] = -1.0; return; }   /* not the flight model */
+  for (;;) {
+    for (int i = 0; i < 5; i++) { out[C_Q0 + i] = d->qpos[i]; out[C_V0 + i] = d->qvel[i]; }
+    out[C_T0] = d->time;
+    mj_step(m, d);
+    steps++;
+    if (d->nefc > nefc) nefc = d->nefc;
+    double f_n = 0.0, f_t = 0.0;
+    if (d->ncon) {
+      double depth = -d->contact[0].dist;
+      depth = depth < 0.0 ? 0.0 : depth;
+      if (depth > pen) pen = depth;
+      mj_contactForce(m, d, 0, f6);
+      f_n = f6[0];
+      f_t = sqrt(f6[1] * f6[1] + f6[2] * f6[2]);
+    }
+    if (f_n <= 0.0) {
+      air += m->opt.timestep;
+      stretch += m->opt.timestep;
+      if (stretch > longest) longest = stretch;
+    } else {
+      stretch = 0.0;
+    }
+    double ratio = f_n > 1e-9 ? f_t / f_n : 0.0;
+    if (d->qpos[il] >= 0.0 && (out[C_Q0 + il] < 0.0 || d->qvel[il] > 0)) { code = CONTACT_TAKEOFF; break; }
+    if (d->time - k[K_T_TD] > k[K_T_MAX]) { code = CONTACT_TIMEOUT; break; }
+    if (!(0 < d->qpos[ip] && d->qpos[ip] < M_PI)) { code = CONTACT_FELL; break; }
+    foot(d->qpos, k[K_L_TO], k[K_D], xz);
+    double h = xz[1] - k[K_Z_TD];
+    if (h > hop) hop = h;
+    if (stretch > k[K_LIFT]) { code = CONTACT_LIFTED; break; }
+    if (ratio > fr) fr = ratio;
+  }
+  out[C_CODE] = code;
+  out[C_STEPS] = (double)steps;
+  out[C_FR] = fr;
+  out[C_PEN] = pen;
+  out[C_HOP] = hop;
+  out[C_AIR] = air;
+  out[C_STRETCH] = stretch;
+  out[C_LONGEST] = longest;
+  out[C_NEFC] = nefc;
+}
+
 /* The touchdown prediction of the flight (touchdown.predict_touchdown), in the same
  * operations and order as its Python path, so the two give the same bits: the acceleration
  * with the leg held (Stepper.held_accel, left in qacc as that leaves it), the state at the
