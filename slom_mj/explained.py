@@ -109,7 +109,10 @@ OPEN: dict[str, Open] = {
         "the same), islands beyond the edge (every height up to 0.075 m UAN and 0.050 m UDTN "
         "falls), Gao's chatter band (1e-2 instead of 5e-3: the same) and the engine (MuJoCo "
         "gives the same edges under the converge criterion).  With this project's earlier K and phi (dsmc-sat-deadbeat) the "
-        "saturation law's up-steps were lower still (0.044, 0.031 m)."),
+        "saturation law's up-steps were lower still (0.044, 0.031 m).  The stride schedule does "
+        "not move these rows (phase 2 is never capped on these hops).  No reading tried reaches "
+        "the printed values, and a closed loop written apart from this project, from the "
+        "thesis's text and printed gains, gives the same edges."),
     "ch4_ch5_up_steps": Open(
         ("wheel-lqr, UAN", "wheel-dsmc-gao, UAN", "wheel-optimal, UAN", "wheel-dsmc-sat, UAN", "dual-dsmc-gao, UAN",
          "dual-dsmc-sat, UAN", "dual-pole-thesis, UAN"),
@@ -184,7 +187,9 @@ OPEN: dict[str, Open] = {
         "Fig. 4.5's example run, and the text calls only Fig. 4.6's DUTN heights the 'possible "
         "maximum step size'; here both laws converge within the limits at -0.50 m on both "
         "engines (in 36 and 78 hops), so the printed -0.50 m may be a height they survived "
-        "rather than their edge.  On mujoco-contact, dual-dsmc-sat's DUTN edge is -0.705 m on "
+        "rather than their edge.  No reading tried reaches the printed values; a closed loop "
+        "written apart from this project gives the same wheel-dsmc-gao and dual-pole-thesis DAN "
+        "edges.  On mujoco-contact, dual-dsmc-sat's DUTN edge is -0.705 m on "
         "the thesis's schedule (-0.821 m on the capped one; the rigid engines -0.824 m on both), "
         "set by the rotor's speed limit."),
 }
