@@ -61,6 +61,10 @@ class ReturnMap:
             raise InputError(f"inputs {inputs!r}: each must be one of {INPUT_NAMES}")
         if len(set(inputs)) < len(inputs):
             raise InputError(f"inputs {tuple(inputs)!r}: name each input once")
+        if not isinstance(nominal, Inputs):
+            raise InputError(f"nominal={nominal!r}: must be an Inputs (Inputs(ds=..., tau=...)), the inputs "
+                             "of the map's held entries")
+        nominal.check(engine.params)
         self.engine, self.inputs, self.nominal = engine, tuple(inputs), nominal
         self.n = 4 if "tau" in self.inputs else 3
         self.m = len(self.inputs)
@@ -146,6 +150,10 @@ def nominal_fixed_point(engine: Engine | str, params: Params | None = None, inpu
             raise InputError("nominal_fixed_point(engine, params=...): an engine brings its own parameters; "
                              "give params with an engine's name, or make the engine with them")
         eng = engine
+    if not callable(getattr(eng, "stride", None)):
+        raise InputError(f"engine={engine!r}: must be an engine or an engine's name (slom_mj.make_engine)")
+    if isinstance(inputs, str) or not isinstance(inputs, (tuple, list)):
+        raise InputError(f"inputs {inputs!r}: give a tuple of input names, e.g. ('ds',)")
     if not is_number(ds):
         raise InputError(f"ds={ds!r}: must be a number of metres")
     eng.params.check_ds(ds)
@@ -169,6 +177,9 @@ class FixedPoint:
     evaluations: int = 0
 
 
+TOL_MIN = 1e-15     # the smallest residual a fixed-point solve may be asked for: ulps of the state
+
+
 def fixed_point(rmap: ReturnMap, u, x0=None, tol: float | None = None) -> FixedPoint:
     """Solve F(x) = x - P(x, u) = 0 (2.14) with a hybrid Powell method (scipy.optimize.root).
     `tol`: the residual ``max|F|`` to reach; by default the engine's `fixed_point_tol` (1e-11 on
@@ -180,8 +191,9 @@ def fixed_point(rmap: ReturnMap, u, x0=None, tol: float | None = None) -> FixedP
     u = finite_vector(u, "u", rmap.m)
     if tol is None:
         tol = getattr(rmap.engine, "fixed_point_tol", 1e-11)
-    if not (is_number(tol) and 0 < tol < 1):
-        raise InputError(f"fixed_point tol={tol!r}: must be a number in (0, 1) (the residual to reach)")
+    if not (is_number(tol) and TOL_MIN <= tol < 1):
+        raise InputError(f"fixed_point tol={tol!r}: must be a number in [{TOL_MIN:g}, 1) (the residual to "
+                         "reach; below it, a few ulps of the state, no solve can go)")
     inputs = rmap.make_inputs(u)
     inputs.check(rmap.engine.params)
     ds = inputs.ds

@@ -19,7 +19,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .analysis import ReturnMap
-from .errors import InputError, finite_vector
+from .errors import InputError, check_flag, finite_vector
 from .signals import PERFECT, Sensor, clip_inputs
 from .hops import ClosedLoopResult, Hop, chain  # noqa: F401  (the records of a run, here for callers)
 from .stride import STATE_NAMES, SimulationError, State, StrideFailed, StrideResult, Trajectory, failure
@@ -72,7 +72,7 @@ def gain_feedback(rmap: ReturnMap, K, x_bar, tol: float = CONVERGENCE_TOL):
         gain = np.atleast_2d(np.asarray(K, dtype=float))
     except (TypeError, ValueError):
         raise InputError(f"controller={K!r}: a gain matrix must hold numbers") from None
-    x_bar = np.asarray(x_bar, dtype=float)
+    x_bar = finite_vector(x_bar, "x_bar", (3, 4))
     if gain.shape != (rmap.m, x_bar.size) or not np.all(np.isfinite(gain)):
         raise InputError(f"gain matrix of shape {gain.shape}: expected {(rmap.m, x_bar.size)} finite "
                          f"numbers (one row per input {list(rmap.inputs)}, one column per state)")
@@ -145,6 +145,8 @@ def run(rmap: ReturnMap, controller, x_bar, terrain: Terrain | RoughTerrain = FL
     ('converged', 16)
     """
     check_run_arguments(max_hops, tol)
+    check_flag(trajectory, "run trajectory")
+    check_flag(until_converged, "run until_converged")
     _check_plant(rmap, terrain)
     if not isinstance(sensor, Sensor):
         raise InputError(f"sensor={sensor!r}: must be a Sensor (slom_mj.closed_loop.Sensor(noise=..., delay=...))")

@@ -12,7 +12,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Callable
 
-from .errors import InputError
+from .errors import InputError, check_flag
 from .params import Params, check_params
 
 
@@ -119,4 +119,20 @@ def make_engine(name: str, params: Params | None = None, **options):
                          "'reference-scipy'")
     if not isinstance(name, str) or name not in REGISTRY:
         raise InputError(f"unknown engine {name!r}; choose one of {', '.join(ENGINE_CHOICES)}")
+    allowed = OPTIONS[name]
+    for key, value in options.items():
+        if key not in allowed and not (name == "mujoco" and key == "timeconst"):   # its own line below
+            raise InputError(f"make_engine({name!r}, {key}=...): the {name} engine takes "
+                             f"{', '.join(allowed)}")
+        if key in FLAGS:
+            check_flag(value, f"make_engine({name!r}) {key}")
     return REGISTRY[name].factory(params, **options)
+
+
+# the options each engine takes (its constructor's keywords; the MuJoCo stance and the
+# reference back-end are in the engine's name)
+_MUJOCO = ("timestep", "model_file", "check_warnings", "natural_takeoff")
+OPTIONS = {"reference": ("rtol", "atol", "method", "natural_takeoff"),
+           "reference-scipy": ("rtol", "atol", "method", "natural_takeoff"),
+           "mujoco": _MUJOCO, "mujoco-contact": _MUJOCO + ("timeconst",)}
+FLAGS = ("natural_takeoff", "check_warnings")

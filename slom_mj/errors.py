@@ -60,17 +60,30 @@ def is_number(v) -> bool:
     return isinstance(v, numbers.Real) and not isinstance(v, bool) and type(v).__name__ != "bool_"
 
 
+def check_flag(v, what: str) -> bool:
+    """A yes/no argument: True or False (numpy's bool too); else InputError naming it (a
+    string such as 'no' is truthy and would mean yes)."""
+    if isinstance(v, bool) or type(v).__name__ == "bool_":
+        return bool(v)
+    raise InputError(f"{what}={v!r}: must be True or False")
+
+
 def finite_vector(v, what: str, size=None):
     """`v` as a flat numpy vector of finite numbers (of `size` entries, or one of a tuple of
     sizes, where given); else InputError naming the argument `what`.  The one check of a
     state or input vector."""
     import numpy as np
     sizes = () if size is None else tuple(dict.fromkeys(size)) if isinstance(size, tuple) else (size,)
-    expected = " or ".join(map(str, sizes)) + " numbers" if sizes else "a vector of numbers"
+    expected = (" or ".join(map(str, sizes)) + (" number" if sizes == (1,) else " numbers")) if sizes else \
+        "a vector of numbers"
+    if isinstance(v, (str, bytes, dict, set)):
+        raise InputError(f"{what}={v!r}: expected {expected}")
     try:
         arr = np.asarray(v, dtype=float)
     except (TypeError, ValueError):
         raise InputError(f"{what}={v!r}: expected {expected}") from None
+    if np.asarray(v).dtype.kind in "bUS":         # booleans or text, which float() would take
+        raise InputError(f"{what}={v!r}: expected {expected}, not booleans or text")
     if size is None and arr.ndim != 1:
         raise InputError(f"{what}={arr.tolist()!r}: must be a vector of finite numbers")
     out = np.atleast_1d(arr).ravel()

@@ -75,8 +75,10 @@ def _band(given, default, n: int, floor: float, what: str, engine: str) -> np.nd
     if given is None:
         return default
     try:
+        if isinstance(given, (str, bytes, dict, set)):
+            raise TypeError
         band = np.broadcast_to(np.asarray(given, dtype=float), (n,))
-    except ValueError:
+    except (TypeError, ValueError):
         raise BandError(f"{what} band {given!r}: expected {n} numbers") from None
     if not np.all(np.isfinite(band)) or np.any(band <= 0):
         raise BandError(f"{what} band {np.asarray(given).tolist()!r}: each entry must be a finite "
@@ -161,7 +163,7 @@ def fixed_point_sweep(engine: Engine | str, ds_values, params: Params | None = N
     there is one, in lambda_i_imag) and the controllability rank.  Each fixed point starts
     from the previous one."""
     rows, x0 = [], None
-    if is_number(ds_values) or isinstance(ds_values, str):
+    if not isinstance(ds_values, (list, tuple, np.ndarray, range)) or np.ndim(ds_values) != 1:
         raise InputError(f"ds_values={ds_values!r}: give a list of Delta s values (e.g. [0.05])")
     for ds in ds_values:
         if not is_number(ds):

@@ -10,10 +10,11 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import os
 from dataclasses import dataclass, field
 from typing import Any, Callable
 
-from .errors import InputError, is_number
+from .errors import InputError, check_flag, is_number
 
 
 class ParameterError(InputError):
@@ -104,7 +105,7 @@ class Params:
                    "outside |R_x / R_y| <= mu slips (inf: the thesis's no-slip foot)", "1")
     torque_profile: str = field(default="step", metadata=dict(
         doc="rotor torque profile over flight phase 2", unit="",
-        rule="one of " + ", ".join(TORQUE_PROFILES), check=lambda v: v in TORQUE_PROFILES))
+        rule="one of " + ", ".join(TORQUE_PROFILES), check=lambda v: isinstance(v, str) and v in TORQUE_PROFILES))
 
     def __post_init__(self) -> None:
         for f in dataclasses.fields(self):
@@ -196,6 +197,9 @@ class Params:
         field), or, with strict=False, named in a ModelWarning (for a file that is also a
         MuJoCo engine's model_file)."""
         check_params(base, "base")
+        check_flag(strict, "from_model strict")
+        if path is not None and not isinstance(path, (str, os.PathLike)):
+            raise ParameterError(f"from_model path={path!r}: must be the path of an MJCF file (a str or a Path)")
         from .mujoco_engine.model import params_from_file
         return params_from_file(path, base, strict)
 

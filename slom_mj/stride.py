@@ -15,7 +15,7 @@ from typing import Protocol
 import numpy as np
 
 from . import lagrangian as lg
-from .errors import InputError, is_number
+from .errors import InputError, check_flag, finite_vector, is_number
 from .params import Params, ParameterError
 from .trajectory import Trajectory
 
@@ -79,6 +79,9 @@ class State:
         if x.size not in (3, 4):
             raise StateError(f"state vector of length {x.size}: expected 3 or 4 (with w_r)")
         if x.size == 4:
+            if "w_r" in extra:
+                raise StateError(f"state vector of length 4 and w_r={extra['w_r']!r}: the vector's fourth entry "
+                                 "is w_r; give it once")
             extra = {**extra, "w_r": float(x[3])}
         return cls(float(x[0]), float(x[1]), float(x[2]), **extra)
 
@@ -101,7 +104,7 @@ class Inputs:
 
     def check(self, p: Params) -> "Inputs":
         p.check_ds(self.ds)
-        if not (isinstance(self.tau, (int, float, np.floating)) and math.isfinite(self.tau)):
+        if not (is_number(self.tau) and math.isfinite(self.tau)):
             raise ParameterError(f"tau={self.tau!r}: must be a finite number of N m")
         if abs(self.tau) > p.tau_max * (1 + 1e-12):
             raise ParameterError(f"tau={self.tau!r} N m is outside [-{p.tau_max}, {p.tau_max}] N m")
@@ -265,8 +268,10 @@ def _bounded(name: str, v: float, bound: float, unit: str, what: str = "state") 
                          "(far beyond any hop of this hopper: no engine integrates it)")
 
 
-def check_stride(p: Params, state: "State", inputs: "Inputs", landing_height: float) -> None:
+def check_stride(p: Params, state: "State", inputs: "Inputs", landing_height: float,
+                 trajectory: bool = False) -> None:
     """The arguments every engine's stride checks first."""
+    check_flag(trajectory, "stride trajectory")
     if not isinstance(state, State):
         raise StateError(f"state={state!r}: must be a State (State.from_vector(x) makes one from a vector)")
     if not isinstance(inputs, Inputs):
@@ -279,12 +284,17 @@ def check_stride(p: Params, state: "State", inputs: "Inputs", landing_height: fl
     _bounded("landing_height", landing_height, HEIGHT_MAX, "m", "stride")
 
 
-def check_drop(p: Params, q, qd, ground: float) -> None:
+def check_drop(p: Params, q, qd, ground: float, trajectory: bool = False) -> None:
     """A flight state for `drop`: finite, leg length within the latch range, foot above ground."""
-    q = np.asarray(q, dtype=float)
-    qd = np.asarray(qd, dtype=float)
-    if q.shape != (4,) or qd.shape != (4,) or not (np.all(np.isfinite(q)) and np.all(np.isfinite(qd))):
-        raise StateError(f"flight state q={q.tolist()}, qd={qd.tolist()}: expected 4 finite numbers each")
+    check_flag(trajectory, "drop trajectory")
+    try:
+        q = finite_vector(q, "flight state q", 4)
+        qd = finite_vector(qd, "flight state qd", 4)
+    except InputError as exc:
+        raise StateError(f"{exc}: expected 4 finite numbers each (x_b, y_b, l, theta and their rates)") from None
+    if not (is_number(ground) and math.isfinite(ground)):
+        raise StateError(f"landing_height={ground!r}: must be a finite number of metres")
+    _bounded("landing_height", ground, HEIGHT_MAX, "m", "drop")
     for name, v, bound, unit in zip(("x_b", "y_b"), q[:2], (DISTANCE_MAX, HEIGHT_MAX), ("m", "m")):
         _bounded(name, float(v), bound, unit, "flight state")
     for name, v, bound, unit in zip(("x_b'", "y_b'", "l'", "theta'"), qd, (SPEED_MAX,) * 3 + (RATE_MAX,),

@@ -17,7 +17,7 @@ import math
 import numbers
 from dataclasses import dataclass
 
-from .errors import InputError
+from .errors import InputError, is_number
 
 DISTURBANCES = ("UAN", "DAN", "UDTN", "DUTN")
 SIGMA_MAX = 1.0   # m: the roughest ground a rough terrain draws (its standard deviation)
@@ -40,7 +40,7 @@ class Terrain:
         with ``H < 0``), ``"UDTN"`` (the first landing on a block of height ``H > 0``, the
         next back on the normal ground) or ``"DUTN"`` (the first in a pit of depth ``|H|``).
     H : float
-        The step height, m (its sign as the kind needs; ``|H| <= 1``).
+        The step height, m (its sign as the kind needs; ``|H| <= 5``, `H_MAX`).
 
     Examples
     --------
@@ -56,9 +56,9 @@ class Terrain:
     def __post_init__(self):
         if self.kind not in DISTURBANCES:
             raise TerrainError(f"unknown disturbance {self.kind!r}; choose one of {', '.join(DISTURBANCES)}")
-        if not (isinstance(self.H, (int, float)) and not isinstance(self.H, bool)
-                and math.isfinite(self.H) and abs(self.H) <= H_MAX):
+        if not (is_number(self.H) and math.isfinite(self.H) and abs(self.H) <= H_MAX):
             raise TerrainError(f"step height H={self.H!r}: must be a number of metres with |H| <= {H_MAX:g}")
+        object.__setattr__(self, "H", float(self.H))      # numpy's numbers too, as a float
         if self.H * _SIGN[self.kind] < 0:
             raise TerrainError(f"step height H={self.H!r} m: {self.kind} needs "
                                f"{'H >= 0' if _SIGN[self.kind] > 0 else 'H <= 0'}")
@@ -113,8 +113,7 @@ class RoughTerrain:
     last_disturbed_hop = 10 ** 9      # every landing is disturbed: a run never "converges"
 
     def __post_init__(self):
-        if not (isinstance(self.sigma, (int, float)) and not isinstance(self.sigma, bool)
-                and math.isfinite(self.sigma) and 0 <= self.sigma <= SIGMA_MAX):
+        if not (is_number(self.sigma) and math.isfinite(self.sigma) and 0 <= self.sigma <= SIGMA_MAX):
             raise TerrainError(f"rough terrain sigma={self.sigma!r}: must be a number of metres in "
                                f"[0, {SIGMA_MAX:g}] (a step of {SIGMA_MAX:g} m is three times the "
                                "hopper's flight height)")
@@ -124,9 +123,12 @@ class RoughTerrain:
         if self.model not in ROUGH_MODELS:
             raise TerrainError(f"unknown rough terrain model {self.model!r}; choose one of "
                                f"{', '.join(ROUGH_MODELS)}")
-        if self.max_step is not None and not (isinstance(self.max_step, (int, float))
-                                              and math.isfinite(self.max_step) and self.max_step > 0):
+        if self.max_step is not None and not (is_number(self.max_step) and math.isfinite(self.max_step)
+                                              and self.max_step > 0):
             raise TerrainError(f"rough terrain max_step={self.max_step!r}: must be a number of metres > 0")
+        object.__setattr__(self, "sigma", float(self.sigma))
+        if self.max_step is not None:
+            object.__setattr__(self, "max_step", float(self.max_step))
 
     def heights(self, n: int):
         """The first n landing heights (m, relative to the take-off ground of hop 0); n at

@@ -10,7 +10,7 @@ import numpy as np
 
 from .. import nondim, thesis
 from ..analysis import FixedPointError, ReturnMap, fixed_point, initial_guess
-from ..errors import ArgumentError, InputError
+from ..errors import ArgumentError, InputError, is_number
 from ..engines import make_engine
 from ..params import ParameterError, Params, check_params, field_names
 from ..stride import Inputs
@@ -104,6 +104,9 @@ class HopperFamily(Problem):
         return (rmap(x, [hi]) - rmap(x, [lo])) / (hi - lo)
 
 
+FOLLOW_OPTIONS = ("h0", "h_min", "h_max", "max_points", "xtol")   # branch.follow's keywords, passed on
+
+
 # Fields that are numbers but no smooth parameter of the gait: the map jumps with them, so the
 # continuation's derivatives (by differences) are meaningless there (its SVD failed on them).
 NOT_CONTINUOUS = {
@@ -169,6 +172,13 @@ def branch(engine: str = "reference", param: str = "ds", lo: float | None = None
     foot is back on the ground before the retraction ends); `base=Params().capped()` follows
     it down to 0.005 m."""
     check_params(base, "base")
+    for name, end in (("lo", lo), ("hi", hi)):
+        if end is not None and not is_number(end):
+            raise ArgumentError(name, end, "must be a number (an end of the range)")
+    unknown = sorted(set(options) - set(FOLLOW_OPTIONS))
+    if unknown:
+        raise ArgumentError(unknown[0], options[unknown[0]], f"is no option of the continuation; its options are "
+                            f"{', '.join(FOLLOW_OPTIONS)}")
     family = HopperFamily(engine, param, base, ds)
     d_lo, d_hi = default_range(family)
     lo, hi = (d_lo if lo is None else float(lo)), (d_hi if hi is None else float(hi))

@@ -25,12 +25,16 @@ book-keeping of a stride.
 """
 from __future__ import annotations
 
+import contextlib
+import os
+import threading
+
 import mujoco
 import numpy as np
 
 from .. import lagrangian as lg
-from ..errors import InputError
-from ..params import Params
+from ..errors import InputError, check_flag
+from ..params import Params, check_params
 from ..schedule import flight_times, long_flight, rotor_speed_peak
 from ..stride import Inputs, State, StateError, StrideResult, check_drop, check_stride
 from . import native
@@ -98,8 +102,14 @@ class MuJoCoEngine:
         return (_restore, (type(self), self._init_args, _options(self.model.opt)))
 
     def _setup(self, params, timestep, model_file, check_warnings, natural_takeoff, stance, timeconst):
+        check_params(params)
+        check_flag(check_warnings, "MuJoCoEngine check_warnings")
+        check_flag(natural_takeoff, "MuJoCoEngine natural_takeoff")
+        if model_file is not None and not isinstance(model_file, (str, os.PathLike)):
+            raise InputError(f"MuJoCoEngine model_file={model_file!r}: must be the path of an MJCF file")
         self._init_args = dict(params=params, timestep=timestep, model_file=model_file, check_warnings=check_warnings,
                                natural_takeoff=natural_takeoff, stance=stance, timeconst=timeconst)
+        self._busy = threading.Lock()      # one stride at a time: the engine's MjData is one
         self.params = params or Params()
         if stance not in STANCES:
             raise InputError(f"MuJoCoEngine stance={stance!r}: choose one of {', '.join(STANCES)}")
@@ -142,12 +152,24 @@ class MuJoCoEngine:
     # -- the stride -------------------------------------------------------------------------
     def stride(self, state: State, inputs: Inputs, landing_height: float = 0.0,
                trajectory: bool = False) -> StrideResult:
-        with native.stepping() as lib:
+        with self._owned(), native.stepping() as lib:
             return self._stride(state, inputs, landing_height, trajectory, lib)
+
+    @contextlib.contextmanager
+    def _owned(self):
+        """The engine for one stride: a second thread striding it at the same time would
+        step the same MjData (MuJoCo then warned of a bad acceleration); it is refused."""
+        if not self._busy.acquire(blocking=False):
+            raise InputError(f"{self!r} is striding in another thread: an engine steps one MjData, so give "
+                             "each thread its own (copy.deepcopy(engine), or make_engine again)")
+        try:
+            yield
+        finally:
+            self._busy.release()
 
     def _stride(self, state, inputs, landing_height, trajectory, lib) -> StrideResult:
         p, dev = self.params, self.dev
-        check_stride(p, state, inputs, landing_height)
+        check_stride(p, state, inputs, landing_height, trajectory)
         m, d = self.model, self.data
         mujoco.mj_resetData(m, d)
         q, qd = lg.stance_q(p, state.x_foot, state.y_ground, p.L_to, state.theta, state.ldot,
@@ -219,14 +241,14 @@ class MuJoCoEngine:
 
     def drop(self, q, qd, landing_height: float = 0.0, trajectory: bool = False) -> StrideResult:
         """Flight from (q, q') with the leg latched at l = q[2], then landing and stance."""
-        with native.stepping() as lib:
+        with self._owned(), native.stepping() as lib:
             return self._drop(q, qd, landing_height, trajectory, lib)
 
     def _drop(self, q, qd, landing_height, trajectory, lib) -> StrideResult:
         dev = self.dev
         m, d = self.model, self.data
         mujoco.mj_resetData(m, d)
-        check_drop(self.params, q, qd, landing_height)
+        check_drop(self.params, q, qd, landing_height, trajectory)
         qpos, qvel = self.to_mujoco(q, qd)
         dev.world.set_ground(landing_height, lg.foot_position(self.params, q)[0])
         dev.world.flags(contact=self.pinned is None, limit=False)

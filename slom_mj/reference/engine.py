@@ -68,7 +68,7 @@ class ReferenceEngine:
 
     def stride(self, state: State, inputs: Inputs, landing_height: float = 0.0,
                trajectory: bool = False) -> StrideResult:
-        check_stride(self.params, state, inputs, landing_height)
+        check_stride(self.params, state, inputs, landing_height, trajectory)
         path = self._compiled or self._scipy
         res = path.stride(state, inputs, landing_height, trajectory)
         return self._friction(res, lambda: path.stride(state, inputs, landing_height, True))
@@ -76,7 +76,7 @@ class ReferenceEngine:
     def drop(self, q, qd, landing_height: float = 0.0, trajectory: bool = False) -> StrideResult:
         """Flight from (q, q') with the leg latched at l = q[2], then landing and stance
         (the in-place drop of section 2.3; the same code as flight phase 3 onwards)."""
-        check_drop(self.params, q, qd, landing_height)
+        check_drop(self.params, q, qd, landing_height, trajectory)
         path = self._compiled or self._scipy
         res = path.drop(q, qd, landing_height, trajectory)
         return self._friction(res, lambda: path.drop(q, qd, landing_height, True))
