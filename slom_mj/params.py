@@ -201,7 +201,7 @@ class Params:
         if path is not None and not isinstance(path, (str, os.PathLike)):
             raise ParameterError(f"from_model path={path!r}: must be the path of an MJCF file (a str or a Path)")
         from .mujoco_engine.model import params_from_file
-        return params_from_file(path, base, strict)
+        return params_from_file(None if path is None else os.fspath(path), base, strict)
 
     def capped(self, fraction: float | None = None) -> "Params":
         """This hopper on the capped schedule: flight phase 2 lasts min(T_a, fraction * T_est)
