@@ -227,3 +227,16 @@ def test_cli_json_and_png(tmp_path):
     res = json.loads(out.stdout)
     assert res["param"] == "K_s" and res["points"] and png.stat().st_size > 10_000
     assert any(p["mark"] and p["lam"] == 2000.0 for p in res["points"])
+
+
+def test_the_passive_study_runs_on_the_capped_schedule_and_finds_no_stable_gait():
+    """`--passive` (its own --help's example) failed on the thesis's schedule: its branches
+    reach Delta s = 0.005 m, and its d branch holds 0.01 m, hops too short for phase 1 + T_a.
+    It runs on the capped schedule, every branch to its ends, and finds the thesis's answer
+    (Table 2.7: unstable everywhere)."""
+    from slom_mj.continuation.passive import plan, study
+    rows = study("reference")
+    assert len(rows) == len(plan(Params().capped()))
+    assert all(r["stable_fraction"] == 0 and r["min_spectral_radius"] > 1 for r in rows)
+    ds_rows = [r for r in rows if r["param"] == "ds"]
+    assert all(r["range"][0] == pytest.approx(0.005) and r["range"][1] == pytest.approx(0.2) for r in ds_rows)

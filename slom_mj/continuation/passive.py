@@ -3,7 +3,12 @@ continued over the parameters the thesis varies -- Delta s, and the offset d, wh
 is the in-place hopper of section 2.3 -- and over each other mass, inertia, length and
 stiffness of Table 2.1 (0.5 to 2 times nominal, or to 1 % inside the rule that stops
 it first).  Each branch reports the smallest spectral
-radius of A along it and where; a gait is stable where that is below 1."""
+radius of A along it and where; a gait is stable where that is below 1.
+
+The study runs on the capped schedule (`Params.capped()`, phase 2 at most 0.7 T_est) unless
+its hopper has a cap of its own: its Delta s branches go down to 0.005 m and its d branch
+holds Delta s = 0.01 m, hops too short for the thesis's fixed T_a (see `schedule.CAPPED_ROWS`;
+at Delta s = 0.05 m the two schedules are the same gait)."""
 from __future__ import annotations
 
 from .. import thesis
@@ -55,6 +60,8 @@ def study(engine: str = "reference", base: Params | None = None, progress: bool 
     the branches followed, against their number, on standard error (the tool's)."""
     from ..progress import Progress
     base = base or Params()
+    if base.T_a_max_fraction == float("inf"):
+        base = base.capped()
     rows = []
     branches = plan(base)
     bar = Progress(progress, f"branches on {engine}", "branch", total=len(branches))
