@@ -230,6 +230,15 @@ class Params:
         return float(ds)
 
 
+def overrides_text(changes) -> str:
+    """The fields a hopper changes from the thesis's, as text ("K_s = 2500, mu = 0.8"; ""
+    for the thesis's own): a `Params`, or (name, value) pairs."""
+    if isinstance(changes, Params):
+        default = Params()
+        changes = [(k, v) for k, v in changes.as_dict().items() if v != getattr(default, k)]
+    return ", ".join(f"{k} = {v:g}" if isinstance(v, float) else f"{k} = {v}" for k, v in changes)
+
+
 def field_names() -> list[str]:
     return [f.name for f in dataclasses.fields(Params)]
 

@@ -37,7 +37,8 @@ class _Quiet:
 class Progress:
     """Units done (runs, figures, ...) and the rate, by tqdm (tqdm.auto: a widget in
     notebooks), on standard error; with `total`, the share done.  On a terminal it updates
-    often; in a log (CI, a file) every 15 s, so the log stays short.  The bar appears at
+    often; in a log (CI, a file) every 5 s, so the log stays short and no tool is silent
+    for longer.  The bar appears at
     `start()` or at the first unit done (so an early error stays one line)."""
 
     def __init__(self, enabled: bool, what: str = "runs", unit: str = "run", total: int | None = None):
@@ -50,7 +51,7 @@ class Progress:
             stream = _Quiet(sys.stderr)
             tty = stream.isatty()
             self.bar = tqdm(total=self.total, unit=self.unit, desc=self.what, file=stream,
-                            mininterval=0.2 if tty else 15.0, ascii=not tty)
+                            mininterval=0.2 if tty else 5.0, ascii=not tty)
 
     def tick(self, pending: int = 0) -> None:
         """One unit done (`pending`: how many are still in flight; not shown)."""

@@ -130,6 +130,10 @@ def main(argv=None) -> int:
     if args.json:
         print(json_text(dict(reports=reports, checks=table, failed=failed)))
         return 1 if failed else 0
+    from .params import overrides_text
+    if overrides_text(params):
+        print(f"hopper: {overrides_text(params)}, not the thesis's: the expected values from the thesis "
+              "are its hopper's, so a check may fail for the change alone")
     for name in ENGINES:
         x = reports[name]["fixed_point"]
         print(f"{name} engine: fixed point theta = {x[0]:.6f} rad, ldot = {x[1]:.6f} m/s, "

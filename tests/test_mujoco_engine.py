@@ -292,3 +292,19 @@ def test_a_copied_or_pickled_engine_simulates_the_same_strides(stance):
             got = other.stride(s, u, h)
             assert got.ok and got.state == w.state and got.t_end == w.t_end
     assert e.stride(*cases[0]).state == want[0].state      # the original is untouched
+
+
+def test_an_engine_striding_in_one_thread_refuses_a_second():
+    """Two threads striding one MuJoCo engine stepped the same MjData (MuJoCo warned of a bad
+    acceleration, or worse, a wrong stride); while a stride holds the engine, another is
+    refused in one line that says what to do.  Here the first stride's hold is taken by hand."""
+    from slom_mj.errors import InputError
+    e = MuJoCoEngine()
+    s = State(1.39925, 2.91929, 0.14549)
+    assert e._busy.acquire(blocking=False)
+    try:
+        with pytest.raises(InputError, match=r"is striding in another thread: .* give each thread its own"):
+            e.stride(s, Inputs(0.05))
+    finally:
+        e._busy.release()
+    assert e.stride(s, Inputs(0.05)).ok

@@ -123,8 +123,12 @@ LEGEND = """\
 
 def print_table(rows, settings: SweepSettings, wall: float) -> None:
     from ..engines import RIGID_ENGINES
+    from ..params import overrides_text
+    changed = overrides_text(settings.params)
     print(f"Basins of attraction (largest surviving step H, m; resolution {settings.resolution:g} m; "
-          f"design: {settings.design}; criterion: {settings.criterion}); wall time {wall:.1f} s")
+          f"design: {settings.design}; criterion: {settings.criterion}); wall time {wall:.1f} s"
+          + (f"\nhopper: {changed}, not the thesis's (its column and the difference are the thesis's hopper's)"
+             if changed else ""))
     w = max([10] + [len(r["engine"]) for r in rows])
     compliant = any(r["engine"] not in RIGID_ENGINES for r in rows)
     print(f"{'controller':18s} {'dist':5s} {'engine':{w}s} {'height':>10s} {'thesis':>8s} {'diff':>8s} "

@@ -25,7 +25,7 @@ from ..cli import (CLIError, Parser, add_list_controllers, add_params, add_worke
                    controller_help, entry, interrupted, negative_values, not_with, params_from, user_errors, workers_from)
 from ..engines import ENGINE_CHOICES
 from ..terrain import DISTURBANCES
-from .objectives import KINDS, Objective
+from .objectives import KINDS, NO_GAIT, Objective
 from .search import METHODS, Evaluator, basins, check_budget, config, open_store, optimise, parse_vary, start
 from ..outputs import json_text
 from ..program import exit_program
@@ -61,7 +61,8 @@ def parser() -> argparse.ArgumentParser:
     ap.add_argument("--out", default=None, metavar="FILE", help="JSON-lines record of every evaluation (resumable)")
     ap.add_argument("--any-version", action="store_true", help="reuse a store written by another version")
     ap.add_argument("--json", action="store_true", help="print one JSON object")
-    ap.add_argument("--progress", action="store_true", help="show the evaluations as they finish")
+    ap.add_argument("--progress", action="store_true",
+                    help="show the evaluations as they finish (the default now, unless --json; kept for old scripts)")
     return ap
 
 
@@ -103,7 +104,11 @@ def main(argv=None) -> int:
         check_budget(args.maxiter, args.popsize, len(bounds))
         cfg = config(objective, bounds, base, args.method, args.seed, args.maxiter, args.popsize)
         store = open_store(args.out, cfg, args.any_version)
-        progress = Progress(args.progress, "evaluations")
+        # the search scores at most (maxiter + 1) generations of the population (scipy's
+        # differential evolution stops sooner where it converges), then the basins of the two designs
+        most = (args.maxiter + 1) * args.popsize * len(bounds) + 1       # and the nominal design
+        progress = Progress(args.progress or not args.json, f"evaluations (at most about {most})", "eval",
+                            total=most)
         ev = Evaluator(base, store, SerialExecutor(), progress)
         try:
             with interrupted(PROG, store.records, "evaluations", args.out):
@@ -112,6 +117,9 @@ def main(argv=None) -> int:
                     ev.executor = executor
                     found = optimise(objective, bounds, base, ev, args.method, args.seed, args.maxiter,
                                      args.popsize)
+                    if objective.kind == "spectral-radius" and found["best"]["objective"] >= NO_GAIT:
+                        raise CLIError(f"no design in the bounds has a gait: none of the {found['evaluations']} "
+                                       "scored has a fixed point; widen or move the bounds, or change --ds")
                     designs = {"nominal": found["nominal"]["values"], "best": found["best"]["values"]}
                     table = basins(objective, ev, designs, [args.engine] + verify)
         finally:

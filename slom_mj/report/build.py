@@ -206,7 +206,7 @@ def main(argv=None) -> int:
                     help="output folder (default out/report, beside the other tools' outputs; made if missing)")
     ap.add_argument("--engines", default=",".join(ENGINES), help="comma-separated (default reference,mujoco,mujoco-contact)")
     ap.add_argument("--resolution", type=float, default=None,
-                    help="basin resolution, m (default 0.001; 0.01 with --quick)")
+                    help="basin resolution, m, in [0.0001, 0.04] (default 0.001; 0.01 with --quick)")
     add_workers(ap, "basins")
     ap.add_argument("--quick", action="store_true", help="1 cm basins of three controllers, fewer rows: CI's check")
     args = ap.parse_args(negative_values(argv))
@@ -219,8 +219,11 @@ def main(argv=None) -> int:
         if len(set(engines)) < len(engines):
             raise CLIError(f"--engines {args.engines!r}: name each engine once")
         resolution = args.resolution if args.resolution is not None else (0.01 if args.quick else 0.001)
-        if not (math.isfinite(resolution) and 0 < resolution <= 0.05):
-            raise CLIError(f"--resolution {resolution!r}: must be in (0, 0.05] m")
+        from ..basin.runs import RESOLUTION_RANGE      # the basin tool's own rule, checked before any work
+        lo, hi = RESOLUTION_RANGE
+        if not (math.isfinite(resolution) and lo <= resolution <= hi):
+            raise CLIError(f"--resolution {resolution!r}: must be a number of metres in [{lo:g}, {hi:g}] "
+                           "(the basin tool's range)")
         workers = workers_from(args, ap.prog)
         check_output_folder(args.out, "--out")
         t0 = time.time()
