@@ -160,10 +160,11 @@ OPEN: dict[str, Open] = {
         "The compliant engine's up-step of the chapter 3 optimal law",
         "The rigid engines give 0.220 m (the thesis's 0.22); one millimetre beyond, the stance "
         "of hop 5-7 would need the ground to pull on the foot (R_y < 0: foot_lifted).  MuJoCo's "
-        "contact lets the foot leave the ground there, by less than the 0.1 mm that the "
-        "compliant engine counts as a lift, and the runs go on: its edge is 0.239 m, where the "
-        "foot rises 0.104 mm.  So this row is set by the compliant engine's lift threshold, "
-        "which was not chosen by measurement; the thesis's value is the rigid engines'."),
+        "contact lets the foot leave the ground there instead, and return: the runs go on, up "
+        "to 0.239 m; at 0.240 m the foot is off for 12 ms (4.4 mm high) in hop 7's stance and "
+        "the hopper falls over in that hop.  So this row is the compliant contact's own: a foot "
+        "that may leave the ground for a few milliseconds and land again, which the rigid pin "
+        "cannot; the thesis's value is the rigid engines'."),
     "ch4_ch5_down_steps": Open(
         ("wheel-dsmc-gao, DAN", "wheel-dsmc-sat, DAN", "wheel-dsmc-sat, DUTN", "dual-pole-thesis, DAN",
          "dual-pole-thesis, DUTN", "dual-dsmc-gao, DAN", "dual-dsmc-gao, DUTN", "dual-dsmc-sat, DAN",
