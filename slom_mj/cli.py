@@ -225,6 +225,13 @@ def check_output_folder(folder: str, what: str) -> str:
         raise CLIError(f"{what} {folder!r}: this output is a folder of files; '-' (standard output) "
                        "cannot hold it: name a folder")
     try:
+        mode = os.stat(folder).st_mode
+    except OSError:
+        mode = None
+    if mode is not None and not stat.S_ISDIR(mode):
+        kind = "a file" if stat.S_ISREG(mode) else _kind(mode)
+        raise CLIError(f"{what} {folder!r} is {kind}, not a folder: this output is a folder of files")
+    try:
         os.makedirs(folder, exist_ok=True)
     except OSError as exc:
         raise CLIError(f"{what} {folder!r}: cannot make the folder ({exc.strerror})") from None

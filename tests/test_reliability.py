@@ -87,6 +87,8 @@ def _tables(tmp):
             (REF + ["--set", "g=1e300"], "g=1e+300 breaks the rule 9.81e-06 <= g <= 9.81e+06"),
             (REF + ["--csv", ""], "--csv '': give a file name"),
             (REF + ["--parquet", ""], "--parquet '': give a file name"),
+            (REF + ["--parquet", str(tmp / "t.csv")], "the file name must end in .parquet"),
+            (REF + ["--csv", str(tmp / "t.json")], "the file name must end in .csv"),
             (REF + ["--scheduler", ""], "--scheduler '': give the scheduler's address"),
             (REF + ["--map-state", "theta=0:0.01:2"], "--map-state 'theta=0:0.01:2' draws a basin map: give --map"),
             (REF + ["--map-out", "m"], "--map-out 'm' draws a basin map: give --map"),
@@ -94,6 +96,7 @@ def _tables(tmp):
             (REF + ["--resolution", "0.01", "--resolution", "0.02"], "--resolution is given 2 times"),
         ]),
         "fixedpoint": (fixedpoint.main, [
+            (["--mjcf", ""], "model file '': give the path of an MJCF file"),
             (["--set", "m_b=1e300"], "m_b=1e+300 breaks the rule"),
             (["--set", "g=1e300"], "g=1e+300 breaks the rule"),
             (["--set", "K_s=1e12"], "K_s=1000000000000.0 breaks the rule 0.002 <= K_s <= 2e+09 N/m"),
@@ -883,3 +886,16 @@ def test_a_ctrl_c_while_a_tool_imports_ends_it_in_one_line():
     lib = subprocess.run([sys.executable, "-c", code.replace("sys.argv[0] = '-m'\n", "")],
                          capture_output=True, text=True, timeout=120)
     assert lib.returncode != 130 and "KeyboardInterrupt" in lib.stderr
+
+
+def test_a_folder_output_that_is_a_file_or_fifo_is_named(tmp_path, capsys):
+    """The report's and the figures' --out on a fifo read 'cannot make the folder (File
+    exists)': it names what is there instead."""
+    from slom_mj import figures
+    fifo = tmp_path / "ff"
+    os.mkfifo(fifo)
+    plain = tmp_path / "r1.mp4"
+    plain.write_text("")
+    for out, kind in ((fifo, "is a named pipe (fifo), not a folder"), (plain, "is a file, not a folder")):
+        assert call(figures.main, ["--out", str(out)]) == 2
+        assert kind in one_line(capsys)
