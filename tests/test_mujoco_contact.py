@@ -198,9 +198,9 @@ def test_processes_and_one_worker_store_the_same_records(tmp_path):
 
 def test_contact_settings_that_let_the_foot_sink_are_refused_or_raise():
     """A pyramidal cone with the no-slip friction is refused before the stride, in one line
-    naming both; a stance deeper than PENETRATION_MAX (5 mm, 20 times the deepest measured
-    over the timesteps, landings and frictions the tools use) is a SimulationError naming
-    the depth: a pyramid with mu = 20 sank 27 mm, and read "ok" before."""
+    naming both; a stance deeper than its bound (3 v tc, at least 5 mm: eight times the deepest
+    measured over the timesteps, landings and frictions the tools use) is a SimulationError
+    naming the depth: a pyramid with mu = 20 sank 27 mm, and read "ok" before."""
     from slom_mj.errors import InputError
     from slom_mj.mujoco_engine.landing import PENETRATION_MAX
     from slom_mj.stride import SimulationError
@@ -211,7 +211,7 @@ def test_contact_settings_that_let_the_foot_sink_are_refused_or_raise():
         noslip.stride(s, Inputs(0.05))
     steep = MuJoCoContactEngine(Params(mu=20.0))
     steep.model.opt.cone = mujoco.mjtCone.mjCONE_PYRAMIDAL
-    with pytest.raises(SimulationError, match=r"the foot sank 2\d\.\d mm into the ground .*\(at most 5 mm"):
+    with pytest.raises(SimulationError, match=r"the foot sank 2\d\.\d mm into the ground .*\(at most 8\.\d+ mm here"):
         steep.stride(s, Inputs(0.05))
     elliptic = MuJoCoContactEngine(Params(mu=20.0)).stride(s, Inputs(0.05), -0.5)
     assert elliptic.ok and 0 < elliptic.penetration < PENETRATION_MAX / 20
@@ -308,3 +308,26 @@ def test_the_lift_time_lies_far_above_the_sliding_contacts_micro_hops(timestep):
         landing.LIFT_TIME = saved
     r = next(x for x in lifted if x.status == "foot_lifted")
     assert "the foot left the ground for real:" in r.reason and "ms without contact" in r.reason
+
+
+def test_the_penetration_bound_holds_every_hard_landing_at_the_coarsest_timestep():
+    """At 2 ms the contact's time constant is 4 ms and hard landings go 5.5 mm deep (a fixed
+    5 mm bound called them broken): the bound grows with v tc, and every stride of random
+    hard landings stays within a quarter of it."""
+    from slom_mj import lagrangian as lg
+    from slom_mj.mujoco_engine.landing import penetration_bound
+    rng = np.random.default_rng(1)
+    p = Params()
+    worst = 0.0
+    for mu in (0.3, math.inf):
+        e = MuJoCoContactEngine(Params(mu=mu), timestep=2e-3)
+        for _ in range(30):
+            c = (State(rng.uniform(1.3, 1.45), rng.uniform(2.0, 4.5), rng.uniform(-0.1, 0.4)),
+                 Inputs(rng.uniform(0.02, 0.15)), rng.uniform(-0.6, 0.15))
+            r = e.stride(*c)
+            if r.landing_state is None:
+                continue
+            q, qd = r.landing_state
+            vz = abs((lg.foot_jacobian(p, q) @ qd)[1])
+            worst = max(worst, r.penetration / penetration_bound(vz, 4e-3))
+    assert 0.01 < worst < 0.25

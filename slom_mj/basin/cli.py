@@ -183,8 +183,8 @@ def main(argv=None) -> int:
         outputs = {}
         for opt in ("out", "csv", "parquet"):
             if getattr(args, opt) is not None:
-                outputs[f"--{opt}"] = check_output_file(getattr(args, opt), f"--{opt}", (f".{opt}",),
-                                                        stdout=opt == "csv")
+                outputs[f"--{opt}"] = check_output_file(getattr(args, opt), f"--{opt}",
+                                                        () if opt == "out" else (f".{opt}",), stdout=opt == "csv")
         if args.csv == "-" and args.json:
             raise CLIError("--csv - and --json both write standard output: give --csv a file name, or drop --json")
         if mapping:

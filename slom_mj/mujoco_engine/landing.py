@@ -40,12 +40,16 @@ LANDING_IMPACT_STEPS = 3   # the landing energy is read this many steps after to
 # of the nominal stance, is a foot in flight.  (It was a height, 0.1 mm, which every sliding
 # stride at 1 ms crossed: a slide taken for a fall.)
 LIFT_TIME = 0.025
-# The deepest the foot may go into the ground in a landing and stance.  Measured from the
-# nominal state over Delta s 0.05 and 0.15 m, landing heights +0.3 to -0.9 m and mu inf and
-# 0.3, at every timestep from 2 ms to 62.5 us: at most 0.24 mm (0.5 ms, mu 0.3, H = -0.5 m).
-# A pyramidal cone with the no-slip friction let it sink 94 mm, and the stride still read
-# "ok"; 5 mm, 20 times the largest measured, is a contact that no longer holds the foot.
-PENETRATION_MAX = 5e-3
+# The deepest the foot may go into the ground in a landing and stance: a soft contact's depth
+# grows with the touchdown speed v and the contact's time constant tc (2 timesteps).  Measured
+# over 60 random strides (landings +0.15 to -0.6 m, touchdown speeds up to 5.1 m/s) for mu
+# 0.3 and inf at 2 ms, 1 ms, 0.5 ms, 0.125 ms and 31 us: the depth is at most 0.37 v tc (5.5 mm
+# at 2 ms; 0.17 v tc at 1 ms, 0.10 at 0.5 ms), and at most 0.24 mm from the nominal state at
+# 0.5 ms.  A pyramidal cone with a high friction let the foot sink 27-94 mm (at 0.5 ms, about
+# 30 v tc) and the stride still read "ok".  The bound: 3 v tc, eight times the deepest
+# measured, and never below 5 mm.
+PENETRATION_PER_SPEED = 3.0     # the bound in units of v tc
+PENETRATION_MAX = 5e-3          # m, the bound's floor
 
 
 def _flight3(dev: Devices, log: StrideLog, H: float, t3: float, lib):
@@ -100,6 +104,7 @@ def land_and_stance(dev: Devices, log: StrideLog, ds: float, H: float, t3: float
     x_td, z_td = dev.sensors.foot()
     log.touchdown = (x_td, z_td)
     vz_td = abs(float((dev.impacts.foot_jacobian(q_td) @ v_td)[1]))
+    bound = penetration_bound(vz_td, float(dev.model.geom_solref[dev.model.geom("foot").id, 0]))
     t_td = d.time
     log.facts["touchdown_time"] = t_td
     if log.recording:
@@ -120,7 +125,7 @@ def land_and_stance(dev: Devices, log: StrideLog, ds: float, H: float, t3: float
     def fail(status: str, detail: str = "") -> StrideResult:
         log.slip = dev.sensors.foot()[0] - x_td      # the foot's travel up to the failure
         log.penetration = max(log.penetration, float(run[C_PEN]))
-        check_penetration(log.penetration)
+        check_penetration(log.penetration, bound)
         log.facts.update(stance_hop_peak=float(run[C_HOP]), stance_air_time=float(run[C_AIR]),
                          stance_air_longest=float(run[C_LONGEST]))
         return _with_friction(log.fail(status, detail), impulse, float(run[C_FR]))
@@ -210,7 +215,7 @@ def land_and_stance(dev: Devices, log: StrideLog, ds: float, H: float, t3: float
     log.times["stance"] = t0 + s * dt - t_td
     if log.recording:
         log.rec[-1] = (t0 + s * dt, q_end, v_end.copy(), "stance")
-    check_penetration(log.penetration)
+    check_penetration(log.penetration, bound)
     q, qd, w_r = dev.coords.from_mujoco(q_end, v_end)
     x_end = dev.coords.foot(q_end)[0]
     log.slip = x_end - x_td
@@ -290,11 +295,17 @@ def _stance_python(dev: Devices, log: StrideLog, k: np.ndarray, run: np.ndarray)
     run[C_CODE], run[C_STEPS] = code, steps
 
 
-def check_penetration(depth: float) -> None:
-    """A stance whose foot went deeper than PENETRATION_MAX is no stance: SimulationError."""
-    if depth > PENETRATION_MAX:
+def penetration_bound(vz_td: float, tc: float) -> float:
+    """The deepest a landing at vertical speed vz_td (m/s) on a contact of time constant tc (s)
+    may go: PENETRATION_PER_SPEED vz_td tc, at least PENETRATION_MAX."""
+    return max(PENETRATION_MAX, PENETRATION_PER_SPEED * vz_td * tc)
+
+
+def check_penetration(depth: float, bound: float) -> None:
+    """A stance whose foot went deeper than `bound` is no stance: SimulationError."""
+    if depth > bound:
         raise SimulationError(f"the foot sank {depth * 1e3:.3g} mm into the ground in the landing and stance "
-                              f"(at most {PENETRATION_MAX * 1e3:g} mm: MuJoCo's contact no longer holds it; "
+                              f"(at most {bound * 1e3:.3g} mm here: MuJoCo's contact no longer holds it; "
                               "check the model's contact settings, such as its cone and friction)")
 
 
