@@ -17,7 +17,7 @@ from .coordinates import Coordinates
 class Stepper:
     """Steps one (model, data) pair with the leg actuator's deadbeat force: the leg force,
     the tracked steps (second order with `correct_velocity`), the held leg's acceleration,
-    states written as MuJoCo's half-step velocity, save and restore, and the check of the
+    states written as MuJoCo's half-step velocity, and the check of the
     state reached.  `steps_taken` counts the steps of a stride; `dt` is the timestep."""
 
     def __init__(self, model: mujoco.MjModel, data: mujoco.MjData, coords: Coordinates,
@@ -37,8 +37,6 @@ class Stepper:
         self._x = self._x2[0]
         self._rhs2 = np.zeros((2, m.nv))
         self._sol2 = np.zeros((2, m.nv))
-        self._state_spec = mujoco.mjtState.mjSTATE_INTEGRATION
-        self._state_buf = np.zeros(mujoco.mj_stateSize(m, self._state_spec))
 
     def leg_force(self, s_target: float) -> float:
         """Leg actuator force that puts the leg coordinate on s_target after the next
@@ -109,13 +107,6 @@ class Stepper:
         d.qpos[:] = qpos
         d.qvel[:] = qvel_true - 0.5 * self.dt * np.asarray(accel)
         d.time = t
-
-    def save(self) -> None:
-        mujoco.mj_getState(self.model, self.data, self._state_buf, self._state_spec)
-
-    def restore(self, steps_undone: int) -> None:
-        mujoco.mj_setState(self.model, self.data, self._state_buf, self._state_spec)
-        self.steps_taken -= steps_undone
 
     def check(self) -> None:
         """Raise MuJoCoWarningError on a non-finite state or any MuJoCo warning (warnings
