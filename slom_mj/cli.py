@@ -230,7 +230,7 @@ def check_output_folder(folder: str, what: str) -> str:
         mode = None
     if mode is not None and not stat.S_ISDIR(mode):
         kind = "a file" if stat.S_ISREG(mode) else _kind(mode)
-        raise CLIError(f"{what} {folder!r} is {kind}, not a folder: this output is a folder of files")
+        raise CLIError(f"{what} {folder!r} is {kind}, not a folder")
     try:
         os.makedirs(folder, exist_ok=True)
     except OSError as exc:

@@ -93,8 +93,8 @@ CASES = [
     # report
     (report, ["--engines", "bullet"], "--engines 'bullet': choose from reference, mujoco", 2),
     (report, ["--engines", ","], "--engines ',': choose from", 2),
-    (report, ["--resolution", "0"], "--resolution 0.0: must be in (0, 0.05] m", 2),
-    (report, ["--resolution", "nan"], "must be in (0, 0.05] m", 2),
+    (report, ["--resolution", "0"], "--resolution 0.0: must be a number of metres in [0.0001, 0.04]", 2),
+    (report, ["--resolution", "nan"], "must be a number of metres in [0.0001, 0.04]", 2),
     (report, ["--workers", "0"], "--workers 0: must be at least 1", 2),
     (report, ["--out", "/dev/null/x"], "--out '/dev/null/x': cannot make the folder", 2),
 ]
@@ -116,11 +116,11 @@ def test_output_paths_are_checked_before_any_work(tmp_path, capsys):
     folder.mkdir()
     cases = [
         (["--out", str(folder)], "is a folder, not a file"),
-        (["--out", str(tmp_path / "afile" / "runs.jsonl")], "cannot make the folder"),
+        (["--out", str(tmp_path / "afile" / "runs.jsonl")], "afile' is a file, not a folder"),
         (["--out", str(tmp_path / "s.json"), "--map", "0:0.01:2", "--disturbance", "UAN",
           "--map-out", str(tmp_path / "s")], "is the same file as --out"),
         (["--map", "0:0.01:2", "--disturbance", "UAN", "--map-out", str(tmp_path / "afile" / "m")],
-         "cannot make the folder"),
+         "afile' is a file, not a folder"),
     ]
     for args, words in cases:
         assert call(basin.main, REF + args) == 2
@@ -128,12 +128,12 @@ def test_output_paths_are_checked_before_any_work(tmp_path, capsys):
         assert len(err) == 1 and words in err[0], err
     assert not (tmp_path / "s.json").exists()          # nothing was started, nothing written
     for args, words in [(["--out", str(folder)], "is a folder"),
-                        (["--out", str(tmp_path / "afile" / "x.mp4")], "cannot make the folder")]:
+                        (["--out", str(tmp_path / "afile" / "x.mp4")], "afile' is a file, not a folder")]:
         assert call(render.main, args) == 2
         err = capsys.readouterr().err.strip().splitlines()
         assert len(err) == 1 and words in err[0], err
     assert call(figures.main, ["--out", str(tmp_path / "afile")]) == 2
-    assert "cannot make the folder" in capsys.readouterr().err
+    assert "afile' is a file, not a folder" in capsys.readouterr().err
 
 
 STORE_ARGS = REF + ["--controller", "lqr", "--disturbance", "UAN", "--resolution", "0.01", "--json",

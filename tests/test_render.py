@@ -46,7 +46,7 @@ def test_render_with_controller_and_step(tmp_path):
 
 
 @pytest.mark.parametrize("args, words", [
-    (["--out", __file__ + "/x.mp4"], "cannot make the folder"),
+    (["--out", __file__ + "/x.mp4"], "test_render.py' is a file, not a folder"),
     (["--size", "0x100"], "must be positive"),
     (["--size", "big"], "expected WIDTHxHEIGHT"),
     (["--fps", "-5"], "--fps -5.0: must be a positive number"),
@@ -78,7 +78,7 @@ def test_figures_write_pngs(tmp_path):
     assert "figures:" in r.stderr and "2/2" in r.stderr, r.stderr
     bad = subprocess.run([sys.executable, "-m", "slom_mj.figures", "--out", __file__ + "/figs"],
                          capture_output=True, text=True)
-    assert bad.returncode != 0 and "cannot make the folder" in bad.stderr
+    assert bad.returncode != 0 and "cannot make the folder (Not a directory)" in bad.stderr
 
 
 def test_falls_back_to_osmesa_with_a_message(tmp_path):
