@@ -76,7 +76,7 @@ def finite_vector(v, what: str, size=None):
     sizes = () if size is None else tuple(dict.fromkeys(size)) if isinstance(size, tuple) else (size,)
     expected = (" or ".join(map(str, sizes)) + (" number" if sizes == (1,) else " numbers")) if sizes else \
         "a vector of numbers"
-    if isinstance(v, (str, bytes, dict, set)):
+    if v is None or isinstance(v, (str, bytes, dict, set)):
         raise InputError(f"{what}={v!r}: expected {expected}")
     try:
         arr = np.asarray(v, dtype=float)

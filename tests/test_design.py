@@ -65,6 +65,7 @@ def test_best_basin_design_is_never_worse_than_nominal(capsys):
     (["--vary", "K_s", "--vary", "K_s"], "varied twice"),
     (["--span", "1.5"], "--span"),
     (["--objective", "survival"], "survival on rough terrain is its own study, python -m slom_mj.robust"),
+    (["--vary", "d:nan:1"], "the bounds nan:1 must be finite numbers"),
     (["--objective", "nope"], "choose one of basin, spectral-radius"),
     (["--controller", "nope"], "--controller 'nope'"),
     (["--disturbance", "nope"], "--disturbance 'nope'"),

@@ -638,6 +638,9 @@ def _library_cases():
         (lambda: closed_loop.run(R, [[3.0, 0.0, 1.5]], "x"), "x_bar='x': expected 3 or 4 numbers"),
         (lambda: closed_loop.run(R, build("lqr"), FP.x, until_converged="no"), "run until_converged='no': must be True"),
         (lambda: Params.from_model(123), "from_model path=123: must be the path of an MJCF file"),
+        (lambda: fixed_point(R, None), "u=None: expected 1 number"),
+        (lambda: linearize(R, None, FP.u), "x=None: expected 3 numbers"),
+        (lambda: make_engine("reference").drop(None, [0] * 4), "flight state q=None: expected 4 numbers"),
         (lambda: Params.from_model(None, strict="no"), "from_model strict='no': must be True or False"),
         (lambda: make_terrain("rough", sigma=0.01, max_step=True), "max_step=True: must be a number of metres > 0"),
         (lambda: linearize(R, [1.4, 2.9], FP.u), "x of length 2: expected 3 numbers"),
@@ -682,6 +685,8 @@ def test_bad_library_arguments_are_named():
             call_()
         assert words in str(exc.value), (words, str(exc.value))
     assert Params(K_s=np.int64(2000)).K_s == 2000.0      # numpy numbers are numbers
+    from slom_mj.engines import make_engine
+    assert make_engine("reference", rtol=np.float32(1e-8)).rtol == np.float32(1e-8)   # refused before
     from slom_mj.terrain import RoughTerrain
     assert RoughTerrain(0.01, seed=np.int64(3)) == RoughTerrain(0.01, seed=3)    # numpy's integers too
 
@@ -899,3 +904,13 @@ def test_a_folder_output_that_is_a_file_or_fifo_is_named(tmp_path, capsys):
     for out, kind in ((fifo, "is a named pipe (fifo), not a folder"), (plain, "is a file, not a folder")):
         assert call(figures.main, ["--out", str(out)]) == 2
         assert kind in one_line(capsys)
+
+
+def test_a_malformed_model_is_named_in_one_line(tmp_path):
+    """MuJoCo's parser message spans lines; the error joins it into one."""
+    from slom_mj.mujoco_engine.model import ModelError, load_spec
+    bad = tmp_path / "scene.xml"
+    bad.write_text("<mujoco>\n  <worldbody>\n    <body>\n  </worldbody>\n</mujoco>\n")
+    with pytest.raises(ModelError) as exc:
+        load_spec(bad)
+    assert "is malformed" in str(exc.value) and "\n" not in str(exc.value)

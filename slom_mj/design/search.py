@@ -64,7 +64,9 @@ def parse_vary(items: list[str], span: float, base: Params) -> list[Bound]:
                 raise ArgumentError("items", item, "expected NAME or NAME:LOW:HIGH with numbers") from None
         else:
             raise ArgumentError("items", item, "expected NAME or NAME:LOW:HIGH")
-        if not (math.isfinite(lo) and math.isfinite(hi) and lo < hi):
+        if not (math.isfinite(lo) and math.isfinite(hi)):
+            raise ArgumentError("items", item, f"the bounds {lo:g}:{hi:g} must be finite numbers")
+        if not lo < hi:
             raise ArgumentError("items", item, f"the bounds {lo:g}:{hi:g} are empty (LOW < HIGH)")
         if not lo <= v <= hi:
             raise ArgumentError("items", item, f"the base hopper's {name} = {v:g} lies outside {lo:g}:{hi:g}; "

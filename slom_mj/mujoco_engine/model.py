@@ -132,7 +132,7 @@ def load_spec(path: Path | str | None = None) -> tuple[mujoco.MjSpec, Path]:
     try:
         spec = mujoco.MjSpec.from_file(str(path))
     except Exception as exc:  # mujoco raises ValueError with the parser's message
-        raise ModelError(f"model file {str(path)!r} is malformed: {exc}") from None
+        raise ModelError(f"model file {str(path)!r} is malformed: {' '.join(str(exc).split())}") from None
     _required(spec, path)
     return spec, path
 

@@ -8,7 +8,7 @@ import math
 import numpy as np
 
 from .. import friction, thesis
-from ..errors import InputError
+from ..errors import InputError, is_number
 from ..params import Params, check_params
 from ..stride import ROTOR_BAND_TAU, Inputs, State, StrideResult, check_drop, check_stride
 from .compiled_path import CompiledPath, compiled_module
@@ -42,7 +42,7 @@ class ReferenceEngine:
         check_params(params)
         self.params = params or Params()
         for name, v in (("rtol", rtol), ("atol", atol)):
-            if isinstance(v, bool) or not isinstance(v, (int, float)) or not (math.isfinite(v) and 0 < v < 1):
+            if not is_number(v) or not (math.isfinite(v) and 0 < v < 1):
                 raise InputError(f"ReferenceEngine {name}={v!r}: must be a number in (0, 1)")
         if rtol < RTOL_MIN:   # scipy raises such an rtol to this; the compiled path would only spin
             raise InputError(f"ReferenceEngine rtol={rtol!r}: must be at least {RTOL_MIN:.3g} "
