@@ -230,12 +230,18 @@ class Params:
         return float(ds)
 
 
+def overrides(p: Params) -> tuple:
+    """The (name, value) pairs of the fields `p` changes from the thesis's hopper, sorted by
+    name: how the stores and the tools' settings name a hopper."""
+    default = Params()
+    return tuple(sorted((k, v) for k, v in p.as_dict().items() if v != getattr(default, k)))
+
+
 def overrides_text(changes) -> str:
     """The fields a hopper changes from the thesis's, as text ("K_s = 2500, mu = 0.8"; ""
     for the thesis's own): a `Params`, or (name, value) pairs."""
     if isinstance(changes, Params):
-        default = Params()
-        changes = [(k, v) for k, v in changes.as_dict().items() if v != getattr(default, k)]
+        changes = overrides(changes)
     return ", ".join(f"{k} = {v:g}" if isinstance(v, float) else f"{k} = {v}" for k, v in changes)
 
 

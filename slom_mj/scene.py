@@ -10,7 +10,7 @@ import numpy as np
 from .cli import (CLIError, add_list_controllers, add_params, controller_help, params_from)
 from .engines import ENGINE_CHOICES
 from .errors import InputError
-from .params import Params
+from .params import Params, overrides
 
 SCALE_M = 0.1            # height of the scale bar drawn beside the first step, m
 MAX_SIZE = (1280, 960)   # the largest frame: the model's offscreen framebuffer (models/scene.xml, <visual><global>)
@@ -170,15 +170,14 @@ def simulate(hops: int, controller: str | None, disturbance: str, height: float,
     from .controllers import PLANT_INPUTS
     from .terrain import Terrain
     terrain = Terrain(disturbance, height)
-    default = Params()
-    overrides = tuple(sorted((k, v) for k, v in params.as_dict().items() if v != getattr(default, k)))
+    changed = overrides(params)
     if controller is None:
         from .closed_loop import open_loop
-        design, rmap = plant(engine, overrides, ("ds",))
+        design, rmap = plant(engine, changed, ("ds",))
         return (open_loop(rmap, design.x_bar, design.u_bar, hops, terrain),
                 f"open loop, fixed point (Delta s = 0.05 m), {engine}")
     from .closed_loop import run
-    design, rmap = plant(engine, overrides, PLANT_INPUTS[controller])
-    c = designed(controller, "same", engine, overrides).at_setpoint(design.x_bar, design.u_bar)
+    design, rmap = plant(engine, changed, PLANT_INPUTS[controller])
+    c = designed(controller, "same", engine, changed).at_setpoint(design.x_bar, design.u_bar)
     res = run(rmap, c, design.x_bar, terrain, max_hops=hops, trajectory=True, until_converged=False)
     return res, f"{controller}, {disturbance} step {height:+.3f} m" + ("" if engine == "mujoco" else f", {engine}")

@@ -14,7 +14,7 @@ import numpy as np
 from .. import __version__
 from ..engines import TIMECONST_RANGE, TIMESTEP_RANGE
 from ..errors import InputError
-from ..params import Params
+from ..params import Params, overrides
 from ..terrain import RoughTerrain, Terrain
 
 CRITERIA = ("converge", "no-saturation", "survive")
@@ -123,9 +123,7 @@ class SweepSettings:
     @classmethod
     def overriding(cls, params: Params, **kw) -> "SweepSettings":
         """Settings whose `params` are the fields of `params` that differ from the defaults."""
-        default = Params()
-        overrides = tuple(sorted((k, v) for k, v in params.as_dict().items() if v != getattr(default, k)))
-        return cls(params=overrides, **kw)
+        return cls(params=overrides(params), **kw)
 
     def spec(self, controller: str, engine: str, disturbance: str, H: float, dx0: tuple = ()) -> RunSpec:
         return RunSpec(controller, self.design, engine, disturbance, H, self.max_hops, self.params,

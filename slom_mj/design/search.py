@@ -19,7 +19,7 @@ from ..basin.executors import Executor
 from ..basin.store import Store
 from ..progress import Progress
 from ..errors import ArgumentError
-from ..params import ParameterError, Params, check_params, field_names
+from ..params import ParameterError, Params, check_params, field_names, overrides
 from ..terrain import DISTURBANCES
 from .objectives import Objective, evaluate_one, key
 
@@ -212,10 +212,8 @@ def basins(objective: Objective, evaluator: Evaluator, designs: dict[str, dict],
 def config(objective: Objective, bounds: list[Bound], base: Params, method: str, seed: int,
            maxiter: int, popsize: int) -> dict:
     """The store's header: evaluations of another design problem do not mix."""
-    default = Params()
-    overrides = sorted((k, v) for k, v in base.as_dict().items() if v != getattr(default, k))
     return dict(objective=asdict(objective), bounds=[[b.name, b.lo, b.hi] for b in bounds],
-                params=[list(p) for p in overrides], method=method, seed=seed, maxiter=maxiter,
+                params=[list(p) for p in overrides(base)], method=method, seed=seed, maxiter=maxiter,
                 popsize=popsize)
 
 

@@ -142,8 +142,8 @@ def land_and_stance(dev: Devices, log: StrideLog, ds: float, H: float, t3: float
         t0 = d.time
         log.step("stance")
         n += 1
-        f_n, ratio = _stance_step_figures(dev, run)
-        f = dev.sensors.contact_force()
+        f, ratio = _stance_step_figures(dev, run)
+        f_n = float(f[0])
         if n <= LANDING_IMPACT_STEPS:
             impulse += dt * np.array([f[0], math.hypot(f[1], f[2])])
         if n == LANDING_IMPACT_STEPS:
@@ -233,19 +233,19 @@ CONTACT_TAKEOFF, CONTACT_TIMEOUT, CONTACT_FELL, CONTACT_LIFTED = 1, 2, 3, 4
 C_STANCE = True     # the stance's steps in C where the library is built; False: the Python loop
 
 
-def _stance_step_figures(dev: Devices, run: np.ndarray) -> tuple[float, float]:
+def _stance_step_figures(dev: Devices, run: np.ndarray) -> tuple[np.ndarray, float]:
     """After a stance step: the penetration's peak and the time without contact (in all, and
-    in the present stretch) counted into `run`; returns the contact's normal force and
-    |tangential| / normal (0 without contact or a force below 1e-9 N), in phase2.c's
-    arithmetic."""
+    in the present stretch) counted into `run`; returns the contact's force (normal,
+    tangential, tangential: zeros without contact) and |tangential| / normal (0 without
+    contact or a force below 1e-9 N), in phase2.c's arithmetic."""
     d = dev.data
+    f = dev.sensors.contact_force()
     f_n = f_t = 0.0
     if d.ncon:
         depth = -float(d.contact.dist[0])
         depth = 0.0 if depth < 0.0 else depth
         if depth > run[C_PEN]:
             run[C_PEN] = depth
-        f = dev.sensors.contact_force()
         f_n, f_t = float(f[0]), math.sqrt(float(f[1]) * float(f[1]) + float(f[2]) * float(f[2]))
     if f_n <= 0.0:
         run[C_AIR] += dev.model.opt.timestep
@@ -254,7 +254,7 @@ def _stance_step_figures(dev: Devices, run: np.ndarray) -> tuple[float, float]:
             run[C_LONGEST] = run[C_STRETCH]
     else:
         run[C_STRETCH] = 0.0
-    return f_n, (f_t / f_n if f_n > 1e-9 else 0.0)
+    return f, (f_t / f_n if f_n > 1e-9 else 0.0)
 
 
 def _foot_off(dev: Devices, run: np.ndarray, k: np.ndarray) -> bool:
