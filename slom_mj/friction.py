@@ -19,7 +19,7 @@ import numpy as np
 
 from . import lagrangian as lg
 from .params import Params
-from .stride import StrideResult, failure
+from .stride import SimulationError, StrideResult, failure
 
 
 def peak(*ratios: float) -> float:
@@ -75,37 +75,138 @@ def _slipped(res: StrideResult, t: float, detail: str) -> StrideResult:
                    stance_friction_ratio=res.stance_friction_ratio, slip_time=t)
 
 
-# --- the reference engine's stance, sampled (its scipy path; the compiled one mirrors it) -
+# --- the reference engine's friction: the landing impulse on the cone, stick and slip --
 PULL_TOL = 1e-9     # of the weight: R_y below -PULL_TOL M g inside a stance is a pull
+MAX_SWITCHES = 64   # stick-slip switches one stance may make (a stance makes 0 to 3)
 
 
-def stance_scan(p: Params, sol, t_td: float) -> tuple[float, float]:
-    """From 201 points of the dense solution: the largest |R_x / R_y| over the stance (the
-    friction the no-slip stance needs; nan if the ground never pushes), and the first point
-    where the ground would pull (nan if none): a pull too brief for the lift event, which
-    looks for a sign change between the integrator's steps, to see."""
-    ts = np.linspace(t_td, sol.t[-1], 201)
-    rs = sol.sol(ts)
-    forces = np.array([lg.stance_accel(p, *rs[:, i])[2:] for i in range(rs.shape[1])])
-    pulls = np.flatnonzero(forces[:, 1] < -PULL_TOL * p.M * p.g)
-    pull = float(ts[pulls[0]]) if pulls.size else math.nan
-    pushing = forces[:, 1] > 0
-    if not np.any(pushing):
-        return math.nan, pull
-    with np.errstate(divide="ignore", invalid="ignore"):
-        ratio = np.abs(forces[:, 0] / forces[:, 1])
-    return float(np.nanmax(np.where(pushing, ratio, np.nan))), pull
+def landing_impulse(p: Params, q, qd_minus):
+    """The landing impact with friction mu: (q'+, P, the foot's horizontal speed after).
+
+    The sticking impulse (the foot-position constraint, `lagrangian.impact`) where it lies
+    in the cone |P_x| <= mu P_y (always with mu = inf: the thesis's landing, to the bit);
+    otherwise the foot slides through the impact, P on the cone's edge (Routh's method,
+    `lagrangian.cone_impulse`).  P is the ground's impulse on the foot (P_y > 0 pushes)."""
+    J = lg.foot_jacobian(p, q)
+    qd_plus, lam = lg.impact(p, q, qd_minus, J)
+    P = -lam
+    if P[1] <= 0 or abs(P[0]) <= p.mu * P[1]:
+        return qd_plus, P, 0.0
+    D = lg.mass_matrix(p, q)
+    DinvJt = np.linalg.solve(D, J.T)
+    G = J @ DinvJt
+    w = J @ np.asarray(qd_minus, dtype=float)
+    P_x, P_y, ok = lg.cone_impulse(G[0, 0], G[0, 1], G[1, 1], w[0], w[1], p.mu)
+    if not ok:
+        raise SimulationError(f"the landing with mu = {p.mu:g} jams: sliding cannot stop the foot's approach "
+                              "(the rigid impact law has no solution; Painleve's paradox)")
+    P = np.array([P_x, P_y])
+    qd_plus = np.asarray(qd_minus, dtype=float) + DinvJt @ P
+    return qd_plus, P, float((J @ qd_plus)[0])
 
 
-def slip_time(p: Params, res: StrideResult) -> float:
-    """The first trajectory sample of the stance whose ground force leaves the cone
-    |R_x / R_y| <= mu (or stops pushing); nan where the samples miss it."""
-    tr = res.trajectory
-    if tr is None:
-        return math.nan
-    for i in np.flatnonzero(tr.phase == "stance"):
-        q, qd = tr.q[i], tr.qd[i]
-        R_x, R_y = lg.stance_accel(p, q[2], q[3], qd[2], qd[3])[2:]
-        if R_y <= 0 or abs(R_x) > p.mu * R_y:
-            return float(tr.t[i])
-    return math.nan
+class Stance:
+    """The reference stance's friction bookkeeping, segment by segment: where the foot is
+    (`xf`) and how fast it slides (`vx`), the mode each segment runs in (0: sticking, +1 or
+    -1: sliding that way), and what the stance did with friction: the peak |R_x / R_y|
+    (`fr`), the first instant it slid (`slip_t`), the time it slid, the work friction did
+    on it (J, <= 0) and the switches between sticking and sliding.
+
+    The rule: a foot that slides goes on sliding until its speed reaches 0, then sticks if
+    the force that holds it lies in the cone |R_x| <= mu R_y, else slides back; a foot that
+    sticks slides when the force it needs leaves the cone, away from that force."""
+
+    def __init__(self, p: Params, t_td: float, xf: float, vx: float):
+        self.p, self.xf, self.vx, self.x_td = p, float(xf), float(vx), float(xf)
+        self.fr, self.slip_t, self.slide_time, self.work = math.nan, math.nan, 0.0, 0.0
+        self.switches, self.t0 = 0, t_td
+        self._next: int | None = None
+
+    def accel(self, mode: int, y) -> tuple:
+        """The accelerations and (R_x, R_y) at y (stance coordinates first) in this mode."""
+        if mode == 0:
+            return lg.stance_accel(self.p, y[0], y[1], y[2], y[3])
+        return lg.slide_accel(self.p, y[0], y[1], y[2], y[3], self.p.mu * mode)
+
+    def mode_at(self, r) -> int:
+        """The mode the next segment runs in, from the stance state r = (l, theta, l', theta')."""
+        mode = self._next
+        if mode is None:
+            if self.vx != 0.0:
+                mode = 1 if self.vx > 0 else -1
+            else:
+                mode = self._stick_or_slide(r)
+        self._next = None
+        if mode != 0 and math.isnan(self.slip_t):
+            self.slip_t = self.t0
+        return mode
+
+    def _stick_or_slide(self, r) -> int:
+        R_x, R_y = lg.stance_accel(self.p, r[0], r[1], r[2], r[3])[2:]
+        if R_y <= 0 or abs(R_x) <= self.p.mu * R_y:
+            return 0
+        return -1 if R_x > 0 else 1
+
+    def scan(self, mode: int, sol, t0: float) -> float:
+        """From 201 points of the segment's dense solution: the peak |R_x / R_y| where the
+        ground pushes (into `fr`), and the first point where the ground would pull (nan if
+        none): a pull too brief for the lift event, which looks for a sign change between
+        the integrator's steps, to see."""
+        ts = np.linspace(t0, sol.t[-1], 201)
+        ys = sol.sol(ts)
+        forces = np.array([self.accel(mode, ys[:, i])[-2:] for i in range(ys.shape[1])])
+        pulls = np.flatnonzero(forces[:, 1] < -PULL_TOL * self.p.M * self.p.g)
+        pushing = forces[:, 1] > 0
+        if np.any(pushing):
+            with np.errstate(divide="ignore", invalid="ignore"):
+                ratio = np.abs(forces[:, 0] / forces[:, 1])
+            self.fr = peak(self.fr, float(np.nanmax(np.where(pushing, ratio, np.nan))))
+        return float(ts[pulls[0]]) if pulls.size else math.nan
+
+    def scan_point(self, mode: int, r) -> None:
+        """`scan` of a stance of no length (the landing at the stop)."""
+        R_x, R_y = self.accel(mode, r)[-2:]
+        if R_y > 0:
+            self.fr = peak(self.fr, abs(R_x / R_y))
+
+    def advance(self, mode: int, y, t_end: float, switched: bool) -> None:
+        """Take in a segment's end state y; `switched`: it ended at a stick-slip switch."""
+        if mode != 0:
+            self.xf, self.vx, self.work = float(y[4]), float(y[5]), self.work + float(y[6])
+            self.slide_time += t_end - self.t0
+        self.t0 = t_end
+        if not switched:
+            return
+        self.switches += 1
+        if mode == 0:    # the force left the cone: slide away from it
+            R_x = lg.stance_accel(self.p, y[0], y[1], y[2], y[3])[2]
+            self._next = -1 if R_x > 0 else 1
+        else:            # the foot stopped: it sticks, or slides back
+            self.vx = 0.0
+            self._next = self._stick_or_slide(y)
+
+    def full_q(self, mode: int, y, yf: float):
+        """(q, q') of the hopper at the segment's state y."""
+        if mode == 0:
+            return lg.stance_q(self.p, self.xf, yf, y[0], y[1], y[2], y[3])
+        q, qd = lg.stance_q(self.p, y[4], yf, y[0], y[1], y[2], y[3])
+        qd[0] += y[5]
+        return q, qd
+
+    def fields(self) -> dict:
+        """The result's friction fields from the stance."""
+        return dict(stance_friction_ratio=self.fr, slip=self.xf - self.x_td, slip_time=self.slip_t,
+                    slide_time=self.slide_time, friction_work=self.work)
+
+
+def switch_event(p: Params, mode: int):
+    """The event function of a switch out of this mode (None with mu = inf: the foot never
+    slides): sticking, mu R_y - |R_x| falling through 0; sliding, the speed reaching 0."""
+    if math.isinf(p.mu):
+        return None
+    if mode == 0:
+        def leave_cone(t, y):
+            R_x, R_y = lg.stance_accel(p, y[0], y[1], y[2], y[3])[2:]
+            return p.mu * R_y - abs(R_x)
+        return leave_cone
+    return lambda t, y: mode * y[5]

@@ -274,3 +274,86 @@ def stance_q(p: Params, xf, yf, l, th, ld, thd):
     q = np.array([xf + l * c - p.d * s, yf + l * s + p.d * c, l, th])
     qd = np.array([c * ld + (-l * s - p.d * c) * thd, s * ld + (l * c - p.d * s) * thd, ld, thd])
     return q, qd
+
+
+def slide_accel_core(P, l, th, ld, thd, mus):
+    """`slide_accel` on packed parameters."""
+    d, h, ml, M, g, K_s, L_0 = P[P_D], P[P_H], P[P_M_L], P[P_M], P[P_G], P[P_K_S], P[P_L_0]
+    s, c = math.sin(th), math.cos(th)
+    jt0, jt1 = -l * s - d * c, l * c - d * s
+    g0 = -2 * s * ld * thd - (l * c - d * s) * thd * thd
+    g1 = 2 * c * ld * thd - (l * s + d * c) * thd * thd
+    lh = l - h
+    A = lh * s + d * c
+    B = lh * c - d * s
+    I = P[P_I_B] + P[P_I_L] + ml * (lh * lh + d * d)
+    D02, D03, D12, D13, D22, D23, D33 = -ml * c, ml * A, -ml * s, -ml * B, ml, -d * ml, I
+    thd2 = thd * thd
+    b0 = 2 * ml * ld * s * thd + ml * B * thd2
+    b1 = -2 * ml * ld * c * thd + ml * A * thd2 + M * g
+    b2 = -ml * lh * thd2 - ml * g * s + K_s * (l - L_0)
+    b3 = 2 * ml * lh * ld * thd - ml * g * B
+    # D u and D v (u = dq/dl, v = dq/dtheta), the force f = -(b + D gamma)
+    Du0, Du1 = M * c + D02, M * s + D12
+    Du2, Du3 = D02 * c + D12 * s + D22, D03 * c + D13 * s + D23
+    Dv0, Dv1 = M * jt0 + D03, M * jt1 + D13
+    Dv2, Dv3 = D02 * jt0 + D12 * jt1 + D23, D03 * jt0 + D13 * jt1 + D33
+    f0 = -b0 - M * g0
+    f1 = -b1 - M * g1
+    f2 = -b2 - (D02 * g0 + D12 * g1)
+    f3 = -b3 - (D03 * g0 + D13 * g1)
+    # unknowns (x_f'', l'', theta''): the l and theta rows as in stance, and the friction
+    # law R_x + mu s R_y = 0 in place of the x_f row
+    a00, a01, a02, r0 = M, Du0 + mus * Du1, Dv0 + mus * Dv1, f0 + mus * f1
+    a10, a11, a12, r1 = Du0, c * Du0 + s * Du1 + Du2, c * Dv0 + s * Dv1 + Dv2, c * f0 + s * f1 + f2
+    a20, a21, a22, r2 = Dv0, a12, jt0 * Dv0 + jt1 * Dv1 + Dv3, jt0 * f0 + jt1 * f1 + f3
+    det = a00 * (a11 * a22 - a12 * a21) - a01 * (a10 * a22 - a12 * a20) + a02 * (a10 * a21 - a11 * a20)
+    xdd = (r0 * (a11 * a22 - a12 * a21) - a01 * (r1 * a22 - a12 * r2) + a02 * (r1 * a21 - a11 * r2)) / det
+    ldd = (a00 * (r1 * a22 - a12 * r2) - r0 * (a10 * a22 - a12 * a20) + a02 * (a10 * r2 - r1 * a20)) / det
+    thdd = (a00 * (a11 * r2 - r1 * a21) - a01 * (a10 * r2 - r1 * a20) + r0 * (a10 * a21 - a11 * a20)) / det
+    qdd0 = xdd + c * ldd + jt0 * thdd + g0
+    qdd1 = s * ldd + jt1 * thdd + g1
+    Rx = M * qdd0 + D02 * ldd + D03 * thdd + b0
+    Ry = M * qdd1 + D12 * ldd + D13 * thdd + b1
+    return xdd, ldd, thdd, Rx, Ry
+
+
+def slide_accel(p: Params, l, th, ld, thd, mus):
+    """(x_f'', l'', theta'', R_x, R_y) with the foot sliding on the ground: y_f fixed, x_f a
+    coordinate, and the ground's tangential force the Coulomb one, R_x = -mus R_y with
+    mus = mu sign(x_f').  The foot's horizontal speed does not enter (the equations are
+    invariant under a horizontal drift); it only sets the sign."""
+    return slide_accel_core(packed(p), l, th, ld, thd, mus)
+
+
+def cone_impulse(G00, G01, G11, w_t, w_n, mu):
+    """The ground's impulse (P_x, P_y) that ends a planar landing with friction mu, for
+    the foot's velocity (w_t, w_n) just before (w_n < 0) and G = J D^-1 J^T (the foot's
+    inverse effective mass, w+ = w- + G P): Routh's method for an inelastic impact.  The
+    caller has checked that the sticking impulse P = -G^-1 w lies outside the cone; here
+    the foot slides with P on the cone's edge, in the direction of its tangential velocity,
+    until the normal velocity reaches 0, reversing where the tangential velocity reaches 0
+    first.  Returns (P_x, P_y, ok): ok False where sliding cannot end the approach
+    (the normal velocity does not grow with the impulse: a jam)."""
+    if w_t > 0:
+        sg = 1.0
+    elif w_t < 0:
+        sg = -1.0
+    else:
+        sg = 1.0 if G01 > 0 else -1.0
+    px, py, vt, vn = 0.0, 0.0, w_t, w_n
+    for _ in range(3):
+        dvt = -mu * sg * G00 + G01
+        dvn = -mu * sg * G01 + G11
+        if not dvn > 0:
+            return px, py, False
+        p_n = -vn / dvn
+        if sg * dvt < 0 and sg * vt > 0:
+            p_t = -vt / dvt
+            if p_t < p_n:
+                px, py = px - mu * sg * p_t, py + p_t
+                vt, vn = 0.0, vn + p_t * dvn
+                sg = -sg
+                continue
+        return px - mu * sg * p_n, py + p_n, True
+    return px, py, False

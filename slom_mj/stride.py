@@ -42,6 +42,10 @@ class State:
         The rotor's absolute speed, rad/s (chapter 4; default 0).
     x_foot, y_ground : float
         Where the foot stands, m (default the origin).
+    foot_vx : float
+        The foot's horizontal speed, m/s (default 0: it sticks).  A foot that slides with a
+        finite friction (Params.mu) may still slide at the take-off; its speed is part of
+        the standard position, and the next stride starts from it.
 
     Notes
     -----
@@ -55,9 +59,10 @@ class State:
     w_r: float = 0.0
     x_foot: float = 0.0
     y_ground: float = 0.0
+    foot_vx: float = 0.0
 
     def __post_init__(self) -> None:
-        for name in ("theta", "ldot", "thetadot", "w_r", "x_foot", "y_ground"):
+        for name in ("theta", "ldot", "thetadot", "w_r", "x_foot", "y_ground", "foot_vx"):
             v = getattr(self, name)
             if not is_number(v) or not math.isfinite(v):
                 raise StateError(f"state {name}={v!r}: must be a finite number")
@@ -200,6 +205,8 @@ class StrideResult:
     stance_hop_peak: float = 0.0
     stance_air_time: float = 0.0
     stance_air_longest: float = 0.0
+    slide_time: float = 0.0
+    friction_work: float = 0.0
 
     @property
     def ok(self) -> bool:

@@ -54,14 +54,14 @@ class CompiledPath:
                trajectory: bool = False) -> StrideResult:
         core, e = compiled_module(), self.engine
         info, rows = _call(core.stride_core, self.P, self.profile, e.natural_takeoff, e.rtol, e.atol,
-                           float(state.theta), float(state.ldot), float(state.thetadot), float(state.w_r),
-                           float(state.x_foot), float(state.y_ground), float(inputs.ds), float(inputs.tau),
-                           float(landing_height), bool(trajectory))
+                           float(e.params.mu), float(state.theta), float(state.ldot), float(state.thetadot),
+                           float(state.w_r), float(state.x_foot), float(state.y_ground), float(state.foot_vx),
+                           float(inputs.ds), float(inputs.tau), float(landing_height), bool(trajectory))
         return core.result(info, rows, trajectory)
 
     def drop(self, q, qd, landing_height: float = 0.0, trajectory: bool = False) -> StrideResult:
         core, e = compiled_module(), self.engine
-        info, rows = _call(core.drop_core, self.P, e.natural_takeoff, e.rtol, e.atol,
+        info, rows = _call(core.drop_core, self.P, e.natural_takeoff, e.rtol, e.atol, float(e.params.mu),
                            np.asarray(q, dtype=float), np.asarray(qd, dtype=float), float(landing_height),
                            bool(trajectory))
         return core.result(info, rows, trajectory)

@@ -4,6 +4,7 @@ name "reference") and "scipy" (the readable solve_ivp path, "reference-scipy")."
 from __future__ import annotations
 
 import math
+from dataclasses import replace
 
 import numpy as np
 
@@ -71,7 +72,7 @@ class ReferenceEngine:
         check_stride(self.params, state, inputs, landing_height, trajectory)
         path = self._compiled or self._scipy
         res = path.stride(state, inputs, landing_height, trajectory)
-        return self._friction(res, lambda: path.stride(state, inputs, landing_height, True))
+        return self._friction(res)
 
     def drop(self, q, qd, landing_height: float = 0.0, trajectory: bool = False) -> StrideResult:
         """Flight from (q, q') with the leg latched at l = q[2], then landing and stance
@@ -79,17 +80,15 @@ class ReferenceEngine:
         check_drop(self.params, q, qd, landing_height, trajectory)
         path = self._compiled or self._scipy
         res = path.drop(q, qd, landing_height, trajectory)
-        return self._friction(res, lambda: path.drop(q, qd, landing_height, True))
+        return self._friction(res)
 
-    def _friction(self, res: StrideResult, with_trajectory) -> StrideResult:
-        """The landing impulse's |P_x / P_y| (each path gives it from its landing impact,
-        nan for a bounce) and the stance's |R_x / R_y|; with a finite mu, "slipped" where
-        either exceeds it (`friction.judge`)."""
+    def _friction(self, res: StrideResult) -> StrideResult:
+        """The friction the stride used: the peak of the landing impulse's |P_x / P_y| and
+        the stance's |R_x / R_y| (each part its own field).  A foot that slides is physics
+        here (`friction.Stance`), not a failure."""
         if res.landing_state is None:
             return res
-        p = self.params
-        return friction.judge(p, res, res.landing_impulse_ratio, res.friction_ratio, res.touchdown_time,
-                              lambda: friction.slip_time(p, with_trajectory()))
+        return replace(res, friction_ratio=friction.peak(res.landing_impulse_ratio, res.stance_friction_ratio))
 
 
 class ScipyReferenceEngine(ReferenceEngine):

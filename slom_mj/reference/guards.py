@@ -36,3 +36,5 @@ TOUCHDOWN = Guard("touchdown", -1, OK)
 # vertical force through zero (the foot lifts), the leg falling back or forward
 STANCE = (Guard("stop", +1, OK), Guard("lift", -1, "foot_lifted"),
           Guard("fell back", -1, "fell"), Guard("fell forward", -1, "fell"))
+# stance with a finite friction: the foot starts or stops sliding (the stance goes on)
+SWITCH = Guard("stick-slip", -1, OK)

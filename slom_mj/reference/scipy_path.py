@@ -19,7 +19,7 @@ from ..params import Params
 from ..schedule import (FLIGHT_T_MAX, STANCE_T_MAX, flight_times, long_flight, quintic, rotor_speed,
                         rotor_speed_peak, torque_breakpoints, torque_shape)
 from ..stride import OK, Inputs, State, StrideResult, Trajectory, failure
-from .guards import FOOT_DOWN_EARLY, STANCE, TOUCHDOWN, TUMBLE
+from .guards import FOOT_DOWN_EARLY, STANCE, SWITCH, TOUCHDOWN, TUMBLE
 from .solver import _solve
 
 
@@ -37,10 +37,10 @@ def _flight_samples(sol, t0: float, leg, label: str, w_r_of_t) -> Trajectory:
     return Trajectory(ts, q, qd, np.full(ts.size, label), np.array([w_r_of_t(t) for t in ts]))
 
 
-def _stance_samples(p: Params, sol, t_td: float, xf: float, yf: float, w_r: float) -> Trajectory:
-    ts = _samples(t_td, sol.t[-1])
+def _stance_samples(p: Params, sol, t0: float, st, mode: int, yf: float, w_r: float) -> Trajectory:
+    ts = _samples(t0, sol.t[-1])
     rs = sol.sol(ts)
-    qs = [lg.stance_q(p, xf, yf, *rs[:, i]) for i in range(ts.size)]
+    qs = [st.full_q(mode, rs[:, i], yf) for i in range(ts.size)]
     return Trajectory(ts, np.array([a for a, _ in qs]), np.array([b for _, b in qs]),
                       np.full(ts.size, "stance"), np.full(ts.size, w_r))
 
@@ -95,6 +95,7 @@ class ScipyPath:
 
         # Standard position and take-off impact (leg-length constraint only).
         q, qd = lg.stance_q(p, xf0, yg0, L_to, state.theta, state.ldot, state.thetadot)
+        qd[0] += state.foot_vx           # a foot that still slides (finite mu)
         energies["takeoff_before"] = lg.energy(p, q, qd)
         qd, _ = lg.impact(p, q, qd, lg.LEG_JACOBIAN)
         energies["takeoff_after"] = lg.energy(p, q, qd)
@@ -199,66 +200,104 @@ class ScipyPath:
         landing.update(landing_state=(q.copy(), qd.copy()), touchdown_time=float(t_td))
         touchdown = lg.foot_position(p, q)
 
-        # Landing impact: foot-position constraint only (the latch is released).
-        qd, lam = lg.impact(p, q, qd, lg.foot_jacobian(p, q))
+        # Landing impact: the foot-position constraint, its impulse inside the friction cone
+        # (friction.landing_impulse: Routh's sliding impulse where sticking needs more than mu)
+        qd, P, foot_vx = friction.landing_impulse(p, q, qd)
         energies["landing_after"] = lg.energy(p, q, qd)
-        if -lam[1] <= 0:
-            return result("landing_bounce", t_td, f"vertical impulse {-lam[1]:.4g} N s")
-        landing.update(landing_impulse_ratio=friction.impulse_ratio(lam[0], lam[1]))
+        if P[1] <= 0:
+            return result("landing_bounce", t_td, f"vertical impulse {P[1]:.4g} N s")
+        landing.update(landing_impulse_ratio=friction.impulse_ratio(P[0], P[1]))
 
-        return _stance(self.engine, q, qd, touchdown, t_td, w_r, traj, times, energies, result,
+        return _stance(self.engine, q, qd, foot_vx, touchdown, t_td, w_r, traj, times, energies, result,
                        dict(kw, **landing))
 
 
-def _stance(engine, q, qd, touchdown, t_td: float, w_r: float, traj, times: dict, energies: dict,
-            result, kw: dict) -> StrideResult:
-    """Stance in (l, theta) with the foot fixed at the touchdown point, from the state just
-    after the landing impact, to the take-off at the stop or the guard that ends it
-    (`result` makes a failure; `kw`: what the stride found before, for a take-off)."""
+def _stance(engine, q, qd, foot_vx: float, touchdown, t_td: float, w_r: float, traj, times: dict,
+            energies: dict, result, kw: dict) -> StrideResult:
+    """Stance from the state just after the landing impact to the take-off at the stop or
+    the guard that ends it (`result` makes a failure; `kw`: what the stride found before,
+    for a take-off).  The foot sticks, in (l, theta) with the foot fixed, or slides, in
+    (l, theta, x_f) with the Coulomb force (`friction.Stance` says when each holds); every
+    switch between them is an event, located as the others are."""
     p = engine.params
     L_to = p.L_to
     xf, yf = touchdown
-    r0 = [q[2], q[3], qd[2], qd[3]]
-    at_stop = r0[0] >= L_to and r0[2] > 0.0    # a stance of no length: take-off at once
-    if not at_stop and lg.stance_accel(p, *r0)[3] <= 0.0:
-        # the ground would pull from the first instant: the lift event below, which
-        # watches for R_y crossing 0, cannot see it
-        times["stance"] = 0.0
-        return result("foot_lifted", t_td, touchdown=touchdown, friction_ratio=math.nan,
-                      stance_end=np.array(r0))
-
-    def rhs_st(t, r):
-        a = lg.stance_accel(p, r[0], r[1], r[2], r[3])
-        return [r[2], r[3], a[0], a[1]]
-
-    watched = {"stop": lambda t, r: r[0] - L_to,
-               "lift": lambda t, r: lg.stance_accel(p, r[0], r[1], r[2], r[3])[3],
-               "fell back": lambda t, r: r[1], "fell forward": lambda t, r: math.pi - r[1]}
+    st = friction.Stance(p, t_td, xf, foot_vx)
+    r = np.array([q[2], q[3], qd[2], qd[3]])
+    at_stop = r[0] >= L_to and r[2] > 0.0    # a stance of no length: take-off at once
     # a natural take-off has no stop: the stance ends where the foot lifts
     guards = STANCE[1:] if engine.natural_takeoff else STANCE
-    events = [g.event(watched[g.name]) for g in guards]
-    sol = _solve(rhs_st, (t_td, t_td + STANCE_T_MAX), r0, method=engine.method,
-                 rtol=engine.rtol, atol=engine.atol, events=events, dense_output=True)
-    if sol.status == -1:
-        return result("no_progress", sol.t[-1], f"in stance: {sol.message}", touchdown=touchdown)
-    fr, t_pull = friction.stance_scan(p, sol, t_td)
-    if traj is not None:
-        traj.append(_stance_samples(p, sol, t_td, xf, yf, w_r))
-    kw = dict(kw, touchdown=touchdown, friction_ratio=fr)
-    if sol.status != 1:
-        return result("stance_timeout", sol.t[-1], touchdown=touchdown, friction_ratio=fr)
-    t_end = sol.t[-1]
-    if not engine.natural_takeoff and t_pull < t_end:    # the ground pulled before the end
-        times["stance"] = t_pull - t_td
-        return result("foot_lifted", t_pull, f"R_y < 0 inside the stance at t = {t_pull:.4f} s",
-                      touchdown=touchdown, friction_ratio=fr, stance_end=sol.sol(t_pull))
-    fired = guards[next(i for i, te in enumerate(sol.t_events) if te.size)]
-    times["stance"] = t_end - t_td
-    if fired.status != OK:
-        return result(fired.status, t_end, touchdown=touchdown, friction_ratio=fr,
-                      stance_end=sol.y[:, -1].copy())
-    r = sol.y[:, -1]
+    t = t_td
+    while True:
+        mode = st.mode_at(r)
+        if not at_stop and st.accel(mode, r)[-1] <= 0.0:
+            # the ground would pull from the first instant: the lift event below, which
+            # watches for R_y crossing 0, cannot see it
+            times["stance"] = t - t_td
+            return result("foot_lifted", t, touchdown=touchdown, stance_end=r.copy(), **st.fields())
+        if at_stop:
+            st.scan_point(mode, r)
+            break
+        sol, fired = _stance_segment(engine, st, mode, r, t, guards)
+        if sol.status == -1:
+            return result("no_progress", sol.t[-1], f"in stance: {sol.message}", touchdown=touchdown)
+        t_pull = st.scan(mode, sol, t)
+        if traj is not None:
+            traj.append(_stance_samples(p, sol, t, st, mode, yf, w_r))
+        if sol.status != 1:
+            return result("stance_timeout", sol.t[-1], touchdown=touchdown, **st.fields())
+        t_end = sol.t[-1]
+        if not engine.natural_takeoff and t_pull < t_end:    # the ground pulled before the end
+            times["stance"] = t_pull - t_td
+            return result("foot_lifted", t_pull, f"R_y < 0 inside the stance at t = {t_pull:.4f} s",
+                          touchdown=touchdown, stance_end=sol.sol(t_pull)[:4], **st.fields())
+        y = sol.y[:, -1]
+        st.advance(mode, y, t_end, switched=fired is None)
+        r, t = y[:4].copy(), t_end
+        if fired is None:            # a switch between sticking and sliding: stance goes on
+            if st.switches > friction.MAX_SWITCHES:
+                return result("no_progress", t, f"in stance: the foot switched between sticking and sliding "
+                              f"{st.switches} times", touchdown=touchdown, **st.fields())
+            continue
+        times["stance"] = t_end - t_td
+        if fired.status != OK:
+            return result(fired.status, t_end, touchdown=touchdown, stance_end=r.copy(), **st.fields())
+        break
+    times.setdefault("stance", t - t_td)
     nxt = State(theta=float(r[1]), ldot=float(r[2]), thetadot=float(r[3]), w_r=float(w_r),
-                x_foot=float(xf), y_ground=float(yf))
-    return StrideResult(status=OK, state=nxt, t_end=t_end, phase_times=times, energies=energies,
+                x_foot=float(st.xf), y_ground=float(yf), foot_vx=float(st.vx))
+    kw = dict(kw, touchdown=touchdown, **st.fields())
+    return StrideResult(status=OK, state=nxt, t_end=t, phase_times=times, energies=energies,
                         trajectory=Trajectory.concat(traj) if traj else None, **kw)
+
+
+def _stance_segment(engine, st, mode: int, r, t0: float, guards):
+    """One stretch of stance in one mode (0: sticking, +-1: sliding that way), to the first
+    guard or switch: (the solution, the guard that fired, or None for a switch)."""
+    p = engine.params
+    if mode == 0:
+        def rhs(t, y):
+            a = lg.stance_accel(p, y[0], y[1], y[2], y[3])
+            return [y[2], y[3], a[0], a[1]]
+        y0 = list(r)
+    else:
+        mus = p.mu * mode
+
+        def rhs(t, y):
+            a = lg.slide_accel(p, y[0], y[1], y[2], y[3], mus)
+            return [y[2], y[3], a[1], a[2], y[5], a[0], a[3] * y[5]]
+        y0 = [*r, st.xf, st.vx, 0.0]
+    ry = lambda y: st.accel(mode, y)[-1]  # noqa: E731
+    watched = {"stop": lambda t, y: y[0] - p.L_to, "lift": lambda t, y: ry(y),
+               "fell back": lambda t, y: y[1], "fell forward": lambda t, y: math.pi - y[1]}
+    events = [g.event(watched[g.name]) for g in guards]
+    switch = friction.switch_event(p, mode)
+    if switch is not None:
+        events.append(SWITCH.event(switch))
+    sol = _solve(rhs, (t0, t0 + STANCE_T_MAX), y0, method=engine.method, rtol=engine.rtol,
+                 atol=engine.atol, events=events, dense_output=True)
+    fired = None
+    if sol.status == 1:
+        k = next(i for i, te in enumerate(sol.t_events) if te.size)
+        fired = guards[k] if k < len(guards) else None
+    return sol, fired

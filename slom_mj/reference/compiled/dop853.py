@@ -11,7 +11,7 @@ import numpy as np
 from .dense import _brentq, _dense_coefficients, _dense_eval
 from .dop853_tables import (_A, _B, _C, _E3, _E5, _ERR_EXP, _MAX_FACTOR, _MIN_FACTOR, _NF, _NS, _NX,
                             _SAFETY)
-from .hopper import C_NATURAL, STANCE, _event, _event_direction, _jit, _n_events, _rhs
+from .hopper import C_NATURAL, FLIGHT, _event, _event_direction, _jit, _n_events, _rhs
 
 # steps (accepted and rejected) one integration may take: a stride's phases take tens to
 # hundreds; a problem that needs more makes no progress (a state or a parameter far outside
@@ -70,7 +70,7 @@ def _solve(kind, P, c, t0, t_bound, y0, rtol, atol, dense):
     K = np.empty((_NX, n))
     ytmp, dy, acc, e5, e3 = np.empty(n), np.empty(n), np.empty(n), np.empty(n), np.empty(n)
     ne = _n_events(kind)
-    skip0 = kind == STANCE and c[C_NATURAL] != 0.0
+    skip0 = kind != FLIGHT and c[C_NATURAL] != 0.0
     g = np.empty(ne)
     for k in range(ne):
         g[k] = _event(kind, P, c, k, t, y)

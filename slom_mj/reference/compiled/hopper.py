@@ -15,13 +15,16 @@ _jit = njit(cache=True, nogil=True, error_model="numpy")
 
 _flight_accel = _jit(lg.flight_accel_core)
 _stance_accel = _jit(lg.stance_accel_core)
+_slide_accel = _jit(lg.slide_accel_core)
+_cone_impulse = _jit(lg.cone_impulse)
 
-# problem kinds
-FLIGHT, STANCE = 0, 1
+# problem kinds: flight; stance with the foot sticking, in (l, theta, l', theta'); stance
+# with it sliding, in (l, theta, l', theta', x_f, x_f', the work of friction)
+FLIGHT, STANCE, SLIDE = 0, 1, 2
 # phase configuration vector (one float array per integration)
 (C_LEG_MODE, C_L, C_DS, C_T2, C_T2START, C_TAU_MODE, C_TAU, C_PROFILE, C_GROUND,
- C_NATURAL, C_TAU_CONST) = range(11)
-_NC = 11
+ C_NATURAL, C_TAU_CONST, C_MU, C_SIGN) = range(13)
+_NC = 13
 # positions of the stride schedule after lagrangian.packed's entries in `params_vector`
 P_PHASE1, P_T_A, P_T_A_MAX = 12, 13, 14
 PROFILES = ("step", "quadratic", "square", "triangle")
@@ -165,21 +168,36 @@ def _rhs(kind, P, c, t, y, out):
         l, ld, ldd = _leg(c, t)
         a0, a1, a2 = _flight_accel(P, y[0], y[1], l, y[2], y[3], y[4], ld, y[5], ldd, _tau(c, t))
         out[0], out[1], out[2], out[3], out[4], out[5] = y[3], y[4], y[5], a0, a1, a2
-    else:
+    elif kind == STANCE:
         ldd, thdd, _, _ = _stance_accel(P, y[0], y[1], y[2], y[3])
         out[0], out[1], out[2], out[3] = y[2], y[3], ldd, thdd
+    else:
+        xdd, ldd, thdd, Rx, _ = _slide_accel(P, y[0], y[1], y[2], y[3], c[C_MU] * c[C_SIGN])
+        out[0], out[1], out[2], out[3] = y[2], y[3], ldd, thdd
+        out[4], out[5], out[6] = y[5], xdd, Rx * y[5]
 
 
 @_jit
 def _n_events(kind):
-    return 3 if kind == FLIGHT else 4
+    return 3 if kind == FLIGHT else 5
+
+
+@_jit
+def _ground_force(kind, P, c, y):
+    """(R_x, R_y) of a stance kind at y."""
+    if kind == STANCE:
+        _, _, Rx, Ry = _stance_accel(P, y[0], y[1], y[2], y[3])
+        return Rx, Ry
+    _, _, _, Rx, Ry = _slide_accel(P, y[0], y[1], y[2], y[3], c[C_MU] * c[C_SIGN])
+    return Rx, Ry
 
 
 @_jit
 def _event(kind, P, c, k, t, y):
     """Event k.  Flight: the foot reaching the ground (down), theta reaching 0 or pi (the
     leg falling).  Stance: l reaching L_to (up), R_y reaching 0 (down), theta reaching 0
-    or pi."""
+    or pi, and a stick-slip switch (down): sticking, mu R_y - |R_x| (never with mu = inf);
+    sliding, the foot's speed reaching 0."""
     if kind == FLIGHT:
         if k == 0:
             l, _, _ = _leg(c, t)
@@ -190,12 +208,36 @@ def _event(kind, P, c, k, t, y):
     if k == 0:
         return y[0] - P[lg.P_L_TO]
     if k == 1:
-        return _stance_accel(P, y[0], y[1], y[2], y[3])[3]
+        return _ground_force(kind, P, c, y)[1]
     if k == 2:
         return y[1]
-    return math.pi - y[1]
+    if k == 3:
+        return math.pi - y[1]
+    if kind == SLIDE:
+        return c[C_SIGN] * y[5]
+    if math.isinf(c[C_MU]):
+        return 1.0
+    Rx, Ry = _ground_force(kind, P, c, y)
+    return c[C_MU] * Ry - abs(Rx)
 
 
 @_jit
 def _event_direction(kind, k):
-    return 1.0 if (kind == STANCE and k == 0) else -1.0
+    return 1.0 if (kind != FLIGHT and k == 0) else -1.0
+
+
+@_jit
+def _landing_impulse(P, mu, q, qd):
+    """`friction.landing_impulse`: (q'+, P_x, P_y, the foot's horizontal speed after, ok)."""
+    J = _foot_jacobian(P, q)
+    qd_plus, lam = _impact(P, q, qd, J)
+    Px, Py = -lam[0], -lam[1]
+    if Py <= 0 or abs(Px) <= mu * Py:
+        return qd_plus, Px, Py, 0.0, True
+    D = _mass_matrix(P, q)
+    DinvJt = np.linalg.solve(D, np.ascontiguousarray(J.T))
+    G = J @ DinvJt
+    w = J @ qd
+    Px, Py, ok = _cone_impulse(G[0, 0], G[0, 1], G[1, 1], w[0], w[1], mu)
+    qd_plus = qd + DinvJt @ np.array([Px, Py])
+    return qd_plus, Px, Py, (J @ qd_plus)[0], ok

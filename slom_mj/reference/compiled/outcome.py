@@ -9,7 +9,7 @@ import numpy as np
 
 from ...friction import impulse_ratio
 from ...schedule import FlightTimes, long_flight
-from ...stride import OK, State, StrideResult, Trajectory, failure
+from ...stride import OK, SimulationError, State, StrideResult, Trajectory, failure
 from .dop853 import MAX_STEPS
 
 # outcome codes (the order of STATUS) and trajectory phase labels (the order of LABELS)
@@ -23,10 +23,14 @@ LABELS = ("flight1", "flight2", "flight3", "stance")
  I_WR_PEAK, I_FRICTION, I_FOOT_H, I_NEXT, I_LAND_Q, I_LAND_QD, I_STANCE_END, I_DETAIL,
  I_DETAIL_VALUE, I_STATUS, I_LAND_LAM) = (0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 20, 24, 28,
                                           32, 33, 34, 35)
-N_INFO = 37     # I_LAND_LAM: the landing impact's lambda (2), where the landing pushed
+# the friction facts of the stance (I_FRICTION: its peak |R_x / R_y|), and the next
+# state's foot speed
+I_LAND_LAM_END = 37
+I_FOOT_VX, I_SLIP_T, I_SLIDE_T, I_FWORK, I_SLIP = range(I_LAND_LAM_END, I_LAND_LAM_END + 5)
+N_INFO = I_SLIP + 1     # I_LAND_LAM: minus the landing impulse (2), where the landing pushed
 # detail codes: what the reason's parenthesis says
 (D_NONE, D_FOOT_VY, D_VYB, D_TUMBLED, D_FLIGHT_PHASE, D_FOOT_H, D_IMPULSE, D_PULL, D_STALLED,
- D_LONG_FLIGHT) = range(10)
+ D_LONG_FLIGHT, D_SWITCHES, D_JAM) = range(12)
 
 
 def result(info: np.ndarray, rows: np.ndarray, trajectory: bool) -> StrideResult:
@@ -47,7 +51,10 @@ def result(info: np.ndarray, rows: np.ndarray, trajectory: bool) -> StrideResult
         kw["foot_height_end_phase2"] = v[I_FOOT_H]
     if present(I_TD_X):
         kw["touchdown"] = (v[I_TD_X], v[I_TD_Y])
-        kw["friction_ratio"] = v[I_FRICTION]
+        kw.update(stance_friction_ratio=v[I_FRICTION], slip_time=v[I_SLIP_T])
+        for name, i in (("slide_time", I_SLIDE_T), ("friction_work", I_FWORK), ("slip", I_SLIP)):
+            if present(i):
+                kw[name] = v[i]
     t_end = v[I_T_END]
     if present(I_LAND_Q):
         kw["landing_state"] = (info[I_LAND_Q:I_LAND_Q + 4].copy(), info[I_LAND_QD:I_LAND_QD + 4].copy())
@@ -61,7 +68,11 @@ def result(info: np.ndarray, rows: np.ndarray, trajectory: bool) -> StrideResult
         kw["trajectory"] = Trajectory(rows[:, 0].copy(), rows[:, 1:5].copy(),
                                       rows[:, 5:9].copy(), labels, rows[:, 10].copy())
     if status == OK:
-        return StrideResult(status=OK, state=State(*v[I_NEXT:I_NEXT + 6]), t_end=t_end, **kw)  # type: ignore[arg-type]
+        state = State(*v[I_NEXT:I_NEXT + 6], foot_vx=v[I_FOOT_VX])  # type: ignore[misc]
+        return StrideResult(status=OK, state=state, t_end=t_end, **kw)  # type: ignore[arg-type]
+    if int(info[I_DETAIL]) == D_JAM:
+        raise SimulationError(f"the landing with mu = {v[I_DETAIL_VALUE]:g} jams: sliding cannot stop the "
+                              "foot's approach (the rigid impact law has no solution; Painleve's paradox)")
     return failure(status, t_end, _detail(info), **kw)
 
 
@@ -77,4 +88,5 @@ def _detail(info: np.ndarray) -> str:
             D_FLIGHT_PHASE: f"flight phase {int(v)}",
             D_FOOT_H: f"foot {v:+.4f} m relative to the landing ground",
             D_IMPULSE: f"vertical impulse {v:.4g} N s",
-            D_PULL: f"R_y < 0 inside the stance at t = {v:.4f} s"}[code]
+            D_PULL: f"R_y < 0 inside the stance at t = {v:.4f} s",
+            D_SWITCHES: f"in stance: the foot switched between sticking and sliding {int(v)} times"}[code]

@@ -8,19 +8,19 @@ import math
 import numpy as np
 
 from ... import lagrangian as lg
-from ...friction import PULL_TOL
+from ...friction import MAX_SWITCHES, PULL_TOL
 from ...schedule import FLIGHT_T_MAX, STANCE_T_MAX
 from .dense import _linspace, _sol
 from .dop853 import _solve
-from .hopper import (C_DS, C_GROUND, C_L, C_LEG_MODE, C_NATURAL, C_PROFILE, C_T2, C_T2START, C_TAU,
-                     C_TAU_CONST, C_TAU_MODE, FLIGHT, P_PHASE1, P_T_A, P_T_A_MAX, STANCE, _NC, _energy,
-                     _foot_jacobian, _foot_y, _impact, _jit, _leg, _rotor_speed, _stance_accel,
-                     _stance_q, _torque_shape)
-from .outcome import (D_FLIGHT_PHASE, D_FOOT_H, D_FOOT_VY, D_IMPULSE, D_LONG_FLIGHT, D_NONE, D_PULL,
-                      D_STALLED, D_TUMBLED, D_VYB, I_DETAIL, I_DETAIL_VALUE, I_E_LD_A, I_E_LD_B,
-                      I_E_TO_A, I_E_TO_B, I_FOOT_H, I_FRICTION, I_LAND_LAM, I_LAND_Q, I_LAND_QD, I_NEXT,
-                      I_STANCE_END, I_STATUS, I_T1, I_T2, I_T3, I_T_END, I_TD_X, I_TD_Y, I_TST,
-                      I_WR_PEAK, N_INFO, NO_PROGRESS)
+from .hopper import (C_DS, C_GROUND, C_L, C_LEG_MODE, C_MU, C_NATURAL, C_PROFILE, C_SIGN, C_T2, C_T2START,
+                     C_TAU, C_TAU_CONST, C_TAU_MODE, FLIGHT, P_PHASE1, P_T_A, P_T_A_MAX, SLIDE, STANCE, _NC,
+                     _energy, _foot_jacobian, _foot_y, _ground_force, _impact, _jit, _landing_impulse, _leg,
+                     _rotor_speed, _stance_accel, _stance_q, _torque_shape)
+from .outcome import (D_FLIGHT_PHASE, D_FOOT_H, D_FOOT_VY, D_IMPULSE, D_JAM, D_LONG_FLIGHT, D_NONE, D_PULL,
+                      D_STALLED, D_SWITCHES, D_TUMBLED, D_VYB, I_DETAIL, I_DETAIL_VALUE, I_E_LD_A,
+                      I_E_LD_B, I_E_TO_A, I_E_TO_B, I_FOOT_H, I_FOOT_VX, I_FRICTION, I_FWORK, I_LAND_LAM,
+                      I_LAND_Q, I_LAND_QD, I_NEXT, I_SLIDE_T, I_SLIP, I_SLIP_T, I_STANCE_END, I_STATUS,
+                      I_T1, I_T2, I_T3, I_T_END, I_TD_X, I_TD_Y, I_TST, I_WR_PEAK, N_INFO, NO_PROGRESS)
 
 
 
@@ -48,13 +48,16 @@ def _flight_rows(P, c, t0, t1, seg, label, w_mode, w_r0, tau, T2, t2):
 
 
 @_jit
-def _stance_rows(P, t0, t1, seg, xf, yf, w_r):
+def _stance_rows(P, kind, t0, t1, seg, xf, yf, w_r):
+    """Trajectory rows of one stance segment (the foot at xf while it sticks)."""
     seg_t, seg_h, seg_y, seg_F, nseg = seg
     ts = _samples(t0, t1)
     out = np.empty((ts.size, 11))
     for i in range(ts.size):
         r = _sol(seg_t, seg_h, seg_y, seg_F, nseg, t1, ts[i])
-        q, qd = _stance_q(P, xf, yf, r[0], r[1], r[2], r[3])
+        x, vx = (xf, 0.0) if kind == STANCE else (r[4], r[5])
+        q, qd = _stance_q(P, x, yf, r[0], r[1], r[2], r[3])
+        qd[0] += vx
         out[i, 0] = ts[i]
         out[i, 1:5] = q
         out[i, 5:9] = qd
@@ -64,24 +67,43 @@ def _stance_rows(P, t0, t1, seg, xf, yf, w_r):
 
 
 @_jit
-def _stance_friction(P, seg, t0, t1):
-    """(the largest |R_x / R_y| over the stance, at 201 points of the dense solution (nan
-    if the ground never pushes); the first of those points where the ground would pull,
-    R_y < -PULL_TOL M g (nan if none): a pull too brief for the lift event to see)."""
+def _stance_friction(P, kind, c, seg, t0, t1, fr):
+    """`friction.Stance.scan`: (the peak |R_x / R_y| so far, fr, and over the segment at 201
+    points of its dense solution, where the ground pushes; the first of those points where
+    the ground would pull, R_y < -PULL_TOL M g (nan if none): a pull too brief for the lift
+    event to see)."""
     seg_t, seg_h, seg_y, seg_F, nseg = seg
     ts = _linspace(t0, t1, 201)
     best = np.nan
     pull = np.nan
     for i in range(ts.size):
         r = _sol(seg_t, seg_h, seg_y, seg_F, nseg, t1, ts[i])
-        _, _, Rx, Ry = _stance_accel(P, r[0], r[1], r[2], r[3])
+        Rx, Ry = _ground_force(kind, P, c, r)
         if Ry > 0:
             ratio = abs(Rx / Ry)
             if not math.isnan(ratio) and (math.isnan(best) or ratio > best):
                 best = ratio
         elif math.isnan(pull) and Ry < -PULL_TOL * P[lg.P_M] * P[lg.P_G]:
             pull = ts[i]
-    return best, pull
+    return _peak(fr, best), pull
+
+
+@_jit
+def _peak(a, b):
+    if math.isnan(a):
+        return b
+    if math.isnan(b):
+        return a
+    return max(a, b)
+
+
+@_jit
+def _stick_or_slide(P, mu, r):
+    """`friction.Stance._stick_or_slide`: 0 (stick) or the way the foot slides."""
+    _, _, Rx, Ry = _stance_accel(P, r[0], r[1], r[2], r[3])
+    if Ry <= 0 or abs(Rx) <= mu * Ry:
+        return 0
+    return -1 if Rx > 0 else 1
 
 
 def params_vector(p) -> np.ndarray:
@@ -112,8 +134,8 @@ def _finish(info, status, t, detail, value):
 
 
 @_jit
-def stride_core(P, profile, natural, rtol, atol, theta, ldot, thetadot, w_r0, xf0, yg0, ds,
-                tau, H, traj):
+def stride_core(P, profile, natural, rtol, atol, mu, theta, ldot, thetadot, w_r0, xf0, yg0, vx0,
+                ds, tau, H, traj):
     """One stride from the standard position.  Returns (info, rows): `info` (N_INFO,) as
     laid out by the I_* constants, `rows` the trajectory (empty unless `traj`)."""
     info = np.full(N_INFO, np.nan)
@@ -123,6 +145,7 @@ def stride_core(P, profile, natural, rtol, atol, theta, ldot, thetadot, w_r0, xf
     L_d = L_to - ds
     # standard position and take-off impact (leg-length constraint only)
     q, qd = _stance_q(P, xf0, yg0, L_to, theta, ldot, thetadot)
+    qd[0] += vx0                       # a foot that still slides (finite mu)
     info[I_E_TO_B] = _energy(P, q, qd)
     Jleg = np.zeros((1, 4))
     Jleg[0, 2] = 1.0
@@ -197,11 +220,11 @@ def stride_core(P, profile, natural, rtol, atol, theta, ldot, thetadot, w_r0, xf
     if foot_h <= 0:
         info[I_WR_PEAK] = np.nan   # not reported with this failure
         return _finish(info, 5, t3, D_FOOT_H, foot_h), rows[:nrows]
-    return land_and_stance(P, natural, rtol, atol, y, t3, L_d, H, w_r, info, rows, nrows, traj)
+    return land_and_stance(P, natural, rtol, atol, mu, y, t3, L_d, H, w_r, info, rows, nrows, traj)
 
 
 @_jit
-def land_and_stance(P, natural, rtol, atol, y, t3, L_d, H, w_r, info, rows, nrows, traj):
+def land_and_stance(P, natural, rtol, atol, mu, y, t3, L_d, H, w_r, info, rows, nrows, traj):
     """Flight phase 3 (latched at L_d) from flight state y at time t3, the landing impact,
     and the stance; fills `info` as `stride_core` does."""
     c = _config()
@@ -227,50 +250,108 @@ def land_and_stance(P, natural, rtol, atol, y, t3, L_d, H, w_r, info, rows, nrow
     info[I_LAND_QD:I_LAND_QD + 4] = qd
     xf = q[0] - q[2] * math.cos(q[3]) + P[lg.P_D] * math.sin(q[3])
     yf = _foot_y(P, q[1], q[2], q[3])
-    # landing impact: foot-position constraint only (the latch is released)
-    qd, lam = _impact(P, q, qd, _foot_jacobian(P, q))
+    # landing impact: the foot-position constraint, its impulse inside the friction cone
+    qd, Px, Py, vx, ok = _landing_impulse(P, mu, q, qd)
+    if not ok:
+        return _finish(info, NO_PROGRESS, t_td, D_JAM, mu), rows[:nrows]
     info[I_E_LD_A] = _energy(P, q, qd)
-    if -lam[1] <= 0:
-        return _finish(info, 7, t_td, D_IMPULSE, -lam[1]), rows[:nrows]
-    info[I_LAND_LAM:I_LAND_LAM + 2] = lam      # the friction the landing needs (a pushing impulse)
-    # stance: (l, theta) with the foot fixed
-    r0 = np.array([q[2], q[3], qd[2], qd[3]])
+    if Py <= 0:
+        return _finish(info, 7, t_td, D_IMPULSE, Py), rows[:nrows]
+    info[I_LAND_LAM], info[I_LAND_LAM + 1] = -Px, -Py    # the friction the landing used
     info[I_TD_X], info[I_TD_Y] = xf, yf
-    at_stop = r0[0] >= P[lg.P_L_TO] and r0[2] > 0.0    # a stance of no length: take-off at once
-    if not at_stop and _stance_accel(P, r0[0], r0[1], r0[2], r0[3])[3] <= 0.0:
-        # the ground would pull from the first instant: the stance's lift event, which
-        # watches for R_y crossing 0, cannot see it
-        info[I_TST] = 0.0
-        info[I_STANCE_END:I_STANCE_END + 4] = r0
-        return _finish(info, 9, t_td, D_NONE, 0.0), rows[:nrows]
-    c = _config()
-    c[C_NATURAL] = 1.0 if natural else 0.0
-    st, t, r, ev, s_t, s_h, s_y, s_F, ns = _solve(STANCE, P, c, t_td, t_td + STANCE_T_MAX, r0,
-                                                  rtol, atol, True)
-    if st < 0:
-        return _finish(info, NO_PROGRESS, t, D_STALLED, 4.0), rows[:nrows]
-    seg = (s_t, s_h, s_y, s_F, ns)
-    info[I_FRICTION], t_pull = _stance_friction(P, seg, t_td, t)
-    if traj:
-        rows, nrows = _append(rows, nrows, _stance_rows(P, t_td, t, seg, xf, yf, w_r))
-    if st != 1:
-        return _finish(info, 8, t, D_NONE, 0.0), rows[:nrows]
-    if not natural and t_pull < t:     # the ground pulled before the stance's end
-        info[I_TST] = t_pull - t_td
-        info[I_STANCE_END:I_STANCE_END + 4] = _sol(s_t, s_h, s_y, s_F, ns, t, t_pull)
-        return _finish(info, 9, t_pull, D_PULL, t_pull), rows[:nrows]
-    info[I_TST] = t - t_td
-    if ev != 0:
-        info[I_STANCE_END:I_STANCE_END + 4] = r
-        return _finish(info, 9 if ev == 1 else 3, t, D_NONE, 0.0), rows[:nrows]
+    return _stance(P, natural, rtol, atol, mu, np.array([q[2], q[3], qd[2], qd[3]]), xf, yf, vx, t_td,
+                   w_r, info, rows, nrows, traj)
+
+
+@_jit
+def _stance(P, natural, rtol, atol, mu, r, xf, yf, vx, t_td, w_r, info, rows, nrows, traj):
+    """The stance, segment by segment as the scipy path's `_stance` runs it (sticking, or
+    sliding with the Coulomb force; `friction.Stance` is its bookkeeping)."""
+    x_td = xf
+    fr, slip_t, slide_t, work, switches = np.nan, np.nan, 0.0, 0.0, 0
+    at_stop = r[0] >= P[lg.P_L_TO] and r[2] > 0.0    # a stance of no length: take-off at once
+    t = t_td
+    nxt = 99      # the mode the next segment runs in (99: from the foot's speed)
+    while True:
+        if nxt == 99:
+            if vx != 0.0:
+                mode = 1 if vx > 0 else -1
+            else:
+                mode = _stick_or_slide(P, mu, r)
+        else:
+            mode = nxt
+        nxt = 99
+        if mode != 0 and math.isnan(slip_t):
+            slip_t = t
+        kind = STANCE if mode == 0 else SLIDE
+        c = _config()
+        c[C_NATURAL] = 1.0 if natural else 0.0
+        c[C_MU], c[C_SIGN] = mu, float(mode)
+        _fill_friction(info, fr, slip_t, slide_t, work, xf - x_td)
+        if not at_stop and _ground_force(kind, P, c, r)[1] <= 0.0:
+            # the ground would pull from the first instant: the lift event, which watches
+            # for R_y crossing 0, cannot see it
+            info[I_TST] = t - t_td
+            info[I_STANCE_END:I_STANCE_END + 4] = r
+            return _finish(info, 9, t, D_NONE, 0.0), rows[:nrows]
+        if at_stop:
+            Rx, Ry = _ground_force(kind, P, c, r)
+            if Ry > 0:
+                fr = _peak(fr, abs(Rx / Ry))
+            break
+        y0 = r.copy() if mode == 0 else np.array([r[0], r[1], r[2], r[3], xf, vx, 0.0])
+        st, t_end, y, ev, s_t, s_h, s_y, s_F, ns = _solve(kind, P, c, t, t + STANCE_T_MAX, y0, rtol, atol, True)
+        if st < 0:
+            return _finish(info, NO_PROGRESS, t_end, D_STALLED, 4.0), rows[:nrows]
+        seg = (s_t, s_h, s_y, s_F, ns)
+        fr, t_pull = _stance_friction(P, kind, c, seg, t, t_end, fr)
+        if traj:
+            rows, nrows = _append(rows, nrows, _stance_rows(P, kind, t, t_end, seg, xf, yf, w_r))
+        _fill_friction(info, fr, slip_t, slide_t, work, xf - x_td)
+        if st != 1:
+            return _finish(info, 8, t_end, D_NONE, 0.0), rows[:nrows]
+        if not natural and t_pull < t_end:     # the ground pulled before the segment's end
+            info[I_TST] = t_pull - t_td
+            info[I_STANCE_END:I_STANCE_END + 4] = _sol(s_t, s_h, s_y, s_F, ns, t_end, t_pull)[:4]
+            return _finish(info, 9, t_pull, D_PULL, t_pull), rows[:nrows]
+        if mode != 0:
+            xf, vx, work = y[4], y[5], work + y[6]
+            slide_t += t_end - t
+        r, t = y[:4].copy(), t_end
+        _fill_friction(info, fr, slip_t, slide_t, work, xf - x_td)
+        if ev == 4:            # a stick-slip switch: the stance goes on
+            switches += 1
+            if mode == 0:      # the force left the cone: slide away from it
+                Rx = _stance_accel(P, r[0], r[1], r[2], r[3])[2]
+                nxt = -1 if Rx > 0 else 1
+            else:              # the foot stopped: it sticks, or slides back
+                vx = 0.0
+                nxt = _stick_or_slide(P, mu, r)
+            if switches > MAX_SWITCHES:
+                return _finish(info, NO_PROGRESS, t, D_SWITCHES, float(switches)), rows[:nrows]
+            continue
+        info[I_TST] = t - t_td
+        if ev != 0:
+            info[I_STANCE_END:I_STANCE_END + 4] = r
+            return _finish(info, 9 if ev == 1 else 3, t, D_NONE, 0.0), rows[:nrows]
+        break
+    if math.isnan(info[I_TST]):
+        info[I_TST] = t - t_td
+    _fill_friction(info, fr, slip_t, slide_t, work, xf - x_td)
     info[I_NEXT:I_NEXT + 6] = np.array([r[1], r[2], r[3], w_r, xf, yf])
+    info[I_FOOT_VX] = vx
     return _finish(info, 0, t, D_NONE, 0.0), rows[:nrows]
 
 
 @_jit
-def drop_core(P, natural, rtol, atol, q, qd, H, traj):
+def _fill_friction(info, fr, slip_t, slide_t, work, slip):
+    info[I_FRICTION], info[I_SLIP_T], info[I_SLIDE_T], info[I_FWORK], info[I_SLIP] = fr, slip_t, slide_t, work, slip
+
+
+@_jit
+def drop_core(P, natural, rtol, atol, mu, q, qd, H, traj):
     """The in-place drop: flight from (q, q') latched at l = q[2], landing and stance."""
     info = np.full(N_INFO, np.nan)
     rows = np.empty((64 if traj else 0, 11))
     y = np.array([q[0], q[1], q[3], qd[0], qd[1], qd[3]])
-    return land_and_stance(P, natural, rtol, atol, y, 0.0, q[2], H, 0.0, info, rows, 0, traj)
+    return land_and_stance(P, natural, rtol, atol, mu, y, 0.0, q[2], H, 0.0, info, rows, 0, traj)
