@@ -12,7 +12,7 @@ limits (and rounded to Params.ds_quantum, tau_quantum), exactly as the closed lo
     r = -sum(((x_next - x*) / STATE_SCALE)^2) - sum(((u - u*) / INPUT_SCALE)^2)
 
 with STATE_SCALE = (0.01 rad, 0.1 m/s, 0.1 rad/s, 1 rad/s) and INPUT_SCALE = (0.01 m,
-0.1 N m), and -`fall_penalty` for a stride that fails (the hopper fell, slipped, ...): that
+0.1 N m), and -`fall_penalty` for a stride that fails (the hopper fell, its foot lifted, ...): that
 step ends the episode (`terminated`), and `info` says why.  An episode is truncated after
 `max_hops` strides.  The ground under landing k is `terrain.landing_height(k)`: a step
 disturbance of section 3.1 (`slom_mj.terrain.Terrain`) or a random rough ground

@@ -1,25 +1,30 @@
-"""Friction at the foot: one rule for both engines.
+"""Friction at the foot: one rule for the rigid engines (Coulomb's, with Params.mu).
 
 The thesis's foot never slips (mu = inf): the landing impulse P and the stance force R take
-whatever direction the no-slip constraint needs.  With a finite `Params.mu` the foot holds
-only while the ground's force stays in the friction cone |R_x / R_y| <= mu; a stride whose
-landing impulse needs |P_x / P_y| > mu, or whose stance force leaves the cone, ends as the
-failure "slipped", with the time, the phase and the ratio it needed.
+whatever direction the no-slip constraint needs.  With a finite mu the foot holds only
+while the ground's force stays in the cone |R_x| <= mu R_y; otherwise it slides, with the
+force on the cone's edge against its motion, and sticks again where its speed reaches 0 and
+the force that holds it lies in the cone.  The landing impulse is Routh's for a planar
+inelastic impact (`landing_impulse`); the stance switches between sticking and sliding at
+events located exactly (`Stance`).  A slide is physics, not a failure: a stride reports how
+far the foot slid (`slip`), when it first slid (`slip_time`), for how long (`slide_time`),
+the work friction did (`friction_work`, J) and the foot's speed at the take-off
+(`State.foot_vx`).  The mujoco-contact engine's foot slides on MuJoCo's own friction cone.
 
-Every stride reports what it needed, whatever mu is: `StrideResult.friction_ratio` is the
-peak over the landing impulse and the stance, and each part has its own field
-(`landing_impulse_ratio`, `stance_friction_ratio`).
+Every stride reports the friction it used: `StrideResult.friction_ratio` is the peak over
+the landing impulse and the stance, and each part has its own field
+(`landing_impulse_ratio`, `stance_friction_ratio`); with mu = inf that is what the no-slip
+foot needs.
 """
 from __future__ import annotations
 
-from dataclasses import replace
 import math
 
 import numpy as np
 
 from . import lagrangian as lg
 from .params import Params
-from .stride import SimulationError, StrideResult, failure
+from .stride import SimulationError
 
 
 def peak(*ratios: float) -> float:
@@ -33,46 +38,10 @@ def impulse_ratio(P_x: float, P_y: float) -> float:
     return abs(P_x / P_y) if P_y != 0 else math.nan
 
 
-def judge(p: Params, res: StrideResult, landing_ratio: float, stance_ratio: float,
-          t_touchdown: float, stance_slip_time=None) -> StrideResult:
-    """Record the friction the stride needed; with a finite mu, a stride that needed more
-    is "slipped" (at the landing impact, or in stance at `stance_slip_time()`, the first
-    time its stance force leaves the cone, where the engine can say)."""
-    return verdict(p, replace(res, **fields(landing_ratio, stance_ratio)), t_touchdown, stance_slip_time)
-
-
 def fields(landing_ratio: float, stance_ratio: float) -> dict:
     """A result's friction fields: each part's ratio and their peak."""
     return dict(landing_impulse_ratio=landing_ratio, stance_friction_ratio=stance_ratio,
                 friction_ratio=peak(landing_ratio, stance_ratio))
-
-
-def verdict(p: Params, res: StrideResult, t_touchdown: float, stance_slip_time=None) -> StrideResult:
-    """`judge` of a result whose friction fields are set: itself, or "slipped" where a
-    part needed more than a finite mu."""
-    mu = p.mu
-    if math.isinf(mu):
-        return res
-    landing_ratio, stance_ratio = res.landing_impulse_ratio, res.stance_friction_ratio
-    if landing_ratio > mu:
-        return _slipped(res, t_touchdown, f"at the landing impact, t = {t_touchdown:.4f} s: the impulse "
-                        f"needs |P_x / P_y| = {landing_ratio:.3g} > mu = {mu:g}")
-    if stance_ratio > mu:
-        t = stance_slip_time() if stance_slip_time is not None else math.nan
-        when = f"t = {t:.4f} s" if math.isfinite(t) else "its peak"
-        return _slipped(res, t if math.isfinite(t) else res.t_end,
-                        f"in stance, {when}: the ground force needs |R_x / R_y| = {stance_ratio:.3g} "
-                        f"> mu = {mu:g}")
-    return res
-
-
-def _slipped(res: StrideResult, t: float, detail: str) -> StrideResult:
-    return failure("slipped", t, detail, phase_times=res.phase_times, energies=res.energies,
-                   touchdown=res.touchdown, w_r_peak=res.w_r_peak, friction_ratio=res.friction_ratio,
-                   foot_height_end_phase2=res.foot_height_end_phase2, trajectory=res.trajectory,
-                   landing_state=res.landing_state, touchdown_time=res.touchdown_time,
-                   stance_end=res.stance_end, landing_impulse_ratio=res.landing_impulse_ratio,
-                   stance_friction_ratio=res.stance_friction_ratio, slip_time=t)
 
 
 # --- the reference engine's friction: the landing impulse on the cone, stick and slip --

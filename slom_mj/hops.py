@@ -158,16 +158,16 @@ class ClosedLoopResult:
 
     @property
     def friction_ratio(self) -> np.ndarray:
-        """(hops,) the friction each stride's no-slip foot needed (landing impulse or stance)."""
+        """(hops,) the friction each stride used (landing impulse or stance; with mu = inf,
+        what the no-slip foot needs)."""
         return np.array([h.stride.friction_ratio for h in self.records])
 
     @property
     def friction_peak(self) -> float:
-        """The most friction any completed stride of the run needed, or the stride that
-        slipped (nan before any): a stride that ended otherwise (the foot lifting, where
-        R_y reaches 0) tells nothing about friction."""
-        fr = np.array([h.stride.friction_ratio for h in self.records
-                       if h.stride.ok or h.stride.status == "slipped"])
+        """The most friction any completed stride of the run used (nan before any): a
+        stride that ended otherwise (the foot lifting, where R_y reaches 0) tells nothing
+        about friction."""
+        fr = np.array([h.stride.friction_ratio for h in self.records if h.stride.ok])
         fr = fr[np.isfinite(fr)]
         return float(fr.max()) if fr.size else math.nan
 

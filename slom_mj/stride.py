@@ -135,7 +135,6 @@ FAILURES = {
     "foot_lifted": "the foot would have to pull on the ground in stance (R_y < 0)",
     "fell": "the hopper fell over (theta left (0, pi))",
     "stance_timeout": "stance never ended (l did not reach L_to)",
-    "slipped": "the foot needed more friction than mu (Params.mu)",
     "landing_bounce": "the landing impulse would pull the foot",
     "simulation_error": "the simulation broke (a MuJoCo warning or a non-finite state)",
     "no_progress": "the integrator made no progress",
@@ -151,25 +150,31 @@ class StrideResult:
     phase_times: durations (s) of flight1, flight2, flight3, stance; energies (J): total
     mechanical energy before/after the take-off and the landing impacts; touchdown: (x, y)
     of the foot at landing; w_r_peak: largest ``|w_r|`` (absolute, rad/s) over the stride;
-    friction_ratio: the friction the no-slip foot needs: the largest of the landing impulse's
+    friction_ratio: the friction the stride used: the largest of the landing impulse's
     ``|P_x / P_y|`` and the stance force's ``|R_x / R_y|`` (each part its own field:
-    landing_impulse_ratio, stance_friction_ratio); on "mujoco-contact" the largest ``|tangential / normal|`` force of
-    MuJoCo's foot contact over the landing impact (its impulse) and the stance;
-    foot_height_end_phase2: foot height above the landing ground when the latch engages.
+    landing_impulse_ratio, stance_friction_ratio; with mu = inf, what the no-slip foot
+    needs; with a finite mu at most mu, which a sliding foot uses); on "mujoco-contact" the
+    largest ``|tangential / normal|`` force of MuJoCo's foot contact over the landing impact
+    (its impulse) and the stance; foot_height_end_phase2: foot height above the landing
+    ground when the latch engages.
 
-    What only a compliant contact has (0 on the rigid engines, whose foot is pinned or the
-    stride "slipped"): slip, the foot's horizontal travel from touchdown to take-off (m,
-    signed; the next state's x_foot includes it); penetration, the deepest the foot went
-    into the ground in the landing and stance (m); impact_steps, the steps from touchdown
-    until the foot's vertical speed fell below 1 % of its touchdown speed (the landing
-    impact's duration); constraint_rows, per phase, the most constraint rows MuJoCo had
-    active in one step (its stop, contact, latch), where the phase was stepped singly.
+    The foot's friction (`friction.py`; 0 and nan with mu = inf, where it never slides):
+    slip, the foot's horizontal travel from touchdown to take-off (m, signed; the next
+    state's x_foot includes it, and its foot_vx is the speed it still slides with);
+    slip_time, when it first slid (s from the take-off; nan if it never did); slide_time,
+    how long it slid in all (s); friction_work, the work friction did on it (J, <= 0: the
+    stance's mechanical energy falls by that much; the rigid engines only).
+
+    What only a compliant contact has (0 on the rigid engines): penetration, the deepest the
+    foot went into the ground in the landing and stance (m); impact_steps, the steps from
+    touchdown until the foot's vertical speed fell below 1 % of its touchdown speed (the
+    landing impact's duration); constraint_rows, per phase, the most constraint rows MuJoCo
+    had active in one step (its stop, contact, latch), where the phase was stepped singly.
 
     Where the stride reached them (None or nan otherwise): landing_state, the Lagrangian
     (q, q') just before the landing impact (what an impact law is checked on); touchdown_time,
     s from the take-off; stance_end, (l, theta, ...) where a stance ended without a take-off
-    (a natural take-off's leg length is its first entry); slip_time, when a foot that needed
-    more friction than mu would have slipped (the "slipped" status).
+    (a natural take-off's leg length is its first entry).
 
     The compliant stance's own (0 on the rigid engines): stance_hop_peak, the highest the
     foot rose above its touchdown height from the touchdown to the take-off (m: the sliding

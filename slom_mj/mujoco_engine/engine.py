@@ -174,6 +174,7 @@ class MuJoCoEngine:
         mujoco.mj_resetData(m, d)
         q, qd = lg.stance_q(p, state.x_foot, state.y_ground, p.L_to, state.theta, state.ldot,
                             state.thetadot)
+        qd[0] += state.foot_vx           # a foot that still slides (finite mu)
         qpos, qvel = self.to_mujoco(q, qd, state.w_r)
         dev.world.set_ground(state.y_ground, state.x_foot)
         d.qpos[:], d.qvel[:] = qpos, qvel

@@ -43,10 +43,16 @@ STEP_FACTOR = 2            # stance step = this x the flight timestep (RK4 is fo
 C_STANCE = True
 
 
-def stance_model(params: Params, timestep: float) -> mujoco.MjModel:
-    """models/stance.xml with every physical number written from `params`."""
+def stance_model(params: Params, timestep: float, slide: bool = False) -> mujoco.MjModel:
+    """models/stance.xml with every physical number written from `params`; slide: with a
+    slide joint "x" along the ground under the leg's hinge, the first coordinate (the
+    sliding foot's model, `sliding.py`)."""
     path = Path(str(resources.files("slom_mj.models") / "stance.xml"))
     spec = mujoco.MjSpec.from_file(str(path))
+    if slide:       # the joints of a body act in their order: the slide first, then the hinge
+        spec.delete(spec.joint("theta"))
+        spec.body("leg").add_joint(name="x", type=mujoco.mjtJoint.mjJNT_SLIDE, axis=[1.0, 0.0, 0.0])
+        spec.body("leg").add_joint(name="theta", type=mujoco.mjtJoint.mjJNT_HINGE, axis=[0.0, -1.0, 0.0])
     p = params
     spec.option.timestep = STEP_FACTOR * timestep
     spec.option.gravity = [0.0, 0.0, -p.g]

@@ -21,7 +21,7 @@ import numpy as np
 from .. import friction
 from ..schedule import STANCE_T_MAX, FlightTimes, flight_times, long_flight, rotor_speed_peak
 from ..stride import Inputs, State, StrideResult
-from . import flight, native, touchdown
+from . import flight, native, sliding, touchdown
 from .checks import MuJoCoWarningError
 from .devices import Devices
 from .log import StrideLog
@@ -244,6 +244,14 @@ def _landing_result(dev: Devices, pinned: PinnedStance, log: StrideLog, o: list,
     if code == E["landing_bounce"]:
         return log.fail("landing_bounce", f"vertical impulse {o[R_P + 1]:.4g} N s")
     landing_ratio = friction.impulse_ratio(o[R_P], o[R_P + 1])
+    if loop is None and code == E["stance"]:
+        loop = loop_of(o[R_S:])
+    stop_ratio = abs(o[R_STOP_RX]) / o[R_STOP_RY] if code == E["at_stop"] and o[R_STOP_RY] > 0 else math.nan
+    slip_t = loop.slip_t if loop is not None else (t_td if stop_ratio > p.mu else math.nan)
+    if sliding.needs_sliding(p, landing_ratio, slip_t):
+        # the foot slides: the landing and the stance again from the touchdown, with friction
+        return sliding.stance_result(dev, pinned, sliding.slide_model_of(pinned), log, q_td, v_td, t_td, H,
+                                     natural)
     if code == E["at_stop"]:
         # landed at the stop (Delta s = 0) with the leg extending: the standard position is
         # the touchdown itself, a stance of no length (as on the reference engine)
@@ -253,16 +261,15 @@ def _landing_result(dev: Devices, pinned: PinnedStance, log: StrideLog, o: list,
         _friction(log, landing_ratio, abs(R_x) / R_y if R_y > 0 else math.nan)
         nxt = State(theta=float(q_td[2]), ldot=float(qd[2]), thetadot=float(qd[3]), w_r=float(w_r),
                     x_foot=x_f, y_ground=float(H))
-        return friction.verdict(p, log.done(nxt, t_td), t_td, lambda: math.nan)
-    if loop is None:
-        loop = loop_of(o[R_S:])
+        return log.done(nxt, t_td)
+    assert loop is not None
     return _stance_result(dev, pinned, log, loop, landing_ratio, x_f, t_td, H, natural)
 
 
 def _stance_result(dev: Devices, pinned: PinnedStance, log: StrideLog, loop: StanceLoop, landing_ratio: float,
                    x_f: float, t_td: float, H: float, natural: bool) -> StrideResult:
     p, dB, h = dev.params, pinned.data, pinned.h
-    fr, slip_t, t0 = loop.fr, loop.slip_t, loop.t0
+    fr, t0 = loop.fr, loop.t0
     _friction(log, landing_ratio, fr)
     t_stance = float(dB.time)     # a failure's time: the stance's clock, not the flight model's
     if loop.end == "lifted":
@@ -287,7 +294,7 @@ def _stance_result(dev: Devices, pinned: PinnedStance, log: StrideLog, loop: Sta
                     x_foot=float(x_f), y_ground=float(H))
         result = log.done(nxt, t0 + s * h)
     # (log.done and log.fail have put the facts found on the way into the result)
-    return friction.verdict(p, result, t_td, lambda: slip_t)
+    return result
 
 
 def _friction(log: StrideLog, landing_ratio: float, stance_ratio: float) -> None:

@@ -7,7 +7,7 @@ every event a function with a direction: touchdown, the stop l = L_to, the foot 
 leg falling); `compiled/` runs the same integrator, events and equations in numba, about
 sixty times faster, within 1e-12 of it.  Without numba, "reference" runs the scipy path and
 says so once in the log.  `engine.py` holds what both share: the checks of the arguments,
-the bands, and the friction judgement of a stride's landing and stance.
+the bands, and the friction a stride used (`friction.py`: its foot sticks or slides).
 """
 from .engine import BACKENDS, RTOL_MIN, ReferenceEngine, ScipyReferenceEngine
 
