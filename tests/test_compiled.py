@@ -26,9 +26,9 @@ def assert_same(a, b, what=""):
     assert abs(a.t_end - b.t_end) <= TOL, what
     if a.ok:
         va = np.array([a.state.theta, a.state.ldot, a.state.thetadot, a.state.w_r,
-                       a.state.x_foot, a.state.y_ground])
+                       a.state.x_foot, a.state.y_ground, a.state.foot_vx])
         vb = np.array([b.state.theta, b.state.ldot, b.state.thetadot, b.state.w_r,
-                       b.state.x_foot, b.state.y_ground])
+                       b.state.x_foot, b.state.y_ground, b.state.foot_vx])
         np.testing.assert_allclose(va, vb, rtol=0, atol=TOL, err_msg=what)
     assert a.energies.keys() == b.energies.keys(), what
     for k in a.energies:
@@ -37,7 +37,7 @@ def assert_same(a, b, what=""):
     for k in a.phase_times:
         assert abs(a.phase_times[k] - b.phase_times[k]) <= TOL, (what, k)
     np.testing.assert_allclose(a.touchdown, b.touchdown, rtol=0, atol=TOL, err_msg=what)
-    for k in ("w_r_peak", "friction_ratio", "foot_height_end_phase2"):
+    for k in ("w_r_peak", "friction_ratio", "foot_height_end_phase2", "slip", "slide_time", "friction_work"):
         if k == "friction_ratio" and a.status == "foot_lifted":
             # the stance ends where R_y reaches 0, so the last sample's |R_x / R_y| is
             # 1 / (a rounding error), or left out where that error is negative
@@ -62,13 +62,16 @@ def assert_same(a, b, what=""):
                                        err_msg=f"{what} trajectory {f}")
 
 
-@pytest.mark.parametrize("profile", ["step", "quadratic", "square", "triangle"])
-def test_random_states_near_the_gaits(profile, reference_fixed_point):
-    p = Params(torque_profile=profile)
+@pytest.mark.parametrize("profile,mu", [("step", math.inf), ("quadratic", math.inf), ("square", math.inf),
+                                        ("triangle", math.inf), ("step", 0.3), ("triangle", 0.6)])
+def test_random_states_near_the_gaits(profile, mu, reference_fixed_point):
+    """Random strides near the gaits, with the no-slip foot and with a foot that slides
+    (mu = 0.3 and 0.6: a sliding landing, stick-slip switches, a slide at the take-off)."""
+    p = Params(torque_profile=profile, mu=mu)
     fast, slow = ReferenceEngine(p), ScipyReferenceEngine(p)
     x_bar = reference_fixed_point(0.15).x
     rng = np.random.default_rng(["step", "quadratic", "square", "triangle"].index(profile))
-    n_ok = 0
+    n_ok = n_slid = 0
     for k in range(12):
         x = x_bar + rng.normal(0, [0.02, 0.1, 0.1])
         state = State(float(x[0]), float(x[1]), float(x[2]), w_r=float(rng.uniform(-50, 50)),
@@ -80,7 +83,11 @@ def test_random_states_near_the_gaits(profile, reference_fixed_point):
         b = slow.stride(state, inputs, H, trajectory=traj)
         assert_same(a, b, f"{profile} #{k} {state} {inputs} H={H}")
         n_ok += a.ok
+        n_slid += a.ok and a.slide_time > 0
+        if a.ok and k < 6 and math.isfinite(mu):   # the next stride, from a foot that may still slide
+            assert_same(fast.stride(a.state, inputs, H), slow.stride(b.state, inputs, H), f"after #{k}")
     assert n_ok >= 4    # most of these strides complete, so the stance and state are compared
+    assert n_slid >= 4 if math.isfinite(mu) else n_slid == 0
 
 
 def test_every_failure_kind():
@@ -118,9 +125,9 @@ def test_every_failure_kind():
 
 def test_the_landing_impulse_ratio_is_the_impact_laws():
     """Each path gives the landing impulse's |P_x / P_y| from its own landing impact; it is
-    that of `lagrangian.impact` at the result's landing state (what the engine solved again
-    before), and nan where the landing bounces, on both paths, with mu = inf and 0.6 (a
-    slip keeps it).  The compiled path's impact is numba's LAPACK solve and the check's
+    that of `lagrangian.impact` at the result's landing state with mu = inf, and of
+    `friction.landing_impulse` (Routh's, on the cone's edge where sticking needs more) with
+    mu = 0.6, and nan where the landing bounces, on both paths.  The compiled path's impact is numba's LAPACK solve and the check's
     numpy's: equal to the bit with this project's wheels, within 2 ulp allowed."""
     from slom_mj import friction, lagrangian as lg
     rng = np.random.default_rng(5)                 # the seeded search of test_every_failure_kind
@@ -134,7 +141,7 @@ def test_the_landing_impulse_ratio_is_the_impact_laws():
         if r.landing_state is not None and len(cases.setdefault(r.status, [])) < 6:
             cases[r.status].append((state, inputs, H))
     assert "landing_bounce" in cases and "ok" in cases and "foot_lifted" in cases
-    checked = 0
+    checked = slid = 0
     for p in (Params(), Params(mu=0.6)):
         for engine in (ReferenceEngine(p), ScipyReferenceEngine(p)):
             for status, args in cases.items():
@@ -142,13 +149,18 @@ def test_the_landing_impulse_ratio_is_the_impact_laws():
                     res = engine.stride(*a)
                     q, qd = res.landing_state
                     lam = lg.impact(p, q, qd, lg.foot_jacobian(p, q))[1]
+                    P = friction.landing_impulse(p, q, qd)[1]
                     if status == "landing_bounce":
                         assert res.status == status and math.isnan(res.landing_impulse_ratio)
-                    else:
+                    elif math.isinf(p.mu):
                         np.testing.assert_array_max_ulp(res.landing_impulse_ratio,
                                                         friction.impulse_ratio(lam[0], lam[1]), maxulp=2)
+                    else:
+                        assert res.landing_impulse_ratio == pytest.approx(friction.impulse_ratio(P[0], P[1]),
+                                                                          rel=1e-14, abs=0)
+                        slid += abs(lam[0] / lam[1]) > p.mu
                     checked += 1
-    assert checked >= 60
+    assert checked >= 60 and slid >= 10
 
 
 @pytest.mark.parametrize("natural", [False, True])

@@ -105,18 +105,20 @@ def test_no_callback_and_the_timers_off_only_while_a_stride_runs():
 
 def _stance_outcome(engine, r):
     state = None if r.state is None else (r.state.theta, r.state.ldot, r.state.thetadot, r.state.w_r,
-                                          r.state.x_foot, r.state.y_ground)
+                                          r.state.x_foot, r.state.y_ground, r.state.foot_vx)
     end = None if r.stance_end is None else r.stance_end.tolist()
     return repr((r.status, r.reason, state, r.t_end, r.friction_ratio, r.phase_times, r.energies, r.slip_time,
-                 end, r.landing_impulse_ratio, r.stance_friction_ratio, engine.steps_taken))
+                 end, r.landing_impulse_ratio, r.stance_friction_ratio, r.slip, r.slide_time, r.friction_work,
+                 engine.steps_taken))
 
 
 def test_native_stance_is_bit_identical_to_python(python_phase2, monkeypatch):
     """The whole pinned stride in one C call (phase2.c's slom_pinned_stride: the impacts,
     the flight, the stance's step loop) against the same steps in Python, both with its
     pieces in C (as when a trajectory is recorded) and with none (no compiler): every field
-    of every stride equal to the bit, on the no-slip foot and at mu = 0.6 (where strides
-    slip), with each torque profile, and a natural take-off's drop; every way a stance ends."""
+    of every stride equal to the bit, on the no-slip foot and at mu = 0.6 (where feet
+    slide: the sliding stance runs from the touchdown on either path), with each torque
+    profile, and a natural take-off's drop; every way a stance ends."""
     from slom_mj.params import Params
     cases = _cases(20, 100, seed=2)
     engines = [MuJoCoEngine(), MuJoCoEngine(Params(mu=0.6))] + [
@@ -134,7 +136,9 @@ def test_native_stance_is_bit_identical_to_python(python_phase2, monkeypatch):
     slow = outcomes()
     assert fast == pieces == slow           # exact equality of every float
     ends = {o.split("'")[1] for o in fast}
-    assert {"ok", "slipped", "foot_lifted", "fell"} <= ends, ends
+    assert {"ok", "foot_lifted", "fell"} <= ends, ends
+    slid = [e.stride(*c) for e in engines[1:2] for c in cases]
+    assert sum(r.ok and r.slide_time > 0 for r in slid) >= 5
 
 
 def test_native_touchdown_prediction_is_bit_identical_to_python():

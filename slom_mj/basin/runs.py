@@ -162,10 +162,9 @@ def _controller(name: str, design: str, engine: str, params: tuple):
 def plant(engine: str, params: tuple, inputs: tuple, options: tuple = ()):
     """(design, return map) of the plant engine about its own fixed point; the return map's
     engine, built with the engine `options`, belongs to the calling thread.  The design is
-    the no-slip map's on the engine's defaults; where the plant's own gait differs (the
-    compliant engine with a finite mu, or engine options), its setpoint is moved there."""
-    from ..engines import RIGID_ENGINES
-    if options or (engine not in RIGID_ENGINES and "mu" in dict(params)):
+    the no-slip map's on the engine's defaults; where the plant's own gait differs (a finite
+    mu, where the foot slides, or engine options), its setpoint is moved there."""
+    if options or "mu" in dict(params):
         design = _setpoint(engine, params, inputs, options)
     else:
         design = _design(engine, params, inputs)
@@ -188,8 +187,8 @@ def _plant_map(engine: str, params: tuple, inputs: tuple, options: tuple):
 @functools.lru_cache(maxsize=8)
 def _setpoint(engine: str, params: tuple, inputs: tuple, options: tuple):
     """The engine's default design (no slip, default options) moved to the fixed point of
-    the plant itself: on the compliant engine a finite mu changes the map (the foot slides
-    at every landing), and so do the engine's options.  The controllers keep their gains
+    the plant itself: a finite mu changes the map (below the no-slip gait's need the foot
+    slides at every landing), and so do the engine's options.  The controllers keep their gains
     and regulate about the plant's own gait; where the plant has none, the default stays."""
     import dataclasses
 

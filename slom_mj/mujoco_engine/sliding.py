@@ -45,14 +45,15 @@ def needs_sliding(p, landing_ratio: float, slip_t: float) -> bool:
 
 
 def landing(dev: Devices, q_td, v_td):
-    """(v+, P) of the landing with friction mu, from MuJoCo's own M and J (the flight
-    model's coordinates): `impacts.rigid`'s sticking impulse where |P_x| <= mu P_y, else
-    Routh's (`lagrangian.cone_impulse`)."""
+    """(v+, P, the foot's horizontal speed after) of the landing with friction mu, from
+    MuJoCo's own M and J (the flight model's coordinates): `impacts.rigid`'s sticking
+    impulse where |P_x| <= mu P_y (the foot at rest after it), else Routh's
+    (`lagrangian.cone_impulse`)."""
     imp, p = dev.impacts, dev.params
     J = imp.foot_jacobian(q_td)
     v_plus, P = imp.rigid(q_td, v_td, J)
     if P[1] <= 0 or abs(P[0]) <= p.mu * P[1]:
-        return v_plus, np.array(P)
+        return v_plus, np.array(P), 0.0
     m, d = dev.model, dev.data
     X = np.zeros((2, m.nv))
     mujoco.mj_solveM(m, d, X, np.ascontiguousarray(J))
@@ -63,7 +64,8 @@ def landing(dev: Devices, q_td, v_td):
         raise SimulationError(f"the landing with mu = {p.mu:g} jams: sliding cannot stop the foot's approach "
                               "(the rigid impact law has no solution; Painleve's paradox)")
     P = np.array([P_x, P_y])
-    return np.asarray(v_td, dtype=float) + X.T @ P, P
+    v_plus = np.asarray(v_td, dtype=float) + X.T @ P
+    return v_plus, P, float((J @ v_plus)[0])
 
 
 class SlideStance:
@@ -138,7 +140,9 @@ def stance_result(dev: Devices, pinned: PinnedStance, slide: SlideStance, log: S
     the flight model's coordinates, to the take-off or the end that stops it; `log` holds
     what the stride found before the landing."""
     p, coords = dev.params, dev.coords
-    v_plus, P = landing(dev, q_td, v_td)
+    if log.recording:        # the pinned stance's samples are drawn again from the touchdown
+        log.rec = [r for r in log.rec if r[3] != "stance"]
+    v_plus, P, vx = landing(dev, q_td, v_td)
     log.energies["landing_after"] = coords.energy(q_td, v_plus)
     log.facts["landing_impulse_ratio"] = landing_ratio = friction.impulse_ratio(P[0], P[1])
     x_f, z_f = log.touchdown
@@ -146,7 +150,7 @@ def stance_result(dev: Devices, pinned: PinnedStance, slide: SlideStance, log: S
         return log.fail("landing_bounce", f"vertical impulse {P[1]:.4g} N s", t_td)
     q, qd, w_r = coords.from_mujoco(q_td, v_plus)
     run = _Run(p, t_td, x_f)
-    run.vx = float((dev.impacts.foot_jacobian(q_td) @ v_plus)[0])
+    run.vx = vx
     qB = np.array([q[3], q[2] - p.L_to, q_td[coords.iq["rotor"]]])
     vB = np.array([qd[3], qd[2], w_r - qd[3]])
     nxt = None
