@@ -322,15 +322,16 @@ def test_hard_landings_need_the_same_friction_on_both_engines():
 def test_the_compliant_contact_holds_that_landing_with_the_no_slip_friction():
     """MuJoCo's own contact (mujoco-contact, mu = inf written as NO_SLIP_FRICTION = 100;
     the controller designed on it) holds that landing: the run converges in the same hops;
-    the friction its contact used peaks 3.2 % below the rigid need (2.39 against 2.47), and
-    the converged gait's 4.2 % below (1.013 against 1.057: the soft impulse is spread over
-    its impact steps, the foot creeps); the foot creeps 1.6 mm over the run's 45 hops
-    (MuJoCo's friction acts on velocities) and slides nowhere (under 0.2 mm a stance)."""
+    the friction its contact used (its landing's momentum jump, `landing.landing_ratio`)
+    peaks 1.8 % above the rigid need (2.52 against 2.47), and the converged gait's 2.7 %
+    above (1.086 against 1.057: first order in the timestep, 1.059 at 62.5 us); the foot
+    creeps 1.6 mm over the run's 45 hops (MuJoCo's friction acts on velocities) and slides
+    nowhere (under 0.2 mm a stance)."""
     from slom_mj.mujoco_engine import MuJoCoContactEngine
     from slom_mj.reference import ReferenceEngine
     ref, mc = _wheel_lqr_dan(ReferenceEngine(P)), _wheel_lqr_dan(MuJoCoContactEngine(P), "mujoco-contact")
     assert mc.converged and mc.hops == ref.hops, (mc.status, mc.reason)
-    assert mc.friction_peak == pytest.approx(ref.friction_peak, rel=4e-2)
-    assert mc.friction_ratio[-1] == pytest.approx(ref.friction_ratio[-1], rel=5e-2)
+    assert mc.friction_peak == pytest.approx(ref.friction_peak, rel=2.5e-2)
+    assert mc.friction_ratio[-1] == pytest.approx(ref.friction_ratio[-1], rel=3.5e-2)
     assert mc.total_slip < 2e-3 and np.max(np.abs(mc.slip)) < 2e-4
 

@@ -138,24 +138,41 @@ def test_impact_losses_against_the_rigid_maps():
 
 
 def test_a_slipping_closed_loop_is_not_a_fall():
-    """The LQR with mu = 0.8 (the rigid gait cannot exist below 1.06): on MuJoCo's contact
-    the foot slides a little at every landing and the loop converges; its total slip is
-    the sum of the hops' slips.  On the rigid engine the same plant slips at hop 1."""
+    """The LQR with mu = 0.8 (the no-slip gait needs 1.06): the foot slides a little at
+    every landing on MuJoCo's contact and on the rigid stick-slip foot, and both loops
+    converge in the same hops; each total slip is the sum of its hops' slips, and the
+    compliant foot's is the rigid one's within 12 % (measured +8.6 %: at 0.5 ms MuJoCo's
+    contact slips about 0.02 mm a stride more, first order in the timestep, as its friction
+    acts on velocities)."""
     from slom_mj.basin.runs import controller, plant
     from slom_mj.closed_loop import run
     from slom_mj.terrain import Terrain
     overrides = (("mu", 0.8),)
+    out = {}
     for engine in ("mujoco-contact", "reference"):
         design, rmap = plant(engine, overrides, ("ds",))
         c = controller("lqr", "same", engine, overrides)
         c.at_setpoint(design.x_bar, design.u_bar)
-        res = run(rmap, c, design.x_bar, Terrain("UAN", 0.01), max_hops=80)
-        if engine == "reference":
-            assert res.status == "fell" and res.fail_hop == 0 and "slipped" in res.reason
-        else:
-            assert res.converged, res.reason
-            assert res.total_slip == pytest.approx(np.abs(res.slip).sum())
-            assert np.all(np.abs(res.slip) > 1e-4)
+        res = out[engine] = run(rmap, c, design.x_bar, Terrain("UAN", 0.01), max_hops=80)
+        assert res.converged, res.reason
+        assert res.total_slip == pytest.approx(np.abs(res.slip).sum())
+        assert np.all(np.abs(res.slip) > 1e-4)
+    assert out["mujoco-contact"].hops == out["reference"].hops
+    assert out["mujoco-contact"].total_slip == pytest.approx(out["reference"].total_slip, rel=0.12)
+
+
+@pytest.mark.parametrize("mu,rel", [(0.3, 0.01), (0.6, 0.03)])
+def test_the_compliant_slip_is_the_coulomb_slip(mu, rel):
+    """One stride from the nominal fixed point at the default timestep (0.5 ms): the slip of
+    MuJoCo's sliding contact against the exact stick-slip stride's (4.537 mm at mu = 0.3,
+    1.024 mm at 0.6), within 1 % and 3 % (measured +0.27 % and +2.0 %; first order in the
+    timestep: +0.55 % at 0.6 with 0.125 ms)."""
+    from slom_mj.reference import ReferenceEngine
+    p = Params(mu=mu)
+    exact = ReferenceEngine(p).stride(_start(0.05), Inputs(0.05))
+    res = MuJoCoContactEngine(p).stride(_start(0.05), Inputs(0.05))
+    assert exact.ok and res.ok and exact.slip > 1e-3
+    assert res.slip == pytest.approx(exact.slip, rel=rel)
 
 
 @pytest.mark.parametrize("tool", ["basin", "fixedpoint", "render", "view", "robust", "continuation", "design"])

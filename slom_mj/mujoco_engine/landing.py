@@ -50,6 +50,22 @@ LIFT_TIME = 0.025
 # measured, and never below 5 mm.
 PENETRATION_PER_SPEED = 3.0     # the bound in units of v tc
 PENETRATION_MAX = 5e-3          # m, the bound's floor
+# The friction the compliant contact used, as a quantity that converges with the timestep
+# (the per-step peak of |f_t / f_n| does not: it was taken in the step after the impact,
+# where f_n has fallen to a few newtons, and read 1.0, 1.57 and 2.23 at 0.5 ms, 62.5 us and
+# 31 us with mu = inf, where the rigid stance needs 0.32).
+# * The landing: the contact's impulse over the first LANDING_IMPACT_STEPS steps less the
+#   stance force carried on through them (extrapolated back, linearly, from the next two
+#   steps): the momentum jump of the rigid impact with the same motion after it.  Its
+#   |P_x / P_y| from the nominal state with mu = inf: 1.116, 1.085, 1.071, 1.063, 1.059,
+#   1.057 from 1 ms to 31 us (the rigid impact's 1.057); the plain impulse over the three
+#   steps read 0.815 to 1.047.
+# * The stance: |f_t / f_n| over the steps after the impact whose normal force carries at
+#   least STANCE_SHARE of the weight (a smaller force's ratio is the contact's noise: the
+#   rigid stance's need climbs as R_y falls to its take-off value, and a compliant step
+#   there reads anything).
+STANCE_SHARE = 0.25
+EXTRAPOLATION_STEPS = 2
 
 
 def _flight3(dev: Devices, log: StrideLog, H: float, t3: float, lib):
@@ -113,14 +129,15 @@ def land_and_stance(dev: Devices, log: StrideLog, ds: float, H: float, t3: float
     d.ctrl[:] = 0.0
     dev.world.flags(contact=True, limit=False)
     i_leg, i_pitch = dev.coords.iq["leg"], dev.coords.iq["pitch"]
-    impulse = np.zeros(2)          # the contact's (normal, tangential) impulse over the impact
+    forces: list = []              # the contact's (normal, tangential along x) force, step by step
     n = 0
     f_prev = l_prev = 0.0
     impact_done = False
     # the stance's running figures, in the order of phase2.c's C_ outputs: friction peak,
     # penetration, highest foot above its touchdown height, time without contact
     run = np.zeros(C_N)
-    k = np.array([i_leg, i_pitch, p.L_to, p.d, z_td, t_td, STANCE_T_MAX, LIFT_TIME], dtype=float)
+    fn_min = STANCE_SHARE * p.M * p.g
+    k = np.array([i_leg, i_pitch, p.L_to, p.d, z_td, t_td, STANCE_T_MAX, LIFT_TIME, fn_min], dtype=float)
 
     def fail(status: str, detail: str = "") -> StrideResult:
         log.slip = dev.sensors.foot()[0] - x_td      # the foot's travel up to the failure
@@ -128,7 +145,7 @@ def land_and_stance(dev: Devices, log: StrideLog, ds: float, H: float, t3: float
         check_penetration(log.penetration, bound)
         log.facts.update(stance_hop_peak=float(run[C_HOP]), stance_air_time=float(run[C_AIR]),
                          stance_air_longest=float(run[C_LONGEST]))
-        return _with_friction(log.fail(status, detail), impulse, float(run[C_FR]))
+        return _with_friction(log.fail(status, detail), forces, float(run[C_FR]), p.mu)
 
     def lifted() -> StrideResult:
         return fail("foot_lifted", f"the foot left the ground for real: {run[C_STRETCH] * 1e3:.3g} ms without "
@@ -142,16 +159,16 @@ def land_and_stance(dev: Devices, log: StrideLog, ds: float, H: float, t3: float
         t0 = d.time
         log.step("stance")
         n += 1
-        f, ratio = _stance_step_figures(dev, run)
+        f, ratio = _stance_step_figures(dev, run, fn_min)
         f_n = float(f[0])
-        if n <= LANDING_IMPACT_STEPS:
-            impulse += dt * np.array([f[0], math.hypot(f[1], f[2])])
+        if n <= LANDING_IMPACT_STEPS + EXTRAPOLATION_STEPS:
+            forces.append((f_n, _tangential_x(dev, f)))
         if n == LANDING_IMPACT_STEPS:
             log.energies["landing_after"] = dev.coords.energy(d.qpos, d.qvel + 0.5 * dt * d.qacc)
         vz = abs(float((dev.impacts.foot_jacobian(d.qpos) @ (d.qvel + 0.5 * dt * d.qacc))[1]))
         if vz <= 0.01 * vz_td and log.impact_steps == 0:
             log.impact_steps = n
-        impact_done = n >= LANDING_IMPACT_STEPS and log.impact_steps > 0
+        impact_done = n >= LANDING_IMPACT_STEPS + EXTRAPOLATION_STEPS and log.impact_steps > 0
         if natural_takeoff:
             # the contact force of a step belongs to the positions it started from
             l_n = q0[i_leg] + p.L_to
@@ -169,7 +186,8 @@ def land_and_stance(dev: Devices, log: StrideLog, ds: float, H: float, t3: float
             return fail("fell")
         if _foot_off(dev, run, k):
             return lifted()
-        run[C_FR] = ratio if ratio > run[C_FR] else run[C_FR]
+        if n > LANDING_IMPACT_STEPS:       # the stance's friction, after the impact
+            run[C_FR] = ratio if ratio > run[C_FR] else run[C_FR]
     else:
         # the stance: every step checked (the take-off, the time, the pitch, a lift) and
         # counted (friction, penetration, the foot's height and its time in the air), in C
@@ -221,11 +239,11 @@ def land_and_stance(dev: Devices, log: StrideLog, ds: float, H: float, t3: float
     log.slip = x_end - x_td
     nxt = State(theta=float(q[3]), ldot=float(qd[2]), thetadot=float(qd[3]), w_r=w_r,
                 x_foot=float(x_end), y_ground=float(H))
-    return _with_friction(log.done(nxt, t0 + s * dt), impulse, fr)
+    return _with_friction(log.done(nxt, t0 + s * dt), forces, fr, p.mu)
 
 
 # phase2.c's slom_contact_stance: its inputs k (K_ names) and its outputs (C_ names)
-K_N = 8
+K_N = 9
 C_CODE, C_STEPS, C_FR, C_PEN, C_HOP, C_AIR, C_STRETCH, C_LONGEST, C_NEFC, C_T0, C_Q0 = range(11)
 C_V0 = C_Q0 + 5
 C_N = C_V0 + 5
@@ -233,11 +251,11 @@ CONTACT_TAKEOFF, CONTACT_TIMEOUT, CONTACT_FELL, CONTACT_LIFTED = 1, 2, 3, 4
 C_STANCE = True     # the stance's steps in C where the library is built; False: the Python loop
 
 
-def _stance_step_figures(dev: Devices, run: np.ndarray) -> tuple[np.ndarray, float]:
+def _stance_step_figures(dev: Devices, run: np.ndarray, fn_min: float) -> tuple[np.ndarray, float]:
     """After a stance step: the penetration's peak and the time without contact (in all, and
     in the present stretch) counted into `run`; returns the contact's force (normal,
     tangential, tangential: zeros without contact) and |tangential| / normal (0 without
-    contact or a force below 1e-9 N), in phase2.c's arithmetic."""
+    contact or a normal force below fn_min), in phase2.c's arithmetic."""
     d = dev.data
     f = dev.sensors.contact_force()
     f_n = f_t = 0.0
@@ -254,7 +272,7 @@ def _stance_step_figures(dev: Devices, run: np.ndarray) -> tuple[np.ndarray, flo
             run[C_LONGEST] = run[C_STRETCH]
     else:
         run[C_STRETCH] = 0.0
-    return f, (f_t / f_n if f_n > 1e-9 else 0.0)
+    return f, (f_t / f_n if f_n >= fn_min else 0.0)
 
 
 def _foot_off(dev: Devices, run: np.ndarray, k: np.ndarray) -> bool:
@@ -278,7 +296,7 @@ def _stance_python(dev: Devices, log: StrideLog, k: np.ndarray, run: np.ndarray)
         run[C_T0] = d.time
         log.step("stance")
         steps += 1
-        _, ratio = _stance_step_figures(dev, run)
+        _, ratio = _stance_step_figures(dev, run, float(k[8]))
         if d.qpos[i_leg] >= 0.0 and (run[C_Q0 + i_leg] < 0.0 or d.qvel[i_leg] > 0):
             code = CONTACT_TAKEOFF
             break
@@ -320,9 +338,41 @@ def check_contact_settings(model) -> None:
                          "(94 mm measured); use cone elliptic (the default) or a finite mu")
 
 
-def _with_friction(res: StrideResult, impulse, stance_ratio: float) -> StrideResult:
-    """The friction MuJoCo's contact used (its landing impulse's ratio and the stance's
-    peak) on a stride of the compliant engine: slip is physics here, never a failure."""
-    landing = impulse[1] / impulse[0] if impulse[0] > 0 else math.nan
+def _tangential_x(dev: Devices, f) -> float:
+    """The contact force's tangential part along the world's x (f in the contact's frame)."""
+    d = dev.data
+    if not d.ncon:
+        return 0.0
+    frame = d.contact.frame[0]
+    return float(f[1] * frame[3] + f[2] * frame[6])
+
+
+def landing_ratio(forces, mu: float) -> float:
+    """|P_x / P_y| of the landing impulse from the contact's forces step by step (normal,
+    tangential along x): the impulse over the first LANDING_IMPACT_STEPS steps less the
+    stance force carried on through them, extrapolated back linearly from the next
+    EXTRAPOLATION_STEPS (the momentum jump of a rigid impact with the same motion after it);
+    the plain impulse where one of those steps has no contact (a sliding contact's micro-hop:
+    there every step's force lies on the cone's edge, and so does the impulse); at most mu
+    (the extrapolation's first-order error can carry the jump's ratio past the cone where
+    the contact held: 1.085 with mu = 1 at 0.5 ms); nan where the stance ended before those
+    steps or the impulse does not push."""
+    n = LANDING_IMPACT_STEPS
+    if len(forces) < n + EXTRAPOLATION_STEPS:
+        return math.nan
+    f = np.asarray(forces, dtype=float)
+    k = np.arange(n)[:, None]
+    carried = f[n] - (n - k) * (f[n + 1] - f[n])
+    if not np.all(f[n:n + EXTRAPOLATION_STEPS, 0] > 0):
+        carried = 0.0 * carried
+    P_y, P_x = (f[:n] - carried).sum(axis=0)
+    return min(abs(P_x / P_y), mu) if P_y > 0 else math.nan
+
+
+def _with_friction(res: StrideResult, forces, stance_ratio: float, mu: float) -> StrideResult:
+    """The friction MuJoCo's contact used (its landing impulse's ratio, `landing_ratio`,
+    and the stance's peak where the normal force carries STANCE_SHARE of the weight, 0 where
+    none does) on a stride of the compliant engine: slip is physics here, never a failure."""
+    landing = landing_ratio(forces, mu)
     return replace(res, landing_impulse_ratio=landing, stance_friction_ratio=stance_ratio,
                    friction_ratio=friction.peak(landing, stance_ratio))

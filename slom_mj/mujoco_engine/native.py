@@ -32,7 +32,7 @@ from .model import PHASE2_HEADER
 STANCE_OUT_SIZE = 24           # the numbers phase2.c's slom_pinned_stance returns (its S_N)
 TOUCHDOWN_SIZE = 13            # the numbers phase2.c's slom_predict_touchdown reads (its T_N)
 STRIDE_SIZES = (24, 59, 35)    # phase2.c's slom_stride_sizes: its P_N, R_N and R_S (rigid_stride's layouts)
-CONTACT_SIZES = (8, 20)        # phase2.c's slom_contact_sizes: its K_N and C_N (landing's K_N and C_N)
+CONTACT_SIZES = (9, 20)        # phase2.c's slom_contact_sizes: its K_N and C_N (landing's K_N and C_N)
 SOURCE = Path(__file__).with_name("phase2.c")
 _log = logging.getLogger(__name__)
 _lock = threading.RLock()

@@ -299,12 +299,13 @@ void slom_pinned_stance(const mjModel* m, mjData* d, int b_leg, double mu, int n
  * the leg at L_to from below (or extending at the stop) is the take-off; the stance past
  * its time limit; the pitch outside (0, pi); the foot's height above its touchdown height,
  * its peak counted; the time without contact counted, in all and in the present stretch,
- * a stretch beyond the lift time being a lift; the friction ratio's peak.  k: [leg qpos
- * index, pitch qpos index, L_to, d, touchdown height, touchdown time, the stance's time
- * limit, lift time]; out (slom_contact_sizes): in the order of the C_ names, its running
+ * a stretch beyond the lift time being a lift; the friction ratio's peak over the steps whose
+ * normal force is at least the stated share of the weight.  k: [leg qpos index, pitch qpos
+ * index, L_to, d, touchdown height, touchdown time, the stance's time limit, lift time, that
+ * least normal force]; out (slom_contact_sizes): in the order of the C_ names, its running
  * figures (friction peak, depth, foot height, time without contact, the present stretch and
  * the longest, constraint rows) read at the start and written at the end. */
-enum { K_IQ_LEG, K_IQ_PITCH, K_L_TO, K_D, K_Z_TD, K_T_TD, K_T_MAX, K_LIFT, K_N };
+enum { K_IQ_LEG, K_IQ_PITCH, K_L_TO, K_D, K_Z_TD, K_T_TD, K_T_MAX, K_LIFT, K_FN_MIN, K_N };
 enum { C_CODE, C_STEPS, C_FR, C_PEN, C_HOP, C_AIR, C_STRETCH, C_LONGEST, C_NEFC, C_T0, C_Q0,
        C_V0 = C_Q0 + 5, C_N = C_V0 + 5 };
 enum { CONTACT_TAKEOFF = 1, CONTACT_TIMEOUT, CONTACT_FELL, CONTACT_LIFTED };
@@ -339,7 +340,7 @@ void slom_contact_stance(const mjModel* m, mjData* d, const double* k, double* o
     } else {
       stretch = 0.0;
     }
-    double ratio = f_n > 1e-9 ? f_t / f_n : 0.0;
+    double ratio = f_n >= k[K_FN_MIN] ? f_t / f_n : 0.0;
     if (d->qpos[il] >= 0.0 && (out[C_Q0 + il] < 0.0 || d->qvel[il] > 0)) { code = CONTACT_TAKEOFF; break; }
     if (d->time - k[K_T_TD] > k[K_T_MAX]) { code = CONTACT_TIMEOUT; break; }
     if (!(0 < d->qpos[ip] && d->qpos[ip] < M_PI)) { code = CONTACT_FELL; break; }
