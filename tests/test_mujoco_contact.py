@@ -348,3 +348,22 @@ def test_the_penetration_bound_holds_every_hard_landing_at_the_coarsest_timestep
             vz = abs((lg.foot_jacobian(p, q) @ qd)[1])
             worst = max(worst, r.penetration / penetration_bound(vz, 4e-3))
     assert 0.01 < worst < 0.25
+
+
+def test_the_friction_used_converges_with_the_timestep():
+    """The friction the compliant contact used (the landing's momentum jump, the stance's
+    ratio where the normal force carries a quarter of the weight) from the nominal state:
+    with mu = inf it changes by less than 3 % from 0.5 ms to 62.5 us (measured 2.5 %:
+    1.085, 1.071, 1.063, 1.059), each within 3 % of the rigid impact's 1.057; with mu = 0.6
+    it is mu at every timestep.  (The per-step peak of |f_t / f_n| it replaced read 1.01 at
+    0.5 ms and 1.57 at 62.5 us.)"""
+    from slom_mj.reference import ReferenceEngine
+    rigid = ReferenceEngine().stride(_start(0.05), Inputs(0.05)).friction_ratio
+    used = {dt: MuJoCoContactEngine(timestep=dt).stride(_start(0.05), Inputs(0.05)).friction_ratio
+            for dt in (5e-4, 2.5e-4, 1.25e-4, 6.25e-5)}
+    assert abs(used[5e-4] / used[6.25e-5] - 1) < 0.03
+    assert all(a > b for a, b in zip(list(used.values()), list(used.values())[1:]))
+    assert all(abs(u / rigid - 1) < 0.03 for u in used.values()), used
+    for dt in (5e-4, 6.25e-5):
+        assert MuJoCoContactEngine(Params(mu=0.6), timestep=dt).stride(_start(0.05), Inputs(0.05)).friction_ratio \
+            == pytest.approx(0.6, rel=1e-12)
