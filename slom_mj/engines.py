@@ -91,8 +91,9 @@ def make_engine(name: str, params: Params | None = None, **options):
     params : Params, optional
         The hopper (default ``Params()``, the thesis's Tables 2.1 and 4.2).
     **options
-        Passed to the engine's constructor: ``timestep`` (s) and ``timeconst`` (timesteps)
-        for the MuJoCo engines; ``rtol``, ``atol`` for the reference engines.
+        Passed to the engine's constructor: ``timestep`` (s) for the MuJoCo engines,
+        ``timeconst`` (timesteps) and ``stance_timestep`` (s, dividing the timestep) for
+        mujoco-contact; ``rtol``, ``atol`` for the reference engines.
 
     Returns
     -------
@@ -134,5 +135,5 @@ def make_engine(name: str, params: Params | None = None, **options):
 _MUJOCO = ("timestep", "model_file", "check_warnings", "natural_takeoff")
 OPTIONS = {"reference": ("rtol", "atol", "method", "natural_takeoff"),
            "reference-scipy": ("rtol", "atol", "method", "natural_takeoff"),
-           "mujoco": _MUJOCO, "mujoco-contact": _MUJOCO + ("timeconst",)}
+           "mujoco": _MUJOCO, "mujoco-contact": _MUJOCO + ("timeconst", "stance_timestep")}
 FLAGS = ("natural_takeoff", "check_warnings")

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import json
 import math
+import re
 import subprocess
 import sys
 
@@ -19,6 +20,7 @@ import pytest
 from slom_mj import lagrangian as lg
 from slom_mj.analysis import nominal_fixed_point
 from slom_mj.engines import make_engine
+from slom_mj.errors import InputError
 from slom_mj.mujoco_engine import NO_SLIP_FRICTION, MuJoCoContactEngine
 from slom_mj.params import Params
 from slom_mj.stride import Inputs, State
@@ -367,3 +369,43 @@ def test_the_friction_used_converges_with_the_timestep():
     for dt in (5e-4, 6.25e-5):
         assert MuJoCoContactEngine(Params(mu=0.6), timestep=dt).stride(_start(0.05), Inputs(0.05)).friction_ratio \
             == pytest.approx(0.6, rel=1e-12)
+
+
+def test_the_stance_timestep_buys_accuracy_in_stance():
+    """The landing and stance stepped at 0.5 ms / 4 (stance_timestep), the flight at 0.5 ms:
+    the stride's error against the exact one falls from 3.2e-4 to 7.1e-5 (the stance is
+    first order in its timestep; measured), and the slip's with mu = 0.3 from 12 um to 2 um;
+    a stance timestep equal to the timestep is the default stride to the bit; the model's
+    timestep is the flight's again after the stride."""
+    from slom_mj.reference import ReferenceEngine
+
+    def err(res, exact):
+        a, b = res.state, exact.state
+        return max(abs(a.theta - b.theta), abs(a.ldot - b.ldot), abs(a.thetadot - b.thetadot))
+    x = _start(0.05)
+    exact = ReferenceEngine().stride(x, Inputs(0.05))
+    fine = MuJoCoContactEngine(stance_timestep=1.25e-4)
+    coarse, same = MuJoCoContactEngine().stride(x, Inputs(0.05)), MuJoCoContactEngine(stance_timestep=5e-4)
+    assert err(coarse, exact) == pytest.approx(3.2e-4, rel=0.1)
+    assert err(fine.stride(x, Inputs(0.05)), exact) == pytest.approx(7.1e-5, rel=0.1)
+    assert fine.model.opt.timestep == 5e-4 and fine.dev.stepper.dt == 5e-4
+    assert same.stride(x, Inputs(0.05)).state == coarse.state
+    p = Params(mu=0.3)
+    slip = ReferenceEngine(p).stride(x, Inputs(0.05)).slip
+    assert abs(MuJoCoContactEngine(p).stride(x, Inputs(0.05)).slip - slip) == pytest.approx(12.2e-6, rel=0.1)
+    assert abs(MuJoCoContactEngine(p, stance_timestep=1.25e-4).stride(x, Inputs(0.05)).slip - slip) < 2.5e-6
+
+
+@pytest.mark.parametrize("value,words", [(3e-4, "divides it into 1.66667"), (1e-3, "divides it into 0.5"),
+                                         (5e-4 / 17, "divides it into 17"), (0.0, "1 to 16 steps"),
+                                         ("fast", "1 to 16 steps"), (math.nan, "1 to 16 steps")])
+def test_a_bad_stance_timestep_is_one_line(value, words):
+    from slom_mj.engines import make_engine
+    with pytest.raises(InputError, match=re.escape(words)) as exc:
+        make_engine("mujoco-contact", stance_timestep=value)
+    assert f"stance_timestep={value!r}" in str(exc.value) and "\n" not in str(exc.value)
+    with pytest.raises(InputError, match="the mujoco engine takes timestep"):
+        make_engine("mujoco", stance_timestep=1e-4)
+    out = subprocess.run([sys.executable, "-m", "slom_mj.basin", "--engine", "mujoco",
+                          "--engine-option", "stance_timestep=1e-4"], capture_output=True, text=True, timeout=120)
+    assert out.returncode == 2 and "mujoco engine takes timestep" in out.stderr and "Traceback" not in out.stderr

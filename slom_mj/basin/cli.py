@@ -60,9 +60,10 @@ def parser() -> argparse.ArgumentParser:
                          "(survive: for digital inputs)")
     add_params(ap)
     ap.add_argument("--engine-option", dest="engine_options", action="append", default=[], metavar="NAME=VALUE",
-                    help="an option of the MuJoCo plant engines: timestep=SECONDS, or timeconst=STEPS (the "
-                         "contact's time constant, mujoco-contact); the controllers keep the gains of the "
-                         "engine's defaults, about the plant's own fixed point (repeatable)")
+                    help="an option of the MuJoCo plant engines: timestep=SECONDS, timeconst=STEPS (the "
+                         "contact's time constant, mujoco-contact) or stance_timestep=SECONDS (the landing's "
+                         "and stance's own timestep, dividing the timestep, mujoco-contact); the controllers "
+                         "keep the gains of the engine's defaults, about the plant's own fixed point (repeatable)")
     add_workers(ap)
     ap.add_argument("--scheduler", default=None, metavar="ADDRESS", help="a Dask scheduler to spread runs over")
     ap.add_argument("--out", default=None, metavar="FILE", help="JSON-lines record of every run (resumable)")
@@ -222,7 +223,7 @@ def _engine_options(given: list[str], engines: list[str]) -> tuple:
         if out[name] is None:
             raise CLIError(f"--engine-option {item!r}: expected NAME=NUMBER")
     if out:
-        takes = {"mujoco": ("timestep",), "mujoco-contact": ("timestep", "timeconst")}
+        takes = {"mujoco": ("timestep",), "mujoco-contact": ("timestep", "timeconst", "stance_timestep")}
         for e in engines:
             bad = [n for n in out if n not in takes.get(e, ())]
             if bad:

@@ -19,12 +19,15 @@ from ..terrain import RoughTerrain, Terrain
 
 CRITERIA = ("converge", "no-saturation", "survive")
 # The engine options a sweep may set on its plant, with their rule: the timestep (s) of the
-# MuJoCo engines and the compliant contact's solref time constant (timesteps).
+# MuJoCo engines, the compliant contact's solref time constant (timesteps) and its stance's
+# own timestep (s; the engine checks that it divides the timestep).
 ENGINE_OPTIONS = {
     "timestep": ("a number of seconds in [%g, %g]" % TIMESTEP_RANGE,
                  lambda v: TIMESTEP_RANGE[0] <= v <= TIMESTEP_RANGE[1]),
     "timeconst": ("a number of timesteps in [%g, %g] (mujoco-contact only)" % TIMECONST_RANGE,
-                  lambda v: TIMECONST_RANGE[0] <= v <= TIMECONST_RANGE[1])}
+                  lambda v: TIMECONST_RANGE[0] <= v <= TIMECONST_RANGE[1]),
+    "stance_timestep": ("a number of seconds dividing the timestep into 1 to 16 steps (mujoco-contact only)",
+                        lambda v: 0 < v <= TIMESTEP_RANGE[1])}
 DESIGNS = ("same", "reference", "mujoco", "mujoco-contact", "thesis")
 RESOLUTION_RANGE = (1e-4, 0.04)   # m: finer needs millions of runs; coarser scans past the limit
 

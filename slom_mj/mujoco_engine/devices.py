@@ -25,3 +25,4 @@ class Devices:
         self.stepper = Stepper(model, data, coords, check_warnings)
         self.impacts = Impacts(model, data, coords, self.world, self.stepper)
         self.sensors = FootSensors(model, data, coords)
+        self.stance_dt: float | None = None      # the compliant stance's own timestep (None: the timestep)

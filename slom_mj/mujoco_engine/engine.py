@@ -26,6 +26,7 @@ book-keeping of a stride.
 from __future__ import annotations
 
 import contextlib
+import math
 import os
 import threading
 
@@ -33,7 +34,7 @@ import mujoco
 import numpy as np
 
 from .. import lagrangian as lg
-from ..errors import InputError, check_flag
+from ..errors import InputError, check_flag, is_number
 from ..params import Params, check_params
 from ..schedule import flight_times, long_flight, rotor_speed_peak
 from ..stride import Inputs, State, StateError, StrideResult, check_drop, check_stride
@@ -89,8 +90,9 @@ class MuJoCoEngine:
 
     def __init__(self, params: Params | None = None, timestep: float = DEFAULT_TIMESTEP,
                  model_file=None, check_warnings: bool = True, natural_takeoff: bool = False,
-                 stance: str = "pinned", timeconst: float = CONTACT_TIMECONST):
-        self._setup(params, timestep, model_file, check_warnings, natural_takeoff, stance, timeconst)
+                 stance: str = "pinned", timeconst: float = CONTACT_TIMECONST, stance_timestep=None):
+        self._setup(params, timestep, model_file, check_warnings, natural_takeoff, stance, timeconst,
+                    stance_timestep)
 
     def __reduce__(self):
         """A copy or a pickle is the same engine built anew (its model, MuJoCo data, stance
@@ -101,14 +103,16 @@ class MuJoCoEngine:
         its terrain and contacts where it ended."""
         return (_restore, (type(self), self._init_args, _options(self.model.opt)))
 
-    def _setup(self, params, timestep, model_file, check_warnings, natural_takeoff, stance, timeconst):
+    def _setup(self, params, timestep, model_file, check_warnings, natural_takeoff, stance, timeconst,
+               stance_timestep=None):
         check_params(params)
         check_flag(check_warnings, "MuJoCoEngine check_warnings")
         check_flag(natural_takeoff, "MuJoCoEngine natural_takeoff")
         if model_file is not None and not isinstance(model_file, (str, os.PathLike)):
             raise InputError(f"MuJoCoEngine model_file={model_file!r}: must be the path of an MJCF file")
         self._init_args = dict(params=params, timestep=timestep, model_file=model_file, check_warnings=check_warnings,
-                               natural_takeoff=natural_takeoff, stance=stance, timeconst=timeconst)
+                               natural_takeoff=natural_takeoff, stance=stance, timeconst=timeconst,
+                               stance_timestep=stance_timestep)
         self._busy = threading.Lock()      # one stride at a time: the engine's MjData is one
         self.params = params or Params()
         if stance not in STANCES:
@@ -122,6 +126,12 @@ class MuJoCoEngine:
         self.data = mujoco.MjData(self.model)
         self.coords = Coordinates(self.model, self.params)
         self.dev = Devices(self.model, self.data, self.coords, self.params, check_warnings)
+        if stance_timestep is not None:
+            if stance == "pinned":
+                raise InputError("MuJoCoEngine stance_timestep=...: the rigid engine's stance is its pinned model's; "
+                                 "stance_timestep applies to 'mujoco-contact'")
+            dt_s = check_stance_timestep(stance_timestep, timestep)
+            self.dev.stance_dt = None if dt_s == timestep else dt_s     # one step a step: the timestep itself
         self.dev.stepper.correct_velocity = stance == "pinned"
         self.pinned = PinnedStance(self.params, timestep) if stance == "pinned" else None
         self.rigid = rigid_stride.RigidStride(self.dev, self.pinned) if self.pinned is not None else None
@@ -271,13 +281,33 @@ class MuJoCoContactEngine(MuJoCoEngine):
     the latch is a joint equality, and the foot slides wherever MuJoCo's friction cone
     (Params.mu; NO_SLIP_FRICTION for inf) cannot hold it: a slip is part of the stride
     (`StrideResult.slip`), not a failure.  `timeconst`: the solref time constant of the
-    contact, the stop and the latch, in timesteps (>= 2)."""
+    contact, the stop and the latch, in timesteps (>= 2).  `stance_timestep`: the landing's
+    and the stance's own timestep (s; None: the timestep), dividing the timestep into 1 to
+    `STANCE_SUBSTEPS_MAX` steps; the contact's time constant is `timeconst` of those steps
+    there (the stance is first order in its timestep, the flight second order in its own:
+    `benchmarks/stance_timestep.py` weighs accuracy against cost)."""
 
     def __init__(self, params: Params | None = None, timestep: float = DEFAULT_TIMESTEP,
                  model_file=None, check_warnings: bool = True, natural_takeoff: bool = False,
-                 timeconst: float = CONTACT_TIMECONST):
+                 timeconst: float = CONTACT_TIMECONST, stance_timestep=None):
         super().__init__(params, timestep, model_file, check_warnings, natural_takeoff, stance="contact",
-                         timeconst=timeconst)
+                         timeconst=timeconst, stance_timestep=stance_timestep)
+
+
+STANCE_SUBSTEPS_MAX = 16
+
+
+def check_stance_timestep(value, timestep: float) -> float:
+    """`stance_timestep` checked against the timestep: a number of seconds that divides it
+    into 1 to STANCE_SUBSTEPS_MAX steps (InputError naming the value and the rule)."""
+    rule = (f"must be a number of seconds dividing the timestep {timestep:g} s into 1 to "
+            f"{STANCE_SUBSTEPS_MAX} steps (timestep / n)")
+    if not is_number(value) or not math.isfinite(value) or value <= 0:
+        raise InputError(f"MuJoCoContactEngine stance_timestep={value!r}: {rule}")
+    n = timestep / float(value)
+    if not (1 - 1e-9 <= n <= STANCE_SUBSTEPS_MAX * (1 + 1e-9)) or abs(n - round(n)) > 1e-9 * n:
+        raise InputError(f"MuJoCoContactEngine stance_timestep={value!r}: {rule}; it divides it into {n:.6g}")
+    return timestep / round(n)
 
 
 def _options(opt) -> dict:

@@ -115,7 +115,31 @@ def land_and_stance(dev: Devices, log: StrideLog, ds: float, H: float, t3: float
     # acceleration of the dynamics after the event (latch released, no contact yet): the
     # contact constraint then projects it exactly as the rigid impact would.
     log.trim(1)
-    dev.impacts.start(q_td, v_td, t0 + alpha * dt, contact=True, limit=False,
+    flight_dt = _stance_clock(dev, dev.stance_dt)
+    try:
+        return _impact_and_stance(dev, log, q_td, v_td, t0 + alpha * dt, H, natural_takeoff, lib)
+    finally:
+        _stance_clock(dev, flight_dt)
+
+
+def _stance_clock(dev: Devices, dt: float | None) -> float | None:
+    """Step the landing and the stance at dt (the contact's time constant the same number of
+    those steps); returns the timestep it replaced (None where dt is None: nothing changes)."""
+    if dt is None:
+        return None
+    m, old = dev.model, dev.stepper.dt
+    steps = m.geom_solref[m.geom("foot").id, 0] / old
+    m.opt.timestep = dev.stepper.dt = dt
+    for name in ("foot", "terrain"):
+        m.geom_solref[m.geom(name).id, 0] = steps * dt
+    return old
+
+
+def _impact_and_stance(dev: Devices, log: StrideLog, q_td, v_td, t_event: float, H: float,
+                       natural_takeoff: bool, lib) -> StrideResult:
+    """The landing impact from the touchdown (q_td, v_td) at t_event, and the stance."""
+    p, d, dt = dev.params, dev.data, dev.stepper.dt
+    dev.impacts.start(q_td, v_td, t_event, contact=True, limit=False,
                       steps=LANDING_IMPACT_STEPS, zero_leg=False)
     x_td, z_td = dev.sensors.foot()
     log.touchdown = (x_td, z_td)
