@@ -2,12 +2,13 @@
 (JSON).
 
 * basins of lqr and wheel-lqr against the four step disturbances for each foot friction mu
-  (Params.mu), on the reference, mujoco and mujoco-contact engines, with the friction the
-  run at each basin's edge needed (or used) and its total slip; a basin of 0 names why (the
-  first run's fall);
-* the gait itself below the rigid model's threshold (its first landing needs |P_x / P_y| =
-  1.06): on MuJoCo's contact the foot slides at every landing; its fixed point, residual,
-  per-stride slip and largest eigenvalue at each such mu.
+  (Params.mu), on the reference and mujoco engines (the exact stick-slip foot) and on
+  mujoco-contact (MuJoCo's sliding contact), with the friction the run at each basin's edge
+  used and its total slip; a basin of 0 names why (the first run's fall); each cell's
+  difference from the reference's;
+* the gait itself below the no-slip gait's need (its landing needs |P_x / P_y| = 1.06): the
+  foot slides at every landing; its fixed point, residual, per-stride slip and largest
+  eigenvalue at each such mu, on the three engines.
 
 * compliance (--compliance): the same basins (mu = inf) on mujoco-contact with the contact's
   time constant at 2, 4 and 8 timesteps, and with the timestep halved twice; the
@@ -27,7 +28,8 @@ import time
 
 import numpy as np
 
-MUS = (0.6, 0.8, 1.0, 1.1, 1.2, 1.5, 2.0, math.inf)
+MUS = (0.3, 0.6, 0.8, 1.0, 1.2, math.inf)
+ENGINES3 = ("reference", "mujoco", "mujoco-contact")
 CONTROLLERS = ("lqr", "wheel-lqr")
 
 
@@ -75,7 +77,7 @@ def slipping_gait(mus) -> list[dict]:
     from slom_mj.params import Params
     out = []
     for mu in mus:
-        for engine in ("reference", "mujoco-contact"):
+        for engine in ENGINES3:
             start = nominal_fixed_point(engine)[1].x     # from the no-slip gait
             try:
                 rmap, fp = nominal_fixed_point(engine, Params(mu=mu), x0=start)
@@ -85,20 +87,19 @@ def slipping_gait(mus) -> list[dict]:
             res = rmap.stride(fp.x, fp.u)
             lam = max(linearize(rmap, fp.x, fp.u).eigenvalues, key=abs)
             out.append(dict(mu=mu, engine=engine, fixed_point=fp.x.tolist(), residual=fp.residual,
-                            slip_per_stride=res.slip, friction_used=res.friction_ratio,
-                            lambda_1=[float(lam.real), float(lam.imag)]))
+                            slip_per_stride=res.slip, foot_vx_at_takeoff=res.state.foot_vx,
+                            friction_used=res.friction_ratio, lambda_1=[float(lam.real), float(lam.imag)]))
     return out
 
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--quick", action="store_true", help="mu = 0.8, lqr UAN, 1 cm, two engines (seconds)")
+    ap.add_argument("--quick", action="store_true", help="mu = 0.6, lqr UAN, 1 cm, three engines (seconds)")
     ap.add_argument("--resolution", type=float, default=0.005)
     ap.add_argument("--workers", type=int, default=os.cpu_count() or 1)
     ap.add_argument("--out", default="out/friction")
     ap.add_argument("--compliance", action="store_true", help="the compliance study instead (mujoco-contact)")
     args = ap.parse_args()
-    from slom_mj.engines import ENGINES
     from slom_mj.terrain import DISTURBANCES
     if args.compliance:
         rows = [r for opts in (COMPLIANCE[:2] if args.quick else COMPLIANCE)
@@ -108,10 +109,14 @@ def main() -> None:
         print(json.dumps(dict(compliance=rows), indent=1))
         return
     if args.quick:
-        rows = basins((0.8,), ("lqr",), ("UAN",), ("reference", "mujoco-contact"), 0.01, 1, args.out + "-quick")
-        gait = slipping_gait((0.8,))
+        rows = basins((0.6,), ("lqr",), ("UAN",), ENGINES3, 0.01, 1, args.out + "-quick")
+        gait = slipping_gait((0.6,))
     else:
-        rows = basins(MUS, CONTROLLERS, DISTURBANCES, ENGINES, args.resolution, args.workers, args.out)
+        rows = basins(MUS, CONTROLLERS, DISTURBANCES, ENGINES3, args.resolution, args.workers, args.out)
+        ref = {(r["mu"], r["controller"], r["disturbance"]): r["height"] for r in rows if r["engine"] == "reference"}
+        for r in rows:
+            h = ref.get((r["mu"], r["controller"], r["disturbance"]))
+            r["minus_reference"] = None if h is None or r["height"] is None else r["height"] - h
         gait = slipping_gait((0.2, 0.3, 0.4, 0.5, 0.6, 0.8, 1.0))
     print(json.dumps(dict(basins=rows, slipping_gait=gait), indent=1))
 
