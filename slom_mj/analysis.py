@@ -48,6 +48,11 @@ class ReturnMap:
     and ``w_r`` (rad/s) after them when tau is an input.  ``rmap(x, u)`` returns the next
     state (or raises `StrideFailed`); ``rmap.stride(x, u, landing_height)`` returns the
     whole `StrideResult`.
+
+    A state vector stands for a standard position with the foot at the origin, sliding at
+    `foot_vx` (m/s; 0, the thesis's foot, unless a finite mu lets the foot slide up to the
+    take-off: `fixed_point` sets it to its periodic gait's, so that the gait is a fixed point
+    of the map).
     """
 
     def __init__(self, engine: Engine, inputs: tuple[str, ...] = ("ds",),
@@ -68,6 +73,7 @@ class ReturnMap:
         self.engine, self.inputs, self.nominal = engine, tuple(inputs), nominal
         self.n = 4 if "tau" in self.inputs else 3
         self.m = len(self.inputs)
+        self.foot_vx = 0.0
 
     def __repr__(self) -> str:
         return f"ReturnMap({self.engine!r}, inputs={self.inputs!r}, nominal={self.nominal!r})"
@@ -95,7 +101,7 @@ class ReturnMap:
     def stride(self, x, u, landing_height: float = 0.0, trajectory: bool = False) -> StrideResult:
         """One stride with inputs u from x: a `State`, or a state vector (foot at the origin).
         Every stride above the engines goes through here."""
-        state = x if isinstance(x, State) else State.from_vector(x)
+        state = x if isinstance(x, State) else State.from_vector(x, foot_vx=self.foot_vx)
         return self.engine.stride(state, self.make_inputs(u), landing_height=landing_height,
                                   trajectory=trajectory)
 
@@ -186,7 +192,9 @@ def fixed_point(rmap: ReturnMap, u, x0=None, tol: float | None = None) -> FixedP
     the smooth maps; the compliant contact's map has a floor near 1e-5, see its engine).
 
     With the rotor in the state (w_r), the fixed point has w_r = 0 and tau = 0: w_r is then
-    held at 0 and only the first three components are searched."""
+    held at 0 and only the first three components are searched.  With a finite mu the foot
+    may still slide at the take-off: its speed there is searched with the state (the gait
+    repeats it too), and the map's `foot_vx` is set to it."""
     _check_map(rmap)
     u = finite_vector(u, "u", rmap.m)
     if tol is None:
@@ -201,18 +209,30 @@ def fixed_point(rmap: ReturnMap, u, x0=None, tol: float | None = None) -> FixedP
     count = [0]
     failed: list[str] = []     # why the strides outside the map's domain failed, the last one
 
-    def F(x3):
-        x = np.concatenate([x3, [0.0]]) if rmap.n == 4 else x3
+    sliding = math.isfinite(rmap.engine.params.mu)     # the foot's speed at the take-off: a fourth unknown
+
+    def F(y):
+        x = np.concatenate([y[:3], [0.0]]) if rmap.n == 4 else y[:3]
         count[0] += 1
         try:
-            return (x - rmap(x, u))[:3]
+            if not sliding:
+                return (x - rmap(x, u))[:3]
+            res = rmap.engine.stride(State.from_vector(x, foot_vx=float(y[3])), rmap.make_inputs(u))
+            if not res.ok or res.state is None:
+                raise StrideFailed(res)
+            return np.r_[(x - rmap.vector(res.state))[:3], y[3] - res.state.foot_vx]
         except (StrideFailed, StateError) as exc:
             failed[:] = [str(exc)]
-            return np.full(3, 1e3)  # outside the map's domain: push the solver back
+            return np.full(len(y), 1e3)  # outside the map's domain: push the solver back
 
     from scipy import optimize      # here: 0.3 s to import, and a cached design needs none
-    sol = optimize.root(F, x0, method="hybr", options=dict(xtol=1e-13))
+    y0 = np.r_[x0, rmap.foot_vx] if sliding else x0
+    sol = optimize.root(F, y0, method="hybr", options=dict(xtol=1e-13))
     resid = float(np.max(np.abs(F(sol.x))))
+    if sliding:
+        if math.isfinite(resid) and resid <= tol:
+            rmap.foot_vx = float(sol.x[3])
+        sol.x = sol.x[:3]
     if not math.isfinite(resid) or resid > tol:
         why = (f"; the stride fails there ({failed[0]})" if failed and resid >= 1e3 else "")
         if why and "foot_hit_ground" in why and "phase 2" in why and math.isinf(rmap.engine.params.T_a_max_fraction):

@@ -38,7 +38,8 @@ def quick_report(tmp_path_factory):
     assert r.returncode == 0, r.stderr[-2000:]
     # it says each stage as it starts (it printed nothing for minutes)
     stages = [line for line in r.stderr.splitlines() if line.startswith("report: [")]
-    assert [s.split("] ")[1].split(" ")[0] for s in stages] == ["chapter", "basin", "figures", "the", "a"], stages
+    assert [s.split("] ")[1].split(" ")[0] for s in stages] == ["chapter", "basin", "figures", "the", "finite",
+                                                                "a"], stages
     return out, r.stdout, json.loads((out / "report.json").read_text(), parse_constant=_not_json)
 
 
@@ -69,7 +70,7 @@ def test_quick_report_page_and_summary(quick_report):
     # where the time went: every stage's wall time, summing to the whole, and the basin runs'
     # cost per engine, which counts every run of the store and every hop of the rows
     meta = report["meta"]
-    assert list(meta["stages_s"]) == ["designs", "basins", "figures", "compliant", "render"]
+    assert list(meta["stages_s"]) == ["designs", "basins", "figures", "compliant", "friction", "render"]
     assert sum(meta["stages_s"].values()) == pytest.approx(meta["wall_s"], abs=1e-6)
     cost = meta["basin_cost"]
     assert set(cost) == set(meta["engines"]) and all(c["worker_s"] > 0 for c in cost.values())
@@ -84,7 +85,7 @@ def test_quick_report_page_and_summary(quick_report):
     assert report["meta"]["engines"] == ["reference", "mujoco", "mujoco-contact"]
     assert all(r["cells"]["mujoco-contact"]["status"] == "PASS" for r in ch2[0]["rows"])
     compliant = next(s for s in report["sections"] if s["anchor"] == "compliant")
-    both, conv = compliant["tables"]
+    both, conv, fbasins, gait = compliant["tables"]
     assert len(both["rows"]) > 50 and all(
         r["cells"]["difference"]["value"] == pytest.approx(r["cells"]["mujoco-contact"]["value"]
                                                            - r["cells"]["mujoco"]["value"]) for r in both["rows"])
@@ -92,6 +93,18 @@ def test_quick_report_page_and_summary(quick_report):
     (cells,) = order.values()
     assert cells["mujoco"]["value"] > 1.8 and 0.9 <= cells["mujoco-contact"]["value"] < 1.5
     assert (out / compliant["figures"][0][0]).stat().st_size > 10_000
+    # finite friction (quick: lqr against UAN at mu = 0.6, and the slipping gait at 0.6): every
+    # engine's basin beside the reference's with the difference; the two rigid engines' stick-slip
+    # gaits within 1e-7 of each other, the compliant's slip per stride within 3 % of the reference's
+    (row,) = fbasins["rows"]
+    cells = row["cells"]
+    assert row["item"] == "mu = 0.6: lqr, UAN" and cells["reference"]["value"] > 0
+    for e in ("mujoco", "mujoco-contact"):
+        assert cells[f"{e} - reference"]["value"] == pytest.approx(cells[e]["value"] - cells["reference"]["value"])
+    (g,) = gait["rows"]
+    assert g["cells"]["|x - x_reference|, mujoco"]["value"] < 1e-7
+    slip = {e: g["cells"][f"slip per stride, {e}"]["value"] for e in report["meta"]["engines"]}
+    assert slip["mujoco-contact"] == pytest.approx(slip["reference"], rel=0.03) and slip["reference"] > 5e-4
 
 
 def criterion_twins(report) -> list[tuple[str, str, str]]:

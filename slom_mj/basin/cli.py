@@ -103,11 +103,12 @@ LEGEND = """\
           5.1 and section 5.3); diff = height - thesis; '-' where the thesis prints none
   hops    hops to converge at that height; gaps: smaller coarse heights that failed (the
           basin is not an interval there)
-  mu      the friction the run at that height needed: the largest |P_x / P_y| of a landing
-          impulse or |R_x / R_y| of a stance force over its hops (a foot with a smaller
-          --set mu slips; on mujoco-contact, the friction MuJoCo's contact used)
-  slip    (with mujoco-contact) the run's total slip at that height: the sum over its
-          hops of the foot's travel in stance, mm
+  mu      the friction the run at that height used: the largest |P_x / P_y| of a landing
+          impulse or |R_x / R_y| of a stance force over its hops (with mu = inf, what the
+          no-slip foot needs: a foot with a smaller --set mu slides; on mujoco-contact, the
+          friction MuJoCo's contact used)
+  slip    (with a finite --set mu or mujoco-contact) the run's total slip at that height:
+          the sum over its hops of the foot's travel in stance, mm
   runs    closed loops the search ran for the row (--json also gives their strides); no
           run is spent on a step at least as high as the foot when phase 2 ends (the
           geometric up-step limit), and a controller whose first coarse runs all reach
@@ -131,7 +132,7 @@ def print_table(rows, settings: SweepSettings, wall: float) -> None:
           + (f"\nhopper: {changed}, not the thesis's (its column and the difference are the thesis's hopper's)"
              if changed else ""))
     w = max([10] + [len(r["engine"]) for r in rows])
-    compliant = any(r["engine"] not in RIGID_ENGINES for r in rows)
+    compliant = any(r["engine"] not in RIGID_ENGINES for r in rows) or "mu" in dict(settings.params)
     print(f"{'controller':18s} {'dist':5s} {'engine':{w}s} {'height':>10s} {'thesis':>8s} {'diff':>8s} "
           f"{'hops':>5s} {'runs':>5s} {'mu':>5s}" + (f" {'slip':>6s}" if compliant else "")
           + f"  {'gaps':14s} why it differs")

@@ -161,6 +161,11 @@ def build_report(out: str, engines=ENGINES, resolution: float = 0.001, workers: 
     stage("compliant", "the rigid and compliant MuJoCo engines side by side")
     compliant = compliant_section(sections, out, quick)
     if compliant is not None:
+        from . import friction
+        stage("friction", f"finite friction: {', '.join(friction.CONTROLLERS)} basins at mu = "
+              f"{', '.join(f'{m:g}' for m in friction.MUS)} on {', '.join(engines)} (kept in {out}/basins-mu-*.jsonl)")
+        found = friction.basins(engines, workers, out, quick, progress=not quiet)
+        compliant.tables += [friction.basin_table(found, engines), friction.gait_table(engines, quick)]
         sections.append(compliant)
     stage("render", "a rendered frame")
     frame, frame_caption = render_frame(out)
