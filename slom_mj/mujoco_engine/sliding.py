@@ -111,10 +111,9 @@ class SlideStance:
 
 def slide_model_of(pinned: PinnedStance) -> SlideStance:
     """The sliding model beside a pinned one (made at its first use, then kept)."""
-    model = getattr(pinned, "_slide", None)
-    if model is None:
-        model = pinned._slide = SlideStance(pinned)
-    return model
+    if pinned.slide is None:
+        pinned.slide = SlideStance(pinned)
+    return pinned.slide
 
 
 class _Run:
@@ -145,7 +144,7 @@ def stance_result(dev: Devices, pinned: PinnedStance, slide: SlideStance, log: S
     v_plus, P, vx = landing(dev, q_td, v_td)
     log.energies["landing_after"] = coords.energy(q_td, v_plus)
     log.facts["landing_impulse_ratio"] = landing_ratio = friction.impulse_ratio(P[0], P[1])
-    x_f, z_f = log.touchdown
+    x_f = log.touchdown[0]
     if P[1] <= 0:
         return log.fail("landing_bounce", f"vertical impulse {P[1]:.4g} N s", t_td)
     q, qd, w_r = coords.from_mujoco(q_td, v_plus)
@@ -153,29 +152,12 @@ def stance_result(dev: Devices, pinned: PinnedStance, slide: SlideStance, log: S
     run.vx = vx
     qB = np.array([q[3], q[2] - p.L_to, q_td[coords.iq["rotor"]]])
     vB = np.array([qd[3], qd[2], w_r - qd[3]])
-    nxt = None
-    at_stop = not natural and qB[1] >= 0.0 and vB[1] > 0.0    # a stance of no length: take-off at once
-    while not at_stop:
-        mode = _mode(pinned, run, qB, vB, nxt)
-        if mode != 0 and math.isnan(run.slip_t):
-            run.slip_t = run.t
-        if mode == 0:
-            end, qB, vB = _stick(pinned, run, log, dev, qB, vB, natural)
-        else:
-            end, qB, vB = _slide(slide, run, log, dev, qB, vB, mode, natural)
-        if end != "switch":
-            break
-        run.switches += 1
-        if run.switches > friction.MAX_SWITCHES:
-            end = "switches"
-            break
-        nxt = -_sign(_stick_force(pinned, qB, vB)[0]) if mode == 0 else None
-        if mode != 0:
-            run.vx = 0.0
-    else:
+    if not natural and qB[1] >= 0.0 and vB[1] > 0.0:     # landed at the stop: a stance of no length
         end = "takeoff"
         if run.vx != 0.0:
             run.slip_t = t_td
+    else:
+        end, qB, vB = _stretches(pinned, slide, run, log, dev, qB, vB, natural)
     log.facts.update(run.fields())
     log.friction_ratio = friction.peak(landing_ratio, run.fr)
     log.slip = run.x
@@ -195,6 +177,29 @@ def stance_result(dev: Devices, pinned: PinnedStance, slide: SlideStance, log: S
         return log.fail("no_progress", f"in stance: the foot switched between sticking and sliding "
                         f"{run.switches} times", run.t)
     return log.fail({"fell": "fell", "timeout": "stance_timeout"}[end], "", run.t)
+
+
+def _stretches(pinned: PinnedStance, slide: SlideStance, run: _Run, log: StrideLog, dev: Devices, qB, vB,
+               natural: bool):
+    """Sticking and sliding stretches, each to its end, until one ends the stance: (how it
+    ended, qB, vB there)."""
+    nxt = None
+    while True:
+        mode = _mode(pinned, run, qB, vB, nxt)
+        if mode != 0 and math.isnan(run.slip_t):
+            run.slip_t = run.t
+        if mode == 0:
+            end, qB, vB = _stick(pinned, run, log, dev, qB, vB, natural)
+        else:
+            end, qB, vB = _slide(slide, run, log, dev, qB, vB, mode, natural)
+        if end != "switch":
+            return end, qB, vB
+        run.switches += 1
+        if run.switches > friction.MAX_SWITCHES:
+            return "switches", qB, vB
+        nxt = -_sign(_stick_force(pinned, qB, vB)[0]) if mode == 0 else None   # stuck: slide away from the force
+        if mode != 0:
+            run.vx = 0.0
 
 
 def _sign(v: float) -> int:
