@@ -21,6 +21,7 @@ from __future__ import annotations
 
 import ctypes
 import math
+from typing import Any
 from dataclasses import dataclass
 from importlib import resources
 from pathlib import Path
@@ -79,7 +80,7 @@ class PinnedStance:
         self.data = mujoco.MjData(self.model)
         self.h = self.model.opt.timestep
         self.b_leg = self.model.body("leg").id
-        self.slide = None    # its sliding model (sliding.SlideStance), made where a foot first slides
+        self.slide: Any = None    # its sliding model (sliding.SlideStance), made where a foot first slides
 
     def reaction(self) -> tuple[float, float]:
         """The ground's force on the foot (R_x, R_y) at the data's state (after forward)."""
