@@ -15,7 +15,7 @@ import numpy as np
 from . import thesis
 from .errors import InputError, finite_vector, is_number
 from .params import Params
-from .stride import Engine, Inputs, State, StateError, StrideFailed, StrideResult
+from .stride import Engine, Inputs, SimulationError, State, StateError, StrideFailed, StrideResult
 
 INPUT_NAMES = ("ds", "tau")
 
@@ -221,8 +221,8 @@ def fixed_point(rmap: ReturnMap, u, x0=None, tol: float | None = None) -> FixedP
             if not res.ok or res.state is None:
                 raise StrideFailed(res)
             return np.r_[(x - rmap.vector(res.state))[:3], y[3] - res.state.foot_vx]
-        except (StrideFailed, StateError) as exc:
-            failed[:] = [str(exc)]
+        except (StrideFailed, StateError, SimulationError) as exc:
+            failed[:] = [str(exc)]     # a trial far outside the gaits (a simulation that broke there too)
             return np.full(len(y), 1e3)  # outside the map's domain: push the solver back
 
     from scipy import optimize      # here: 0.3 s to import, and a cached design needs none

@@ -47,6 +47,16 @@ def fields(landing_ratio: float, stance_ratio: float) -> dict:
 # --- the reference engine's friction: the landing impulse on the cone, stick and slip --
 PULL_TOL = 1e-9     # of the weight: R_y below -PULL_TOL M g inside a stance is a pull
 MAX_SWITCHES = 64   # stick-slip switches one stance may make (a stance makes 0 to 3)
+# A slide that starts from rest starts at this speed in its direction (m/s): its stop (the
+# speed falling through 0) needs a sign to leave from, or a first step that carries the
+# speed back through 0 finds its root at the start.  Under the integrators' atol: the foot
+# moves less than 1e-13 m more over a stance.
+SLIDE_START_SPEED = 1e-12
+
+
+def slide_start(vx: float, mode: int) -> float:
+    """The speed a stretch in `mode` starts from: a slide from rest at SLIDE_START_SPEED."""
+    return mode * SLIDE_START_SPEED if mode != 0 and vx == 0.0 else vx
 
 
 def landing_impulse(p: Params, q, qd_minus):

@@ -57,8 +57,8 @@ class ClosedLoopResult:
     energy: (hops, 4) take-off before/after, landing before/after (J); w_r_peak: (hops,)
     rotor speed peaks (rad/s); ground: (hops,) landing heights (m); x_foot: (hops+1,) foot
     positions (m); friction_ratio: (hops,) the friction each stride needed, friction_peak
-    the run's largest; slip: (hops,) each stride's foot travel in stance (m, signed; 0 on
-    the rigid engines), total_slip the sum of its magnitudes.  extra: w_r_limit_exceeded (strides over the rotor's speed limit) and,
+    the run's largest; slip: (hops,) each stride's foot travel in stance (m, signed; 0 with
+    mu = inf on the rigid engines), total_slip the sum of its magnitudes.  extra: w_r_limit_exceeded (strides over the rotor's speed limit) and,
     when run with trajectory=True, trajectories (one per stride)."""
 
     status: str

@@ -102,7 +102,7 @@ def _library_cases():
         (lambda: linearize("x", fp.x, fp.u), "rmap='x': must be a ReturnMap"),
         (lambda: fixed_point_sweep("reference", ["a"]), "ds_values: 'a' is not a number of metres"),
         (lambda: nominal_fixed_point(ref, params=Params(K_s=3000)), "an engine brings its own parameters"),
-        (lambda: nominal_fixed_point("reference", Params(mu=0.5)), "the stride fails there (stride failed: slipped"),
+        (lambda: nominal_fixed_point("reference", Params(T_a=0.6)), "the stride fails there (stride failed: foot_hit_ground"),
         (lambda: nominal_fixed_point("reference", ds=0.0), "the stride fails there (stride failed: no_flight"),
         (lambda: make_engine("reference", backend="scipy"), "the back-end is in the name"),
         (lambda: make_engine("mujoco", timeconst=4), "timeconst applies to 'mujoco-contact'"),

@@ -302,25 +302,28 @@ def test_design_best_lies_within_its_bounds(capsys):
 
 
 def test_render_runs_the_plant_with_its_friction():
-    """mu = 0.5: the first landing needs |P_x / P_y| = 1.06, so the plant slips at hop 1;
-    the render's closed loop ran on the no-slip map and drew normal hops.  The fall is
-    drawn up to its last instant."""
+    """mu = 0.5: every landing needs |P_x / P_y| = 1.06, so the plant's foot slides at every
+    hop (1.8 mm a stride); the render's closed loop once ran on the no-slip map and drew a
+    foot that never moved.  The drawn trajectory follows the sliding foot."""
     result, _ = render.simulate(3, "lqr", "UAN", 0.0, Params(mu=0.5))
-    assert result.status == "fell" and "slipped" in result.reason and result.hops == 1
+    assert result.hops == 3 and np.all((np.abs(result.slip) > 1e-3) & (np.abs(result.slip) < 3e-3))
     traj, *_ = render._sequence(result)
     assert traj.t[-1] > 0
     open_loop, _ = render.simulate(2, None, "UAN", 0.0, Params(mu=0.5))
-    assert open_loop.strides[0].status == "slipped"
+    assert open_loop.strides[0].ok and open_loop.strides[0].slide_time > 0
 
 
 def test_a_basin_of_zero_says_when_no_gait_exists():
+    """mu = 0.01: the foot slides so far at every landing that the undisturbed hop from the
+    no-slip design's setpoint tumbles within three hops (and the plant has no fixed point of
+    its own), so no step survives, and the basin of 0 says so, with the hopper's friction."""
     from slom_mj.basin.search import explain, search
-    settings = SweepSettings(resolution=0.04, params=(("mu", 0.5),))
+    settings = SweepSettings(resolution=0.04, params=(("mu", 0.01),))
     row = search([("lqr", "UAN", "reference")], settings)[0]
     row["thesis"] = 0.043
-    assert row["height"] == 0 and "slipped" in row["no_gait"]
+    assert row["height"] == 0 and "tumbled" in row["no_gait"]
     why = explain(row, settings)
-    assert why.startswith("no gait at these parameters") and "mu = 0.5" in why
+    assert why.startswith("no gait at these parameters") and "mu = 0.01" in why
 
 
 STORE_ARGS = REF + ["--controller", "lqr", "--disturbance", "UAN", "--resolution", "0.01", "--json",

@@ -166,7 +166,8 @@ def test_tolerance_rules():
 def test_a_second_run_reuses_the_basin_store(quick_report):
     out, _, first = quick_report
     stores = sorted(out.glob("basins*.jsonl"))
-    assert [p.name for p in stores] == ["basins.jsonl"]          # one store: both criteria's runs
+    # one store for both criteria's runs, and one for the finite-friction basins (quick: mu = 0.6)
+    assert [p.name for p in stores] == ["basins-mu-0.6.jsonl", "basins.jsonl"]
     before = [len(p.read_text().splitlines()) for p in stores]
     r = subprocess.run([sys.executable, "-m", "slom_mj.report", "--quick", "--out", str(out), "--workers", "1"],
                        capture_output=True, text=True, timeout=600)

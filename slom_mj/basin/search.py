@@ -209,7 +209,7 @@ def search(cells, settings: SweepSettings = SweepSettings(), executor: Executor 
 
 def _no_gait(spec, store: Store) -> str | None:
     """Why no step survives, when the gait itself does not: the run on flat ground (H = 0)
-    from the fixed point falls (at a friction too small for its landing, say).  One run,
+    from the fixed point falls (on a foot with too little friction, say).  One run,
     recorded in the store like the others; None when the undisturbed gait stands."""
     rec = store.records.get(spec.key)
     if rec is None:
@@ -222,7 +222,10 @@ def explain(row: dict, settings: SweepSettings) -> str:
     """Why a basin row differs from the thesis's by more than the resolution ("" if it
     does not, or if nothing known explains it)."""
     if row.get("no_gait"):
-        return f"no gait at these parameters: the undisturbed hop from the fixed point fails ({row['no_gait']})"
+        from ..params import overrides_text
+        changed = overrides_text(settings.params)
+        return (f"no gait at these parameters{f' ({changed})' if changed else ''}: the undisturbed hop from the "
+                f"fixed point fails ({row['no_gait']})")
     th = row.get("thesis")
     if th is None or abs(row["height"] - th) <= settings.resolution + 1e-12:
         return ""

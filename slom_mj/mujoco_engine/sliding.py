@@ -311,7 +311,7 @@ def _slide(slide: SlideStance, run: _Run, log: StrideLog, dev: Devices, qB, vB, 
     """A sliding stretch on the sliding model, RK4 with the friction law at each stage, to
     the first end ("switch": the foot stopped)."""
     h, mu = slide.h, run.p.mu
-    y = np.concatenate(([run.x], qB, [run.vx], vB, [0.0]))
+    y = np.concatenate(([run.x], qB, [friction.slide_start(run.vx, sign)], vB, [0.0]))
     t0 = run.t
     while True:
         a, F, R_y = slide.accel(y[:4], y[4:8], sign)

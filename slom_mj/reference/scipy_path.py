@@ -286,7 +286,7 @@ def _stance_segment(engine, st, mode: int, r, t0: float, guards):
         def rhs(t, y):
             a = lg.slide_accel(p, y[0], y[1], y[2], y[3], mus)
             return [y[2], y[3], a[1], a[2], y[5], a[0], a[3] * y[5]]
-        y0 = [*r, st.xf, st.vx, 0.0]
+        y0 = [*r, st.xf, friction.slide_start(st.vx, mode), 0.0]
     ry = lambda y: st.accel(mode, y)[-1]  # noqa: E731
     watched = {"stop": lambda t, y: y[0] - p.L_to, "lift": lambda t, y: ry(y),
                "fell back": lambda t, y: y[1], "fell forward": lambda t, y: math.pi - y[1]}

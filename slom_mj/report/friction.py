@@ -49,7 +49,7 @@ def basins(engines, workers: int, out: str, quick: bool, progress: bool = False)
 def basin_table(found: dict, engines) -> Table:
     others = [e for e in engines if e != REFERENCE]
     columns = list(engines) + [f"{e} - {REFERENCE}" for e in others if REFERENCE in engines]
-    t = Table(f"Finite friction: the largest surviving step H (m) of lqr and wheel-lqr, criterion converge, at "
+    t = Table(f"Finite friction: the largest step H (m) from which lqr and wheel-lqr converge, at "
               f"{RESOLUTION * 1e3:g} mm, with the foot's friction mu (the rigid engines' foot sticks or slides "
               "by Coulomb's law; mujoco-contact's slides on MuJoCo's cone)", columns)
     for mu, c, d in sorted({k[:3] for k in found}, key=lambda k: (k[0], CONTROLLERS.index(k[1]), k[2])):

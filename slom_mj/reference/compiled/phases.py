@@ -8,7 +8,7 @@ import math
 import numpy as np
 
 from ... import lagrangian as lg
-from ...friction import MAX_SWITCHES, PULL_TOL
+from ...friction import MAX_SWITCHES, PULL_TOL, SLIDE_START_SPEED
 from ...schedule import FLIGHT_T_MAX, STANCE_T_MAX
 from .dense import _linspace, _sol
 from .dop853 import _solve
@@ -299,6 +299,8 @@ def _stance(P, natural, rtol, atol, mu, r, xf, yf, vx, t_td, w_r, info, rows, nr
             if Ry > 0:
                 fr = _peak(fr, abs(Rx / Ry))
             break
+        if mode != 0 and vx == 0.0:      # friction.slide_start: a slide from rest
+            vx = mode * SLIDE_START_SPEED
         y0 = r.copy() if mode == 0 else np.array([r[0], r[1], r[2], r[3], xf, vx, 0.0])
         st, t_end, y, ev, s_t, s_h, s_y, s_F, ns = _solve(kind, P, c, t, t + STANCE_T_MAX, y0, rtol, atol, True)
         if st < 0:
