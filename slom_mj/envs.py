@@ -116,6 +116,9 @@ class HopperEnv(gymnasium.Env):
         if not is_number(fall_penalty) or not np.isfinite(fall_penalty) or fall_penalty < 0:
             raise InputError(f"HopperEnv fall_penalty={fall_penalty!r}: must be a number >= 0")
         _check_terrain(terrain, "HopperEnv terrain")
+        if not isinstance(inputs, (tuple, list)):     # a string would be read letter by letter
+            raise InputError(f"HopperEnv inputs={inputs!r}: give a tuple of input names, ('ds',), ('tau',) "
+                             "or ('ds', 'tau')")
         self.rmap, fp = nominal_fixed_point(engine, params, tuple(inputs))
         self.x_star, self.u_star = fp.x.copy(), fp.u.copy()
         self.terrain, self.max_hops, self.init_noise, self.fall_penalty = terrain, int(max_hops), noise, fall_penalty

@@ -9,6 +9,7 @@ Derived lengths (`L_0`, `L_to`, `S_0`) are properties, never stored twice.
 from __future__ import annotations
 
 import dataclasses
+import decimal
 import math
 import os
 from dataclasses import dataclass, field
@@ -111,6 +112,8 @@ class Params:
         for f in dataclasses.fields(self):
             value = getattr(self, f.name)
             if f.name != "torque_profile":
+                if isinstance(value, decimal.Decimal) and not value.is_snan():
+                    value = float(value)     # a Decimal is a number too (numbers.Real leaves it out)
                 if not is_number(value):
                     raise ParameterError(
                         f"parameter {f.name}={value!r}: must be a number ({f.metadata['doc']})")

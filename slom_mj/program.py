@@ -40,6 +40,10 @@ def user_errors(prog: str, flags: dict[str, str] | None = None):
     except BrokenPipeError:
         raise                     # `| head`: the program's entry ends quietly
     except OSError as exc:
+        if exc.filename is None and not _stdout_writable():
+            _stdout_to_devnull()
+            print(f"{prog}: error: cannot write standard output ({exc.strerror or exc})", file=sys.stderr)
+            raise SystemExit(2) from None
         where = f" ({exc.filename})" if exc.filename else ""
         print(f"{prog}: error: {exc.strerror or exc}{where}", file=sys.stderr)
         raise SystemExit(2) from None
@@ -63,6 +67,16 @@ def interrupted(prog: str, records, what: str = "runs", out: str | None = None):
         where = f" in {out}: rerun with the same --out to go on" if out else ""
         print(f"{label(prog)}: interrupted; {len(records)} {what} recorded{where}", file=sys.stderr)
         raise SystemExit(130) from None
+
+
+def _stdout_writable() -> bool:
+    """Whether standard output takes a write: a write of no bytes, which a full device
+    (/dev/full) refuses as a real one, and a file or pipe with room takes with no effect."""
+    try:
+        os.write(sys.stdout.fileno(), b"")
+    except (OSError, AttributeError, ValueError):
+        return False
+    return True
 
 
 def _terminate(signum, frame):

@@ -20,6 +20,7 @@ from slom_mj import basin, fixedpoint, render, validate
 from slom_mj.continuation import __main__ as continuation
 from slom_mj.basin import Store, SweepSettings
 from slom_mj.design import __main__ as design
+from slom_mj.errors import InputError
 from slom_mj.params import ParameterError, Params
 from slom_mj.robust import __main__ as robust
 
@@ -498,6 +499,35 @@ def test_closed_or_full_standard_output_is_one_line():
         with open("/dev/full", "w") as full:     # --version's line lost: said, not exit 0
             r = subprocess.run(cmd + ["--version"], stdout=full, stderr=subprocess.PIPE, text=True, timeout=300)
         assert r.returncode == 2 and "cannot write standard output" in r.stderr, r.stderr
+        # a table printed inside the tool's own error handling (basin's) is named as standard output
+        # too, not as a bare "No space left on device"
+        with open("/dev/full", "w") as full:
+            r = subprocess.run([sys.executable, "-m", "slom_mj.basin", "--engine", "reference", "--controller",
+                                "lqr", "--disturbance", "UAN", "--resolution", "0.02", "--workers", "1"],
+                               stdout=full, stderr=subprocess.PIPE, text=True, timeout=300)
+        err = [line for line in r.stderr.splitlines() if "error" in line]
+        assert r.returncode == 2 and err == ["python -m slom_mj.basin: error: cannot write standard output "
+                                             "(No space left on device)"], r.stderr
+
+
+def test_small_inputs_of_the_third_round_are_read_as_meant(tmp_path):
+    """A Decimal is a number of the hopper (numbers.Real leaves it out); HopperEnv's inputs as a
+    string, once read letter by letter, are refused naming the rule; a basin store named as
+    another format is refused before any run."""
+    from decimal import Decimal
+    assert Params(K_s=Decimal("2500")).K_s == 2500.0
+    with pytest.raises(InputError, match="K_s=inf: must be finite"):
+        Params(K_s=Decimal("Infinity"))
+    pytest.importorskip("gymnasium")
+    from slom_mj.envs import HopperEnv
+    with pytest.raises(InputError, match=r"HopperEnv inputs='ds': give a tuple of input names"):
+        HopperEnv(inputs="ds")
+    r = _py(["slom_mj.basin", "--engine", "reference", "--controller", "lqr", "--disturbance", "UAN",
+             "--out", str(tmp_path / "runs.csv")])
+    assert r.returncode == 2 and r.stderr.strip().splitlines() == [
+        f"python -m slom_mj.basin: error: --out {str(tmp_path / 'runs.csv')!r}: the store is JSON lines (one "
+        "record a run), not CSV; name it FILE.jsonl (--json prints the table itself as JSON)"]
+    assert not (tmp_path / "runs.csv").exists()
 
 
 def test_view_without_a_display_raises(monkeypatch):

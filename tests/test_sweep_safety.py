@@ -336,3 +336,22 @@ def test_model_file_is_the_one_beside_the_code(tmp_path):
     assert r.returncode == 0, r.stderr
     model, ctrl = r.stdout.split()
     assert model.startswith(str(other)) and ctrl.startswith(str(other))
+
+
+def test_an_interrupted_report_says_what_it_kept(tmp_path):
+    """Ctrl-C in the report's basin stage: status 130, one line naming the stores its runs
+    are kept in (the same command goes on from them), and the store holds them."""
+    out = tmp_path / "report"
+    proc = subprocess.Popen([sys.executable, "-m", "slom_mj.report", "--quick", "--out", str(out), "--workers", "1"],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, preexec_fn=_sigint_default)
+    store = out / "basins.jsonl"
+    _wait_for(lambda: store.exists() and len(store.read_text().splitlines()) >= 3, "two basin records")
+    assert proc.poll() is None, "the report finished before the interrupt"
+    proc.send_signal(signal.SIGINT)
+    _, err = proc.communicate(timeout=120)
+    assert proc.returncode == 130 and "Traceback" not in err, err
+    lines = [x for x in err.replace("\r", "\n").splitlines() if x.startswith("report: interrupted")]
+    assert len(lines) == 1, err
+    line = lines[0]
+    assert line.startswith("report: interrupted after") and f"kept in {store}" in line
+    assert "the same command goes on from them" in line and len(_records(store)) >= 2

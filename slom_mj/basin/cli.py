@@ -18,8 +18,8 @@ from __future__ import annotations
 
 import argparse
 import math
+import os
 import time
-
 
 from .. import __version__, thesis
 from ..cli import (CLIError, Parser, add_list_controllers, add_params, add_workers, check_distinct,
@@ -123,6 +123,11 @@ LEGEND = """\
           input at its limit nor the rotor over 1080 rpm (the thesis's operating limits)"""
 
 
+# --out names whose suffix says a format the store is not (JSON lines)
+NOT_A_STORE = {".csv": "CSV", ".tsv": "TSV", ".xlsx": "a spreadsheet", ".parquet": "Parquet",
+               ".html": "HTML", ".md": "Markdown", ".png": "an image", ".pdf": "a PDF"}
+
+
 def print_table(rows, settings: SweepSettings, wall: float) -> None:
     from ..engines import RIGID_ENGINES
     from ..params import overrides_text
@@ -202,6 +207,10 @@ def main(argv=None) -> int:
         if args.any_version and args.out is None:
             raise CLIError("--any-version reuses the runs of a store written by another version: "
                            "it needs --out FILE")
+        if args.out is not None and os.path.splitext(str(args.out))[1].lower() in NOT_A_STORE:
+            kind = NOT_A_STORE[os.path.splitext(str(args.out))[1].lower()]
+            raise CLIError(f"--out {args.out!r}: the store is JSON lines (one record a run), not {kind}; name it "
+                           "FILE.jsonl (--json prints the table itself as JSON)")
         store = Store(args.out, settings.config(COARSE_FACTOR, STOP_AFTER), any_version=args.any_version)
         try:
             return _sweep(args, settings, ctrls, dists, engines, workers, store,

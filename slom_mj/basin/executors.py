@@ -120,7 +120,11 @@ def _is_lost(exc: BaseException) -> bool:
 class DaskExecutor(Executor):
     """The workers of a Dask scheduler at `address`."""
 
-    def __init__(self, address: str, timeout: float = 10.0):
+    # s: a scheduler that does not answer within this is named in one line (a dead address
+    # once kept the tool silent for 10.7 s); one that answers waits as long for its first worker
+    CONNECT_TIMEOUT = 5.0
+
+    def __init__(self, address: str, timeout: float = CONNECT_TIMEOUT):
         if not isinstance(address, str) or not address.strip():
             raise ArgumentError("address", address, "give the scheduler's address, e.g. tcp://host:8786")
         self.address = address
@@ -132,7 +136,8 @@ class DaskExecutor(Executor):
             self.client = Client(address, timeout=timeout)
             self.client.wait_for_workers(1, timeout=timeout)
         except Exception as exc:
-            raise CLIError(f"cannot reach the Dask scheduler at {address!r}: {exc}") from None
+            raise CLIError(f"cannot reach the Dask scheduler at {address!r} within {timeout:g} s "
+                           f"({' '.join(str(exc).split()) or type(exc).__name__})") from None
         self.width = max(1, sum(self.client.nthreads().values()))
         # a lost scheduler is reported by the sweep in one line; the client's own logs of its
         # reconnection attempts and closed connections (tracebacks from its event loop, from

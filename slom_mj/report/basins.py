@@ -49,8 +49,12 @@ def basins(engines, controllers, resolution: float, workers: int, out: str, prog
         with executing(workers, warm=warm_designs(first, controllers, engines)) as executor:
             for criterion in criteria:
                 settings = SweepSettings(resolution=resolution, criterion=criterion)
-                found = search([(c, d, e) for c in controllers for e in engines for d in DISTURBANCES],
-                               settings, executor, store, Progress(progress, f"runs ({criterion})"))
+                bar = Progress(progress, f"runs ({criterion})")
+                try:
+                    found = search([(c, d, e) for c in controllers for e in engines for d in DISTURBANCES],
+                                   settings, executor, store, bar)
+                finally:
+                    bar.close()       # its last line ends before anything said after it
                 for r in found:
                     th = thesis.BASINS.get(r["controller"])
                     r["thesis"] = None if th is None else th[r["disturbance"]]

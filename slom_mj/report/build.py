@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
+import glob
 import math
 import os
 import platform
@@ -232,9 +233,17 @@ def main(argv=None) -> int:
         workers = workers_from(args, ap.prog)
         check_output_folder(args.out, "--out")
         t0 = time.time()
-        report = build_report(args.out, engines, resolution, workers, args.quick,
-                              say=lambda text: print(f"report: [{time.time() - t0:5.0f} s] {text}",
-                                                     file=sys.stderr, flush=True))
+        try:
+            report = build_report(args.out, engines, resolution, workers, args.quick,
+                                  say=lambda text: print(f"report: [{time.time() - t0:5.0f} s] {text}",
+                                                         file=sys.stderr, flush=True))
+        except KeyboardInterrupt:
+            kept = sorted(glob.glob(os.path.join(args.out, "basins*.jsonl")))
+            what = (f"the basin runs made so far are kept in {', '.join(kept)}: the same command goes on "
+                    "from them" if kept else "no basin run had finished")
+            print(f"report: interrupted after {time.time() - t0:.0f} s; {what} (the page is written at the end)",
+                  file=sys.stderr)
+            raise SystemExit(130) from None
     print(f"report: {summary_line(report['summary'])}; wall time {report['meta']['wall_s']:.0f} s; "
           f"wrote {os.path.join(args.out, 'index.html')} and report.md")
     return 0

@@ -35,11 +35,13 @@ def basins(engines, workers: int, out: str, quick: bool, progress: bool = False)
     for mu in mus:
         settings = SweepSettings(resolution=RESOLUTION, params=(("mu", float(mu)),))
         store = Store(os.path.join(out, f"basins-mu-{mu:g}.jsonl"), settings.config(COARSE_FACTOR, STOP_AFTER))
+        bar = Progress(progress, f"runs (mu = {mu:g})")
         try:
             with executing(workers, warm=warm_designs(settings, ctrls, engines)) as executor:
                 rows = search([(c, d, e) for c in ctrls for d in dists for e in engines], settings, executor,
-                              store, Progress(progress, f"runs (mu = {mu:g})"))
+                              store, bar)
         finally:
+            bar.close()
             store.close()
         for r in rows:
             found[mu, r["controller"], r["disturbance"], r["engine"]] = r
