@@ -60,6 +60,14 @@ class Progress:
         self.start()
         self.bar.update(1)
 
+    def advance_to(self, done: int) -> None:
+        """`done` units in all (a share that only grows: a continuation's covered range)."""
+        if not self.enabled:
+            return
+        self.start()
+        if done > self.bar.n:
+            self.bar.update(done - self.bar.n)
+
     def close(self) -> None:
         if self.bar is not None:
             self.bar.close()

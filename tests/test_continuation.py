@@ -240,3 +240,16 @@ def test_the_passive_study_runs_on_the_capped_schedule_and_finds_no_stable_gait(
     assert all(r["stable_fraction"] == 0 and r["min_spectral_radius"] > 1 for r in rows)
     ds_rows = [r for r in rows if r["param"] == "ds"]
     assert all(r["range"][0] == pytest.approx(0.005) and r["range"][1] == pytest.approx(0.2) for r in ds_rows)
+
+
+def test_a_single_branch_shows_its_progress_with_a_total():
+    """The tool once said nothing while it followed one branch (100 s on mujoco-contact): a bar
+    of the share of the range covered, out of 100, on standard error; none with --json."""
+    r = subprocess.run([sys.executable, "-m", "slom_mj.continuation", "--range", "0.05:0.1"], capture_output=True,
+                       text=True, timeout=300)
+    assert r.returncode == 0, r.stderr
+    bars = [x for x in r.stderr.replace("\r", "\n").splitlines() if x.startswith("ds on reference:")]
+    assert bars and bars[-1].split("|")[-1].strip().startswith("100/100"), r.stderr
+    r = subprocess.run([sys.executable, "-m", "slom_mj.continuation", "--range", "0.05:0.1", "--json"],
+                       capture_output=True, text=True, timeout=300)
+    assert r.returncode == 0 and "ds on reference" not in r.stderr

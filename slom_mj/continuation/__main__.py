@@ -89,7 +89,7 @@ def main(argv=None) -> int:
         for e in engines:
             if len(engines) > 1 and not args.json:
                 stage("continuation", f"following {param} on {e} (engine {engines.index(e) + 1} of {len(engines)})")
-            found[e] = branch(e, param, lo, hi, base=base, ds=args.ds)
+            found[e] = branch(e, param, lo, hi, base=base, ds=args.ds, progress=not args.json)
         family = found[args.engine][0]
         lo, hi = (lo, hi) if lo is not None and hi is not None else default_range(family)
         if args.png is not None:

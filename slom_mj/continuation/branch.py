@@ -31,9 +31,17 @@ from .points import CROSSING, TESTS, Branch, BranchError, Point, Problem, Specia
 class _Tracer:
     """The numerics of one branch over [lo, hi]."""
 
-    def __init__(self, problem: Problem, lo: float, hi: float):
+    def __init__(self, problem: Problem, lo: float, hi: float, progress=None):
         self.p, self.lo, self.hi = problem, lo, hi
         self.width = hi - lo
+        self.progress, self.seen = progress, None      # progress(percent of [lo, hi] covered)
+
+    def covered(self, lam: float) -> None:
+        """Count lam into the span the branch has covered, and tell `progress` its share."""
+        a, b = self.seen or (lam, lam)
+        self.seen = (min(a, lam), max(b, lam))
+        if self.progress is not None:
+            self.progress(int(100 * (self.seen[1] - self.seen[0]) / self.width))
 
     # --- scaled coordinates: y = [x, (lam - lo) / width] ------------------------------
     def lam_of(self, y) -> float:
@@ -114,16 +122,17 @@ class _Tracer:
 
 def follow(problem: Problem, x0, lam0: float, lo: float, hi: float, marks=(), h0: float = 0.02,
            h_min: float = 1e-5, h_max: float = 0.05, max_points: int = 2000,
-           xtol: float = 1e-11) -> Branch:
+           xtol: float = 1e-11, progress=None) -> Branch:
     """The branch through (x0, lam0) (x0 a guess, corrected at lam0) over lo <= lam <= hi,
     in both directions from lam0.  `marks`: values of lam to land on exactly (each a
     `Point` with mark=True, where the branch crosses it).  Steps are in scaled arclength,
-    adapted between h_min and h_max; special points are bisected to `xtol` of it."""
+    adapted between h_min and h_max; special points are bisected to `xtol` of it.
+    `progress`, where given, hears the share of [lo, hi] covered (percent) at each point."""
     if not (math.isfinite(lo) and math.isfinite(hi) and lo < hi):
         raise BranchError(f"range {lo!r}:{hi!r}: must be two finite numbers, low < high")
     if not lo <= lam0 <= hi:
         raise BranchError(f"start {lam0!r} is outside the range [{lo!r}, {hi!r}]")
-    tr = _Tracer(problem, lo, hi)
+    tr = _Tracer(problem, lo, hi, progress)
     start_count = problem.evaluations
     first = tr.at_lam(tr.y_of(x0, lam0), lam0)
     if first is None:
@@ -167,6 +176,7 @@ def _trace(tr: _Tracer, y, A, Pl, res, t, direction, marks, h, h_min, h_max, max
                 _land_marks(tr, points, y, ye, [m for m in marks if m != edge], direction)
                 s += direction * float(np.linalg.norm(ye - y))
                 points.append(tr.point(ye, Ae, rese, s, tr.tangent(Ae, Ple, t), mark=edge in marks, lam=edge))
+                tr.covered(edge)
                 return points, f"reached lam = {edge:g}"
         else:
             out = tr.correct(y_pred, t, t @ y_pred)
@@ -186,6 +196,7 @@ def _trace(tr: _Tracer, y, A, Pl, res, t, direction, marks, h, h_min, h_max, max
         s += direction * float(np.linalg.norm(y_new - y))
         t = t_new
         points.append(tr.point(y_new, A, res, s, t))
+        tr.covered(tr.lam_of(y_new))
         y = y_new
         h = min(h * 1.5, h_max)
     return points, f"stopped after {max_points} points"

@@ -162,7 +162,8 @@ def check_range(family: HopperFamily, lo: float, hi: float) -> None:
 
 
 def branch(engine: str = "reference", param: str = "ds", lo: float | None = None, hi: float | None = None,
-           base: Params | None = None, ds: float = thesis.NOMINAL_DS, marks=None, **options) -> tuple[HopperFamily, Branch]:
+           base: Params | None = None, ds: float = thesis.NOMINAL_DS, marks=None, progress: bool = False,
+           **options) -> tuple[HopperFamily, Branch]:
     """The branch of the gait in `param` over [lo, hi] (default: Delta s 0.005 to 0.2 m, a
     field or group 0.5 to 1.5 times its nominal value), started from the nominal hopper
     (continued to the range first where the nominal value lies outside it).  `marks`:
@@ -170,7 +171,7 @@ def branch(engine: str = "reference", param: str = "ds", lo: float | None = None
     branch, on either schedule, the nominal value otherwise).  On the thesis's schedule the
     Delta s branch ends near 0.028 m, where the hop becomes too short for phase 1 + T_a (the
     foot is back on the ground before the retraction ends); `base=Params().capped()` follows
-    it down to 0.005 m."""
+    it down to 0.005 m.  `progress`: a bar of the share of the range covered on stderr."""
     check_params(base, "base")
     for name, end in (("lo", lo), ("hi", hi)):
         if end is not None and not is_number(end):
@@ -191,11 +192,15 @@ def branch(engine: str = "reference", param: str = "ds", lo: float | None = None
     x0 = start(family, lam0)
     wide_lo, wide_hi = min(lo, lam0), max(hi, lam0)
     wide = (wide_lo, wide_hi) != (lo, hi)
+    from ..progress import Progress
+    bar = Progress(progress, f"{family.param} on {engine}", "%", total=100)
     try:   # outside its range, the nominal value starts the branch and the range's ends are landed on
         br = follow(family, x0, lam0, wide_lo, wide_hi, marks=sorted(set(marks) | {lo, hi}) if wide else marks,
-                    **options)
+                    progress=bar.advance_to if progress else None, **options)
     except BranchError as exc:
         raise InputError(f"{family.param}: {exc}") from None
+    finally:
+        bar.close()
     if wide:
         br = _crop(br, lo, hi, marks)
     return family, br
