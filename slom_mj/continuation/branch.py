@@ -34,14 +34,16 @@ class _Tracer:
     def __init__(self, problem: Problem, lo: float, hi: float, progress=None):
         self.p, self.lo, self.hi = problem, lo, hi
         self.width = hi - lo
-        self.progress, self.seen = progress, None      # progress(percent of [lo, hi] covered)
+        self.progress = progress          # progress(percent of [lo, hi] covered), or None
+        self.seen: tuple[float, float] | None = None
 
     def covered(self, lam: float) -> None:
         """Count lam into the span the branch has covered, and tell `progress` its share."""
         a, b = self.seen or (lam, lam)
-        self.seen = (min(a, lam), max(b, lam))
+        a, b = min(a, lam), max(b, lam)
+        self.seen = (a, b)
         if self.progress is not None:
-            self.progress(int(100 * (self.seen[1] - self.seen[0]) / self.width))
+            self.progress(int(100 * (b - a) / self.width))
 
     # --- scaled coordinates: y = [x, (lam - lo) / width] ------------------------------
     def lam_of(self, y) -> float:
