@@ -43,7 +43,7 @@ class _Tracer:
         a, b = min(a, lam), max(b, lam)
         self.seen = (a, b)
         if self.progress is not None:
-            self.progress(int(100 * (b - a) / self.width))
+            self.progress(round(100 * (b - a) / self.width))
 
     # --- scaled coordinates: y = [x, (lam - lo) / width] ------------------------------
     def lam_of(self, y) -> float:
