@@ -88,6 +88,50 @@ def _quiet_interrupt_while_a_tool_loads() -> None:
 
 _quiet_interrupt_while_a_tool_loads()
 
+GYM_ID = "slom_mj/Hopper-v0"
+
+
+def _register_env(gymnasium) -> None:
+    if GYM_ID not in gymnasium.registry:
+        gymnasium.register(id=GYM_ID, entry_point="slom_mj.envs:HopperEnv")
+
+
+class _RegisterOnGymnasium:
+    """A one-shot import hook: when gymnasium is imported after slom_mj, the environment's id
+    is registered as it loads (Gymnasium 1 has no plugin entry points), without slom_mj
+    importing gymnasium itself (0.35 s) or the environment."""
+
+    def find_spec(self, name, path=None, target=None):
+        if name != "gymnasium":
+            return None
+        sys.meta_path.remove(self)
+        import importlib.util
+        spec = importlib.util.find_spec(name)
+        if spec is None or spec.loader is None or not hasattr(spec.loader, "exec_module"):
+            return spec
+        loader = spec.loader
+
+        class Loader:
+            def create_module(self, s):
+                return loader.create_module(s)
+
+            def exec_module(self, module):
+                loader.exec_module(module)
+                _register_env(module)
+        spec.loader = Loader()
+        return spec
+
+
+def _gymnasium_id() -> None:
+    """Register slom_mj/Hopper-v0 wherever gymnasium is loaded, now or later."""
+    if "gymnasium" in sys.modules:
+        _register_env(sys.modules["gymnasium"])
+    elif not any(isinstance(f, _RegisterOnGymnasium) for f in sys.meta_path):
+        sys.meta_path.insert(0, _RegisterOnGymnasium())
+
+
+_gymnasium_id()
+
 try:
     __version__ = metadata.version("slom_mj")
 except metadata.PackageNotFoundError:  # running from a checkout that is not installed

@@ -105,7 +105,7 @@ def make_renderer(model, width: int, height: int):
 
 def render(obj, width: int = 640, height: int = 480, fps: float = 30.0, label: str = "",
            params: Params | None = None, camera: str = "side", trace: bool = True,
-           progress: bool = False) -> list[np.ndarray]:
+           progress: bool = False, first_hop: int = 1) -> list[np.ndarray]:
     """Frames (height x width x 3, uint8) of a hop sequence, `fps` a second of its time.
 
     Parameters
@@ -127,6 +127,9 @@ def render(obj, width: int = 640, height: int = 480, fps: float = 30.0, label: s
         Draw the body's path so far (default True).
     progress : bool
         A bar of the frames drawn, with their total, on standard error (the tool's).
+    first_hop : int
+        The number the first hop drawn is captioned with (default 1; a stride of a longer
+        run, as the environment draws it, its own).
 
     Each frame's caption gives the hop, the label, the landing height and the state at the
     hop's standard position, x = [theta, ldot, thetadot].
@@ -185,7 +188,7 @@ def render(obj, width: int = 640, height: int = 480, fps: float = 30.0, label: s
         # take-off, where x = [theta, ldot, thetadot] is read); none yet in the first hop
         s = starts[k] - 1
         state = f"x({k}) = [{traj.q[s, 3]:.3f}, {traj.qd[s, 2]:.3f}, {traj.qd[s, 3]:+.3f}]" if s >= 0 else ""
-        frames.append(caption(renderer.render(), f"hop {k + 1}  {label}  ground {H:+.3f} m  {state}  "
+        frames.append(caption(renderer.render(), f"hop {k + first_hop}  {label}  ground {H:+.3f} m  {state}  "
                                                  f"t = {t:5.2f} s  (bar {SCALE_M * 100:.0f} cm)"))
         bar.tick()
     bar.close()
