@@ -7,7 +7,7 @@ friction used) and the foot's slip, on "reference" (exact: one row) and on "mujo
 "mujoco-contact" at timesteps from 1 ms to 31.25 us; with each MuJoCo row its difference
 from the reference's.
 
-    python benchmarks/friction_used.py [--timesteps 1e-3,5e-4,...]       -> one JSON object
+    python benchmarks/friction_used.py [--timesteps 1e-3,5e-4,...] [--quick]   -> one JSON object
 """
 from __future__ import annotations
 
@@ -33,11 +33,13 @@ def _row(res) -> dict:
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--timesteps", default=",".join(f"{t:g}" for t in TIMESTEPS))
+    ap.add_argument("--quick", action="store_true", help="mu = inf and 0.3 at 1 and 0.5 ms (seconds)")
     args = ap.parse_args()
-    timesteps = [float(t) for t in args.timesteps.split(",")]
+    timesteps = [1e-3, 5e-4] if args.quick else [float(t) for t in args.timesteps.split(",")]
+    mus = (math.inf, 0.3) if args.quick else MUS
     x = State.from_vector(nominal_fixed_point("reference")[1].x)
     rows = []
-    for mu in MUS:
+    for mu in mus:
         p = Params(mu=mu)
         exact = _row(ReferenceEngine(p).stride(x, Inputs(0.05)))
         rows.append(dict(mu=None if math.isinf(mu) else mu, engine="reference", timestep=None, **exact))

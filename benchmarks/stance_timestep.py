@@ -7,7 +7,7 @@ whole stride at the smaller timestep: each setting's error against the reference
 the nominal fixed point and from Delta s = 0.15 m, with mu = inf and 0.3; and its CPU time
 per stride (medians of interleaved rounds, in one process), as a ratio to the default's.
 
-    python benchmarks/stance_timestep.py [--rounds 5]                    -> one JSON object
+    python benchmarks/stance_timestep.py [--rounds 5] [--quick]          -> one JSON object
 """
 from __future__ import annotations
 
@@ -36,17 +36,20 @@ def _error(res, exact) -> tuple[float, float]:
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--rounds", type=int, default=5)
+    ap.add_argument("--quick", action="store_true", help="one round, mu = inf, two settings (seconds)")
     args = ap.parse_args()
+    rounds = 1 if args.quick else args.rounds
+    settings = SETTINGS[:2] if args.quick else SETTINGS
     cases = [(State.from_vector(nominal_fixed_point("reference", ds=ds)[1].x), ds) for ds in (0.05, 0.15)]
     rows = []
-    for mu in (math.inf, 0.3):
+    for mu in ((math.inf,) if args.quick else (math.inf, 0.3)):
         p = Params(mu=mu)
         exact = [ReferenceEngine(p).stride(x, Inputs(ds)) for x, ds in cases]
-        engines = {name: MuJoCoContactEngine(p, **opts) for name, opts in SETTINGS}
+        engines = {name: MuJoCoContactEngine(p, **opts) for name, opts in settings}
         errors = {name: [_error(e.stride(x, Inputs(ds)), ex) for (x, ds), ex in zip(cases, exact)]
                   for name, e in engines.items()}
         cpu: dict = {name: [] for name in engines}
-        for _ in range(args.rounds):              # interleaved rounds
+        for _ in range(rounds):                   # interleaved rounds
             for name, e in engines.items():
                 t0 = time.process_time()
                 for x, ds in cases:
