@@ -136,15 +136,18 @@ class HopperEnv(gymnasium.Env):
         self.render_mode, self.render_size = render_mode, (int(render_size[0]), int(render_size[1]))
         if not isinstance(max_hops, (int, np.integer)) or isinstance(max_hops, bool) or max_hops < 1:
             raise InputError(f"HopperEnv max_hops={max_hops!r}: must be a whole number >= 1")
-        noise = np.asarray(init_noise, dtype=float)
+        try:
+            noise = np.asarray(init_noise, dtype=float)
+        except (TypeError, ValueError):
+            noise = np.full(0, np.nan)
         if noise.shape != (3,) or not np.all(np.isfinite(noise) & (noise >= 0)):
             raise InputError(f"HopperEnv init_noise={init_noise!r}: three standard deviations >= 0")
         if not is_number(fall_penalty) or not np.isfinite(fall_penalty) or fall_penalty < 0:
-            raise InputError(f"HopperEnv fall_penalty={fall_penalty!r}: must be a number >= 0")
+            raise InputError(f"HopperEnv fall_penalty={fall_penalty!r}: must be a finite number >= 0")
         _check_terrain(terrain, "HopperEnv terrain")
-        if not isinstance(inputs, (tuple, list)):     # a string would be read letter by letter
-            raise InputError(f"HopperEnv inputs={inputs!r}: give a tuple of input names, ('ds',), ('tau',) "
-                             "or ('ds', 'tau')")
+        if not isinstance(inputs, (tuple, list)) or not inputs:     # a string would be read letter by letter
+            raise InputError(f"HopperEnv inputs={inputs!r}: give a tuple of one or two input names, ('ds',), "
+                             "('tau',) or ('ds', 'tau')")
         self.rmap, fp = nominal_fixed_point(engine, params, tuple(inputs))
         self.x_star, self.u_star = fp.x.copy(), fp.u.copy()
         self.terrain, self.max_hops, self.init_noise, self.fall_penalty = terrain, int(max_hops), noise, fall_penalty
@@ -189,6 +192,7 @@ class HopperEnv(gymnasium.Env):
         name = REFERENCE_POLICIES[self.rmap.inputs]
         engine = self.rmap.engine.name
         ctrl = build(name, "reference" if engine.startswith("reference") else engine, self.rmap.engine.params)
+        ctrl.at_setpoint(self.x_star, self.u_star)     # the plant's own gait (with a finite mu, a slipping one)
         env = self
 
         class Policy:
@@ -253,6 +257,9 @@ class HopperEnv(gymnasium.Env):
         if a is None or np.ndim(action) > 1 or a.size != self.rmap.m:
             raise InputError(f"HopperEnv.step action={action!r}: expected {self.rmap.m} number"
                              f"{'s' if self.rmap.m > 1 else ''} ({', '.join(self.rmap.inputs)})")
+        if not np.all(np.isfinite(a)):
+            raise InputError(f"HopperEnv.step action={action!r}: must be finite numbers, in [-1, 1] "
+                             "(beyond that they are clipped)")
         u, clipped = clip_inputs(self.rmap, self.inputs_of(np.clip(a, -1.0, 1.0)))
         clipped = clipped | (np.abs(a) > 1.0)
         self._applied = u

@@ -118,7 +118,8 @@ class Params:
                     raise ParameterError(
                         f"parameter {f.name}={value!r}: must be a number ({f.metadata['doc']})")
                 if not math.isfinite(value) and not (f.name in INFINITE_OK and value == math.inf):
-                    raise ParameterError(f"parameter {f.name}={value!r}: must be finite")
+                    allowed = " (or inf)" if f.name in INFINITE_OK else ""
+                    raise ParameterError(f"parameter {f.name}={value!r}: must be finite{allowed}")
                 object.__setattr__(self, f.name, float(value))
             if not f.metadata["check"](getattr(self, f.name)):
                 raise ParameterError(

@@ -160,10 +160,14 @@ class StrideResult:
 
     The foot's friction (`friction.py`; 0 and nan with mu = inf, where it never slides):
     slip, the foot's horizontal travel from touchdown to take-off (m, signed; the next
-    state's x_foot includes it, and its foot_vx is the speed it still slides with);
-    slip_time, when it first slid (s from the take-off; nan if it never did); slide_time,
-    how long it slid in all (s); friction_work, the work friction did on it (J, <= 0: the
-    stance's mechanical energy falls by that much; the rigid engines only).
+    state's x_foot includes it).  The rigid engines' stick-slip foot also reports slip_time,
+    when it first slid (s from the take-off; nan if it never did); slide_time, how long it
+    slid in all (s); friction_work, the work friction did on it (J, <= 0 to rounding: the
+    stance's mechanical energy falls by that much); and the next state's foot_vx, the speed
+    it still slides with at the take-off.  On mujoco-contact these stay nan and 0, and its
+    next state starts with the foot at rest: its foot's speed at the take-off is mostly the
+    contact's creep (0.2 mm/s with mu = inf), and a real slide there is dropped (0.26 m/s
+    at mu = 0.01, under 0.2 mm/s from mu = 0.2 up).
 
     What only a compliant contact has (0 on the rigid engines): penetration, the deepest the
     foot went into the ground in the landing and stance (m); impact_steps, the steps from
@@ -271,7 +275,7 @@ class Engine(Protocol):
 SPEED_MAX, RATE_MAX, ROTOR_MAX = 100.0, 1000.0, 1e5      # m/s, rad/s, rad/s
 DISTANCE_MAX, HEIGHT_MAX = 1e6, 1e3                       # m (along the ground, vertical)
 STATE_BOUNDS = {"ldot": (SPEED_MAX, "m/s"), "thetadot": (RATE_MAX, "rad/s"), "w_r": (ROTOR_MAX, "rad/s"),
-                "x_foot": (DISTANCE_MAX, "m"), "y_ground": (HEIGHT_MAX, "m")}
+                "x_foot": (DISTANCE_MAX, "m"), "y_ground": (HEIGHT_MAX, "m"), "foot_vx": (SPEED_MAX, "m/s")}
 
 
 def _bounded(name: str, v: float, bound: float, unit: str, what: str = "state") -> None:

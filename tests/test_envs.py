@@ -87,6 +87,25 @@ def test_the_reference_policy_survives_and_beats_random_actions():
     assert np.mean(returns) > 10 * _random_return(env, 20)
 
 
+def test_the_reference_policy_regulates_about_the_plants_own_gait():
+    """With mu = 0.3 the gait slides at every landing and its fixed point moves: the policy
+    regulates about the environment's own fixed point (about the no-slip one it fell at hop
+    6), and a NaN action is refused naming the action."""
+    from slom_mj.params import Params
+    env = HopperEnv("reference", params=Params(mu=0.3))
+    policy = env.reference_policy()
+    for seed in range(3):
+        obs, _ = env.reset(seed=seed)
+        while True:
+            obs, _, terminated, truncated, _ = env.step(policy(obs))
+            if terminated or truncated:
+                break
+        assert truncated and not terminated
+    env.reset(seed=0)
+    with pytest.raises(InputError, match=r"action=array\(\[nan\]\): must be finite numbers"):
+        env.step(np.array([np.nan]))
+
+
 def _random_return(env, episodes: int) -> float:
     rng = np.random.default_rng(0)
     out = []
@@ -181,6 +200,9 @@ def test_seeded_resets_repeat_and_episodes_truncate():
     (dict(render_size="abc"), "render_size='abc': (width, height), whole numbers of pixels up to 1280 x 960"),
     (dict(render_size=(0, 10)), "render_size=(0, 10): (width, height)"),
     (dict(reward="cost"), "reward='cost': choose 'survival' or 'quadratic'"),
+    (dict(fall_penalty=math.inf), "fall_penalty=inf: must be a finite number >= 0"),
+    (dict(init_noise="abc"), "init_noise='abc': three standard deviations >= 0"),
+    (dict(inputs=()), "inputs=(): give a tuple of one or two input names"),
 ])
 def test_bad_arguments_are_named(kwargs, words):
     with pytest.raises(InputError, match=words.replace("(", r"\(").replace(")", r"\)")):

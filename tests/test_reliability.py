@@ -516,11 +516,19 @@ def test_small_inputs_of_the_third_round_are_read_as_meant(tmp_path):
     another format is refused before any run."""
     from decimal import Decimal
     assert Params(K_s=Decimal("2500")).K_s == 2500.0
+    with pytest.raises(ParameterError, match=r"mu=nan: must be finite \(or inf\)"):
+        Params(mu=math.nan)
+    from slom_mj.stride import State, StateError, check_stride
+    from slom_mj.stride import Inputs
+    with pytest.raises(StateError, match=r"foot_vx=10000000000.0 m/s: \|foot_vx\| must be at most 100 m/s"):
+        check_stride(Params(), State(1.4, 2.9, 0.15, foot_vx=1e10), Inputs(0.05), 0.0)
+    from slom_mj.engines import make_engine
+    assert make_engine("mujoco-contact", stance_timestep=Decimal("0.000125")).dev.stance_dt == 1.25e-4
     with pytest.raises(InputError, match="K_s=inf: must be finite"):
         Params(K_s=Decimal("Infinity"))
     pytest.importorskip("gymnasium")
     from slom_mj.envs import HopperEnv
-    with pytest.raises(InputError, match=r"HopperEnv inputs='ds': give a tuple of input names"):
+    with pytest.raises(InputError, match=r"HopperEnv inputs='ds': give a tuple of one or two input names"):
         HopperEnv(inputs="ds")
     r = _py(["slom_mj.basin", "--engine", "reference", "--controller", "lqr", "--disturbance", "UAN",
              "--out", str(tmp_path / "runs.csv")])

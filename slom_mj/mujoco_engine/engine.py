@@ -26,6 +26,7 @@ book-keeping of a stride.
 from __future__ import annotations
 
 import contextlib
+import decimal
 import math
 import os
 import threading
@@ -302,11 +303,14 @@ def check_stance_timestep(value, timestep: float) -> float:
     into 1 to STANCE_SUBSTEPS_MAX steps (InputError naming the value and the rule)."""
     rule = (f"must be a number of seconds dividing the timestep {timestep:g} s into 1 to "
             f"{STANCE_SUBSTEPS_MAX} steps (timestep / n)")
+    given = value
+    if isinstance(value, decimal.Decimal) and value.is_finite():
+        value = float(value)
     if not is_number(value) or not math.isfinite(value) or value <= 0:
-        raise InputError(f"MuJoCoContactEngine stance_timestep={value!r}: {rule}")
+        raise InputError(f"MuJoCoContactEngine stance_timestep={given!r}: {rule}")
     n = timestep / float(value)
     if not (1 - 1e-9 <= n <= STANCE_SUBSTEPS_MAX * (1 + 1e-9)) or abs(n - round(n)) > 1e-9 * n:
-        raise InputError(f"MuJoCoContactEngine stance_timestep={value!r}: {rule}; it divides it into {n:.6g}")
+        raise InputError(f"MuJoCoContactEngine stance_timestep={given!r}: {rule}; it divides it into {n:.6g}")
     return timestep / round(n)
 
 

@@ -163,8 +163,9 @@ def build_report(out: str, engines=ENGINES, resolution: float = 0.001, workers: 
     compliant = compliant_section(sections, out, quick)
     if compliant is not None:
         from . import friction
-        stage("friction", f"finite friction: {', '.join(friction.CONTROLLERS)} basins at mu = "
-              f"{', '.join(f'{m:g}' for m in friction.MUS)} on {', '.join(engines)} (kept in {out}/basins-mu-*.jsonl)")
+        mus, ctrls, dists = friction.plan(quick)
+        stage("friction", f"finite friction: {', '.join(ctrls)} basins against {', '.join(dists)} at mu = "
+              f"{', '.join(f'{m:g}' for m in mus)} on {', '.join(engines)} (kept in {out}/basins-mu-*.jsonl)")
         found = friction.basins(engines, workers, out, quick, progress=not quiet)
         compliant.tables += [friction.basin_table(found, engines), friction.gait_table(engines, quick)]
         sections.append(compliant)

@@ -22,6 +22,12 @@ RESOLUTION = 5e-3                  # m: the basins' resolution here
 REFERENCE = "reference"
 
 
+def plan(quick: bool) -> tuple:
+    """(mus, controllers, disturbances) the tables cover: with `quick`, lqr against UAN at 0.6."""
+    from ..terrain import DISTURBANCES
+    return ((0.6,), ("lqr",), ("UAN",)) if quick else (MUS, CONTROLLERS, DISTURBANCES)
+
+
 def basins(engines, workers: int, out: str, quick: bool, progress: bool = False) -> dict:
     """{(mu, controller, disturbance, engine): the basin's row} from the stores in `out`."""
     from ..basin.executors import executing, warm_designs
@@ -29,8 +35,7 @@ def basins(engines, workers: int, out: str, quick: bool, progress: bool = False)
     from ..basin.search import COARSE_FACTOR, STOP_AFTER, search
     from ..basin.store import Store
     from ..progress import Progress
-    from ..terrain import DISTURBANCES
-    mus, ctrls, dists = ((0.6,), ("lqr",), ("UAN",)) if quick else (MUS, CONTROLLERS, DISTURBANCES)
+    mus, ctrls, dists = plan(quick)
     found: dict = {}
     for mu in mus:
         settings = SweepSettings(resolution=RESOLUTION, params=(("mu", float(mu)),))
@@ -51,7 +56,8 @@ def basins(engines, workers: int, out: str, quick: bool, progress: bool = False)
 def basin_table(found: dict, engines) -> Table:
     others = [e for e in engines if e != REFERENCE]
     columns = list(engines) + [f"{e} - {REFERENCE}" for e in others if REFERENCE in engines]
-    t = Table(f"Finite friction: the largest step H (m) from which lqr and wheel-lqr converge, at "
+    ctrls = [c for c in CONTROLLERS if any(k[1] == c for k in found)]
+    t = Table(f"Finite friction: the largest step H (m) from which {' and '.join(ctrls)} converge, at "
               f"{RESOLUTION * 1e3:g} mm, with the foot's friction mu (the rigid engines' foot sticks or slides "
               "by Coulomb's law; mujoco-contact's slides on MuJoCo's cone)", columns)
     for mu, c, d in sorted({k[:3] for k in found}, key=lambda k: (k[0], CONTROLLERS.index(k[1]), k[2])):
