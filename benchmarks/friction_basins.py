@@ -26,8 +26,6 @@ import os
 import sys
 import time
 
-import numpy as np
-
 MUS = (0.3, 0.6, 0.8, 1.0, 1.2, math.inf)
 ENGINES3 = ("reference", "mujoco", "mujoco-contact")
 CONTROLLERS = ("lqr", "wheel-lqr")

@@ -295,7 +295,7 @@ def slide_accel_core(P, l, th, ld, thd, mus):
     b3 = 2 * ml * lh * ld * thd - ml * g * B
     # D u and D v (u = dq/dl, v = dq/dtheta), the force f = -(b + D gamma)
     Du0, Du1 = M * c + D02, M * s + D12
-    Du2, Du3 = D02 * c + D12 * s + D22, D03 * c + D13 * s + D23
+    Du2 = D02 * c + D12 * s + D22
     Dv0, Dv1 = M * jt0 + D03, M * jt1 + D13
     Dv2, Dv3 = D02 * jt0 + D12 * jt1 + D23, D03 * jt0 + D13 * jt1 + D33
     f0 = -b0 - M * g0

@@ -95,7 +95,7 @@ def land_and_stance(dev: Devices, log: StrideLog, ds: float, H: float, t3: float
     MuJoCo's foot contact, to the standard position (or, with natural_takeoff, to where the
     ground stops pushing).  The foot may slide: its travel is the stride's `slip`.  `lib`:
     the native library, which predicts the touchdown in C."""
-    p, d, dt = dev.params, dev.data, dev.stepper.dt
+    d, dt = dev.data, dev.stepper.dt
     check_contact_settings(dev.model)
     dev.world.latch(-ds)
     crossing = _flight3(dev, log, H, t3, lib)

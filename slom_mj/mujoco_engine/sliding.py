@@ -242,8 +242,8 @@ def _stick(pinned: PinnedStance, run: _Run, log: StrideLog, dev: Devices, qB, vB
     end: ("takeoff" | "lifted" | "fell" | "timeout" | "broken" | "switch", qB, vB there)."""
     mB, dB, h, mu = pinned.model, pinned.data, pinned.h, run.p.mu
     dB.qpos[:], dB.qvel[:] = qB, vB
-    dB.time = t_start = run.t
-    prev = None
+    dB.time = t_start = t_prev = run.t
+    prev = None                # the state at the last step's start (none before the first step)
     while True:
         mujoco.mj_forward(mB, dB)
         R_x, R_y = pinned.reaction()
@@ -310,7 +310,7 @@ def _cone_exit(pinned: PinnedStance, a, b, mu: float, run: _Run, t_a: float, s_e
 def _slide(slide: SlideStance, run: _Run, log: StrideLog, dev: Devices, qB, vB, sign: int, natural: bool):
     """A sliding stretch on the sliding model, RK4 with the friction law at each stage, to
     the first end ("switch": the foot stopped)."""
-    h, mu = slide.h, run.p.mu
+    h = slide.h
     y = np.concatenate(([run.x], qB, [friction.slide_start(run.vx, sign)], vB, [0.0]))
     t0 = run.t
     while True:
