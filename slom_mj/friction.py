@@ -71,17 +71,27 @@ def landing_impulse(p: Params, q, qd_minus):
     P = -lam
     if P[1] <= 0 or abs(P[0]) <= p.mu * P[1]:
         return qd_plus, P, 0.0
-    D = lg.mass_matrix(p, q)
-    DinvJt = np.linalg.solve(D, J.T)
-    G = J @ DinvJt
-    w = J @ np.asarray(qd_minus, dtype=float)
-    P_x, P_y, ok = lg.cone_impulse(G[0, 0], G[0, 1], G[1, 1], w[0], w[1], p.mu)
+    return sliding_landing(J, np.linalg.solve(lg.mass_matrix(p, q), J.T).T, qd_minus, p.mu)
+
+
+def sliding_landing(J, X, v_minus, mu: float):
+    """Routh's sliding landing impulse (`lagrangian.cone_impulse`) from the foot's Jacobian
+    J (2 rows) and X = M^-1 J^T (as rows) in any engine's coordinates: (v+, P, the foot's
+    horizontal speed after); a jam is a SimulationError (`jam`)."""
+    G = J @ X.T
+    w = J @ np.asarray(v_minus, dtype=float)
+    P_x, P_y, ok = lg.cone_impulse(G[0, 0], G[0, 1], G[1, 1], w[0], w[1], mu)
     if not ok:
-        raise SimulationError(f"the landing with mu = {p.mu:g} jams: sliding cannot stop the foot's approach "
-                              "(the rigid impact law has no solution; Painleve's paradox)")
+        raise jam(mu)
     P = np.array([P_x, P_y])
-    qd_plus = np.asarray(qd_minus, dtype=float) + DinvJt @ P
-    return qd_plus, P, float((J @ qd_plus)[0])
+    v_plus = np.asarray(v_minus, dtype=float) + X.T @ P
+    return v_plus, P, float((J @ v_plus)[0])
+
+
+def jam(mu: float) -> SimulationError:
+    """The error of a landing that sliding cannot stop (Painleve's paradox)."""
+    return SimulationError(f"the landing with mu = {mu:g} jams: sliding cannot stop the foot's approach "
+                           "(the rigid impact law has no solution; Painleve's paradox)")
 
 
 class Stance:

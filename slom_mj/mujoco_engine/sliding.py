@@ -30,7 +30,7 @@ import numpy as np
 
 from .. import friction, lagrangian as lg
 from ..schedule import STANCE_T_MAX
-from ..stride import SimulationError, State, StrideResult
+from ..stride import State, StrideResult
 from .checks import MuJoCoWarningError
 from .devices import Devices
 from .log import StrideLog
@@ -56,16 +56,8 @@ def landing(dev: Devices, q_td, v_td):
         return v_plus, np.array(P), 0.0
     m, d = dev.model, dev.data
     X = np.zeros((2, m.nv))
-    mujoco.mj_solveM(m, d, X, np.ascontiguousarray(J))
-    G = J @ X.T
-    w = J @ np.asarray(v_td, dtype=float)
-    P_x, P_y, ok = lg.cone_impulse(G[0, 0], G[0, 1], G[1, 1], w[0], w[1], p.mu)
-    if not ok:
-        raise SimulationError(f"the landing with mu = {p.mu:g} jams: sliding cannot stop the foot's approach "
-                              "(the rigid impact law has no solution; Painleve's paradox)")
-    P = np.array([P_x, P_y])
-    v_plus = np.asarray(v_td, dtype=float) + X.T @ P
-    return v_plus, P, float((J @ v_plus)[0])
+    mujoco.mj_solveM(m, d, X, np.ascontiguousarray(J))     # M^-1 J^T from MuJoCo's factor of M
+    return friction.sliding_landing(J, X, v_td, p.mu)
 
 
 class SlideStance:

@@ -7,9 +7,9 @@ import math
 
 import numpy as np
 
-from ...friction import impulse_ratio
+from ...friction import impulse_ratio, jam
 from ...schedule import FlightTimes, long_flight
-from ...stride import OK, SimulationError, State, StrideResult, Trajectory, failure
+from ...stride import OK, State, StrideResult, Trajectory, failure
 from .dop853 import MAX_STEPS
 
 # outcome codes (the order of STATUS) and trajectory phase labels (the order of LABELS)
@@ -71,8 +71,7 @@ def result(info: np.ndarray, rows: np.ndarray, trajectory: bool) -> StrideResult
         state = State(*v[I_NEXT:I_NEXT + 6], foot_vx=v[I_FOOT_VX])  # type: ignore[misc]
         return StrideResult(status=OK, state=state, t_end=t_end, **kw)  # type: ignore[arg-type]
     if int(info[I_DETAIL]) == D_JAM:
-        raise SimulationError(f"the landing with mu = {v[I_DETAIL_VALUE]:g} jams: sliding cannot stop the "
-                              "foot's approach (the rigid impact law has no solution; Painleve's paradox)")
+        raise jam(v[I_DETAIL_VALUE])
     return failure(status, t_end, _detail(info), **kw)
 
 
