@@ -79,12 +79,12 @@ def gait_table(engines, quick: bool) -> Table:
            [f"|x - x_{REFERENCE}|, {e}" for e in engines if e != REFERENCE and REFERENCE in engines]
     t = Table("The gait that slides at every landing (Delta s = 0.05 m): its slip per stride (m) on each engine, "
               "and how far its fixed point lies from the reference's", cols)
+    starts = {e: nominal_fixed_point(e)[1].x for e in engines}     # each from its no-slip gait
     for mu in ((0.6,) if quick else GAIT_MUS):
         fps, slips = {}, {}
         for e in engines:
-            start = nominal_fixed_point(e)[1].x
             try:
-                rmap, fp = nominal_fixed_point(e, Params(mu=mu), x0=start)
+                rmap, fp = nominal_fixed_point(e, Params(mu=mu), x0=starts[e])
             except FixedPointError:
                 continue
             fps[e], slips[e] = fp.x, rmap.stride(fp.x, fp.u).slip
