@@ -2,14 +2,18 @@
 
     python -m slom_mj.view [--hops 6] [--controller NAME --disturbance UAN --height 0.03]
                            [--speed 1.0] [--frames N]
+    python -m slom_mj.view --model [FILE] [--keyframe gait|stand] [--speed 1.0] [--frames N]
 
 The sequence is simulated first (on the MuJoCo engine, as `slom_mj.render` does), then
 played back in `mujoco.viewer.launch_passive`, looping until the window is closed, or for
---frames frames.  Needs a display (on a machine without one: `xvfb-run -a`); MUJOCO_GL is
-set to glfw unless given.
+--frames frames.  With --model the viewer opens the MJCF file itself (default
+models/scene.xml, as plain MuJoCo loads it: no parameter written into it) at a keyframe and
+MuJoCo steps it live: from "gait" it flies as the engines' flight phase 1 does, and, with
+nothing controlling it, lands and falls.  Needs a display (on a machine without one:
+`xvfb-run -a`); MUJOCO_GL is set to glfw unless given.
 
 From Python, `view(result)` replays a ClosedLoopResult, an OpenLoopResult, a list of
-StrideResults or a Trajectory.
+StrideResults or a Trajectory, and `view_model(path, keyframe)` steps a model file.
 """
 from __future__ import annotations
 
@@ -85,11 +89,7 @@ def view(obj, speed: float = 1.0, max_frames: int | None = None, params: Params 
     """
     check_params(params)
     params = params or Params()
-    lo, hi = SPEED_RANGE
-    if isinstance(speed, bool) or not isinstance(speed, (int, float)) or not (math.isfinite(speed) and lo <= speed <= hi):
-        raise InputError(f"speed={speed!r}: must be a number in [{lo:g}, {hi:g}] (times real time)")
-    if max_frames is not None and (isinstance(max_frames, bool) or not isinstance(max_frames, int) or max_frames < 1):
-        raise InputError(f"max_frames={max_frames!r}: must be a whole number >= 1 (or None: all)")
+    _check_playback(speed, max_frames)
     check_display()
     import mujoco
     import mujoco.viewer
@@ -114,11 +114,70 @@ def view(obj, speed: float = 1.0, max_frames: int | None = None, params: Params 
             shown += 1
             time.sleep(1.0 / fps)
     finally:
-        viewer.close()
-        while viewer.is_running():   # let the viewer's thread finish before returning
-            time.sleep(0.02)
-        time.sleep(0.5)              # and its window be torn down (else GLFW may crash at exit)
+        _close(viewer)
     return shown
+
+
+def _check_playback(speed, max_frames) -> None:
+    lo, hi = SPEED_RANGE
+    if isinstance(speed, bool) or not isinstance(speed, (int, float)) or not (math.isfinite(speed) and lo <= speed <= hi):
+        raise InputError(f"speed={speed!r}: must be a number in [{lo:g}, {hi:g}] (times real time)")
+    if max_frames is not None and (isinstance(max_frames, bool) or not isinstance(max_frames, int) or max_frames < 1):
+        raise InputError(f"max_frames={max_frames!r}: must be a whole number >= 1 (or None: all)")
+
+
+def load_keyframe(path=None, keyframe: str = "gait"):
+    """(model, data) of an MJCF file as plain MuJoCo compiles it (default models/scene.xml;
+    checked for the hopper's elements as the engines check it), the data at `keyframe`."""
+    import mujoco
+    from .mujoco_engine.model import ModelError, load_spec
+    spec, where = load_spec(path)
+    try:
+        model = spec.compile()
+    except Exception as exc:
+        raise ModelError(f"model file {str(where)!r} does not compile: {' '.join(str(exc).split())}") from None
+    names = [model.key(k).name for k in range(model.nkey)]
+    if not isinstance(keyframe, str) or keyframe not in names:
+        raise InputError(f"keyframe={keyframe!r}: {where.name} has "
+                         + (f"the keyframes {', '.join(names)}" if names else "no keyframe"))
+    data = mujoco.MjData(model)
+    mujoco.mj_resetDataKeyframe(model, data, model.key(keyframe).id)
+    mujoco.mj_forward(model, data)
+    return model, data
+
+
+def view_model(path=None, keyframe: str = "gait", speed: float = 1.0, max_frames: int | None = None,
+               fps: float = 60.0) -> int:
+    """Open an MJCF file (default models/scene.xml) in the passive viewer at `keyframe` and
+    let MuJoCo step it at `speed` times real time, on the track camera; returns the frames
+    shown (until the window is closed, or `max_frames`)."""
+    _check_playback(speed, max_frames)
+    check_display()
+    import mujoco
+    import mujoco.viewer
+    model, data = load_keyframe(path, keyframe)
+    steps = max(1, round(speed / fps / model.opt.timestep))
+    shown = 0
+    viewer = mujoco.viewer.launch_passive(model, data, show_left_ui=False, show_right_ui=False)
+    try:
+        viewer.cam.type = mujoco.mjtCamera.mjCAMERA_FIXED
+        viewer.cam.fixedcamid = model.camera("track").id
+        while viewer.is_running() and (max_frames is None or shown < max_frames):
+            with viewer.lock():
+                mujoco.mj_step(model, data, nstep=steps)
+            viewer.sync()
+            shown += 1
+            time.sleep(1.0 / fps)
+    finally:
+        _close(viewer)
+    return shown
+
+
+def _close(viewer) -> None:
+    viewer.close()
+    while viewer.is_running():   # let the viewer's thread finish before returning
+        time.sleep(0.02)
+    time.sleep(0.5)              # and its window be torn down (else GLFW may crash at exit)
 
 
 def main(argv=None) -> int:
@@ -127,8 +186,14 @@ def main(argv=None) -> int:
     add_sequence_arguments(ap)
     ap.add_argument("--speed", type=float, default=1.0, help="playback speed (default real time)")
     ap.add_argument("--frames", type=int, default=None, help="stop after this many frames")
+    ap.add_argument("--model", nargs="?", const="", default=None, metavar="FILE",
+                    help="open the MJCF file itself (default models/scene.xml) at --keyframe and let MuJoCo "
+                         "step it, instead of replaying a run")
+    ap.add_argument("--keyframe", default=None, help="with --model: the keyframe to start from (default gait)")
     args = ap.parse_args(negative_values(argv))
     with user_errors(ap.prog):
+        if args.keyframe is not None and args.model is None:
+            raise CLIError("--keyframe: give --model too (a replay starts from its run's own states)")
         params = check_sequence_arguments(args)
         lo, hi = SPEED_RANGE
         if not (math.isfinite(args.speed) and lo <= args.speed <= hi):
@@ -140,6 +205,12 @@ def main(argv=None) -> int:
             check_display()
         except DisplayError as exc:
             raise CLIError(str(exc)) from None
+        if args.model is not None:
+            keyframe = "gait" if args.keyframe is None else args.keyframe
+            shown = view_model(args.model or None, keyframe, args.speed, args.frames)
+            name = os.path.basename(args.model) if args.model else "scene.xml"
+            print(f"stepped {name} from its keyframe {keyframe!r} for {shown} frames")
+            return 0
         result, _ = simulate(args.hops, args.controller, args.disturbance, args.height, params, args.engine)
         shown = view(result, args.speed, args.frames, params)
     print(f"replayed {shown} frames")

@@ -227,7 +227,7 @@ def test_missing_and_malformed_model_file(tmp_path: Path):
         MuJoCoEngine(model_file=bad)
     incomplete = tmp_path / "incomplete.xml"
     incomplete.write_text("<mujoco><worldbody><geom name='terrain' type='plane' size='1 1 1'/></worldbody></mujoco>")
-    with pytest.raises(ModelError, match="no body named 'torso'"):
+    with pytest.raises(ModelError, match="has no body 'torso'"):
         MuJoCoEngine(model_file=incomplete)
 
 

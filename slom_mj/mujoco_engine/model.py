@@ -264,10 +264,12 @@ def _required(spec: mujoco.MjSpec, path: Path) -> None:
             ("geom", spec.geom, ("terrain", "foot")), ("equality", spec.equality, ("latch",)),
             ("actuator", spec.actuator, ("leg_actuator", "wheel_motor")),
             ("camera", spec.camera, ("track",))]
-    for kind, finder, names in need:
-        for n in names:
-            if finder(n) is None:
-                raise ModelError(f"model file {str(path)!r} has no {kind} named {n!r}")
+    missing = [f"{kind} {n!r}" for kind, finder, names in need for n in names if finder(n) is None]
+    if missing:
+        raise ModelError(f"model file {str(path)!r} is not the hopper's: it has no {', '.join(missing)} "
+                         f"(the engines need the bodies {', '.join(need[0][2])}, the joints {', '.join(JOINTS)}, "
+                         "the geoms terrain and foot, the equality latch, the actuators leg_actuator and "
+                         "wheel_motor and the camera track, by these names; models/README.md)")
 
 
 COLLIDING_GEOMS = ("terrain", "foot")   # the only geoms that touch (build_spec switches the rest off)
@@ -315,12 +317,6 @@ def build_spec(params: Params, path: Path | str | None = None, timestep: float =
     # (phase2.c); phase 2 lasts at most T_a
     spec.nuserdata = PHASE2_HEADER + 2 * (math.ceil(p.T_a / timestep) + 4)
     torso, rotor, leg = spec.body("torso"), spec.body("rotor"), spec.body("leg")
-    # the engine's frame: the torso at the origin, unrotated, every ref 0, so qpos is
-    # (x_b, y_b, theta, rotor angle, l - L_to) itself (the file's qpos0 is a standing pose)
-    torso.pos = [0.0, 0.0, 0.0]
-    torso.quat = [1.0, 0.0, 0.0, 0.0]
-    for name in JOINTS:
-        spec.joint(name).ref = 0.0
     torso.mass = p.m_b - p.m_r
     torso.inertia = [p.I_b, p.I_b, p.I_b]
     torso.ipos = [0, 0, 0]
@@ -333,7 +329,7 @@ def build_spec(params: Params, path: Path | str | None = None, timestep: float =
     j = spec.joint("leg")
     j.stiffness[0] = p.K_s
     j.springref = p.delta
-    j.range = [-(p.ds_max + 0.1), 0.0]
+    j.range = [-float(f"{p.ds_max + 0.1:.12g}"), 0.0]   # 0.1 m of room past the largest retraction
     _visual_geometry(spec, p)
     spec.actuator("wheel_motor").ctrlrange = [-p.tau_max, p.tau_max]
     return spec

@@ -29,6 +29,10 @@ class World:
         self.r_foot = float(m.geom_size[m.geom("foot").id][0])
         self.terrain_half = float(m.geom_size[self.g_terrain][2])
         self.e_latch = m.equality("latch").id
+        # the file engages the latch (its keyframes step as flight phase 1 does); every
+        # stride starts from mj_resetData with it released, and `latch` switches it
+        m.eq_active0[self.e_latch] = 0
+        data.eq_active[self.e_latch] = 0
         self.a_leg = m.actuator("leg_actuator").id
         bit = mujoco.mjtDisableBit
         self._flags0 = int(m.opt.disableflags | bit.mjDSBL_AUTORESET)
