@@ -201,8 +201,9 @@ def test_public_surface_version_and_citation():
 
 
 def test_model_files(tmp_path):
-    """scene.xml holds the world and includes slom.xml (the robot alone); qpos0 stands at the
-    fixed point; an edit of a physical number in the file is said, not silently replaced."""
+    """scene.xml holds the world and includes slom.xml (the robot alone); its keyframe gait
+    stands at the fixed point (Table 2.3's theta, the foot on the origin); an edit of a
+    physical number in the file is said, not silently replaced."""
     import mujoco
     from slom_mj.mujoco_engine import MuJoCoEngine, ModelWarning, model_path
     assert model_path().name == "scene.xml"
@@ -210,6 +211,7 @@ def test_model_files(tmp_path):
     assert "terrain" not in robot.split("<worldbody>")[1] and "<light" not in robot
     m = mujoco.MjModel.from_xml_path(str(model_path()))
     d = mujoco.MjData(m)
+    mujoco.mj_resetDataKeyframe(m, d, m.key("gait").id)
     mujoco.mj_forward(m, d)
     np.testing.assert_allclose(d.qpos[2], slom_mj.thesis.FIXED_POINTS[0.05][0], atol=1e-4)
     assert abs(d.site("foot_tip").xpos[2]) < 1e-4 and abs(d.site("foot_tip").xpos[0]) < 1e-4
@@ -225,14 +227,14 @@ def test_model_files(tmp_path):
 
 
 def test_the_model_stands_in_plain_mujoco():
-    """models/scene.xml stepped by plain MuJoCo for 2 s from its keyframe (the fixed point,
+    """models/scene.xml stepped by plain MuJoCo for 2 s from its keyframe gait (the fixed point,
     nothing controlling it): the hopper falls over, and it lands on the floor (the torso's and
     the leg's hulls collide with it; before they did, the torso sank to z = -0.565 m)."""
     import mujoco
     from slom_mj.mujoco_engine import model_path
     m = mujoco.MjModel.from_xml_path(str(model_path()))
     d = mujoco.MjData(m)
-    mujoco.mj_resetDataKeyframe(m, d, m.key("fixed_point").id)
+    mujoco.mj_resetDataKeyframe(m, d, m.key("gait").id)
     touched = set()
     for _ in range(round(2.0 / m.opt.timestep)):
         mujoco.mj_step(m, d)

@@ -209,15 +209,6 @@ def test_steps_without_warnings_from_keyframe_and_random_states(mujoco_fixed_poi
         assert res.status and (res.ok or res.reason)
 
 
-def test_keyframe_is_the_nominal_fixed_point(reference_fixed_point):
-    e = MuJoCoEngine()
-    m = e.model
-    q, qd, _ = e.from_mujoco(m.key_qpos[0], m.key_qvel[0])
-    x = np.array([q[3], qd[2], qd[3]])
-    np.testing.assert_allclose(x, reference_fixed_point(0.05).x, rtol=1e-4)
-    assert lg.foot_position(P, q)[1] == pytest.approx(0.0, abs=1e-4)
-
-
 def test_missing_and_malformed_model_file(tmp_path: Path):
     with pytest.raises(ModelError, match="does not exist"):
         MuJoCoEngine(model_file=tmp_path / "nope.xml")

@@ -134,6 +134,7 @@ def load_spec(path: Path | str | None = None) -> tuple[mujoco.MjSpec, Path]:
     except Exception as exc:  # mujoco raises ValueError with the parser's message
         raise ModelError(f"model file {str(path)!r} is malformed: {' '.join(str(exc).split())}") from None
     _required(spec, path)
+    _check_frame(spec, path)
     return spec, path
 
 
@@ -175,10 +176,9 @@ def params_from_file(path: Path | str | None = None, base: Params | None = None,
 
 # The compiled fields compared against the project's own file with the numbers read written
 # into it: every physical quantity of the bodies, joints, geoms, actuators and the latch, and
-# the world's options, except the pose the file stands in (the torso's place and the joints'
-# ref, which only say where qpos0 puts it) and the visual geoms' shapes.
+# the world's options, except the visual geoms' shapes (the keyframes are free).
 _COMPARED = {
-    "body": ("body_quat", "body_ipos", "body_iquat", "body_mass", "body_inertia"),
+    "body": ("body_pos", "body_quat", "body_ipos", "body_iquat", "body_mass", "body_inertia"),
     "jnt": ("jnt_type", "jnt_axis", "jnt_pos", "jnt_range", "jnt_limited", "jnt_stiffness", "jnt_margin"),
     "dof": ("dof_damping", "dof_armature", "dof_frictionloss"),
     "geom": ("geom_type", "geom_size", "geom_pos", "geom_quat", "geom_friction", "geom_priority", "geom_condim"),
@@ -270,6 +270,45 @@ def _required(spec: mujoco.MjSpec, path: Path) -> None:
                          f"(the engines need the bodies {', '.join(need[0][2])}, the joints {', '.join(JOINTS)}, "
                          "the geoms terrain and foot, the equality latch, the actuators leg_actuator and "
                          "wheel_motor and the camera track, by these names; models/README.md)")
+
+
+# The engines' coordinates are the file's qpos: the torso's frame is the world's at qpos0,
+# the root slides move it along the world's x and z, the pitch turns it about -y.
+_FRAME = {"root_x": (mujoco.mjtJoint.mjJNT_SLIDE, (1.0, 0.0, 0.0)),
+          "root_z": (mujoco.mjtJoint.mjJNT_SLIDE, (0.0, 0.0, 1.0)),
+          "pitch": (mujoco.mjtJoint.mjJNT_HINGE, (0.0, -1.0, 0.0))}
+
+
+def _check_frame(spec: mujoco.MjSpec, path: Path) -> None:
+    """ModelError unless the torso is the hopper's planar root as the engines read it: a
+    child of the world at its origin, unrotated, its first joints root_x, root_z and pitch
+    along (1, 0, 0), (0, 0, 1) and (0, -1, 0), every joint's ref 0 (so that qpos is (x_b,
+    y_b, theta, rotor angle, l - L_to)).  A file laid out otherwise (as 0.6.0's was: the
+    torso placed and rotated at a standing pose) would slide along its own tilted axes."""
+    torso = spec.body("torso")
+    wrong = []
+    if torso.parent.name != spec.worldbody.name:
+        wrong.append(f"body 'torso' is inside body {torso.parent.name!r}, not the worldbody")
+    if np.any(np.asarray(torso.pos) != 0.0):
+        wrong.append(f"body 'torso' has pos {' '.join(f'{v:g}' for v in torso.pos)} (must be 0 0 0)")
+    quat = np.asarray(torso.quat, dtype=float)
+    if not np.array_equal(quat, [1.0, 0.0, 0.0, 0.0]) or torso.alt.type != mujoco.mjtOrientation.mjORIENTATION_QUAT:
+        wrong.append("body 'torso' is rotated (it must have no quat, euler, axisangle, xyaxes or zaxis)")
+    names = [j.name for j in torso.joints]
+    if names[:3] != list(_FRAME):
+        wrong.append(f"body 'torso' has the joints {', '.join(names) or 'none'} (its first must be root_x, root_z, "
+                     "pitch, in this order)")
+    for name, (kind, axis) in _FRAME.items():
+        j = spec.joint(name)
+        a = np.asarray(j.axis, dtype=float)
+        if j.type != kind or not np.allclose(a / max(np.linalg.norm(a), 1e-300), axis, rtol=0, atol=1e-12):
+            what = "slide" if kind == mujoco.mjtJoint.mjJNT_SLIDE else "hinge"
+            wrong.append(f"joint {name!r} must be a {what} along {' '.join(f'{v:g}' for v in axis)}")
+    wrong += [f"joint {n!r} has ref {spec.joint(n).ref:g} (must be 0)" for n in JOINTS if spec.joint(n).ref != 0.0]
+    if wrong:
+        raise ModelError(f"model file {str(path)!r} is not in the engines' frame: {'; '.join(wrong)} (the engines "
+                         "read qpos as (x_b, y_b, theta, rotor angle, l - L_to); start a pose from a keyframe, "
+                         "as models/slom.xml does)")
 
 
 COLLIDING_GEOMS = ("terrain", "foot")   # the only geoms that touch (build_spec switches the rest off)
