@@ -143,6 +143,7 @@ _LAZY = {
     "Engine": "stride", "StateError": "stride", "SimulationError": "stride", "StrideFailed": "stride",
     "make_engine": "engines", "ENGINES": "engines",
     "ReferenceEngine": "reference", "ScipyReferenceEngine": "reference", "MuJoCoEngine": "mujoco_engine",
+    "params_from_model": "mujoco_engine",
     "ReturnMap": "analysis", "FixedPoint": "analysis", "FixedPointError": "analysis",
     "Linearization": "linearization", "fixed_point": "analysis", "linearize": "linearization",
     "nominal_fixed_point": "analysis", "fixed_point_sweep": "linearization",

@@ -49,8 +49,6 @@ def fingerprint() -> str:
     import numpy
     import scipy
     import mujoco
-    import slom_mj
-    from slom_mj import controllers, models
     h = hashlib.sha256()
     numba = importlib.util.find_spec("numba") is not None
     versions = [sys.version, platform.machine(), numpy.__version__, scipy.__version__, mujoco.__version__,
@@ -60,7 +58,14 @@ def fingerprint() -> str:
         versions += [binding.get_host_cpu_name(), binding.get_host_cpu_features().flatten(),
                      sorted((k, v) for k, v in os.environ.items() if k.startswith("NUMBA_"))]
     h.update(repr(versions).encode())
-    roots = [Path(str(m.__file__)).parent for m in (slom_mj, controllers, models)]
+    # where the package and its controllers and models are, found without importing them
+    # (this module sits below the controllers, which store their designs here)
+    roots = [Path(__file__).resolve().parent]
+    for name in ("slom_mj.controllers", "slom_mj.models"):
+        spec = importlib.util.find_spec(name)
+        if spec is None or not spec.submodule_search_locations:
+            raise ImportError(f"{name} cannot be found")
+        roots.append(Path(list(spec.submodule_search_locations)[0]))
     files = sorted({f for root in roots for f in root.rglob("*") if f.suffix in CODE_SUFFIXES and f.is_file()})
     for f in files:
         h.update(f.name.encode())

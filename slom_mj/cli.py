@@ -141,8 +141,8 @@ def params_from(args):
     """The parameters of --mjcf (or Params()) with the --set changes applied."""
     base = None
     if getattr(args, "mjcf", None) is not None:
-        from .params import Params
-        base = Params.from_model(args.mjcf)
+        from .mujoco_engine.model import params_from_model
+        base = params_from_model(args.mjcf)
     return parse_set(args.sets, base)
 
 

@@ -70,12 +70,6 @@ def _reference_scipy(params: Params, **options):
 ENGINES = tuple(n for n, s in REGISTRY.items() if s.compared)
 ENGINE_CHOICES = ENGINES + tuple(n for n, s in REGISTRY.items() if not s.compared)
 RIGID_ENGINES = tuple(n for n, s in REGISTRY.items() if s.rigid)
-# The MuJoCo engines' options, the one rule for the library and the tools: the timestep (s;
-# above 2 ms a stance has fewer than 50 steps and the touchdown search loses its order,
-# below 10 us a stride takes millions of steps) and the contact's solref time constant
-# (timesteps; MuJoCo's contact is unstable below 2, and above 50 the foot sinks centimetres).
-TIMESTEP_RANGE = (1e-5, 2e-3)
-TIMECONST_RANGE = (2.0, 50.0)
 
 
 def make_engine(name: str, params: Params | None = None, **options):

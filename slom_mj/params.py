@@ -11,11 +11,10 @@ from __future__ import annotations
 import dataclasses
 import decimal
 import math
-import os
 from dataclasses import dataclass, field
 from typing import Any, Callable
 
-from .errors import InputError, check_flag, is_number
+from .errors import InputError, is_number
 
 
 class ParameterError(InputError):
@@ -190,22 +189,6 @@ class Params:
     @property
     def M(self) -> float:
         return self.m_b + self.m_l
-
-    @classmethod
-    def from_model(cls, path=None, base: "Params | None" = None, strict: bool = True) -> "Params":
-        """The physical numbers of an MJCF model file (default: the project's own
-        models/scene.xml, which gives Params()), the rest from `base`: so an edited file can
-        be the model, on every engine.  Which numbers are read:
-        `slom_mj.mujoco_engine.model.params_from_file` (and models/README.md).  A file that
-        differs in anything else the engines simulate is refused (ModelError naming each
-        field), or, with strict=False, named in a ModelWarning (for a file that is also a
-        MuJoCo engine's model_file)."""
-        check_params(base, "base")
-        check_flag(strict, "from_model strict")
-        if path is not None and not isinstance(path, (str, os.PathLike)):
-            raise ParameterError(f"from_model path={path!r}: must be the path of an MJCF file (a str or a Path)")
-        from .mujoco_engine.model import params_from_file
-        return params_from_file(None if path is None else os.fspath(path), base, strict)
 
     def capped(self, fraction: float | None = None) -> "Params":
         """This hopper on the capped schedule: flight phase 2 lasts min(T_a, fraction * T_est)

@@ -55,12 +55,21 @@ def _top_level_imports(tree: ast.Module):
             stack.extend(ast.iter_child_nodes(node))
 
 
-def import_graph() -> dict[str, set[str]]:
+def _every_import(tree: ast.Module):
+    """Every import statement, those inside functions too (they run on a call, but a lower
+    layer that imports upward, however late, ties the layers into one loop)."""
+    for node in ast.walk(tree):
+        if isinstance(node, (ast.Import, ast.ImportFrom)):
+            yield node
+
+
+def import_graph(inside_functions: bool = False) -> dict[str, set[str]]:
     mods = _modules()
     graph: dict[str, set[str]] = {m: set() for m in mods}
+    statements = _every_import if inside_functions else _top_level_imports
     for name, path in mods.items():
         package = name if path.name == "__init__.py" else name.rpartition(".")[0]
-        for node in _top_level_imports(ast.parse(path.read_text(), str(path))):
+        for node in statements(ast.parse(path.read_text(), str(path))):
             if isinstance(node, ast.Import):
                 targets = [a.name for a in node.names]
             else:
@@ -112,6 +121,26 @@ def test_the_module_import_graph_has_no_cycle():
     graph = import_graph()
     assert len(graph) > 50 and "slom_mj.reference.engine" in graph["slom_mj.reference"]
     assert _cycles(graph) == []
+
+
+def test_no_layer_imports_upward_even_inside_a_function():
+    """The graph of every import, those inside functions counted, has no cycle: the
+    parameters know nothing of MuJoCo (reading a model file's numbers lives with the model),
+    the engine registry reads the MuJoCo engines' option ranges from the MuJoCo engine, and
+    the design cache finds the controllers' files without importing them."""
+    graph = import_graph(inside_functions=True)
+    assert "slom_mj.mujoco_engine.model" in graph["slom_mj.cli"]       # a function-level import, counted
+    assert not any(m.startswith("slom_mj.mujoco_engine") for m in graph["slom_mj.params"])
+    assert _cycles(graph) == []
+
+
+def test_the_registry_and_the_options_do_not_load_mujoco():
+    """The engine registry and the MuJoCo engines' options import without MuJoCo (the
+    package's names load on first use)."""
+    code = ("import sys, slom_mj.engines, slom_mj.mujoco_engine.options, slom_mj.params; "
+            "print('mujoco' in sys.modules)")
+    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=300)
+    assert r.returncode == 0 and r.stdout.strip() == "False", (r.stdout, r.stderr)
 
 
 def test_the_cycle_check_finds_a_cycle():

@@ -248,18 +248,18 @@ def test_the_model_stands_in_plain_mujoco():
 
 
 def test_params_from_an_edited_model_file(tmp_path):
-    """Params.from_model reads the physical numbers of the MJCF file: the shipped file gives
+    """params_from_model reads the physical numbers of the MJCF file: the shipped file gives
     Params(); a file with the spring stiffened to 2500 N/m gives K_s = 2500, and the reference
     and MuJoCo engines then find the same, moved fixed point (the engines agree to about 1e-8
     at the default timestep), with no warning about the file."""
-    from slom_mj import Params, make_engine, nominal_fixed_point
+    from slom_mj import Params, make_engine, nominal_fixed_point, params_from_model
     from slom_mj.mujoco_engine import MuJoCoEngine
-    assert Params.from_model() == Params()
+    assert params_from_model() == Params()
     shutil.copytree(ROOT / "models", tmp_path / "models")
     robot = (ROOT / "models" / "slom.xml").read_text()
     (tmp_path / "models" / "slom.xml").write_text(robot.replace('stiffness="2000"', 'stiffness="2500"'))
     scene = tmp_path / "models" / "scene.xml"
-    p = Params.from_model(scene)
+    p = params_from_model(scene)
     assert p == Params(K_s=2500.0)
     _, fp_default = nominal_fixed_point("reference")
     _, fp_ref = nominal_fixed_point(make_engine("reference", p))

@@ -22,6 +22,7 @@ from slom_mj.basin import Store, SweepSettings
 from slom_mj.design import __main__ as design
 from slom_mj.errors import InputError
 from slom_mj.params import ParameterError, Params
+from slom_mj.mujoco_engine import params_from_model
 from slom_mj.robust import __main__ as robust
 
 REF = ["--engine", "reference"]
@@ -678,11 +679,11 @@ def _library_cases():
         (lambda: linearize(R, FP.x, FP.u, dx={}), "state band {}: expected 3 numbers"),
         (lambda: closed_loop.run(R, [[3.0, 0.0, 1.5]], "x"), "x_bar='x': expected 3 or 4 numbers"),
         (lambda: closed_loop.run(R, build("lqr"), FP.x, until_converged="no"), "run until_converged='no': must be True"),
-        (lambda: Params.from_model(123), "from_model path=123: must be the path of an MJCF file"),
+        (lambda: params_from_model(123), "params_from_model path=123: must be the path of an MJCF file"),
         (lambda: fixed_point(R, None), "u=None: expected 1 number"),
         (lambda: linearize(R, None, FP.u), "x=None: expected 3 numbers"),
         (lambda: make_engine("reference").drop(None, [0] * 4), "flight state q=None: expected 4 numbers"),
-        (lambda: Params.from_model(None, strict="no"), "from_model strict='no': must be True or False"),
+        (lambda: params_from_model(None, strict="no"), "params_from_model strict='no': must be True or False"),
         (lambda: make_terrain("rough", sigma=0.01, max_step=True), "max_step=True: must be a number of metres > 0"),
         (lambda: linearize(R, [1.4, 2.9], FP.u), "x of length 2: expected 3 numbers"),
         (lambda: linearize(R, [math.nan] * 3, FP.u), "x=[nan, nan, nan]: every entry must be"),
@@ -704,9 +705,9 @@ def _library_cases():
         (lambda: video.write_video("never.mp4", []), "no frames to write"),
         (lambda: video.show(None), "show: frames=None: expected a list or array of images"),
         (lambda: video.show([]), "show: no frames to show"),
-        (lambda: Params.from_model(None, base=3), "base=3: must be a Params"),
-        (lambda: Params.from_model(None, base="<mujoco/>"), "base='<mujoco/>': must be a Params"),
-        (lambda: Params.from_model(None, base={"K_s": 1}), "base={'K_s': 1}: must be a Params"),
+        (lambda: params_from_model(None, base=3), "base=3: must be a Params"),
+        (lambda: params_from_model(None, base="<mujoco/>"), "base='<mujoco/>': must be a Params"),
+        (lambda: params_from_model(None, base={"K_s": 1}), "base={'K_s': 1}: must be a Params"),
         (lambda: ReferenceEngine(method="bogus"), "method='bogus': choose one of solve_ivp's methods"),
         (lambda: State(True, 2.9, 0.1), "state theta=True: must be a finite number"),
         (lambda: State.from_vector(None), "state vector None: expected 3 or 4 numbers"),
@@ -864,9 +865,9 @@ UNREAD_EDITS = {   # an edit of models/slom.xml the engines do not read, and the
     "tilted gravity": ('gravity="0 0 -9.81"', 'gravity="0.5 0 -9.81"', "option gravity"),
     "joint damping": ('stiffness="2000" springref="0.002"', 'stiffness="2000" springref="0.002" damping="3"',
                       "dof_damping of 'leg'"),
-    "the leg's range": ('range="-0.2 0"', 'range="-0.15 0"', "jnt_range of 'leg'"),
+    "the leg's range": ('range="-0.3 0"', 'range="-0.15 0"', "jnt_range of 'leg'"),
     "an asymmetric wheel range": ('ctrlrange="-4 4"', 'ctrlrange="-3 4"', "actuator_ctrlrange of 'wheel_motor'"),
-    "the foot's friction": ('friction="2 0.005 0.0001" margin="1e-6" rgba',
+    "the foot's friction": ('friction="100 0.005 0.0001" margin="1e-6" rgba',
                             'friction="0.5 0.005 0.0001" margin="1e-6" rgba', "geom_friction of 'foot'"),
     "a rotated leg": ('<body name="leg" pos="-0.65 0 -0.1">', '<body name="leg" pos="-0.65 0 -0.1" euler="0 0.1 0">',
                       "body_quat of 'leg'"),
@@ -875,12 +876,18 @@ UNREAD_EDITS = {   # an edit of models/slom.xml the engines do not read, and the
     "fullinertia": ('mass="2.5" diaginertia="0.8 0.8 0.8"', 'mass="2.5" fullinertia="0.8 0.8 0.8 0 0 0"',
                     "body 'torso' gives its inertia as fullinertia"),
     "inertiafromgeom": ('inertiafromgeom="false"', 'inertiafromgeom="true"', "does not compile as a whole"),
+    "a moved rotor": ('<body name="rotor" pos="0 0 0">', '<body name="rotor" pos="0.01 0 0">', "body_pos of 'rotor'"),
+    "a placed torso": ('<body name="torso">', '<body name="torso" pos="0 0 0.5">',
+                       "not in the engines' frame: body 'torso' has pos 0 0 0.5"),
+    "a tilted torso": ('<body name="torso">', '<body name="torso" euler="0 0.7 0">', "body 'torso' is rotated"),
+    "a joint ref": ('<joint name="pitch" type="hinge" axis="0 -1 0"/>',
+                    '<joint name="pitch" type="hinge" axis="0 -1 0" ref="1.4"/>', "joint 'pitch' has ref 1.4"),
 }
 
 
 @pytest.mark.parametrize("edit", sorted(UNREAD_EDITS))
 def test_a_model_edit_the_engines_do_not_read_is_refused(edit, tmp_path):
-    """--mjcf and Params.from_model dropped every edit they did not read, each output
+    """--mjcf and params_from_model dropped every edit they did not read, each output
     byte-identical to the default's (fullinertia read as I_b = 0): such a file is refused,
     naming what differs.  An edit of a number that is read, or of a colour, is taken."""
     import shutil
@@ -892,10 +899,10 @@ def test_a_model_edit_the_engines_do_not_read_is_refused(edit, tmp_path):
     assert old in text
     (folder / "slom.xml").write_text(text.replace(old, new, 1))
     with pytest.raises(ModelError, match=re.escape(named)):
-        Params.from_model(folder / "scene.xml")
+        params_from_model(folder / "scene.xml")
     (folder / "slom.xml").write_text(text.replace('stiffness="2000"', 'stiffness="2500"', 1)
                                      .replace('rgba="0.15 0.35 0.75 1"', 'rgba="0.9 0.35 0.75 1"', 1))
-    assert Params.from_model(folder / "scene.xml") == Params(K_s=2500.0)
+    assert params_from_model(folder / "scene.xml") == Params(K_s=2500.0)
 
 
 def test_a_model_edit_is_only_named_where_the_file_is_also_an_engines_model(tmp_path):
@@ -909,7 +916,7 @@ def test_a_model_edit_is_only_named_where_the_file_is_also_an_engines_model(tmp_
     (folder / "slom.xml").write_text(text.replace('stiffness="2000" springref="0.002"',
                                                   'stiffness="2500" springref="0.002" damping="3"', 1))
     with pytest.warns(ModelWarning, match="dof_damping of 'leg'"):
-        assert Params.from_model(folder / "scene.xml", strict=False) == Params(K_s=2500.0)
+        assert params_from_model(folder / "scene.xml", strict=False) == Params(K_s=2500.0)
 
 
 def test_view_refuses_a_speed_that_would_hold_endless_frames(capsys):

@@ -12,7 +12,7 @@ from dataclasses import asdict, dataclass
 import numpy as np
 
 from .. import __version__
-from ..engines import TIMECONST_RANGE, TIMESTEP_RANGE
+from ..mujoco_engine.options import TIMECONST_RANGE, TIMESTEP_RANGE
 from ..errors import InputError
 from ..params import Params, overrides
 from ..terrain import RoughTerrain, Terrain

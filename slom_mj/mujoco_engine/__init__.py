@@ -22,27 +22,37 @@
 * `native.py` and `phase2.c`: the tracked flight steps (mj_step1, the step's leg force and
   wheel torque, mj_step2), the touchdown prediction, phase 3, the pinned stance's step loop
   and the whole pinned stride, in C, built on first use.
+* `options.py`: the engines' options and their ranges (nothing there loads MuJoCo).
+
+The names below load on first use (PEP 562): importing this package, or its `options`, does
+not load MuJoCo.
 """
-from .checks import MuJoCoWarningError
-from .engine import MuJoCoContactEngine, MuJoCoEngine
-from .coordinates import Coordinates
-from .model import CONTACT_TIMECONST, DEFAULT_TIMESTEP, NO_SLIP_FRICTION, ModelError, ModelWarning, build_model, build_spec, model_path
+from __future__ import annotations
 
-__all__ = ["CONTACT_TIMECONST", "DEFAULT_TIMESTEP", "NO_SLIP_FRICTION", "Coordinates", "ModelError",
-           "ModelWarning", "MuJoCoContactEngine", "MuJoCoEngine", "MuJoCoWarningError",
-           "build_model", "build_spec", "model_path"]
+import importlib
+from typing import TYPE_CHECKING
 
+_WHERE = {"MuJoCoWarningError": "checks", "MuJoCoContactEngine": "engine", "MuJoCoEngine": "engine",
+          "Coordinates": "coordinates", "ModelError": "model", "ModelWarning": "model", "build_model": "model",
+          "build_spec": "model", "model_path": "model", "params_from_model": "model",
+          "CONTACT_TIMECONST": "options", "DEFAULT_TIMESTEP": "options", "NO_SLIP_FRICTION": "options"}
+__all__ = sorted(_WHERE)
 
-def _install_warning_handler() -> None:
-    """MuJoCo's warnings go to Python logging (logger "slom_mj.mujoco"), not to a
-    MUJOCO_LOG.TXT in the working folder; a handler the user installed is kept.  In a
-    stride a warning also raises `MuJoCoWarningError`."""
-    import logging
-
-    import mujoco
-    if mujoco.get_mju_user_warning() is None:
-        log = logging.getLogger("slom_mj.mujoco")
-        mujoco.set_mju_user_warning(lambda message: log.warning("MuJoCo: %s", message))
+if TYPE_CHECKING:
+    from .checks import MuJoCoWarningError
+    from .coordinates import Coordinates
+    from .engine import MuJoCoContactEngine, MuJoCoEngine
+    from .model import ModelError, ModelWarning, build_model, build_spec, model_path, params_from_model
+    from .options import CONTACT_TIMECONST, DEFAULT_TIMESTEP, NO_SLIP_FRICTION
 
 
-_install_warning_handler()
+def __getattr__(name: str):
+    if name not in _WHERE:
+        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+    value = getattr(importlib.import_module(f".{_WHERE[name]}", __name__), name)
+    globals()[name] = value
+    return value
+
+
+def __dir__():
+    return sorted(set(globals()) | set(_WHERE))

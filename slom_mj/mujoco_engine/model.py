@@ -14,19 +14,25 @@ from pathlib import Path
 import mujoco
 import numpy as np
 
-from ..engines import TIMECONST_RANGE, TIMESTEP_RANGE
 from ..errors import InputError, is_number
 from ..params import Params
+from .options import CONTACT_TIMECONST, DEFAULT_TIMESTEP, NO_SLIP_FRICTION, TIMECONST_RANGE, TIMESTEP_RANGE
 
-DEFAULT_TIMESTEP = 5e-4
-# The foot's friction coefficient in the model where Params.mu is inf (the thesis's no-slip
-# foot): MuJoCo's cone must be finite.  Measured on the full basin table of chapters 3-5 at
-# 5 mm (1051 runs an engine): the rigid model's largest need in a run that survives is 2.71
-# and the contact's largest use 2.60; 100 is about 37 times that.  The cone reaches 100
-# only in the last strides of runs that fall, where the ground's normal force vanishes.
-NO_SLIP_FRICTION = 100.0
-CONTACT_TIMECONST = 2.0   # the contact's, the stop's and the latch's solref time constant, timesteps
 JOINTS = ("root_x", "root_z", "pitch", "rotor", "leg")   # in the model's order
+
+
+def _install_warning_handler() -> None:
+    """MuJoCo's warnings go to Python logging (logger "slom_mj.mujoco"), not to a
+    MUJOCO_LOG.TXT in the working folder; a handler the user installed is kept.  In a
+    stride a warning also raises `MuJoCoWarningError`.  Installed where the engines first
+    build a model (every MuJoCo path of the package goes through this module)."""
+    import logging
+    if mujoco.get_mju_user_warning() is None:
+        log = logging.getLogger("slom_mj.mujoco")
+        mujoco.set_mju_user_warning(lambda message: log.warning("MuJoCo: %s", message))
+
+
+_install_warning_handler()
 
 
 class ModelError(InputError):
@@ -68,7 +74,7 @@ def _check_file(spec: mujoco.MjSpec, path: Path, params: Params) -> None:
     """Warn (ModelWarning, naming the element) where the file was edited (its number is not
     Params' default) and the parameters in use say otherwise: the build writes `params`
     over the file, so that edit has no effect unless the parameters come from the file
-    (`Params.from_model`)."""
+    (`params_from_model`)."""
     import warnings
     default = Params()
     for what, (value, of) in _file_numbers(spec).items():
@@ -77,7 +83,7 @@ def _check_file(spec: mujoco.MjSpec, path: Path, params: Params) -> None:
                 or math.isclose(value, of(params), rel_tol=1e-9, abs_tol=1e-12)):
             warnings.warn(f"{path.name}: {what} is {value:g} in the file but {of(params):g} in "
                           "the parameters; the model uses the parameters (read the file's numbers "
-                          "with Params.from_model, or change them with --set or Params.replace)",
+                          "with params_from_model, or change them with --set or Params.replace)",
                           ModelWarning, stacklevel=3)
 
 
@@ -136,6 +142,22 @@ def load_spec(path: Path | str | None = None) -> tuple[mujoco.MjSpec, Path]:
     _required(spec, path)
     _check_frame(spec, path)
     return spec, path
+
+
+def params_from_model(path=None, base: Params | None = None, strict: bool = True) -> Params:
+    """The physical numbers of an MJCF model file (default: the project's own
+    models/scene.xml, which gives Params()), the rest from `base`: so an edited file can be
+    the model, on every engine.  Which numbers are read: `params_from_file` (and
+    models/README.md).  A file that differs in anything else the engines simulate is refused
+    (ModelError naming each field), or, with strict=False, named in a ModelWarning (for a
+    file that is also a MuJoCo engine's model_file)."""
+    from ..errors import check_flag
+    from ..params import ParameterError, check_params
+    check_params(base, "base")
+    check_flag(strict, "params_from_model strict")
+    if path is not None and not isinstance(path, (str, os.PathLike)):
+        raise ParameterError(f"params_from_model path={path!r}: must be the path of an MJCF file (a str or a Path)")
+    return params_from_file(None if path is None else os.fspath(path), base, strict)
 
 
 def params_from_file(path: Path | str | None = None, base: Params | None = None, strict: bool = True) -> Params:
