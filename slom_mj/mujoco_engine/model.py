@@ -305,7 +305,7 @@ def _check_frame(spec: mujoco.MjSpec, path: Path) -> None:
     """ModelError unless the torso is the hopper's planar root as the engines read it: a
     child of the world at its origin, unrotated, its first joints root_x, root_z and pitch
     along (1, 0, 0), (0, 0, 1) and (0, -1, 0), every joint's ref 0 (so that qpos is (x_b,
-    y_b, theta, rotor angle, l - L_to)).  A file laid out otherwise (as 0.6.0's was: the
+    y_b, theta, rotor angle, l - L_to)).  A file laid out otherwise (as before 0.7.0: the
     torso placed and rotated at a standing pose) would slide along its own tilted axes."""
     torso = spec.body("torso")
     wrong = []
