@@ -224,6 +224,9 @@ def check_output_folder(folder: str, what: str) -> str:
     if folder.strip() == "-":
         raise CLIError(f"{what} {folder!r}: this output is a folder of files; '-' (standard output) "
                        "cannot hold it: name a folder")
+    if not folder.strip():
+        raise CLIError(f"{what} {folder!r}: an empty name names no folder: give the folder's path "
+                       "('.' for this one)")
     try:
         mode = os.stat(folder).st_mode
     except OSError:

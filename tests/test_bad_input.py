@@ -97,6 +97,9 @@ CASES = [
     (report, ["--resolution", "nan"], "must be a number of metres in [0.0001, 0.04]", 2),
     (report, ["--workers", "0"], "--workers 0: must be at least 1", 2),
     (report, ["--out", "/dev/null/x"], "--out '/dev/null/x': cannot make the folder", 2),
+    (report, ["--out", ""], "--out '': an empty name names no folder", 2),
+    (basin.main, REF + ["--controller", "lqr", "--out", "runs.json"],
+     "--out 'runs.json': the store is JSON lines (one record a run), not one JSON document", 2),
 ]
 
 

@@ -156,6 +156,20 @@ def test_field_branch_starts_from_the_nominal_hopper_outside_its_range():
     assert all(p.residual < 1e-10 for p in br.points)
 
 
+def test_a_mu_branch_of_the_no_slip_hopper_starts_at_its_ranges_upper_end():
+    """mu is inf on the thesis's hopper, so a branch in mu needs its range's ends (its
+    default range around inf was refused even where both ends were given) and starts at the
+    upper end: there its point is the fixed point at that mu, solved on its own."""
+    from slom_mj import ReturnMap, fixed_point, make_engine, nominal_fixed_point
+    fam, br = branch("reference", "mu", 0.5, 1.0)
+    assert br.points[0].lam == pytest.approx(0.5) and br.points[-1].lam == pytest.approx(1.0)
+    assert all(p.residual < 1e-10 for p in br.points)
+    rmap = ReturnMap(make_engine("reference", Params(mu=1.0)))
+    direct = fixed_point(rmap, [0.05], nominal_fixed_point("reference")[1].x)
+    end = min(br.points, key=lambda p: abs(p.lam - 1.0))
+    np.testing.assert_allclose(end.x, direct.x, rtol=0, atol=1e-9)
+
+
 def test_group_walk_holds_the_other_groups():
     fam, br = branch("reference", "gravity_stiffness", 0.01, 0.02)
     g0 = nondim.groups(Params())

@@ -124,7 +124,7 @@ LEGEND = """\
 
 
 # --out names whose suffix says a format the store is not (JSON lines)
-NOT_A_STORE = {".csv": "CSV", ".tsv": "TSV", ".xlsx": "a spreadsheet", ".parquet": "Parquet",
+NOT_A_STORE = {".json": "one JSON document", ".csv": "CSV", ".tsv": "TSV", ".xlsx": "a spreadsheet", ".parquet": "Parquet",
                ".html": "HTML", ".md": "Markdown", ".png": "an image", ".pdf": "a PDF"}
 
 

@@ -181,10 +181,14 @@ def branch(engine: str = "reference", param: str = "ds", lo: float | None = None
         raise ArgumentError(unknown[0], options[unknown[0]], f"is no option of the continuation; its options are "
                             f"{', '.join(FOLLOW_OPTIONS)}")
     family = HopperFamily(engine, param, base, ds)
-    d_lo, d_hi = default_range(family)
-    lo, hi = (d_lo if lo is None else float(lo)), (d_hi if hi is None else float(hi))
+    if lo is None or hi is None:
+        d_lo, d_hi = default_range(family)
+        lo, hi = (d_lo if lo is None else lo), (d_hi if hi is None else hi)
+    lo, hi = float(lo), float(hi)
     check_range(family, lo, hi)
-    lam0 = family.nominal
+    # the branch starts at the nominal value; an infinite one (mu = inf, the no-slip foot)
+    # starts at the range's upper end instead
+    lam0 = family.nominal if math.isfinite(family.nominal) else hi
     if marks is None:
         nominal = family.base in (Params(), Params().capped())     # either schedule
         marks = sorted(thesis.FIXED_POINTS) if family.kind == "ds" and nominal else [lam0]

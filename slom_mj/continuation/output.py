@@ -40,6 +40,8 @@ def table(family: HopperFamily, br: Branch, every: bool = False) -> str:
         lines.append("special points: none")
     rows = br.points if every else [br.points[0]] + [p for p in br.marks() if p is not br.points[0]
                                                     and p is not br.points[-1]] + [br.points[-1]]
+    if not every:   # a range's end that is also where the branch started is one row, not two
+        rows = [p for i, p in enumerate(rows) if not any(q.lam == p.lam for q in rows[:i])]
     lines.append(f"{name:>12} {'theta':>9} {'ldot':>9} {'thetadot':>9} {'rho':>8} rank  eigenvalues")
     for p in rows:
         rank = "-" if p.controllability_rank is None else str(p.controllability_rank)
