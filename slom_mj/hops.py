@@ -93,7 +93,7 @@ class ClosedLoopResult:
         """In a notebook: the outcome and the hop table (the first and last hops of a long run)."""
         import html
         rows = self.rows()
-        keys = ["k", "ground", *self.input_names, "status", *STATE_NAMES[: self.x0.size]]
+        keys = ["hop", "ground", *self.input_names, "status", *STATE_NAMES[: self.x0.size]]
         shown = rows if len(rows) <= HTML_ROWS else rows[: HTML_ROWS // 2] + [None] + rows[-HTML_ROWS // 2:]
         head = "".join(f"<th>{html.escape(k)}</th>" for k in keys)
         body = []
@@ -192,13 +192,13 @@ class ClosedLoopResult:
         return chain([h.stride for h in self.records])
 
     def rows(self) -> list[dict]:
-        """One row per hop: k, the inputs asked and applied (by input name), clipped, the
+        """One row per hop: hop (k, from 0), the inputs asked and applied (by input name), clipped, the
         landing height, the stride's status, the state after the hop (by state name), the
         estimate, the sliding variable, the four impact energies and the rotor speed peak."""
         names = self.input_names
         out = []
         for h in self.records:
-            row = dict(k=h.k, ground=h.ground, status=h.stride.status)
+            row = dict(hop=h.k, ground=h.ground, status=h.stride.status)
             for j, n in enumerate(names):
                 row[n] = float(h.u[j])
                 row[f"{n}_asked"] = float(h.u_cmd[j])
@@ -218,9 +218,9 @@ class ClosedLoopResult:
         return out
 
     def to_dataframe(self):
-        """`rows()` as a pandas DataFrame (needs slom_mj[data]): row k is hop k, its inputs and
-        the state after it, x(k+1) (the run's start, x(0), is `x0`); the units in
-        `df.attrs["units"]`.  The trajectory table (`trajectory().to_dataframe()`) shares
+        """`rows()` as a pandas DataFrame (needs slom_mj[data]): row k is hop k (column `hop`),
+        its inputs and the state after it, x(k+1) (the run's start, x(0), is `x0`); every
+        column's unit in `df.attrs["units"]` ("1" a ratio or a count, "" text or a flag).  The trajectory table (`trajectory().to_dataframe()`) shares
         the column names and joins on its `hop` column."""
         from .tables import to_dataframe
         df = to_dataframe(self.rows())

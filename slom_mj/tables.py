@@ -23,9 +23,9 @@ def pandas():
 
 # The unit of every column the tables share (one set of names across the hop table, the
 # trajectory table and the fixed-point sweep); a table carries those of its columns in
-# df.attrs["units"].  "1": a ratio or a count; no entry: text or a flag.
+# df.attrs["units"].  "1": a ratio or a count; "": text or a flag.
 UNITS = {
-    "k": "1", "hop": "1", "t": "s", "ground": "m", "H": "m", "ds": "m", "tau": "N m",
+    "hop": "1", "status": "", "phase": "", "reason": "", "t": "s", "ground": "m", "H": "m", "ds": "m", "tau": "N m",
     "theta": "rad", "ldot": "m/s", "thetadot": "rad/s", "w_r": "rad/s",
     "x_b": "m", "y_b": "m", "l": "m", "x_bdot": "m/s", "y_bdot": "m/s",
     "x_foot": "m", "slip": "m", "friction_ratio": "1", "w_r_peak": "rad/s", "s": "1",
@@ -35,6 +35,7 @@ for _name in ("takeoff_before", "takeoff_after", "landing_before", "landing_afte
     UNITS[f"energy_{_name}"] = "J"
 for _name in ("ds", "tau"):
     UNITS[f"{_name}_asked"] = UNITS[_name]
+    UNITS[f"{_name}_clipped"] = ""
 for _name in ("theta", "ldot", "thetadot", "w_r"):
     UNITS[f"{_name}_estimate"] = UNITS[_name]
 

@@ -123,7 +123,7 @@ def test_results_as_tables(tmp_path):
     res = slom_mj.run(rmap, slom_mj.build_controller("lqr"), fp.x, slom_mj.Terrain("UAN", 0.01),
                       max_hops=40, trajectory=True)
     df = res.to_dataframe()
-    assert list(df["k"]) == list(range(res.hops)) and np.allclose(df["ds"], res.u[:, 0])
+    assert list(df["hop"]) == list(range(res.hops)) and np.allclose(df["ds"], res.u[:, 0])
     np.testing.assert_allclose(df[["theta", "ldot", "thetadot"]].to_numpy(), res.x[1:])
     tr = res.trajectory()
     assert np.all(np.diff(tr.t) >= 0)                       # one clock over the whole run
@@ -136,6 +136,10 @@ def test_results_as_tables(tmp_path):
                                df[["theta", "ldot", "thetadot"]].to_numpy(), atol=1e-9)
     assert tdf.attrs["units"]["thetadot"] == "rad/s" and df.attrs["units"]["ds"] == "m"
     assert df.attrs["units"]["energy_landing_after"] == "J" and "hop" in tdf.attrs["units"]
+    # every column of both tables has its unit ("" for text and flags), and they join on hop
+    assert set(df.attrs["units"]) == set(df.columns) and set(tdf.attrs["units"]) == set(tdf.columns)
+    joined = tdf.merge(df[["hop", "ds"]], on="hop")
+    assert len(joined) == len(tdf) and joined["ds"].notna().all()
     sweep = slom_mj.to_dataframe(slom_mj.fixed_point_sweep("reference", [0.05]))
     assert sweep.loc[0, "theta"] == pytest.approx(slom_mj.thesis.FIXED_POINTS[0.05][0], rel=1e-3)
     assert isinstance(df, pd.DataFrame)
