@@ -5,6 +5,7 @@ import signal
 import subprocess
 import sys
 import time
+from pathlib import Path
 
 import pytest
 
@@ -160,3 +161,29 @@ def test_one_store_serves_converge_and_no_saturation(tmp_path, capsys):
     assert n_shared - n_converge < n_alone - 1      # the shared sweep ran fewer than it needs alone
     heads = [json.loads(p.read_text().splitlines()[0]) for p in (alone, shared)]
     assert heads[0] == heads[1] and heads[0]["basin_config"]["runs"] == "converge"
+
+
+def test_the_readmes_sample_is_what_the_main_job_prints():
+    """The README's sample table is the main job's output (`python -m slom_mj.basin` on its
+    default): its header and each row it shows, but for the runs column, which counts the
+    closed loops a row's search ran and varies by one or two with how the two workers' runs
+    interleave.  The printed columns are named as in the records and the CSV."""
+    readme = (Path(__file__).resolve().parent.parent / "README.md").read_text()
+    sample = readme.split("```\ncontroller", 1)[1].split("```", 1)[0]
+    sample = ("controller" + sample).splitlines()
+    r = subprocess.run([sys.executable, "-m", "slom_mj.basin"], capture_output=True, text=True, timeout=600)
+    assert r.returncode == 0, r.stderr
+    printed = r.stdout.splitlines()
+    header = sample[0]
+    assert header in printed
+    for name in ("disturbance", "difference", "friction_needed"):
+        assert f" {name} " in header
+    runs = slice(header.index(" runs") - 1, header.index(" runs") + 5)     # the column's cells
+
+    def masked(line):
+        return line[:runs.start] + " " * (runs.stop - runs.start) + line[runs.stop:]
+    rows = [line for line in sample[1:] if line.strip() and line != "..."]
+    assert len(rows) >= 4
+    shown = {masked(line) for line in printed}
+    for line in rows:
+        assert masked(line) in shown, line

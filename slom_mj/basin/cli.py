@@ -100,15 +100,16 @@ LEGEND = """\
           and converges, at the resolution; '>=' the search stopped at its limit (0.40 m up,
           1.00 m down)
   thesis  the thesis's basin for that controller and disturbance (Tables 3.2-3.4, 4.3, 4.4,
-          5.1 and section 5.3); diff = height - thesis; '-' where the thesis prints none
-  hops    hops to converge at that height; gaps: smaller coarse heights that failed (the
+          5.1 and section 5.3), m; difference = height - thesis, m; '-' where the thesis
+          prints none
+  hops    hops to converge at that height; gaps: smaller coarse heights that failed, m (the
           basin is not an interval there)
-  mu      the friction the run at that height used: the largest |P_x / P_y| of a landing
-          impulse or |R_x / R_y| of a stance force over its hops (with mu = inf, what the
-          no-slip foot needs: a foot with a smaller --set mu slides; on mujoco-contact, the
-          friction MuJoCo's contact used)
-  slip    (with a finite --set mu or mujoco-contact) the run's total slip at that height:
-          the sum over its hops of the foot's travel in stance, mm
+  friction_needed  the friction the run at that height used: the largest |P_x / P_y| of a
+          landing impulse or |R_x / R_y| of a stance force over its hops (with mu = inf, what
+          the no-slip foot needs: a foot with a smaller --set mu slides; on mujoco-contact,
+          the friction MuJoCo's contact used)
+  total_slip  (with a finite --set mu or mujoco-contact) the run's total slip at that
+          height: the sum over its hops of the foot's travel in stance, m
   runs    closed loops the search ran for the row (--json also gives their strides); no
           run is spent on a step at least as high as the foot when phase 2 ends (the
           geometric up-step limit), and a controller whose first coarse runs all reach
@@ -138,18 +139,19 @@ def print_table(rows, settings: SweepSettings, wall: float) -> None:
              if changed else ""))
     w = max([10] + [len(r["engine"]) for r in rows])
     compliant = any(r["engine"] not in RIGID_ENGINES for r in rows) or "mu" in dict(settings.params)
-    print(f"{'controller':18s} {'dist':5s} {'engine':{w}s} {'height':>10s} {'thesis':>8s} {'diff':>8s} "
-          f"{'hops':>5s} {'runs':>5s} {'mu':>5s}" + (f" {'slip':>6s}" if compliant else "")
-          + f"  {'gaps':14s} why it differs")
+    # the columns are named as in the records, the CSV and the DataFrame (units in the legend)
+    print(f"{'controller':18s} {'disturbance':11s} {'engine':{w}s} {'height':>10s} {'thesis':>8s} "
+          f"{'difference':>10s} {'hops':>5s} {'runs':>5s} {'friction_needed':>15s}"
+          + (f" {'total_slip':>10s}" if compliant else "") + f"  {'gaps':14s} why it differs")
     for r in rows:
         gaps = ", ".join(f"{g:+.3f}" for g in r["gaps"]) or "-"
         mark = ">=" if r["search_limit_reached"] else "  "
         hops = "-" if r["hops"] is None else str(r["hops"])
         mu = "-" if r.get("friction_needed") is None else f"{r['friction_needed']:.2f}"
-        slip = "" if not compliant else (f" {'-':>6s}" if r.get("total_slip") is None
-                                         else f" {1e3 * r['total_slip']:6.2f}")
-        print(f"{r['controller']:18s} {r['disturbance']:5s} {r['engine']:{w}s} {mark}{r['height']:+8.4f} "
-              f"{_fmt(r['thesis'])} {_fmt(r['difference'])} {hops:>5s} {r['runs']:>5d} {mu:>5s}{slip}  "
+        slip = "" if not compliant else (f" {'-':>10s}" if r.get("total_slip") is None
+                                         else f" {r['total_slip']:10.5f}")
+        print(f"{r['controller']:18s} {r['disturbance']:11s} {r['engine']:{w}s} {mark}{r['height']:+8.4f} "
+              f"{_fmt(r['thesis'])} {_fmt(r['difference']):>10s} {hops:>5s} {r['runs']:>5d} {mu:>15s}{slip}  "
               f"{gaps:14s} {r['reason']}".rstrip())
     print(LEGEND)
 

@@ -24,7 +24,7 @@ def _fmt(v, digits: int = 5) -> str:
 
 
 def _cell_texts(cell) -> tuple[str, str, str, str]:
-    return _fmt(cell["value"]), _fmt(cell["diff"], 3), _fmt(cell["tol"], 2), cell["status"]
+    return _fmt(cell["value"]), _fmt(cell["difference"], 3), _fmt(cell["tol"], 2), cell["status"]
 
 
 def _meta_lines(meta: dict) -> list[str]:
@@ -92,7 +92,7 @@ def write_html(report: dict, path: str) -> None:
             out.append(f"<caption>{e(t['caption'])}</caption>")
             out.append("<tr><th rowspan='2'>item</th><th rowspan='2'>thesis</th>"
                        + "".join(f"<th colspan='4'>{e(c)}</th>" for c in cols) + "</tr>")
-            out.append("<tr>" + "<th>value</th><th>diff</th><th>tol</th><th>status</th>" * len(cols) + "</tr>")
+            out.append("<tr>" + "<th>value</th><th>difference</th><th>tol</th><th>status</th>" * len(cols) + "</tr>")
             for r in t["rows"]:
                 tds = [f"<td class='item'>{e(r['item'])}</td><td>{_fmt(r['thesis'])}</td>"]
                 for c in cols:
@@ -132,7 +132,7 @@ def write_markdown(report: dict, path: str) -> None:
         for t in s["tables"]:
             cols = t["columns"]
             out += [f"**{t['caption']}**", ""]
-            out.append("| item | thesis | " + " | ".join(f"{c} value | diff | tol | status" for c in cols) + " |")
+            out.append("| item | thesis | " + " | ".join(f"{c} value | difference | tol | status" for c in cols) + " |")
             out.append("|---" * (2 + 4 * len(cols)) + "|")
             for r in t["rows"]:
                 cells = []

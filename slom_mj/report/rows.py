@@ -24,10 +24,10 @@ class Table:
             if col not in values:
                 continue
             if values[col] is None:    # the column has no value: a failure to compute it
-                row["cells"][col] = dict(value=None, diff=None, tol=None, known=None, status=FAIL)
+                row["cells"][col] = dict(value=None, difference=None, tol=None, known=None, status=FAIL)
                 continue
             v, tol = _num(values[col]), tols.get(col)
-            cell = dict(value=v, diff=None if expected is None else v - _num(expected),
+            cell = dict(value=v, difference=None if expected is None else v - _num(expected),
                         tol=None if tol is None else float(tol.bound(expected)), known=None)
             if expected is None or tol is None:
                 cell["status"] = "-"
