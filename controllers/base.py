@@ -123,6 +123,8 @@ class Controller:
 
     @property
     def regulated_states(self) -> int:
+        """How many of the plant's leading states the design regulates (chapter 5's designs
+        leave w_r free)."""
         return self.design.n
 
     def __repr__(self) -> str:
@@ -136,16 +138,19 @@ class Controller:
         return np.asarray(x, dtype=float)[: self.design.n] - self.x_bar
 
     def reset(self, x0) -> None:
-        pass
+        """Called once before a run's first hop with its start x0 (an observer or a
+        predictor initialises its estimate there); a memoryless law does nothing."""
 
     def __call__(self, x, k: int) -> np.ndarray:
         raise NotImplementedError
 
     def applied(self, u) -> None:
-        pass
+        """Called after each hop's input is clipped to the actuators' limits, with the
+        input actually applied (an observer's model steps with it)."""
 
     def observe(self, x_next) -> None:
-        pass
+        """Called with the state the hop ended in (the next standard position), before the
+        next call: a current or predictor observer corrects its estimate with it."""
 
     def estimate(self):
         return None

@@ -45,14 +45,22 @@ class StateFeedback(Controller):
 
     @classmethod
     def lqr(cls, design: Design, Q, R, name="lqr"):
+        """The discrete LQR (3.4) on `design`: K minimising the sum of dx' Q dx + du' R du
+        (python-control's dlqr).  Raises ControllerDesignError for a Q that is not positive
+        semi-definite, an R that is not positive definite, or a closed loop that is not
+        stable."""
         return cls(design, lqr_gain(design.A, design.B, Q, R), name).require_stable()
 
     @classmethod
     def pole_placement(cls, design: Design, poles, name="pole"):
+        """The gain placing eig(A - B K) at `poles` (3.5): Ackermann's formula for one input,
+        python-control's place for several.  Raises ControllerDesignError for poles outside
+        the unit circle or an uncontrollable design."""
         return cls(design, placement_gain(design.A, design.B, poles), name).require_stable()
 
     @property
     def closed_loop_poles(self) -> np.ndarray:
+        """The eigenvalues of the designed closed loop A - B K."""
         return np.linalg.eigvals(self.design.A - self.design.B @ self.K)
 
     def require_stable(self) -> "StateFeedback":

@@ -78,7 +78,7 @@ if IN_NOTEBOOK:
     plt.show()
 
 # %% The same run as a table (pandas), and as a GIF
-print(result.to_dataframe()[["k", "ds", "theta", "ldot", "thetadot", "status"]].head())
+print(result.to_dataframe()[["hop", "ds", "theta", "ldot", "thetadot", "status"]].head())
 frames = render.render(result, width=320, height=240, fps=10, label="my-lqr, UAN +0.03 m")
 render.write_video(os.path.join(out, "hops.gif"), frames, fps=10)
 if IN_NOTEBOOK:

@@ -84,6 +84,8 @@ class ReturnMap:
         return np.array([self.nominal.ds if n == "ds" else self.nominal.tau for n in self.inputs])
 
     def make_inputs(self, u) -> Inputs:
+        """The stride's `Inputs` of an input vector u (its entries by `inputs`, the others
+        at `nominal`).  Raises InputError for a vector of the wrong length or not numbers."""
         try:
             u = np.atleast_1d(np.asarray(u, dtype=float))
         except (TypeError, ValueError):
@@ -95,6 +97,8 @@ class ReturnMap:
         return Inputs(**values)
 
     def vector(self, state: State) -> np.ndarray:
+        """The map's state vector of a `State`: [theta, ldot, thetadot], with w_r where the
+        map's state holds it (n = 4)."""
         v = [state.theta, state.ldot, state.thetadot, state.w_r]
         return np.array(v[: self.n])
 

@@ -230,9 +230,11 @@ class OpenLoopResult:
 
     @property
     def x_foot(self) -> list[float]:
+        """The foot's x at each standard position, m (the start, 0, first)."""
         return [0.0] + [r.state.x_foot for r in self.strides if r.state is not None]
 
     def trajectory(self) -> Trajectory:
+        """The whole sequence on one clock (needs trajectory=True): see `Trajectory`."""
         return chain(self.strides)
 
 

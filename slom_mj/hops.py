@@ -74,6 +74,7 @@ class ClosedLoopResult:
 
     @property
     def converged(self) -> bool:
+        """Whether the run converged (``status == "converged"``)."""
         return self.status == "converged"
 
     def __repr__(self) -> str:
@@ -108,6 +109,7 @@ class ClosedLoopResult:
 
     @property
     def hops(self) -> int:
+        """The hops the run took (its records)."""
         return len(self.records)
 
     def _stack(self, name: str) -> np.ndarray:
@@ -115,22 +117,27 @@ class ClosedLoopResult:
 
     @property
     def x(self) -> np.ndarray:
+        """(hops + 1, n) the states: x(0) = `x0`, then the state after each hop that completed."""
         return np.array([self.x0] + [h.x_next for h in self.records if h.x_next is not None])
 
     @property
     def u(self) -> np.ndarray:
+        """(hops, m) the inputs applied each hop (after clipping to the actuators' limits)."""
         return self._stack("u")
 
     @property
     def u_cmd(self) -> np.ndarray:
+        """(hops, m) the inputs the controller asked for each hop, before clipping."""
         return self._stack("u_cmd")
 
     @property
     def clipped(self) -> np.ndarray:
+        """(hops, m) whether each hop's input was clipped, by input."""
         return self._stack("clipped")
 
     @property
     def estimate(self) -> np.ndarray | None:
+        """(hops + 1, n) the observer's estimates, or None for a law without one."""
         est = [self.estimate0] + [h.estimate for h in self.records if h.x_next is not None]
         if all(v is None for v in est):
             return None
@@ -138,6 +145,7 @@ class ClosedLoopResult:
 
     @property
     def s(self) -> np.ndarray | None:
+        """(hops + 1,) the sliding variable of a sliding-mode law, or None for another law."""
         ss = [h.s for h in self.records]
         if all(v is None for v in ss):
             return None
@@ -145,15 +153,18 @@ class ClosedLoopResult:
 
     @property
     def energy(self) -> np.ndarray:
+        """(hops, 4) each stride's total energy (J) before and after its take-off and its landing impacts."""
         return np.array([[h.stride.energies.get(key, math.nan) for key in ENERGY_KEYS]
                          for h in self.records]).reshape(self.hops, 4)
 
     @property
     def w_r_peak(self) -> np.ndarray:
+        """(hops,) each stride's peak rotor speed (the largest magnitude of w_r) over flight phase 2, rad/s."""
         return np.array([h.stride.w_r_peak for h in self.records])
 
     @property
     def ground(self) -> np.ndarray:
+        """(hops,) each hop's landing height, m."""
         return np.array([h.ground for h in self.records])
 
     @property
@@ -183,6 +194,7 @@ class ClosedLoopResult:
 
     @property
     def x_foot(self) -> np.ndarray:
+        """(hops + 1,) the foot's x at each standard position, m (the start's first)."""
         return np.array([self.x_foot0] + [h.stride.state.x_foot for h in self.records
                                           if h.stride.state is not None])
 

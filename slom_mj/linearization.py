@@ -10,7 +10,8 @@ from . import thesis
 from .analysis import ReturnMap, _check_map, nominal_fixed_point
 from .errors import InputError, finite_vector, is_number
 from .params import Params
-from .stride import ROTOR_BAND_W, Engine, StateError, StrideFailed
+from .stride import ROTOR_BAND_W, STATE_NAMES, Engine, StateError, StrideFailed
+from .tables import UNITS
 
 # Singular values of a controllability or observability matrix below this fraction of the
 # largest count as zero.  A linearization by central differences is accurate to about 1e-6
@@ -22,7 +23,8 @@ RANK_RTOL = 1e-6
 @dataclass
 class Linearization:
     """Delta x(k+1) = A Delta x(k) + B Delta u(k) (2.16) about (x, u), by central
-    differences with the band (dx, du)."""
+    differences with the band (dx, du).  `states` and `inputs` name x's and u's entries
+    (``theta``, ``ldot``, ``thetadot``, ``w_r``; ``ds``, ``tau``)."""
 
     A: np.ndarray
     B: np.ndarray
@@ -30,10 +32,14 @@ class Linearization:
     u: np.ndarray
     dx: np.ndarray
     du: np.ndarray
+    states: tuple = ()
+    inputs: tuple = ()
     eigenvalues: np.ndarray = field(init=False)
 
     def __post_init__(self):
         self.eigenvalues = np.linalg.eigvals(self.A)
+        self.states = tuple(self.states) or STATE_NAMES[: self.A.shape[0]]
+        self.inputs = tuple(self.inputs) or ("ds", "tau")[: self.B.shape[1]]
 
     def __repr__(self) -> str:
         return (f"Linearization(n={self.A.shape[0]}, m={self.B.shape[1]}, eigenvalues="
@@ -42,13 +48,19 @@ class Linearization:
 
     def to_statespace(self):
         """The deviational model as a python-control discrete-time system with one hop as its
-        time step: x(k+1) = A x(k) + B u(k), the whole state as output (C = I, D = 0)."""
+        time step: x(k+1) = A x(k) + B u(k), the whole state as output (C = I, D = 0).  Its
+        states, inputs and outputs are labelled with the map's names and units
+        (``theta [rad]``, ``ds [m]``, ...; python-control's ``sys.state_labels``)."""
         import control
         n, m = self.B.shape
-        return control.ss(self.A, self.B, np.eye(n), np.zeros((n, m)), dt=1)
+        states = [f"{s} [{UNITS[s]}]" for s in self.states]
+        return control.ss(self.A, self.B, np.eye(n), np.zeros((n, m)), dt=1, states=states,
+                          inputs=[f"{u} [{UNITS[u]}]" for u in self.inputs], outputs=states)
 
     @property
     def controllability_rank(self) -> int:
+        """The numerical rank of the controllability matrix [B, AB, A^2 B, ...]
+        (python-control's ctrb): n where every state can be steered (2.21)."""
         import control
         return numerical_rank(control.ctrb(self.A, self.B))
 
@@ -154,7 +166,8 @@ def linearize(rmap: ReturnMap, x, u, dx=None, du=None) -> Linearization:
         e[j] = du[j]
         B[:, j] = (side(x, u + e, "input", rmap.inputs[j], du[j], ddu[j])
                    - side(x, u - e, "input", rmap.inputs[j], du[j], ddu[j])) / (2 * du[j])
-    return Linearization(A=A, B=B, x=x, u=u, dx=np.array(dx), du=np.array(du))
+    return Linearization(A=A, B=B, x=x, u=u, dx=np.array(dx), du=np.array(du), states=states,
+                         inputs=tuple(rmap.inputs))
 
 
 def fixed_point_sweep(engine: Engine | str, ds_values, params: Params | None = None) -> list[dict]:

@@ -188,6 +188,7 @@ class Params:
 
     @property
     def M(self) -> float:
+        """The hopper's whole mass m_b + m_l, kg."""
         return self.m_b + self.m_l
 
     def capped(self, fraction: float | None = None) -> "Params":
@@ -198,6 +199,22 @@ class Params:
         return self.replace(T_a_max_fraction=CAP_FRACTION if fraction is None else fraction)
 
     def replace(self, **changes: Any) -> "Params":
+        """A copy with some fields changed, checked as a new `Params` is.
+
+        Parameters
+        ----------
+        **changes
+            Field names and their new values (``K_s=2500.0``).
+
+        Returns
+        -------
+        Params
+
+        Raises
+        ------
+        ParameterError
+            For a name that is not a field, or a value that breaks a field's rule.
+        """
         unknown = sorted(set(changes) - set(field_names()))
         if unknown:
             raise ParameterError(
@@ -205,6 +222,7 @@ class Params:
         return dataclasses.replace(self, **changes)
 
     def as_dict(self) -> dict[str, Any]:
+        """Every field by name, as a plain dict (``Params(**p.as_dict()) == p``)."""
         return dataclasses.asdict(self)
 
     def check_ds(self, ds: float) -> float:

@@ -71,10 +71,29 @@ class State:
 
     @property
     def x(self) -> np.ndarray:
+        """The return map's state vector [theta, ldot, thetadot] (rad, m/s, rad/s)."""
         return np.array([self.theta, self.ldot, self.thetadot])
 
     @classmethod
     def from_vector(cls, x, **extra) -> "State":
+        """The state of a return map's vector.
+
+        Parameters
+        ----------
+        x : array_like
+            ``[theta, ldot, thetadot]`` (rad, m/s, rad/s), or with ``w_r`` (rad/s) fourth.
+        **extra
+            The other fields (``w_r``, ``x_foot``, ``y_ground``, ``foot_vx``).
+
+        Returns
+        -------
+        State
+
+        Raises
+        ------
+        StateError
+            For a vector that is not 3 or 4 numbers, or ``w_r`` given twice.
+        """
         try:
             if x is None:
                 raise TypeError
@@ -108,6 +127,8 @@ class Inputs:
     tau: float = 0.0
 
     def check(self, p: Params) -> "Inputs":
+        """These inputs, checked against the hopper `p`: Delta s within its spring cavity and
+        the torque a finite number (an engine clips it to tau_max).  Raises ParameterError."""
         p.check_ds(self.ds)
         if not (is_number(self.tau) and math.isfinite(self.tau)):
             raise ParameterError(f"tau={self.tau!r}: must be a finite number of N m")
@@ -219,6 +240,8 @@ class StrideResult:
 
     @property
     def ok(self) -> bool:
+        """Whether the stride completed (``status == "ok"``): its `state` is the next
+        standard position."""
         return self.status == OK
 
     def __repr__(self) -> str:

@@ -77,6 +77,8 @@ class Terrain:
 
     @staticmethod
     def sign(kind: str) -> int:
+        """+1 for the disturbances that step up (UAN, UDTN), -1 for those that step down
+        (DAN, DUTN).  Raises TerrainError for an unknown name."""
         if kind not in DISTURBANCES:
             raise TerrainError(f"unknown disturbance {kind!r}; choose one of {', '.join(DISTURBANCES)}")
         return _SIGN[kind]

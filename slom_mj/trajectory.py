@@ -49,6 +49,8 @@ class Trajectory:
 
     @classmethod
     def concat(cls, parts: list["Trajectory"]) -> "Trajectory":
+        """The parts' samples one after another, as they are (their clocks unchanged; `chain`
+        puts strides on one clock)."""
         def cat(f: str) -> np.ndarray:
             return np.concatenate([getattr(p, f) for p in parts])
         hops = [p.hop for p in parts if p.hop is not None]

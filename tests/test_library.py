@@ -290,6 +290,14 @@ def test_a_gain_matrix_runs_as_the_state_feedback_it_is():
     np.testing.assert_allclose(by_gain.x, by_name.x, rtol=0, atol=1e-9)
     sys_ = linearize(rmap, fp.x, fp.u).to_statespace()
     assert sys_.isdtime(strict=True) and sys_.dt == 1
+    # labelled with the map's names and units (chapter 4's map: the torque, and w_r in the state)
+    assert sys_.state_labels == sys_.output_labels == ["theta [rad]", "ldot [m/s]", "thetadot [rad/s]"]
+    assert sys_.input_labels == ["ds [m]"]
+    from slom_mj import ReturnMap
+    wheel = ReturnMap(rmap.engine, inputs=("tau",))
+    x4 = np.append(fp.x, 0.0)
+    wsys = linearize(wheel, x4, [0.0]).to_statespace()
+    assert wsys.input_labels == ["tau [N m]"] and wsys.state_labels[-1] == "w_r [rad/s]"
     K, _, _ = control.dlqr(sys_.A, sys_.B, np.diag([1.0, 1.0, 10.0]), 200.0)
     np.testing.assert_allclose(K, lqr.K, rtol=1e-6)   # the same design model (its own linearization)
 

@@ -144,15 +144,20 @@ class MuJoCoEngine:
 
     # -- coordinates and the world ----------------------------------------------------------
     def to_mujoco(self, q, qd, w_r: float = 0.0, rotor_angle: float = 0.0):
+        """(qpos, qvel) of the thesis's (q, q') with the rotor at absolute speed w_r
+        (`Coordinates.to_mujoco`)."""
         return self.coords.to_mujoco(q, qd, w_r, rotor_angle)
 
     def from_mujoco(self, qpos, qvel):
+        """(q, q', w_r) in the thesis's coordinates of MuJoCo's (qpos, qvel)."""
         return self.coords.from_mujoco(qpos, qvel)
 
     def energy(self, qpos, qvel) -> float:
+        """The hopper's total mechanical energy (A.19) with the rotor's spin, J."""
         return self.coords.energy(qpos, qvel)
 
     def set_ground(self, height: float, x: float = 0.0) -> None:
+        """Move the terrain's top to `height` (m) under the foot at x (m)."""
         self.dev.world.set_ground(height, x)
 
     @property
@@ -163,6 +168,32 @@ class MuJoCoEngine:
     # -- the stride -------------------------------------------------------------------------
     def stride(self, state: State, inputs: Inputs, landing_height: float = 0.0,
                trajectory: bool = False) -> StrideResult:
+        """One stride from `state` with `inputs`, landing on ground `landing_height` (m) above
+        the take-off ground (the engine seam).
+
+        Parameters
+        ----------
+        state : State
+            The standard position the stride starts from.
+        inputs : Inputs
+            Delta s (m) and the wheel torque tau (N m) of flight phase 2.
+        landing_height : float
+            The landing ground's height relative to the take-off ground, m.
+        trajectory : bool
+            Record the whole stride (`StrideResult.trajectory`).
+
+        Returns
+        -------
+        StrideResult
+            ``status`` "ok" with the next standard position, or the way the hopper fell.
+
+        Raises
+        ------
+        StateError, ParameterError
+            For a state or inputs that are not admissible.
+        SimulationError
+            Where the simulation itself failed (not a fall: a fall is a result).
+        """
         with self._owned(), native.stepping() as lib:
             return self._stride(state, inputs, landing_height, trajectory, lib)
 
