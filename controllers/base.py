@@ -5,7 +5,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from slom_mj.linearization import numerical_rank
+from slom_mj.linearization import ctrb, numerical_rank   # noqa: F401 (ctrb: the controllers' too)
 from slom_mj.errors import InputError
 
 
@@ -45,15 +45,6 @@ class Design:
     @property
     def m(self) -> int:
         return self.B.shape[1]
-
-
-def ctrb(A, B) -> np.ndarray:
-    """The controllability matrix [B, A B, ..., A^(n-1) B], as python-control's `ctrb`."""
-    A, B = np.atleast_2d(np.asarray(A, dtype=float)), np.atleast_2d(np.asarray(B, dtype=float))
-    blocks = [B]
-    for _ in range(A.shape[0] - 1):
-        blocks.append(A @ blocks[-1])
-    return np.hstack(blocks)
 
 
 def dlqr(A, B, Q, R) -> np.ndarray:

@@ -60,9 +60,21 @@ class Linearization:
     @property
     def controllability_rank(self) -> int:
         """The numerical rank of the controllability matrix [B, AB, A^2 B, ...]
-        (python-control's ctrb): n where every state can be steered (2.21)."""
-        import control
-        return numerical_rank(control.ctrb(self.A, self.B))
+        (`ctrb`): n where every state can be steered (2.21)."""
+        return numerical_rank(ctrb(self.A, self.B))
+
+
+def ctrb(A, B) -> np.ndarray:
+    """The controllability matrix [B, A B, ..., A^(n-1) B], as python-control's `ctrb` (to
+    the bit: a test holds it).  Written here because importing python-control (scipy.signal,
+    matplotlib: 1.2 s) takes a third of the main job; the laws that need its own
+    algorithms (pole placement) import it when they are designed."""
+    A, B = np.atleast_2d(np.asarray(A, dtype=float)), np.asarray(B, dtype=float)
+    B = B.reshape(-1, 1) if B.ndim == 1 else np.atleast_2d(B)
+    blocks = [B]
+    for _ in range(A.shape[0] - 1):
+        blocks.append(A @ blocks[-1])
+    return np.hstack(blocks)
 
 
 def numerical_rank(M, rtol: float = RANK_RTOL) -> int:

@@ -6,6 +6,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from ..linearization import ctrb
+
 TESTS = ("fold", "period_doubling", "zero_eigenvalue", "neimark_sacker", "controllability")
 CROSSING = {"fold": 1.0, "period_doubling": -1.0, "zero_eigenvalue": 0.0}
 
@@ -81,7 +83,7 @@ class Point:
         if self.b is None:
             return None
         from ..linearization import numerical_rank
-        return numerical_rank(_ctrb(self.A, self.b))
+        return numerical_rank(ctrb(self.A, self.b))
 
     def tests(self) -> dict[str, float]:
         n = len(self.x)
@@ -92,7 +94,7 @@ class Point:
                    neimark_sacker=float(np.real(np.prod([ev[i] * ev[j] - 1.0 for i in range(n)
                                                          for j in range(i + 1, n)]))))
         if self.b is not None:
-            out["controllability"] = float(np.linalg.det(_ctrb(self.A, self.b)))
+            out["controllability"] = float(np.linalg.det(ctrb(self.A, self.b)))
         return out
 
     def as_dict(self) -> dict:
@@ -102,14 +104,6 @@ class Point:
         if self.b is not None:
             out["controllability_rank"] = self.controllability_rank
         return out
-
-
-def _ctrb(A, b):
-    cols, v = [], np.asarray(b, dtype=float).ravel()
-    for _ in range(A.shape[0]):
-        cols.append(v)
-        v = A @ v
-    return np.column_stack(cols)
 
 
 @dataclass
