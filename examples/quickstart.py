@@ -8,7 +8,8 @@
 """A first session with slom_mj, in cells (# %%) that run as a script or in a notebook.
 
     MUJOCO_GL=egl python examples/quickstart.py [OUTPUT_FOLDER]     (default: out/quickstart)
-    jupytext --to notebook examples/quickstart.py                   (then open it in Jupyter)
+    jupytext --to notebook examples/quickstart.py                   (then open it in Jupyter:
+    pip install 'slom_mj[jupyter]' && jupyter lab examples/quickstart.ipynb)
 
 In a notebook the plots and the video show inline, and the files go to the folder named
 by the environment variable QUICKSTART_OUT (default: out/quickstart); nothing else is
@@ -18,7 +19,6 @@ The fixed point of the nominal gait on MuJoCo -> its linear return map (A, B) ->
 control.dlqr with the thesis's weights (3.7) -> a closed loop across a 3 cm step up ->
 plots of the states and the input -> a GIF of the hops.
 """
-# %%
 import os
 import sys
 

@@ -113,6 +113,13 @@ def test_example_runs_as_a_notebook_in_a_fresh_kernel(tmp_path):
     assert "converged" in text
     assert any("image/png" in o.get("data", {}) for o in outputs)      # the plot, inline
     assert any("text/html" in o.get("data", {}) for o in outputs)      # the video, inline
+    # the module docstring shows once, as the first cell's text, not again as its value
+    assert not [o for o in outputs if o.output_type == "execute_result"
+                and "A first session with slom_mj" in str(o.get("data", {}).get("text/plain", ""))]
+    import tomllib
+    extras = tomllib.loads((ROOT / "pyproject.toml").read_text())["project"]["optional-dependencies"]
+    assert any(d.startswith("jupyterlab") for d in extras["jupyter"])   # the front end the docstring names
+    assert "slom_mj[jupyter]" in (ROOT / "examples" / "quickstart.py").read_text()
     assert sorted(p.name for p in out.iterdir()) == ["closed_loop.png", "hops.gif"]
     assert list(work.iterdir()) == []                                  # nothing beside it
 
