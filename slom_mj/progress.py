@@ -60,6 +60,16 @@ class Progress:
         self.start()
         self.bar.update(1)
 
+    def count(self, total: int, what: str, unit: str) -> None:
+        """Count `what` (unit `unit`) against `total` from now on, before the bar shows."""
+        if self.bar is None:
+            self.total, self.what, self.unit = total, what, unit
+
+    def note(self, text: str) -> None:
+        """Text after the counts (what else is done: a search's runs beside its cells)."""
+        if self.enabled and self.bar is not None:
+            self.bar.set_postfix_str(text, refresh=False)
+
     def advance_to(self, done: int) -> None:
         """`done` units in all (a share that only grows: a continuation's covered range)."""
         if not self.enabled:

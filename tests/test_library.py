@@ -2,6 +2,7 @@
 viewer, results as tables, self-explaining output, packaging, the model files."""
 import json
 import os
+import re
 import shutil
 import subprocess
 import sys
@@ -178,10 +179,12 @@ def test_main_table_explains_itself(capsys):
 
 
 def test_progress_shows_in_logs_and_not_with_json(tmp_path):
-    base = [sys.executable, "-m", "slom_mj.basin", "--engine", "reference", "--disturbance", "UAN",
+    """The bar counts the cells against their total, the runs beside them."""
+    base = [sys.executable, "-m", "slom_mj.basin", "--engine", "reference", "--disturbance", "UAN", "--disturbance", "DAN",
             "--resolution", "0.01", "--workers", "1"]
     logged = subprocess.run(base, capture_output=True, text=True, timeout=300)
-    assert logged.returncode == 0 and "runs:" in logged.stderr and "run/s" in logged.stderr
+    assert logged.returncode == 0 and "cells:" in logged.stderr and "2/2" in logged.stderr, logged.stderr
+    assert re.search(r"\d+ runs", logged.stderr), logged.stderr
     quiet = subprocess.run(base + ["--json"], capture_output=True, text=True, timeout=300)
     assert quiet.returncode == 0 and quiet.stderr == ""
 

@@ -141,10 +141,12 @@ def search(cells, settings: SweepSettings = SweepSettings(), executor: Executor 
            store: Store | None = None, progress: Progress | None = None) -> list[dict]:
     """Basin rows for every (controller, disturbance, engine) cell.  Runs are submitted as
     soon as a cell wants them, so every worker stays busy; results are recorded as they
-    come.  By default the runs execute here, into a store in memory, silently."""
+    come.  By default the runs execute here, into a store in memory, silently; `progress`
+    counts the cells done against their number, with the runs beside."""
     executor = executor or SerialExecutor()
     store = store or Store(None, {})
     progress = progress or Progress(False)
+    progress.count(len(cells), f"cells{progress.what[4:] if progress.what.startswith('runs') else ''}", "cell")
     coarse = COARSE_FACTOR * settings.resolution
     state = {cell: _Cell(cell, Terrain.sign(cell[1]), coarse, settings.resolution, 1, settings.criterion)
              for cell in cells}
@@ -155,6 +157,7 @@ def search(cells, settings: SweepSettings = SweepSettings(), executor: Executor 
 
     pending: dict = {}   # handle -> (cell, H)
     queued: set = set()
+    ran = 0
 
     def feed():
         # speculate just enough to keep the workers busy: ahead grows as cells finish
@@ -186,7 +189,10 @@ def search(cells, settings: SweepSettings = SweepSettings(), executor: Executor 
             rec = h.result()
             store.add(rec)
             state[cell].record(H, rec)
-            progress.tick(len(pending))
+            ran += 1
+            progress.advance_to(sum(st.done for st in state.values()))
+            progress.note(f"{ran} runs")
+    progress.advance_to(len(cells))      # those the store alone resolved too
     rows = []
     for cell, st in state.items():
         c, dist, eng = cell
