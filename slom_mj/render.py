@@ -50,12 +50,14 @@ GL_PACKAGES = "libegl1 libegl-mesa0 libgbm1 libgl1-mesa-dri (EGL) or libosmesa6 
 
 
 def _sequence(obj):
-    """(trajectory on one clock, hop index per sample, landing heights, foot positions)
-    of a ClosedLoopResult, an OpenLoopResult, a list of StrideResults or a Trajectory."""
+    """(trajectory on one clock, hop index per sample, landing heights, foot positions,
+    states) of a ClosedLoopResult, an OpenLoopResult, a list of StrideResults or a
+    Trajectory; states[k]: x(k), the standard position hop k starts from, as the run
+    reports it (None for the first hop of a list of strides or a trajectory)."""
     from .closed_loop import ClosedLoopResult, OpenLoopResult
     from .stride import StrideResult, Trajectory
     if isinstance(obj, Trajectory):
-        return obj, np.zeros(obj.t.size, dtype=int), [0.0], [0.0]
+        return obj, np.zeros(obj.t.size, dtype=int), [0.0], [0.0], [None]
     if isinstance(obj, ClosedLoopResult):
         strides, ground, feet = [h.stride for h in obj.records], list(obj.ground), list(obj.x_foot)
     elif isinstance(obj, OpenLoopResult):
@@ -82,7 +84,9 @@ def _sequence(obj):
         raise InputError("the strides carry no trajectory: run them with trajectory=True")
     ground = [g if math.isfinite(g) else ground[k - 1] if k else 0.0 for k, g in enumerate(ground)]
     traj, hop = Trajectory.chain(trajs, [tr.t[-1] for tr in trajs])
-    return traj, hop, ground, feet
+    first = np.asarray(obj.x0)[:3] if isinstance(obj, ClosedLoopResult) else None
+    states = [first] + [None if r.state is None else r.state.x for r in strides]
+    return traj, hop, ground, feet, states
 
 
 def make_renderer(model, width: int, height: int):
@@ -153,7 +157,7 @@ def render(obj, width: int = 640, height: int = 480, fps: float = 30.0, label: s
                              "offscreen framebuffer)")
     if not (0 < width <= MAX_SIZE[0] and 0 < height <= MAX_SIZE[1]):
         raise InputError(f"size {width}x{height}: at most {MAX_SIZE[0]}x{MAX_SIZE[1]} (the offscreen framebuffer)")
-    traj, hop, ground, feet = _sequence(obj)
+    traj, hop, ground, feet, states = _sequence(obj)
     n_frames = int(math.ceil((traj.t[-1] - traj.t[0]) * fps))
     if n_frames * width * height * 3 > MAX_FRAME_BYTES:
         raise InputError(f"{n_frames} frames of {width}x{height} at {fps:g} fps would take "
@@ -171,7 +175,6 @@ def render(obj, width: int = 640, height: int = 480, fps: float = 30.0, label: s
     cam = (side_camera(traj, ground, width, height, float(model.vis.global_.fovy)) if camera == "side"
            else model.camera("track").id)
     path = np.column_stack([traj.q[:, 0], np.zeros(traj.t.size), traj.q[:, 1]])   # the body's CG
-    starts = np.searchsorted(hop, np.arange(int(hop[-1]) + 1))     # each hop's standard position
     dots = np.unique(np.searchsorted(traj.t, np.arange(traj.t[0], traj.t[-1], TRACE_DT)))
     times = np.arange(traj.t[0], traj.t[-1], 1.0 / fps)
     bar = Progress(progress, f"frames{' (' + label + ')' if label else ''}", "frame", total=times.size)
@@ -184,10 +187,10 @@ def render(obj, width: int = 640, height: int = 480, fps: float = 30.0, label: s
             add_trace(renderer.scene, path[dots[dots <= i]])
         k = int(hop[i])
         H = ground[min(k, len(ground) - 1)]
-        # the last standard position reached: the end of the hop before (just before its
-        # take-off, where x = [theta, ldot, thetadot] is read); none yet in the first hop
-        s = starts[k] - 1
-        state = f"x({k}) = [{traj.q[s, 3]:.3f}, {traj.qd[s, 2]:.3f}, {traj.qd[s, 3]:+.3f}]" if s >= 0 else ""
+        # the standard position this hop started from, x(k) = [theta, ldot, thetadot], as
+        # the run reports it (a trajectory's sample there is a step's, off by mm/s on MuJoCo)
+        x = states[k] if k < len(states) else None
+        state = f"x({k}) = [{x[0]:.3f}, {x[1]:.3f}, {x[2]:+.3f}]" if x is not None else ""
         frames.append(caption(renderer.render(), f"hop {k + first_hop}  {label}  ground {H:+.3f} m  {state}  "
                                                  f"t = {t:5.2f} s  (bar {SCALE_M * 100:.0f} cm)"))
         bar.tick()

@@ -94,7 +94,7 @@ def view(obj, speed: float = 1.0, max_frames: int | None = None, params: Params 
     import mujoco
     import mujoco.viewer
     from .mujoco_engine import Coordinates
-    traj, _, ground, feet = _sequence(obj)
+    traj, _, ground, feet, _ = _sequence(obj)
     model = scene_spec(params, ground, feet).compile()
     data = mujoco.MjData(model)
     coords = Coordinates(model, params)

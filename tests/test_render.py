@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 
 from slom_mj.render import read_frames
+from slom_mj import render
 
 ENV = dict(os.environ, MUJOCO_GL="egl")
 
@@ -183,3 +184,20 @@ def test_the_render_runs_the_loop_the_basin_tool_runs(mu):
     rec = run_one(SweepSettings.overriding(p).spec("lqr", "mujoco-contact", "UAN", 0.02))
     assert (res.converged_at, res.fail_hop) == (rec["converged_at"], rec["fail_hop"]), (res.reason, rec["reason"])
     assert rec["converged_at"] is not None or rec["fail_hop"] is not None
+
+
+def test_the_caption_shows_the_runs_state_not_a_trajectory_sample():
+    """Each hop's caption reads x(k) as the run reports it (`ClosedLoopResult.x`): on the
+    MuJoCo engine the trajectory's last sample before a take-off is a step's, off from
+    the stride's own standard position by up to millimetres a second in ldot."""
+    from slom_mj import Terrain, build_controller, nominal_fixed_point, run
+    rmap, fp = nominal_fixed_point("mujoco")
+    res = run(rmap, build_controller("lqr", "mujoco"), fp.x, Terrain("UAN", 0.02), max_hops=4,
+              trajectory=True, until_converged=False)
+    traj, hop, _, _, states = render._sequence(res)
+    assert len(states) == res.hops + 1
+    for k in range(res.hops + 1):
+        np.testing.assert_array_equal(states[k], res.x[k][:3])
+    starts = np.searchsorted(hop, np.arange(1, res.hops))
+    sampled = np.array([[traj.q[s - 1, 3], traj.qd[s - 1, 2], traj.qd[s - 1, 3]] for s in starts])
+    assert np.max(np.abs(sampled - res.x[1:res.hops])) > 1e-4     # what the caption used to read
