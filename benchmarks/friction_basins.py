@@ -57,7 +57,7 @@ def basins(mus, controllers, disturbances, engines, resolution, workers, out, op
             if r["height"] == 0:   # the first coarse run's outcome says why
                 recs = [v for v in store.records.values() if v["spec"]["controller"] == r["controller"]
                         and v["spec"]["engine"] == r["engine"] and v["spec"]["disturbance"] == r["disturbance"]]
-                recs.sort(key=lambda v: abs(v["spec"]["H"]))
+                recs.sort(key=lambda v: abs(v["spec"]["height"]))
                 why = recs[0]["reason"] if recs else None
             rows.append(dict(mu=None if math.isinf(mu) else mu, engine_options=dict(options),
                              controller=r["controller"], disturbance=r["disturbance"],

@@ -25,12 +25,25 @@ def pandas():
 # trajectory table and the fixed-point sweep); a table carries those of its columns in
 # df.attrs["units"].  "1": a ratio or a count; "": text or a flag.
 UNITS = {
-    "hop": "1", "status": "", "phase": "", "reason": "", "t": "s", "ground": "m", "H": "m", "ds": "m", "tau": "N m",
+    "hop": "1", "status": "", "phase": "", "reason": "", "t": "s", "ground": "m", "ds": "m", "tau": "N m",
     "theta": "rad", "ldot": "m/s", "thetadot": "rad/s", "w_r": "rad/s",
     "x_b": "m", "y_b": "m", "l": "m", "x_bdot": "m/s", "y_bdot": "m/s",
     "x_foot": "m", "slip": "m", "friction_ratio": "1", "w_r_peak": "rad/s", "s": "1",
     "residual": "1", "height": "m", "resolution": "m",
 }
+# the basin and survival tables and the run records (`read_runs`): one name per quantity
+# across the records, the CSV, Parquet and JSON rows and the printed tables
+UNITS.update({
+    "controller": "", "disturbance": "", "engine": "", "design": "", "criterion": "", "model": "",
+    "gaps": "m", "runs": "1", "strides": "1", "up_step_limit": "m", "thesis": "m", "difference": "m",
+    "friction_needed": "1", "total_slip": "m", "chattering": "", "search_limit_reached": "",
+    "best_clipped": "", "all_max_hops": "", "no_gait": "", "hops": "1", "max_hops": "1",
+    "survived": "", "converged_at": "1", "fail_hop": "1", "first_foot_height": "m", "within_limits": "",
+    "w_r_limit_exceeded": "1", "clipped": "", "wall_s": "s", "key": "", "version": "", "params": "",
+    "dx0": "", "terrain": "", "sensor": "", "engine_options": "", "sigma": "m", "max_step": "m",
+    "noise": "", "delay": "1", "trials": "1", "fraction": "1", "wilson_lo": "1", "wilson_hi": "1",
+    "median_hops_to_fall": "1", "reasons": "",
+})
 for _name in ("takeoff_before", "takeoff_after", "landing_before", "landing_after"):
     UNITS[f"energy_{_name}"] = "J"
 for _name in ("ds", "tau"):

@@ -106,12 +106,12 @@ def test_basin_map_writes_data_and_png(tmp_path):
     assert len(data["grid"]) == 3 and len(data["grid"][0]) == 3
     assert data["grid"][0][1]["status"] == "converged"   # H = 0, no deviation
     assert (tmp_path / "map.png").read_bytes()[:4] == b"\x89PNG"
-    # the same map as an xarray Dataset: the grid's cells on the coordinates H and theta
+    # the same map as an xarray Dataset: the grid's cells on the coordinates height and theta
     from slom_mj.basin import map_dataset
     ds = map_dataset(data["grid"], "theta")
-    assert ds["survived"].dims == ("H", "theta") and ds["survived"].shape == (3, 3)
-    assert list(ds["H"].values) == [c[0]["H"] for c in data["grid"]] and ds["H"].attrs["units"] == "m"
-    assert bool(ds["survived"].sel(H=0.0, theta=0.0)) and str(ds["status"].sel(H=0.0, theta=0.0).values) == "converged"
+    assert ds["survived"].dims == ("height", "theta") and ds["survived"].shape == (3, 3)
+    assert list(ds["height"].values) == [c[0]["height"] for c in data["grid"]] and ds["height"].attrs["units"] == "m"
+    assert bool(ds["survived"].sel(height=0.0, theta=0.0)) and str(ds["status"].sel(height=0.0, theta=0.0).values) == "converged"
     assert ds["theta"].attrs["units"] == "rad"
 
 

@@ -280,11 +280,11 @@ def test_the_basin_record_carries_the_runs_friction():
     slipping gait, in the same hops on both rigid engines, whose slips agree to 1e-7 m."""
     from slom_mj.basin.runs import SweepSettings, run_one
     rec = run_one(SweepSettings(resolution=5e-3).spec("lqr", "reference", "DAN", -0.03))
-    assert rec["survived"] and 1.0 < rec["friction_peak"] < 1.2 and rec["total_slip"] == 0.0
+    assert rec["survived"] and 1.0 < rec["friction_needed"] < 1.2 and rec["total_slip"] == 0.0
     settings = SweepSettings.overriding(P.replace(mu=0.8), resolution=5e-3)
     ref, mj = (run_one(settings.spec("lqr", e, "DAN", -0.03)) for e in ENGINES)
     assert ref["survived"] and mj["survived"] and ref["hops"] == mj["hops"]
-    assert ref["friction_peak"] == pytest.approx(0.8, rel=1e-12)
+    assert ref["friction_needed"] == pytest.approx(0.8, rel=1e-12)
     assert 3e-3 < ref["total_slip"] < 5e-3 and abs(ref["total_slip"] - mj["total_slip"]) < 1e-7
 
 

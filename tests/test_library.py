@@ -164,7 +164,7 @@ def test_basin_tables_as_csv_parquet_and_read_runs(tmp_path):
     parquet = pd.read_parquet(tmp_path / "t.parquet")
     assert list(csv["height"]) == list(parquet["height"]) and csv.loc[0, "controller"] == "lqr"
     runs = basin.read_runs(str(out))
-    assert runs and {"controller", "H", "survived", "status"} <= set(runs[0])
+    assert runs and {"controller", "height", "survived", "status"} <= set(runs[0])
     assert len(basin.to_dataframe(runs)) == len(runs)
 
 

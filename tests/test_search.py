@@ -17,7 +17,7 @@ class Synthetic(SerialExecutor):
         self.outcome, self.asked = outcome, []
 
     def submit(self, fn, spec):
-        self.asked.append(spec.H)
+        self.asked.append(spec.height)
         status, hops, h1 = self.outcome(spec)
         rec = dict(key=spec.key, status=status, survived=status == "converged", within_limits=True, hops=hops,
                    converged_at=hops if status == "converged" else None, clipped=0,
@@ -32,7 +32,7 @@ def test_heights_at_or_above_the_first_strides_foot_are_not_run():
     # survives every step below the foot's height 0.0213 m at the end of phase 2, which
     # the hopper cannot step onto: the rows ends there, no run is spent above it
     foot = 0.0213
-    ex = Synthetic(lambda s: ("converged", 7, foot) if s.H < foot else ("fell", 1, foot))
+    ex = Synthetic(lambda s: ("converged", 7, foot) if s.height < foot else ("fell", 1, foot))
     [row] = search([("lqr", "UAN", "reference")], SETTINGS, ex)
     assert max(ex.asked) < foot
     assert row["height"] == 0.020 and row["up_step_limit"] == foot
@@ -52,7 +52,7 @@ def test_a_chattering_controller_is_bounded():
 def test_a_controller_that_converges_somewhere_is_not_called_chattering():
     # max_hops at the smallest heights, converging further out: a basin, not chattering
     def outcome(s):
-        return ("max_hops", 200, 0.3) if abs(s.H) < 0.015 else (("converged", 9, 0.3) if abs(s.H) < 0.05
+        return ("max_hops", 200, 0.3) if abs(s.height) < 0.015 else (("converged", 9, 0.3) if abs(s.height) < 0.05
                                                                  else ("fell", 2, 0.3))
     ex = Synthetic(outcome)
     [row] = search([("lqr", "DAN", "reference")], SETTINGS, ex)
@@ -107,7 +107,7 @@ def test_the_fine_heights_run_from_the_outermost_until_one_succeeds():
         holes = {round(sign * res * rng.randrange(1, 45), 9) for _ in range(rng.randrange(0, 6))}
         ok = lambda H: abs(H) < edge and H not in holes      # noqa: E731
         hops = lambda H: 5 + int(round(abs(H) / res))        # noqa: E731
-        ex = Synthetic(lambda s: ("converged", hops(s.H), 0.5) if ok(s.H) else ("fell", 1, 0.5))
+        ex = Synthetic(lambda s: ("converged", hops(s.height), 0.5) if ok(s.height) else ("fell", 1, 0.5))
         dist = "UAN" if sign > 0 else "DAN"
         [row] = search([("lqr", dist, "reference")], SETTINGS, ex)
         best, gaps = _scan_row(ok, sign, 5 * res, res)

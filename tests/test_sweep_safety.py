@@ -293,9 +293,9 @@ def test_map_records_carry_the_mode_and_the_cells_the_criterion(tmp_path):
     data = json.loads((tmp_path / "m.json").read_text())
     assert data["criterion"] == "no-saturation"
     # at 0.05 m the LQR's input clips (Table 3.3: 0.043): not surviving under this criterion
-    top = next(rec for rec in recs if rec["spec"]["H"] == 0.05)
+    top = next(rec for rec in recs if rec["spec"]["height"] == 0.05)
     assert top["clipped"] > 0 and not top["within_limits"]
-    cell = next(c for row in data["grid"] for c in row if c["H"] == 0.05)
+    cell = next(c for row in data["grid"] for c in row if c["height"] == 0.05)
     assert not cell["survived"]
     assert cell["status"] == ("outside the limits" if top["survived"] else top["status"])
 

@@ -41,7 +41,7 @@ def cell(rec: dict, H: float, dev: float, criterion: str = "converge") -> dict:
             OUTSIDE_LIMITS if rec["status"] == "converged" else rec["status"]
     reason = rec["reason"].split(":")[0] if status == "fell" else status if not ok else ""
     hops = rec["converged_at"] if rec["converged_at"] is not None or not ok else rec["hops"]
-    return dict(H=H, dev=dev, status=status, survived=ok, hops=hops, reason=reason)
+    return dict(height=H, dev=dev, status=status, survived=ok, hops=hops, reason=reason)
 
 
 def basin_map(controller: str, disturbance: str, engine: str, heights, state: str, devs,
@@ -67,7 +67,7 @@ def basin_map(controller: str, disturbance: str, engine: str, heights, state: st
 
 
 def map_dataset(grid, state: str):
-    """A basin map (`basin_map`'s grid) as an xarray Dataset on the coordinates H (m) and the
+    """A basin map (`basin_map`'s grid) as an xarray Dataset on the coordinates height (m) and the
     initial deviation of `state`: `survived` (bool), `hops` (to convergence, or to the fall;
     nan where none), `status` and `reason` (text); the units in each variable's attrs.
     Needs xarray (pip install xarray)."""
@@ -76,9 +76,9 @@ def map_dataset(grid, state: str):
     except ImportError:  # pragma: no cover - the optional extra
         raise ImportError("a basin map as a Dataset needs xarray: pip install 'slom_mj[data]'") from None
     from ..tables import UNITS
-    H = [row[0]["H"] for row in grid]
+    H = [row[0]["height"] for row in grid]
     dev = [c["dev"] for c in grid[0]]
-    dims = ("H", state)
+    dims = ("height", state)
 
     def field(name, fill):
         return [[fill(c.get(name)) for c in row] for row in grid]
@@ -87,7 +87,7 @@ def map_dataset(grid, state: str):
          "hops": (dims, np.array(field("hops", lambda v: np.nan if v is None else float(v)))),
          "status": (dims, np.array(field("status", str))),
          "reason": (dims, np.array(field("reason", lambda v: v or "")))},
-        coords={"H": ("H", np.array(H, dtype=float), {"units": "m", "long_name": "step height"}),
+        coords={"height": ("height", np.array(H, dtype=float), {"units": "m", "long_name": "step height"}),
                 state: (state, np.array(dev, dtype=float),
                         {"units": UNITS.get(state, ""), "long_name": f"initial deviation of {state}"})})
     ds["hops"].attrs["units"] = "1"
@@ -108,7 +108,7 @@ def pyplot():
 def write_map_png(grid, state, title, path):
     plt = pyplot()
     from matplotlib.colors import ListedColormap
-    H = np.array([r[0]["H"] for r in grid])
+    H = np.array([r[0]["height"] for r in grid])
     dev = np.array([c["dev"] for c in grid[0]])
     hops = np.array([[c["hops"] if c["survived"] else np.nan for c in r] for r in grid], dtype=float)
     reasons = sorted({c["reason"] for r in grid for c in r if not c["survived"]})

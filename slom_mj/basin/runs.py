@@ -59,7 +59,7 @@ class RunSpec:
     design: str          # design model: "same" (the plant engine), an engine's name, "thesis"
     engine: str          # the plant
     disturbance: str
-    H: float
+    height: float        # the step height H, m
     max_hops: int
     params: tuple        # sorted (name, value) overrides of Params
     dx0: tuple = ()      # initial deviation from the fixed point (basin maps)
@@ -78,7 +78,7 @@ class RunSpec:
     @property
     def key(self) -> str:
         base = [self.controller, self.design, self.engine, self.disturbance,
-                round(self.H, 9), self.max_hops, list(self.params),
+                round(self.height, 9), self.max_hops, list(self.params),
                 [round(v, 12) for v in self.dx0], self.criterion]
         if self.terrain or self.sensor:
             base += [list(self.terrain), [list(v) if isinstance(v, tuple) else v for v in self.sensor]]
@@ -253,7 +253,7 @@ def run_one(spec: RunSpec) -> dict:
         model, sigma, seed, max_step = spec.terrain
         terrain = RoughTerrain(sigma, seed, model, max_step)
     else:
-        terrain = Terrain(spec.disturbance, spec.H)
+        terrain = Terrain(spec.disturbance, spec.height)
     sensor = Sensor(tuple(spec.sensor[0]), spec.sensor[1], spec.sensor[2]) if spec.sensor else PERFECT
     trial = bool(spec.terrain or spec.sensor) or spec.criterion == "survive"
     res = run(rmap, ctrl, plant_design.x_bar, terrain, x0=x0, max_hops=spec.max_hops,
@@ -269,5 +269,5 @@ def run_one(spec: RunSpec) -> dict:
                 fail_hop=res.fail_hop, clipped=int(res.clipped.sum()),
                 first_foot_height=_first_foot_height(res),
                 w_r_limit_exceeded=res.extra.get("w_r_limit_exceeded", 0),
-                friction_peak=_json_number(res.friction_peak), total_slip=res.total_slip,
+                friction_needed=_json_number(res.friction_peak), total_slip=res.total_slip,
                 wall_s=time.perf_counter() - t0, version=__version__)

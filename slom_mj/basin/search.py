@@ -206,7 +206,7 @@ def search(cells, settings: SweepSettings = SweepSettings(), executor: Executor 
                          up_step_limit=st.up_limit, chattering=st.chattering,
                          search_limit_reached=st.limit_reached and abs(best) >= H_LIMIT[st.sign] - 1e-9,
                          best_clipped=bool(rec and (rec["clipped"] or rec["w_r_limit_exceeded"])),
-                         friction_needed=None if rec is None else rec.get("friction_peak"),
+                         friction_needed=None if rec is None else rec.get("friction_needed"),
                          total_slip=None if rec is None else rec.get("total_slip"),
                          all_max_hops=bool(recs) and all(r["status"] == "max_hops" for r in recs),
                          no_gait=no_gait))

@@ -196,7 +196,7 @@ def _json_line(line: bytes):
 def read_runs(path: str) -> list[dict]:
     """The run records of a store file (a basin sweep's, a survival study's, a design
     run's), read-only (a sweep may be writing it): each record's
-    spec flattened into its columns (controller, engine, disturbance, H, ...).  Lines that
+    spec flattened into its columns (controller, engine, disturbance, height, ...).  Lines that
     are not records (a torn last line among them) are left out."""
     if not isinstance(path, (str, os.PathLike)):
         raise InputError(f"read_runs path={path!r}: give the store's file name")

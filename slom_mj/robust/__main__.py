@@ -161,7 +161,7 @@ def table(rows, study: Study, wall: float, ran: int) -> str:
 
 
 CSV_COLUMNS = ["controller", "engine", "sigma", "trials", "survived", "fraction", "wilson_lo", "wilson_hi",
-               "median_hops_to_fall", "reasons", "friction_peak"]
+               "median_hops_to_fall", "reasons", "friction_needed"]
 
 
 def write_png(path: str, rows, study: Study) -> None:

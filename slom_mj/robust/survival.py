@@ -96,7 +96,7 @@ class Study:
         seed = self.seed0 + i
         sensor = (tuple(float(v) for v in self.noise), self.delay, seed + SENSOR_SEED_OFFSET) \
             if (any(self.noise) or self.delay) else ()
-        return RunSpec(controller, "same", engine, "rough", float(sigma), self.hops, self.params,
+        return RunSpec(controller, "same", engine, "rough", 0.0, self.hops, self.params,   # no step: sigma is the terrain's
                        criterion=run_mode(self.criterion), terrain=(self.model, float(sigma), seed, self.max_step),
                        sensor=sensor)
 
@@ -137,7 +137,7 @@ def summarise(study: Study, records: dict) -> list[dict]:
                                  fraction=k / n if n else math.nan, wilson_lo=lo, wilson_hi=hi,
                                  median_hops_to_fall=float(np.median([r["hops"] for r in fell])) if fell else None,
                                  reasons=dict(reasons.most_common()),
-                                 friction_peak=_max([r.get("friction_peak") for r, v in zip(recs, ok) if v])))
+                                 friction_needed=_max([r.get("friction_needed") for r, v in zip(recs, ok) if v])))
     return rows
 
 
