@@ -1,6 +1,8 @@
 """Every benchmark in its short mode, so that a benchmark that breaks fails CI: runs each
 `benchmarks/*.py --quick` (outputs under a temporary folder) and checks that its standard
-output is one strict JSON object (no NaN or Infinity).  `.ci/run` runs this.
+output is one strict JSON object (no NaN or Infinity).  `.ci/run` runs this.  A benchmark
+of an optional extra that is not installed (ppo: stable-baselines3) prints ``"ran": false``
+and its reason, listed under not_run.
 
     python benchmarks/quick.py [--only NAME ...]     -> one JSON object: each benchmark's seconds
 """
@@ -39,7 +41,7 @@ def main(argv=None) -> int:
         if unknown:
             ap.error(f"no benchmark named {unknown[0]!r}; choose from {', '.join(names)}")
         names = [n for n in names if n in args.only]
-    seconds, failed = {}, []
+    seconds, failed, not_run = {}, [], {}
     env = dict(os.environ, MUJOCO_GL=os.environ.get("MUJOCO_GL", "egl"))
     with tempfile.TemporaryDirectory() as tmp:
         for name in names:
@@ -52,12 +54,14 @@ def main(argv=None) -> int:
             try:
                 if r.returncode != 0:
                     raise ValueError(f"exit status {r.returncode}")
-                strict(r.stdout)
+                result = strict(r.stdout)
+                if result.get("ran") is False:     # a benchmark of an optional extra CI does not install
+                    not_run[name] = result.get("reason", "")
             except ValueError as exc:
                 tail = "\n".join((r.stderr or r.stdout).strip().splitlines()[-5:])
                 failed.append(name)
                 print(f"benchmark {name} --quick failed ({exc}):\n{tail}", file=sys.stderr)
-    print(json.dumps(dict(benchmark="quick", seconds=seconds, failed=failed)))
+    print(json.dumps(dict(benchmark="quick", seconds=seconds, failed=failed, not_run=not_run)))
     return 1 if failed else 0
 
 
