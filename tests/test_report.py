@@ -220,3 +220,24 @@ def test_the_help_says_what_the_report_is_and_how_long_it_takes(capsys):
     text = capsys.readouterr().out
     assert "Every table of the thesis this project reproduces" in text and "How long:" in text
     assert "page.py" not in text and "its sections (chapters.py" not in text      # not the module's layout
+
+
+def test_the_quick_report_on_a_dask_cluster_has_the_process_pools_rows(quick_report, tmp_path):
+    """--scheduler spreads the report's basin runs over a Dask cluster (two workers on a
+    LocalCluster): the same summary and every row of every table as the process pool."""
+    import distributed
+    _, _, pool = quick_report
+    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
+                                  dashboard_address=None) as cluster:
+        r = subprocess.run([sys.executable, "-m", "slom_mj.report", "--quick", "--out", str(tmp_path),
+                            "--scheduler", cluster.scheduler_address], capture_output=True, text=True, timeout=900)
+    assert r.returncode == 0, r.stderr[-2000:]
+    dask = json.loads((tmp_path / "report.json").read_text())
+    assert dask["meta"]["scheduler"] == cluster.scheduler_address
+    assert dask["summary"] == pool["summary"]
+
+    def rows(report):
+        return [(s["title"], t["caption"], r["item"], r["thesis"],
+                 {c: (v["value"], v["status"]) for c, v in r["cells"].items()})
+                for s in report["sections"] for t in s["tables"] for r in t["rows"]]
+    assert rows(dask) == rows(pool)

@@ -27,6 +27,7 @@ OWN_VARIANTS = {f"ch{c}": tuple(n for n, s in REGISTRY.items() if s.chapter == c
 
 
 def basins(engines, controllers, resolution: float, workers: int, out: str, progress: bool = False,
+           scheduler: str | None = None,
            cost: dict | None = None) -> dict:
     """Basin rows per criterion, from the basin tool's store in `out` (resumable): the
     converge and no-saturation searches share its runs (a run is the same under both; the
@@ -46,7 +47,7 @@ def basins(engines, controllers, resolution: float, workers: int, out: str, prog
     store = Store(os.path.join(out, "basins.jsonl"), first.config(COARSE_FACTOR, STOP_AFTER))
     stored = set(store.records)          # what an earlier run of the report left
     try:
-        with executing(workers, warm=warm_designs(first, controllers, engines)) as executor:
+        with executing(workers, scheduler, warm=warm_designs(first, controllers, engines)) as executor:
             for criterion in criteria:
                 settings = SweepSettings(resolution=resolution, criterion=criterion)
                 bar = Progress(progress, f"runs ({criterion})")

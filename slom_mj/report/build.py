@@ -130,9 +130,11 @@ def open_groups(sections: list[Section]) -> dict[str, dict]:
 
 
 def build_report(out: str, engines=ENGINES, resolution: float = 0.001, workers: int = 2,
-                 quick: bool = False, say=None) -> dict:
+                 quick: bool = False, say=None, scheduler: str | None = None) -> dict:
     """The report into the folder `out`; `say(text)` hears each stage as it starts (the
-    tool prints them on stderr, with the time so far).  Its meta holds each stage's wall
+    tool prints them on stderr, with the time so far).  Its basin runs go to `workers`
+    local processes, or to the workers of the Dask scheduler at `scheduler` (the stores
+    stay here, in `out`).  Its meta holds each stage's wall
     time (`stages_s`) and what the basin runs cost per engine (`basin_cost`)."""
     t0 = time.time()
     quiet = say is None
@@ -151,7 +153,8 @@ def build_report(out: str, engines=ENGINES, resolution: float = 0.001, workers: 
     stage("basins", f"basin tables: {len(controllers)} controllers x {len(engines)} engines x 4 steps "
           f"at {resolution:g} m (the longest stage; its runs are kept in {out}/basins.jsonl)")
     cost: dict = {}
-    rows = basins(engines, controllers, resolution, workers, out, progress=not quiet, cost=cost)
+    rows = basins(engines, controllers, resolution, workers, out, progress=not quiet, cost=cost,
+                  scheduler=scheduler)
     by_anchor = {s.anchor: s for s in sections}
     for anchor, tables in basin_tables(rows, engines, resolution).items():
         by_anchor[anchor].tables.extend(tables)
@@ -166,7 +169,7 @@ def build_report(out: str, engines=ENGINES, resolution: float = 0.001, workers: 
         mus, ctrls, dists = friction.plan(quick)
         stage("friction", f"finite friction: {', '.join(ctrls)} basins against {', '.join(dists)} at mu = "
               f"{', '.join(f'{m:g}' for m in mus)} on {', '.join(engines)} (kept in {out}/basins-mu-*.jsonl)")
-        found = friction.basins(engines, workers, out, quick, progress=not quiet)
+        found = friction.basins(engines, workers, out, quick, progress=not quiet, scheduler=scheduler)
         compliant.tables += [friction.basin_table(found, engines), friction.gait_table(engines, quick)]
         sections.append(compliant)
     stage("render", "a rendered frame")
@@ -175,6 +178,7 @@ def build_report(out: str, engines=ENGINES, resolution: float = 0.001, workers: 
     wall = end - t0
     stages = {k: b - a for (k, a), (_, b) in zip(starts, starts[1:] + [("end", end)])}
     meta = dict(version=__version__, engines=engines, resolution=resolution, workers=workers, quick=quick,
+                scheduler=scheduler,
                 params={f.name: getattr(Params(), f.name) for f in dataclasses.fields(Params)},
                 machine=dict(platform=platform.platform(), python=sys.version.split()[0],
                              cpus=os.cpu_count(), processor=platform.processor() or platform.machine()),
@@ -215,10 +219,12 @@ def main(argv=None) -> int:
     ap.add_argument("--resolution", type=float, default=None,
                     help="basin resolution, m, in [0.0001, 0.04] (default 0.001; 0.01 with --quick)")
     add_workers(ap, "basins")
+    ap.add_argument("--scheduler", default=None, metavar="ADDRESS",
+                    help="a Dask scheduler to spread the basin runs over (the stores stay in --out)")
     ap.add_argument("--quick", action="store_true", help="1 cm basins of three controllers, fewer rows: CI's check")
     args = ap.parse_args(negative_values(argv))
     os.environ.setdefault("MUJOCO_GL", "egl")    # before MuJoCo is loaded: the render needs it
-    with user_errors(ap.prog, {"path": "store"}):   # its stores are files in --out
+    with user_errors(ap.prog, {"path": "store", "address": "--scheduler"}):   # its stores are files in --out
         engines = [e.strip() for e in args.engines.split(",")]
         bad = [e for e in engines if e not in ENGINES]
         if not engines or bad:
@@ -237,7 +243,8 @@ def main(argv=None) -> int:
         try:
             report = build_report(args.out, engines, resolution, workers, args.quick,
                                   say=lambda text: print(f"report: [{time.time() - t0:5.0f} s] {text}",
-                                                         file=sys.stderr, flush=True))
+                                                         file=sys.stderr, flush=True),
+                                  scheduler=args.scheduler)
         except KeyboardInterrupt:
             kept = sorted(glob.glob(os.path.join(args.out, "basins*.jsonl")))
             what = (f"the basin runs made so far are kept in {', '.join(kept)}: the same command goes on "

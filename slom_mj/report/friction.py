@@ -28,7 +28,8 @@ def plan(quick: bool) -> tuple:
     return ((0.6,), ("lqr",), ("UAN",)) if quick else (MUS, CONTROLLERS, DISTURBANCES)
 
 
-def basins(engines, workers: int, out: str, quick: bool, progress: bool = False) -> dict:
+def basins(engines, workers: int, out: str, quick: bool, progress: bool = False,
+           scheduler: str | None = None) -> dict:
     """{(mu, controller, disturbance, engine): the basin's row} from the stores in `out`."""
     from ..basin.executors import executing, warm_designs
     from ..basin.runs import SweepSettings
@@ -42,7 +43,7 @@ def basins(engines, workers: int, out: str, quick: bool, progress: bool = False)
         store = Store(os.path.join(out, f"basins-mu-{mu:g}.jsonl"), settings.config(COARSE_FACTOR, STOP_AFTER))
         bar = Progress(progress, f"runs (mu = {mu:g})")
         try:
-            with executing(workers, warm=warm_designs(settings, ctrls, engines)) as executor:
+            with executing(workers, scheduler, warm=warm_designs(settings, ctrls, engines)) as executor:
                 rows = search([(c, d, e) for c in ctrls for d in dists for e in engines], settings, executor,
                               store, bar)
         finally:

@@ -31,7 +31,8 @@ def _meta_lines(meta: dict) -> list[str]:
     m = meta["machine"]
     sw = ", ".join(f"{k} {v}" for k, v in meta["software"].items() if v)
     return [f"slom_mj {meta['version']} ({sw}); engines: {', '.join(meta['engines'])}; "
-            f"basin resolution {meta['resolution']:g} m on {meta['workers']} workers"
+            f"basin resolution {meta['resolution']:g} m on "
+            + (f"the Dask scheduler {meta['scheduler']}" if meta.get("scheduler") else f"{meta['workers']} workers")
             + ("; quick mode" if meta["quick"] else ""),
             f"machine: {m['platform']}, {m['cpus']} CPUs, {m['processor']}, Python {m['python']}; "
             f"wall time {meta['wall_s']:.1f} s"
