@@ -251,7 +251,9 @@ class HopperEnv(gymnasium.Env):
             raise InputError("HopperEnv.step without a running episode: call reset() first (before the "
                              "first step, and after an episode ends)")
         try:
-            a = np.asarray(action, dtype=float).reshape(-1) if action is not None else None
+            raw = np.asarray(action)
+            # True and False are not amounts (True read as 1.0 was Delta s = ds_max)
+            a = None if action is None or raw.dtype.kind not in "iuf" else raw.astype(float).reshape(-1)
         except (TypeError, ValueError):
             a = None
         if a is None or np.ndim(action) > 1 or a.size != self.rmap.m:

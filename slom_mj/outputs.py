@@ -44,11 +44,15 @@ def replacing(path: str, mode: str = "w", newline: str | None = None):
             os.fsync(fh.fileno())
         os.chmod(tmp, 0o666 & ~_UMASK)     # as open() would make it (mkstemp makes 0600)
         os.replace(tmp, target)
-    except BaseException:
+    except BaseException as exc:
         try:
             os.unlink(tmp)
         except FileNotFoundError:
             pass
+        if isinstance(exc, OSError) and exc.filename is None and not isinstance(exc, BrokenPipeError):
+            # a write into the temporary file (a full disk): name the output, which is untouched
+            raise OSError(exc.errno, f"{exc.strerror or exc} while writing it (the file is as it was)",
+                          path) from None
         raise
 
 

@@ -111,6 +111,18 @@ def _stdout_to_devnull() -> None:
         sys.stdout = None
 
 
+def _say_long_compiles(prog: str) -> None:
+    """A tool says on standard error when a first run compiles for a minute (logger
+    "slom_mj.compile"); a library user's logging is left as it is."""
+    import logging
+    log = logging.getLogger("slom_mj.compile")
+    if not log.handlers:
+        handler = logging.StreamHandler(sys.stderr)
+        handler.setFormatter(logging.Formatter(f"{prog}: %(message)s"))
+        log.addHandler(handler)
+        log.setLevel(logging.INFO)
+
+
 def entry(main) -> int:
     """Run a CLI's main as a program: SIGTERM stops it as Ctrl-C does; a closed pipe on
     standard output (`| head`) ends it quietly; standard output closed (`>&-`) is refused
@@ -118,6 +130,7 @@ def entry(main) -> int:
     signal.signal(signal.SIGTERM, _terminate)
     signal.signal(signal.SIGINT, signal.default_int_handler)   # a Ctrl-C is KeyboardInterrupt again (see slom_mj/__init__)
     prog = _prog(main)
+    _say_long_compiles(prog)
     if sys.stdout is None:
         print(f"{prog}: error: standard output is closed: the results would be lost (give it a "
               "file or a pipe)", file=sys.stderr)

@@ -35,16 +35,15 @@ from .progress import Progress, stage
 from .cli import CLIError, Parser, check_output_file, negative_values, user_errors
 from .engines import ENGINE_CHOICES
 from .params import Params, check_params
-from .errors import InputError
+from .errors import InputError, check_flag
 from .scene import (CAMERAS, MAX_SIZE, SCALE_M, TRACE_DT, add_sequence_arguments, add_trace,  # noqa: F401
                     caption, check_sequence_arguments, scene_spec, side_by_side, side_camera, simulate)
-from .video import VIDEO_SUFFIXES, ffmpeg_exe, read_frames, show, write_video
+from .video import FPS_RANGE, VIDEO_SUFFIXES, check_fps, ffmpeg_exe, read_frames, show, write_video  # noqa: F401
 
 __all__ = ["RenderError", "ffmpeg_exe", "main", "read_frames", "render", "run", "scene_spec", "show", "side_by_side",
            "simulate", "write_video"]
 
 FALLBACK_FLAG = "SLOM_RENDER_FALLBACK"
-FPS_RANGE = (1.0, 240.0)  # frames a second of simulated time
 MAX_FRAME_BYTES = 2 << 30   # the frames of one render, held in memory at once
 GL_PACKAGES = "libegl1 libegl-mesa0 libgbm1 libgl1-mesa-dri (EGL) or libosmesa6 (OSMesa)"
 
@@ -149,6 +148,12 @@ def render(obj, width: int = 640, height: int = 480, fps: float = 30.0, label: s
     check_params(params)
     params = params or Params()
     check_fps(fps, "fps")
+    if not isinstance(label, str):
+        raise InputError(f"label={label!r}: must be text (the caption's words), a str")
+    check_flag(trace, "render trace")
+    check_flag(progress, "render progress")
+    if isinstance(first_hop, bool) or not isinstance(first_hop, (int, np.integer)) or first_hop < 0:
+        raise InputError(f"first_hop={first_hop!r}: must be a whole number >= 0 (the first hop's number)")
     if camera not in CAMERAS:
         raise InputError(f"camera={camera!r}: choose one of {', '.join(CAMERAS)}")
     for name, v, most in (("width", width, MAX_SIZE[0]), ("height", height, MAX_SIZE[1])):
@@ -201,14 +206,6 @@ def render(obj, width: int = 640, height: int = 480, fps: float = 30.0, label: s
 
 # --- the tool ----------------------------------------------------------------------------------
 
-def check_fps(fps, what: str = "fps") -> float:
-    """A frame rate: a number in FPS_RANGE (ValueError naming `what` otherwise)."""
-    lo, hi = FPS_RANGE
-    if isinstance(fps, bool) or not isinstance(fps, (int, float, np.floating)) or not lo <= fps <= hi:
-        raise InputError(f"{what} {fps!r}: must be a number of frames a second in [{lo:g}, {hi:g}]")
-    return float(fps)
-
-
 def parse_size(text: str) -> tuple[int, int]:
     if not isinstance(text, str):
         raise CLIError(f"--size {text!r}: expected WIDTHxHEIGHT, e.g. 640x480")
@@ -255,6 +252,12 @@ def main(argv=None) -> int:
         if not (math.isfinite(args.fps) and args.fps > 0):
             raise CLIError(f"--fps {args.fps!r}: must be a positive number")
         check_fps(args.fps, "--fps")
+        if args.out is not None and not args.out.strip():
+            raise CLIError(f"--out {args.out!r}: give a file name ending in {' or '.join(VIDEO_SUFFIXES)} (or leave "
+                           "--out out for the default out/hops.mp4)")
+        if args.compare is not None and args.compare == args.engine:
+            raise CLIError(f"--compare {args.compare}: that is the --engine itself (default mujoco); name another "
+                           "engine to draw beside it")
         out = check_output_file(args.out or os.path.join("out", "hops.gif" if args.gif else "hops.mp4"), "--out",
                                 (".gif",) if args.gif else VIDEO_SUFFIXES)
         try:

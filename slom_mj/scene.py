@@ -174,8 +174,9 @@ def simulate(hops: int, controller: str | None, disturbance: str, height: float,
     if controller is None:
         from .closed_loop import open_loop
         design, rmap = plant(engine, changed, ("ds",))
+        step = f", {disturbance} step {height:+.3f} m" if height else ""
         return (open_loop(rmap, design.x_bar, design.u_bar, hops, terrain),
-                f"open loop, fixed point (Delta s = 0.05 m), {engine}")
+                f"open loop, fixed point (Delta s = 0.05 m){step}, {engine}")
     from .closed_loop import run
     design, rmap = plant(engine, changed, PLANT_INPUTS[controller])
     c = designed(controller, "same", engine, changed).at_setpoint(design.x_bar, design.u_bar)

@@ -61,6 +61,7 @@ def write_video(path: str, frames, fps: float = 30.0, gif: bool | None = None) -
         raise InputError(f"write_video {path!r}: the name must end in {' or '.join(VIDEO_SUFFIXES)} "
                          "(ffmpeg picks the format by it)")
     gif = suffix == ".gif" if gif is None else gif
+    check_fps(fps, "write_video fps")
     _check_frames(frames, f"write_video {path!r}")
     target = writable_target(path)
     fd, tmp = tempfile.mkstemp(dir=os.path.dirname(target), prefix=f".{os.path.basename(target)}.",
@@ -78,6 +79,17 @@ def write_video(path: str, frames, fps: float = 30.0, gif: bool | None = None) -
             os.unlink(tmp)
 
 
+FPS_RANGE = (1.0, 240.0)  # frames a second of simulated time
+
+
+def check_fps(fps, what: str = "fps") -> float:
+    """A frame rate: a number in FPS_RANGE (ValueError naming `what` otherwise)."""
+    lo, hi = FPS_RANGE
+    if isinstance(fps, bool) or not isinstance(fps, (int, float, np.floating)) or not lo <= fps <= hi:
+        raise InputError(f"{what} {fps!r}: must be a number of frames a second in [{lo:g}, {hi:g}]")
+    return float(fps)
+
+
 def _check_frames(frames, what: str, verb: str = "write") -> None:
     """Frames to write or show: a non-empty sequence (or array) of images, each height x
     width x 3 (or 4) numbers, as `render.render` returns them."""
@@ -92,6 +104,12 @@ def _check_frames(frames, what: str, verb: str = "write") -> None:
     if first.ndim != 3 or first.shape[-1] not in (3, 4) or first.dtype.kind not in "uif":
         raise InputError(f"{what}: a frame of shape {first.shape} ({first.dtype}): expected height x width x 3 "
                          "(or 4) numbers")
+    if first.dtype.kind == "f":
+        for k, f in enumerate(frames):
+            f = np.asarray(f)
+            if not np.all(np.isfinite(f)):
+                raise InputError(f"{what}: frame {k} holds NaN or infinite values: a frame's numbers must be "
+                                 "finite (0..255, or 0..1 for floats)")
 
 
 def show(frames, fps: float = 30.0) -> None:

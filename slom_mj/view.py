@@ -25,7 +25,7 @@ import time
 
 import numpy as np
 
-from .cli import CLIError, Parser, entry, negative_values, user_errors
+from .cli import CLIError, Parser, entry, negative_values, not_with, user_errors
 from .errors import InputError
 from .params import Params, check_params
 from .program import exit_program
@@ -89,7 +89,7 @@ def view(obj, speed: float = 1.0, max_frames: int | None = None, params: Params 
     """
     check_params(params)
     params = params or Params()
-    _check_playback(speed, max_frames)
+    _check_playback(speed, max_frames, fps)
     check_display()
     import mujoco
     import mujoco.viewer
@@ -118,7 +118,9 @@ def view(obj, speed: float = 1.0, max_frames: int | None = None, params: Params 
     return shown
 
 
-def _check_playback(speed, max_frames) -> None:
+def _check_playback(speed, max_frames, fps) -> None:
+    from .video import check_fps
+    check_fps(fps, "fps")
     lo, hi = SPEED_RANGE
     if isinstance(speed, bool) or not isinstance(speed, (int, float)) or not (math.isfinite(speed) and lo <= speed <= hi):
         raise InputError(f"speed={speed!r}: must be a number in [{lo:g}, {hi:g}] (times real time)")
@@ -151,7 +153,7 @@ def view_model(path=None, keyframe: str = "gait", speed: float = 1.0, max_frames
     """Open an MJCF file (default models/scene.xml) in the passive viewer at `keyframe` and
     let MuJoCo step it at `speed` times real time, on the track camera; returns the frames
     shown (until the window is closed, or `max_frames`)."""
-    _check_playback(speed, max_frames)
+    _check_playback(speed, max_frames, fps)
     check_display()
     import mujoco
     import mujoco.viewer
@@ -180,20 +182,31 @@ def _close(viewer) -> None:
     time.sleep(0.5)              # and its window be torn down (else GLFW may crash at exit)
 
 
+_OWN_MODEL = "models/scene.xml"    # --model alone: the project's own file (an empty name is refused)
+
+
 def main(argv=None) -> int:
     ap = Parser(prog="python -m slom_mj.view", description=__doc__,
                 formatter_class=argparse.RawDescriptionHelpFormatter)
     add_sequence_arguments(ap)
     ap.add_argument("--speed", type=float, default=1.0, help="playback speed (default real time)")
     ap.add_argument("--frames", type=int, default=None, help="stop after this many frames")
-    ap.add_argument("--model", nargs="?", const="", default=None, metavar="FILE",
+    ap.add_argument("--model", nargs="?", const=_OWN_MODEL, default=None, metavar="FILE",
                     help="open the MJCF file itself (default models/scene.xml) at --keyframe and let MuJoCo "
                          "step it, instead of replaying a run")
     ap.add_argument("--keyframe", default=None, help="with --model: the keyframe to start from (default gait)")
-    args = ap.parse_args(negative_values(argv))
+    tokens = negative_values(argv)
+    args = ap.parse_args(tokens)
     with user_errors(ap.prog):
         if args.keyframe is not None and args.model is None:
             raise CLIError("--keyframe: give --model too (a replay starts from its run's own states)")
+        if args.model is not None:
+            not_with(tokens, "--model (the file as plain MuJoCo steps it, nothing simulated first or written "
+                     "into it)", ["--hops", "--controller", "--disturbance", "--height", "--engine", "--set",
+                                  "--mjcf"])
+            if args.model is not _OWN_MODEL and not args.model.strip():
+                raise CLIError(f"--model {args.model!r}: give the path of an MJCF file (or --model alone for "
+                               "models/scene.xml)")
         params = check_sequence_arguments(args)
         lo, hi = SPEED_RANGE
         if not (math.isfinite(args.speed) and lo <= args.speed <= hi):
@@ -207,8 +220,9 @@ def main(argv=None) -> int:
             raise CLIError(str(exc)) from None
         if args.model is not None:
             keyframe = "gait" if args.keyframe is None else args.keyframe
-            shown = view_model(args.model or None, keyframe, args.speed, args.frames)
-            name = os.path.basename(args.model) if args.model else "scene.xml"
+            own = args.model is _OWN_MODEL
+            shown = view_model(None if own else args.model, keyframe, args.speed, args.frames)
+            name = "scene.xml" if own else os.path.basename(args.model)
             print(f"stepped {name} from its keyframe {keyframe!r} for {shown} frames")
             return 0
         result, _ = simulate(args.hops, args.controller, args.disturbance, args.height, params, args.engine)

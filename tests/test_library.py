@@ -178,15 +178,18 @@ def test_main_table_explains_itself(capsys):
     assert "None" not in text and "null" not in text
 
 
-def test_progress_shows_in_logs_and_not_with_json(tmp_path):
-    """The bar counts the cells against their total, the runs beside them."""
+def test_progress_shows_in_logs_and_with_json_leaves_stdout_to_the_json(tmp_path):
+    """The bar counts the cells against their total, the runs beside them, on standard
+    error; with --json too (a tool silent for minutes looked hung), standard output holding
+    the JSON alone."""
     base = [sys.executable, "-m", "slom_mj.basin", "--engine", "reference", "--disturbance", "UAN", "--disturbance", "DAN",
             "--resolution", "0.01", "--workers", "1"]
     logged = subprocess.run(base, capture_output=True, text=True, timeout=300)
     assert logged.returncode == 0 and "cells:" in logged.stderr and "2/2" in logged.stderr, logged.stderr
     assert re.search(r"\d+ runs", logged.stderr), logged.stderr
     quiet = subprocess.run(base + ["--json"], capture_output=True, text=True, timeout=300)
-    assert quiet.returncode == 0 and quiet.stderr == ""
+    assert quiet.returncode == 0 and "cells:" in quiet.stderr
+    assert json.loads(quiet.stdout)["rows"]
 
 
 def test_console_scripts():
@@ -342,3 +345,26 @@ def test_the_guide_and_the_docstring_examples_run():
                  "slom_mj.params", "slom_mj.controllers.registry", "slom_mj.envs"):
         result = doctest.testmod(importlib.import_module(name), optionflags=doctest.NORMALIZE_WHITESPACE)
         assert result.failed == 0 and result.attempted > 0, (name, result)
+
+
+def test_a_tool_says_when_its_first_stride_compiles_for_long():
+    """A fresh environment compiles the reference stride for about a minute: a tool says so
+    on standard error, once, when the process's first compiled call is still running after
+    COMPILE_NOTE_S (here 0, and a call that waits until it has been said)."""
+    code = """
+import logging, threading
+import slom_mj.reference.compiled_path as c
+from slom_mj.program import _say_long_compiles
+c.COMPILE_NOTE_S = 0.0
+_say_long_compiles("slom-test")
+said = threading.Event()
+class Heard(logging.Handler):
+    def emit(self, record):
+        said.set()
+c.COMPILE_LOG.addHandler(Heard())
+c._call(lambda: said.wait(60))      # the first call: a compile in progress until it is said
+c._call(lambda: None)               # later calls say nothing
+"""
+    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=300)
+    assert r.returncode == 0, r.stderr
+    assert r.stderr.count("slom-test: compiling the reference engine's stride with numba") == 1, r.stderr

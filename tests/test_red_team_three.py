@@ -15,6 +15,7 @@ from slom_mj.errors import InputError
 from slom_mj.robust import __main__ as robust
 
 REF = ["--engine", "reference", "--resolution", "0.01", "--workers", "1"]
+MAP = ["--engine", "reference", "--workers", "1"]      # a map takes no --resolution
 DESIGN = ["--maxiter", "1", "--popsize", "2", "--verify", "none", "--workers", "1"]
 
 
@@ -35,16 +36,16 @@ def _cli_cases(tmp):
         (basin.main, REF + ["--controller", "all", "--controller", "foo"], "unknown controller 'foo'"),
         (basin.main, REF + ["--disturbance", "all", "--disturbance", "XYZ"], "unknown disturbance 'XYZ'"),
         # maps whose cells repeat, or whose stop is dropped
-        (basin.main, REF + ["--map", "0.01:0.01:3", "--map-state", "ldot=0:0:1"],
+        (basin.main, MAP + ["--map", "0.01:0.01:3", "--map-state", "ldot=0:0:1"],
          "--map '0.01:0.01:3': gives the same value more than once"),
-        (basin.main, REF + ["--map", "0:1e-10:3"], "--map '0:1e-10:3': gives the same value more than once"),
-        (basin.main, REF + ["--map", "0.01:0.02:2", "--map-state", "ldot=0.1:0.1:3"],
+        (basin.main, MAP + ["--map", "0:1e-10:3"], "--map '0:1e-10:3': gives the same value more than once"),
+        (basin.main, MAP + ["--map", "0.01:0.02:2", "--map-state", "ldot=0.1:0.1:3"],
          "--map-state '0.1:0.1:3': gives the same value more than once"),
-        (basin.main, REF + ["--map", "0:0.05:1"], "COUNT 1 is one value: give START = STOP"),
+        (basin.main, MAP + ["--map", "0:0.05:1"], "COUNT 1 is one value: give START = STOP"),
         # --map-out names that are not a prefix of two files
-        (basin.main, REF + ["--map", "0.01:0.02:2", "--map-out", "-"], "--map-out '-': the map is two files"),
-        (basin.main, REF + ["--map", "0.01:0.02:2", "--map-out", str(tmp) + "/"], "is a folder: give a name prefix"),
-        (basin.main, REF + ["--map", "0.01:0.02:2", "--map-out", os.devnull], "is not a regular file's name"),
+        (basin.main, MAP + ["--map", "0.01:0.02:2", "--map-out", "-"], "--map-out '-': the map is two files"),
+        (basin.main, MAP + ["--map", "0.01:0.02:2", "--map-out", str(tmp) + "/"], "is a folder: give a name prefix"),
+        (basin.main, MAP + ["--map", "0.01:0.02:2", "--map-out", os.devnull], "is not a regular file's name"),
         (basin.main, REF + ["--any-version"], "--any-version reuses the runs of a store written by another "
                                               "version: it needs --out FILE"),
         (continuation.main, ["--range", ""], "--range '': expected LOW:HIGH"),

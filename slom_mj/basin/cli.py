@@ -23,7 +23,7 @@ import time
 
 from .. import __version__, thesis
 from ..cli import (CLIError, Parser, add_list_controllers, add_params, add_workers, check_distinct,
-                   check_output_file, controller_help, entry, interrupted, negative_values, params_from,
+                   check_output_file, controller_help, entry, interrupted, negative_values, not_with, params_from,
                    user_errors, workers_from)
 from ..engines import ENGINE_CHOICES
 from ..outputs import json_text
@@ -157,7 +157,8 @@ def print_table(rows, settings: SweepSettings, wall: float) -> None:
 
 
 def main(argv=None) -> int:
-    args = parser().parse_args(negative_values(argv))
+    tokens = negative_values(argv)
+    args = parser().parse_args(tokens)
     from ..controllers import CONTROLLERS
     with user_errors(PROG, FLAGS):
         params = params_from(args)
@@ -169,6 +170,11 @@ def main(argv=None) -> int:
                                    "give --map START:STOP:COUNT too (without it the tool prints the "
                                    "basin table)")
         else:
+            # a map runs every height of --map as it is: the table search's resolution has no part
+            not_with(tokens, "--map (its heights are --map's own)", ["--resolution"])
+            if args.map_out is not None and not args.map_out.strip():
+                raise CLIError(f"--map-out {args.map_out!r}: give a file name prefix (PREFIX.json and PREFIX.png "
+                               f"are written; default {MAP_OUT_DEFAULT})")
             args.map_state = args.map_state or MAP_STATE_DEFAULT
             args.map_out = args.map_out or MAP_OUT_DEFAULT
         ctrls = _choices(args.controller or ["lqr"], CONTROLLERS, "controller")
@@ -245,7 +251,7 @@ def _engine_options(given: list[str], engines: list[str]) -> tuple:
 
 
 def _sweep(args, settings, ctrls, dists, engines, workers, store, map_args) -> int:
-    progress = Progress(not args.json)
+    progress = Progress(True)      # on standard error, --json or not: the JSON alone is on standard output
     t0 = time.time()
     with interrupted(PROG, store.records, "runs", args.out), \
             executing(workers, args.scheduler, warm_designs(settings, ctrls, engines)) as executor:

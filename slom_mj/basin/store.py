@@ -39,9 +39,10 @@ class Store:
         self.records: dict[str, dict] = {}
         self.path, self.config = path, config
         # a line is a record when it has a key and passes `valid` (basin: a converged flag)
-        self.kind, self.valid = kind, valid or (lambda rec: isinstance(rec.get("survived"), bool))
+        self.kind, self.valid = kind, valid or VALID["basin"]
         self.warn = warn or (lambda text: print(f"{kind}: warning: {text}", file=sys.stderr))
         self._fh: BinaryIO | None = None
+        self._refused = False     # a write of a record failed (a full disk)
         if path is None:
             return
         try:
@@ -118,9 +119,15 @@ class Store:
     def _append(self, obj: dict) -> None:
         fh = self._fh
         assert fh is not None, "a store without a file appends nothing"
-        fh.write((json.dumps(obj) + "\n").encode())
-        fh.flush()
-        os.fsync(fh.fileno())
+        try:
+            fh.write((json.dumps(obj) + "\n").encode())
+            fh.flush()
+            os.fsync(fh.fileno())
+        except OSError as exc:     # a full disk: say which store, and that what it holds is kept
+            self._refused = True
+            raise OSError(exc.errno, f"{exc.strerror or exc} while recording a run in the store, which keeps "
+                          f"the {len(self.records)} recorded before it (the same command goes on from them once "
+                          "there is room)", self.path) from None
 
     def add(self, rec: dict) -> None:
         """Write the record, then count it: an interrupt in between leaves the file with one
@@ -152,8 +159,14 @@ class Store:
 
     def close(self) -> None:
         if self._fh is not None:
-            self._fh.close()   # releases the lock
-            self._fh = None
+            fh, self._fh = self._fh, None
+            try:
+                fh.close()     # releases the lock
+            except OSError:
+                # the rest of a record a full disk refused (said where it was refused; the
+                # next open cuts the torn line off): the file is closed all the same
+                if not self._refused:
+                    raise
 
     def __enter__(self) -> "Store":
         return self
@@ -196,23 +209,44 @@ def _json_line(line: bytes):
 def read_runs(path: str) -> list[dict]:
     """The run records of a store file (a basin sweep's, a survival study's, a design
     run's), read-only (a sweep may be writing it): each record's
-    spec flattened into its columns (controller, engine, disturbance, height, ...).  Lines that
-    are not records (a torn last line among them) are left out."""
+    spec flattened into its columns (controller, engine, disturbance, height, ...).  The lines
+    the tools themselves would not take are left out, as they leave them out: a torn last
+    line, a line that is not a record of the file's kind (a basin or survival run without its
+    survived flag, a design without its objective), and a run recorded again (the first is
+    kept)."""
     if not isinstance(path, (str, os.PathLike)):
         raise InputError(f"read_runs path={path!r}: give the store's file name")
+    import stat
     try:
+        mode = os.stat(path).st_mode
+        if not stat.S_ISREG(mode):   # a fifo would block, a device read without end
+            raise InputError(f"read_runs {str(path)!r}: not a regular file (a store is one)")
         with open(path, "rb") as fh:
             lines = fh.read().split(b"\n")
     except OSError as exc:
         raise InputError(f"read_runs {str(path)!r}: cannot read it ({exc.strerror})") from None
     head = _json_line(lines[0]) if lines else None
-    if not (isinstance(head, dict) and any(k.endswith("_config") for k in head)):
+    kinds = [k[: -len("_config")] for k in head if k.endswith("_config")] if isinstance(head, dict) else []
+    if not kinds:
         raise InputError(f"{path!r} is not a record file of a sweep (its first line is not a configuration)")
-    out = []
+    valid = VALID.get(kinds[0], VALID["basin"])
+    out, seen = [], set()
     for line in lines[1:]:
         rec = _json_line(line)
-        if isinstance(rec, dict) and isinstance(rec.get("key"), str) and isinstance(rec.get("spec"), dict):
-            out.append({**rec["spec"], **{k: v for k, v in rec.items() if k not in ("spec", "key")}})
+        if (isinstance(rec, dict) and isinstance(rec.get("key"), str) and isinstance(rec.get("spec", {}), dict)
+                and valid(rec) and rec["key"] not in seen):
+            seen.add(rec["key"])
+            out.append({**rec.get("spec", {}), **{k: v for k, v in rec.items() if k not in ("spec", "key")}})
     return out
+
+
+def _number(v) -> bool:
+    return isinstance(v, (int, float)) and not isinstance(v, bool)
+
+
+# what makes a line a record, by the store's kind (the tools' own rule: Store's `valid`)
+VALID = {"basin": lambda rec: isinstance(rec.get("survived"), bool),
+         "robust": lambda rec: isinstance(rec.get("survived"), bool),
+         "design": lambda rec: _number(rec.get("objective"))}
 
 

@@ -10,7 +10,7 @@ import numpy as np
 
 from .. import nondim, thesis
 from ..analysis import FixedPointError, ReturnMap, fixed_point, initial_guess
-from ..errors import ArgumentError, InputError, is_number
+from ..errors import ArgumentError, InputError, check_flag, is_number
 from ..engines import make_engine
 from ..params import ParameterError, Params, check_params, field_names
 from ..stride import Inputs
@@ -173,6 +173,10 @@ def branch(engine: str = "reference", param: str = "ds", lo: float | None = None
     foot is back on the ground before the retraction ends); `base=Params().capped()` follows
     it down to 0.005 m.  `progress`: a bar of the share of the range covered on stderr."""
     check_params(base, "base")
+    check_flag(progress, "branch progress")
+    if marks is not None and (isinstance(marks, (str, bytes)) or not isinstance(marks, (list, tuple, np.ndarray))
+                              or not all(is_number(m) and math.isfinite(m) for m in marks)):
+        raise ArgumentError("marks", marks, "must be a list of finite numbers (values of the parameter to land on)")
     for name, end in (("lo", lo), ("hi", hi)):
         if end is not None and not is_number(end):
             raise ArgumentError(name, end, "must be a number (an end of the range)")
@@ -198,15 +202,25 @@ def branch(engine: str = "reference", param: str = "ds", lo: float | None = None
     wide = (wide_lo, wide_hi) != (lo, hi)
     from ..progress import Progress
     bar = Progress(progress, f"{family.param} on {engine}", "%", total=100)
-    try:   # outside its range, the nominal value starts the branch and the range's ends are landed on
-        br = follow(family, x0, lam0, wide_lo, wide_hi, marks=sorted(set(marks) | {lo, hi}) if wide else marks,
-                    progress=bar.advance_to if progress else None, **options)
+    try:
+        if wide:
+            # outside its range, the nominal value starts the branch: followed to the range's
+            # nearer end (landed on), and from that point over the range itself, at the steps a
+            # start inside it takes
+            near = lo if lam0 < lo else hi
+            reach = follow(family, x0, lam0, wide_lo, wide_hi, marks=[near], **options)
+            landed = [p for p in reach.points if p.mark and p.lam == near]
+            if not landed:
+                raise InputError(f"{family.param}: the branch from the nominal {family.param} = {lam0:g} does not "
+                                 f"reach the range {lo:g}:{hi:g} ({'; '.join(reach.ends)})")
+            x0, lam0 = landed[0].x, near
+        br = follow(family, x0, lam0, lo, hi, marks=marks, progress=bar.advance_to if progress else None, **options)
+        if wide:
+            br.evaluations += reach.evaluations
     except BranchError as exc:
         raise InputError(f"{family.param}: {exc}") from None
     finally:
         bar.close()
-    if wide:
-        br = _crop(br, lo, hi, marks)
     return family, br
 
 
@@ -222,14 +236,3 @@ def start(family: HopperFamily, lam: float) -> np.ndarray:
         return fixed_point(rmap, [ds], x0=guess).x
     except FixedPointError:
         return guess                     # follow's own start says that it found none
-
-
-def _crop(br: Branch, lo: float, hi: float, marks) -> Branch:
-    span = 1e-12 * max(abs(lo), abs(hi), 1.0)
-    inside = lambda p: lo - span <= p.lam <= hi + span
-    points = [p for p in br.points if inside(p)]
-    for p in points:
-        p.mark = p.lam in marks
-    return Branch(points=points,
-                  special=[s for s in br.special if inside(s.point)], ends=br.ends,
-                  evaluations=br.evaluations)

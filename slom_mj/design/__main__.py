@@ -62,7 +62,7 @@ def parser() -> argparse.ArgumentParser:
     ap.add_argument("--any-version", action="store_true", help="reuse a store written by another version")
     ap.add_argument("--json", action="store_true", help="print one JSON object")
     ap.add_argument("--progress", action="store_true",
-                    help="show the evaluations as they finish (the default now, unless --json; kept for old scripts)")
+                    help="show the evaluations as they finish (always, on standard error; kept for old scripts)")
     return ap
 
 
@@ -98,6 +98,9 @@ def main(argv=None) -> int:
         verify = _verify_engines(args)
         if args.seed < 0 or args.seed >= 2 ** 32:
             raise CLIError(f"--seed {args.seed}: must be a whole number in [0, 2**32 - 1]")
+        if args.any_version and args.out is None:
+            raise CLIError("--any-version reuses the evaluations of a store written by another version: "
+                           "it needs --out FILE")
         workers = workers_from(args, PROG)
         if args.out is not None:
             check_output_file(args.out, "--out")
@@ -107,7 +110,8 @@ def main(argv=None) -> int:
         # the search scores at most (maxiter + 1) generations of the population (scipy's
         # differential evolution stops sooner where it converges), then the basins of the two designs
         most = (args.maxiter + 1) * args.popsize * len(bounds) + 1       # and the nominal design
-        progress = Progress(args.progress or not args.json, f"evaluations (at most about {most})", "eval",
+        # the bar goes to standard error with --json too: the JSON alone is on standard output
+        progress = Progress(True, f"evaluations (at most about {most})", "eval",
                             total=most)
         ev = Evaluator(base, store, SerialExecutor(), progress)
         try:

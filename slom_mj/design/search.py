@@ -16,9 +16,9 @@ import numpy as np
 from scipy import optimize
 
 from ..basin.executors import Executor
-from ..basin.store import Store
+from ..basin.store import VALID, Store
 from ..progress import Progress
-from ..errors import ArgumentError
+from ..errors import ArgumentError, is_number
 from ..params import ParameterError, Params, check_params, field_names, overrides
 from ..terrain import DISTURBANCES
 from .objectives import Objective, evaluate_one, key
@@ -38,23 +38,18 @@ class Bound:
 
 def parse_vary(items: list[str], span: float, base: Params) -> list[Bound]:
     """`NAME` (nominal times 1 -+ span) or `NAME:LOW:HIGH`, each a numeric Params field."""
-    if not (isinstance(span, (int, float)) and math.isfinite(span) and 0 < span < 1):
+    if not (isinstance(span, (int, float)) and not isinstance(span, bool) and math.isfinite(span) and 0 < span < 1):
         raise ArgumentError("span", span, "must be a fraction in (0, 1)")
-    out, seen = [], set()
-    names = [f for f in field_names() if f != "torque_profile"]
+    if isinstance(items, str) or not isinstance(items, (list, tuple)):
+        raise ArgumentError("items", items, "give a list of NAME or NAME:LOW:HIGH strings (['K_s'], not 'K_s')")
+    out = []
     for item in items:
+        if not isinstance(item, str):
+            raise ArgumentError("items", item, "expected NAME or NAME:LOW:HIGH, a string")
         parts = item.split(":")
         name = parts[0].strip()
-        if name not in names:
-            raise ArgumentError("items", item, f"unknown parameter {name!r}; known: {', '.join(names)}")
-        if name in seen:
-            raise ArgumentError("items", item, f"{name} is varied twice")
-        seen.add(name)
+        _check_name(name, item)
         v = float(getattr(base, name))
-        if not math.isfinite(v):
-            raise ArgumentError("items", item, f"{name} is {v:g} on the base hopper (mu: the no-slip foot), "
-                                "so the search has no start: give the base hopper a value of "
-                                f"{name} inside the bounds")
         if len(parts) == 1:
             lo, hi = v * (1 - span), v * (1 + span)
         elif len(parts) == 3:
@@ -64,19 +59,54 @@ def parse_vary(items: list[str], span: float, base: Params) -> list[Bound]:
                 raise ArgumentError("items", item, "expected NAME or NAME:LOW:HIGH with numbers") from None
         else:
             raise ArgumentError("items", item, "expected NAME or NAME:LOW:HIGH")
-        if not (math.isfinite(lo) and math.isfinite(hi)):
-            raise ArgumentError("items", item, f"the bounds {lo:g}:{hi:g} must be finite numbers")
-        if not lo < hi:
-            raise ArgumentError("items", item, f"the bounds {lo:g}:{hi:g} are empty (LOW < HIGH)")
-        if not lo <= v <= hi:
-            raise ArgumentError("items", item, f"the base hopper's {name} = {v:g} lies outside {lo:g}:{hi:g}; "
-                                "the search starts from the base and compares with it: give bounds "
-                                f"around it, or move the base hopper's {name}")
         out.append(Bound(name, lo, hi, v))
     if not out:
         raise ArgumentError("items", items, "give at least one parameter to vary", shown="")
-    check_bounds(out, base)
+    validate_bounds(out, base, [str(i) for i in items])
     return out
+
+
+VARIED = tuple(f for f in field_names() if f != "torque_profile")   # the numeric fields
+
+
+def _check_name(name, item) -> None:
+    if name == "torque_profile":
+        raise ArgumentError("items", item, "torque_profile is a text field (the torque's shape): it cannot be "
+                            f"varied; the numeric fields are {', '.join(VARIED)}")
+    if name not in VARIED:
+        raise ArgumentError("items", item, f"unknown parameter {name!r}; known: {', '.join(VARIED)}")
+
+
+def validate_bounds(bounds: list[Bound], base: Params, shown: list[str] | None = None) -> None:
+    """Every bound checked as the tool checks --vary: a numeric field, varied once, finite
+    LOW < HIGH around the base hopper's own value (its nominal), and every corner of the
+    box a valid hopper.  `shown`: how the user wrote each (default NAME:LOW:HIGH)."""
+    seen = set()
+    for k, b in enumerate(bounds):
+        item = shown[k] if shown else f"{b.name}:{b.lo!r}:{b.hi!r}"
+        _check_name(b.name, item)
+        if b.name in seen:
+            raise ArgumentError("items", item, f"{b.name} is varied twice")
+        seen.add(b.name)
+        v = float(getattr(base, b.name))
+        if not math.isfinite(v):
+            raise ArgumentError("items", item, f"{b.name} is {v:g} on the base hopper (mu: the no-slip foot), "
+                                "so the search has no start: give the base hopper a value of "
+                                f"{b.name} inside the bounds")
+        lo, hi = b.lo, b.hi
+        if not all(is_number(x) and math.isfinite(x) for x in (lo, hi)):
+            raise ArgumentError("items", item, f"the bounds {lo:g}:{hi:g} must be finite numbers" if all(
+                is_number(x) for x in (lo, hi)) else f"the bounds {lo!r}:{hi!r} must be finite numbers")
+        if not lo < hi:
+            raise ArgumentError("items", item, f"the bounds {lo:g}:{hi:g} are empty (LOW < HIGH)")
+        if not lo <= v <= hi:
+            raise ArgumentError("items", item, f"the base hopper's {b.name} = {v:g} lies outside {lo:g}:{hi:g}; "
+                                "the search starts from the base and compares with it: give bounds "
+                                f"around it, or move the base hopper's {b.name}")
+        if not (is_number(b.nominal) and b.nominal == v):
+            raise ArgumentError("items", item, f"the nominal {b.nominal!r} is not the base hopper's {b.name} = {v:g}: "
+                                "the search compares with the base hopper (parse_vary makes the bounds)")
+    check_bounds(bounds, base)
 
 
 def check_bounds(bounds: list[Bound], base: Params) -> None:
@@ -124,8 +154,11 @@ def optimise(objective: Objective, bounds: list[Bound], base: Params, evaluator:
     if not isinstance(bounds, (list, tuple)) or not bounds or not all(isinstance(b, Bound) for b in bounds):
         raise InputError(f"bounds={bounds!r}: give a list of design.Bound (parse_vary makes them)")
     check_params(base, "base", optional=False)
+    validate_bounds(list(bounds), base)
     if not isinstance(evaluator, Evaluator):
         raise InputError(f"evaluator={evaluator!r}: must be a design.Evaluator")
+    if evaluator.base != base:
+        raise InputError("evaluator: built on another base hopper than base (give Evaluator(base, ...) the same)")
     if method not in METHODS:
         raise ArgumentError("method", method, f"choose one of {', '.join(METHODS)}")
     check_budget(maxiter, popsize, len(bounds))
@@ -218,5 +251,4 @@ def config(objective: Objective, bounds: list[Bound], base: Params, method: str,
 
 
 def open_store(path: str | None, cfg: dict, any_version: bool = False) -> Store:
-    valid = lambda rec: isinstance(rec.get("objective"), (int, float)) and not isinstance(rec.get("objective"), bool)
-    return Store(path, cfg, any_version=any_version, kind="design", valid=valid)
+    return Store(path, cfg, any_version=any_version, kind="design", valid=VALID["design"])

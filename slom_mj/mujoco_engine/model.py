@@ -201,16 +201,19 @@ def params_from_file(path: Path | str | None = None, base: Params | None = None,
 # the world's options, except the visual geoms' shapes (the keyframes are free).
 _COMPARED = {
     "body": ("body_pos", "body_quat", "body_ipos", "body_iquat", "body_mass", "body_inertia"),
-    "jnt": ("jnt_type", "jnt_axis", "jnt_pos", "jnt_range", "jnt_limited", "jnt_stiffness", "jnt_margin"),
+    "jnt": ("jnt_type", "jnt_axis", "jnt_pos", "jnt_range", "jnt_limited", "jnt_stiffness", "jnt_margin",
+            "jnt_solref", "jnt_solimp"),
     "dof": ("dof_damping", "dof_armature", "dof_frictionloss"),
-    "geom": ("geom_type", "geom_size", "geom_pos", "geom_quat", "geom_friction", "geom_priority", "geom_condim"),
+    "geom": ("geom_type", "geom_size", "geom_pos", "geom_quat", "geom_friction", "geom_priority", "geom_condim",
+             "geom_margin", "geom_gap", "geom_solref", "geom_solimp"),
     "actuator": ("actuator_gear", "actuator_ctrlrange", "actuator_ctrllimited", "actuator_forcerange",
                  "actuator_gainprm", "actuator_biasprm", "actuator_dyntype", "actuator_gaintype",
                  "actuator_biastype"),
-    "eq": ("eq_type", "eq_obj1id", "eq_obj2id"),
+    "eq": ("eq_type", "eq_obj1id", "eq_obj2id", "eq_solref", "eq_solimp"),
 }
 _COUNTS = {"body": "nbody", "jnt": "njnt", "dof": "nv", "geom": "ngeom", "actuator": "nu", "eq": "neq"}
-_OPTIONS = ("gravity", "wind", "magnetic", "density", "viscosity")
+_OPTIONS = ("gravity", "wind", "magnetic", "density", "viscosity", "timestep", "integrator", "cone", "impratio",
+            "noslip_iterations", "disableflags", "enableflags", "o_margin", "o_solref", "o_solimp")
 _NAMES = {"body": mujoco.mjtObj.mjOBJ_BODY, "jnt": mujoco.mjtObj.mjOBJ_JOINT, "dof": mujoco.mjtObj.mjOBJ_JOINT,
           "geom": mujoco.mjtObj.mjOBJ_GEOM, "actuator": mujoco.mjtObj.mjOBJ_ACTUATOR, "eq": mujoco.mjtObj.mjOBJ_EQUALITY}
 _VISUAL = ("housing", "offset_link", "leg_rod", "spring_coil")     # shapes drawn from the lengths read
@@ -358,6 +361,12 @@ def build_spec(params: Params, path: Path | str | None = None, timestep: float =
         raise ModelError(f"timeconst={timeconst!r}: must be a number of timesteps in [{lo:g}, {hi:g}] "
                          "(MuJoCo's contact is unstable with a time constant below two timesteps)")
     p = params
+    if not math.isclose(spec.option.timestep, timestep, rel_tol=1e-12) and \
+            not math.isclose(spec.option.timestep, DEFAULT_TIMESTEP, rel_tol=1e-12):
+        import warnings
+        warnings.warn(f"{path.name}: option timestep is {spec.option.timestep:g} s in the file but the engine steps "
+                      f"at {timestep:g} s (its timestep option, make_engine(..., timestep=...)); the engine's is used",
+                      ModelWarning, stacklevel=3)
     spec.option.timestep = timestep
     # Near-rigid, inelastic contact and stop: a time constant of two timesteps, critically
     # damped, stops the foot within one step and loses the rigid-impact energy (models/README.md).

@@ -4,12 +4,32 @@ code, within 1e-12 of it and about sixty times faster."""
 from __future__ import annotations
 
 import logging
+import threading
 
 import numpy as np
 
 from ..stride import Inputs, State, StrideResult
 
 _log = logging.getLogger("slom_mj.reference")
+# said when the first compiled call of a process is still running after COMPILE_NOTE_S:
+# numba is compiling (a fresh environment; about a minute on two cores, then cached on
+# disk).  The tools show this logger on standard error (program.entry).
+COMPILE_LOG = logging.getLogger("slom_mj.compile")
+COMPILE_NOTE_S = 5.0
+_first = [True]
+
+
+def _first_call_note():
+    """A timer that says the compile, if the process's first compiled call is that long."""
+    if not _first[0]:
+        return None
+    _first[0] = False
+    timer = threading.Timer(COMPILE_NOTE_S, COMPILE_LOG.info,
+                            ("compiling the reference engine's stride with numba (once in a fresh environment: "
+                             "about a minute on two cores; cached on disk after) ...",))
+    timer.daemon = True
+    timer.start()
+    return timer
 
 
 def compiled_module():
@@ -29,6 +49,7 @@ def _call(fn, *args):
     """Call a compiled function.  It runs without the GIL, so a Ctrl-C that arrives during
     it is raised as the GIL comes back, and the call reports a SystemError with the
     KeyboardInterrupt as its cause: that is an interruption, and is raised as one."""
+    note = _first_call_note()
     try:
         return fn(*args)
     except SystemError as exc:
@@ -38,6 +59,9 @@ def _call(fn, *args):
                 raise KeyboardInterrupt from None
             cause, depth = cause.__cause__ or cause.__context__, depth + 1
         raise
+    finally:
+        if note is not None:
+            note.cancel()
 
 
 class CompiledPath:

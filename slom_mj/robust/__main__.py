@@ -114,13 +114,16 @@ def main(argv=None) -> int:
         check_distinct(outputs)
         if args.csv == "-" and args.json:
             raise CLIError("--csv - and --json both write standard output: give --csv a file name, or drop --json")
+        if args.any_version and args.out is None:
+            raise CLIError("--any-version reuses the runs of a store written by another version: "
+                           "it needs --out FILE")
         workers = workers_from(args, PROG)
         store = Store(args.out, study.config(), any_version=args.any_version, kind="robust",
                       warn=lambda text: print(f"robust: warning: {text}", file=sys.stderr))
         try:
             work = [(spec.key, spec) for _, spec in study.specs()]
             todo = store.missing(work)
-            progress = Progress(not args.json, "trials")
+            progress = Progress(True, "trials")     # on standard error, --json or not
             with interrupted(PROG, store.records, "trials", args.out), \
                     executing(workers if len(todo) > 1 else 1, args.scheduler,
                               warm_designs(study.settings, controllers, engines)) as executor:
