@@ -54,6 +54,7 @@ from .scene import MAX_SIZE
 from .terrain import FLAT
 
 STATE_SCALE = np.array([0.01, 0.1, 0.1, 1.0])
+INIT_NOISE_MAX = np.array([0.3, 3.0, 3.0])   # rad, m/s, rad/s: a start noise's largest standard deviations
 INPUT_SCALE = {"ds": 0.01, "tau": 0.1}
 ALIVE_REWARD = 1.0         # each hop the hopper lands and goes on
 TRACKING_REWARD = 1.0      # at most, at the fixed point
@@ -142,6 +143,9 @@ class HopperEnv(gymnasium.Env):
             noise = np.full(0, np.nan)
         if noise.shape != (3,) or not np.all(np.isfinite(noise) & (noise >= 0)):
             raise InputError(f"HopperEnv init_noise={init_noise!r}: three standard deviations >= 0")
+        if np.any(noise > INIT_NOISE_MAX):
+            raise InputError(f"HopperEnv init_noise={init_noise!r}: at most {list(INIT_NOISE_MAX)} (rad, m/s, rad/s): "
+                             "a wider start noise draws states where the leg does not point up")
         if not is_number(fall_penalty) or not np.isfinite(fall_penalty) or fall_penalty < 0:
             raise InputError(f"HopperEnv fall_penalty={fall_penalty!r}: must be a finite number >= 0")
         _check_terrain(terrain, "HopperEnv terrain")

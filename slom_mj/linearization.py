@@ -99,8 +99,8 @@ def _band(given, default, n: int, floor: float, what: str, engine: str) -> np.nd
     if given is None:
         return default
     try:
-        if isinstance(given, (str, bytes, dict, set)):
-            raise TypeError
+        if isinstance(given, (str, bytes, dict, set)) or np.asarray(given).dtype.kind not in "iuf":
+            raise TypeError      # True read as 1.0 was a band of 1
         band = np.broadcast_to(np.asarray(given, dtype=float), (n,))
     except (TypeError, ValueError):
         raise BandError(f"{what} band {given!r}: expected {n} numbers") from None

@@ -340,7 +340,8 @@ def check_drop(p: Params, q, qd, ground: float, trajectory: bool = False) -> Non
                                     ("m/s",) * 3 + ("rad/s",)):
         _bounded(name, float(v), bound, unit, "flight state")
     if not p.L_to - p.ds_max <= q[2] <= p.L_to:
-        raise StateError(f"leg length l={q[2]!r} m is outside [L_to - ds_max, L_to]")
+        raise StateError(f"leg length l={float(q[2]):g} m is outside [L_to - ds_max, L_to] = "
+                         f"[{p.L_to - p.ds_max:g}, {p.L_to:g}] m of this hopper (L_to = L_LB + L_L)")
     y_foot = lg.foot_y(p, q[1], q[2], q[3])
     if y_foot < ground:
         raise StateError(f"foot at y={y_foot:.6g} m is below the ground at {ground:.6g} m")

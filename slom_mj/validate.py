@@ -21,7 +21,13 @@ from .tolerances import TESTS_TOL as TOLERANCES, THESIS_DROP_TOL   # the one sou
 from .outputs import json_text
 from .program import exit_program
 
-DROP_Q = np.array([0.0, 0.8, 0.65, math.pi / 2])   # section 2.3's in-place drop
+
+def drop_q(p) -> np.ndarray:
+    """Section 2.3's in-place drop (0.8 m high, l = 0.65 m) for the hopper `p`: the leg at
+    its own L_to, the body 0.15 m above it as in the thesis's."""
+    return np.array([0.0, p.L_to + 0.15, p.L_to, math.pi / 2])
+
+
 THESIS = dict(drop_loss=thesis.DROP_LANDING_LOSS_J, natural_takeoff_l=thesis.NATURAL_TAKEOFF_LENGTH)
 
 
@@ -48,7 +54,7 @@ def engine_report(name: str, params) -> dict:
                                        for ph in ("flight1", "flight2", "flight3", "stance")}
     ip = p.replace(d=0.0)
     ei = make_engine(name, ip)
-    drop = ei.drop(DROP_Q, np.zeros(4))
+    drop = ei.drop(drop_q(ip), np.zeros(4))
     v = math.sqrt(2 * ip.g * 0.15)
     out["test2_drop_landing_loss_J"] = dict(
         engine=drop.energies["landing_before"] - drop.energies["landing_after"],
@@ -67,7 +73,7 @@ def engine_report(name: str, params) -> dict:
     out["test4_ballistic_max_error_m"] = float(max(
         np.max(np.abs(cg[:, 0] - cg[0, 0] - vc[0] * t)),
         np.max(np.abs(cg[:, 1] - cg[0, 1] - vc[1] * t + 0.5 * p.g * t * t))))
-    nat = make_engine(name, ip, natural_takeoff=True).drop(DROP_Q, np.zeros(4))
+    nat = make_engine(name, ip, natural_takeoff=True).drop(drop_q(ip), np.zeros(4))
     out["test5_natural_takeoff_l_m"] = dict(engine=float(nat.stance_end[0]) if nat.stance_end is not None else float("nan"),
                                             closed_form=ip.L_0 + ip.m_l * ip.g / ip.K_s,
                                             thesis=THESIS["natural_takeoff_l"])

@@ -29,6 +29,7 @@ from .cli import CLIError, Parser, entry, negative_values, not_with, user_errors
 from .errors import InputError
 from .params import Params, check_params
 from .program import exit_program
+from .progress import stage
 from .render import _sequence, add_sequence_arguments, check_sequence_arguments, scene_spec, simulate
 
 
@@ -221,11 +222,17 @@ def main(argv=None) -> int:
         if args.model is not None:
             keyframe = "gait" if args.keyframe is None else args.keyframe
             own = args.model is _OWN_MODEL
+            stage("view", f"stepping the model in MuJoCo's viewer at {args.speed:g} x real time"
+                  + (f" for {args.frames} frames" if args.frames else "") + "; close the window to stop")
             shown = view_model(None if own else args.model, keyframe, args.speed, args.frames)
             name = "scene.xml" if own else os.path.basename(args.model)
             print(f"stepped {name} from its keyframe {keyframe!r} for {shown} frames")
             return 0
+        stage("view", f"simulating {args.hops} hops on {args.engine}")
         result, _ = simulate(args.hops, args.controller, args.disturbance, args.height, params, args.engine)
+        stage("view", f"replaying them at {args.speed:g} x real time"
+              + (f" for {args.frames} frames (about {args.frames / 60:.0f} s)" if args.frames else ", looping")
+              + "; close the window to stop")
         shown = view(result, args.speed, args.frames, params)
     print(f"replayed {shown} frames")
     return 0

@@ -48,7 +48,7 @@ def parser() -> argparse.ArgumentParser:
     ap.add_argument("--disturbance", default="UAN", help=f"the step scored: {', '.join(DISTURBANCES)}")
     ap.add_argument("--engine", default="reference", choices=ENGINE_CHOICES, help="the optimising engine")
     ap.add_argument("--resolution", type=float, default=1e-3, help="basin height resolution, m (default 0.001)")
-    ap.add_argument("--criterion", default="converge", help="basin criterion: converge or no-saturation")
+    ap.add_argument("--criterion", default="converge", help="basin criterion: converge, no-saturation or survive")
     ap.add_argument("--ds", type=float, default=thesis.NOMINAL_DS, help="Delta s of the spectral radius, m")
     ap.add_argument("--method", default="de", choices=METHODS, help="optimiser (default de)")
     ap.add_argument("--seed", type=int, default=0, help="the optimiser's random seed (default 0): the same seed, the same search")

@@ -26,6 +26,30 @@ OWN_VARIANTS = {f"ch{c}": tuple(n for n, s in REGISTRY.items() if s.chapter == c
                 for c in CAPTIONS}
 
 
+def open_basin_store(out: str, config: dict, name: str = "basins.jsonl"):
+    """The report's store `name` in the folder `out`; one left there by a report of another
+    configuration (another --resolution) is named as the folder's, with what to do."""
+    from ..basin.store import Store
+    from ..errors import ArgumentError, InputError
+    path = os.path.join(out, name)
+    try:
+        return Store(path, config)
+    except ArgumentError as exc:
+        if "different configuration" not in str(exc):
+            raise
+        held = exc.rule.split("configuration (", 1)[-1].split("); use another file")[0]
+        raise InputError(f"--out {out!r} holds in {name} the basin runs of a report of another configuration "
+                         f"({held}): give the same --resolution as that report, another --out folder, or "
+                         "delete that file") from None
+
+
+def check_stores(out: str, resolution: float) -> None:
+    """Before any work: the basin store in `out` is this report's (or new)."""
+    from ..basin.runs import SweepSettings
+    from ..basin.search import COARSE_FACTOR, STOP_AFTER
+    open_basin_store(out, SweepSettings(resolution=resolution).config(COARSE_FACTOR, STOP_AFTER)).close()
+
+
 def basins(engines, controllers, resolution: float, workers: int, out: str, progress: bool = False,
            scheduler: str | None = None,
            cost: dict | None = None) -> dict:
@@ -38,13 +62,12 @@ def basins(engines, controllers, resolution: float, workers: int, out: str, prog
     from ..basin.executors import executing, warm_designs
     from ..basin.runs import SweepSettings
     from ..basin.search import COARSE_FACTOR, STOP_AFTER, explain, search
-    from ..basin.store import Store
     from ..progress import Progress
     from ..terrain import DISTURBANCES
     rows = {}
     criteria = ("converge", "no-saturation")
     first = SweepSettings(resolution=resolution, criterion=criteria[0])
-    store = Store(os.path.join(out, "basins.jsonl"), first.config(COARSE_FACTOR, STOP_AFTER))
+    store = open_basin_store(out, first.config(COARSE_FACTOR, STOP_AFTER))
     stored = set(store.records)          # what an earlier run of the report left
     try:
         with executing(workers, scheduler, warm=warm_designs(first, controllers, engines)) as executor:

@@ -146,6 +146,8 @@ def build_report(out: str, engines=ENGINES, resolution: float = 0.001, workers: 
         tell(text)
 
     engines = list(engines)
+    from .basins import check_stores
+    check_stores(out, resolution)
     stage("designs", f"chapter 2 and the designs on {', '.join(engines)}")
     sections = [chapter2(engines, quick)] + designs(engines)
     controllers = QUICK_CONTROLLERS if quick else (tuple(c for _, _, cs in BASIN_TABLES for c in cs)

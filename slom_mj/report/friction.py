@@ -34,13 +34,13 @@ def basins(engines, workers: int, out: str, quick: bool, progress: bool = False,
     from ..basin.executors import executing, warm_designs
     from ..basin.runs import SweepSettings
     from ..basin.search import COARSE_FACTOR, STOP_AFTER, search
-    from ..basin.store import Store
+    from .basins import open_basin_store
     from ..progress import Progress
     mus, ctrls, dists = plan(quick)
     found: dict = {}
     for mu in mus:
         settings = SweepSettings(resolution=RESOLUTION, params=(("mu", float(mu)),))
-        store = Store(os.path.join(out, f"basins-mu-{mu:g}.jsonl"), settings.config(COARSE_FACTOR, STOP_AFTER))
+        store = open_basin_store(out, settings.config(COARSE_FACTOR, STOP_AFTER), f"basins-mu-{mu:g}.jsonl")
         bar = Progress(progress, f"runs (mu = {mu:g})")
         try:
             with executing(workers, scheduler, warm=warm_designs(settings, ctrls, engines)) as executor:
