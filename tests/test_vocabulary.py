@@ -33,6 +33,13 @@ def _tool(*args, timeout=600):
     return r.stdout
 
 
+def _quick_report(tmp):
+    """The quick report's record, cut to its structure (its names)."""
+    out = tmp / "report"
+    _tool("slom_mj.report", "--quick", "--engines", "reference", "--out", str(out), "--workers", "1")
+    return json.loads((out / "report.json").read_text())
+
+
 @pytest.fixture(scope="module")
 def outputs(tmp_path_factory):
     tmp = tmp_path_factory.mktemp("vocabulary")
@@ -45,6 +52,10 @@ def outputs(tmp_path_factory):
         "--hops", "6", "--json", "--out", str(tmp / "r.jsonl"), "--csv", str(tmp / "r.csv")))
     out["continuation --json"] = json.loads(_tool("slom_mj.continuation", "--param", "K_s", "--range",
                                                   "1900:2000", "--json"))
+    out["design --json"] = json.loads(_tool("slom_mj.design", "--objective", "spectral-radius", "--vary", "d:0.05:0.3",
+                                            "--verify", "none", "--maxiter", "1", "--popsize", "2", "--workers", "1",
+                                            "--json"))
+    out["report.json (quick)"] = _quick_report(tmp)
     for name in ("b", "r"):
         out[f"{name}.jsonl records"] = read_runs(str(tmp / f"{name}.jsonl"))
         with open(tmp / f"{name}.csv") as fh:
