@@ -258,6 +258,8 @@ class HopperEnv(gymnasium.Env):
             raw = np.asarray(action)
             # True and False are not amounts (True read as 1.0 was Delta s = ds_max)
             a = None if action is None or raw.dtype.kind not in "iuf" else raw.astype(float).reshape(-1)
+            if isinstance(action, (list, tuple)) and any(isinstance(v, (bool, np.bool_)) for v in action):
+                a = None
         except (TypeError, ValueError):
             a = None
         if a is None or np.ndim(action) > 1 or a.size != self.rmap.m:

@@ -63,7 +63,7 @@ def is_number(v) -> bool:
 def check_flag(v, what: str) -> bool:
     """A yes/no argument: True or False (numpy's bool too); else InputError naming it (a
     string such as 'no' is truthy and would mean yes)."""
-    if isinstance(v, bool) or type(v).__name__ == "bool_":
+    if isinstance(v, bool) or (type(v).__module__ == "numpy" and type(v).__name__ in ("bool_", "bool")):
         return bool(v)
     raise InputError(f"{what}={v!r}: must be True or False")
 

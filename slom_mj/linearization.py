@@ -37,6 +37,22 @@ class Linearization:
     eigenvalues: np.ndarray = field(init=False)
 
     def __post_init__(self):
+        try:
+            self.A, self.B = np.array(self.A, dtype=float, ndmin=2), np.array(self.B, dtype=float, ndmin=2)
+            self.x, self.u = np.array(self.x, dtype=float, ndmin=1), np.array(self.u, dtype=float, ndmin=1)
+            self.dx, self.du = np.array(self.dx, dtype=float, ndmin=1), np.array(self.du, dtype=float, ndmin=1)
+        except (TypeError, ValueError):
+            raise InputError("Linearization: A, B, x, u, dx and du must be arrays of numbers") from None
+        n, m = self.A.shape[0], self.B.shape[-1]
+        if self.A.shape != (n, n) or self.B.shape != (n, m) or self.x.shape != (n,) or self.u.shape != (m,):
+            raise InputError(f"Linearization: A {self.A.shape}, B {self.B.shape}, x {self.x.shape}, u {self.u.shape}: "
+                             "expected A (n, n), B (n, m), x (n,), u (m,)")
+        if not all(np.all(np.isfinite(v)) for v in (self.A, self.B, self.x, self.u)):
+            raise InputError("Linearization: A, B, x and u must be finite numbers")
+        unknown = [s for s in (*self.states, *self.inputs) if s not in UNITS]
+        if unknown:
+            raise InputError(f"Linearization: unknown name {unknown[0]!r}; states are {', '.join(STATE_NAMES)}, "
+                             "inputs ds, tau")
         self.eigenvalues = np.linalg.eigvals(self.A)
         self.states = tuple(self.states) or STATE_NAMES[: self.A.shape[0]]
         self.inputs = tuple(self.inputs) or ("ds", "tau")[: self.B.shape[1]]

@@ -130,6 +130,8 @@ def entry(main) -> int:
     signal.signal(signal.SIGTERM, _terminate)
     signal.signal(signal.SIGINT, signal.default_int_handler)   # a Ctrl-C is KeyboardInterrupt again (see slom_mj/__init__)
     prog = _prog(main)
+    if sys.stderr is None:      # 2>&-: Python's print(file=None) would write warnings into the results
+        sys.stderr = open(os.devnull, "w")
     _say_long_compiles(prog)
     if sys.stdout is None:
         print(f"{prog}: error: standard output is closed: the results would be lost (give it a "

@@ -66,9 +66,17 @@ class Progress:
             self.total, self.what, self.unit = total, what, unit
 
     def note(self, text: str) -> None:
-        """Text after the counts (what else is done: a search's runs beside its cells)."""
-        if self.enabled and self.bar is not None:
-            self.bar.set_postfix_str(text, refresh=False)
+        """Text after the counts (what else is done: a search's runs beside its cells), shown
+        at the bar's own pace, so that a count that moves slowly is not a silent one."""
+        if not self.enabled:
+            return
+        self.start()
+        import time
+        now = time.monotonic()
+        due = now - getattr(self, "_noted", 0.0) >= self.bar.mininterval
+        self.bar.set_postfix_str(text, refresh=due)
+        if due:
+            self._noted = now
 
     def advance_to(self, done: int) -> None:
         """`done` units in all (a share that only grows: a continuation's covered range)."""

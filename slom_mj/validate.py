@@ -20,6 +20,7 @@ from .stride import Inputs, State
 from .tolerances import TESTS_TOL as TOLERANCES, THESIS_DROP_TOL   # the one source of tolerances
 from .outputs import json_text
 from .program import exit_program
+from .progress import stage
 
 
 def drop_q(p) -> np.ndarray:
@@ -129,7 +130,10 @@ def main(argv=None) -> int:
     args = ap.parse_args(negative_values(argv))
     with user_errors(ap.prog):
         params = params_from(args)
-        reports = {name: engine_report(name, params) for name in ENGINES}
+        reports = {}
+        for name in ENGINES:         # said on standard error: each engine's checks take seconds
+            stage("validate", f"section 2.3's tests on {name}")
+            reports[name] = engine_report(name, params)
     table = {name: [dict(check=c, value=v, expected=e, tolerance=t, passed=bool(abs(v - e) <= t))
                     for c, v, e, t in checks(name, r)] for name, r in reports.items()}
     failed = sum(not row["passed"] for rows in table.values() for row in rows)

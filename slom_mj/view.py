@@ -143,8 +143,12 @@ def load_keyframe(path=None, keyframe: str = "gait"):
     if not isinstance(keyframe, str) or keyframe not in names:
         raise InputError(f"keyframe={keyframe!r}: {where.name} has "
                          + (f"the keyframes {', '.join(names)}" if names else "no keyframe"))
+    k = model.key(keyframe).id
+    for what, values in (("qpos", model.key_qpos[k]), ("qvel", model.key_qvel[k]), ("ctrl", model.key_ctrl[k])):
+        if not np.all(np.isfinite(values)):
+            raise InputError(f"keyframe {keyframe!r} of {where.name}: its {what} {values.tolist()} must be finite numbers")
     data = mujoco.MjData(model)
-    mujoco.mj_resetDataKeyframe(model, data, model.key(keyframe).id)
+    mujoco.mj_resetDataKeyframe(model, data, k)
     mujoco.mj_forward(model, data)
     return model, data
 

@@ -206,3 +206,45 @@ def test_the_report_names_a_store_of_another_resolution_before_any_work(tmp_path
     err = capsys.readouterr().err
     assert "holds in basins.jsonl the basin runs of a report of another configuration" in err
     assert "report: [" not in err            # refused before chapter 2's work
+
+
+def test_the_second_look_at_the_fourth_pass(tmp_path):
+    """What the pass's second look found: numpy's bool as a flag, paths that are not paths,
+    a keyframe with a NaN, a mark outside the range, a boolean among an action's numbers, a
+    hand-made Linearization, two records of one run that disagree, and standard error
+    closed (warnings then went into the JSON on standard output)."""
+    from slom_mj import Params, branch, read_runs
+    from slom_mj.design import parse_vary
+    from slom_mj.envs import HopperEnv
+    from slom_mj.errors import check_flag
+    from slom_mj.linearization import Linearization
+    from slom_mj.view import load_keyframe
+    assert check_flag(np.False_, "x") is False and check_flag(np.bool_(True), "x") is True
+    for call_, words in ((lambda: load_keyframe(123), "model file 123: give the path of an MJCF file"),
+                         (lambda: parse_vary(["d"], 0.2, "x"), "base='x': must be a Params"),
+                         (lambda: branch(lo=0.05, hi=0.06, marks=[0.1]), "0.1 lies outside the range 0.05:0.06"),
+                         (lambda: Linearization([[1]], [[1]], [1], [1], [1], [1], states=("foo",)), "unknown name 'foo'"),
+                         (lambda: Linearization([[1, 2]], [[1]], [1], [1], [1], [1]), "expected A (n, n)")):
+        with pytest.raises(InputError, match=None) as exc:
+            call_()
+        assert words in str(exc.value), (words, str(exc.value))
+    nan_key = _edited(tmp_path, "nan", 'qvel="0 0 0 0 0" ctrl="0 0"/>', 'qvel="nan 0 0 0 0" ctrl="0 0"/>')
+    with pytest.raises(InputError, match="keyframe 'stand' of scene.xml: its qvel"):
+        load_keyframe(nan_key, "stand")
+    env = HopperEnv("reference", inputs=("ds", "tau"))
+    env.reset(seed=0)
+    with pytest.raises(InputError, match="expected 2 numbers"):
+        env.step([True, 0.0])
+    store = tmp_path / "runs.jsonl"
+    assert call(basin.main, REF + ["--controller", "lqr", "--disturbance", "UAN", "--resolution", "0.01",
+                                   "--out", str(store)]) == 0
+    lines = store.read_text().splitlines()
+    other = json.loads(lines[1])
+    other["survived"] = not other["survived"]
+    store.write_text("\n".join(lines + [json.dumps(other)]) + "\n")
+    with pytest.raises(InputError, match="record one run with different outcomes"):
+        read_runs(str(store))
+    r = subprocess.run(f"{sys.executable} -m slom_mj.basin --engine reference --controller lqr --disturbance UAN "
+                       "--resolution 0.01 --workers 1 --json 2>&-", shell=True, capture_output=True, text=True,
+                       timeout=300)
+    assert r.returncode == 0 and json.loads(r.stdout)["rows"]

@@ -230,13 +230,22 @@ def read_runs(path: str) -> list[dict]:
     if not kinds:
         raise InputError(f"{path!r} is not a record file of a sweep (its first line is not a configuration)")
     valid = VALID.get(kinds[0], VALID["basin"])
-    out, seen = [], set()
-    for line in lines[1:]:
+    out: list[dict] = []
+    seen: dict[str, tuple[int, dict]] = {}
+    for n, line in enumerate(lines[1:], start=2):
         rec = _json_line(line)
-        if (isinstance(rec, dict) and isinstance(rec.get("key"), str) and isinstance(rec.get("spec", {}), dict)
-                and valid(rec) and rec["key"] not in seen):
-            seen.add(rec["key"])
-            out.append({**rec.get("spec", {}), **{k: v for k, v in rec.items() if k not in ("spec", "key")}})
+        if not (isinstance(rec, dict) and isinstance(rec.get("key"), str) and valid(rec)):
+            continue
+        first = seen.get(rec["key"])
+        if first is not None:      # one run recorded twice: kept once, or refused as the tools refuse it
+            if _outcome(first[1]) != _outcome(rec):
+                raise InputError(f"read_runs {str(path)!r}: lines {first[0]} and {n} record one run with different "
+                                 f"outcomes ({_differs(first[1], rec)}); the file was changed outside the tools")
+            continue
+        seen[rec["key"]] = (n, rec)
+        spec = rec.get("spec", {})
+        spec = spec if isinstance(spec, dict) else {"spec": spec}
+        out.append({**spec, **{k: v for k, v in rec.items() if k not in ("spec", "key")}})
     return out
 
 

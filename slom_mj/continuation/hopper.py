@@ -193,9 +193,14 @@ def branch(engine: str = "reference", param: str = "ds", lo: float | None = None
     # the branch starts at the nominal value; an infinite one (mu = inf, the no-slip foot)
     # starts at the range's upper end instead
     lam0 = family.nominal if math.isfinite(family.nominal) else hi
-    if marks is None:
+    if marks is None:            # the defaults: those of them inside the range
         nominal = family.base in (Params(), Params().capped())     # either schedule
         marks = sorted(thesis.FIXED_POINTS) if family.kind == "ds" and nominal else [lam0]
+    else:
+        outside = [m for m in marks if not lo <= m <= hi]
+        if outside:
+            raise ArgumentError("marks", list(marks), f"{outside[0]:g} lies outside the range {lo:g}:{hi:g} (a "
+                                "mark is a value of the parameter the branch lands on)")
     marks = [m for m in marks if lo <= m <= hi]
     x0 = start(family, lam0)
     wide_lo, wide_hi = min(lo, lam0), max(hi, lam0)

@@ -40,6 +40,7 @@ def parse_vary(items: list[str], span: float, base: Params) -> list[Bound]:
     """`NAME` (nominal times 1 -+ span) or `NAME:LOW:HIGH`, each a numeric Params field."""
     if not (isinstance(span, (int, float)) and not isinstance(span, bool) and math.isfinite(span) and 0 < span < 1):
         raise ArgumentError("span", span, "must be a fraction in (0, 1)")
+    check_params(base, "base", optional=False)
     if isinstance(items, str) or not isinstance(items, (list, tuple)):
         raise ArgumentError("items", items, "give a list of NAME or NAME:LOW:HIGH strings (['K_s'], not 'K_s')")
     out = []

@@ -130,6 +130,8 @@ def _check_includes(path: Path, main_dir: Path, depth: int = 0) -> None:
 def load_spec(path: Path | str | None = None) -> tuple[mujoco.MjSpec, Path]:
     """The model file (default: models/scene.xml) as an MjSpec, checked for the elements the
     engines need."""
+    if path is not None and not isinstance(path, (str, os.PathLike)):
+        raise ModelError(f"model file {path!r}: give the path of an MJCF file (a str or a Path)")
     if path is not None and not str(path).strip():
         raise ModelError(f"model file {str(path)!r}: give the path of an MJCF file")
     path = Path(path) if path is not None else model_path()

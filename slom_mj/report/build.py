@@ -12,6 +12,7 @@ import sys
 import time
 
 from .. import __version__
+from ..progress import stage
 from ..cli import (CLIError, Parser, add_workers, check_output_folder, entry, negative_values, user_errors,
                    workers_from)
 from ..engines import ENGINES
@@ -244,8 +245,7 @@ def main(argv=None) -> int:
         t0 = time.time()
         try:
             report = build_report(args.out, engines, resolution, workers, args.quick,
-                                  say=lambda text: print(f"report: [{time.time() - t0:5.0f} s] {text}",
-                                                         file=sys.stderr, flush=True),
+                                  say=lambda text: stage("report", f"[{time.time() - t0:5.0f} s] {text}"),
                                   scheduler=args.scheduler)
         except KeyboardInterrupt:
             kept = sorted(glob.glob(os.path.join(args.out, "basins*.jsonl")))
