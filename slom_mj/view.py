@@ -93,30 +93,18 @@ def view(obj, speed: float = 1.0, max_frames: int | None = None, params: Params 
     _check_playback(speed, max_frames, fps)
     check_display()
     import mujoco
-    import mujoco.viewer
     from .mujoco_engine import Coordinates
     traj, _, ground, feet, _ = _sequence(obj)
     model = scene_spec(params, ground, feet).compile()
     data = mujoco.MjData(model)
     coords = Coordinates(model, params)
     times = np.arange(traj.t[0], traj.t[-1], speed / fps)
-    shown = 0
-    viewer = mujoco.viewer.launch_passive(model, data, show_left_ui=False, show_right_ui=False)
-    try:
-        viewer.cam.type = mujoco.mjtCamera.mjCAMERA_FIXED
-        viewer.cam.fixedcamid = model.camera("track").id
-        while viewer.is_running() and (max_frames is None or shown < max_frames):
-            t = times[shown % times.size]
-            i = min(int(np.searchsorted(traj.t, t)), traj.t.size - 1)
-            with viewer.lock():
-                data.qpos[:], _ = coords.to_mujoco(traj.q[i], traj.qd[i], traj.w_r[i])
-                mujoco.mj_forward(model, data)
-            viewer.sync()
-            shown += 1
-            time.sleep(1.0 / fps)
-    finally:
-        _close(viewer)
-    return shown
+
+    def frame(shown: int) -> None:
+        i = min(int(np.searchsorted(traj.t, times[shown % times.size])), traj.t.size - 1)
+        data.qpos[:], _ = coords.to_mujoco(traj.q[i], traj.qd[i], traj.w_r[i])
+        mujoco.mj_forward(model, data)
+    return _play(model, data, frame, max_frames, fps)
 
 
 def _check_playback(speed, max_frames, fps) -> None:
@@ -161,9 +149,16 @@ def view_model(path=None, keyframe: str = "gait", speed: float = 1.0, max_frames
     _check_playback(speed, max_frames, fps)
     check_display()
     import mujoco
-    import mujoco.viewer
     model, data = load_keyframe(path, keyframe)
     steps = max(1, round(speed / fps / model.opt.timestep))
+    return _play(model, data, lambda shown: mujoco.mj_step(model, data, nstep=steps), max_frames, fps)
+
+
+def _play(model, data, frame, max_frames: int | None, fps: float) -> int:
+    """The passive viewer on the track camera, `frame(shown)` setting each frame's data
+    under its lock, at `fps`, until the window is closed or `max_frames`; the frames shown."""
+    import mujoco
+    import mujoco.viewer
     shown = 0
     viewer = mujoco.viewer.launch_passive(model, data, show_left_ui=False, show_right_ui=False)
     try:
@@ -171,7 +166,7 @@ def view_model(path=None, keyframe: str = "gait", speed: float = 1.0, max_frames
         viewer.cam.fixedcamid = model.camera("track").id
         while viewer.is_running() and (max_frames is None or shown < max_frames):
             with viewer.lock():
-                mujoco.mj_step(model, data, nstep=steps)
+                frame(shown)
             viewer.sync()
             shown += 1
             time.sleep(1.0 / fps)

@@ -69,32 +69,7 @@ class ReferenceEngine:
 
     def stride(self, state: State, inputs: Inputs, landing_height: float = 0.0,
                trajectory: bool = False) -> StrideResult:
-        """One stride from `state` with `inputs`, landing on ground `landing_height` (m) above
-        the take-off ground (the engine seam).
-
-        Parameters
-        ----------
-        state : State
-            The standard position the stride starts from.
-        inputs : Inputs
-            Delta s (m) and the wheel torque tau (N m) of flight phase 2.
-        landing_height : float
-            The landing ground's height relative to the take-off ground, m.
-        trajectory : bool
-            Record the whole stride (`StrideResult.trajectory`).
-
-        Returns
-        -------
-        StrideResult
-            ``status`` "ok" with the next standard position, or the way the hopper fell.
-
-        Raises
-        ------
-        StateError, ParameterError
-            For a state or inputs that are not admissible.
-        SimulationError
-            Where the simulation itself failed (not a fall: a fall is a result).
-        """
+        """One stride: the seam's contract, `slom_mj.stride.Engine.stride`."""
         check_stride(self.params, state, inputs, landing_height, trajectory)
         path = self._compiled or self._scipy
         res = path.stride(state, inputs, landing_height, trajectory)
