@@ -133,55 +133,42 @@ def test_the_stand_keyframe_rests_on_its_foot_with_the_cg_over_it(plain):
 def test_the_gait_keyframe_flies_as_the_engines_flight_phase_1(plain):
     """Stepped by plain MuJoCo from "gait" over the nominal flight phase 1 (213 steps of
     0.5 ms), the hopper follows the contact engine's own phase 1 from the same state (its
-    model, the latch engaged at the stop, the contact on):
-    * with the stop engaged as the file has it, every body's position and the velocities
-      are the engine's to the bit;
-    * the engine switches the stop off in phase 1, leaving the latch alone to hold the leg
-      (the stop's 1 um margin engages it while the latch holds the leg there): the leg's
-      body then differs by 5.2e-7 m and the torso's by 5.1e-8 m (measured), the whole
-      hopper's centre of mass by 1.3e-12 m and its momentum by 1.6e-9 (internal forces).
-    Its M(q) and bias forces at the keyframe are the engine's too."""
+    model, with the switches its stride makes for phase 1, `World.hold_at_stop`: the latch
+    engaged at the stop, the stop on, the contact on): every body's position, the whole
+    hopper's centre of mass and momentum, and the velocities are the engine's to the bit
+    (the 1e-9 asked of it is met with nothing to spare).  Its M(q) and bias forces at the
+    keyframe are the engine's too."""
     m, d = plain
     k = m.key("gait").id
     _, fp = nominal_fixed_point("reference")
     T1 = make_engine("reference").stride(State.from_vector(fp.x), Inputs(0.05)).phase_times["flight1"]
     n = int(T1 / m.opt.timestep)
     assert n == 213
-    worst = {}
-    for stop in (True, False):
-        mujoco.mj_resetDataKeyframe(m, d, k)
-        e = MuJoCoContactEngine()
-        em, ed, world = e.model, e.data, e.dev.world
-        mujoco.mj_resetData(em, ed)
-        world.flags(contact=True, limit=stop)
-        ed.qpos[:], ed.qvel[:] = m.key_qpos[k], m.key_qvel[k]
-        world.latch(0.0)
-        if stop:
-            mujoco.mj_forward(m, d)
-            mujoco.mj_forward(em, ed)
-            M_file, M_engine = np.zeros((m.nv, m.nv)), np.zeros((m.nv, m.nv))
-            mujoco.mj_fullM(m, d, M_file)
-            mujoco.mj_fullM(em, ed, M_engine)
-            np.testing.assert_array_equal(M_file, M_engine)
-            np.testing.assert_array_equal(d.qfrc_bias, ed.qfrc_bias)
-        w = dict(torso=0.0, leg=0.0, com=0.0, momentum=0.0, qvel=0.0)
-        for _ in range(n):
-            mujoco.mj_step(m, d)
-            mujoco.mj_step(em, ed)
-            assert d.ncon == 0 and ed.eq_active[0] == 1
-            for b in ("torso", "leg"):
-                w[b] = max(w[b], np.abs(d.body(b).xpos - ed.body(b).xpos).max())
-            mujoco.mj_subtreeVel(m, d)
-            mujoco.mj_subtreeVel(em, ed)
-            w["com"] = max(w["com"], np.abs(d.subtree_com[1] - ed.subtree_com[1]).max())
-            w["momentum"] = max(w["momentum"], np.abs(d.subtree_linvel[1] - ed.subtree_linvel[1]).max(),
-                                np.abs(d.subtree_angmom[1] - ed.subtree_angmom[1]).max())
-            w["qvel"] = max(w["qvel"], np.abs(d.qvel - ed.qvel).max())
-        worst[stop] = w
-    assert all(v == 0.0 for v in worst[True].values()), worst[True]
-    w = worst[False]
-    assert 1e-7 < w["leg"] < 1e-6 and w["torso"] < 1e-7, w
-    assert w["com"] < 1e-11 and w["momentum"] < 1e-8, w
+    mujoco.mj_resetDataKeyframe(m, d, k)
+    e = MuJoCoContactEngine()
+    em, ed = e.model, e.data
+    mujoco.mj_resetData(em, ed)
+    ed.qpos[:], ed.qvel[:] = m.key_qpos[k], m.key_qvel[k]
+    e.dev.world.hold_at_stop()
+    mujoco.mj_forward(m, d)
+    mujoco.mj_forward(em, ed)
+    M_file, M_engine = np.zeros((m.nv, m.nv)), np.zeros((m.nv, m.nv))
+    mujoco.mj_fullM(m, d, M_file)
+    mujoco.mj_fullM(em, ed, M_engine)
+    np.testing.assert_array_equal(M_file, M_engine)
+    np.testing.assert_array_equal(d.qfrc_bias, ed.qfrc_bias)
+    assert d.nefc == ed.nefc == 2      # the latch's row and the stop's
+    for _ in range(n):
+        mujoco.mj_step(m, d)
+        mujoco.mj_step(em, ed)
+        assert d.ncon == 0 and ed.eq_active[0] == 1
+        for b in ("torso", "rotor", "leg"):
+            np.testing.assert_array_equal(d.body(b).xpos, ed.body(b).xpos)
+        mujoco.mj_subtreeVel(m, d)
+        mujoco.mj_subtreeVel(em, ed)
+        for field in ("subtree_com", "subtree_linvel", "subtree_angmom"):
+            np.testing.assert_array_equal(getattr(d, field)[1], getattr(ed, field)[1])
+        np.testing.assert_array_equal(d.qvel, ed.qvel)
 
 
 def _frames_hopper(m, d, camera) -> float:

@@ -232,10 +232,11 @@ class MuJoCoEngine:
         log.times.update(flight1=ft.T1, flight2=ft.T2)
 
         # Flight phase 1: the leg latched at the stop, up to the first step whose torque
-        # window [t - dt/2, t + dt/2] reaches t2.
+        # window [t - dt/2, t + dt/2] reaches t2 (`World.hold_at_stop`).
         n1 = flight.phase1_steps(t2, d.time, dt)
-        dev.world.latch(0.0)
+        dev.world.hold_at_stop()
         log.steps(n1, "flight1")
+        dev.world.flags(contact=True, limit=False)
         failed = flight.check(dev, log, state.y_ground - 1e-6, 1)
         if failed is not None:
             return failed

@@ -86,6 +86,14 @@ class World:
         self._on = (False, False)
         self.latch(None)
 
+    def hold_at_stop(self) -> None:
+        """Flight phase 1's switches: the latch engaged at the stop (leg coordinate 0), the
+        stop on beside it and the contact on, as the model file has them, so that its "gait"
+        keyframe stepped in plain MuJoCo is this phase to the bit.  The leg sits on the stop,
+        whose 1 um margin makes it a constraint row beside the latch's."""
+        self.flags(contact=True, limit=True)
+        self.latch(0.0)
+
     def latch(self, s_target: float | None) -> None:
         """Engage the latch (joint equality) at leg coordinate s_target, with the leg
         actuator off, or release it."""
