@@ -119,4 +119,5 @@ def main(argv=None):
 
 
 if __name__ == "__main__":
-    main()
+    from slom_mj.program import entry
+    raise SystemExit(entry(main))

@@ -120,4 +120,5 @@ def main() -> None:
 
 
 if __name__ == "__main__":
-    main()
+    from slom_mj.program import entry
+    raise SystemExit(entry(main))

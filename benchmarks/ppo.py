@@ -86,4 +86,5 @@ def main(argv=None) -> int:
 
 
 if __name__ == "__main__":
-    raise SystemExit(main())
+    from slom_mj.program import entry
+    raise SystemExit(entry(main))

@@ -66,4 +66,5 @@ def main(argv=None) -> int:
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    from slom_mj.program import entry
+    raise SystemExit(entry(main))

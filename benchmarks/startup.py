@@ -63,4 +63,5 @@ def main(argv=None) -> None:
 
 
 if __name__ == "__main__":
-    main()
+    from slom_mj.program import entry
+    raise SystemExit(entry(main))

@@ -19,14 +19,15 @@ from __future__ import annotations
 import functools
 import math
 import threading
+import warnings
 from dataclasses import dataclass
 from typing import Callable
 
 import numpy as np
 
 from slom_mj import thesis
-from slom_mj.errors import InputError
-from slom_mj.params import Params, check_params
+from slom_mj.errors import InputError, ThesisDesignWarning
+from slom_mj.params import Params, check_params, overrides_text
 
 from .base import Controller, ControllerDesignError, Design
 from .sliding import disturbance_bound
@@ -214,9 +215,14 @@ def build(name: str, source: str = "reference", params: Params | None = None) ->
         ``"wheel-lqr"`` (4.15), ``"dual-pole-thesis"`` (5.9), ...
     source : str
         The design model: an engine name (its own linearization at its fixed point) or
-        ``"thesis"`` (the printed (A, B)).
+        ``"thesis"`` (the printed (A, B) and fixed point, which are the thesis's hopper's).
     params : Params, optional
-        The hopper it is designed for (default ``Params()``).
+        The hopper it is designed for (default ``Params()``).  With ``source="thesis"``
+        the gains and the setpoint stay the printed ones whatever `params` say; only the
+        nonlinear ingredients (the Taylor-series laws' map, the sliding-mode laws' gamma)
+        are this hopper's, on the reference engine.  A hopper other than the thesis's
+        (mu aside) then gets a `ThesisDesignWarning` saying so: the thesis's gains on
+        another hopper is a study of their robustness, not a design for it.
 
     Returns
     -------
@@ -229,6 +235,11 @@ def build(name: str, source: str = "reference", params: Params | None = None) ->
     ControllerDesignError
         For an unknown name, or a design that cannot be made as asked.
 
+    Warns
+    -----
+    ThesisDesignWarning
+        ``source="thesis"`` with a hopper other than the thesis's.
+
     Examples
     --------
     >>> from slom_mj import build_controller
@@ -238,6 +249,11 @@ def build(name: str, source: str = "reference", params: Params | None = None) ->
     check_params(params)
     params = (params or Params()).replace(mu=math.inf)
     entry = spec(name)
+    if source == "thesis" and params != Params().replace(mu=math.inf):
+        warnings.warn(ThesisDesignWarning(
+            f"build_controller({name!r}, source='thesis'): the thesis's printed (A, B) and fixed point "
+            f"are its own hopper's, not this one's ({overrides_text(params)}); the gains and setpoint "
+            "are the printed ones (give an engine as the source to design on this hopper)"), stacklevel=2)
     with _DESIGN_LOCK:
         design, _ = design_model(source, params, entry.inputs)
         return entry.recipe(DesignContext(name, source, params, design))

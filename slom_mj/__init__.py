@@ -152,7 +152,7 @@ _LAZY = {
     "run": "closed_loop", "open_loop": "closed_loop", "ClosedLoopResult": "closed_loop",
     "OpenLoopResult": "closed_loop",
     "build_controller": ("controllers", "build"), "design_model": "controllers",
-    "CONTROLLERS": "controllers",
+    "CONTROLLERS": "controllers", "ThesisDesignWarning": "errors",
     "branch": ("continuation", "branch"), "optimise_design": ("design", "optimise"),
     "thesis": None, "controllers": None, "continuation": None, "nondim": None, "design": None,
 }

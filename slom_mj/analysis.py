@@ -15,9 +15,7 @@ import numpy as np
 from . import thesis
 from .errors import InputError, finite_vector, is_number
 from .params import Params
-from .stride import Engine, Inputs, SimulationError, State, StateError, StrideFailed, StrideResult
-
-INPUT_NAMES = ("ds", "tau")
+from .stride import INPUT_NAMES, Engine, Inputs, SimulationError, State, StateError, StrideFailed, StrideResult
 
 
 class FixedPointError(RuntimeError):

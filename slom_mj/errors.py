@@ -36,6 +36,11 @@ class CLIError(InputError):
     exit status 2.  An InputError, so a library caller catches it with the rest."""
 
 
+class ThesisDesignWarning(UserWarning):
+    """A controller designed on the thesis's printed model for another hopper: the printed
+    (A, B) and fixed point are the thesis's hopper's, whatever the given parameters say."""
+
+
 class RenderError(RuntimeError):
     """No OpenGL context for offscreen rendering: names MUJOCO_GL and what to set."""
 

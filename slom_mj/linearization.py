@@ -10,7 +10,7 @@ from . import thesis
 from .analysis import ReturnMap, _check_map, nominal_fixed_point
 from .errors import InputError, finite_vector, is_number
 from .params import Params
-from .stride import ROTOR_BAND_W, STATE_NAMES, Engine, StateError, StrideFailed
+from .stride import INPUT_NAMES, ROTOR_BAND_W, STATE_NAMES, Engine, StateError, StrideFailed
 from .tables import UNITS
 
 # Singular values of a controllability or observability matrix below this fraction of the
@@ -20,11 +20,13 @@ from .tables import UNITS
 RANK_RTOL = 1e-6
 
 
-@dataclass
+@dataclass(frozen=True)
 class Linearization:
     """Delta x(k+1) = A Delta x(k) + B Delta u(k) (2.16) about (x, u), by central
     differences with the band (dx, du).  `states` and `inputs` name x's and u's entries
-    (``theta``, ``ldot``, ``thetadot``, ``w_r``; ``ds``, ``tau``)."""
+    (``theta``, ``ldot``, ``thetadot``, ``w_r``; ``ds``, ``tau``): n is 1 to 4 states, m
+    1 or 2 inputs, each named once (by default the first n states and m inputs in that
+    order).  Frozen, its arrays read-only: the eigenvalues are always A's."""
 
     A: np.ndarray
     B: np.ndarray
@@ -38,24 +40,42 @@ class Linearization:
 
     def __post_init__(self):
         try:
-            self.A, self.B = np.array(self.A, dtype=float, ndmin=2), np.array(self.B, dtype=float, ndmin=2)
-            self.x, self.u = np.array(self.x, dtype=float, ndmin=1), np.array(self.u, dtype=float, ndmin=1)
-            self.dx, self.du = np.array(self.dx, dtype=float, ndmin=1), np.array(self.du, dtype=float, ndmin=1)
+            arrays = dict(A=np.array(self.A, dtype=float, ndmin=2), B=np.array(self.B, dtype=float, ndmin=2),
+                          x=np.array(self.x, dtype=float, ndmin=1), u=np.array(self.u, dtype=float, ndmin=1),
+                          dx=np.array(self.dx, dtype=float, ndmin=1), du=np.array(self.du, dtype=float, ndmin=1))
         except (TypeError, ValueError):
             raise InputError("Linearization: A, B, x, u, dx and du must be arrays of numbers") from None
-        n, m = self.A.shape[0], self.B.shape[-1]
-        if self.A.shape != (n, n) or self.B.shape != (n, m) or self.x.shape != (n,) or self.u.shape != (m,):
-            raise InputError(f"Linearization: A {self.A.shape}, B {self.B.shape}, x {self.x.shape}, u {self.u.shape}: "
-                             "expected A (n, n), B (n, m), x (n,), u (m,)")
-        if not all(np.all(np.isfinite(v)) for v in (self.A, self.B, self.x, self.u)):
-            raise InputError("Linearization: A, B, x and u must be finite numbers")
-        unknown = [s for s in (*self.states, *self.inputs) if s not in UNITS]
-        if unknown:
-            raise InputError(f"Linearization: unknown name {unknown[0]!r}; states are {', '.join(STATE_NAMES)}, "
-                             "inputs ds, tau")
-        self.eigenvalues = np.linalg.eigvals(self.A)
-        self.states = tuple(self.states) or STATE_NAMES[: self.A.shape[0]]
-        self.inputs = tuple(self.inputs) or ("ds", "tau")[: self.B.shape[1]]
+        A, B = arrays["A"], arrays["B"]
+        n, m = A.shape[0], B.shape[-1]
+        if (A.shape != (n, n) or B.shape != (n, m) or arrays["x"].shape != (n,) or arrays["u"].shape != (m,)
+                or arrays["dx"].shape != (n,) or arrays["du"].shape != (m,)):
+            raise InputError(f"Linearization: A {A.shape}, B {B.shape}, x {arrays['x'].shape}, "
+                             f"u {arrays['u'].shape}, dx {arrays['dx'].shape}, du {arrays['du'].shape}: "
+                             "expected A (n, n), B (n, m), x and dx (n,), u and du (m,)")
+        if not 1 <= n <= len(STATE_NAMES) or not 1 <= m <= len(INPUT_NAMES):
+            raise InputError(f"Linearization: {n} states and {m} inputs; the return map has 1 to "
+                             f"{len(STATE_NAMES)} states ({', '.join(STATE_NAMES)}) and 1 or 2 inputs (ds, tau)")
+        if not all(np.all(np.isfinite(v)) for v in arrays.values()):
+            raise InputError("Linearization: A, B, x, u, dx and du must be finite numbers")
+        for what, given, names, count in (("states", self.states, STATE_NAMES, n),
+                                          ("inputs", self.inputs, INPUT_NAMES, m)):
+            if isinstance(given, str) or not isinstance(given, (tuple, list)):
+                raise InputError(f"Linearization: {what}={given!r}: give a tuple of names from "
+                                 f"{', '.join(names)}")
+            unknown = [s for s in given if s not in names]
+            if unknown:
+                raise InputError(f"Linearization: unknown name {unknown[0]!r} among the {what}; {what} are "
+                                 f"{', '.join(names)}")
+            if given and (len(given) != count or len(set(given)) != count):
+                raise InputError(f"Linearization: {what}={tuple(given)!r} for {count} {what}: name each of "
+                                 f"them once")
+        arrays["eigenvalues"] = np.linalg.eigvals(A)
+        arrays["states"] = tuple(self.states) or STATE_NAMES[:n]
+        arrays["inputs"] = tuple(self.inputs) or INPUT_NAMES[:m]
+        for name, value in arrays.items():
+            if isinstance(value, np.ndarray):
+                value.setflags(write=False)
+            object.__setattr__(self, name, value)
 
     def __repr__(self) -> str:
         return (f"Linearization(n={self.A.shape[0]}, m={self.B.shape[1]}, eigenvalues="

@@ -94,7 +94,10 @@ def _prog(main) -> str:
     mod = getattr(main, "__module__", "") or "slom_mj"
     if mod == "__main__":        # run as python -m NAME: the module's own name
         spec = getattr(sys.modules.get("__main__"), "__spec__", None)
-        mod = getattr(spec, "name", None) or "slom_mj"
+        name = getattr(spec, "name", None)
+        if name is None:         # a script (a benchmark): its file's name
+            return os.path.basename(sys.argv[0]) if sys.argv and sys.argv[0] else "slom_mj"
+        mod = name
     for tail in (".cli", ".__main__", ".build"):
         if mod.endswith(tail):
             mod = mod[: -len(tail)]
@@ -130,8 +133,16 @@ def entry(main) -> int:
     signal.signal(signal.SIGTERM, _terminate)
     signal.signal(signal.SIGINT, signal.default_int_handler)   # a Ctrl-C is KeyboardInterrupt again (see slom_mj/__init__)
     prog = _prog(main)
-    if sys.stderr is None:      # 2>&-: Python's print(file=None) would write warnings into the results
-        sys.stderr = open(os.devnull, "w")
+    if sys.stderr is None:
+        # 2>&-: Python's print(file=None) would write warnings into the results, a file
+        # opened later would take descriptor 2 (and whatever C code writes to standard
+        # error with it), and child processes (glfw's library probe) fail without one
+        fd = os.open(os.devnull, os.O_WRONLY)
+        if fd != 2:
+            os.dup2(fd, 2)
+            os.close(fd)
+        os.set_inheritable(2, True)      # os.open's descriptors are not, and a child needs it
+        sys.stderr = open(2, "w", closefd=False)
     _say_long_compiles(prog)
     if sys.stdout is None:
         print(f"{prog}: error: standard output is closed: the results would be lost (give it a "

@@ -20,6 +20,7 @@ from .params import Params, ParameterError
 from .trajectory import Trajectory
 
 STATE_NAMES = ("theta", "ldot", "thetadot", "w_r")   # the return map's state, in order
+INPUT_NAMES = ("ds", "tau")                          # its inputs, in order
 
 
 class StateError(InputError):

@@ -7,6 +7,7 @@ import json
 import math
 import threading
 import time
+import warnings
 from dataclasses import asdict, dataclass
 
 import numpy as np
@@ -158,8 +159,13 @@ def _design(engine: str, params: tuple, inputs: tuple):
 @functools.lru_cache(maxsize=32)
 def _controller(name: str, design: str, engine: str, params: tuple):
     from ..controllers import build
+    from ..errors import ThesisDesignWarning
     source = engine if design == "same" else design
-    return build(name, source, Params(**dict(params)))
+    with warnings.catch_warnings():
+        # --design thesis on another hopper: the tools' own header says it ("hopper: ...,
+        # not the thesis's"), and the runs regulate about the plant's own fixed point
+        warnings.simplefilter("ignore", ThesisDesignWarning)
+        return build(name, source, Params(**dict(params)))
 
 
 def plant(engine: str, params: tuple, inputs: tuple, options: tuple = ()):
