@@ -236,7 +236,9 @@ class MuJoCoEngine:
         n1 = flight.phase1_steps(t2, d.time, dt)
         dev.world.hold_at_stop()
         log.steps(n1, "flight1")
-        dev.world.flags(contact=True, limit=False)
+        # phases 2 and 3 fly with the contact off: the touchdown is the foot's crossing of
+        # the landing height, and the contact acts from that instant on (land_and_stance)
+        dev.world.flags(contact=False, limit=False)
         failed = flight.check(dev, log, state.y_ground - 1e-6, 1)
         if failed is not None:
             return failed

@@ -97,6 +97,12 @@ def land_and_stance(dev: Devices, log: StrideLog, ds: float, H: float, t3: float
     the native library, which predicts the touchdown in C."""
     d, dt = dev.data, dev.stepper.dt
     check_contact_settings(dev.model)
+    # The contact stays off until the touchdown: with it on, a step that starts with the
+    # foot within the contact's margin (1 um) above the ground already feels the contact,
+    # and the touchdown read from that step comes out softened (the wheel-LQR's third hop
+    # onto a 0.3 m step at mu = 0.3 started 0.3 um above the ground, lost half its speed
+    # in that step, and the run fell where 0.2999 m and 0.3001 m converge)
+    dev.world.flags(contact=False, limit=False)
     dev.world.latch(-ds)
     crossing = _flight3(dev, log, H, t3, lib)
     if isinstance(crossing, StrideResult):
