@@ -409,3 +409,34 @@ def test_a_bad_stance_timestep_is_one_line(value, words):
     out = subprocess.run([sys.executable, "-m", "slom_mj.basin", "--engine", "mujoco",
                           "--engine-option", "stance_timestep=1e-4"], capture_output=True, text=True, timeout=120)
     assert out.returncode == 2 and "mujoco engine takes timestep" in out.stderr and "Traceback" not in out.stderr
+
+
+def test_a_flight_step_that_begins_within_the_contacts_margin_feels_no_ground(monkeypatch):
+    """The flight flies with the contact off: the touchdown is the foot's crossing of the
+    landing height, and the contact acts from it on.  With the contact on in flight, a
+    step that began 0.3 um above the ground (inside the foot's 1 um margin) already felt
+    it, and the stride's end jumped by 1.11 (ldot, m/s) for 1.7 um of landing height
+    (measured).  Now the stride is smooth in the landing height across the margin: the
+    change from 2 um to 0.3 um above is what the change from 5 um to 2 um gives in
+    proportion (measured: 5.7e-6 and 1.0e-5 for 1.7 and 3 um), within 20 %."""
+    from slom_mj.mujoco_engine import landing
+    e = make_engine("mujoco-contact")
+    s = State.from_vector(nominal_fixed_point("reference")[1].x)
+    seen = {}
+    flight3 = landing._flight3
+
+    def spy(dev, log, H, t3, lib):
+        out = flight3(dev, log, H, t3, lib)
+        seen["z0"], seen["ncon"] = out[0], dev.data.ncon     # the foot's height as the crossing step began
+        return out
+    monkeypatch.setattr(landing, "_flight3", spy)
+    e.stride(s, Inputs(0.05), 0.0)
+    z0 = seen["z0"]
+    assert 1e-5 < z0 < 1e-3          # the crossing step of the nominal landing: the same step for every gap
+    end = {}
+    for gap in (3e-7, 2e-6, 5e-6):   # how far above the ground the crossing step begins, m
+        r = e.stride(s, Inputs(0.05), z0 - gap)
+        assert r.status == "ok" and seen["ncon"] == 0, (gap, r.status, seen["ncon"])
+        end[gap] = r.state.x
+    near, far = np.abs(end[3e-7] - end[2e-6]).max(), np.abs(end[5e-6] - end[2e-6]).max()
+    assert near == pytest.approx(far * 1.7 / 3.0, rel=0.2), (near, far)
