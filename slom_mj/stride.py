@@ -127,6 +127,12 @@ class Inputs:
     ds: float
     tau: float = 0.0
 
+    def __post_init__(self) -> None:
+        for name, unit in (("ds", "m"), ("tau", "N m")):
+            v = getattr(self, name)
+            if not is_number(v) or not math.isfinite(v):
+                raise StateError(f"input {name}={v!r}: must be a finite number of {unit}")
+
     def check(self, p: Params) -> "Inputs":
         """These inputs, checked against the hopper `p`: Delta s within its spring cavity and
         the torque a finite number (an engine clips it to tau_max).  Raises ParameterError."""

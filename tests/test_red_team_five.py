@@ -109,3 +109,15 @@ def test_a_tool_with_standard_error_closed_gives_its_children_one():
                             "sys.exit(entry(main))"], stderr=subprocess.DEVNULL, timeout=60,
                            preexec_fn=lambda: os.close(2))
     assert child.returncode == 0
+
+
+@pytest.mark.parametrize("args, words", [((float("nan"),), "input ds=nan: must be a finite number of m"),
+                                         ((0.05, float("inf")), "input tau=inf: must be a finite number of N m"),
+                                         (("0.05",), "input ds='0.05': must be a finite number of m"),
+                                         ((True,), "input ds=True: must be a finite number of m")])
+def test_inputs_that_are_not_finite_numbers_are_refused_where_they_are_made(args, words):
+    """As a State is: every use refused them already, but the Inputs itself held a NaN."""
+    from slom_mj.stride import Inputs, StateError
+    with pytest.raises(StateError) as exc:
+        Inputs(*args)
+    assert str(exc.value) == words
