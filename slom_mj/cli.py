@@ -141,7 +141,7 @@ def params_from(args):
     """The parameters of --mjcf (or Params()) with the --set changes applied."""
     base = None
     if getattr(args, "mjcf", None) is not None:
-        from .mujoco_engine.model import params_from_model
+        from .mujoco_engine.file_params import params_from_model
         base = params_from_model(args.mjcf)
     return parse_set(args.sets, base)
 

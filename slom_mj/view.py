@@ -121,7 +121,7 @@ def load_keyframe(path=None, keyframe: str = "gait"):
     """(model, data) of an MJCF file as plain MuJoCo compiles it (default models/scene.xml;
     checked for the hopper's elements as the engines check it), the data at `keyframe`."""
     import mujoco
-    from .mujoco_engine.model import ModelError, load_spec
+    from .mujoco_engine.mjcf import ModelError, load_spec
     spec, where = load_spec(path)
     try:
         model = spec.compile()

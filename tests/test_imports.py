@@ -129,7 +129,7 @@ def test_no_layer_imports_upward_even_inside_a_function():
     the engine registry reads the MuJoCo engines' option ranges from the MuJoCo engine, and
     the design cache finds the controllers' files without importing them."""
     graph = import_graph(inside_functions=True)
-    assert "slom_mj.mujoco_engine.model" in graph["slom_mj.cli"]       # a function-level import, counted
+    assert "slom_mj.mujoco_engine.file_params" in graph["slom_mj.cli"]       # a function-level import, counted
     assert not any(m.startswith("slom_mj.mujoco_engine") for m in graph["slom_mj.params"])
     assert _cycles(graph) == []
 

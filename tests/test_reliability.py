@@ -814,7 +814,7 @@ def test_a_model_file_or_include_that_is_not_a_file_is_named(tmp_path):
     """A folder, a fifo or a device as the model file, or named by its <include>: one line
     naming what it is (before: "does not exist", "Empty file", or a parser blocked on the
     fifo until Ctrl-C)."""
-    from slom_mj.mujoco_engine.model import ModelError, load_spec
+    from slom_mj.mujoco_engine.mjcf import ModelError, load_spec
     from slom_mj.models import __file__ as models_init
     from pathlib import Path
     fifo = tmp_path / "fifo"
@@ -891,7 +891,7 @@ def test_a_model_edit_the_engines_do_not_read_is_refused(edit, tmp_path):
     byte-identical to the default's (fullinertia read as I_b = 0): such a file is refused,
     naming what differs.  An edit of a number that is read, or of a colour, is taken."""
     import shutil
-    from slom_mj.mujoco_engine.model import ModelError, model_path
+    from slom_mj.mujoco_engine.mjcf import ModelError, model_path
     folder = tmp_path / "models"
     shutil.copytree(model_path().parent, folder)
     text = (folder / "slom.xml").read_text()
@@ -909,7 +909,7 @@ def test_a_model_edit_is_only_named_where_the_file_is_also_an_engines_model(tmp_
     """strict=False (a file that is also MuJoCoEngine's model_file) names the unread edits in
     a ModelWarning and reads the rest."""
     import shutil
-    from slom_mj.mujoco_engine.model import ModelWarning, model_path
+    from slom_mj.mujoco_engine.mjcf import ModelWarning, model_path
     folder = tmp_path / "models"
     shutil.copytree(model_path().parent, folder)
     text = (folder / "slom.xml").read_text()
@@ -956,7 +956,7 @@ def test_a_folder_output_that_is_a_file_or_fifo_is_named(tmp_path, capsys):
 
 def test_a_malformed_model_is_named_in_one_line(tmp_path):
     """MuJoCo's parser message spans lines; the error joins it into one."""
-    from slom_mj.mujoco_engine.model import ModelError, load_spec
+    from slom_mj.mujoco_engine.mjcf import ModelError, load_spec
     bad = tmp_path / "scene.xml"
     bad.write_text("<mujoco>\n  <worldbody>\n    <body>\n  </worldbody>\n</mujoco>\n")
     with pytest.raises(ModelError) as exc:

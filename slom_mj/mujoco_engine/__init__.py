@@ -1,5 +1,7 @@
 """The MuJoCo engine behind the stride seam.
 
+* `mjcf.py`: a model file read and checked (its path, its includes, the hopper's elements
+  and frame); `file_params.py`: its numbers as `Params`, and what else it holds;
 * `model.py`: models/slom.xml built from `Params` (MjSpec);
 * `coordinates.py`: the map between MuJoCo's coordinates and the thesis's;
 * `devices.py`: `Devices`, the pieces below over the flight model's (model, data);
@@ -33,8 +35,8 @@ import importlib
 from typing import TYPE_CHECKING
 
 _WHERE = {"MuJoCoWarningError": "checks", "MuJoCoContactEngine": "engine", "MuJoCoEngine": "engine",
-          "Coordinates": "coordinates", "ModelError": "model", "ModelWarning": "model", "build_model": "model",
-          "build_spec": "model", "model_path": "model", "params_from_model": "model",
+          "Coordinates": "coordinates", "ModelError": "mjcf", "ModelWarning": "mjcf", "build_model": "model",
+          "build_spec": "model", "model_path": "mjcf", "params_from_model": "file_params",
           "CONTACT_TIMECONST": "options", "DEFAULT_TIMESTEP": "options", "NO_SLIP_FRICTION": "options"}
 __all__ = sorted(_WHERE)
 
@@ -42,7 +44,9 @@ if TYPE_CHECKING:
     from .checks import MuJoCoWarningError
     from .coordinates import Coordinates
     from .engine import MuJoCoContactEngine, MuJoCoEngine
-    from .model import ModelError, ModelWarning, build_model, build_spec, model_path, params_from_model
+    from .file_params import params_from_model
+    from .mjcf import ModelError, ModelWarning, model_path
+    from .model import build_model, build_spec
     from .options import CONTACT_TIMECONST, DEFAULT_TIMESTEP, NO_SLIP_FRICTION
 
 

@@ -12,7 +12,7 @@ import mujoco
 import numpy as np
 
 from ..params import Params
-from .model import JOINTS, ModelError
+from .mjcf import JOINTS, ModelError
 
 
 class Coordinates:

@@ -35,7 +35,7 @@ from . import native
 from .checks import MuJoCoWarningError
 from .devices import Devices
 from .log import StrideLog
-from .model import ModelError
+from .mjcf import ModelError
 from .roots import brent
 
 STEP_FACTOR = 2            # stance step = this x the flight timestep (RK4 is fourth order)

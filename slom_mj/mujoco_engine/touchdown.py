@@ -14,7 +14,7 @@ from .. import lagrangian as lg
 from ..schedule import FLIGHT_T_MAX
 from . import native
 from .devices import Devices
-from .model import ModelError
+from .mjcf import ModelError
 from .roots import brent
 
 GRID = 2001               # times scanned for the first crossing: FLIGHT_T_MAX / (GRID - 1) apart
