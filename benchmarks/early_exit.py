@@ -29,6 +29,8 @@ from slom_mj.basin.runs import controller, plant
 from slom_mj.closed_loop import CONVERGENCE_TOL, run
 from slom_mj.controllers import CONTROLLERS, PLANT_INPUTS
 from slom_mj.terrain import DISTURBANCES, Terrain
+from slom_mj.engines import ENGINES
+from benchargs import positive_float, positive_int, quick_sets
 
 STOP_AFTER = 3
 
@@ -67,12 +69,13 @@ def _cell(args):
 
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--engine", default="reference")
-    ap.add_argument("--resolution", type=float, default=0.001)
-    ap.add_argument("--max-hops", type=int, default=200)
-    ap.add_argument("--workers", type=int, default=2)
+    ap.add_argument("--engine", default="reference", choices=ENGINES)
+    ap.add_argument("--resolution", type=positive_float, default=0.001)
+    ap.add_argument("--max-hops", type=positive_int, default=200)
+    ap.add_argument("--workers", type=positive_int, default=2)
     ap.add_argument("--quick", action="store_true", help="the LQR against UAN at 1 cm, 50 hops (seconds)")
     args = ap.parse_args(argv)
+    quick_sets(ap, args, "resolution", "max_hops", "workers")
     if args.quick:
         args.resolution, args.max_hops, args.workers = 0.01, 50, 1
     t0 = time.perf_counter()
@@ -99,5 +102,5 @@ def main(argv=None):
 
 
 if __name__ == "__main__":
-    from slom_mj.program import entry
-    raise SystemExit(entry(main))
+    from slom_mj.program import script
+    raise SystemExit(script(main))

@@ -35,6 +35,7 @@ from slom_mj.mujoco_engine import MuJoCoEngine, flight, landing, native, pinned,
 from slom_mj.params import Params
 from slom_mj.reference import ReferenceEngine, ScipyReferenceEngine
 from slom_mj.stride import Inputs, State
+from benchargs import positive_float, positive_int, quick_sets
 
 
 
@@ -200,12 +201,13 @@ def table(engine: str, resolution: float, workers: int) -> dict:
 
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--rounds", type=int, default=7)
+    ap.add_argument("--rounds", type=positive_int, default=7)
     ap.add_argument("--quick", action="store_true", help="one round (seconds): that the benchmark runs")
     ap.add_argument("--table", action="store_true", help="also time the full basin table on both engines")
-    ap.add_argument("--resolution", type=float, default=0.001)
-    ap.add_argument("--workers", type=int, default=2)
+    ap.add_argument("--resolution", type=positive_float, default=0.001)
+    ap.add_argument("--workers", type=positive_int, default=2)
     args = ap.parse_args(argv)
+    quick_sets(ap, args, "rounds")
     if args.quick:
         args.rounds = 1
     out = dict(benchmark="floors", reference=reference(args.rounds), mujoco=mujoco_floor(args.rounds),
@@ -222,5 +224,5 @@ def main(argv=None):
 
 
 if __name__ == "__main__":
-    from slom_mj.program import entry
-    raise SystemExit(entry(main))
+    from slom_mj.program import script
+    raise SystemExit(script(main))

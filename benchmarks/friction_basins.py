@@ -25,6 +25,7 @@ import math
 import os
 import sys
 import time
+from benchargs import positive_float, positive_int, quick_sets
 
 MUS = (0.3, 0.6, 0.8, 1.0, 1.2, math.inf)
 ENGINES3 = ("reference", "mujoco", "mujoco-contact")
@@ -93,11 +94,12 @@ def slipping_gait(mus) -> list[dict]:
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--quick", action="store_true", help="mu = 0.6, lqr UAN, 1 cm, three engines (seconds)")
-    ap.add_argument("--resolution", type=float, default=0.005)
-    ap.add_argument("--workers", type=int, default=os.cpu_count() or 1)
+    ap.add_argument("--resolution", type=positive_float, default=0.005)
+    ap.add_argument("--workers", type=positive_int, default=os.cpu_count() or 1)
     ap.add_argument("--out", default="out/friction")
     ap.add_argument("--compliance", action="store_true", help="the compliance study instead (mujoco-contact)")
     args = ap.parse_args()
+    quick_sets(ap, args, "resolution", "workers")
     from slom_mj.terrain import DISTURBANCES
     if args.compliance:
         rows = [r for opts in (COMPLIANCE[:2] if args.quick else COMPLIANCE)
@@ -120,5 +122,5 @@ def main() -> None:
 
 
 if __name__ == "__main__":
-    from slom_mj.program import entry
-    raise SystemExit(entry(main))
+    from slom_mj.program import script
+    raise SystemExit(script(main))

@@ -15,6 +15,7 @@ import argparse
 import json
 import math
 
+from benchargs import quick_sets, timestep_list
 from slom_mj.analysis import nominal_fixed_point
 from slom_mj.mujoco_engine import MuJoCoContactEngine, MuJoCoEngine
 from slom_mj.params import Params
@@ -32,10 +33,12 @@ def _row(res) -> dict:
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--timesteps", default=",".join(f"{t:g}" for t in TIMESTEPS))
+    ap.add_argument("--timesteps", type=timestep_list, default=list(TIMESTEPS),
+                    help="comma-separated timesteps, s (default " + ",".join(f"{t:g}" for t in TIMESTEPS) + ")")
     ap.add_argument("--quick", action="store_true", help="mu = inf and 0.3 at 1 and 0.5 ms (seconds)")
     args = ap.parse_args()
-    timesteps = [1e-3, 5e-4] if args.quick else [float(t) for t in args.timesteps.split(",")]
+    quick_sets(ap, args, "timesteps")
+    timesteps = [1e-3, 5e-4] if args.quick else args.timesteps
     mus = (math.inf, 0.3) if args.quick else MUS
     x = State.from_vector(nominal_fixed_point("reference")[1].x)
     rows = []
@@ -56,5 +59,5 @@ def main() -> None:
 
 
 if __name__ == "__main__":
-    from slom_mj.program import entry
-    raise SystemExit(entry(main))
+    from slom_mj.program import script
+    raise SystemExit(script(main))

@@ -20,6 +20,7 @@ import json
 import time
 
 import numpy as np
+from benchargs import nonnegative_int, positive_int, quick_sets
 
 EPISODES = 20
 MAX_HOPS = 200
@@ -45,13 +46,12 @@ def evaluate(env, act, episodes: int = EPISODES) -> dict:
 
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--timesteps", type=int, default=50_000, help="PPO's training steps (hops)")
-    ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--timesteps", type=positive_int, default=50_000, help="PPO's training steps (hops)")
+    ap.add_argument("--seed", type=nonnegative_int, default=0)
     ap.add_argument("--raw", action="store_true", help="no observation normalisation")
     ap.add_argument("--quick", action="store_true", help="2,048 steps and 5 episodes: does it run")
     args = ap.parse_args(argv)
-    if args.timesteps < 1:
-        ap.error(f"--timesteps {args.timesteps}: must be at least 1")
+    quick_sets(ap, args, "timesteps")
     if importlib.util.find_spec("stable_baselines3") is None:
         print(json.dumps(dict(benchmark="ppo", ran=False,
                               reason="stable-baselines3 is not installed: pip install 'slom_mj[rl]'")))
@@ -86,5 +86,5 @@ def main(argv=None) -> int:
 
 
 if __name__ == "__main__":
-    from slom_mj.program import entry
-    raise SystemExit(entry(main))
+    from slom_mj.program import script
+    raise SystemExit(script(main))

@@ -16,17 +16,19 @@ import mujoco  # noqa: E402
 
 from slom_mj.mujoco_engine import build_model  # noqa: E402
 from slom_mj.params import Params  # noqa: E402
+from benchargs import image_size, positive_int, quick_sets  # noqa: E402
 
 
 def main(argv=None):
     ap = argparse.ArgumentParser()
-    ap.add_argument("--frames", type=int, default=60)
-    ap.add_argument("--size", default="640x480")
+    ap.add_argument("--frames", type=positive_int, default=60)
+    ap.add_argument("--size", type=image_size, default=(640, 480), help="WIDTHxHEIGHT (default 640x480)")
     ap.add_argument("--quick", action="store_true", help="10 frames at 160x120 (seconds)")
     args = ap.parse_args(argv)
+    quick_sets(ap, args, "frames", "size")
     if args.quick:
-        args.frames, args.size = 10, "160x120"
-    w, h = (int(v) for v in args.size.split("x"))
+        args.frames, args.size = 10, (160, 120)
+    w, h = args.size
     m = build_model(Params())
     d = mujoco.MjData(m)
     mujoco.mj_resetDataKeyframe(m, d, 0)
@@ -40,10 +42,10 @@ def main(argv=None):
         r.render()
         times.append(time.perf_counter() - t)
     med = statistics.median(times[5:])
-    print(json.dumps(dict(benchmark="render_speed", backend=os.environ["MUJOCO_GL"], size=args.size,
+    print(json.dumps(dict(benchmark="render_speed", backend=os.environ["MUJOCO_GL"], size=f"{w}x{h}",
                           frames=args.frames, median_frame_ms=1e3 * med, fps=1 / med, quick=args.quick)))
 
 
 if __name__ == "__main__":
-    from slom_mj.program import entry
-    raise SystemExit(entry(main))
+    from slom_mj.program import script
+    raise SystemExit(script(main))

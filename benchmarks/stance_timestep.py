@@ -22,6 +22,7 @@ from slom_mj.mujoco_engine import MuJoCoContactEngine
 from slom_mj.params import Params
 from slom_mj.reference import ReferenceEngine
 from slom_mj.stride import Inputs, State
+from benchargs import positive_int, quick_sets
 
 DT = 5e-4
 SETTINGS = [("default", {})] + [(f"stance dt/{n}", dict(stance_timestep=DT / n)) for n in (2, 4, 8)] + \
@@ -35,9 +36,10 @@ def _error(res, exact) -> tuple[float, float]:
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--rounds", type=int, default=5)
+    ap.add_argument("--rounds", type=positive_int, default=5)
     ap.add_argument("--quick", action="store_true", help="one round, mu = inf, two settings (seconds)")
     args = ap.parse_args()
+    quick_sets(ap, args, "rounds")
     rounds = 1 if args.quick else args.rounds
     settings = SETTINGS[:2] if args.quick else SETTINGS
     cases = [(State.from_vector(nominal_fixed_point("reference", ds=ds)[1].x), ds) for ds in (0.05, 0.15)]
@@ -66,5 +68,5 @@ def main() -> None:
 
 
 if __name__ == "__main__":
-    from slom_mj.program import entry
-    raise SystemExit(entry(main))
+    from slom_mj.program import script
+    raise SystemExit(script(main))

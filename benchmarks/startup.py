@@ -18,6 +18,7 @@ import statistics
 import subprocess
 import sys
 import time
+from benchargs import positive_int, quick_sets
 
 JOB = ["-m", "slom_mj.basin", "--json"]
 QUICK_JOB = ["-m", "slom_mj.basin", "--json", "--engine", "reference", "--resolution", "0.01"]
@@ -33,9 +34,10 @@ def timed(args: list[str]) -> tuple[float, dict | None]:
 
 def main(argv=None) -> None:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--rounds", type=int, default=3)
+    ap.add_argument("--rounds", type=positive_int, default=3)
     ap.add_argument("--quick", action="store_true", help="one round of a small job (seconds)")
     args = ap.parse_args(argv)
+    quick_sets(ap, args, "rounds")
     rounds = 1 if args.quick else args.rounds
     job = QUICK_JOB if args.quick else JOB
     cases = {"interpreter": ["-c", "pass"],
@@ -63,5 +65,5 @@ def main(argv=None) -> None:
 
 
 if __name__ == "__main__":
-    from slom_mj.program import entry
-    raise SystemExit(entry(main))
+    from slom_mj.program import script
+    raise SystemExit(script(main))

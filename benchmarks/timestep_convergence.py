@@ -29,6 +29,7 @@ from slom_mj.linearization import linearize
 from slom_mj.mujoco_engine import MuJoCoEngine
 from slom_mj.reference import ReferenceEngine
 from slom_mj.stride import Inputs, State
+from benchargs import figure_file
 
 TIMESTEPS = (5e-4, 2.5e-4, 1.25e-4, 6.25e-5)
 LANDINGS = (0.3, 0.0, -0.5, -0.75)
@@ -134,7 +135,7 @@ def plot(result, path):
 
 def main(argv=None):
     ap = argparse.ArgumentParser()
-    ap.add_argument("--out", default="out/timestep_convergence.png")
+    ap.add_argument("--out", type=figure_file, default="out/timestep_convergence.png")
     ap.add_argument("--contact", action="store_true", help="also MuJoCo's soft-contact stance")
     ap.add_argument("--quick", action="store_true", help="two timesteps, two landings (seconds)")
     args = ap.parse_args(argv)
@@ -145,5 +146,5 @@ def main(argv=None):
 
 
 if __name__ == "__main__":
-    from slom_mj.program import entry
-    raise SystemExit(entry(main))
+    from slom_mj.program import script
+    raise SystemExit(script(main))

@@ -20,13 +20,37 @@ from .tables import UNITS
 RANK_RTOL = 1e-6
 
 
-@dataclass(frozen=True)
+_KINDS = {"b": "booleans", "c": "complex numbers", "U": "text", "S": "bytes", "M": "dates", "m": "time spans",
+          "O": "objects", "V": "records"}
+_FIELDS = ("A", "B", "x", "u", "dx", "du")
+
+
+def _real_array(name: str, value, ndmin: int) -> tuple[np.ndarray, tuple]:
+    """(the field as floats with at least ndmin dimensions, its shape as given), or
+    InputError naming the field and what it holds instead of real numbers."""
+    if np.ma.isMaskedArray(value):
+        raise InputError(f"Linearization: {name} is a masked array: give plain numbers (a mask would be dropped)")
+    shown = " ".join(repr(value).split())
+    shown = shown if len(shown) <= 80 else shown[:77] + "..."
+    try:
+        raw = np.asarray(value)
+    except (TypeError, ValueError):
+        raise InputError(f"Linearization: {name}={shown}: must be an array of real numbers") from None
+    if value is None or raw.dtype.kind not in "iuf":
+        kind = "" if value is None else f", not {_KINDS.get(raw.dtype.kind, raw.dtype.name)}"
+        raise InputError(f"Linearization: {name}={shown}: must be an array of real numbers{kind}")
+    return np.array(raw, dtype=float, ndmin=ndmin), raw.shape
+
+
+@dataclass(frozen=True, eq=False)
 class Linearization:
     """Delta x(k+1) = A Delta x(k) + B Delta u(k) (2.16) about (x, u), by central
     differences with the band (dx, du).  `states` and `inputs` name x's and u's entries
     (``theta``, ``ldot``, ``thetadot``, ``w_r``; ``ds``, ``tau``): n is 1 to 4 states, m
     1 or 2 inputs, each named once (by default the first n states and m inputs in that
-    order).  Frozen, its arrays read-only: the eigenvalues are always A's."""
+    order).  Every entry a finite real number, the bands positive.  Frozen, its arrays
+    read-only (in its copies too): the eigenvalues are always A's.  Two are equal where
+    every array and name is."""
 
     A: np.ndarray
     B: np.ndarray
@@ -39,43 +63,63 @@ class Linearization:
     eigenvalues: np.ndarray = field(init=False)
 
     def __post_init__(self):
-        try:
-            arrays = dict(A=np.array(self.A, dtype=float, ndmin=2), B=np.array(self.B, dtype=float, ndmin=2),
-                          x=np.array(self.x, dtype=float, ndmin=1), u=np.array(self.u, dtype=float, ndmin=1),
-                          dx=np.array(self.dx, dtype=float, ndmin=1), du=np.array(self.du, dtype=float, ndmin=1))
-        except (TypeError, ValueError):
-            raise InputError("Linearization: A, B, x, u, dx and du must be arrays of numbers") from None
+        arrays, given = {}, {}
+        for name in _FIELDS:
+            arrays[name], given[name] = _real_array(name, getattr(self, name), 2 if name in ("A", "B") else 1)
         A, B = arrays["A"], arrays["B"]
         n, m = A.shape[0], B.shape[-1]
         if (A.shape != (n, n) or B.shape != (n, m) or arrays["x"].shape != (n,) or arrays["u"].shape != (m,)
                 or arrays["dx"].shape != (n,) or arrays["du"].shape != (m,)):
-            raise InputError(f"Linearization: A {A.shape}, B {B.shape}, x {arrays['x'].shape}, "
-                             f"u {arrays['u'].shape}, dx {arrays['dx'].shape}, du {arrays['du'].shape}: "
-                             "expected A (n, n), B (n, m), x and dx (n,), u and du (m,)")
+            raise InputError("Linearization: " + ", ".join(f"{k} {given[k]}" for k in _FIELDS)
+                             + ": expected A (n, n), B (n, m), x and dx (n,), u and du (m,)")
         if not 1 <= n <= len(STATE_NAMES) or not 1 <= m <= len(INPUT_NAMES):
             raise InputError(f"Linearization: {n} states and {m} inputs; the return map has 1 to "
                              f"{len(STATE_NAMES)} states ({', '.join(STATE_NAMES)}) and 1 or 2 inputs (ds, tau)")
-        if not all(np.all(np.isfinite(v)) for v in arrays.values()):
-            raise InputError("Linearization: A, B, x, u, dx and du must be finite numbers")
-        for what, given, names, count in (("states", self.states, STATE_NAMES, n),
-                                          ("inputs", self.inputs, INPUT_NAMES, m)):
-            if isinstance(given, str) or not isinstance(given, (tuple, list)):
-                raise InputError(f"Linearization: {what}={given!r}: give a tuple of names from "
+        bad = [k for k in _FIELDS if not np.all(np.isfinite(arrays[k]))]
+        if bad:
+            raise InputError(f"Linearization: {', '.join(bad)} must be finite numbers (not NaN or inf)")
+        bad = [k for k in ("dx", "du") if not np.all(arrays[k] > 0)]
+        if bad:
+            raise InputError(f"Linearization: {', '.join(f'{k}={arrays[k].tolist()}' for k in bad)}: a band of "
+                             "central differences is positive")
+        for what, names_given, names, count in (("states", self.states, STATE_NAMES, n),
+                                                ("inputs", self.inputs, INPUT_NAMES, m)):
+            if isinstance(names_given, str) or not isinstance(names_given, (tuple, list)):
+                raise InputError(f"Linearization: {what}={names_given!r}: give a tuple of names from "
                                  f"{', '.join(names)}")
-            unknown = [s for s in given if s not in names]
+            unknown = [s for s in names_given if s not in names]
             if unknown:
                 raise InputError(f"Linearization: unknown name {unknown[0]!r} among the {what}; {what} are "
                                  f"{', '.join(names)}")
-            if given and (len(given) != count or len(set(given)) != count):
-                raise InputError(f"Linearization: {what}={tuple(given)!r} for {count} {what}: name each of "
+            if names_given and (len(names_given) != count or len(set(names_given)) != count):
+                raise InputError(f"Linearization: {what}={tuple(names_given)!r} for {count} {what}: name each of "
                                  f"them once")
-        arrays["eigenvalues"] = np.linalg.eigvals(A)
+        with np.errstate(all="ignore"):
+            eigenvalues = np.linalg.eigvals(A)
+        if not np.all(np.isfinite(eigenvalues)):
+            raise InputError(f"Linearization: A's eigenvalues are not finite (A's largest entry is "
+                             f"{np.abs(A).max():g}: its arithmetic overflows)")
+        arrays["eigenvalues"] = eigenvalues
         arrays["states"] = tuple(self.states) or STATE_NAMES[:n]
         arrays["inputs"] = tuple(self.inputs) or INPUT_NAMES[:m]
         for name, value in arrays.items():
             if isinstance(value, np.ndarray):
                 value.setflags(write=False)
             object.__setattr__(self, name, value)
+
+    def _key(self) -> tuple:
+        return (*(getattr(self, k).tobytes() for k in _FIELDS), *(getattr(self, k).shape for k in ("A", "B")),
+                self.states, self.inputs)
+
+    def __eq__(self, other) -> bool:
+        return isinstance(other, Linearization) and self._key() == other._key()
+
+    def __hash__(self) -> int:
+        return hash(self._key())
+
+    def __reduce__(self):
+        # a copy or an unpickled one is built anew, so its arrays are read-only too
+        return (type(self), tuple(getattr(self, k) for k in (*_FIELDS, "states", "inputs")))
 
     def __repr__(self) -> str:
         return (f"Linearization(n={self.A.shape[0]}, m={self.B.shape[1]}, eigenvalues="

@@ -247,7 +247,15 @@ def overrides_text(changes) -> str:
     for the thesis's own): a `Params`, or (name, value) pairs."""
     if isinstance(changes, Params):
         changes = overrides(changes)
-    return ", ".join(f"{k} = {v:g}" if isinstance(v, float) else f"{k} = {v}" for k, v in changes)
+    # 12 digits: a value that differs from the thesis's in its 7th digit must not read as it
+    return ", ".join(f"{k} = {v:.12g}" if isinstance(v, float) else f"{k} = {v}" for k, v in changes)
+
+
+def hopper_note(changes) -> str:
+    """ "hopper: K_s = 2500, not the thesis's" for a hopper that is not the thesis's ("" for
+    the thesis's own): the line a tool's output carries with its results."""
+    changed = overrides_text(changes)
+    return f"hopper: {changed}, not the thesis's" if changed else ""
 
 
 def field_names() -> list[str]:

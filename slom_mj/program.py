@@ -170,6 +170,18 @@ def entry(main) -> int:
     return code if _flush_stdout(prog) else 2
 
 
+def script(main) -> int:
+    """Run a script's main (a benchmark's) as a tool runs: `entry`, with the project's own
+    errors said in one line by `user_errors`."""
+    prog = _prog(main)
+
+    def run():
+        with user_errors(prog):
+            return main()
+    run.__module__ = main.__module__
+    return entry(run)
+
+
 def exit_program(code: int) -> NoReturn:
     """End a tool's process with `code` once its run is over (`python -m slom_mj.NAME`): the
     exit handlers run and standard output and error are flushed, as at any exit, and then

@@ -128,11 +128,14 @@ def load_keyframe(path=None, keyframe: str = "gait"):
     except Exception as exc:
         raise ModelError(f"model file {str(where)!r} does not compile: {' '.join(str(exc).split())}") from None
     names = [model.key(k).name for k in range(model.nkey)]
-    if not isinstance(keyframe, str) or keyframe not in names:
+    if not isinstance(keyframe, str) or not keyframe or keyframe not in names:
+        named = [n for n in names if n]
         raise InputError(f"keyframe={keyframe!r}: {where.name} has "
-                         + (f"the keyframes {', '.join(names)}" if names else "no keyframe"))
-    k = model.key(keyframe).id
-    for what, values in (("qpos", model.key_qpos[k]), ("qvel", model.key_qvel[k]), ("ctrl", model.key_ctrl[k])):
+                         + (f"the keyframes {', '.join(named)}" if named else "no named keyframe")
+                         + (" (give one by its name)" if isinstance(keyframe, str) and not keyframe else ""))
+    k = names.index(keyframe)
+    for what, values in (("time", model.key_time[k:k + 1]), ("qpos", model.key_qpos[k]), ("qvel", model.key_qvel[k]),
+                         ("ctrl", model.key_ctrl[k])):
         if not np.all(np.isfinite(values)):
             raise InputError(f"keyframe {keyframe!r} of {where.name}: its {what} {values.tolist()} must be finite numbers")
     data = mujoco.MjData(model)

@@ -121,3 +121,152 @@ def test_inputs_that_are_not_finite_numbers_are_refused_where_they_are_made(args
     with pytest.raises(StateError) as exc:
         Inputs(*args)
     assert str(exc.value) == words
+
+
+# ---- the third pass (1,481 cases): what its new cases found
+
+@pytest.mark.parametrize("field, value, words", [
+    ("A", [[True] * 3] * 3, "A=[[True, True, True], [True, True, True], [True, True, True]]: must be an array of "
+                            "real numbers, not booleans"),
+    ("dx", [True] * 3, "not booleans"),
+    ("A", [["0.5"] * 3] * 3, "not text"),
+    ("A", np.eye(3) * (1 + 1j), "not complex numbers"),
+    ("A", np.full((3, 3), np.datetime64("2020-01-01")), "not dates"),
+    ("A", np.ma.masked_array(np.eye(3)), "A is a masked array: give plain numbers"),
+    ("A", None, "A=None: must be an array of real numbers"),
+    ("B", np.ones(3), "B (3,), x (3,)"),
+    ("dx", -1e-3 * np.ones(3), "dx=[-0.001, -0.001, -0.001]: a band of central differences is positive"),
+    ("du", [0.0], "du=[0.0]: a band of central differences is positive"),
+    ("A", np.full((3, 3), 1e308), "A's eigenvalues are not finite"),
+])
+def test_a_linearization_holds_finite_real_numbers_and_positive_bands(field, value, words):
+    with pytest.raises(InputError) as exc:
+        _lin(3, 1, **{field: value})
+    assert words in str(exc.value), str(exc.value)
+
+
+def test_a_linearizations_copies_are_frozen_too_and_equal_by_value():
+    """A copy or an unpickled Linearization is built anew (read-only arrays, eigenvalues of
+    its A); two are equal where every array and name is, and hash alike."""
+    import copy
+    import pickle
+    lin = _lin(3, 1)
+    for twin in (copy.deepcopy(lin), copy.copy(lin), pickle.loads(pickle.dumps(lin))):
+        assert twin == lin and hash(twin) == hash(lin) and len({lin, twin}) == 1
+        with pytest.raises(ValueError, match="read-only"):
+            twin.A[0, 0] = 99.0
+    assert lin != _lin(3, 1, A=2 * np.eye(3)) and lin != _lin(3, 1, states=("theta", "thetadot", "ldot"))
+    assert lin != "a Linearization"
+
+
+def test_a_keyframe_is_chosen_by_a_name_and_its_time_is_a_number(tmp_path):
+    from slom_mj.view import load_keyframe
+    with pytest.raises(InputError, match=r"keyframe='': scene.xml has the keyframes gait, stand \(give one by its name\)"):
+        load_keyframe(None, "")
+    folder = tmp_path / "m"
+    folder.mkdir()
+    for f in ("scene.xml", "slom.xml"):
+        text = (ROOT / "models" / f).read_text()
+        if f == "slom.xml":
+            assert '<key name="gait"' in text
+            text = text.replace('<key name="gait"', '<key name="gait" time="nan"', 1)
+        (folder / f).write_text(text)
+    with pytest.raises(InputError, match=r"keyframe 'gait' of scene.xml: its time \[nan\] must be finite"):
+        load_keyframe(str(folder / "scene.xml"), "gait")
+
+
+def test_the_hopper_is_named_to_12_digits():
+    """K_s = 2000.0000001 read as "K_s = 2000", the thesis's own value, in the warning."""
+    with pytest.warns(ThesisDesignWarning, match=r"\(K_s = 2000.0000001\)"):
+        build_controller("lqr", "thesis", Params(K_s=2000.0000001))
+
+
+def test_the_basin_json_and_the_map_say_which_hopper(tmp_path, capsys):
+    """--json has no header line: the hopper goes in it (params, and the header's note),
+    and in the map's JSON and line."""
+    import json
+    from slom_mj import basin
+    args = ["--engine", "reference", "--controller", "lqr", "--disturbance", "UAN", "--resolution", "0.01",
+            "--workers", "1", "--design", "thesis", "--set", "K_s=2500"]
+    assert basin.main(args + ["--json"]) in (0, None)
+    out = json.loads(capsys.readouterr().out)
+    assert out["params"] == {"K_s": 2500.0} and out["design"] == "thesis"
+    assert out["note"] == "hopper: K_s = 2500, not the thesis's (its column and the difference are the thesis's hopper's)"
+    assert basin.main(["--engine", "reference", "--workers", "1", "--disturbance", "UAN", "--json"]) in (0, None)
+    assert json.loads(capsys.readouterr().out)["note"] is None
+    prefix = str(tmp_path / "map")
+    assert basin.main(["--workers", "1", "--map", "0:0.01:2", "--design", "thesis", "--set", "K_s=2500",
+                       "--map-out", prefix]) in (0, None)
+    assert capsys.readouterr().out.splitlines()[-1] == "hopper: K_s = 2500, not the thesis's"
+    saved = json.loads(Path(prefix + ".json").read_text())
+    assert saved["params"] == {"K_s": 2500.0} and saved["note"] == "hopper: K_s = 2500, not the thesis's"
+
+
+def test_an_address_that_answers_but_not_as_a_dask_scheduler_is_named(capsys):
+    """The client read a message length from an HTTP reply and asked for 3 EiB: the line
+    said "Unable to allocate 3.07 EiB" for an address that is not a scheduler."""
+    import socket
+    import threading
+    from slom_mj import basin
+    server = socket.socket()
+    server.bind(("127.0.0.1", 0))
+    server.listen(4)
+
+    def answer():
+        while True:
+            try:
+                conn, _ = server.accept()
+            except OSError:
+                return
+            conn.sendall(b"HTTP/1.1 400 Bad Request\r\nContent-Length: 0\r\n\r\n" * 4)
+    threading.Thread(target=answer, daemon=True).start()
+    address = f"tcp://127.0.0.1:{server.getsockname()[1]}"
+    try:
+        with pytest.raises(SystemExit) as exc:
+            basin.main(["--engine", "reference", "--disturbance", "UAN", "--scheduler", address])
+    finally:
+        server.close()
+    assert exc.value.code == 2
+    assert (f"cannot use {address!r} as a Dask scheduler: something answers there, but not in Dask's protocol"
+            in capsys.readouterr().err)
+
+
+BENCHMARK_FLAGS = [
+    ("early_exit.py --engine nope", "argument --engine: invalid choice: 'nope'"),
+    ("early_exit.py --workers 0", "argument --workers: '0': must be a whole number of at least 1"),
+    ("early_exit.py --quick --resolution nan", "argument --resolution: 'nan': must be a positive finite number"),
+    ("early_exit.py --quick --max-hops -1", "argument --max-hops: '-1': must be a whole number of at least 1"),
+    ("early_exit.py --quick --workers 3", "--workers 3: --quick sets --workers itself; give one or the other"),
+    ("floors.py --rounds 0", "argument --rounds: '0': must be a whole number of at least 1"),
+    ("floors.py --quick --rounds 3", "--rounds 3: --quick sets --rounds itself"),
+    ("floors.py --resolution -1", "argument --resolution: '-1': must be a positive finite number"),
+    ("friction_basins.py --resolution 0", "argument --resolution: '0': must be a positive finite number"),
+    ("friction_basins.py --workers -1", "argument --workers: '-1': must be a whole number of at least 1"),
+    ("friction_basins.py --quick --resolution 0.02", "--resolution 0.02: --quick sets --resolution itself"),
+    ("friction_basins.py --quick --out /dev/null/x", "friction_basins.py: error: Not a directory (/dev/null/x-quick)"),
+    ("friction_used.py --timesteps abc", "argument --timesteps: 'abc': give comma-separated positive timesteps"),
+    ("friction_used.py --timesteps 0", "argument --timesteps: '0': give comma-separated positive timesteps"),
+    ("friction_used.py --quick --timesteps 1e-3", "--quick sets --timesteps itself"),
+    ("render_speed.py --frames 0", "argument --frames: '0': must be a whole number of at least 1"),
+    ("render_speed.py --size 0x0", "argument --size: '0x0': each side must be 1 to 4096 pixels"),
+    ("render_speed.py --size abc", "argument --size: 'abc': give WIDTHxHEIGHT in pixels"),
+    ("render_speed.py --size 99999x99999", "'99999x99999': each side must be 1 to 4096 pixels"),
+    ("render_speed.py --quick --frames 5", "--frames 5: --quick sets --frames itself"),
+    ("stance_timestep.py --rounds 0", "argument --rounds: '0': must be a whole number of at least 1"),
+    ("startup.py --rounds -1", "argument --rounds: '-1': must be a whole number of at least 1"),
+    ("ppo.py --seed -1", "argument --seed: '-1': must be a whole number of at least 0"),
+    ("ppo.py --quick --timesteps 10", "--timesteps 10: --quick sets --timesteps itself"),
+    ("timestep_convergence.py --quick --out tc.txt", "argument --out: 'tc.txt': the figure's file must end in one of"),
+]
+
+
+@pytest.mark.parametrize("command, words", BENCHMARK_FLAGS)
+def test_a_benchmark_refuses_a_bad_flag_in_one_line_before_any_work(command, words, tmp_path):
+    """Every flag checked by the parser (a value --quick would replace is refused beside
+    it): one line naming the value and the rule, status 2, nothing on standard output."""
+    script, *args = command.split()
+    r = subprocess.run([sys.executable, str(ROOT / "benchmarks" / script), *args], capture_output=True, text=True,
+                       timeout=120, cwd=tmp_path)
+    assert r.returncode == 2 and r.stdout == "", r
+    lines = [ln for ln in r.stderr.splitlines() if not ln.startswith(("usage:", " "))]
+    assert len(lines) == 1 and words in lines[0], r.stderr

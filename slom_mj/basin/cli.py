@@ -129,14 +129,18 @@ NOT_A_STORE = {".json": "one JSON document", ".csv": "CSV", ".tsv": "TSV", ".xls
                ".html": "HTML", ".md": "Markdown", ".png": "an image", ".pdf": "a PDF"}
 
 
+def _hopper_note(settings: SweepSettings) -> str:
+    from ..params import hopper_note
+    note = hopper_note(settings.params)
+    return note + " (its column and the difference are the thesis's hopper's)" if note else ""
+
+
 def print_table(rows, settings: SweepSettings, wall: float) -> None:
     from ..engines import RIGID_ENGINES
-    from ..params import overrides_text
-    changed = overrides_text(settings.params)
+    note = _hopper_note(settings)
     print(f"Basins of attraction (largest surviving step H, m; resolution {settings.resolution:g} m; "
           f"design: {settings.design}; criterion: {settings.criterion}); wall time {wall:.1f} s"
-          + (f"\nhopper: {changed}, not the thesis's (its column and the difference are the thesis's hopper's)"
-             if changed else ""))
+          + (f"\n{note}" if note else ""))
     w = max([10] + [len(r["engine"]) for r in rows])
     compliant = any(r["engine"] not in RIGID_ENGINES for r in rows) or "mu" in dict(settings.params)
     # the columns are named as in the records, the CSV and the DataFrame (units in the legend)
@@ -272,8 +276,10 @@ def _sweep(args, settings, ctrls, dists, engines, workers, store, map_args) -> i
     if args.csv == "-":            # the CSV is the standard output
         return 0
     if args.json:
+        # the hopper goes with the rows (the text table's header line says it)
         print(json_text(dict(rows=rows, wall_s=wall, resolution=args.resolution, criterion=args.criterion,
-                              version=__version__)))
+                              design=settings.design, params=dict(settings.params),
+                              note=_hopper_note(settings) or None, version=__version__)))
         return 0
     print_table(rows, settings, wall)
     return 0

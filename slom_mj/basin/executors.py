@@ -135,6 +135,12 @@ class DaskExecutor(Executor):
         try:
             self.client = Client(address, timeout=timeout)
             self.client.wait_for_workers(1, timeout=timeout)
+        except MemoryError:
+            # the client read a length from the first bytes that came back and asked for that
+            # much memory: something answered that does not speak Dask's protocol
+            raise CLIError(f"cannot use {address!r} as a Dask scheduler: something answers there, but not "
+                           "in Dask's protocol (give the address a Dask scheduler listens on, e.g. "
+                           "tcp://host:8786)") from None
         except Exception as exc:
             raise CLIError(f"cannot reach the Dask scheduler at {address!r} within {timeout:g} s "
                            f"({' '.join(str(exc).split()) or type(exc).__name__})") from None

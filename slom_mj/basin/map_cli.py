@@ -71,9 +71,11 @@ def run_map(args, settings, c, d, e, executor, store, progress, map_args) -> int
     heights, name, devs = map_args
     pyplot()      # loaded before the runs: an interrupt must not land in an import
     grid = basin_map(c, d, e, heights, name, devs, settings, executor, store, progress)
+    from ..params import hopper_note
+    note = hopper_note(settings.params)
     data = dict(controller=c, disturbance=d, engine=e, design=args.design, state=name,
-                criterion=settings.criterion, heights=heights.tolist(), deviations=devs.tolist(),
-                grid=grid, version=__version__)
+                criterion=settings.criterion, params=dict(settings.params), note=note or None,
+                heights=heights.tolist(), deviations=devs.tolist(), grid=grid, version=__version__)
     with replacing(args.map_out + ".json") as fh:
         fh.write(json_text(data))
     write_tables(args, [cell for row in grid for cell in row])
@@ -85,10 +87,11 @@ def run_map(args, settings, c, d, e, executor, store, progress, map_args) -> int
                                                               "converged within the limits")
     if args.json:
         print(json_text(dict(map=args.map_out + ".json", png=args.map_out + ".png",
-                              survived=conv, cells=len(heights) * len(devs), criterion=settings.criterion)))
+                              survived=conv, cells=len(heights) * len(devs), criterion=settings.criterion,
+                              params=dict(settings.params), note=note or None)))
     else:
         print(f"basin map: {conv} of {len(heights) * len(devs)} runs {verb} (criterion {settings.criterion}); "
-              f"wrote {args.map_out}.json and {args.map_out}.png")
+              f"wrote {args.map_out}.json and {args.map_out}.png" + (f"\n{note}" if note else ""))
     return 0
 
 
