@@ -30,7 +30,7 @@ from slom_mj.closed_loop import CONVERGENCE_TOL, run
 from slom_mj.controllers import CONTROLLERS, PLANT_INPUTS
 from slom_mj.terrain import DISTURBANCES, Terrain
 from slom_mj.engines import ENGINES
-from benchargs import positive_float, positive_int, quick_sets
+from _flags import positive_float, positive_int, quick_sets
 
 STOP_AFTER = 3
 

@@ -35,7 +35,7 @@ from slom_mj.mujoco_engine import MuJoCoEngine, flight, landing, native, pinned,
 from slom_mj.params import Params
 from slom_mj.reference import ReferenceEngine, ScipyReferenceEngine
 from slom_mj.stride import Inputs, State
-from benchargs import positive_float, positive_int, quick_sets
+from _flags import positive_float, positive_int, quick_sets
 
 
 

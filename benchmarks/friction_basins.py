@@ -25,7 +25,7 @@ import math
 import os
 import sys
 import time
-from benchargs import positive_float, positive_int, quick_sets
+from _flags import positive_float, positive_int, quick_sets
 
 MUS = (0.3, 0.6, 0.8, 1.0, 1.2, math.inf)
 ENGINES3 = ("reference", "mujoco", "mujoco-contact")

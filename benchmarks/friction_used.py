@@ -15,7 +15,7 @@ import argparse
 import json
 import math
 
-from benchargs import quick_sets, timestep_list
+from _flags import quick_sets, timestep_list
 from slom_mj.analysis import nominal_fixed_point
 from slom_mj.mujoco_engine import MuJoCoContactEngine, MuJoCoEngine
 from slom_mj.params import Params

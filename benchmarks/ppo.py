@@ -20,7 +20,7 @@ import json
 import time
 
 import numpy as np
-from benchargs import nonnegative_int, positive_int, quick_sets
+from _flags import nonnegative_int, positive_int, quick_sets
 
 EPISODES = 20
 MAX_HOPS = 200

@@ -35,7 +35,8 @@ def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--only", action="append", default=None, help="run only this benchmark (repeatable)")
     args = ap.parse_args(argv)
-    names = sorted(p.stem for p in HERE.glob("*.py") if p.stem != "quick")
+    # every script but this one; _flags.py is their shared flag types, not a benchmark
+    names = sorted(p.stem for p in HERE.glob("*.py") if p.stem != "quick" and not p.stem.startswith("_"))
     if args.only:
         unknown = sorted(set(args.only) - set(names))
         if unknown:

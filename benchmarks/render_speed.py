@@ -16,7 +16,7 @@ import mujoco  # noqa: E402
 
 from slom_mj.mujoco_engine import build_model  # noqa: E402
 from slom_mj.params import Params  # noqa: E402
-from benchargs import image_size, positive_int, quick_sets  # noqa: E402
+from _flags import image_size, positive_int, quick_sets  # noqa: E402
 
 
 def main(argv=None):

@@ -22,7 +22,7 @@ from slom_mj.mujoco_engine import MuJoCoContactEngine
 from slom_mj.params import Params
 from slom_mj.reference import ReferenceEngine
 from slom_mj.stride import Inputs, State
-from benchargs import positive_int, quick_sets
+from _flags import positive_int, quick_sets
 
 DT = 5e-4
 SETTINGS = [("default", {})] + [(f"stance dt/{n}", dict(stance_timestep=DT / n)) for n in (2, 4, 8)] + \

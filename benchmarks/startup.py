@@ -18,7 +18,7 @@ import statistics
 import subprocess
 import sys
 import time
-from benchargs import positive_int, quick_sets
+from _flags import positive_int, quick_sets
 
 JOB = ["-m", "slom_mj.basin", "--json"]
 QUICK_JOB = ["-m", "slom_mj.basin", "--json", "--engine", "reference", "--resolution", "0.01"]

@@ -29,7 +29,6 @@ from slom_mj.linearization import linearize
 from slom_mj.mujoco_engine import MuJoCoEngine
 from slom_mj.reference import ReferenceEngine
 from slom_mj.stride import Inputs, State
-from benchargs import figure_file
 
 TIMESTEPS = (5e-4, 2.5e-4, 1.25e-4, 6.25e-5)
 LANDINGS = (0.3, 0.0, -0.5, -0.75)
@@ -134,6 +133,7 @@ def plot(result, path):
 
 
 def main(argv=None):
+    from _flags import figure_file    # here: the tests import this file as a module, from elsewhere
     ap = argparse.ArgumentParser()
     ap.add_argument("--out", type=figure_file, default="out/timestep_convergence.png")
     ap.add_argument("--contact", action="store_true", help="also MuJoCo's soft-contact stance")
