@@ -21,6 +21,13 @@ def positive_int(text: str) -> int:
     return _whole(text, 1)
 
 
+def at_least(least: int):
+    """The type of a whole number of at least `least`."""
+    def whole(text: str) -> int:
+        return _whole(text, least)
+    return whole
+
+
 def nonnegative_int(text: str) -> int:
     return _whole(text, 0)
 
@@ -69,12 +76,16 @@ def image_size(text: str, largest: int = 4096) -> tuple[int, int]:
     return w, h
 
 
-def quick_sets(ap: argparse.ArgumentParser, args: argparse.Namespace, *names: str) -> None:
-    """With --quick, refuse any of `names` (dest names) given a value other than its
-    default: --quick sets them itself, and the value given would be dropped."""
+def quick_sets(ap: argparse.ArgumentParser, args: argparse.Namespace, *names: str, argv=None) -> None:
+    """With --quick, refuse any of `names` (dest names) given on the command line (`argv`,
+    default sys.argv's; argparse's abbreviations too): --quick sets them itself, and the
+    value given would be dropped, even one equal to the default."""
     if not args.quick:
         return
-    given = [n for n in names if getattr(args, n) != ap.get_default(n)]
+    import sys
+    tokens = [t.split("=")[0] for t in (sys.argv[1:] if argv is None else argv) if t.startswith("--")]
+    given = [n for n in names
+             if any(len(t) > 2 and f"--{n.replace('_', '-')}".startswith(t) for t in tokens)]
     if given:
         flags = [f"--{n.replace('_', '-')}" for n in given]
         shown = ", ".join(f"{f} {getattr(args, n)}" for f, n in zip(flags, given))

@@ -75,7 +75,7 @@ def main(argv=None):
     ap.add_argument("--workers", type=positive_int, default=2)
     ap.add_argument("--quick", action="store_true", help="the LQR against UAN at 1 cm, 50 hops (seconds)")
     args = ap.parse_args(argv)
-    quick_sets(ap, args, "resolution", "max_hops", "workers")
+    quick_sets(ap, args, "resolution", "max_hops", "workers", argv=argv)
     if args.quick:
         args.resolution, args.max_hops, args.workers = 0.01, 50, 1
     t0 = time.perf_counter()

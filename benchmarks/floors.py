@@ -207,7 +207,7 @@ def main(argv=None):
     ap.add_argument("--resolution", type=positive_float, default=0.001)
     ap.add_argument("--workers", type=positive_int, default=2)
     args = ap.parse_args(argv)
-    quick_sets(ap, args, "rounds")
+    quick_sets(ap, args, "rounds", argv=argv)
     if args.quick:
         args.rounds = 1
     out = dict(benchmark="floors", reference=reference(args.rounds), mujoco=mujoco_floor(args.rounds),

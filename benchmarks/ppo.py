@@ -51,7 +51,7 @@ def main(argv=None) -> int:
     ap.add_argument("--raw", action="store_true", help="no observation normalisation")
     ap.add_argument("--quick", action="store_true", help="2,048 steps and 5 episodes: does it run")
     args = ap.parse_args(argv)
-    quick_sets(ap, args, "timesteps")
+    quick_sets(ap, args, "timesteps", argv=argv)
     if importlib.util.find_spec("stable_baselines3") is None:
         print(json.dumps(dict(benchmark="ppo", ran=False,
                               reason="stable-baselines3 is not installed: pip install 'slom_mj[rl]'")))

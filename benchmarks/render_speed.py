@@ -16,16 +16,20 @@ import mujoco  # noqa: E402
 
 from slom_mj.mujoco_engine import build_model  # noqa: E402
 from slom_mj.params import Params  # noqa: E402
-from _flags import image_size, positive_int, quick_sets  # noqa: E402
+from _flags import at_least, image_size, quick_sets  # noqa: E402
+
+
+WARM_UP = 5     # frames rendered before the timed ones
 
 
 def main(argv=None):
     ap = argparse.ArgumentParser()
-    ap.add_argument("--frames", type=positive_int, default=60)
+    ap.add_argument("--frames", type=at_least(WARM_UP + 1), default=60,
+                    help=f"frames rendered (the first {WARM_UP} warm up and are not timed)")
     ap.add_argument("--size", type=image_size, default=(640, 480), help="WIDTHxHEIGHT (default 640x480)")
     ap.add_argument("--quick", action="store_true", help="10 frames at 160x120 (seconds)")
     args = ap.parse_args(argv)
-    quick_sets(ap, args, "frames", "size")
+    quick_sets(ap, args, "frames", "size", argv=argv)
     if args.quick:
         args.frames, args.size = 10, (160, 120)
     w, h = args.size
@@ -41,7 +45,7 @@ def main(argv=None):
         r.update_scene(d, camera="track")
         r.render()
         times.append(time.perf_counter() - t)
-    med = statistics.median(times[5:])
+    med = statistics.median(times[WARM_UP:])
     print(json.dumps(dict(benchmark="render_speed", backend=os.environ["MUJOCO_GL"], size=f"{w}x{h}",
                           frames=args.frames, median_frame_ms=1e3 * med, fps=1 / med, quick=args.quick)))
 

@@ -37,7 +37,7 @@ def main(argv=None) -> None:
     ap.add_argument("--rounds", type=positive_int, default=3)
     ap.add_argument("--quick", action="store_true", help="one round of a small job (seconds)")
     args = ap.parse_args(argv)
-    quick_sets(ap, args, "rounds")
+    quick_sets(ap, args, "rounds", argv=argv)
     rounds = 1 if args.quick else args.rounds
     job = QUICK_JOB if args.quick else JOB
     cases = {"interpreter": ["-c", "pass"],

@@ -36,10 +36,20 @@ def _real_array(name: str, value, ndmin: int) -> tuple[np.ndarray, tuple]:
         raw = np.asarray(value)
     except (TypeError, ValueError):
         raise InputError(f"Linearization: {name}={shown}: must be an array of real numbers") from None
+    if _holds_a_bool(value):      # a list mixing numbers and a bool makes a float array
+        raise InputError(f"Linearization: {name}={shown}: must be an array of real numbers, not booleans")
     if value is None or raw.dtype.kind not in "iuf":
         kind = "" if value is None else f", not {_KINDS.get(raw.dtype.kind, raw.dtype.name)}"
         raise InputError(f"Linearization: {name}={shown}: must be an array of real numbers{kind}")
     return np.array(raw, dtype=float, ndmin=ndmin), raw.shape
+
+
+def _holds_a_bool(value) -> bool:
+    if isinstance(value, (bool, np.bool_)):
+        return True
+    if isinstance(value, (list, tuple)):
+        return any(_holds_a_bool(v) for v in value)
+    return False
 
 
 @dataclass(frozen=True, eq=False)
@@ -108,7 +118,8 @@ class Linearization:
             object.__setattr__(self, name, value)
 
     def _key(self) -> tuple:
-        return (*(getattr(self, k).tobytes() for k in _FIELDS), *(getattr(self, k).shape for k in ("A", "B")),
+        # + 0.0: -0.0 and 0.0 are equal numbers with different bytes
+        return (*((getattr(self, k) + 0.0).tobytes() for k in _FIELDS), *(getattr(self, k).shape for k in ("A", "B")),
                 self.states, self.inputs)
 
     def __eq__(self, other) -> bool:

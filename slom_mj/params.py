@@ -247,8 +247,14 @@ def overrides_text(changes) -> str:
     for the thesis's own): a `Params`, or (name, value) pairs."""
     if isinstance(changes, Params):
         changes = overrides(changes)
-    # 12 digits: a value that differs from the thesis's in its 7th digit must not read as it
-    return ", ".join(f"{k} = {v:.12g}" if isinstance(v, float) else f"{k} = {v}" for k, v in changes)
+    return ", ".join(f"{k} = {_exact(v)}" if isinstance(v, float) else f"{k} = {v}" for k, v in changes)
+
+
+def _exact(v: float) -> str:
+    """A float as few digits as name it exactly: 2500, 3.3, 2000.0000000000002 (a value
+    that differs from the thesis's in its 14th digit must not read as the thesis's)."""
+    short = f"{v:g}"
+    return short if float(short) == v else repr(v)
 
 
 def hopper_note(changes) -> str:

@@ -42,7 +42,7 @@ UNITS.update({
     "w_r_limit_exceeded": "1", "clipped": "", "wall_s": "s", "key": "", "version": "", "params": "",
     "dx0": "", "terrain": "", "sensor": "", "engine_options": "", "sigma": "m", "max_step": "m",
     "noise": "", "delay": "1", "trials": "1", "fraction": "1", "wilson_lo": "1", "wilson_hi": "1",
-    "median_hops_to_fall": "1", "reasons": "",
+    "median_hops_to_fall": "1", "reasons": "", "hopper": "",
 })
 for _name in ("takeoff_before", "takeoff_after", "landing_before", "landing_after"):
     UNITS[f"energy_{_name}"] = "J"

@@ -135,7 +135,8 @@ def load_keyframe(path=None, keyframe: str = "gait"):
                          + (" (give one by its name)" if isinstance(keyframe, str) and not keyframe else ""))
     k = names.index(keyframe)
     for what, values in (("time", model.key_time[k:k + 1]), ("qpos", model.key_qpos[k]), ("qvel", model.key_qvel[k]),
-                         ("ctrl", model.key_ctrl[k])):
+                         ("act", model.key_act[k]), ("ctrl", model.key_ctrl[k]), ("mpos", model.key_mpos[k]),
+                         ("mquat", model.key_mquat[k])):
         if not np.all(np.isfinite(values)):
             raise InputError(f"keyframe {keyframe!r} of {where.name}: its {what} {values.tolist()} must be finite numbers")
     data = mujoco.MjData(model)

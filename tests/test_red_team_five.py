@@ -2,6 +2,7 @@
 whose shapes or names do not fit, or that is changed after it was built; the thesis's
 printed design asked for another hopper; a benchmark's standard output closed or full; a
 tool's child process started with standard error closed."""
+import contextlib
 import dataclasses
 import os
 import shutil
@@ -202,15 +203,16 @@ def test_the_basin_json_and_the_map_say_which_hopper(tmp_path, capsys):
     assert saved["params"] == {"K_s": 2500.0} and saved["note"] == "hopper: K_s = 2500, not the thesis's"
 
 
-def test_an_address_that_answers_but_not_as_a_dask_scheduler_is_named(capsys):
-    """The client read a message length from an HTTP reply and asked for 3 EiB: the line
-    said "Unable to allocate 3.07 EiB" for an address that is not a scheduler."""
+@contextlib.contextmanager
+def _server(reply: bytes):
+    """tcp://127.0.0.1:PORT of a local server that sends `reply` to each connection (b"":
+    nothing) and holds it open."""
     import socket
     import threading
-    from slom_mj import basin
     server = socket.socket()
     server.bind(("127.0.0.1", 0))
     server.listen(4)
+    held = []
 
     def answer():
         while True:
@@ -218,17 +220,32 @@ def test_an_address_that_answers_but_not_as_a_dask_scheduler_is_named(capsys):
                 conn, _ = server.accept()
             except OSError:
                 return
-            conn.sendall(b"HTTP/1.1 400 Bad Request\r\nContent-Length: 0\r\n\r\n" * 4)
+            held.append(conn)
+            if reply:
+                conn.sendall(reply)
     threading.Thread(target=answer, daemon=True).start()
-    address = f"tcp://127.0.0.1:{server.getsockname()[1]}"
     try:
-        with pytest.raises(SystemExit) as exc:
-            basin.main(["--engine", "reference", "--disturbance", "UAN", "--scheduler", address])
+        yield f"tcp://127.0.0.1:{server.getsockname()[1]}"
     finally:
         server.close()
+        for conn in held:
+            conn.close()
+
+
+def _basin_on(address: str, capsys) -> str:
+    from slom_mj import basin
+    with pytest.raises(SystemExit) as exc:
+        basin.main(["--engine", "reference", "--disturbance", "UAN", "--scheduler", address])
     assert exc.value.code == 2
-    assert (f"cannot use {address!r} as a Dask scheduler: something answers there, but not in Dask's protocol"
-            in capsys.readouterr().err)
+    return capsys.readouterr().err
+
+
+def test_an_address_that_answers_but_not_as_a_dask_scheduler_is_named(capsys):
+    """The client read a message length from an HTTP reply and asked for 3 EiB: the line
+    said "Unable to allocate 3.07 EiB" for an address that is not a scheduler."""
+    with _server(b"HTTP/1.1 400 Bad Request\r\nContent-Length: 0\r\n\r\n" * 4) as address:
+        err = _basin_on(address, capsys)
+    assert f"cannot use {address!r} as a Dask scheduler: something answers there, but not in Dask's protocol" in err
 
 
 BENCHMARK_FLAGS = [
@@ -247,11 +264,11 @@ BENCHMARK_FLAGS = [
     ("friction_used.py --timesteps abc", "argument --timesteps: 'abc': give comma-separated positive timesteps"),
     ("friction_used.py --timesteps 0", "argument --timesteps: '0': give comma-separated positive timesteps"),
     ("friction_used.py --quick --timesteps 1e-3", "--quick sets --timesteps itself"),
-    ("render_speed.py --frames 0", "argument --frames: '0': must be a whole number of at least 1"),
+    ("render_speed.py --frames 0", "argument --frames: '0': must be a whole number of at least 6"),
     ("render_speed.py --size 0x0", "argument --size: '0x0': each side must be 1 to 4096 pixels"),
     ("render_speed.py --size abc", "argument --size: 'abc': give WIDTHxHEIGHT in pixels"),
     ("render_speed.py --size 99999x99999", "'99999x99999': each side must be 1 to 4096 pixels"),
-    ("render_speed.py --quick --frames 5", "--frames 5: --quick sets --frames itself"),
+    ("render_speed.py --quick --frames 8", "--frames 8: --quick sets --frames itself"),
     ("stance_timestep.py --rounds 0", "argument --rounds: '0': must be a whole number of at least 1"),
     ("startup.py --rounds -1", "argument --rounds: '-1': must be a whole number of at least 1"),
     ("ppo.py --seed -1", "argument --seed: '-1': must be a whole number of at least 0"),
@@ -270,3 +287,82 @@ def test_a_benchmark_refuses_a_bad_flag_in_one_line_before_any_work(command, wor
     assert r.returncode == 2 and r.stdout == "", r
     lines = [ln for ln in r.stderr.splitlines() if not ln.startswith(("usage:", " "))]
     assert len(lines) == 1 and words in lines[0], r.stderr
+
+
+# ---- the re-check of the third pass: the variants its fixes missed
+
+@pytest.mark.parametrize("field, value", [("A", [[0.5, True, 0.0], [0.0, 0.5, 0.0], [0.0, 0.0, 0.5]]),
+                                          ("dx", [1e-3, True, 1e-3]), ("u", (np.True_,))])
+def test_a_bool_among_a_linearizations_numbers_is_refused(field, value):
+    """numpy makes a float array of a list mixing numbers and a bool: the bool was read as 1."""
+    with pytest.raises(InputError, match=f"Linearization: {field}=.*: must be an array of real numbers, not booleans"):
+        _lin(3, 1, **{field: value})
+
+
+def test_linearizations_that_differ_by_the_sign_of_a_zero_are_equal():
+    a, b = _lin(3, 1, x=np.zeros(3)), _lin(3, 1, x=-np.zeros(3))
+    assert a == b and hash(a) == hash(b)
+
+
+def test_a_keyframes_activation_is_a_number_too(tmp_path):
+    """A model whose wheel motor has a filter (an activation): a keyframe with act="nan"
+    was stepped, d.act NaN."""
+    from slom_mj.view import load_keyframe
+    folder = tmp_path / "m"
+    folder.mkdir()
+    for f in ("scene.xml", "slom.xml"):
+        text = (ROOT / "models" / f).read_text()
+        if f == "slom.xml":
+            for old, new in (('<motor name="wheel_motor" joint="rotor" gear="-1" ctrlrange="-4 4"/>',
+                              '<general name="wheel_motor" joint="rotor" gear="-1" ctrlrange="-4 4" dyntype="filter" '
+                              'dynprm="0.01"/>'),
+                             ('ctrl="0 0"/>', 'ctrl="0 0" act="nan"/>')):
+                assert old in text, old
+                text = text.replace(old, new, 1)
+        (folder / f).write_text(text)
+    with pytest.raises(InputError, match=r"keyframe 'gait' of scene.xml: its act \[nan\] must be finite"):
+        load_keyframe(str(folder / "scene.xml"), "gait")
+
+
+def test_a_hopper_is_named_exactly():
+    """2000 * (1 + 1e-13) read "K_s = 2000" at 12 digits: the shortest exact form now."""
+    from slom_mj.params import overrides_text
+    assert overrides_text(Params(K_s=2000 * (1 + 1e-13), m_b=3.3)) == "K_s = 2000.0000000001999, m_b = 3.3"
+    assert overrides_text(Params(K_s=1999.9999999999998)) == "K_s = 1999.9999999999998"
+    assert overrides_text(Params(K_s=2500.0)) == "K_s = 2500"
+
+
+def test_the_basin_csv_carries_the_hopper_with_each_row(capsys):
+    import csv
+    import io
+    from slom_mj import basin
+    args = ["--engine", "reference", "--controller", "lqr", "--disturbance", "UAN", "--resolution", "0.01",
+            "--workers", "1", "--design", "thesis", "--csv", "-"]
+    assert basin.main(args + ["--set", "K_s=2500"]) in (0, None)
+    rows = list(csv.DictReader(io.StringIO(capsys.readouterr().out)))
+    assert [r["hopper"] for r in rows] == ["K_s = 2500"] and rows[0]["design"] == "thesis"
+    assert basin.main(args) in (0, None)
+    assert [r["hopper"] for r in csv.DictReader(io.StringIO(capsys.readouterr().out))] == [""]
+
+
+@pytest.mark.parametrize("reply, words", [
+    (b"", "it took the connection and said nothing for 6 s"),
+    (b"\x01\x00\x00\x00\x00\x00\x00\x00\x01", "something answers there, but not in Dask's protocol"),
+])
+def test_a_server_that_is_not_a_dask_scheduler_is_named_within_seconds(reply, words, capsys):
+    """One that took the connection and never spoke kept Client() waiting with no end."""
+    with _server(reply) as address:
+        err = _basin_on(address, capsys)
+    assert f"cannot use {address!r} as a Dask scheduler: {words}" in err
+
+
+BENCHMARK_FLAGS_MORE = [
+    ("render_speed.py --frames 3", "argument --frames: '3': must be a whole number of at least 6"),
+    ("early_exit.py --quick --resolution 0.001", "--resolution 0.001: --quick sets --resolution itself"),
+    ("early_exit.py --quick --res=0.001", "--resolution 0.001: --quick sets --resolution itself"),
+]
+
+
+@pytest.mark.parametrize("command, words", BENCHMARK_FLAGS_MORE)
+def test_a_benchmark_refuses_a_flag_quick_sets_even_at_its_default(command, words, tmp_path):
+    test_a_benchmark_refuses_a_bad_flag_in_one_line_before_any_work(command, words, tmp_path)

@@ -117,6 +117,42 @@ def _is_lost(exc: BaseException) -> bool:
     return isinstance(exc, (CancelledError, AsyncCancelled, CommClosedError, OSError, TimeoutError))
 
 
+def _connect(Client, address: str, timeout: float):
+    """A client of the scheduler at `address` with a worker (each awaited for `timeout`),
+    or CLIError saying why not.  The client is made in a daemon thread: against a server
+    that accepts the connection and never answers, Client() waited with no end."""
+    import struct
+    import threading
+    found: dict = {}
+    wait = timeout + 1.0
+
+    def connect():
+        try:
+            found["client"] = Client(address, timeout=timeout)
+        except BaseException as exc:      # said in the caller's thread
+            found["error"] = exc
+    worker = threading.Thread(target=connect, name="dask-connect", daemon=True)
+    worker.start()
+    worker.join(wait)
+    exc = found.get("error")
+    if "client" in found:
+        try:
+            found["client"].wait_for_workers(1, timeout=timeout)
+            return found["client"]
+        except Exception as waiting:
+            exc = waiting
+    not_dask = f"cannot use {address!r} as a Dask scheduler: %s (give the address a Dask scheduler listens on, " \
+               "e.g. tcp://host:8786)"
+    if exc is None:
+        raise CLIError(not_dask % f"it took the connection and said nothing for {wait:g} s")
+    # the client read a message length from the first bytes that came back (and asked for
+    # that much memory), or could not unpack them: not a Dask scheduler
+    if isinstance(exc, (MemoryError, struct.error, UnicodeDecodeError, EOFError)):
+        raise CLIError(not_dask % "something answers there, but not in Dask's protocol")
+    raise CLIError(f"cannot reach the Dask scheduler at {address!r} within {timeout:g} s "
+                   f"({' '.join(str(exc).split()) or type(exc).__name__})")
+
+
 class DaskExecutor(Executor):
     """The workers of a Dask scheduler at `address`."""
 
@@ -132,18 +168,7 @@ class DaskExecutor(Executor):
             from distributed import Client
         except ImportError:  # pragma: no cover
             raise CLIError("a Dask scheduler needs dask.distributed (pip install 'dask[distributed]')") from None
-        try:
-            self.client = Client(address, timeout=timeout)
-            self.client.wait_for_workers(1, timeout=timeout)
-        except MemoryError:
-            # the client read a length from the first bytes that came back and asked for that
-            # much memory: something answered that does not speak Dask's protocol
-            raise CLIError(f"cannot use {address!r} as a Dask scheduler: something answers there, but not "
-                           "in Dask's protocol (give the address a Dask scheduler listens on, e.g. "
-                           "tcp://host:8786)") from None
-        except Exception as exc:
-            raise CLIError(f"cannot reach the Dask scheduler at {address!r} within {timeout:g} s "
-                           f"({' '.join(str(exc).split()) or type(exc).__name__})") from None
+        self.client = _connect(Client, address, timeout)
         self.width = max(1, sum(self.client.nthreads().values()))
         # a lost scheduler is reported by the sweep in one line; the client's own logs of its
         # reconnection attempts and closed connections (tracebacks from its event loop, from
