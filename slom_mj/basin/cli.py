@@ -267,14 +267,13 @@ def _sweep(args, settings, ctrls, dists, engines, workers, store, map_args) -> i
         finally:
             progress.close()
     wall = time.time() - t0
+    from ..params import overrides_text
     for r in rows:
         th = thesis.BASINS.get(r["controller"])
         r["thesis"] = None if th is None else th[r["disturbance"]]
         r["difference"] = None if r["thesis"] is None else r["height"] - r["thesis"]
         r["reason"] = explain(r, settings)
-    from ..params import overrides_text
-    for r in rows:                 # the hopper with each row, in the CSV and Parquet too ("": the thesis's)
-        r["hopper"] = overrides_text(settings.params)
+        r["hopper"] = overrides_text(settings.params)   # with each row, in the CSV too ("": the thesis's)
     write_tables(args, rows)
     if args.csv == "-":            # the CSV is the standard output
         return 0

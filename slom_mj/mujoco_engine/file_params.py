@@ -36,9 +36,7 @@ def params_from_file(path: Path | str | None = None, base: Params | None = None,
     masses and inertias of the torso, the rotor and the leg, the leg's centre of mass, its
     position on the torso (L_to and the offset d), the leg joint's stiffness and springref
     (K_s, delta), gravity, the wheel's torque range; and, where the file has the visual
-    geoms, the rigid leg's length L_L (the rod) and the body's L_UB (the housing).  The
-    file's numbers are in its own frame (as written, before the engine moves the torso to
-    the origin)."""
+    geoms, the rigid leg's length L_L (the rod) and the body's L_UB (the housing)."""
     spec, path = load_spec(path)
     torso, rotor, leg = spec.body("torso"), spec.body("rotor"), spec.body("leg")
     joint = spec.joint("leg")
