@@ -39,6 +39,15 @@ class Parser(argparse.ArgumentParser):
         # argparse's own pattern knows only -1 and -.5 (no option of ours looks like a number)
         self._negative_number_matcher = _NEGATIVE
 
+    def parse_args(self, args=None, namespace=None):  # type: ignore[override]
+        """As argparse's; --list-controllers (`add_list_controllers`) prints its listing
+        here, after the whole command line has parsed, and exits."""
+        ns = super().parse_args(args, namespace)
+        if getattr(ns, "list_controllers", False):
+            self._print_message(_list_controllers(bool(getattr(ns, "json", False))) + "\n", sys.stdout)
+            self.exit(0)
+        return ns
+
     def parse_known_args(self, args=None, namespace=None):
         """A single-value option given twice is refused (argparse would keep the last one
         without a word: `--ds 0.05 --ds 0.07` ran at 0.07)."""
@@ -76,8 +85,11 @@ def controller_help(what: str) -> str:
 
 
 def add_list_controllers(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("--list-controllers", action=_ListControllers, nargs=0,
-                        help="list the registered controllers (name, chapter, inputs, what it is) and exit")
+    """--list-controllers: the listing is printed once the whole command line has parsed
+    (`Parser.parse_args`), so a flag the tool does not have is refused and --json is kept."""
+    parser.add_argument("--list-controllers", action="store_true",
+                        help="list the registered controllers (name, chapter, inputs, what it is) and exit"
+                             " (with --json, where the tool has it, as JSON)")
 
 
 def _first_sentence(doc: str, width: int = 100) -> str:
@@ -87,14 +99,16 @@ def _first_sentence(doc: str, width: int = 100) -> str:
     return text if len(text) <= width else text[: width - 3].rstrip() + "..."
 
 
-class _ListControllers(argparse.Action):
-    def __call__(self, parser, namespace, values, option_string=None):
-        from .controllers import REGISTRY
-        width = max(map(len, REGISTRY))
-        lines = [f"{s.name:<{width}}  ch{s.chapter}  {'+'.join(s.inputs):<6}  {_first_sentence(s.doc)}"
-                 for s in REGISTRY.values()]
-        parser._print_message("\n".join(lines) + "\n", sys.stdout)
-        parser.exit(0)
+def _list_controllers(as_json: bool) -> str:
+    """The registered controllers, a line each (name, chapter, inputs, what it is), or as JSON."""
+    from .controllers import REGISTRY
+    if as_json:
+        from .outputs import json_text
+        return json_text(dict(controllers=[dict(name=s.name, chapter=s.chapter, inputs=list(s.inputs),
+                                                 doc=_first_sentence(s.doc)) for s in REGISTRY.values()]))
+    width = max(map(len, REGISTRY))
+    return "\n".join(f"{s.name:<{width}}  ch{s.chapter}  {'+'.join(s.inputs):<6}  {_first_sentence(s.doc)}"
+                     for s in REGISTRY.values())
 
 
 def add_params(parser: argparse.ArgumentParser) -> None:

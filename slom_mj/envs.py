@@ -254,6 +254,9 @@ class HopperEnv(gymnasium.Env):
         if self._state is None:
             raise InputError("HopperEnv.step without a running episode: call reset() first (before the "
                              "first step, and after an episode ends)")
+        if np.ma.isMaskedArray(action):     # its mask would be dropped: a masked entry taken as a number
+            shown = " ".join(repr(action).split())
+            raise InputError(f"HopperEnv.step action={shown}: a masked array; give plain numbers")
         try:
             raw = np.asarray(action)
             # True and False are not amounts (True read as 1.0 was Delta s = ds_max)

@@ -9,7 +9,7 @@ import numpy as np
 from . import thesis
 from .analysis import ReturnMap, _check_map, nominal_fixed_point
 from .errors import InputError, finite_vector, is_number
-from .params import Params
+from .params import ParameterError, Params
 from .stride import INPUT_NAMES, ROTOR_BAND_W, STATE_NAMES, Engine, StateError, StrideFailed
 from .tables import UNITS
 
@@ -252,7 +252,7 @@ def linearize(rmap: ReturnMap, x, u, dx=None, du=None) -> Linearization:
     def side(xs, us, what, name, step, default):
         try:
             return rmap(xs, us)
-        except (StrideFailed, StateError) as exc:
+        except (StrideFailed, StateError, ParameterError) as exc:     # ParameterError: an input outside its range
             raise BandError(f"{what} band {name}={step:g}: the stride from {name} {'+-'} {step:g} about the "
                             f"operating point fails ({exc}); a band must stay where the return map is "
                             f"defined (the default is {default:g})") from None

@@ -142,7 +142,24 @@ def load_keyframe(path=None, keyframe: str = "gait"):
     data = mujoco.MjData(model)
     mujoco.mj_resetDataKeyframe(model, data, k)
     mujoco.mj_forward(model, data)
+    if not np.all(np.isfinite(data.qacc)):
+        raise ModelError(f"model file {str(where)!r}: at its keyframe {keyframe!r} the accelerations are not finite "
+                         f"({data.qacc.tolist()}): a number of the file is NaN or infinite")
     return model, data
+
+
+def _step_checked(model, data, steps: int, where: str) -> None:
+    """`steps` of MuJoCo's steps, then ModelError if the simulation has diverged: MuJoCo
+    reset a state whose acceleration was not finite (its warning mjWARN_BADQACC), or the
+    state is not finite (a model file stiff past what the timestep can step)."""
+    import mujoco
+    from .mujoco_engine.mjcf import ModelError
+    mujoco.mj_step(model, data, nstep=steps)
+    bad = data.warning[mujoco.mjtWarning.mjWARN_BADQACC]
+    if bad.number or not (np.all(np.isfinite(data.qpos)) and np.all(np.isfinite(data.qvel))):
+        raise ModelError(f"{where}: MuJoCo's simulation diverged by t = {data.time:.4g} s (its accelerations "
+                         "were not finite): the model is stiffer or heavier than its timestep can step, or "
+                         "holds a number that is not finite")
 
 
 def view_model(path=None, keyframe: str = "gait", speed: float = 1.0, max_frames: int | None = None,
@@ -152,10 +169,10 @@ def view_model(path=None, keyframe: str = "gait", speed: float = 1.0, max_frames
     shown (until the window is closed, or `max_frames`)."""
     _check_playback(speed, max_frames, fps)
     check_display()
-    import mujoco
     model, data = load_keyframe(path, keyframe)
     steps = max(1, round(speed / fps / model.opt.timestep))
-    return _play(model, data, lambda shown: mujoco.mj_step(model, data, nstep=steps), max_frames, fps)
+    where = f"model file {os.path.basename(str(path)) if path is not None else 'scene.xml'!r}"
+    return _play(model, data, lambda shown: _step_checked(model, data, steps, where), max_frames, fps)
 
 
 def _play(model, data, frame, max_frames: int | None, fps: float) -> int:

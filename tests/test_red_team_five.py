@@ -27,6 +27,20 @@ def _lin(n=3, m=1, **changes):
     return Linearization(**fields)
 
 
+def _models_with(tmp_path, *edits) -> str:
+    """A copy of models/ with each (old, new) replaced once in slom.xml; the scene's path."""
+    folder = tmp_path / "m"
+    folder.mkdir()
+    for f in ("scene.xml", "slom.xml"):
+        text = (ROOT / "models" / f).read_text()
+        if f == "slom.xml":
+            for old, new in edits:
+                assert old in text, old
+                text = text.replace(old, new, 1)
+        (folder / f).write_text(text)
+    return str(folder / "scene.xml")
+
+
 @pytest.mark.parametrize("make, words", [
     (lambda: _lin(5), "5 states and 1 inputs; the return map has 1 to 4 states"),
     (lambda: _lin(3, 3), "3 states and 3 inputs; the return map has 1 to 4 states (theta, ldot, thetadot, "
@@ -164,16 +178,9 @@ def test_a_keyframe_is_chosen_by_a_name_and_its_time_is_a_number(tmp_path):
     from slom_mj.view import load_keyframe
     with pytest.raises(InputError, match=r"keyframe='': scene.xml has the keyframes gait, stand \(give one by its name\)"):
         load_keyframe(None, "")
-    folder = tmp_path / "m"
-    folder.mkdir()
-    for f in ("scene.xml", "slom.xml"):
-        text = (ROOT / "models" / f).read_text()
-        if f == "slom.xml":
-            assert '<key name="gait"' in text
-            text = text.replace('<key name="gait"', '<key name="gait" time="nan"', 1)
-        (folder / f).write_text(text)
+    scene = _models_with(tmp_path, ('<key name="gait"', '<key name="gait" time="nan"'))
     with pytest.raises(InputError, match=r"keyframe 'gait' of scene.xml: its time \[nan\] must be finite"):
-        load_keyframe(str(folder / "scene.xml"), "gait")
+        load_keyframe(scene, "gait")
 
 
 def test_the_hopper_is_named_to_12_digits():
@@ -308,20 +315,12 @@ def test_a_keyframes_activation_is_a_number_too(tmp_path):
     """A model whose wheel motor has a filter (an activation): a keyframe with act="nan"
     was stepped, d.act NaN."""
     from slom_mj.view import load_keyframe
-    folder = tmp_path / "m"
-    folder.mkdir()
-    for f in ("scene.xml", "slom.xml"):
-        text = (ROOT / "models" / f).read_text()
-        if f == "slom.xml":
-            for old, new in (('<motor name="wheel_motor" joint="rotor" gear="-1" ctrlrange="-4 4"/>',
-                              '<general name="wheel_motor" joint="rotor" gear="-1" ctrlrange="-4 4" dyntype="filter" '
-                              'dynprm="0.01"/>'),
-                             ('ctrl="0 0"/>', 'ctrl="0 0" act="nan"/>')):
-                assert old in text, old
-                text = text.replace(old, new, 1)
-        (folder / f).write_text(text)
+    scene = _models_with(tmp_path, ('<motor name="wheel_motor" joint="rotor" gear="-1" ctrlrange="-4 4"/>',
+                                    '<general name="wheel_motor" joint="rotor" gear="-1" ctrlrange="-4 4" '
+                                    'dyntype="filter" dynprm="0.01"/>'),
+                         ('ctrl="0 0"/>', 'ctrl="0 0" act="nan"/>'))
     with pytest.raises(InputError, match=r"keyframe 'gait' of scene.xml: its act \[nan\] must be finite"):
-        load_keyframe(str(folder / "scene.xml"), "gait")
+        load_keyframe(scene, "gait")
 
 
 def test_a_hopper_is_named_exactly():
@@ -366,3 +365,61 @@ BENCHMARK_FLAGS_MORE = [
 @pytest.mark.parametrize("command, words", BENCHMARK_FLAGS_MORE)
 def test_a_benchmark_refuses_a_flag_quick_sets_even_at_its_default(command, words, tmp_path):
     test_a_benchmark_refuses_a_bad_flag_in_one_line_before_any_work(command, words, tmp_path)
+
+
+# ---- the fourth pass (294 new cases, 96.2 % clear): its eight
+
+@pytest.mark.parametrize("tool", ["basin", "robust"])
+def test_the_controllers_list_as_json_where_the_tool_has_json(tool):
+    import json
+    r = subprocess.run([sys.executable, "-m", f"slom_mj.{tool}", "--list-controllers", "--json"],
+                       capture_output=True, text=True, timeout=120)
+    assert r.returncode == 0, r.stderr
+    listed = json.loads(r.stdout)["controllers"]
+    assert listed[0] == {"name": "lqr", "chapter": 3, "inputs": ["ds"], "doc": "Discrete LQR of (3.7)."}
+
+
+def test_the_controllers_list_after_the_whole_command_line_parsed():
+    """It printed and exited inside the parser: view has no --json, and it was dropped."""
+    r = subprocess.run([sys.executable, "-m", "slom_mj.view", "--list-controllers", "--json"],
+                       capture_output=True, text=True, timeout=120)
+    assert r.returncode == 2 and r.stdout == ""
+    assert "python -m slom_mj.view: error: unrecognized arguments: --json" in r.stderr
+
+
+def test_a_model_file_that_diverges_in_mujoco_is_named_not_shown(tmp_path):
+    """view --model on a leg spring of 1e30 N/m said "stepped ... for 5 frames", rc 0,
+    while MuJoCo reset the diverging state at every step."""
+    from slom_mj.mujoco_engine.mjcf import ModelError
+    from slom_mj.view import _step_checked, load_keyframe
+    model, data = load_keyframe(_models_with(tmp_path, ('stiffness="2000"', 'stiffness="1e30"')), "gait")
+    with pytest.raises(ModelError, match=r"model file 'scene.xml': MuJoCo's simulation diverged by t = 0.0005 s"):
+        _step_checked(model, data, 8, "model file 'scene.xml'")
+    model, data = load_keyframe(None, "gait")
+    _step_checked(model, data, 200, "model file 'scene.xml'")          # the project's own file steps on
+
+
+def test_a_masked_action_is_refused():
+    from slom_mj.envs import HopperEnv
+    env = HopperEnv("reference")
+    env.reset(seed=0)
+    with pytest.raises(InputError, match=r"HopperEnv.step action=.*: a masked array; give plain numbers"):
+        env.step(np.ma.masked_array([0.05], mask=[True]))
+
+
+def test_an_input_band_outside_the_inputs_range_is_named_as_the_band():
+    from slom_mj import linearize, nominal_fixed_point
+    from slom_mj.linearization import BandError
+    rmap, fp = nominal_fixed_point("reference")
+    with pytest.raises(BandError, match=r"input band ds=10: the stride from ds \+- 10 about the operating point "
+                                        r"fails \(Delta s=10.05 m is outside"):
+        linearize(rmap, fp.x, fp.u, du=[10.0])
+
+
+def test_a_branch_tells_a_function_its_share_of_the_range():
+    """continuation --passive's bar moves by whole branches (the first on mujoco took 18 s
+    at 0/15): each branch tells the bar's note how far along its range it is."""
+    from slom_mj import branch
+    shares = []
+    branch("reference", "d", 0.09, 0.11, progress=shares.append)
+    assert shares == sorted(shares) and shares[-1] == 100 and len(shares) > 2

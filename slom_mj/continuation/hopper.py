@@ -3,6 +3,8 @@ along Delta s, a `Params` field, or a non-dimensional group (the others held fix
 `branch`, its continuation from the nominal hopper."""
 from __future__ import annotations
 
+from typing import Callable
+
 import math
 from collections import OrderedDict
 
@@ -162,7 +164,8 @@ def check_range(family: HopperFamily, lo: float, hi: float) -> None:
 
 
 def branch(engine: str = "reference", param: str = "ds", lo: float | None = None, hi: float | None = None,
-           base: Params | None = None, ds: float = thesis.NOMINAL_DS, marks=None, progress: bool = False,
+           base: Params | None = None, ds: float = thesis.NOMINAL_DS, marks=None,
+           progress: bool | Callable[[int], None] = False,
            **options) -> tuple[HopperFamily, Branch]:
     """The branch of the gait in `param` over [lo, hi] (default: Delta s 0.005 to 0.2 m, a
     field or group 0.5 to 1.5 times its nominal value), started from the nominal hopper
@@ -171,9 +174,11 @@ def branch(engine: str = "reference", param: str = "ds", lo: float | None = None
     branch, on either schedule, the nominal value otherwise).  On the thesis's schedule the
     Delta s branch ends near 0.028 m, where the hop becomes too short for phase 1 + T_a (the
     foot is back on the ground before the retraction ends); `base=Params().capped()` follows
-    it down to 0.005 m.  `progress`: a bar of the share of the range covered on stderr."""
+    it down to 0.005 m.  `progress`: a bar of the share of the range covered on stderr (or a
+    function told that share, in percent, at each point)."""
     check_params(base, "base")
-    check_flag(progress, "branch progress")
+    told = progress if callable(progress) else None
+    shown = False if told is not None else check_flag(progress, "branch progress")
     if marks is not None and (isinstance(marks, (str, bytes)) or not isinstance(marks, (list, tuple, np.ndarray))
                               or not all(is_number(m) and math.isfinite(m) for m in marks)):
         raise ArgumentError("marks", marks, "must be a list of finite numbers (values of the parameter to land on)")
@@ -206,7 +211,7 @@ def branch(engine: str = "reference", param: str = "ds", lo: float | None = None
     wide_lo, wide_hi = min(lo, lam0), max(hi, lam0)
     wide = (wide_lo, wide_hi) != (lo, hi)
     from ..progress import Progress
-    bar = Progress(progress, f"{family.param} on {engine}", "%", total=100)
+    bar = Progress(shown, f"{family.param} on {engine}", "%", total=100)
     try:
         if wide:
             # outside its range, the nominal value starts the branch: followed to the range's
@@ -219,7 +224,8 @@ def branch(engine: str = "reference", param: str = "ds", lo: float | None = None
                 raise InputError(f"{family.param}: the branch from the nominal {family.param} = {lam0:g} does not "
                                  f"reach the range {lo:g}:{hi:g} ({'; '.join(reach.ends)})")
             x0, lam0 = landed[0].x, near
-        br = follow(family, x0, lam0, lo, hi, marks=marks, progress=bar.advance_to if progress else None, **options)
+        br = follow(family, x0, lam0, lo, hi, marks=marks, progress=told or (bar.advance_to if shown else None),
+                    **options)
         if wide:
             br.evaluations += reach.evaluations
     except BranchError as exc:

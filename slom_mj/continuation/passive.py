@@ -67,7 +67,11 @@ def study(engine: str = "reference", base: Params | None = None, progress: bool 
     bar = Progress(progress, f"branches on {engine}", "branch", total=len(branches))
     for label, param, lo, hi, held in branches:
         params = base.replace(d=held["d"]) if "d" in held else base
-        _, br = branch(engine, param, lo, hi, base=params, ds=held.get("ds", thesis.NOMINAL_DS), marks=[])
+        # the bar moves by whole branches (a first MuJoCo branch takes 15 s): its note says
+        # how far along its range the branch in hand is
+        told = (lambda share, label=label: bar.note(f"{label}: {share}% of its range")) if progress else False
+        _, br = branch(engine, param, lo, hi, base=params, ds=held.get("ds", thesis.NOMINAL_DS), marks=[],
+                       progress=told)
         best = min(br.points, key=lambda p: p.spectral_radius)
         rows.append(dict(branch=label, param=param, range=[br.points[0].lam, br.points[-1].lam],
                          points=len(br.points), min_spectral_radius=best.spectral_radius, at=best.lam,
