@@ -128,7 +128,7 @@ def nominal_fixed_point(engine: Engine | str, params: Params | None = None, inpu
         The map's inputs (see `ReturnMap`).
     ds : float
         The spring retraction, m (default 0.05: Table 2.3's middle row).
-    x0 : array_like, optional
+    x0 : array_like or State, optional
         Where the fixed-point search starts (default: a fit of Table 2.3).
 
     Returns
@@ -207,6 +207,8 @@ def fixed_point(rmap: ReturnMap, u, x0=None, tol: float | None = None) -> FixedP
     inputs = rmap.make_inputs(u)
     inputs.check(rmap.engine.params)
     ds = inputs.ds
+    if isinstance(x0, State):        # a standard position: its map vector
+        x0 = x0.x
     x0 = initial_guess(ds) if x0 is None else finite_vector(x0, "x0", (3, rmap.n))[:3]
     count = [0]
     failed: list[str] = []     # why the strides outside the map's domain failed, the last one

@@ -222,6 +222,10 @@ class HopperEnv(gymnasium.Env):
         return Policy()
 
     def reset(self, *, seed=None, options=None):
+        if isinstance(seed, np.integer):      # numpy's integers are seeds too (Gymnasium takes int only)
+            seed = int(seed)
+        if seed is not None and (isinstance(seed, bool) or not isinstance(seed, int) or seed < 0):
+            raise InputError(f"HopperEnv.reset seed={seed!r}: a non-negative integer (or None)")
         super().reset(seed=seed)
         if options is not None and not isinstance(options, dict):
             raise InputError(f"HopperEnv.reset options={options!r}: a dict (keys 'state', 'terrain')")

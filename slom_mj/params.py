@@ -123,7 +123,7 @@ class Params:
             if not f.metadata["check"](getattr(self, f.name)):
                 raise ParameterError(
                     f"parameter {f.name}={value!r} breaks the rule {f.name} "
-                    f"{f.metadata['rule']} ({f.metadata['doc']}, {f.metadata['unit']})")
+                    f"{f.metadata['rule']} ({f.metadata['doc']}" + (f", {f.metadata['unit']})" if f.metadata['unit'] else ")"))
         for f in dataclasses.fields(self):
             self._check_scale(f)
         for name, limit in (("ds_quantum", self.ds_max), ("tau_quantum", self.tau_max)):

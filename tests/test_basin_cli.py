@@ -94,6 +94,8 @@ def test_out_file_of_another_configuration_is_refused_and_kept(tmp_path):
     other = run_cli("--engine", "reference", "--resolution", "0.002", "--disturbance", "UDTN",
                     "--out", str(out))
     assert other.returncode != 0 and "different configuration" in other.stderr
+    # the message names the field that differs, with both values, and not the ones that agree
+    assert "resolution: stored 0.004, asked 0.002" in other.stderr and "max_hops" not in other.stderr
     assert hashlib.sha256(out.read_bytes()).hexdigest() == digest
 
 

@@ -423,3 +423,38 @@ def test_a_branch_tells_a_function_its_share_of_the_range():
     shares = []
     branch("reference", "d", 0.09, 0.11, progress=shares.append)
     assert shares == sorted(shares) and shares[-1] == 100 and len(shares) > 2
+
+
+def test_a_text_parameters_rule_names_no_empty_unit():
+    from slom_mj.params import ParameterError
+    with pytest.raises(ParameterError) as e:
+        Params(torque_profile="x")
+    assert str(e.value).endswith("(rotor torque profile over flight phase 2)"), str(e.value)
+
+
+def test_a_numpy_integer_seeds_the_environment_as_the_same_int_does():
+    from slom_mj.envs import HopperEnv
+    env = HopperEnv(init_noise=[0.01, 0.01, 0.01])
+    a, _ = env.reset(seed=np.int64(7))
+    b, _ = env.reset(seed=7)
+    assert np.array_equal(a, b)
+    for bad in (-1, 1.5, True, "7"):
+        with pytest.raises(InputError, match="seed"):
+            env.reset(seed=bad)
+
+
+def test_a_fixed_point_search_may_start_from_a_state():
+    from slom_mj import ReturnMap, State, make_engine
+    from slom_mj.analysis import fixed_point
+    rmap = ReturnMap(make_engine("reference"))
+    x0 = np.array([1.39, 2.9, 0.14])
+    a, b = fixed_point(rmap, [0.05], x0=State(*x0)), fixed_point(rmap, [0.05], x0=x0)
+    assert np.array_equal(a.x, b.x)
+
+
+def test_the_robust_table_prints_a_small_roughness_as_given():
+    r = subprocess.run([sys.executable, "-m", "slom_mj.robust", "--controller", "lqr", "--engine", "reference",
+                        "--sigma", "1e-12", "--trials", "1", "--hops", "2"], capture_output=True, text=True,
+                       timeout=300)
+    assert r.returncode == 0, r.stderr
+    assert " 1e-12 " in r.stdout and " 0.000 " not in r.stdout.split("\n", 2)[2], r.stdout

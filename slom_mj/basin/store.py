@@ -81,7 +81,7 @@ class Store:
                                 f"a {kind} configuration)")
         if head[f"{kind}_config"] != self.config:
             raise ArgumentError("path", path, "the store holds runs of a different configuration "
-                                f"({head[f'{kind}_config']}); use another file")
+                                f"({_differences(head[f'{kind}_config'], self.config)}); use another file")
         versions = {head.get("version")}
         records: dict[str, dict] = {}
         where: dict[str, int] = {}
@@ -259,3 +259,12 @@ VALID = {"basin": lambda rec: isinstance(rec.get("survived"), bool),
          "design": lambda rec: _number(rec.get("objective"))}
 
 
+def _differences(stored: dict, wanted: dict) -> str:
+    """The fields where a store's configuration and the one asked for differ, each as
+    'name: stored X, asked Y' (a field only one of them has: '(absent)')."""
+    parts = []
+    for name in sorted(set(stored) | set(wanted), key=str):
+        a, b = stored.get(name, "(absent)"), wanted.get(name, "(absent)")
+        if a != b:
+            parts.append(f"{name}: stored {a!r}, asked {b!r}")
+    return "; ".join(parts)

@@ -158,7 +158,7 @@ def table(rows, study: Study, wall: float, ran: int) -> str:
     for r in rows:
         med = "-" if r["median_hops_to_fall"] is None else f"{r['median_hops_to_fall']:.0f}"
         why = ", ".join(f"{k} {v}" for k, v in r["reasons"].items()) or "-"
-        lines.append(f"{r['controller']:16s} {r['engine']:10s} {r['sigma']:7.3f} {r['fraction']:8.3f} "
+        lines.append(f"{r['controller']:16s} {r['engine']:10s} {r['sigma']:7.4g} {r['fraction']:8.3f} "
                      f"[{r['wilson_lo']:.3f}, {r['wilson_hi']:.3f}] {med:>12s}  {why}")
     return "\n".join(lines)
 
