@@ -263,11 +263,14 @@ def _every_field(r) -> str:
 
 
 def test_the_compliant_stance_in_c_is_bit_identical_to_python(monkeypatch):
-    """The compliant stance's steps in one C call (phase2.c's slom_contact_stance) against
-    its Python loop and against a process with no C at all: every field of every stride equal
-    to the bit, on the no-slip foot and at mu = 0.3 (where every stride slides), at 0.5 and
-    1 ms."""
+    """The compliant landing's and stance's steps in one C call (phase2.c's
+    slom_contact_land, which goes on into slom_contact_stance) against their Python loops and
+    against a process with no C at all: every field of every stride equal to the bit, on the
+    no-slip foot and at mu = 0.3 (where every stride slides), at 0.5 and 1 ms."""
     from slom_mj.mujoco_engine import landing, native
+    # the layouts the library is checked against are the ones the engine writes and reads
+    assert (landing.K_N, landing.C_N) == native.CONTACT_SIZES
+    assert (landing.KL_N, landing.L_SIZE) == native.LAND_SIZES
     cases = _contact_cases(12, seed=5)
     engines = [MuJoCoContactEngine(Params(mu=mu), timestep=dt) for mu in (math.inf, 0.3) for dt in (5e-4, 1e-3)]
 

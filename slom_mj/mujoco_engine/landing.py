@@ -159,13 +159,9 @@ def _impact_and_stance(dev: Devices, log: StrideLog, q_td, v_td, t_event: float,
     d.ctrl[:] = 0.0
     dev.world.flags(contact=True, limit=False)
     i_leg, i_pitch = dev.coords.iq["leg"], dev.coords.iq["pitch"]
-    forces: list = []              # the contact's (normal, tangential along x) force, step by step
-    n = 0
-    f_prev = l_prev = 0.0
-    impact_done = False
     # the stance's running figures, in the order of phase2.c's C_ outputs: friction peak,
     # penetration, highest foot above its touchdown height, time without contact
-    run = np.zeros(C_N)
+    run = np.zeros(L_SIZE + 2)     # the C call's outputs, and the natural take-off's two
     fn_min = STANCE_SHARE * p.M * p.g
     k = np.array([i_leg, i_pitch, p.L_to, p.d, z_td, t_td, STANCE_T_MAX, LIFT_TIME, fn_min], dtype=float)
 
@@ -182,63 +178,39 @@ def _impact_and_stance(dev: Devices, log: StrideLog, q_td, v_td, t_event: float,
                                    f"contact, up to {run[C_HOP] * 1e3:.3g} mm above it (the sliding contact's "
                                    f"micro-hops last under {LIFT_TIME * 1e3:g} ms)")
 
-    # The landing impact, step by step, until the foot has stopped (and the whole stance of a
-    # natural take-off, which watches the normal force)
-    while not impact_done or natural_takeoff:
-        q0, v0_s = d.qpos.copy(), d.qvel.copy()
-        t0 = d.time
-        log.step("stance")
-        n += 1
-        f, ratio = _stance_step_figures(dev, run, fn_min)
-        f_n = float(f[0])
-        if n <= LANDING_IMPACT_STEPS + EXTRAPOLATION_STEPS:
-            forces.append((f_n, _tangential_x(dev, f)))
-        if n == LANDING_IMPACT_STEPS:
-            log.energies["landing_after"] = dev.coords.energy(d.qpos, d.qvel + 0.5 * dt * d.qacc)
-        vz = abs(float((dev.impacts.foot_jacobian(d.qpos) @ (d.qvel + 0.5 * dt * d.qacc))[1]))
-        if vz <= 0.01 * vz_td and log.impact_steps == 0:
-            log.impact_steps = n
-        impact_done = n >= LANDING_IMPACT_STEPS + EXTRAPOLATION_STEPS and log.impact_steps > 0
-        if natural_takeoff:
-            # the contact force of a step belongs to the positions it started from
-            l_n = q0[i_leg] + p.L_to
-            if n > LANDING_IMPACT_STEPS and f_n <= 0.0:
-                w = f_prev / (f_prev - f_n)
-                log.facts["stance_end"] = np.array([l_prev + w * (l_n - l_prev), q0[i_pitch]])
-                return fail("foot_lifted", "natural take-off")
-            f_prev, l_prev = f_n, l_n
-        elif d.qpos[i_leg] >= 0.0 and (q0[i_leg] < 0.0 or (n >= LANDING_IMPACT_STEPS and d.qvel[i_leg] > 0)):
-            code = CONTACT_TAKEOFF     # l reaches L_to from below (or, landed at the stop, the leg extends)
-            break
-        if d.time - t_td > STANCE_T_MAX:
-            return fail("stance_timeout")
-        if not 0 < d.qpos[i_pitch] < math.pi:
-            return fail("fell")
-        if _foot_off(dev, run, k):
-            return lifted()
-        if n > LANDING_IMPACT_STEPS:       # the stance's friction, after the impact
-            run[C_FR] = ratio if ratio > run[C_FR] else run[C_FR]
+    # The landing impact, step by step, until the foot has stopped, then the stance: every
+    # step checked (the take-off, the time, the pitch, a lift) and counted (friction,
+    # penetration, the foot's height and its time in the air), in one C call where the
+    # library is built and no trajectory is recorded, else in Python (the same operations in
+    # the same order: bit-identical); a natural take-off's stance, which watches the normal
+    # force, in Python
+    k_land = np.array(k.tolist() + [vz_td, dt, dev.impacts.s_foot, LANDING_IMPACT_STEPS,
+                                    LANDING_IMPACT_STEPS + EXTRAPOLATION_STEPS, log.impact_steps])
+    run[C_NEFC] = log.constraint_rows.get("stance", 0)
+    if lib is not None and C_STANCE and not log.recording and not natural_takeoff:
+        lib.slom_contact_land(dev.model._address, d._address, k_land.ctypes.data, run.ctypes.data)
+        dev.stepper.steps_taken += int(run[C_STEPS])
+        if run[C_NEFC] > log.constraint_rows.get("stance", 0):
+            log.constraint_rows["stance"] = int(run[C_NEFC])
     else:
-        # the stance: every step checked (the take-off, the time, the pitch, a lift) and
-        # counted (friction, penetration, the foot's height and its time in the air), in C
-        # where the library is built and no trajectory is recorded, else in Python (the
-        # same operations in the same order: bit-identical)
-        run[C_NEFC] = log.constraint_rows.get("stance", 0)
-        if lib is not None and C_STANCE and not log.recording:
-            lib.slom_contact_stance(dev.model._address, d._address, k.ctypes.data, run.ctypes.data)
-            dev.stepper.steps_taken += int(run[C_STEPS])
-            if run[C_NEFC] > log.constraint_rows.get("stance", 0):
-                log.constraint_rows["stance"] = int(run[C_NEFC])
-        else:
-            _stance_python(dev, log, k, run)
-        code = int(run[C_CODE])
-        q0, v0_s, t0 = run[C_Q0:C_Q0 + 5].copy(), run[C_V0:C_V0 + 5].copy(), float(run[C_T0])
-        if code == CONTACT_TIMEOUT:
-            return fail("stance_timeout")
-        if code == CONTACT_FELL:
-            return fail("fell")
-        if code == CONTACT_LIFTED:
-            return lifted()
+        _land_python(dev, log, k_land, run, natural_takeoff)
+    log.impact_steps = int(run[L_IMPACT_END])
+    # the contact's (normal, tangential along x) force of the landing's first steps
+    forces = [(float(run[L_F + 2 * i]), float(run[L_F + 2 * i + 1])) for i in range(int(run[L_NF]))]
+    if run[L_IMPACT_N] >= LANDING_IMPACT_STEPS:     # the landing's energy, read after its steps
+        log.energies["landing_after"] = dev.coords.energy(run[L_Q3:L_Q3 + 5],
+                                                          run[L_V3:L_V3 + 5] + 0.5 * dt * run[L_A3:L_A3 + 5])
+    code = int(run[C_CODE])
+    if code == CONTACT_TIMEOUT:
+        return fail("stance_timeout")
+    if code == CONTACT_FELL:
+        return fail("fell")
+    if code == CONTACT_LIFTED:
+        return lifted()
+    if code == CONTACT_NATURAL:
+        log.facts["stance_end"] = run[L_END:L_END + 2].copy()
+        return fail("foot_lifted", "natural take-off")
+    q0, v0_s, t0 = run[C_Q0:C_Q0 + 5].copy(), run[C_V0:C_V0 + 5].copy(), float(run[C_T0])
     log.penetration = max(log.penetration, float(run[C_PEN]))
     fr = float(run[C_FR])
     log.facts.update(stance_hop_peak=float(run[C_HOP]), stance_air_time=float(run[C_AIR]),
@@ -278,15 +250,29 @@ C_CODE, C_STEPS, C_FR, C_PEN, C_HOP, C_AIR, C_STRETCH, C_LONGEST, C_NEFC, C_T0, 
 C_V0 = C_Q0 + 5
 C_N = C_V0 + 5
 CONTACT_TAKEOFF, CONTACT_TIMEOUT, CONTACT_FELL, CONTACT_LIFTED = 1, 2, 3, 4
-C_STANCE = True     # the stance's steps in C where the library is built; False: the Python loop
+CONTACT_NATURAL = 5   # (the Python loop's alone) a natural take-off: the normal force has ended
+# phase2.c's slom_contact_land: k's further inputs (KL_ names) and the further outputs (L_)
+KL_VZ_TD, KL_DT, KL_SITE, KL_N_IMPACT, KL_NF, KL_IMPACT0, KL_N = range(K_N, K_N + 7)
+LAND_NF_MAX = 8
+L_IMPACT_N, L_IMPACT_END, L_NF, L_F = range(C_N, C_N + 4)
+L_Q3 = L_F + 2 * LAND_NF_MAX
+L_V3, L_A3 = L_Q3 + 5, L_Q3 + 10
+L_END = L_A3 + 5      # (the Python loop's alone) where a natural take-off's force ended: l, theta
+L_SIZE = L_A3 + 5     # the C call's outputs
+C_STANCE = True     # the landing's and the stance's steps in C where the library is built; False: the Python loops
 
 
-def _stance_step_figures(dev: Devices, run: np.ndarray, fn_min: float) -> tuple[np.ndarray, float]:
-    """After a stance step: the penetration's peak and the time without contact (in all, and
-    in the present stretch) counted into `run`; returns the contact's force (normal,
-    tangential, tangential: zeros without contact) and |tangential| / normal (0 without
-    contact or a normal force below fn_min), in phase2.c's arithmetic."""
+def _stance_step(dev: Devices, log: StrideLog, run: np.ndarray, fn_min: float) -> tuple[np.ndarray, float]:
+    """One step of the landing or the stance (phase2.c's contact_step): the state before it
+    kept in `run`, the step, the penetration's peak and the time without contact (in all,
+    in the present stretch, and the longest) counted into `run`; returns the contact's
+    force (normal, tangential, tangential: zeros without contact) and |tangential| / normal
+    (0 without contact or a normal force below fn_min), in phase2.c's arithmetic."""
     d = dev.data
+    run[C_Q0:C_Q0 + 5] = d.qpos
+    run[C_V0:C_V0 + 5] = d.qvel
+    run[C_T0] = d.time
+    log.step("stance")
     f = dev.sensors.contact_force()
     f_n = f_t = 0.0
     if d.ncon:
@@ -305,39 +291,90 @@ def _stance_step_figures(dev: Devices, run: np.ndarray, fn_min: float) -> tuple[
     return f, (f_t / f_n if f_n >= fn_min else 0.0)
 
 
-def _foot_off(dev: Devices, run: np.ndarray, k: np.ndarray) -> bool:
-    """The foot's height above its touchdown height counted into `run` (its peak); whether
-    the present stretch without contact is beyond LIFT_TIME (the foot has left the ground)."""
+def _checks(dev: Devices, run: np.ndarray, k: np.ndarray) -> int:
+    """The checks after a step, the take-off's aside (phase2.c's contact_checks): the stance
+    past its time limit, the pitch outside (0, pi), a stretch without contact beyond
+    LIFT_TIME (the foot's height above its touchdown height counted into `run` before, its
+    peak); the code that ends the stance, or 0."""
+    d = dev.data
+    if d.time - k[5] > k[6]:
+        return CONTACT_TIMEOUT
+    if not 0 < d.qpos[int(k[1])] < math.pi:
+        return CONTACT_FELL
     h = dev.sensors.foot()[1] - float(k[4])
     if h > run[C_HOP]:
         run[C_HOP] = h
-    return run[C_STRETCH] > k[7]
+    return CONTACT_LIFTED if run[C_STRETCH] > k[7] else 0
+
+
+def _land_python(dev: Devices, log: StrideLog, k: np.ndarray, run: np.ndarray, natural_takeoff: bool) -> None:
+    """phase2.c's slom_contact_land in Python: the landing impact's steps, until the foot
+    has stopped, then the stance's (`_stance_python`); with `natural_takeoff`, the whole
+    stance in this loop, which ends where the normal force does (CONTACT_NATURAL, the leg's
+    length and the pitch there in run[L_END:])."""
+    d, p, dt = dev.data, dev.params, float(k[KL_DT])
+    i_leg, i_pitch, n_imp, nf = int(k[0]), int(k[1]), int(k[KL_N_IMPACT]), int(k[KL_NF])
+    n, impact, impact_done, code = 0, int(k[KL_IMPACT0]), False, 0
+    f_prev = l_prev = 0.0
+    while not impact_done or natural_takeoff:
+        f, ratio = _stance_step(dev, log, run, float(k[8]))
+        n += 1
+        f_n = float(f[0])
+        if n <= nf:
+            run[L_F + 2 * (n - 1):L_F + 2 * n] = f_n, _tangential_x(dev, f)
+        if n == n_imp:
+            run[L_Q3:L_Q3 + 5], run[L_V3:L_V3 + 5], run[L_A3:L_A3 + 5] = d.qpos, d.qvel, d.qacc
+        vz = abs(_dot(dev.impacts.foot_jacobian(d.qpos)[1], d.qvel + 0.5 * dt * d.qacc))
+        if vz <= 0.01 * float(k[KL_VZ_TD]) and impact == 0:
+            impact = n
+        impact_done = n >= nf and impact > 0
+        run[L_IMPACT_N], run[L_IMPACT_END], run[L_NF] = n, impact, min(n, nf)
+        if natural_takeoff:
+            # the contact force of a step belongs to the positions it started from
+            l_n = float(run[C_Q0 + i_leg]) + p.L_to
+            if n > n_imp and f_n <= 0.0:
+                w = f_prev / (f_prev - f_n)
+                run[L_END:L_END + 2] = l_prev + w * (l_n - l_prev), run[C_Q0 + i_pitch]
+                code = CONTACT_NATURAL
+                break
+            f_prev, l_prev = f_n, l_n
+        elif d.qpos[i_leg] >= 0.0 and (run[C_Q0 + i_leg] < 0.0 or (n >= n_imp and d.qvel[i_leg] > 0)):
+            code = CONTACT_TAKEOFF     # l reaches L_to from below (or, landed at the stop, the leg extends)
+            break
+        code = _checks(dev, run, k)
+        if code:
+            break
+        if n > n_imp:       # the stance's friction, after the impact
+            run[C_FR] = ratio if ratio > run[C_FR] else run[C_FR]
+    else:
+        _stance_python(dev, log, k, run)
+        run[C_STEPS] += n
+        return
+    run[C_CODE], run[C_STEPS] = code, n
+
+
+def _dot(a, b) -> float:
+    """The sum of a[i] b[i], term by term in order (phase2.c's arithmetic)."""
+    s = 0.0
+    for x, y in zip(np.asarray(a, dtype=float).tolist(), np.asarray(b, dtype=float).tolist()):
+        s += x * y
+    return s
 
 
 def _stance_python(dev: Devices, log: StrideLog, k: np.ndarray, run: np.ndarray) -> None:
     """phase2.c's slom_contact_stance in Python: the stance's steps after the landing impact,
     each checked and counted, until the take-off, the time limit, a fall or a lift."""
     d = dev.data
-    i_leg, i_pitch = int(k[0]), int(k[1])
+    i_leg = int(k[0])
     steps, code = 0, 0
     while True:
-        run[C_Q0:C_Q0 + 5] = d.qpos
-        run[C_V0:C_V0 + 5] = d.qvel
-        run[C_T0] = d.time
-        log.step("stance")
+        _, ratio = _stance_step(dev, log, run, float(k[8]))
         steps += 1
-        _, ratio = _stance_step_figures(dev, run, float(k[8]))
         if d.qpos[i_leg] >= 0.0 and (run[C_Q0 + i_leg] < 0.0 or d.qvel[i_leg] > 0):
             code = CONTACT_TAKEOFF
             break
-        if d.time - k[5] > k[6]:
-            code = CONTACT_TIMEOUT
-            break
-        if not 0 < d.qpos[i_pitch] < math.pi:
-            code = CONTACT_FELL
-            break
-        if _foot_off(dev, run, k):
-            code = CONTACT_LIFTED
+        code = _checks(dev, run, k)
+        if code:
             break
         run[C_FR] = ratio if ratio > run[C_FR] else run[C_FR]
     run[C_CODE], run[C_STEPS] = code, steps

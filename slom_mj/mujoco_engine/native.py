@@ -1,7 +1,7 @@
 """The tracked flight steps, the touchdown prediction, the pinned stance and the whole pinned
 stride at MuJoCo's C speed: `phase2.c` (`Stepper.tracked_step`, `touchdown.predict_touchdown`,
 `flight.phase3`, the stance's step loop `pinned.stance_loop`, the compliant stance's steps
-`landing._stance_python`, and `rigid_stride`'s stride and drop landing), built once with the system's C compiler against the MuJoCo library the
+`landing._land_python` and `_stance_python`, and `rigid_stride`'s stride and drop landing), built once with the system's C compiler against the MuJoCo library the
 `mujoco` package ships, loaded with ctypes.  Each call works on the (model, data) pair it
 is given, so threads with their own MjData share the library.
 
@@ -33,6 +33,7 @@ STANCE_OUT_SIZE = 24           # the numbers phase2.c's slom_pinned_stance retur
 TOUCHDOWN_SIZE = 13            # the numbers phase2.c's slom_predict_touchdown reads (its T_N)
 STRIDE_SIZES = (24, 59, 35)    # phase2.c's slom_stride_sizes: its P_N, R_N and R_S (rigid_stride's layouts)
 CONTACT_SIZES = (9, 20)        # phase2.c's slom_contact_sizes: its K_N and C_N (landing's K_N and C_N)
+LAND_SIZES = (15, 54)          # phase2.c's slom_land_sizes: its KL_N and L_SIZE (landing's KL_N and L_SIZE)
 SOURCE = Path(__file__).with_name("phase2.c")
 _log = logging.getLogger(__name__)
 _lock = threading.RLock()
@@ -120,6 +121,11 @@ def library():
                     raise RuntimeError(f"{path} has another contact stance layout")
                 lib.slom_contact_stance.restype = None
                 lib.slom_contact_stance.argtypes = [ctypes.c_void_p] * 4
+                lib.slom_land_sizes.restype = ctypes.c_int
+                if lib.slom_land_sizes(sizes) != LAND_SIZES[1] or sizes[0] != LAND_SIZES[0]:
+                    raise RuntimeError(f"{path} has another contact landing layout")
+                lib.slom_contact_land.restype = None
+                lib.slom_contact_land.argtypes = [ctypes.c_void_p] * 4
                 lib.slom_phase3.restype = ctypes.c_int
                 lib.slom_phase3.argtypes = [ctypes.c_void_p, ctypes.c_void_p, ctypes.POINTER(ctypes.c_double),
                                             ctypes.c_double, ctypes.c_double, ctypes.POINTER(ctypes.c_double)]

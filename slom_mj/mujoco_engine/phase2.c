@@ -312,53 +312,65 @@ enum { CONTACT_TAKEOFF = 1, CONTACT_TIMEOUT, CONTACT_FELL, CONTACT_LIFTED };
 
 int slom_contact_sizes(int* sizes) { sizes[0] = K_N; return C_N; }
 
+/* One step of the compliant landing or stance: the state before it kept (for the take-off's
+ * interpolation), mj_step, the most constraint rows, the contact's depth's peak; f: its
+ * normal force, the size of its tangential force and that force along the world's x (zeros
+ * without contact); the time without contact counted, in all and in the present stretch,
+ * and the longest stretch.  Returns the friction ratio (0 below the least normal force). */
+static double contact_step(const mjModel* m, mjData* d, const double* k, double* out, double* f) {
+  double f6[6];
+  for (int i = 0; i < 5; i++) { out[C_Q0 + i] = d->qpos[i]; out[C_V0 + i] = d->qvel[i]; }
+  out[C_T0] = d->time;
+  mj_step(m, d);
+  if (d->nefc > out[C_NEFC]) out[C_NEFC] = d->nefc;
+  f[0] = f[1] = f[2] = 0.0;
+  if (d->ncon) {
+    double depth = -d->contact[0].dist;
+    depth = depth < 0.0 ? 0.0 : depth;
+    if (depth > out[C_PEN]) out[C_PEN] = depth;
+    mj_contactForce(m, d, 0, f6);
+    f[0] = f6[0];
+    f[1] = sqrt(f6[1] * f6[1] + f6[2] * f6[2]);
+    f[2] = f6[1] * d->contact[0].frame[3] + f6[2] * d->contact[0].frame[6];
+  }
+  if (f[0] <= 0.0) {
+    out[C_AIR] += m->opt.timestep;
+    out[C_STRETCH] += m->opt.timestep;
+    if (out[C_STRETCH] > out[C_LONGEST]) out[C_LONGEST] = out[C_STRETCH];
+  } else {
+    out[C_STRETCH] = 0.0;
+  }
+  return f[0] >= k[K_FN_MIN] ? f[1] / f[0] : 0.0;
+}
+
+/* The checks after a step, the take-off's aside: the stance past its time limit, the pitch
+ * outside (0, pi), a stretch without contact beyond the lift time (the foot's height above
+ * its touchdown height counted before, its peak); the code that ends the stance, or 0. */
+static int contact_checks(const mjData* d, const double* k, double* out) {
+  double xz[2];
+  if (d->time - k[K_T_TD] > k[K_T_MAX]) return CONTACT_TIMEOUT;
+  if (!(0 < d->qpos[(int)k[K_IQ_PITCH]] && d->qpos[(int)k[K_IQ_PITCH]] < M_PI)) return CONTACT_FELL;
+  foot(d->qpos, k[K_L_TO], k[K_D], xz);
+  double h = xz[1] - k[K_Z_TD];
+  if (h > out[C_HOP]) out[C_HOP] = h;
+  if (out[C_STRETCH] > k[K_LIFT]) return CONTACT_LIFTED;
+  return 0;
+}
+
 void slom_contact_stance(const mjModel* m, mjData* d, const double* k, double* out) {
-  int il = (int)k[K_IQ_LEG], ip = (int)k[K_IQ_PITCH], code = 0, nefc = (int)out[C_NEFC];
-  double fr = out[C_FR], pen = out[C_PEN], hop = out[C_HOP], air = out[C_AIR], stretch = out[C_STRETCH];
-  double longest = out[C_LONGEST], f6[6], xz[2];
+  int il = (int)k[K_IQ_LEG], code = 0;
+  double f[3];
   long steps = 0;
   if (m->nq != 5 || m->nv != 5) { out[C_CODE] = -1.0; return; }   /* not the flight model */
   for (;;) {
-    for (int i = 0; i < 5; i++) { out[C_Q0 + i] = d->qpos[i]; out[C_V0 + i] = d->qvel[i]; }
-    out[C_T0] = d->time;
-    mj_step(m, d);
+    double ratio = contact_step(m, d, k, out, f);
     steps++;
-    if (d->nefc > nefc) nefc = d->nefc;
-    double f_n = 0.0, f_t = 0.0;
-    if (d->ncon) {
-      double depth = -d->contact[0].dist;
-      depth = depth < 0.0 ? 0.0 : depth;
-      if (depth > pen) pen = depth;
-      mj_contactForce(m, d, 0, f6);
-      f_n = f6[0];
-      f_t = sqrt(f6[1] * f6[1] + f6[2] * f6[2]);
-    }
-    if (f_n <= 0.0) {
-      air += m->opt.timestep;
-      stretch += m->opt.timestep;
-      if (stretch > longest) longest = stretch;
-    } else {
-      stretch = 0.0;
-    }
-    double ratio = f_n >= k[K_FN_MIN] ? f_t / f_n : 0.0;
     if (d->qpos[il] >= 0.0 && (out[C_Q0 + il] < 0.0 || d->qvel[il] > 0)) { code = CONTACT_TAKEOFF; break; }
-    if (d->time - k[K_T_TD] > k[K_T_MAX]) { code = CONTACT_TIMEOUT; break; }
-    if (!(0 < d->qpos[ip] && d->qpos[ip] < M_PI)) { code = CONTACT_FELL; break; }
-    foot(d->qpos, k[K_L_TO], k[K_D], xz);
-    double h = xz[1] - k[K_Z_TD];
-    if (h > hop) hop = h;
-    if (stretch > k[K_LIFT]) { code = CONTACT_LIFTED; break; }
-    if (ratio > fr) fr = ratio;
+    if ((code = contact_checks(d, k, out))) break;
+    if (ratio > out[C_FR]) out[C_FR] = ratio;
   }
   out[C_CODE] = code;
   out[C_STEPS] = (double)steps;
-  out[C_FR] = fr;
-  out[C_PEN] = pen;
-  out[C_HOP] = hop;
-  out[C_AIR] = air;
-  out[C_STRETCH] = stretch;
-  out[C_LONGEST] = longest;
-  out[C_NEFC] = nefc;
 }
 
 /* The touchdown prediction of the flight (touchdown.predict_touchdown), in the same
@@ -773,4 +785,58 @@ int slom_pinned_stride(mjModel* m, mjData* d, const mjModel* mB, mjData* dB, con
   pos[0] = pc[P_TILE] * nearbyint(xz[0] / pc[P_TILE]);
   pos[2] = H - pc[P_R_FOOT] - pc[P_TERRAIN_HALF];
   return slom_pinned_land(m, d, mB, dB, tc, pc, -pc[P_DS], t3, out);
+}
+
+/* The compliant landing and stance (landing._impact_and_stance from the touchdown, without
+ * a natural take-off) in one call: the landing impact's steps in the same operations and
+ * order as its Python loop, then the stance's (slom_contact_stance).  Each impact step:
+ * the state before it kept, mj_step, the most constraint rows, the contact's depth and
+ * force counted as a stance step counts them; the force (normal, tangential along x) of the
+ * first KL_NF steps kept; the state after step KL_N_IMPACT kept (the landing's energy is
+ * read there); the foot's vertical speed (its Jacobian at the step's end, the velocity half
+ * a step on), the first step where it is at most 1 % of the touchdown's being the impact's
+ * end; then the stance's checks, a leg extending at the stop a take-off only from step
+ * KL_N_IMPACT on, and the friction peak counted only after that step.  The impact is over
+ * after KL_NF steps once its end is found.  k: the stance's K_ numbers, then the KL_ ones
+ * (the touchdown's vertical speed, the timestep, the foot tip's site, the impact's steps,
+ * the steps whose forces are kept, the impact's end found before: 0); out: the stance's C_
+ * numbers (C_STEPS counts both stretches), then the L_ ones. */
+#define LAND_NF_MAX 8
+enum { KL_VZ_TD = K_N, KL_DT, KL_SITE, KL_N_IMPACT, KL_NF, KL_IMPACT0, KL_N };
+enum { L_IMPACT_N = C_N, L_IMPACT_END, L_NF, L_F, L_Q3 = L_F + 2 * LAND_NF_MAX, L_V3 = L_Q3 + 5,
+       L_A3 = L_V3 + 5, L_SIZE = L_A3 + 5 };
+
+int slom_land_sizes(int* sizes) { sizes[0] = KL_N; return L_SIZE; }
+
+void slom_contact_land(const mjModel* m, mjData* d, const double* k, double* out) {
+  int il = (int)k[K_IQ_LEG], code = 0, n_imp = (int)k[KL_N_IMPACT], nf = (int)k[KL_NF];
+  int site = (int)k[KL_SITE], impact = (int)k[KL_IMPACT0], n = 0, nv = m->nv, done = 0;
+  double f[3], J[2 * SLOM_MAXNV], v[SLOM_MAXNV], hdt = 0.5 * k[KL_DT], vz_end = 0.01 * k[KL_VZ_TD];
+  if (m->nq != 5 || m->nv != 5 || nf > LAND_NF_MAX || nf < 1) { out[C_CODE] = -1.0; return; }
+  while (!done) {
+    double ratio = contact_step(m, d, k, out, f);
+    n++;
+    if (n <= nf) { out[L_F + 2 * (n - 1)] = f[0]; out[L_F + 2 * (n - 1) + 1] = f[2]; }
+    if (n == n_imp)
+      for (int i = 0; i < 5; i++) { out[L_Q3 + i] = d->qpos[i]; out[L_V3 + i] = d->qvel[i]; out[L_A3 + i] = d->qacc[i]; }
+    for (int i = 0; i < nv; i++) v[i] = d->qvel[i] + hdt * d->qacc[i];
+    foot_jacobian(m, d, site, J);
+    double vz = 0.0;
+    for (int i = 0; i < nv; i++) vz += J[nv + i] * v[i];
+    if (fabs(vz) <= vz_end && impact == 0) impact = n;
+    done = n >= nf && impact > 0;
+    if (d->qpos[il] >= 0.0 && (out[C_Q0 + il] < 0.0 || (n >= n_imp && d->qvel[il] > 0))) { code = CONTACT_TAKEOFF; break; }
+    if ((code = contact_checks(d, k, out))) break;
+    if (n > n_imp && ratio > out[C_FR]) out[C_FR] = ratio;
+  }
+  out[L_IMPACT_N] = n;
+  out[L_IMPACT_END] = impact;
+  out[L_NF] = n < nf ? n : nf;
+  if (code == 0) {     /* the impact is over: the stance's steps */
+    slom_contact_stance(m, d, k, out);
+    out[C_STEPS] += (double)n;
+  } else {
+    out[C_CODE] = code;
+    out[C_STEPS] = (double)n;
+  }
 }
