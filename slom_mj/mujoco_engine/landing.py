@@ -244,7 +244,7 @@ def _impact_and_stance(dev: Devices, log: StrideLog, q_td, v_td, t_event: float,
     return _with_friction(log.done(nxt, t0 + s * dt), forces, fr, p.mu)
 
 
-# phase2.c's slom_contact_stance: its inputs k (K_ names) and its outputs (C_ names)
+# phase2.c's slom_contact_stance (and slom_contact_land): its inputs k (K_ names) and its outputs (C_ names)
 K_N = 9
 C_CODE, C_STEPS, C_FR, C_PEN, C_HOP, C_AIR, C_STRETCH, C_LONGEST, C_NEFC, C_T0, C_Q0 = range(11)
 C_V0 = C_Q0 + 5
