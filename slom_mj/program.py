@@ -127,10 +127,12 @@ def _say_long_compiles(prog: str) -> None:
 
 
 def entry(main) -> int:
-    """Run a CLI's main as a program: SIGTERM stops it as Ctrl-C does; a closed pipe on
+    """Run a CLI's main as a program: SIGTERM (and SIGHUP) stops it as Ctrl-C does; a closed pipe on
     standard output (`| head`) ends it quietly; standard output closed (`>&-`) is refused
     before any work, and one that cannot be written (`> /dev/full`) is said in one line."""
     signal.signal(signal.SIGTERM, _terminate)
+    if hasattr(signal, "SIGHUP") and signal.getsignal(signal.SIGHUP) is signal.SIG_DFL:
+        signal.signal(signal.SIGHUP, _terminate)   # a closed terminal too (nohup's ignoring it is kept)
     signal.signal(signal.SIGINT, signal.default_int_handler)   # a Ctrl-C is KeyboardInterrupt again (see slom_mj/__init__)
     prog = _prog(main)
     if sys.stderr is None:

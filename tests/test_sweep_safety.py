@@ -155,7 +155,9 @@ def test_interrupted_serial_map_keeps_every_finished_run(tmp_path):
     assert f"{len(done)} runs recorded" in err or f"{len(done) - 1} runs recorded" in err
 
 
-def test_sigterm_is_an_interruption_and_leaves_no_worker(tmp_path):
+@pytest.mark.parametrize("sig", [signal.SIGTERM, signal.SIGHUP], ids=["SIGTERM", "SIGHUP"])
+def test_sigterm_is_an_interruption_and_leaves_no_worker(tmp_path, sig):
+    """... and so is SIGHUP (the terminal closed), which once ended the sweep without a word."""
     out = tmp_path / "runs.jsonl"
     args = ["--engine", "reference", "--controller", "lqr", "--resolution", "0.002", "--workers", "2",
             "--out", str(out), "--json"]
@@ -165,7 +167,7 @@ def test_sigterm_is_an_interruption_and_leaves_no_worker(tmp_path):
     assert proc.poll() is None, "the sweep finished before the signal: make it larger"
     children = _children(proc.pid)
     assert children, "the pool should have workers"
-    proc.send_signal(signal.SIGTERM)
+    proc.send_signal(sig)
     _, err = proc.communicate(timeout=120)
     assert proc.returncode == 130 and "interrupted;" in err and "Traceback" not in err, err
     _wait_gone(children)
