@@ -158,12 +158,13 @@ def _impact_and_stance(dev: Devices, log: StrideLog, q_td, v_td, t_event: float,
     # Landing impact and stance: latch released, contacts on, the stop off until l = L_to.
     d.ctrl[:] = 0.0
     dev.world.flags(contact=True, limit=False)
-    i_leg, i_pitch = dev.coords.iq["leg"], dev.coords.iq["pitch"]
+    i_leg = dev.coords.iq["leg"]
     # the stance's running figures, in the order of phase2.c's C_ outputs: friction peak,
     # penetration, highest foot above its touchdown height, time without contact
     run = np.zeros(L_SIZE + 2)     # the C call's outputs, and the natural take-off's two
     fn_min = STANCE_SHARE * p.M * p.g
-    k = np.array([i_leg, i_pitch, p.L_to, p.d, z_td, t_td, STANCE_T_MAX, LIFT_TIME, fn_min], dtype=float)
+    k = np.array([i_leg, dev.coords.iq["pitch"], p.L_to, p.d, z_td, t_td, STANCE_T_MAX, LIFT_TIME, fn_min],
+                 dtype=float)
 
     def fail(status: str, detail: str = "") -> StrideResult:
         log.slip = dev.sensors.foot()[0] - x_td      # the foot's travel up to the failure
