@@ -7,13 +7,14 @@ import argparse
 import math
 
 
-def _whole(text: str, least: int) -> int:
+def _whole(text: str, least: int, most: int | None = None) -> int:
     try:
         value = int(text)
     except ValueError:
         value = least - 1
-    if value < least:
-        raise argparse.ArgumentTypeError(f"{text!r}: must be a whole number of at least {least}")
+    if value < least or (most is not None and value > most):
+        span = f"from {least} to {most}" if most is not None else f"of at least {least}"
+        raise argparse.ArgumentTypeError(f"{text!r}: must be a whole number {span}")
     return value
 
 
@@ -21,10 +22,10 @@ def positive_int(text: str) -> int:
     return _whole(text, 1)
 
 
-def at_least(least: int):
-    """The type of a whole number of at least `least`."""
+def at_least(least: int, most: int | None = None):
+    """The type of a whole number of at least `least` (and at most `most`, where given)."""
     def whole(text: str) -> int:
-        return _whole(text, least)
+        return _whole(text, least, most)
     return whole
 
 
@@ -40,6 +41,16 @@ def positive_float(text: str) -> float:
     if not (math.isfinite(value) and value > 0):
         raise argparse.ArgumentTypeError(f"{text!r}: must be a positive finite number")
     return value
+
+
+def folder(text: str) -> str:
+    """An output folder's name: not empty, and not a file that is there already."""
+    import os
+    if not text.strip():
+        raise argparse.ArgumentTypeError(f"{text!r}: give the output folder's name (it is made if missing)")
+    if os.path.exists(text) and not os.path.isdir(text):
+        raise argparse.ArgumentTypeError(f"{text!r}: is a file, not a folder")
+    return text
 
 
 def timestep_list(text: str) -> list[float]:

@@ -25,7 +25,7 @@ import math
 import os
 import sys
 import time
-from _flags import positive_float, positive_int, quick_sets
+from _flags import folder, positive_float, positive_int, quick_sets
 
 MUS = (0.3, 0.6, 0.8, 1.0, 1.2, math.inf)
 ENGINES3 = ("reference", "mujoco", "mujoco-contact")
@@ -96,7 +96,7 @@ def main() -> None:
     ap.add_argument("--quick", action="store_true", help="mu = 0.6, lqr UAN, 1 cm, three engines (seconds)")
     ap.add_argument("--resolution", type=positive_float, default=0.005)
     ap.add_argument("--workers", type=positive_int, default=os.cpu_count() or 1)
-    ap.add_argument("--out", default="out/friction")
+    ap.add_argument("--out", type=folder, default="out/friction")
     ap.add_argument("--compliance", action="store_true", help="the compliance study instead (mujoco-contact)")
     args = ap.parse_args()
     quick_sets(ap, args, "resolution", "workers")

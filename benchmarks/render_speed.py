@@ -20,12 +20,14 @@ from _flags import at_least, image_size, quick_sets  # noqa: E402
 
 
 WARM_UP = 5     # frames rendered before the timed ones
+FRAMES_MAX = 10_000   # at about 60 frames a second on the CPU, three minutes
 
 
 def main(argv=None):
     ap = argparse.ArgumentParser()
-    ap.add_argument("--frames", type=at_least(WARM_UP + 1), default=60,
-                    help=f"frames rendered (the first {WARM_UP} warm up and are not timed)")
+    ap.add_argument("--frames", type=at_least(WARM_UP + 1, FRAMES_MAX), default=60,
+                    help=f"frames rendered (the first {WARM_UP} warm up and are not timed; at most "
+                         f"{FRAMES_MAX}, a few minutes)")
     ap.add_argument("--size", type=image_size, default=(640, 480), help="WIDTHxHEIGHT (default 640x480)")
     ap.add_argument("--quick", action="store_true", help="10 frames at 160x120 (seconds)")
     args = ap.parse_args(argv)

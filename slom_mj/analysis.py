@@ -83,7 +83,17 @@ class ReturnMap:
 
     def make_inputs(self, u) -> Inputs:
         """The stride's `Inputs` of an input vector u (its entries by `inputs`, the others
-        at `nominal`).  Raises InputError for a vector of the wrong length or not numbers."""
+        at `nominal`; an `Inputs` is taken as it is where the inputs the map does not vary
+        are at their nominal values).  Raises InputError for a vector of the wrong length or
+        not numbers."""
+        if isinstance(u, Inputs):
+            fixed = [n for n in ("ds", "tau") if n not in self.inputs and getattr(u, n) != getattr(self.nominal, n)]
+            if fixed:
+                n = fixed[0]
+                raise InputError(f"u={u!r}: its {n} {getattr(u, n)!r} is not an input of this map (inputs "
+                                 f"{', '.join(self.inputs)}; its {n} is the nominal {getattr(self.nominal, n)!r}): "
+                                 "give the map's input vector, or a map with that input")
+            return u
         try:
             u = np.atleast_1d(np.asarray(u, dtype=float))
         except (TypeError, ValueError):
@@ -177,12 +187,22 @@ def initial_guess(ds: float) -> np.ndarray:
 
 @dataclass
 class FixedPoint:
-    """x (state at the standard position), u (inputs), residual ``max|x - P(x, u)|``."""
+    """x (state at the standard position: 3 numbers, or 4 with w_r), u (inputs: 1 or 2),
+    residual ``max|x - P(x, u)|`` (>= 0), evaluations (the map's, >= 0); checked where made."""
 
     x: np.ndarray
     u: np.ndarray
     residual: float
     evaluations: int = 0
+
+    def __post_init__(self) -> None:
+        self.x = finite_vector(self.x, "FixedPoint x", (3, 4))
+        self.u = finite_vector(self.u, "FixedPoint u", (1, 2))
+        if not (is_number(self.residual) and 0 <= self.residual < math.inf):
+            raise InputError(f"FixedPoint residual={self.residual!r}: must be a finite number >= 0")
+        if isinstance(self.evaluations, bool) or not isinstance(self.evaluations, (int, np.integer)) \
+                or self.evaluations < 0:
+            raise InputError(f"FixedPoint evaluations={self.evaluations!r}: must be a whole number >= 0")
 
 
 TOL_MIN = 1e-15     # the smallest residual a fixed-point solve may be asked for: ulps of the state

@@ -25,6 +25,7 @@ import json
 import logging
 import os
 import platform
+import stat
 import sys
 import tempfile
 from pathlib import Path
@@ -98,6 +99,9 @@ def _path(kind: str, request: dict) -> Path | None:
         return None
 
 
+ENTRY_MAX = 16 * 2**20     # bytes: the largest entry read (a design's is a few kB)
+
+
 def load(kind: str, request: dict) -> dict | None:
     """The value stored for `request`, or None (none stored, the cache off, or an entry that
     does not read back whole and for this request)."""
@@ -105,7 +109,15 @@ def load(kind: str, request: dict) -> dict | None:
     if path is None:
         return None
     try:
-        entry = json.loads(path.read_text())
+        # a regular file of at most ENTRY_MAX bytes, opened without waiting: a fifo or a link
+        # to a device in its place (nothing this cache writes) once hung the tool, or read
+        # /dev/zero until the memory ran out; such an entry is computed anew
+        fd = os.open(path, os.O_RDONLY | getattr(os, "O_NONBLOCK", 0))
+        with os.fdopen(fd, "rb") as f:
+            info = os.fstat(f.fileno())
+            if not stat.S_ISREG(info.st_mode) or info.st_size > ENTRY_MAX:
+                return None
+            entry = json.loads(f.read(ENTRY_MAX + 1).decode("utf-8"))
     except (OSError, ValueError):
         return None
     if not isinstance(entry, dict) or entry.get("key") != path.stem or entry.get("request") != request:

@@ -132,7 +132,8 @@ def add_workers(parser: argparse.ArgumentParser, what: str = "runs") -> None:
 
 def workers_from(args, prog: str) -> int:
     """--workers checked: at least 1; above the machine's cores, capped to them with a
-    warning (each would only wait for a core) unless --workers-force.  Under --scheduler the
+    warning (each would only wait for a core) unless --workers-force, which starts up to
+    WORKERS_PER_CORE_MAX a core.  Under --scheduler the
     cluster's own workers run the jobs: --workers there is refused rather than dropped."""
     if getattr(args, "scheduler", None):       # (an empty address gets its own line later)
         if args.workers is not None or getattr(args, "workers_force", False):
@@ -144,11 +145,18 @@ def workers_from(args, prog: str) -> int:
     n = cores if args.workers is None else args.workers
     if n < 1:
         raise CLIError(f"--workers {n}: must be at least 1")
+    if n > WORKERS_PER_CORE_MAX * cores and getattr(args, "workers_force", False):
+        raise CLIError(f"--workers {n}: at most {WORKERS_PER_CORE_MAX} per core, {WORKERS_PER_CORE_MAX * cores} on "
+                       f"this machine's {cores} cores, even with --workers-force (each process holds its engines "
+                       "in memory; beyond that they only wait)")
     if n > cores and not getattr(args, "workers_force", False):
         print(f"{prog}: warning: --workers {n} is more than the {cores} cores of this machine: "
               f"using {cores} (--workers-force starts {n})", file=sys.stderr)
         n = cores
     return n
+
+
+WORKERS_PER_CORE_MAX = 16     # --workers-force's limit: processes a core
 
 
 def params_from(args):

@@ -231,7 +231,7 @@ def main(argv=None) -> int:
 
 def run() -> int:
     """The console script."""
-    return entry(main)
+    return entry(main, files=True)
 
 
 if __name__ == "__main__":

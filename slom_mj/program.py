@@ -79,7 +79,15 @@ def _stdout_writable() -> bool:
     return True
 
 
+_MAIN: dict = {"pid": None}     # the process whose `entry` installed _terminate
+
+
 def _terminate(signum, frame):
+    if _MAIN["pid"] is not None and os.getpid() != _MAIN["pid"]:
+        # a worker forked before it set its own handler: it ends as the signal's default does
+        signal.signal(signum, signal.SIG_DFL)
+        os.kill(os.getpid(), signum)
+        return
     raise KeyboardInterrupt
 
 
@@ -126,10 +134,12 @@ def _say_long_compiles(prog: str) -> None:
         log.setLevel(logging.INFO)
 
 
-def entry(main) -> int:
+def entry(main, files: bool = False) -> int:
     """Run a CLI's main as a program: SIGTERM (and SIGHUP) stops it as Ctrl-C does; a closed pipe on
     standard output (`| head`) ends it quietly; standard output closed (`>&-`) is refused
-    before any work, and one that cannot be written (`> /dev/full`) is said in one line."""
+    before any work (where `files`, a tool whose results are files, it writes them all the
+    same), and one that cannot be written (`> /dev/full`) is said in one line."""
+    _MAIN["pid"] = os.getpid()
     signal.signal(signal.SIGTERM, _terminate)
     if hasattr(signal, "SIGHUP") and signal.getsignal(signal.SIGHUP) is signal.SIG_DFL:
         signal.signal(signal.SIGHUP, _terminate)   # a closed terminal too (nohup's ignoring it is kept)
@@ -146,6 +156,14 @@ def entry(main) -> int:
         os.set_inheritable(2, True)      # os.open's descriptors are not, and a child needs it
         sys.stderr = open(2, "w", closefd=False)
     _say_long_compiles(prog)
+    if sys.stdout is None and files:
+        # a tool whose results are files (figures, a video, a report) writes them all the
+        # same; what it would print (the files' names) goes nowhere
+        fd = os.open(os.devnull, os.O_WRONLY)
+        if fd != 1:
+            os.dup2(fd, 1)
+            os.close(fd)
+        sys.stdout = open(1, "w", closefd=False)
     if sys.stdout is None:
         print(f"{prog}: error: standard output is closed: the results would be lost (give it a "
               "file or a pipe)", file=sys.stderr)

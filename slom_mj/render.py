@@ -215,6 +215,9 @@ def parse_size(text: str) -> tuple[int, int]:
         raise CLIError(f"--size {text!r}: expected WIDTHxHEIGHT, e.g. 640x480") from None
     if w <= 0 or h <= 0:
         raise CLIError(f"--size {text!r}: width and height must be positive")
+    if w < 16 or h < 16 or w % 2 or h % 2:
+        raise CLIError(f"--size {text!r}: width and height must be even and at least 16 (a video's 4:2:0 "
+                       "colour, which players and browsers expect, halves them)")
     if w > MAX_SIZE[0] or h > MAX_SIZE[1]:
         raise CLIError(f"--size {text!r}: at most {MAX_SIZE[0]}x{MAX_SIZE[1]} (the offscreen framebuffer)")
     return w, h
@@ -320,7 +323,7 @@ def run() -> int:
     """The console script: MUJOCO_GL=egl unless set, then the tool."""
     from .cli import entry
     os.environ.setdefault("MUJOCO_GL", "egl")
-    return entry(main)
+    return entry(main, files=True)
 
 
 if __name__ == "__main__":

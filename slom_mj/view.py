@@ -123,6 +123,9 @@ def load_keyframe(path=None, keyframe: str = "gait"):
     import mujoco
     from .mujoco_engine.mjcf import ModelError, load_spec
     spec, where = load_spec(path)
+    # the numbers each keyframe gives, as the file has them (compiling fills a short one in)
+    given = {key.name: {what: len(getattr(key, what)) for what in ("qpos", "qvel", "act", "ctrl", "mpos", "mquat")}
+             for key in spec.keys}
     try:
         model = spec.compile()
     except Exception as exc:
@@ -134,11 +137,21 @@ def load_keyframe(path=None, keyframe: str = "gait"):
                          + (f"the keyframes {', '.join(named)}" if named else "no named keyframe")
                          + (" (give one by its name)" if isinstance(keyframe, str) and not keyframe else ""))
     k = names.index(keyframe)
+    for what, size in (("qpos", model.nq), ("qvel", model.nv), ("act", model.na), ("ctrl", model.nu),
+                       ("mpos", 3 * model.nmocap), ("mquat", 4 * model.nmocap)):
+        n = given[keyframe][what]
+        if n not in (0, size):     # MuJoCo fills a short one with the model's defaults (qpos0: theta = 0)
+            raise InputError(f"keyframe {keyframe!r} of {where.name}: its {what} has {n} numbers where the model "
+                             f"has {size} (give all {size}, or leave {what} out)")
     for what, values in (("time", model.key_time[k:k + 1]), ("qpos", model.key_qpos[k]), ("qvel", model.key_qvel[k]),
                          ("act", model.key_act[k]), ("ctrl", model.key_ctrl[k]), ("mpos", model.key_mpos[k]),
                          ("mquat", model.key_mquat[k])):
         if not np.all(np.isfinite(values)):
             raise InputError(f"keyframe {keyframe!r} of {where.name}: its {what} {values.tolist()} must be finite numbers")
+    pitch = float(model.key_qpos[k][model.jnt_qposadr[model.joint("pitch").id]])
+    if not 0.0 < pitch < math.pi:
+        raise InputError(f"keyframe {keyframe!r} of {where.name}: its pitch {pitch!r} rad must lie in (0, pi) "
+                         "(theta: the leg points down from the torso)")
     data = mujoco.MjData(model)
     mujoco.mj_resetDataKeyframe(model, data, k)
     mujoco.mj_forward(model, data)
@@ -261,7 +274,7 @@ def main(argv=None) -> int:
 def run() -> int:
     """The console script: MUJOCO_GL=glfw unless set, then the tool."""
     os.environ.setdefault("MUJOCO_GL", "glfw")
-    return entry(main)
+    return entry(main, files=True)
 
 
 if __name__ == "__main__":

@@ -41,7 +41,7 @@ CASES = [
     (fixedpoint, ["--set", "torque_profile=sine"], "torque_profile", 2),
     (fixedpoint, ["--engine", "nope"], "invalid choice: 'nope'", 2),
     (fixedpoint, ["--mjcf", "/nonexistent/scene.xml"], "model file '/nonexistent/scene.xml' does not exist", 2),
-    (fixedpoint, ["--mjcf", "README.md"], "model file 'README.md' is malformed", 2),
+    (fixedpoint, ["--mjcf", "README.md"], "model file 'README.md': an MJCF file's name ends in .xml", 2),
     (fixedpoint, ["--ds", "-1e9"], "Delta s=-1000000000.0 m is outside [0, 0.2] m", 2),
     (fixedpoint, ["--ds", "nan"], "Delta s=nan", 2),
     (fixedpoint, ["--ds", "0.2"], "--ds 0.2 m: the linear band 2e-05 m", 2),

@@ -205,7 +205,7 @@ def test_processes_and_one_worker_store_the_same_records(tmp_path):
                              capture_output=True, text=True, timeout=600)
         assert out.returncode == 0, out.stderr
         recs = [json.loads(line) for line in (tmp_path / name).read_text().splitlines()[1:]]
-        return json.loads(out.stdout)["rows"], {r["key"]: {k: v for k, v in r.items() if k != "wall_s"}
+        return json.loads(out.stdout)["rows"], {r["key"]: {k: v for k, v in r.items() if k not in ("wall_s", "sum")}
                                                 for r in recs}
     rows1, recs1 = cli(1, "one.jsonl")
     rows2, recs2 = cli(2, "two.jsonl")

@@ -338,8 +338,13 @@ def test_store_refuses_two_lines_for_one_run_that_disagree(tmp_path, capsys):
     capsys.readouterr()
     lines = out.read_text().splitlines()
     rec = json.loads(lines[1])
-    same = dict(rec, wall_s=rec["wall_s"] + 1.0)            # a repeat: harmless
-    flipped = dict(rec, survived=not rec["survived"])      # another outcome for one run
+    from slom_mj.basin.store import SUM, _digest
+
+    def signed(r):    # as the tools write it: with the checksum of its content
+        body = {k: v for k, v in r.items() if k != SUM}
+        return {**body, SUM: _digest(body)}
+    same = signed(dict(rec, wall_s=rec["wall_s"] + 1.0))            # a repeat: harmless
+    flipped = signed(dict(rec, survived=not rec["survived"]))      # another outcome for one run
     out.write_text("\n".join(lines + [json.dumps(same)]) + "\n")
     assert call(basin.main, STORE_ARGS + ["--out", str(out)]) == 0
     capsys.readouterr()
@@ -465,7 +470,12 @@ def test_workers_beyond_the_cores_are_capped_unless_forced(capsys):
     cores = os.cpu_count() or 1
     assert workers_from(Namespace(workers=cores + 46, workers_force=False), "tool") == cores
     assert f"is more than the {cores} cores" in one_line(capsys)
-    assert workers_from(Namespace(workers=cores + 46, workers_force=True), "tool") == cores + 46
+    assert workers_from(Namespace(workers=cores + 3, workers_force=True), "tool") == cores + 3
+    # forced, still at most 16 a core (100000 once forked past 2,000 processes, silent for a minute)
+    from slom_mj.cli import CLIError, WORKERS_PER_CORE_MAX
+    assert workers_from(Namespace(workers=WORKERS_PER_CORE_MAX * cores, workers_force=True), "tool") == 16 * cores
+    with pytest.raises(CLIError, match=f"--workers 100000: at most {WORKERS_PER_CORE_MAX} per core"):
+        workers_from(Namespace(workers=100000, workers_force=True), "tool")
     assert workers_from(Namespace(workers=None, workers_force=False), "tool") == cores
     assert capsys.readouterr().err == ""
 
@@ -962,3 +972,23 @@ def test_a_malformed_model_is_named_in_one_line(tmp_path):
     with pytest.raises(ModelError) as exc:
         load_spec(bad)
     assert "is malformed" in str(exc.value) and "\n" not in str(exc.value)
+
+
+def test_a_record_changed_by_hand_is_run_again_not_trusted(tmp_path, capsys):
+    """Its checksum no longer matches its content: the store skips it, says so, and the run
+    is made again (a flipped verdict once changed the basin row without a word)."""
+    out = tmp_path / "runs.jsonl"
+    assert call(basin.main, STORE_ARGS + ["--out", str(out)]) == 0
+    first = json.loads(capsys.readouterr().out)["rows"]
+    lines = out.read_text().splitlines()
+    survivors = [i for i, line in enumerate(lines[1:], start=1) if json.loads(line)["survived"]]
+    i = survivors[-1]
+    lines[i] = lines[i].replace('"survived": true', '"survived": false')
+    out.write_text("\n".join(lines) + "\n")
+    from slom_mj.basin.store import read_runs
+    assert len(read_runs(str(out))) == len(lines) - 2          # read_runs leaves it out too
+    assert call(basin.main, STORE_ARGS + ["--out", str(out)]) == 0
+    captured = capsys.readouterr()
+    assert "skipped 1 record(s) whose checksum does not match" in captured.err
+    strip = lambda rows: [{k: v for k, v in r.items() if k != "wall_s"} for r in rows]
+    assert strip(json.loads(captured.out)["rows"]) == strip(first)

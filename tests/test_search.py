@@ -46,7 +46,25 @@ def test_a_chattering_controller_is_bounded():
     coarse = 5 * SETTINGS.resolution
     assert all(abs(H) >= coarse - 1e-12 for H in ex.asked)        # no fine heights below
     assert len(ex.asked) <= STOP_AFTER + 2                          # + what was in flight
-    assert row["strides"] == 200 * len(ex.asked)
+    # the row counts the runs the search needed (those in flight beyond them are not)
+    assert row["runs"] == STOP_AFTER and row["strides"] == 200 * STOP_AFTER
+
+
+def test_a_rows_runs_and_strides_do_not_depend_on_how_many_ran_at_once():
+    """A wider executor runs more heights ahead (speculatively); the row counts the runs the
+    search needs, one height at a time, so it reads the same at every width (it once read
+    52, 51 and 54 runs for one cell across --workers 1, 2 and a fresh store)."""
+    def outcome(s):
+        return ("converged", 9, 0.3) if abs(s.height) < 0.037 or 0.05 < abs(s.height) < 0.061 else ("fell", 2, 0.3)
+    rows, asked = [], []
+    for width in (1, 2, 5, 16):
+        ex = Synthetic(outcome)
+        ex.width = width
+        rows.append(search([("lqr", "UAN", "reference"), ("lqr", "DAN", "reference")], SETTINGS, ex))
+        asked.append(len(ex.asked))
+    assert all(r == rows[0] for r in rows[1:])
+    assert len(set(asked)) > 1                      # the widths did run different numbers of heights
+    assert rows[0][0]["gaps"] and rows[0][0]["runs"] < max(asked) / 2
 
 
 def test_a_controller_that_converges_somewhere_is_not_called_chattering():

@@ -21,7 +21,7 @@ ROOT = Path(__file__).resolve().parent.parent
 
 def _outcome(rec: dict) -> tuple:
     """A record without its wall time: what must not depend on how it was computed."""
-    return tuple((k, json.dumps(v)) for k, v in sorted(rec.items()) if k != "wall_s")
+    return tuple((k, json.dumps(v)) for k, v in sorted(rec.items()) if k not in ("wall_s", "sum"))
 
 
 def _specs(engine: str):
@@ -132,8 +132,13 @@ SMALL = ["--engine", "reference", "--controller", "lqr", "--disturbance", "UAN",
 
 
 def _records(path: Path) -> list[dict]:
+    """The file's records, each checked against its checksum (every one written carries
+    it) and returned without it."""
+    from slom_mj.basin.store import SUM, _checked
     lines = path.read_text().splitlines()
-    return [json.loads(line) for line in lines[1:]]
+    recs = [json.loads(line) for line in lines[1:]]
+    assert all(SUM in r and _checked(r) is not None for r in recs)
+    return [_checked(r) for r in recs]
 
 
 def test_interrupted_serial_map_keeps_every_finished_run(tmp_path):
@@ -184,6 +189,11 @@ def test_sigkill_of_the_sweep_leaves_no_worker(tmp_path):
     assert children
     proc.kill()
     proc.wait()
+    # the store is free at once, its workers still going or not (they let go of the lock
+    # they inherited when they started): another sweep opens it (and, being of another
+    # configuration, is refused for that, not for a lock)
+    other = _cli("--engine", "reference", "--resolution", "0.004", "--out", str(out))
+    assert "different configuration" in other.stderr and "locked" not in other.stderr, other.stderr
     _wait_gone(children)
 
 

@@ -60,9 +60,12 @@ class SerialExecutor(Executor):
 def _die_with_parent() -> None:
     """A pool worker ends when the sweep's process ends, however it ends: the kernel sends
     it SIGTERM when its parent dies (Linux), and SIGTERM ends it (the parent's handler,
-    inherited through fork, would only interrupt the run in progress)."""
+    inherited through fork, would only interrupt the run in progress); the stores' locks it
+    inherited are let go (`store.release_inherited`)."""
     import signal
+    from .store import release_inherited
     signal.signal(signal.SIGTERM, signal.SIG_DFL)
+    release_inherited()
     try:
         import ctypes
         ctypes.CDLL("libc.so.6", use_errno=True).prctl(1, int(signal.SIGTERM))   # PR_SET_PDEATHSIG

@@ -47,7 +47,6 @@ class _Cell:
         self.criterion = criterion
         self.outcomes: dict[float, bool] = {}
         self.statuses: dict[float, str] = {}
-        self.strides = 0
         self.next_k = 1          # next coarse index to submit
         self.resolved_k = 0      # coarse indices 1..resolved_k are known, in order
         self.fails_in_row = 0
@@ -102,7 +101,6 @@ class _Cell:
     def record(self, H: float, rec: dict) -> None:
         self.outcomes[H] = verdict(rec, self.criterion)
         self.statuses[H] = rec["status"]
-        self.strides += rec.get("hops", 0)
         h1 = rec.get("first_foot_height")
         if self.sign > 0 and h1 is not None and math.isfinite(h1):
             self.up_limit = h1
@@ -199,10 +197,12 @@ def search(cells, settings: SweepSettings = SweepSettings(), executor: Executor 
         best, gaps = st.row()
         no_gait = _no_gait(spec(cell, 0.0), store) if not best and st.outcomes else None
         rec = store.records.get(spec(cell, best).key) if best else None
-        recs = [store.records[spec(cell, H).key] for H in st.outcomes]
+        by_height = {H: store.records[spec(cell, H).key] for H in st.outcomes}
+        needed = _needed(st, by_height)
+        recs = [by_height[H] for H in needed]
         rows.append(dict(controller=c, disturbance=dist, engine=eng, design=settings.design,
                          height=best, hops=None if rec is None else rec["converged_at"],
-                         gaps=gaps, runs=len(st.outcomes), strides=st.strides,
+                         gaps=gaps, runs=len(recs), strides=sum(r.get("hops", 0) for r in recs),
                          up_step_limit=st.up_limit, chattering=st.chattering,
                          search_limit_reached=st.limit_reached and abs(best) >= H_LIMIT[st.sign] - 1e-9,
                          best_clipped=bool(rec and (rec["clipped"] or rec["w_r_limit_exceeded"])),
@@ -211,6 +211,23 @@ def search(cells, settings: SweepSettings = SweepSettings(), executor: Executor 
                          all_max_hops=bool(recs) and all(r["status"] == "max_hops" for r in recs),
                          no_gait=no_gait))
     return rows
+
+
+def _needed(st: _Cell, by_height: dict) -> list[float]:
+    """The heights the search of a cell needs, one at a time: the same search replayed on
+    the outcomes found (`by_height`: the records by height).  A parallel search also runs
+    heights ahead of the answer, more or fewer with the workers and what the store held;
+    the row counts only these, so its runs and strides are the same however it ran."""
+    replay = _Cell(st.key, st.sign, st.coarse, st.resolution, 1, st.criterion)
+    used: list[float] = []
+    while not replay.done:
+        wanted = replay.wanted()
+        if not wanted or any(H not in by_height for H in wanted):
+            return list(by_height)     # (not reached: a search runs every height its replay wants)
+        for H in wanted:
+            replay.record(H, by_height[H])
+            used.append(H)
+    return used
 
 
 def _no_gait(spec, store: Store) -> str | None:

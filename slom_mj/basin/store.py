@@ -3,6 +3,7 @@ line is the configuration, so a rerun with the same file skips what is recorded.
 sweeps store runs ("basin"); the design tool stores evaluations ("design") the same way."""
 from __future__ import annotations
 
+import hashlib
 import json
 import os
 import sys
@@ -10,6 +11,23 @@ from typing import BinaryIO
 
 from .. import __version__
 from ..errors import ArgumentError, InputError
+
+
+_LOCKED: set[int] = set()    # the descriptors of the stores this process holds open (locked)
+
+
+def release_inherited() -> None:
+    """In a worker forked from a sweep: let go of the stores' locks it inherited (each
+    descriptor pointed at /dev/null, its number kept), so that a sweep killed outright
+    leaves its store free at once, not when the last of its workers has gone."""
+    for fd in list(_LOCKED):
+        try:
+            null = os.open(os.devnull, os.O_RDWR)
+            os.dup2(null, fd)
+            os.close(null)
+        except OSError:
+            pass
+    _LOCKED.clear()
 
 
 def _lock(fh) -> None:
@@ -56,6 +74,7 @@ class Store:
             raise ArgumentError("path", path, "the store is in use by another sweep (it is locked); wait "
                                 "for it or use another file") from None
         self._fh = fh
+        _LOCKED.add(fh.fileno())
         try:
             fh.seek(0)
             data = fh.read()
@@ -85,11 +104,15 @@ class Store:
         versions = {head.get("version")}
         records: dict[str, dict] = {}
         where: dict[str, int] = {}
-        skipped = 0
+        skipped = changed = 0
         for n, line in enumerate(lines[1:], start=2):
             rec = _json_line(line)
             if not (isinstance(rec, dict) and isinstance(rec.get("key"), str) and self.valid(rec)):
                 skipped += 1
+                continue
+            rec = _checked(rec)
+            if rec is None:
+                changed += 1
                 continue
             versions.add(rec.get("version"))
             old = records.get(rec["key"])
@@ -115,6 +138,9 @@ class Store:
                       "interrupted in mid-write; it is run again)")
         if skipped:
             self.warn(f"{path}: skipped {skipped} line(s) that are not run records")
+        if changed:
+            self.warn(f"{path}: skipped {changed} record(s) whose checksum does not match their content (changed "
+                      "outside this tool, or damaged): those runs are run again")
 
     def _append(self, obj: dict) -> None:
         fh = self._fh
@@ -130,10 +156,11 @@ class Store:
                           "there is room)", self.path) from None
 
     def add(self, rec: dict) -> None:
-        """Write the record, then count it: an interrupt in between leaves the file with one
-        more record than the count, never one fewer (what a message says is recorded is)."""
+        """Write the record (with its checksum, `SUM`), then count it: an interrupt in between
+        leaves the file with one more record than the count, never one fewer (what a message
+        says is recorded is)."""
         if self._fh is not None:
-            self._append(rec)
+            self._append({**rec, SUM: _digest(rec)})
         self.records[rec["key"]] = rec
 
     def missing(self, work) -> dict:
@@ -160,6 +187,7 @@ class Store:
     def close(self) -> None:
         if self._fh is not None:
             fh, self._fh = self._fh, None
+            _LOCKED.discard(fh.fileno())
             try:
                 fh.close()     # releases the lock
             except OSError:
@@ -176,6 +204,24 @@ class Store:
 
 
 _NOT_OUTCOME = ("wall_s", "version")   # what two runs of one spec may differ in
+SUM = "sum"     # a record's checksum in the file: its content's digest (`_digest`)
+
+
+def _digest(rec: dict) -> str:
+    """The digest of a record's content (every field but its checksum) as the file reads
+    it back (its JSON: tuples as lists, keys as text), keys sorted."""
+    body = json.loads(json.dumps({k: v for k, v in rec.items() if k != SUM}))
+    return hashlib.sha256(json.dumps(body, sort_keys=True).encode()).hexdigest()[:16]
+
+
+def _checked(rec: dict) -> dict | None:
+    """A record read from a file without its checksum, or None where the checksum does not
+    match its content (a line changed by hand, or damaged).  A record without one (written
+    before records carried it) is taken as it is."""
+    if SUM not in rec:
+        return rec
+    body = {k: v for k, v in rec.items() if k != SUM}
+    return body if rec[SUM] == _digest(body) else None
 
 
 def _outcome(rec: dict) -> dict:
@@ -212,8 +258,8 @@ def read_runs(path: str) -> list[dict]:
     spec flattened into its columns (controller, engine, disturbance, height, ...).  The lines
     the tools themselves would not take are left out, as they leave them out: a torn last
     line, a line that is not a record of the file's kind (a basin or survival run without its
-    survived flag, a design without its objective), and a run recorded again (the first is
-    kept)."""
+    survived flag, a design without its objective), a record whose checksum does not match
+    its content, and a run recorded again (the first is kept)."""
     if not isinstance(path, (str, os.PathLike)):
         raise InputError(f"read_runs path={path!r}: give the store's file name")
     import stat
@@ -235,6 +281,9 @@ def read_runs(path: str) -> list[dict]:
     for n, line in enumerate(lines[1:], start=2):
         rec = _json_line(line)
         if not (isinstance(rec, dict) and isinstance(rec.get("key"), str) and valid(rec)):
+            continue
+        rec = _checked(rec)
+        if rec is None:            # changed outside the tools: they run it again
             continue
         first = seen.get(rec["key"])
         if first is not None:      # one run recorded twice: kept once, or refused as the tools refuse it

@@ -69,20 +69,24 @@ def params_from_file(path: Path | str | None = None, base: Params | None = None,
 # into it: every physical quantity of the bodies, joints, geoms, actuators and the latch, and
 # the world's options, except the visual geoms' shapes (the keyframes are free).
 _COMPARED = {
-    "body": ("body_pos", "body_quat", "body_ipos", "body_iquat", "body_mass", "body_inertia"),
+    "body": ("body_pos", "body_quat", "body_ipos", "body_iquat", "body_mass", "body_inertia", "body_gravcomp"),
     "jnt": ("jnt_type", "jnt_axis", "jnt_pos", "jnt_range", "jnt_limited", "jnt_stiffness", "jnt_margin",
-            "jnt_solref", "jnt_solimp"),
+            "jnt_solref", "jnt_solimp", "jnt_actfrclimited", "jnt_actfrcrange", "jnt_actgravcomp"),
     "dof": ("dof_damping", "dof_armature", "dof_frictionloss"),
     "geom": ("geom_type", "geom_size", "geom_pos", "geom_quat", "geom_friction", "geom_priority", "geom_condim",
-             "geom_margin", "geom_gap", "geom_solref", "geom_solimp"),
+             "geom_margin", "geom_gap", "geom_solref", "geom_solimp", "geom_contype", "geom_conaffinity"),
     "actuator": ("actuator_gear", "actuator_ctrlrange", "actuator_ctrllimited", "actuator_forcerange",
-                 "actuator_gainprm", "actuator_biasprm", "actuator_dyntype", "actuator_gaintype",
-                 "actuator_biastype"),
-    "eq": ("eq_type", "eq_obj1id", "eq_obj2id", "eq_solref", "eq_solimp"),
+                 "actuator_forcelimited", "actuator_gainprm", "actuator_biasprm", "actuator_dynprm",
+                 "actuator_dyntype", "actuator_gaintype", "actuator_biastype", "actuator_trntype",
+                 "actuator_trnid", "actuator_actlimited", "actuator_actrange", "actuator_actearly"),
+    "eq": ("eq_type", "eq_obj1id", "eq_obj2id", "eq_solref", "eq_solimp", "eq_data", "eq_active0"),
 }
 _COUNTS = {"body": "nbody", "jnt": "njnt", "dof": "nv", "geom": "ngeom", "actuator": "nu", "eq": "neq"}
-_OPTIONS = ("gravity", "wind", "magnetic", "density", "viscosity", "timestep", "integrator", "cone", "impratio",
-            "noslip_iterations", "disableflags", "enableflags", "o_margin", "o_solref", "o_solimp")
+# every field of the model's options (the solver's iterations and tolerances too): the
+# engines take them all from the project's file
+_OPTIONS = tuple(name for name in dir(mujoco.MjOption) if not name.startswith("_")
+                 and not callable(getattr(mujoco.MjOption(), name)))
+_MODEL_ARRAYS = ("qpos0", "qpos_spring")     # the joints' reference and spring positions
 _NAMES = {"body": mujoco.mjtObj.mjOBJ_BODY, "jnt": mujoco.mjtObj.mjOBJ_JOINT, "dof": mujoco.mjtObj.mjOBJ_JOINT,
           "geom": mujoco.mjtObj.mjOBJ_GEOM, "actuator": mujoco.mjtObj.mjOBJ_ACTUATOR, "eq": mujoco.mjtObj.mjOBJ_EQUALITY}
 _VISUAL = ("housing", "offset_link", "leg_rod", "spring_coil")     # shapes drawn from the lengths read
@@ -134,6 +138,10 @@ def unread_edits(spec: mujoco.MjSpec, params: Params) -> list[str]:
     for field in _OPTIONS:
         if not np.allclose(getattr(a.opt, field), getattr(b.opt, field), rtol=1e-9, atol=1e-12):
             out.append(f"option {field}")
+    for field in _MODEL_ARRAYS:
+        x, y = getattr(a, field), getattr(b, field)
+        if x.shape != y.shape or not np.allclose(x, y, rtol=1e-9, atol=1e-12):
+            out.append(field)
     return out
 
 

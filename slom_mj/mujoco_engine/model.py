@@ -31,8 +31,11 @@ def build_spec(params: Params, path: Path | str | None = None, timestep: float =
                timeconst: float = CONTACT_TIMECONST) -> mujoco.MjSpec:
     """Load models/slom.xml and write every physical number from `params` into it; the
     contact, the stop and the latch get the solref time constant `timeconst` timesteps."""
+    given = path is not None
     spec, path = load_spec(path)
     _check_file(spec, path, params)
+    if given:
+        _warn_unread_edits(spec, path, params)
     lo, hi = TIMESTEP_RANGE
     if not (is_number(timestep) and lo <= timestep <= hi):
         raise ModelError(f"timestep={timestep!r} s: must be a number of seconds in [{lo:g}, {hi:g}]")
@@ -95,6 +98,22 @@ def _inertia_from_geoms(spec: mujoco.MjSpec) -> bool:
         return True
     return how == mujoco.mjtInertiaFromGeom.mjINERTIAFROMGEOM_AUTO and not all(
         b.explicitinertial for b in spec.bodies[1:])
+
+
+def _warn_unread_edits(spec: mujoco.MjSpec, path: Path, params: Params) -> None:
+    """A model file given to an engine that holds what the parameters do not say (a body's
+    gravity compensation, the solver's iterations, ...): MuJoCo steps it, but nothing else
+    of the engine knows it, so a ModelWarning names each field."""
+    import warnings
+    from .file_params import _write_read_numbers, unread_edits
+    mine = spec.copy()
+    _write_read_numbers(mine, params)       # the numbers read (warned of above) are the parameters'
+    edits = unread_edits(mine, params)
+    if edits:
+        shown = ", ".join(edits[:8]) + (f" and {len(edits) - 8} more" if len(edits) > 8 else "")
+        warnings.warn(f"{path.name}: differs from the hopper of the parameters in {shown}: MuJoCo steps the file "
+                      "as it is, but the engine's own formulas (its impacts, the touchdown prediction, the "
+                      "designs made on it) do not know these", ModelWarning, stacklevel=4)
 
 
 def build_model(params: Params, path=None, timestep: float = DEFAULT_TIMESTEP,

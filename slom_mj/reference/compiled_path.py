@@ -42,6 +42,12 @@ def compiled_module():
             _log.warning("numba is not installed (%s): the reference engine runs its scipy "
                          "path, about sixty times slower; pip install 'slom_mj[fast]'", exc)
         return None
+    except ValueError as exc:    # numba refuses its own settings at import (NUMBA_NUM_THREADS=0, ...)
+        import os
+        from ..errors import InputError
+        given = ", ".join(f"{k}={v!r}" for k, v in sorted(os.environ.items()) if k.startswith("NUMBA_"))
+        raise InputError(f"numba cannot start with the environment's {given or 'NUMBA_ settings'}: {exc} "
+                         "(unset it, or give a value numba takes)") from None
     return compiled
 
 

@@ -240,6 +240,8 @@ def main(argv=None) -> int:
         if not (math.isfinite(resolution) and lo <= resolution <= hi):
             raise CLIError(f"--resolution {resolution!r}: must be a number of metres in [{lo:g}, {hi:g}] "
                            "(the basin tool's range)")
+        if args.scheduler is not None and not args.scheduler.strip():     # before any work
+            raise CLIError(f"--scheduler {args.scheduler!r}: give the scheduler's address, e.g. tcp://host:8786")
         workers = workers_from(args, ap.prog)
         check_output_folder(args.out, "--out")
         t0 = time.time()
@@ -260,4 +262,4 @@ def main(argv=None) -> int:
 
 
 def run() -> int:
-    return entry(main)
+    return entry(main, files=True)
