@@ -48,8 +48,12 @@ def folder(text: str) -> str:
     import os
     if not text.strip():
         raise argparse.ArgumentTypeError(f"{text!r}: give the output folder's name (it is made if missing)")
-    if os.path.exists(text) and not os.path.isdir(text):
-        raise argparse.ArgumentTypeError(f"{text!r}: is a file, not a folder")
+    where = os.path.abspath(text)
+    while not os.path.lexists(where) and os.path.dirname(where) != where:
+        where = os.path.dirname(where)          # the nearest part of the path that is there
+    if not os.path.isdir(where):
+        whose = "is a file" if where == os.path.abspath(text) else f"lies in {where!r}, which is a file"
+        raise argparse.ArgumentTypeError(f"{text!r}: {whose}, not a folder")
     return text
 
 

@@ -141,8 +141,8 @@ def load_keyframe(path=None, keyframe: str = "gait"):
                        ("mpos", 3 * model.nmocap), ("mquat", 4 * model.nmocap)):
         n = given[keyframe][what]
         if n not in (0, size):     # MuJoCo fills a short one with the model's defaults (qpos0: theta = 0)
-            raise InputError(f"keyframe {keyframe!r} of {where.name}: its {what} has {n} numbers where the model "
-                             f"has {size} (give all {size}, or leave {what} out)")
+            raise InputError(f"keyframe {keyframe!r} of {where.name}: its {what} has {n} number{'s' * (n != 1)} "
+                             f"where the model has {size} (give all {size}, or leave {what} out)")
     for what, values in (("time", model.key_time[k:k + 1]), ("qpos", model.key_qpos[k]), ("qvel", model.key_qvel[k]),
                          ("act", model.key_act[k]), ("ctrl", model.key_ctrl[k]), ("mpos", model.key_mpos[k]),
                          ("mquat", model.key_mquat[k])):
@@ -255,6 +255,7 @@ def main(argv=None) -> int:
         if args.model is not None:
             keyframe = "gait" if args.keyframe is None else args.keyframe
             own = args.model is _OWN_MODEL
+            load_keyframe(None if own else args.model, keyframe)    # a bad file or keyframe said first
             stage("view", f"stepping the model in MuJoCo's viewer at {args.speed:g} x real time"
                   + (f" for {args.frames} frames" if args.frames else "") + "; close the window to stop")
             shown = view_model(None if own else args.model, keyframe, args.speed, args.frames)

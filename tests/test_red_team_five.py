@@ -271,7 +271,7 @@ BENCHMARK_FLAGS = [
     ("friction_used.py --timesteps abc", "argument --timesteps: 'abc': give comma-separated positive timesteps"),
     ("friction_used.py --timesteps 0", "argument --timesteps: '0': give comma-separated positive timesteps"),
     ("friction_used.py --quick --timesteps 1e-3", "--quick sets --timesteps itself"),
-    ("render_speed.py --frames 0", "argument --frames: '0': must be a whole number of at least 6"),
+    ("render_speed.py --frames 0", "argument --frames: '0': must be a whole number from 6 to 10000"),
     ("render_speed.py --size 0x0", "argument --size: '0x0': each side must be 1 to 4096 pixels"),
     ("render_speed.py --size abc", "argument --size: 'abc': give WIDTHxHEIGHT in pixels"),
     ("render_speed.py --size 99999x99999", "'99999x99999': each side must be 1 to 4096 pixels"),
@@ -356,7 +356,7 @@ def test_a_server_that_is_not_a_dask_scheduler_is_named_within_seconds(reply, wo
 
 
 BENCHMARK_FLAGS_MORE = [
-    ("render_speed.py --frames 3", "argument --frames: '3': must be a whole number of at least 6"),
+    ("render_speed.py --frames 3", "argument --frames: '3': must be a whole number from 6 to 10000"),
     ("early_exit.py --quick --resolution 0.001", "--resolution 0.001: --quick sets --resolution itself"),
     ("early_exit.py --quick --res=0.001", "--resolution 0.001: --quick sets --resolution itself"),
 ]

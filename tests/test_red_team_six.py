@@ -101,10 +101,12 @@ def test_a_cache_entry_that_is_not_a_file_is_computed_anew(tmp_path, monkeypatch
     assert path.is_file() and not path.is_symlink() and cache.load("design", request) == {"a": 2.0}
 
 
-def test_numbas_refusal_of_its_own_settings_is_one_line():
-    r = _tool("-m", "slom_mj.fixedpoint", env={"NUMBA_NUM_THREADS": "0"})
+@pytest.mark.parametrize("threads", ["0", "abc", "-3"])
+def test_numbas_thread_count_is_checked_in_one_line(threads):
+    """numba refused 0 in an import traceback, and took 'abc' with a warning's traceback."""
+    r = _tool("-m", "slom_mj.fixedpoint", env={"NUMBA_NUM_THREADS": threads})
     line = _one_line(r)
-    assert "NUMBA_NUM_THREADS='0'" in line and "must be > 0" in line
+    assert f"NUMBA_NUM_THREADS={threads!r}: numba's thread count must be a whole number > 0" in line
 
 
 def _usage_error(r) -> str:
@@ -120,6 +122,8 @@ def test_benchmark_bounds_and_folders_are_named():
     assert "'1000000000': must be a whole number from 6 to 10000" in line
     line = _usage_error(_tool(str(ROOT / "benchmarks" / "friction_basins.py"), "--out", ""))
     assert "--out: '': give the output folder's name" in line
+    line = _usage_error(_tool(str(ROOT / "benchmarks" / "friction_basins.py"), "--out", str(ROOT / "README.md" / "x")))
+    assert "README.md'" in line and "which is a file, not a folder" in line
 
 
 def test_a_link_to_a_model_file_reads_the_file_and_a_suffix_is_named(tmp_path):
@@ -129,10 +133,11 @@ def test_a_link_to_a_model_file_reads_the_file_and_a_suffix_is_named(tmp_path):
     link = tmp_path / "link.xml"
     link.symlink_to(ROOT / "models" / "scene.xml")       # its include (slom.xml) is beside the file
     assert params_from_model(link) == Params()
-    text = tmp_path / "slom.txt"
-    text.write_text((ROOT / "models" / "slom.xml").read_text())
-    with pytest.raises(ModelError, match=r"an MJCF file's name ends in \.xml"):
-        params_from_model(text)
+    for name in ("slom.txt", "SLOM.XML"):       # MuJoCo's reader goes by the suffix, in lower case
+        text = tmp_path / name
+        text.write_text((ROOT / "models" / "slom.xml").read_text())
+        with pytest.raises(ModelError, match=r"an MJCF file's name ends in \.xml, in lower case"):
+            params_from_model(text)
 
 
 def test_a_return_map_takes_an_inputs_that_fits_it():

@@ -989,6 +989,22 @@ def test_a_record_changed_by_hand_is_run_again_not_trusted(tmp_path, capsys):
     assert len(read_runs(str(out))) == len(lines) - 2          # read_runs leaves it out too
     assert call(basin.main, STORE_ARGS + ["--out", str(out)]) == 0
     captured = capsys.readouterr()
-    assert "skipped 1 record(s) whose checksum does not match" in captured.err
+    assert "skipped 1 record(s) whose checksum does not match" in captured.err and "1 run(s) made again" in captured.err
     strip = lambda rows: [{k: v for k, v in r.items() if k != "wall_s"} for r in rows]
     assert strip(json.loads(captured.out)["rows"]) == strip(first)
+    # once the run is made again, a later line holds it: nothing more is run
+    assert call(basin.main, STORE_ARGS + ["--out", str(out)]) == 0
+    assert "a later line records each of them again" in capsys.readouterr().err
+    # a record of this version without its checksum is not one either (its sum removed, its verdict flipped)
+    lines = out.read_text().splitlines()
+    i = next(i for i, line in enumerate(lines[1:], start=1) if json.loads(line)["survived"])
+    rec = json.loads(lines[i])
+    del rec["sum"]
+    rec["survived"] = False
+    lines[i] = json.dumps(rec)
+    out.write_text("\n".join(lines) + "\n")
+    assert call(basin.main, STORE_ARGS + ["--out", str(out)]) == 0
+    captured = capsys.readouterr()
+    assert "skipped 2 record(s) whose checksum does not match" in captured.err
+    got = strip(json.loads(captured.out)["rows"])
+    assert got == strip(first), [(k, a[k], b.get(k)) for a, b in zip(strip(first), got) for k in a if a[k] != b.get(k)]

@@ -17,7 +17,9 @@ Runs are spent only where the answer is:
   max_hops) is stopped once its first STOP_AFTER coarse heights all ran to max_hops: the
   row says `chattering`, and the fine heights below them are not run.
 
-Each row reports the runs and the strides its cell used.
+Each row reports the runs and the strides its search needed, one height at a time (the
+heights a parallel search runs ahead of the answer are not counted: a row reads the same
+at any --workers).
 """
 from __future__ import annotations
 
@@ -198,12 +200,12 @@ def search(cells, settings: SweepSettings = SweepSettings(), executor: Executor 
         no_gait = _no_gait(spec(cell, 0.0), store) if not best and st.outcomes else None
         rec = store.records.get(spec(cell, best).key) if best else None
         by_height = {H: store.records[spec(cell, H).key] for H in st.outcomes}
-        needed = _needed(st, by_height)
+        needed, up_limit = _needed(st, by_height)
         recs = [by_height[H] for H in needed]
         rows.append(dict(controller=c, disturbance=dist, engine=eng, design=settings.design,
                          height=best, hops=None if rec is None else rec["converged_at"],
                          gaps=gaps, runs=len(recs), strides=sum(r.get("hops", 0) for r in recs),
-                         up_step_limit=st.up_limit, chattering=st.chattering,
+                         up_step_limit=up_limit, chattering=st.chattering,
                          search_limit_reached=st.limit_reached and abs(best) >= H_LIMIT[st.sign] - 1e-9,
                          best_clipped=bool(rec and (rec["clipped"] or rec["w_r_limit_exceeded"])),
                          friction_needed=None if rec is None else rec.get("friction_needed"),
@@ -213,21 +215,24 @@ def search(cells, settings: SweepSettings = SweepSettings(), executor: Executor 
     return rows
 
 
-def _needed(st: _Cell, by_height: dict) -> list[float]:
-    """The heights the search of a cell needs, one at a time: the same search replayed on
-    the outcomes found (`by_height`: the records by height).  A parallel search also runs
-    heights ahead of the answer, more or fewer with the workers and what the store held;
-    the row counts only these, so its runs and strides are the same however it ran."""
+def _needed(st: _Cell, by_height: dict) -> tuple[list[float], float | None]:
+    """The heights the search of a cell needs, one at a time, and the up-step limit as that
+    search reads it: the same search replayed on the outcomes found (`by_height`: the
+    records by height).  A parallel search also runs heights ahead of the answer, more or
+    fewer with the workers and what the store held, and takes the limit from whichever
+    run came back last (each run's first stride gives it, differing in the last digit with
+    the landing height it is measured from); the row counts and reads only these, so it is
+    the same however it ran."""
     replay = _Cell(st.key, st.sign, st.coarse, st.resolution, 1, st.criterion)
     used: list[float] = []
     while not replay.done:
         wanted = replay.wanted()
         if not wanted or any(H not in by_height for H in wanted):
-            return list(by_height)     # (not reached: a search runs every height its replay wants)
+            return list(by_height), st.up_limit    # (not reached: a search runs every height its replay wants)
         for H in wanted:
             replay.record(H, by_height[H])
             used.append(H)
-    return used
+    return used, replay.up_limit
 
 
 def _no_gait(spec, store: Store) -> str | None:

@@ -104,16 +104,18 @@ class Store:
         versions = {head.get("version")}
         records: dict[str, dict] = {}
         where: dict[str, int] = {}
-        skipped = changed = 0
+        skipped = 0
+        changed: list[str] = []      # the keys of the records whose checksum fails
         for n, line in enumerate(lines[1:], start=2):
             rec = _json_line(line)
             if not (isinstance(rec, dict) and isinstance(rec.get("key"), str) and self.valid(rec)):
                 skipped += 1
                 continue
-            rec = _checked(rec)
-            if rec is None:
-                changed += 1
+            checked = _checked(rec)
+            if checked is None:
+                changed.append(rec["key"])
                 continue
+            rec = checked
             versions.add(rec.get("version"))
             old = records.get(rec["key"])
             if old is not None:   # one run recorded twice: the same outcome, or the file is not to be trusted
@@ -139,8 +141,10 @@ class Store:
         if skipped:
             self.warn(f"{path}: skipped {skipped} line(s) that are not run records")
         if changed:
-            self.warn(f"{path}: skipped {changed} record(s) whose checksum does not match their content (changed "
-                      "outside this tool, or damaged): those runs are run again")
+            again = sum(k not in records for k in dict.fromkeys(changed))
+            self.warn(f"{path}: skipped {len(changed)} record(s) whose checksum does not match their content "
+                      "(changed outside this tool, or damaged): "
+                      + (f"{again} run(s) made again" if again else "a later line records each of them again"))
 
     def _append(self, obj: dict) -> None:
         fh = self._fh
@@ -214,14 +218,27 @@ def _digest(rec: dict) -> str:
     return hashlib.sha256(json.dumps(body, sort_keys=True).encode()).hexdigest()[:16]
 
 
+SUMS_SINCE = (0, 8)     # the first version whose records carry their checksum
+
+
 def _checked(rec: dict) -> dict | None:
     """A record read from a file without its checksum, or None where the checksum does not
-    match its content (a line changed by hand, or damaged).  A record without one (written
-    before records carried it) is taken as it is."""
+    match its content (a line changed by hand, or damaged), or where it has none though its
+    version writes one.  A record of an earlier version (opened with any_version) has
+    none, and is taken as it is."""
     if SUM not in rec:
-        return rec
+        return rec if _before_sums(rec.get("version")) else None
     body = {k: v for k, v in rec.items() if k != SUM}
     return body if rec[SUM] == _digest(body) else None
+
+
+def _before_sums(version) -> bool:
+    """Whether a record's version predates the checksums (SUMS_SINCE)."""
+    try:
+        major, minor = (int(part) for part in str(version).split(".")[:2])
+    except ValueError:
+        return False
+    return (major, minor) < SUMS_SINCE
 
 
 def _outcome(rec: dict) -> dict:

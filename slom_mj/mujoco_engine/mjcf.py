@@ -137,9 +137,9 @@ def load_spec(path: Path | str | None = None) -> tuple[mujoco.MjSpec, Path]:
         raise ModelError(f"model file {str(path)!r}: give the path of an MJCF file")
     path = Path(path) if path is not None else model_path()
     _check_model_path(path)
-    if path.suffix.lower() != ".xml":       # MuJoCo picks its reader by the name's suffix
-        raise ModelError(f"model file {str(path)!r}: an MJCF file's name ends in .xml (MuJoCo reads a file by "
-                         "its suffix); rename it")
+    if path.suffix != ".xml":       # MuJoCo picks its reader by the name's suffix, in lower case
+        raise ModelError(f"model file {str(path)!r}: an MJCF file's name ends in .xml, in lower case (MuJoCo "
+                         "reads a file by its suffix); rename it")
     # a link to a model file is the file itself: its includes lie beside the file, not the link
     path = Path(os.path.realpath(path))
     _check_includes(path, path.parent)

@@ -34,6 +34,12 @@ def _first_call_note():
 
 def compiled_module():
     """The compiled module, or None without numba (said once in the log)."""
+    import os
+    threads = os.environ.get("NUMBA_NUM_THREADS")
+    if threads is not None and not (threads.strip().isdigit() and int(threads) > 0):
+        from ..errors import InputError       # numba would refuse it, or warn in a traceback and go on
+        raise InputError(f"NUMBA_NUM_THREADS={threads!r}: numba's thread count must be a whole number > 0 "
+                         "(unset it for numba's default)")
     try:
         from . import compiled
     except ImportError as exc:   # numba is an optional extra ("fast")
@@ -42,8 +48,7 @@ def compiled_module():
             _log.warning("numba is not installed (%s): the reference engine runs its scipy "
                          "path, about sixty times slower; pip install 'slom_mj[fast]'", exc)
         return None
-    except ValueError as exc:    # numba refuses its own settings at import (NUMBA_NUM_THREADS=0, ...)
-        import os
+    except ValueError as exc:    # numba refuses another of its settings at import
         from ..errors import InputError
         given = ", ".join(f"{k}={v!r}" for k, v in sorted(os.environ.items()) if k.startswith("NUMBA_"))
         raise InputError(f"numba cannot start with the environment's {given or 'NUMBA_ settings'}: {exc} "
