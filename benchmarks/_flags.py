@@ -52,7 +52,7 @@ def folder(text: str) -> str:
     while not os.path.lexists(where) and os.path.dirname(where) != where:
         where = os.path.dirname(where)          # the nearest part of the path that is there
     if not os.path.isdir(where):
-        whose = "is a file" if where == os.path.abspath(text) else f"lies in {where!r}, which is a file"
+        whose = "is a file" if where == os.path.abspath(text) else f"lies in {where!r}, which is not a folder"
         raise argparse.ArgumentTypeError(f"{text!r}: {whose}, not a folder")
     return text
 

@@ -241,6 +241,8 @@ def test_the_second_look_at_the_fourth_pass(tmp_path):
     lines = store.read_text().splitlines()
     other = json.loads(lines[1])
     other["survived"] = not other["survived"]
+    from slom_mj.basin.store import SUM, _digest
+    other[SUM] = _digest(other)     # a second record with its own good checksum, not a changed line
     store.write_text("\n".join(lines + [json.dumps(other)]) + "\n")
     with pytest.raises(InputError, match="record one run with different outcomes"):
         read_runs(str(store))

@@ -123,7 +123,7 @@ def test_benchmark_bounds_and_folders_are_named():
     line = _usage_error(_tool(str(ROOT / "benchmarks" / "friction_basins.py"), "--out", ""))
     assert "--out: '': give the output folder's name" in line
     line = _usage_error(_tool(str(ROOT / "benchmarks" / "friction_basins.py"), "--out", str(ROOT / "README.md" / "x")))
-    assert "README.md'" in line and "which is a file, not a folder" in line
+    assert "README.md'" in line and "which is not a folder" in line
 
 
 def test_a_link_to_a_model_file_reads_the_file_and_a_suffix_is_named(tmp_path):

@@ -162,12 +162,15 @@ def test_interrupted_serial_map_keeps_every_finished_run(tmp_path):
 
 @pytest.mark.parametrize("sig", [signal.SIGTERM, signal.SIGHUP], ids=["SIGTERM", "SIGHUP"])
 def test_sigterm_is_an_interruption_and_leaves_no_worker(tmp_path, sig):
-    """... and so is SIGHUP (the terminal closed), which once ended the sweep without a word."""
+    """... and so is SIGHUP (the terminal closed), which once ended the sweep without a word
+    (the child starts with SIGHUP at its default, as under a terminal: a test run under nohup
+    would hand it on ignored, and the tool keeps an ignored SIGHUP ignored)."""
     out = tmp_path / "runs.jsonl"
     args = ["--engine", "reference", "--controller", "lqr", "--resolution", "0.002", "--workers", "2",
             "--out", str(out), "--json"]
     proc = subprocess.Popen([sys.executable, "-m", "slom_mj.basin", *args], stdout=subprocess.PIPE,
-                            stderr=subprocess.PIPE, text=True)
+                            stderr=subprocess.PIPE, text=True,
+                            preexec_fn=lambda: signal.signal(signal.SIGHUP, signal.SIG_DFL))
     _wait_for(lambda: out.exists() and len(out.read_text().splitlines()) >= 3, "three records")
     assert proc.poll() is None, "the sweep finished before the signal: make it larger"
     children = _children(proc.pid)
