@@ -151,7 +151,7 @@ def load_keyframe(path=None, keyframe: str = "gait"):
     pitch = float(model.key_qpos[k][model.jnt_qposadr[model.joint("pitch").id]])
     if not 0.0 < pitch < math.pi:
         raise InputError(f"keyframe {keyframe!r} of {where.name}: its pitch {pitch!r} rad must lie in (0, pi) "
-                         "(theta: the leg points down from the torso)")
+                         "(theta: the leg must point up, as a state's does)")
     data = mujoco.MjData(model)
     mujoco.mj_resetDataKeyframe(model, data, k)
     mujoco.mj_forward(model, data)
