@@ -84,8 +84,8 @@ _COMPARED = {
 _COUNTS = {"body": "nbody", "jnt": "njnt", "dof": "nv", "geom": "ngeom", "actuator": "nu", "eq": "neq"}
 # every field of the model's options (the solver's iterations and tolerances too): the
 # engines take them all from the project's file
-_OPTIONS = tuple(name for name in dir(mujoco.MjOption) if not name.startswith("_")
-                 and not callable(getattr(mujoco.MjOption(), name)))
+_OPTION = mujoco.MjOption()
+_OPTIONS = tuple(name for name in dir(_OPTION) if not name.startswith("_") and not callable(getattr(_OPTION, name)))
 _MODEL_ARRAYS = ("qpos0", "qpos_spring")     # the joints' reference and spring positions
 _NAMES = {"body": mujoco.mjtObj.mjOBJ_BODY, "jnt": mujoco.mjtObj.mjOBJ_JOINT, "dof": mujoco.mjtObj.mjOBJ_JOINT,
           "geom": mujoco.mjtObj.mjOBJ_GEOM, "actuator": mujoco.mjtObj.mjOBJ_ACTUATOR, "eq": mujoco.mjtObj.mjOBJ_EQUALITY}
