@@ -31,7 +31,7 @@ import time
 import mujoco
 import numpy as np
 
-from slom_mj.mujoco_engine import MuJoCoEngine, flight, landing, native, pinned, rigid_stride
+from slom_mj.mujoco_engine import MuJoCoEngine, contact_stride, flight, landing, native, pinned, rigid_stride
 from slom_mj.params import Params
 from slom_mj.reference import ReferenceEngine, ScipyReferenceEngine
 from slom_mj.stride import Inputs, State
@@ -128,12 +128,12 @@ def mujoco_floor(rounds: int, name: str = "mujoco") -> dict:
     if lib is None:
         raise RuntimeError("the native library did not build: no C floor to measure")
     # the stride, the stances' loops and phase 3 in Python, so that their stepping calls are seen
-    pinned.C_STANCE = landing.C_STANCE = flight.C_PHASE3 = rigid_stride.C_STRIDE = False
+    pinned.C_STANCE = landing.C_STANCE = flight.C_PHASE3 = rigid_stride.C_STRIDE = contact_stride.C_STRIDE = False
     try:
         with _Recorder(e, lib) as rec:
             e.stride(state, inputs)
     finally:
-        pinned.C_STANCE = landing.C_STANCE = flight.C_PHASE3 = rigid_stride.C_STRIDE = True
+        pinned.C_STANCE = landing.C_STANCE = flight.C_PHASE3 = rigid_stride.C_STRIDE = contact_stride.C_STRIDE = True
     datas = {id(e.model): e.data}
     if e.pinned is not None:
         datas[id(e.pinned.model)] = e.pinned.data

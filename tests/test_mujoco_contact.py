@@ -7,6 +7,7 @@ the rigid maps; every tool accepts the engine; processes and threads store the s
 records."""
 from __future__ import annotations
 
+from dataclasses import replace
 import json
 import math
 import re
@@ -262,28 +263,41 @@ def _every_field(r) -> str:
     return repr(out)       # repr: exact for floats, and nan equals nan
 
 
-def test_the_compliant_stance_in_c_is_bit_identical_to_python(monkeypatch):
-    """The compliant landing's and stance's steps in one C call (phase2.c's
-    slom_contact_land, which goes on into slom_contact_stance) against their Python loops and
-    against a process with no C at all: every field of every stride equal to the bit, on the
-    no-slip foot and at mu = 0.3 (where every stride slides), at 0.5 and 1 ms."""
-    from slom_mj.mujoco_engine import landing, native
+def test_the_compliant_stride_in_c_is_bit_identical_to_python(monkeypatch):
+    """The whole compliant stride in one C call (phase2.c's slom_contact_stride: the take-off
+    impact, the flight, the touchdown, the landing's and the stance's steps) against the same
+    steps in Python with the landing and stance in one C call (slom_contact_land, which goes
+    on into slom_contact_stance), against their Python loops and against a process with no C
+    at all: every field of every stride equal to the bit, on the no-slip foot and at mu = 0.3
+    (where every stride slides), at 0.5 and 1 ms, with a torque profile and with the stance's
+    own timestep; every way a stride ends on the way."""
+    from slom_mj.mujoco_engine import contact_stride, landing, native
     # the layouts the library is checked against are the ones the engine writes and reads
     assert (landing.K_N, landing.C_N) == native.CONTACT_SIZES
     assert (landing.KL_N, landing.L_SIZE) == native.LAND_SIZES
-    cases = _contact_cases(12, seed=5)
+    assert (contact_stride.X_N, contact_stride.Q_N) == native.CONTACT_STRIDE_SIZES
+    nominal = State(1.39925, 2.91929, 0.14549)
+    cases = _contact_cases(12, seed=5) + [(nominal, Inputs(0.05), 0.4),                          # step too high
+                                          (replace(nominal, thetadot=6.0), Inputs(0.05), -0.5),  # tumbles
+                                          (replace(nominal, ldot=0.3), Inputs(0.05), 0.0)]       # foot hits
     engines = [MuJoCoContactEngine(Params(mu=mu), timestep=dt) for mu in (math.inf, 0.3) for dt in (5e-4, 1e-3)]
+    engines += [MuJoCoContactEngine(Params(mu=0.6, torque_profile="triangle")),
+                MuJoCoContactEngine(Params(mu=0.3), timestep=1e-3, stance_timestep=2.5e-4)]
 
     def outcomes():
         return [_every_field(e.stride(*c)) for e in engines for c in cases]
     fast = outcomes()
+    monkeypatch.setattr(contact_stride, "C_STRIDE", False)
+    pieces = outcomes()
     monkeypatch.setattr(landing, "C_STANCE", False)
     loop = outcomes()
     monkeypatch.setitem(native._state, "lib", None)
     bare = outcomes()
-    assert fast == loop == bare
-    assert sum("'status': 'ok'" in o for o in fast) >= 24
-    assert any(e.stride(*c).stance_air_time > 0 for e in engines[2:] for c in cases[:3])   # mu = 0.3: micro-hops
+    assert fast == pieces == loop == bare
+    assert sum("'status': 'ok'" in o for o in fast) >= 36
+    ends = {o.split("'status': '")[1].split("'")[0] for o in fast}
+    assert {"ok", "fell", "foot_hit_ground", "step_too_high", "no_flight"} <= ends, ends
+    assert any(e.stride(*c).stance_air_time > 0 for e in engines[2:4] for c in cases[:3])   # mu = 0.3: micro-hops
 
 
 @pytest.mark.parametrize("timestep", (5e-4, 1e-3))
@@ -421,8 +435,10 @@ def test_a_flight_step_that_begins_within_the_contacts_margin_feels_no_ground(mo
     it, and the stride's end jumped by 1.11 (ldot, m/s) for 1.7 um of landing height
     (measured).  Now the stride is smooth in the landing height across the margin: the
     change from 2 um to 0.3 um above is what the change from 5 um to 2 um gives in
-    proportion (measured: 5.7e-6 and 1.0e-5 for 1.7 and 3 um), within 20 %."""
-    from slom_mj.mujoco_engine import landing
+    proportion (measured: 5.7e-6 and 1.0e-5 for 1.7 and 3 um), within 20 %.  (On the
+    Python path, whose phase 3 can be watched; the C stride is the same to the bit.)"""
+    from slom_mj.mujoco_engine import contact_stride, landing
+    monkeypatch.setattr(contact_stride, "C_STRIDE", False)
     e = make_engine("mujoco-contact")
     s = State.from_vector(nominal_fixed_point("reference")[1].x)
     seen = {}

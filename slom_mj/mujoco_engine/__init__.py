@@ -20,10 +20,13 @@
   stance's end (one C call, or the same steps in Python), and its result;
 * `pinned.py`: the stance on the pinned-foot model (models/stance.xml);
 * `landing.py`: the compliant engine's flight phase 3, landing and stance on MuJoCo's contact;
+* `contact_stride.py`: the compliant engine's whole stride in one C call (or None: the steps
+  of `engine.py` and `landing.py` then run, bit-identical), and its result;
 * `log.py`: the book-keeping of one stride;
 * `native.py` and `phase2.c`: the tracked flight steps (mj_step1, the step's leg force and
-  wheel torque, mj_step2), the touchdown prediction, phase 3, the pinned stance's step loop
-  and the whole pinned stride, in C, built on first use.
+  wheel torque, mj_step2), the touchdown prediction, phase 3, the pinned stance's step loop,
+  the whole pinned stride, the compliant landing and stance and the whole compliant stride,
+  in C, built on first use.
 * `options.py`: the engines' options and their ranges (nothing there loads MuJoCo).
 
 The names below load on first use (PEP 562): importing this package, or its `options`, does

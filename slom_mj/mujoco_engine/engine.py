@@ -17,7 +17,8 @@ library is built).
 In the contact mode (stance="contact", the engine "mujoco-contact"), MuJoCo's constraint
 solver performs the take-off at the stop (the leg joint's limit), the latch (a joint
 equality) holds the leg in phases 1 and 3, and the landing, the stance and any slip run on
-MuJoCo's foot contact with the terrain geom (`landing.py`).
+MuJoCo's foot contact with the terrain geom (`landing.py`); the whole of it in one C call
+where the native library is built (`contact_stride.py`), else the steps here.
 
 `devices.py` holds what the engine works MuJoCo with between steps (`world.py`, `stepper.py`,
 `impacts.py`, `sensors.py`), `model.py` the model, `coordinates.py` its coordinates, `log.py` the
@@ -41,7 +42,7 @@ from ..schedule import flight_times, long_flight, rotor_speed_peak
 from ..stride import Inputs, State, StateError, StrideResult, check_drop, check_stride
 from . import native
 from .devices import Devices
-from . import flight, rigid_stride
+from . import contact_stride, flight, rigid_stride
 from .landing import land_and_stance
 from .log import StrideLog
 from .pinned import PinnedStance
@@ -136,6 +137,8 @@ class MuJoCoEngine:
         self.dev.stepper.correct_velocity = stance == "pinned"
         self.pinned = PinnedStance(self.params, timestep) if stance == "pinned" else None
         self.rigid = rigid_stride.RigidStride(self.dev, self.pinned) if self.pinned is not None else None
+        self.contact = (contact_stride.ContactStride(self.dev, TAKEOFF_IMPACT_STEPS) if self.pinned is None
+                        else None)
         # natural_takeoff: no stop event; stance ends when the ground stops pushing (Test 5)
         self.natural_takeoff = natural_takeoff
 
@@ -204,6 +207,11 @@ class MuJoCoEngine:
             # and the pinned stance (contacts stay off): `rigid_stride.py`
             return self.rigid.stride(log, state.w_r, inputs, state.y_ground, landing_height, self.natural_takeoff,
                                      lib)
+        assert self.contact is not None
+        # the whole stride in one C call (`contact_stride.py`), where it applies; else these steps
+        res = self.contact.stride(log, state, inputs.ds, inputs.tau, landing_height, self.natural_takeoff, lib)
+        if res is not None:
+            return res
         log.energies["takeoff_before"] = self.energy(qpos, qvel)
         dt = dev.stepper.dt
         # Take-off impact: contacts off (the foot is free), the stop on.
@@ -221,7 +229,7 @@ class MuJoCoEngine:
         a = dev.stepper.held_accel()
         qt, qdt, _ = self.from_mujoco(d.qpos, d.qvel + 0.5 * dt * a)
         # vy_b just after the impact: the flight is ballistic, extrapolate back to t = 0.
-        vy_b0 = qdt[1] + p.g * d.time
+        vy_b0 = float(qdt[1]) + p.g * d.time
         if vy_b0 <= 0:
             return log.fail("no_flight", f"vy_b+={vy_b0:.4g} m/s")
         ft = flight_times(p, vy_b0)

@@ -22,7 +22,7 @@ import math
 import numpy as np
 
 from ..params import Params
-from ..schedule import FLIGHT_T_MAX, quintic, torque_shape_integral
+from ..schedule import FLIGHT_T_MAX, FlightTimes, long_flight, quintic, torque_shape_integral
 from ..stride import StrideResult
 from . import touchdown
 from .devices import Devices
@@ -53,6 +53,30 @@ def failure(log: StrideLog, code: int, phase: int) -> StrideResult:
     if code == FOOT_HIT:
         return log.fail("foot_hit_ground", f"flight phase {phase}")
     return log.fail("fell", f"tumbled in flight phase {phase}")
+
+
+def ended(log: StrideLog, end: str, vy_b0: float, ft: FlightTimes, e_after: float, w_r_peak: float,
+          foot_h: float) -> StrideResult | None:
+    """The result of a native stride that ended on its way to the landing (`end`, a name of
+    rigid_stride.ENDS or contact_stride.ENDS), with what the stride records up to there:
+    the take-off's vertical speed vy_b0, the flight's times, the energy after the take-off,
+    the rotor's peak speed and the foot's height when phase 2 ends; None where it flew on
+    (all of them recorded)."""
+    if end == "no_flight":
+        return log.fail("no_flight", f"vy_b+={vy_b0:.4g} m/s")
+    if end == "no_progress":
+        return log.fail("no_progress", long_flight(ft))
+    log.times.update(flight1=ft.T1, flight2=ft.T2)
+    if end in ("foot_hit_1", "fell_1"):
+        return failure(log, FOOT_HIT if end == "foot_hit_1" else TUMBLED, 1)
+    log.energies["takeoff_after"] = e_after
+    if end in ("foot_hit_2", "fell_2"):
+        return failure(log, FOOT_HIT if end == "foot_hit_2" else TUMBLED, 2)
+    log.w_r_peak = w_r_peak
+    log.foot_height_end_phase2 = foot_h
+    if end == "step_too_high":
+        return log.fail("step_too_high", f"foot {foot_h:+.4f} m relative to the landing ground")
+    return None
 
 
 def check(dev: Devices, log: StrideLog, y_floor: float, phase: int) -> StrideResult | None:

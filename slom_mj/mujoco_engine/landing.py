@@ -149,7 +149,7 @@ def _impact_and_stance(dev: Devices, log: StrideLog, q_td, v_td, t_event: float,
                       steps=LANDING_IMPACT_STEPS, zero_leg=False)
     x_td, z_td = dev.sensors.foot()
     log.touchdown = (x_td, z_td)
-    vz_td = abs(float((dev.impacts.foot_jacobian(q_td) @ v_td)[1]))
+    vz_td = abs(_dot(dev.impacts.foot_jacobian(q_td)[1], v_td))   # (in phase2.c's order)
     bound = penetration_bound(vz_td, float(dev.model.geom_solref[dev.model.geom("foot").id, 0]))
     t_td = d.time
     log.facts["touchdown_time"] = t_td
@@ -165,19 +165,6 @@ def _impact_and_stance(dev: Devices, log: StrideLog, q_td, v_td, t_event: float,
     fn_min = STANCE_SHARE * p.M * p.g
     k = np.array([i_leg, dev.coords.iq["pitch"], p.L_to, p.d, z_td, t_td, STANCE_T_MAX, LIFT_TIME, fn_min],
                  dtype=float)
-
-    def fail(status: str, detail: str = "") -> StrideResult:
-        log.slip = dev.sensors.foot()[0] - x_td      # the foot's travel up to the failure
-        log.penetration = max(log.penetration, float(run[C_PEN]))
-        check_penetration(log.penetration, bound)
-        log.facts.update(stance_hop_peak=float(run[C_HOP]), stance_air_time=float(run[C_AIR]),
-                         stance_air_longest=float(run[C_LONGEST]))
-        return _with_friction(log.fail(status, detail), forces, float(run[C_FR]), p.mu)
-
-    def lifted() -> StrideResult:
-        return fail("foot_lifted", f"the foot left the ground for real: {run[C_STRETCH] * 1e3:.3g} ms without "
-                                   f"contact, up to {run[C_HOP] * 1e3:.3g} mm above it (the sliding contact's "
-                                   f"micro-hops last under {LIFT_TIME * 1e3:g} ms)")
 
     # The landing impact, step by step, until the foot has stopped, then the stance: every
     # step checked (the take-off, the time, the pitch, a lift) and counted (friction,
@@ -195,6 +182,31 @@ def _impact_and_stance(dev: Devices, log: StrideLog, q_td, v_td, t_event: float,
             log.constraint_rows["stance"] = int(run[C_NEFC])
     else:
         _land_python(dev, log, k_land, run, natural_takeoff)
+    return landing_end(dev, log, run, x_td, bound, t_td, H)
+
+
+def landing_end(dev: Devices, log: StrideLog, run: np.ndarray, x_td: float, bound: float, t_td: float,
+                H: float) -> StrideResult:
+    """The stride's result from the landing's and the stance's steps (`run`: their C_ and L_
+    numbers; x_td, t_td: the foot's x and the time at the touchdown; bound: the deepest the
+    foot may go), with the take-off located inside the last step (phase2.c's compliant
+    stride ends where this begins)."""
+    p, d, dt = dev.params, dev.data, dev.stepper.dt
+    i_leg = dev.coords.iq["leg"]
+
+    def fail(status: str, detail: str = "") -> StrideResult:
+        log.slip = dev.sensors.foot()[0] - x_td      # the foot's travel up to the failure
+        log.penetration = max(log.penetration, float(run[C_PEN]))
+        check_penetration(log.penetration, bound)
+        log.facts.update(stance_hop_peak=float(run[C_HOP]), stance_air_time=float(run[C_AIR]),
+                         stance_air_longest=float(run[C_LONGEST]))
+        return _with_friction(log.fail(status, detail), forces, float(run[C_FR]), p.mu)
+
+    def lifted() -> StrideResult:
+        return fail("foot_lifted", f"the foot left the ground for real: {run[C_STRETCH] * 1e3:.3g} ms without "
+                                   f"contact, up to {run[C_HOP] * 1e3:.3g} mm above it (the sliding contact's "
+                                   f"micro-hops last under {LIFT_TIME * 1e3:g} ms)")
+
     log.impact_steps = int(run[L_IMPACT_END])
     # the contact's (normal, tangential along x) force of the landing's first steps
     forces = [(float(run[L_F + 2 * i]), float(run[L_F + 2 * i + 1])) for i in range(int(run[L_NF]))]

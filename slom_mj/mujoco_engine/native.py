@@ -1,7 +1,8 @@
 """The tracked flight steps, the touchdown prediction, the pinned stance and the whole pinned
 stride at MuJoCo's C speed: `phase2.c` (`Stepper.tracked_step`, `touchdown.predict_touchdown`,
 `flight.phase3`, the stance's step loop `pinned.stance_loop`, the compliant stance's steps
-`landing._land_python` and `_stance_python`, and `rigid_stride`'s stride and drop landing), built once with the system's C compiler against the MuJoCo library the
+`landing._land_python` and `_stance_python`, `rigid_stride`'s stride and drop landing, and
+`contact_stride`'s whole compliant stride), built once with the system's C compiler against the MuJoCo library the
 `mujoco` package ships, loaded with ctypes.  Each call works on the (model, data) pair it
 is given, so threads with their own MjData share the library.
 
@@ -34,6 +35,7 @@ TOUCHDOWN_SIZE = 13            # the numbers phase2.c's slom_predict_touchdown r
 STRIDE_SIZES = (24, 59, 35)    # phase2.c's slom_stride_sizes: its P_N, R_N and R_S (rigid_stride's layouts)
 CONTACT_SIZES = (9, 20)        # phase2.c's slom_contact_sizes: its K_N and C_N (landing's K_N and C_N)
 LAND_SIZES = (15, 54)          # phase2.c's slom_land_sizes: its KL_N and L_SIZE (landing's KL_N and L_SIZE)
+CONTACT_STRIDE_SIZES = (35, 83)  # phase2.c's slom_contact_stride_sizes: its X_N and Q_N (contact_stride's layouts)
 SOURCE = Path(__file__).with_name("phase2.c")
 _log = logging.getLogger(__name__)
 _lock = threading.RLock()
@@ -126,6 +128,11 @@ def library():
                     raise RuntimeError(f"{path} has another contact landing layout")
                 lib.slom_contact_land.restype = None
                 lib.slom_contact_land.argtypes = [ctypes.c_void_p] * 4
+                lib.slom_contact_stride_sizes.restype = ctypes.c_int
+                if lib.slom_contact_stride_sizes(sizes) != CONTACT_STRIDE_SIZES[1] or sizes[0] != CONTACT_STRIDE_SIZES[0]:
+                    raise RuntimeError(f"{path} has another compliant stride layout")
+                lib.slom_contact_stride.restype = ctypes.c_int
+                lib.slom_contact_stride.argtypes = [ctypes.c_void_p] * 6
                 lib.slom_phase3.restype = ctypes.c_int
                 lib.slom_phase3.argtypes = [ctypes.c_void_p, ctypes.c_void_p, ctypes.POINTER(ctypes.c_double),
                                             ctypes.c_double, ctypes.c_double, ctypes.POINTER(ctypes.c_double)]

@@ -597,7 +597,7 @@ static void rigid(const mjModel* m, mjData* d, const double* qpos, const double*
 }
 
 /* flight._header: the tracked steps' userdata header, for no steps yet */
-static void header(mjtNum* u, const double* tc, const double* pc, double y_floor) {
+static void header(mjtNum* u, const double* tc, const double* pc, double y_floor, int correct) {
   u[U_K] = 0.0;
   u[U_N] = 0.0;
   u[U_DT] = tc[T_DT];
@@ -609,7 +609,7 @@ static void header(mjtNum* u, const double* tc, const double* pc, double y_floor
   u[U_FLOOR] = y_floor;
   u[U_L_TO] = tc[T_L_TO];
   u[U_D] = tc[T_D];
-  u[U_CORRECT] = 1.0;
+  u[U_CORRECT] = correct ? 1.0 : 0.0;
 }
 
 /* schedule.torque_shape_integral of one number (its clip included) */
@@ -643,12 +643,12 @@ static double rotor_speed_peak(const double* pc, double T2) {
  * dt k), in blocks of the userdata's capacity, checked every eighth step and at the last.
  * Returns 0, or flight_code's code. */
 static int tracked(mjModel* m, mjData* d, const double* tc, const double* pc, long n, int phase2,
-                   double t0, double t2, double T2, double y_floor, long* steps) {
+                   double t0, double t2, double T2, double y_floor, long* steps, int correct) {
   mjtNum* u = d->userdata;
   double dt = tc[T_DT], L_to = tc[T_L_TO], ds = pc[P_DS], tau = pc[P_TAU];
   int profile = (int)pc[P_PROFILE];
   int cap = (m->nuserdata - U_HEADER) / 2 / 8 * 8;
-  header(u, tc, pc, y_floor);
+  header(u, tc, pc, y_floor, correct);
   for (long k0 = 0; k0 < n; k0 += cap) {
     int blk = (int)(n - k0 < cap ? n - k0 : cap);
     u[U_K] = 0.0;
@@ -683,7 +683,7 @@ int slom_pinned_land(mjModel* m, mjData* d, const mjModel* mB, mjData* dB, const
   if (nv != 5 || m->nq != 5 || mB->nq != 3 || mB->nv != 3) return -1;
   double o3[1 + SLOM_MAXNV], J[2 * SLOM_MAXNV];
   long steps = (long)out[R_STEPS];
-  header(d->userdata, tc, pc, -1e300);
+  header(d->userdata, tc, pc, -1e300, 1);
   int code = slom_phase3(m, d, tc, s_target, t3, o3);
   steps += (long)o3[0];
   out[R_STEPS] = (double)steps;
@@ -763,14 +763,14 @@ int slom_pinned_stride(mjModel* m, mjData* d, const mjModel* mB, mjData* dB, con
   if (!(T_est <= tc[T_T_MAX])) return out[R_CODE] = E_NO_PROGRESS;
   double t2 = T1, t3 = T1 + T2, y_floor = pc[P_Y_GROUND] - 1e-6;
   double n1 = ceil((t2 - 0.5 * dt - d->time) / dt - 1e-9);
-  int code = tracked(m, d, tc, pc, n1 > 0 ? (long)n1 : 0, 0, 0.0, 0.0, 1.0, y_floor, &steps);
+  int code = tracked(m, d, tc, pc, n1 > 0 ? (long)n1 : 0, 0, 0.0, 0.0, 1.0, y_floor, &steps, 1);
   out[R_STEPS] = (double)steps;
   if (code) return out[R_CODE] = code == 1 ? E_FOOT_HIT_1 : E_FELL_1;
   held_accel(m, d, tc);
   for (int i = 0; i < nv; i++) { q[i] = d->qpos[i]; x[i] = d->qvel[i] + 0.5 * dt * d->qacc[i]; }
   out[R_E_TAKEOFF_AFTER] = energy(tc, pc, q, x);
   double n2 = ceil((t3 - d->time) / dt + 0.5 - 1e-9);
-  code = tracked(m, d, tc, pc, n2 > 0 ? (long)n2 : 0, 1, d->time, t2, T2, y_floor, &steps);
+  code = tracked(m, d, tc, pc, n2 > 0 ? (long)n2 : 0, 1, d->time, t2, T2, y_floor, &steps, 1);
   out[R_STEPS] = (double)steps;
   if (code) return out[R_CODE] = code == 1 ? E_FOOT_HIT_2 : E_FELL_2;
   out[R_W_R_PEAK] = rotor_speed_peak(pc, T2);
@@ -839,4 +839,250 @@ void slom_contact_land(const mjModel* m, mjData* d, const double* k, double* out
     out[C_CODE] = code;
     out[C_STEPS] = (double)n;
   }
+}
+
+/* ---- The whole compliant stride in C (contact_stride.ContactStride's native path) ------
+ * From the take-off state written in d (qpos, and the true velocity before the take-off
+ * impact in qvel, at time 0) to the end of the stance, in the same operations and order as
+ * the Python path (engine.MuJoCoEngine._stride for the contact engine, then
+ * landing.land_and_stance), so the two give the same bits: the take-off impact the stop
+ * performs (impacts.Impacts.start: its two passes), the take-off's steps (three, then two
+ * with the leg force that puts the leg on the stop), flight phase 1 latched at the stop
+ * beside the stop and the contact (world.World.hold_at_stop), the check after it, phase 2
+ * tracked with the contact off, the check after phase 2 and the landing ground, phase 3
+ * latched at L_to - Delta s to the step whose end crosses the landing height, the
+ * touchdown read inside that step, the stance's own timestep switched in (where it has
+ * one), the landing impact the contact performs (impacts.Impacts.start again) and the
+ * landing and stance (slom_contact_land).  The world's switches (contact, stop, latch)
+ * set the model's disableflags and integrator from the table Python's world.World makes
+ * (its X_ numbers), as World._apply sets them.  `tc`: the touchdown's T_ numbers (its
+ * height the landing ground's, its timestep the flight's); `pc`: the pinned stride's P_
+ * numbers; `x`: the X_ numbers, the landing's K_ and KL_ numbers at X_LAND (the touchdown's
+ * height, time and vertical speed and the stance's timestep filled in here); `out`: the Q_
+ * numbers, the landing's C_ and L_ numbers from Q_L on.  Returns out's Q_CODE, or -1 for a
+ * model of other sizes. */
+enum { X_FLAGS, X_INTEGRATOR = X_FLAGS + 8, X_E_LATCH = X_INTEGRATOR + 8, X_G_FOOT, X_STANCE_DT,
+       X_TAKEOFF_STEPS, X_LAND, X_N = X_LAND + KL_N };
+enum { Q_CODE, Q_STEPS, Q_NEFC_TAKEOFF, Q_NEFC_FLIGHT3, Q_CONTACT, Q_LIMIT, Q_CLOCK, Q_VY_B0,
+       Q_E_TAKEOFF_BEFORE, Q_E_TAKEOFF_AFTER, Q_W_R_PEAK, Q_FOOT_H, Q_T_FLIGHT3, Q_E_LANDING_BEFORE,
+       Q_T_EVENT, Q_Q_TD, Q_V_TD = Q_Q_TD + 5, Q_X_TD = Q_V_TD + 5, Q_Z_TD, Q_VZ_TD, Q_T_TD, Q_L,
+       Q_N = Q_L + L_SIZE };
+/* Q_CODE: how the stride ended (contact_stride.ENDS names them) */
+enum { Q_LANDED, Q_BROKEN, Q_NO_FLIGHT, Q_NO_PROGRESS, Q_FOOT_HIT_1, Q_FELL_1, Q_FOOT_HIT_2, Q_FELL_2,
+       Q_STEP_TOO_HIGH, Q_NO_LANDING, Q_FELL_3 };
+
+int slom_contact_stride_sizes(int* sizes) { sizes[0] = X_N; return Q_N; }
+
+/* world.World._apply: the model's switches for (contact, stop) now and the latch's state */
+static void world_apply(mjModel* m, const mjData* d, const double* x, double* out) {
+  int i = 4 * (out[Q_CONTACT] != 0.0) + 2 * (out[Q_LIMIT] != 0.0) + (d->eq_active[(int)x[X_E_LATCH]] ? 1 : 0);
+  m->opt.disableflags = (int)x[X_FLAGS + i];
+  m->opt.integrator = (int)x[X_INTEGRATOR + i];
+}
+
+/* world.World.flags */
+static void world_flags(mjModel* m, const mjData* d, const double* x, double* out, int contact, int limit) {
+  out[Q_CONTACT] = contact;
+  out[Q_LIMIT] = limit;
+  world_apply(m, d, x, out);
+}
+
+/* world.World.latch: engaged at s_target with the leg actuator off, or released (released) */
+static void world_latch(mjModel* m, mjData* d, const double* x, const double* tc, double* out, int released,
+                        double s_target) {
+  int e = (int)x[X_E_LATCH];
+  if (released) {
+    d->eq_active[e] = 0;
+  } else {
+    m->eq_data[mjNEQDATA * e] = s_target;
+    d->eq_active[e] = 1;
+    d->ctrl[(int)tc[T_A_LEG]] = 0.0;
+  }
+  world_apply(m, d, x, out);
+}
+
+/* impacts.Impacts.start: the pre-impact state (q, v-) at time t written for the impact the
+ * constraint performs in the next steps, from a first pass over `steps` of them */
+static void impact_start(mjModel* m, mjData* d, const double* x, const double* tc, double* out,
+                         const double* qpos, const double* v_pre, double t, int contact, int limit, int steps,
+                         int zero_leg, double dt) {
+  int nv = m->nv, il = (int)tc[T_IV_LEG];
+  double v_est[SLOM_MAXNV], a_plus[SLOM_MAXNV], v_s[SLOM_MAXNV];
+  for (int i = 0; i < nv; i++) v_est[i] = v_pre[i];
+  if (zero_leg) v_est[il] = 0.0;
+  world_latch(m, d, x, tc, out, 1, 0.0);
+  for (int first = 1; first >= 0; first--) {
+    world_flags(m, d, x, out, 0, 0);
+    for (int i = 0; i < m->nu; i++) d->ctrl[i] = 0.0;
+    for (int i = 0; i < nv; i++) { d->qpos[i] = qpos[i]; d->qvel[i] = v_est[i]; }
+    mj_forward(m, d);
+    for (int i = 0; i < nv; i++) a_plus[i] = d->qacc[i];
+    for (int i = 0; i < nv; i++) v_s[i] = v_pre[i] - 0.5 * dt * a_plus[i];
+    for (int i = 0; i < nv; i++) d->qvel[i] = v_s[i];
+    mj_forward(m, d);
+    for (int i = 0; i < nv; i++) v_s[i] = v_s[i] - dt * (d->qacc[i] - a_plus[i]);
+    for (int i = 0; i < nv; i++) { d->qpos[i] = qpos[i]; d->qvel[i] = v_s[i]; }
+    d->time = t;
+    world_flags(m, d, x, out, contact, limit);
+    if (first) {
+      for (int s = 0; s < steps; s++) mj_step(m, d);
+      for (int i = 0; i < nv; i++) v_est[i] = d->qvel[i] + 0.5 * dt * d->qacc[i];
+      if (zero_leg) v_est[il] = 0.0;
+    }
+  }
+}
+
+/* log.StrideLog.step: one step, counted, its constraint rows' most kept in *nefc */
+static void log_step(const mjModel* m, mjData* d, long* steps, double* nefc) {
+  mj_step(m, d);
+  (*steps)++;
+  if (d->nefc > *nefc) *nefc = d->nefc;
+}
+
+/* landing._stance_clock: the landing's and the stance's own timestep dt (the contact's time
+ * constant the same number of those steps, on the foot and the terrain); returns the
+ * timestep it replaced */
+static double stance_clock(mjModel* m, const double* x, const double* pc, double dt) {
+  int g_foot = (int)x[X_G_FOOT], g_terrain = (int)pc[P_G_TERRAIN];
+  double old = m->opt.timestep;
+  double steps = m->geom_solref[mjNREF * g_foot] / old;
+  m->opt.timestep = dt;
+  m->geom_solref[mjNREF * g_foot] = steps * dt;
+  m->geom_solref[mjNREF * g_terrain] = steps * dt;
+  return old;
+}
+
+int slom_contact_stride(mjModel* m, mjData* d, const double* tc, const double* pc, double* x, double* out) {
+  int nv = m->nv;
+  if (nv != 5 || m->nq != 5 || m->nu > SLOM_MAXNV) return out[Q_CODE] = -1;
+  double q[SLOM_MAXNV], v[SLOM_MAXNV], a[SLOM_MAXNV], e[SLOM_MAXNV], xs[SLOM_MAXNV], q0[SLOM_MAXNV];
+  double J[2 * SLOM_MAXNV], xz[2];
+  double dt = tc[T_DT], L_to = tc[T_L_TO], dd = tc[T_D], H = tc[T_HEIGHT];
+  int il = (int)tc[T_IV_LEG], al = (int)tc[T_A_LEG], warnings = (int)pc[P_CHECK_WARNINGS];
+  long steps = 0;
+  double nefc_takeoff = 0.0, nefc_flight3 = 0.0;
+  int code = Q_LANDED;
+  out[Q_CLOCK] = 0.0;
+  for (int i = 0; i < nv; i++) { q[i] = d->qpos[i]; v[i] = d->qvel[i]; }
+  out[Q_E_TAKEOFF_BEFORE] = energy(tc, pc, q, v);
+  /* the take-off impact: contact off (the foot is free), the stop on */
+  int n_takeoff = (int)x[X_TAKEOFF_STEPS];
+  impact_start(m, d, x, tc, out, q, v, 0.0, 0, 1, n_takeoff, 1, dt);
+  if (broken(m, d, warnings)) { code = Q_BROKEN; goto end; }
+  for (int i = 0; i < m->nu; i++) d->ctrl[i] = 0.0;
+  for (int s = 0; s < n_takeoff; s++) log_step(m, d, &steps, &nefc_takeoff);
+  /* the leg actuator takes over at the stop: a deadbeat step puts the leg back on L_to */
+  world_flags(m, d, x, out, 1, 0);
+  for (int s = 0; s < 2; s++) {
+    /* stepper.Stepper.leg_force(0) */
+    d->ctrl[al] = 0.0;
+    mj_forward(m, d);
+    for (int i = 0; i < nv; i++) e[i] = 0.0;
+    e[il] = 1.0;
+    mj_solveM(m, d, xs, e, 1);
+    d->ctrl[al] = (((0.0 - d->qpos[4]) / dt - d->qvel[il]) / dt - d->qacc[il]) / xs[il];
+    log_step(m, d, &steps, &nefc_takeoff);
+  }
+  held_accel(m, d, tc);
+  /* vy_b just after the impact: the flight is ballistic, extrapolated back to t = 0 */
+  double vy = (d->qvel[1] + 0.5 * dt * d->qacc[1]) + tc[T_G] * d->time;
+  out[Q_VY_B0] = vy;
+  if (vy <= 0) { code = Q_NO_FLIGHT; goto end; }
+  /* schedule.flight_times and long_flight */
+  double T_est = 2.0 * vy / tc[T_G];
+  double T1 = pc[P_PHASE1_FRACTION] * T_est, T2 = pc[P_T_A_MAX_FRACTION] * T_est;
+  if (pc[P_T_A] <= T2) T2 = pc[P_T_A];
+  if (!(T_est <= tc[T_T_MAX])) { code = Q_NO_PROGRESS; goto end; }
+  double t2 = T1, t3 = T1 + T2, y_floor = pc[P_Y_GROUND] - 1e-6;
+  /* phase 1: latched at the stop, the stop and the contact on (world.World.hold_at_stop) */
+  double n1 = ceil((t2 - 0.5 * dt - d->time) / dt - 1e-9);
+  world_flags(m, d, x, out, 1, 1);
+  world_latch(m, d, x, tc, out, 0, 0.0);
+  for (long s = 0; s < (long)n1; s++) mj_step(m, d);
+  if (n1 > 0) steps += (long)n1;
+  world_flags(m, d, x, out, 0, 0);
+  int fc = flight_code(d->qpos, L_to, dd, y_floor);
+  if (fc) { code = fc == 1 ? Q_FOOT_HIT_1 : Q_FELL_1; goto end; }
+  held_accel(m, d, tc);
+  for (int i = 0; i < nv; i++) { q[i] = d->qpos[i]; a[i] = d->qvel[i] + 0.5 * dt * d->qacc[i]; }
+  out[Q_E_TAKEOFF_AFTER] = energy(tc, pc, q, a);
+  world_latch(m, d, x, tc, out, 1, 0.0);
+  /* phase 2: tracked, without the velocity correction (the contact engine's steps) */
+  double n2 = ceil((t3 - d->time) / dt + 0.5 - 1e-9);
+  fc = tracked(m, d, tc, pc, n2 > 0 ? (long)n2 : 0, 1, d->time, t2, T2, y_floor, &steps, 0);
+  if (fc < 0) return out[Q_CODE] = -1;
+  if (fc) { code = fc == 1 ? Q_FOOT_HIT_2 : Q_FELL_2; goto end; }
+  out[Q_W_R_PEAK] = rotor_speed_peak(pc, T2);
+  d->ctrl[(int)pc[P_A_WHEEL]] = 0.0;
+  if (broken(m, d, warnings)) { code = Q_BROKEN; goto end; }
+  foot(d->qpos, L_to, dd, xz);
+  out[Q_FOOT_H] = xz[1] - H;
+  if (out[Q_FOOT_H] <= 0) { code = Q_STEP_TOO_HIGH; goto end; }
+  mjtNum* pos = m->geom_pos + 3 * (int)pc[P_G_TERRAIN];
+  pos[0] = pc[P_TILE] * nearbyint(xz[0] / pc[P_TILE]);
+  pos[2] = H - pc[P_R_FOOT] - pc[P_TERRAIN_HALF];
+  /* phase 3 (landing._flight3): the contact off, latched at L_to - Delta s */
+  world_flags(m, d, x, out, 0, 0);
+  world_latch(m, d, x, tc, out, 0, -pc[P_DS]);
+  double t_pred = slom_predict_touchdown(m, d, tc);
+  if (!isfinite(t_pred)) { code = Q_NO_LANDING; goto end; }
+  long nb = (long)(t_pred / dt) - 3;
+  for (long s = 0; s < nb; s++) mj_step(m, d);
+  if (nb > 0) steps += nb;
+  double z0, t0;
+  for (;;) {
+    if (d->time - t3 > tc[T_T_MAX]) { code = Q_NO_LANDING; goto end; }
+    foot(d->qpos, L_to, dd, xz);
+    z0 = xz[1];
+    for (int i = 0; i < nv; i++) q0[i] = d->qpos[i];
+    t0 = d->time;
+    log_step(m, d, &steps, &nefc_flight3);
+    if (!(0 < d->qpos[2] && d->qpos[2] < M_PI)) { code = Q_FELL_3; goto end; }
+    foot(d->qpos, L_to, dd, xz);
+    if (xz[1] <= H) break;
+  }
+  /* the touchdown inside the step */
+  double z1 = xz[1];
+  if (broken(m, d, warnings)) { code = Q_BROKEN; goto end; }
+  double alpha = (z0 - H) / (z0 - z1);
+  double *q_td = out + Q_Q_TD, *v_td = out + Q_V_TD;
+  for (int i = 0; i < nv; i++) {
+    q_td[i] = q0[i] + alpha * (d->qpos[i] - q0[i]);
+    v_td[i] = d->qvel[i] + (alpha - 0.5) * dt * d->qacc[i];
+  }
+  out[Q_T_FLIGHT3] = t0 + alpha * dt - t3;
+  out[Q_E_LANDING_BEFORE] = energy(tc, pc, q_td, v_td);
+  double t_event = out[Q_T_EVENT] = t0 + alpha * dt;
+  if (x[X_STANCE_DT] > 0.0) {
+    stance_clock(m, x, pc, x[X_STANCE_DT]);
+    out[Q_CLOCK] = 1.0;
+  }
+  double dts = x[X_STANCE_DT] > 0.0 ? x[X_STANCE_DT] : dt;
+  /* the landing impact the contact performs: latch released, contacts on, the stop off */
+  impact_start(m, d, x, tc, out, q_td, v_td, t_event, 1, 0, (int)x[X_LAND + KL_N_IMPACT], 0, dts);
+  if (broken(m, d, warnings)) { code = Q_BROKEN; goto end; }
+  foot(d->qpos, L_to, dd, xz);
+  out[Q_X_TD] = xz[0];
+  out[Q_Z_TD] = xz[1];
+  for (int i = 0; i < nv; i++) d->qpos[i] = q_td[i];
+  foot_jacobian(m, d, (int)pc[P_S_FOOT], J);
+  double vz = 0.0;
+  for (int i = 0; i < nv; i++) vz += J[nv + i] * v_td[i];
+  out[Q_VZ_TD] = fabs(vz);
+  out[Q_T_TD] = d->time;
+  for (int i = 0; i < m->nu; i++) d->ctrl[i] = 0.0;
+  world_flags(m, d, x, out, 1, 0);
+  double* k = x + X_LAND;
+  k[K_Z_TD] = out[Q_Z_TD];
+  k[K_T_TD] = out[Q_T_TD];
+  k[KL_VZ_TD] = out[Q_VZ_TD];
+  k[KL_DT] = dts;
+  slom_contact_land(m, d, k, out + Q_L);
+  if (out[Q_L + C_CODE] < 0) return out[Q_CODE] = -1;
+  steps += (long)out[Q_L + C_STEPS];
+end:
+  out[Q_STEPS] = (double)steps;
+  out[Q_NEFC_TAKEOFF] = nefc_takeoff;
+  out[Q_NEFC_FLIGHT3] = nefc_flight3;
+  return out[Q_CODE] = code;
 }

@@ -52,6 +52,20 @@ E = {name: i for i, name in enumerate(ENDS)}
 PROFILES = ("step", "quadratic", "square", "triangle")     # phase2.c's PROFILE_ codes
 
 
+def stride_numbers(dev: Devices, b_leg: int = 0) -> np.ndarray:
+    """phase2.c's P_ numbers of an engine (those of a call left at 0); `b_leg`: the pinned
+    stance model's leg body."""
+    pc = np.zeros(P_N)
+    p, w = dev.params, dev.world
+    pc[P_A_WHEEL], pc[P_S_FOOT], pc[P_B_LEG] = dev.stepper.a_wheel, dev.impacts.s_foot, b_leg
+    pc[P_MU], pc[P_STANCE_T_MAX], pc[P_PROFILE] = p.mu, STANCE_T_MAX, PROFILES.index(p.torque_profile)
+    pc[P_PHASE1_FRACTION], pc[P_T_A], pc[P_T_A_MAX_FRACTION] = p.phase1_fraction, p.T_a, p.T_a_max_fraction
+    pc[P_K_S], pc[P_L_0], pc[P_I_B], pc[P_I_L], pc[P_I_R] = p.K_s, p.L_0, p.I_b, p.I_l, p.I_r
+    pc[P_G_TERRAIN], pc[P_R_FOOT], pc[P_TERRAIN_HALF], pc[P_TILE] = (w.g_terrain, w.r_foot, w.terrain_half,
+                                                                    TERRAIN_TILE)
+    return pc
+
+
 class RigidStride:
     """The pinned mode's stride and drop landing of one engine (its devices and its
     pinned-stance model), with the native calls' number vectors made once."""
@@ -60,14 +74,7 @@ class RigidStride:
         self.dev, self.pinned = dev, pinned
         self.out = np.zeros(R_N)
         self.tc = np.array(touchdown.native_args(dev, 0.0)[:])
-        self.pc = np.zeros(P_N)
-        p, w, pc = dev.params, dev.world, self.pc
-        pc[P_A_WHEEL], pc[P_S_FOOT], pc[P_B_LEG] = dev.stepper.a_wheel, dev.impacts.s_foot, pinned.b_leg
-        pc[P_MU], pc[P_STANCE_T_MAX], pc[P_PROFILE] = p.mu, STANCE_T_MAX, PROFILES.index(p.torque_profile)
-        pc[P_PHASE1_FRACTION], pc[P_T_A], pc[P_T_A_MAX_FRACTION] = p.phase1_fraction, p.T_a, p.T_a_max_fraction
-        pc[P_K_S], pc[P_L_0], pc[P_I_B], pc[P_I_L], pc[P_I_R] = p.K_s, p.L_0, p.I_b, p.I_l, p.I_r
-        pc[P_G_TERRAIN], pc[P_R_FOOT], pc[P_TERRAIN_HALF], pc[P_TILE] = (w.g_terrain, w.r_foot, w.terrain_half,
-                                                                        TERRAIN_TILE)
+        self.pc = stride_numbers(dev, pinned.b_leg)
         self._addresses = (dev.model._address, dev.data._address, pinned.model._address, pinned.data._address,
                            self.tc.ctypes.data, self.pc.ctypes.data)
         self._out = self.out.ctypes.data
@@ -205,24 +212,13 @@ def _result(dev: Devices, pinned: PinnedStance, log: StrideLog, o: list, code: i
     log.energies["takeoff_before"] = o[R_E_TAKEOFF_BEFORE]
     if code == E["takeoff_into_ground"]:
         return log.fail("takeoff_into_ground", f"foot vy={o[R_FOOT_VY]:.4g} m/s")
-    if code == E["no_flight"]:
-        return log.fail("no_flight", f"vy_b+={o[R_VY_B0]:.4g} m/s")
     ft = FlightTimes(o[R_T_EST], o[R_T1], o[R_T2])
-    if code == E["no_progress"]:
-        return log.fail("no_progress", long_flight(ft))
-    log.times.update(flight1=ft.T1, flight2=ft.T2)
-    if code in (E["foot_hit_1"], E["fell_1"]):
-        return flight.failure(log, flight.FOOT_HIT if code == E["foot_hit_1"] else flight.TUMBLED, 1)
-    log.energies["takeoff_after"] = o[R_E_TAKEOFF_AFTER]
-    if code in (E["foot_hit_2"], E["fell_2"]):
-        return flight.failure(log, flight.FOOT_HIT if code == E["foot_hit_2"] else flight.TUMBLED, 2)
-    log.w_r_peak = o[R_W_R_PEAK]
     if code == E["broken_flight"]:
         dev.stepper.check()                 # raises MuJoCoWarningError on the state C found broken
         raise MuJoCoWarningError(f"MuJoCo produced a non-finite state or a warning at t={dev.data.time:.4f} s")
-    log.foot_height_end_phase2 = o[R_FOOT_H]
-    if code == E["step_too_high"]:
-        return log.fail("step_too_high", f"foot {o[R_FOOT_H]:+.4f} m relative to the landing ground")
+    failed = flight.ended(log, ENDS[code], o[R_VY_B0], ft, o[R_E_TAKEOFF_AFTER], o[R_W_R_PEAK], o[R_FOOT_H])
+    if failed is not None:
+        return failed
     return _landing_result(dev, pinned, log, o, code, loop, ft.T1 + ft.T2, H, natural)
 
 

@@ -63,22 +63,48 @@ class World:
         self._apply()
 
     def _apply(self) -> None:
-        contact, limit = self._on
+        now = int(self.model.opt.integrator)
+        if not (self._in_euler and now == self._euler):
+            self._integrator = now                   # an integrator set on the model is kept
+        f, integrator, self._in_euler = self._setting(*self._on, bool(self.data.eq_active[self.e_latch]))
+        self.model.opt.disableflags = f
+        self.model.opt.integrator = integrator
+
+    def _setting(self, contact: bool, limit: bool, latched: bool) -> tuple[int, int, bool]:
+        """(disableflags, integrator, whether Euler's stands in) for these switches."""
         no_contact, no_limit, no_constraint = self._bits
         f = self._flags0
         if not contact:
             f |= no_contact
         if not limit:
             f |= no_limit
-        idle = self.skip_idle_constraint and not (contact or limit or self.data.eq_active[self.e_latch])
+        idle = self.skip_idle_constraint and not (contact or limit or latched)
         if idle:
             f |= no_constraint
-        self.model.opt.disableflags = f
+        euler = idle and self._no_velocity_forces and self._integrator == self._implicitfast
+        return f, self._euler if euler else self._integrator, euler
+
+    def switch_table(self) -> list[float]:
+        """What `_apply` sets for each (contact, stop, latch) switch, for phase2.c's compliant
+        stride (its X_FLAGS and X_INTEGRATOR numbers: the disableflags of the switches at 4
+        contact + 2 stop + latch, then their integrators), on the model's integrator now."""
         now = int(self.model.opt.integrator)
         if not (self._in_euler and now == self._euler):
-            self._integrator = now                   # an integrator set on the model is kept
-        self._in_euler = idle and self._no_velocity_forces and self._integrator == self._implicitfast
-        self.model.opt.integrator = self._euler if self._in_euler else self._integrator
+            self._integrator = now
+        settings = [self._setting(c, s, e) for c in (False, True) for s in (False, True) for e in (False, True)]
+        return [float(f) for f, _, _ in settings] + [float(i) for _, i, _ in settings]
+
+    @property
+    def switched(self) -> tuple[bool, bool]:
+        """(contact, stop) as last switched."""
+        return self._on
+
+    def resume(self, contact: bool, limit: bool) -> None:
+        """Take up the switches a native stride left (contact and stop as given, the latch as
+        the data has it), as `flags` would have left them."""
+        self._on = (bool(contact), bool(limit))
+        _, _, self._in_euler = self._setting(*self._on, bool(self.data.eq_active[self.e_latch]))
+        self._apply()
 
     def free(self) -> None:
         """Latch released, contact and stop off (`latch(None)` and `flags(False, False)` in

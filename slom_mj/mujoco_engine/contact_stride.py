@@ -1,0 +1,157 @@
+"""The compliant engine's stride from the take-off to the end of the stance in one C call
+(phase2.c's slom_contact_stride), where the native library is built, no trajectory is
+recorded, the take-off is the stop's and the model has the hopper's joints alone; else the steps of `MuJoCoEngine._stride` and
+`landing.land_and_stance` in Python, which make the same operations in the same order
+(bit-identical: `tests/test_native.py` holds them equal).
+
+The C call leaves the MuJoCo data where the Python path leaves it, and fills one vector of
+numbers (phase2.c's Q_ layout): how the stride ended (`ENDS`), what it found on the way (the
+energies, the flight's times, the touchdown) and, where it landed, the landing's and the
+stance's numbers, from which `landing.landing_end` makes the result, as it does for the
+Python path.
+"""
+from __future__ import annotations
+
+
+import numpy as np
+
+from ..schedule import STANCE_T_MAX, flight_times
+from ..stride import SimulationError, State, StrideResult
+from . import flight, landing, native, touchdown
+from .devices import Devices
+from .log import StrideLog
+from .rigid_stride import P_CHECK_WARNINGS, P_DS, P_N, P_TAU, P_W_R0, P_Y_GROUND, stride_numbers
+
+# the whole compliant stride in one C call where the native library is built; False: the
+# steps in Python (bit-identical), whose pieces run in C or in Python as their own switches say
+C_STRIDE = True
+
+# phase2.c's X_ layout: the world's switch table (disableflags, then integrators, at
+# 4 contact + 2 stop + latch), the latch, the foot geom, the stance's own timestep (0: none),
+# the take-off's steps with the stop, then the landing's K_ and KL_ numbers
+X_FLAGS, X_INTEGRATOR = 0, 8
+X_E_LATCH, X_G_FOOT, X_STANCE_DT, X_TAKEOFF_STEPS, X_LAND = range(16, 21)
+X_N = X_LAND + landing.KL_N
+# phase2.c's Q_ layout: what the stride found, then the landing's C_ and L_ numbers from Q_L
+(Q_CODE, Q_STEPS, Q_NEFC_TAKEOFF, Q_NEFC_FLIGHT3, Q_CONTACT, Q_LIMIT, Q_CLOCK, Q_VY_B0, Q_E_TAKEOFF_BEFORE,
+ Q_E_TAKEOFF_AFTER, Q_W_R_PEAK, Q_FOOT_H, Q_T_FLIGHT3, Q_E_LANDING_BEFORE, Q_T_EVENT, Q_Q_TD) = range(16)
+Q_V_TD = Q_Q_TD + 5
+Q_X_TD, Q_Z_TD, Q_VZ_TD, Q_T_TD, Q_L = range(Q_V_TD + 5, Q_V_TD + 10)
+Q_N = Q_L + landing.L_SIZE
+assert (X_N, Q_N) == native.CONTACT_STRIDE_SIZES
+# how a stride ended (Q_CODE; phase2.c's Q_ end names), in the order the stride meets them
+ENDS = ("landed", "broken", "no_flight", "no_progress", "foot_hit_1", "fell_1", "foot_hit_2", "fell_2",
+        "step_too_high", "no_landing", "fell_3")
+E = {name: i for i, name in enumerate(ENDS)}
+
+
+class ContactStride:
+    """The compliant stride of one engine, with the native call's number vectors made once."""
+
+    def __init__(self, dev: Devices, takeoff_steps: int):
+        self.dev = dev
+        m = dev.model
+        self.tc = np.array(touchdown.native_args(dev, 0.0)[:])
+        self.pc = stride_numbers(dev)
+        assert self.pc.size == P_N
+        self.x = np.zeros(X_N)
+        self.x[X_E_LATCH], self.x[X_G_FOOT], self.x[X_TAKEOFF_STEPS] = dev.world.e_latch, m.geom("foot").id, \
+            takeoff_steps
+        self._sizes = m.nq == 5 and m.nv == 5 and m.nu <= 64     # the model phase2.c's stride steps
+        self.out = np.zeros(Q_N + 2)     # (landing_end reads the natural take-off's two after the L_ numbers)
+        self._addresses = (m._address, dev.data._address, self.tc.ctypes.data, self.pc.ctypes.data,
+                           self.x.ctypes.data, self.out.ctypes.data)
+
+    def stride(self, log: StrideLog, state: State, ds: float, tau: float, H: float, natural: bool,
+               lib) -> StrideResult | None:
+        """The stride from the take-off state written in the data (qpos, and the true
+        velocity before the take-off impact in qvel, at time 0) onto H, in one C call; None
+        where the call does not apply (then the Python path runs)."""
+        dev = self.dev
+        if lib is None or not C_STRIDE or log.recording or natural or not self._sizes:
+            return None
+        world = dev.world
+        self.tc[touchdown.T_HEIGHT], self.tc[touchdown.T_DT] = H, dev.stepper.dt
+        pc, x, out = self.pc, self.x, self.out
+        pc[P_Y_GROUND], pc[P_DS], pc[P_TAU] = state.y_ground, ds, tau
+        pc[P_CHECK_WARNINGS], pc[P_W_R0] = float(dev.stepper.check_warnings), state.w_r
+        x[X_FLAGS:X_E_LATCH] = world.switch_table()
+        x[X_STANCE_DT] = dev.stance_dt or 0.0
+        x[X_LAND:] = _land_numbers(dev)
+        out.fill(0.0)
+        out[Q_CONTACT], out[Q_LIMIT] = world.switched
+        code = lib.slom_contact_stride(*self._addresses)
+        if code < 0:
+            raise touchdown.unsupported(dev, "the compliant stride")
+        world.resume(bool(out[Q_CONTACT]), bool(out[Q_LIMIT]))
+        dev.stepper.steps_taken += int(out[Q_STEPS])
+        return _result(dev, log, out, code, H)
+
+
+def _land_numbers(dev: Devices) -> list[float]:
+    """The landing's K_ and KL_ numbers as landing._impact_and_stance makes them (the
+    touchdown's height and time, its vertical speed and the stance's timestep left at 0:
+    the call fills them in)."""
+    p, iq = dev.params, dev.coords.iq
+    n = landing.LANDING_IMPACT_STEPS
+    return [iq["leg"], iq["pitch"], p.L_to, p.d, 0.0, 0.0, STANCE_T_MAX, landing.LIFT_TIME,
+            landing.STANCE_SHARE * p.M * p.g, 0.0, 0.0, dev.impacts.s_foot, n, n + landing.EXTRAPOLATION_STEPS, 0.0]
+
+
+def _result(dev: Devices, log: StrideLog, out: np.ndarray, code: int, H: float) -> StrideResult:
+    """The stride's result from the C call's numbers: what `MuJoCoEngine._stride` and
+    `landing.land_and_stance` record on the way, up to where the stride ended."""
+    o = out[:Q_L].tolist()
+    log.energies["takeoff_before"] = o[Q_E_TAKEOFF_BEFORE]
+    _rows(log, "takeoff", o[Q_NEFC_TAKEOFF])
+    if code == E["broken"]:
+        return _broken(dev, o)
+    failed = flight.ended(log, ENDS[code], o[Q_VY_B0], flight_times(dev.params, o[Q_VY_B0]), o[Q_E_TAKEOFF_AFTER],
+                          o[Q_W_R_PEAK], o[Q_FOOT_H])
+    if failed is not None:
+        return failed
+    landing.check_contact_settings(dev.model)
+    if code == E["no_landing"]:
+        return log.fail("no_landing")
+    _rows(log, "flight3", o[Q_NEFC_FLIGHT3])
+    if code == E["fell_3"]:
+        return log.fail("fell", "tumbled in flight phase 3")
+    q_td, v_td = out[Q_Q_TD:Q_Q_TD + 5].copy(), out[Q_V_TD:Q_V_TD + 5].copy()
+    log.times["flight3"] = o[Q_T_FLIGHT3]
+    log.energies["landing_before"] = o[Q_E_LANDING_BEFORE]
+    log.facts["landing_state"] = dev.coords.from_mujoco(q_td, v_td)[:2]
+    flight_dt = dev.stepper.dt
+    if o[Q_CLOCK]:      # the call stepped the landing and the stance at their own timestep
+        dev.stepper.dt = dev.stance_dt
+    try:
+        x_td = o[Q_X_TD]
+        log.touchdown = (x_td, o[Q_Z_TD])
+        bound = landing.penetration_bound(o[Q_VZ_TD], float(dev.model.geom_solref[dev.model.geom("foot").id, 0]))
+        t_td = o[Q_T_TD]
+        log.facts["touchdown_time"] = t_td
+        run = out[Q_L:]
+        _rows(log, "stance", run[landing.C_NEFC])
+        return landing.landing_end(dev, log, run, x_td, bound, t_td, H)
+    finally:
+        if o[Q_CLOCK]:
+            landing._stance_clock(dev, flight_dt)
+
+
+def _rows(log: StrideLog, label: str, nefc: float) -> None:
+    """The most constraint rows of a label's steps, as `StrideLog.stepped` keeps them."""
+    if nefc > log.constraint_rows.get(label, 0):
+        log.constraint_rows[label] = int(nefc)
+
+
+def _broken(dev: Devices, o: list) -> StrideResult:
+    """The C call found a non-finite state or a MuJoCo warning where the Python path checks
+    for them: the same check here raises the same error."""
+    flight_dt = dev.stepper.dt
+    if o[Q_CLOCK]:
+        dev.stepper.dt = dev.stance_dt
+    try:
+        dev.stepper.check()
+    finally:
+        if o[Q_CLOCK]:
+            landing._stance_clock(dev, flight_dt)
+    raise SimulationError("the compliant stride's C path found a broken state that the check passes")
