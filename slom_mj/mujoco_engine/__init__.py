@@ -13,15 +13,15 @@
 * `touchdown.py`: the touchdown prediction of the rigid hopper's passive flight;
 * `engine.py`: `MuJoCoEngine` ("mujoco": MuJoCo integrates the rigid-body dynamics, the
   engine applies the rigid impact law and the pin) and `MuJoCoContactEngine`
-  ("mujoco-contact": MuJoCo's contact, stop and latch decide), and the compliant
-  engine's take-off and flight phases 1-2;
+  ("mujoco-contact": MuJoCo's contact, stop and latch decide): the state written, the
+  stride handed to `rigid_stride.py` or `contact_stride.py`;
 * `flight.py`: the tracked flight phases, the touchdown on a step boundary;
 * `rigid_stride.py`: the pinned mode's stride, from the rigid take-off impact to the
   stance's end (one C call, or the same steps in Python), and its result;
 * `pinned.py`: the stance on the pinned-foot model (models/stance.xml);
 * `landing.py`: the compliant engine's flight phase 3, landing and stance on MuJoCo's contact;
-* `contact_stride.py`: the compliant engine's whole stride in one C call (or None: the steps
-  of `engine.py` and `landing.py` then run, bit-identical), and its result;
+* `contact_stride.py`: the compliant engine's stride, from the take-off impact the stop
+  performs to the stance's end (one C call, or the same steps in Python), and its result;
 * `log.py`: the book-keeping of one stride;
 * `native.py` and `phase2.c`: the tracked flight steps (mj_step1, the step's leg force and
   wheel torque, mj_step2), the touchdown prediction, phase 3, the pinned stance's step loop,

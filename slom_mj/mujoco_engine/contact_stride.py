@@ -1,8 +1,17 @@
-"""The compliant engine's stride from the take-off to the end of the stance in one C call
-(phase2.c's slom_contact_stride), where the native library is built, no trajectory is
-recorded, the take-off is the stop's and the model has the hopper's joints alone; else the steps of `MuJoCoEngine._stride` and
-`landing.land_and_stance` in Python, which make the same operations in the same order
-(bit-identical: `tests/test_native.py` holds them equal).
+"""The compliant engine's stride from the take-off to the end of the stance: in one C call
+(phase2.c's slom_contact_stride) where the native library is built, no trajectory is
+recorded, the take-off is the stop's and the model has the hopper's joints alone; else the
+same operations in the same order in Python (`_stride_python`, then
+`landing.land_and_stance`), bit-identical (`tests/test_mujoco_contact.py` holds them equal):
+
+* the take-off impact the stop performs (`Impacts.start`), two steps with the stop, two
+  with the leg force that puts the leg back on the stop;
+* flight phase 1 latched at the stop beside the stop and the contact
+  (`World.hold_at_stop`), its check, phase 2 tracked with the contact off, its check, the
+  landing ground;
+* phase 3 latched at L_to - Delta s to the step whose end crosses the landing height, the
+  touchdown inside it, the landing impact the contact performs, the landing's and the
+  stance's steps (`landing.py`).
 
 The C call leaves the MuJoCo data where the Python path leaves it, and fills one vector of
 numbers (phase2.c's Q_ layout): how the stride ended (`ENDS`), what it found on the way (the
@@ -12,11 +21,10 @@ Python path.
 """
 from __future__ import annotations
 
-
 import numpy as np
 
-from ..schedule import STANCE_T_MAX, flight_times
-from ..stride import SimulationError, State, StrideResult
+from ..schedule import STANCE_T_MAX, flight_times, long_flight, rotor_speed_peak
+from ..stride import Inputs, SimulationError, State, StrideResult
 from . import flight, landing, native, touchdown
 from .devices import Devices
 from .log import StrideLog
@@ -43,12 +51,13 @@ assert (X_N, Q_N) == native.CONTACT_STRIDE_SIZES
 ENDS = ("landed", "broken", "no_flight", "no_progress", "foot_hit_1", "fell_1", "foot_hit_2", "fell_2",
         "step_too_high", "no_landing", "fell_3")
 E = {name: i for i, name in enumerate(ENDS)}
+TAKEOFF_IMPACT_STEPS = 2   # steps with the stop active before the leg actuator holds it
 
 
 class ContactStride:
     """The compliant stride of one engine, with the native call's number vectors made once."""
 
-    def __init__(self, dev: Devices, takeoff_steps: int):
+    def __init__(self, dev: Devices):
         self.dev = dev
         m = dev.model
         self.tc = np.array(touchdown.native_args(dev, 0.0)[:])
@@ -56,24 +65,23 @@ class ContactStride:
         assert self.pc.size == P_N
         self.x = np.zeros(X_N)
         self.x[X_E_LATCH], self.x[X_G_FOOT], self.x[X_TAKEOFF_STEPS] = dev.world.e_latch, m.geom("foot").id, \
-            takeoff_steps
+            TAKEOFF_IMPACT_STEPS
         self._sizes = m.nq == 5 and m.nv == 5 and m.nu <= 64     # the model phase2.c's stride steps
         self.out = np.zeros(Q_N + 2)     # (landing_end reads the natural take-off's two after the L_ numbers)
         self._addresses = (m._address, dev.data._address, self.tc.ctypes.data, self.pc.ctypes.data,
                            self.x.ctypes.data, self.out.ctypes.data)
 
-    def stride(self, log: StrideLog, state: State, ds: float, tau: float, H: float, natural: bool,
-               lib) -> StrideResult | None:
+    def stride(self, log: StrideLog, state: State, inputs: Inputs, H: float, natural: bool, lib) -> StrideResult:
         """The stride from the take-off state written in the data (qpos, and the true
-        velocity before the take-off impact in qvel, at time 0) onto H, in one C call; None
-        where the call does not apply (then the Python path runs)."""
+        velocity before the take-off impact in qvel, at time 0) onto H: in one C call where
+        it applies, else the same steps in Python (`_stride_python`)."""
         dev = self.dev
         if lib is None or not C_STRIDE or log.recording or natural or not self._sizes:
-            return None
+            return _stride_python(dev, log, state, inputs, H, natural, lib)
         world = dev.world
         self.tc[touchdown.T_HEIGHT], self.tc[touchdown.T_DT] = H, dev.stepper.dt
         pc, x, out = self.pc, self.x, self.out
-        pc[P_Y_GROUND], pc[P_DS], pc[P_TAU] = state.y_ground, ds, tau
+        pc[P_Y_GROUND], pc[P_DS], pc[P_TAU] = state.y_ground, inputs.ds, inputs.tau
         pc[P_CHECK_WARNINGS], pc[P_W_R0] = float(dev.stepper.check_warnings), state.w_r
         x[X_FLAGS:X_E_LATCH] = world.switch_table()
         x[X_STANCE_DT] = dev.stance_dt or 0.0
@@ -88,6 +96,70 @@ class ContactStride:
         return _result(dev, log, out, code, H)
 
 
+# -- the Python path: phase2.c's slom_contact_stride, step by step ---------------------------
+def _stride_python(dev: Devices, log: StrideLog, state: State, inputs: Inputs, H: float, natural: bool,
+                   lib) -> StrideResult:
+    """The stride's steps, its result recorded on the way (`lib`: the native library, which
+    runs its pieces: the tracked steps, the touchdown prediction, the landing and stance)."""
+    p, d, coords = dev.params, dev.data, dev.coords
+    dt = dev.stepper.dt
+    qpos, qvel = d.qpos.copy(), d.qvel.copy()
+    log.energies["takeoff_before"] = coords.energy(qpos, qvel)
+    # Take-off impact: contacts off (the foot is free), the stop on.
+    dev.impacts.start(qpos, qvel, 0.0, contact=False, limit=True, steps=TAKEOFF_IMPACT_STEPS, zero_leg=True)
+    d.ctrl[:] = 0.0
+    for _ in range(TAKEOFF_IMPACT_STEPS):
+        log.step("takeoff")
+    # The leg actuator takes over at the stop: a deadbeat step puts the leg back on L_to
+    # exactly (it absorbs what the soft stop left); after a second the flight is smooth.
+    dev.world.flags(contact=True, limit=False)
+    for _ in range(2):  # the second step leaves the stored leg velocity at zero
+        d.ctrl[dev.stepper.a_leg] = dev.stepper.leg_force(0.0)
+        log.step("takeoff")
+    a = dev.stepper.held_accel()
+    _, qdt, _ = coords.from_mujoco(d.qpos, d.qvel + 0.5 * dt * a)
+    # vy_b just after the impact: the flight is ballistic, extrapolate back to t = 0.
+    vy_b0 = float(qdt[1]) + p.g * d.time
+    if vy_b0 <= 0:
+        return log.fail("no_flight", f"vy_b+={vy_b0:.4g} m/s")
+    ft = flight_times(p, vy_b0)
+    if long_flight(ft):
+        return log.fail("no_progress", long_flight(ft))
+    ds, tau = inputs.ds, inputs.tau
+    t2, t3 = ft.T1, ft.T1 + ft.T2
+    log.times.update(flight1=ft.T1, flight2=ft.T2)
+
+    # Flight phase 1: the leg latched at the stop, up to the first step whose torque
+    # window [t - dt/2, t + dt/2] reaches t2 (`World.hold_at_stop`).
+    n1 = flight.phase1_steps(t2, d.time, dt)
+    dev.world.hold_at_stop()
+    log.steps(n1, "flight1")
+    # phases 2 and 3 fly with the contact off: the touchdown is the foot's crossing of
+    # the landing height, and the contact acts from that instant on (land_and_stance)
+    dev.world.flags(contact=False, limit=False)
+    failed = flight.check(dev, log, state.y_ground - 1e-6, 1)
+    if failed is not None:
+        return failed
+    # phase 1 is passive: its energy is the energy just after the take-off impact
+    a = dev.stepper.held_accel()
+    log.energies["takeoff_after"] = coords.energy(d.qpos, d.qvel + 0.5 * dt * a)
+    dev.world.latch(None)
+    failed = flight.phase2(dev, log, p, state.y_ground, ds, tau, ft.T2, t2, t3, lib)
+    if failed is not None:
+        return failed
+    # peak rotor speed over phase 2, from I_r w_r' = -tau (4.2), as on the reference engine
+    log.w_r_peak = rotor_speed_peak(p, state.w_r, tau, ft.T2)
+    d.ctrl[dev.stepper.a_wheel] = 0.0
+    dev.stepper.check()
+    foot_h = dev.sensors.foot()[1] - H
+    log.foot_height_end_phase2 = foot_h
+    if foot_h <= 0:
+        return log.fail("step_too_high", f"foot {foot_h:+.4f} m relative to the landing ground")
+    dev.world.set_ground(H, dev.sensors.foot()[0])
+    return landing.land_and_stance(dev, log, ds, H, t3, natural, lib)
+
+
+# -- the result of the native path, from its numbers ------------------------------------------
 def _land_numbers(dev: Devices) -> list[float]:
     """The landing's K_ and KL_ numbers as landing._impact_and_stance makes them (the
     touchdown's height and time, its vertical speed and the stance's timestep left at 0:

@@ -17,8 +17,8 @@ library is built).
 In the contact mode (stance="contact", the engine "mujoco-contact"), MuJoCo's constraint
 solver performs the take-off at the stop (the leg joint's limit), the latch (a joint
 equality) holds the leg in phases 1 and 3, and the landing, the stance and any slip run on
-MuJoCo's foot contact with the terrain geom (`landing.py`); the whole of it in one C call
-where the native library is built (`contact_stride.py`), else the steps here.
+MuJoCo's foot contact with the terrain geom (`landing.py`); the whole of it from the take-off
+state in `contact_stride.py` (one C call where the native library is built).
 
 `devices.py` holds what the engine works MuJoCo with between steps (`world.py`, `stepper.py`,
 `impacts.py`, `sensors.py`), `model.py` the model, `coordinates.py` its coordinates, `log.py` the
@@ -38,11 +38,10 @@ import numpy as np
 from .. import lagrangian as lg
 from ..errors import InputError, check_flag, is_number
 from ..params import Params, check_params
-from ..schedule import flight_times, long_flight, rotor_speed_peak
 from ..stride import Inputs, State, StateError, StrideResult, check_drop, check_stride
 from . import native
 from .devices import Devices
-from . import contact_stride, flight, rigid_stride
+from . import contact_stride, rigid_stride
 from .landing import land_and_stance
 from .log import StrideLog
 from .pinned import PinnedStance
@@ -51,7 +50,6 @@ STANCES = ("pinned", "contact")   # the stance on the pinned-foot model, or on M
 from .coordinates import Coordinates
 from .model import CONTACT_TIMECONST, DEFAULT_TIMESTEP, build_model
 
-TAKEOFF_IMPACT_STEPS = 2   # steps with the stop active before the leg actuator holds it
 
 
 class MuJoCoEngine:
@@ -137,7 +135,7 @@ class MuJoCoEngine:
         self.dev.stepper.correct_velocity = stance == "pinned"
         self.pinned = PinnedStance(self.params, timestep) if stance == "pinned" else None
         self.rigid = rigid_stride.RigidStride(self.dev, self.pinned) if self.pinned is not None else None
-        self.contact = (contact_stride.ContactStride(self.dev, TAKEOFF_IMPACT_STEPS) if self.pinned is None
+        self.contact = (contact_stride.ContactStride(self.dev) if self.pinned is None
                         else None)
         # natural_takeoff: no stop event; stance ends when the ground stops pushing (Test 5)
         self.natural_takeoff = natural_takeoff
@@ -207,66 +205,10 @@ class MuJoCoEngine:
             # and the pinned stance (contacts stay off): `rigid_stride.py`
             return self.rigid.stride(log, state.w_r, inputs, state.y_ground, landing_height, self.natural_takeoff,
                                      lib)
+        # the take-off impact the stop performs, the flight with the leg latched and
+        # tracked, and the landing and stance on MuJoCo's contact: `contact_stride.py`
         assert self.contact is not None
-        # the whole stride in one C call (`contact_stride.py`), where it applies; else these steps
-        res = self.contact.stride(log, state, inputs.ds, inputs.tau, landing_height, self.natural_takeoff, lib)
-        if res is not None:
-            return res
-        log.energies["takeoff_before"] = self.energy(qpos, qvel)
-        dt = dev.stepper.dt
-        # Take-off impact: contacts off (the foot is free), the stop on.
-        dev.impacts.start(qpos, qvel, 0.0, contact=False, limit=True, steps=TAKEOFF_IMPACT_STEPS,
-                          zero_leg=True)
-        d.ctrl[:] = 0.0
-        for _ in range(TAKEOFF_IMPACT_STEPS):
-            log.step("takeoff")
-        # The leg actuator takes over at the stop: a deadbeat step puts the leg back on L_to
-        # exactly (it absorbs what the soft stop left); after a second the flight is smooth.
-        dev.world.flags(contact=True, limit=False)
-        for _ in range(2):  # the second step leaves the stored leg velocity at zero
-            d.ctrl[dev.stepper.a_leg] = dev.stepper.leg_force(0.0)
-            log.step("takeoff")
-        a = dev.stepper.held_accel()
-        qt, qdt, _ = self.from_mujoco(d.qpos, d.qvel + 0.5 * dt * a)
-        # vy_b just after the impact: the flight is ballistic, extrapolate back to t = 0.
-        vy_b0 = float(qdt[1]) + p.g * d.time
-        if vy_b0 <= 0:
-            return log.fail("no_flight", f"vy_b+={vy_b0:.4g} m/s")
-        ft = flight_times(p, vy_b0)
-        if long_flight(ft):
-            return log.fail("no_progress", long_flight(ft))
-        ds, tau = inputs.ds, inputs.tau
-        t2, t3 = ft.T1, ft.T1 + ft.T2
-        log.times.update(flight1=ft.T1, flight2=ft.T2)
-
-        # Flight phase 1: the leg latched at the stop, up to the first step whose torque
-        # window [t - dt/2, t + dt/2] reaches t2 (`World.hold_at_stop`).
-        n1 = flight.phase1_steps(t2, d.time, dt)
-        dev.world.hold_at_stop()
-        log.steps(n1, "flight1")
-        # phases 2 and 3 fly with the contact off: the touchdown is the foot's crossing of
-        # the landing height, and the contact acts from that instant on (land_and_stance)
-        dev.world.flags(contact=False, limit=False)
-        failed = flight.check(dev, log, state.y_ground - 1e-6, 1)
-        if failed is not None:
-            return failed
-        # phase 1 is passive: its energy is the energy just after the take-off impact
-        a = dev.stepper.held_accel()
-        log.energies["takeoff_after"] = self.energy(d.qpos, d.qvel + 0.5 * dt * a)
-        dev.world.latch(None)
-        failed = flight.phase2(dev, log, p, state.y_ground, ds, tau, ft.T2, t2, t3, lib)
-        if failed is not None:
-            return failed
-        # peak rotor speed over phase 2, from I_r w_r' = -tau (4.2), as on the reference engine
-        log.w_r_peak = rotor_speed_peak(p, state.w_r, tau, ft.T2)
-        d.ctrl[dev.stepper.a_wheel] = 0.0
-        dev.stepper.check()
-        foot_h = dev.sensors.foot()[1] - landing_height
-        log.foot_height_end_phase2 = foot_h
-        if foot_h <= 0:
-            return log.fail("step_too_high", f"foot {foot_h:+.4f} m relative to the landing ground")
-        dev.world.set_ground(landing_height, dev.sensors.foot()[0])
-        return land_and_stance(dev, log, ds, landing_height, t3, self.natural_takeoff, lib)
+        return self.contact.stride(log, state, inputs, landing_height, self.natural_takeoff, lib)
 
     def drop(self, q, qd, landing_height: float = 0.0, trajectory: bool = False) -> StrideResult:
         """Flight from (q, q') with the leg latched at l = q[2], then landing and stance."""
