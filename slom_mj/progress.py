@@ -66,7 +66,7 @@ class Progress:
             self.total, self.what, self.unit = total, what, unit
 
     def note(self, text: str) -> None:
-        """Text after the counts (what else is done: a search's runs beside its cells), shown
+        """Text after the counts (what else is done: a search's cells beside its runs), shown
         at the bar's own pace, so that a count that moves slowly is not a silent one."""
         if not self.enabled:
             return
@@ -77,6 +77,17 @@ class Progress:
         self.bar.set_postfix_str(text, refresh=due)
         if due:
             self._noted = now
+
+    def total_to(self, total: int) -> None:
+        """Count against `total` from now on (an estimate that sharpens as the work goes;
+        never below what is done)."""
+        if not self.enabled:
+            self.total = total
+            return
+        self.start()
+        total = max(int(total), int(self.bar.n))
+        if total != self.bar.total:
+            self.bar.total = total
 
     def advance_to(self, done: int) -> None:
         """`done` units in all (a share that only grows: a continuation's covered range)."""

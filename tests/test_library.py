@@ -179,16 +179,16 @@ def test_main_table_explains_itself(capsys):
 
 
 def test_progress_shows_in_logs_and_with_json_leaves_stdout_to_the_json(tmp_path):
-    """The bar counts the cells against their total, the runs beside them, on standard
-    error; with --json too (a tool silent for minutes looked hung), standard output holding
-    the JSON alone."""
+    """The bar counts the runs against the cells' expected total, the cells done beside
+    them, on standard error; with --json too (a tool silent for minutes looked hung),
+    standard output holding the JSON alone."""
     base = [sys.executable, "-m", "slom_mj.basin", "--engine", "reference", "--disturbance", "UAN", "--disturbance", "DAN",
             "--resolution", "0.01", "--workers", "1"]
     logged = subprocess.run(base, capture_output=True, text=True, timeout=300)
-    assert logged.returncode == 0 and "cells:" in logged.stderr and "2/2" in logged.stderr, logged.stderr
-    assert re.search(r"\d+ runs", logged.stderr), logged.stderr
+    assert logged.returncode == 0 and "runs:" in logged.stderr and "2/2 cells" in logged.stderr, logged.stderr
+    assert re.search(r"\d+ runs made", logged.stderr), logged.stderr
     quiet = subprocess.run(base + ["--json"], capture_output=True, text=True, timeout=300)
-    assert quiet.returncode == 0 and "cells:" in quiet.stderr
+    assert quiet.returncode == 0 and "runs:" in quiet.stderr
     assert json.loads(quiet.stdout)["rows"]
 
 

@@ -138,3 +138,49 @@ def test_the_fine_heights_run_from_the_outermost_until_one_succeeds():
         assert fine_run == fine[:len(fine_run)] and needed <= len(fine_run) <= needed + 1, (trial, fine_run)
         saved += 4 - len(fine_run)
     assert saved >= 150        # fine heights the outward order did not run (measured: 168 of 800)
+
+
+class _Bar:
+    """A progress bar that keeps every (done, total) it is shown."""
+
+    what = "runs"
+
+    def __init__(self):
+        self.total, self.shown = None, []
+
+    def count(self, total, what, unit):
+        self.total = total
+
+    def total_to(self, total):
+        self.total = max(total, self.shown[-1][0] if self.shown else 0)
+
+    def advance_to(self, done):
+        self.shown.append((done, self.total))
+
+    def note(self, text):
+        pass
+
+
+def test_progress_counts_runs_against_the_cells_expected_total():
+    """The bar counts runs against the cells' expected total: over random survivable sets
+    (with holes, seeded) it never shows more done than its total, and it ends on the runs
+    the search made; a cell whose basin is the thesis's starts within the fine heights of
+    its runs (lqr UAN: 0.043 m, here 7 coarse heights and 4 fine against 7 and 2 expected)."""
+    import random
+    rng = random.Random(7)
+    res = SETTINGS.resolution
+    for trial in range(100):
+        sign = rng.choice((1, -1))
+        edge = rng.uniform(0.0, 0.3)
+        holes = {round(sign * res * rng.randrange(1, 150), 9) for _ in range(rng.randrange(0, 6))}
+        ex = Synthetic(lambda s: ("converged", 9, 0.5) if abs(s.height) < edge and s.height not in holes
+                       else ("fell", 1, 0.5))
+        bar = _Bar()
+        search([("lqr", "UAN" if sign > 0 else "DAN", "reference"), ("wheel-lqr", "DUTN", "reference")],
+               SETTINGS, ex, progress=bar)
+        assert all(done <= total for done, total in bar.shown), (trial, bar.shown)
+        assert bar.shown[-1] == (len(ex.asked), len(ex.asked)), (trial, bar.shown[-1], len(ex.asked))
+    ex = Synthetic(lambda s: ("converged", 9, 0.5) if s.height < 0.043 else ("fell", 1, 0.5))
+    bar = _Bar()
+    [row] = search([("lqr", "UAN", "reference")], SETTINGS, ex, progress=bar)
+    assert bar.shown[0][1] == 9 and row["runs"] == 11       # (and one coarse height run ahead)

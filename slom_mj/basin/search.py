@@ -126,6 +126,31 @@ class _Cell:
                     self.chattering = True
                     self.fine = []        # below a chattering start: not run
 
+    def expected_runs(self, prior: float) -> int:
+        """The runs this cell's search, one height at a time, is expected to need in all: the
+        coarse heights out to |prior| (a basin's size expected beforehand) and STOP_AFTER
+        beyond, or STOP_AFTER past the last success where the scan has gone further, within
+        the search's limits; then the fine heights (two, half of them, until they are
+        known); never fewer than it has run.  An estimate for progress, which sharpens as
+        the cell resolves."""
+        if self.done:
+            return len(self.outcomes)
+        coarse_run = sum(1 for H in self.outcomes if abs(H / self.coarse - round(H / self.coarse)) < 1e-6)
+        if self.stopped:
+            coarse = coarse_run
+        else:
+            limit = math.floor((H_LIMIT[self.sign] + 1e-12) / self.coarse + 1e-9)
+            if self.up_limit is not None and self.sign > 0:
+                limit = min(limit, math.ceil(self.up_limit / self.coarse - 1e-9) - 1)
+            ahead = max(round(abs(prior) / self.coarse) + STOP_AFTER,
+                        self.resolved_k + STOP_AFTER - self.fails_in_row)
+            coarse = max(coarse_run, min(ahead, limit))
+        if self.fine is None:
+            fine = 0 if self.chattering else (COARSE_FACTOR - 1) // 2
+        else:
+            fine = sum(1 for H in self.fine if H in self.outcomes) + (self._fine_best() is None)
+        return max(len(self.outcomes), coarse + fine)
+
     @property
     def done(self) -> bool:
         return self.stopped and self.fine is not None and self._fine_best() is not None
@@ -142,14 +167,24 @@ def search(cells, settings: SweepSettings = SweepSettings(), executor: Executor 
     """Basin rows for every (controller, disturbance, engine) cell.  Runs are submitted as
     soon as a cell wants them, so every worker stays busy; results are recorded as they
     come.  By default the runs execute here, into a store in memory, silently; `progress`
-    counts the cells done against their number, with the runs beside."""
+    counts the runs resolved (made, or read from the store) against the cells' expected
+    total, with the cells done beside."""
     executor = executor or SerialExecutor()
     store = store or Store(None, {})
     progress = progress or Progress(False)
-    progress.count(len(cells), f"cells{progress.what[4:] if progress.what.startswith('runs') else ''}", "cell")
     coarse = COARSE_FACTOR * settings.resolution
     state = {cell: _Cell(cell, Terrain.sign(cell[1]), coarse, settings.resolution, 1, settings.criterion)
              for cell in cells}
+    # progress: the runs resolved (made or read from the store) against the cells' expected
+    # total, which sharpens as each cell resolves (`_Cell.expected_runs`), the cells beside
+    priors = _priors(cells)
+    expected = {cell: st.expected_runs(priors[cell]) for cell, st in state.items()}
+    progress.count(sum(expected.values()), progress.what, "run")
+
+    def resolved(cell) -> None:
+        expected[cell] = state[cell].expected_runs(priors[cell])
+        progress.total_to(sum(expected.values()))
+        progress.advance_to(sum(len(st.outcomes) for st in state.values()))
 
     def spec(cell, H):
         c, dist, eng = cell
@@ -168,6 +203,7 @@ def search(cells, settings: SweepSettings = SweepSettings(), executor: Executor 
                 rec = store.records.get(spec(cell, H).key)
                 if rec is not None:
                     st.record(H, rec)
+                    resolved(cell)
                     continue
                 if (cell, H) in queued:
                     continue
@@ -190,9 +226,10 @@ def search(cells, settings: SweepSettings = SweepSettings(), executor: Executor 
             store.add(rec)
             state[cell].record(H, rec)
             ran += 1
-            progress.advance_to(sum(st.done for st in state.values()))
-            progress.note(f"{ran} runs")
-    progress.advance_to(len(cells))      # those the store alone resolved too
+            resolved(cell)
+            progress.note(f"{sum(st.done for st in state.values())}/{len(cells)} cells, {ran} runs made")
+    progress.total_to(sum(len(st.outcomes) for st in state.values()))     # the runs it took
+    progress.advance_to(sum(len(st.outcomes) for st in state.values()))
     rows = []
     for cell, st in state.items():
         c, dist, eng = cell
@@ -213,6 +250,28 @@ def search(cells, settings: SweepSettings = SweepSettings(), executor: Executor 
                          all_max_hops=bool(recs) and all(r["status"] == "max_hops" for r in recs),
                          no_gait=no_gait))
     return rows
+
+
+def _priors(cells) -> dict:
+    """Each cell's basin expected beforehand (m): the thesis's where it has one (or has one
+    for the law this one varies: wheel-optimal for wheel-optimal-own), else the median of
+    the thesis's for steps of the same sign among these cells (5 cm without)."""
+    from ..thesis import BASINS
+
+    def thesis(name: str, disturbance: str):
+        while name:
+            if (BASINS.get(name) or {}).get(disturbance) is not None:
+                return BASINS[name][disturbance]
+            name = name.rpartition("-")[0]
+        return None
+    known = {cell: thesis(cell[0], cell[1]) for cell in cells}
+    out = {}
+    for cell, H in known.items():
+        if H is None:
+            same = sorted(abs(v) for c, v in known.items() if v is not None and Terrain.sign(c[1]) == Terrain.sign(cell[1]))
+            H = same[len(same) // 2] if same else 0.05
+        out[cell] = float(H)
+    return out
 
 
 def _needed(st: _Cell, by_height: dict) -> tuple[list[float], float | None]:
