@@ -179,12 +179,16 @@ def search(cells, settings: SweepSettings = SweepSettings(), executor: Executor 
     # total, which sharpens as each cell resolves (`_Cell.expected_runs`), the cells beside
     priors = _priors(cells)
     expected = {cell: st.expected_runs(priors[cell]) for cell, st in state.items()}
-    progress.count(sum(expected.values()), progress.what, "run")
+    counts = dict(expected=sum(expected.values()), resolved=0)
+    progress.count(counts["expected"], progress.what, "run")
 
     def resolved(cell) -> None:
-        expected[cell] = state[cell].expected_runs(priors[cell])
-        progress.total_to(sum(expected.values()))
-        progress.advance_to(sum(len(st.outcomes) for st in state.values()))
+        now = state[cell].expected_runs(priors[cell])
+        counts["expected"] += now - expected[cell]
+        counts["resolved"] += 1
+        expected[cell] = now
+        progress.total_to(counts["expected"])
+        progress.advance_to(counts["resolved"])
 
     def spec(cell, H):
         c, dist, eng = cell
@@ -228,8 +232,8 @@ def search(cells, settings: SweepSettings = SweepSettings(), executor: Executor 
             ran += 1
             resolved(cell)
             progress.note(f"{sum(st.done for st in state.values())}/{len(cells)} cells, {ran} runs made")
-    progress.total_to(sum(len(st.outcomes) for st in state.values()))     # the runs it took
-    progress.advance_to(sum(len(st.outcomes) for st in state.values()))
+    progress.total_to(counts["resolved"])      # the runs it took
+    progress.advance_to(counts["resolved"])
     rows = []
     for cell, st in state.items():
         c, dist, eng = cell

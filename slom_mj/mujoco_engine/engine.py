@@ -51,7 +51,6 @@ from .coordinates import Coordinates
 from .model import CONTACT_TIMECONST, DEFAULT_TIMESTEP, build_model
 
 
-
 class MuJoCoEngine:
     """MuJoCo engine behind the stride seam, in one of two modes.
 
@@ -135,8 +134,7 @@ class MuJoCoEngine:
         self.dev.stepper.correct_velocity = stance == "pinned"
         self.pinned = PinnedStance(self.params, timestep) if stance == "pinned" else None
         self.rigid = rigid_stride.RigidStride(self.dev, self.pinned) if self.pinned is not None else None
-        self.contact = (contact_stride.ContactStride(self.dev) if self.pinned is None
-                        else None)
+        self.contact = contact_stride.ContactStride(self.dev) if self.pinned is None else None
         # natural_takeoff: no stop event; stance ends when the ground stops pushing (Test 5)
         self.natural_takeoff = natural_takeoff
 

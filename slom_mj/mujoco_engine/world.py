@@ -63,12 +63,16 @@ class World:
         self._apply()
 
     def _apply(self) -> None:
-        now = int(self.model.opt.integrator)
-        if not (self._in_euler and now == self._euler):
-            self._integrator = now                   # an integrator set on the model is kept
+        self._keep_integrator()
         f, integrator, self._in_euler = self._setting(*self._on, bool(self.data.eq_active[self.e_latch]))
         self.model.opt.disableflags = f
         self.model.opt.integrator = integrator
+
+    def _keep_integrator(self) -> None:
+        """An integrator set on the model since is the model's own (Euler's standing in is not)."""
+        now = int(self.model.opt.integrator)
+        if not (self._in_euler and now == self._euler):
+            self._integrator = now
 
     def _setting(self, contact: bool, limit: bool, latched: bool) -> tuple[int, int, bool]:
         """(disableflags, integrator, whether Euler's stands in) for these switches."""
@@ -88,9 +92,7 @@ class World:
         """What `_apply` sets for each (contact, stop, latch) switch, for phase2.c's compliant
         stride (its X_FLAGS and X_INTEGRATOR numbers: the disableflags of the switches at 4
         contact + 2 stop + latch, then their integrators), on the model's integrator now."""
-        now = int(self.model.opt.integrator)
-        if not (self._in_euler and now == self._euler):
-            self._integrator = now
+        self._keep_integrator()
         settings = [self._setting(c, s, e) for c in (False, True) for s in (False, True) for e in (False, True)]
         return [float(f) for f, _, _ in settings] + [float(i) for _, i, _ in settings]
 
