@@ -271,10 +271,10 @@ def test_the_compliant_stride_in_c_is_bit_identical_to_python(monkeypatch):
     at all: every field of every stride equal to the bit, on the no-slip foot and at mu = 0.3
     (where every stride slides), at 0.5 and 1 ms, with a torque profile and with the stance's
     own timestep; every way a stride ends on the way."""
-    from slom_mj.mujoco_engine import contact_stride, landing, native
+    from slom_mj.mujoco_engine import contact_steps, contact_stride, landing, native
     # the layouts the library is checked against are the ones the engine writes and reads
-    assert (landing.K_N, landing.C_N) == native.CONTACT_SIZES
-    assert (landing.KL_N, landing.L_SIZE) == native.LAND_SIZES
+    assert (contact_steps.K_N, contact_steps.C_N) == native.CONTACT_SIZES
+    assert (contact_steps.KL_N, contact_steps.L_SIZE) == native.LAND_SIZES
     assert (contact_stride.X_N, contact_stride.Q_N) == native.CONTACT_STRIDE_SIZES
     nominal = State(1.39925, 2.91929, 0.14549)
     cases = _contact_cases(12, seed=5) + [(nominal, Inputs(0.05), 0.4),                          # step too high

@@ -20,6 +20,7 @@
   stance's end (one C call, or the same steps in Python), and its result;
 * `pinned.py`: the stance on the pinned-foot model (models/stance.xml);
 * `landing.py`: the compliant engine's flight phase 3, landing and stance on MuJoCo's contact;
+* `contact_steps.py`: the compliant landing's and stance's steps in Python (phase2.c's loops);
 * `contact_stride.py`: the compliant engine's stride, from the take-off impact the stop
   performs to the stance's end (one C call, or the same steps in Python), and its result;
 * `log.py`: the book-keeping of one stride;

@@ -25,7 +25,7 @@ import numpy as np
 
 from ..schedule import STANCE_T_MAX, flight_times, long_flight, rotor_speed_peak
 from ..stride import Inputs, SimulationError, State, StrideResult
-from . import flight, landing, native, touchdown
+from . import contact_steps, flight, landing, native, touchdown
 from .devices import Devices
 from .log import StrideLog
 from .rigid_stride import P_CHECK_WARNINGS, P_DS, P_N, P_TAU, P_W_R0, P_Y_GROUND, stride_numbers
@@ -39,13 +39,13 @@ C_STRIDE = True
 # the take-off's steps with the stop, then the landing's K_ and KL_ numbers
 X_FLAGS, X_INTEGRATOR = 0, 8
 X_E_LATCH, X_G_FOOT, X_STANCE_DT, X_TAKEOFF_STEPS, X_LAND = range(16, 21)
-X_N = X_LAND + landing.KL_N
+X_N = X_LAND + contact_steps.KL_N
 # phase2.c's Q_ layout: what the stride found, then the landing's C_ and L_ numbers from Q_L
 (Q_CODE, Q_STEPS, Q_NEFC_TAKEOFF, Q_NEFC_FLIGHT3, Q_CONTACT, Q_LIMIT, Q_CLOCK, Q_VY_B0, Q_E_TAKEOFF_BEFORE,
  Q_E_TAKEOFF_AFTER, Q_W_R_PEAK, Q_FOOT_H, Q_T_FLIGHT3, Q_E_LANDING_BEFORE, Q_T_EVENT, Q_Q_TD) = range(16)
 Q_V_TD = Q_Q_TD + 5
 Q_X_TD, Q_Z_TD, Q_VZ_TD, Q_T_TD, Q_L = range(Q_V_TD + 5, Q_V_TD + 10)
-Q_N = Q_L + landing.L_SIZE
+Q_N = Q_L + contact_steps.L_SIZE
 assert (X_N, Q_N) == native.CONTACT_STRIDE_SIZES
 # how a stride ended (Q_CODE; phase2.c's Q_ end names), in the order the stride meets them
 ENDS = ("landed", "broken", "no_flight", "no_progress", "foot_hit_1", "fell_1", "foot_hit_2", "fell_2",
@@ -202,7 +202,7 @@ def _result(dev: Devices, log: StrideLog, out: np.ndarray, code: int, H: float) 
         t_td = o[Q_T_TD]
         log.facts["touchdown_time"] = t_td
         run = out[Q_L:]
-        _rows(log, "stance", run[landing.C_NEFC])
+        _rows(log, "stance", run[contact_steps.C_NEFC])
         return landing.landing_end(dev, log, run, x_td, bound, t_td, H)
     finally:
         if o[Q_CLOCK]:

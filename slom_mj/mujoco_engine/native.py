@@ -1,7 +1,7 @@
 """The tracked flight steps, the touchdown prediction, the pinned stance and the whole pinned
 stride at MuJoCo's C speed: `phase2.c` (`Stepper.tracked_step`, `touchdown.predict_touchdown`,
 `flight.phase3`, the stance's step loop `pinned.stance_loop`, the compliant stance's steps
-`landing._land_python` and `_stance_python`, `rigid_stride`'s stride and drop landing, and
+`contact_steps.land_python` and `_stance_python`, `rigid_stride`'s stride and drop landing, and
 `contact_stride`'s whole compliant stride), built once with the system's C compiler against the MuJoCo library the
 `mujoco` package ships, loaded with ctypes.  Each call works on the (model, data) pair it
 is given, so threads with their own MjData share the library.

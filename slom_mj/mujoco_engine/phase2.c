@@ -293,7 +293,7 @@ void slom_pinned_stance(const mjModel* m, mjData* d, int b_leg, double mu, int n
 }
 
 /* The compliant stance (landing.land_and_stance after the landing impact) in C: the loop of
- * its Python path (landing._stance_python), step by step in the same operations and order.
+ * its Python path (contact_steps._stance_python), step by step in the same operations and order.
  * Each step: the state before it kept (for the take-off's interpolation), mj_step, the most
  * constraint rows, the foot contact's depth, normal and tangential force, then the checks:
  * the leg at L_to from below (or extending at the stop) is the take-off; the stance past
@@ -844,10 +844,10 @@ void slom_contact_land(const mjModel* m, mjData* d, const double* k, double* out
 /* ---- The whole compliant stride in C (contact_stride.ContactStride's native path) ------
  * From the take-off state written in d (qpos, and the true velocity before the take-off
  * impact in qvel, at time 0) to the end of the stance, in the same operations and order as
- * the Python path (engine.MuJoCoEngine._stride for the contact engine, then
- * landing.land_and_stance), so the two give the same bits: the take-off impact the stop
- * performs (impacts.Impacts.start: its two passes), the take-off's steps (three, then two
- * with the leg force that puts the leg on the stop), flight phase 1 latched at the stop
+ * the Python path (contact_stride._stride_python, then landing.land_and_stance), so the
+ * two give the same bits: the take-off impact the stop performs (impacts.Impacts.start:
+ * its two passes), the take-off's steps (X_TAKEOFF_STEPS with the stop, then two with the
+ * leg force that puts the leg on the stop), flight phase 1 latched at the stop
  * beside the stop and the contact (world.World.hold_at_stop), the check after it, phase 2
  * tracked with the contact off, the check after phase 2 and the landing ground, phase 3
  * latched at L_to - Delta s to the step whose end crosses the landing height, the
