@@ -9,7 +9,7 @@
   steps (phase2.c's slom_tracked_steps: mj_step1 and mj_step2 with each step's leg force
   and wheel torque between them, whose work is part of the step), 20 strides and 20
   replays a round, the median of the rounds' ratios; also the same stride stepped in
-  Python; and the compliant stride's cost over the rigid one's;
+  Python; and the compliant stride's cost over the rigid one's (their rounds interleaved);
 * --table: the full basin table (every controller of chapters 3-5, four disturbances) at
   --resolution on each engine, from an empty store, on --workers workers: wall times.
 
@@ -182,6 +182,21 @@ def mujoco_floor(rounds: int, name: str = "mujoco") -> dict:
                 meets_target=ratio <= 1.1)
 
 
+def contact_to_mujoco(rounds: int) -> float:
+    """The compliant stride's time over the rigid one's, from the same state: the median of
+    rounds of 20 strides each, the engines alternating."""
+    from slom_mj.engines import make_engine
+    state, inputs = State(1.39919415, 2.9190179, 0.14547024), Inputs(0.05)
+    rigid, contact = make_engine("mujoco"), make_engine("mujoco-contact")
+    rigid.stride(state, inputs), contact.stride(state, inputs)
+    ratios = []
+    for k in range(rounds):
+        pair = (rigid, contact) if k % 2 == 0 else (contact, rigid)
+        t = {id(e): _time(lambda e=e: e.stride(state, inputs), 20) for e in pair}
+        ratios.append(t[id(contact)] / t[id(rigid)])
+    return statistics.median(ratios)
+
+
 def table(engine: str, resolution: float, workers: int) -> dict:
     with tempfile.TemporaryDirectory() as tmp:
         out = os.path.join(tmp, "table.jsonl")
@@ -212,8 +227,9 @@ def main(argv=None):
         args.rounds = 1
     out = dict(benchmark="floors", reference=reference(args.rounds), mujoco=mujoco_floor(args.rounds),
                mujoco_contact=mujoco_floor(args.rounds, "mujoco-contact"))
-    # the compliant stride's cost beside the rigid MuJoCo stride's, measured in this one run
-    out["contact_to_mujoco_stride"] = out["mujoco_contact"]["stride_ms"] / out["mujoco"]["stride_ms"]
+    # the compliant stride's cost beside the rigid MuJoCo stride's, their rounds interleaved
+    # (the two engines' own measurements above run minutes apart, while the machine's speed moves)
+    out["contact_to_mujoco_stride"] = contact_to_mujoco(args.rounds)
     if args.table:
         out["table"] = {e: table(e, args.resolution, args.workers) for e in ("reference", "mujoco")}
         total = sum(t["wall_s"] for t in out["table"].values())
