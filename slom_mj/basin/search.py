@@ -179,7 +179,8 @@ def search(cells, settings: SweepSettings = SweepSettings(), executor: Executor 
     # total, which sharpens as each cell resolves (`_Cell.expected_runs`), the cells beside
     priors = _priors(cells)
     expected = {cell: st.expected_runs(priors[cell]) for cell, st in state.items()}
-    counts = dict(expected=sum(expected.values()), resolved=0)
+    counts = dict(expected=sum(expected.values()), resolved=0)    # resolved: the outcomes recorded, in all
+    finished: set = set()          # the cells done
     progress.count(counts["expected"], progress.what, "run")
 
     def resolved(cell) -> None:
@@ -187,6 +188,8 @@ def search(cells, settings: SweepSettings = SweepSettings(), executor: Executor 
         counts["expected"] += now - expected[cell]
         counts["resolved"] += 1
         expected[cell] = now
+        if state[cell].done:
+            finished.add(cell)
         progress.total_to(counts["expected"])
         progress.advance_to(counts["resolved"])
 
@@ -217,8 +220,8 @@ def search(cells, settings: SweepSettings = SweepSettings(), executor: Executor 
     while True:
         # cells resolved from the store alone may want more at once
         before = -1
-        while before != sum(len(st.outcomes) for st in state.values()):
-            before = sum(len(st.outcomes) for st in state.values())
+        while before != counts["resolved"]:
+            before = counts["resolved"]
             feed()
         if not pending:
             if all(st.done for st in state.values()):
@@ -231,7 +234,7 @@ def search(cells, settings: SweepSettings = SweepSettings(), executor: Executor 
             state[cell].record(H, rec)
             ran += 1
             resolved(cell)
-            progress.note(f"{sum(st.done for st in state.values())}/{len(cells)} cells, {ran} runs made")
+            progress.note(f"{len(finished)}/{len(cells)} cells, {ran} runs made")
     progress.total_to(counts["resolved"])      # the runs it took
     progress.advance_to(counts["resolved"])
     rows = []
