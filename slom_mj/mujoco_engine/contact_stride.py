@@ -21,6 +21,8 @@ Python path.
 """
 from __future__ import annotations
 
+import contextlib
+
 import numpy as np
 
 from ..schedule import STANCE_T_MAX, flight_times, long_flight, rotor_speed_peak
@@ -192,10 +194,7 @@ def _result(dev: Devices, log: StrideLog, out: np.ndarray, code: int, H: float) 
     log.times["flight3"] = o[Q_T_FLIGHT3]
     log.energies["landing_before"] = o[Q_E_LANDING_BEFORE]
     log.facts["landing_state"] = dev.coords.from_mujoco(q_td, v_td)[:2]
-    flight_dt = dev.stepper.dt
-    if o[Q_CLOCK]:      # the call stepped the landing and the stance at their own timestep
-        dev.stepper.dt = dev.stance_dt
-    try:
+    with _stance_clock(dev, o):
         x_td = o[Q_X_TD]
         log.touchdown = (x_td, o[Q_Z_TD])
         bound = landing.penetration_bound(o[Q_VZ_TD], float(dev.model.geom_solref[dev.model.geom("foot").id, 0]))
@@ -204,9 +203,20 @@ def _result(dev: Devices, log: StrideLog, out: np.ndarray, code: int, H: float) 
         run = out[Q_L:]
         _rows(log, "stance", run[contact_steps.C_NEFC])
         return landing.landing_end(dev, log, run, x_td, bound, t_td, H)
+
+
+@contextlib.contextmanager
+def _stance_clock(dev: Devices, o: list):
+    """Inside: the stepper at the stance's own timestep where the call left the model at it
+    (Q_CLOCK), as the Python path's landing is; after: the flight's timestep back."""
+    if not o[Q_CLOCK]:
+        yield
+        return
+    flight_dt, dev.stepper.dt = dev.stepper.dt, dev.stance_dt
+    try:
+        yield
     finally:
-        if o[Q_CLOCK]:
-            landing._stance_clock(dev, flight_dt)
+        landing.stance_clock(dev, flight_dt)
 
 
 def _rows(log: StrideLog, label: str, nefc: float) -> None:
@@ -218,12 +228,6 @@ def _rows(log: StrideLog, label: str, nefc: float) -> None:
 def _broken(dev: Devices, o: list) -> StrideResult:
     """The C call found a non-finite state or a MuJoCo warning where the Python path checks
     for them: the same check here raises the same error."""
-    flight_dt = dev.stepper.dt
-    if o[Q_CLOCK]:
-        dev.stepper.dt = dev.stance_dt
-    try:
+    with _stance_clock(dev, o):
         dev.stepper.check()
-    finally:
-        if o[Q_CLOCK]:
-            landing._stance_clock(dev, flight_dt)
     raise SimulationError("the compliant stride's C path found a broken state that the check passes")

@@ -124,14 +124,14 @@ def land_and_stance(dev: Devices, log: StrideLog, ds: float, H: float, t3: float
     # acceleration of the dynamics after the event (latch released, no contact yet): the
     # contact constraint then projects it exactly as the rigid impact would.
     log.trim(1)
-    flight_dt = _stance_clock(dev, dev.stance_dt)
+    flight_dt = stance_clock(dev, dev.stance_dt)
     try:
         return _impact_and_stance(dev, log, q_td, v_td, t0 + alpha * dt, H, natural_takeoff, lib)
     finally:
-        _stance_clock(dev, flight_dt)
+        stance_clock(dev, flight_dt)
 
 
-def _stance_clock(dev: Devices, dt: float | None) -> float | None:
+def stance_clock(dev: Devices, dt: float | None) -> float | None:
     """Step the landing and the stance at dt (the contact's time constant the same number of
     those steps); returns the timestep it replaced (None where dt is None: nothing changes)."""
     if dt is None:

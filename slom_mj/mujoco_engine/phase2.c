@@ -939,7 +939,7 @@ static void log_step(const mjModel* m, mjData* d, long* steps, double* nefc) {
   if (d->nefc > *nefc) *nefc = d->nefc;
 }
 
-/* landing._stance_clock: the landing's and the stance's own timestep dt (the contact's time
+/* landing.stance_clock: the landing's and the stance's own timestep dt (the contact's time
  * constant the same number of those steps, on the foot and the terrain); returns the
  * timestep it replaced */
 static double stance_clock(mjModel* m, const double* x, const double* pc, double dt) {
