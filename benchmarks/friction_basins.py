@@ -39,7 +39,8 @@ COMPLIANCE = ((("timeconst", 2.0),), (("timeconst", 4.0),), (("timeconst", 8.0),
 def basins(mus, controllers, disturbances, engines, resolution, workers, out, options=()) -> list[dict]:
     from slom_mj.basin.executors import executing, warm_designs
     from slom_mj.basin.runs import SweepSettings
-    from slom_mj.basin.search import COARSE_FACTOR, STOP_AFTER, search
+    from slom_mj.basin.cell import COARSE_FACTOR, STOP_AFTER
+    from slom_mj.basin.search import search
     from slom_mj.basin.store import Store
     from slom_mj.progress import Progress
     rows = []

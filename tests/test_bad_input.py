@@ -290,8 +290,8 @@ def test_broken_pipe_ends_quietly(tmp_path):
 
 def test_a_scan_that_starts_past_the_search_limit_ends():
     """A coarse step beyond the search limit (here 0.5 m up) ends the scan at once: no spin."""
-    from slom_mj.basin.search import _Cell
-    cell = _Cell(("lqr", "UAN", "reference"), 1, 0.5, 0.1, 1)
+    from slom_mj.basin.cell import Cell
+    cell = Cell(("lqr", "UAN", "reference"), 1, 0.5, 0.1, 1)
     asked = []
     while not cell.done:                  # no coarse height: only the fine ones below it,
         [H] = cell.wanted()               # outermost first, one at a time

@@ -6,7 +6,8 @@ from __future__ import annotations
 
 from slom_mj.basin.executors import SerialExecutor
 from slom_mj.basin.runs import SweepSettings
-from slom_mj.basin.search import STOP_AFTER, search
+from slom_mj.basin.cell import STOP_AFTER
+from slom_mj.basin.search import search
 
 
 class Synthetic(SerialExecutor):

@@ -1,7 +1,8 @@
 """Basins of attraction: sweeps of closed-loop runs against step disturbances.
 
 * `runs.py`: the unit of work (`RunSpec`, `run_one`) and a sweep's `SweepSettings`;
-* `search.py`: the basin search over heights (`search`);
+* `cell.py`: one cell's search over heights (`Cell`), and the runs its row needed;
+* `search.py`: the basin search over the cells (`search`);
 * `maps.py`: basin maps over (H, an initial deviation);
 * `executors.py`: serial, process-pool and Dask executors;
 * `store.py`: the resumable JSON-lines record store, and progress;

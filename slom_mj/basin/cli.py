@@ -31,7 +31,8 @@ from ..terrain import DISTURBANCES
 from .executors import executing, warm_designs
 from .map_cli import MAP_OUT_DEFAULT, MAP_STATE_DEFAULT, check_map_prefix, parse_map_args, run_map, write_tables
 from .runs import CRITERIA, DESIGNS, SweepSettings
-from .search import COARSE_FACTOR, STOP_AFTER, explain, search
+from .cell import COARSE_FACTOR, STOP_AFTER
+from .search import explain, search
 from .store import Store
 from ..progress import Progress
 

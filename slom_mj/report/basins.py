@@ -46,7 +46,7 @@ def open_basin_store(out: str, config: dict, name: str = "basins.jsonl"):
 def check_stores(out: str, resolution: float) -> None:
     """Before any work: the basin store in `out` is this report's (or new)."""
     from ..basin.runs import SweepSettings
-    from ..basin.search import COARSE_FACTOR, STOP_AFTER
+    from ..basin.cell import COARSE_FACTOR, STOP_AFTER
     open_basin_store(out, SweepSettings(resolution=resolution).config(COARSE_FACTOR, STOP_AFTER)).close()
 
 
@@ -61,7 +61,8 @@ def basins(engines, controllers, resolution: float, workers: int, out: str, prog
     store (`run_cost`)."""
     from ..basin.executors import executing, warm_designs
     from ..basin.runs import SweepSettings
-    from ..basin.search import COARSE_FACTOR, STOP_AFTER, explain, search
+    from ..basin.cell import COARSE_FACTOR, STOP_AFTER
+    from ..basin.search import explain, search
     from ..progress import Progress
     from ..terrain import DISTURBANCES
     rows = {}

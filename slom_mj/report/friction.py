@@ -33,7 +33,8 @@ def basins(engines, workers: int, out: str, quick: bool, progress: bool = False,
     """{(mu, controller, disturbance, engine): the basin's row} from the stores in `out`."""
     from ..basin.executors import executing, warm_designs
     from ..basin.runs import SweepSettings
-    from ..basin.search import COARSE_FACTOR, STOP_AFTER, search
+    from ..basin.cell import COARSE_FACTOR, STOP_AFTER
+    from ..basin.search import search
     from .basins import open_basin_store
     from ..progress import Progress
     mus, ctrls, dists = plan(quick)
